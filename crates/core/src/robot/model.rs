@@ -1,0 +1,1 @@
+//! G1 model description (kinematic tree); filled in next.

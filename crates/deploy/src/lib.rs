@@ -1,0 +1,1 @@
+//! See the crate description in Cargo.toml; filled in by later issues.
