@@ -1,0 +1,18 @@
+//! The one error enum of `haic-sim`.
+
+/// Failures while building or running a MuJoCo scene.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// MuJoCo rejected a model.
+    #[error("MuJoCo could not load model `{model}`: {message}")]
+    Load { model: String, message: String },
+    /// A name the scene must contain is missing from the compiled model.
+    #[error("model `{model}` has no {kind} named `{name}`")]
+    MissingName { model: String, kind: &'static str, name: String },
+    /// A buffer handed in has the wrong length.
+    #[error("{what}: expected length {expected}, found {found}")]
+    Length { what: &'static str, expected: usize, found: usize },
+    /// The simulation produced non-finite numbers.
+    #[error("simulation diverged (non-finite state) at t = {time_s} s")]
+    Diverged { time_s: f64 },
+}

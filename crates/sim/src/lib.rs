@@ -1,0 +1,19 @@
+//! `haic-sim`: the G1 in MuJoCo.
+//!
+//! * [`mjcf`] — MJCF text for the robot (from `haic_core::robot::model`) and scenes;
+//! * [`robot`] — where the robot's joints, bodies and geoms are in a compiled model;
+//! * [`pd`] — the paper's PD actuation and the action → target mappings;
+//! * [`sim`] — one world: model + data + PD, stepped at 200 Hz physics / 50 Hz control;
+//! * [`bench`] — raw and PD-controlled stepping throughput.
+
+pub mod bench;
+pub mod error;
+pub mod mjcf;
+pub mod pd;
+pub mod robot;
+pub mod sim;
+
+pub use error::SimError;
+pub use sim::{Scene, Sim, DECIMATION};
+
+pub use mujoco_rs;
