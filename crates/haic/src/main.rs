@@ -1,1 +1,44 @@
-fn main() {}
+//! `haic` — the one command line of the project.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+mod cmd_bench;
+mod cmd_stand;
+
+#[derive(Parser)]
+#[command(name = "haic", version, about = "HAIC: dynamics-aware whole-body control of a Unitree G1 (MuJoCo, PPO, deploy)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Hold the default pose under the paper's PD gains on flat ground and report what happens.
+    Stand {
+        /// Simulated seconds.
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f64,
+        /// Output folder for `stand.csv` (per control step: time, pelvis height, foot forces).
+        #[arg(long, default_value = "runs/stand")]
+        out: PathBuf,
+        /// Print a JSON summary instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Benchmarks.
+    Bench {
+        #[command(subcommand)]
+        what: cmd_bench::BenchWhat,
+    },
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Stand { seconds, out, json } => cmd_stand::run(seconds, &out, json).context("haic stand"),
+        Command::Bench { what } => cmd_bench::run(what),
+    }
+}

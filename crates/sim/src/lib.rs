@@ -11,6 +11,7 @@ pub mod error;
 pub mod mjcf;
 pub mod pd;
 pub mod robot;
+pub mod scene;
 pub mod sim;
 
 pub use error::SimError;
