@@ -1,1 +1,37 @@
-//! See the crate description in Cargo.toml; filled in by later issues.
+//! `haic-deploy`: the real-time runtime between a policy and a Unitree G1 (29 DoF), pure Rust,
+//! without MuJoCo or DDS (a DDS transport plugs into [`Transport`] later).
+//!
+//! Facts come from the project note `shared/notes/unitree-g1-lowlevel.md` (unitree_sdk2,
+//! unitree_sdk2_python, unitree_rl_gym, unitree_rl_lab, unitree_mujoco); each module names its
+//! sections.
+//!
+//! * [`hg`] — `unitree_hg::msg::dds_::LowCmd_` / `LowState_` / `MotorCmd_` / `MotorState_` /
+//!   `IMUState_` with CDR (XCDR1 LE) encoding and the SDK CRC32 ([`cdr`], [`crc`]).
+//! * [`remote`] — the 40-byte `wireless_remote`: buttons, sticks, edge detection.
+//! * [`fsm`] — ZeroTorque → MoveToDefault → Hold → RunPolicy → Damping, with the safety rules.
+//! * [`limits`] — G1 joint position limits.
+//! * [`transport`] — the [`Transport`] trait (`rt/lowcmd`, `rt/lowstate`) and an in-memory loopback.
+//! * [`clock`], [`controller`] — the injected clock and the loop that ties it all together.
+//!
+//! Motor slots `0..29` of every message are the joints in the canonical order
+//! [`haic_core::robot::JOINT_NAMES`]. The tick path ([`Fsm::tick`], [`Controller::step`] over the
+//! loopback) allocates nothing.
+
+pub mod cdr;
+pub mod clock;
+pub mod controller;
+pub mod crc;
+pub mod error;
+pub mod fsm;
+pub mod hg;
+pub mod limits;
+pub mod remote;
+pub mod transport;
+
+pub use clock::{Clock, ManualClock, MonotonicClock};
+pub use controller::Controller;
+pub use error::DeployError;
+pub use fsm::{DampReason, Fsm, FsmConfig, Input, Interpolation, Mode, Refusal};
+pub use hg::{ImuState, LowCmd, LowState, MotorCmd, MotorState, NUM_MOTORS};
+pub use remote::{ButtonEdges, Buttons, EdgeDetector, RemoteState};
+pub use transport::{loopback, LoopbackRobot, LoopbackTransport, Transport};

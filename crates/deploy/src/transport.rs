@@ -1,0 +1,108 @@
+//! The transport between the controller and the robot: `rt/lowcmd` out, `rt/lowstate` in
+//! (note §1.6, §7.1), plus the "is someone else already commanding the robot" check that
+//! unitree_rl_lab `main.cpp` does before starting (note §1.7).
+//!
+//! A DDS client (domain 0 on the robot, 1 for the default unitree_mujoco; reader best-effort
+//! depth 1; type names `unitree_hg::msg::dds_::LowCmd_` / `LowState_`) will implement
+//! [`Transport`] later. [`loopback`] is an in-memory pair for tests: it carries real CDR samples
+//! through fixed buffers, so it exercises the wire encoding and allocates nothing per message.
+
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use crate::hg::{LowCmd, LowState};
+use crate::DeployError;
+
+/// Name of the command topic.
+pub const TOPIC_LOWCMD: &str = "rt/lowcmd";
+/// Name of the state topic.
+pub const TOPIC_LOWSTATE: &str = "rt/lowstate";
+
+/// What the control loop needs from the robot link. Implementations must not allocate per call
+/// on the steady-state path.
+pub trait Transport {
+    /// Publishes one command (its CRC already set) on `rt/lowcmd`.
+    fn publish(&mut self, cmd: &LowCmd) -> Result<(), DeployError>;
+    /// Writes the newest `rt/lowstate` sample received since the previous call into `out` and
+    /// returns `true`; returns `false` (leaving `out` untouched) when nothing new arrived.
+    fn poll_state(&mut self, out: &mut LowState) -> Result<bool, DeployError>;
+    /// Number of publishers on `rt/lowcmd` other than this transport's own writer.
+    fn other_publishers(&self) -> usize;
+}
+
+struct Shared {
+    cmd: [u8; LowCmd::CDR_SIZE],
+    cmds_sent: u64,
+    state: [u8; LowState::CDR_SIZE],
+    state_new: bool,
+    other_publishers: usize,
+}
+
+fn lock(s: &Mutex<Shared>) -> MutexGuard<'_, Shared> {
+    s.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// The controller end of a [`loopback`] pair.
+pub struct LoopbackTransport {
+    shared: Arc<Mutex<Shared>>,
+}
+
+/// The robot end of a [`loopback`] pair: what a simulated robot (or a test) uses.
+#[derive(Clone)]
+pub struct LoopbackRobot {
+    shared: Arc<Mutex<Shared>>,
+}
+
+/// An in-memory transport pair sharing one latest-sample slot per direction (like DDS KEEP_LAST 1).
+pub fn loopback() -> (LoopbackTransport, LoopbackRobot) {
+    let shared = Arc::new(Mutex::new(Shared {
+        cmd: [0; LowCmd::CDR_SIZE],
+        cmds_sent: 0,
+        state: [0; LowState::CDR_SIZE],
+        state_new: false,
+        other_publishers: 0,
+    }));
+    (LoopbackTransport { shared: shared.clone() }, LoopbackRobot { shared })
+}
+
+impl Transport for LoopbackTransport {
+    fn publish(&mut self, cmd: &LowCmd) -> Result<(), DeployError> {
+        let mut s = lock(&self.shared);
+        cmd.write_cdr(&mut s.cmd)?;
+        s.cmds_sent += 1;
+        Ok(())
+    }
+    fn poll_state(&mut self, out: &mut LowState) -> Result<bool, DeployError> {
+        let mut s = lock(&self.shared);
+        if !s.state_new {
+            return Ok(false);
+        }
+        s.state_new = false;
+        *out = LowState::from_cdr(&s.state)?;
+        Ok(true)
+    }
+    fn other_publishers(&self) -> usize {
+        lock(&self.shared).other_publishers
+    }
+}
+
+impl LoopbackRobot {
+    /// Publishes a state sample (replacing an unread one). The CRC is sent as given.
+    pub fn send_state(&self, state: &LowState) {
+        let mut s = lock(&self.shared);
+        state.write_cdr(&mut s.state).expect("buffer sized from the type");
+        s.state_new = true;
+    }
+    /// The last command received, decoded; `None` before the first.
+    pub fn last_cmd(&self) -> Option<LowCmd> {
+        let s = lock(&self.shared);
+        (s.cmds_sent > 0).then(|| LowCmd::from_cdr(&s.cmd).expect("written by LowCmd::write_cdr"))
+    }
+    /// Commands received so far.
+    pub fn cmds_received(&self) -> u64 {
+        lock(&self.shared).cmds_sent
+    }
+    /// Simulates other processes publishing on `rt/lowcmd`.
+    pub fn set_other_publishers(&self, n: usize) {
+        lock(&self.shared).other_publishers = n;
+    }
+}
