@@ -20,6 +20,14 @@ pub enum CoreError {
         expected: String,
         found: String,
     },
+    /// An entry (array key) of an archive such as a `.npz` file is missing or not what was expected.
+    #[error("{path}: key `{key}`: expected {expected}, found {found}")]
+    InvalidKey {
+        path: PathBuf,
+        key: String,
+        expected: String,
+        found: String,
+    },
     /// A name (joint, body) is not part of the model it was looked up in.
     #[error("unknown {kind} name `{name}` (known: {known})")]
     UnknownName {

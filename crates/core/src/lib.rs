@@ -3,10 +3,21 @@
 //! * [`robot`] — the Unitree G1 29-DoF description: the one canonical joint order, body names,
 //!   kinematic tree, inertias, limits, actuator groups and the paper's PD gains.
 //! * [`error`] — the crate's one error type.
+//! * [`npy`] — NumPy `.npy` / `.npz` reading and (atomic) writing.
+//! * [`motion`] — reference motion clips in the HAIC/HDMI format (`motion.npz` + `meta.json`).
+//! * [`math`] — f64 vectors and `[w, x, y, z]` quaternions.
+//! * [`metrics`] — the paper's tracking metrics (E_mpbpe, E_mpjpe, …) over recorded episodes.
 //!
 //! Nothing here links MuJoCo or a neural-network library.
 
 pub mod error;
+pub mod math;
+pub mod metrics;
+pub mod motion;
+pub mod npy;
 pub mod robot;
 
 pub use error::CoreError;
+pub use metrics::{EpisodeRecord, FrameState, MetricSummary};
+pub use motion::{MotionClip, MotionParts};
+pub use npy::{NpyArray, NpyData};

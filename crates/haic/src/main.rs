@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
 mod cmd_bench;
+mod cmd_motion;
 mod cmd_stand;
 
 #[derive(Parser)]
@@ -28,6 +29,11 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Reference motion clips.
+    Motion {
+        #[command(subcommand)]
+        what: cmd_motion::MotionWhat,
+    },
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -40,5 +46,11 @@ fn main() -> Result<()> {
     match cli.command {
         Command::Stand { seconds, out, json } => cmd_stand::run(seconds, &out, json).context("haic stand"),
         Command::Bench { what } => cmd_bench::run(what),
+        Command::Motion { what } => {
+            if !cmd_motion::run(what)? {
+                std::process::exit(1);
+            }
+            Ok(())
+        }
     }
 }

@@ -12,6 +12,9 @@ pub enum SimError {
     /// A buffer handed in has the wrong length.
     #[error("{what}: expected length {expected}, found {found}")]
     Length { what: &'static str, expected: usize, found: usize },
+    /// A clip did not load or does not fit the scene.
+    #[error(transparent)]
+    Clip(#[from] haic_core::CoreError),
     /// The simulation produced non-finite numbers.
     #[error("simulation diverged (non-finite state) at t = {time_s} s")]
     Diverged { time_s: f64 },

@@ -7,6 +7,7 @@
 //! * [`bench`] — raw and PD-controlled stepping throughput.
 
 pub mod bench;
+pub mod clip;
 pub mod error;
 pub mod mjcf;
 pub mod pd;

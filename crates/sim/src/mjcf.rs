@@ -48,8 +48,8 @@ pub fn collider_geom(c: &Collider, attrs: &str) -> String {
     }
 }
 
-/// Contact bits and material of robot collision geoms.
-pub const ROBOT_GEOM_ATTRS: &str = r#"contype="2" conaffinity="1" condim="3" friction="1.0 0.005 0.0001" rgba="0.55 0.6 0.65 1""#;
+/// Contact bits and material of robot collision geoms (geom group 1: rays that look for the ground skip it).
+pub const ROBOT_GEOM_ATTRS: &str = r#"group="1" contype="2" conaffinity="1" condim="3" friction="1.0 0.005 0.0001" rgba="0.55 0.6 0.65 1""#;
 /// Contact bits of world, terrain and object geoms.
 pub const WORLD_GEOM_ATTRS: &str = r#"contype="1" conaffinity="3" condim="3""#;
 

@@ -135,7 +135,9 @@ pub fn asset_body(asset: Asset, at: Placement) -> String {
     let p = f3(at.pos_m);
     let q = format!("{} {} {} {}", at.quat[0], at.quat[1], at.quat[2], at.quat[3]);
     let mut s = String::new();
-    let a = WORLD_GEOM_ATTRS;
+    // Dynamic objects' geoms go in group 2, terrain stays in group 0 (rays for foot heights skip 1 and 2).
+    let obj_attrs = format!(r#"group="2" {WORLD_GEOM_ATTRS}"#);
+    let a: &str = if asset.is_dynamic() { &obj_attrs } else { WORLD_GEOM_ATTRS };
     match asset {
         Asset::Box => {
             let _ = write!(
@@ -151,13 +153,15 @@ pub fn asset_body(asset: Asset, at: Placement) -> String {
             );
         }
         Asset::Suitcase => {
-            // HDMI publishes no suitcase size; a 0.40 × 0.20 × 0.55 m box, 3 kg, collision off.
+            // HDMI publishes no suitcase size. A 0.24 × 0.26 × 0.60 m, 3 kg box placed in the clip's
+            // object frame where the clip's hands hold it (wrist frames at x −0.23…−0.11 m,
+            // y ±0.12…0.24 m, z 0.18…0.50 m of that frame): approximate, for checks only.
             let _ = write!(
                 s,
                 r#"    <body name="suitcase" pos="{p}" quat="{q}">
       <freejoint name="suitcase_joint"/>
-      <inertial pos="0 0 0" mass="3" diaginertia="0.09 0.12 0.05"/>
-      <geom name="suitcase_geom" type="box" size="0.2 0.1 0.275" contype="0" conaffinity="0" rgba="0.3 0.3 0.5 0.5"/>
+      <inertial pos="-0.17 0 0.3" mass="3" diaginertia="0.107 0.104 0.031"/>
+      <geom name="suitcase_geom" type="box" size="0.12 0.13 0.3" pos="-0.17 0 0.3" {a} rgba="0.3 0.3 0.5 1"/>
     </body>
 "#
             );
@@ -168,15 +172,16 @@ pub fn asset_body(asset: Asset, at: Placement) -> String {
             let _ = writeln!(s, r#"      <freejoint name="cart_joint"/>"#);
             let _ = writeln!(s, r#"      <inertial pos="0 0 0.1" mass="{deck_mass}" diaginertia="{}"/>"#, f3(box_inertia(deck_mass, [0.45, 0.3, 0.2])));
             let _ = writeln!(s, r#"      <geom name="cart_deck" type="box" size="{}" {a} rgba="0.7 0.45 0.45 1"/>"#, f3(CART_DECK_HALF_M));
-            // Handle: two posts at the +x end rising to a bar whose top is CART_HANDLE_HEIGHT_M above ground.
+            // Handle at the +x end (x = 0.40 m, as in the clips' point cloud): two posts rising to a
+            // bar whose top is CART_HANDLE_HEIGHT_M above ground.
             let bar_z = CART_HANDLE_HEIGHT_M - CART_FRAME_HEIGHT_M - 0.02;
             for (side, y) in [("left", 0.25), ("right", -0.25)] {
                 let _ = writeln!(
                     s,
-                    r#"      <geom name="cart_post_{side}" type="capsule" size="0.018" fromto="0.40 {y} 0.01 0.45 {y} {bar_z}" {a} rgba="0.8 0.4 0.4 1"/>"#
+                    r#"      <geom name="cart_post_{side}" type="capsule" size="0.018" fromto="0.40 {y} 0.01 0.40 {y} {bar_z}" {a} rgba="0.8 0.4 0.4 1"/>"#
                 );
             }
-            let _ = writeln!(s, r#"      <geom name="cart_handle" type="capsule" size="0.02" fromto="0.45 0.27 {bar_z} 0.45 -0.27 {bar_z}" {a} rgba="0.8 0.4 0.4 1"/>"#);
+            let _ = writeln!(s, r#"      <geom name="cart_handle" type="capsule" size="0.02" fromto="0.40 0.27 {bar_z} 0.40 -0.27 {bar_z}" {a} rgba="0.8 0.4 0.4 1"/>"#);
             for (c, sg) in CORNERS.iter().zip(CORNER_SIGNS) {
                 let _ = write!(
                     s,

@@ -1,0 +1,78 @@
+//! `check_clip` on the authors' clips, and on clips broken on purpose.
+
+use haic_core::motion::MotionClip;
+use haic_sim::clip::{check_clip, CheckConfig, ClipScene};
+use std::path::PathBuf;
+
+fn shared(rel: &str) -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared").join(rel);
+    if p.exists() {
+        Some(p)
+    } else {
+        eprintln!("SKIP: {} absent (../shared not beside the repository)", p.display());
+        None
+    }
+}
+
+#[test]
+fn every_shared_clip_passes_the_kinematic_check() {
+    let Some(root) = shared("data") else { return };
+    let mut n = 0;
+    for set in ["haic-motions", "hdmi-motions"] {
+        for e in std::fs::read_dir(root.join(set)).unwrap() {
+            let dir = e.unwrap().path();
+            let clip = MotionClip::load(&dir).unwrap();
+            let cs = ClipScene::new("check", &clip).unwrap();
+            let c = check_clip(&cs, &clip, &CheckConfig::default());
+            assert!(c.failures.is_empty(), "{}: {:?}", dir.display(), c.failures);
+            assert_eq!(c.frames, clip.num_frames());
+            // The clips' robot bodies agree with our forward kinematics to a few centimetres.
+            assert!(c.fk_position_error.mean < 0.04, "{}: FK error {:?}", dir.display(), c.fk_position_error);
+            n += 1;
+        }
+    }
+    assert_eq!(n, 11);
+}
+
+#[test]
+fn a_sunken_robot_and_a_misplaced_object_fail() {
+    let Some(dir) = shared("data/haic-motions/box_1") else { return };
+    let clip = MotionClip::load(&dir).unwrap();
+    let cfg = CheckConfig::default();
+
+    // The whole robot 0.2 m lower: its feet go through the floor.
+    let mut parts = clip.parts().clone();
+    let b = parts.body_names.len();
+    for t in 0..parts.num_frames {
+        for k in 0..28 {
+            parts.body_pos_w[t * b + k][2] -= 0.2;
+        }
+    }
+    let sunk = MotionClip::from_parts(parts).unwrap();
+    let cs = ClipScene::new("sunk", &sunk).unwrap();
+    let c = check_clip(&cs, &sunk, &cfg);
+    assert!(c.ground_penetration.max > 0.15, "{:?}", c.ground_penetration);
+    assert!(c.failures.iter().any(|f| f.contains("penetration")), "{:?}", c.failures);
+
+    // The box 0.5 m to the side of where the hands are: contact labels no longer fit.
+    let mut parts = clip.parts().clone();
+    for t in 0..parts.num_frames {
+        parts.body_pos_w[t * b + 28][1] += 0.5;
+    }
+    let moved = MotionClip::from_parts(parts).unwrap();
+    let cs = ClipScene::new("moved", &moved).unwrap();
+    let c = check_clip(&cs, &moved, &cfg);
+    assert!(c.object_contact_hand_distance_m.unwrap() > 0.2, "{:?}", c.object_contact_hand_distance_m);
+    assert!(!c.failures.is_empty());
+}
+
+#[test]
+fn a_clip_with_an_unknown_object_is_refused() {
+    let Some(dir) = shared("data/haic-motions/box_1") else { return };
+    let clip = MotionClip::load(&dir).unwrap();
+    let mut parts = clip.parts().clone();
+    parts.body_names[28] = "teapot".into();
+    let odd = MotionClip::from_parts(parts).unwrap();
+    let err = ClipScene::new("odd", &odd).err().expect("refused").to_string();
+    assert!(err.contains("teapot"), "{err}");
+}
