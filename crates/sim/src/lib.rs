@@ -8,6 +8,7 @@
 
 pub mod bench;
 pub mod clip;
+pub mod default_clip;
 pub mod error;
 pub mod mjcf;
 pub mod pd;

@@ -10,6 +10,7 @@
 //! | `cart`       | cart, 13 kg, 4 swivel casters    | deck centre, 0.16 m above ground |
 //! | `skateboard` | skateboard, 3.269 kg, 4 wheels   | deck centre, 0.12 m above ground |
 //! | `stairslope` | stair + platform + slope (static)| platform centre, 0.15 m up       |
+//! | `platform`   | platform 0.80 × 0.80 × 0.30 m (static) | its centre, 0.15 m up      |
 //! | `suitcase`   | HDMI's suitcase, approximated by a box (no published size) | clip frame |
 //!
 //! The reference scenes of the HAIC authors call the cart's and the skateboard's body
@@ -72,6 +73,7 @@ pub enum Asset {
     Cart,
     Skateboard,
     StairSlope,
+    Platform,
     Suitcase,
 }
 
@@ -83,6 +85,7 @@ impl Asset {
             "cart" => Some(Self::Cart),
             "skateboard" => Some(Self::Skateboard),
             "stairslope" => Some(Self::StairSlope),
+            "platform" => Some(Self::Platform),
             "suitcase" => Some(Self::Suitcase),
             _ => None,
         }
@@ -94,12 +97,13 @@ impl Asset {
             Self::Cart => "cart",
             Self::Skateboard => "skateboard",
             Self::StairSlope => "stairslope",
+            Self::Platform => "platform",
             Self::Suitcase => "suitcase",
         }
     }
     /// Whether it moves (has a free joint). Terrain is static.
     pub fn is_dynamic(self) -> bool {
-        !matches!(self, Self::StairSlope)
+        !matches!(self, Self::StairSlope | Self::Platform)
     }
     /// Names of its extra joints in MJCF order.
     pub fn joint_names(self) -> Vec<String> {
@@ -225,6 +229,13 @@ pub fn asset_body(asset: Asset, at: Placement) -> String {
             }
             let _ = writeln!(s, "    </body>");
         }
+        Asset::Platform => {
+            let half = PLATFORM_SIDE_M / 2.0;
+            let fz = 1.5 * STEP_HEIGHT_M;
+            let _ = writeln!(s, r#"    <body name="platform" pos="{p}" quat="{q}">"#);
+            let _ = writeln!(s, r#"      <geom name="platform_top" type="box" size="{half} {half} {fz}" {a} rgba="0.8 0.55 0.35 1"/>"#);
+            let _ = writeln!(s, "    </body>");
+        }
         Asset::StairSlope => {
             // Frame: platform centre (its top is 0.15 m above the frame). Stair on −x, slope on +x.
             let top = 3.0 * STEP_HEIGHT_M;
@@ -271,7 +282,7 @@ pub fn build_scene(name: &str, objects: &[(&str, Placement)]) -> Result<Scene, S
     for (body, at) in objects {
         let asset = Asset::from_body_name(body).ok_or_else(|| SimError::MissingName {
             model: name.to_string(),
-            kind: "object asset (known: mybox, cart, skateboard, stairslope, suitcase)",
+            kind: "object asset (known: mybox, cart, skateboard, stairslope, platform, suitcase)",
             name: body.to_string(),
         })?;
         extras.worldbody.push_str(&asset_body(asset, *at));
@@ -288,6 +299,7 @@ pub fn default_placement(asset: Asset) -> Placement {
         Asset::Cart => Placement { pos_m: [0.7, 0.0, CART_FRAME_HEIGHT_M], quat: yaw180 },
         Asset::Skateboard => Placement { pos_m: [0.1, -0.3, BOARD_FRAME_HEIGHT_M], quat: id },
         Asset::StairSlope => Placement { pos_m: [2.0, 0.0, 1.5 * STEP_HEIGHT_M], quat: id },
+        Asset::Platform => Placement { pos_m: [0.65, 0.0, 1.5 * STEP_HEIGHT_M], quat: id },
         Asset::Suitcase => Placement { pos_m: [0.5, 0.0, 0.275], quat: id },
     }
 }
@@ -295,7 +307,7 @@ pub fn default_placement(asset: Asset) -> Placement {
 /// The clip object bodies of each of the paper's tasks (task name = clip folder name), in clip
 /// order, and of the embedded `default` task.
 pub const TASK_OBJECTS: [(&str, &[&str]); 11] = [
-    ("default", &["mybox"]),
+    ("default", &["mybox", "platform"]),
     ("board6", &["skateboard"]),
     ("box_1", &["mybox"]),
     ("box_slope", &["mybox", "stairslope"]),

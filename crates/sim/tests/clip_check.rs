@@ -76,3 +76,34 @@ fn a_clip_with_an_unknown_object_is_refused() {
     let err = ClipScene::new("odd", &odd).err().expect("refused").to_string();
     assert!(err.contains("teapot"), "{err}");
 }
+
+#[test]
+fn the_generated_default_clip_checks_clean() {
+    let clip = haic_sim::default_clip::generate().unwrap();
+    assert_eq!(clip.num_frames(), 300);
+    let cs = ClipScene::new("default", &clip).unwrap();
+    let c = check_clip(&cs, &clip, &CheckConfig::default());
+    eprintln!("{c:?}");
+    assert!(c.failures.is_empty(), "{:?}", c.failures);
+    // Built by our own forward kinematics: bodies agree with FK to rounding.
+    assert!(c.fk_position_error.max < 1e-9, "{:?}", c.fk_position_error);
+    assert!(c.ground_penetration.max < 1e-3, "{:?}", c.ground_penetration);
+    assert!(c.object_penetration.max < 0.02, "{:?}", c.object_penetration);
+    assert_eq!(c.foot_contact_agreement, Some(1.0));
+    assert!(c.object_contact_hand_distance_m.unwrap() < 0.01);
+    // The box ends up lifted off the platform, carried.
+    let last = clip.body_pos_w(clip.num_frames() - 1)[28];
+    assert!(last[2] > 0.6, "box at {last:?}");
+}
+
+#[test]
+fn a_saved_default_clip_loads_back_equal_up_to_f32() {
+    let clip = haic_sim::default_clip::generate().unwrap();
+    let dir = std::env::temp_dir().join(format!("haic_default_clip_{}", std::process::id()));
+    clip.save(&dir).unwrap();
+    let back = MotionClip::load(&dir).unwrap();
+    assert_eq!(back.num_frames(), clip.num_frames());
+    let (a, b) = (clip.body_pos_w(200)[28], back.body_pos_w(200)[28]);
+    assert!((0..3).all(|k| (a[k] - b[k]).abs() < 1e-6), "{a:?} vs {b:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,0 +1,245 @@
+//! The embedded default clip: stand, crouch and reach, grasp a box from a platform, stand up
+//! holding it. Generated in code by forward kinematics of our G1, so the project needs no file
+//! from outside to run its main job.
+//!
+//! Construction (50 fps, 6 s, 300 frames):
+//! * keyframes of pelvis pitch and joints (stand → reach → carry), blended with a smoothstep;
+//!   both feet flat (hip + knee + ankle pitch = −pelvis pitch) and planted: at every frame the
+//!   pelvis is placed so the lowest sole corner is on the ground and the ankles do not move;
+//! * the reach is a hip hinge that keeps the centre of mass over the feet; its knee bend is
+//!   found by bisection so that the palms' midpoint is at the centre of the box, which rests on
+//!   the paper's 0.80 × 0.80 × 0.30 m platform;
+//! * the arm joints do not move between grasp and the end, so the hands stay fixed relative to
+//!   the torso and the box is carried rigidly with the torso from the grasp frame on;
+//! * velocities are central finite differences; contact labels: `object_contact` and the wrist
+//!   yaw columns of `body_contact` from the grasp frame on, both feet always in contact;
+//!   `object_points`: 128 points on each object's surface.
+
+use crate::scene::{Asset, Placement, BOX_HALF_M, PLATFORM_SIDE_M, STEP_HEIGHT_M};
+use crate::{Scene, Sim, SimError};
+use haic_core::math::{frame_to_world, quat_conj, quat_mul, quat_rotate, quat_rotvec_between, scale, sub, Quat, Vec3};
+use haic_core::motion::{FloatDtype, MotionClip, MotionParts, ObjectPoints};
+use haic_core::robot::{DEFAULT_JOINT_POS, JOINT_NAMES, NUM_JOINTS, NUM_TRACKED_BODIES, TRACKED_BODY_NAMES};
+use mujoco_rs::prelude::*;
+
+/// Frames per second of the default clip.
+pub const FPS: f64 = 50.0;
+/// Frame at which the hands close on the box (contact labels turn on).
+pub const GRASP_FRAME: usize = 135;
+const FRAMES: usize = 300;
+const PLATFORM_TOP_M: f64 = 3.0 * STEP_HEIGHT_M;
+
+/// A keyframe: pelvis pitch (rad, positive leans forward) and the 29 joint angles.
+#[derive(Clone, Copy)]
+struct Key {
+    pitch: f64,
+    q: [f64; NUM_JOINTS],
+}
+
+/// A keyframe from: pelvis pitch, hip and knee pitch (the ankle pitch that keeps the feet flat
+/// follows: hip + knee + ankle = −pitch), waist pitch, and the arm (shoulder pitch, roll, yaw,
+/// elbow) mirrored left/right.
+fn key(pitch: f64, hip: f64, knee: f64, waist_pitch: f64, arm: [f64; 4]) -> Key {
+    let mut q = DEFAULT_JOINT_POS;
+    for l in [0usize, 6] {
+        q[l] = hip;
+        q[l + 3] = knee;
+        q[l + 4] = -(hip + knee) - pitch;
+    }
+    q[14] = waist_pitch;
+    for (a, s) in [(15usize, 1.0), (22, -1.0)] {
+        q[a] = arm[0];
+        q[a + 1] = s * arm[1];
+        q[a + 2] = s * arm[2];
+        q[a + 3] = arm[3];
+    }
+    Key { pitch, q }
+}
+
+/// The reach: a hip hinge (pelvis pitched 0.6 rad, knees bent) that keeps the centre of mass
+/// over the feet, torso leaning, arms forward and down to the box sides. Found by a grid search
+/// over pitch, hip, knee, waist and arm angles (palms at the box's side faces, CoM within the
+/// soles, knees clear of the platform).
+const REACH_ARM: [f64; 4] = [-1.2, 0.45, 0.0, 0.9];
+
+fn reach_key(knee: f64) -> Key {
+    key(0.6, -1.2, knee, 0.52, REACH_ARM)
+}
+
+fn smoothstep(x: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
+}
+
+fn lerp(a: &Key, b: &Key, s: f64) -> Key {
+    let mut q = [0.0; NUM_JOINTS];
+    for j in 0..NUM_JOINTS {
+        q[j] = a.q[j] + s * (b.q[j] - a.q[j]);
+    }
+    Key { pitch: a.pitch + s * (b.pitch - a.pitch), q }
+}
+
+/// Poses the robot at keyframe `k` with the feet planted: the lowest sole corner on z = 0 and the
+/// ankles' midpoint at the world origin (so the feet never slide between frames).
+fn stand(sim: &mut Sim, k: &Key) {
+    let quat = [(k.pitch / 2.0).cos(), 0.0, (k.pitch / 2.0).sin(), 0.0];
+    sim.set_robot_pose([0.0, 0.0, 1.0], quat, &k.q);
+    let feet = sim.scene.robot.foot_bodies;
+    let (a, b) = (sim.data.xpos()[feet[0]], sim.data.xpos()[feet[1]]);
+    let (x, y) = (-(a[0] + b[0]) / 2.0, -(a[1] + b[1]) / 2.0);
+    let z = 1.0 - sim.lowest_sole_z();
+    sim.set_robot_pose([x, y, z], quat, &k.q);
+}
+
+fn palms_mid(sim: &Sim, palms: [usize; 2]) -> Vec3 {
+    let (a, b) = (sim.data.site_xpos()[palms[0]], sim.data.site_xpos()[palms[1]]);
+    [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0, (a[2] + b[2]) / 2.0]
+}
+
+/// 128 points spread over the faces of a box with half extents `h`, object frame.
+fn box_points(h: [f64; 3]) -> Vec<Vec3> {
+    // Each of the 6 faces gets a 5 × 4 grid (120 points), plus the 8 corners.
+    let mut pts = Vec::with_capacity(128);
+    for axis in 0..3 {
+        for sign in [-1.0, 1.0] {
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            for i in 0..5 {
+                for k in 0..4 {
+                    let mut p = [0.0; 3];
+                    p[axis] = sign * h[axis];
+                    p[u] = h[u] * (-0.8 + 0.4 * i as f64);
+                    p[v] = h[v] * (-0.75 + 0.5 * k as f64);
+                    pts.push(p);
+                }
+            }
+        }
+    }
+    for c in 0..8 {
+        let s = |bit: usize| if c & (1 << bit) != 0 { 1.0 } else { -1.0 };
+        pts.push([s(0) * h[0], s(1) * h[1], s(2) * h[2]]);
+    }
+    debug_assert_eq!(pts.len(), 128);
+    pts
+}
+
+/// The default task's scene placement of the platform and the box's rest pose, and the clip.
+pub fn generate() -> Result<MotionClip, SimError> {
+    let robot_only = Scene::g1_flat()?;
+    let mut sim = Sim::new(&robot_only);
+    let m = &robot_only.model;
+    let site = |n: &str| m.name_to_id(MjtObjBase::mjOBJ_SITE, n).ok_or(SimError::MissingName { model: robot_only.name.clone(), kind: "site", name: n.into() });
+    let palms = [site("left_palm")?, site("right_palm")?];
+    let box_z = PLATFORM_TOP_M + BOX_HALF_M[2];
+
+    // Bisection on the knee bend of the reach: palms' midpoint at the box centre height.
+    let (mut lo, mut hi) = (0.4, 1.0);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        stand(&mut sim, &reach_key(mid));
+        if palms_mid(&sim, palms)[2] > box_z {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let reach = reach_key(0.5 * (lo + hi));
+    stand(&mut sim, &reach);
+    let grasp_mid = palms_mid(&sim, palms);
+    let box_rest = Placement { pos_m: [grasp_mid[0], 0.0, box_z], quat: [1.0, 0.0, 0.0, 0.0] };
+    // The box sits 2 cm from the platform's near edge.
+    let platform_x = box_rest.pos_m[0] - BOX_HALF_M[0] - 0.02 + PLATFORM_SIDE_M / 2.0;
+    let platform = Placement { pos_m: [platform_x, 0.0, PLATFORM_TOP_M / 2.0], quat: [1.0, 0.0, 0.0, 0.0] };
+
+    let standing = Key { pitch: 0.0, q: DEFAULT_JOINT_POS };
+    // Carry: standing with slightly bent knees, the arms as they were at the grasp.
+    let carry = key(0.0, -0.45, 0.9, 0.0, REACH_ARM);
+    let torso = robot_only.robot.tracked_body[13];
+
+    let b_n = NUM_TRACKED_BODIES + 2;
+    let mut body_pos = Vec::with_capacity(FRAMES * b_n);
+    let mut body_quat = Vec::with_capacity(FRAMES * b_n);
+    let mut joint_pos = Vec::with_capacity(FRAMES * NUM_JOINTS);
+    let mut box_in_torso: Option<(Vec3, Quat)> = None;
+    for t in 0..FRAMES {
+        let k = match t {
+            0..50 => standing,
+            50..125 => lerp(&standing, &reach, smoothstep((t - 50) as f64 / 75.0)),
+            125..150 => reach,
+            150..250 => lerp(&reach, &carry, smoothstep((t - 150) as f64 / 100.0)),
+            _ => carry,
+        };
+        stand(&mut sim, &k);
+        for &b in &robot_only.robot.tracked_body {
+            body_pos.push(sim.data.xpos()[b]);
+            body_quat.push(sim.data.xquat()[b]);
+        }
+        let (tp, tq) = (sim.data.xpos()[torso], sim.data.xquat()[torso]);
+        let (bp, bq) = if t < GRASP_FRAME {
+            (box_rest.pos_m, box_rest.quat)
+        } else {
+            let (off_p, off_q) = *box_in_torso.get_or_insert_with(|| {
+                // Fix the box in the torso frame at the grasp frame.
+                (quat_rotate(quat_conj(tq), sub(box_rest.pos_m, tp)), quat_mul(quat_conj(tq), box_rest.quat))
+            });
+            (frame_to_world(tp, tq, off_p), quat_mul(tq, off_q))
+        };
+        body_pos.push(bp);
+        body_quat.push(bq);
+        body_pos.push(platform.pos_m);
+        body_quat.push(platform.quat);
+        joint_pos.extend_from_slice(&k.q);
+    }
+
+    // Central differences (one-sided at the ends).
+    let dt = 1.0 / FPS;
+    let idx = |t: usize| (t.saturating_sub(1), (t + 1).min(FRAMES - 1));
+    let mut lin = vec![[0.0; 3]; FRAMES * b_n];
+    let mut ang = vec![[0.0; 3]; FRAMES * b_n];
+    let mut jvel = vec![0.0; FRAMES * NUM_JOINTS];
+    for t in 0..FRAMES {
+        let (a, b) = idx(t);
+        let h = (b - a) as f64 * dt;
+        for k in 0..b_n {
+            lin[t * b_n + k] = scale(sub(body_pos[b * b_n + k], body_pos[a * b_n + k]), 1.0 / h);
+            // ω (world) = R_a · log(q_a* q_b) / h
+            let w_local = quat_rotvec_between(body_quat[a * b_n + k], body_quat[b * b_n + k]);
+            ang[t * b_n + k] = scale(quat_rotate(body_quat[a * b_n + k], w_local), 1.0 / h);
+        }
+        for j in 0..NUM_JOINTS {
+            jvel[t * NUM_JOINTS + j] = (joint_pos[b * NUM_JOINTS + j] - joint_pos[a * NUM_JOINTS + j]) / h;
+        }
+    }
+    let contact: Vec<f64> = (0..FRAMES).map(|t| (t >= GRASP_FRAME) as u8 as f64).collect();
+    let mut body_contact = vec![0.0; FRAMES * 8];
+    for t in GRASP_FRAME..FRAMES {
+        body_contact[t * 8 + 4] = 1.0;
+        body_contact[t * 8 + 7] = 1.0;
+    }
+    let half = PLATFORM_SIDE_M / 2.0;
+    let mut points = box_points(BOX_HALF_M);
+    points.extend(box_points([half, half, PLATFORM_TOP_M / 2.0]));
+    let mut names: Vec<String> = TRACKED_BODY_NAMES.iter().map(|s| s.to_string()).collect();
+    names.push(Asset::Box.body_name().into());
+    names.push(Asset::Platform.body_name().into());
+    let parts = MotionParts {
+        fps: FPS,
+        body_names: names,
+        joint_names: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+        num_frames: FRAMES,
+        body_pos_w: body_pos,
+        body_quat_w: body_quat,
+        body_lin_vel_w: lin,
+        body_ang_vel_w: ang,
+        joint_pos,
+        joint_vel: jvel,
+        object_contact_cols: 1,
+        object_contact: contact,
+        body_contact: Some(body_contact),
+        feet_contact: Some(vec![1.0; FRAMES * 2]),
+        object_points: Some(ObjectPoints { num_objects: 2, points_per_object: 128, points }),
+        extra_meta: Default::default(),
+        extra_arrays: Default::default(),
+        dtype: FloatDtype::F32,
+    };
+    Ok(MotionClip::from_parts(parts)?)
+}
