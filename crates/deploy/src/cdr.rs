@@ -47,7 +47,7 @@ impl<'a> Enc<'a> {
         self.pos
     }
     fn align(&mut self, n: usize) {
-        while self.pos % n != 0 {
+        while !self.pos.is_multiple_of(n) {
             self.put(&[0]);
         }
     }
@@ -171,6 +171,31 @@ pub fn from_cdr<T: Encode>(bytes: &[u8]) -> Result<T, DeployError> {
         found => return Err(DeployError::CdrEncapsulation { type_name: T::TYPE_NAME, found }),
     };
     Ok(T::decode(&mut Dec::new(&bytes[4..needed], little_endian)))
+}
+
+/// Writes the CDR payload of `v` (no encapsulation header) into `out`, which must be at least
+/// `T::CDR_PAYLOAD_SIZE` bytes; returns the bytes written. What a DDS serializer adapter hands to
+/// the middleware, which writes the header itself.
+pub fn write_cdr_payload<T: Encode>(v: &T, out: &mut [u8]) -> Result<usize, DeployError> {
+    let needed = T::CDR_PAYLOAD_SIZE;
+    if out.len() < needed {
+        return Err(DeployError::BufferTooSmall { type_name: T::TYPE_NAME, needed, got: out.len() });
+    }
+    let mut e = Enc::new(&mut out[..needed], Layout::Cdr);
+    v.encode(&mut e);
+    debug_assert_eq!(e.pos(), needed);
+    Ok(needed)
+}
+
+/// Parses a CDR payload whose encapsulation header the middleware already read
+/// (`little_endian` from it). Trailing bytes are ignored.
+pub fn from_cdr_payload<T: Encode>(payload: &[u8], little_endian: bool) -> Result<T, DeployError> {
+    let needed = T::CDR_PAYLOAD_SIZE;
+    if payload.len() < needed {
+        // Report the size with the header, as `from_cdr` does.
+        return Err(DeployError::CdrTooShort { type_name: T::TYPE_NAME, needed: needed + 4, got: payload.len() + 4 });
+    }
+    Ok(T::decode(&mut Dec::new(&payload[..needed], little_endian)))
 }
 
 /// Writes the C in-memory layout of `v` into `out` (which must be `T::C_SIZE` bytes or longer);

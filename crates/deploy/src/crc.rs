@@ -38,7 +38,7 @@ pub fn crc32_core(words: impl IntoIterator<Item = u32>) -> u32 {
 /// The SDK CRC of a C-layout image `c_bytes` (length a multiple of 4): all little-endian words
 /// but the last.
 pub fn sdk_crc(c_bytes: &[u8]) -> u32 {
-    debug_assert!(c_bytes.len() % 4 == 0 && !c_bytes.is_empty());
+    debug_assert!(c_bytes.len().is_multiple_of(4) && !c_bytes.is_empty());
     let n = c_bytes.len() / 4 - 1;
     crc32_core(c_bytes[..4 * n].chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])))
 }

@@ -19,6 +19,9 @@ pub enum DeployError {
     /// A configuration value is out of its valid range.
     #[error("deploy config: field `{field}`: {reason}")]
     Config { field: &'static str, reason: String },
+    /// A DDS operation (rustdds) failed; `op` names it (e.g. `create participant`, `write`).
+    #[error("DDS: {op}: {message}")]
+    Dds { op: &'static str, message: String },
     /// The transport (DDS, loopback) failed.
     #[error("transport: {0}")]
     Transport(String),

@@ -35,7 +35,7 @@
 //! | RunPolicy | latest policy targets (29, canonical order, rad) | `kp` | `kd` |
 //! | Damping | last measured q | 0 | `damping_kd` (default 8, rl_gym) |
 //!
-//! Every q target is clamped to [`crate::limits::JOINT_LIMITS_RAD`].
+//! Every q target is clamped to `joint_limits` (default [`crate::limits::joint_limits_rad`]).
 //!
 //! **Safety rules** (each one puts the FSM into Damping with a [`DampReason`], which stays until
 //! [`Input::Reset`]):
@@ -55,7 +55,7 @@ use std::time::Duration;
 use haic_core::robot::{DEFAULT_JOINT_POS, NUM_JOINTS, PD_GAINS};
 
 use crate::hg::{LowCmd, LowState, MotorCmd, MODE_PR_PR, MOTOR_MODE_ENABLE};
-use crate::limits::JOINT_LIMITS_RAD;
+use crate::limits::joint_limits_rad;
 use crate::remote::{ButtonEdges, Buttons, EdgeDetector, RemoteState};
 use crate::DeployError;
 
@@ -200,7 +200,7 @@ pub struct FsmConfig {
     pub kp: [f32; NUM_JOINTS],
     /// Position-mode damping, N·m·s/rad (default [`PD_GAINS`]).
     pub kd: [f32; NUM_JOINTS],
-    /// `(lo, hi)` target limits, rad (default [`JOINT_LIMITS_RAD`]).
+    /// `(lo, hi)` target limits, rad (default [`joint_limits_rad`], from `haic_core::robot::model`).
     pub joint_limits: [(f32, f32); NUM_JOINTS],
     /// Drop states whose CRC is wrong (default true; the Python unitree_mujoco sets no CRC).
     pub require_crc: bool,
@@ -219,7 +219,7 @@ impl Default for FsmConfig {
             default_pos: DEFAULT_JOINT_POS.map(|q| q as f32),
             kp: PD_GAINS.map(|g| g.kp as f32),
             kd: PD_GAINS.map(|g| g.kd as f32),
-            joint_limits: JOINT_LIMITS_RAD.map(|(lo, hi)| (lo as f32, hi as f32)),
+            joint_limits: joint_limits_rad().map(|(lo, hi)| (lo as f32, hi as f32)),
             require_crc: true,
             mode_pr: MODE_PR_PR,
         }

@@ -1,5 +1,6 @@
 //! `haic-deploy`: the real-time runtime between a policy and a Unitree G1 (29 DoF), pure Rust,
-//! without MuJoCo or DDS (a DDS transport plugs into [`Transport`] later).
+//! without MuJoCo. The DDS link (`dds`, on the pure-Rust `rustdds`) is behind the cargo feature
+//! `dds`, on by default; `--no-default-features` builds without it.
 //!
 //! Facts come from the project note `shared/notes/unitree-g1-lowlevel.md` (unitree_sdk2,
 //! unitree_sdk2_python, unitree_rl_gym, unitree_rl_lab, unitree_mujoco); each module names its
@@ -10,7 +11,11 @@
 //! * [`remote`] — the 40-byte `wireless_remote`: buttons, sticks, edge detection.
 //! * [`fsm`] — ZeroTorque → MoveToDefault → Hold → RunPolicy → Damping, with the safety rules.
 //! * [`limits`] — G1 joint position limits.
-//! * [`transport`] — the [`Transport`] trait (`rt/lowcmd`, `rt/lowstate`) and an in-memory loopback.
+//! * [`transport`] — the [`Transport`] (controller side) and [`RobotTransport`] (robot side)
+//!   traits over `rt/lowcmd` / `rt/lowstate`, and an in-memory loopback pair.
+//! * `dds` (feature `dds`) — both transports over real DDS (rustdds), wire-compatible with
+//!   unitree_sdk2's CycloneDDS.
+//! * [`runner`] — [`run_deploy`]: the paced control loop with a policy callback and a stop flag.
 //! * [`clock`], [`controller`] — the injected clock and the loop that ties it all together.
 //!
 //! Motor slots `0..29` of every message are the joints in the canonical order
@@ -19,6 +24,8 @@
 
 pub mod cdr;
 pub mod clock;
+#[cfg(feature = "dds")]
+pub mod dds;
 pub mod controller;
 pub mod crc;
 pub mod error;
@@ -26,12 +33,19 @@ pub mod fsm;
 pub mod hg;
 pub mod limits;
 pub mod remote;
+pub mod runner;
 pub mod transport;
 
-pub use clock::{Clock, ManualClock, MonotonicClock};
+pub use clock::{Clock, ManualClock, MonotonicClock, Pacer};
 pub use controller::Controller;
 pub use error::DeployError;
 pub use fsm::{DampReason, Fsm, FsmConfig, Input, Interpolation, Mode, Refusal};
 pub use hg::{ImuState, LowCmd, LowState, MotorCmd, MotorState, NUM_MOTORS};
 pub use remote::{ButtonEdges, Buttons, EdgeDetector, RemoteState};
-pub use transport::{loopback, LoopbackRobot, LoopbackTransport, Transport};
+pub use runner::{run_deploy, DeployStats, RunConfig, TickInfo};
+#[cfg(feature = "dds")]
+pub use runner::run_deploy_dds;
+pub use transport::{loopback, LoopbackRobot, LoopbackTransport, RobotTransport, Transport};
+
+#[cfg(feature = "dds")]
+pub use dds::{DdsConfig, DdsEndpoint, DdsTransport, NetworkSelect, RobotSideTransport};

@@ -2,10 +2,12 @@
 //! (note §1.6, §7.1), plus the "is someone else already commanding the robot" check that
 //! unitree_rl_lab `main.cpp` does before starting (note §1.7).
 //!
-//! A DDS client (domain 0 on the robot, 1 for the default unitree_mujoco; reader best-effort
-//! depth 1; type names `unitree_hg::msg::dds_::LowCmd_` / `LowState_`) will implement
-//! [`Transport`] later. [`loopback`] is an in-memory pair for tests: it carries real CDR samples
-//! through fixed buffers, so it exercises the wire encoding and allocates nothing per message.
+//! [`Transport`] is the controller's side, [`RobotTransport`] the robot's (what a simulator bridge
+//! needs). The DDS implementations of both are in `crate::dds` (feature `dds`: domain 0 on the
+//! robot, 1 for the default unitree_mujoco; reader best-effort depth 1; type names
+//! `unitree_hg::msg::dds_::LowCmd_` / `LowState_`). [`loopback`] is an in-memory pair for tests:
+//! it carries real CDR samples through fixed buffers, so it exercises the wire encoding and
+//! allocates nothing per message.
 
 use std::sync::{Arc, Mutex, MutexGuard};
 
@@ -17,8 +19,8 @@ pub const TOPIC_LOWCMD: &str = "rt/lowcmd";
 /// Name of the state topic.
 pub const TOPIC_LOWSTATE: &str = "rt/lowstate";
 
-/// What the control loop needs from the robot link. Implementations must not allocate per call
-/// on the steady-state path.
+/// What the control loop needs from the robot link. Implementations should not allocate per
+/// call on the steady-state path; the loopback does not, DDS cannot avoid it (see `crate::dds`).
 pub trait Transport {
     /// Publishes one command (its CRC already set) on `rt/lowcmd`.
     fn publish(&mut self, cmd: &LowCmd) -> Result<(), DeployError>;
@@ -27,6 +29,17 @@ pub trait Transport {
     fn poll_state(&mut self, out: &mut LowState) -> Result<bool, DeployError>;
     /// Number of publishers on `rt/lowcmd` other than this transport's own writer.
     fn other_publishers(&self) -> usize;
+}
+
+/// What a robot (or a simulator standing in for one) needs from the link: `rt/lowstate` out,
+/// `rt/lowcmd` in. Implementations must not allocate per call on the steady-state path where
+/// they can avoid it (DDS cannot, see `crate::dds`).
+pub trait RobotTransport {
+    /// Publishes one state (its CRC already set) on `rt/lowstate`.
+    fn publish_state(&mut self, state: &LowState) -> Result<(), DeployError>;
+    /// Writes the newest `rt/lowcmd` sample received since the previous call into `out` and
+    /// returns `true`; returns `false` (leaving `out` untouched) when nothing new arrived.
+    fn poll_cmd(&mut self, out: &mut LowCmd) -> Result<bool, DeployError>;
 }
 
 struct Shared {
@@ -50,6 +63,8 @@ pub struct LoopbackTransport {
 #[derive(Clone)]
 pub struct LoopbackRobot {
     shared: Arc<Mutex<Shared>>,
+    /// Commands already returned by [`RobotTransport::poll_cmd`] on this handle.
+    seen: u64,
 }
 
 /// An in-memory transport pair sharing one latest-sample slot per direction (like DDS KEEP_LAST 1).
@@ -61,7 +76,7 @@ pub fn loopback() -> (LoopbackTransport, LoopbackRobot) {
         state_new: false,
         other_publishers: 0,
     }));
-    (LoopbackTransport { shared: shared.clone() }, LoopbackRobot { shared })
+    (LoopbackTransport { shared: shared.clone() }, LoopbackRobot { shared, seen: 0 })
 }
 
 impl Transport for LoopbackTransport {
@@ -104,5 +119,23 @@ impl LoopbackRobot {
     /// Simulates other processes publishing on `rt/lowcmd`.
     pub fn set_other_publishers(&self, n: usize) {
         lock(&self.shared).other_publishers = n;
+    }
+}
+
+impl RobotTransport for LoopbackRobot {
+    fn publish_state(&mut self, state: &LowState) -> Result<(), DeployError> {
+        let mut s = lock(&self.shared);
+        state.write_cdr(&mut s.state)?;
+        s.state_new = true;
+        Ok(())
+    }
+    fn poll_cmd(&mut self, out: &mut LowCmd) -> Result<bool, DeployError> {
+        let s = lock(&self.shared);
+        if s.cmds_sent == self.seen {
+            return Ok(false);
+        }
+        self.seen = s.cmds_sent;
+        *out = LowCmd::from_cdr(&s.cmd)?;
+        Ok(true)
     }
 }

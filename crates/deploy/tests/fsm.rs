@@ -8,7 +8,7 @@ use std::time::Duration;
 use common::{state, upright};
 use haic_core::robot::{DEFAULT_JOINT_POS, PD_GAINS};
 use haic_deploy::fsm::projected_gravity;
-use haic_deploy::limits::JOINT_LIMITS_RAD;
+use haic_deploy::limits::joint_limits_rad;
 use haic_deploy::{
     loopback, Buttons, Controller, DampReason, DeployError, Fsm, FsmConfig, Input, Interpolation, LowCmd,
     ManualClock, Mode, Refusal,
@@ -289,8 +289,9 @@ fn targets_are_clamped_to_joint_limits() {
     f.tick(t + MS, Some(&state(&Q0, 0.0, Buttons::A)), None);
     let wild: [f32; 29] = std::array::from_fn(|j| if j % 2 == 0 { 10.0 } else { -10.0 });
     let c = *f.tick(t + 2 * MS, Some(&upright(&Q0)), Some(&wild));
+    let lim = joint_limits_rad();
     for j in 0..29 {
-        let (lo, hi) = JOINT_LIMITS_RAD[j];
+        let (lo, hi) = lim[j];
         let want = if j % 2 == 0 { hi as f32 } else { lo as f32 };
         assert_eq!(c.motor_cmd[j].q, want, "joint {j}");
     }
@@ -300,7 +301,7 @@ fn targets_are_clamped_to_joint_limits() {
     q[5] = 0.5; // left ankle roll limit is ±0.2618
     f.tick(Duration::ZERO, Some(&state(&q, 0.0, Buttons::START)), None);
     let c = tick_at(&mut f, MS, &q);
-    assert_eq!(c.motor_cmd[5].q, JOINT_LIMITS_RAD[5].1 as f32);
+    assert_eq!(c.motor_cmd[5].q, joint_limits_rad()[5].1 as f32);
 }
 
 #[test]

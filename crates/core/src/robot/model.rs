@@ -67,6 +67,7 @@ pub struct Collider {
     pub shape: Shape,
 }
 
+#[allow(clippy::approx_constant)] // published joint ranges, not approximations of π
 /// Bodies in MJCF (depth-first) order: pelvis, left leg, right leg, waist, torso, left arm, right
 /// arm. Hinges appear in the canonical joint order. 30 bodies, 29 hinges.
 pub const BODIES: [BodySpec; 30] = [
