@@ -1,1 +1,25 @@
-//! See the crate description in Cargo.toml; filled in by later issues.
+//! `haic-env`: the paper's task environments over MuJoCo.
+//!
+//! * [`config`] — typed task configs (TOML, `extends = "base"`, unknown fields rejected);
+//! * [`spec`] — a task resolved against its clip and scene (indices, layouts), shared by envs;
+//! * [`env`] — one environment: reset at a random clip phase, PD stepping with action delay and
+//!   pushes, observation groups, reward terms, terminations, episode statistics;
+//! * [`obs`] — the observation layout (names and sizes of every term of every group);
+//! * [`reward`] — the reward terms of the paper's table, including the contact reward (Eq. 6–8);
+//! * [`randomize`] — domain randomization of a per-env model copy (the paper's table);
+//! * [`vec_env`] — `N` environments stepped in parallel over flat `f32` buffers.
+
+pub mod config;
+pub mod env;
+pub mod error;
+pub mod obs;
+pub mod randomize;
+pub mod reward;
+pub mod spec;
+pub mod vec_env;
+
+pub use config::{builtin_task, load_task, TaskConfig};
+pub use env::{EpisodeInfo, Env};
+pub use error::EnvError;
+pub use spec::TaskSpec;
+pub use vec_env::VecEnv;

@@ -19,10 +19,73 @@ pub enum BenchWhat {
         #[arg(long)]
         json: bool,
     },
+    /// Environment steps per second with random actions, on all cores and on one.
+    Env {
+        #[arg(long, default_value = "push_cart")]
+        task: String,
+        #[arg(long, default_value_t = 64)]
+        envs: usize,
+        /// Seconds of measurement for each of the one-core and all-core runs.
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f64,
+        #[arg(long)]
+        data: Option<std::path::PathBuf>,
+        /// Print JSON (`env_steps_per_s_all_cores`, `env_steps_per_s_one_core`, `cost_ratio_vs_raw`, `threads`).
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn bench_env(task: &str, envs: usize, seconds: f64, data: Option<std::path::PathBuf>, json: bool) -> Result<()> {
+    use haic_env::{TaskSpec, VecEnv};
+    use std::time::Instant;
+    let root = data.unwrap_or_else(haic_env::spec::default_data_root);
+    let spec = std::sync::Arc::new(TaskSpec::builtin(task, &root).with_context(|| format!("task `{task}`"))?);
+    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let measure = |threads: usize, timing: bool| -> Result<(f64, Option<(f64, f64)>)> {
+        let mut v = VecEnv::new(spec.clone(), envs, 0, threads)?;
+        let mut act = vec![0.0f32; envs * 23];
+        // Warm-up, then measure.
+        for s in 0..10 {
+            crate::cmd_task::random_actions(&mut act, s, 1);
+            v.step(&act)?;
+        }
+        v.set_timing(timing);
+        let (start, mut steps, mut s) = (Instant::now(), 0usize, 10u64);
+        while start.elapsed().as_secs_f64() < seconds {
+            crate::cmd_task::random_actions(&mut act, s, 1);
+            v.step(&act)?;
+            steps += envs;
+            s += 1;
+        }
+        let rate = steps as f64 / start.elapsed().as_secs_f64();
+        Ok((rate, v.timing().map(|(p, t)| (p.as_secs_f64(), t.as_secs_f64()))))
+    };
+    let (one, timing) = measure(1, true)?;
+    let (all, _) = measure(threads, false)?;
+    let (phys, total) = timing.expect("timing on");
+    let v = serde_json::json!({
+        "task": task, "envs": envs, "threads": threads,
+        "env_steps_per_s_all_cores": all.round(),
+        "env_steps_per_s_one_core": one.round(),
+        "scaling": (all / one * 100.0).round() / 100.0,
+        "cost_ratio_vs_raw": (total / phys * 1000.0).round() / 1000.0,
+        "method": "one core: time of whole env steps / time inside their own mj_step calls (4 per step), random actions, same states",
+    });
+    if json {
+        println!("{v}");
+    } else {
+        println!("task {task}, {envs} envs (random actions)");
+        println!("one core            {one:.0} env steps/s");
+        println!("{threads} threads           {all:.0} env steps/s ({:.2}× one core)", all / one);
+        println!("cost ratio vs raw   {:.3} (env step time / its 4 mj_step calls)", total / phys);
+    }
+    Ok(())
 }
 
 pub fn run(what: BenchWhat) -> Result<()> {
     match what {
+        BenchWhat::Env { task, envs, seconds, data, json } => bench_env(&task, envs, seconds, data, json),
         BenchWhat::Sim { task, seconds, json } => {
             let scene = match task.as_deref() {
                 None | Some("g1") => Scene::g1_flat()?,

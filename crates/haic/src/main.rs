@@ -7,6 +7,7 @@ use std::path::PathBuf;
 mod cmd_bench;
 mod cmd_motion;
 mod cmd_stand;
+mod cmd_task;
 
 #[derive(Parser)]
 #[command(name = "haic", version, about = "HAIC: dynamics-aware whole-body control of a Unitree G1 (MuJoCo, PPO, deploy)")]
@@ -34,6 +35,11 @@ enum Command {
         #[command(subcommand)]
         what: cmd_motion::MotionWhat,
     },
+    /// The paper's tasks.
+    Task {
+        #[command(subcommand)]
+        what: cmd_task::TaskWhat,
+    },
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -46,6 +52,7 @@ fn main() -> Result<()> {
     match cli.command {
         Command::Stand { seconds, out, json } => cmd_stand::run(seconds, &out, json).context("haic stand"),
         Command::Bench { what } => cmd_bench::run(what),
+        Command::Task { what } => cmd_task::run(what),
         Command::Motion { what } => {
             if !cmd_motion::run(what)? {
                 std::process::exit(1);

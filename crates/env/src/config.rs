@@ -1,0 +1,306 @@
+//! Typed task configuration, loaded from TOML.
+//!
+//! A task file names a base (`extends = "base"`) and overrides only what differs: the two TOML
+//! documents are merged table by table (the task's values win) and the result is deserialized into
+//! [`TaskConfig`]; unknown fields anywhere are rejected with the file and field named. The shipped
+//! files live in `crates/env/tasks/` and are embedded in the binary ([`builtin_task`]).
+//! Every field's unit, default and source is documented in `tasks/base.toml`.
+
+use crate::randomize::DrConfig;
+use crate::EnvError;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The shipped task files: (name, TOML text). Task names are the clip folder names.
+pub const BUILTIN_TASKS: [(&str, &str); 12] = [
+    ("base", include_str!("../tasks/base.toml")),
+    ("default", include_str!("../tasks/default.toml")),
+    ("board6", include_str!("../tasks/board6.toml")),
+    ("box_1", include_str!("../tasks/box_1.toml")),
+    ("box_slope", include_str!("../tasks/box_slope.toml")),
+    ("box_slopestair", include_str!("../tasks/box_slopestair.toml")),
+    ("box_stair", include_str!("../tasks/box_stair.toml")),
+    ("box_stairslope", include_str!("../tasks/box_stairslope.toml")),
+    ("pull_cart", include_str!("../tasks/pull_cart.toml")),
+    ("push_cart", include_str!("../tasks/push_cart.toml")),
+    ("pull_cart_box", include_str!("../tasks/pull_cart_box.toml")),
+    ("push_cart_box", include_str!("../tasks/push_cart_box.toml")),
+];
+
+/// Names of the runnable tasks (every shipped file but `base`).
+pub fn task_names() -> impl Iterator<Item = &'static str> {
+    BUILTIN_TASKS.iter().map(|(n, _)| *n).filter(|n| *n != "base")
+}
+
+/// A whole task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskConfig {
+    /// Name of the base this file extends (resolved before deserializing; kept for the record).
+    #[serde(default)]
+    pub extends: Option<String>,
+    /// The reference clip: `embedded:default`, or a folder relative to the data root
+    /// (`../shared/data` unless `--data` says otherwise), e.g. `haic-motions/push_cart`.
+    pub clip: String,
+    /// One line saying what the task is.
+    #[serde(default)]
+    pub description: String,
+    pub sim: SimConfig,
+    pub episode: EpisodeConfig,
+    pub observation: ObservationConfig,
+    pub rewards: RewardConfig,
+    pub terminations: TerminationConfig,
+    pub events: EventConfig,
+    /// Domain randomization ranges (the paper's table); absent = the table's values.
+    #[serde(default)]
+    pub randomization: DrConfig,
+}
+
+/// Actuation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimConfig {
+    /// `default_offset` or `residual` (see `haic_sim::pd::ActionMapping`).
+    pub action_mapping: String,
+    /// `beyondmimic` (0.25·effort/kp per joint) or a number (rad per unit action, all joints).
+    pub action_scale: toml::Value,
+}
+
+/// Episode bounds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EpisodeConfig {
+    /// Longest episode, control steps.
+    pub max_steps: usize,
+    /// Resets start at a uniform frame in `[0, T − min_remaining_frames)`.
+    pub min_remaining_frames: usize,
+}
+
+/// Observation groups.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObservationConfig {
+    /// History steps of joint positions in the actor group, 0 = now.
+    pub joint_pos_history: Vec<usize>,
+    /// Number of previous actions in the actor group.
+    pub prev_actions: usize,
+    /// Future reference frames (clip frames ahead) for reference joints, bodies and root.
+    pub future_steps: Vec<usize>,
+    /// Tracked keypoint body names.
+    pub keypoints: Vec<String>,
+    /// Clean history length of the privileged group.
+    pub privileged_history: usize,
+    /// Noise σ: base angular velocity, rad/s.
+    pub noise_ang_vel: f64,
+    /// Noise σ: projected gravity (unit vector).
+    pub noise_gravity: f64,
+    /// Noise σ: joint positions, rad.
+    pub noise_joint_pos: f64,
+    /// Noise σ: joint velocities, rad/s.
+    pub noise_joint_vel: f64,
+    /// Noise σ: reference contact positions, m.
+    pub noise_contact_pos: f64,
+    /// Noise σ: object state in the privileged group.
+    pub noise_object_state: f64,
+    /// Whether the actor group includes the objects' canonical point clouds.
+    pub point_cloud: bool,
+}
+
+/// An exp-kernel or penalty term: weight and its parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Term {
+    /// Weight w_i in R = Σ w_i r_i.
+    pub weight: f64,
+    /// Kernel width σ (unit of the term's squared error).
+    #[serde(default = "one")]
+    pub sigma: f64,
+    /// A term-specific threshold (documented per term in base.toml).
+    #[serde(default)]
+    pub threshold: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// The paper's contact reward (Eq. 6–8).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactTerm {
+    pub weight: f64,
+    /// σ_p, m.
+    pub sigma: f64,
+    /// ε_tol, m.
+    pub tolerance: f64,
+    /// F_thr, N.
+    pub force_threshold: f64,
+    /// σ_f, N.
+    pub force_sigma: f64,
+}
+
+/// Every reward term of the paper's table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RewardConfig {
+    pub joint_pos: Term,
+    pub joint_vel: Term,
+    pub upper_body_pos: Term,
+    pub upper_body_ori: Term,
+    pub lower_body_pos: Term,
+    pub lower_body_ori: Term,
+    pub root_pos: Term,
+    pub root_ori: Term,
+    pub body_lin_vel: Term,
+    pub body_ang_vel: Term,
+    pub object_pos: Term,
+    pub object_ori: Term,
+    pub contact: ContactTerm,
+    pub feet_air_time: Term,
+    pub feet_slip: Term,
+    pub feet_contact_match: Term,
+    pub feet_air_lift: Term,
+    pub impact_force: Term,
+    pub action_rate: Term,
+    pub joint_vel_l2: Term,
+    pub joint_limits: Term,
+    pub torque_limits: Term,
+    pub survival: Term,
+}
+
+/// Terminations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TerminationConfig {
+    /// Fall: pelvis height above the ground below it, m.
+    pub min_pelvis_height: f64,
+    /// Fall: angle between the pelvis z axis and world up, rad.
+    pub max_tilt: f64,
+    /// Consecutive steps over a tracking threshold before the episode ends.
+    pub min_steps: usize,
+    /// Torso world-position error, m.
+    pub torso_pos: f64,
+    /// Torso world-orientation error, rad.
+    pub torso_ori: f64,
+    /// Any keypoint's root-relative position error, m.
+    pub body_pos_local: f64,
+    /// Any object's position error, m.
+    pub object_pos: f64,
+    /// Any object's orientation error, rad.
+    pub object_ori: f64,
+}
+
+/// Events besides resets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EventConfig {
+    pub push: bool,
+    /// Push force as a fraction of body weight, `[lo, hi]`.
+    pub push_force_fraction: [f64; 2],
+    /// Least time between pushes, s (paper: 2).
+    pub push_min_interval_s: f64,
+    /// Most time between pushes, s.
+    pub push_max_interval_s: f64,
+    /// Duration of a push, s.
+    pub push_duration_s: f64,
+    /// Domain randomization at every reset.
+    pub randomize: bool,
+}
+
+fn merge(base: &mut toml::Value, over: toml::Value) {
+    match (base, over) {
+        (toml::Value::Table(b), toml::Value::Table(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(bv) if bv.is_table() && v.is_table() => merge(bv, v),
+                    _ => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (b, o) => *b = o,
+    }
+}
+
+fn parse(origin: &str, text: &str) -> Result<toml::Value, EnvError> {
+    text.parse::<toml::Table>().map(toml::Value::Table).map_err(|e| EnvError::Config {
+        file: origin.to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// Resolves `extends` chains (shipped bases only) and deserializes.
+pub fn from_toml(origin: &str, text: &str) -> Result<TaskConfig, EnvError> {
+    let over = parse(origin, text)?;
+    let mut merged = match over.get("extends").and_then(|v| v.as_str()) {
+        Some(base) => {
+            let (_, base_text) = BUILTIN_TASKS.iter().find(|(n, _)| *n == base).ok_or_else(|| EnvError::Config {
+                file: origin.to_string(),
+                message: format!("field `extends`: expected one of the shipped bases (base), found `{base}`"),
+            })?;
+            parse(base, base_text)?
+        }
+        None => toml::Value::Table(Default::default()),
+    };
+    merge(&mut merged, over);
+    TaskConfig::deserialize(merged).map_err(|e| EnvError::Config { file: origin.to_string(), message: e.to_string() })
+}
+
+/// A shipped task by name.
+pub fn builtin_task(name: &str) -> Result<TaskConfig, EnvError> {
+    let (_, text) = BUILTIN_TASKS.iter().find(|(n, _)| *n == name && *n != "base").ok_or_else(|| EnvError::UnknownTask {
+        name: name.to_string(),
+        known: task_names().collect::<Vec<_>>().join(", "),
+    })?;
+    from_toml(&format!("tasks/{name}.toml"), text)
+}
+
+/// A task from a TOML file on disk, or a shipped task when `name_or_path` is a task name.
+pub fn load_task(name_or_path: &str) -> Result<TaskConfig, EnvError> {
+    let p = Path::new(name_or_path);
+    if p.extension().is_some_and(|e| e == "toml") {
+        let text = std::fs::read_to_string(p).map_err(|e| EnvError::Config { file: p.display().to_string(), message: e.to_string() })?;
+        from_toml(&p.display().to_string(), &text)
+    } else {
+        builtin_task(name_or_path)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_shipped_task_loads_and_overrides_only_what_it_names() {
+        for name in task_names() {
+            let t = builtin_task(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(t.extends.as_deref(), Some("base"));
+            assert_eq!(t.rewards.joint_pos.weight, 0.5);
+        }
+        assert_eq!(builtin_task("board6").unwrap().terminations.object_ori, 1.2);
+        assert_eq!(builtin_task("push_cart").unwrap().terminations.object_ori, 0.8);
+        assert_eq!(builtin_task("default").unwrap().clip, "embedded:default");
+    }
+
+    #[test]
+    fn unknown_fields_are_rejected_with_file_and_field() {
+        let text = "extends = \"base\"\nclip = \"embedded:default\"\n[rewards]\njoint_poz = { weight = 1.0 }\n";
+        let err = from_toml("my_task.toml", text).unwrap_err().to_string();
+        assert!(err.contains("my_task.toml") && err.contains("joint_poz"), "{err}");
+        let text = "extends = \"base\"\nclip = \"x\"\n[rewards.joint_pos]\nweight = 1.0\nsigmaa = 2.0\n";
+        let err = from_toml("t.toml", text).unwrap_err().to_string();
+        assert!(err.contains("sigmaa"), "{err}");
+        let err = builtin_task("nope").unwrap_err().to_string();
+        assert!(err.contains("nope") && err.contains("push_cart"), "{err}");
+    }
+
+    #[test]
+    fn an_override_changes_one_value_and_keeps_the_rest() {
+        let text = "extends = \"base\"\nclip = \"embedded:default\"\n[rewards.joint_pos]\nsigma = 0.1\n";
+        let t = from_toml("o.toml", text).unwrap();
+        assert_eq!(t.rewards.joint_pos.sigma, 0.1);
+        assert_eq!(t.rewards.joint_pos.weight, 0.5);
+        assert_eq!(t.observation.future_steps, vec![1, 2, 8, 16, 32]);
+    }
+}

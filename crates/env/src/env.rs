@@ -1,0 +1,857 @@
+//! One environment of a task.
+//!
+//! Step (50 Hz): the action `[23]` becomes joint targets (`ActionMap`); the targets reach the
+//! PD loop after the episode's action delay (40–120 ms, in 5 ms substeps); 4 physics substeps
+//! run with PD torques recomputed before each; a push, when due, acts on the pelvis. Then the
+//! clip advances one frame, and the env computes its state snapshot, reward terms,
+//! terminations and the three observation groups. Episodes reset at a random clip frame
+//! with robot and objects at the clip's state there (positions and velocities).
+//!
+//! Nothing allocates per step once the env is built.
+
+use crate::obs::{Writer, POINTS_PER_OBJECT};
+use crate::randomize::{randomize, DrConfig, DynParams};
+use crate::reward::{self, NUM_TERMS};
+use crate::spec::TaskSpec;
+use haic_core::math::{
+    norm, quat_angle_distance, quat_conj, quat_mul, quat_rotate, quat_rotate_inv, quat_rotvec_between, quat_to_matrix, quat_yaw_only, scale, sub, Quat, Vec3,
+};
+use haic_core::metrics::{EpisodeRecord, FrameState};
+use haic_core::robot::{ACTION_JOINTS, DEFAULT_JOINT_POS, NUM_ACTIONS, NUM_JOINTS, NUM_TRACKED_BODIES};
+use haic_sim::mujoco_rs::prelude::*;
+use haic_sim::pd::PdController;
+use haic_sim::DECIMATION;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+use std::sync::Arc;
+
+/// Ring length of the command history (covers 120 ms of delay at 50 Hz plus the current step).
+const CMD_RING: usize = 8;
+/// Ring length of proprioceptive histories.
+const HIST: usize = 16;
+
+/// Statistics of one finished episode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EpisodeInfo {
+    /// Control steps.
+    pub length: usize,
+    /// Sum of weighted rewards.
+    pub ret: f64,
+    /// Per-term sums of *weighted* rewards, in [`reward::TERMS`] order.
+    pub terms: [f64; NUM_TERMS],
+    /// Ended by a termination (fall, tracking failure) rather than a time-out.
+    pub terminated: bool,
+    /// Reached the clip's last frame.
+    pub reached_end: bool,
+    /// The clip frame the episode started at.
+    pub start_frame: usize,
+    /// Longest stretch with a foot on the skateboard, s (skateboard task only, else 0).
+    pub max_on_board_s: f64,
+}
+
+/// Per-step state of the robot, the reference and the objects (reused buffers).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Snapshot {
+    pub body_pos: [Vec3; NUM_TRACKED_BODIES],
+    pub body_quat: [Quat; NUM_TRACKED_BODIES],
+    pub body_lin: [Vec3; NUM_TRACKED_BODIES],
+    pub body_ang: [Vec3; NUM_TRACKED_BODIES],
+    /// Measured (offset) joint positions and velocities.
+    pub q: [f64; NUM_JOINTS],
+    pub qd: [f64; NUM_JOINTS],
+    pub root_ang_local: Vec3,
+    pub gravity_local: Vec3,
+    pub yaw: Quat,
+    pub obj_pos: Vec<Vec3>,
+    pub obj_quat: Vec<Quat>,
+    pub obj_lin: Vec<Vec3>,
+    pub obj_ang: Vec<Vec3>,
+    pub obj_lin_acc: Vec<Vec3>,
+    pub obj_ang_acc: Vec<Vec3>,
+    /// Contact force magnitude on each end effector of each object, N `[O][2]`.
+    pub eef_force: Vec<[f64; 2]>,
+    /// Contact force magnitude on each foot from anything, N.
+    pub foot_force: [f64; 2],
+    pub foot_contact: [bool; 2],
+    /// Ground/terrain height under pelvis, torso, left and right ankle, m.
+    pub ground: [f64; 4],
+    /// A foot touches the skateboard.
+    pub on_board: bool,
+}
+
+/// One environment.
+pub struct Env {
+    pub(crate) spec: Arc<TaskSpec>,
+    pub(crate) data: MjData<Box<MjModel>>,
+    spare: Option<Box<MjModel>>,
+    pub(crate) pd: PdController,
+    pub(crate) dynp: DynParams,
+    pub(crate) rng: StdRng,
+    dr: DrConfig,
+    /// Current clip frame.
+    pub(crate) frame: usize,
+    start_frame: usize,
+    pub(crate) steps: usize,
+    delay_substeps: usize,
+    cmd: [[f64; NUM_JOINTS]; CMD_RING],
+    pub(crate) applied: [f64; NUM_JOINTS],
+    pub(crate) tau: [f64; NUM_JOINTS],
+    /// Actions, newest first: `actions[0]` = a_t, `actions[1]` = a_{t−1}, …
+    pub(crate) actions: [[f64; NUM_ACTIONS]; 4],
+    /// Proprioceptive rings, newest at `hist_head`.
+    hist_q: [[f64; NUM_JOINTS]; HIST],
+    hist_w: [Vec3; HIST],
+    hist_g: [Vec3; HIST],
+    hist_head: usize,
+    pub(crate) snap: Snapshot,
+    prev_obj_lin: Vec<Vec3>,
+    prev_obj_ang: Vec<Vec3>,
+    pub(crate) air_time: [f64; 2],
+    pub(crate) first_contact: [bool; 2],
+    fail_steps: [usize; 5],
+    next_push_step: usize,
+    push_left: usize,
+    push_force: Vec3,
+    ep_terms: [f64; NUM_TERMS],
+    board_run: usize,
+    board_best: usize,
+    /// Last step's weighted reward terms.
+    pub(crate) last_terms: [f64; NUM_TERMS],
+    recorder: Option<EpisodeRecord>,
+    finished_record: Option<EpisodeRecord>,
+    /// When set, (time inside `mj_step`, whole `step`) are accumulated here (benchmarks).
+    pub timing: Option<(std::time::Duration, std::time::Duration)>,
+}
+
+fn rot6(q: Quat) -> [f64; 6] {
+    let m = quat_to_matrix(q);
+    [m[0][0], m[1][0], m[2][0], m[0][1], m[1][1], m[2][1]]
+}
+
+impl Env {
+    /// A new env of `spec`, seeded; call [`Env::reset`] before stepping.
+    pub fn new(spec: Arc<TaskSpec>, seed: u64) -> Self {
+        let base: &MjModel = &spec.scene.scene.model;
+        let model = Box::new(base.clone());
+        let spare = Some(Box::new(base.clone()));
+        let data = MjData::new(model);
+        let n_obj = spec.objects.len();
+        let dr = if spec.cfg.events.randomize { spec.cfg.randomization.clone() } else { DrConfig::none() };
+        let dynp = DynParams::nominal(&spec.dr);
+        let snap = Snapshot {
+            obj_pos: vec![[0.0; 3]; n_obj],
+            obj_quat: vec![[1.0, 0.0, 0.0, 0.0]; n_obj],
+            obj_lin: vec![[0.0; 3]; n_obj],
+            obj_ang: vec![[0.0; 3]; n_obj],
+            obj_lin_acc: vec![[0.0; 3]; n_obj],
+            obj_ang_acc: vec![[0.0; 3]; n_obj],
+            eef_force: vec![[0.0; 2]; n_obj],
+            ..Default::default()
+        };
+        Self {
+            spec,
+            data,
+            spare,
+            pd: PdController::default(),
+            dynp,
+            rng: StdRng::seed_from_u64(seed),
+            dr,
+            frame: 0,
+            start_frame: 0,
+            steps: 0,
+            delay_substeps: 0,
+            cmd: [DEFAULT_JOINT_POS; CMD_RING],
+            applied: DEFAULT_JOINT_POS,
+            tau: [0.0; NUM_JOINTS],
+            actions: [[0.0; NUM_ACTIONS]; 4],
+            hist_q: [[0.0; NUM_JOINTS]; HIST],
+            hist_w: [[0.0; 3]; HIST],
+            hist_g: [[0.0; 3]; HIST],
+            hist_head: 0,
+            snap,
+            prev_obj_lin: vec![[0.0; 3]; n_obj],
+            prev_obj_ang: vec![[0.0; 3]; n_obj],
+            air_time: [0.0; 2],
+            first_contact: [false; 2],
+            fail_steps: [0; 5],
+            next_push_step: usize::MAX,
+            push_left: 0,
+            push_force: [0.0; 3],
+            ep_terms: [0.0; NUM_TERMS],
+            board_run: 0,
+            board_best: 0,
+            last_terms: [0.0; NUM_TERMS],
+            recorder: None,
+            finished_record: None,
+            timing: None,
+        }
+    }
+
+    /// The task.
+    pub fn spec(&self) -> &Arc<TaskSpec> {
+        &self.spec
+    }
+
+    /// Current clip frame.
+    pub fn frame(&self) -> usize {
+        self.frame
+    }
+
+    /// Records every step of the coming episodes for the metrics (evaluation).
+    pub fn set_recording(&mut self, on: bool) {
+        self.recorder = on.then(|| EpisodeRecord::new(1.0 / crate::spec::CONTROL_HZ));
+    }
+
+    /// The record of the last finished episode, if recording.
+    pub fn take_record(&mut self) -> Option<EpisodeRecord> {
+        self.finished_record.take()
+    }
+
+    /// Starts an episode at `start` (or at a uniformly random frame) and writes its first
+    /// observations.
+    pub fn reset(&mut self, start: Option<usize>, policy: &mut [f32], privileged: &mut [f32], wm: &mut [f32]) {
+        let spec = self.spec.clone();
+        let t_n = spec.frames();
+        let hi = t_n.saturating_sub(spec.cfg.episode.min_remaining_frames).max(1);
+        let f0 = start.unwrap_or_else(|| self.rng.gen_range(0..hi)).min(t_n - 1);
+        // Domain randomization on a spare copy of the model, swapped in.
+        let mut m = self.spare.take().expect("spare model");
+        self.dynp = randomize(&mut m, &spec.scene.scene.model, &spec.dr, &self.dr, &mut self.rng);
+        let old = self.data.swap_model(m);
+        self.spare = Some(old);
+        self.pd = PdController::default();
+        for j in 0..NUM_JOINTS {
+            self.pd.kp[j] *= self.dynp.kp_scale[j];
+            self.pd.kd[j] *= self.dynp.kd_scale[j];
+        }
+        self.delay_substeps = (self.dynp.action_delay_s / haic_sim::mjcf::PHYSICS_DT_S).round() as usize;
+        self.data.reset();
+        self.set_clip_state(f0);
+        self.frame = f0;
+        self.start_frame = f0;
+        self.steps = 0;
+        let q0 = self.joint_pos_true();
+        self.cmd = [q0; CMD_RING];
+        self.applied = q0;
+        self.actions = [[0.0; NUM_ACTIONS]; 4];
+        self.air_time = [0.0; 2];
+        self.fail_steps = [0; 5];
+        self.ep_terms = [0.0; NUM_TERMS];
+        self.board_run = 0;
+        self.board_best = 0;
+        self.push_left = 0;
+        self.schedule_push();
+        self.refresh_kinematics();
+        self.snapshot(true);
+        for k in 0..HIST {
+            self.hist_q[k] = self.snap.q;
+            self.hist_w[k] = self.snap.root_ang_local;
+            self.hist_g[k] = self.snap.gravity_local;
+        }
+        if let Some(r) = &mut self.recorder {
+            *r = EpisodeRecord::new(r.dt());
+        }
+        self.record_frame();
+        self.write_obs(policy, privileged, wm);
+    }
+
+    fn schedule_push(&mut self) {
+        let e = &self.spec.cfg.events;
+        self.next_push_step = if e.push {
+            let s = self.rng.gen_range(e.push_min_interval_s..=e.push_max_interval_s.max(e.push_min_interval_s));
+            self.steps + (s * crate::spec::CONTROL_HZ).round() as usize
+        } else {
+            usize::MAX
+        };
+    }
+
+    fn joint_pos_true(&self) -> [f64; NUM_JOINTS] {
+        let qpos = self.data.qpos();
+        let mut q = [0.0; NUM_JOINTS];
+        for (j, &a) in self.spec.scene.scene.robot.joint_qpos.iter().enumerate() {
+            q[j] = qpos[a];
+        }
+        q
+    }
+
+    /// Robot and objects to clip frame `t`, with the clip's velocities.
+    fn set_clip_state(&mut self, t: usize) {
+        let spec = self.spec.clone();
+        let clip = &spec.clip;
+        let cs = &spec.scene;
+        let r = &cs.scene.robot;
+        let (pos, quat, lin, ang) = (clip.body_pos_w(t), clip.body_quat_w(t), clip.body_lin_vel_w(t), clip.body_ang_vel_w(t));
+        let (jp, jv) = (clip.joint_pos(t), clip.joint_vel(t));
+        {
+            let qpos = self.data.qpos_mut();
+            qpos[r.root_qpos..r.root_qpos + 3].copy_from_slice(&pos[0]);
+            qpos[r.root_qpos + 3..r.root_qpos + 7].copy_from_slice(&quat[0]);
+            for j in 0..NUM_JOINTS {
+                qpos[r.joint_qpos[j]] = jp[j];
+            }
+            for (i, o) in cs.objects.iter().enumerate() {
+                if let Some(a) = o.free_qpos {
+                    qpos[a..a + 3].copy_from_slice(&pos[o.clip_body]);
+                    // A scaled object is raised so that it rests where the unscaled one did.
+                    qpos[a + 2] += self.dynp.object_rest_lift_m.get(i).copied().unwrap_or(0.0);
+                    qpos[a + 3..a + 7].copy_from_slice(&quat[o.clip_body]);
+                }
+            }
+            for (k, &a) in cs.extra_joint_qpos.iter().enumerate() {
+                qpos[a] = jp[NUM_JOINTS + k];
+            }
+        }
+        let qvel = self.data.qvel_mut();
+        qvel.fill(0.0);
+        qvel[r.root_qvel..r.root_qvel + 3].copy_from_slice(&lin[0]);
+        // MuJoCo's free-joint angular velocity is in the body frame.
+        qvel[r.root_qvel + 3..r.root_qvel + 6].copy_from_slice(&quat_rotate_inv(quat[0], ang[0]));
+        for j in 0..NUM_JOINTS {
+            qvel[r.joint_qvel[j]] = jv[j];
+        }
+        for o in &cs.objects {
+            if let Some(a) = o.free_qvel {
+                qvel[a..a + 3].copy_from_slice(&lin[o.clip_body]);
+                qvel[a + 3..a + 6].copy_from_slice(&quat_rotate_inv(quat[o.clip_body], ang[o.clip_body]));
+            }
+        }
+        for (k, &a) in spec.extra_joint_dof.iter().enumerate() {
+            qvel[a] = jv[NUM_JOINTS + k];
+        }
+        self.data.forward();
+    }
+
+    /// Positions and velocities of bodies for the current state (after `mj_step` they describe
+    /// the state before the last substep).
+    fn refresh_kinematics(&mut self) {
+        self.data.kinematics();
+        self.data.com_pos();
+        self.data.com_vel();
+    }
+
+    fn ground_height(&mut self, p: Vec3) -> f64 {
+        if !self.spec.has_terrain {
+            return 0.0;
+        }
+        let from = [p[0], p[1], p[2] + 0.5];
+        let groups: [u8; 6] = [1, 0, 0, 0, 0, 0];
+        match self.data.ray(&from, &[0.0, 0.0, -1.0], Some(&groups), true, None, None) {
+            (Some(_), d) if d >= 0.0 => from[2] - d,
+            _ => 0.0,
+        }
+    }
+
+    /// Fills [`Snapshot`] from the simulator. `reset` zeroes finite-difference accelerations.
+    fn snapshot(&mut self, reset: bool) {
+        let spec = self.spec.clone();
+        let r = &spec.scene.scene.robot;
+        let s = &mut self.snap;
+        for (k, &b) in r.tracked_body.iter().enumerate() {
+            s.body_pos[k] = self.data.xpos()[b];
+            s.body_quat[k] = self.data.xquat()[b];
+            let v = self.data.object_velocity(MjtObjBase::mjOBJ_XBODY, b, false);
+            s.body_ang[k] = [v[0], v[1], v[2]];
+            s.body_lin[k] = [v[3], v[4], v[5]];
+        }
+        let (qpos, qvel) = (self.data.qpos(), self.data.qvel());
+        for j in 0..NUM_JOINTS {
+            s.q[j] = qpos[r.joint_qpos[j]] + self.dynp.joint_offset[j];
+            s.qd[j] = qvel[r.joint_qvel[j]];
+        }
+        s.root_ang_local = [qvel[r.root_qvel + 3], qvel[r.root_qvel + 4], qvel[r.root_qvel + 5]];
+        s.gravity_local = quat_rotate_inv(s.body_quat[0], [0.0, 0.0, -1.0]);
+        s.yaw = quat_yaw_only(s.body_quat[0]);
+        let dt = 1.0 / crate::spec::CONTROL_HZ;
+        for (i, o) in spec.scene.objects.iter().enumerate() {
+            s.obj_pos[i] = self.data.xpos()[o.body];
+            s.obj_quat[i] = self.data.xquat()[o.body];
+            let v = self.data.object_velocity(MjtObjBase::mjOBJ_XBODY, o.body, false);
+            s.obj_ang[i] = [v[0], v[1], v[2]];
+            s.obj_lin[i] = [v[3], v[4], v[5]];
+            if reset {
+                s.obj_lin_acc[i] = [0.0; 3];
+                s.obj_ang_acc[i] = [0.0; 3];
+            } else {
+                s.obj_lin_acc[i] = scale(sub(s.obj_lin[i], self.prev_obj_lin[i]), 1.0 / dt);
+                s.obj_ang_acc[i] = scale(sub(s.obj_ang[i], self.prev_obj_ang[i]), 1.0 / dt);
+            }
+            self.prev_obj_lin[i] = s.obj_lin[i];
+            self.prev_obj_ang[i] = s.obj_ang[i];
+        }
+        // Contact forces from the last substep's contacts.
+        s.foot_force = [0.0; 2];
+        s.on_board = false;
+        for f in s.eef_force.iter_mut() {
+            *f = [0.0; 2];
+        }
+        let ncon = self.data.ffi().ncon as usize;
+        for c in 0..ncon {
+            let con = &self.data.contact()[c];
+            let (g1, g2) = (con.geom[0] as usize, con.geom[1] as usize);
+            let fv = self.data.contact_force(c);
+            let f = norm([fv[0], fv[1], fv[2]]);
+            for k in 0..2 {
+                let fg = r.foot_geoms[k];
+                if g1 == fg || g2 == fg {
+                    s.foot_force[k] += f;
+                }
+            }
+            for (i, o) in spec.objects.iter().enumerate() {
+                let og = &spec.scene.objects[i].geoms;
+                for e in 0..2 {
+                    let eg = o.eef_geoms[e];
+                    if (g1 == eg && og.contains(&g2)) || (g2 == eg && og.contains(&g1)) {
+                        s.eef_force[i][e] += f;
+                        if o.asset == haic_sim::scene::Asset::Skateboard {
+                            s.on_board = true;
+                        }
+                    }
+                }
+            }
+        }
+        s.foot_contact = [s.foot_force[0] > 1.0, s.foot_force[1] > 1.0];
+        let pts = [s.body_pos[0], s.body_pos[13], s.body_pos[6], s.body_pos[12]];
+        for (k, p) in pts.into_iter().enumerate() {
+            let g = self.ground_height(p);
+            self.snap.ground[k] = g;
+        }
+    }
+
+    /// Steps with `action` `[23]` and writes the next observations (after an automatic reset
+    /// when the episode ended). Returns (weighted reward, terminated, time_out, finished episode).
+    pub fn step(&mut self, action: &[f32], policy: &mut [f32], privileged: &mut [f32], wm: &mut [f32]) -> (f64, bool, bool, Option<EpisodeInfo>) {
+        let t0 = self.timing.map(|_| std::time::Instant::now());
+        let out = self.step_inner(action, policy, privileged, wm);
+        if let (Some(t0), Some((_, total))) = (t0, self.timing.as_mut()) {
+            *total += t0.elapsed();
+        }
+        out
+    }
+
+    fn step_inner(&mut self, action: &[f32], policy: &mut [f32], privileged: &mut [f32], wm: &mut [f32]) -> (f64, bool, bool, Option<EpisodeInfo>) {
+        let spec = self.spec.clone();
+        // Actions: non-finite entries count as 0.
+        self.actions.copy_within(0..3, 1);
+        for a in 0..NUM_ACTIONS {
+            let x = action[a] as f64;
+            self.actions[0][a] = if x.is_finite() { x } else { 0.0 };
+        }
+        let a32: [f32; NUM_ACTIONS] = std::array::from_fn(|a| self.actions[0][a] as f32);
+        let mut target = [0.0; NUM_JOINTS];
+        spec.action_map.targets(&a32, &self.snap.q, &mut target);
+        self.cmd[self.steps % CMD_RING] = target;
+        // Pushes.
+        if self.steps >= self.next_push_step {
+            let e = &spec.cfg.events;
+            let weight = if self.dynp.robot_mass_kg > 0.0 { self.dynp.robot_mass_kg * 9.81 } else { spec.robot_weight_n };
+            let mag = self.rng.gen_range(e.push_force_fraction[0]..=e.push_force_fraction[1]) * weight;
+            let th = self.rng.gen_range(0.0..std::f64::consts::TAU);
+            self.push_force = [mag * th.cos(), mag * th.sin(), 0.0];
+            self.push_left = (e.push_duration_s / haic_sim::mjcf::PHYSICS_DT_S).round() as usize;
+            self.schedule_push();
+        }
+        let r = &spec.scene.scene.robot;
+        for k in 0..DECIMATION {
+            // The command issued at control step n reaches the motors `delay` substeps later.
+            let s = (self.steps * DECIMATION + k) as isize - self.delay_substeps as isize;
+            let n = if s < 0 { None } else { Some(s as usize / DECIMATION) };
+            if let Some(n) = n {
+                if self.steps - n < CMD_RING {
+                    self.applied = self.cmd[n % CMD_RING];
+                }
+            }
+            {
+                let qpos = self.data.qpos();
+                let qvel = self.data.qvel();
+                let mut q = [0.0; NUM_JOINTS];
+                let mut qd = [0.0; NUM_JOINTS];
+                for j in 0..NUM_JOINTS {
+                    q[j] = qpos[r.joint_qpos[j]] + self.dynp.joint_offset[j];
+                    qd[j] = qvel[r.joint_qvel[j]];
+                }
+                self.pd.torques(&self.applied, &q, &qd, &mut self.tau);
+            }
+            {
+                let ctrl = self.data.ctrl_mut();
+                for j in 0..NUM_JOINTS {
+                    ctrl[r.actuator[j]] = self.tau[j];
+                }
+            }
+            let f = if self.push_left > 0 {
+                self.push_left -= 1;
+                self.push_force
+            } else {
+                [0.0; 3]
+            };
+            self.data.xfrc_applied_mut()[r.pelvis][..3].copy_from_slice(&f);
+            match self.timing.as_mut() {
+                Some((phys, _)) => {
+                    let t = std::time::Instant::now();
+                    self.data.step();
+                    *phys += t.elapsed();
+                }
+                None => self.data.step(),
+            }
+        }
+        self.steps += 1;
+        self.frame = (self.frame + 1).min(spec.frames() - 1);
+        self.refresh_kinematics();
+        self.snapshot(false);
+        // Histories.
+        self.hist_head = (self.hist_head + 1) % HIST;
+        self.hist_q[self.hist_head] = self.snap.q;
+        self.hist_w[self.hist_head] = self.snap.root_ang_local;
+        self.hist_g[self.hist_head] = self.snap.gravity_local;
+        // Feet air time.
+        let dt = 1.0 / crate::spec::CONTROL_HZ;
+        for k in 0..2 {
+            self.first_contact[k] = self.snap.foot_contact[k] && self.air_time[k] > 0.0;
+            if self.snap.foot_contact[k] {
+                // keep air_time until rewarded below
+            } else {
+                self.air_time[k] += dt;
+            }
+        }
+        let w = reward::compute(self);
+        for k in 0..2 {
+            if self.snap.foot_contact[k] {
+                self.air_time[k] = 0.0;
+            }
+        }
+        if self.snap.on_board {
+            self.board_run += 1;
+            self.board_best = self.board_best.max(self.board_run);
+        } else {
+            self.board_run = 0;
+        }
+        let total: f64 = w.iter().sum();
+        self.last_terms = w;
+        for (acc, x) in self.ep_terms.iter_mut().zip(w.iter()) {
+            *acc += x;
+        }
+        let terminated = self.check_terminations();
+        let reached_end = self.frame >= spec.frames() - 1;
+        let time_out = !terminated && (reached_end || self.steps >= spec.cfg.episode.max_steps);
+        self.record_frame();
+        if terminated || time_out {
+            let info = EpisodeInfo {
+                length: self.steps,
+                ret: self.ep_terms.iter().sum(),
+                terms: self.ep_terms,
+                terminated,
+                reached_end: reached_end && !terminated,
+                start_frame: self.start_frame,
+                max_on_board_s: self.board_best as f64 * dt,
+            };
+            if let Some(rec) = &mut self.recorder {
+                self.finished_record = Some(std::mem::replace(rec, EpisodeRecord::new(dt)));
+            }
+            self.reset(None, policy, privileged, wm);
+            return (total, terminated, time_out, Some(info));
+        }
+        self.write_obs(policy, privileged, wm);
+        (total, false, false, None)
+    }
+
+    fn check_terminations(&mut self) -> bool {
+        let spec = self.spec.clone();
+        let tc = &spec.cfg.terminations;
+        let s = &self.snap;
+        let t = self.frame;
+        let clip = &spec.clip;
+        let (rp, rq) = (clip.body_pos_w(t), clip.body_quat_w(t));
+        // Fall.
+        let tilt = (-s.gravity_local[2]).clamp(-1.0, 1.0).acos();
+        if s.body_pos[0][2] - s.ground[0] < tc.min_pelvis_height || tilt > tc.max_tilt {
+            return true;
+        }
+        // Sustained tracking failure.
+        let torso_p = norm(sub(s.body_pos[13], rp[13]));
+        let torso_o = quat_angle_distance(s.body_quat[13], rq[13]);
+        let yaw_ref = quat_yaw_only(rq[0]);
+        let mut body_local: f64 = 0.0;
+        for &k in &spec.keypoints {
+            let a = quat_rotate_inv(s.yaw, sub(s.body_pos[k], s.body_pos[0]));
+            let b = quat_rotate_inv(yaw_ref, sub(rp[k], rp[0]));
+            body_local = body_local.max(norm(sub(a, b)));
+        }
+        let (mut op, mut oo): (f64, f64) = (0.0, 0.0);
+        for (i, o) in spec.objects.iter().enumerate() {
+            if !o.asset.is_dynamic() {
+                continue;
+            }
+            let cb = NUM_TRACKED_BODIES + i;
+            op = op.max(norm(sub(s.obj_pos[i], rp[cb])));
+            oo = oo.max(quat_angle_distance(s.obj_quat[i], rq[cb]));
+        }
+        let over = [torso_p > tc.torso_pos, torso_o > tc.torso_ori, body_local > tc.body_pos_local, op > tc.object_pos, oo > tc.object_ori];
+        let mut end = false;
+        for (c, o) in self.fail_steps.iter_mut().zip(over) {
+            *c = if o { *c + 1 } else { 0 };
+            end |= *c >= tc.min_steps;
+        }
+        end
+    }
+
+    /// Writes the three observation groups for the current state.
+    fn write_obs(&mut self, policy: &mut [f32], privileged: &mut [f32], wm: &mut [f32]) {
+        let spec = self.spec.clone();
+        let o = &spec.cfg.observation;
+        let clip = &spec.clip;
+        let t = self.frame;
+        let t_n = spec.frames();
+        // Disjoint borrows: the RNG mutably, everything else shared.
+        let rng = &mut self.rng;
+        let s = &self.snap;
+        let head = self.hist_head;
+        let hist = |back: usize| (head + HIST - back.min(HIST - 1)) % HIST;
+        let mut noise = |sigma: f64| -> f64 {
+            if sigma == 0.0 {
+                0.0
+            } else {
+                let z: f64 = StandardNormal.sample(rng);
+                sigma * z
+            }
+        };
+        let root_p = s.body_pos[0];
+        let root_q = s.body_quat[0];
+        let yaw = s.yaw;
+
+        // --- policy ---
+        let mut w = Writer::new(policy);
+        for k in 0..3 {
+            let n = noise(o.noise_ang_vel);
+            w.push(s.root_ang_local[k] + n);
+        }
+        for k in 0..3 {
+            let n = noise(o.noise_gravity);
+            w.push(s.gravity_local[k] + n);
+        }
+        for &h in &o.joint_pos_history {
+            let idx = hist(h);
+            for j in 0..NUM_JOINTS {
+                let n = noise(o.noise_joint_pos);
+                w.push(self.hist_q[idx][j] - DEFAULT_JOINT_POS[j] + n);
+            }
+        }
+        for j in 0..NUM_JOINTS {
+            let n = noise(o.noise_joint_vel);
+            w.push(s.qd[j] + n);
+        }
+        for p in 1..=o.prev_actions {
+            for a in 0..NUM_ACTIONS {
+                w.push(self.actions[p - 1][a]);
+            }
+        }
+        w.push(t as f64 / (t_n - 1).max(1) as f64);
+        for &f in &o.future_steps {
+            let jp = clip.joint_pos((t + f).min(t_n - 1));
+            for &j in &ACTION_JOINTS {
+                w.push(jp[j] - DEFAULT_JOINT_POS[j]);
+            }
+        }
+        for &f in &o.future_steps {
+            let bp = clip.body_pos_w((t + f).min(t_n - 1));
+            for &k in &spec.keypoints {
+                w.push3(quat_rotate_inv(yaw, sub(bp[k], root_p)));
+            }
+        }
+        let (rp, rq) = (clip.body_pos_w(t), clip.body_quat_w(t));
+        for ob in &spec.objects {
+            let cb = NUM_TRACKED_BODIES + ob.index;
+            let mask = contact_mask(&spec, ob, t);
+            for e in 0..2 {
+                // The reference contact point, carried by the simulated object: the reference
+                // end-effector position expressed in the reference object frame, placed on the
+                // simulated object, then seen from the robot's yaw frame.
+                let on_obj = quat_rotate_inv(rq[cb], sub(rp[ob.eef_tracked[e]], rp[cb]));
+                let tgt = haic_core::math::add(quat_rotate(s.obj_quat[ob.index], on_obj), s.obj_pos[ob.index]);
+                let l = quat_rotate_inv(yaw, sub(tgt, root_p));
+                for k in 0..3 {
+                    let n = noise(o.noise_contact_pos);
+                    w.push(l[k] + n);
+                }
+            }
+            w.push(mask[0]);
+            w.push(mask[1]);
+        }
+        if o.point_cloud {
+            for ob in &spec.objects {
+                match clip.object_points() {
+                    Some(pts) => {
+                        for p in pts.object(ob.index) {
+                            w.push3(*p);
+                        }
+                    }
+                    None => {
+                        for _ in 0..POINTS_PER_OBJECT {
+                            w.push3([0.0; 3]);
+                        }
+                    }
+                }
+            }
+        }
+        w.finish("policy");
+
+        // --- privileged ---
+        let mut w = Writer::new(privileged);
+        for h in 0..o.privileged_history {
+            w.push3(self.hist_w[hist(h)]);
+        }
+        for h in 0..o.privileged_history {
+            w.push3(self.hist_g[hist(h)]);
+        }
+        for h in 0..o.privileged_history {
+            let idx = hist(h);
+            for j in 0..NUM_JOINTS {
+                w.push(self.hist_q[idx][j] - DEFAULT_JOINT_POS[j]);
+            }
+        }
+        for j in 0..NUM_JOINTS {
+            w.push(s.qd[j]);
+        }
+        w.push3(quat_rotate_inv(root_q, s.body_lin[0]));
+        w.push3(quat_rotate_inv(yaw, s.body_lin[6]));
+        w.push3(quat_rotate_inv(yaw, s.body_lin[12]));
+        w.push(s.body_pos[0][2] - s.ground[0]);
+        w.push(s.body_pos[13][2] - s.ground[1]);
+        w.push(s.body_pos[6][2] - s.ground[2]);
+        w.push(s.body_pos[12][2] - s.ground[3]);
+        for &f in &o.future_steps {
+            let tf = (t + f).min(t_n - 1);
+            w.push3(sub(clip.body_pos_w(tf)[0], root_p));
+            for x in rot6(clip.body_quat_w(tf)[0]) {
+                w.push(x);
+            }
+        }
+        let (rl, ra) = (clip.body_lin_vel_w(t), clip.body_ang_vel_w(t));
+        let yaw_ref = quat_yaw_only(rq[0]);
+        for &k in &spec.keypoints {
+            let a = quat_rotate_inv(yaw, sub(s.body_pos[k], root_p));
+            let b = quat_rotate_inv(yaw_ref, sub(rp[k], rp[0]));
+            w.push3(sub(b, a));
+        }
+        for &k in &spec.keypoints {
+            w.push3(quat_rotate_inv(yaw, quat_rotvec_world(s.body_quat[k], rq[k])));
+        }
+        for &k in &spec.keypoints {
+            w.push3(quat_rotate_inv(yaw, sub(rl[k], s.body_lin[k])));
+        }
+        for &k in &spec.keypoints {
+            w.push3(quat_rotate_inv(yaw, sub(ra[k], s.body_ang[k])));
+        }
+        let mut state = [0.0; 21];
+        for i in 0..spec.objects.len() {
+            object_state(s, i, &mut state);
+            for x in state {
+                let n = noise(o.noise_object_state);
+                w.push(x + n);
+            }
+        }
+        let effort = haic_core::robot::JOINT_MOTORS;
+        for j in 0..NUM_JOINTS {
+            w.push(self.tau[j] / effort[j].effort_limit_nm());
+        }
+        for &j in &ACTION_JOINTS {
+            w.push(self.applied[j] - DEFAULT_JOINT_POS[j]);
+        }
+        for &x in &self.dynp.privileged {
+            w.push(x as f64);
+        }
+        w.finish("privileged");
+
+        // --- world-model target ---
+        let mut w = Writer::new(wm);
+        for i in 0..spec.objects.len() {
+            object_state(s, i, &mut state);
+            for x in state {
+                w.push(x);
+            }
+        }
+        w.finish("world_model");
+    }
+
+}
+
+/// Object `i` in the robot root frame: pos 3, rot 6, lin vel 3, ang vel 3, lin acc 3, ang acc 3.
+pub(crate) fn object_state(s: &Snapshot, i: usize, out: &mut [f64; 21]) {
+    {
+        let (rp, rq) = (s.body_pos[0], s.body_quat[0]);
+        let p = quat_rotate_inv(rq, sub(s.obj_pos[i], rp));
+        let rel = quat_mul(quat_conj(rq), s.obj_quat[i]);
+        let r6 = rot6(rel);
+        let parts = [
+            quat_rotate_inv(rq, s.obj_lin[i]),
+            quat_rotate_inv(rq, s.obj_ang[i]),
+            quat_rotate_inv(rq, s.obj_lin_acc[i]),
+            quat_rotate_inv(rq, s.obj_ang_acc[i]),
+        ];
+        out[..3].copy_from_slice(&p);
+        out[3..9].copy_from_slice(&r6);
+        for (k, v) in parts.iter().enumerate() {
+            out[9 + 3 * k..12 + 3 * k].copy_from_slice(v);
+        }
+    }
+
+}
+
+/// Contact mask `[2]` (0/1) of object `ob`'s end effectors at clip frame `t`.
+pub(crate) fn contact_mask(spec: &TaskSpec, ob: &crate::spec::TaskObject, t: usize) -> [f64; 2] {
+    {
+        let clip = &spec.clip;
+        let Some(col) = ob.contact_col else { return [0.0; 2] };
+        let on = clip.object_contact(t)[col] > 0.5;
+        match clip.body_contact(t) {
+            Some(b) => [(on && b[ob.eef_cols[0]] > 0.5) as u8 as f64, (on && b[ob.eef_cols[1]] > 0.5) as u8 as f64],
+            None => [on as u8 as f64; 2],
+        }
+    }
+
+}
+
+impl Env {
+    fn record_frame(&mut self) {
+        if self.recorder.is_none() {
+            return;
+        }
+        let spec = self.spec.clone();
+        let t = self.frame;
+        let clip = &spec.clip;
+        let s = &self.snap;
+        let dyn_objs: Vec<usize> = spec.objects.iter().filter(|o| o.asset.is_dynamic()).map(|o| o.index).collect();
+        let actual = FrameState {
+            body_pos: s.body_pos.to_vec(),
+            body_quat: s.body_quat.to_vec(),
+            body_lin_vel: s.body_lin.to_vec(),
+            body_ang_vel: s.body_ang.to_vec(),
+            joint_pos: (0..NUM_JOINTS).map(|j| s.q[j] - self.dynp.joint_offset[j]).collect(),
+            joint_vel: s.qd.to_vec(),
+            object_pos: dyn_objs.iter().map(|&i| s.obj_pos[i]).collect(),
+            object_quat: dyn_objs.iter().map(|&i| s.obj_quat[i]).collect(),
+            object_lin_vel: dyn_objs.iter().map(|&i| s.obj_lin[i]).collect(),
+            object_ang_vel: dyn_objs.iter().map(|&i| s.obj_ang[i]).collect(),
+        };
+        let b = NUM_TRACKED_BODIES;
+        let reference = FrameState {
+            body_pos: clip.body_pos_w(t)[..b].to_vec(),
+            body_quat: clip.body_quat_w(t)[..b].to_vec(),
+            body_lin_vel: clip.body_lin_vel_w(t)[..b].to_vec(),
+            body_ang_vel: clip.body_ang_vel_w(t)[..b].to_vec(),
+            joint_pos: clip.joint_pos(t)[..NUM_JOINTS].to_vec(),
+            joint_vel: clip.joint_vel(t)[..NUM_JOINTS].to_vec(),
+            object_pos: dyn_objs.iter().map(|&i| clip.body_pos_w(t)[b + i]).collect(),
+            object_quat: dyn_objs.iter().map(|&i| clip.body_quat_w(t)[b + i]).collect(),
+            object_lin_vel: dyn_objs.iter().map(|&i| clip.body_lin_vel_w(t)[b + i]).collect(),
+            object_ang_vel: dyn_objs.iter().map(|&i| clip.body_ang_vel_w(t)[b + i]).collect(),
+        };
+        if let Some(r) = &mut self.recorder {
+            r.push(actual, reference).expect("frame sizes are fixed per task");
+        }
+    }
+}
+
+/// Rotation vector (world axes) from orientation `a` to orientation `b`.
+fn quat_rotvec_world(a: Quat, b: Quat) -> Vec3 {
+    quat_rotate(a, quat_rotvec_between(a, b))
+}

@@ -1,0 +1,27 @@
+//! The one error enum of `haic-env`.
+
+/// Failures building or running a task.
+#[derive(Debug, thiserror::Error)]
+pub enum EnvError {
+    /// A task file is malformed or has an unknown or wrongly typed field.
+    #[error("{file}: {message}")]
+    Config { file: String, message: String },
+    /// No shipped task has this name.
+    #[error("unknown task `{name}` (known: {known})")]
+    UnknownTask { name: String, known: String },
+    /// The task's clip is missing, invalid, or does not fit the scene.
+    #[error("task `{task}`: clip `{clip}`: {message}")]
+    Clip { task: String, clip: String, message: String },
+    /// A value in the task is out of its domain.
+    #[error("task `{task}`: field `{field}`: expected {expected}, found {found}")]
+    Invalid { task: String, field: String, expected: String, found: String },
+    /// The simulator failed.
+    #[error(transparent)]
+    Sim(#[from] haic_sim::SimError),
+    /// Domain randomization set-up failed.
+    #[error("domain randomization: {0}")]
+    Randomize(String),
+    /// A buffer handed in has the wrong size.
+    #[error("{what}: expected {expected} values, found {found}")]
+    Size { what: &'static str, expected: usize, found: usize },
+}

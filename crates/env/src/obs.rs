@@ -1,0 +1,136 @@
+//! The observation layout: three flat `f32` groups, each a list of named terms.
+//!
+//! * `policy` — what the deployed student may see (paper table, "Proprioception"): noisy
+//!   proprioception, previous actions, reference phase and future reference, reference contact
+//!   positions, canonical point clouds. `[num_envs, policy_dim]`.
+//! * `privileged` — what only the simulator knows (paper table, "Privileged"): clean histories,
+//!   root linear velocity, key body velocities and heights, future reference root state, current
+//!   vs reference differences, each object's state relative to the robot root (with linear and
+//!   angular acceleration), applied actions and torques, randomized dynamics parameters.
+//!   The teacher's actor and the critic read `policy ++ privileged`. `[num_envs, privileged_dim]`.
+//! * `world_model` — the regression target of the dynamics-aware world model: per object, its
+//!   state in the robot root frame, clean. `[num_envs, 21 · num_objects]`.
+//!
+//! Frames: "yaw frame" = origin at the robot's pelvis, axes rotated by the pelvis heading only;
+//! "root frame" = the pelvis frame (full orientation). Rotations as 6 numbers are the first two
+//! columns of the rotation matrix. Joint arrays are in the canonical order; action arrays in the
+//! action order (`haic_core::robot::ACTION_JOINTS`).
+
+use crate::config::TaskConfig;
+use haic_core::robot::{NUM_ACTIONS, NUM_JOINTS};
+use serde::Serialize;
+
+/// Numbers per object in the world-model target: pos 3, rot 6, lin vel 3, ang vel 3, lin acc 3, ang acc 3.
+pub const OBJECT_STATE_DIM: usize = 21;
+/// Points per canonical point cloud.
+pub const POINTS_PER_OBJECT: usize = 128;
+
+/// One named term of a group.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct ObsTerm {
+    pub name: String,
+    pub size: usize,
+}
+
+/// A group: ordered terms.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct ObsGroup {
+    pub name: &'static str,
+    pub terms: Vec<ObsTerm>,
+}
+
+impl ObsGroup {
+    /// Total size.
+    pub fn dim(&self) -> usize {
+        self.terms.iter().map(|t| t.size).sum()
+    }
+}
+
+/// The three groups of a task.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct ObsLayout {
+    pub policy: ObsGroup,
+    pub privileged: ObsGroup,
+    pub world_model: ObsGroup,
+}
+
+fn t(name: impl Into<String>, size: usize) -> ObsTerm {
+    ObsTerm { name: name.into(), size }
+}
+
+impl ObsLayout {
+    /// The layout for a config, `n_obj` clip objects (dynamic and static), `k` keypoints and
+    /// `n_dyn` randomized dynamics parameters.
+    pub fn new(cfg: &TaskConfig, n_obj: usize, k: usize, n_dyn: usize) -> Self {
+        let o = &cfg.observation;
+        let f = o.future_steps.len();
+        let h = o.privileged_history;
+        let mut policy = vec![
+            t("base_ang_vel", 3),
+            t("projected_gravity", 3),
+            t("joint_pos_history", NUM_JOINTS * o.joint_pos_history.len()),
+            t("joint_vel", NUM_JOINTS),
+            t("prev_actions", NUM_ACTIONS * o.prev_actions),
+            t("ref_phase", 1),
+            t("ref_joint_pos_future", NUM_ACTIONS * f),
+            t("ref_body_pos_future_local", 3 * k * f),
+        ];
+        for i in 0..n_obj {
+            policy.push(t(format!("ref_contact_pos_{i}"), 8));
+        }
+        if o.point_cloud {
+            for i in 0..n_obj {
+                policy.push(t(format!("point_cloud_{i}"), 3 * POINTS_PER_OBJECT));
+            }
+        }
+        let mut privileged = vec![
+            t("clean_ang_vel_history", 3 * h),
+            t("clean_gravity_history", 3 * h),
+            t("clean_joint_pos_history", NUM_JOINTS * h),
+            t("clean_joint_vel", NUM_JOINTS),
+            t("root_lin_vel", 3),
+            t("feet_lin_vel", 6),
+            t("body_heights", 4),
+            t("ref_root_future_global", 9 * f),
+            t("ref_diff_local", 12 * k),
+        ];
+        for i in 0..n_obj {
+            privileged.push(t(format!("object_state_{i}"), OBJECT_STATE_DIM));
+        }
+        privileged.push(t("applied_torque", NUM_JOINTS));
+        privileged.push(t("applied_action", NUM_ACTIONS));
+        privileged.push(t("dynamics_params", n_dyn));
+        let world_model = (0..n_obj).map(|i| t(format!("object_state_{i}"), OBJECT_STATE_DIM)).collect();
+        Self {
+            policy: ObsGroup { name: "policy", terms: policy },
+            privileged: ObsGroup { name: "privileged", terms: privileged },
+            world_model: ObsGroup { name: "world_model", terms: world_model },
+        }
+    }
+}
+
+/// Sequential writer of one group's row that checks term sizes in debug builds.
+pub(crate) struct Writer<'a> {
+    buf: &'a mut [f32],
+    pos: usize,
+}
+
+impl<'a> Writer<'a> {
+    pub(crate) fn new(buf: &'a mut [f32]) -> Self {
+        Self { buf, pos: 0 }
+    }
+    #[inline]
+    pub(crate) fn push(&mut self, x: f64) {
+        self.buf[self.pos] = x as f32;
+        self.pos += 1;
+    }
+    #[inline]
+    pub(crate) fn push3(&mut self, v: [f64; 3]) {
+        self.push(v[0]);
+        self.push(v[1]);
+        self.push(v[2]);
+    }
+    pub(crate) fn finish(self, what: &str) {
+        assert_eq!(self.pos, self.buf.len(), "{what}: wrote {} of {} values", self.pos, self.buf.len());
+    }
+}

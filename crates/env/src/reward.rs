@@ -1,0 +1,239 @@
+//! The reward terms of the paper's table (Reward Functions), each a named term with weight and σ
+//! from the task config. R = Σ_i w_i r_i (no dt factor).
+//!
+//! Kernel terms: r = exp(−err/σ) with err the mean over the term's elements (bodies, joints,
+//! objects) of the squared error; orientations use the quaternion angle `2·acos|⟨q, q_ref⟩|`.
+//! "Local" body positions are relative to the root and rotated into the heading (yaw) frame, the
+//! robot's and the reference's each in its own. The contact term is Eq. 6–8; the others are
+//! documented at their line below and in `tasks/base.toml`.
+
+use crate::env::{contact_mask, Env};
+use haic_core::math::{add, norm, quat_angle_distance, quat_rotate, quat_rotate_inv, quat_yaw_only, sub};
+use haic_core::robot::{model::joint_ranges_rad, JOINT_MOTORS, NUM_ACTIONS, NUM_JOINTS, NUM_TRACKED_BODIES};
+
+/// Term names, in the order of [`compute`]'s output and of the config's `[rewards]` table.
+pub const TERMS: [&str; 23] = [
+    "joint_pos",
+    "joint_vel",
+    "upper_body_pos",
+    "upper_body_ori",
+    "lower_body_pos",
+    "lower_body_ori",
+    "root_pos",
+    "root_ori",
+    "body_lin_vel",
+    "body_ang_vel",
+    "object_pos",
+    "object_ori",
+    "contact",
+    "feet_air_time",
+    "feet_slip",
+    "feet_contact_match",
+    "feet_air_lift",
+    "impact_force",
+    "action_rate",
+    "joint_vel_l2",
+    "joint_limits",
+    "torque_limits",
+    "survival",
+];
+/// Number of reward terms.
+pub const NUM_TERMS: usize = TERMS.len();
+
+/// `exp(−err/σ)`.
+#[inline]
+pub fn exp_kernel(err: f64, sigma: f64) -> f64 {
+    (-err / sigma).exp()
+}
+
+/// One end effector's factor of the contact reward (Eq. 7 × Eq. 8):
+/// `exp(−max(0, d − ε_tol)/σ_p) · exp(−max(0, F_thr − |F|)/σ_f)`.
+pub fn contact_pair(dist_m: f64, force_n: f64, tol_m: f64, sigma_p: f64, f_thr_n: f64, sigma_f: f64) -> f64 {
+    (-(dist_m - tol_m).max(0.0) / sigma_p).exp() * (-(f_thr_n - force_n).max(0.0) / sigma_f).exp()
+}
+
+/// Eq. 6: the mean over objects of the mean over their end effectors of `mask · pair`.
+/// `pairs[o][e] = (mask, pair factor)`; objects without end effectors are skipped.
+pub fn contact_reward(pairs: &[[(f64, f64); 2]]) -> f64 {
+    if pairs.is_empty() {
+        return 0.0;
+    }
+    pairs.iter().map(|p| p.iter().map(|(m, r)| m * r).sum::<f64>() / 2.0).sum::<f64>() / pairs.len() as f64
+}
+
+/// Soft-limit violation of `x` against `[lo, hi]` shrunk to `frac` of its width about the middle.
+pub fn soft_limit_excess(x: f64, lo: f64, hi: f64, frac: f64) -> f64 {
+    let (mid, half) = ((lo + hi) / 2.0, (hi - lo) / 2.0 * frac);
+    (x - (mid + half)).max(0.0) + ((mid - half) - x).max(0.0)
+}
+
+fn mean_sq<I: Iterator<Item = f64>>(it: I) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for x in it {
+        s += x * x;
+        n += 1;
+    }
+    if n == 0 {
+        0.0
+    } else {
+        s / n as f64
+    }
+}
+
+/// All terms for the env's current step, weighted (`w_i · r_i`), in [`TERMS`] order.
+pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
+    let spec = &env.spec;
+    let c = &spec.cfg.rewards;
+    let s = &env.snap;
+    let t = env.frame;
+    let clip = &spec.clip;
+    let (rp, rq, rl, ra) = (clip.body_pos_w(t), clip.body_quat_w(t), clip.body_lin_vel_w(t), clip.body_ang_vel_w(t));
+    let (rjp, rjv) = (clip.joint_pos(t), clip.joint_vel(t));
+    let yaw_ref = quat_yaw_only(rq[0]);
+    let local = |p: [f64; 3], root: [f64; 3], yaw: [f64; 4]| quat_rotate_inv(yaw, sub(p, root));
+    let pos_err = |set: &[usize]| {
+        mean_sq(set.iter().map(|&k| norm(sub(local(s.body_pos[k], s.body_pos[0], s.yaw), local(rp[k], rp[0], yaw_ref)))))
+    };
+    let ori_err = |set: &[usize]| mean_sq(set.iter().map(|&k| quat_angle_distance(s.body_quat[k], rq[k])));
+    let q_true: [f64; NUM_JOINTS] = std::array::from_fn(|j| s.q[j] - env.dynp.joint_offset[j]);
+
+    let mut r = [0.0; NUM_TERMS];
+    r[0] = exp_kernel(mean_sq((0..NUM_JOINTS).map(|j| q_true[j] - rjp[j])), c.joint_pos.sigma);
+    r[1] = exp_kernel(mean_sq((0..NUM_JOINTS).map(|j| s.qd[j] - rjv[j])), c.joint_vel.sigma);
+    r[2] = exp_kernel(pos_err(&spec.upper), c.upper_body_pos.sigma);
+    r[3] = exp_kernel(ori_err(&spec.upper), c.upper_body_ori.sigma);
+    r[4] = exp_kernel(pos_err(&spec.lower), c.lower_body_pos.sigma);
+    r[5] = exp_kernel(ori_err(&spec.lower), c.lower_body_ori.sigma);
+    r[6] = exp_kernel(norm(sub(s.body_pos[0], rp[0])).powi(2), c.root_pos.sigma);
+    r[7] = exp_kernel(quat_angle_distance(s.body_quat[0], rq[0]).powi(2), c.root_ori.sigma);
+    r[8] = exp_kernel(mean_sq((0..NUM_TRACKED_BODIES).map(|k| norm(sub(s.body_lin[k], rl[k])))), c.body_lin_vel.sigma);
+    r[9] = exp_kernel(mean_sq((0..NUM_TRACKED_BODIES).map(|k| norm(sub(s.body_ang[k], ra[k])))), c.body_ang_vel.sigma);
+
+    // Objects (dynamic ones; terrain does not move).
+    let dynamic = || spec.objects.iter().filter(|o| o.asset.is_dynamic());
+    let n_dyn = dynamic().count();
+    if n_dyn > 0 {
+        let pe = mean_sq(dynamic().map(|o| norm(sub(s.obj_pos[o.index], rp[NUM_TRACKED_BODIES + o.index]))));
+        let oe = mean_sq(dynamic().map(|o| quat_angle_distance(s.obj_quat[o.index], rq[NUM_TRACKED_BODIES + o.index])));
+        r[10] = exp_kernel(pe, c.object_pos.sigma);
+        r[11] = exp_kernel(oe, c.object_ori.sigma);
+        // Contact (Eq. 6–8): target = the reference end-effector position carried by the object.
+        let mut acc = 0.0;
+        for o in dynamic() {
+            let cb = NUM_TRACKED_BODIES + o.index;
+            let mask = contact_mask(spec, o, t);
+            let mut sum = 0.0;
+            for e in 0..2 {
+                if mask[e] == 0.0 {
+                    continue;
+                }
+                let on_obj = quat_rotate_inv(rq[cb], sub(rp[o.eef_tracked[e]], rp[cb]));
+                let tgt = add(quat_rotate(s.obj_quat[o.index], on_obj), s.obj_pos[o.index]);
+                let d = norm(sub(s.body_pos[o.eef_tracked[e]], tgt));
+                let k = &c.contact;
+                sum += mask[e] * contact_pair(d, s.eef_force[o.index][e], k.tolerance, k.sigma, k.force_threshold, k.force_sigma);
+            }
+            acc += sum / 2.0;
+        }
+        r[12] = acc / n_dyn as f64;
+    }
+
+    // Feet.
+    let feet = [6usize, 12];
+    let ref_contact = clip.feet_contact(t);
+    for k in 0..2 {
+        if env.first_contact[k] {
+            // exp(min(t_air − t_thr, 0)/σ) at touchdown: 1 for swings longer than the threshold.
+            r[13] += ((env.air_time[k] - c.feet_air_time.threshold).min(0.0) / c.feet_air_time.sigma).exp();
+        }
+        if s.foot_contact[k] {
+            let v = s.body_lin[feet[k]];
+            r[14] -= (v[0] * v[0] + v[1] * v[1]).sqrt();
+        }
+        if let Some(lab) = ref_contact {
+            let swing = lab[k] < 0.5;
+            let h = s.body_pos[feet[k]][2] - s.ground[2 + k];
+            let h_ref = rp[feet[k]][2] - s.ground[2 + k];
+            if swing && h_ref > c.feet_air_lift.threshold && h < c.feet_air_lift.threshold {
+                r[16] -= 1.0;
+            }
+        }
+        let weight = spec.robot_weight_n;
+        r[17] -= ((s.foot_force[k] - weight).max(0.0) / weight).powi(2);
+    }
+    r[15] = match ref_contact {
+        Some(lab) => {
+            let e: f64 = (0..2).map(|k| (s.foot_contact[k] as u8 as f64 - lab[k]).powi(2)).sum();
+            exp_kernel(e, c.feet_contact_match.sigma)
+        }
+        None => 0.0,
+    };
+
+    // Regularization.
+    r[18] = -(0..NUM_ACTIONS).map(|a| (env.actions[0][a] - env.actions[1][a]).powi(2)).sum::<f64>();
+    r[19] = -s.qd.iter().map(|v| v * v).sum::<f64>();
+    let ranges = joint_ranges_rad();
+    r[20] = -(0..NUM_JOINTS).map(|j| soft_limit_excess(q_true[j], ranges[j][0], ranges[j][1], c.joint_limits.threshold)).sum::<f64>();
+    r[21] = -(0..NUM_JOINTS)
+        .map(|j| {
+            let e = JOINT_MOTORS[j].effort_limit_nm();
+            soft_limit_excess(env.tau[j], -e, e, c.torque_limits.threshold)
+        })
+        .sum::<f64>();
+    r[22] = 1.0;
+
+    let w = [
+        c.joint_pos.weight,
+        c.joint_vel.weight,
+        c.upper_body_pos.weight,
+        c.upper_body_ori.weight,
+        c.lower_body_pos.weight,
+        c.lower_body_ori.weight,
+        c.root_pos.weight,
+        c.root_ori.weight,
+        c.body_lin_vel.weight,
+        c.body_ang_vel.weight,
+        c.object_pos.weight,
+        c.object_ori.weight,
+        c.contact.weight,
+        c.feet_air_time.weight,
+        c.feet_slip.weight,
+        c.feet_contact_match.weight,
+        c.feet_air_lift.weight,
+        c.impact_force.weight,
+        c.action_rate.weight,
+        c.joint_vel_l2.weight,
+        c.joint_limits.weight,
+        c.torque_limits.weight,
+        c.survival.weight,
+    ];
+    std::array::from_fn(|i| w[i] * r[i])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn contact_factor_hand_worked() {
+        // d = 0.4 m, ε = 0.1 → excess 0.3, σ_p 0.3 → e^−1; F = 4 N, F_thr 10, σ_f 40 → e^(−6/40).
+        let r = contact_pair(0.4, 4.0, 0.1, 0.3, 10.0, 40.0);
+        assert!((r - (-1.0f64).exp() * (-0.15f64).exp()).abs() < 1e-12);
+        // Within tolerance and above the force threshold: 1.
+        assert_eq!(contact_pair(0.05, 20.0, 0.1, 0.3, 10.0, 40.0), 1.0);
+        // Two objects: the first with both end effectors active (0.5 and 1.0), the second with one
+        // active (0.2) and one masked: ((0.5 + 1.0)/2 + (0.2 + 0)/2)/2 = (0.75 + 0.1)/2 = 0.425.
+        let r = contact_reward(&[[(1.0, 0.5), (1.0, 1.0)], [(1.0, 0.2), (0.0, 0.9)]]);
+        assert!((r - 0.425).abs() < 1e-12);
+        assert_eq!(contact_reward(&[]), 0.0);
+    }
+
+    #[test]
+    fn soft_limits_hand_worked() {
+        // Range [−1, 3], 0.9 → [−0.8, 2.8].
+        assert!((soft_limit_excess(3.0, -1.0, 3.0, 0.9) - 0.2).abs() < 1e-12);
+        assert!((soft_limit_excess(-1.0, -1.0, 3.0, 0.9) - 0.2).abs() < 1e-12);
+        assert_eq!(soft_limit_excess(1.0, -1.0, 3.0, 0.9), 0.0);
+        assert!((exp_kernel(0.5, 0.25) - (-2.0f64).exp()).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,189 @@
+//! A task resolved against its clip and scene: everything the environments of one task share.
+
+use crate::config::TaskConfig;
+use crate::obs::ObsLayout;
+use crate::randomize::DrTargets;
+use crate::EnvError;
+use haic_core::motion::MotionClip;
+use haic_core::robot::{tracked_body_index, NUM_ACTIONS, NUM_TRACKED_BODIES};
+use haic_sim::clip::ClipScene;
+use haic_sim::pd::{ActionMap, ActionMapping};
+use haic_sim::scene::Asset;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Control rate of every task, Hz (the clips must be at this frame rate).
+pub const CONTROL_HZ: f64 = 50.0;
+
+/// One clip object as the task sees it.
+#[derive(Debug, Clone)]
+pub struct TaskObject {
+    /// Index among the clip's object bodies (0 = first body after the robot's 28).
+    pub index: usize,
+    /// The asset.
+    pub asset: Asset,
+    /// Column of `object_contact` for a dynamic object (k-th dynamic object ↔ column k).
+    pub contact_col: Option<usize>,
+    /// Robot body ids of its two contact end effectors (wrist-yaw links, or ankle-roll links for
+    /// the skateboard), and the matching `body_contact` columns.
+    pub eef_bodies: [usize; 2],
+    /// Tracked-body indices (clip order) of the end effectors.
+    pub eef_tracked: [usize; 2],
+    /// `body_contact` columns of the end effectors.
+    pub eef_cols: [usize; 2],
+    /// Robot geoms of the end effectors (hand capsules or foot boxes).
+    pub eef_geoms: [usize; 2],
+}
+
+/// Everything shared by the environments of one task.
+pub struct TaskSpec {
+    /// Task name.
+    pub name: String,
+    /// Resolved configuration.
+    pub cfg: TaskConfig,
+    /// The reference clip.
+    pub clip: Arc<MotionClip>,
+    /// The scene built for the clip (its model is the base every env copies).
+    pub scene: ClipScene,
+    /// Objects in clip order (dynamic and static).
+    pub objects: Vec<TaskObject>,
+    /// Tracked-body indices of the keypoints `[K]`.
+    pub keypoints: Vec<usize>,
+    /// Tracked-body indices of the upper body (torso, shoulders, elbows, wrists).
+    pub upper: Vec<usize>,
+    /// Tracked-body indices of the lower body (hips, knees, ankles).
+    pub lower: Vec<usize>,
+    /// Action → target rule.
+    pub action_map: ActionMap,
+    /// Observation layout of the three groups.
+    pub layout: ObsLayout,
+    /// What domain randomization touches.
+    pub dr: DrTargets,
+    /// Robot weight, N.
+    pub robot_weight_n: f64,
+    /// Whether the scene has terrain (then ground heights come from rays).
+    pub has_terrain: bool,
+    /// `qvel` address of each clip joint beyond the robot's 29 (clip order).
+    pub extra_joint_dof: Vec<usize>,
+}
+
+/// Where clips are looked up: `$HAIC_DATA`, else `../shared/data` beside the repository.
+pub fn default_data_root() -> PathBuf {
+    if let Ok(p) = std::env::var("HAIC_DATA") {
+        return PathBuf::from(p);
+    }
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data")
+}
+
+/// Resolves a task's clip: the embedded default, or a folder under `data_root`.
+pub fn load_clip(task: &str, clip: &str, data_root: &Path) -> Result<MotionClip, EnvError> {
+    let err = |m: String| EnvError::Clip { task: task.into(), clip: clip.into(), message: m };
+    if clip == "embedded:default" {
+        return haic_sim::default_clip::generate().map_err(|e| err(e.to_string()));
+    }
+    let dir = data_root.join(clip);
+    if !dir.exists() {
+        return Err(err(format!("folder {} does not exist (set --data or HAIC_DATA)", dir.display())));
+    }
+    MotionClip::load(&dir).map_err(|e| err(e.to_string()))
+}
+
+impl TaskSpec {
+    /// Builds a task from its config and clip.
+    pub fn new(name: &str, cfg: TaskConfig, clip: MotionClip) -> Result<Self, EnvError> {
+        let invalid = |field: &str, expected: &str, found: String| EnvError::Invalid {
+            task: name.into(),
+            field: field.into(),
+            expected: expected.into(),
+            found,
+        };
+        if (clip.fps() - CONTROL_HZ).abs() > 1e-9 {
+            return Err(invalid("clip fps", "50 (the control rate)", clip.fps().to_string()));
+        }
+        let scene = ClipScene::new(&format!("haic_{name}"), &clip).map_err(|e| EnvError::Clip {
+            task: name.into(),
+            clip: cfg.clip.clone(),
+            message: e.to_string(),
+        })?;
+        let r = &scene.scene.robot;
+        let mut keypoints = Vec::new();
+        for k in &cfg.observation.keypoints {
+            keypoints.push(tracked_body_index(k).ok_or_else(|| invalid("observation.keypoints", "tracked G1 body names", k.clone()))?);
+        }
+        let upper: Vec<usize> = (13..NUM_TRACKED_BODIES).collect();
+        let lower: Vec<usize> = (1..13).collect();
+        let mut objects = Vec::new();
+        let mut dyn_k = 0;
+        for (i, o) in scene.objects.iter().enumerate() {
+            let board = o.asset == Asset::Skateboard;
+            let eef_tracked = if board { [6, 12] } else { [20, 27] };
+            let contact_col = if o.asset.is_dynamic() {
+                dyn_k += 1;
+                Some(dyn_k - 1).filter(|&c| c < clip.object_contact_cols())
+            } else {
+                None
+            };
+            objects.push(TaskObject {
+                index: i,
+                asset: o.asset,
+                contact_col,
+                eef_bodies: eef_tracked.map(|t| r.tracked_body[t]),
+                eef_tracked,
+                eef_cols: if board { [0, 1] } else { [4, 7] },
+                eef_geoms: if board { r.foot_geoms } else { r.hand_geoms },
+            });
+        }
+        let mapping = ActionMapping::parse(&cfg.sim.action_mapping)
+            .ok_or_else(|| invalid("sim.action_mapping", "`default_offset` or `residual`", cfg.sim.action_mapping.clone()))?;
+        let mut action_map = ActionMap { mapping, ..ActionMap::default() };
+        match &cfg.sim.action_scale {
+            toml::Value::String(s) if s == "beyondmimic" => {}
+            toml::Value::Float(x) => action_map.scale = [*x; NUM_ACTIONS],
+            toml::Value::Integer(x) => action_map.scale = [*x as f64; NUM_ACTIONS],
+            other => return Err(invalid("sim.action_scale", "`beyondmimic` or a number", format!("{other:?}"))),
+        }
+        let dr = DrTargets::new(&scene.scene.model, &scene).map_err(|e| EnvError::Randomize(e.to_string()))?;
+        let has_terrain = objects.iter().any(|o| !o.asset.is_dynamic());
+        let m = &scene.scene.model;
+        let mut extra_joint_dof = Vec::new();
+        for n in clip.object_joint_names() {
+            let j = m.name_to_id(haic_sim::mujoco_rs::prelude::MjtObjBase::mjOBJ_JOINT, n).ok_or_else(|| invalid("clip joint_names", "joints of the scene", n.clone()))?;
+            extra_joint_dof.push(m.jnt_dofadr()[j] as usize);
+        }
+        let layout = ObsLayout::new(&cfg, objects.len(), keypoints.len(), dr.num_privileged());
+        let robot_weight_n = {
+            let m = &scene.scene.model;
+            let pelvis = r.pelvis;
+            (0..m.ffi().nbody as usize).filter(|&b| m.body_rootid()[b] as usize == pelvis).map(|b| m.body_mass()[b]).sum::<f64>() * 9.81
+        };
+        Ok(Self {
+            name: name.into(),
+            cfg,
+            clip: Arc::new(clip),
+            scene,
+            objects,
+            keypoints,
+            upper,
+            lower,
+            action_map,
+            layout,
+            dr,
+            robot_weight_n,
+            has_terrain,
+            extra_joint_dof,
+        })
+    }
+
+    /// A shipped task by name, its clip looked up under `data_root`.
+    pub fn builtin(name: &str, data_root: &Path) -> Result<Self, EnvError> {
+        let cfg = crate::config::load_task(name)?;
+        let task = Path::new(name).file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| name.into());
+        let clip = load_clip(&task, &cfg.clip, data_root)?;
+        Self::new(&task, cfg, clip)
+    }
+
+    /// Number of clip frames.
+    pub fn frames(&self) -> usize {
+        self.clip.num_frames()
+    }
+}

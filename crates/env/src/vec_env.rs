@@ -1,0 +1,170 @@
+//! `N` environments of one task, stepped in parallel over flat `f32` buffers.
+//!
+//! Buffers (row `i` belongs to env `i`):
+//! * `policy` `[num_envs, policy_dim]`, `privileged` `[num_envs, privileged_dim]`,
+//!   `world_model` `[num_envs, wm_dim]` — layouts in [`crate::obs`];
+//! * `rewards` `[num_envs]`, `terminated` / `time_outs` `[num_envs]` (0 or 1).
+//!
+//! After a step, rows of envs whose episode ended hold the first observation of the next
+//! episode (auto-reset); `terminated` marks failures, `time_outs` marks the end of the clip or of
+//! `max_steps` (bootstrap the value there). Each env has its own RNG seeded from
+//! `(seed, env index)`, so results do not depend on the thread count.
+
+use crate::env::{EpisodeInfo, Env};
+use crate::spec::TaskSpec;
+use crate::EnvError;
+use haic_core::robot::NUM_ACTIONS;
+use std::sync::Arc;
+
+/// The environments and their buffers.
+pub struct VecEnv {
+    envs: Vec<Env>,
+    spec: Arc<TaskSpec>,
+    threads: usize,
+    pub policy: Vec<f32>,
+    pub privileged: Vec<f32>,
+    pub world_model: Vec<f32>,
+    pub rewards: Vec<f32>,
+    pub terminated: Vec<u8>,
+    pub time_outs: Vec<u8>,
+    finished: Vec<Option<EpisodeInfo>>,
+    episodes: Vec<EpisodeInfo>,
+}
+
+/// A SplitMix64 step: decorrelated per-env seeds from one run seed.
+fn mix(seed: u64, i: u64) -> u64 {
+    let mut z = seed ^ (i.wrapping_add(1)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+impl VecEnv {
+    /// `num_envs` environments of `spec`, reset, stepped on `threads` threads (0 = all cores).
+    pub fn new(spec: Arc<TaskSpec>, num_envs: usize, seed: u64, threads: usize) -> Result<Self, EnvError> {
+        if num_envs == 0 {
+            return Err(EnvError::Invalid { task: spec.name.clone(), field: "num_envs".into(), expected: "≥ 1".into(), found: "0".into() });
+        }
+        let threads = if threads == 0 { std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1) } else { threads };
+        let (p, q, w) = (spec.layout.policy.dim(), spec.layout.privileged.dim(), spec.layout.world_model.dim());
+        let mut v = Self {
+            envs: (0..num_envs).map(|i| Env::new(spec.clone(), mix(seed, i as u64))).collect(),
+            spec,
+            threads,
+            policy: vec![0.0; num_envs * p],
+            privileged: vec![0.0; num_envs * q],
+            world_model: vec![0.0; num_envs * w],
+            rewards: vec![0.0; num_envs],
+            terminated: vec![0; num_envs],
+            time_outs: vec![0; num_envs],
+            finished: vec![None; num_envs],
+            episodes: Vec::new(),
+        };
+        v.reset_all(None);
+        Ok(v)
+    }
+
+    /// The task.
+    pub fn spec(&self) -> &Arc<TaskSpec> {
+        &self.spec
+    }
+    /// Number of environments.
+    pub fn num_envs(&self) -> usize {
+        self.envs.len()
+    }
+    /// Sizes of the policy, privileged and world-model groups.
+    pub fn dims(&self) -> (usize, usize, usize) {
+        (self.spec.layout.policy.dim(), self.spec.layout.privileged.dim(), self.spec.layout.world_model.dim())
+    }
+    /// The environments (for evaluation: recording, frames).
+    pub fn envs_mut(&mut self) -> &mut [Env] {
+        &mut self.envs
+    }
+
+    /// Resets every env, at frame `start` or at random frames.
+    pub fn reset_all(&mut self, start: Option<usize>) {
+        let (p, q, w) = self.dims();
+        for (i, e) in self.envs.iter_mut().enumerate() {
+            e.reset(start, &mut self.policy[i * p..(i + 1) * p], &mut self.privileged[i * q..(i + 1) * q], &mut self.world_model[i * w..(i + 1) * w]);
+        }
+    }
+
+    /// Steps every env with `actions` `[num_envs, 23]`.
+    pub fn step(&mut self, actions: &[f32]) -> Result<(), EnvError> {
+        let n = self.envs.len();
+        if actions.len() != n * NUM_ACTIONS {
+            return Err(EnvError::Size { what: "actions [num_envs, 23]", expected: n * NUM_ACTIONS, found: actions.len() });
+        }
+        let (p, q, w) = self.dims();
+        let per = n.div_ceil(self.threads);
+        let work = |envs: &mut [Env], act: &[f32], pol: &mut [f32], prv: &mut [f32], wm: &mut [f32], rew: &mut [f32], term: &mut [u8], to: &mut [u8], fin: &mut [Option<EpisodeInfo>]| {
+            for (k, e) in envs.iter_mut().enumerate() {
+                let (r, t, o, info) = e.step(
+                    &act[k * NUM_ACTIONS..(k + 1) * NUM_ACTIONS],
+                    &mut pol[k * p..(k + 1) * p],
+                    &mut prv[k * q..(k + 1) * q],
+                    &mut wm[k * w..(k + 1) * w],
+                );
+                rew[k] = r as f32;
+                term[k] = t as u8;
+                to[k] = o as u8;
+                fin[k] = info;
+            }
+        };
+        if self.threads <= 1 || n == 1 {
+            work(&mut self.envs, actions, &mut self.policy, &mut self.privileged, &mut self.world_model, &mut self.rewards, &mut self.terminated, &mut self.time_outs, &mut self.finished);
+        } else {
+            std::thread::scope(|s| {
+                let chunks = self
+                    .envs
+                    .chunks_mut(per)
+                    .zip(actions.chunks(per * NUM_ACTIONS))
+                    .zip(self.policy.chunks_mut(per * p))
+                    .zip(self.privileged.chunks_mut(per * q))
+                    .zip(self.world_model.chunks_mut((per * w).max(1)))
+                    .zip(self.rewards.chunks_mut(per))
+                    .zip(self.terminated.chunks_mut(per))
+                    .zip(self.time_outs.chunks_mut(per))
+                    .zip(self.finished.chunks_mut(per));
+                for ((((((((envs, act), pol), prv), wm), rew), term), to), fin) in chunks {
+                    s.spawn(move || work(envs, act, pol, prv, wm, rew, term, to, fin));
+                }
+            });
+        }
+        for f in self.finished.iter_mut() {
+            if let Some(info) = f.take() {
+                self.episodes.push(info);
+            }
+        }
+        Ok(())
+    }
+
+    /// Episodes finished since the last call.
+    pub fn drain_episodes(&mut self) -> Vec<EpisodeInfo> {
+        std::mem::take(&mut self.episodes)
+    }
+
+    /// Starts (or stops) accumulating per-env timing: (time in `mj_step`, whole step).
+    pub fn set_timing(&mut self, on: bool) {
+        for e in &mut self.envs {
+            e.timing = on.then_some((std::time::Duration::ZERO, std::time::Duration::ZERO));
+        }
+    }
+
+    /// Sum over envs of (time in `mj_step`, whole step), if timing.
+    pub fn timing(&self) -> Option<(std::time::Duration, std::time::Duration)> {
+        let mut acc = None;
+        for e in &self.envs {
+            if let Some((a, b)) = e.timing {
+                let (x, y) = acc.unwrap_or((std::time::Duration::ZERO, std::time::Duration::ZERO));
+                acc = Some((x + a, y + b));
+            }
+        }
+        acc
+    }
+
+    /// Last step's weighted reward terms of env `i`.
+    pub fn last_terms(&self, i: usize) -> &[f64] {
+        &self.envs[i].last_terms
+    }
+}

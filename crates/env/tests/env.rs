@@ -1,0 +1,93 @@
+//! Environments: determinism, auto-reset, observation sanity, tasks on the shared clips.
+
+use haic_env::spec::default_data_root;
+use haic_env::{TaskSpec, VecEnv};
+use std::sync::Arc;
+
+/// A small deterministic generator for random actions (SplitMix64 → uniform in [−1, 1]).
+fn actions(n: usize, step: u64, seed: u64) -> Vec<f32> {
+    (0..n * 23)
+        .map(|i| {
+            let mut z = seed ^ step.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (i as u64).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            ((z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) as f32
+        })
+        .collect()
+}
+
+fn run(spec: &Arc<TaskSpec>, n: usize, steps: u64, seed: u64, threads: usize) -> (Vec<f32>, Vec<f32>, usize) {
+    let mut v = VecEnv::new(spec.clone(), n, seed, threads).unwrap();
+    let mut hash = Vec::new();
+    let mut episodes = 0;
+    for s in 0..steps {
+        v.step(&actions(n, s, 99)).unwrap();
+        episodes += v.drain_episodes().len();
+        hash.extend_from_slice(&v.rewards);
+    }
+    (v.policy.clone(), hash, episodes)
+}
+
+#[test]
+fn a_seed_fixes_the_run_bit_for_bit_whatever_the_thread_count() {
+    let spec = Arc::new(TaskSpec::builtin("default", &default_data_root()).unwrap());
+    let (a, ra, ea) = run(&spec, 4, 200, 7, 1);
+    let (b, rb, eb) = run(&spec, 4, 200, 7, 2);
+    assert!(ea > 0, "random actions should end some episodes in 200 steps");
+    assert_eq!(ea, eb);
+    assert_eq!(a.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), b.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    assert_eq!(ra.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), rb.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    let (c, _, _) = run(&spec, 4, 200, 8, 2);
+    assert_ne!(a, c, "another seed gives another run");
+}
+
+#[test]
+fn observations_are_finite_and_sized_by_the_layout() {
+    let spec = Arc::new(TaskSpec::builtin("default", &default_data_root()).unwrap());
+    let mut v = VecEnv::new(spec.clone(), 3, 1, 1).unwrap();
+    let (p, q, w) = v.dims();
+    assert_eq!(v.policy.len(), 3 * p);
+    assert_eq!(w, 2 * 21, "box and platform: 21 numbers each");
+    for s in 0..60 {
+        v.step(&actions(3, s, 5)).unwrap();
+        assert!(v.policy.iter().all(|x| x.is_finite()));
+        assert!(v.privileged.iter().all(|x| x.is_finite()));
+        assert!(v.world_model.iter().all(|x| x.is_finite()));
+        assert!(v.rewards.iter().all(|x| x.is_finite()));
+    }
+    assert_eq!(v.privileged.len(), 3 * q);
+}
+
+#[test]
+fn zero_actions_on_the_default_task_survive_a_moment_and_random_ones_fall() {
+    let spec = Arc::new(TaskSpec::builtin("default", &default_data_root()).unwrap());
+    let mut v = VecEnv::new(spec.clone(), 2, 3, 1).unwrap();
+    v.reset_all(Some(0));
+    let zeros = vec![0.0f32; 2 * 23];
+    let mut lens = Vec::new();
+    for _ in 0..400 {
+        v.step(&zeros).unwrap();
+        lens.extend(v.drain_episodes().into_iter().map(|e| e.length));
+    }
+    let first = lens.first().copied().unwrap_or(400);
+    assert!(first >= 10, "an episode from the default pose lasted only {first} steps");
+}
+
+#[test]
+fn every_shared_task_builds_and_steps() {
+    let root = default_data_root();
+    if !root.exists() {
+        eprintln!("SKIP: {} absent", root.display());
+        return;
+    }
+    for name in haic_env::config::task_names() {
+        let spec = Arc::new(TaskSpec::builtin(name, &root).unwrap_or_else(|e| panic!("{name}: {e}")));
+        let mut v = VecEnv::new(spec.clone(), 2, 0, 1).unwrap();
+        for s in 0..20 {
+            v.step(&actions(2, s, 1)).unwrap();
+        }
+        assert!(v.policy.iter().all(|x| x.is_finite()), "{name}");
+        eprintln!("{name}: policy {} privileged {} world_model {}", v.dims().0, v.dims().1, v.dims().2);
+    }
+}
