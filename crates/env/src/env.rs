@@ -48,6 +48,9 @@ pub struct EpisodeInfo {
     pub start_frame: usize,
     /// Longest stretch with a foot on the skateboard, s (skateboard task only, else 0).
     pub max_on_board_s: f64,
+    /// The task's success: reached the clip's last frame without a termination; on the
+    /// skateboard also "glide": a foot on the board for more than 1 s at a stretch.
+    pub success: bool,
 }
 
 /// Per-step state of the robot, the reference and the objects (reused buffers).
@@ -445,9 +448,7 @@ impl Env {
         if self.steps >= self.next_push_step {
             let e = &spec.cfg.events;
             let weight = if self.dynp.robot_mass_kg > 0.0 { self.dynp.robot_mass_kg * 9.81 } else { spec.robot_weight_n };
-            let mag = self.rng.gen_range(e.push_force_fraction[0]..=e.push_force_fraction[1]) * weight;
-            let th = self.rng.gen_range(0.0..std::f64::consts::TAU);
-            self.push_force = [mag * th.cos(), mag * th.sin(), 0.0];
+            self.push_force = crate::randomize::sample_push(&mut self.rng, e.push_force_fraction, weight);
             self.push_left = (e.push_duration_s / haic_sim::mjcf::PHYSICS_DT_S).round() as usize;
             self.schedule_push();
         }
@@ -543,6 +544,9 @@ impl Env {
                 reached_end: reached_end && !terminated,
                 start_frame: self.start_frame,
                 max_on_board_s: self.board_best as f64 * dt,
+                success: reached_end
+                    && !terminated
+                    && (!spec.objects.iter().any(|o| o.asset == haic_sim::scene::Asset::Skateboard) || self.board_best as f64 * dt > 1.0),
             };
             if let Some(rec) = &mut self.recorder {
                 self.finished_record = Some(std::mem::replace(rec, EpisodeRecord::new(dt)));
@@ -618,7 +622,8 @@ impl Env {
         let root_q = s.body_quat[0];
         let yaw = s.yaw;
 
-        // --- policy ---
+        // --- policy --- (everything here is computable on the robot: IMU, encoders, the last
+        // actions and the reference clip)
         let mut w = Writer::new(policy);
         for k in 0..3 {
             let n = noise(o.noise_ang_vel);
@@ -651,23 +656,22 @@ impl Env {
                 w.push(jp[j] - DEFAULT_JOINT_POS[j]);
             }
         }
+        // Reference-only frame (deployable): origin under the reference root at frame t (z = 0),
+        // axes by the reference root's heading.
+        let (rp, rq) = (clip.body_pos_w(t), clip.body_quat_w(t));
+        let ref_origin = [rp[0][0], rp[0][1], 0.0];
+        let ref_yaw = quat_yaw_only(rq[0]);
         for &f in &o.future_steps {
             let bp = clip.body_pos_w((t + f).min(t_n - 1));
             for &k in &spec.keypoints {
-                w.push3(quat_rotate_inv(yaw, sub(bp[k], root_p)));
+                w.push3(quat_rotate_inv(ref_yaw, sub(bp[k], ref_origin)));
             }
         }
-        let (rp, rq) = (clip.body_pos_w(t), clip.body_quat_w(t));
         for ob in &spec.objects {
-            let cb = NUM_TRACKED_BODIES + ob.index;
             let mask = contact_mask(&spec, ob, t);
             for e in 0..2 {
-                // The reference contact point, carried by the simulated object: the reference
-                // end-effector position expressed in the reference object frame, placed on the
-                // simulated object, then seen from the robot's yaw frame.
-                let on_obj = quat_rotate_inv(rq[cb], sub(rp[ob.eef_tracked[e]], rp[cb]));
-                let tgt = haic_core::math::add(quat_rotate(s.obj_quat[ob.index], on_obj), s.obj_pos[ob.index]);
-                let l = quat_rotate_inv(yaw, sub(tgt, root_p));
+                // The reference contact position: the end effector where the reference puts it.
+                let l = quat_rotate_inv(ref_yaw, sub(rp[ob.eef_tracked[e]], ref_origin));
                 for k in 0..3 {
                     let n = noise(o.noise_contact_pos);
                     w.push(l[k] + n);

@@ -1,8 +1,12 @@
 //! The observation layout: three flat `f32` groups, each a list of named terms.
 //!
 //! * `policy` — what the deployed student may see (paper table, "Proprioception"): noisy
-//!   proprioception, previous actions, reference phase and future reference, reference contact
-//!   positions, canonical point clouds. `[num_envs, policy_dim]`.
+//!   proprioception (IMU angular velocity and gravity, joint encoders), previous actions,
+//!   reference phase, future reference joints and keypoint positions, reference contact
+//!   positions with their masks, canonical point clouds. Every term is computable on the robot
+//!   from the IMU, the encoders, the last actions and the clip: reference positions are in the
+//!   *reference* frame (origin under the reference root at the current frame, z = 0, axes by the
+//!   reference heading), as HDMI does. `[num_envs, policy_dim]`.
 //! * `privileged` — what only the simulator knows (paper table, "Privileged"): clean histories,
 //!   root linear velocity, key body velocities and heights, future reference root state, current
 //!   vs reference differences, each object's state relative to the robot root (with linear and

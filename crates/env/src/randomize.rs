@@ -23,7 +23,7 @@
 //! | cart body / wheel mass, wheel joint friction / damping, scale | model | deck body, each `*_wheel` body, every caster hinge (swivel `_0` and axle `_1`) |
 //! | skateboard body / wheel mass, wheel armature / damping, scale | model | deck body, each `*_wheel` body and `*_wheel_joint` |
 //! | slope / stair scale U(0.98, 1.02) | model | `stairslope` and `platform` terrain bodies |
-//! | push                              | env   | [`PushConfig`], [`PushConfig::sample_push`] |
+//! | push                              | env   | [`sample_push`] |
 //!
 //! Per-wheel and per-joint quantities are sampled independently for each wheel / joint (as
 //! IsaacLab's per-body and per-joint randomization events do); object surface parameters are one
@@ -368,39 +368,15 @@ impl DrConfig {
     }
 }
 
-/// External pushes (paper: "External Perturbation / Push"). Sampling only: the env applies the
-/// force as `xfrc_applied` (world frame, at the body's CoM) on the pelvis for `duration_s`,
-/// at intervals of at least `min_interval_s`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PushConfig {
-    /// Pushes on or off. Default `true`.
-    pub enabled: bool,
-    /// Push force magnitude as a fraction of the robot's weight (N / N). Default `[0.2, 0.5]`
-    /// (paper: U(0.2, 0.5) × weight).
-    pub force_fraction_of_weight: [f64; 2],
-    /// Least time between two pushes, s. Default 2.0 (paper: "Push Min Interval 2 s").
-    pub min_interval_s: f64,
-    /// How long each push force is held, s. Default 0.1 (ours; the paper gives none): with
-    /// 0.2–0.5 × weight this is a velocity change of 0.2–0.5 m/s.
-    pub duration_s: f64,
-}
-
-impl Default for PushConfig {
-    fn default() -> Self {
-        Self { enabled: true, force_fraction_of_weight: [0.2, 0.5], min_interval_s: 2.0, duration_s: 0.1 }
-    }
-}
-
-impl PushConfig {
-    /// A push force, N, world frame: horizontal, direction uniform on the circle, magnitude
-    /// `U(force_fraction_of_weight) × robot_weight_n`; z = 0.
-    pub fn sample_push(&self, rng: &mut impl Rng, robot_weight_n: f64) -> [f64; 3] {
-        let frac = uniform(rng, self.force_fraction_of_weight);
-        let angle = rng.gen::<f64>() * std::f64::consts::TAU;
-        let f = frac * robot_weight_n;
-        [f * angle.cos(), f * angle.sin(), 0.0]
-    }
+/// A push force, N, world frame (paper: "External Perturbation / Push"): horizontal, direction
+/// uniform on the circle, magnitude `U(fraction) × robot_weight_n`. The env holds it on the
+/// pelvis through `xfrc_applied` for `events.push_duration_s`, at least
+/// `events.push_min_interval_s` apart (`tasks/base.toml`).
+pub fn sample_push(rng: &mut impl Rng, fraction: [f64; 2], robot_weight_n: f64) -> [f64; 3] {
+    let frac = uniform(rng, fraction);
+    let angle = rng.gen::<f64>() * std::f64::consts::TAU;
+    let f = frac * robot_weight_n;
+    [f * angle.cos(), f * angle.sin(), 0.0]
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -1123,12 +1099,11 @@ mod tests {
 
     #[test]
     fn push_is_horizontal_with_the_sampled_magnitude() {
-        let p = PushConfig::default();
         let mut rng = StdRng::seed_from_u64(3);
         let w = 350.0;
         let mut quadrants = [0usize; 4];
         for _ in 0..400 {
-            let f = p.sample_push(&mut rng, w);
+            let f = sample_push(&mut rng, [0.2, 0.5], w);
             assert_eq!(f[2], 0.0);
             let m = (f[0] * f[0] + f[1] * f[1]).sqrt();
             assert!((0.2 * w..=0.5 * w).contains(&m), "{m}");

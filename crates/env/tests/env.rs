@@ -91,3 +91,38 @@ fn every_shared_task_builds_and_steps() {
         eprintln!("{name}: policy {} privileged {} world_model {}", v.dims().0, v.dims().1, v.dims().2);
     }
 }
+
+#[test]
+fn a_clip_whose_names_do_not_match_the_scene_is_refused() {
+    let cfg = haic_env::builtin_task("default").unwrap();
+    let clip = haic_sim::default_clip::generate().unwrap();
+    let mut parts = clip.parts().clone();
+    parts.body_names[28] = "anvil".into();
+    let odd = haic_core::motion::MotionClip::from_parts(parts).unwrap();
+    let err = TaskSpec::new("default", cfg.clone(), odd).err().expect("refused").to_string();
+    assert!(err.contains("anvil") && err.contains("default"), "{err}");
+    // A robot joint renamed is refused by the clip's own validation.
+    let mut parts = clip.parts().clone();
+    parts.joint_names[3] = "left_knee".into();
+    assert!(haic_core::motion::MotionClip::from_parts(parts).is_err());
+}
+
+#[test]
+fn an_episode_that_reaches_the_clip_end_is_a_success_and_a_time_out() {
+    // Start 5 frames before the end of the default clip: the episode times out at the end.
+    let spec = Arc::new(TaskSpec::builtin("default", &default_data_root()).unwrap());
+    let mut v = VecEnv::new(spec.clone(), 1, 0, 1).unwrap();
+    v.reset_all(Some(spec.frames() - 6));
+    let zeros = vec![0.0f32; 23];
+    let mut infos = Vec::new();
+    for _ in 0..10 {
+        v.step(&zeros).unwrap();
+        if v.time_outs[0] == 1 {
+            assert_eq!(v.terminated[0], 0);
+        }
+        infos.extend(v.drain_episodes());
+    }
+    let first = &infos[0];
+    assert_eq!(first.length, 5);
+    assert!(first.reached_end && first.success && !first.terminated, "{first:?}");
+}

@@ -2,7 +2,7 @@
 //! identity configuration, non-compounding, scaled geometry, and physical effects.
 
 use haic_core::robot::NUM_JOINTS;
-use haic_env::randomize::{randomize, restitution_to_dampratio, DrConfig, DrTargets, DynParams, PushConfig};
+use haic_env::randomize::{randomize, restitution_to_dampratio, DrConfig, DrTargets, DynParams};
 use haic_sim::clip::ClipScene;
 use haic_sim::mujoco_rs::prelude::*;
 use haic_sim::scene::{task_scene_default, Asset, BOX_MASS_KG};
@@ -458,10 +458,6 @@ fn config_reads_from_toml_with_defaults_and_rejects_unknown_fields() {
     assert!(!c.foot_friction_enabled);
     assert_eq!(c.cart_scale, DrConfig::default().cart_scale);
     assert!(toml::from_str::<DrConfig>("box_mass = [1, 2]").is_err());
-    let p: PushConfig = toml::from_str("duration_s = 0.2").unwrap();
-    assert_eq!(p.force_fraction_of_weight, [0.2, 0.5]);
-    assert_eq!(p.min_interval_s, 2.0);
-    assert!(toml::from_str::<PushConfig>("force = 1").is_err());
 }
 
 #[test]
