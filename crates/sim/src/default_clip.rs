@@ -25,7 +25,7 @@ use mujoco_rs::prelude::*;
 /// Frames per second of the default clip.
 pub const FPS: f64 = 50.0;
 /// Frame at which the hands close on the box (contact labels turn on).
-pub const GRASP_FRAME: usize = 135;
+pub const GRASP_FRAME: usize = 125;
 const FRAMES: usize = 300;
 const PLATFORM_TOP_M: f64 = 3.0 * STEP_HEIGHT_M;
 
