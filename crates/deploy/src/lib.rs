@@ -17,11 +17,17 @@
 //!   unitree_sdk2's CycloneDDS.
 //! * [`runner`] — [`run_deploy`]: the paced control loop with a policy callback and a stop flag.
 //! * [`clock`], [`controller`] — the injected clock and the loop that ties it all together.
+//! * [`artifact`] — the deployable policy file (`policy.haic`): actor, normalizer, observation
+//!   contract, per-frame reference table.
+//! * [`runtime`] — [`PolicyRuntime`]: raw robot state → `policy` observation → actor → joint
+//!   targets, allocation-free per tick.
+//! * [`onnx`] — the same policy as a standard ONNX model plus `policy.json`.
 //!
 //! Motor slots `0..29` of every message are the joints in the canonical order
 //! [`haic_core::robot::JOINT_NAMES`]. The tick path ([`Fsm::tick`], [`Controller::step`] over the
 //! loopback) allocates nothing.
 
+pub mod artifact;
 pub mod cdr;
 pub mod clock;
 #[cfg(feature = "dds")]
@@ -32,8 +38,10 @@ pub mod error;
 pub mod fsm;
 pub mod hg;
 pub mod limits;
+pub mod onnx;
 pub mod remote;
 pub mod runner;
+pub mod runtime;
 pub mod transport;
 
 pub use clock::{Clock, ManualClock, MonotonicClock, Pacer};
@@ -43,6 +51,8 @@ pub use fsm::{DampReason, Fsm, FsmConfig, Input, Interpolation, Mode, Refusal};
 pub use hg::{ImuState, LowCmd, LowState, MotorCmd, MotorState, NUM_MOTORS};
 pub use remote::{ButtonEdges, Buttons, EdgeDetector, RemoteState};
 pub use runner::{run_deploy, DeployStats, RunConfig, TickInfo};
+pub use artifact::{ArtifactError, PolicyArtifact, PolicyContract};
+pub use runtime::{PolicyRuntime, RobotState};
 #[cfg(feature = "dds")]
 pub use runner::run_deploy_dds;
 pub use transport::{loopback, LoopbackRobot, LoopbackTransport, RobotTransport, Transport};

@@ -201,6 +201,13 @@ impl Env {
         self.frame
     }
 
+    /// The robot's readings as a real G1 reports them (what the deploy runtime gets): joint
+    /// encoders q `[29]` rad (with the episode's calibration offsets), dq `[29]` rad/s, the
+    /// pelvis IMU orientation `[w, x, y, z]` and its angular velocity in the body frame, rad/s.
+    pub fn raw_robot_state(&self) -> ([f64; NUM_JOINTS], [f64; NUM_JOINTS], Quat, Vec3) {
+        (self.snap.q, self.snap.qd, self.snap.body_quat[0], self.snap.root_ang_local)
+    }
+
     /// Records every step of the coming episodes for the metrics (evaluation).
     pub fn set_recording(&mut self, on: bool) {
         self.recorder = on.then(|| EpisodeRecord::new(1.0 / crate::spec::CONTROL_HZ));

@@ -19,6 +19,8 @@ pub enum BenchWhat {
         #[arg(long)]
         json: bool,
     },
+    /// Batch-1 latency of the policy runtime tick (observation assembly + network + targets).
+    Deploy(crate::cmd_deploy::BenchDeployArgs),
     /// Environment steps per second with random actions, on all cores and on one.
     Env {
         #[arg(long, default_value = "push_cart")]
@@ -86,6 +88,7 @@ fn bench_env(task: &str, envs: usize, seconds: f64, data: Option<std::path::Path
 pub fn run(what: BenchWhat) -> Result<()> {
     match what {
         BenchWhat::Env { task, envs, seconds, data, json } => bench_env(&task, envs, seconds, data, json),
+        BenchWhat::Deploy(a) => crate::cmd_deploy::run_bench_deploy(a),
         BenchWhat::Sim { task, seconds, json } => {
             let scene = match task.as_deref() {
                 None | Some("g1") => Scene::g1_flat()?,

@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
 mod cmd_bench;
+mod cmd_deploy;
 mod cmd_motion;
 mod cmd_stand;
 mod cmd_task;
@@ -40,6 +41,12 @@ enum Command {
         #[command(subcommand)]
         what: cmd_task::TaskWhat,
     },
+    /// Export a checkpoint: policy.onnx + policy.json + policy.haic (runtime artifact).
+    Export(cmd_deploy::ExportArgs),
+    /// Run a policy artifact on the G1 (or the sim bridge) over DDS, through the safety FSM.
+    Deploy(cmd_deploy::DeployArgs),
+    /// The MuJoCo G1 behind the rt/lowcmd / rt/lowstate DDS topics, in real time.
+    SimBridge(cmd_deploy::SimBridgeArgs),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -53,6 +60,9 @@ fn main() -> Result<()> {
         Command::Stand { seconds, out, json } => cmd_stand::run(seconds, &out, json).context("haic stand"),
         Command::Bench { what } => cmd_bench::run(what),
         Command::Task { what } => cmd_task::run(what),
+        Command::Export(a) => cmd_deploy::run_export(a),
+        Command::Deploy(a) => cmd_deploy::run_deploy(a),
+        Command::SimBridge(a) => cmd_deploy::run_sim_bridge(a),
         Command::Motion { what } => {
             if !cmd_motion::run(what)? {
                 std::process::exit(1);

@@ -1,0 +1,735 @@
+//! The deployable policy artifact: one versioned file with the actor network, its observation
+//! normalizer, the observation contract and the per-frame reference table, so that the robot-side
+//! runtime ([`crate::runtime::PolicyRuntime`]) needs neither MuJoCo nor a clip loader.
+//!
+//! # File format (`policy.haic`, format `haic-policy` version [`ARTIFACT_VERSION`])
+//!
+//! A [`haic_nn::Checkpoint`] (magic `HAIC-NN\n`, version 1, FNV-1a checksum) with these tensors:
+//!
+//! | tensor | dtype, shape | what |
+//! |---|---|---|
+//! | `contract.json` | u64 `[⌈n/8⌉]` | the [`PolicyContract`] as UTF-8 JSON, 8 bytes per u64 (little-endian, zero padded) |
+//! | `contract.json_bytes` | u64 `[1]` | `n`, the JSON length in bytes |
+//! | `actor.sizes`, `actor.activations`, `actor.{i}.weight`, `actor.{i}.bias` | | the actor MLP ([`Mlp::save`] layout; weights `[out, in]`) |
+//! | `norm.mean`, `norm.var`, `norm.count`, `norm.config` | | the observation normalizer ([`RunningNorm::save`] layout), only when the contract's `normalizer` is set |
+//! | `reference.table` | f32 `[T, ref_dim]` | per clip frame, the frame-dependent reference part of the `policy` observation |
+//! | `reference.static` | f32 `[static_dim]` | the frame-independent tail (the canonical point clouds) |
+//!
+//! The `policy` observation row is `proprio ++ reference.table[t] ++ reference.static`: the first
+//! five terms (`base_ang_vel`, `projected_gravity`, `joint_pos_history`, `joint_vel`,
+//! `prev_actions`) come from the robot, everything from `ref_phase` on depends only on the clip
+//! frame `t` (see `haic_env::env::Env::write_obs`, whose order this mirrors term by term).
+//!
+//! Loading ([`PolicyArtifact::load`], [`PolicyArtifact::from_checkpoint`]) validates everything the
+//! runtime relies on; an error names the file, the field, what was expected and what was found.
+
+use std::path::Path;
+
+use haic_core::math::{quat_rotate_inv, quat_yaw_only, sub};
+use haic_core::motion::MotionClip;
+use haic_core::robot::{
+    beyondmimic_action_scale, ACTION_JOINTS, DEFAULT_JOINT_POS, JOINT_NAMES, NUM_ACTIONS, NUM_JOINTS,
+    PD_GAINS, TRACKED_BODY_NAMES,
+};
+use haic_nn::{Activation, Checkpoint, Mlp, RunningNorm};
+use serde::{Deserialize, Serialize};
+
+/// The `format` string of every artifact.
+pub const ARTIFACT_FORMAT: &str = "haic-policy";
+/// The artifact format version written and read by this build.
+pub const ARTIFACT_VERSION: u32 = 1;
+/// The control (policy) rate every artifact must state, Hz (haic-env's `CONTROL_HZ`).
+pub const CONTROL_HZ: f64 = 50.0;
+/// Length of haic-env's proprioceptive history ring: a history step `h` reads `min(h, 15)` steps
+/// back, exactly as the env does.
+pub const HISTORY_RING: usize = 16;
+/// Points per canonical point cloud (haic-env's `POINTS_PER_OBJECT`).
+pub const POINTS_PER_OBJECT: usize = 128;
+/// The names of the robot-side (proprioceptive) terms, in order; the rest of the row is reference.
+pub const PROPRIO_TERMS: [&str; 5] = ["base_ang_vel", "projected_gravity", "joint_pos_history", "joint_vel", "prev_actions"];
+
+/// Failures of building, saving or loading an artifact. Every variant names the file
+/// (`<memory>` for one built in memory).
+#[derive(Debug, thiserror::Error)]
+pub enum ArtifactError {
+    /// A contract field has a value this build cannot run.
+    #[error("{file}: field `{field}`: expected {expected}, found {found}")]
+    Contract { file: String, field: String, expected: String, found: String },
+    /// A tensor is missing or malformed.
+    #[error("{file}: {source}")]
+    Nn {
+        file: String,
+        #[source]
+        source: haic_nn::NnError,
+    },
+    /// The contract JSON could not be (de)serialized.
+    #[error("{file}: tensor `contract.json`: {message}")]
+    Json { file: String, message: String },
+    /// File I/O.
+    #[error("{file}: {source}")]
+    Io {
+        file: String,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+const MEMORY: &str = "<memory>";
+
+fn contract_err(file: &str, field: &str, expected: impl std::fmt::Display, found: impl std::fmt::Display) -> ArtifactError {
+    ArtifactError::Contract { file: file.into(), field: field.into(), expected: expected.to_string(), found: found.to_string() }
+}
+
+/// One named term of the observation group (plain-data mirror of `haic_env::obs::ObsTerm`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ObsTermSpec {
+    pub name: String,
+    pub size: usize,
+}
+
+impl ObsTermSpec {
+    pub fn new(name: impl Into<String>, size: usize) -> Self {
+        Self { name: name.into(), size }
+    }
+}
+
+/// How an action becomes joint targets (mirror of `haic_sim::pd::ActionMapping`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ActionMappingKind {
+    /// `q_target[j] = default[j] + scale[a]·a` (the default).
+    DefaultOffset,
+    /// `q_target[j] = q[j] + scale[a]·a` with the measured `q` of the same tick.
+    Residual,
+}
+
+impl ActionMappingKind {
+    /// Parses `default_offset` or `residual` (haic-env's `sim.action_mapping`).
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "default_offset" => Some(Self::DefaultOffset),
+            "residual" => Some(Self::Residual),
+            _ => None,
+        }
+    }
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::DefaultOffset => "default_offset",
+            Self::Residual => "residual",
+        }
+    }
+}
+
+/// The `policy` observation group.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObservationSpec {
+    /// Always `policy`.
+    pub group: String,
+    /// Total size (= the actor's input).
+    pub dim: usize,
+    /// The terms in order.
+    pub terms: Vec<ObsTermSpec>,
+    /// Offset of the first reference term (`ref_phase`) in the row.
+    pub reference_offset: usize,
+}
+
+/// History configuration (haic-env `[observation]`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct HistorySpec {
+    /// Joint-position history steps, 0 = now (paper: `[0, 1, 2, 3, 4, 8]`).
+    pub joint_pos_history: Vec<usize>,
+    /// Previous actions in the observation (paper: 3).
+    pub prev_actions: usize,
+    /// Future reference frames (HDMI: `[1, 2, 8, 16, 32]`).
+    pub future_steps: Vec<usize>,
+    /// History ring length: a step `h` reads `min(h, history_ring − 1)` back ([`HISTORY_RING`]).
+    pub history_ring: usize,
+}
+
+/// The actor network's shape.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct NetworkSpec {
+    /// `[in, h1, …, 23]`.
+    pub sizes: Vec<usize>,
+    /// `elu`.
+    pub hidden_activation: String,
+    /// `identity` (the output is the Gaussian's mean action).
+    pub output_activation: String,
+}
+
+/// The observation normalizer: `x ← clamp((x − mean)/(std + eps), ±clip)`; mean and variance in
+/// the `norm.*` tensors.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NormalizerSpec {
+    pub eps: f64,
+    /// `None`: no clamp.
+    pub clip: Option<f32>,
+}
+
+/// One clip object as the reference observation sees it (mirror of the parts of
+/// `haic_env::spec::TaskObject` the `policy` group reads).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ReferenceObject {
+    /// Index among the clip's object bodies (0 = first body after the robot's 28).
+    pub index: usize,
+    /// `object_contact` column (dynamic objects), or `None` (mask 0).
+    pub contact_col: Option<usize>,
+    /// Tracked-body indices (clip order) of the two end effectors.
+    pub eef_tracked: [usize; 2],
+    /// `body_contact` columns of the two end effectors.
+    pub eef_cols: [usize; 2],
+}
+
+/// What the reference part of the observation is made of.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ReferenceLayout {
+    /// Future clip frames.
+    pub future_steps: Vec<usize>,
+    /// Tracked-body indices of the keypoints.
+    pub keypoints: Vec<usize>,
+    /// The clip's objects, in clip order.
+    pub objects: Vec<ReferenceObject>,
+    /// Whether the canonical point clouds are in the row.
+    pub point_cloud: bool,
+}
+
+/// The reference table's description.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReferenceSpec {
+    /// The clip it was built from (e.g. `embedded:default`, `haic-motions/push_cart`).
+    pub clip: String,
+    /// Clip frames `T`.
+    pub frames: usize,
+    /// Frame-dependent values per frame (`reference.table` is `[T, dim]`).
+    pub dim: usize,
+    /// Frame-independent values (`reference.static`).
+    pub static_dim: usize,
+    /// Keypoint body names (informational; the table is already computed).
+    pub keypoints: Vec<String>,
+    /// The objects (informational).
+    pub objects: Vec<ReferenceObject>,
+}
+
+/// Everything a consumer must agree on to feed the network and use its output. Serialized as
+/// the `contract.json` tensor and as `policy.json` beside the ONNX file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolicyContract {
+    /// [`ARTIFACT_FORMAT`].
+    pub format: String,
+    /// [`ARTIFACT_VERSION`].
+    pub format_version: u32,
+    /// The task the policy was trained on.
+    pub task: String,
+    /// Policy rate, Hz (50).
+    pub control_hz: f64,
+    pub observation: ObservationSpec,
+    pub history: HistorySpec,
+    /// Joint order of every `[29]` array (must equal `haic_core::robot::JOINT_NAMES`).
+    pub joint_names: Vec<String>,
+    /// Canonical indices of the 23 action joints, in action order (must equal `ACTION_JOINTS`).
+    pub action_joints: Vec<usize>,
+    pub action_mapping: ActionMappingKind,
+    /// rad per unit action, action order `[23]`.
+    pub action_scale: Vec<f64>,
+    /// Default pose, rad `[29]` (observations are `q − default`; wrists target it).
+    pub default_joint_pos: Vec<f64>,
+    /// PD stiffness, N·m/rad `[29]`.
+    pub kp: Vec<f64>,
+    /// PD damping, N·m·s/rad `[29]`.
+    pub kd: Vec<f64>,
+    pub network: NetworkSpec,
+    /// `None`: the network reads the raw observation.
+    pub normalizer: Option<NormalizerSpec>,
+    pub reference: ReferenceSpec,
+}
+
+impl PolicyContract {
+    /// The contract as pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("the contract serializes")
+    }
+}
+
+/// What an artifact is built from besides the clip and the networks: the task's observation and
+/// action configuration, as plain data (what `haic_env::TaskSpec` knows).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskDescription {
+    pub task: String,
+    pub clip: String,
+    pub joint_pos_history: Vec<usize>,
+    pub prev_actions: usize,
+    pub reference: ReferenceLayout,
+    pub action_mapping: ActionMappingKind,
+    pub action_scale: [f64; NUM_ACTIONS],
+    pub default_joint_pos: [f64; NUM_JOINTS],
+    pub kp: [f64; NUM_JOINTS],
+    pub kd: [f64; NUM_JOINTS],
+}
+
+impl TaskDescription {
+    /// A task with the G1 defaults of `haic_core::robot`: default-offset mapping, BeyondMimic
+    /// scale, [`DEFAULT_JOINT_POS`], [`PD_GAINS`].
+    pub fn with_robot_defaults(task: &str, clip: &str, joint_pos_history: Vec<usize>, prev_actions: usize, reference: ReferenceLayout) -> Self {
+        Self {
+            task: task.into(),
+            clip: clip.into(),
+            joint_pos_history,
+            prev_actions,
+            reference,
+            action_mapping: ActionMappingKind::DefaultOffset,
+            action_scale: beyondmimic_action_scale(),
+            default_joint_pos: DEFAULT_JOINT_POS,
+            kp: PD_GAINS.map(|g| g.kp),
+            kd: PD_GAINS.map(|g| g.kd),
+        }
+    }
+
+    /// The `policy` group's terms, in haic-env's order (`haic_env::obs::ObsLayout::new`).
+    pub fn policy_terms(&self) -> Vec<ObsTermSpec> {
+        let mut v = vec![
+            ObsTermSpec::new("base_ang_vel", 3),
+            ObsTermSpec::new("projected_gravity", 3),
+            ObsTermSpec::new("joint_pos_history", NUM_JOINTS * self.joint_pos_history.len()),
+            ObsTermSpec::new("joint_vel", NUM_JOINTS),
+            ObsTermSpec::new("prev_actions", NUM_ACTIONS * self.prev_actions),
+        ];
+        v.extend(reference_terms(&self.reference));
+        v
+    }
+}
+
+/// The reference terms of the `policy` group for `layout`, in order.
+pub fn reference_terms(layout: &ReferenceLayout) -> Vec<ObsTermSpec> {
+    let f = layout.future_steps.len();
+    let mut v = vec![
+        ObsTermSpec::new("ref_phase", 1),
+        ObsTermSpec::new("ref_joint_pos_future", NUM_ACTIONS * f),
+        ObsTermSpec::new("ref_body_pos_future_local", 3 * layout.keypoints.len() * f),
+    ];
+    for i in 0..layout.objects.len() {
+        v.push(ObsTermSpec::new(format!("ref_contact_pos_{i}"), 8));
+    }
+    if layout.point_cloud {
+        for i in 0..layout.objects.len() {
+            v.push(ObsTermSpec::new(format!("point_cloud_{i}"), 3 * POINTS_PER_OBJECT));
+        }
+    }
+    v
+}
+
+/// The reference table of a clip: per frame the frame-dependent reference values, plus the
+/// frame-independent tail.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceTable {
+    /// Frames `T`.
+    pub frames: usize,
+    /// Values per frame.
+    pub dim: usize,
+    /// `[T, dim]` row-major.
+    pub table: Vec<f32>,
+    /// `[static_dim]`: the point clouds (empty without them).
+    pub static_part: Vec<f32>,
+}
+
+impl ReferenceTable {
+    /// Row `t` (clamped to the last frame).
+    pub fn row(&self, t: usize) -> &[f32] {
+        let t = t.min(self.frames - 1);
+        &self.table[t * self.dim..(t + 1) * self.dim]
+    }
+}
+
+/// Contact mask of object `ob`'s end effectors at frame `t` (haic-env's `contact_mask`).
+fn contact_mask(clip: &MotionClip, ob: &ReferenceObject, t: usize) -> [f64; 2] {
+    let Some(col) = ob.contact_col else { return [0.0; 2] };
+    let on = clip.object_contact(t)[col] > 0.5;
+    match clip.body_contact(t) {
+        Some(b) => [(on && b[ob.eef_cols[0]] > 0.5) as u8 as f64, (on && b[ob.eef_cols[1]] > 0.5) as u8 as f64],
+        None => [on as u8 as f64; 2],
+    }
+}
+
+/// Builds the reference table of `clip` for `layout`, value for value as haic-env writes the
+/// reference terms of the `policy` group (`Env::write_obs`, noise off): phase `t/(T−1)`, future
+/// reference joint positions of the action joints minus `default_joint_pos`, future keypoint
+/// positions in the reference frame (origin under the reference root at `t` with z = 0, axes by
+/// the reference root's heading), per object the two end-effector reference positions in that
+/// frame and the two contact masks, then (static) per object its canonical point cloud.
+///
+/// Fails (naming the field) when the clip lacks a body, column or object the layout names.
+pub fn build_reference_table(clip: &MotionClip, layout: &ReferenceLayout, default_joint_pos: &[f64; NUM_JOINTS]) -> Result<ReferenceTable, ArtifactError> {
+    let t_n = clip.num_frames();
+    if t_n == 0 {
+        return Err(contract_err(MEMORY, "reference.frames", "≥ 1 clip frame", 0));
+    }
+    let nb = clip.num_bodies();
+    for &k in layout.keypoints.iter().chain(layout.objects.iter().flat_map(|o| o.eef_tracked.iter())) {
+        if k >= nb {
+            return Err(contract_err(MEMORY, "reference.keypoints", format!("body indices < {nb} (the clip's bodies)"), k));
+        }
+    }
+    if clip.num_joints() < NUM_JOINTS {
+        return Err(contract_err(MEMORY, "clip joint_names", format!("≥ {NUM_JOINTS} joints"), clip.num_joints()));
+    }
+    for ob in &layout.objects {
+        if let Some(c) = ob.contact_col {
+            if c >= clip.object_contact_cols() {
+                return Err(contract_err(MEMORY, "reference.objects.contact_col", format!("< {} (object_contact columns)", clip.object_contact_cols()), c));
+            }
+        }
+    }
+    let dim: usize = reference_terms(layout).iter().filter(|t| !t.name.starts_with("point_cloud_")).map(|t| t.size).sum();
+    let mut table = Vec::with_capacity(t_n * dim);
+    for t in 0..t_n {
+        let start = table.len();
+        table.push((t as f64 / (t_n - 1).max(1) as f64) as f32);
+        for &f in &layout.future_steps {
+            let jp = clip.joint_pos((t + f).min(t_n - 1));
+            for &j in &ACTION_JOINTS {
+                table.push((jp[j] - default_joint_pos[j]) as f32);
+            }
+        }
+        let (rp, rq) = (clip.body_pos_w(t), clip.body_quat_w(t));
+        let ref_origin = [rp[0][0], rp[0][1], 0.0];
+        let ref_yaw = quat_yaw_only(rq[0]);
+        for &f in &layout.future_steps {
+            let bp = clip.body_pos_w((t + f).min(t_n - 1));
+            for &k in &layout.keypoints {
+                table.extend(quat_rotate_inv(ref_yaw, sub(bp[k], ref_origin)).map(|x| x as f32));
+            }
+        }
+        for ob in &layout.objects {
+            let mask = contact_mask(clip, ob, t);
+            for e in 0..2 {
+                table.extend(quat_rotate_inv(ref_yaw, sub(rp[ob.eef_tracked[e]], ref_origin)).map(|x| x as f32));
+            }
+            table.push(mask[0] as f32);
+            table.push(mask[1] as f32);
+        }
+        debug_assert_eq!(table.len() - start, dim);
+    }
+    let mut static_part = Vec::new();
+    if layout.point_cloud {
+        for ob in &layout.objects {
+            match clip.object_points() {
+                Some(pts) => {
+                    if pts.points_per_object != POINTS_PER_OBJECT || ob.index >= pts.num_objects {
+                        return Err(contract_err(
+                            MEMORY,
+                            "clip object_points",
+                            format!("{POINTS_PER_OBJECT} points for object {}", ob.index),
+                            format!("{} objects × {} points", pts.num_objects, pts.points_per_object),
+                        ));
+                    }
+                    for p in pts.object(ob.index) {
+                        static_part.extend(p.map(|x| x as f32));
+                    }
+                }
+                None => static_part.extend(std::iter::repeat_n(0.0f32, 3 * POINTS_PER_OBJECT)),
+            }
+        }
+    }
+    Ok(ReferenceTable { frames: t_n, dim, table, static_part })
+}
+
+/// A loaded (or freshly built) policy artifact.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PolicyArtifact {
+    pub contract: PolicyContract,
+    /// The actor MLP: `policy` observation (normalized) → mean action `[23]`.
+    pub actor: Mlp,
+    /// The observation normalizer (present iff `contract.normalizer` is).
+    pub norm: Option<RunningNorm>,
+    pub reference: ReferenceTable,
+}
+
+fn act_name(a: Activation) -> &'static str {
+    match a {
+        Activation::Elu => "elu",
+        Activation::Identity => "identity",
+    }
+}
+
+/// `eps` and `clip` of a normalizer (read back through its checkpoint form: `RunningNorm` keeps
+/// them private).
+pub fn norm_eps_clip(norm: &RunningNorm) -> (f64, Option<f32>) {
+    let mut c = Checkpoint::new();
+    norm.save(&mut c, "n").expect("fresh checkpoint");
+    let cfg = c.get_f64("n.config", &[3]).expect("written above");
+    (cfg[0], (!cfg[1].is_nan()).then_some(cfg[1] as f32))
+}
+
+impl PolicyArtifact {
+    /// Builds an artifact for `task` from its clip, the actor and (optionally) the normalizer;
+    /// validates it as [`PolicyArtifact::load`] would.
+    pub fn build(task: &TaskDescription, clip: &MotionClip, actor: &Mlp, norm: Option<&RunningNorm>) -> Result<Self, ArtifactError> {
+        let reference = build_reference_table(clip, &task.reference, &task.default_joint_pos)?;
+        let terms = task.policy_terms();
+        let dim = terms.iter().map(|t| t.size).sum();
+        let reference_offset = terms.iter().take(PROPRIO_TERMS.len()).map(|t| t.size).sum();
+        let layers = actor.layers();
+        let contract = PolicyContract {
+            format: ARTIFACT_FORMAT.into(),
+            format_version: ARTIFACT_VERSION,
+            task: task.task.clone(),
+            control_hz: CONTROL_HZ,
+            observation: ObservationSpec { group: "policy".into(), dim, terms, reference_offset },
+            history: HistorySpec {
+                joint_pos_history: task.joint_pos_history.clone(),
+                prev_actions: task.prev_actions,
+                future_steps: task.reference.future_steps.clone(),
+                history_ring: HISTORY_RING,
+            },
+            joint_names: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
+            action_joints: ACTION_JOINTS.to_vec(),
+            action_mapping: task.action_mapping,
+            action_scale: task.action_scale.to_vec(),
+            default_joint_pos: task.default_joint_pos.to_vec(),
+            kp: task.kp.to_vec(),
+            kd: task.kd.to_vec(),
+            network: NetworkSpec {
+                sizes: actor.sizes(),
+                hidden_activation: act_name(layers[0].activation).into(),
+                output_activation: act_name(layers[layers.len() - 1].activation).into(),
+            },
+            normalizer: norm.map(|n| {
+                let (eps, clip) = norm_eps_clip(n);
+                NormalizerSpec { eps, clip }
+            }),
+            reference: ReferenceSpec {
+                clip: task.clip.clone(),
+                frames: reference.frames,
+                dim: reference.dim,
+                static_dim: reference.static_part.len(),
+                keypoints: task.reference.keypoints.iter().map(|&k| TRACKED_BODY_NAMES.get(k).map_or(format!("body_{k}"), |s| s.to_string())).collect(),
+                objects: task.reference.objects.clone(),
+            },
+        };
+        let a = Self { contract, actor: actor.clone(), norm: norm.cloned(), reference };
+        a.validate(MEMORY)?;
+        Ok(a)
+    }
+
+    /// The policy observation size.
+    pub fn policy_dim(&self) -> usize {
+        self.contract.observation.dim
+    }
+
+    /// The artifact as a checkpoint (see the module docs for the tensors).
+    pub fn to_checkpoint(&self) -> Result<Checkpoint, ArtifactError> {
+        let nn = |source| ArtifactError::Nn { file: MEMORY.into(), source };
+        let mut c = Checkpoint::new();
+        let json = serde_json::to_vec(&self.contract).map_err(|e| ArtifactError::Json { file: MEMORY.into(), message: e.to_string() })?;
+        let words: Vec<u64> = json
+            .chunks(8)
+            .map(|ch| {
+                let mut b = [0u8; 8];
+                b[..ch.len()].copy_from_slice(ch);
+                u64::from_le_bytes(b)
+            })
+            .collect();
+        c.put_u64("contract.json", &[words.len()], &words).map_err(nn)?;
+        c.put_u64("contract.json_bytes", &[1], &[json.len() as u64]).map_err(nn)?;
+        self.actor.save(&mut c, "actor").map_err(nn)?;
+        if let Some(n) = &self.norm {
+            n.save(&mut c, "norm").map_err(nn)?;
+        }
+        let r = &self.reference;
+        c.put_f32("reference.table", &[r.frames, r.dim], &r.table).map_err(nn)?;
+        c.put_f32("reference.static", &[r.static_part.len()], &r.static_part).map_err(nn)?;
+        Ok(c)
+    }
+
+    /// Writes the artifact file.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), ArtifactError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let c = self.to_checkpoint()?;
+        std::fs::write(path, c.to_bytes()).map_err(|source| ArtifactError::Io { file, source })
+    }
+
+    /// Reads and validates an artifact file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, ArtifactError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|source| ArtifactError::Io { file: file.clone(), source })?;
+        let c = Checkpoint::from_bytes(&bytes).map_err(|source| ArtifactError::Nn { file: file.clone(), source })?;
+        Self::from_checkpoint(&c, &file)
+    }
+
+    /// Reads and validates an artifact from its checkpoint; `file` names it in errors.
+    pub fn from_checkpoint(c: &Checkpoint, file: &str) -> Result<Self, ArtifactError> {
+        let nn = |source| ArtifactError::Nn { file: file.into(), source };
+        let n = c.get_u64("contract.json_bytes", &[1]).map_err(nn)?[0] as usize;
+        let words = c.get_u64("contract.json", &[n.div_ceil(8)]).map_err(nn)?;
+        let mut json: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+        json.truncate(n);
+        let contract: PolicyContract = serde_json::from_slice(&json).map_err(|e| ArtifactError::Json { file: file.into(), message: e.to_string() })?;
+        // Version first: later checks may not apply to another format.
+        if contract.format != ARTIFACT_FORMAT {
+            return Err(contract_err(file, "format", format!("`{ARTIFACT_FORMAT}`"), format!("`{}`", contract.format)));
+        }
+        if contract.format_version != ARTIFACT_VERSION {
+            return Err(contract_err(file, "format_version", ARTIFACT_VERSION, contract.format_version));
+        }
+        let actor = Mlp::from_checkpoint(c, "actor").map_err(nn)?;
+        let norm = match &contract.normalizer {
+            Some(_) => {
+                let mut n = RunningNorm::new(actor.in_dim());
+                n.load(c, "norm").map_err(nn)?;
+                Some(n)
+            }
+            None => None,
+        };
+        let rs = &contract.reference;
+        let table = c.get_f32("reference.table", &[rs.frames, rs.dim]).map_err(nn)?.to_vec();
+        let static_part = c.get_f32("reference.static", &[rs.static_dim]).map_err(nn)?.to_vec();
+        let reference = ReferenceTable { frames: rs.frames, dim: rs.dim, table, static_part };
+        let a = Self { contract, actor, norm, reference };
+        a.validate(file)?;
+        Ok(a)
+    }
+
+    /// Checks the contract against this build and against the tensors.
+    pub fn validate(&self, file: &str) -> Result<(), ArtifactError> {
+        let k = &self.contract;
+        let bad = |field: &str, expected: String, found: String| Err(contract_err(file, field, expected, found));
+        if k.format != ARTIFACT_FORMAT {
+            return bad("format", format!("`{ARTIFACT_FORMAT}`"), format!("`{}`", k.format));
+        }
+        if k.format_version != ARTIFACT_VERSION {
+            return bad("format_version", ARTIFACT_VERSION.to_string(), k.format_version.to_string());
+        }
+        if k.control_hz != CONTROL_HZ {
+            return bad("control_hz", CONTROL_HZ.to_string(), k.control_hz.to_string());
+        }
+        if k.joint_names.len() != NUM_JOINTS || k.joint_names.iter().zip(JOINT_NAMES).any(|(a, b)| a != b) {
+            let i = k.joint_names.iter().zip(JOINT_NAMES).position(|(a, b)| a != b).unwrap_or(k.joint_names.len().min(NUM_JOINTS));
+            return bad(
+                "joint_names",
+                format!("haic_core::robot::JOINT_NAMES ({NUM_JOINTS} joints, Unitree SDK order; entry {i} = `{}`)", JOINT_NAMES.get(i).unwrap_or(&"-")),
+                format!("{} names, entry {i} = `{}`", k.joint_names.len(), k.joint_names.get(i).map_or("-", |s| s.as_str())),
+            );
+        }
+        if k.action_joints != ACTION_JOINTS {
+            return bad("action_joints", format!("{ACTION_JOINTS:?}"), format!("{:?}", k.action_joints));
+        }
+        let check_vec = |field: &str, v: &[f64], n: usize, positive: bool| -> Result<(), ArtifactError> {
+            if v.len() != n {
+                return Err(contract_err(file, field, format!("{n} values"), v.len()));
+            }
+            if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite() || (positive && **x < 0.0)) {
+                return Err(contract_err(file, &format!("{field}[{i}]"), if positive { "a finite value ≥ 0" } else { "a finite value" }, x));
+            }
+            Ok(())
+        };
+        check_vec("action_scale", &k.action_scale, NUM_ACTIONS, true)?;
+        check_vec("default_joint_pos", &k.default_joint_pos, NUM_JOINTS, false)?;
+        check_vec("kp", &k.kp, NUM_JOINTS, true)?;
+        check_vec("kd", &k.kd, NUM_JOINTS, true)?;
+        // Observation layout.
+        let o = &k.observation;
+        if o.group != "policy" {
+            return bad("observation.group", "`policy`".into(), format!("`{}`", o.group));
+        }
+        let h = &k.history;
+        if h.history_ring != HISTORY_RING {
+            return bad("history.history_ring", HISTORY_RING.to_string(), h.history_ring.to_string());
+        }
+        let proprio_sizes = [3, 3, NUM_JOINTS * h.joint_pos_history.len(), NUM_JOINTS, NUM_ACTIONS * h.prev_actions];
+        for (i, (name, size)) in PROPRIO_TERMS.iter().zip(proprio_sizes).enumerate() {
+            match o.terms.get(i) {
+                Some(t) if t.name == *name && t.size == size => {}
+                t => {
+                    return bad(
+                        &format!("observation.terms[{i}]"),
+                        format!("`{name}` of size {size}"),
+                        t.map_or("nothing".into(), |t| format!("`{}` of size {}", t.name, t.size)),
+                    )
+                }
+            }
+        }
+        let f = h.future_steps.len();
+        let n_obj = k.reference.objects.len();
+        let kp_n = k.reference.keypoints.len();
+        let has_pc = o.terms.iter().any(|t| t.name.starts_with("point_cloud_"));
+        let layout = ReferenceLayout { future_steps: h.future_steps.clone(), keypoints: vec![0; kp_n], objects: k.reference.objects.clone(), point_cloud: has_pc };
+        let expect_ref = reference_terms(&layout);
+        let got_ref = &o.terms[PROPRIO_TERMS.len()..];
+        if got_ref != &expect_ref[..] {
+            let i = got_ref.iter().zip(&expect_ref).position(|(a, b)| a != b).unwrap_or(got_ref.len().min(expect_ref.len()));
+            return bad(
+                &format!("observation.terms[{}]", PROPRIO_TERMS.len() + i),
+                format!(
+                    "the reference terms for {f} future steps, {kp_n} keypoints, {n_obj} objects{} (`{}`)",
+                    if has_pc { " with point clouds" } else { "" },
+                    expect_ref.get(i).map_or("end".into(), |t| format!("{} of size {}", t.name, t.size))
+                ),
+                got_ref.get(i).map_or("end".into(), |t| format!("`{}` of size {}", t.name, t.size)),
+            );
+        }
+        let dim: usize = o.terms.iter().map(|t| t.size).sum();
+        if dim != o.dim {
+            return bad("observation.dim", format!("{dim} (the sum of the term sizes)"), o.dim.to_string());
+        }
+        let off: usize = proprio_sizes.iter().sum();
+        if o.reference_offset != off {
+            return bad("observation.reference_offset", off.to_string(), o.reference_offset.to_string());
+        }
+        // Reference table.
+        let r = &self.reference;
+        let static_dim: usize = expect_ref.iter().filter(|t| t.name.starts_with("point_cloud_")).map(|t| t.size).sum();
+        if k.reference.static_dim != static_dim || r.static_part.len() != static_dim {
+            return bad("reference.static_dim", static_dim.to_string(), format!("{} (tensor {})", k.reference.static_dim, r.static_part.len()));
+        }
+        if k.reference.dim != dim - off - static_dim || r.dim != k.reference.dim {
+            return bad("reference.dim", format!("{} (policy dim − proprioception − static)", dim - off - static_dim), k.reference.dim.to_string());
+        }
+        if k.reference.frames == 0 || r.frames != k.reference.frames || r.table.len() != r.frames * r.dim {
+            return bad("reference.frames", "≥ 1 and the table's rows".into(), format!("{} (table {} values)", k.reference.frames, r.table.len()));
+        }
+        if let Some(i) = r.table.iter().chain(&r.static_part).position(|x| !x.is_finite()) {
+            return bad("reference.table", "finite values".into(), format!("a non-finite value at flat index {i}"));
+        }
+        // Network.
+        let sizes = self.actor.sizes();
+        if sizes != k.network.sizes {
+            return bad("network.sizes", format!("{sizes:?} (the actor tensors)"), format!("{:?}", k.network.sizes));
+        }
+        if sizes[0] != o.dim {
+            return bad("network.sizes[0]", format!("{} (observation.dim)", o.dim), sizes[0].to_string());
+        }
+        if *sizes.last().unwrap() != NUM_ACTIONS {
+            return bad("network.sizes[-1]", NUM_ACTIONS.to_string(), sizes.last().unwrap().to_string());
+        }
+        let layers = self.actor.layers();
+        for (l, layer) in layers.iter().enumerate() {
+            let want = if l + 1 == layers.len() { &k.network.output_activation } else { &k.network.hidden_activation };
+            if act_name(layer.activation) != want {
+                return bad(&format!("network activation of layer {l}"), format!("`{want}`"), format!("`{}`", act_name(layer.activation)));
+            }
+        }
+        if let Some(i) = self.actor.params.values.iter().position(|x| !x.is_finite()) {
+            return bad("actor", "finite weights".into(), format!("a non-finite value at parameter {i}"));
+        }
+        // Normalizer.
+        match (&k.normalizer, &self.norm) {
+            (None, None) => {}
+            (Some(spec), Some(n)) => {
+                if n.dim() != o.dim {
+                    return bad("norm.mean", format!("{} values", o.dim), n.dim().to_string());
+                }
+                let (eps, clip) = norm_eps_clip(n);
+                if eps != spec.eps || clip != spec.clip {
+                    return bad("normalizer", format!("eps {eps}, clip {clip:?} (the norm.config tensor)"), format!("eps {}, clip {:?}", spec.eps, spec.clip));
+                }
+                if let Some(i) = n.mean().iter().chain(n.var()).position(|x| !x.is_finite()) {
+                    return bad("norm.mean/norm.var", "finite values".into(), format!("a non-finite value at {i}"));
+                }
+            }
+            (Some(_), None) => return bad("normalizer", "norm.* tensors".into(), "none".into()),
+            (None, Some(_)) => return bad("normalizer", "null (no norm.* tensors)".into(), "a normalizer".into()),
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,281 @@
+//! ONNX export of the deployable policy: a standard ONNX model (IR version [`IR_VERSION`],
+//! opset [`OPSET`]) written with a small protobuf encoder (no protobuf crate).
+//!
+//! Graph (`haic_policy`):
+//!
+//! ```text
+//! obs [1, D] float32
+//!   → Sub(obs_mean [D]) → Div(obs_std [D])            (normalizer: std = √var + eps; omitted without one)
+//!   → Clip(obs_clip_min, obs_clip_max)                  (only when the normalizer clips)
+//!   → Gemm(actor.0.weight [h1, D], actor.0.bias [h1], transB = 1) → Elu(alpha = 1)
+//!   → …                                                 (one Gemm + Elu per hidden layer)
+//!   → Gemm(actor.L.weight [23, hL], actor.L.bias [23], transB = 1)
+//! actions [1, 23] float32                               (the mean action; targets = default + scale·a)
+//! ```
+//!
+//! The model's `metadata_props` carry the contract JSON under `haic_contract` (without the
+//! reference table); [`export_onnx`] also writes it as `policy.json` beside the model.
+//!
+//! Field numbers are those of `onnx/onnx.proto` (ModelProto: ir_version 1, producer_name 2,
+//! producer_version 3, doc_string 6, graph 7, opset_import 8, metadata_props 14; GraphProto:
+//! node 1, name 2, initializer 5, input 11, output 12; NodeProto: input 1, output 2, name 3,
+//! op_type 4, attribute 5; AttributeProto: name 1, f 2, i 3, type 20; TensorProto: dims 1,
+//! data_type 2, name 8, raw_data 9; ValueInfoProto: name 1, type 2; TypeProto: tensor_type 1;
+//! TypeProto.Tensor: elem_type 1, shape 2; TensorShapeProto: dim 1; Dimension: dim_value 1;
+//! OperatorSetIdProto: domain 1, version 2; StringStringEntryProto: key 1, value 2).
+
+use std::path::{Path, PathBuf};
+
+use haic_nn::Activation;
+use serde::Serialize;
+
+use crate::artifact::{ArtifactError, PolicyArtifact, PolicyContract};
+
+/// ONNX IR version written (7 = ONNX 1.6+, read by every current runtime).
+pub const IR_VERSION: i64 = 7;
+/// Default-domain opset written.
+pub const OPSET: i64 = 13;
+/// Input name.
+pub const INPUT_NAME: &str = "obs";
+/// Output name.
+pub const OUTPUT_NAME: &str = "actions";
+
+const FLOAT: i64 = 1; // TensorProto.DataType.FLOAT
+const ATTR_FLOAT: i64 = 1;
+const ATTR_INT: i64 = 2;
+
+/// A protobuf message under construction.
+#[derive(Default)]
+struct Msg(Vec<u8>);
+
+impl Msg {
+    fn varint(&mut self, mut v: u64) {
+        while v >= 0x80 {
+            self.0.push((v as u8) | 0x80);
+            v >>= 7;
+        }
+        self.0.push(v as u8);
+    }
+    fn tag(&mut self, field: u32, wire: u8) {
+        self.varint(((field as u64) << 3) | wire as u64);
+    }
+    fn int(&mut self, field: u32, v: i64) {
+        self.tag(field, 0);
+        self.varint(v as u64);
+    }
+    fn float(&mut self, field: u32, v: f32) {
+        self.tag(field, 5);
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn bytes(&mut self, field: u32, b: &[u8]) {
+        self.tag(field, 2);
+        self.varint(b.len() as u64);
+        self.0.extend_from_slice(b);
+    }
+    fn str(&mut self, field: u32, s: &str) {
+        self.bytes(field, s.as_bytes());
+    }
+    fn msg(&mut self, field: u32, m: Msg) {
+        self.bytes(field, &m.0);
+    }
+}
+
+fn tensor(name: &str, dims: &[usize], data: &[f32]) -> Msg {
+    assert_eq!(dims.iter().product::<usize>(), data.len(), "tensor {name}");
+    let mut t = Msg::default();
+    for &d in dims {
+        t.int(1, d as i64);
+    }
+    t.int(2, FLOAT);
+    t.str(8, name);
+    let raw: Vec<u8> = data.iter().flat_map(|x| x.to_le_bytes()).collect();
+    t.bytes(9, &raw);
+    t
+}
+
+fn value_info(name: &str, dims: &[usize]) -> Msg {
+    let mut shape = Msg::default();
+    for &d in dims {
+        let mut dim = Msg::default();
+        dim.int(1, d as i64);
+        shape.msg(1, dim);
+    }
+    let mut tt = Msg::default();
+    tt.int(1, FLOAT);
+    tt.msg(2, shape);
+    let mut ty = Msg::default();
+    ty.msg(1, tt);
+    let mut v = Msg::default();
+    v.str(1, name);
+    v.msg(2, ty);
+    v
+}
+
+enum Attr {
+    F(f32),
+    I(i64),
+}
+
+fn node(op: &str, name: &str, inputs: &[&str], output: &str, attrs: &[(&str, Attr)]) -> Msg {
+    let mut n = Msg::default();
+    for i in inputs {
+        n.str(1, i);
+    }
+    n.str(2, output);
+    n.str(3, name);
+    n.str(4, op);
+    for (an, av) in attrs {
+        let mut a = Msg::default();
+        a.str(1, an);
+        match av {
+            Attr::F(f) => {
+                a.float(2, *f);
+                a.int(20, ATTR_FLOAT);
+            }
+            Attr::I(i) => {
+                a.int(3, *i);
+                a.int(20, ATTR_INT);
+            }
+        }
+        n.msg(5, a);
+    }
+    n
+}
+
+/// The ONNX model bytes of `a`'s actor with its normalizer.
+pub fn policy_onnx_bytes(a: &PolicyArtifact) -> Vec<u8> {
+    let dim = a.policy_dim();
+    let mut g = Msg::default();
+    let mut nodes: Vec<Msg> = Vec::new();
+    let mut inits: Vec<Msg> = Vec::new();
+    let mut x = INPUT_NAME.to_string();
+    if let (Some(n), Some(spec)) = (&a.norm, &a.contract.normalizer) {
+        let mean: Vec<f32> = n.mean().iter().map(|&m| m as f32).collect();
+        let std: Vec<f32> = n.var().iter().map(|&v| (v.sqrt() + spec.eps) as f32).collect();
+        inits.push(tensor("obs_mean", &[dim], &mean));
+        inits.push(tensor("obs_std", &[dim], &std));
+        nodes.push(node("Sub", "norm_sub", &[&x, "obs_mean"], "obs_centered", &[]));
+        nodes.push(node("Div", "norm_div", &["obs_centered", "obs_std"], "obs_normalized", &[]));
+        x = "obs_normalized".into();
+        if let Some(c) = spec.clip {
+            inits.push(tensor("obs_clip_min", &[], &[-c]));
+            inits.push(tensor("obs_clip_max", &[], &[c]));
+            nodes.push(node("Clip", "norm_clip", &[&x, "obs_clip_min", "obs_clip_max"], "obs_clipped", &[]));
+            x = "obs_clipped".into();
+        }
+    }
+    let layers = a.actor.layers();
+    let v = &a.actor.params.values;
+    for (i, l) in layers.iter().enumerate() {
+        let (wn, bn) = (format!("actor.{i}.weight"), format!("actor.{i}.bias"));
+        inits.push(tensor(&wn, &[l.out_dim, l.in_dim], l.weight(v)));
+        inits.push(tensor(&bn, &[l.out_dim], l.bias(v)));
+        let last = i + 1 == layers.len();
+        let pre = match (last, l.activation) {
+            (true, Activation::Identity) => OUTPUT_NAME.to_string(),
+            _ => format!("layer{i}_linear"),
+        };
+        nodes.push(node("Gemm", &format!("layer{i}_gemm"), &[&x, &wn, &bn], &pre, &[("alpha", Attr::F(1.0)), ("beta", Attr::F(1.0)), ("transB", Attr::I(1))]));
+        x = match l.activation {
+            Activation::Identity => pre,
+            Activation::Elu => {
+                let out = if last { OUTPUT_NAME.to_string() } else { format!("layer{i}_elu") };
+                nodes.push(node("Elu", &format!("layer{i}_act"), &[&pre], &out, &[("alpha", Attr::F(1.0))]));
+                out
+            }
+        };
+    }
+    for n in nodes {
+        g.msg(1, n);
+    }
+    g.str(2, "haic_policy");
+    for t in inits {
+        g.msg(5, t);
+    }
+    g.str(10, "HAIC deployable policy: normalized `policy` observation -> mean action (23 joints, haic_core::robot::ACTION_JOINTS order)");
+    g.msg(11, value_info(INPUT_NAME, &[1, dim]));
+    g.msg(12, value_info(OUTPUT_NAME, &[1, a.actor.out_dim()]));
+
+    let mut m = Msg::default();
+    m.int(1, IR_VERSION);
+    m.str(2, "haic");
+    m.str(3, env!("CARGO_PKG_VERSION"));
+    m.str(6, "HAIC policy for the Unitree G1 (29 DoF); contract in metadata `haic_contract`");
+    m.msg(7, g);
+    let mut opset = Msg::default();
+    opset.str(1, "");
+    opset.int(2, OPSET);
+    m.msg(8, opset);
+    let mut meta = Msg::default();
+    meta.str(1, "haic_contract");
+    meta.str(2, &serde_json::to_string(&a.contract).expect("the contract serializes"));
+    m.msg(14, meta);
+    m.0
+}
+
+/// How the ONNX model is fed (the `onnx` block of `policy.json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OnnxInfo {
+    pub file: String,
+    pub ir_version: i64,
+    pub opset: i64,
+    pub input: String,
+    pub input_shape: [usize; 2],
+    pub output: String,
+    pub output_shape: [usize; 2],
+    /// Whether the model normalizes its input itself (it does when the artifact has a normalizer).
+    pub includes_normalizer: bool,
+}
+
+/// `policy.json`: the contract plus the ONNX I/O description.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OnnxSidecar<'a> {
+    pub onnx: OnnxInfo,
+    /// `.npy` f32 `[T, reference.dim]`: per clip frame, the observation's values from
+    /// `observation.reference_offset` on (row = `proprio ++ table[t] ++ static`).
+    pub reference_table: String,
+    /// `.npy` f32 `[reference.static_dim]`: the frame-independent tail (point clouds).
+    pub reference_static: String,
+    /// The runtime artifact with the reference table (`policy.haic`), when written alongside.
+    pub runtime_artifact: Option<String>,
+    pub contract: &'a PolicyContract,
+}
+
+/// Writes `onnx_path` (the model), the contract JSON beside it (`onnx_path` with extension
+/// `json`) and the reference table as `.npy` (`<stem>.reference.npy` `[T, dim]` and
+/// `<stem>.reference_static.npy`), so that an ONNX consumer has the whole observation;
+/// `runtime_artifact` names the `.haic` file in the JSON. Returns the JSON's path.
+pub fn export_onnx(a: &PolicyArtifact, onnx_path: &Path, runtime_artifact: Option<&Path>) -> Result<PathBuf, ArtifactError> {
+    let io = |p: &Path| {
+        let file = p.display().to_string();
+        move |source| ArtifactError::Io { file, source }
+    };
+    std::fs::write(onnx_path, policy_onnx_bytes(a)).map_err(io(onnx_path))?;
+    let json_path = onnx_path.with_extension("json");
+    let name = |p: &Path| p.file_name().map_or(p.display().to_string(), |n| n.to_string_lossy().into_owned());
+    let r = &a.reference;
+    let (table_path, static_path) = (onnx_path.with_extension("reference.npy"), onnx_path.with_extension("reference_static.npy"));
+    for (p, shape, data) in [(&table_path, vec![r.frames, r.dim], &r.table), (&static_path, vec![r.static_part.len()], &r.static_part)] {
+        let bytes = haic_core::npy::encode_npy(&haic_core::npy::NpyArray::from_f32(shape, data.clone()));
+        std::fs::write(p, bytes).map_err(io(p))?;
+    }
+    let side = OnnxSidecar {
+        reference_table: name(&table_path),
+        reference_static: name(&static_path),
+        onnx: OnnxInfo {
+            file: name(onnx_path),
+            ir_version: IR_VERSION,
+            opset: OPSET,
+            input: INPUT_NAME.into(),
+            input_shape: [1, a.policy_dim()],
+            output: OUTPUT_NAME.into(),
+            output_shape: [1, a.actor.out_dim()],
+            includes_normalizer: a.norm.is_some(),
+        },
+        runtime_artifact: runtime_artifact.map(name),
+        contract: &a.contract,
+    };
+    let text = serde_json::to_string_pretty(&side).expect("the sidecar serializes");
+    std::fs::write(&json_path, text).map_err(io(&json_path))?;
+    Ok(json_path)
+}

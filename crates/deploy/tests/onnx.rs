@@ -1,0 +1,85 @@
+//! The exported ONNX model, run by tract-onnx, computes what haic-nn computes (normalizer with
+//! clip, ELU MLP) within 1e-5; `policy.json` describes it.
+
+mod fixture;
+
+use haic_deploy::onnx::{export_onnx, policy_onnx_bytes, INPUT_NAME, OPSET, OUTPUT_NAME};
+use haic_deploy::PolicyArtifact;
+use haic_nn::{FrozenMlp, Rng};
+use tract_onnx::prelude::*;
+
+fn check(a: &PolicyArtifact, trials: usize, seed: u64) -> f32 {
+    let bytes = policy_onnx_bytes(a);
+    let model = tract_onnx::onnx().model_for_read(&mut &bytes[..]).expect("tract reads the model").into_optimized().expect("optimizes").into_runnable().expect("runnable");
+    let dim = a.policy_dim();
+    let mut net = FrozenMlp::new(&a.actor);
+    let mut rng = Rng::new(seed);
+    let mut worst = 0f32;
+    for _ in 0..trials {
+        // Raw observations around the normalizer's statistics, some far out (exercises the clip).
+        let x: Vec<f32> = (0..dim).map(|_| rng.uniform_range(-8.0, 8.0)).collect();
+        let t = Tensor::from_shape(&[1, dim], &x).unwrap();
+        let out = model.run(tvec!(t.into_tvalue())).expect("runs");
+        let y: Vec<f32> = out[0].to_plain_array_view::<f32>().unwrap().iter().copied().collect();
+        assert_eq!(out[0].shape(), &[1, 23]);
+        let mut xn = x.clone();
+        if let Some(n) = &a.norm {
+            n.normalize(&mut xn);
+        }
+        let want = net.forward_one(&xn);
+        for (i, (p, q)) in y.iter().zip(want).enumerate() {
+            let d = (p - q).abs();
+            assert!(d <= 1e-5, "output {i}: onnx {p} vs haic-nn {q}");
+            worst = worst.max(d);
+        }
+    }
+    worst
+}
+
+#[test]
+fn onnx_matches_haic_nn_with_the_normalizer() {
+    let a = fixture::artifact(&[64, 32, 32]);
+    assert!(a.contract.normalizer.as_ref().unwrap().clip.is_some());
+    let w = check(&a, 20, 1);
+    eprintln!("worst |onnx − haic-nn| = {w:e}");
+}
+
+#[test]
+fn onnx_matches_haic_nn_at_full_size_and_without_a_normalizer() {
+    let t = fixture::task();
+    let dim: usize = t.policy_terms().iter().map(|x| x.size).sum();
+    let (actor, norm) = fixture::nets(dim, &[512, 256, 256], 11);
+    let with = PolicyArtifact::build(&t, &fixture::clip(), &actor, Some(&norm.clone().with_clip(None))).unwrap();
+    check(&with, 5, 2);
+    let without = PolicyArtifact::build(&t, &fixture::clip(), &actor, None).unwrap();
+    check(&without, 5, 3);
+}
+
+#[test]
+fn export_writes_the_model_and_its_json() {
+    let a = fixture::artifact(&[16]);
+    let dir = std::env::temp_dir().join(format!("haic_deploy_onnx_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let onnx = dir.join("policy.onnx");
+    let json = export_onnx(&a, &onnx, Some(&dir.join("policy.haic"))).unwrap();
+    assert_eq!(json, dir.join("policy.json"));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["onnx"]["input"], INPUT_NAME);
+    assert_eq!(v["onnx"]["output"], OUTPUT_NAME);
+    assert_eq!(v["onnx"]["opset"], OPSET);
+    assert_eq!(v["onnx"]["input_shape"][1], a.policy_dim());
+    assert_eq!(v["runtime_artifact"], "policy.haic");
+    assert_eq!(v["contract"]["format"], "haic-policy");
+    assert_eq!(v["contract"]["joint_names"][0], "left_hip_pitch_joint");
+    assert_eq!(v["contract"]["observation"]["terms"][0]["name"], "base_ang_vel");
+    assert_eq!(v["contract"]["action_mapping"], "default_offset");
+    assert_eq!(v["reference_table"], "policy.reference.npy");
+    let t = haic_core::npy::read_npy(&dir.join("policy.reference.npy")).unwrap();
+    assert_eq!(t.shape, [a.reference.frames, a.reference.dim]);
+    assert_eq!(t.to_f64_vec(), a.reference.table.iter().map(|&x| x as f64).collect::<Vec<_>>());
+    let st = haic_core::npy::read_npy(&dir.join("policy.reference_static.npy")).unwrap();
+    assert_eq!(st.shape, [a.reference.static_part.len()]);
+    let bytes = std::fs::read(&onnx).unwrap();
+    tract_onnx::onnx().model_for_read(&mut &bytes[..]).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,0 +1,466 @@
+//! `haic export`, `haic deploy`, `haic sim-bridge`, `haic bench deploy`: the policy from a
+//! training checkpoint to the robot.
+//!
+//! * `export` reads a haic-learn checkpoint (tensors `{prefix}.actor.*`, `{prefix}.norm_actor.*`,
+//!   `{prefix}.normalize`, prefix `ac` as `haic_learn::Ppo::save` writes them) and writes the
+//!   runtime artifact `policy.haic` (actor, normalizer, contract, reference table of the task's
+//!   clip), the ONNX model `policy.onnx`, its contract `policy.json` and the reference table as
+//!   `policy.reference.npy` / `policy.reference_static.npy` (for ONNX consumers).
+//! * `deploy` runs the artifact on the G1 (or the sim bridge) over DDS: FSM, 500 Hz commands,
+//!   the policy at 50 Hz; keyboard lines `s` (move to default), `p` (run policy), `d` (damp),
+//!   `r` (reset from damping), `q` (quit); Ctrl-C quits (damping first).
+//! * `sim-bridge` runs the MuJoCo G1 behind the same DDS topics.
+//! * `bench deploy` times whole runtime ticks (observation + network + targets), batch 1.
+//!
+//! Self-contained (no `crate::` paths), so that haic-deploy's tests can compile it.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use anyhow::{anyhow, bail, Context, Result};
+use clap::Args;
+use haic_deploy::artifact::{ActionMappingKind, ReferenceLayout, ReferenceObject, TaskDescription};
+use haic_deploy::runtime::{bench_ticks, TickLatency};
+use haic_deploy::{PolicyArtifact, PolicyRuntime};
+use haic_env::TaskSpec;
+use haic_nn::{Activation, Checkpoint, Mlp, Rng, RunningNorm};
+
+/// `haic export`.
+#[derive(Args, Debug, Clone)]
+pub struct ExportArgs {
+    /// A training run folder (its newest checkpoint in `checkpoints/` is used) or a checkpoint
+    /// file; a `policy.haic` artifact is accepted too (re-export).
+    #[arg(long)]
+    pub checkpoint: PathBuf,
+    /// The ONNX file to write; the contract (`.json`) and the runtime artifact (`.haic`) are
+    /// written beside it with the same stem.
+    #[arg(long, default_value = "policy.onnx")]
+    pub out: PathBuf,
+    /// The task the policy was trained on (a shipped task or a TOML file); default: the task
+    /// configuration recorded in the checkpoint's `meta.json`. Its clip becomes the reference table.
+    #[arg(long)]
+    pub task: Option<String>,
+    /// Data root for the task's clip (default: $HAIC_DATA or ../shared/data).
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Tensor-name prefix of the actor-critic in the checkpoint.
+    #[arg(long, default_value = "ac")]
+    pub prefix: String,
+}
+
+/// `haic deploy`.
+#[derive(Args, Debug, Clone)]
+pub struct DeployArgs {
+    /// The runtime artifact written by `haic export` (`policy.haic`).
+    #[arg(long)]
+    pub policy: PathBuf,
+    /// DDS domain (0 = the real robot, 1 = `haic sim-bridge` / unitree_mujoco).
+    #[arg(long, default_value_t = 0)]
+    pub domain: u16,
+    /// Network interface (as `ip link` names it); default: all.
+    #[arg(long)]
+    pub interface: Option<String>,
+    /// Clip frame at which the policy starts each time RunPolicy is entered.
+    #[arg(long, default_value_t = 0)]
+    pub start_frame: usize,
+    /// Accept states without a valid CRC (the Python unitree_mujoco sets none).
+    #[arg(long)]
+    pub no_crc: bool,
+    /// Stop after this many seconds (default: run until `q` or Ctrl-C).
+    #[arg(long)]
+    pub seconds: Option<f64>,
+}
+
+/// `haic sim-bridge`.
+#[derive(Args, Debug, Clone)]
+pub struct SimBridgeArgs {
+    /// Task scene (objects at their default placements); default: the G1 alone on flat ground.
+    #[arg(long)]
+    pub task: Option<String>,
+    /// Hang the robot on the virtual gantry.
+    #[arg(long)]
+    pub gantry: bool,
+    /// Stop after this many simulated seconds (default: until Ctrl-C).
+    #[arg(long)]
+    pub seconds: Option<f64>,
+    /// DDS domain (default 1, unitree_mujoco's; the real robot is on 0).
+    #[arg(long, default_value_t = 1)]
+    pub domain: u16,
+    /// Network interface; default: loopback only.
+    #[arg(long)]
+    pub interface: Option<String>,
+}
+
+/// `haic bench deploy`.
+#[derive(Args, Debug, Clone)]
+pub struct BenchDeployArgs {
+    /// A runtime artifact; default: a randomly initialized actor [512, 256, 256] with the task's
+    /// real observation size and reference table.
+    #[arg(long)]
+    pub policy: Option<PathBuf>,
+    /// Task for the random artifact.
+    #[arg(long, default_value = "default")]
+    pub task: String,
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Timed ticks.
+    #[arg(long, default_value_t = 20000)]
+    pub iters: usize,
+    /// Print JSON (`tick_p50_us`, `tick_p99_us`, …).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What the artifact needs from a task: its observation configuration, keypoints, objects and
+/// action mapping, as plain data.
+pub fn task_description(spec: &TaskSpec) -> Result<TaskDescription> {
+    let o = &spec.cfg.observation;
+    let mut d = TaskDescription::with_robot_defaults(
+        &spec.name,
+        &spec.cfg.clip,
+        o.joint_pos_history.clone(),
+        o.prev_actions,
+        ReferenceLayout {
+            future_steps: o.future_steps.clone(),
+            keypoints: spec.keypoints.clone(),
+            objects: spec
+                .objects
+                .iter()
+                .map(|ob| ReferenceObject { index: ob.index, contact_col: ob.contact_col, eef_tracked: ob.eef_tracked, eef_cols: ob.eef_cols })
+                .collect(),
+            point_cloud: o.point_cloud,
+        },
+    );
+    d.action_mapping = ActionMappingKind::parse(spec.action_map.mapping.as_str()).ok_or_else(|| anyhow!("unknown action mapping"))?;
+    d.action_scale = spec.action_map.scale;
+    Ok(d)
+}
+
+fn load_task(task: &str, data: Option<&Path>) -> Result<TaskSpec> {
+    let root = data.map(Path::to_path_buf).unwrap_or_else(haic_env::spec::default_data_root);
+    TaskSpec::builtin(task, &root).with_context(|| format!("task `{task}`"))
+}
+
+/// The checkpoint to export: `path` itself if it is a file, else the newest file of
+/// `path/checkpoints` (or of `path`): highest number in the file stem, then newest mtime.
+pub fn resolve_checkpoint(path: &Path) -> Result<PathBuf> {
+    if path.is_file() {
+        return Ok(path.to_path_buf());
+    }
+    if !path.is_dir() {
+        bail!("{}: no such file or folder", path.display());
+    }
+    let dir = if path.join("checkpoints").is_dir() { path.join("checkpoints") } else { path.to_path_buf() };
+    let mut best: Option<((Option<u64>, std::time::SystemTime), PathBuf)> = None;
+    for e in std::fs::read_dir(&dir).with_context(|| dir.display().to_string())? {
+        let p = e?.path();
+        if !p.is_file() || p.extension().is_some_and(|x| x == "tmp" || x == "json" || x == "toml" || x == "csv") {
+            continue;
+        }
+        let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let digits: String = stem.chars().rev().skip_while(|c| !c.is_ascii_digit()).take_while(|c| c.is_ascii_digit()).collect::<Vec<_>>().into_iter().rev().collect();
+        let num = digits.parse::<u64>().ok();
+        let mtime = p.metadata().and_then(|m| m.modified()).unwrap_or(std::time::UNIX_EPOCH);
+        let key = (num, mtime);
+        if best.as_ref().is_none_or(|(k, _)| key > *k) {
+            best = Some((key, p));
+        }
+    }
+    best.map(|(_, p)| p).ok_or_else(|| anyhow!("no checkpoint found in {}", dir.display()))
+}
+
+/// The `meta.json` document haic-learn stores inside its checkpoints (`meta.json` u64 words +
+/// `meta.json_len`), if present.
+pub fn checkpoint_meta(c: &Checkpoint, file: &str) -> Result<Option<serde_json::Value>> {
+    if c.get("meta.json").is_none() {
+        return Ok(None);
+    }
+    let n = c.get_u64("meta.json_len", &[1]).with_context(|| file.to_string())?[0] as usize;
+    let words = c.get_u64("meta.json", &[n.div_ceil(8)]).with_context(|| file.to_string())?;
+    let mut bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+    bytes.truncate(n);
+    Ok(Some(serde_json::from_slice(&bytes).with_context(|| format!("{file}: tensor `meta.json`"))?))
+}
+
+/// The task of a checkpoint: `task` (a shipped task or a TOML file) when given, else the fully
+/// resolved `task_config` that haic-learn recorded in the checkpoint's `meta.json`.
+pub fn checkpoint_task(meta: Option<&serde_json::Value>, task: Option<&str>, data: Option<&Path>, file: &str) -> Result<TaskSpec> {
+    if let Some(t) = task {
+        return load_task(t, data);
+    }
+    let Some(m) = meta else { bail!("{file}: no task recorded in the checkpoint (no `meta.json`); pass --task") };
+    let name = m["contract"]["task"].as_str().ok_or_else(|| anyhow!("{file}: meta.json: no `contract.task`"))?.to_string();
+    let cfg: haic_env::TaskConfig = serde_json::from_value(m["task_config"].clone()).with_context(|| format!("{file}: meta.json: `task_config`"))?;
+    let root = data.map(Path::to_path_buf).unwrap_or_else(haic_env::spec::default_data_root);
+    let clip = haic_env::spec::load_clip(&name, &cfg.clip, &root)?;
+    TaskSpec::new(&name, cfg, clip).with_context(|| format!("{file}: the recorded task `{name}`"))
+}
+
+/// The artifact for a checkpoint file: a runtime artifact is taken as it is; a haic-learn
+/// checkpoint gives its actor (`{prefix}.actor`) and normalizer (`{prefix}.norm_actor`, used when
+/// `{prefix}.normalize` is 1) with the reference table of its task (see [`checkpoint_task`]).
+/// Refused: an actor that reads more than the `policy` group (a teacher).
+pub fn artifact_from_checkpoint(ckpt_path: &Path, prefix: &str, task: Option<&str>, data: Option<&Path>) -> Result<PolicyArtifact> {
+    let file = ckpt_path.display().to_string();
+    let c = Checkpoint::load_file(ckpt_path).with_context(|| file.clone())?;
+    if c.get("contract.json").is_some() {
+        return Ok(PolicyArtifact::from_checkpoint(&c, &file)?);
+    }
+    let meta = checkpoint_meta(&c, &file)?;
+    if let Some(inputs) = meta.as_ref().and_then(|m| m["contract"]["actor_input"].as_array()) {
+        let inputs: Vec<&str> = inputs.iter().filter_map(|v| v.as_str()).collect();
+        if inputs != ["policy"] {
+            bail!("{file}: the actor reads {inputs:?} (a teacher); only an actor of the `policy` group alone (a student) can be deployed");
+        }
+    }
+    let spec = checkpoint_task(meta.as_ref(), task, data, &file)?;
+    let actor = Mlp::from_checkpoint(&c, &format!("{prefix}.actor")).with_context(|| format!("{file}: actor `{prefix}.actor`"))?;
+    let dim = spec.layout.policy.dim();
+    if actor.in_dim() != dim {
+        let priv_dim = dim + spec.layout.privileged.dim();
+        let hint = if actor.in_dim() == priv_dim { " (it reads policy ++ privileged: a teacher; export needs a policy-only actor)" } else { "" };
+        bail!("{file}: `{prefix}.actor` reads {} features, task `{}`'s policy observation has {dim}{hint}", actor.in_dim(), spec.name);
+    }
+    let normalize = match c.get(&format!("{prefix}.normalize")) {
+        Some(_) => c.get_u64(&format!("{prefix}.normalize"), &[1]).with_context(|| file.clone())?[0] != 0,
+        None => c.get(&format!("{prefix}.norm_actor.mean")).is_some(),
+    };
+    let norm = if normalize {
+        let mut n = RunningNorm::new(dim);
+        n.load(&c, &format!("{prefix}.norm_actor")).with_context(|| format!("{file}: normalizer `{prefix}.norm_actor`"))?;
+        Some(n)
+    } else {
+        None
+    };
+    let desc = task_description(&spec)?;
+    Ok(PolicyArtifact::build(&desc, &spec.clip, &actor, norm.as_ref())?)
+}
+
+/// `haic export`: writes `<out>.onnx`, `<out>.json`, `<out>.haic` and the reference table as
+/// `<out>.reference.npy` / `<out>.reference_static.npy`.
+pub fn run_export(args: ExportArgs) -> Result<()> {
+    let ckpt = resolve_checkpoint(&args.checkpoint)?;
+    let a = artifact_from_checkpoint(&ckpt, &args.prefix, args.task.as_deref(), args.data.as_deref())?;
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+    }
+    let haic = args.out.with_extension("haic");
+    a.save(&haic)?;
+    let json = haic_deploy::onnx::export_onnx(&a, &args.out, Some(&haic))?;
+    let sizes = a.actor.sizes();
+    println!("exported {} (task `{}`, clip `{}`, {} frames)", ckpt.display(), a.contract.task, a.contract.reference.clip, a.contract.reference.frames);
+    println!("  policy obs {} → actor {:?} → 23 actions; normalizer {}", a.policy_dim(), sizes, if a.norm.is_some() { "on" } else { "off" });
+    println!("  {}\n  {}\n  {}", args.out.display(), json.display(), haic.display());
+    Ok(())
+}
+
+fn stop_on_ctrl_c() -> Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    ctrlc::set_handler(move || s.store(true, Ordering::Relaxed)).context("installing the Ctrl-C handler")?;
+    Ok(stop)
+}
+
+/// `haic sim-bridge`.
+pub fn run_sim_bridge(args: SimBridgeArgs) -> Result<()> {
+    use haic_bridge::{run_bridge_monitored, BridgeConfig, BridgeMonitor, GantryConfig, SimConfig};
+    use haic_deploy::{DdsConfig, NetworkSelect};
+    let dds = match &args.interface {
+        Some(i) => DdsConfig { domain_id: args.domain, network: NetworkSelect::Interface(i.clone()), ..DdsConfig::default() },
+        None => DdsConfig::loopback(args.domain),
+    };
+    let cfg = BridgeConfig {
+        sim: SimConfig { task: args.task.clone(), gantry: args.gantry.then(GantryConfig::default), ..SimConfig::default() },
+        dds,
+        max_steps: args.seconds.map(|s| (s / haic_sim::mjcf::PHYSICS_DT_S).round().max(1.0) as u64),
+        ..BridgeConfig::default()
+    };
+    let stop = stop_on_ctrl_c()?;
+    let monitor = Arc::new(BridgeMonitor::default());
+    let done = Arc::new(AtomicBool::new(false));
+    eprintln!(
+        "sim-bridge: {} {}, DDS domain {}, {}; Ctrl-C to stop",
+        args.task.as_deref().unwrap_or("G1 on flat ground"),
+        if args.gantry { "on the gantry" } else { "standing free" },
+        args.domain,
+        args.interface.as_deref().map_or("loopback".to_string(), |i| format!("interface {i}"))
+    );
+    let printer = {
+        let (m, d) = (monitor.clone(), done.clone());
+        std::thread::spawn(move || {
+            let mut k = 0u32;
+            while !d.load(Ordering::Relaxed) {
+                std::thread::sleep(std::time::Duration::from_millis(100));
+                k += 1;
+                if k % 50 == 0 {
+                    eprintln!(
+                        "  t = {:.1} s, {} commands accepted, {} rejected",
+                        m.sim_time_us.load(Ordering::Relaxed) as f64 * 1e-6,
+                        m.cmds_accepted.load(Ordering::Relaxed),
+                        m.cmds_rejected.load(Ordering::Relaxed)
+                    );
+                }
+            }
+        })
+    };
+    let res = run_bridge_monitored(cfg, &stop, &monitor);
+    done.store(true, Ordering::Relaxed);
+    printer.join().ok();
+    let s = res.context("sim bridge")?;
+    println!(
+        "sim-bridge: {} steps, {} commands accepted ({} bad CRC, {} bad mode_pr), {} states published, {} overruns",
+        s.steps, s.cmds_accepted, s.cmds_bad_crc, s.cmds_bad_mode_pr, s.states_published, s.overruns
+    );
+    Ok(())
+}
+
+/// `haic deploy`.
+pub fn run_deploy(args: DeployArgs) -> Result<()> {
+    use haic_deploy::{DdsConfig, Input, Mode, NetworkSelect, RunConfig};
+    use std::cell::Cell;
+    let a = PolicyArtifact::load(&args.policy)?;
+    let mut rt = PolicyRuntime::new(&a)?;
+    let mut fsm = rt.fsm_config();
+    fsm.require_crc = !args.no_crc;
+    let dds = DdsConfig {
+        domain_id: args.domain,
+        network: args.interface.clone().map_or(NetworkSelect::All, NetworkSelect::Interface),
+        ..DdsConfig::default()
+    };
+    let mut run = RunConfig::default();
+    let control_hz = 1.0 / run.control_period.as_secs_f64();
+    run.policy_decimation = (control_hz / a.contract.control_hz).round().max(1.0) as u32;
+    run.max_ticks = args.seconds.map(|s| (s * control_hz).round() as u64);
+
+    let stop = stop_on_ctrl_c()?;
+    let (tx, rx) = std::sync::mpsc::channel::<char>();
+    {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let mut line = String::new();
+            loop {
+                line.clear();
+                match std::io::stdin().read_line(&mut line) {
+                    Ok(0) | Err(_) => break,
+                    Ok(_) => {
+                        let Some(c) = line.trim().chars().next() else { continue };
+                        if c.eq_ignore_ascii_case(&'q') {
+                            stop.store(true, Ordering::Relaxed);
+                            break;
+                        }
+                        if tx.send(c).is_err() {
+                            break;
+                        }
+                    }
+                }
+            }
+        });
+    }
+    eprintln!(
+        "deploy: {} (task `{}`, {} frames from frame {}), DDS domain {}; keys + Enter: s = move to default, p = run policy, d = damp, r = reset, q = quit",
+        args.policy.display(),
+        a.contract.task,
+        a.contract.reference.frames,
+        args.start_frame,
+        args.domain
+    );
+    let entering = Cell::new(true);
+    let last_mode = Cell::new(None::<Mode>);
+    let end_told = Cell::new(false);
+    let frames = rt.frames();
+    let start_frame = args.start_frame;
+    let stats = haic_deploy::run_deploy_dds(
+        &dds,
+        fsm,
+        &run,
+        |state, targets| {
+            if entering.replace(false) {
+                rt.reset(start_frame);
+                end_told.set(false);
+            }
+            rt.tick_low_state(state, targets);
+            if rt.frame() + 1 >= frames && !end_told.replace(true) {
+                eprintln!("deploy: reached the clip's last frame; holding its reference (press s or d)");
+            }
+            true
+        },
+        |info| {
+            if info.mode != Mode::RunPolicy {
+                entering.set(true);
+            }
+            if last_mode.get() != Some(info.mode) {
+                last_mode.set(Some(info.mode));
+                eprintln!("deploy: mode {:?}", info.mode);
+            }
+            rx.try_recv().ok().and_then(Input::from_key)
+        },
+        &stop,
+    )?;
+    println!(
+        "deploy: {} ticks, {} policy outputs, {} overruns, {} poll errors, final mode {:?}{}",
+        stats.ticks,
+        stats.policy_outputs,
+        stats.overruns,
+        stats.poll_errors,
+        stats.final_mode,
+        stats.damp_reason.map_or(String::new(), |r| format!(" ({r:?})"))
+    );
+    Ok(())
+}
+
+/// A randomly initialized artifact with `spec`'s real sizes: actor [policy, 512, 256, 256, 23]
+/// and a normalizer with nonzero statistics.
+pub fn random_artifact(spec: &TaskSpec, seed: u64) -> Result<PolicyArtifact> {
+    let dim = spec.layout.policy.dim();
+    let mut rng = Rng::new(seed);
+    let mut sizes = vec![dim];
+    sizes.extend_from_slice(&haic_nn::ACTOR_HIDDEN);
+    sizes.push(haic_nn::ACTOR_OUT);
+    let actor = Mlp::new(&sizes, Activation::Elu, Activation::Identity, &mut rng)?;
+    let mut norm = RunningNorm::new(dim).with_eps(1e-2).with_clip(Some(5.0));
+    let mut batch = vec![0f32; 16 * dim];
+    rng.fill_normal(&mut batch);
+    norm.update(&batch);
+    Ok(PolicyArtifact::build(&task_description(spec)?, &spec.clip, &actor, Some(&norm))?)
+}
+
+/// Times runtime ticks; see [`run_bench_deploy`].
+pub fn bench_deploy(args: &BenchDeployArgs) -> Result<(PolicyArtifact, TickLatency)> {
+    let a = match &args.policy {
+        Some(p) => PolicyArtifact::load(p)?,
+        None => random_artifact(&load_task(&args.task, args.data.as_deref())?, 1)?,
+    };
+    let mut rt = PolicyRuntime::new(&a)?;
+    let lat = bench_ticks(&mut rt, args.iters);
+    Ok((a, lat))
+}
+
+/// `haic bench deploy`: batch-1 latency of the whole runtime tick on the calling thread.
+pub fn run_bench_deploy(args: BenchDeployArgs) -> Result<()> {
+    let (a, l) = bench_deploy(&args)?;
+    let r2 = |x: f64| (x * 100.0).round() / 100.0;
+    let v = serde_json::json!({
+        "tick_p50_us": r2(l.p50_us),
+        "tick_p99_us": r2(l.p99_us),
+        "tick_mean_us": r2(l.mean_us),
+        "tick_max_us": r2(l.max_us),
+        "iters": l.iters,
+        "policy_dim": a.policy_dim(),
+        "actor_sizes": a.actor.sizes(),
+        "task": a.contract.task,
+        "artifact": args.policy.as_ref().map_or("random".to_string(), |p| p.display().to_string()),
+        "simd": format!("{:?}", haic_nn::simd_level()),
+        "method": "one thread: PolicyRuntime::tick (history ring, observation assembly, normalizer, FrozenMlp::forward_one, targets) on a synthetic state changing every tick, frames cycling through the clip; after iters/10 + 10 warm-up ticks",
+    });
+    if args.json {
+        println!("{v}");
+    } else {
+        println!("runtime tick, batch 1, one thread ({} obs → actor {:?}, {} ticks)", a.policy_dim(), a.actor.sizes(), l.iters);
+        println!("p50   {:8.2} µs", l.p50_us);
+        println!("p99   {:8.2} µs", l.p99_us);
+        println!("mean  {:8.2} µs", l.mean_us);
+        println!("max   {:8.2} µs", l.max_us);
+    }
+    Ok(())
+}

@@ -1,0 +1,135 @@
+//! The CLI glue of `haic export` / `haic bench deploy` (crates/haic/src/cmd_deploy.rs, compiled
+//! here as a module): a fake haic-learn run folder is exported, the artifact loads and runs, the
+//! ONNX model and its JSON are written; the clap structs parse their flags.
+
+#[allow(dead_code)]
+#[path = "../src/cmd_deploy.rs"]
+mod cmd_deploy;
+
+use clap::{Parser, Subcommand};
+use cmd_deploy::*;
+use haic_deploy::{PolicyArtifact, PolicyRuntime, RobotState};
+use haic_nn::{Activation, Checkpoint, Mlp, Rng, RunningNorm};
+
+#[derive(Parser)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    Export(ExportArgs),
+    Deploy(DeployArgs),
+    SimBridge(SimBridgeArgs),
+    Bench(BenchDeployArgs),
+}
+
+#[test]
+fn flags_parse() {
+    let c = Cli::try_parse_from(["haic", "export", "--checkpoint", "runs/x", "--out", "o/policy.onnx"]).unwrap();
+    assert!(matches!(c.cmd, Cmd::Export(ExportArgs { task: None, ref prefix, .. }) if prefix == "ac"));
+    let c = Cli::try_parse_from(["haic", "deploy", "--policy", "p.haic", "--domain", "1", "--interface", "lo", "--no-crc"]).unwrap();
+    assert!(matches!(c.cmd, Cmd::Deploy(DeployArgs { domain: 1, no_crc: true, .. })));
+    let c = Cli::try_parse_from(["haic", "sim-bridge", "--task", "box_1", "--gantry", "--seconds", "2"]).unwrap();
+    assert!(matches!(c.cmd, Cmd::SimBridge(SimBridgeArgs { gantry: true, domain: 1, seconds: Some(s), .. }) if s == 2.0));
+    let c = Cli::try_parse_from(["haic", "bench", "--json", "--iters", "10"]).unwrap();
+    assert!(matches!(c.cmd, Cmd::Bench(BenchDeployArgs { json: true, iters: 10, .. })));
+}
+
+/// A checkpoint as haic-learn writes it (`ac.actor.*`, `ac.norm_actor.*`, `ac.normalize`, and
+/// `meta.json` with `contract.task`, `contract.actor_input`, `task_config`; critic, dist and
+/// Adam left out).
+fn write_learn_checkpoint(path: &std::path::Path, in_dim: usize, seed: u64, meta: Option<serde_json::Value>) -> Mlp {
+    let mut rng = Rng::new(seed);
+    let actor = Mlp::new(&[in_dim, 64, 32, 23], Activation::Elu, Activation::Identity, &mut rng).unwrap();
+    let mut norm = RunningNorm::new(in_dim).with_eps(1e-2);
+    let mut b = vec![0f32; 8 * in_dim];
+    rng.fill_normal(&mut b);
+    norm.update(&b);
+    let mut c = Checkpoint::new();
+    actor.save(&mut c, "ac.actor").unwrap();
+    norm.save(&mut c, "ac.norm_actor").unwrap();
+    c.put_u64("ac.normalize", &[1], &[1]).unwrap();
+    if let Some(m) = meta {
+        let json = serde_json::to_vec(&m).unwrap();
+        let words: Vec<u64> = json
+            .chunks(8)
+            .map(|ch| {
+                let mut w = [0u8; 8];
+                w[..ch.len()].copy_from_slice(ch);
+                u64::from_le_bytes(w)
+            })
+            .collect();
+        c.put_u64("meta.json", &[words.len()], &words).unwrap();
+        c.put_u64("meta.json_len", &[1], &[json.len() as u64]).unwrap();
+    }
+    c.save_file(path).unwrap();
+    actor
+}
+
+#[test]
+fn export_takes_the_newest_checkpoint_of_a_run_and_writes_three_files() {
+    let spec = haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
+    let (dim, priv_dim) = (spec.layout.policy.dim(), spec.layout.privileged.dim());
+    let dir = std::env::temp_dir().join(format!("haic_export_{}", std::process::id()));
+    let ck = dir.join("run/checkpoints");
+    std::fs::create_dir_all(&ck).unwrap();
+    // The recorded task: `default` with one future step less (a layout no shipped task has).
+    let mut cfg = haic_env::builtin_task("default").unwrap();
+    cfg.observation.future_steps = vec![1, 2, 8, 16];
+    let meta = |inputs: &[&str]| serde_json::json!({"contract": {"task": "default", "actor_input": inputs}, "task_config": cfg});
+    let student_dim = dim - 23 - 3 * spec.keypoints.len();
+    write_learn_checkpoint(&ck.join("ckpt_000009.bin"), dim + priv_dim, 1, Some(meta(&["policy", "privileged"])));
+    let actor = write_learn_checkpoint(&ck.join("ckpt_000120.bin"), student_dim, 2, Some(meta(&["policy"])));
+    std::fs::write(ck.join("ckpt_000500.json"), "{}").unwrap();
+    std::fs::write(ck.join("ckpt_000600.bin.tmp"), "").unwrap();
+    assert_eq!(resolve_checkpoint(&dir.join("run")).unwrap(), ck.join("ckpt_000120.bin"));
+    let out = dir.join("out/policy.onnx");
+    run_export(ExportArgs { checkpoint: dir.join("run"), out: out.clone(), task: None, data: None, prefix: "ac".into() }).unwrap();
+    for f in ["policy.onnx", "policy.json", "policy.haic"] {
+        assert!(dir.join("out").join(f).is_file(), "{f}");
+    }
+    let a = PolicyArtifact::load(dir.join("out/policy.haic")).unwrap();
+    assert_eq!(a.actor, actor);
+    assert_eq!(a.policy_dim(), student_dim);
+    assert_eq!(a.contract.history.future_steps, [1, 2, 8, 16]);
+    assert_eq!(a.contract.reference.frames, spec.frames());
+    let mut rt = PolicyRuntime::new(&a).unwrap();
+    assert!(rt.tick_next(&RobotState { q: haic_core::robot::DEFAULT_JOINT_POS, ..Default::default() }).iter().all(|v| v.is_finite()));
+    // Re-export from the artifact itself.
+    run_export(ExportArgs { checkpoint: dir.join("out/policy.haic"), out: dir.join("again/p.onnx"), task: None, data: None, prefix: "ac".into() }).unwrap();
+    assert_eq!(PolicyArtifact::load(dir.join("again/p.haic")).unwrap(), a);
+    // A teacher is refused.
+    let e = run_export(ExportArgs { checkpoint: ck.join("ckpt_000009.bin"), out: dir.join("bad/p.onnx"), task: None, data: None, prefix: "ac".into() }).unwrap_err();
+    assert!(format!("{e:#}").contains("teacher"), "{e:#}");
+    // Without `meta.json` the task must be named; a size mismatch names both sizes.
+    let bare = dir.join("bare.bin");
+    write_learn_checkpoint(&bare, dim, 3, None);
+    let e = run_export(ExportArgs { checkpoint: bare.clone(), out: dir.join("bare/p.onnx"), task: None, data: None, prefix: "ac".into() }).unwrap_err();
+    assert!(format!("{e:#}").contains("--task"), "{e:#}");
+    run_export(ExportArgs { checkpoint: bare.clone(), out: dir.join("bare/p.onnx"), task: Some("default".into()), data: None, prefix: "ac".into() }).unwrap();
+    write_learn_checkpoint(&bare, dim + 5, 3, None);
+    let e = run_export(ExportArgs { checkpoint: bare, out: dir.join("bare/p.onnx"), task: Some("default".into()), data: None, prefix: "ac".into() }).unwrap_err();
+    assert!(format!("{e:#}").contains(&format!("policy observation has {dim}")), "{e:#}");
+    let e = resolve_checkpoint(&dir.join("nothing")).unwrap_err();
+    assert!(e.to_string().contains("nothing"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bench_deploy_times_the_random_artifact_of_the_default_task() {
+    let args = BenchDeployArgs { policy: None, task: "default".into(), data: None, iters: 200, json: true };
+    let (a, l) = bench_deploy(&args).unwrap();
+    assert_eq!(a.actor.sizes()[1..], [512, 256, 256, 23]);
+    assert!(l.p50_us > 0.0 && l.p99_us >= l.p50_us && l.max_us >= l.p99_us, "{l:?}");
+    run_bench_deploy(args).unwrap();
+}
+
+/// The `haic bench deploy --json` figures (20 000 ticks): `cargo test --release -p haic-deploy
+/// --test cli_glue -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn bench_deploy_report() {
+    run_bench_deploy(BenchDeployArgs { policy: None, task: "default".into(), data: None, iters: 20000, json: true }).unwrap();
+}
