@@ -74,6 +74,9 @@ pub struct EpisodeConfig {
     pub max_steps: usize,
     /// Resets start at a uniform frame in `[0, T − min_remaining_frames)`.
     pub min_remaining_frames: usize,
+    /// Use only clip frames `[start, end)` (a short segment of a long clip); absent = all.
+    #[serde(default)]
+    pub clip_frames: Option<[usize; 2]>,
 }
 
 /// Observation groups.

@@ -97,6 +97,11 @@ impl TaskSpec {
             expected: expected.into(),
             found,
         };
+        let clip = match cfg.episode.clip_frames {
+            Some([a, b]) if a + 2 <= b && b <= clip.num_frames() => clip.slice(a..b).map_err(|e| EnvError::Clip { task: name.into(), clip: cfg.clip.clone(), message: e.to_string() })?,
+            Some([a, b]) => return Err(invalid("episode.clip_frames", &format!("[start, end) with start + 2 ≤ end ≤ {}", clip.num_frames()), format!("[{a}, {b}]"))),
+            None => clip,
+        };
         if (clip.fps() - CONTROL_HZ).abs() > 1e-9 {
             return Err(invalid("clip fps", "50 (the control rate)", clip.fps().to_string()));
         }

@@ -19,6 +19,8 @@ pub enum BenchWhat {
         #[arg(long)]
         json: bool,
     },
+    /// PPO update throughput and batch-1 actor latency for the paper's network sizes.
+    Learn(crate::cmd_train::BenchLearnArgs),
     /// Batch-1 latency of the policy runtime tick (observation assembly + network + targets).
     Deploy(crate::cmd_deploy::BenchDeployArgs),
     /// Environment steps per second with random actions, on all cores and on one.
@@ -89,6 +91,7 @@ pub fn run(what: BenchWhat) -> Result<()> {
     match what {
         BenchWhat::Env { task, envs, seconds, data, json } => bench_env(&task, envs, seconds, data, json),
         BenchWhat::Deploy(a) => crate::cmd_deploy::run_bench_deploy(a),
+        BenchWhat::Learn(a) => crate::cmd_train::run_bench_learn(a),
         BenchWhat::Sim { task, seconds, json } => {
             let scene = match task.as_deref() {
                 None | Some("g1") => Scene::g1_flat()?,

@@ -9,6 +9,7 @@ mod cmd_deploy;
 mod cmd_motion;
 mod cmd_stand;
 mod cmd_task;
+mod cmd_train;
 
 #[derive(Parser)]
 #[command(name = "haic", version, about = "HAIC: dynamics-aware whole-body control of a Unitree G1 (MuJoCo, PPO, deploy)")]
@@ -41,6 +42,10 @@ enum Command {
         #[command(subcommand)]
         what: cmd_task::TaskWhat,
     },
+    /// Train a policy with PPO (the privileged teacher).
+    Train(cmd_train::TrainArgs),
+    /// Evaluate a checkpoint: success rate and the paper's metrics.
+    Eval(cmd_train::EvalArgs),
     /// Export a checkpoint: policy.onnx + policy.json + policy.haic (runtime artifact).
     Export(cmd_deploy::ExportArgs),
     /// Run a policy artifact on the G1 (or the sim bridge) over DDS, through the safety FSM.
@@ -60,6 +65,8 @@ fn main() -> Result<()> {
         Command::Stand { seconds, out, json } => cmd_stand::run(seconds, &out, json).context("haic stand"),
         Command::Bench { what } => cmd_bench::run(what),
         Command::Task { what } => cmd_task::run(what),
+        Command::Train(a) => cmd_train::run_train(a),
+        Command::Eval(a) => cmd_train::run_eval(a),
         Command::Export(a) => cmd_deploy::run_export(a),
         Command::Deploy(a) => cmd_deploy::run_deploy(a),
         Command::SimBridge(a) => cmd_deploy::run_sim_bridge(a),

@@ -1,0 +1,226 @@
+//! `haic train`, `haic eval`, `haic bench learn`.
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use haic_learn::train::{train, IterLog, TrainConfig};
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+#[derive(Args)]
+pub struct TrainArgs {
+    /// Task name (`default`, `push_cart`, …) or a task TOML file.
+    #[arg(long, default_value = "default")]
+    pub task: String,
+    /// Training stage. Only `teacher` exists so far.
+    #[arg(long, default_value = "teacher")]
+    pub stage: String,
+    /// Parallel environments.
+    #[arg(long, default_value_t = 64)]
+    pub envs: usize,
+    /// Stop after this many iterations (in total, counting resumed ones).
+    #[arg(long)]
+    pub iterations: Option<u64>,
+    /// Stop after this many minutes.
+    #[arg(long)]
+    pub minutes: Option<f64>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Run folder (default: runs/<task>_teacher_s<seed>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Continue the run in this folder from its latest checkpoint.
+    #[arg(long)]
+    pub resume: Option<PathBuf>,
+    /// Checkpoint every this many iterations (and at the end).
+    #[arg(long, default_value_t = 25)]
+    pub checkpoint_every: u64,
+    /// Threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Clip data root (default: $HAIC_DATA or ../shared/data).
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+}
+
+/// A one-line progress bar with rate and ETA (redrawn in place on a terminal, a line every 10
+/// iterations otherwise).
+struct Bar {
+    start: Instant,
+    first_it: Option<u64>,
+    target_it: Option<u64>,
+    minutes: Option<f64>,
+    tty: bool,
+}
+
+impl Bar {
+    fn draw(&mut self, l: &IterLog) {
+        let first = *self.first_it.get_or_insert(l.iteration.saturating_sub(1));
+        let el = self.start.elapsed().as_secs_f64();
+        let done = (l.iteration - first) as f64;
+        let frac = match (self.target_it, self.minutes) {
+            (Some(n), _) if n > first => done / (n - first) as f64,
+            (_, Some(m)) => el / (m * 60.0),
+            _ => 0.0,
+        }
+        .clamp(0.0, 1.0);
+        let eta = if frac > 0.0 { el / frac - el } else { f64::NAN };
+        let width = 24;
+        let fill = (frac * width as f64).round() as usize;
+        let line = format!(
+            "[{}{}] it {:>5} | {:>6.0} steps/s | rew/step {:>7.3} | ep len {:>6.1} | succ {:>4.2} | ETA {}",
+            "#".repeat(fill),
+            "-".repeat(width - fill),
+            l.iteration,
+            l.steps_per_s,
+            l.mean_reward,
+            l.mean_episode_length,
+            l.success_rate,
+            fmt_s(eta)
+        );
+        let mut err = std::io::stderr();
+        if self.tty {
+            let _ = write!(err, "\r{line}");
+            let _ = err.flush();
+        } else if l.iteration % 10 == 0 || frac >= 1.0 {
+            let _ = writeln!(err, "{line}");
+        }
+    }
+}
+
+fn fmt_s(s: f64) -> String {
+    if !s.is_finite() {
+        return "--".into();
+    }
+    let s = s.round() as u64;
+    format!("{}m{:02}s", s / 60, s % 60)
+}
+
+pub fn run_train(a: TrainArgs) -> Result<()> {
+    if a.stage != "teacher" {
+        bail!("--stage {}: only `teacher` is implemented (the world-model student stages are not)", a.stage);
+    }
+    if a.iterations.is_none() && a.minutes.is_none() && a.resume.is_none() {
+        bail!("give --iterations K or --minutes M");
+    }
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}_teacher_s{}", a.task.trim_end_matches(".toml"), a.seed)));
+    let mut cfg = TrainConfig::new(a.task.clone(), out);
+    if let Some(d) = a.data {
+        cfg.data_root = d;
+    }
+    cfg.num_envs = a.envs;
+    cfg.iterations = a.iterations;
+    cfg.minutes = a.minutes;
+    cfg.seed = a.seed;
+    cfg.checkpoint_every = a.checkpoint_every;
+    cfg.resume = a.resume;
+    cfg.threads = a.threads;
+    let cancel = Arc::new(AtomicBool::new(false));
+    {
+        let c = cancel.clone();
+        let _ = ctrlc::set_handler(move || c.store(true, Ordering::SeqCst));
+    }
+    cfg.cancel = Some(cancel);
+    let mut bar = Bar { start: Instant::now(), first_it: None, target_it: a.iterations, minutes: a.minutes, tty: std::io::stderr().is_terminal() };
+    let s = train(cfg, &mut |l| bar.draw(l)).context("training")?;
+    if bar.tty {
+        eprintln!();
+    }
+    println!("run folder      {}", s.run_dir.display());
+    println!("iterations      {} ({} this run), {} env steps", s.iterations, s.iterations_this_run, s.env_steps);
+    println!(
+        "wall            {:.1} s: {:.0} env steps/s; simulation {:.1} s, inference {:.1} s, learning {:.1} s",
+        s.wall_s, s.steps_per_s, s.sim_s, s.infer_s, s.learn_s
+    );
+    if let Some(l) = &s.last {
+        println!("last iteration  reward/step {:.3}, episode length {:.1}, success {:.2}", l.mean_reward, l.mean_episode_length, l.success_rate);
+    }
+    println!("checkpoint      {}", s.checkpoint.display());
+    println!("log             {}", s.run_dir.join("log.csv").display());
+    println!("curves          {}", s.run_dir.join("curves.png").display());
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct EvalArgs {
+    /// A run folder (its latest checkpoint) or a checkpoint file.
+    #[arg(long)]
+    pub checkpoint: PathBuf,
+    /// Task (default: the checkpoint's own).
+    #[arg(long)]
+    pub task: Option<String>,
+    #[arg(long, default_value_t = 10)]
+    pub episodes: usize,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Print JSON (`success_rate`, `metrics` {name: {mean, std}}).
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run_eval(a: EvalArgs) -> Result<()> {
+    let mut o = haic_learn::eval::EvalOptions { task: a.task, episodes: a.episodes, seed: a.seed, ..Default::default() };
+    if let Some(d) = a.data {
+        o.data_root = d;
+    }
+    let r = haic_learn::eval::evaluate(&a.checkpoint, &o).with_context(|| format!("evaluating {}", a.checkpoint.display()))?;
+    if a.json {
+        println!("{}", r.to_json());
+    } else {
+        println!("{} episodes of `{}` from frame 0, mean actions, checkpoint {} (iteration {})", r.episodes, r.task, r.checkpoint.display(), r.iteration);
+        println!("{}", r.markdown_header());
+        println!("{}", r.markdown_row("teacher"));
+        println!("mean episode length {:.1} steps, mean return {:.2}", r.mean_episode_length, r.mean_return);
+    }
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct BenchLearnArgs {
+    /// Actor input size (default: the paper-sized 400).
+    #[arg(long, default_value_t = 400)]
+    pub actor_in: usize,
+    /// Critic input size (default 600).
+    #[arg(long, default_value_t = 600)]
+    pub critic_in: usize,
+    /// Use the real input sizes of this task's teacher (policy ++ privileged) instead.
+    #[arg(long)]
+    pub task: Option<String>,
+    #[arg(long, default_value_t = 16384)]
+    pub batch: usize,
+    #[arg(long, default_value_t = 5)]
+    pub iters: usize,
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Print JSON (`update_samples_per_s`, `actor_latency_p50_us`, `actor_latency_p99_us`).
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run_bench_learn(a: BenchLearnArgs) -> Result<()> {
+    let mut c = haic_learn::bench::LearnBenchConfig { actor_in: a.actor_in, critic_in: a.critic_in, batch: a.batch, iters: a.iters, threads: a.threads, ..Default::default() };
+    if let Some(t) = &a.task {
+        let spec = haic_env::TaskSpec::builtin(t, &haic_env::spec::default_data_root())?;
+        let d = spec.layout.policy.dim() + spec.layout.privileged.dim();
+        c.actor_in = d;
+        c.critic_in = d;
+    }
+    let b = haic_learn::bench::bench_learn(&c);
+    if a.json {
+        let v = serde_json::json!({
+            "actor_in": c.actor_in, "critic_in": c.critic_in, "batch": c.batch, "threads": b.ppo.threads,
+            "update_samples_per_s": b.ppo.samples_per_sec.round(),
+            "nn_update_samples_per_s": b.nn_update.samples_per_sec.round(),
+            "actor_latency_p50_us": (b.latency.p50_us * 10.0).round() / 10.0,
+            "actor_latency_p99_us": (b.latency.p99_us * 10.0).round() / 10.0,
+        });
+        println!("{v}");
+    } else {
+        println!("{b}");
+    }
+    Ok(())
+}

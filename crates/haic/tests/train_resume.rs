@@ -1,0 +1,51 @@
+//! `haic train` killed with SIGKILL and resumed: it continues from its last checkpoint.
+
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+fn haic() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_haic"))
+}
+
+fn latest_checkpoint(dir: &Path) -> Option<u64> {
+    std::fs::read_dir(dir.join("checkpoints"))
+        .ok()?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let n = e.file_name().to_string_lossy().to_string();
+            n.strip_prefix("ckpt_")?.strip_suffix(".bin")?.parse().ok()
+        })
+        .max()
+}
+
+#[test]
+fn a_killed_run_resumes_from_its_last_checkpoint() {
+    let out = std::env::temp_dir().join(format!("haic_kill_resume_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let args = ["train", "--task", "default", "--envs", "4", "--threads", "1", "--checkpoint-every", "1", "--seed", "3"];
+    let mut child = haic().args(args).args(["--iterations", "40", "--out"]).arg(&out).spawn().expect("haic runs");
+    // Wait for the second checkpoint, then kill without warning.
+    let t0 = Instant::now();
+    while latest_checkpoint(&out).unwrap_or(0) < 2 {
+        assert!(t0.elapsed() < Duration::from_secs(120), "no checkpoint after 120 s");
+        assert!(child.try_wait().unwrap().is_none(), "training ended before it was killed");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child.kill().unwrap(); // SIGKILL on Unix
+    child.wait().unwrap();
+    let k = latest_checkpoint(&out).unwrap();
+    assert!(k >= 2);
+
+    // Resume to k + 2 iterations.
+    let target = k + 2;
+    let st = haic().args(["train", "--resume"]).arg(&out).args(["--iterations", &target.to_string(), "--threads", "1"]).status().unwrap();
+    assert!(st.success());
+    assert_eq!(latest_checkpoint(&out), Some(target));
+    // The log has one row per iteration 1..=target, no gaps and no duplicates of the resumed ones.
+    let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    let its: Vec<u64> = log.lines().skip(1).map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
+    assert_eq!(its, (1..=target).collect::<Vec<_>>(), "log.csv iterations");
+    assert!(out.join("curves.png").exists());
+    std::fs::remove_dir_all(&out).ok();
+}
