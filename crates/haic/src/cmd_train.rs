@@ -43,6 +43,14 @@ pub struct TrainArgs {
     /// Clip data root (default: $HAIC_DATA or ../shared/data).
     #[arg(long)]
     pub data: Option<PathBuf>,
+    /// PPO mini-batches per epoch (paper: 8, with 4096 envs = 16384 samples each). With few
+    /// envs, fewer and larger mini-batches keep Adam's steps from moving the policy too far per
+    /// sample seen (see README, "Learning runs").
+    #[arg(long, default_value_t = 8)]
+    pub mini_batches: usize,
+    /// Keep only the newest this many checkpoints (each holds weights + Adam state).
+    #[arg(long, default_value_t = 5)]
+    pub keep_checkpoints: usize,
 }
 
 /// A one-line progress bar with rate and ETA (redrawn in place on a terminal, a line every 10
@@ -117,6 +125,8 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
     cfg.checkpoint_every = a.checkpoint_every;
     cfg.resume = a.resume;
     cfg.threads = a.threads;
+    cfg.ppo.num_mini_batches = a.mini_batches;
+    cfg.keep_checkpoints = Some(a.keep_checkpoints.max(1));
     let cancel = Arc::new(AtomicBool::new(false));
     {
         let c = cancel.clone();

@@ -1,1 +1,32 @@
-//! See the crate description in Cargo.toml; filled in by later issues.
+//! # haic-learn — PPO and the teacher trainer of HAIC
+//!
+//! * [`ppo`] — PPO exactly as rsl_rl with the paper's hyper-parameters (32 steps × N envs,
+//!   8 mini-batches × 3 epochs, γ 0.99, λ 0.95, clip 0.2, entropy 0.001, value coefficient 1
+//!   with clipped value loss, global grad-norm 1.0, Adam 3e-4 with the adaptive-KL schedule);
+//!   hand-derived gradients back-propagated through `haic-nn` MLPs.
+//! * [`mod@train`] — the teacher training loop over a `haic_env::VecEnv` ([`train()`]): rollouts,
+//!   updates, `log.csv`, checkpoints, `curves.png`, resume.
+//! * [`checkpoint`] — checkpoint files and the versioned [`PolicyContract`].
+//! * [`plot`] — a dependency-free PNG line plotter.
+//! * [`eval`] — deterministic evaluation with the paper's metrics ([`evaluate`]).
+//! * [`mod@bench`] — PPO update throughput and actor latency ([`bench_learn`]).
+//!
+//! The teacher's actor and critic read `policy ++ privileged` (per row). Shapes are given as
+//! `[rows, features]` row-major `f32`.
+
+#![warn(missing_docs)]
+
+pub mod bench;
+pub mod checkpoint;
+mod error;
+pub mod eval;
+pub mod plot;
+pub mod ppo;
+pub mod train;
+
+pub use bench::{bench_learn, LearnBench, LearnBenchConfig};
+pub use checkpoint::{CheckpointMeta, LoadedCheckpoint, PolicyContract, CONTRACT_VERSION};
+pub use error::LearnError;
+pub use eval::{evaluate, EvalOptions, EvalReport, TeacherPolicy};
+pub use ppo::{ActorCritic, AdvantageNorm, LrSchedule, Ppo, PpoConfig, Rollout, UpdateStats};
+pub use train::{train, IterLog, StopReason, TrainConfig, TrainSummary, Trainer};

@@ -1,0 +1,319 @@
+//! Evaluation of a trained teacher with the paper's metrics.
+//!
+//! Episodes start at clip frame 0 and run the deterministic policy (the Gaussian's mean) with
+//! recording on until termination or time-out; each episode's record gives the metrics of
+//! `haic_core::metrics` (mean ± population std over episodes). Success = reached the clip's end
+//! without termination (skateboard: and "glide", a foot on the board for more than 1 s).
+//! Observation noise and domain randomization stay as the task configures them.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use haic_core::metrics::{EpisodeRecord, MetricSummary};
+use haic_env::spec::load_clip;
+use haic_env::{EpisodeInfo, TaskSpec, VecEnv};
+use haic_nn::{Mlp, RunningNorm, Tape};
+use serde::Serialize;
+
+use crate::checkpoint::{LoadedCheckpoint, PolicyContract};
+use crate::ppo::concat_rows;
+use crate::train::{episode_success, is_skateboard, resolve_threads};
+use crate::LearnError;
+
+/// A teacher's deterministic policy: normalizer + actor MLP (mean action).
+#[derive(Clone, Debug)]
+pub struct TeacherPolicy {
+    /// Actor MLP `[policy + privileged] → 23`.
+    pub actor: Mlp,
+    /// Input normalizer.
+    pub norm: RunningNorm,
+    /// Whether inputs are normalized.
+    pub normalize: bool,
+    tape: Tape,
+    buf: Vec<f32>,
+}
+
+impl TeacherPolicy {
+    /// The policy of a checkpoint.
+    ///
+    /// # Errors
+    /// Missing tensors.
+    pub fn from_checkpoint(lc: &LoadedCheckpoint, threads: usize) -> Result<Self, LearnError> {
+        let ac = crate::ppo::ActorCritic::from_checkpoint(&lc.ckpt, "ac")?;
+        Ok(TeacherPolicy {
+            actor: ac.actor,
+            norm: ac.actor_norm,
+            normalize: ac.normalize,
+            tape: Tape::new(threads),
+            buf: Vec::new(),
+        })
+    }
+
+    /// Mean actions `out` `[n, 23]` for `policy` `[n, P]` and `privileged` `[n, Q]` observations.
+    pub fn act(&mut self, policy: &[f32], p: usize, privileged: &[f32], q: usize, out: &mut [f32]) {
+        let n = out.len() / self.actor.out_dim();
+        self.buf.resize(n * (p + q), 0.0);
+        concat_rows(policy, p, privileged, q, &mut self.buf);
+        if self.normalize {
+            self.norm.normalize(&mut self.buf);
+        }
+        out.copy_from_slice(self.actor.forward(&mut self.tape, &self.buf, n));
+    }
+}
+
+/// Evaluation settings.
+#[derive(Clone, Debug)]
+pub struct EvalOptions {
+    /// Task name or `.toml` path; `None` = the checkpoint's own resolved task config.
+    pub task: Option<String>,
+    /// Clip data root.
+    pub data_root: PathBuf,
+    /// Episodes to run.
+    pub episodes: usize,
+    /// Seed of the environments.
+    pub seed: u64,
+    /// Threads (0 = all cores).
+    pub threads: usize,
+    /// Episodes run side by side (environments per batch).
+    pub parallel: usize,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        EvalOptions {
+            task: None,
+            data_root: haic_env::spec::default_data_root(),
+            episodes: 10,
+            seed: 0,
+            threads: 0,
+            parallel: 16,
+        }
+    }
+}
+
+/// One metric across episodes.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MetricEntry {
+    /// Mean (NaN → JSON null when undefined on every episode).
+    pub mean: f64,
+    /// Population std.
+    pub std: f64,
+    /// Unit.
+    pub unit: String,
+    /// Episodes on which it was defined.
+    pub episodes: usize,
+}
+
+/// The result of [`evaluate`].
+#[derive(Clone, Debug)]
+pub struct EvalReport {
+    /// Task evaluated.
+    pub task: String,
+    /// Checkpoint file.
+    pub checkpoint: PathBuf,
+    /// Its training iteration.
+    pub iteration: u64,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Fraction of successful episodes.
+    pub success_rate: f64,
+    /// Skateboard only: fraction that glided > 1 s.
+    pub glide_rate: Option<f64>,
+    /// Mean episode length, control steps.
+    pub mean_episode_length: f64,
+    /// Mean episode return.
+    pub mean_return: f64,
+    /// The paper's metrics, mean ± std over episodes.
+    pub metrics: MetricSummary,
+    /// Per episode: (length, return, terminated, success).
+    pub per_episode: Vec<(usize, f64, bool, bool)>,
+}
+
+fn sig(v: f64, digits: usize) -> String {
+    if !v.is_finite() {
+        return "--".into();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let mag = v.abs().log10().floor() as i64;
+    let dec = (digits as i64 - 1 - mag).max(0) as usize;
+    format!("{v:.dec$}")
+}
+
+impl EvalReport {
+    /// `{task, checkpoint, iteration, episodes, success_rate, glide_rate, mean_episode_length,
+    /// mean_return, metrics: {E_mpbpe: {mean, std, unit, episodes}, …}}` (NaN → null).
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut m = serde_json::Map::new();
+        for s in &self.metrics.stats {
+            let e = MetricEntry {
+                mean: s.mean,
+                std: s.std,
+                unit: s.unit.to_string(),
+                episodes: s.episodes,
+            };
+            m.insert(
+                s.name.to_string(),
+                serde_json::to_value(e).unwrap_or(serde_json::Value::Null),
+            );
+        }
+        serde_json::json!({
+            "task": self.task,
+            "checkpoint": self.checkpoint.display().to_string(),
+            "iteration": self.iteration,
+            "episodes": self.episodes,
+            "success_rate": self.success_rate,
+            "glide_rate": self.glide_rate,
+            "mean_episode_length": self.mean_episode_length,
+            "mean_return": self.mean_return,
+            "metrics": m,
+        })
+    }
+
+    /// A row of the paper's simulation tables (LaTeX):
+    /// `Task & Method & SR & E_mpbpe & E_g-mpbpe & E_mpboe & E_mpjpe & E_mpbve & E_mpbae & E_mpjve
+    /// & E_mpope & E_mpooe & E_mpove & E_mpoae \\`, values as `mean$^{\pm std}$`.
+    pub fn table_row(&self, method: &str) -> String {
+        let mut cells = vec![
+            self.task.replace('_', "\\_"),
+            method.to_string(),
+            format!("{:.0}\\%", 100.0 * self.success_rate),
+        ];
+        for s in &self.metrics.stats {
+            cells.push(if s.mean.is_finite() {
+                format!("{}$^{{\\pm {}}}$", sig(s.mean, 4), sig(s.std, 3))
+            } else {
+                "--".into()
+            });
+        }
+        format!("{} \\\\", cells.join(" & "))
+    }
+
+    /// The same as a Markdown table row (header from [`EvalReport::markdown_header`]).
+    pub fn markdown_row(&self, method: &str) -> String {
+        let mut cells = vec![
+            self.task.clone(),
+            method.to_string(),
+            format!("{:.0}%", 100.0 * self.success_rate),
+        ];
+        for s in &self.metrics.stats {
+            cells.push(if s.mean.is_finite() {
+                format!("{} ± {}", sig(s.mean, 4), sig(s.std, 3))
+            } else {
+                "--".into()
+            });
+        }
+        format!("| {} |", cells.join(" | "))
+    }
+
+    /// Markdown header matching [`EvalReport::markdown_row`].
+    pub fn markdown_header(&self) -> String {
+        let mut h = vec!["task".to_string(), "method".into(), "SR".into()];
+        h.extend(
+            self.metrics
+                .stats
+                .iter()
+                .map(|s| format!("{} ({})", s.name, s.unit)),
+        );
+        format!("| {} |\n|{}", h.join(" | "), "---|".repeat(h.len()))
+    }
+}
+
+/// Resolves the task to evaluate: `task` (name or `.toml`) or the checkpoint's own config.
+///
+/// # Errors
+/// Task problems.
+pub fn task_for(
+    lc: &LoadedCheckpoint,
+    task: Option<&str>,
+    data_root: &Path,
+) -> Result<TaskSpec, LearnError> {
+    Ok(match task {
+        Some(t) => TaskSpec::builtin(t, data_root)?,
+        None => {
+            let name = &lc.meta.contract.task;
+            let clip = load_clip(name, &lc.meta.task_config.clip, data_root)?;
+            TaskSpec::new(name, lc.meta.task_config.clone(), clip)?
+        }
+    })
+}
+
+/// Runs `opts.episodes` deterministic episodes from frame 0 with the policy of `checkpoint`
+/// (a `.bin` file, a run folder or a checkpoints folder — then the latest checkpoint).
+///
+/// # Errors
+/// Checkpoint or task problems; a checkpoint whose contract does not fit the task.
+pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, LearnError> {
+    if opts.episodes == 0 {
+        return Err(LearnError::Config("episodes must be ≥ 1".into()));
+    }
+    let lc = LoadedCheckpoint::open(checkpoint)?;
+    let spec = task_for(&lc, opts.task.as_deref(), &opts.data_root)?;
+    lc.check(&PolicyContract::teacher(&spec, &lc.meta.ppo))?;
+    let threads = resolve_threads(opts.threads);
+    let mut policy = TeacherPolicy::from_checkpoint(&lc, threads)?;
+    let spec = Arc::new(spec);
+    let skate = is_skateboard(&spec);
+    let mut infos: Vec<EpisodeInfo> = Vec::new();
+    let mut records: Vec<EpisodeRecord> = Vec::new();
+    let mut batch = 0u64;
+    while infos.len() < opts.episodes {
+        let m = opts.parallel.max(1).min(opts.episodes - infos.len());
+        let mut venv = VecEnv::new(
+            spec.clone(),
+            m,
+            opts.seed
+                .wrapping_add(batch.wrapping_mul(0x9E37_79B9_7F4A_7C15)),
+            threads,
+        )?;
+        batch += 1;
+        for e in venv.envs_mut() {
+            e.set_recording(true);
+        }
+        venv.reset_all(Some(0));
+        let (p, q, _) = venv.dims();
+        let mut actions = vec![0f32; m * haic_core::robot::NUM_ACTIONS];
+        let mut done = vec![false; m];
+        let mut got: Vec<Option<(EpisodeInfo, EpisodeRecord)>> = (0..m).map(|_| None).collect();
+        while done.iter().any(|d| !d) {
+            policy.act(&venv.policy, p, &venv.privileged, q, &mut actions);
+            venv.step(&actions)?;
+            let mut finished = venv.drain_episodes().into_iter();
+            for i in 0..m {
+                if venv.terminated[i] != 0 || venv.time_outs[i] != 0 {
+                    let info = finished.next().expect("one episode per done env");
+                    if !done[i] {
+                        done[i] = true;
+                        let rec = venv.envs_mut()[i].take_record().unwrap_or_else(|| {
+                            EpisodeRecord::new(1.0 / haic_env::spec::CONTROL_HZ)
+                        });
+                        got[i] = Some((info, rec));
+                    }
+                }
+            }
+        }
+        for (info, rec) in got.into_iter().flatten() {
+            infos.push(info);
+            records.push(rec);
+        }
+    }
+    let n = infos.len() as f64;
+    let per_episode: Vec<(usize, f64, bool, bool)> = infos
+        .iter()
+        .map(|e| (e.length, e.ret, e.terminated, episode_success(e, skate)))
+        .collect();
+    Ok(EvalReport {
+        task: spec.name.clone(),
+        checkpoint: lc.path.clone(),
+        iteration: lc.meta.state.iteration,
+        episodes: infos.len(),
+        success_rate: per_episode.iter().filter(|e| e.3).count() as f64 / n,
+        glide_rate: skate
+            .then(|| infos.iter().filter(|e| e.max_on_board_s > 1.0).count() as f64 / n),
+        mean_episode_length: infos.iter().map(|e| e.length as f64).sum::<f64>() / n,
+        mean_return: infos.iter().map(|e| e.ret).sum::<f64>() / n,
+        metrics: MetricSummary::from_episodes(&records),
+        per_episode,
+    })
+}

@@ -1,0 +1,663 @@
+//! Training curves as a PNG, with no plotting or image crate: line plots rasterized into an RGB
+//! buffer (axes, ticks, labels in a built-in 5×7 bitmap font) and encoded as PNG with our own
+//! zlib stream (one fixed-Huffman deflate block with run-length matches; with the PNG `Sub`
+//! filter the flat background compresses to almost nothing).
+
+use std::path::Path;
+
+use crate::checkpoint::write_atomic;
+use crate::LearnError;
+
+/// Column-wise training history (the numeric columns of `log.csv`; NaN where empty).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct History {
+    /// Column names.
+    pub columns: Vec<String>,
+    /// `values[c][row]`.
+    pub values: Vec<Vec<f64>>,
+}
+
+impl History {
+    /// Empty history with these columns.
+    pub fn new(columns: Vec<String>) -> Self {
+        let values = vec![Vec::new(); columns.len()];
+        History { columns, values }
+    }
+
+    /// Appends one CSV row (fields in column order; unparsable or empty fields → NaN).
+    pub fn push_csv_row(&mut self, line: &str) {
+        let mut fields = line.split(',');
+        for col in self.values.iter_mut() {
+            col.push(
+                fields
+                    .next()
+                    .and_then(|f| f.trim().parse::<f64>().ok())
+                    .unwrap_or(f64::NAN),
+            );
+        }
+    }
+
+    /// A column by name.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.columns
+            .iter()
+            .position(|c| c == name)
+            .map(|i| &self.values[i][..])
+    }
+
+    /// Rows.
+    pub fn len(&self) -> usize {
+        self.values.first().map_or(0, |v| v.len())
+    }
+
+    /// True without rows.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// The panels of `curves.png`: (column, title).
+pub const PANELS: [(&str, &str); 8] = [
+    ("mean_episode_length", "episode length (steps)"),
+    ("mean_reward", "reward per step"),
+    ("mean_episode_return", "episode return"),
+    ("success_rate", "success rate"),
+    ("value_loss", "value loss"),
+    ("surrogate_loss", "surrogate loss"),
+    ("action_std", "action std"),
+    ("kl", "kl"),
+];
+
+/// Renders [`PANELS`] of `hist` against `iteration` (4 × 2 grid) and writes a PNG atomically.
+///
+/// # Errors
+/// I/O.
+pub fn write_curves(path: &Path, hist: &History) -> Result<(), LearnError> {
+    let (pw, ph, cols) = (300usize, 230usize, 4usize);
+    let rows = PANELS.len().div_ceil(cols);
+    let mut c = Canvas::new(pw * cols, ph * rows, [255, 255, 255]);
+    let x: Vec<f64> = match hist.column("iteration") {
+        Some(x) => x.to_vec(),
+        None => (1..=hist.len()).map(|i| i as f64).collect(),
+    };
+    for (k, (col, title)) in PANELS.iter().enumerate() {
+        let y = hist.column(col).map(|v| v.to_vec()).unwrap_or_default();
+        c.panel((k % cols) * pw, (k / cols) * ph, pw, ph, title, &x, &y);
+    }
+    write_atomic(path, &c.to_png())
+}
+
+/// An RGB raster.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Canvas {
+    /// Width, px.
+    pub w: usize,
+    /// Height, px.
+    pub h: usize,
+    /// `[h, w, 3]` row-major.
+    pub rgb: Vec<u8>,
+}
+
+const AXIS: [u8; 3] = [40, 40, 40];
+const GRID: [u8; 3] = [225, 225, 225];
+const LINE: [u8; 3] = [31, 119, 180];
+const TEXT: [u8; 3] = [20, 20, 20];
+
+impl Canvas {
+    /// A canvas filled with `bg`.
+    pub fn new(w: usize, h: usize, bg: [u8; 3]) -> Self {
+        let mut rgb = Vec::with_capacity(w * h * 3);
+        for _ in 0..w * h {
+            rgb.extend_from_slice(&bg);
+        }
+        Canvas { w, h, rgb }
+    }
+
+    /// Sets one pixel (ignored outside).
+    pub fn put(&mut self, x: i64, y: i64, c: [u8; 3]) {
+        if x >= 0 && y >= 0 && (x as usize) < self.w && (y as usize) < self.h {
+            let i = (y as usize * self.w + x as usize) * 3;
+            self.rgb[i..i + 3].copy_from_slice(&c);
+        }
+    }
+
+    /// Pixel at (x, y).
+    pub fn get(&self, x: usize, y: usize) -> [u8; 3] {
+        let i = (y * self.w + x) * 3;
+        [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
+    }
+
+    /// A 1-px line (Bresenham).
+    pub fn line(&mut self, x0: i64, y0: i64, x1: i64, y1: i64, c: [u8; 3]) {
+        let (dx, dy) = ((x1 - x0).abs(), -(y1 - y0).abs());
+        let (sx, sy) = (if x0 < x1 { 1 } else { -1 }, if y0 < y1 { 1 } else { -1 });
+        let (mut x, mut y, mut err) = (x0, y0, dx + dy);
+        loop {
+            self.put(x, y, c);
+            if x == x1 && y == y1 {
+                break;
+            }
+            let e2 = 2 * err;
+            if e2 >= dy {
+                err += dy;
+                x += sx;
+            }
+            if e2 <= dx {
+                err += dx;
+                y += sy;
+            }
+        }
+    }
+
+    /// Text in the 5×7 font (6 px advance), top-left at (x, y); lowercase prints as uppercase,
+    /// unknown characters as blanks.
+    pub fn text(&mut self, x: i64, y: i64, s: &str, c: [u8; 3]) {
+        for (k, ch) in s.chars().enumerate() {
+            let g = glyph(ch);
+            for (r, bits) in g.iter().enumerate() {
+                for b in 0..5 {
+                    if bits & (0x10 >> b) != 0 {
+                        self.put(x + 6 * k as i64 + b, y + r as i64, c);
+                    }
+                }
+            }
+        }
+    }
+
+    /// One line-plot panel in the rectangle (x0, y0, w, h): title, box, 5 ticks per axis with
+    /// labels, light grid, and the finite points of `(x, y)` joined (gaps at NaN).
+    #[allow(clippy::too_many_arguments)]
+    pub fn panel(
+        &mut self,
+        x0: usize,
+        y0: usize,
+        w: usize,
+        h: usize,
+        title: &str,
+        x: &[f64],
+        y: &[f64],
+    ) {
+        let (l, r, t, b) = (
+            x0 as i64 + 58,
+            (x0 + w) as i64 - 12,
+            y0 as i64 + 18,
+            (y0 + h) as i64 - 22,
+        );
+        self.text(
+            x0 as i64 + (w as i64 - 6 * title.len() as i64) / 2,
+            y0 as i64 + 5,
+            title,
+            TEXT,
+        );
+        let pts: Vec<(f64, f64)> = x.iter().zip(y).map(|(&a, &b)| (a, b)).collect();
+        let fin = |v: &(f64, f64)| v.0.is_finite() && v.1.is_finite();
+        let (mut xmin, mut xmax, mut ymin, mut ymax) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for p in pts.iter().filter(|p| fin(p)) {
+            xmin = xmin.min(p.0);
+            xmax = xmax.max(p.0);
+            ymin = ymin.min(p.1);
+            ymax = ymax.max(p.1);
+        }
+        if !xmin.is_finite() {
+            (xmin, xmax, ymin, ymax) = (0.0, 1.0, 0.0, 1.0);
+        }
+        if xmax - xmin < 1e-12 {
+            xmax = xmin + 1.0;
+        }
+        if ymax - ymin < 1e-12 * (1.0 + ymax.abs()) {
+            let d = 0.5 * ymax.abs().max(1e-3);
+            ymin -= d;
+            ymax += d;
+        } else {
+            let pad = 0.05 * (ymax - ymin);
+            ymin -= pad;
+            ymax += pad;
+        }
+        let px = |v: f64| l + ((v - xmin) / (xmax - xmin) * (r - l) as f64).round() as i64;
+        let py = |v: f64| b - ((v - ymin) / (ymax - ymin) * (b - t) as f64).round() as i64;
+        for k in 0..5 {
+            let f = k as f64 / 4.0;
+            let (xv, yv) = (xmin + f * (xmax - xmin), ymin + f * (ymax - ymin));
+            let (gx, gy) = (px(xv), py(yv));
+            self.line(gx, t, gx, b, GRID);
+            self.line(l, gy, r, gy, GRID);
+            self.line(gx, b, gx, b + 4, AXIS);
+            self.line(l - 4, gy, l, gy, AXIS);
+            let integral_x = pts.iter().filter(|p| fin(p)).all(|p| p.0.fract() == 0.0);
+            let xs = if integral_x && xmax - xmin >= 4.0 {
+                format!("{}", xv.round() as i64)
+            } else {
+                tick_label(xv, xmax - xmin)
+            };
+            self.text(gx - 3 * xs.len() as i64, b + 7, &xs, TEXT);
+            let ys = tick_label(yv, ymax - ymin);
+            self.text(l - 6 - 6 * ys.len() as i64, gy - 3, &ys, TEXT);
+        }
+        self.line(l, t, r, t, AXIS);
+        self.line(l, b, r, b, AXIS);
+        self.line(l, t, l, b, AXIS);
+        self.line(r, t, r, b, AXIS);
+        let mut prev: Option<(i64, i64)> = None;
+        for p in &pts {
+            if !fin(p) {
+                prev = None;
+                continue;
+            }
+            let q = (px(p.0), py(p.1));
+            match prev {
+                Some(a) => self.line(a.0, a.1, q.0, q.1, LINE),
+                None => {
+                    for (dx, dy) in [(0, 0), (1, 0), (0, 1), (-1, 0), (0, -1)] {
+                        self.put(q.0 + dx, q.1 + dy, LINE);
+                    }
+                }
+            }
+            prev = Some(q);
+        }
+    }
+
+    /// PNG bytes (8-bit RGB, `Sub` filter, fixed-Huffman deflate).
+    pub fn to_png(&self) -> Vec<u8> {
+        encode_png(self.w, self.h, &self.rgb)
+    }
+}
+
+/// A short tick label for `v` on an axis spanning `span`.
+pub fn tick_label(v: f64, span: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        let s = format!("{v:.1e}");
+        return s.replace("e-", "E-").replace('e', "E");
+    }
+    let decimals = if span >= 50.0 {
+        0
+    } else if span >= 5.0 {
+        1
+    } else if span >= 0.5 {
+        2
+    } else if span >= 0.05 {
+        3
+    } else {
+        4
+    };
+    let s = format!("{v:.decimals$}");
+    if s == "-0" || s.chars().all(|c| c == '-' || c == '0' || c == '.') {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+fn glyph(c: char) -> [u8; 7] {
+    match c.to_ascii_uppercase() {
+        '0' => [0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E],
+        '1' => [0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E],
+        '2' => [0x0E, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1F],
+        '3' => [0x1F, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0E],
+        '4' => [0x02, 0x06, 0x0A, 0x12, 0x1F, 0x02, 0x02],
+        '5' => [0x1F, 0x10, 0x1E, 0x01, 0x01, 0x11, 0x0E],
+        '6' => [0x06, 0x08, 0x10, 0x1E, 0x11, 0x11, 0x0E],
+        '7' => [0x1F, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08],
+        '8' => [0x0E, 0x11, 0x11, 0x0E, 0x11, 0x11, 0x0E],
+        '9' => [0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C],
+        'A' => [0x0E, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11],
+        'B' => [0x1E, 0x11, 0x11, 0x1E, 0x11, 0x11, 0x1E],
+        'C' => [0x0E, 0x11, 0x10, 0x10, 0x10, 0x11, 0x0E],
+        'D' => [0x1C, 0x12, 0x11, 0x11, 0x11, 0x12, 0x1C],
+        'E' => [0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x1F],
+        'F' => [0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x10],
+        'G' => [0x0E, 0x11, 0x10, 0x17, 0x11, 0x11, 0x0F],
+        'H' => [0x11, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11],
+        'I' => [0x0E, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0E],
+        'J' => [0x07, 0x02, 0x02, 0x02, 0x02, 0x12, 0x0C],
+        'K' => [0x11, 0x12, 0x14, 0x18, 0x14, 0x12, 0x11],
+        'L' => [0x10, 0x10, 0x10, 0x10, 0x10, 0x10, 0x1F],
+        'M' => [0x11, 0x1B, 0x15, 0x15, 0x11, 0x11, 0x11],
+        'N' => [0x11, 0x11, 0x19, 0x15, 0x13, 0x11, 0x11],
+        'O' => [0x0E, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E],
+        'P' => [0x1E, 0x11, 0x11, 0x1E, 0x10, 0x10, 0x10],
+        'Q' => [0x0E, 0x11, 0x11, 0x11, 0x15, 0x12, 0x0D],
+        'R' => [0x1E, 0x11, 0x11, 0x1E, 0x14, 0x12, 0x11],
+        'S' => [0x0F, 0x10, 0x10, 0x0E, 0x01, 0x01, 0x1E],
+        'T' => [0x1F, 0x04, 0x04, 0x04, 0x04, 0x04, 0x04],
+        'U' => [0x11, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E],
+        'V' => [0x11, 0x11, 0x11, 0x11, 0x11, 0x0A, 0x04],
+        'W' => [0x11, 0x11, 0x11, 0x15, 0x15, 0x15, 0x0A],
+        'X' => [0x11, 0x11, 0x0A, 0x04, 0x0A, 0x11, 0x11],
+        'Y' => [0x11, 0x11, 0x11, 0x0A, 0x04, 0x04, 0x04],
+        'Z' => [0x1F, 0x01, 0x02, 0x04, 0x08, 0x10, 0x1F],
+        '.' => [0, 0, 0, 0, 0, 0x0C, 0x0C],
+        '-' => [0, 0, 0, 0x1F, 0, 0, 0],
+        '+' => [0, 0x04, 0x04, 0x1F, 0x04, 0x04, 0],
+        '/' => [0, 0x01, 0x02, 0x04, 0x08, 0x10, 0],
+        ':' => [0, 0x0C, 0x0C, 0, 0x0C, 0x0C, 0],
+        '_' => [0, 0, 0, 0, 0, 0, 0x1F],
+        '(' => [0x02, 0x04, 0x08, 0x08, 0x08, 0x04, 0x02],
+        ')' => [0x08, 0x04, 0x02, 0x02, 0x02, 0x04, 0x08],
+        '%' => [0x18, 0x19, 0x02, 0x04, 0x08, 0x13, 0x03],
+        _ => [0; 7],
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// PNG / zlib / deflate
+
+fn crc32(bytes: &[u8]) -> u32 {
+    static TABLE: std::sync::OnceLock<[u32; 256]> = std::sync::OnceLock::new();
+    let t = TABLE.get_or_init(|| {
+        let mut t = [0u32; 256];
+        for (n, e) in t.iter_mut().enumerate() {
+            let mut c = n as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 {
+                    0xEDB8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+            *e = c;
+        }
+        t
+    });
+    let mut c = 0xFFFF_FFFFu32;
+    for &b in bytes {
+        c = t[((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8);
+    }
+    c ^ 0xFFFF_FFFF
+}
+
+fn adler32(bytes: &[u8]) -> u32 {
+    let (mut a, mut b) = (1u32, 0u32);
+    for chunk in bytes.chunks(5552) {
+        for &x in chunk {
+            a += x as u32;
+            b += a;
+        }
+        a %= 65521;
+        b %= 65521;
+    }
+    (b << 16) | a
+}
+
+struct BitWriter {
+    out: Vec<u8>,
+    acc: u64,
+    n: u32,
+}
+
+impl BitWriter {
+    /// `n` bits of `v`, LSB first (deflate's bit order for extra bits and headers).
+    fn bits(&mut self, v: u32, n: u32) {
+        self.acc |= (v as u64) << self.n;
+        self.n += n;
+        while self.n >= 8 {
+            self.out.push(self.acc as u8);
+            self.acc >>= 8;
+            self.n -= 8;
+        }
+    }
+    /// A Huffman code of `len` bits, most significant bit first.
+    fn code(&mut self, code: u32, len: u32) {
+        let rev = code.reverse_bits() >> (32 - len);
+        self.bits(rev, len);
+    }
+    fn finish(mut self) -> Vec<u8> {
+        if self.n > 0 {
+            self.out.push(self.acc as u8);
+        }
+        self.out
+    }
+}
+
+const LEN_BASE: [u16; 29] = [
+    3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 15, 17, 19, 23, 27, 31, 35, 43, 51, 59, 67, 83, 99, 115, 131,
+    163, 195, 227, 258,
+];
+const LEN_EXTRA: [u8; 29] = [
+    0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0,
+];
+
+fn fixed_litlen(w: &mut BitWriter, sym: u32) {
+    match sym {
+        0..=143 => w.code(0x30 + sym, 8),
+        144..=255 => w.code(0x190 + sym - 144, 9),
+        256..=279 => w.code(sym - 256, 7),
+        _ => w.code(0xC0 + sym - 280, 8),
+    }
+}
+
+/// One final fixed-Huffman deflate block: literals, and runs of a repeated byte as matches at
+/// distance 1 (lengths 3–258).
+pub fn deflate_rle(data: &[u8]) -> Vec<u8> {
+    let mut w = BitWriter {
+        out: Vec::with_capacity(data.len() / 4 + 16),
+        acc: 0,
+        n: 0,
+    };
+    w.bits(1, 1); // BFINAL
+    w.bits(1, 2); // BTYPE = 01 fixed Huffman
+    let mut i = 0;
+    while i < data.len() {
+        let byte = data[i];
+        fixed_litlen(&mut w, byte as u32);
+        i += 1;
+        let mut run = data[i..].iter().take_while(|&&b| b == byte).count();
+        while run >= 3 {
+            let len = run.min(258);
+            let k = LEN_BASE
+                .iter()
+                .rposition(|&b| b as usize <= len)
+                .expect("len ≥ 3");
+            fixed_litlen(&mut w, 257 + k as u32);
+            w.bits((len - LEN_BASE[k] as usize) as u32, LEN_EXTRA[k] as u32);
+            w.code(0, 5); // distance code 0 = distance 1
+            i += len;
+            run -= len;
+        }
+    }
+    fixed_litlen(&mut w, 256);
+    w.finish()
+}
+
+/// zlib stream (CMF 0x78, FLG 0x01, deflate, Adler-32).
+pub fn zlib_rle(data: &[u8]) -> Vec<u8> {
+    let mut out = vec![0x78, 0x01];
+    out.extend(deflate_rle(data));
+    out.extend_from_slice(&adler32(data).to_be_bytes());
+    out
+}
+
+fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
+    out.extend_from_slice(&(data.len() as u32).to_be_bytes());
+    let start = out.len();
+    out.extend_from_slice(kind);
+    out.extend_from_slice(data);
+    let crc = crc32(&out[start..]);
+    out.extend_from_slice(&crc.to_be_bytes());
+}
+
+/// PNG of an 8-bit RGB image `rgb` `[h, w, 3]` (every scanline `Sub`-filtered).
+pub fn encode_png(w: usize, h: usize, rgb: &[u8]) -> Vec<u8> {
+    assert_eq!(rgb.len(), w * h * 3, "encode_png: rgb must be [h, w, 3]");
+    let stride = w * 3;
+    let mut raw = Vec::with_capacity(h * (stride + 1));
+    for row in rgb.chunks_exact(stride.max(1)).take(h) {
+        raw.push(1); // Sub
+        for i in 0..stride {
+            let left = if i >= 3 { row[i - 3] } else { 0 };
+            raw.push(row[i].wrapping_sub(left));
+        }
+    }
+    let mut out = vec![0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A];
+    let mut ihdr = Vec::with_capacity(13);
+    ihdr.extend_from_slice(&(w as u32).to_be_bytes());
+    ihdr.extend_from_slice(&(h as u32).to_be_bytes());
+    ihdr.extend_from_slice(&[8, 2, 0, 0, 0]);
+    chunk(&mut out, b"IHDR", &ihdr);
+    chunk(&mut out, b"IDAT", &zlib_rle(&raw));
+    chunk(&mut out, b"IEND", &[]);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A minimal inflater for fixed-Huffman blocks (enough to check our encoder independently).
+    fn inflate_fixed(z: &[u8]) -> Vec<u8> {
+        struct R<'a> {
+            b: &'a [u8],
+            pos: usize,
+        }
+        impl R<'_> {
+            fn bit(&mut self) -> u32 {
+                let v = (self.b[self.pos / 8] >> (self.pos % 8)) & 1;
+                self.pos += 1;
+                v as u32
+            }
+            fn bits(&mut self, n: u32) -> u32 {
+                (0..n).map(|k| self.bit() << k).sum()
+            }
+            fn huff(&mut self, n: u32) -> u32 {
+                (0..n).fold(0, |c, _| (c << 1) | self.bit())
+            }
+        }
+        assert_eq!((z[0], z[1]), (0x78, 0x01));
+        assert_eq!(((z[0] as u32) << 8 | z[1] as u32) % 31, 0);
+        let mut r = R { b: &z[2..], pos: 0 };
+        let mut out: Vec<u8> = Vec::new();
+        loop {
+            let last = r.bit();
+            assert_eq!(r.bits(2), 1, "fixed Huffman block");
+            loop {
+                let mut c = r.huff(7);
+                let sym = if c <= 23 {
+                    256 + c
+                } else {
+                    c = (c << 1) | r.bit();
+                    if (48..=191).contains(&c) {
+                        c - 48
+                    } else if (192..=199).contains(&c) {
+                        280 + c - 192
+                    } else {
+                        c = (c << 1) | r.bit();
+                        144 + c - 400
+                    }
+                };
+                match sym {
+                    0..=255 => out.push(sym as u8),
+                    256 => break,
+                    _ => {
+                        let k = (sym - 257) as usize;
+                        let len = LEN_BASE[k] as usize + r.bits(LEN_EXTRA[k] as u32) as usize;
+                        let dcode = r.huff(5);
+                        assert!(dcode < 4, "only short distances used");
+                        let dist = dcode as usize + 1;
+                        for _ in 0..len {
+                            out.push(out[out.len() - dist]);
+                        }
+                    }
+                }
+            }
+            if last == 1 {
+                break;
+            }
+        }
+        let n = 2 + r.pos.div_ceil(8);
+        assert_eq!(
+            u32::from_be_bytes(z[n..n + 4].try_into().unwrap()),
+            adler32(&out)
+        );
+        assert_eq!(n + 4, z.len());
+        out
+    }
+
+    #[test]
+    fn zlib_stream_inflates_back() {
+        let mut data: Vec<u8> = vec![0; 1000];
+        data.extend((0..=255u8).cycle().take(700));
+        data.extend(vec![7u8; 5]);
+        data.extend(vec![9u8; 300]);
+        data.extend([1, 1, 2, 2, 2, 3]);
+        assert_eq!(inflate_fixed(&zlib_rle(&data)), data);
+        assert_eq!(inflate_fixed(&zlib_rle(&[])), Vec::<u8>::new());
+        // Known checksums.
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+        assert_eq!(adler32(b"Wikipedia"), 0x11E6_0398);
+    }
+
+    #[test]
+    fn png_decodes_to_the_canvas_and_curves_render() {
+        let mut hist = History::new(crate::train::csv_header());
+        for i in 1..=20 {
+            let mut row: Vec<String> = vec![String::new(); hist.columns.len()];
+            row[0] = i.to_string();
+            row[8] = if i % 7 == 0 {
+                String::new()
+            } else {
+                format!("{}", 10.0 + (i as f64).sqrt() * 5.0)
+            };
+            row[7] = format!("{}", 0.01 * i as f64);
+            row[12] = format!("{}", 1.0 / i as f64);
+            hist.push_csv_row(&row.join(","));
+        }
+        assert_eq!(hist.len(), 20);
+        assert!(hist.column("mean_episode_length").unwrap()[6].is_nan());
+        let dir = std::env::temp_dir().join(format!("haic_learn_png_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("curves.png");
+        write_curves(&path, &hist).unwrap();
+        let png = std::fs::read(&path).unwrap();
+        assert_eq!(&png[..8], &[0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A]);
+        let w = u32::from_be_bytes(png[16..20].try_into().unwrap()) as usize;
+        let h = u32::from_be_bytes(png[20..24].try_into().unwrap()) as usize;
+        assert_eq!((w, h), (1200, 460));
+        // Walk the chunks, check CRCs, collect IDAT.
+        let (mut p, mut idat) = (8, Vec::new());
+        while p < png.len() {
+            let n = u32::from_be_bytes(png[p..p + 4].try_into().unwrap()) as usize;
+            let crc = u32::from_be_bytes(png[p + 8 + n..p + 12 + n].try_into().unwrap());
+            assert_eq!(crc, crc32(&png[p + 4..p + 8 + n]));
+            if &png[p + 4..p + 8] == b"IDAT" {
+                idat.extend_from_slice(&png[p + 8..p + 8 + n]);
+            }
+            p += 12 + n;
+        }
+        let raw = inflate_fixed(&idat);
+        assert_eq!(raw.len(), h * (3 * w + 1));
+        // Undo the Sub filter and compare with a fresh rendering.
+        let mut c = Canvas::new(w, h, [0; 3]);
+        for y in 0..h {
+            let row = &raw[y * (3 * w + 1)..(y + 1) * (3 * w + 1)];
+            assert_eq!(row[0], 1);
+            for i in 0..3 * w {
+                let left = if i >= 3 { c.rgb[y * 3 * w + i - 3] } else { 0 };
+                c.rgb[y * 3 * w + i] = row[1 + i].wrapping_add(left);
+            }
+        }
+        let blue = (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .filter(|&(x, y)| c.get(x, y) == LINE)
+            .count();
+        assert!(blue > 200, "{blue} curve pixels");
+        assert!(
+            png.len() < w * h * 3 / 10,
+            "compressed to {} bytes",
+            png.len()
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn tick_labels_are_short() {
+        assert_eq!(tick_label(0.0, 1.0), "0");
+        assert_eq!(tick_label(12.345, 10.0), "12.3");
+        assert_eq!(tick_label(250.0, 100.0), "250");
+        assert_eq!(tick_label(0.00012, 0.0001), "1.2E-4");
+    }
+}

@@ -1,0 +1,1026 @@
+//! The teacher training loop: rollouts on a [`VecEnv`], PPO updates, logging, checkpoints.
+//!
+//! Run folder layout:
+//! ```text
+//! <out>/config.toml                     resolved configuration (task config included)
+//! <out>/log.csv                         one row per iteration, flushed each row
+//! <out>/curves.png                      training curves, rewritten with each checkpoint
+//! <out>/checkpoints/ckpt_000050.bin     weights, Adam, normalizers, counters, metadata
+//! <out>/checkpoints/ckpt_000050.json    the metadata (contract, task config, PPO config, counters)
+//! ```
+//! The teacher's actor and critic both read `policy ++ privileged` (concatenated per row).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use haic_core::robot::NUM_ACTIONS;
+use haic_env::reward::{NUM_TERMS, TERMS};
+use haic_env::spec::load_clip;
+use haic_env::{EpisodeInfo, TaskSpec, VecEnv};
+use haic_nn::{splitmix64, Rng};
+use serde::Serialize;
+
+use crate::checkpoint::{
+    list_checkpoints, save_checkpoint, to_toml_string, write_atomic, CheckpointMeta,
+    LoadedCheckpoint, PolicyContract, TrainState,
+};
+use crate::plot;
+use crate::ppo::{concat_rows, Ppo, PpoConfig, Rollout, UpdateStats};
+use crate::LearnError;
+
+/// What to train and how long.
+#[derive(Clone, Debug)]
+pub struct TrainConfig {
+    /// A shipped task name (`default`, `push_cart`, …) or a path to a task `.toml`.
+    /// Ignored when resuming (the checkpoint's resolved task config is used).
+    pub task: String,
+    /// Where clip folders are looked up (`haic_env::spec::default_data_root()`).
+    pub data_root: PathBuf,
+    /// Parallel environments `N` (paper: 4096).
+    pub num_envs: usize,
+    /// Stop once this many iterations are done in total (counting resumed ones).
+    pub iterations: Option<u64>,
+    /// Stop starting new iterations after this many minutes of this invocation.
+    pub minutes: Option<f64>,
+    /// Seed of the networks, the learner's random streams and the environments.
+    pub seed: u64,
+    /// Run folder (created). When resuming, the resumed folder is used instead.
+    pub out_dir: PathBuf,
+    /// Checkpoint every this many iterations (and always at the end); 0 = only at the end.
+    pub checkpoint_every: u64,
+    /// Keep only the newest this many checkpoints (`None` = keep all, like rsl_rl).
+    pub keep_checkpoints: Option<usize>,
+    /// Continue from the latest checkpoint of this run folder, appending to its `log.csv`.
+    pub resume: Option<PathBuf>,
+    /// Threads for stepping and for large network batches (0 = all cores).
+    pub threads: usize,
+    /// PPO hyper-parameters (ignored when resuming: the checkpoint's are used).
+    pub ppo: PpoConfig,
+    /// Set to request a clean stop after the current iteration (e.g. from a Ctrl-C handler).
+    pub cancel: Option<Arc<AtomicBool>>,
+}
+
+impl TrainConfig {
+    /// Defaults: 4096 envs, seed 0, checkpoint every 50, all threads, the paper's PPO.
+    pub fn new(task: impl Into<String>, out_dir: impl Into<PathBuf>) -> Self {
+        TrainConfig {
+            task: task.into(),
+            data_root: haic_env::spec::default_data_root(),
+            num_envs: 4096,
+            iterations: None,
+            minutes: None,
+            seed: 0,
+            out_dir: out_dir.into(),
+            checkpoint_every: 50,
+            keep_checkpoints: None,
+            resume: None,
+            threads: 0,
+            ppo: PpoConfig::default(),
+            cancel: None,
+        }
+    }
+}
+
+/// One iteration's log row (also a `log.csv` row).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct IterLog {
+    /// Iterations completed (1-based, counting resumed ones).
+    pub iteration: u64,
+    /// Environment steps so far.
+    pub env_steps: u64,
+    /// Environment steps of this iteration per second of its wall time.
+    pub steps_per_s: f64,
+    /// Seconds in `VecEnv::step` (physics, rewards, observations).
+    pub sim_s: f64,
+    /// Seconds in normalization and policy/value inference during the rollout.
+    pub infer_s: f64,
+    /// Seconds in GAE and the PPO update.
+    pub learn_s: f64,
+    /// Wall seconds since the start of training (all runs).
+    pub wall_s: f64,
+    /// Mean reward per env step over the rollout (without the time-out bootstrap).
+    pub mean_reward: f64,
+    /// Mean length (control steps) of the episodes finished this iteration (NaN if none).
+    pub mean_episode_length: f64,
+    /// Mean return of the episodes finished this iteration (NaN if none).
+    pub mean_episode_return: f64,
+    /// Episodes finished this iteration.
+    pub episodes: usize,
+    /// Fraction of them that reached the clip's end without termination (skateboard: and
+    /// glided > 1 s); NaN if none finished.
+    pub success_rate: f64,
+    /// Mean value loss.
+    pub value_loss: f64,
+    /// Mean surrogate loss.
+    pub surrogate_loss: f64,
+    /// Mean policy entropy, nats.
+    pub entropy: f64,
+    /// Mean KL(old‖new) per mini-batch.
+    pub kl: f64,
+    /// Learning rate after the update.
+    pub lr: f64,
+    /// Mean action σ.
+    pub action_std: f64,
+    /// Mean fraction of clipped ratios.
+    pub clip_fraction: f64,
+    /// Mean gradient norm before clipping.
+    pub grad_norm: f64,
+    /// Per-episode mean of each weighted reward term, [`TERMS`] order (NaN if none finished).
+    pub terms: [f64; NUM_TERMS],
+}
+
+/// Column names of `log.csv`.
+pub fn csv_header() -> Vec<String> {
+    let mut h: Vec<String> = [
+        "iteration",
+        "env_steps",
+        "steps_per_s",
+        "sim_s",
+        "infer_s",
+        "learn_s",
+        "wall_s",
+        "mean_reward",
+        "mean_episode_length",
+        "mean_episode_return",
+        "episodes",
+        "success_rate",
+        "value_loss",
+        "surrogate_loss",
+        "entropy",
+        "kl",
+        "lr",
+        "action_std",
+        "clip_fraction",
+        "grad_norm",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    h.extend(TERMS.iter().map(|t| format!("rew/{t}")));
+    h
+}
+
+fn num(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x}")
+    } else {
+        String::new()
+    }
+}
+
+impl IterLog {
+    /// The CSV row (NaN → empty field), in [`csv_header`] order.
+    pub fn csv_row(&self) -> String {
+        let mut f = vec![
+            self.iteration.to_string(),
+            self.env_steps.to_string(),
+            num(self.steps_per_s),
+            num(self.sim_s),
+            num(self.infer_s),
+            num(self.learn_s),
+            num(self.wall_s),
+            num(self.mean_reward),
+            num(self.mean_episode_length),
+            num(self.mean_episode_return),
+            self.episodes.to_string(),
+            num(self.success_rate),
+            num(self.value_loss),
+            num(self.surrogate_loss),
+            num(self.entropy),
+            num(self.kl),
+            num(self.lr),
+            num(self.action_std),
+            num(self.clip_fraction),
+            num(self.grad_norm),
+        ];
+        f.extend(self.terms.iter().map(|&t| num(t)));
+        f.join(",")
+    }
+
+    /// One human-readable line.
+    pub fn summary_line(&self) -> String {
+        format!(
+            "it {:>6}  steps {:>10}  {:>8.0} st/s (sim {:.2}s infer {:.2}s learn {:.2}s)  rew {:.4}  ep_len {:.1}  ep_ret {:.2}  succ {:.2}  vloss {:.4}  surr {:.4}  kl {:.4}  lr {:.2e}  std {:.3}",
+            self.iteration,
+            self.env_steps,
+            self.steps_per_s,
+            self.sim_s,
+            self.infer_s,
+            self.learn_s,
+            self.mean_reward,
+            self.mean_episode_length,
+            self.mean_episode_return,
+            self.success_rate,
+            self.value_loss,
+            self.surrogate_loss,
+            self.kl,
+            self.lr,
+            self.action_std
+        )
+    }
+}
+
+/// Why training stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The iteration target was reached.
+    Iterations,
+    /// The time budget ran out.
+    TimeBudget,
+    /// [`TrainConfig::cancel`] was set.
+    Cancelled,
+}
+
+/// The outcome of [`train`].
+#[derive(Clone, Debug, Serialize)]
+pub struct TrainSummary {
+    /// The run folder.
+    pub run_dir: PathBuf,
+    /// Iterations completed in total.
+    pub iterations: u64,
+    /// Iterations run by this call.
+    pub iterations_this_run: u64,
+    /// Environment steps in total.
+    pub env_steps: u64,
+    /// The last checkpoint written.
+    pub checkpoint: PathBuf,
+    /// The last iteration's log.
+    pub last: Option<IterLog>,
+    /// Wall seconds of this call.
+    pub wall_s: f64,
+    /// Mean env steps per second over this call's iterations.
+    pub steps_per_s: f64,
+    /// Total seconds in simulation / inference / learning in this call.
+    pub sim_s: f64,
+    /// See [`TrainSummary::sim_s`].
+    pub infer_s: f64,
+    /// See [`TrainSummary::sim_s`].
+    pub learn_s: f64,
+    /// Why it stopped.
+    pub stopped: StopReason,
+}
+
+/// The learner's random stream of iteration `it` (action noise, mini-batch permutation).
+pub fn iteration_rng(seed: u64, it: u64) -> Rng {
+    let mut s = seed ^ it.wrapping_mul(0xD1B5_4A32_D192_ED03);
+    Rng::new(splitmix64(&mut s))
+}
+
+/// Seed of the environments of a run (re)started after `iteration` completed iterations.
+pub fn env_seed(seed: u64, iteration: u64) -> u64 {
+    let mut s =
+        seed.wrapping_add(0x5EED_0000_E17E_u64) ^ iteration.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    splitmix64(&mut s)
+}
+
+/// Whether an episode counts as a success: reached the clip's end without termination, and on
+/// the skateboard also glided (a foot on the board) for more than 1 s.
+pub fn episode_success(info: &EpisodeInfo, skateboard: bool) -> bool {
+    info.reached_end && !info.terminated && (!skateboard || info.max_on_board_s > 1.0)
+}
+
+/// Whether the task has a skateboard.
+pub fn is_skateboard(spec: &TaskSpec) -> bool {
+    spec.objects
+        .iter()
+        .any(|o| o.asset == haic_sim::scene::Asset::Skateboard)
+}
+
+/// Resolved threads (0 = all cores).
+pub fn resolve_threads(t: usize) -> usize {
+    if t == 0 {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    } else {
+        t
+    }
+}
+
+/// A teacher training run set up (fresh or resumed) and steppable iteration by iteration.
+pub struct Trainer {
+    /// The learner.
+    pub ppo: Ppo,
+    /// The environments.
+    pub venv: VecEnv,
+    /// Counters.
+    pub state: TrainState,
+    /// The run folder.
+    pub run_dir: PathBuf,
+    /// The task's contract.
+    pub contract: PolicyContract,
+    rollout: Rollout,
+    raw: Vec<f32>,
+    skateboard: bool,
+}
+
+impl Trainer {
+    /// Builds the task, the learner and the environments (fresh or from `cfg.resume`), writes
+    /// `config.toml`. Returns the trainer and, when resuming, the checkpoint's iteration.
+    ///
+    /// # Errors
+    /// Task or checkpoint problems; a fresh run into a folder that already holds checkpoints.
+    pub fn new(cfg: &TrainConfig) -> Result<Self, LearnError> {
+        if cfg.num_envs == 0 {
+            return Err(LearnError::Config("num_envs must be ≥ 1".into()));
+        }
+        let threads = resolve_threads(cfg.threads);
+        let (spec, ppo, state, run_dir, contract) = match &cfg.resume {
+            Some(dir) => {
+                let lc = LoadedCheckpoint::open(dir)?;
+                let meta = &lc.meta;
+                let task = meta.contract.task.clone();
+                let clip = load_clip(&task, &meta.task_config.clip, &cfg.data_root)?;
+                let spec = TaskSpec::new(&task, meta.task_config.clone(), clip)?;
+                let contract = PolicyContract::teacher(&spec, &meta.ppo);
+                lc.check(&contract)?;
+                let ppo = lc.learner(threads)?;
+                let mut state = meta.state.clone();
+                state.num_envs = cfg.num_envs;
+                let run_dir = if dir.join("checkpoints").is_dir() {
+                    dir.clone()
+                } else {
+                    run_dir_of(&lc.path)
+                };
+                (spec, ppo, state, run_dir, contract)
+            }
+            None => {
+                let ck = cfg.out_dir.join("checkpoints");
+                if !list_checkpoints(&ck)?.is_empty() {
+                    return Err(LearnError::Config(format!(
+                        "{} already holds checkpoints; resume it (--resume {}) or choose another output folder",
+                        ck.display(),
+                        cfg.out_dir.display()
+                    )));
+                }
+                let spec = TaskSpec::builtin(&cfg.task, &cfg.data_root)?;
+                let (p, q) = (spec.layout.policy.dim(), spec.layout.privileged.dim());
+                let ppo = Ppo::new(
+                    cfg.ppo.clone(),
+                    p + q,
+                    p + q,
+                    NUM_ACTIONS,
+                    cfg.seed,
+                    threads,
+                )?;
+                let contract = PolicyContract::teacher(&spec, &cfg.ppo);
+                let state = TrainState {
+                    iteration: 0,
+                    env_steps: 0,
+                    seed: cfg.seed,
+                    num_envs: cfg.num_envs,
+                    wall_s: 0.0,
+                };
+                (spec, ppo, state, cfg.out_dir.clone(), contract)
+            }
+        };
+        std::fs::create_dir_all(run_dir.join("checkpoints")).map_err(LearnError::io(&run_dir))?;
+        let spec = Arc::new(spec);
+        let skateboard = is_skateboard(&spec);
+        let venv = VecEnv::new(
+            spec.clone(),
+            cfg.num_envs,
+            env_seed(state.seed, state.iteration),
+            threads,
+        )?;
+        let (p, q, _) = venv.dims();
+        let mut rollout = Rollout::new(
+            ppo.cfg.steps_per_env,
+            cfg.num_envs,
+            p + q,
+            p + q,
+            NUM_ACTIONS,
+        );
+        rollout.set_shared_obs(ppo.ac.actor_norm == ppo.ac.critic_norm);
+        let t = Trainer {
+            ppo,
+            venv,
+            state,
+            run_dir,
+            contract,
+            rollout,
+            raw: vec![0.0; cfg.num_envs * (p + q)],
+            skateboard,
+        };
+        t.write_config(cfg)?;
+        Ok(t)
+    }
+
+    /// The task.
+    pub fn spec(&self) -> &Arc<TaskSpec> {
+        self.venv.spec()
+    }
+
+    fn write_config(&self, cfg: &TrainConfig) -> Result<(), LearnError> {
+        #[derive(Serialize)]
+        struct Resolved<'a> {
+            task: &'a str,
+            seed: u64,
+            num_envs: usize,
+            threads: usize,
+            iterations: Option<u64>,
+            minutes: Option<f64>,
+            checkpoint_every: u64,
+            data_root: String,
+            resumed_at_iteration: Option<u64>,
+            ppo: &'a PpoConfig,
+            task_config: &'a haic_env::TaskConfig,
+            contract: &'a PolicyContract,
+        }
+        let r = Resolved {
+            task: &self.contract.task,
+            seed: self.state.seed,
+            num_envs: cfg.num_envs,
+            threads: resolve_threads(cfg.threads),
+            iterations: cfg.iterations,
+            minutes: cfg.minutes,
+            checkpoint_every: cfg.checkpoint_every,
+            data_root: cfg.data_root.display().to_string(),
+            resumed_at_iteration: cfg.resume.as_ref().map(|_| self.state.iteration),
+            ppo: &self.ppo.cfg,
+            task_config: &self.spec().cfg,
+            contract: &self.contract,
+        };
+        let text = format!(
+            "# Resolved configuration of this run (written by haic-learn).\n{}",
+            to_toml_string(&r)?
+        );
+        write_atomic(&self.run_dir.join("config.toml"), text.as_bytes())
+    }
+
+    /// The checkpoint metadata for the current state.
+    pub fn meta(&self) -> CheckpointMeta {
+        CheckpointMeta {
+            contract: self.contract.clone(),
+            task_config: self.spec().cfg.clone(),
+            ppo: self.ppo.cfg.clone(),
+            state: self.state.clone(),
+            writer: format!("haic-learn {}", env!("CARGO_PKG_VERSION")),
+        }
+    }
+
+    /// Writes a checkpoint of the current state; returns its path.
+    ///
+    /// # Errors
+    /// I/O.
+    pub fn save(&self) -> Result<PathBuf, LearnError> {
+        save_checkpoint(&self.run_dir.join("checkpoints"), &self.ppo, &self.meta())
+    }
+
+    /// One iteration: rollout of `steps_per_env × N` steps, GAE, PPO update. Returns its log
+    /// (`wall_s` is filled by the caller).
+    ///
+    /// # Errors
+    /// Environment failures, divergence.
+    pub fn iteration(&mut self) -> Result<IterLog, LearnError> {
+        let t_start = Instant::now();
+        let it = self.state.iteration + 1;
+        let mut rng = iteration_rng(self.state.seed, it);
+        let n = self.venv.num_envs();
+        let (p, q, _) = self.venv.dims();
+        let d = p + q;
+        let steps = self.ppo.cfg.steps_per_env;
+        let gamma = self.ppo.cfg.gamma;
+        let (mut sim_s, mut infer_s) = (0f64, 0f64);
+        let mut reward_sum = 0f64;
+        let mut episodes: Vec<EpisodeInfo> = Vec::new();
+        self.rollout.sigma = self.ppo.ac.dist.std();
+        let shared = self.ppo.ac.actor_norm == self.ppo.ac.critic_norm;
+        if shared != self.rollout.shared_obs {
+            self.rollout.set_shared_obs(shared);
+        }
+        let ro = &mut self.rollout;
+        for t in 0..steps {
+            let t0 = Instant::now();
+            concat_rows(
+                &self.venv.policy,
+                p,
+                &self.venv.privileged,
+                q,
+                &mut self.raw,
+            );
+            let (ro_a, ro_c) = (t * n * d..(t + 1) * n * d, t * n * d..(t + 1) * n * d);
+            let (r1, ra) = (
+                t * n..(t + 1) * n,
+                t * n * NUM_ACTIONS..(t + 1) * n * NUM_ACTIONS,
+            );
+            self.ppo
+                .ac
+                .normalize_actor(&self.raw, true, &mut ro.actor_obs[ro_a.clone()]);
+            if shared {
+                // Same features and normalizer state: the critic's view is the actor's.
+                self.ppo.ac.observe_critic(&self.raw);
+            } else {
+                self.ppo
+                    .ac
+                    .normalize_critic(&self.raw, true, &mut ro.critic_obs[ro_c.clone()]);
+            }
+            let critic_obs = if shared {
+                &ro.actor_obs[ro_c]
+            } else {
+                &ro.critic_obs[ro_c]
+            };
+            self.ppo.act(
+                &ro.actor_obs[ro_a],
+                critic_obs,
+                n,
+                &mut rng,
+                &mut ro.actions[ra.clone()],
+                &mut ro.mu[ra.clone()],
+                &mut ro.log_probs[r1.clone()],
+                &mut ro.values[r1],
+            );
+            let t1 = Instant::now();
+            self.venv.step(&ro.actions[ra])?;
+            sim_s += t1.elapsed().as_secs_f64();
+            infer_s += (t1 - t0).as_secs_f64();
+            reward_sum += self.venv.rewards.iter().map(|&r| r as f64).sum::<f64>();
+            ro.store_step(
+                t,
+                &self.venv.rewards,
+                &self.venv.terminated,
+                &self.venv.time_outs,
+                gamma,
+            );
+            episodes.extend(self.venv.drain_episodes());
+        }
+        let t0 = Instant::now();
+        concat_rows(
+            &self.venv.policy,
+            p,
+            &self.venv.privileged,
+            q,
+            &mut self.raw,
+        );
+        let mut last_c = vec![0f32; n * d];
+        self.ppo.ac.normalize_critic(&self.raw, false, &mut last_c);
+        let mut last_v = vec![0f32; n];
+        self.ppo.values(&last_c, n, &mut last_v);
+        infer_s += t0.elapsed().as_secs_f64();
+        let t_learn = Instant::now();
+        let cfg = &self.ppo.cfg;
+        ro.compute_returns(&last_v, cfg.gamma, cfg.lam, cfg.advantage_norm);
+        let st: UpdateStats = self
+            .ppo
+            .update(&self.rollout, &mut rng)
+            .map_err(|e| match e {
+                LearnError::Diverged { message, .. } => LearnError::Diverged {
+                    iteration: it,
+                    message,
+                },
+                e => e,
+            })?;
+        if self.ppo.ac.flat_params().iter().any(|x| !x.is_finite()) {
+            return Err(LearnError::Diverged {
+                iteration: it,
+                message: "non-finite parameters after the update".into(),
+            });
+        }
+        let learn_s = t_learn.elapsed().as_secs_f64();
+        self.state.iteration = it;
+        self.state.env_steps += (steps * n) as u64;
+        let ne = episodes.len();
+        let mean = |f: &dyn Fn(&EpisodeInfo) -> f64| {
+            if ne == 0 {
+                f64::NAN
+            } else {
+                episodes.iter().map(f).sum::<f64>() / ne as f64
+            }
+        };
+        let mut terms = [f64::NAN; NUM_TERMS];
+        for (k, term) in terms.iter_mut().enumerate() {
+            *term = mean(&|e| e.terms[k]);
+        }
+        let sb = self.skateboard;
+        let std = self.ppo.ac.dist.std();
+        let wall = t_start.elapsed().as_secs_f64();
+        Ok(IterLog {
+            iteration: it,
+            env_steps: self.state.env_steps,
+            steps_per_s: (steps * n) as f64 / wall,
+            sim_s,
+            infer_s,
+            learn_s,
+            wall_s: 0.0,
+            mean_reward: reward_sum / (steps * n) as f64,
+            mean_episode_length: mean(&|e| e.length as f64),
+            mean_episode_return: mean(&|e| e.ret),
+            episodes: ne,
+            success_rate: mean(&|e| episode_success(e, sb) as u8 as f64),
+            value_loss: st.value,
+            surrogate_loss: st.surrogate,
+            entropy: st.entropy,
+            kl: st.kl,
+            lr: st.lr as f64,
+            action_std: std.iter().map(|&s| s as f64).sum::<f64>() / std.len() as f64,
+            clip_fraction: st.clip_fraction,
+            grad_norm: st.grad_norm,
+            terms,
+        })
+    }
+}
+
+/// `<run>` for `<run>/checkpoints/ckpt_x.bin` (or the file's folder).
+fn run_dir_of(ckpt: &Path) -> PathBuf {
+    let dir = ckpt.parent().unwrap_or(Path::new("."));
+    if dir.file_name().is_some_and(|n| n == "checkpoints") {
+        dir.parent().unwrap_or(Path::new(".")).to_path_buf()
+    } else {
+        dir.to_path_buf()
+    }
+}
+
+/// `log.csv`, appended row by row (flushed each row).
+struct CsvLog {
+    file: std::fs::File,
+}
+
+impl CsvLog {
+    /// Opens `path`; when resuming at `keep_upto`, keeps the header and the rows of iterations
+    /// ≤ `keep_upto` (rows a killed run logged after its last checkpoint are dropped) and
+    /// returns them parsed for the curves.
+    fn open(path: &Path, keep_upto: Option<u64>) -> Result<(Self, plot::History), LearnError> {
+        let header = csv_header().join(",");
+        let mut hist = plot::History::new(csv_header());
+        let mut text = format!("{header}\n");
+        if let (Some(upto), Ok(old)) = (keep_upto, std::fs::read_to_string(path)) {
+            let mut lines = old.lines();
+            if lines.next() == Some(header.as_str()) {
+                for l in lines {
+                    let it = l.split(',').next().and_then(|s| s.parse::<u64>().ok());
+                    if it.is_some_and(|i| i <= upto) {
+                        text.push_str(l);
+                        text.push('\n');
+                        hist.push_csv_row(l);
+                    }
+                }
+            } else if !old.is_empty() {
+                let stamp = std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map(|d| d.as_secs())
+                    .unwrap_or(0);
+                let aside = path.with_file_name(format!("log.{stamp}.csv"));
+                std::fs::rename(path, &aside).map_err(LearnError::io(path))?;
+            }
+        }
+        write_atomic(path, text.as_bytes())?;
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map_err(LearnError::io(path))?;
+        Ok((CsvLog { file }, hist))
+    }
+
+    fn push(&mut self, row: &str) -> Result<(), LearnError> {
+        writeln!(self.file, "{row}")
+            .and_then(|_| self.file.flush())
+            .map_err(|e| LearnError::Io {
+                path: "log.csv".into(),
+                source: e,
+            })
+    }
+}
+
+fn prune(ckpt_dir: &Path, keep: Option<usize>) -> Result<(), LearnError> {
+    if let Some(k) = keep {
+        let all = list_checkpoints(ckpt_dir)?;
+        if all.len() > k.max(1) {
+            for (_, p) in &all[..all.len() - k.max(1)] {
+                let _ = std::fs::remove_file(p);
+                let _ = std::fs::remove_file(p.with_extension("json"));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Trains a teacher: per iteration a rollout of 32 steps × `num_envs`, the PPO update, one
+/// `log.csv` row and a call of `progress`; a checkpoint (and `curves.png`) every
+/// `checkpoint_every` iterations and at the end. Resumes from `cfg.resume` if set.
+///
+/// # Errors
+/// Task, I/O, checkpoint-contract and divergence errors; neither `iterations` nor `minutes`
+/// given.
+pub fn train(
+    cfg: TrainConfig,
+    progress: &mut dyn FnMut(&IterLog),
+) -> Result<TrainSummary, LearnError> {
+    if cfg.iterations.is_none() && cfg.minutes.is_none() {
+        return Err(LearnError::Config(
+            "give an iteration target or a time budget in minutes".into(),
+        ));
+    }
+    let t_run = Instant::now();
+    let mut tr = Trainer::new(&cfg)?;
+    let ckpt_dir = tr.run_dir.join("checkpoints");
+    let (mut log, mut hist) = CsvLog::open(
+        &tr.run_dir.join("log.csv"),
+        cfg.resume.as_ref().map(|_| tr.state.iteration),
+    )?;
+    let wall0 = tr.state.wall_s;
+    let start_it = tr.state.iteration;
+    let mut last: Option<IterLog> = None;
+    let mut last_ckpt: Option<(u64, PathBuf)> = None;
+    let (mut sim, mut inf, mut learn) = (0f64, 0f64, 0f64);
+    let stopped = loop {
+        if cfg.iterations.is_some_and(|n| tr.state.iteration >= n) {
+            break StopReason::Iterations;
+        }
+        if cfg
+            .minutes
+            .is_some_and(|m| t_run.elapsed().as_secs_f64() >= m * 60.0)
+        {
+            break StopReason::TimeBudget;
+        }
+        if cfg
+            .cancel
+            .as_ref()
+            .is_some_and(|c| c.load(Ordering::Relaxed))
+        {
+            break StopReason::Cancelled;
+        }
+        let mut row = tr.iteration()?;
+        tr.state.wall_s = wall0 + t_run.elapsed().as_secs_f64();
+        row.wall_s = tr.state.wall_s;
+        sim += row.sim_s;
+        inf += row.infer_s;
+        learn += row.learn_s;
+        let line = row.csv_row();
+        log.push(&line)?;
+        hist.push_csv_row(&line);
+        progress(&row);
+        if cfg.checkpoint_every > 0 && row.iteration % cfg.checkpoint_every == 0 {
+            last_ckpt = Some((row.iteration, tr.save()?));
+            plot::write_curves(&tr.run_dir.join("curves.png"), &hist)?;
+            prune(&ckpt_dir, cfg.keep_checkpoints)?;
+        }
+        last = Some(row);
+    };
+    let checkpoint = match last_ckpt {
+        Some((i, p)) if i == tr.state.iteration => p,
+        _ => {
+            let p = tr.save()?;
+            plot::write_curves(&tr.run_dir.join("curves.png"), &hist)?;
+            prune(&ckpt_dir, cfg.keep_checkpoints)?;
+            p
+        }
+    };
+    let n_run = tr.state.iteration - start_it;
+    let busy = sim + inf + learn;
+    Ok(TrainSummary {
+        run_dir: tr.run_dir.clone(),
+        iterations: tr.state.iteration,
+        iterations_this_run: n_run,
+        env_steps: tr.state.env_steps,
+        checkpoint,
+        last,
+        wall_s: t_run.elapsed().as_secs_f64(),
+        steps_per_s: if busy > 0.0 {
+            (n_run as usize * tr.ppo.cfg.steps_per_env * tr.venv.num_envs()) as f64 / busy
+        } else {
+            0.0
+        },
+        sim_s: sim,
+        infer_s: inf,
+        learn_s: learn,
+        stopped,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::checkpoint::{latest_checkpoint, LoadedCheckpoint};
+
+    fn tmp(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("haic_learn_{name}_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    fn cfg(out: &Path, iterations: u64) -> TrainConfig {
+        TrainConfig {
+            num_envs: 4,
+            iterations: Some(iterations),
+            seed: 7,
+            checkpoint_every: 1,
+            threads: 1,
+            ..TrainConfig::new("default", out)
+        }
+    }
+
+    fn params_of(path: &Path) -> Vec<f32> {
+        LoadedCheckpoint::open(path)
+            .unwrap()
+            .learner(1)
+            .unwrap()
+            .ac
+            .flat_params()
+    }
+
+    #[test]
+    fn same_seed_gives_bit_identical_parameters_after_two_iterations() {
+        let (a, b, c) = (tmp("det_a"), tmp("det_b"), tmp("det_c"));
+        let mut rows = Vec::new();
+        let sa = train(cfg(&a, 2), &mut |r| rows.push(r.clone())).unwrap();
+        let sb = train(cfg(&b, 2), &mut |_| {}).unwrap();
+        let sc = train(
+            TrainConfig {
+                seed: 8,
+                ..cfg(&c, 2)
+            },
+            &mut |_| {},
+        )
+        .unwrap();
+        assert_eq!(
+            (sa.iterations, sa.env_steps, sa.stopped),
+            (2, 2 * 32 * 4, StopReason::Iterations)
+        );
+        let (pa, pb, pc) = (
+            params_of(&sa.checkpoint),
+            params_of(&sb.checkpoint),
+            params_of(&sc.checkpoint),
+        );
+        assert!(
+            pa.iter().zip(&pb).all(|(x, y)| x.to_bits() == y.to_bits()),
+            "same seed must give the same bits"
+        );
+        assert_ne!(pa, pc, "another seed gives other parameters");
+        // The update moved the parameters away from the initialization.
+        let init = Ppo::new(
+            PpoConfig::default(),
+            sa_dims(&sa.checkpoint),
+            sa_dims(&sa.checkpoint),
+            23,
+            7,
+            1,
+        )
+        .unwrap()
+        .ac
+        .flat_params();
+        assert_ne!(pa, init);
+        // Logs: one row per iteration, finite losses; config.toml parses.
+        assert_eq!(rows.len(), 2);
+        assert!(rows
+            .iter()
+            .all(|r| r.value_loss.is_finite() && r.kl.is_finite() && r.steps_per_s > 0.0));
+        let log = std::fs::read_to_string(a.join("log.csv")).unwrap();
+        assert_eq!(log.lines().count(), 3);
+        assert!(log.lines().next().unwrap().contains("rew/contact"));
+        let conf: toml::Table = std::fs::read_to_string(a.join("config.toml"))
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(conf["task"].as_str(), Some("default"));
+        assert!(a.join("curves.png").is_file());
+        assert!(a.join("checkpoints/ckpt_000002.json").is_file());
+        for d in [a, b, c] {
+            std::fs::remove_dir_all(d).ok();
+        }
+    }
+
+    fn sa_dims(ckpt: &Path) -> usize {
+        LoadedCheckpoint::open(ckpt)
+            .unwrap()
+            .meta
+            .contract
+            .actor_dim()
+    }
+
+    #[test]
+    fn an_interrupted_run_resumes_from_its_checkpoint_and_reaches_the_target() {
+        let d = tmp("resume");
+        // 3 iterations, checkpoints every 2: the last checkpoint (2) is behind the log (3), as
+        // after a kill between checkpoints; a half-written row is appended as a kill would.
+        let s1 = train(
+            TrainConfig {
+                checkpoint_every: 2,
+                ..cfg(&d, 3)
+            },
+            &mut |_| {},
+        )
+        .unwrap();
+        assert_eq!(s1.iterations, 3);
+        std::fs::remove_file(d.join("checkpoints/ckpt_000003.bin")).unwrap();
+        std::fs::remove_file(d.join("checkpoints/ckpt_000003.json")).unwrap();
+        {
+            use std::io::Write;
+            let mut f = std::fs::OpenOptions::new()
+                .append(true)
+                .open(d.join("log.csv"))
+                .unwrap();
+            write!(f, "4,512,12.5,0.1").unwrap();
+        }
+        let (it, ck2) = latest_checkpoint(&d.join("checkpoints")).unwrap().unwrap();
+        assert_eq!(it, 2);
+        let saved = LoadedCheckpoint::open(&ck2).unwrap();
+        let saved_ppo = saved.learner(1).unwrap();
+        // The resumed learner equals the checkpoint bit for bit (weights, log σ, normalizers, Adam).
+        let resumed = Trainer::new(&TrainConfig {
+            resume: Some(d.clone()),
+            ..cfg(&tmp("unused"), 4)
+        })
+        .unwrap();
+        assert_eq!(resumed.state.iteration, 2);
+        assert_eq!(resumed.state.env_steps, 2 * 32 * 4);
+        assert_eq!(resumed.run_dir, d);
+        assert!(resumed
+            .ppo
+            .ac
+            .flat_params()
+            .iter()
+            .zip(saved_ppo.ac.flat_params())
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert_eq!(resumed.ppo.ac, saved_ppo.ac);
+        assert_eq!(resumed.ppo.adam, saved_ppo.adam);
+        drop(resumed);
+        let s2 = train(
+            TrainConfig {
+                resume: Some(d.clone()),
+                ..cfg(&tmp("unused"), 4)
+            },
+            &mut |_| {},
+        )
+        .unwrap();
+        assert_eq!(
+            (s2.iterations, s2.iterations_this_run, s2.env_steps),
+            (4, 2, 4 * 32 * 4)
+        );
+        let log = std::fs::read_to_string(d.join("log.csv")).unwrap();
+        let its: Vec<u64> = log
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(its, vec![1, 2, 3, 4], "{log}");
+        let ck: Vec<u64> = crate::checkpoint::list_checkpoints(&d.join("checkpoints"))
+            .unwrap()
+            .iter()
+            .map(|c| c.0)
+            .collect();
+        assert_eq!(ck, vec![2, 3, 4]);
+        let conf: toml::Table = std::fs::read_to_string(d.join("config.toml"))
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(conf["resumed_at_iteration"].as_integer(), Some(2));
+        // A fresh run into a folder with checkpoints is refused.
+        let err = train(cfg(&d, 5), &mut |_| {}).unwrap_err().to_string();
+        assert!(err.contains("resume"), "{err}");
+        std::fs::remove_dir_all(d).ok();
+    }
+
+    #[test]
+    fn a_checkpoint_for_another_observation_layout_is_refused_naming_the_term() {
+        let d = tmp("contract");
+        let s = train(cfg(&d, 1), &mut |_| {}).unwrap();
+        let task = d.join("more_actions.toml");
+        std::fs::write(
+            &task,
+            "extends = \"base\"\nclip = \"embedded:default\"\n[observation]\nprev_actions = 2\n",
+        )
+        .unwrap();
+        let base = haic_env::builtin_task("default").unwrap();
+        assert_ne!(
+            base.observation.prev_actions, 2,
+            "the test needs a different layout"
+        );
+        let opts = crate::eval::EvalOptions {
+            task: Some(task.display().to_string()),
+            episodes: 1,
+            threads: 1,
+            ..Default::default()
+        };
+        let err = crate::eval::evaluate(&s.checkpoint, &opts)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("prev_actions") && err.contains("policy"),
+            "{err}"
+        );
+        // Evaluating on its own task works and reports the paper's metrics.
+        let opts = crate::eval::EvalOptions {
+            episodes: 2,
+            parallel: 2,
+            threads: 1,
+            ..Default::default()
+        };
+        let rep = crate::eval::evaluate(&d, &opts).unwrap();
+        assert_eq!((rep.episodes, rep.iteration), (2, 1));
+        assert!((0.0..=1.0).contains(&rep.success_rate));
+        let j = rep.to_json();
+        assert!(
+            j["metrics"]["E_mpbpe"]["mean"]
+                .as_f64()
+                .is_some_and(|v| v > 0.0),
+            "{j}"
+        );
+        assert!(rep.table_row("ours").starts_with("default & ours & "));
+        assert_eq!(rep.table_row("x").matches('&').count(), 13);
+        std::fs::remove_dir_all(d).ok();
+    }
+}
