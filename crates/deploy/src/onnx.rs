@@ -142,30 +142,48 @@ fn node(op: &str, name: &str, inputs: &[&str], output: &str, attrs: &[(&str, Att
     n
 }
 
+/// Writes `bytes` to `path` atomically (temporary file, fsync, rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ArtifactError> {
+    haic_core::npy::write_atomic(path, bytes).map_err(|e| match e {
+        haic_core::CoreError::Io { path, source } => ArtifactError::Io { file: path.display().to_string(), source },
+        other => ArtifactError::Io { file: path.display().to_string(), source: std::io::Error::other(other.to_string()) },
+    })
+}
+
 /// The ONNX model bytes of `a`'s actor with its normalizer.
 pub fn policy_onnx_bytes(a: &PolicyArtifact) -> Vec<u8> {
-    let dim = a.policy_dim();
+    let norm = a.norm.as_ref().zip(a.contract.normalizer.as_ref()).map(|(n, spec)| (n, spec.eps, spec.clip));
+    let contract = serde_json::to_string(&a.contract).expect("the contract serializes");
+    mlp_onnx_bytes(&a.actor, norm, "HAIC deployable policy: normalized `policy` observation -> mean action (23 joints, haic_core::robot::ACTION_JOINTS order)", &contract)
+}
+
+/// The ONNX model bytes of any actor MLP with an optional input normalizer `(stats, eps, clip)`
+/// ((x − mean)/(std + eps), clipped): `obs [1, in] → actions [1, out]`. `contract` is stored in
+/// the model's metadata under `haic_contract`.
+pub fn mlp_onnx_bytes(actor: &haic_nn::Mlp, norm: Option<(&haic_nn::RunningNorm, f64, Option<f32>)>, doc: &str, contract: &str) -> Vec<u8> {
+    let dim = actor.in_dim();
     let mut g = Msg::default();
     let mut nodes: Vec<Msg> = Vec::new();
     let mut inits: Vec<Msg> = Vec::new();
     let mut x = INPUT_NAME.to_string();
-    if let (Some(n), Some(spec)) = (&a.norm, &a.contract.normalizer) {
+    if let Some((n, eps, clip)) = norm {
+        let spec_clip = clip;
         let mean: Vec<f32> = n.mean().iter().map(|&m| m as f32).collect();
-        let std: Vec<f32> = n.var().iter().map(|&v| (v.sqrt() + spec.eps) as f32).collect();
+        let std: Vec<f32> = n.var().iter().map(|&v| (v.sqrt() + eps) as f32).collect();
         inits.push(tensor("obs_mean", &[dim], &mean));
         inits.push(tensor("obs_std", &[dim], &std));
         nodes.push(node("Sub", "norm_sub", &[&x, "obs_mean"], "obs_centered", &[]));
         nodes.push(node("Div", "norm_div", &["obs_centered", "obs_std"], "obs_normalized", &[]));
         x = "obs_normalized".into();
-        if let Some(c) = spec.clip {
+        if let Some(c) = spec_clip {
             inits.push(tensor("obs_clip_min", &[], &[-c]));
             inits.push(tensor("obs_clip_max", &[], &[c]));
             nodes.push(node("Clip", "norm_clip", &[&x, "obs_clip_min", "obs_clip_max"], "obs_clipped", &[]));
             x = "obs_clipped".into();
         }
     }
-    let layers = a.actor.layers();
-    let v = &a.actor.params.values;
+    let layers = actor.layers();
+    let v = &actor.params.values;
     for (i, l) in layers.iter().enumerate() {
         let (wn, bn) = (format!("actor.{i}.weight"), format!("actor.{i}.bias"));
         inits.push(tensor(&wn, &[l.out_dim, l.in_dim], l.weight(v)));
@@ -192,9 +210,9 @@ pub fn policy_onnx_bytes(a: &PolicyArtifact) -> Vec<u8> {
     for t in inits {
         g.msg(5, t);
     }
-    g.str(10, "HAIC deployable policy: normalized `policy` observation -> mean action (23 joints, haic_core::robot::ACTION_JOINTS order)");
+    g.str(10, doc);
     g.msg(11, value_info(INPUT_NAME, &[1, dim]));
-    g.msg(12, value_info(OUTPUT_NAME, &[1, a.actor.out_dim()]));
+    g.msg(12, value_info(OUTPUT_NAME, &[1, actor.out_dim()]));
 
     let mut m = Msg::default();
     m.int(1, IR_VERSION);
@@ -208,7 +226,7 @@ pub fn policy_onnx_bytes(a: &PolicyArtifact) -> Vec<u8> {
     m.msg(8, opset);
     let mut meta = Msg::default();
     meta.str(1, "haic_contract");
-    meta.str(2, &serde_json::to_string(&a.contract).expect("the contract serializes"));
+    meta.str(2, contract);
     m.msg(14, meta);
     m.0
 }
@@ -246,18 +264,14 @@ pub struct OnnxSidecar<'a> {
 /// `<stem>.reference_static.npy`), so that an ONNX consumer has the whole observation;
 /// `runtime_artifact` names the `.haic` file in the JSON. Returns the JSON's path.
 pub fn export_onnx(a: &PolicyArtifact, onnx_path: &Path, runtime_artifact: Option<&Path>) -> Result<PathBuf, ArtifactError> {
-    let io = |p: &Path| {
-        let file = p.display().to_string();
-        move |source| ArtifactError::Io { file, source }
-    };
-    std::fs::write(onnx_path, policy_onnx_bytes(a)).map_err(io(onnx_path))?;
+    write_atomic(onnx_path, &policy_onnx_bytes(a))?;
     let json_path = onnx_path.with_extension("json");
     let name = |p: &Path| p.file_name().map_or(p.display().to_string(), |n| n.to_string_lossy().into_owned());
     let r = &a.reference;
     let (table_path, static_path) = (onnx_path.with_extension("reference.npy"), onnx_path.with_extension("reference_static.npy"));
     for (p, shape, data) in [(&table_path, vec![r.frames, r.dim], &r.table), (&static_path, vec![r.static_part.len()], &r.static_part)] {
         let bytes = haic_core::npy::encode_npy(&haic_core::npy::NpyArray::from_f32(shape, data.clone()));
-        std::fs::write(p, bytes).map_err(io(p))?;
+        write_atomic(p, &bytes)?;
     }
     let side = OnnxSidecar {
         reference_table: name(&table_path),
@@ -276,6 +290,6 @@ pub fn export_onnx(a: &PolicyArtifact, onnx_path: &Path, runtime_artifact: Optio
         contract: &a.contract,
     };
     let text = serde_json::to_string_pretty(&side).expect("the sidecar serializes");
-    std::fs::write(&json_path, text).map_err(io(&json_path))?;
+    write_atomic(&json_path, text.as_bytes())?;
     Ok(json_path)
 }

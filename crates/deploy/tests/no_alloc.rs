@@ -1,41 +1,15 @@
 //! The real-time path allocates nothing: 1000 controller steps (loopback transport, manual
 //! clock, remote presses, policy outputs, every FSM mode) under a counting global allocator.
 
+mod counting_alloc;
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::time::Duration;
 
 use haic_core::robot::DEFAULT_JOINT_POS;
 use haic_deploy::{loopback, Buttons, Controller, Fsm, FsmConfig, ManualClock, Mode};
 
-struct Counting;
-
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
-#[global_allocator]
-static A: Counting = Counting;
-
-fn allocs() -> usize {
-    ALLOCS.with(|c| c.get())
-}
+use counting_alloc::allocs;
 
 #[test]
 fn thousand_ticks_allocate_nothing() {

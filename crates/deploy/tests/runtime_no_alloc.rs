@@ -1,40 +1,14 @@
 //! The policy runtime's tick (observation assembly, normalization, the full-size actor
 //! [512, 256, 256], target mapping) allocates nothing: 1000 ticks under a counting allocator.
 
+mod counting_alloc;
 mod fixture;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
 use haic_core::robot::{DEFAULT_JOINT_POS, NUM_JOINTS};
 use haic_deploy::{PolicyRuntime, RobotState};
 
-struct Counting;
-
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
-#[global_allocator]
-static A: Counting = Counting;
-
-fn allocs() -> usize {
-    ALLOCS.with(|c| c.get())
-}
+use counting_alloc::allocs;
 
 #[test]
 fn thousand_runtime_ticks_allocate_nothing() {

@@ -237,10 +237,77 @@ pub fn artifact_from_checkpoint(ckpt_path: &Path, prefix: &str, task: Option<&st
     Ok(PolicyArtifact::build(&desc, &spec.clip, &actor, norm.as_ref())?)
 }
 
+/// The actor-input groups a haic-learn checkpoint records (`["policy", "privileged"]` for a
+/// teacher), if it records them.
+fn actor_inputs(ckpt: &Path) -> Result<Option<Vec<String>>> {
+    let file = ckpt.display().to_string();
+    let c = Checkpoint::load_file(ckpt).with_context(|| file.clone())?;
+    if c.get("contract.json").is_some() {
+        return Ok(None);
+    }
+    let meta = checkpoint_meta(&c, &file)?;
+    Ok(meta.as_ref().and_then(|m| m["contract"]["actor_input"].as_array()).map(|a| a.iter().filter_map(|v| v.as_str().map(String::from)).collect()))
+}
+
+/// Export of a teacher (an actor of `policy ++ privileged`): the ONNX model of its actor with its
+/// normalizer, and a JSON describing its input (the terms of both groups) and the training
+/// contract. No runtime artifact: on a robot the privileged group does not exist.
+fn export_teacher(args: &ExportArgs, ckpt: &Path) -> Result<()> {
+    let file = ckpt.display().to_string();
+    let c = Checkpoint::load_file(ckpt).with_context(|| file.clone())?;
+    let meta = checkpoint_meta(&c, &file)?;
+    let spec = checkpoint_task(meta.as_ref(), args.task.as_deref(), args.data.as_deref(), &file)?;
+    let p = &args.prefix;
+    let actor = Mlp::from_checkpoint(&c, &format!("{p}.actor")).with_context(|| format!("{file}: actor `{p}.actor`"))?;
+    let dim = spec.layout.policy.dim() + spec.layout.privileged.dim();
+    if actor.in_dim() != dim {
+        bail!("{file}: `{p}.actor` reads {} features, task `{}`'s policy ++ privileged has {dim}", actor.in_dim(), spec.name);
+    }
+    let normalize = c.get(&format!("{p}.normalize")).is_some() && c.get_u64(&format!("{p}.normalize"), &[1]).with_context(|| file.clone())?[0] != 0;
+    let norm = if normalize {
+        let mut n = RunningNorm::new(dim);
+        n.load(&c, &format!("{p}.norm_actor")).with_context(|| format!("{file}: normalizer `{p}.norm_actor`"))?;
+        Some(n)
+    } else {
+        None
+    };
+    let contract = meta.as_ref().map(|m| m["contract"].clone()).unwrap_or(serde_json::Value::Null);
+    let side = serde_json::json!({
+        "onnx": {"file": args.out.file_name().map(|n| n.to_string_lossy().to_string()), "ir_version": haic_deploy::onnx::IR_VERSION, "opset": haic_deploy::onnx::OPSET,
+                 "input": "obs", "input_shape": [1, dim], "output": "actions", "output_shape": [1, actor.out_dim()], "includes_normalizer": norm.is_some()},
+        "kind": "teacher",
+        "input_groups": ["policy", "privileged"],
+        "input_terms": spec.layout.policy.terms.iter().chain(&spec.layout.privileged.terms).map(|t| serde_json::json!({"name": t.name, "size": t.size})).collect::<Vec<_>>(),
+        "action_joints": haic_core::robot::ACTION_JOINTS,
+        "joint_names": haic_core::robot::JOINT_NAMES,
+        "contract": contract,
+    });
+    let bytes = haic_deploy::onnx::mlp_onnx_bytes(
+        &actor,
+        norm.as_ref().map(|n| (n, n.eps(), None)),
+        "HAIC privileged teacher actor: normalized `policy ++ privileged` observation -> mean action (23 joints)",
+        &side["contract"].to_string(),
+    );
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+    }
+    haic_deploy::onnx::write_atomic(&args.out, &bytes)?;
+    let json = args.out.with_extension("json");
+    haic_deploy::onnx::write_atomic(&json, serde_json::to_string_pretty(&side)?.as_bytes())?;
+    println!("exported the teacher actor of {} (task `{}`): obs {dim} (policy ++ privileged) → {:?} → 23 actions", ckpt.display(), spec.name, actor.sizes());
+    println!("  {}\n  {}", args.out.display(), json.display());
+    println!("  no runtime artifact: the deploy runtime feeds the `policy` group alone, which a teacher cannot run on");
+    Ok(())
+}
+
 /// `haic export`: writes `<out>.onnx`, `<out>.json`, `<out>.haic` and the reference table as
-/// `<out>.reference.npy` / `<out>.reference_static.npy`.
+/// `<out>.reference.npy` / `<out>.reference_static.npy`; for a teacher checkpoint, the ONNX of
+/// its actor and the JSON (see `export_teacher`).
 pub fn run_export(args: ExportArgs) -> Result<()> {
     let ckpt = resolve_checkpoint(&args.checkpoint)?;
+    if actor_inputs(&ckpt)?.is_some_and(|i| i != ["policy"]) {
+        return export_teacher(&args, &ckpt);
+    }
     let a = artifact_from_checkpoint(&ckpt, &args.prefix, args.task.as_deref(), args.data.as_deref())?;
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;

@@ -80,7 +80,10 @@ fn export_takes_the_newest_checkpoint_of_a_run_and_writes_three_files() {
     cfg.observation.future_steps = vec![1, 2, 8, 16];
     let meta = |inputs: &[&str]| serde_json::json!({"contract": {"task": "default", "actor_input": inputs}, "task_config": cfg});
     let student_dim = dim - 23 - 3 * spec.keypoints.len();
-    write_learn_checkpoint(&ck.join("ckpt_000009.bin"), dim + priv_dim, 1, Some(meta(&["policy", "privileged"])));
+    // The recorded layout has one future step less: 23 + 3·K fewer policy values, 9 fewer
+    // privileged ones (the future reference root state).
+    let teacher_dim = dim - 23 - 3 * spec.keypoints.len() + priv_dim - 9;
+    write_learn_checkpoint(&ck.join("ckpt_000009.bin"), teacher_dim, 1, Some(meta(&["policy", "privileged"])));
     let actor = write_learn_checkpoint(&ck.join("ckpt_000120.bin"), student_dim, 2, Some(meta(&["policy"])));
     std::fs::write(ck.join("ckpt_000500.json"), "{}").unwrap();
     std::fs::write(ck.join("ckpt_000600.bin.tmp"), "").unwrap();
@@ -100,9 +103,14 @@ fn export_takes_the_newest_checkpoint_of_a_run_and_writes_three_files() {
     // Re-export from the artifact itself.
     run_export(ExportArgs { checkpoint: dir.join("out/policy.haic"), out: dir.join("again/p.onnx"), task: None, data: None, prefix: "ac".into() }).unwrap();
     assert_eq!(PolicyArtifact::load(dir.join("again/p.haic")).unwrap(), a);
-    // A teacher is refused.
-    let e = run_export(ExportArgs { checkpoint: ck.join("ckpt_000009.bin"), out: dir.join("bad/p.onnx"), task: None, data: None, prefix: "ac".into() }).unwrap_err();
-    assert!(format!("{e:#}").contains("teacher"), "{e:#}");
+    // A teacher exports its actor as ONNX with a JSON of its input, but no runtime artifact.
+    run_export(ExportArgs { checkpoint: ck.join("ckpt_000009.bin"), out: dir.join("teacher/p.onnx"), task: None, data: None, prefix: "ac".into() }).unwrap();
+    assert!(dir.join("teacher/p.onnx").is_file() && !dir.join("teacher/p.haic").exists());
+    let side: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("teacher/p.json")).unwrap()).unwrap();
+    assert_eq!(side["kind"], "teacher");
+    assert_eq!(side["onnx"]["input_shape"][1], teacher_dim);
+    let total: u64 = side["input_terms"].as_array().unwrap().iter().map(|t| t["size"].as_u64().unwrap()).sum();
+    assert_eq!(total as usize, teacher_dim);
     // Without `meta.json` the task must be named; a size mismatch names both sizes.
     let bare = dir.join("bare.bin");
     write_learn_checkpoint(&bare, dim, 3, None);

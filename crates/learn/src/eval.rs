@@ -143,7 +143,7 @@ fn sig(v: f64, digits: usize) -> String {
 
 impl EvalReport {
     /// `{task, checkpoint, iteration, episodes, success_rate, glide_rate, mean_episode_length,
-    /// mean_return, metrics: {E_mpbpe: {mean, std, unit, episodes}, …}}` (NaN → null).
+    /// mean_return, metrics: {E_mpbpe: {mean, std, unit, episodes}, E_g_mpbpe: …, …}}` (NaN → null).
     pub fn to_json(&self) -> serde_json::Value {
         let mut m = serde_json::Map::new();
         for s in &self.metrics.stats {
@@ -153,8 +153,9 @@ impl EvalReport {
                 unit: s.unit.to_string(),
                 episodes: s.episodes,
             };
+            // JSON keys are identifiers: `E_g-mpbpe` is written `E_g_mpbpe`.
             m.insert(
-                s.name.to_string(),
+                s.name.replace('-', "_"),
                 serde_json::to_value(e).unwrap_or(serde_json::Value::Null),
             );
         }

@@ -40,6 +40,11 @@ impl RunningNorm {
         n
     }
 
+    /// The ε added to the standard deviation when normalizing.
+    pub fn eps(&self) -> f64 {
+        self.eps
+    }
+
     /// Sets eps added to the std (rsl_rl's default is 1e-2; ours 1e-8).
     pub fn with_eps(mut self, eps: f64) -> Self {
         self.eps = eps;
