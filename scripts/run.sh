@@ -1,7 +1,12 @@
 #!/usr/bin/env bash
-# The main job on the embedded default: no files from ../shared are needed.
+# The main job on the embedded default task (no ../shared needed): train a privileged teacher with
+# PPO for a few minutes, evaluate it, print the paper-format table row; the run folder holds
+# checkpoints/, log.csv and curves.png. Extra arguments go to `haic train` (e.g. --minutes 10).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 bash scripts/setup-mujoco.sh
 cargo build --release -p haic
-./target/release/haic stand "$@"
+out="runs/default_teacher"
+rm -rf "$out"
+./target/release/haic train --task default --envs 32 --minutes 3 --checkpoint-every 25 --out "$out" "$@"
+./target/release/haic eval --checkpoint "$out" --episodes 8

@@ -96,7 +96,6 @@ impl VecEnv {
             return Err(EnvError::Size { what: "actions [num_envs, 23]", expected: n * NUM_ACTIONS, found: actions.len() });
         }
         let (p, q, w) = self.dims();
-        let per = n.div_ceil(self.threads);
         let work = |envs: &mut [Env], act: &[f32], pol: &mut [f32], prv: &mut [f32], wm: &mut [f32], rew: &mut [f32], term: &mut [u8], to: &mut [u8], fin: &mut [Option<EpisodeInfo>]| {
             for (k, e) in envs.iter_mut().enumerate() {
                 let (r, t, o, info) = e.step(
@@ -114,20 +113,30 @@ impl VecEnv {
         if self.threads <= 1 || n == 1 {
             work(&mut self.envs, actions, &mut self.policy, &mut self.privileged, &mut self.world_model, &mut self.rewards, &mut self.terminated, &mut self.time_outs, &mut self.finished);
         } else {
+            // Small chunks handed out on demand: envs whose robots lie on the ground cost two to
+            // three times more than standing ones, so fixed halves would leave a core idle.
+            let per = n.div_ceil(self.threads * 8).max(1);
+            let items: Vec<_> = self
+                .envs
+                .chunks_mut(per)
+                .zip(actions.chunks(per * NUM_ACTIONS))
+                .zip(self.policy.chunks_mut(per * p))
+                .zip(self.privileged.chunks_mut(per * q))
+                // A task without objects has no world-model target: empty rows, not a short zip.
+                .zip(self.world_model.chunks_mut((per * w).max(1)).chain(std::iter::repeat_with(|| -> &mut [f32] { &mut [] })))
+                .zip(self.rewards.chunks_mut(per))
+                .zip(self.terminated.chunks_mut(per))
+                .zip(self.time_outs.chunks_mut(per))
+                .zip(self.finished.chunks_mut(per))
+                .collect();
+            let queue = std::sync::Mutex::new(items.into_iter());
             std::thread::scope(|s| {
-                let chunks = self
-                    .envs
-                    .chunks_mut(per)
-                    .zip(actions.chunks(per * NUM_ACTIONS))
-                    .zip(self.policy.chunks_mut(per * p))
-                    .zip(self.privileged.chunks_mut(per * q))
-                    .zip(self.world_model.chunks_mut((per * w).max(1)))
-                    .zip(self.rewards.chunks_mut(per))
-                    .zip(self.terminated.chunks_mut(per))
-                    .zip(self.time_outs.chunks_mut(per))
-                    .zip(self.finished.chunks_mut(per));
-                for ((((((((envs, act), pol), prv), wm), rew), term), to), fin) in chunks {
-                    s.spawn(move || work(envs, act, pol, prv, wm, rew, term, to, fin));
+                for _ in 0..self.threads {
+                    s.spawn(|| loop {
+                        let next = queue.lock().expect("no worker panics while holding the queue").next();
+                        let Some(((((((((envs, act), pol), prv), wm), rew), term), to), fin)) = next else { break };
+                        work(envs, act, pol, prv, wm, rew, term, to, fin);
+                    });
                 }
             });
         }
