@@ -8,5 +8,6 @@ bash scripts/setup-mujoco.sh
 cargo build --release -p haic
 out="runs/default_teacher"
 rm -rf "$out"
-./target/release/haic train --task default --envs 32 --minutes 3 --checkpoint-every 25 --out "$out" "$@"
+# 64 envs × 32 steps in 2 mini-batches of 1024 (the paper's 8 would be 256 samples each: see README).
+./target/release/haic train --task default --envs 64 --mini-batches 2 --minutes 3 --checkpoint-every 25 --out "$out" "$@"
 ./target/release/haic eval --checkpoint "$out" --episodes 8
