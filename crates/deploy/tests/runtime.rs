@@ -1,6 +1,8 @@
 //! The policy artifact (round trip, validation errors) and the runtime's observation assembly,
 //! normalization, network and target mapping on a synthetic task.
 
+#![allow(clippy::needless_range_loop)] // lockstep indexing of [29] arrays
+
 mod fixture;
 
 use haic_core::robot::{ACTION_JOINTS, DEFAULT_JOINT_POS, NUM_ACTIONS, NUM_JOINTS};

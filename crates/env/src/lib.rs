@@ -9,6 +9,10 @@
 //! * [`randomize`] — domain randomization of a per-env model copy (the paper's table);
 //! * [`vec_env`] — `N` environments stepped in parallel over flat `f32` buffers.
 
+// Loops index several `[29]` arrays in the canonical joint order in lockstep; that reads
+// clearer than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 pub mod config;
 pub mod env;
 pub mod error;

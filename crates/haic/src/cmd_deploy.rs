@@ -360,7 +360,7 @@ pub fn run_sim_bridge(args: SimBridgeArgs) -> Result<()> {
             while !d.load(Ordering::Relaxed) {
                 std::thread::sleep(std::time::Duration::from_millis(100));
                 k += 1;
-                if k % 50 == 0 {
+                if k.is_multiple_of(50) {
                     eprintln!(
                         "  t = {:.1} s, {} commands accepted, {} rejected",
                         m.sim_time_us.load(Ordering::Relaxed) as f64 * 1e-6,

@@ -92,7 +92,7 @@ impl Bar {
         if self.tty {
             let _ = write!(err, "\r{line}");
             let _ = err.flush();
-        } else if l.iteration % 10 == 0 || frac >= 1.0 {
+        } else if l.iteration.is_multiple_of(10) || frac >= 1.0 {
             let _ = writeln!(err, "{line}");
         }
     }

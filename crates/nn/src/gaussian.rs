@@ -192,7 +192,7 @@ impl Gaussian {
     fn check_batch(&self, mean: &[f32]) -> usize {
         let n = self.act_dim();
         assert!(
-            n > 0 && mean.len() % n == 0,
+            n > 0 && mean.len().is_multiple_of(n),
             "Gaussian: mean length {} is not [batch, act={n}]",
             mean.len()
         );
@@ -239,7 +239,7 @@ pub fn kl_diag_gaussian_mean(
     act: usize,
 ) -> f32 {
     assert!(
-        act > 0 && mu_old.len() % act == 0,
+        act > 0 && mu_old.len().is_multiple_of(act),
         "kl_diag_gaussian_mean: not [batch, act={act}]"
     );
     let batch = mu_old.len() / act;

@@ -96,7 +96,7 @@ impl RunningNorm {
     pub fn update(&mut self, x: &[f32]) {
         let d = self.dim();
         assert!(
-            d > 0 && x.len() % d == 0,
+            d > 0 && x.len().is_multiple_of(d),
             "RunningNorm::update: x is not [batch, dim={d}]"
         );
         let n = x.len() / d;
@@ -161,7 +161,7 @@ impl RunningNorm {
     pub fn normalize(&self, x: &mut [f32]) {
         let d = self.dim();
         assert!(
-            d > 0 && x.len() % d == 0,
+            d > 0 && x.len().is_multiple_of(d),
             "RunningNorm::normalize: x is not [batch, dim={d}]"
         );
         kernels::normalize_rows(

@@ -6,6 +6,10 @@
 //! * [`sim`] — one world: model + data + PD, stepped at 200 Hz physics / 50 Hz control;
 //! * [`bench`] — raw and PD-controlled stepping throughput.
 
+// Loops index several `[29]` arrays in the canonical joint order in lockstep; that reads
+// clearer than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 pub mod bench;
 pub mod clip;
 pub mod default_clip;
