@@ -51,6 +51,11 @@ pub struct TrainArgs {
     /// Keep only the newest this many checkpoints (each holds weights + Adam state).
     #[arg(long, default_value_t = 5)]
     pub keep_checkpoints: usize,
+    /// What the actor reads: `privileged` (the paper's teacher: policy ++ privileged) or
+    /// `policy` (asymmetric actor-critic, critic still privileged: a policy `haic export` can
+    /// turn into a runtime artifact for `haic deploy`).
+    #[arg(long, default_value = "privileged")]
+    pub actor_obs: String,
 }
 
 /// A one-line progress bar with rate and ETA (redrawn in place on a terminal, a line every 10
@@ -126,6 +131,11 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
     cfg.resume = a.resume;
     cfg.threads = a.threads;
     cfg.ppo.num_mini_batches = a.mini_batches;
+    cfg.actor_policy_only = match a.actor_obs.as_str() {
+        "privileged" => false,
+        "policy" => true,
+        other => bail!("--actor-obs {other}: expected `privileged` or `policy`"),
+    };
     cfg.keep_checkpoints = Some(a.keep_checkpoints.max(1));
     let cancel = Arc::new(AtomicBool::new(false));
     {
@@ -183,7 +193,7 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
     } else {
         println!("{} episodes of `{}` from frame 0, mean actions, checkpoint {} (iteration {})", r.episodes, r.task, r.checkpoint.display(), r.iteration);
         println!("{}", r.markdown_header());
-        println!("{}", r.markdown_row("teacher"));
+        println!("{}", r.markdown_row("ppo"));
         println!("mean episode length {:.1} steps, mean return {:.2}", r.mean_episode_length, r.mean_return);
     }
     Ok(())

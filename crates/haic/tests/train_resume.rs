@@ -49,3 +49,26 @@ fn a_killed_run_resumes_from_its_last_checkpoint() {
     assert!(out.join("curves.png").exists());
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn a_policy_only_actor_trains_evaluates_and_exports_a_runtime_artifact() {
+    let out = std::env::temp_dir().join(format!("haic_deployable_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let st = haic()
+        .args(["train", "--task", "default", "--envs", "4", "--threads", "1", "--iterations", "2", "--mini-batches", "2", "--actor-obs", "policy", "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let ev = haic().args(["eval", "--episodes", "1", "--json", "--checkpoint"]).arg(&out).output().unwrap();
+    assert!(ev.status.success(), "{}", String::from_utf8_lossy(&ev.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&ev.stdout).unwrap();
+    assert!(v["metrics"]["E_g_mpbpe"]["mean"].is_number(), "{v}");
+    let onnx = out.join("export/policy.onnx");
+    let st = haic().args(["export", "--checkpoint"]).arg(&out).arg("--out").arg(&onnx).status().unwrap();
+    assert!(st.success());
+    let a = haic_deploy::PolicyArtifact::load(out.join("export/policy.haic")).unwrap();
+    assert_eq!(a.policy_dim(), haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap().layout.policy.dim());
+    assert!(onnx.is_file());
+    std::fs::remove_dir_all(&out).ok();
+}

@@ -116,9 +116,25 @@ fn group(g: &haic_env::obs::ObsGroup) -> GroupContract {
 impl PolicyContract {
     /// The contract of a teacher (actor and critic read `policy ++ privileged`) on `spec`.
     pub fn teacher(spec: &TaskSpec, cfg: &PpoConfig) -> Self {
+        Self::new(spec, cfg, false)
+    }
+
+    /// The contract of a deployable (asymmetric) policy: the actor reads `policy` alone, the
+    /// critic `policy ++ privileged`.
+    pub fn deployable(spec: &TaskSpec, cfg: &PpoConfig) -> Self {
+        Self::new(spec, cfg, true)
+    }
+
+    /// The contract for a checkpoint's recorded actor input (`["policy"]` → deployable, else teacher).
+    pub fn like(recorded: &PolicyContract, spec: &TaskSpec, cfg: &PpoConfig) -> Self {
+        Self::new(spec, cfg, recorded.actor_input == ["policy"])
+    }
+
+    fn new(spec: &TaskSpec, cfg: &PpoConfig, actor_policy_only: bool) -> Self {
         let l: &ObsLayout = &spec.layout;
         let d = l.policy.dim() + l.privileged.dim();
-        let sizes = |h: &[usize], o: usize| [&[d][..], h, &[o][..]].concat();
+        let da = if actor_policy_only { l.policy.dim() } else { d };
+        let sizes = |i: usize, h: &[usize], o: usize| [&[i][..], h, &[o][..]].concat();
         PolicyContract {
             format_version: CONTRACT_VERSION,
             task: spec.name.clone(),
@@ -127,7 +143,7 @@ impl PolicyContract {
                 group(&l.privileged),
                 group(&l.world_model),
             ],
-            actor_input: vec!["policy".into(), "privileged".into()],
+            actor_input: if actor_policy_only { vec!["policy".into()] } else { vec!["policy".into(), "privileged".into()] },
             critic_input: vec!["policy".into(), "privileged".into()],
             joint_names: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
             action_joints: ACTION_JOINTS.to_vec(),
@@ -137,8 +153,8 @@ impl PolicyContract {
             kp: PD_GAINS.iter().map(|g| g.kp).collect(),
             kd: PD_GAINS.iter().map(|g| g.kd).collect(),
             control_hz: haic_env::spec::CONTROL_HZ,
-            actor_sizes: sizes(&cfg.actor_hidden, ACTION_JOINTS.len()),
-            critic_sizes: sizes(&cfg.critic_hidden, 1),
+            actor_sizes: sizes(da, &cfg.actor_hidden, ACTION_JOINTS.len()),
+            critic_sizes: sizes(d, &cfg.critic_hidden, 1),
             activation: "elu".into(),
         }
     }

@@ -52,8 +52,14 @@ impl TeacherPolicy {
     /// Mean actions `out` `[n, 23]` for `policy` `[n, P]` and `privileged` `[n, Q]` observations.
     pub fn act(&mut self, policy: &[f32], p: usize, privileged: &[f32], q: usize, out: &mut [f32]) {
         let n = out.len() / self.actor.out_dim();
-        self.buf.resize(n * (p + q), 0.0);
-        concat_rows(policy, p, privileged, q, &mut self.buf);
+        if self.actor.in_dim() == p {
+            // A deployable actor reads the policy group alone.
+            self.buf.clear();
+            self.buf.extend_from_slice(&policy[..n * p]);
+        } else {
+            self.buf.resize(n * (p + q), 0.0);
+            concat_rows(policy, p, privileged, q, &mut self.buf);
+        }
         if self.normalize {
             self.norm.normalize(&mut self.buf);
         }
@@ -251,7 +257,7 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Lea
     }
     let lc = LoadedCheckpoint::open(checkpoint)?;
     let spec = task_for(&lc, opts.task.as_deref(), &opts.data_root)?;
-    lc.check(&PolicyContract::teacher(&spec, &lc.meta.ppo))?;
+    lc.check(&PolicyContract::like(&lc.meta.contract, &spec, &lc.meta.ppo))?;
     let threads = resolve_threads(opts.threads);
     let mut policy = TeacherPolicy::from_checkpoint(&lc, threads)?;
     let spec = Arc::new(spec);

@@ -61,6 +61,9 @@ pub struct TrainConfig {
     pub ppo: PpoConfig,
     /// Set to request a clean stop after the current iteration (e.g. from a Ctrl-C handler).
     pub cancel: Option<Arc<AtomicBool>>,
+    /// The actor reads the `policy` group alone (asymmetric actor-critic: a policy `haic export`
+    /// can deploy), instead of the teacher's `policy ++ privileged`. Ignored when resuming.
+    pub actor_policy_only: bool,
 }
 
 impl TrainConfig {
@@ -80,6 +83,7 @@ impl TrainConfig {
             threads: 0,
             ppo: PpoConfig::default(),
             cancel: None,
+            actor_policy_only: false,
         }
     }
 }
@@ -336,7 +340,7 @@ impl Trainer {
                 let task = meta.contract.task.clone();
                 let clip = load_clip(&task, &meta.task_config.clip, &cfg.data_root)?;
                 let spec = TaskSpec::new(&task, meta.task_config.clone(), clip)?;
-                let contract = PolicyContract::teacher(&spec, &meta.ppo);
+                let contract = PolicyContract::like(&meta.contract, &spec, &meta.ppo);
                 lc.check(&contract)?;
                 let ppo = lc.learner(threads)?;
                 let mut state = meta.state.clone();
@@ -361,13 +365,17 @@ impl Trainer {
                 let (p, q) = (spec.layout.policy.dim(), spec.layout.privileged.dim());
                 let ppo = Ppo::new(
                     cfg.ppo.clone(),
-                    p + q,
+                    if cfg.actor_policy_only { p } else { p + q },
                     p + q,
                     NUM_ACTIONS,
                     cfg.seed,
                     threads,
                 )?;
-                let contract = PolicyContract::teacher(&spec, &cfg.ppo);
+                let contract = if cfg.actor_policy_only {
+                    PolicyContract::deployable(&spec, &cfg.ppo)
+                } else {
+                    PolicyContract::teacher(&spec, &cfg.ppo)
+                };
                 let state = TrainState {
                     iteration: 0,
                     env_steps: 0,
@@ -391,7 +399,7 @@ impl Trainer {
         let mut rollout = Rollout::new(
             ppo.cfg.steps_per_env,
             cfg.num_envs,
-            p + q,
+            ppo.ac.actor_in(),
             p + q,
             NUM_ACTIONS,
         );
@@ -483,6 +491,8 @@ impl Trainer {
         let n = self.venv.num_envs();
         let (p, q, _) = self.venv.dims();
         let d = p + q;
+        // The actor reads `policy ++ privileged` (teacher) or `policy` alone (deployable).
+        let da = self.ppo.ac.actor_in();
         let steps = self.ppo.cfg.steps_per_env;
         let gamma = self.ppo.cfg.gamma;
         let (mut sim_s, mut infer_s) = (0f64, 0f64);
@@ -503,14 +513,15 @@ impl Trainer {
                 q,
                 &mut self.raw,
             );
-            let (ro_a, ro_c) = (t * n * d..(t + 1) * n * d, t * n * d..(t + 1) * n * d);
+            let (ro_a, ro_c) = (t * n * da..(t + 1) * n * da, t * n * d..(t + 1) * n * d);
             let (r1, ra) = (
                 t * n..(t + 1) * n,
                 t * n * NUM_ACTIONS..(t + 1) * n * NUM_ACTIONS,
             );
+            let actor_raw: &[f32] = if da == p { &self.venv.policy } else { &self.raw };
             self.ppo
                 .ac
-                .normalize_actor(&self.raw, true, &mut ro.actor_obs[ro_a.clone()]);
+                .normalize_actor(actor_raw, true, &mut ro.actor_obs[ro_a.clone()]);
             if shared {
                 // Same features and normalizer state: the critic's view is the actor's.
                 self.ppo.ac.observe_critic(&self.raw);
