@@ -288,47 +288,16 @@ impl Env {
     /// Robot and objects to clip frame `t`, with the clip's velocities.
     fn set_clip_state(&mut self, t: usize) {
         let spec = self.spec.clone();
-        let clip = &spec.clip;
         let cs = &spec.scene;
-        let r = &cs.scene.robot;
-        let (pos, quat, lin, ang) = (clip.body_pos_w(t), clip.body_quat_w(t), clip.body_lin_vel_w(t), clip.body_ang_vel_w(t));
-        let (jp, jv) = (clip.joint_pos(t), clip.joint_vel(t));
-        {
-            let qpos = self.data.qpos_mut();
-            qpos[r.root_qpos..r.root_qpos + 3].copy_from_slice(&pos[0]);
-            qpos[r.root_qpos + 3..r.root_qpos + 7].copy_from_slice(&quat[0]);
-            for j in 0..NUM_JOINTS {
-                qpos[r.joint_qpos[j]] = jp[j];
-            }
-            for (i, o) in cs.objects.iter().enumerate() {
-                if let Some(a) = o.free_qpos {
-                    qpos[a..a + 3].copy_from_slice(&pos[o.clip_body]);
-                    // A scaled object is raised so that it rests where the unscaled one did.
-                    qpos[a + 2] += self.dynp.object_rest_lift_m.get(i).copied().unwrap_or(0.0);
-                    qpos[a + 3..a + 7].copy_from_slice(&quat[o.clip_body]);
-                }
-            }
-            for (k, &a) in cs.extra_joint_qpos.iter().enumerate() {
-                qpos[a] = jp[NUM_JOINTS + k];
+        cs.write_qpos(self.data.qpos_mut(), &spec.clip, t);
+        let qpos = self.data.qpos_mut();
+        for (i, o) in cs.objects.iter().enumerate() {
+            if let Some(a) = o.free_qpos {
+                // A scaled object is raised so that it rests where the unscaled one did.
+                qpos[a + 2] += self.dynp.object_rest_lift_m.get(i).copied().unwrap_or(0.0);
             }
         }
-        let qvel = self.data.qvel_mut();
-        qvel.fill(0.0);
-        qvel[r.root_qvel..r.root_qvel + 3].copy_from_slice(&lin[0]);
-        // MuJoCo's free-joint angular velocity is in the body frame.
-        qvel[r.root_qvel + 3..r.root_qvel + 6].copy_from_slice(&quat_rotate_inv(quat[0], ang[0]));
-        for j in 0..NUM_JOINTS {
-            qvel[r.joint_qvel[j]] = jv[j];
-        }
-        for o in &cs.objects {
-            if let Some(a) = o.free_qvel {
-                qvel[a..a + 3].copy_from_slice(&lin[o.clip_body]);
-                qvel[a + 3..a + 6].copy_from_slice(&quat_rotate_inv(quat[o.clip_body], ang[o.clip_body]));
-            }
-        }
-        for (k, &a) in spec.extra_joint_dof.iter().enumerate() {
-            qvel[a] = jv[NUM_JOINTS + k];
-        }
+        cs.write_qvel(self.data.qvel_mut(), &spec.clip, t);
         self.data.forward();
     }
 

@@ -63,8 +63,6 @@ pub struct TaskSpec {
     pub robot_weight_n: f64,
     /// Whether the scene has terrain (then ground heights come from rays).
     pub has_terrain: bool,
-    /// `qvel` address of each clip joint beyond the robot's 29 (clip order).
-    pub extra_joint_dof: Vec<usize>,
 }
 
 /// Where clips are looked up: `$HAIC_DATA`, else `../shared/data` beside the repository.
@@ -149,12 +147,7 @@ impl TaskSpec {
         }
         let dr = DrTargets::new(&scene.scene.model, &scene).map_err(|e| EnvError::Randomize(e.to_string()))?;
         let has_terrain = objects.iter().any(|o| !o.asset.is_dynamic());
-        let m = &scene.scene.model;
-        let mut extra_joint_dof = Vec::new();
-        for n in clip.object_joint_names() {
-            let j = m.name_to_id(haic_sim::mujoco_rs::prelude::MjtObjBase::mjOBJ_JOINT, n).ok_or_else(|| invalid("clip joint_names", "joints of the scene", n.clone()))?;
-            extra_joint_dof.push(m.jnt_dofadr()[j] as usize);
-        }
+
         let layout = ObsLayout::new(&cfg, objects.len(), keypoints.len(), dr.num_privileged());
         let robot_weight_n = {
             let m = &scene.scene.model;
@@ -175,7 +168,6 @@ impl TaskSpec {
             dr,
             robot_weight_n,
             has_terrain,
-            extra_joint_dof,
         })
     }
 

@@ -8,7 +8,7 @@
 
 use crate::scene::{build_scene, Asset, Placement};
 use crate::{Scene, SimError};
-use haic_core::math::{distance, Vec3};
+use haic_core::math::{distance, quat_rotate_inv, Vec3};
 use haic_core::motion::MotionClip;
 use haic_core::robot::{NUM_JOINTS, NUM_TRACKED_BODIES};
 use mujoco_rs::prelude::*;
@@ -42,6 +42,8 @@ pub struct ClipScene {
     pub objects: Vec<SceneObject>,
     /// `qpos` address of each clip joint beyond the robot's 29 (clip order).
     pub extra_joint_qpos: Vec<usize>,
+    /// `qvel` address of each clip joint beyond the robot's 29 (clip order).
+    pub extra_joint_dof: Vec<usize>,
 }
 
 fn body_subtree(model: &MjModel, root: usize) -> Vec<usize> {
@@ -90,38 +92,61 @@ impl ClipScene {
                 .collect();
             objects.push(SceneObject { name: n.clone(), asset, clip_body: NUM_TRACKED_BODIES + k, body, free_qpos, free_qvel, geoms });
         }
-        let mut extra_joint_qpos = Vec::new();
+        let (mut extra_joint_qpos, mut extra_joint_dof) = (Vec::new(), Vec::new());
         for n in clip.object_joint_names() {
             let j = model.name_to_id(MjtObjBase::mjOBJ_JOINT, n).ok_or_else(|| missing("joint", n))?;
             extra_joint_qpos.push(model.jnt_qposadr()[j] as usize);
+            extra_joint_dof.push(model.jnt_dofadr()[j] as usize);
         }
-        Ok(Self { scene, objects, extra_joint_qpos })
+        Ok(Self { scene, objects, extra_joint_qpos, extra_joint_dof })
+    }
+
+    /// The free joints clip frames drive: `(qpos address, qvel address, clip body)` of the robot's
+    /// floating base and of each dynamic object.
+    fn free_joints(&self) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
+        let r = &self.scene.robot;
+        std::iter::once((r.root_qpos, r.root_qvel, 0)).chain(self.objects.iter().filter_map(|o| Some((o.free_qpos?, o.free_qvel?, o.clip_body))))
+    }
+
+    /// Writes clip frame `t`'s positions into `qpos`: robot root and joints, each dynamic
+    /// object's free joint, object joints.
+    pub fn write_qpos(&self, qpos: &mut [f64], clip: &MotionClip, t: usize) {
+        let r = &self.scene.robot;
+        let (pos, quat, jp) = (clip.body_pos_w(t), clip.body_quat_w(t), clip.joint_pos(t));
+        for (a, _, b) in self.free_joints() {
+            qpos[a..a + 3].copy_from_slice(&pos[b]);
+            qpos[a + 3..a + 7].copy_from_slice(&quat[b]);
+        }
+        for j in 0..NUM_JOINTS {
+            qpos[r.joint_qpos[j]] = jp[j];
+        }
+        for (k, &a) in self.extra_joint_qpos.iter().enumerate() {
+            qpos[a] = jp[NUM_JOINTS + k];
+        }
+    }
+
+    /// Writes clip frame `t`'s velocities into `qvel` (zero elsewhere); free-joint angular
+    /// velocities go from the clip's world frame to MuJoCo's body frame.
+    pub fn write_qvel(&self, qvel: &mut [f64], clip: &MotionClip, t: usize) {
+        let r = &self.scene.robot;
+        let (quat, lin, ang, jv) = (clip.body_quat_w(t), clip.body_lin_vel_w(t), clip.body_ang_vel_w(t), clip.joint_vel(t));
+        qvel.fill(0.0);
+        for (_, v, b) in self.free_joints() {
+            qvel[v..v + 3].copy_from_slice(&lin[b]);
+            qvel[v + 3..v + 6].copy_from_slice(&quat_rotate_inv(quat[b], ang[b]));
+        }
+        for j in 0..NUM_JOINTS {
+            qvel[r.joint_qvel[j]] = jv[j];
+        }
+        for (k, &a) in self.extra_joint_dof.iter().enumerate() {
+            qvel[a] = jv[NUM_JOINTS + k];
+        }
     }
 
     /// Sets robot, objects and object joints to clip frame `t` (zero velocities) and runs
     /// `mj_forward`.
     pub fn pose<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(&self, data: &mut MjData<M>, clip: &MotionClip, t: usize) {
-        let r = &self.scene.robot;
-        let pos = clip.body_pos_w(t);
-        let quat = clip.body_quat_w(t);
-        let jp = clip.joint_pos(t);
-        {
-            let qpos = data.qpos_mut();
-            qpos[r.root_qpos..r.root_qpos + 3].copy_from_slice(&pos[0]);
-            qpos[r.root_qpos + 3..r.root_qpos + 7].copy_from_slice(&quat[0]);
-            for j in 0..NUM_JOINTS {
-                qpos[r.joint_qpos[j]] = jp[j];
-            }
-            for o in &self.objects {
-                if let Some(a) = o.free_qpos {
-                    qpos[a..a + 3].copy_from_slice(&pos[o.clip_body]);
-                    qpos[a + 3..a + 7].copy_from_slice(&quat[o.clip_body]);
-                }
-            }
-            for (k, &a) in self.extra_joint_qpos.iter().enumerate() {
-                qpos[a] = jp[NUM_JOINTS + k];
-            }
-        }
+        self.write_qpos(data.qpos_mut(), clip, t);
         data.qvel_mut().fill(0.0);
         data.forward();
     }
