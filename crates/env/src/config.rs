@@ -115,7 +115,7 @@ pub struct ObservationConfig {
 pub struct Term {
     /// Weight w_i in R = Σ w_i r_i.
     pub weight: f64,
-    /// Kernel width σ (unit of the term's squared error).
+    /// Kernel width σ, in the unit of the term's (unsquared) error: m, rad, m/s or rad/s.
     #[serde(default = "one")]
     pub sigma: f64,
     /// A term-specific threshold (documented per term in base.toml).
@@ -146,6 +146,11 @@ pub struct ContactTerm {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RewardConfig {
+    /// Multiply each step's reward by the control period dt = 0.02 s (the authors' code and
+    /// HDMI; keeps returns O(10) so PPO's absolute value clip of 0.2 is not a brake). Absent in a
+    /// file = false (the behaviour of checkpoints written before the field existed).
+    #[serde(default)]
+    pub scale_by_dt: bool,
     pub joint_pos: Term,
     pub joint_vel: Term,
     pub upper_body_pos: Term,
@@ -175,10 +180,20 @@ pub struct RewardConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TerminationConfig {
-    /// Fall: pelvis height above the ground below it, m.
+    /// Fall: pelvis height above the ground below it, m — an absolute floor, below every
+    /// reference pose of the shipped clips (lowest: 0.27 m at the box grasps).
     pub min_pelvis_height: f64,
-    /// Fall: angle between the pelvis z axis and world up, rad.
+    /// Fall: the pelvis is more than this far *below the reference's* pelvis height (both above
+    /// the ground below them), m (BeyondMimic's anchor-height rule, 0.25 m). Absent = off.
+    #[serde(default)]
+    pub pelvis_height_drop: Option<f64>,
+    /// Fall: angle between the pelvis z axis and world up, rad; with `tilt_relative`, the angle
+    /// between the robot's and the reference's pelvis up axes.
     pub max_tilt: f64,
+    /// Measure the tilt against the reference pelvis (BeyondMimic's projected-gravity rule)
+    /// instead of world up. Absent = false.
+    #[serde(default)]
+    pub tilt_relative: bool,
     /// Consecutive steps over a tracking threshold before the episode ends.
     pub min_steps: usize,
     /// Torso world-position error, m.
@@ -208,6 +223,23 @@ pub struct EventConfig {
     pub push_duration_s: f64,
     /// Domain randomization at every reset.
     pub randomize: bool,
+}
+
+impl TaskConfig {
+    /// Nominal physics, the protocol of the evaluation tables: no domain randomization (nominal
+    /// masses, friction, gains, no joint offsets, no action delay), no pushes, no observation
+    /// noise. Everything else (clip, rewards, terminations) is unchanged.
+    pub fn make_nominal(&mut self) {
+        self.events.randomize = false;
+        self.events.push = false;
+        let o = &mut self.observation;
+        o.noise_ang_vel = 0.0;
+        o.noise_gravity = 0.0;
+        o.noise_joint_pos = 0.0;
+        o.noise_joint_vel = 0.0;
+        o.noise_contact_pos = 0.0;
+        o.noise_object_state = 0.0;
+    }
 }
 
 fn merge(base: &mut toml::Value, over: toml::Value) {

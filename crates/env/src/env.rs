@@ -10,7 +10,8 @@
 //! Nothing allocates per step once the env is built.
 
 use crate::obs::{Writer, POINTS_PER_OBJECT};
-use crate::randomize::{randomize, DrConfig, DynParams};
+use crate::randomize::{randomize_held, DrConfig, DynParams};
+use crate::start_sampling::StartDistribution;
 use crate::reward::{self, NUM_TERMS};
 use crate::spec::TaskSpec;
 use haic_core::math::{
@@ -31,6 +32,39 @@ const CMD_RING: usize = 8;
 /// Ring length of proprioceptive histories.
 const HIST: usize = 16;
 
+/// Why an episode was terminated (the first rule that fired).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Termination {
+    /// Fall: pelvis under the absolute floor, too far below the reference, or tilted.
+    Fall,
+    /// Torso world position off the reference for `min_steps`.
+    TorsoPos,
+    /// Torso world orientation off for `min_steps`.
+    TorsoOri,
+    /// A keypoint's root-relative position off for `min_steps`.
+    BodyPos,
+    /// An object's position off for `min_steps`.
+    ObjectPos,
+    /// An object's orientation off for `min_steps`.
+    ObjectOri,
+}
+
+impl Termination {
+    /// Every reason, in the order of `log.csv`'s `term/…` columns.
+    pub const ALL: [Termination; 6] = [Self::Fall, Self::TorsoPos, Self::TorsoOri, Self::BodyPos, Self::ObjectPos, Self::ObjectOri];
+    /// Snake-case name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Fall => "fall",
+            Self::TorsoPos => "torso_pos",
+            Self::TorsoOri => "torso_ori",
+            Self::BodyPos => "body_pos",
+            Self::ObjectPos => "object_pos",
+            Self::ObjectOri => "object_ori",
+        }
+    }
+}
+
 /// Statistics of one finished episode.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EpisodeInfo {
@@ -42,6 +76,8 @@ pub struct EpisodeInfo {
     pub terms: [f64; NUM_TERMS],
     /// Ended by a termination (fall, tracking failure) rather than a time-out.
     pub terminated: bool,
+    /// Which rule terminated it (`None` for a time-out).
+    pub termination: Option<Termination>,
     /// Reached the clip's last frame.
     pub reached_end: bool,
     /// The clip frame the episode started at.
@@ -76,6 +112,10 @@ pub(crate) struct Snapshot {
     pub eef_force: Vec<[f64; 2]>,
     /// Contact force magnitude on each foot from anything, N.
     pub foot_force: [f64; 2],
+    /// Contact force magnitude on each foot from the ground and terrain only (not from a
+    /// dynamic object such as the skateboard), N.
+    pub foot_ground_force: [f64; 2],
+    /// Each foot is grounded: ground/terrain force > 1 N.
     pub foot_contact: [bool; 2],
     /// Ground/terrain height under pelvis, torso, left and right ankle, m.
     pub ground: [f64; 4],
@@ -125,6 +165,9 @@ pub struct Env {
     finished_record: Option<EpisodeRecord>,
     /// When set, (time inside `mj_step`, whole `step`) are accumulated here (benchmarks).
     pub timing: Option<(std::time::Duration, std::time::Duration)>,
+    /// Adaptive start-frame distribution for random resets (`None` = uniform).
+    start_dist: Option<Arc<StartDistribution>>,
+    last_termination: Option<Termination>,
 }
 
 fn rot6(q: Quat) -> [f64; 6] {
@@ -188,6 +231,35 @@ impl Env {
             recorder: None,
             finished_record: None,
             timing: None,
+            start_dist: None,
+            last_termination: None,
+        }
+    }
+
+    /// Random resets draw their start frame from `d` (adaptive sampling) instead of uniformly.
+    pub fn set_start_distribution(&mut self, d: Option<Arc<StartDistribution>>) {
+        self.start_dist = d;
+    }
+
+    /// Frames a random reset may start at: `[0, T − min_remaining_frames)` (at least 1).
+    pub fn start_frames(&self) -> usize {
+        self.spec.frames().saturating_sub(self.spec.cfg.episode.min_remaining_frames).max(1)
+    }
+
+    /// The reference joint positions of the frame this step moves to (`t + 1`, clamped), in
+    /// action units `[23]`: the action whose joint targets are the reference. With the
+    /// `default_offset` mapping `(q_ref − q_default)/scale`, with `residual` `(q_ref − q)/scale`.
+    /// A residual teacher's action is this plus its network's output (the authors' code, HDMI).
+    pub fn reference_action(&self, out: &mut [f32]) {
+        let spec = &self.spec;
+        let jp = spec.clip.joint_pos((self.frame + 1).min(spec.frames() - 1));
+        let map = &spec.action_map;
+        for (a, &j) in ACTION_JOINTS.iter().enumerate() {
+            let base = match map.mapping {
+                haic_sim::pd::ActionMapping::DefaultOffset => DEFAULT_JOINT_POS[j],
+                haic_sim::pd::ActionMapping::Residual => self.snap.q[j],
+            };
+            out[a] = ((jp[j] - base) / map.scale[a]) as f32;
         }
     }
 
@@ -224,10 +296,21 @@ impl Env {
         let spec = self.spec.clone();
         let t_n = spec.frames();
         let hi = t_n.saturating_sub(spec.cfg.episode.min_remaining_frames).max(1);
-        let f0 = start.unwrap_or_else(|| self.rng.gen_range(0..hi)).min(t_n - 1);
-        // Domain randomization on a spare copy of the model, swapped in.
+        let f0 = match (start, &self.start_dist) {
+            (Some(f), _) => f,
+            (None, Some(d)) => {
+                let (u, v): (f64, f64) = (self.rng.gen(), self.rng.gen());
+                d.sample(u, v)
+            }
+            (None, None) => self.rng.gen_range(0..hi),
+        }
+        .min(t_n - 1);
+        // Domain randomization on a spare copy of the model, swapped in. An object held at the
+        // start frame keeps its nominal size: scaling it about its centre would start the hands
+        // inside it or off it.
+        let held: Vec<bool> = spec.objects.iter().map(|o| contact_mask(&spec, o, f0) != [0.0, 0.0]).collect();
         let mut m = self.spare.take().expect("spare model");
-        self.dynp = randomize(&mut m, &spec.scene.scene.model, &spec.dr, &self.dr, &mut self.rng);
+        self.dynp = randomize_held(&mut m, &spec.scene.scene.model, &spec.dr, &self.dr, &mut self.rng, &held);
         let old = self.data.swap_model(m);
         self.spare = Some(old);
         self.pd = PdController::default();
@@ -360,6 +443,7 @@ impl Env {
         }
         // Contact forces from the last substep's contacts.
         s.foot_force = [0.0; 2];
+        s.foot_ground_force = [0.0; 2];
         s.on_board = false;
         for f in s.eef_force.iter_mut() {
             *f = [0.0; 2];
@@ -374,6 +458,10 @@ impl Env {
                 let fg = r.foot_geoms[k];
                 if g1 == fg || g2 == fg {
                     s.foot_force[k] += f;
+                    let other = if g1 == fg { g2 } else { g1 };
+                    if !spec.dynamic_geoms.contains(&other) {
+                        s.foot_ground_force[k] += f;
+                    }
                 }
             }
             for (i, o) in spec.objects.iter().enumerate() {
@@ -389,7 +477,8 @@ impl Env {
                 }
             }
         }
-        s.foot_contact = [s.foot_force[0] > 1.0, s.foot_force[1] > 1.0];
+        // "Grounded": ground or terrain contact only (not a foot on the skateboard or a box).
+        s.foot_contact = [s.foot_ground_force[0] > 1.0, s.foot_ground_force[1] > 1.0];
         let pts = [s.body_pos[0], s.body_pos[13], s.body_pos[6], s.body_pos[12]];
         for (k, p) in pts.into_iter().enumerate() {
             let g = self.ground_height(p);
@@ -507,7 +596,8 @@ impl Env {
         for (acc, x) in self.ep_terms.iter_mut().zip(w.iter()) {
             *acc += x;
         }
-        let terminated = self.check_terminations();
+        self.last_termination = self.check_terminations();
+        let terminated = self.last_termination.is_some();
         let reached_end = self.frame >= spec.frames() - 1;
         let time_out = !terminated && (reached_end || self.steps >= spec.cfg.episode.max_steps);
         self.record_frame();
@@ -517,6 +607,7 @@ impl Env {
                 ret: self.ep_terms.iter().sum(),
                 terms: self.ep_terms,
                 terminated,
+                termination: self.last_termination,
                 reached_end: reached_end && !terminated,
                 start_frame: self.start_frame,
                 max_on_board_s: self.board_best as f64 * dt,
@@ -534,17 +625,16 @@ impl Env {
         (total, false, false, None)
     }
 
-    fn check_terminations(&mut self) -> bool {
+    fn check_terminations(&mut self) -> Option<Termination> {
         let spec = self.spec.clone();
         let tc = &spec.cfg.terminations;
         let s = &self.snap;
         let t = self.frame;
         let clip = &spec.clip;
         let (rp, rq) = (clip.body_pos_w(t), clip.body_quat_w(t));
-        // Fall.
-        let tilt = (-s.gravity_local[2]).clamp(-1.0, 1.0).acos();
-        if s.body_pos[0][2] - s.ground[0] < tc.min_pelvis_height || tilt > tc.max_tilt {
-            return true;
+        // Fall: an absolute floor, a drop below the reference pelvis height, a tilt.
+        if fell(tc, s.body_pos[0][2] - s.ground[0], rp[0][2] - s.ground[0], s.body_quat[0], rq[0]) {
+            return Some(Termination::Fall);
         }
         // Sustained tracking failure.
         let torso_p = norm(sub(s.body_pos[13], rp[13]));
@@ -566,10 +656,12 @@ impl Env {
             oo = oo.max(quat_angle_distance(s.obj_quat[i], rq[cb]));
         }
         let over = [torso_p > tc.torso_pos, torso_o > tc.torso_ori, body_local > tc.body_pos_local, op > tc.object_pos, oo > tc.object_ori];
-        let mut end = false;
-        for (c, o) in self.fail_steps.iter_mut().zip(over) {
+        let mut end = None;
+        for (k, (c, o)) in self.fail_steps.iter_mut().zip(over).enumerate() {
             *c = if o { *c + 1 } else { 0 };
-            end |= *c >= tc.min_steps;
+            if *c >= tc.min_steps && end.is_none() {
+                end = Some(Termination::ALL[k + 1]);
+            }
         }
         end
     }
@@ -754,6 +846,18 @@ impl Env {
 
 }
 
+/// The fall rule: pelvis height `h_m` above the ground below it under the absolute floor, or
+/// more than `pelvis_height_drop` below the reference's `h_ref_m`, or the pelvis up axis (of
+/// `q`) tilted more than `max_tilt` from world up — from the reference pelvis's up axis (of
+/// `q_ref`) with `tilt_relative`.
+pub fn fell(tc: &crate::config::TerminationConfig, h_m: f64, h_ref_m: f64, q: Quat, q_ref: Quat) -> bool {
+    let up = quat_rotate(q, [0.0, 0.0, 1.0]);
+    let up_ref = if tc.tilt_relative { quat_rotate(q_ref, [0.0, 0.0, 1.0]) } else { [0.0, 0.0, 1.0] };
+    let tilt = (up[0] * up_ref[0] + up[1] * up_ref[1] + up[2] * up_ref[2]).clamp(-1.0, 1.0).acos();
+    let dropped = tc.pelvis_height_drop.is_some_and(|d| h_m < h_ref_m - d);
+    h_m < tc.min_pelvis_height || dropped || tilt > tc.max_tilt
+}
+
 /// Object `i` in the robot root frame: pos 3, rot 6, lin vel 3, ang vel 3, lin acc 3, ang acc 3.
 pub(crate) fn object_state(s: &Snapshot, i: usize, out: &mut [f64; 21]) {
     {
@@ -805,8 +909,9 @@ impl Env {
             body_quat: s.body_quat.to_vec(),
             body_lin_vel: s.body_lin.to_vec(),
             body_ang_vel: s.body_ang.to_vec(),
-            joint_pos: (0..NUM_JOINTS).map(|j| s.q[j] - self.dynp.joint_offset[j]).collect(),
-            joint_vel: s.qd.to_vec(),
+            // The 23 commanded joints (wrists are held, not tracked; as the paper and HDMI).
+            joint_pos: ACTION_JOINTS.iter().map(|&j| s.q[j] - self.dynp.joint_offset[j]).collect(),
+            joint_vel: ACTION_JOINTS.iter().map(|&j| s.qd[j]).collect(),
             object_pos: dyn_objs.iter().map(|&i| s.obj_pos[i]).collect(),
             object_quat: dyn_objs.iter().map(|&i| s.obj_quat[i]).collect(),
             object_lin_vel: dyn_objs.iter().map(|&i| s.obj_lin[i]).collect(),
@@ -818,8 +923,8 @@ impl Env {
             body_quat: clip.body_quat_w(t)[..b].to_vec(),
             body_lin_vel: clip.body_lin_vel_w(t)[..b].to_vec(),
             body_ang_vel: clip.body_ang_vel_w(t)[..b].to_vec(),
-            joint_pos: clip.joint_pos(t)[..NUM_JOINTS].to_vec(),
-            joint_vel: clip.joint_vel(t)[..NUM_JOINTS].to_vec(),
+            joint_pos: ACTION_JOINTS.iter().map(|&j| clip.joint_pos(t)[j]).collect(),
+            joint_vel: ACTION_JOINTS.iter().map(|&j| clip.joint_vel(t)[j]).collect(),
             object_pos: dyn_objs.iter().map(|&i| clip.body_pos_w(t)[b + i]).collect(),
             object_quat: dyn_objs.iter().map(|&i| clip.body_quat_w(t)[b + i]).collect(),
             object_lin_vel: dyn_objs.iter().map(|&i| clip.body_lin_vel_w(t)[b + i]).collect(),

@@ -7,6 +7,7 @@
 //! * [`obs`] — the observation layout (names and sizes of every term of every group);
 //! * [`reward`] — the reward terms of the paper's table, including the contact reward (Eq. 6–8);
 //! * [`randomize`] — domain randomization of a per-env model copy (the paper's table);
+//! * [`start_sampling`] — adaptive start-frame sampling over 1 s bins of the clip (BeyondMimic);
 //! * [`vec_env`] — `N` environments stepped in parallel over flat `f32` buffers.
 
 // Loops index several `[29]` arrays in the canonical joint order in lockstep; that reads
@@ -20,10 +21,12 @@ pub mod obs;
 pub mod randomize;
 pub mod reward;
 pub mod spec;
+pub mod start_sampling;
 pub mod vec_env;
 
 pub use config::{builtin_task, load_task, TaskConfig};
-pub use env::{EpisodeInfo, Env};
+pub use env::{EpisodeInfo, Env, Termination};
 pub use error::EnvError;
 pub use spec::TaskSpec;
+pub use start_sampling::{StartSampler, StartSamplingConfig};
 pub use vec_env::VecEnv;

@@ -869,6 +869,12 @@ fn set_const(model: &mut MjModel) {
 /// # Panics
 /// If `model`, `base` and `t` do not have the same numbers of bodies, geoms and dofs.
 pub fn randomize(model: &mut MjModel, base: &MjModel, t: &DrTargets, cfg: &DrConfig, rng: &mut impl Rng) -> DynParams {
+    randomize_held(model, base, t, cfg, rng, &[])
+}
+
+/// [`randomize`], where object `i` with `held[i]` set (in the hands at the start frame) keeps
+/// its nominal scale and rest height; its scale is still drawn, so the random stream is the same.
+pub fn randomize_held(model: &mut MjModel, base: &MjModel, t: &DrTargets, cfg: &DrConfig, rng: &mut impl Rng, held: &[bool]) -> DynParams {
     for (what, a, b, c) in [
         ("nbody", model.ffi().nbody, base.ffi().nbody, t.nbody),
         ("ngeom", model.ffi().ngeom, base.ffi().ngeom, t.ngeom),
@@ -943,7 +949,8 @@ pub fn randomize(model: &mut MjModel, base: &MjModel, t: &DrTargets, cfg: &DrCon
     // ----- objects
     let mut object_scale = Vec::with_capacity(t.objects.len());
     let mut object_rest_lift_m = Vec::with_capacity(t.objects.len());
-    for o in &t.objects {
+    for (oi, o) in t.objects.iter().enumerate() {
+        let is_held = held.get(oi).copied().unwrap_or(false);
         // Surface (drawn for every object, applied to dynamic ones).
         let d = uniform(rng, cfg.object_dynamic_friction);
         let _ratio = uniform(rng, cfg.object_static_ratio); // static = d·ratio: not representable
@@ -977,6 +984,9 @@ pub fn randomize(model: &mut MjModel, base: &MjModel, t: &DrTargets, cfg: &DrCon
                     set_mass(model, o.root, m);
                 }
                 scale = uniform(rng, cfg.box_scale);
+                if is_held {
+                    scale = 1.0;
+                }
                 let ma = model.body_mass()[o.root];
                 raw.extend([ma, scale]);
                 pv.extend([norm(ma, cfg.box_mass_kg, mass_on), norm(scale, cfg.box_scale, true)]);
@@ -1036,6 +1046,9 @@ pub fn randomize(model: &mut MjModel, base: &MjModel, t: &DrTargets, cfg: &DrCon
                     pv.push(norm(va, j2_r, joints_on));
                 }
                 scale = uniform(rng, scale_r);
+                if is_held {
+                    scale = 1.0;
+                }
                 raw.push(scale);
                 pv.push(norm(scale, scale_r, true));
             }

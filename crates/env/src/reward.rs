@@ -1,15 +1,19 @@
 //! The reward terms of the paper's table (Reward Functions), each a named term with weight and σ
-//! from the task config. R = Σ_i w_i r_i (no dt factor).
+//! from the task config. R = dt · Σ_i w_i r_i with dt = 0.02 s when `[rewards] scale_by_dt` is
+//! set (the base default, as the authors' code and HDMI do), else R = Σ_i w_i r_i.
 //!
 //! Kernel terms: r = exp(−err/σ) with err the mean over the term's elements (bodies, joints,
-//! objects) of the squared error; orientations use the quaternion angle `2·acos|⟨q, q_ref⟩|`.
+//! objects) of the *unsquared* error norm ‖e‖ (m, rad, m/s, rad/s) — HDMI's form
+//! (`exp(−mean‖e‖/σ)`), for which its σ were tuned; orientations use the quaternion angle
+//! `2·acos|⟨q, q_ref⟩|`. Joint terms run over the 23 commanded joints only (the wrists are held by
+//! PD and never commanded, as in the paper and HDMI).
 //! "Local" body positions are relative to the root and rotated into the heading (yaw) frame, the
 //! robot's and the reference's each in its own. The contact term is Eq. 6–8; the others are
 //! documented at their line below and in `tasks/base.toml`.
 
 use crate::env::{contact_mask, Env};
 use haic_core::math::{add, norm, quat_angle_distance, quat_rotate, quat_rotate_inv, quat_yaw_only, sub};
-use haic_core::robot::{model::joint_ranges_rad, JOINT_MOTORS, NUM_ACTIONS, NUM_JOINTS, NUM_TRACKED_BODIES};
+use haic_core::robot::{model::joint_ranges_rad, ACTION_JOINTS, JOINT_MOTORS, NUM_ACTIONS, NUM_JOINTS, NUM_TRACKED_BODIES};
 
 /// Term names, in the order of [`compute`]'s output and of the config's `[rewards]` table.
 pub const TERMS: [&str; 23] = [
@@ -52,13 +56,14 @@ pub fn contact_pair(dist_m: f64, force_n: f64, tol_m: f64, sigma_p: f64, f_thr_n
     (-(dist_m - tol_m).max(0.0) / sigma_p).exp() * (-(f_thr_n - force_n).max(0.0) / sigma_f).exp()
 }
 
-/// Eq. 6: the mean over objects of the mean over their end effectors of `mask · pair`.
-/// `pairs[o][e] = (mask, pair factor)`; objects without end effectors are skipped.
+/// Eq. 6: the mean over the *active* objects (any mask set) of the mean over their two end
+/// effectors of `mask · pair`. `pairs[o][e] = (mask, pair factor)`; 0 when no object is active.
 pub fn contact_reward(pairs: &[[(f64, f64); 2]]) -> f64 {
-    if pairs.is_empty() {
+    let active: Vec<_> = pairs.iter().filter(|p| p.iter().any(|(m, _)| *m > 0.0)).collect();
+    if active.is_empty() {
         return 0.0;
     }
-    pairs.iter().map(|p| p.iter().map(|(m, r)| m * r).sum::<f64>() / 2.0).sum::<f64>() / pairs.len() as f64
+    active.iter().map(|p| p.iter().map(|(m, r)| m * r).sum::<f64>() / 2.0).sum::<f64>() / active.len() as f64
 }
 
 /// Soft-limit violation of `x` against `[lo, hi]` shrunk to `frac` of its width about the middle.
@@ -67,10 +72,11 @@ pub fn soft_limit_excess(x: f64, lo: f64, hi: f64, frac: f64) -> f64 {
     (x - (mid + half)).max(0.0) + ((mid - half) - x).max(0.0)
 }
 
-fn mean_sq<I: Iterator<Item = f64>>(it: I) -> f64 {
+/// Mean of `|x|` over the items (0 for none): the kernel error of a term.
+pub fn mean_abs<I: Iterator<Item = f64>>(it: I) -> f64 {
     let (mut s, mut n) = (0.0, 0usize);
     for x in it {
-        s += x * x;
+        s += x.abs();
         n += 1;
     }
     if n == 0 {
@@ -92,36 +98,44 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
     let yaw_ref = quat_yaw_only(rq[0]);
     let local = |p: [f64; 3], root: [f64; 3], yaw: [f64; 4]| quat_rotate_inv(yaw, sub(p, root));
     let pos_err = |set: &[usize]| {
-        mean_sq(set.iter().map(|&k| norm(sub(local(s.body_pos[k], s.body_pos[0], s.yaw), local(rp[k], rp[0], yaw_ref)))))
+        mean_abs(set.iter().map(|&k| norm(sub(local(s.body_pos[k], s.body_pos[0], s.yaw), local(rp[k], rp[0], yaw_ref)))))
     };
-    let ori_err = |set: &[usize]| mean_sq(set.iter().map(|&k| quat_angle_distance(s.body_quat[k], rq[k])));
+    let ori_err = |set: &[usize]| mean_abs(set.iter().map(|&k| quat_angle_distance(s.body_quat[k], rq[k])));
     let q_true: [f64; NUM_JOINTS] = std::array::from_fn(|j| s.q[j] - env.dynp.joint_offset[j]);
 
     let mut r = [0.0; NUM_TERMS];
-    r[0] = exp_kernel(mean_sq((0..NUM_JOINTS).map(|j| q_true[j] - rjp[j])), c.joint_pos.sigma);
-    r[1] = exp_kernel(mean_sq((0..NUM_JOINTS).map(|j| s.qd[j] - rjv[j])), c.joint_vel.sigma);
+    // Commanded joints only: the wrists are held at their default by PD.
+    r[0] = exp_kernel(mean_abs(ACTION_JOINTS.iter().map(|&j| q_true[j] - rjp[j])), c.joint_pos.sigma);
+    r[1] = exp_kernel(mean_abs(ACTION_JOINTS.iter().map(|&j| s.qd[j] - rjv[j])), c.joint_vel.sigma);
     r[2] = exp_kernel(pos_err(&spec.upper), c.upper_body_pos.sigma);
     r[3] = exp_kernel(ori_err(&spec.upper), c.upper_body_ori.sigma);
     r[4] = exp_kernel(pos_err(&spec.lower), c.lower_body_pos.sigma);
     r[5] = exp_kernel(ori_err(&spec.lower), c.lower_body_ori.sigma);
-    r[6] = exp_kernel(norm(sub(s.body_pos[0], rp[0])).powi(2), c.root_pos.sigma);
-    r[7] = exp_kernel(quat_angle_distance(s.body_quat[0], rq[0]).powi(2), c.root_ori.sigma);
-    r[8] = exp_kernel(mean_sq((0..NUM_TRACKED_BODIES).map(|k| norm(sub(s.body_lin[k], rl[k])))), c.body_lin_vel.sigma);
-    r[9] = exp_kernel(mean_sq((0..NUM_TRACKED_BODIES).map(|k| norm(sub(s.body_ang[k], ra[k])))), c.body_ang_vel.sigma);
+    r[6] = exp_kernel(norm(sub(s.body_pos[0], rp[0])), c.root_pos.sigma);
+    r[7] = exp_kernel(quat_angle_distance(s.body_quat[0], rq[0]), c.root_ori.sigma);
+    r[8] = exp_kernel(mean_abs((0..NUM_TRACKED_BODIES).map(|k| norm(sub(s.body_lin[k], rl[k])))), c.body_lin_vel.sigma);
+    r[9] = exp_kernel(mean_abs((0..NUM_TRACKED_BODIES).map(|k| norm(sub(s.body_ang[k], ra[k])))), c.body_ang_vel.sigma);
 
     // Objects (dynamic ones; terrain does not move).
     let dynamic = || spec.objects.iter().filter(|o| o.asset.is_dynamic());
     let n_dyn = dynamic().count();
     if n_dyn > 0 {
-        let pe = mean_sq(dynamic().map(|o| norm(sub(s.obj_pos[o.index], rp[NUM_TRACKED_BODIES + o.index]))));
-        let oe = mean_sq(dynamic().map(|o| quat_angle_distance(s.obj_quat[o.index], rq[NUM_TRACKED_BODIES + o.index])));
+        let pe = mean_abs(dynamic().map(|o| norm(sub(s.obj_pos[o.index], rp[NUM_TRACKED_BODIES + o.index]))));
+        let oe = mean_abs(dynamic().map(|o| quat_angle_distance(s.obj_quat[o.index], rq[NUM_TRACKED_BODIES + o.index])));
         r[10] = exp_kernel(pe, c.object_pos.sigma);
         r[11] = exp_kernel(oe, c.object_ori.sigma);
-        // Contact (Eq. 6–8): target = the reference end-effector position carried by the object.
+        // Contact (Eq. 6–8): target = the reference end-effector position carried by the object;
+        // the mean runs over the *active* objects (those with a contact mask set at this frame),
+        // and over each one's two end effectors (masked ones add 0).
         let mut acc = 0.0;
+        let mut n_active = 0usize;
         for o in dynamic() {
             let cb = NUM_TRACKED_BODIES + o.index;
             let mask = contact_mask(spec, o, t);
+            if mask == [0.0, 0.0] {
+                continue;
+            }
+            n_active += 1;
             let mut sum = 0.0;
             for e in 0..2 {
                 if mask[e] == 0.0 {
@@ -135,7 +149,7 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
             }
             acc += sum / 2.0;
         }
-        r[12] = acc / n_dyn as f64;
+        r[12] = if n_active > 0 { acc / n_active as f64 } else { 0.0 };
     }
 
     // Feet.
@@ -207,7 +221,8 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
         c.torque_limits.weight,
         c.survival.weight,
     ];
-    std::array::from_fn(|i| w[i] * r[i])
+    let k = if c.scale_by_dt { 1.0 / crate::spec::CONTROL_HZ } else { 1.0 };
+    std::array::from_fn(|i| k * w[i] * r[i])
 }
 
 #[cfg(test)]

@@ -63,6 +63,9 @@ pub struct TaskSpec {
     pub robot_weight_n: f64,
     /// Whether the scene has terrain (then ground heights come from rays).
     pub has_terrain: bool,
+    /// Geom ids of every dynamic object (box, cart, skateboard, suitcase): a foot touching one
+    /// of these is not grounded.
+    pub dynamic_geoms: Vec<usize>,
 }
 
 /// Where clips are looked up: `$HAIC_DATA`, else `../shared/data` beside the repository.
@@ -147,6 +150,8 @@ impl TaskSpec {
         }
         let dr = DrTargets::new(&scene.scene.model, &scene).map_err(|e| EnvError::Randomize(e.to_string()))?;
         let has_terrain = objects.iter().any(|o| !o.asset.is_dynamic());
+        let dynamic_geoms: Vec<usize> =
+            scene.objects.iter().filter(|o| o.asset.is_dynamic()).flat_map(|o| o.geoms.iter().copied()).collect();
 
         let layout = ObsLayout::new(&cfg, objects.len(), keypoints.len(), dr.num_privileged());
         let robot_weight_n = {
@@ -168,6 +173,7 @@ impl TaskSpec {
             dr,
             robot_weight_n,
             has_terrain,
+            dynamic_geoms,
         })
     }
 

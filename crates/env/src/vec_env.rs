@@ -27,6 +27,9 @@ pub struct VecEnv {
     pub rewards: Vec<f32>,
     pub terminated: Vec<u8>,
     pub time_outs: Vec<u8>,
+    /// Each env's reference action for its next step `[num_envs, 23]` ([`Env::reference_action`]);
+    /// a residual teacher adds it to its network's output.
+    pub ref_actions: Vec<f32>,
     finished: Vec<Option<EpisodeInfo>>,
     episodes: Vec<EpisodeInfo>,
 }
@@ -57,6 +60,7 @@ impl VecEnv {
             rewards: vec![0.0; num_envs],
             terminated: vec![0; num_envs],
             time_outs: vec![0; num_envs],
+            ref_actions: vec![0.0; num_envs * NUM_ACTIONS],
             finished: vec![None; num_envs],
             episodes: Vec::new(),
         };
@@ -86,6 +90,26 @@ impl VecEnv {
         let (p, q, w) = self.dims();
         for (i, e) in self.envs.iter_mut().enumerate() {
             e.reset(start, &mut self.policy[i * p..(i + 1) * p], &mut self.privileged[i * q..(i + 1) * q], &mut self.world_model[i * w..(i + 1) * w]);
+        }
+        self.refresh_ref_actions();
+    }
+
+    fn refresh_ref_actions(&mut self) {
+        for (e, r) in self.envs.iter().zip(self.ref_actions.chunks_mut(NUM_ACTIONS)) {
+            e.reference_action(r);
+        }
+    }
+
+    /// Frames random resets may start at (`[0, T − min_remaining_frames)`).
+    pub fn start_frames(&self) -> usize {
+        self.envs[0].start_frames()
+    }
+
+    /// Random resets of every env draw their start frame from `d` (`None` = uniform).
+    pub fn set_start_distribution(&mut self, d: Option<crate::start_sampling::StartDistribution>) {
+        let d = d.map(Arc::new);
+        for e in &mut self.envs {
+            e.set_start_distribution(d.clone());
         }
     }
 
@@ -145,6 +169,7 @@ impl VecEnv {
                 self.episodes.push(info);
             }
         }
+        self.refresh_ref_actions();
         Ok(())
     }
 

@@ -21,6 +21,27 @@ pub enum BenchWhat {
     },
     /// PPO update throughput and batch-1 actor latency for the paper's network sizes.
     Learn(crate::cmd_train::BenchLearnArgs),
+    /// Real training iterations: end-to-end env steps/s, the same envs' steps/s without learning,
+    /// and where an iteration's time goes.
+    Train {
+        #[arg(long, default_value = "default")]
+        task: String,
+        #[arg(long, default_value_t = 64)]
+        envs: usize,
+        /// Timed iterations (after one warm-up).
+        #[arg(long, default_value_t = 10)]
+        iterations: u64,
+        #[arg(long, default_value_t = 2)]
+        mini_batches: usize,
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        #[arg(long)]
+        data: Option<std::path::PathBuf>,
+        /// Print JSON (`train_env_steps_per_s`, `sim_env_steps_per_s`, `ratio`, `sim_share`,
+        /// `inference_share`, `update_share`, `threads`, …).
+        #[arg(long)]
+        json: bool,
+    },
     /// Batch-1 latency of the policy runtime tick (observation assembly + network + targets).
     Deploy(crate::cmd_deploy::BenchDeployArgs),
     /// Environment steps per second with random actions, on all cores and on one.
@@ -92,6 +113,26 @@ pub fn run(what: BenchWhat) -> Result<()> {
         BenchWhat::Env { task, envs, seconds, data, json } => bench_env(&task, envs, seconds, data, json),
         BenchWhat::Deploy(a) => crate::cmd_deploy::run_bench_deploy(a),
         BenchWhat::Learn(a) => crate::cmd_train::run_bench_learn(a),
+        BenchWhat::Train { task, envs, iterations, mini_batches, threads, data, json } => {
+            let c = haic_learn::bench::TrainBenchConfig {
+                task,
+                num_envs: envs,
+                iterations,
+                mini_batches,
+                threads,
+                data_root: data.unwrap_or_else(haic_env::spec::default_data_root),
+            };
+            let r = haic_learn::bench::bench_train(&c).context("bench train")?;
+            if json {
+                println!("{}", serde_json::to_string(&r)?);
+            } else {
+                println!("task {} · {} envs · {} iterations · {} threads · actor input {}", r.task, r.num_envs, r.iterations, r.threads, r.actor_in);
+                println!("training        {:>8.0} env steps/s", r.train_env_steps_per_s);
+                println!("envs alone      {:>8.0} env steps/s   (ratio {:.2})", r.sim_env_steps_per_s, r.ratio);
+                println!("iteration time  sim {:.0} %, inference {:.0} %, update {:.0} %", 100.0 * r.sim_share, 100.0 * r.inference_share, 100.0 * r.update_share);
+            }
+            Ok(())
+        }
         BenchWhat::Sim { task, seconds, json } => {
             let scene = match task.as_deref() {
                 None | Some("g1") => Scene::g1_flat()?,

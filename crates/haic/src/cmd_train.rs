@@ -56,6 +56,26 @@ pub struct TrainArgs {
     /// turn into a runtime artifact for `haic deploy`).
     #[arg(long, default_value = "privileged")]
     pub actor_obs: String,
+    /// Residual actions around the reference (`on`: the env receives the clip's next joint
+    /// positions in action units plus the policy's output, whose last layer starts near zero —
+    /// the authors' stage-1 teacher and HDMI); `auto` = on for the privileged teacher, off for
+    /// `--actor-obs policy` (whose exported artifact runs without the reference offset).
+    #[arg(long, default_value = "auto")]
+    pub residual: String,
+    /// Start frames of random resets: `adaptive` (1 s bins weighted by where episodes fail,
+    /// BeyondMimic) or `uniform`.
+    #[arg(long, default_value = "adaptive")]
+    pub start_sampling: String,
+    /// Every this many iterations, a deterministic nominal episode from frame 0 goes into
+    /// log.csv (`eval_success`, `eval_episode_length`, `eval_mpbpe_mm`); 0 = never.
+    #[arg(long, default_value_t = 10)]
+    pub eval_every: u64,
+    /// Initial action noise σ, action units (paper: 1.0). Default 0.5, the σ the authors' code
+    /// resets a loaded policy to: measured on `default` (64 envs, seed 0), a residual teacher at
+    /// σ 1.0 fell at step 60–78 of its deterministic frame-0 episode after 15–145 iterations,
+    /// while at σ 0.5 it kept the untrained reference tracker's 239 steps.
+    #[arg(long, default_value_t = 0.5)]
+    pub init_std: f32,
 }
 
 /// A one-line progress bar with rate and ETA (redrawn in place on a terminal, a line every 10
@@ -136,6 +156,19 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
         "policy" => true,
         other => bail!("--actor-obs {other}: expected `privileged` or `policy`"),
     };
+    cfg.residual_actions = match a.residual.as_str() {
+        "auto" => !cfg.actor_policy_only,
+        "on" => true,
+        "off" => false,
+        other => bail!("--residual {other}: expected `auto`, `on` or `off`"),
+    };
+    cfg.start_sampling = match a.start_sampling.as_str() {
+        "adaptive" => Some(haic_env::StartSamplingConfig::default()),
+        "uniform" => None,
+        other => bail!("--start-sampling {other}: expected `adaptive` or `uniform`"),
+    };
+    cfg.eval_every = a.eval_every;
+    cfg.ppo.init_noise_std = a.init_std;
     cfg.keep_checkpoints = Some(a.keep_checkpoints.max(1));
     let cancel = Arc::new(AtomicBool::new(false));
     {
@@ -180,10 +213,15 @@ pub struct EvalArgs {
     /// Print JSON (`success_rate`, `metrics` {name: {mean, std}}).
     #[arg(long)]
     pub json: bool,
+    /// `nominal` (no randomization, pushes or observation noise: the tables' protocol) or
+    /// `randomized` (the task's training randomization).
+    #[arg(long, default_value = "nominal")]
+    pub physics: String,
 }
 
 pub fn run_eval(a: EvalArgs) -> Result<()> {
-    let mut o = haic_learn::eval::EvalOptions { task: a.task, episodes: a.episodes, seed: a.seed, ..Default::default() };
+    let physics = haic_learn::Physics::parse(&a.physics).with_context(|| format!("--physics {}: expected `nominal` or `randomized`", a.physics))?;
+    let mut o = haic_learn::eval::EvalOptions { task: a.task, episodes: a.episodes, seed: a.seed, physics, ..Default::default() };
     if let Some(d) = a.data {
         o.data_root = d;
     }
@@ -191,10 +229,19 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
     if a.json {
         println!("{}", r.to_json());
     } else {
-        println!("{} episodes of `{}` from frame 0, mean actions, checkpoint {} (iteration {})", r.episodes, r.task, r.checkpoint.display(), r.iteration);
+        println!(
+            "{} episodes of `{}` from frame 0, mean actions, {} physics, checkpoint {} (iteration {})",
+            r.episodes,
+            r.task,
+            r.physics.as_str(),
+            r.checkpoint.display(),
+            r.iteration
+        );
         println!("{}", r.markdown_header());
-        println!("{}", r.markdown_row("ppo"));
+        println!("{}", r.markdown_row(&format!("ppo ({})", r.physics.as_str())));
         println!("mean episode length {:.1} steps, mean return {:.2}", r.mean_episode_length, r.mean_return);
+        let endings: Vec<String> = r.endings.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        println!("endings: {}", endings.join(", "));
     }
     Ok(())
 }

@@ -64,6 +64,13 @@ fn a_policy_only_actor_trains_evaluates_and_exports_a_runtime_artifact() {
     assert!(ev.status.success(), "{}", String::from_utf8_lossy(&ev.stderr));
     let v: serde_json::Value = serde_json::from_slice(&ev.stdout).unwrap();
     assert!(v["metrics"]["E_g_mpbpe"]["mean"].is_number(), "{v}");
+    assert_eq!(v["physics"], "nominal", "{v}");
+    assert!(v["endings"].is_object(), "{v}");
+    let ev = haic().args(["eval", "--episodes", "1", "--json", "--physics", "randomized", "--checkpoint"]).arg(&out).output().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&ev.stdout).unwrap();
+    assert_eq!(v["physics"], "randomized", "{v}");
+    let bad = haic().args(["eval", "--episodes", "1", "--physics", "noisy", "--checkpoint"]).arg(&out).output().unwrap();
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("nominal"));
     let onnx = out.join("export/policy.onnx");
     let st = haic().args(["export", "--checkpoint"]).arg(&out).arg("--out").arg(&onnx).status().unwrap();
     assert!(st.success());

@@ -183,3 +183,102 @@ mod tests {
         assert!(r.to_string().contains("samples/s"));
     }
 }
+
+/// Settings of [`bench_train`].
+#[derive(Clone, Debug)]
+pub struct TrainBenchConfig {
+    /// Task name or `.toml` path.
+    pub task: String,
+    /// Parallel environments.
+    pub num_envs: usize,
+    /// Timed training iterations (after one warm-up iteration).
+    pub iterations: u64,
+    /// PPO mini-batches per epoch.
+    pub mini_batches: usize,
+    /// Threads (0 = all cores).
+    pub threads: usize,
+    /// Clip data root.
+    pub data_root: std::path::PathBuf,
+}
+
+/// Figures of `haic bench train`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrainBenchReport {
+    /// Task measured.
+    pub task: String,
+    /// Environments.
+    pub num_envs: usize,
+    /// Timed iterations.
+    pub iterations: u64,
+    /// Env steps per second of whole training iterations (rollout + update).
+    pub train_env_steps_per_s: f64,
+    /// Env steps per second of the same envs stepping without learning (fixed actions: the
+    /// reference action, as an untrained residual teacher sends), same run.
+    pub sim_env_steps_per_s: f64,
+    /// `train_env_steps_per_s / sim_env_steps_per_s`: the share of the simulator's speed that
+    /// training keeps.
+    pub ratio: f64,
+    /// Shares of a training iteration's wall time: env stepping, rollout inference, update.
+    pub sim_share: f64,
+    /// See [`TrainBenchReport::sim_share`].
+    pub inference_share: f64,
+    /// See [`TrainBenchReport::sim_share`].
+    pub update_share: f64,
+    /// Actor input width (features).
+    pub actor_in: usize,
+    /// Threads.
+    pub threads: usize,
+}
+
+/// Runs real training iterations of the residual teacher (the CLI's defaults) into a temporary
+/// run folder, then steps the same envs without learning for as many env steps.
+///
+/// # Errors
+/// Task or environment problems.
+pub fn bench_train(c: &TrainBenchConfig) -> Result<TrainBenchReport, crate::LearnError> {
+    let dir = std::env::temp_dir().join(format!("haic_bench_train_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut cfg = crate::train::TrainConfig::new(c.task.clone(), &dir);
+    cfg.data_root = c.data_root.clone();
+    cfg.num_envs = c.num_envs;
+    cfg.threads = c.threads;
+    cfg.ppo.num_mini_batches = c.mini_batches;
+    cfg.residual_actions = true;
+    cfg.start_sampling = Some(haic_env::StartSamplingConfig::default());
+    let mut tr = crate::train::Trainer::new(&cfg)?;
+    tr.iteration()?; // warm-up
+    let (mut sim, mut inf, mut learn, mut wall) = (0.0, 0.0, 0.0, 0.0);
+    for _ in 0..c.iterations.max(1) {
+        let t = Instant::now();
+        let l = tr.iteration()?;
+        wall += t.elapsed().as_secs_f64();
+        sim += l.sim_s;
+        inf += l.infer_s;
+        learn += l.learn_s;
+    }
+    let steps = (c.iterations.max(1) as usize * tr.ppo.cfg.steps_per_env * c.num_envs) as f64;
+    let t = Instant::now();
+    let mut act = vec![0f32; c.num_envs * haic_core::robot::NUM_ACTIONS];
+    for _ in 0..c.iterations.max(1) as usize * tr.ppo.cfg.steps_per_env {
+        act.copy_from_slice(&tr.venv.ref_actions);
+        tr.venv.step(&act)?;
+        tr.venv.drain_episodes();
+    }
+    let sim_only = t.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&dir);
+    let train_sps = steps / wall;
+    let sim_sps = steps / sim_only;
+    Ok(TrainBenchReport {
+        task: tr.spec().name.clone(),
+        num_envs: c.num_envs,
+        iterations: c.iterations.max(1),
+        train_env_steps_per_s: train_sps,
+        sim_env_steps_per_s: sim_sps,
+        ratio: train_sps / sim_sps,
+        sim_share: sim / wall,
+        inference_share: inf / wall,
+        update_share: learn / wall,
+        actor_in: tr.ppo.ac.actor_in(),
+        threads: resolve_threads(c.threads),
+    })
+}

@@ -97,6 +97,11 @@ pub struct PolicyContract {
     pub critic_sizes: Vec<usize>,
     /// Hidden activation.
     pub activation: String,
+    /// The action is the reference action (`haic_env::Env::reference_action`, the clip's next
+    /// joint positions in action units) plus the actor's output: a residual stage-1 teacher.
+    /// Absent = false.
+    #[serde(default)]
+    pub residual_actions: bool,
 }
 
 fn group(g: &haic_env::obs::ObsGroup) -> GroupContract {
@@ -127,7 +132,9 @@ impl PolicyContract {
 
     /// The contract for a checkpoint's recorded actor input (`["policy"]` → deployable, else teacher).
     pub fn like(recorded: &PolicyContract, spec: &TaskSpec, cfg: &PpoConfig) -> Self {
-        Self::new(spec, cfg, recorded.actor_input == ["policy"])
+        let mut c = Self::new(spec, cfg, recorded.actor_input == ["policy"]);
+        c.residual_actions = recorded.residual_actions;
+        c
     }
 
     fn new(spec: &TaskSpec, cfg: &PpoConfig, actor_policy_only: bool) -> Self {
@@ -156,6 +163,7 @@ impl PolicyContract {
             actor_sizes: sizes(da, &cfg.actor_hidden, ACTION_JOINTS.len()),
             critic_sizes: sizes(d, &cfg.critic_hidden, 1),
             activation: "elu".into(),
+            residual_actions: false,
         }
     }
 
@@ -305,6 +313,9 @@ pub struct TrainState {
     pub num_envs: usize,
     /// Wall-clock seconds of training so far (all runs).
     pub wall_s: f64,
+    /// The adaptive start sampler's EMAs: failures then exposure per 1 s bin (empty = not used).
+    #[serde(default)]
+    pub start_failures: Vec<f64>,
 }
 
 /// The JSON document inside and beside every checkpoint.

@@ -4,7 +4,11 @@
 //! recording on until termination or time-out; each episode's record gives the metrics of
 //! `haic_core::metrics` (mean ± population std over episodes). Success = reached the clip's end
 //! without termination (skateboard: and "glide", a foot on the board for more than 1 s).
-//! Observation noise and domain randomization stay as the task configures them.
+//!
+//! Physics protocol ([`Physics`]): `nominal` (the default, the tables' protocol) turns off domain
+//! randomization, pushes and observation noise, so every episode from frame 0 is the same
+//! deterministic rollout; `randomized` keeps the task's training randomization (per-episode
+//! seeds), the protocol of a robustness table. The report names the protocol.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -20,7 +24,8 @@ use crate::ppo::concat_rows;
 use crate::train::{episode_success, is_skateboard, resolve_threads};
 use crate::LearnError;
 
-/// A teacher's deterministic policy: normalizer + actor MLP (mean action).
+/// A teacher's deterministic policy: normalizer + actor MLP (mean action), plus the reference
+/// action for a residual teacher.
 #[derive(Clone, Debug)]
 pub struct TeacherPolicy {
     /// Actor MLP `[policy + privileged] → 23`.
@@ -29,8 +34,38 @@ pub struct TeacherPolicy {
     pub norm: RunningNorm,
     /// Whether inputs are normalized.
     pub normalize: bool,
+    /// The action is `reference action + actor output` ([`PolicyContract::residual_actions`]).
+    pub residual: bool,
     tape: Tape,
     buf: Vec<f32>,
+}
+
+/// Which physics an evaluation runs under.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Physics {
+    /// No randomization, pushes or observation noise (the tables' protocol).
+    Nominal,
+    /// The task's training randomization, pushes and noise.
+    Randomized,
+}
+
+impl Physics {
+    /// `nominal` / `randomized`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Physics::Nominal => "nominal",
+            Physics::Randomized => "randomized",
+        }
+    }
+    /// Parses [`Physics::as_str`].
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "nominal" => Some(Physics::Nominal),
+            "randomized" => Some(Physics::Randomized),
+            _ => None,
+        }
+    }
 }
 
 impl TeacherPolicy {
@@ -40,13 +75,31 @@ impl TeacherPolicy {
     /// Missing tensors.
     pub fn from_checkpoint(lc: &LoadedCheckpoint, threads: usize) -> Result<Self, LearnError> {
         let ac = crate::ppo::ActorCritic::from_checkpoint(&lc.ckpt, "ac")?;
-        Ok(TeacherPolicy {
-            actor: ac.actor,
-            norm: ac.actor_norm,
+        Ok(Self::from_actor_critic(&ac, lc.meta.contract.residual_actions, threads))
+    }
+
+    /// The deterministic policy of a live learner (a copy of its actor and normalizer).
+    pub fn from_actor_critic(ac: &crate::ppo::ActorCritic, residual: bool, threads: usize) -> Self {
+        TeacherPolicy {
+            actor: ac.actor.clone(),
+            norm: ac.actor_norm.clone(),
             normalize: ac.normalize,
+            residual,
             tape: Tape::new(threads),
             buf: Vec::new(),
-        })
+        }
+    }
+
+    /// The actions `out` `[n, 23]` the envs of `venv` receive: the mean, plus each env's
+    /// reference action when residual.
+    pub fn act_env(&mut self, venv: &VecEnv, out: &mut [f32]) {
+        let (p, q, _) = venv.dims();
+        self.act(&venv.policy, p, &venv.privileged, q, out);
+        if self.residual {
+            for (o, r) in out.iter_mut().zip(&venv.ref_actions) {
+                *o += r;
+            }
+        }
     }
 
     /// Mean actions `out` `[n, 23]` for `policy` `[n, P]` and `privileged` `[n, Q]` observations.
@@ -82,6 +135,8 @@ pub struct EvalOptions {
     pub threads: usize,
     /// Episodes run side by side (environments per batch).
     pub parallel: usize,
+    /// Nominal or randomized physics.
+    pub physics: Physics,
 }
 
 impl Default for EvalOptions {
@@ -93,6 +148,7 @@ impl Default for EvalOptions {
             seed: 0,
             threads: 0,
             parallel: 16,
+            physics: Physics::Nominal,
         }
     }
 }
@@ -121,6 +177,8 @@ pub struct EvalReport {
     pub iteration: u64,
     /// Episodes run.
     pub episodes: usize,
+    /// The physics protocol.
+    pub physics: Physics,
     /// Fraction of successful episodes.
     pub success_rate: f64,
     /// Skateboard only: fraction that glided > 1 s.
@@ -133,6 +191,9 @@ pub struct EvalReport {
     pub metrics: MetricSummary,
     /// Per episode: (length, return, terminated, success).
     pub per_episode: Vec<(usize, f64, bool, bool)>,
+    /// Episodes ended by each termination rule (`haic_env::Termination::as_str`), time-outs
+    /// under `time_out`.
+    pub endings: std::collections::BTreeMap<String, usize>,
 }
 
 fn sig(v: f64, digits: usize) -> String {
@@ -170,10 +231,12 @@ impl EvalReport {
             "checkpoint": self.checkpoint.display().to_string(),
             "iteration": self.iteration,
             "episodes": self.episodes,
+            "physics": self.physics.as_str(),
             "success_rate": self.success_rate,
             "glide_rate": self.glide_rate,
             "mean_episode_length": self.mean_episode_length,
             "mean_return": self.mean_return,
+            "endings": self.endings,
             "metrics": m,
         })
     }
@@ -260,51 +323,13 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Lea
     lc.check(&PolicyContract::like(&lc.meta.contract, &spec, &lc.meta.ppo))?;
     let threads = resolve_threads(opts.threads);
     let mut policy = TeacherPolicy::from_checkpoint(&lc, threads)?;
+    let mut spec = spec;
+    if opts.physics == Physics::Nominal {
+        spec.cfg.make_nominal();
+    }
     let spec = Arc::new(spec);
     let skate = is_skateboard(&spec);
-    let mut infos: Vec<EpisodeInfo> = Vec::new();
-    let mut records: Vec<EpisodeRecord> = Vec::new();
-    let mut batch = 0u64;
-    while infos.len() < opts.episodes {
-        let m = opts.parallel.max(1).min(opts.episodes - infos.len());
-        let mut venv = VecEnv::new(
-            spec.clone(),
-            m,
-            opts.seed
-                .wrapping_add(batch.wrapping_mul(0x9E37_79B9_7F4A_7C15)),
-            threads,
-        )?;
-        batch += 1;
-        for e in venv.envs_mut() {
-            e.set_recording(true);
-        }
-        venv.reset_all(Some(0));
-        let (p, q, _) = venv.dims();
-        let mut actions = vec![0f32; m * haic_core::robot::NUM_ACTIONS];
-        let mut done = vec![false; m];
-        let mut got: Vec<Option<(EpisodeInfo, EpisodeRecord)>> = (0..m).map(|_| None).collect();
-        while done.iter().any(|d| !d) {
-            policy.act(&venv.policy, p, &venv.privileged, q, &mut actions);
-            venv.step(&actions)?;
-            let mut finished = venv.drain_episodes().into_iter();
-            for i in 0..m {
-                if venv.terminated[i] != 0 || venv.time_outs[i] != 0 {
-                    let info = finished.next().expect("one episode per done env");
-                    if !done[i] {
-                        done[i] = true;
-                        let rec = venv.envs_mut()[i].take_record().unwrap_or_else(|| {
-                            EpisodeRecord::new(1.0 / haic_env::spec::CONTROL_HZ)
-                        });
-                        got[i] = Some((info, rec));
-                    }
-                }
-            }
-        }
-        for (info, rec) in got.into_iter().flatten() {
-            infos.push(info);
-            records.push(rec);
-        }
-    }
+    let (infos, records) = run_episodes(&mut policy, &spec, opts.episodes, opts.parallel, opts.seed, threads)?;
     let n = infos.len() as f64;
     let per_episode: Vec<(usize, f64, bool, bool)> = infos
         .iter()
@@ -315,6 +340,7 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Lea
         checkpoint: lc.path.clone(),
         iteration: lc.meta.state.iteration,
         episodes: infos.len(),
+        physics: opts.physics,
         success_rate: per_episode.iter().filter(|e| e.3).count() as f64 / n,
         glide_rate: skate
             .then(|| infos.iter().filter(|e| e.max_on_board_s > 1.0).count() as f64 / n),
@@ -322,5 +348,69 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Lea
         mean_return: infos.iter().map(|e| e.ret).sum::<f64>() / n,
         metrics: MetricSummary::from_episodes(&records),
         per_episode,
+        endings: {
+            let mut m = std::collections::BTreeMap::new();
+            for e in &infos {
+                *m.entry(e.termination.map_or("time_out", |t| t.as_str()).to_string()).or_insert(0) += 1;
+            }
+            m
+        },
     })
+}
+
+/// Runs `episodes` deterministic episodes of `policy` on `spec` from frame 0, `parallel` side by
+/// side; returns each episode's statistics and record (in env order per batch).
+///
+/// # Errors
+/// Environment failures.
+pub fn run_episodes(
+    policy: &mut TeacherPolicy,
+    spec: &Arc<TaskSpec>,
+    episodes: usize,
+    parallel: usize,
+    seed: u64,
+    threads: usize,
+) -> Result<(Vec<EpisodeInfo>, Vec<EpisodeRecord>), LearnError> {
+    let mut infos: Vec<EpisodeInfo> = Vec::new();
+    let mut records: Vec<EpisodeRecord> = Vec::new();
+    let mut batch = 0u64;
+    while infos.len() < episodes {
+        let m = parallel.max(1).min(episodes - infos.len());
+        let mut venv = VecEnv::new(
+            spec.clone(),
+            m,
+            seed.wrapping_add(batch.wrapping_mul(0x9E37_79B9_7F4A_7C15)),
+            threads,
+        )?;
+        batch += 1;
+        for e in venv.envs_mut() {
+            e.set_recording(true);
+        }
+        venv.reset_all(Some(0));
+        let mut actions = vec![0f32; m * haic_core::robot::NUM_ACTIONS];
+        let mut done = vec![false; m];
+        let mut got: Vec<Option<(EpisodeInfo, EpisodeRecord)>> = (0..m).map(|_| None).collect();
+        while done.iter().any(|d| !d) {
+            policy.act_env(&venv, &mut actions);
+            venv.step(&actions)?;
+            let mut finished = venv.drain_episodes().into_iter();
+            for i in 0..m {
+                if venv.terminated[i] != 0 || venv.time_outs[i] != 0 {
+                    let info = finished.next().expect("one episode per done env");
+                    if !done[i] {
+                        done[i] = true;
+                        let rec = venv.envs_mut()[i]
+                            .take_record()
+                            .unwrap_or_else(|| EpisodeRecord::new(1.0 / haic_env::spec::CONTROL_HZ));
+                        got[i] = Some((info, rec));
+                    }
+                }
+            }
+        }
+        for (info, rec) in got.into_iter().flatten() {
+            infos.push(info);
+            records.push(rec);
+        }
+    }
+    Ok((infos, records))
 }

@@ -27,6 +27,6 @@ pub mod train;
 pub use bench::{bench_learn, LearnBench, LearnBenchConfig};
 pub use checkpoint::{CheckpointMeta, LoadedCheckpoint, PolicyContract, CONTRACT_VERSION};
 pub use error::LearnError;
-pub use eval::{evaluate, EvalOptions, EvalReport, TeacherPolicy};
+pub use eval::{evaluate, run_episodes, EvalOptions, EvalReport, Physics, TeacherPolicy};
 pub use ppo::{ActorCritic, AdvantageNorm, LrSchedule, Ppo, PpoConfig, Rollout, UpdateStats};
 pub use train::{train, IterLog, StopReason, TrainConfig, TrainSummary, Trainer};

@@ -56,19 +56,24 @@ impl History {
     }
 }
 
-/// The panels of `curves.png`: (column, title).
-pub const PANELS: [(&str, &str); 8] = [
+/// The panels of `curves.png`: (column, title). `eval_*` columns are filled every K
+/// iterations only; their panels join the iterations that have a value.
+pub const PANELS: [(&str, &str); 12] = [
     ("mean_episode_length", "episode length (steps)"),
     ("mean_reward", "reward per step"),
     ("mean_episode_return", "episode return"),
-    ("success_rate", "success rate"),
+    ("success_rate", "success rate (training)"),
+    ("eval_success", "nominal eval success, frame 0"),
+    ("eval_episode_length", "nominal eval length (steps)"),
+    ("eval_mpbpe_mm", "nominal eval E_mpbpe (mm)"),
+    ("start_entropy", "start sampling entropy"),
     ("value_loss", "value loss"),
     ("surrogate_loss", "surrogate loss"),
     ("action_std", "action std"),
     ("kl", "kl"),
 ];
 
-/// Renders [`PANELS`] of `hist` against `iteration` (4 × 2 grid) and writes a PNG atomically.
+/// Renders [`PANELS`] of `hist` against `iteration` (4 × 3 grid) and writes a PNG atomically.
 ///
 /// # Errors
 /// I/O.
@@ -82,7 +87,12 @@ pub fn write_curves(path: &Path, hist: &History) -> Result<(), LearnError> {
     };
     for (k, (col, title)) in PANELS.iter().enumerate() {
         let y = hist.column(col).map(|v| v.to_vec()).unwrap_or_default();
-        c.panel((k % cols) * pw, (k / cols) * ph, pw, ph, title, &x, &y);
+        let (xs, ys): (Vec<f64>, Vec<f64>) = if col.starts_with("eval_") {
+            x.iter().zip(&y).filter(|(_, v)| v.is_finite()).map(|(a, b)| (*a, *b)).unzip()
+        } else {
+            (x.clone(), y)
+        };
+        c.panel((k % cols) * pw, (k / cols) * ph, pw, ph, title, &xs, &ys);
     }
     write_atomic(path, &c.to_png())
 }
@@ -616,7 +626,7 @@ mod tests {
         assert_eq!(&png[..8], &[0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A]);
         let w = u32::from_be_bytes(png[16..20].try_into().unwrap()) as usize;
         let h = u32::from_be_bytes(png[20..24].try_into().unwrap()) as usize;
-        assert_eq!((w, h), (1200, 460));
+        assert_eq!((w, h), (1200, 690), "4 × 3 panels of 300 × 230");
         // Walk the chunks, check CRCs, collect IDAT.
         let (mut p, mut idat) = (8, Vec::new());
         while p < png.len() {

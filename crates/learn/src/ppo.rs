@@ -131,6 +131,15 @@ pub struct PpoConfig {
     pub norm_eps: f64,
     /// Freeze the normalizers after this many samples (rsl_rl runner: 1e8); `None` = never.
     pub norm_until: Option<u64>,
+    /// Factor on the actor's output-layer weights and bias after init. 1 = PyTorch's default;
+    /// a residual teacher uses 0.01 (the authors' code initializes every layer orthogonally with
+    /// gain 0.01), so its untrained mean is the reference action itself. Absent = 1.
+    #[serde(default = "unit_gain")]
+    pub actor_output_gain: f32,
+}
+
+fn unit_gain() -> f32 {
+    1.0
 }
 
 impl Default for PpoConfig {
@@ -159,6 +168,7 @@ impl Default for PpoConfig {
             normalize_obs: true,
             norm_eps: 1e-2,
             norm_until: Some(100_000_000),
+            actor_output_gain: 1.0,
         }
     }
 }
@@ -344,12 +354,18 @@ impl ActorCritic {
         rng: &mut Rng,
     ) -> Result<Self, LearnError> {
         let sizes = |i: usize, h: &[usize], o: usize| [&[i][..], h, &[o][..]].concat();
-        let actor = Mlp::new(
+        let mut actor = Mlp::new(
             &sizes(actor_in, &cfg.actor_hidden, act_dim),
             Activation::Elu,
             Activation::Identity,
             rng,
         )?;
+        if cfg.actor_output_gain != 1.0 {
+            let last = *actor.layers().last().expect("an MLP has layers");
+            for v in &mut actor.params.values[last.offset..last.offset + last.num_params()] {
+                *v *= cfg.actor_output_gain;
+            }
+        }
         let critic = Mlp::new(
             &sizes(critic_in, &cfg.critic_hidden, 1),
             Activation::Elu,

@@ -64,6 +64,16 @@ pub struct TrainConfig {
     /// The actor reads the `policy` group alone (asymmetric actor-critic: a policy `haic export`
     /// can deploy), instead of the teacher's `policy ++ privileged`. Ignored when resuming.
     pub actor_policy_only: bool,
+    /// Residual actions around the reference: the env receives the reference action
+    /// ([`haic_env::Env::reference_action`]) plus the policy's sample, and the actor's output
+    /// layer starts near zero (gain `ppo.actor_output_gain`), so the untrained teacher already
+    /// PD-tracks the clip (the authors' stage-1 teacher and HDMI). Ignored when resuming.
+    pub residual_actions: bool,
+    /// Adaptive start-frame sampling over 1 s bins (`None` = uniform random starts).
+    pub start_sampling: Option<haic_env::StartSamplingConfig>,
+    /// Every this many iterations, one deterministic episode from frame 0 under nominal physics
+    /// (no randomization, pushes or noise) goes into `log.csv` (`eval_*` columns); 0 = never.
+    pub eval_every: u64,
 }
 
 impl TrainConfig {
@@ -84,6 +94,9 @@ impl TrainConfig {
             ppo: PpoConfig::default(),
             cancel: None,
             actor_policy_only: false,
+            residual_actions: false,
+            start_sampling: None,
+            eval_every: 0,
         }
     }
 }
@@ -132,6 +145,22 @@ pub struct IterLog {
     pub clip_fraction: f64,
     /// Mean gradient norm before clipping.
     pub grad_norm: f64,
+    /// Nominal evaluation from frame 0 (see [`TrainConfig::eval_every`]): 1 = success, 0 = not,
+    /// NaN when not run this iteration.
+    pub eval_success: f64,
+    /// Its episode length, control steps (NaN when not run).
+    pub eval_episode_length: f64,
+    /// Its E_mpbpe, mm (NaN when not run).
+    pub eval_mpbpe_mm: f64,
+    /// Normalized entropy of the start-frame distribution (1 = uniform).
+    pub start_entropy: f64,
+    /// Most likely start bin (1 s each) and its probability.
+    pub start_top1_bin: f64,
+    /// See [`IterLog::start_top1_bin`].
+    pub start_top1_p: f64,
+    /// Share of this iteration's finished episodes ended by each termination rule, in
+    /// [`haic_env::Termination::ALL`] order (NaN if none finished).
+    pub terminations: [f64; 6],
     /// Per-episode mean of each weighted reward term, [`TERMS`] order (NaN if none finished).
     pub terms: [f64; NUM_TERMS],
 }
@@ -159,10 +188,17 @@ pub fn csv_header() -> Vec<String> {
         "action_std",
         "clip_fraction",
         "grad_norm",
+        "eval_success",
+        "eval_episode_length",
+        "eval_mpbpe_mm",
+        "start_entropy",
+        "start_top1_bin",
+        "start_top1_p",
     ]
     .iter()
     .map(|s| s.to_string())
     .collect();
+    h.extend(haic_env::Termination::ALL.iter().map(|t| format!("term/{}", t.as_str())));
     h.extend(TERMS.iter().map(|t| format!("rew/{t}")));
     h
 }
@@ -199,7 +235,14 @@ impl IterLog {
             num(self.action_std),
             num(self.clip_fraction),
             num(self.grad_norm),
+            num(self.eval_success),
+            num(self.eval_episode_length),
+            num(self.eval_mpbpe_mm),
+            num(self.start_entropy),
+            num(self.start_top1_bin),
+            num(self.start_top1_p),
         ];
+        f.extend(self.terminations.iter().map(|&t| num(t)));
         f.extend(self.terms.iter().map(|&t| num(t)));
         f.join(",")
     }
@@ -319,7 +362,13 @@ pub struct Trainer {
     pub contract: PolicyContract,
     rollout: Rollout,
     raw: Vec<f32>,
+    /// Actions sent to the envs `[num_envs, 23]` (the sample, plus the reference if residual).
+    env_actions: Vec<f32>,
     skateboard: bool,
+    sampler: Option<haic_env::StartSampler>,
+    /// The task under nominal physics, for the periodic evaluation.
+    eval_spec: Arc<TaskSpec>,
+    eval_every: u64,
 }
 
 impl Trainer {
@@ -363,25 +412,31 @@ impl Trainer {
                 }
                 let spec = TaskSpec::builtin(&cfg.task, &cfg.data_root)?;
                 let (p, q) = (spec.layout.policy.dim(), spec.layout.privileged.dim());
+                let mut ppo_cfg = cfg.ppo.clone();
+                if cfg.residual_actions && ppo_cfg.actor_output_gain == 1.0 {
+                    ppo_cfg.actor_output_gain = 0.01;
+                }
                 let ppo = Ppo::new(
-                    cfg.ppo.clone(),
+                    ppo_cfg,
                     if cfg.actor_policy_only { p } else { p + q },
                     p + q,
                     NUM_ACTIONS,
                     cfg.seed,
                     threads,
                 )?;
-                let contract = if cfg.actor_policy_only {
+                let mut contract = if cfg.actor_policy_only {
                     PolicyContract::deployable(&spec, &cfg.ppo)
                 } else {
                     PolicyContract::teacher(&spec, &cfg.ppo)
                 };
+                contract.residual_actions = cfg.residual_actions;
                 let state = TrainState {
                     iteration: 0,
                     env_steps: 0,
                     seed: cfg.seed,
                     num_envs: cfg.num_envs,
                     wall_s: 0.0,
+                    start_failures: Vec::new(),
                 };
                 (spec, ppo, state, cfg.out_dir.clone(), contract)
             }
@@ -404,6 +459,18 @@ impl Trainer {
             NUM_ACTIONS,
         );
         rollout.set_shared_obs(ppo.ac.actor_norm == ppo.ac.critic_norm);
+        let mut venv = venv;
+        let sampler = cfg.start_sampling.map(|sc| {
+            let mut s = haic_env::StartSampler::new(sc, venv.start_frames());
+            s.set_state(&state.start_failures);
+            venv.set_start_distribution(Some(s.distribution()));
+            s
+        });
+        let mut eval_cfg = spec.cfg.clone();
+        eval_cfg.make_nominal();
+        // The clip is already cut to the task's segment.
+        eval_cfg.episode.clip_frames = None;
+        let eval_spec = Arc::new(TaskSpec::new(&spec.name, eval_cfg, (*spec.clip).clone())?);
         let t = Trainer {
             ppo,
             venv,
@@ -412,7 +479,11 @@ impl Trainer {
             contract,
             rollout,
             raw: vec![0.0; cfg.num_envs * (p + q)],
+            env_actions: vec![0.0; cfg.num_envs * NUM_ACTIONS],
             skateboard,
+            sampler,
+            eval_spec,
+            eval_every: cfg.eval_every,
         };
         t.write_config(cfg)?;
         Ok(t)
@@ -545,8 +616,17 @@ impl Trainer {
                 &mut ro.log_probs[r1.clone()],
                 &mut ro.values[r1],
             );
+            let sample = &ro.actions[ra];
+            let env_act: &[f32] = if self.contract.residual_actions {
+                for ((o, a), r) in self.env_actions.iter_mut().zip(sample).zip(&self.venv.ref_actions) {
+                    *o = a + r;
+                }
+                &self.env_actions
+            } else {
+                sample
+            };
             let t1 = Instant::now();
-            self.venv.step(&ro.actions[ra])?;
+            self.venv.step(env_act)?;
             sim_s += t1.elapsed().as_secs_f64();
             infer_s += (t1 - t0).as_secs_f64();
             reward_sum += self.venv.rewards.iter().map(|&r| r as f64).sum::<f64>();
@@ -606,6 +686,30 @@ impl Trainer {
         for (k, term) in terms.iter_mut().enumerate() {
             *term = mean(&|e| e.terms[k]);
         }
+        // Start-frame statistics, then the next iteration's distribution.
+        let (mut s_ent, mut s_bin, mut s_p) = (f64::NAN, f64::NAN, f64::NAN);
+        if let Some(smp) = self.sampler.as_mut() {
+            for e in &episodes {
+                smp.record(e.start_frame, e.length, e.terminated);
+            }
+            smp.update();
+            self.venv.set_start_distribution(Some(smp.distribution()));
+            self.state.start_failures = smp.state();
+            s_ent = smp.normalized_entropy();
+            let (b, p) = smp.top1();
+            (s_bin, s_p) = (b as f64, p);
+        }
+        let (mut e_succ, mut e_len, mut e_mpbpe) = (f64::NAN, f64::NAN, f64::NAN);
+        if self.eval_every > 0 && it % self.eval_every == 0 {
+            let mut pol = crate::eval::TeacherPolicy::from_actor_critic(&self.ppo.ac, self.contract.residual_actions, 1);
+            let (infos, records) = crate::eval::run_episodes(&mut pol, &self.eval_spec, 1, 1, self.state.seed, 1)?;
+            if let Some(info) = infos.first() {
+                e_succ = episode_success(info, self.skateboard) as u8 as f64;
+                e_len = info.length as f64;
+            }
+            let m = haic_core::metrics::MetricSummary::from_episodes(&records);
+            e_mpbpe = m.stats.iter().find(|s| s.name == "E_mpbpe").map_or(f64::NAN, |s| s.mean);
+        }
         let sb = self.skateboard;
         let std = self.ppo.ac.dist.std();
         let wall = t_start.elapsed().as_secs_f64();
@@ -630,6 +734,13 @@ impl Trainer {
             action_std: std.iter().map(|&s| s as f64).sum::<f64>() / std.len() as f64,
             clip_fraction: st.clip_fraction,
             grad_norm: st.grad_norm,
+            eval_success: e_succ,
+            eval_episode_length: e_len,
+            eval_mpbpe_mm: e_mpbpe,
+            start_entropy: s_ent,
+            start_top1_bin: s_bin,
+            start_top1_p: s_p,
+            terminations: std::array::from_fn(|k| mean(&|e| (e.termination == Some(haic_env::Termination::ALL[k])) as u8 as f64)),
             terms,
         })
     }
@@ -892,6 +1003,45 @@ mod tests {
         for d in [a, b, c] {
             std::fs::remove_dir_all(d).ok();
         }
+    }
+
+    #[test]
+    fn a_residual_teacher_starts_on_the_reference_and_logs_its_nominal_evaluation() {
+        let d = tmp("residual");
+        let c = TrainConfig {
+            residual_actions: true,
+            start_sampling: Some(haic_env::StartSamplingConfig::default()),
+            eval_every: 1,
+            ..cfg(&d, 1)
+        };
+        let tr = Trainer::new(&c).unwrap();
+        assert!(tr.contract.residual_actions);
+        assert!((tr.ppo.cfg.actor_output_gain - 0.01).abs() < 1e-9);
+        // Untrained: the deterministic action is the reference action within a few hundredths.
+        let mut pol = crate::eval::TeacherPolicy::from_actor_critic(&tr.ppo.ac, true, 1);
+        let mut a = vec![0f32; 4 * NUM_ACTIONS];
+        pol.act_env(&tr.venv, &mut a);
+        let worst = a.iter().zip(&tr.venv.ref_actions).map(|(x, r)| (x - r).abs()).fold(0f32, f32::max);
+        assert!(worst < 0.1, "{worst}");
+        assert!(tr.venv.ref_actions.iter().any(|r| r.abs() > 0.1), "the reference is not the default pose");
+        drop(tr);
+        let mut rows = Vec::new();
+        let s = train(c, &mut |r| rows.push(r.clone())).unwrap();
+        let r = &rows[0];
+        assert!(r.eval_success == 0.0 || r.eval_success == 1.0);
+        assert!(r.eval_episode_length >= 1.0 && r.eval_mpbpe_mm.is_finite(), "{r:?}");
+        assert!(r.start_entropy > 0.0 && r.start_entropy <= 1.0 + 1e-9);
+        let log = std::fs::read_to_string(d.join("log.csv")).unwrap();
+        let head: Vec<&str> = log.lines().next().unwrap().split(',').collect();
+        let row: Vec<&str> = log.lines().nth(1).unwrap().split(',').collect();
+        let k = head.iter().position(|h| *h == "eval_episode_length").unwrap();
+        assert!(!row[k].is_empty());
+        assert!(head.contains(&"term/fall") && head.contains(&"term/object_pos"));
+        // The checkpoint records the residual contract; evaluation adds the reference back.
+        let lc = LoadedCheckpoint::open(&s.checkpoint).unwrap();
+        assert!(lc.meta.contract.residual_actions);
+        assert!(!lc.meta.state.start_failures.is_empty());
+        std::fs::remove_dir_all(d).ok();
     }
 
     fn sa_dims(ckpt: &Path) -> usize {
