@@ -280,6 +280,12 @@ impl Env {
         (self.snap.q, self.snap.qd, self.snap.body_quat[0], self.snap.root_ang_local)
     }
 
+    /// Contact force magnitude on each end effector of each object at the last step, N
+    /// `[num_objects][2]` (hands, or feet for the skateboard; object order of the clip).
+    pub fn end_effector_forces(&self) -> &[[f64; 2]] {
+        &self.snap.eef_force
+    }
+
     /// Records every step of the coming episodes for the metrics (evaluation).
     pub fn set_recording(&mut self, on: bool) {
         self.recorder = on.then(|| EpisodeRecord::new(1.0 / crate::spec::CONTROL_HZ));

@@ -181,5 +181,9 @@ fn riding_the_skateboard_is_not_penalized_as_ground_contact() {
         // is charged for gliding at the board's speed.
         assert!((t[term("feet_contact_match")] - 0.5 * 0.02).abs() < 1e-9, "frame {f}: {}", t[term("feet_contact_match")]);
         assert_eq!(t[term("feet_slip")], 0.0, "frame {f}");
+        // The feet press on the board (the board's end effectors are the feet).
+        let board = spec.objects.iter().position(|o| o.asset == haic_sim::scene::Asset::Skateboard).unwrap();
+        let on_board: f64 = v.envs_mut()[0].end_effector_forces()[board].iter().sum();
+        assert!(on_board > 10.0, "frame {f}: {on_board} N on the board");
     }
 }
