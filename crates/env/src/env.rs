@@ -87,6 +87,11 @@ pub struct EpisodeInfo {
     /// The task's success: reached the clip's last frame without a termination; on the
     /// skateboard also "glide": a foot on the board for more than 1 s at a stretch.
     pub success: bool,
+    /// Ended because MuJoCo reported an unstable substep (NaN, ±∞ or huge values in the state,
+    /// its acceleration or the controls; see `haic_sim::SimWarning`). MuJoCo then resets its data
+    /// by itself, so the last transition is not physics: it counts as a termination
+    /// (`terminated` is set; `termination` holds a rule only if one also fired).
+    pub sim_unstable: bool,
 }
 
 /// Per-step state of the robot, the reference and the objects (reused buffers).
@@ -566,6 +571,8 @@ impl Env {
                 None => self.data.step(),
             }
         }
+        // MuJoCo silently resets its data after an unstable substep: end the episode instead.
+        let sim_unstable = haic_sim::take_instability(&mut self.data).is_some();
         self.steps += 1;
         self.frame = (self.frame + 1).min(spec.frames() - 1);
         self.refresh_kinematics();
@@ -603,7 +610,7 @@ impl Env {
             *acc += x;
         }
         self.last_termination = self.check_terminations();
-        let terminated = self.last_termination.is_some();
+        let terminated = self.last_termination.is_some() || sim_unstable;
         let reached_end = self.frame >= spec.frames() - 1;
         let time_out = !terminated && (reached_end || self.steps >= spec.cfg.episode.max_steps);
         self.record_frame();
@@ -620,6 +627,7 @@ impl Env {
                 success: reached_end
                     && !terminated
                     && (!spec.objects.iter().any(|o| o.asset == haic_sim::scene::Asset::Skateboard) || self.board_best as f64 * dt > 1.0),
+                sim_unstable,
             };
             if let Some(rec) = &mut self.recorder {
                 self.finished_record = Some(std::mem::replace(rec, EpisodeRecord::new(dt)));

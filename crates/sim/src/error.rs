@@ -18,4 +18,9 @@ pub enum SimError {
     /// The simulation produced non-finite numbers.
     #[error("simulation diverged (non-finite state) at t = {time_s} s")]
     Diverged { time_s: f64 },
+    /// MuJoCo raised an instability warning during a step (see [`crate::SimWarning`]); after a
+    /// bad position, velocity or acceleration it has reset its data, so the state no longer
+    /// continues the previous one. `time_s` is the simulated time the step started at.
+    #[error("simulation unstable in the step from t = {time_s} s: {warning}")]
+    Unstable { warning: crate::SimWarning, time_s: f64 },
 }

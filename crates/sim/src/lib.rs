@@ -3,7 +3,8 @@
 //! * [`mjcf`] — MJCF text for the robot (from `haic_core::robot::model`) and scenes;
 //! * [`robot`] — where the robot's joints, bodies and geoms are in a compiled model;
 //! * [`pd`] — the paper's PD actuation and the action → target mappings;
-//! * [`sim`] — one world: model + data + PD, stepped at 200 Hz physics / 50 Hz control;
+//! * [`sim`] — one world: model + data + PD, stepped at 200 Hz physics / 50 Hz control; MuJoCo's
+//!   instability warnings ([`take_instability`]);
 //! * [`bench`] — raw and PD-controlled stepping throughput.
 
 // Loops index several `[29]` arrays in the canonical joint order in lockstep; that reads
@@ -21,6 +22,6 @@ pub mod scene;
 pub mod sim;
 
 pub use error::SimError;
-pub use sim::{Scene, Sim, DECIMATION};
+pub use sim::{take_instability, Scene, Sim, SimWarning, DECIMATION};
 
 pub use mujoco_rs;

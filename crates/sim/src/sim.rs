@@ -5,6 +5,7 @@ use crate::robot::RobotIndex;
 use crate::SimError;
 use haic_core::robot::{DEFAULT_JOINT_POS, NUM_JOINTS};
 use mujoco_rs::prelude::*;
+use mujoco_rs::wrappers::mj_model::traits::ModelType;
 use std::sync::Arc;
 
 /// Control decimation: physics substeps per control step (200 Hz / 50 Hz).
@@ -180,10 +181,16 @@ impl Sim {
     }
 
     /// One 50 Hz control step: [`DECIMATION`] physics substeps, PD recomputed before each.
+    /// Fails with [`SimError::Unstable`] when MuJoCo warned of a bad state or control in one of
+    /// them (and reset its data), with [`SimError::Diverged`] when the root went non-finite.
     pub fn control_step(&mut self) -> Result<(), SimError> {
         for _ in 0..DECIMATION {
             self.apply_pd();
+            let time_s = self.data.time();
             self.data.step();
+            if let Some(warning) = take_instability(&mut self.data) {
+                return Err(SimError::Unstable { warning, time_s });
+            }
         }
         let r = &self.scene.robot;
         if !self.data.qpos()[r.root_qpos + 2].is_finite() {
@@ -210,4 +217,74 @@ impl Sim {
         }
         f
     }
+}
+
+/// MuJoCo's warnings that mean a step's physics cannot be trusted, as counted in
+/// `mjData.warning` since the counters were last cleared (see [`take_instability`]).
+///
+/// When `mj_step` finds a NaN, ±∞ or huge value (|x| > 1e10) in `qpos`, `qvel` or `qacc` it prints
+/// a warning ("Nan, Inf or huge value in QACC at DOF …. The simulation is unstable.") and, unless
+/// the model disables auto-reset, calls `mj_resetData`: the robot is back at its initial pose with
+/// time 0, and a check on finite positions never fires. The counter of that warning is increased
+/// after the reset, so it survives it. A bad value in `ctrl` makes MuJoCo zero every control for
+/// that step (no reset).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SimWarning {
+    /// `mjWARN_BADQPOS` count (bad position: data reset).
+    pub bad_qpos: u32,
+    /// `mjWARN_BADQVEL` count (bad velocity: data reset).
+    pub bad_qvel: u32,
+    /// `mjWARN_BADQACC` count (bad acceleration, the usual sign of an unstable step: data reset).
+    pub bad_qacc: u32,
+    /// `mjWARN_BADCTRL` count (bad control: all controls zeroed for the step, no reset).
+    pub bad_ctrl: u32,
+    /// The DOF (or actuator, for `bad_ctrl`) MuJoCo named in the most recent of these warnings.
+    pub last_index: i32,
+}
+
+impl SimWarning {
+    /// Whether MuJoCo reset its data (a bad position, velocity or acceleration).
+    pub fn reset(&self) -> bool {
+        self.bad_qpos + self.bad_qvel + self.bad_qacc > 0
+    }
+}
+
+impl std::fmt::Display for SimWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut parts = Vec::new();
+        for (n, what) in [(self.bad_qpos, "QPOS"), (self.bad_qvel, "QVEL"), (self.bad_qacc, "QACC"), (self.bad_ctrl, "CTRL")] {
+            if n > 0 {
+                parts.push(format!("{n}× NaN/Inf/huge value in {what}"));
+            }
+        }
+        write!(f, "MuJoCo: {} (last at index {})", parts.join(", "), self.last_index)?;
+        if self.reset() {
+            write!(f, "; the simulation was unstable and MuJoCo reset its state")?;
+        }
+        Ok(())
+    }
+}
+
+/// Reads MuJoCo's instability warnings (bad `qpos`, `qvel`, `qacc`, `ctrl`) from `data` and clears
+/// their counters; `None` when none was raised since the last call (or the last reset). Call it
+/// after `mj_step`: a reported reset means `data` no longer continues the previous state. Reads
+/// and writes four pairs of integers; allocates nothing.
+pub fn take_instability<M: ModelType>(data: &mut MjData<M>) -> Option<SimWarning> {
+    const KINDS: [MjtWarning; 4] =
+        [MjtWarning::mjWARN_BADQPOS, MjtWarning::mjWARN_BADQVEL, MjtWarning::mjWARN_BADQACC, MjtWarning::mjWARN_BADCTRL];
+    let w = data.warning();
+    let n = KINDS.map(|k| w[k as usize].number.max(0) as u32);
+    if n.iter().all(|&c| c == 0) {
+        return None;
+    }
+    // The index of the last kind raised, in the order MuJoCo checks them within a step
+    // (position, velocity, control, acceleration).
+    let last = [2, 3, 1, 0].iter().map(|&i| KINDS[i]).find(|&k| w[k as usize].number > 0).map_or(-1, |k| w[k as usize].lastinfo);
+    let out = SimWarning { bad_qpos: n[0], bad_qvel: n[1], bad_qacc: n[2], bad_ctrl: n[3], last_index: last };
+    let w = data.warning_mut();
+    for k in KINDS {
+        w[k as usize].number = 0;
+        w[k as usize].lastinfo = 0;
+    }
+    Some(out)
 }
