@@ -4,8 +4,9 @@
 //! tested end to end against a simulated robot before it meets the real one. It plays the role of
 //! unitree_mujoco's `G1Bridge`.
 //!
-//! * [`sim_bridge`] — [`SimBridge`]: the scene (`haic_sim`), the Unitree motor law per physics
-//!   step, the LowState with the pelvis IMU, the virtual gantry.
+//! * [`sim_bridge`] — [`SimBridge`]: the scene (`haic_sim`) at its own 4 kHz physics, the Unitree
+//!   motor law per physics step (and the kd it is stable for, [`kd_bound`]), MuJoCo's instability
+//!   warnings as an error, the LowState with the pelvis IMU, the virtual gantry.
 //! * [`run`] — [`run_bridge`]: the wall-clock-paced loop over DDS (or any
 //!   [`haic_deploy::RobotTransport`] via [`run_bridge_on`]), with a stop flag and a step bound.
 //!
@@ -24,4 +25,6 @@ pub mod sim_bridge;
 
 pub use error::BridgeError;
 pub use run::{run_bridge, run_bridge_monitored, run_bridge_on, BridgeConfig, BridgeMonitor};
-pub use sim_bridge::{BridgeStats, GantryConfig, SimBridge, SimConfig, MODE_MACHINE_G1_29DOF};
+pub use sim_bridge::{
+    kd_bound, BridgeStats, GantryConfig, SimBridge, SimConfig, BRIDGE_PHYSICS_DT_S, BRIDGE_SUBSTEPS, MODE_MACHINE_G1_29DOF,
+};

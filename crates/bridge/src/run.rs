@@ -1,10 +1,14 @@
-//! The bridge's loop: each physics step take the newest `rt/lowcmd`, step, publish `rt/lowstate`;
-//! paced to the wall clock (or free-running), bounded by a stop flag and an optional step count.
+//! The bridge's loop: each bridge step (2 ms by default: 8 physics steps of 0.25 ms, see
+//! [`crate::sim_bridge`]) take the newest `rt/lowcmd`, step, publish `rt/lowstate`; paced to the
+//! wall clock (or free-running), bounded by a stop flag and an optional step count.
 //!
-//! The state is published after every physics step (200 Hz; `publish_every_steps` thins it). The
-//! real G1 publishes at ~500 Hz with a 1 ms tick and unitree_mujoco's bridge at up to 1 kHz
-//! (note §3.4), but between two physics steps there is nothing new to report; the deploy FSM's
-//! stale-state limit (100 ms) is far above 5 ms.
+//! The state is published after every bridge step (500 Hz by default, as the real G1 with its
+//! 1 ms tick; `publish_every_steps` thins it). unitree_mujoco's bridge publishes at up to 1 kHz
+//! (note §3.4); the deploy FSM's stale-state limit (100 ms) is far above 2 ms.
+//!
+//! A MuJoCo instability ends the loop with [`haic_sim::SimError::Unstable`]; the monitor's
+//! counters (`sim_unstable` among them) are updated before the error is returned, so a caller
+//! can still print the summary.
 //!
 //! Defaults keep a simulator off the real robot: DDS domain 1 (unitree_mujoco's default) on the
 //! loopback interface only (unitree_mujoco's `interface: "lo"`, note §1.2).
@@ -14,7 +18,6 @@ use std::time::Duration;
 
 use haic_deploy::dds::{DdsConfig, RobotSideTransport};
 use haic_deploy::{Clock, LowCmd, MonotonicClock, Pacer, RobotTransport};
-use haic_sim::mjcf::PHYSICS_DT_S;
 
 use crate::sim_bridge::{BridgeStats, SimBridge, SimConfig};
 use crate::BridgeError;
@@ -28,9 +31,9 @@ pub struct BridgeConfig {
     pub dds: DdsConfig,
     /// Pace physics to the wall clock (default true); false runs steps back to back.
     pub realtime: bool,
-    /// Stop after this many physics steps (default `None`: run until the stop flag).
+    /// Stop after this many bridge steps (default `None`: run until the stop flag).
     pub max_steps: Option<u64>,
-    /// Publish the state every this many physics steps (default 1 = 200 Hz); ≥ 1.
+    /// Publish the state every this many bridge steps (default 1 = 500 Hz); ≥ 1.
     pub publish_every_steps: u32,
 }
 
@@ -49,8 +52,10 @@ impl Default for BridgeConfig {
 /// Live counters of a running bridge, readable from another thread.
 #[derive(Debug, Default)]
 pub struct BridgeMonitor {
-    /// Physics steps taken.
+    /// Bridge steps taken.
     pub steps: AtomicU64,
+    /// MuJoCo instabilities (the bridge stops at the first).
+    pub sim_unstable: AtomicU64,
     /// Commands accepted.
     pub cmds_accepted: AtomicU64,
     /// Commands dropped (bad CRC or unsupported `mode_pr`).
@@ -64,6 +69,7 @@ pub struct BridgeMonitor {
 impl BridgeMonitor {
     fn update(&self, s: &BridgeStats, time_s: f64) {
         self.steps.store(s.steps, Ordering::Relaxed);
+        self.sim_unstable.store(s.sim_unstable, Ordering::Relaxed);
         self.cmds_accepted.store(s.cmds_accepted, Ordering::Relaxed);
         self.cmds_rejected.store(s.cmds_bad_crc + s.cmds_bad_mode_pr, Ordering::Relaxed);
         self.states_published.store(s.states_published, Ordering::Relaxed);
@@ -98,7 +104,7 @@ pub fn run_bridge_on<L: RobotTransport, C: Clock>(
     if cfg.publish_every_steps == 0 {
         return Err(BridgeError::Config { field: "publish_every_steps", reason: "must be ≥ 1".into() });
     }
-    let mut pacer = Pacer::new(Duration::from_secs_f64(PHYSICS_DT_S));
+    let mut pacer = Pacer::new(Duration::from_secs_f64(bridge.period_s()));
     let mut cmd = LowCmd::default();
     // The robot announces itself before the first step.
     link.publish_state(bridge.state())?;
@@ -111,7 +117,10 @@ pub fn run_bridge_on<L: RobotTransport, C: Clock>(
         if link.poll_cmd(&mut cmd)? {
             bridge.accept_cmd(&cmd);
         }
-        bridge.step()?;
+        if let Err(e) = bridge.step() {
+            monitor.update(&bridge.stats(), bridge.time_s());
+            return Err(e);
+        }
         n += 1;
         if n.is_multiple_of(cfg.publish_every_steps as u64) {
             link.publish_state(bridge.state())?;

@@ -1,10 +1,35 @@
 //! [`SimBridge`]: our MuJoCo G1 behaving like the robot behind `rt/lowcmd` / `rt/lowstate`.
 //!
-//! Per physics step (200 Hz, [`haic_sim::mjcf::PHYSICS_DT_S`] = 0.005 s) the latest accepted
-//! `LowCmd` is applied as the Unitree motor law (note §2.1; unitree_mujoco's bridge, note §3.4)
+//! **Rates.** One bridge step ([`SimBridge::step`], [`SimConfig::period_s`], default 2 ms = the
+//! 500 Hz at which the G1 publishes its state) is [`SimConfig::substeps`] physics steps of
+//! [`SimConfig::physics_dt_s`] (default 8 × 0.25 ms = 4 kHz). The bridge's model gets that
+//! timestep; training's scenes keep [`haic_sim::mjcf::PHYSICS_DT_S`] = 5 ms (the bridge does not
+//! share its model with `haic-env`). Before every physics step the latest accepted `LowCmd` is
+//! applied as the Unitree motor law (note §2.1; unitree_mujoco's bridge, note §3.4)
 //!
 //! `τ_j = tau_j + kp_j·(q̂_j − q_j) + kd_j·(dq̂_j − dq_j)`, clamped to ± the joint's effort limit
 //! ([`haic_core::robot::JOINT_MOTORS`]`[j].effort_limit_nm()`),
+//!
+//! **Why 4 kHz: the gains a command may carry.** The law is explicit: τ is computed from the state
+//! at the start of a physics step and held through it. With joint inertia matrix `M` and time
+//! step `h`, the damping term alone changes a joint velocity per step by the factor `1 − h·kd/I`,
+//! where `I` is the joint's effective inertia; it flips the velocity's sign every step once
+//! `h·kd/I > 1` and grows without bound beyond 2. `M` is the links' inertia plus the diagonal of
+//! the rotor armatures `a_j`, so `I ≥ a_j` and a bound that holds for every pose is
+//!
+//! `kd_j ≤ a_j / h` (no overshoot in one step; [`kd_bound`]),
+//!
+//! and with stiffness, the semi-implicit Euler step stays stable while
+//! `h²·kp_j/a_j + 2·h·kd_j/a_j < 4`. The lightest armature is the 5020's, 0.00361 kg·m² (shoulders,
+//! elbows, wrist roll), then the 4010's, 0.00425 (wrist pitch, yaw). At 5 ms (one motor-law
+//! evaluation per 200 Hz step, as before) the bound is kd ≤ 0.72 on those joints: kd = 3 already
+//! chattered at the torque limit and deploy's Damping (kd = 8) flailed 19–20 joints (issue 14). At
+//! 0.25 ms it is kd ≤ 14.4 on the 5020 joints, 17.0 on the 4010s, 28.9 on the ankles and waist
+//! roll/pitch, 40.7 on hip pitch/yaw and waist yaw, 100 on hip roll and knees: above every gain
+//! the deploy side sends (Damping kd 8, unitree_rl_lab's kd 10, the paper's PD kd ≤ 6.3), and the
+//! stiffness condition holds for kp up to 2·a/h² ≥ 115 000 N·m/rad. A command above the bound is
+//! still applied (the real motor board runs far faster); the test
+//! `damping_sweep_is_calm_on_every_joint` sweeps kd ∈ {1, 3, 8, bound} on every joint.
 //!
 //! for the 29 joints in motor slots `0..29` (canonical order = SDK motor index, note §4); slots
 //! `29..35` are ignored. The torques go to `ctrl[scene.robot.actuator[j]]`. A slot with
@@ -16,6 +41,12 @@
 //! does not check it, but a controller that sends bad CRCs would be ignored by the robot's motor
 //! board) and only with `mode_pr == 0` (PR, series pitch/roll: the AB mode of the parallel
 //! linkages is not modelled).
+//!
+//! **MuJoCo's silent reset.** When a physics step produces a NaN, ±∞ or huge value in the state or
+//! its acceleration, MuJoCo warns and resets its data (the robot back at its initial pose, time
+//! 0), so a finite-state check would never fire. After every physics step the bridge reads
+//! MuJoCo's warning counters ([`haic_sim::take_instability`]); on any warning it stops with
+//! [`haic_sim::SimError::Unstable`] and counts it in [`BridgeStats::sim_unstable`].
 //!
 //! The `LowState` ([`SimBridge::state`]) carries, in slots `0..29`, joint `q` (rad), `dq` (rad/s),
 //! `ddq` (rad/s², MuJoCo's `qacc`) and `tau_est` (the torque applied, N·m); the IMU is the pelvis
@@ -34,12 +65,14 @@
 //! stiffer than unitree_mujoco's elastic band (a spring on position only) on purpose: the pelvis
 //! IMU stays level, so the tip-over rule of the FSM does not fire while the robot is on the gantry.
 
+use std::sync::Arc;
+
 use haic_core::robot::{model, JOINT_MOTORS, NUM_JOINTS};
 use haic_deploy::hg::{LowCmd, LowState, MODE_PR_PR, WIRELESS_REMOTE_LEN};
-use haic_sim::mjcf::{scene_xml, SceneExtras, PHYSICS_DT_S};
+use haic_sim::mjcf::{scene_xml, SceneExtras};
 use haic_sim::mujoco_rs::prelude::*;
 use haic_sim::scene::{asset_body, default_placement, task_objects, Asset};
-use haic_sim::{Scene, Sim, SimError};
+use haic_sim::{take_instability, Scene, Sim, SimError};
 
 use crate::BridgeError;
 
@@ -49,11 +82,23 @@ pub const MODE_MACHINE_G1_29DOF: u8 = 5;
 /// Name of the gantry's mocap body and weld constraint in the bridge's scene.
 pub const GANTRY_NAME: &str = "haic_gantry";
 
+/// Default bridge physics step, s (4 kHz; see the module doc for why).
+pub const BRIDGE_PHYSICS_DT_S: f64 = 0.000_25;
+/// Default physics steps per bridge step (8 × 0.25 ms = 2 ms, 500 Hz states).
+pub const BRIDGE_SUBSTEPS: u32 = 8;
+
+/// The largest kd, N·m·s/rad, per joint (canonical order) for which the explicit motor law at
+/// physics step `dt_s` never reverses a joint's velocity within one step, whatever the pose:
+/// `a_j / dt` with `a_j` the rotor armature (a lower bound of the joint's effective inertia).
+pub fn kd_bound(dt_s: f64) -> [f64; NUM_JOINTS] {
+    JOINT_MOTORS.map(|m| m.armature() / dt_s)
+}
+
 /// The virtual gantry: a weld of the pelvis to a fixed world pose.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GantryConfig {
     /// MuJoCo `solref` of the weld: `[timeconst s, dampratio]` (default `[0.02, 1]`, MuJoCo's
-    /// default; larger timeconst = softer). timeconst must be ≥ 2 physics steps (0.01 s).
+    /// default; larger timeconst = softer). timeconst must be ≥ 2 physics steps.
     pub solref: [f64; 2],
 }
 
@@ -79,6 +124,11 @@ pub struct SimConfig {
     pub mode_machine: u8,
     /// Drop commands whose CRC is wrong (default true).
     pub require_cmd_crc: bool,
+    /// Physics time step of the bridge's model, s (default [`BRIDGE_PHYSICS_DT_S`]); in
+    /// (0, 0.005]. The motor law is evaluated before every physics step.
+    pub physics_dt_s: f64,
+    /// Physics steps per bridge step (default [`BRIDGE_SUBSTEPS`]); ≥ 1.
+    pub substeps: u32,
 }
 
 impl Default for SimConfig {
@@ -90,20 +140,34 @@ impl Default for SimConfig {
             hoist_clearance_m: 0.10,
             mode_machine: MODE_MACHINE_G1_29DOF,
             require_cmd_crc: true,
+            physics_dt_s: BRIDGE_PHYSICS_DT_S,
+            substeps: BRIDGE_SUBSTEPS,
         }
     }
 }
 
 impl SimConfig {
+    /// Duration of one bridge step (one state published), s: `physics_dt_s · substeps`.
+    pub fn period_s(&self) -> f64 {
+        self.physics_dt_s * self.substeps as f64
+    }
+
     /// Checks ranges; the error names the field.
     pub fn validate(&self) -> Result<(), BridgeError> {
         let bad = |field, reason: String| Err(BridgeError::Config { field, reason });
         if !(self.hoist_clearance_m.is_finite() && (0.0..=1.0).contains(&self.hoist_clearance_m)) {
             return bad("hoist_clearance_m", format!("must be in [0, 1] m, got {}", self.hoist_clearance_m));
         }
+        if !(self.physics_dt_s.is_finite() && self.physics_dt_s > 0.0 && self.physics_dt_s <= 0.005) {
+            return bad("physics_dt_s", format!("must be in (0, 0.005] s, got {}", self.physics_dt_s));
+        }
+        if self.substeps == 0 {
+            return bad("substeps", "must be ≥ 1".into());
+        }
         if let Some(g) = &self.gantry {
-            if !(g.solref[0] >= 2.0 * PHYSICS_DT_S && g.solref[1] > 0.0 && g.solref.iter().all(|v| v.is_finite())) {
-                return bad("gantry.solref", format!("need timeconst ≥ {} s and dampratio > 0, got {:?}", 2.0 * PHYSICS_DT_S, g.solref));
+            let min = 2.0 * self.physics_dt_s;
+            if !(g.solref[0] >= min && g.solref[1] > 0.0 && g.solref.iter().all(|v| v.is_finite())) {
+                return bad("gantry.solref", format!("need timeconst ≥ {min} s and dampratio > 0, got {:?}", g.solref));
             }
         }
         for (j, ([lo, hi], q)) in model::joint_ranges_rad().iter().zip(&self.initial_joint_pos).enumerate() {
@@ -118,8 +182,12 @@ impl SimConfig {
 /// Counters of one bridge.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct BridgeStats {
-    /// Physics steps taken.
+    /// Bridge steps taken (each [`SimConfig::substeps`] physics steps).
     pub steps: u64,
+    /// Physics steps taken.
+    pub physics_steps: u64,
+    /// Physics steps after which MuJoCo reported an instability (the bridge stops at the first).
+    pub sim_unstable: u64,
     /// Commands accepted (applied from then on).
     pub cmds_accepted: u64,
     /// Commands dropped for a wrong CRC.
@@ -183,7 +251,10 @@ fn scene_with_gantry(cfg: &SimConfig) -> Result<Scene, BridgeError> {
     } else {
         xml = scene_xml(&name, &extras);
     }
-    Ok(Scene::from_xml(&name, &xml)?)
+    let mut scene = Scene::from_xml(&name, &xml)?;
+    // The bridge's own model: nothing else holds it yet.
+    Arc::get_mut(&mut scene.model).expect("a freshly compiled model has one owner").opt_mut().timestep = cfg.physics_dt_s;
+    Ok(scene)
 }
 
 impl SimBridge {
@@ -241,9 +312,21 @@ impl SimBridge {
         true
     }
 
-    /// One physics step: motor law from the latest command → `ctrl`, then `mj_step`.
-    /// Fails if the state became non-finite.
+    /// One bridge step: [`SimConfig::substeps`] times the motor law from the latest command →
+    /// `ctrl`, then `mj_step`; then the state is refreshed. Fails with
+    /// [`SimError::Unstable`] as soon as MuJoCo reports an instability (it has reset its data;
+    /// the step is counted in [`BridgeStats::sim_unstable`]), or with [`SimError::Diverged`] if
+    /// the root became non-finite.
     pub fn step(&mut self) -> Result<(), BridgeError> {
+        for _ in 0..self.cfg.substeps {
+            self.physics_step()?;
+        }
+        self.stats.steps += 1;
+        self.fill_state();
+        Ok(())
+    }
+
+    fn physics_step(&mut self) -> Result<(), BridgeError> {
         {
             let r = &self.sim.scene.robot;
             let qpos = self.sim.data.qpos();
@@ -266,13 +349,17 @@ impl SimBridge {
         for j in 0..NUM_JOINTS {
             ctrl[act[j]] = self.tau[j];
         }
+        let time_s = self.sim.data.time();
         self.sim.data.step();
-        self.stats.steps += 1;
+        self.stats.physics_steps += 1;
+        if let Some(warning) = take_instability(&mut self.sim.data) {
+            self.stats.sim_unstable += 1;
+            return Err(SimError::Unstable { warning, time_s }.into());
+        }
         let root = self.sim.scene.robot.root_qpos;
         if !self.sim.data.qpos()[root..root + 7].iter().all(|v| v.is_finite()) {
             return Err(SimError::Diverged { time_s: self.sim.data.time() }.into());
         }
-        self.fill_state();
         Ok(())
     }
 
@@ -338,7 +425,7 @@ impl SimBridge {
         self.gantry_eq.is_some()
     }
 
-    /// Torques applied in the last step, N·m, canonical order `[29]`.
+    /// Torques applied in the last physics step, N·m, canonical order `[29]`.
     pub fn torques(&self) -> &[f64; NUM_JOINTS] {
         &self.tau
     }
@@ -351,6 +438,16 @@ impl SimBridge {
     /// Simulated time, s.
     pub fn time_s(&self) -> f64 {
         self.sim.data.time()
+    }
+
+    /// Duration of one [`SimBridge::step`], s.
+    pub fn period_s(&self) -> f64 {
+        self.cfg.period_s()
+    }
+
+    /// The configuration this bridge was built with.
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
     }
 
     /// Counters.

@@ -31,7 +31,7 @@ fn fsm_controller_drives_the_sim_bridge_over_dds() {
         sim: SimConfig::default(),
         dds: dds.clone(),
         realtime: true,
-        max_steps: Some(4000), // 20 s
+        max_steps: Some(10_000), // 20 s
         publish_every_steps: 1,
     };
     let bridge_stop = AtomicBool::new(false);
@@ -41,6 +41,7 @@ fn fsm_controller_drives_the_sim_bridge_over_dds() {
         policy_decimation: 2,
         max_ticks: Some(1500), // 15 s
         realtime: true,
+        ..RunConfig::default()
     };
     let policy_out = DEFAULT_JOINT_POS.map(|v| v as f32);
 
@@ -115,7 +116,7 @@ fn fsm_controller_drives_the_sim_bridge_over_dds() {
         assert!(f.states_ok > 500, "{}", f.states_ok);
         assert_eq!(ctl.transport.decode_errors(), 0);
 
-        // Commands arrive at the publish rate (100/s); the bridge polls at 200 Hz.
+        // Commands arrive at the publish rate (100/s); the bridge polls at 500 Hz.
         let (accepted, published) = rate.expect("reached 3 s of RunPolicy");
         assert!(published > 50.0 && published <= 101.0, "controller published {published:.1}/s");
         assert!(accepted >= 0.5 * published && accepted <= published * 1.05 + 2.0, "bridge got {accepted:.1}/s of {published:.1}/s");

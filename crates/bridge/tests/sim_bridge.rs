@@ -30,7 +30,8 @@ fn pelvis_pos(b: &SimBridge) -> [f64; 3] {
 
 #[test]
 fn motor_law_is_applied_per_joint_and_clamped() {
-    let mut b = bridge();
+    // One physics step per bridge step, so the torques read are those of the state at rest.
+    let mut b = SimBridge::new(&SimConfig { substeps: 1, ..SimConfig::default() }).unwrap();
     let mut q = [0.0; NUM_JOINTS];
     b.sim.joint_pos(&mut q);
     // Joint 3 (knee): kp 10 toward q+0.1 → 1 N·m, plus 0.5 feed-forward; joint 0: kd only, with
@@ -91,7 +92,7 @@ fn state_reports_joints_in_canonical_order_and_the_pelvis_imu() {
     let s = *b.state();
     assert!(s.crc_valid());
     assert_eq!(s.mode_machine, 5);
-    assert_eq!(s.tick, 5, "one 5 ms step = tick 5");
+    assert_eq!(s.tick, 2, "one 2 ms bridge step = tick 2");
     let (qpos, qvel) = (b.sim.data.qpos(), b.sim.data.qvel());
     for j in 0..NUM_JOINTS {
         assert_eq!(s.motor_state[j].q, qpos[r.joint_qpos[j]] as f32, "{}", JOINT_NAMES[j]);
@@ -117,7 +118,7 @@ fn gantry_holds_the_limp_robot_level_and_off_the_floor_and_without_it_the_robot_
     let mut b = bridge();
     let p0 = pelvis_pos(&b);
     assert!(b.sim.lowest_sole_z() > 0.09, "starts 0.10 m up");
-    for _ in 0..400 {
+    for _ in 0..1000 {
         b.step().unwrap(); // 2 s, no command: zero torque
     }
     let p = pelvis_pos(&b);
@@ -131,7 +132,7 @@ fn gantry_holds_the_limp_robot_level_and_off_the_floor_and_without_it_the_robot_
 
     b.release_gantry();
     assert!(!b.on_gantry());
-    for _ in 0..400 {
+    for _ in 0..1000 {
         b.step().unwrap();
     }
     assert!(pelvis_pos(&b)[2] < p0[2] - 0.3, "limp robot collapses: {}", pelvis_pos(&b)[2]);
@@ -170,7 +171,7 @@ fn run_loop_over_loopback_bounded_by_steps() {
     let stats = run_bridge_on(&mut b, &mut robot, &ManualClock::new(), &cfg, &AtomicBool::new(false), &monitor).unwrap();
     assert_eq!(stats.steps, 50);
     assert_eq!(stats.states_published, 1 + 5, "one before the first step, then every 10th");
-    assert_eq!(monitor.sim_time_us.load(std::sync::atomic::Ordering::Relaxed), 250_000);
+    assert_eq!(monitor.sim_time_us.load(std::sync::atomic::Ordering::Relaxed), 100_000, "50 steps of 2 ms");
     let bad = BridgeConfig { publish_every_steps: 0, ..cfg };
     assert!(run_bridge_on(&mut b, &mut robot, &ManualClock::new(), &bad, &AtomicBool::new(false), &monitor).is_err());
 }

@@ -8,7 +8,7 @@ use haic_core::robot::{DEFAULT_JOINT_POS, JOINT_NAMES, NUM_JOINTS};
 use haic_deploy::{loopback, Controller, Fsm, FsmConfig, Input, LowCmd, ManualClock, Mode, RobotTransport};
 
 /// The hoisted robot driven by the real FSM through the loopback, in lockstep: one controller
-/// tick per physics step (200 Hz), ZeroTorque → MoveToDefault (2 s) → Hold → RunPolicy with the
+/// tick per bridge step (2 ms, 500 Hz), ZeroTorque → MoveToDefault (2 s) → Hold → RunPolicy with the
 /// default pose as the policy output. Returns the joint positions (rad, canonical order) after
 /// `settle_s` in RunPolicy, and the modes passed through. The steady state is gravity against the paper's soft gains.
 pub fn lockstep_pose(settle_s: f64) -> ([f64; NUM_JOINTS], Vec<Mode>) {
@@ -20,8 +20,8 @@ pub fn lockstep_pose(settle_s: f64) -> ([f64; NUM_JOINTS], Vec<Mode>) {
     let mut modes = vec![Mode::ZeroTorque];
     let mut cmd = LowCmd::default();
     let mut t_run = None;
-    let dt = Duration::from_millis(5);
-    for k in 0..2000u32 {
+    let dt = Duration::from_secs_f64(b.period_s());
+    for k in 0..4000u32 {
         robot.publish_state(b.state()).unwrap();
         let input = match (k, ctl.fsm.mode()) {
             (10, _) => Some(Input::MoveToDefault),
