@@ -33,6 +33,12 @@
 //! (unitree_rl_lab `main.cpp`, note §1.7). Listing the discovery database allocates, so the count
 //! is refreshed every [`DdsConfig::discovery_scan_polls`] polls and cached in between.
 //!
+//! **Delivery.** [`DdsEndpoint::delivery_now`] tells what is known of the delivery of the samples
+//! written so far: the remote readers of the outgoing topic, how many of them are RELIABLE, and
+//! whether those have acknowledged everything (rustdds' `wait_for_acknowledgments`). Only a
+//! reliable reader acknowledges; against a best-effort one (the SDKs' default) delivery is never
+//! known, and the deploy loop's stop sequence falls back on repetition (see `crate::runner`).
+//!
 //! **Allocation.** This module adds one `Vec` per published sample (the payload handed to rustdds as
 //! `Bytes`); rustdds itself allocates per write and per received sample. The allocation-free
 //! guarantee of the tick path holds for the FSM and the loopback, not over DDS.
@@ -53,7 +59,7 @@ use crate::cdr::{self, Encode};
 /// The rustdds version this module is built on, for callers that need its types.
 pub use rustdds;
 use crate::hg::{LowCmd, LowState};
-use crate::transport::{RobotTransport, Transport, TOPIC_LOWCMD, TOPIC_LOWSTATE};
+use crate::transport::{Delivery, RobotTransport, Transport, TOPIC_LOWCMD, TOPIC_LOWSTATE};
 use crate::DeployError;
 
 /// Which local network interfaces the participant uses.
@@ -117,6 +123,11 @@ pub struct DdsConfig {
     /// Refresh [`DdsEndpoint::other_writers`] every this many polls (default 100, i.e. every
     /// 0.2 s at 500 Hz); at least 1.
     pub discovery_scan_polls: u32,
+    /// Make the reader RELIABLE instead of BEST_EFFORT (default false, as the SDKs' readers).
+    /// A reliable reader acknowledges what it receives, so the writer on the other side can know
+    /// its samples were delivered ([`DdsEndpoint::delivery_now`]); it matches reliable writers
+    /// only (the SDKs' writers and ours are reliable).
+    pub reliable_reader: bool,
 }
 
 impl Default for DdsConfig {
@@ -126,6 +137,7 @@ impl Default for DdsConfig {
             network: NetworkSelect::All,
             max_blocking_time: Duration::from_millis(100),
             discovery_scan_polls: 100,
+            reliable_reader: false,
         }
     }
 }
@@ -157,10 +169,16 @@ impl DdsConfig {
             .build()
     }
 
-    /// Reader QoS: BEST_EFFORT, KEEP_LAST 1, VOLATILE.
+    /// Reader QoS: BEST_EFFORT (RELIABLE with [`DdsConfig::reliable_reader`]), KEEP_LAST 1,
+    /// VOLATILE.
     pub fn reader_qos(&self) -> QosPolicies {
+        let reliability = if self.reliable_reader {
+            Reliability::Reliable { max_blocking_time: self.max_blocking_time.into() }
+        } else {
+            Reliability::BestEffort
+        };
         QosPolicyBuilder::new()
-            .reliability(Reliability::BestEffort)
+            .reliability(reliability)
             .history(History::KeepLast { depth: 1 })
             .durability(Durability::Volatile)
             .build()
@@ -397,6 +415,32 @@ impl<Out: Encode + 'static, In: Encode + 'static> DdsEndpoint<Out, In> {
             .count()
     }
 
+    /// What discovery and the writer's acknowledgement state say about the samples written so
+    /// far (allocates: it lists the discovery database).
+    ///
+    /// * `readers`: remote readers of the outgoing topic with its type name, as discovery knows
+    ///   them; `reliable`: those that announced RELIABLE (only those send ACKNACKs).
+    /// * `acknowledged`: rustdds' `wait_for_acknowledgments` with zero wait, i.e. every reliable
+    ///   reader the writer has matched acknowledged every sample up to the last one written. It
+    ///   is also true while the writer has matched no reliable reader, which is why
+    ///   [`Delivery::confirmed`] asks for `reliable == readers` as well.
+    pub fn delivery_now(&self) -> Delivery {
+        let own = self.participant.guid().prefix;
+        let (mut readers, mut reliable) = (0, 0);
+        for r in self.participant.discovered_readers() {
+            let t = &r.subscription_topic_data;
+            if t.topic_name() != self.out_topic || t.type_name() != Out::TYPE_NAME || r.reader_proxy.remote_reader_guid.prefix == own {
+                continue;
+            }
+            readers += 1;
+            if matches!(t.qos().reliability(), Some(Reliability::Reliable { .. })) {
+                reliable += 1;
+            }
+        }
+        let acknowledged = self.writer.wait_for_acknowledgments(Duration::ZERO).unwrap_or(false);
+        Delivery { readers, reliable, acknowledged }
+    }
+
     /// DDS domain id.
     pub fn domain_id(&self) -> u16 {
         self.participant.domain_id()
@@ -424,6 +468,9 @@ impl Transport for DdsTransport {
     }
     fn other_publishers(&self) -> usize {
         self.other_writers()
+    }
+    fn delivery(&mut self) -> Delivery {
+        self.delivery_now()
     }
 }
 

@@ -46,7 +46,12 @@
 //! * a policy output that is not 29 long or contains a non-finite value.
 //!
 //! ZeroTorque refuses to start (see [`Refusal`]) while another publisher is on `rt/lowcmd`
-//! (unitree_rl_lab `main.cpp`, note §1.7), without a fresh valid state, or when tipped over.
+//! (unitree_rl_lab `main.cpp`, note §1.7), without a fresh valid state, or when tipped over; an
+//! input that does not apply in the current mode is refused too. Each refusal is kept for the
+//! caller to report ([`Fsm::take_refusal`]; `haic deploy` prints it with its reason).
+//!
+//! Until the first valid state the FSM has no `mode_machine` to echo; [`Fsm::has_valid_state`]
+//! tells the controller, which publishes nothing before it (see [`crate::Controller::step`]).
 //!
 //! [`Fsm::tick`] allocates nothing; time is the caller's `now` (see [`crate::clock`]).
 
@@ -160,7 +165,7 @@ pub enum DampReason {
     ActionLength { got: usize },
 }
 
-/// Why an input was not acted on.
+/// Why an input was not acted on ([`Fsm::take_refusal`]; its `Display` is the operator's message).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Refusal {
     /// Another process publishes on `rt/lowcmd`.
@@ -171,6 +176,28 @@ pub enum Refusal {
     TippedOver,
     /// The input does not apply in this mode.
     NotInMode { input: Input, mode: Mode },
+}
+
+impl std::fmt::Display for Refusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Refusal::OtherPublishers(n) => write!(
+                f,
+                "{n} other writer(s) on rt/lowcmd: another controller is commanding the robot; stop it first"
+            ),
+            Refusal::NoFreshState => write!(f, "no valid rt/lowstate within the state timeout (robot or bridge not publishing, or bad CRCs)"),
+            Refusal::TippedOver => write!(f, "the pelvis IMU is tilted beyond the tilt limit (or its quaternion is invalid)"),
+            Refusal::NotInMode { input, mode } => {
+                let from = match input {
+                    Input::MoveToDefault => "ZeroTorque, Hold or RunPolicy",
+                    Input::RunPolicy => "Hold",
+                    Input::Damp => "any mode but Damping",
+                    Input::Reset => "Damping",
+                };
+                write!(f, "{input:?} does not apply in {mode:?} (it applies in {from})")
+            }
+        }
+    }
 }
 
 /// Shape of the MoveToDefault trajectory over `s ∈ [0, 1]`.
@@ -268,6 +295,8 @@ pub struct FsmStats {
     pub states_ok: u64,
     /// States dropped for a wrong CRC.
     pub states_bad_crc: u64,
+    /// Inputs refused (see [`Refusal`]).
+    pub refusals: u64,
 }
 
 /// Projected gravity `R(q)ᵀ·(0, 0, −1)` in the body frame for a quaternion `[w, x, y, z]`
@@ -300,6 +329,7 @@ pub struct Fsm {
     other_publishers: usize,
     damp_reason: Option<DampReason>,
     refusal: Option<Refusal>,
+    new_refusal: Option<(Input, Refusal)>,
     stats: FsmStats,
 }
 
@@ -324,6 +354,7 @@ impl Fsm {
             other_publishers: 0,
             damp_reason: None,
             refusal: None,
+            new_refusal: None,
             stats: FsmStats::default(),
         })
     }
@@ -341,6 +372,20 @@ impl Fsm {
     /// The most recent input that was refused (cleared by the next accepted transition).
     pub fn last_refusal(&self) -> Option<Refusal> {
         self.refusal
+    }
+    /// The input refused since the previous call, with the reason; `None` if none was (of
+    /// several refused in between, the latest). For telling the operator once per refusal.
+    pub fn take_refusal(&mut self) -> Option<(Input, Refusal)> {
+        self.new_refusal.take()
+    }
+    /// Whether a valid `LowState` has been taken in since the FSM was made: until then there is
+    /// no `mode_machine` to echo, and [`crate::Controller`] publishes nothing.
+    pub fn has_valid_state(&self) -> bool {
+        self.last_valid.is_some()
+    }
+    /// `mode_machine` of the last valid state (0 before the first).
+    pub fn mode_machine(&self) -> u8 {
+        self.mode_machine
     }
     pub fn stats(&self) -> FsmStats {
         self.stats
@@ -469,6 +514,10 @@ impl Fsm {
             }
             (input, mode) => Some(Refusal::NotInMode { input, mode }),
         };
+        if let Some(r) = refuse {
+            self.new_refusal = Some((input, r));
+            self.stats.refusals += 1;
+        }
         self.refusal = refuse;
     }
 

@@ -50,12 +50,12 @@ pub use error::DeployError;
 pub use fsm::{DampReason, Fsm, FsmConfig, Input, Interpolation, Mode, Refusal};
 pub use hg::{ImuState, LowCmd, LowState, MotorCmd, MotorState, NUM_MOTORS};
 pub use remote::{ButtonEdges, Buttons, EdgeDetector, RemoteState};
-pub use runner::{run_deploy, DeployStats, RunConfig, TickInfo};
+pub use runner::{run_deploy, DeployStats, RunConfig, StopReport, TickInfo};
 pub use artifact::{ArtifactError, PolicyArtifact, PolicyContract};
 pub use runtime::{PolicyRuntime, RobotState};
 #[cfg(feature = "dds")]
 pub use runner::run_deploy_dds;
-pub use transport::{loopback, LoopbackRobot, LoopbackTransport, RobotTransport, Transport};
+pub use transport::{loopback, Delivery, LoopbackRobot, LoopbackTransport, RobotTransport, Transport};
 
 #[cfg(feature = "dds")]
 pub use dds::{DdsConfig, DdsEndpoint, DdsTransport, NetworkSelect, RobotSideTransport};

@@ -4,8 +4,18 @@
 //!
 //! Rates (note §3.5, §7.4): the deploys run the policy at 50 Hz and republish the latest command at
 //! 500 Hz (cpp_g1) or 1 kHz (rl_lab); the defaults here are 500 Hz / every 10th tick = 50 Hz.
-//! On a stop request the loop publishes one more tick in Damping (kp = 0, kd = damping_kd, as
-//! deploy_real.py's `create_damping_cmd`) so the robot is left damped, not holding the last target.
+//!
+//! **Stop.** On a stop request the FSM goes to Damping (kp = 0, kd = damping_kd, as
+//! deploy_real.py's `create_damping_cmd`) and the loop keeps publishing that command at the control
+//! rate, so that the last command the robot sees is Damping, not the last target with gains on:
+//! for at least [`RunConfig::stop_damping_min`], then until the transport reports the commands
+//! delivered ([`crate::transport::Delivery::confirmed`]: every matched reader acknowledged them),
+//! and at most [`RunConfig::stop_damping_max`] in all. A best-effort reader (what the Unitree SDKs
+//! create) never acknowledges, so against one the loop runs the whole maximum: 500 ms = 250
+//! Damping commands by default, any one of which leaves the robot damped. The counts are in
+//! [`DeployStats::stop`]. One command and an exit ≈ 20 ms later reached a CycloneDDS subscriber in
+//! 7 of 18 quits (issue 14), hence the repetition. A run that never published (no valid state
+//! arrived) ends at once: there is nothing to override.
 //!
 //! The clock is injected through the controller; with `realtime = false` the loop does not sleep,
 //! so a test can drive a [`crate::ManualClock`] from the input callback.
@@ -17,9 +27,9 @@ use haic_core::robot::NUM_JOINTS;
 
 use crate::clock::{Clock, Pacer};
 use crate::controller::Controller;
-use crate::fsm::{DampReason, Input, Mode};
+use crate::fsm::{DampReason, Input, Mode, Refusal};
 use crate::hg::LowState;
-use crate::transport::Transport;
+use crate::transport::{Delivery, Transport};
 use crate::DeployError;
 
 /// Loop settings.
@@ -33,11 +43,23 @@ pub struct RunConfig {
     pub max_ticks: Option<u64>,
     /// Sleep to keep the control period on the clock (default true). False: run ticks back to back.
     pub realtime: bool,
+    /// After a stop request, publish Damping for at least this long (default 100 ms), counted in
+    /// control periods (so also without `realtime`).
+    pub stop_damping_min: Duration,
+    /// ... and at most this long while delivery is not confirmed (default 500 ms); ≥ the minimum.
+    pub stop_damping_max: Duration,
 }
 
 impl Default for RunConfig {
     fn default() -> Self {
-        Self { control_period: Duration::from_millis(2), policy_decimation: 10, max_ticks: None, realtime: true }
+        Self {
+            control_period: Duration::from_millis(2),
+            policy_decimation: 10,
+            max_ticks: None,
+            realtime: true,
+            stop_damping_min: Duration::from_millis(100),
+            stop_damping_max: Duration::from_millis(500),
+        }
     }
 }
 
@@ -50,7 +72,20 @@ impl RunConfig {
         if self.policy_decimation == 0 {
             return Err(DeployError::Config { field: "policy_decimation", reason: "must be ≥ 1".into() });
         }
+        if self.stop_damping_max < self.stop_damping_min {
+            return Err(DeployError::Config {
+                field: "stop_damping_max",
+                reason: format!("{:?} is below stop_damping_min {:?}", self.stop_damping_max, self.stop_damping_min),
+            });
+        }
         Ok(())
+    }
+
+    /// Control ticks of the stop sequence: (minimum, maximum), each at least 1.
+    pub fn stop_ticks(&self) -> (u64, u64) {
+        let ticks = |d: Duration| (d.as_nanos().div_ceil(self.control_period.as_nanos()) as u64).max(1);
+        let min = ticks(self.stop_damping_min);
+        (min, ticks(self.stop_damping_max).max(min))
     }
 }
 
@@ -65,13 +100,39 @@ pub struct TickInfo<'a> {
     pub mode: Mode,
     /// The newest state received (all zero before the first).
     pub state: &'a LowState,
+    /// An input the FSM refused on the previous tick, with the reason (for telling the operator).
+    pub refused: Option<(Input, Refusal)>,
+    /// Whether a valid state has arrived (before it, nothing is published).
+    pub have_state: bool,
+}
+
+/// How a stop ended ([`DeployStats::stop`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct StopReport {
+    /// Damping commands published after the stop request.
+    pub damping_cmds: u64,
+    /// Control ticks the stop sequence ran.
+    pub ticks: u64,
+    /// Clock time from the stop request to the last Damping command.
+    pub elapsed: Duration,
+    /// The delivery state when the sequence ended.
+    pub delivery: Delivery,
+    /// Ended because delivery was confirmed (`false`: it ran to `stop_damping_max`, or nothing
+    /// had ever been published).
+    pub confirmed: bool,
 }
 
 /// Counters returned by [`run_deploy`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct DeployStats {
-    /// Control ticks run (commands published), the final damping tick included.
+    /// Control ticks run, the stop sequence's included.
     pub ticks: u64,
+    /// Commands published (ticks after the first valid state).
+    pub published: u64,
+    /// Ticks that published nothing because no valid state had arrived yet.
+    pub withheld: u64,
+    /// Inputs the FSM refused.
+    pub refusals: u64,
     /// Policy calls that returned new targets.
     pub policy_outputs: u64,
     /// Times the pacer restarted its schedule after falling behind.
@@ -85,6 +146,8 @@ pub struct DeployStats {
     pub final_mode: Option<Mode>,
     /// Why the FSM was damping at the end, if it was.
     pub damp_reason: Option<DampReason>,
+    /// The stop sequence, if the run was stopped by the flag (not by `max_ticks`).
+    pub stop: Option<StopReport>,
 }
 
 /// Runs `ctl` until `stop` is set or `cfg.max_ticks` ticks have run.
@@ -96,7 +159,8 @@ pub struct DeployStats {
 /// * `input(info)`: called before every tick; an operator input (keyboard, script) or `None`.
 ///   Remote-controller buttons arrive inside the state and need no callback.
 ///
-/// On stop the FSM is put into Damping and one last command is published. The per-tick path
+/// On stop the FSM is put into Damping and the Damping command is published for the stop
+/// sequence (see the module doc). A run that ends by `max_ticks` is not damped. The per-tick path
 /// allocates nothing beyond what the transport does.
 pub fn run_deploy<T, C, P, I>(
     ctl: &mut Controller<T, C>,
@@ -117,6 +181,7 @@ where
     let mut targets = [0f32; NUM_JOINTS];
     let mut since_policy = 0u32;
     let mut prev_mode = ctl.fsm.mode();
+    let mut refused = None;
     while !stop.load(Ordering::Relaxed) && cfg.max_ticks.is_none_or(|m| stats.ticks < m) {
         if cfg.realtime {
             pacer.wait(&ctl.clock);
@@ -127,6 +192,8 @@ where
             now: ctl.clock.now(),
             mode,
             state: ctl.last_state(),
+            refused: refused.take(),
+            have_state: ctl.fsm.has_valid_state(),
         };
         let inp = input(&info);
         if mode == Mode::RunPolicy && prev_mode != Mode::RunPolicy {
@@ -143,15 +210,43 @@ where
         }
         prev_mode = mode;
         let m = ctl.step(inp, fresh_policy.then_some(&targets[..]))?;
+        refused = ctl.fsm.take_refusal();
         stats.ticks += 1;
         stats.ticks_in_mode[m as usize] += 1;
     }
     if stop.load(Ordering::Relaxed) {
         ctl.fsm.damp(DampReason::Requested);
-        let m = ctl.step(None, None)?;
-        stats.ticks += 1;
-        stats.ticks_in_mode[m as usize] += 1;
+        let (min_ticks, max_ticks) = cfg.stop_ticks();
+        let t0 = ctl.clock.now();
+        let published_before = ctl.published();
+        let mut report = StopReport::default();
+        if published_before == 0 {
+            // Never heard from the robot, never commanded it: nothing to override.
+            report.delivery = ctl.transport.delivery();
+        }
+        while published_before > 0 && report.ticks < max_ticks {
+            if cfg.realtime {
+                pacer.wait(&ctl.clock);
+            }
+            let m = ctl.step(None, None)?;
+            report.ticks += 1;
+            stats.ticks += 1;
+            stats.ticks_in_mode[m as usize] += 1;
+            if report.ticks >= min_ticks {
+                report.delivery = ctl.transport.delivery();
+                if report.delivery.confirmed() {
+                    report.confirmed = true;
+                    break;
+                }
+            }
+        }
+        report.damping_cmds = ctl.published() - published_before;
+        report.elapsed = ctl.clock.now().saturating_sub(t0);
+        stats.stop = Some(report);
     }
+    stats.published = ctl.published();
+    stats.withheld = ctl.withheld();
+    stats.refusals = ctl.fsm.stats().refusals;
     stats.overruns = pacer.overruns();
     stats.poll_errors = ctl.poll_errors();
     stats.final_mode = Some(ctl.fsm.mode());

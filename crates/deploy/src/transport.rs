@@ -19,6 +19,44 @@ pub const TOPIC_LOWCMD: &str = "rt/lowcmd";
 /// Name of the state topic.
 pub const TOPIC_LOWSTATE: &str = "rt/lowstate";
 
+/// What is known about the delivery of the commands published so far ([`Transport::delivery`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Delivery {
+    /// Readers of `rt/lowcmd` known to the link, other than our own participant's.
+    pub readers: usize,
+    /// Of those, the ones that acknowledge what they receive (DDS RELIABLE). A BEST_EFFORT reader
+    /// (the DDS default for readers, and what the Unitree SDKs create) never acknowledges.
+    pub reliable: usize,
+    /// Every acknowledging reader has acknowledged every command written so far.
+    pub acknowledged: bool,
+}
+
+impl Delivery {
+    /// Delivery is known: at least one reader, every reader acknowledges, and all have
+    /// acknowledged everything. Where a reader cannot acknowledge, it is never known.
+    pub fn confirmed(&self) -> bool {
+        self.readers > 0 && self.reliable == self.readers && self.acknowledged
+    }
+}
+
+impl std::fmt::Display for Delivery {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.readers == 0 {
+            return write!(f, "no reader of rt/lowcmd known");
+        }
+        let best_effort = self.readers - self.reliable;
+        write!(f, "{} reader(s) of rt/lowcmd", self.readers)?;
+        if self.reliable > 0 {
+            let state = if self.acknowledged { "acknowledged everything" } else { "not all acknowledged" };
+            write!(f, ", {} reliable: {state}", self.reliable)?;
+        }
+        if best_effort > 0 {
+            write!(f, ", {best_effort} best-effort (they never acknowledge; covered by repetition)")?;
+        }
+        Ok(())
+    }
+}
+
 /// What the control loop needs from the robot link. Implementations should not allocate per
 /// call on the steady-state path; the loopback does not, DDS cannot avoid it (see `crate::dds`).
 pub trait Transport {
@@ -29,6 +67,9 @@ pub trait Transport {
     fn poll_state(&mut self, out: &mut LowState) -> Result<bool, DeployError>;
     /// Number of publishers on `rt/lowcmd` other than this transport's own writer.
     fn other_publishers(&self) -> usize;
+    /// Delivery of the commands published so far. May allocate (DDS reads its discovery
+    /// database): for the stop sequence of [`crate::run_deploy`], not for every tick.
+    fn delivery(&mut self) -> Delivery;
 }
 
 /// What a robot (or a simulator standing in for one) needs from the link: `rt/lowstate` out,
@@ -97,6 +138,11 @@ impl Transport for LoopbackTransport {
     }
     fn other_publishers(&self) -> usize {
         lock(&self.shared).other_publishers
+    }
+    /// The loopback's one reader (the [`LoopbackRobot`] end) holds every command in its slot as
+    /// soon as it is published: always delivered.
+    fn delivery(&mut self) -> Delivery {
+        Delivery { readers: 1, reliable: 1, acknowledged: true }
     }
 }
 

@@ -340,7 +340,8 @@ fn controller_over_loopback_with_manual_clock() {
     let clock = ManualClock::new();
     let mut ctl = Controller::new(fsm(), transport, clock.clone());
     assert_eq!(ctl.step(None, None).unwrap(), Mode::ZeroTorque);
-    assert_eq!(robot.cmds_received(), 1);
+    assert_eq!(robot.cmds_received(), 0, "nothing is sent before the first valid state");
+    assert_eq!((ctl.published(), ctl.withheld()), (0, 1));
 
     robot.set_other_publishers(2);
     robot.send_state(&state(&Q0, 0.0, Buttons::START));
@@ -366,4 +367,72 @@ fn controller_over_loopback_with_manual_clock() {
     clock.advance(60 * MS);
     assert_eq!(ctl.step(Some(Input::RunPolicy), None).unwrap(), Mode::Damping);
     assert_eq!(robot.last_cmd().unwrap().motor_cmd[0].kd, 8.0);
+}
+
+#[test]
+fn nothing_is_sent_before_a_valid_state_and_the_first_command_echoes_its_mode_machine() {
+    let (transport, robot) = loopback();
+    let clock = ManualClock::new();
+    let mut ctl = Controller::new(fsm(), transport, clock.clone());
+    // No state at all, then a state with a wrong CRC: nothing goes out.
+    for _ in 0..3 {
+        clock.advance(2 * MS);
+        ctl.step(None, None).unwrap();
+    }
+    let mut bad = upright(&Q0);
+    bad.crc ^= 1;
+    robot.send_state(&bad);
+    ctl.step(Some(Input::Damp), None).unwrap();
+    assert_eq!(robot.cmds_received(), 0, "no command before a valid state, whatever the mode");
+    assert!(!ctl.fsm.has_valid_state());
+    assert_eq!((ctl.published(), ctl.withheld()), (0, 4));
+    // The first valid state: from this tick on every command goes out, with mode_machine 5.
+    robot.send_state(&upright(&Q0));
+    ctl.step(None, None).unwrap();
+    assert!(ctl.fsm.has_valid_state());
+    assert_eq!(ctl.fsm.mode_machine(), 5);
+    assert_eq!(robot.cmds_received(), 1);
+    assert_eq!(robot.last_cmd().unwrap().mode_machine, 5);
+    // A later silence does not stop publishing (the FSM damps on a stale state instead).
+    clock.advance(500 * MS);
+    ctl.step(None, None).unwrap();
+    assert_eq!((robot.cmds_received(), ctl.published()), (2, 2));
+}
+
+#[test]
+fn each_refusal_is_reported_once_with_its_reason() {
+    let mut f = fsm();
+    // RunPolicy in ZeroTorque: wrong mode.
+    f.input(Input::RunPolicy);
+    tick_at(&mut f, MS, &Q0);
+    let (input, why) = f.take_refusal().expect("refused");
+    assert_eq!(input, Input::RunPolicy);
+    assert_eq!(why, Refusal::NotInMode { input: Input::RunPolicy, mode: Mode::ZeroTorque });
+    assert!(why.to_string().contains("does not apply in ZeroTorque") && why.to_string().contains("Hold"), "{why}");
+    assert_eq!(f.take_refusal(), None, "reported once");
+    tick_at(&mut f, 2 * MS, &Q0);
+    assert_eq!(f.take_refusal(), None, "no new refusal on a quiet tick");
+    // Another writer on rt/lowcmd.
+    f.set_other_publishers(1);
+    f.input(Input::MoveToDefault);
+    tick_at(&mut f, 3 * MS, &Q0);
+    let (input, why) = f.take_refusal().unwrap();
+    assert_eq!((input, why), (Input::MoveToDefault, Refusal::OtherPublishers(1)));
+    assert!(why.to_string().contains("other writer(s) on rt/lowcmd"), "{why}");
+    f.set_other_publishers(0);
+    // No fresh state: the last one is 200 ms old.
+    f.input(Input::MoveToDefault);
+    f.tick(203 * MS, None, None);
+    let (_, why) = f.take_refusal().unwrap();
+    assert_eq!(why, Refusal::NoFreshState);
+    assert!(why.to_string().contains("no valid rt/lowstate"), "{why}");
+    // Tipped over.
+    f.input(Input::MoveToDefault);
+    f.tick(204 * MS, Some(&state(&Q0, 1.2, Buttons::NONE)), None);
+    assert_eq!(f.take_refusal().map(|r| r.1), Some(Refusal::TippedOver));
+    assert_eq!(f.stats().refusals, 4);
+    // An accepted input is not a refusal.
+    f.input(Input::MoveToDefault);
+    tick_at(&mut f, 205 * MS, &Q0);
+    assert_eq!((f.mode(), f.take_refusal()), (Mode::MoveToDefault, None));
 }

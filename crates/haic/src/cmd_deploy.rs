@@ -8,8 +8,11 @@
 //!   `policy.reference.npy` / `policy.reference_static.npy` (for ONNX consumers).
 //! * `deploy` runs the artifact on the G1 (or the sim bridge) over DDS: FSM, 500 Hz commands,
 //!   the policy at 50 Hz; keyboard lines `s` (move to default), `p` (run policy), `d` (damp),
-//!   `r` (reset from damping), `q` (quit); Ctrl-C quits (damping first).
-//! * `sim-bridge` runs the MuJoCo G1 behind the same DDS topics.
+//!   `r` (reset from damping), `q` (quit); Ctrl-C, `q` and the end of `--seconds` quit through
+//!   the stop sequence (Damping republished until delivered, at most 500 ms). Nothing is sent
+//!   before the first valid state; a refused key is printed with its reason.
+//! * `sim-bridge` runs the MuJoCo G1 behind the same DDS topics; a MuJoCo instability stops it
+//!   with an error (after the summary).
 //! * `bench deploy` times whole runtime ticks (observation + network + targets), batch 1.
 //!
 //! Self-contained (no `crate::` paths), so that haic-deploy's tests can compile it.
@@ -67,7 +70,8 @@ pub struct DeployArgs {
     /// Accept states without a valid CRC (the Python unitree_mujoco sets none).
     #[arg(long)]
     pub no_crc: bool,
-    /// Stop after this many seconds (default: run until `q` or Ctrl-C).
+    /// Quit after this many seconds (default: run until `q` or Ctrl-C); like `q`, it ends with
+    /// the Damping stop sequence.
     #[arg(long)]
     pub seconds: Option<f64>,
 }
@@ -340,9 +344,9 @@ pub fn run_sim_bridge(args: SimBridgeArgs) -> Result<()> {
     let cfg = BridgeConfig {
         sim: SimConfig { task: args.task.clone(), gantry: args.gantry.then(GantryConfig::default), ..SimConfig::default() },
         dds,
-        max_steps: args.seconds.map(|s| (s / haic_sim::mjcf::PHYSICS_DT_S).round().max(1.0) as u64),
         ..BridgeConfig::default()
     };
+    let cfg = BridgeConfig { max_steps: args.seconds.map(|s| (s / cfg.sim.period_s()).round().max(1.0) as u64), ..cfg };
     let stop = stop_on_ctrl_c()?;
     let monitor = Arc::new(BridgeMonitor::default());
     let done = Arc::new(AtomicBool::new(false));
@@ -374,12 +378,28 @@ pub fn run_sim_bridge(args: SimBridgeArgs) -> Result<()> {
     let res = run_bridge_monitored(cfg, &stop, &monitor);
     done.store(true, Ordering::Relaxed);
     printer.join().ok();
-    let s = res.context("sim bridge")?;
-    println!(
-        "sim-bridge: {} steps, {} commands accepted ({} bad CRC, {} bad mode_pr), {} states published, {} overruns",
-        s.steps, s.cmds_accepted, s.cmds_bad_crc, s.cmds_bad_mode_pr, s.states_published, s.overruns
-    );
-    Ok(())
+    match res {
+        Ok(s) => {
+            println!(
+                "sim-bridge: {} steps ({} physics), {} commands accepted ({} bad CRC, {} bad mode_pr), {} states published, {} overruns, {} MuJoCo instabilities",
+                s.steps, s.physics_steps, s.cmds_accepted, s.cmds_bad_crc, s.cmds_bad_mode_pr, s.states_published, s.overruns, s.sim_unstable
+            );
+            Ok(())
+        }
+        Err(e) => {
+            let m = &monitor;
+            println!(
+                "sim-bridge: stopped after {} steps (t = {:.3} s), {} commands accepted, {} rejected, {} states published, {} MuJoCo instabilities",
+                m.steps.load(Ordering::Relaxed),
+                m.sim_time_us.load(Ordering::Relaxed) as f64 * 1e-6,
+                m.cmds_accepted.load(Ordering::Relaxed),
+                m.cmds_rejected.load(Ordering::Relaxed),
+                m.states_published.load(Ordering::Relaxed),
+                m.sim_unstable.load(Ordering::Relaxed)
+            );
+            Err(e).context("sim bridge")
+        }
+    }
 }
 
 /// `haic deploy`.
@@ -398,7 +418,7 @@ pub fn run_deploy(args: DeployArgs) -> Result<()> {
     let mut run = RunConfig::default();
     let control_hz = 1.0 / run.control_period.as_secs_f64();
     run.policy_decimation = (control_hz / a.contract.control_hz).round().max(1.0) as u32;
-    run.max_ticks = args.seconds.map(|s| (s * control_hz).round() as u64);
+    let deadline = args.seconds.map(|s| std::time::Duration::from_secs_f64(s.max(0.0)));
 
     let stop = stop_on_ctrl_c()?;
     let (tx, rx) = std::sync::mpsc::channel::<char>();
@@ -415,6 +435,10 @@ pub fn run_deploy(args: DeployArgs) -> Result<()> {
                         if c.eq_ignore_ascii_case(&'q') {
                             stop.store(true, Ordering::Relaxed);
                             break;
+                        }
+                        if Input::from_key(c).is_none() {
+                            eprintln!("deploy: key `{c}` does nothing (s = move to default, p = run policy, d = damp, r = reset, q = quit)");
+                            continue;
                         }
                         if tx.send(c).is_err() {
                             break;
@@ -435,8 +459,11 @@ pub fn run_deploy(args: DeployArgs) -> Result<()> {
     let entering = Cell::new(true);
     let last_mode = Cell::new(None::<Mode>);
     let end_told = Cell::new(false);
+    let state_told = Cell::new(false);
     let frames = rt.frames();
     let start_frame = args.start_frame;
+    let stop_at_deadline = stop.clone();
+    eprintln!("deploy: waiting for a valid rt/lowstate; nothing is sent before it");
     let stats = haic_deploy::run_deploy_dds(
         &dds,
         fsm,
@@ -456,23 +483,48 @@ pub fn run_deploy(args: DeployArgs) -> Result<()> {
             if info.mode != Mode::RunPolicy {
                 entering.set(true);
             }
+            if info.have_state && !state_told.replace(true) {
+                eprintln!("deploy: first valid LowState (mode_machine {}); publishing rt/lowcmd", info.state.mode_machine);
+            }
             if last_mode.get() != Some(info.mode) {
                 last_mode.set(Some(info.mode));
                 eprintln!("deploy: mode {:?}", info.mode);
+            }
+            if let Some((input, why)) = info.refused {
+                eprintln!("deploy: refused {input:?}: {why}");
+            }
+            if deadline.is_some_and(|d| info.now >= d) {
+                stop_at_deadline.store(true, Ordering::Relaxed);
             }
             rx.try_recv().ok().and_then(Input::from_key)
         },
         &stop,
     )?;
     println!(
-        "deploy: {} ticks, {} policy outputs, {} overruns, {} poll errors, final mode {:?}{}",
+        "deploy: {} ticks, {} commands published ({} ticks before the first valid state sent nothing), {} policy outputs, {} refused inputs, {} overruns, {} poll errors, final mode {:?}{}",
         stats.ticks,
+        stats.published,
+        stats.withheld,
         stats.policy_outputs,
+        stats.refusals,
         stats.overruns,
         stats.poll_errors,
         stats.final_mode,
         stats.damp_reason.map_or(String::new(), |r| format!(" ({r:?})"))
     );
+    if let Some(r) = stats.stop {
+        if r.damping_cmds == 0 {
+            println!("deploy: stop: nothing had been published, so no Damping was sent; {}", r.delivery);
+        } else {
+            println!(
+                "deploy: stop: {} Damping commands over {:.0} ms, {}; {}",
+                r.damping_cmds,
+                r.elapsed.as_secs_f64() * 1e3,
+                if r.confirmed { "delivery acknowledged" } else { "delivery not acknowledged (sent for the whole window)" },
+                r.delivery
+            );
+        }
+    }
     Ok(())
 }
 
