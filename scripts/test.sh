@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Runs every test of the workspace. Installs what it needs (MuJoCo's library from PyPI) first.
+# Runs every test of the workspace. Installs what it needs (MuJoCo's library from PyPI; Debian's
+# CycloneDDS for the interop test, which skips without it) first.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 bash scripts/setup-mujoco.sh
+bash scripts/setup-cyclonedds.sh
 cargo test --release --workspace "$@"

@@ -70,6 +70,9 @@ pub struct DeployArgs {
     /// Accept states without a valid CRC (the Python unitree_mujoco sets none).
     #[arg(long)]
     pub no_crc: bool,
+    /// Duration of the move to the default pose, s (default 2, as unitree_rl_gym's deploy).
+    #[arg(long, default_value_t = 2.0)]
+    pub move_seconds: f64,
     /// Quit after this many seconds (default: run until `q` or Ctrl-C); like `q`, it ends with
     /// the Damping stop sequence.
     #[arg(long)]
@@ -410,6 +413,10 @@ pub fn run_deploy(args: DeployArgs) -> Result<()> {
     let mut rt = PolicyRuntime::new(&a)?;
     let mut fsm = rt.fsm_config();
     fsm.require_crc = !args.no_crc;
+    if !(args.move_seconds.is_finite() && args.move_seconds > 0.0) {
+        bail!("--move-seconds must be > 0, got {}", args.move_seconds);
+    }
+    fsm.move_duration = std::time::Duration::from_secs_f64(args.move_seconds);
     let dds = DdsConfig {
         domain_id: args.domain,
         network: args.interface.clone().map_or(NetworkSelect::All, NetworkSelect::Interface),

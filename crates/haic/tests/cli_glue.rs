@@ -30,7 +30,9 @@ fn flags_parse() {
     let c = Cli::try_parse_from(["haic", "export", "--checkpoint", "runs/x", "--out", "o/policy.onnx"]).unwrap();
     assert!(matches!(c.cmd, Cmd::Export(ExportArgs { task: None, ref prefix, .. }) if prefix == "ac"));
     let c = Cli::try_parse_from(["haic", "deploy", "--policy", "p.haic", "--domain", "1", "--interface", "lo", "--no-crc"]).unwrap();
-    assert!(matches!(c.cmd, Cmd::Deploy(DeployArgs { domain: 1, no_crc: true, .. })));
+    assert!(matches!(c.cmd, Cmd::Deploy(DeployArgs { domain: 1, no_crc: true, move_seconds: 2.0, .. })));
+    let c = Cli::try_parse_from(["haic", "deploy", "--policy", "p.haic", "--move-seconds", "0.5", "--seconds", "3"]).unwrap();
+    assert!(matches!(c.cmd, Cmd::Deploy(DeployArgs { move_seconds: 0.5, seconds: Some(3.0), .. })));
     let c = Cli::try_parse_from(["haic", "sim-bridge", "--task", "box_1", "--gantry", "--seconds", "2"]).unwrap();
     assert!(matches!(c.cmd, Cmd::SimBridge(SimBridgeArgs { gantry: true, domain: 1, seconds: Some(s), .. }) if s == 2.0));
     let c = Cli::try_parse_from(["haic", "bench", "--json", "--iters", "10"]).unwrap();
