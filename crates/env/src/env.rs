@@ -47,11 +47,13 @@ pub enum Termination {
     ObjectPos,
     /// An object's orientation off for `min_steps`.
     ObjectOri,
+    /// MuJoCo flagged a bad state (and would have reset its data silently).
+    SimUnstable,
 }
 
 impl Termination {
     /// Every reason, in the order of `log.csv`'s `term/…` columns.
-    pub const ALL: [Termination; 6] = [Self::Fall, Self::TorsoPos, Self::TorsoOri, Self::BodyPos, Self::ObjectPos, Self::ObjectOri];
+    pub const ALL: [Termination; 7] = [Self::Fall, Self::TorsoPos, Self::TorsoOri, Self::BodyPos, Self::ObjectPos, Self::ObjectOri, Self::SimUnstable];
     /// Snake-case name.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -61,6 +63,7 @@ impl Termination {
             Self::BodyPos => "body_pos",
             Self::ObjectPos => "object_pos",
             Self::ObjectOri => "object_ori",
+            Self::SimUnstable => "sim_unstable",
         }
     }
 }
@@ -609,8 +612,8 @@ impl Env {
         for (acc, x) in self.ep_terms.iter_mut().zip(w.iter()) {
             *acc += x;
         }
-        self.last_termination = self.check_terminations();
-        let terminated = self.last_termination.is_some() || sim_unstable;
+        self.last_termination = if sim_unstable { Some(Termination::SimUnstable) } else { self.check_terminations() };
+        let terminated = self.last_termination.is_some();
         let reached_end = self.frame >= spec.frames() - 1;
         let time_out = !terminated && (reached_end || self.steps >= spec.cfg.episode.max_steps);
         self.record_frame();

@@ -34,6 +34,7 @@ fn an_unstable_substep_terminates_the_episode_and_is_flagged() {
     assert!(!eps.is_empty(), "the first push (after 0.1 s) ends an episode in each env");
     for e in &eps {
         assert!(e.sim_unstable && e.terminated && !e.success, "{e:?}");
+        assert_eq!(e.termination, Some(haic_env::Termination::SimUnstable));
         assert!(e.length <= 8, "ended at the push, step {}", e.length);
     }
 }

@@ -159,8 +159,9 @@ pub struct IterLog {
     /// See [`IterLog::start_top1_bin`].
     pub start_top1_p: f64,
     /// Share of this iteration's finished episodes ended by each termination rule, in
-    /// [`haic_env::Termination::ALL`] order (NaN if none finished).
-    pub terminations: [f64; 6],
+    /// [`haic_env::Termination::ALL`] order (NaN if none finished); `term/sim_unstable` counts
+    /// episodes MuJoCo flagged as diverged.
+    pub terminations: [f64; 7],
     /// Per-episode mean of each weighted reward term, [`TERMS`] order (NaN if none finished).
     pub terms: [f64; NUM_TERMS],
 }
@@ -700,7 +701,7 @@ impl Trainer {
             (s_bin, s_p) = (b as f64, p);
         }
         let (mut e_succ, mut e_len, mut e_mpbpe) = (f64::NAN, f64::NAN, f64::NAN);
-        if self.eval_every > 0 && it % self.eval_every == 0 {
+        if self.eval_every > 0 && it.is_multiple_of(self.eval_every) {
             let mut pol = crate::eval::TeacherPolicy::from_actor_critic(&self.ppo.ac, self.contract.residual_actions, 1);
             let (infos, records) = crate::eval::run_episodes(&mut pol, &self.eval_spec, 1, 1, self.state.seed, 1)?;
             if let Some(info) = infos.first() {
