@@ -151,7 +151,7 @@ fn evaluation_records_the_commanded_joints_only() {
         }
     }
     let rec = rec.expect("an episode ended");
-    let s = haic_core::metrics::MetricSummary::from_episodes(&[rec.clone()]);
+    let s = haic_core::metrics::MetricSummary::from_episodes(std::slice::from_ref(&rec));
     assert!(s.stats.iter().any(|m| m.name == "E_mpjpe" && m.mean.is_finite()));
     assert_eq!(rec.actual()[0].joint_pos.len(), 23, "wrists are not tracked");
     assert_eq!(rec.reference()[0].joint_pos.len(), 23);
