@@ -199,8 +199,13 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
 #[derive(Args)]
 pub struct EvalArgs {
     /// A run folder (its latest checkpoint) or a checkpoint file.
-    #[arg(long)]
-    pub checkpoint: PathBuf,
+    #[arg(long, required_unless_present = "baseline")]
+    pub checkpoint: Option<PathBuf>,
+    /// Evaluate a trivial policy instead of a checkpoint: `zero` (standing still: the default
+    /// pose as target) or `reference` (the clip's joints as targets: an untrained residual
+    /// teacher). Needs `--task`.
+    #[arg(long, requires = "task")]
+    pub baseline: Option<String>,
     /// Task (default: the checkpoint's own).
     #[arg(long)]
     pub task: Option<String>,
@@ -225,7 +230,15 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
     if let Some(d) = a.data {
         o.data_root = d;
     }
-    let r = haic_learn::eval::evaluate(&a.checkpoint, &o).with_context(|| format!("evaluating {}", a.checkpoint.display()))?;
+    let r = match (&a.baseline, &a.checkpoint) {
+        (Some(b), _) => {
+            let base = haic_learn::eval::Baseline::parse(b).with_context(|| format!("--baseline {b}: expected `zero` or `reference`"))?;
+            let task = o.task.clone().unwrap_or_default();
+            haic_learn::eval::evaluate_baseline(&task, base, &o).with_context(|| format!("evaluating baseline {b} on {task}"))?
+        }
+        (None, Some(c)) => haic_learn::eval::evaluate(c, &o).with_context(|| format!("evaluating {}", c.display()))?,
+        (None, None) => bail!("give --checkpoint or --baseline"),
+    };
     if a.json {
         println!("{}", r.to_json());
     } else {
@@ -238,7 +251,8 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
             r.iteration
         );
         println!("{}", r.markdown_header());
-        println!("{}", r.markdown_row(&format!("ppo ({})", r.physics.as_str())));
+        let method = if a.baseline.is_some() { r.checkpoint.display().to_string() } else { "ppo".into() };
+        println!("{}", r.markdown_row(&format!("{method} ({})", r.physics.as_str())));
         println!("mean episode length {:.1} steps, mean return {:.2}", r.mean_episode_length, r.mean_return);
         let endings: Vec<String> = r.endings.iter().map(|(k, v)| format!("{k} {v}")).collect();
         println!("endings: {}", endings.join(", "));

@@ -79,3 +79,20 @@ fn a_policy_only_actor_trains_evaluates_and_exports_a_runtime_artifact() {
     assert!(onnx.is_file());
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn trivial_baselines_evaluate_like_a_checkpoint() {
+    // Standing still on `default` under nominal physics lasts until the reference lifts the box
+    // away (object termination), far beyond a fall; the reference-target policy tracks better.
+    let run = |b: &str| -> serde_json::Value {
+        let o = haic().args(["eval", "--baseline", b, "--task", "default", "--episodes", "1", "--json"]).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let (zero, reference) = (run("zero"), run("reference"));
+    assert_eq!(zero["checkpoint"], "baseline:zero");
+    assert!(zero["mean_episode_length"].as_f64().unwrap() > 150.0, "{zero}");
+    assert!(reference["metrics"]["E_mpbpe"]["mean"].as_f64().unwrap() < zero["metrics"]["E_mpbpe"]["mean"].as_f64().unwrap(), "{reference} vs {zero}");
+    let bad = haic().args(["eval", "--baseline", "random", "--task", "default"]).output().unwrap();
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("zero"));
+}

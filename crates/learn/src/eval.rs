@@ -330,32 +330,90 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Lea
     let spec = Arc::new(spec);
     let skate = is_skateboard(&spec);
     let (infos, records) = run_episodes(&mut policy, &spec, opts.episodes, opts.parallel, opts.seed, threads)?;
+    Ok(report(&spec, lc.path.clone(), lc.meta.state.iteration, opts.physics, &infos, &records, skate))
+}
+
+/// A trivial policy to compare trained ones against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Baseline {
+    /// Zero actions: the default pose as the PD target (standing still).
+    Zero,
+    /// The reference action: the clip's next joint positions as PD targets (an untrained
+    /// residual teacher).
+    Reference,
+}
+
+impl Baseline {
+    /// `zero` / `reference`.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "zero" => Some(Baseline::Zero),
+            "reference" => Some(Baseline::Reference),
+            _ => None,
+        }
+    }
+}
+
+/// Evaluates a [`Baseline`] on `task` exactly as [`evaluate`] evaluates a checkpoint (the
+/// report's checkpoint is `baseline:zero` / `baseline:reference`, iteration 0).
+///
+/// # Errors
+/// Task problems.
+pub fn evaluate_baseline(task: &str, baseline: Baseline, opts: &EvalOptions) -> Result<EvalReport, LearnError> {
+    if opts.episodes == 0 {
+        return Err(LearnError::Config("episodes must be ≥ 1".into()));
+    }
+    let mut spec = TaskSpec::builtin(task, &opts.data_root)?;
+    if opts.physics == Physics::Nominal {
+        spec.cfg.make_nominal();
+    }
+    let spec = Arc::new(spec);
+    let skate = is_skateboard(&spec);
+    let threads = resolve_threads(opts.threads);
+    let mut act = |v: &VecEnv, out: &mut [f32]| match baseline {
+        Baseline::Zero => out.fill(0.0),
+        Baseline::Reference => out.copy_from_slice(&v.ref_actions),
+    };
+    let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads)?;
+    let name = match baseline {
+        Baseline::Zero => "baseline:zero",
+        Baseline::Reference => "baseline:reference",
+    };
+    Ok(report(&spec, PathBuf::from(name), 0, opts.physics, &infos, &records, skate))
+}
+
+fn report(
+    spec: &TaskSpec,
+    checkpoint: PathBuf,
+    iteration: u64,
+    physics: Physics,
+    infos: &[EpisodeInfo],
+    records: &[EpisodeRecord],
+    skate: bool,
+) -> EvalReport {
     let n = infos.len() as f64;
     let per_episode: Vec<(usize, f64, bool, bool)> = infos
         .iter()
         .map(|e| (e.length, e.ret, e.terminated, episode_success(e, skate)))
         .collect();
-    Ok(EvalReport {
+    let mut endings = std::collections::BTreeMap::new();
+    for e in infos {
+        *endings.entry(e.termination.map_or("time_out", |t| t.as_str()).to_string()).or_insert(0) += 1;
+    }
+    EvalReport {
         task: spec.name.clone(),
-        checkpoint: lc.path.clone(),
-        iteration: lc.meta.state.iteration,
+        checkpoint,
+        iteration,
         episodes: infos.len(),
-        physics: opts.physics,
+        physics,
         success_rate: per_episode.iter().filter(|e| e.3).count() as f64 / n,
-        glide_rate: skate
-            .then(|| infos.iter().filter(|e| e.max_on_board_s > 1.0).count() as f64 / n),
+        glide_rate: skate.then(|| infos.iter().filter(|e| e.max_on_board_s > 1.0).count() as f64 / n),
         mean_episode_length: infos.iter().map(|e| e.length as f64).sum::<f64>() / n,
         mean_return: infos.iter().map(|e| e.ret).sum::<f64>() / n,
-        metrics: MetricSummary::from_episodes(&records),
+        metrics: MetricSummary::from_episodes(records),
         per_episode,
-        endings: {
-            let mut m = std::collections::BTreeMap::new();
-            for e in &infos {
-                *m.entry(e.termination.map_or("time_out", |t| t.as_str()).to_string()).or_insert(0) += 1;
-            }
-            m
-        },
-    })
+        endings,
+    }
 }
 
 /// Runs `episodes` deterministic episodes of `policy` on `spec` from frame 0, `parallel` side by
@@ -365,6 +423,21 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Lea
 /// Environment failures.
 pub fn run_episodes(
     policy: &mut TeacherPolicy,
+    spec: &Arc<TaskSpec>,
+    episodes: usize,
+    parallel: usize,
+    seed: u64,
+    threads: usize,
+) -> Result<(Vec<EpisodeInfo>, Vec<EpisodeRecord>), LearnError> {
+    run_episodes_with(&mut |v: &VecEnv, out: &mut [f32]| policy.act_env(v, out), spec, episodes, parallel, seed, threads)
+}
+
+/// [`run_episodes`] for any action source: `act(venv, out)` writes the actions `[n, 23]`.
+///
+/// # Errors
+/// Environment failures.
+pub fn run_episodes_with(
+    act: &mut dyn FnMut(&VecEnv, &mut [f32]),
     spec: &Arc<TaskSpec>,
     episodes: usize,
     parallel: usize,
@@ -391,7 +464,7 @@ pub fn run_episodes(
         let mut done = vec![false; m];
         let mut got: Vec<Option<(EpisodeInfo, EpisodeRecord)>> = (0..m).map(|_| None).collect();
         while done.iter().any(|d| !d) {
-            policy.act_env(&venv, &mut actions);
+            act(&venv, &mut actions);
             venv.step(&actions)?;
             let mut finished = venv.drain_episodes().into_iter();
             for i in 0..m {
