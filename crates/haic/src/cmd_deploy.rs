@@ -256,6 +256,17 @@ fn actor_inputs(ckpt: &Path) -> Result<Option<Vec<String>>> {
     Ok(meta.as_ref().and_then(|m| m["contract"]["actor_input"].as_array()).map(|a| a.iter().filter_map(|v| v.as_str().map(String::from)).collect()))
 }
 
+/// Whether a training checkpoint's contract says its actions are residual around the reference.
+fn residual_actions(ckpt: &Path) -> Result<bool> {
+    let file = ckpt.display().to_string();
+    let c = Checkpoint::load_file(ckpt).with_context(|| file.clone())?;
+    if c.get("contract.json").is_some() {
+        return Ok(false);
+    }
+    let meta = checkpoint_meta(&c, &file)?;
+    Ok(meta.as_ref().and_then(|m| m["contract"]["residual_actions"].as_bool()).unwrap_or(false))
+}
+
 /// Export of a teacher (an actor of `policy ++ privileged`): the ONNX model of its actor with its
 /// normalizer, and a JSON describing its input (the terms of both groups) and the training
 /// contract. No runtime artifact: on a robot the privileged group does not exist.
@@ -304,6 +315,9 @@ fn export_teacher(args: &ExportArgs, ckpt: &Path) -> Result<()> {
     println!("exported the teacher actor of {} (task `{}`): obs {dim} (policy ++ privileged) → {:?} → 23 actions", ckpt.display(), spec.name, actor.sizes());
     println!("  {}\n  {}", args.out.display(), json.display());
     println!("  no runtime artifact: the deploy runtime feeds the `policy` group alone, which a teacher cannot run on");
+    if side["contract"]["residual_actions"].as_bool() == Some(true) {
+        println!("  residual teacher: the graph outputs the network's part; the action is the reference action plus it (contract.residual_actions)");
+    }
     Ok(())
 }
 
@@ -314,6 +328,13 @@ pub fn run_export(args: ExportArgs) -> Result<()> {
     let ckpt = resolve_checkpoint(&args.checkpoint)?;
     if actor_inputs(&ckpt)?.is_some_and(|i| i != ["policy"]) {
         return export_teacher(&args, &ckpt);
+    }
+    if residual_actions(&ckpt)? {
+        bail!(
+            "{}: a residual policy (action = reference action + network output, `haic train --residual on`); the runtime artifact \
+             carries the network alone and would drop the reference offset. Train the deployable policy with `--residual off`",
+            ckpt.display()
+        );
     }
     let a = artifact_from_checkpoint(&ckpt, &args.prefix, args.task.as_deref(), args.data.as_deref())?;
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {

@@ -96,3 +96,20 @@ fn trivial_baselines_evaluate_like_a_checkpoint() {
     let bad = haic().args(["eval", "--baseline", "random", "--task", "default"]).output().unwrap();
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("zero"));
 }
+
+#[test]
+fn a_residual_deployable_policy_is_not_exported_without_its_reference_offset() {
+    let out = std::env::temp_dir().join(format!("haic_residual_dep_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let st = haic()
+        .args(["train", "--task", "default", "--envs", "2", "--threads", "1", "--iterations", "1", "--mini-batches", "1", "--actor-obs", "policy", "--residual", "on", "--eval-every", "0", "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let o = haic().args(["export", "--checkpoint"]).arg(&out).arg("--out").arg(out.join("p.onnx")).output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--residual off"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!out.join("p.haic").exists(), "nothing written");
+    std::fs::remove_dir_all(&out).ok();
+}
