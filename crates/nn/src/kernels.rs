@@ -403,29 +403,51 @@ pub(crate) fn mm_acc_gtx(
 
 /// `dx[rows, in] = g[rows, out] · W` with `W` `[out, in]` (overwrites `dx`).
 pub(crate) fn mm_gw(dx: &mut [f32], g: &[f32], w: &[f32], rows: usize, n_in: usize, n_out: usize) {
-    assert!(dx.len() >= rows * n_in && g.len() >= rows * n_out && w.len() >= n_out * n_in);
-    if rows == 0 || n_in == 0 {
+    mm_gw_cols(dx, g, w, rows, n_in, n_out, 0, n_in);
+}
+
+/// `dx[rows, nc] = g[rows, out] · W[:, c0..c0+nc]` with `W` `[out, in]` (overwrites `dx`):
+/// the input gradient of the columns `c0..c0+nc` only.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn mm_gw_cols(
+    dx: &mut [f32],
+    g: &[f32],
+    w: &[f32],
+    rows: usize,
+    n_in: usize,
+    n_out: usize,
+    c0: usize,
+    nc: usize,
+) {
+    assert!(
+        dx.len() >= rows * nc
+            && g.len() >= rows * n_out
+            && w.len() >= n_out * n_in
+            && c0 + nc <= n_in
+    );
+    if rows == 0 || nc == 0 {
         return;
     }
     if n_out == 0 {
-        dx[..rows * n_in].fill(0.0);
+        dx[..rows * nc].fill(0.0);
         return;
     }
-    // SAFETY: lengths checked above; lhs g row-major [rows, out], rhs W row-major
-    // [out, in] (k = o), dst row-major [rows, in]. `dx` is unique.
+    // SAFETY: lengths checked above; lhs g row-major [rows, out], rhs element (k=o, n=i) at
+    // w[o*in + c0 + i] (c0 + i < in, o < out, so inside W), dst row-major [rows, nc].
+    // `dx` is unique.
     unsafe {
         gemm::gemm(
             rows,
-            n_in,
+            nc,
             n_out,
             dx.as_mut_ptr(),
             1,
-            n_in as isize,
+            nc as isize,
             false,
             g.as_ptr(),
             1,
             n_out as isize,
-            w.as_ptr(),
+            w.as_ptr().add(c0),
             1,
             n_in as isize,
             0.0,

@@ -181,7 +181,41 @@ impl Mlp {
     ///
     /// # Panics
     /// If `tape` holds no forward pass of an MLP with this shape, or slice lengths differ.
-    pub fn backward(&mut self, tape: &mut Tape, dout: &[f32], mut dx: Option<&mut [f32]>) {
+    pub fn backward(&mut self, tape: &mut Tape, dout: &[f32], dx: Option<&mut [f32]>) {
+        let n_in = self.in_dim();
+        self.backward_impl(tape, dout, dx, 0..n_in);
+    }
+
+    /// As [`Mlp::backward`], but the input gradient is computed for the input columns `cols`
+    /// only: `dx` `[batch, cols.len()]` is **overwritten** with dL/d`x[:, cols]`. Parameter
+    /// gradients are **added** as in [`Mlp::backward`]. The first layer's input-gradient
+    /// product then costs `cols.len()/in` of the full one (a composite network that feeds part
+    /// of its input from an upstream module needs the gradient of that part alone).
+    ///
+    /// # Panics
+    /// As [`Mlp::backward`], or if `cols` is empty or reaches past `in`.
+    pub fn backward_input_cols(
+        &mut self,
+        tape: &mut Tape,
+        dout: &[f32],
+        cols: std::ops::Range<usize>,
+        dx: &mut [f32],
+    ) {
+        assert!(
+            cols.start < cols.end && cols.end <= self.in_dim(),
+            "Mlp::backward_input_cols: columns {cols:?} outside the input [0, {})",
+            self.in_dim()
+        );
+        self.backward_impl(tape, dout, Some(dx), cols);
+    }
+
+    fn backward_impl(
+        &mut self,
+        tape: &mut Tape,
+        dout: &[f32],
+        mut dx: Option<&mut [f32]>,
+        cols: std::ops::Range<usize>,
+    ) {
         assert!(
             tape.forwarded && tape.matches(self),
             "Mlp::backward: tape holds no forward pass of this MLP"
@@ -193,12 +227,12 @@ impl Mlp {
             "Mlp::backward: dout must be [batch={batch}, out={}]",
             self.out_dim()
         );
+        let n_dx = cols.len();
         if let Some(dx) = dx.as_deref() {
             assert_eq!(
                 dx.len(),
-                batch * self.in_dim(),
-                "Mlp::backward: dx must be [batch={batch}, in={}]",
-                self.in_dim()
+                batch * n_dx,
+                "Mlp::backward: dx must be [batch={batch}, {n_dx} input columns]"
             );
         }
         let threads = tape.threads_for(batch);
@@ -215,18 +249,18 @@ impl Mlp {
                 input,
                 acts,
                 dout,
+                cols: (cols.start, cols.end),
             };
             ctx.run(&mut self.params.grads, &mut w.g, dx, 0, batch, chunk);
         } else {
             let bounds = row_bounds(batch, threads);
-            let n_in = self.in_dim();
             let grads = &mut self.params.grads[..];
             let mut dx_parts: Vec<Option<&mut [f32]>> = Vec::with_capacity(threads);
             let mut rest = dx.take();
             for t in 0..threads {
                 match rest.take() {
                     Some(d) => {
-                        let (a, b) = d.split_at_mut((bounds[t + 1] - bounds[t]) * n_in);
+                        let (a, b) = d.split_at_mut((bounds[t + 1] - bounds[t]) * n_dx);
                         dx_parts.push(Some(a));
                         rest = Some(b);
                     }
@@ -241,6 +275,7 @@ impl Mlp {
                     input,
                     acts,
                     dout,
+                    cols: (cols.start, cols.end),
                 };
                 let mut it = workers.iter_mut().zip(dx_parts).enumerate();
                 let (_, (w0, dx0)) = it.next().expect("threads >= 1");
@@ -385,6 +420,8 @@ struct BackCtx<'a> {
     input: &'a [f32],
     acts: &'a [Vec<f32>],
     dout: &'a [f32],
+    /// Input columns `[start, end)` whose gradient `dx` holds (all for [`Mlp::backward`]).
+    cols: (usize, usize),
 }
 
 impl BackCtx<'_> {
@@ -416,13 +453,33 @@ impl BackCtx<'_> {
                     &self.acts[l - 1][r0 * ni..r1 * ni]
                 };
                 let y = &self.acts[l][r0 * no..r1 * no];
-                let dxl: Option<&mut [f32]> = if l > 0 {
-                    Some(&mut lower[l - 1][..n * ni])
+                if l > 0 {
+                    let dxl = Some(&mut lower[l - 1][..n * ni]);
+                    layer.backward(self.params, pgrad, x, y, &mut upper[0], dxl, n);
+                    continue;
+                }
+                let nc = self.cols.1 - self.cols.0;
+                let dx0 = dx
+                    .as_deref_mut()
+                    .map(|d| &mut d[(r0 - r_begin) * nc..(r1 - r_begin) * nc]);
+                if nc == ni {
+                    layer.backward(self.params, pgrad, x, y, &mut upper[0], dx0, n);
                 } else {
-                    dx.as_deref_mut()
-                        .map(|d| &mut d[(r0 - r_begin) * ni..(r1 - r_begin) * ni])
-                };
-                layer.backward(self.params, pgrad, x, y, &mut upper[0], dxl, n);
+                    // `upper[0]` holds dL/dz after the parameter backward: dx = dz · W[:, cols].
+                    layer.backward(self.params, pgrad, x, y, &mut upper[0], None, n);
+                    if let Some(d) = dx0 {
+                        kernels::mm_gw_cols(
+                            d,
+                            &upper[0],
+                            layer.weight(self.params),
+                            n,
+                            ni,
+                            no,
+                            self.cols.0,
+                            nc,
+                        );
+                    }
+                }
             }
             r0 = r1;
         }

@@ -340,3 +340,54 @@ fn gaussian_sampling_statistics() {
     }
     assert!((head.std()[0] - 0.5).abs() < 1e-7);
 }
+
+/// `Mlp::backward_input_cols` gives the chosen columns of the full input gradient (checked
+/// against finite differences too) and the same parameter gradients, single- and multi-threaded.
+#[test]
+fn partial_input_gradient_is_the_chosen_columns_of_the_full_one() {
+    let sizes = [11, 16, 9, 4];
+    let mut rng = Rng::new(21);
+    let net0 = Mlp::new(&sizes, Activation::Elu, Activation::Identity, &mut rng).unwrap();
+    for (batch, threads, chunk) in [(6usize, 1usize, 4usize), (300, 2, 64)] {
+        let mut x = vec![0.0; batch * 11];
+        rng.fill_uniform(&mut x, -2.0, 2.0);
+        let mut c = vec![0.0; batch * 4];
+        rng.fill_uniform(&mut c, -1.0, 1.0);
+        let mut net = net0.clone();
+        let mut tape = Tape::new(threads);
+        tape.set_chunk_rows(chunk);
+        net.forward(&mut tape, &x, batch);
+        let mut full = vec![0.0; x.len()];
+        net.backward(&mut tape, &c, Some(&mut full));
+        let g_full = std::mem::take(&mut net.params.grads);
+        net.params.grads = vec![0.0; g_full.len()];
+        let cols = 7..11;
+        let mut part = vec![f32::NAN; batch * cols.len()];
+        net.forward(&mut tape, &x, batch);
+        net.backward_input_cols(&mut tape, &c, cols.clone(), &mut part);
+        for (a, b) in net.params.grads.iter().zip(&g_full) {
+            assert!((a - b).abs() <= 1e-6 * (1.0 + b.abs()), "param grad {a} vs {b}");
+        }
+        for r in 0..batch {
+            for (k, col) in cols.clone().enumerate() {
+                let (p, f) = (part[r * cols.len() + k], full[r * 11 + col]);
+                assert!((p - f).abs() <= 1e-6 * (1.0 + f.abs()), "row {r} col {col}: {p} vs {f}");
+            }
+        }
+        if batch > 10 {
+            continue;
+        }
+        for r in 0..batch {
+            for (k, col) in cols.clone().enumerate() {
+                let i = r * 11 + col;
+                let orig = x[i];
+                x[i] = orig + H;
+                let lp = loss(&net, &mut tape, &x, batch, &c);
+                x[i] = orig - H;
+                let lm = loss(&net, &mut tape, &x, batch, &c);
+                x[i] = orig;
+                close((lp - lm) / (2.0 * H as f64), part[r * cols.len() + k] as f64, &format!("input {i}"));
+            }
+        }
+    }
+}
