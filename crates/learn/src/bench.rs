@@ -199,6 +199,8 @@ pub struct TrainBenchConfig {
     pub threads: usize,
     /// Clip data root.
     pub data_root: std::path::PathBuf,
+    /// The actor with the authors' privileged encoder ([`crate::modules::EncoderConfig::default`]).
+    pub priv_encoder: bool,
 }
 
 /// Figures of `haic bench train`.
@@ -226,6 +228,8 @@ pub struct TrainBenchReport {
     pub update_share: f64,
     /// Actor input width (features).
     pub actor_in: usize,
+    /// Whether the actor has the privileged encoder.
+    pub priv_encoder: bool,
     /// Threads.
     pub threads: usize,
 }
@@ -243,6 +247,7 @@ pub fn bench_train(c: &TrainBenchConfig) -> Result<TrainBenchReport, crate::Lear
     cfg.num_envs = c.num_envs;
     cfg.threads = c.threads;
     cfg.ppo.num_mini_batches = c.mini_batches;
+    cfg.ppo.priv_encoder = c.priv_encoder.then(Default::default);
     cfg.residual_actions = true;
     cfg.start_sampling = Some(haic_env::StartSamplingConfig::default());
     let mut tr = crate::train::Trainer::new(&cfg)?;
@@ -279,6 +284,7 @@ pub fn bench_train(c: &TrainBenchConfig) -> Result<TrainBenchReport, crate::Lear
         inference_share: inf / wall,
         update_share: learn / wall,
         actor_in: tr.ppo.ac.actor_in(),
+        priv_encoder: tr.ppo.ac.actor.encoder.is_some(),
         threads: resolve_threads(c.threads),
     })
 }

@@ -2,9 +2,10 @@
 //!
 //! A checkpoint `<run>/checkpoints/ckpt_<iter:06>.bin` is one `haic_nn::Checkpoint` holding
 //! * `ac.actor.*`, `ac.critic.*` (MLPs), `ac.dist.log_std`, `ac.norm_actor.*`, `ac.norm_critic.*`
-//!   (running normalizers), `ac.normalize`;
+//!   (running normalizers), `ac.normalize`; with the privileged encoder also
+//!   `ac.priv_encoder.*` (its MLP) and `ac.priv_encoder.split` (u64 `[1]`, the `policy` width);
 //! * `adam.*` (moments, step, lr — the adapted learning rate — and betas), groups in the order
-//!   actor, log σ, critic;
+//!   actor, log σ, critic (, encoder);
 //! * `train.counters` (u64 `[3]`: iteration, env steps, seed);
 //! * `meta.json` (u64 `[⌈len/8⌉]`, the UTF-8 bytes of [`CheckpointMeta`] packed little-endian
 //!   8 per word) and `meta.json_len` (u64 `[1]`, byte count).
@@ -31,7 +32,7 @@ use haic_env::{TaskConfig, TaskSpec};
 use haic_nn::Checkpoint;
 use serde::{Deserialize, Serialize};
 
-use crate::ppo::{Ppo, PpoConfig};
+use crate::ppo::{ActorCritic, Ppo, PpoConfig};
 use crate::LearnError;
 
 /// Version of [`PolicyContract`] (bump on any change of meaning).
@@ -91,8 +92,14 @@ pub struct PolicyContract {
     pub kd: Vec<f64>,
     /// Policy rate, Hz.
     pub control_hz: f64,
-    /// Actor MLP sizes `[in, hidden…, 23]` (ELU hidden, linear output = action mean).
+    /// Actor MLP sizes `[in, hidden…, 23]` (ELU hidden, linear output = action mean); with a
+    /// privileged encoder `in` = `policy` width + latent.
     pub actor_sizes: Vec<usize>,
+    /// The privileged encoder's sizes `[privileged width, hidden…, latent]` (ELU hidden, linear
+    /// output `priv_feature`): it reads the `privileged` slice of the actor input, and the actor
+    /// MLP reads `policy ++ priv_feature`. Absent = no encoder.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub priv_encoder_sizes: Option<Vec<usize>>,
     /// Critic MLP sizes `[in, hidden…, 1]`.
     pub critic_sizes: Vec<usize>,
     /// Hidden activation.
@@ -140,8 +147,17 @@ impl PolicyContract {
     fn new(spec: &TaskSpec, cfg: &PpoConfig, actor_policy_only: bool) -> Self {
         let l: &ObsLayout = &spec.layout;
         let d = l.policy.dim() + l.privileged.dim();
-        let da = if actor_policy_only { l.policy.dim() } else { d };
         let sizes = |i: usize, h: &[usize], o: usize| [&[i][..], h, &[o][..]].concat();
+        let encoder = cfg
+            .priv_encoder
+            .as_ref()
+            .filter(|_| !actor_policy_only)
+            .map(|e| sizes(l.privileged.dim(), &e.hidden, e.latent));
+        let da = match (&encoder, actor_policy_only) {
+            (Some(e), _) => l.policy.dim() + e[e.len() - 1],
+            (None, true) => l.policy.dim(),
+            (None, false) => d,
+        };
         PolicyContract {
             format_version: CONTRACT_VERSION,
             task: spec.name.clone(),
@@ -161,6 +177,7 @@ impl PolicyContract {
             kd: PD_GAINS.iter().map(|g| g.kd).collect(),
             control_hz: haic_env::spec::CONTROL_HZ,
             actor_sizes: sizes(da, &cfg.actor_hidden, ACTION_JOINTS.len()),
+            priv_encoder_sizes: encoder,
             critic_sizes: sizes(d, &cfg.critic_hidden, 1),
             activation: "elu".into(),
             residual_actions: false,
@@ -285,6 +302,25 @@ impl PolicyContract {
                 self.control_hz, current.control_hz
             ));
         }
+        match (&self.priv_encoder_sizes, &current.priv_encoder_sizes) {
+            (None, None) => {}
+            (Some(a), Some(b)) if a == b => {}
+            (None, Some(b)) => {
+                return Err(format!(
+                    "privileged encoder: the checkpoint's actor has none, this run asks for one of sizes {b:?}"
+                ))
+            }
+            (Some(a), None) => {
+                return Err(format!(
+                    "privileged encoder: the checkpoint's actor has one of sizes {a:?}, this run asks for none"
+                ))
+            }
+            (Some(a), Some(b)) => {
+                return Err(format!(
+                    "privileged encoder sizes: checkpoint {a:?}, this run {b:?}"
+                ))
+            }
+        }
         if self.actor_sizes[0] != current.actor_sizes[0]
             || self.critic_sizes[0] != current.critic_sizes[0]
         {
@@ -294,6 +330,39 @@ impl PolicyContract {
                 self.critic_sizes[0],
                 current.actor_sizes[0],
                 current.critic_sizes[0]
+            ));
+        }
+        Ok(())
+    }
+
+    /// Checks that loaded networks have the sizes this contract records: the actor MLP, the
+    /// privileged encoder (present or absent) and the critic.
+    ///
+    /// # Errors
+    /// A message naming the network and both size lists.
+    pub fn check_networks(&self, ac: &ActorCritic) -> Result<(), String> {
+        let actor = ac.actor.mlp.sizes();
+        let encoder = ac.actor.encoder_sizes();
+        let critic = ac.critic.sizes();
+        if encoder != self.priv_encoder_sizes {
+            return Err(format!(
+                "privileged encoder: the checkpoint's tensors have {}, its contract records {}",
+                encoder.map_or("none".into(), |e| format!("sizes {e:?}")),
+                self.priv_encoder_sizes
+                    .as_ref()
+                    .map_or("none".into(), |e| format!("sizes {e:?}"))
+            ));
+        }
+        if actor != self.actor_sizes {
+            return Err(format!(
+                "actor MLP: the checkpoint's tensors have sizes {actor:?}, its contract records {:?}",
+                self.actor_sizes
+            ));
+        }
+        if critic != self.critic_sizes {
+            return Err(format!(
+                "critic MLP: the checkpoint's tensors have sizes {critic:?}, its contract records {:?}",
+                self.critic_sizes
             ));
         }
         Ok(())
@@ -464,12 +533,30 @@ impl LoadedCheckpoint {
             })
     }
 
-    /// The learner (networks, normalizers, Adam with its adapted lr).
+    /// Refuses networks whose sizes differ from what the checkpoint's contract records
+    /// ([`PolicyContract::check_networks`]).
     ///
     /// # Errors
-    /// Missing or mis-shaped tensors.
+    /// [`LearnError::Contract`] naming the network.
+    pub fn check_networks(&self, ac: &ActorCritic) -> Result<(), LearnError> {
+        self.meta
+            .contract
+            .check_networks(ac)
+            .map_err(|message| LearnError::Contract {
+                path: self.path.clone(),
+                message,
+            })
+    }
+
+    /// The learner (networks, normalizers, Adam with its adapted lr), checked against the
+    /// contract's network sizes.
+    ///
+    /// # Errors
+    /// Missing or mis-shaped tensors; networks that differ from the contract.
     pub fn learner(&self, threads: usize) -> Result<Ppo, LearnError> {
-        Ppo::load(self.meta.ppo.clone(), &self.ckpt, threads)
+        let ppo = Ppo::load(self.meta.ppo.clone(), &self.ckpt, threads)?;
+        self.check_networks(&ppo.ac)?;
+        Ok(ppo)
     }
 }
 
@@ -633,6 +720,39 @@ mod tests {
         let mut e = a.clone();
         e.observation[2].terms.clear();
         assert!(a.check_compatible(&e).is_ok());
+    }
+
+    /// The encoder's sizes are part of the contract: a checkpoint with one does not fit a run
+    /// without (or with other sizes), the message says which; a contract written before
+    /// encoders existed parses as "none" and fits a plain run.
+    #[test]
+    fn the_privileged_encoder_is_part_of_the_contract() {
+        let spec = TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
+        let (p, q) = (spec.layout.policy.dim(), spec.layout.privileged.dim());
+        let plain = contract();
+        let cfg = PpoConfig {
+            priv_encoder: Some(crate::modules::EncoderConfig::default()),
+            ..PpoConfig::default()
+        };
+        let enc = PolicyContract::teacher(&spec, &cfg);
+        assert_eq!(enc.priv_encoder_sizes, Some(vec![q, 256, 256]));
+        assert_eq!(enc.actor_sizes[0], p + 256);
+        assert_eq!(plain.actor_sizes[0], p + q);
+        assert!(enc.check_compatible(&enc).is_ok());
+        let e = enc.check_compatible(&plain).unwrap_err();
+        assert!(e.contains("privileged encoder") && e.contains("asks for none"), "{e}");
+        let e = plain.check_compatible(&enc).unwrap_err();
+        assert!(e.contains("has none") && e.contains(&format!("[{q}, 256, 256]")), "{e}");
+        let mut other = enc.clone();
+        other.priv_encoder_sizes = Some(vec![q, 128, 64]);
+        assert!(enc.check_compatible(&other).unwrap_err().contains("sizes"));
+        // A deployable actor never has one.
+        assert_eq!(PolicyContract::deployable(&spec, &cfg).priv_encoder_sizes, None);
+        let mut v = serde_json::to_value(&plain).unwrap();
+        assert!(v.get("priv_encoder_sizes").is_none(), "absent when none: old readers see no change");
+        v.as_object_mut().unwrap().remove("priv_encoder_sizes");
+        let old: PolicyContract = serde_json::from_value(v).unwrap();
+        assert_eq!(old, plain);
     }
 
     #[test]

@@ -16,27 +16,28 @@ use std::sync::Arc;
 use haic_core::metrics::{EpisodeRecord, MetricSummary};
 use haic_env::spec::load_clip;
 use haic_env::{EpisodeInfo, TaskSpec, VecEnv};
-use haic_nn::{Mlp, RunningNorm, Tape};
+use haic_nn::RunningNorm;
 use serde::Serialize;
 
 use crate::checkpoint::{LoadedCheckpoint, PolicyContract};
+use crate::modules::{ActorTape, TeacherActor};
 use crate::ppo::concat_rows;
 use crate::train::{episode_success, is_skateboard, resolve_threads};
 use crate::LearnError;
 
-/// A teacher's deterministic policy: normalizer + actor MLP (mean action), plus the reference
-/// action for a residual teacher.
+/// A teacher's deterministic policy: normalizer + actor (mean action; with the privileged
+/// encoder when it has one), plus the reference action for a residual teacher.
 #[derive(Clone, Debug)]
 pub struct TeacherPolicy {
-    /// Actor MLP `[policy + privileged] → 23`.
-    pub actor: Mlp,
+    /// Actor `[policy + privileged] → 23` (or `[policy] → 23` for a deployable actor).
+    pub actor: TeacherActor,
     /// Input normalizer.
     pub norm: RunningNorm,
     /// Whether inputs are normalized.
     pub normalize: bool,
     /// The action is `reference action + actor output` ([`PolicyContract::residual_actions`]).
     pub residual: bool,
-    tape: Tape,
+    tape: ActorTape,
     buf: Vec<f32>,
 }
 
@@ -72,9 +73,11 @@ impl TeacherPolicy {
     /// The policy of a checkpoint.
     ///
     /// # Errors
-    /// Missing tensors.
+    /// Missing tensors; networks that differ from the sizes its contract records
+    /// ([`LoadedCheckpoint::check_networks`]).
     pub fn from_checkpoint(lc: &LoadedCheckpoint, threads: usize) -> Result<Self, LearnError> {
         let ac = crate::ppo::ActorCritic::from_checkpoint(&lc.ckpt, "ac")?;
+        lc.check_networks(&ac)?;
         Ok(Self::from_actor_critic(&ac, lc.meta.contract.residual_actions, threads))
     }
 
@@ -85,7 +88,7 @@ impl TeacherPolicy {
             norm: ac.actor_norm.clone(),
             normalize: ac.normalize,
             residual,
-            tape: Tape::new(threads),
+            tape: ActorTape::new(threads),
             buf: Vec::new(),
         }
     }
@@ -102,21 +105,43 @@ impl TeacherPolicy {
         }
     }
 
-    /// Mean actions `out` `[n, 23]` for `policy` `[n, P]` and `privileged` `[n, Q]` observations.
-    pub fn act(&mut self, policy: &[f32], p: usize, privileged: &[f32], q: usize, out: &mut [f32]) {
-        let n = out.len() / self.actor.out_dim();
+    /// The normalized actor input of `n` rows of `policy` `[n, P]` and `privileged` `[n, Q]`
+    /// observations into `self.buf`.
+    fn input(&mut self, policy: &[f32], p: usize, privileged: &[f32], q: usize, n: usize) {
         if self.actor.in_dim() == p {
             // A deployable actor reads the policy group alone.
             self.buf.clear();
             self.buf.extend_from_slice(&policy[..n * p]);
         } else {
             self.buf.resize(n * (p + q), 0.0);
-            concat_rows(policy, p, privileged, q, &mut self.buf);
+            concat_rows(&policy[..n * p], p, &privileged[..n * q], q, &mut self.buf);
         }
         if self.normalize {
             self.norm.normalize(&mut self.buf);
         }
+    }
+
+    /// Mean actions `out` `[n, 23]` for `policy` `[n, P]` and `privileged` `[n, Q]` observations.
+    pub fn act(&mut self, policy: &[f32], p: usize, privileged: &[f32], q: usize, out: &mut [f32]) {
+        let n = out.len() / self.actor.out_dim();
+        self.input(policy, p, privileged, q, n);
         out.copy_from_slice(self.actor.forward(&mut self.tape, &self.buf, n));
+    }
+
+    /// `priv_feature` `[n, latent]` (the privileged encoder's output on the normalized input,
+    /// what the student's privilege adapter regresses) for `n` rows of `policy` `[n, P]` and
+    /// `privileged` `[n, Q]` observations; `None` for an actor without an encoder.
+    pub fn priv_feature(
+        &mut self,
+        policy: &[f32],
+        p: usize,
+        privileged: &[f32],
+        q: usize,
+        n: usize,
+    ) -> Option<&[f32]> {
+        self.actor.encoder.as_ref()?;
+        self.input(policy, p, privileged, q, n);
+        self.actor.priv_feature(&mut self.tape, &self.buf, n)
     }
 }
 

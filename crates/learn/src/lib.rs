@@ -1,5 +1,7 @@
 //! # haic-learn — PPO and the teacher trainer of HAIC
 //!
+//! * [`modules`] — network modules, one per file: the teacher's actor with the optional
+//!   privileged encoder ([`TeacherActor`]).
 //! * [`ppo`] — PPO exactly as rsl_rl with the paper's hyper-parameters (32 steps × N envs,
 //!   8 mini-batches × 3 epochs, γ 0.99, λ 0.95, clip 0.2, entropy 0.001, value coefficient 1
 //!   with clipped value loss, global grad-norm 1.0, Adam 3e-4 with the adaptive-KL schedule);
@@ -20,6 +22,7 @@ pub mod bench;
 pub mod checkpoint;
 mod error;
 pub mod eval;
+pub mod modules;
 pub mod plot;
 pub mod ppo;
 pub mod train;
@@ -27,6 +30,7 @@ pub mod train;
 pub use bench::{bench_learn, LearnBench, LearnBenchConfig};
 pub use checkpoint::{CheckpointMeta, LoadedCheckpoint, PolicyContract, CONTRACT_VERSION};
 pub use error::LearnError;
+pub use modules::{EncoderConfig, TeacherActor};
 pub use eval::{evaluate, run_episodes, EvalOptions, EvalReport, Physics, TeacherPolicy};
 pub use ppo::{ActorCritic, AdvantageNorm, LrSchedule, Ppo, PpoConfig, Rollout, UpdateStats};
 pub use train::{train, IterLog, StopReason, TrainConfig, TrainSummary, Trainer};

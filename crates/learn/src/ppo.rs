@@ -35,8 +35,9 @@
 //!   `KL = mean_b Σ_j ln(σ_new/σ_old + 1e-5) + (σ_old² + (μ_old−μ_new)²)/(2σ_new²) − ½`
 //!   (rsl_rl's formula incl. its 1e-5 guard); `KL > 2·KL*` ⇒ `lr = max(lr_min, lr/1.5)`,
 //!   `0 < KL < KL*/2` ⇒ `lr = min(lr_max, lr·1.5)` ([`adaptive_lr`]).
-//! * **Step:** global gradient-norm clipping over actor + log σ + critic (rsl_rl v2's
-//!   `clip_grad_norm_(policy.parameters())`), one Adam over all three groups.
+//! * **Step:** global gradient-norm clipping over actor + log σ + critic (+ the privileged
+//!   encoder when configured) (rsl_rl v2's `clip_grad_norm_(policy.parameters())`), one Adam
+//!   over all groups ([`ActorCritic::groups`]).
 //! * **Observation normalization:** rsl_rl's `EmpiricalNormalization` (eps 1e-2 on the std,
 //!   frozen after `until` = 1e8 samples), separately for the actor and the critic input,
 //!   updated on every rollout observation batch before it is normalized and used (each
@@ -47,7 +48,9 @@
 //! * surrogate: `dL/d log π_b = −A_b·ratio_b / B` where the unclipped term is the max or the
 //!   ratio lies inside `[1−ε, 1+ε]` (the clipped term's gradient is 0 outside); ties split the
 //!   gradient half/half like `torch.max`. Then [`Gaussian::log_prob_backward`] gives `dL/dμ`
-//!   and adds `dL/d log σ`; the actor MLP back-propagates `dL/dμ`.
+//!   and adds `dL/d log σ`; the actor MLP back-propagates `dL/dμ` (with a privileged encoder,
+//!   its input gradient on the latent columns then goes through the encoder:
+//!   [`crate::modules::TeacherActor::backward`]).
 //! * entropy: `dL/d log σ_j −= c_H` ([`Gaussian::entropy_backward`]).
 //! * value: `dL/dV_b = c_V·2(V_b−R_b)/B` where the unclipped square is the max, else
 //!   `c_V·2(V_clip,b−R_b)/B` if `|V_b−V_old,b| ≤ ε` (0 outside: the clip is flat); ties split.
@@ -58,6 +61,7 @@ use haic_nn::{
 };
 use serde::{Deserialize, Serialize};
 
+use crate::modules::{ActorTape, EncoderConfig, TeacherActor};
 use crate::LearnError;
 
 /// How advantages are normalized before the loss.
@@ -136,6 +140,13 @@ pub struct PpoConfig {
     /// gain 0.01), so its untrained mean is the reference action itself. Absent = 1.
     #[serde(default = "unit_gain")]
     pub actor_output_gain: f32,
+    /// The authors' privileged encoder in front of the actor (`encoder_priv`, `ppo_haic.py`):
+    /// the `privileged` slice of the actor input → [`EncoderConfig::hidden`] (ELU) → a linear
+    /// `priv_feature` of [`EncoderConfig::latent`] features; the actor MLP reads
+    /// `policy ++ priv_feature`. The authors' sizes are [`EncoderConfig::default`] ([256] →
+    /// 256). Absent/`None` = no encoder (the actor reads `policy ++ privileged` directly).
+    #[serde(default)]
+    pub priv_encoder: Option<EncoderConfig>,
 }
 
 fn unit_gain() -> f32 {
@@ -169,6 +180,7 @@ impl Default for PpoConfig {
             norm_eps: 1e-2,
             norm_until: Some(100_000_000),
             actor_output_gain: 1.0,
+            priv_encoder: None,
         }
     }
 }
@@ -204,6 +216,11 @@ impl PpoConfig {
         }
         if self.actor_hidden.contains(&0) || self.critic_hidden.contains(&0) {
             return bad("actor_hidden/critic_hidden", "a zero width".into());
+        }
+        if let Some(e) = &self.priv_encoder {
+            if e.hidden.contains(&0) || e.latent == 0 {
+                return bad("priv_encoder", format!("{e:?} (a zero width)"));
+            }
         }
         Ok(())
     }
@@ -323,12 +340,13 @@ pub fn concat_rows(a: &[f32], da: usize, b: &[f32], db: usize, out: &mut [f32]) 
     }
 }
 
-/// The policy (actor MLP → Gaussian mean, learnable log σ), the value function and the two
+/// The policy (actor → Gaussian mean, learnable log σ), the value function and the two
 /// observation normalizers.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ActorCritic {
-    /// `actor_in → hidden (ELU) → act_dim` (identity output): the action mean.
-    pub actor: Mlp,
+    /// `actor_in → hidden (ELU) → act_dim` (identity output): the action mean; optionally
+    /// behind the privileged encoder ([`TeacherActor`]).
+    pub actor: TeacherActor,
     /// `critic_in → hidden (ELU) → 1`: the value.
     pub critic: Mlp,
     /// Gaussian head: `log σ` `[act_dim]`.
@@ -342,10 +360,11 @@ pub struct ActorCritic {
 }
 
 impl ActorCritic {
-    /// Fresh networks (PyTorch-default init from `rng`: actor first, then critic).
+    /// Fresh networks (PyTorch-default init from `rng`: actor first, then critic) for an actor
+    /// without a privileged encoder.
     ///
     /// # Errors
-    /// Invalid sizes.
+    /// Invalid sizes; `cfg.priv_encoder` set (use [`ActorCritic::new_split`]).
     pub fn new(
         cfg: &PpoConfig,
         actor_in: usize,
@@ -353,19 +372,25 @@ impl ActorCritic {
         act_dim: usize,
         rng: &mut Rng,
     ) -> Result<Self, LearnError> {
+        Self::new_split(cfg, actor_in, actor_in, critic_in, act_dim, rng)
+    }
+
+    /// As [`ActorCritic::new`], for an actor input whose features from `priv_from` on are the
+    /// `privileged` group (what the encoder of `cfg.priv_encoder` reads): the actor (encoder
+    /// first, then its MLP, see [`TeacherActor::new`]), then the critic.
+    ///
+    /// # Errors
+    /// Invalid sizes; an encoder with no privileged features (`priv_from >= actor_in`).
+    pub fn new_split(
+        cfg: &PpoConfig,
+        actor_in: usize,
+        priv_from: usize,
+        critic_in: usize,
+        act_dim: usize,
+        rng: &mut Rng,
+    ) -> Result<Self, LearnError> {
         let sizes = |i: usize, h: &[usize], o: usize| [&[i][..], h, &[o][..]].concat();
-        let mut actor = Mlp::new(
-            &sizes(actor_in, &cfg.actor_hidden, act_dim),
-            Activation::Elu,
-            Activation::Identity,
-            rng,
-        )?;
-        if cfg.actor_output_gain != 1.0 {
-            let last = *actor.layers().last().expect("an MLP has layers");
-            for v in &mut actor.params.values[last.offset..last.offset + last.num_params()] {
-                *v *= cfg.actor_output_gain;
-            }
-        }
+        let actor = TeacherActor::new(cfg, actor_in, priv_from, act_dim, rng)?;
         let critic = Mlp::new(
             &sizes(critic_in, &cfg.critic_hidden, 1),
             Activation::Elu,
@@ -400,18 +425,28 @@ impl ActorCritic {
         self.dist.act_dim()
     }
 
-    /// The three trainable groups in optimizer order: actor, log σ, critic.
-    pub fn groups(&self) -> [&Params; 3] {
-        [&self.actor.params, &self.dist.log_std, &self.critic.params]
+    /// The trainable groups in optimizer order: actor MLP, log σ, critic, then the privileged
+    /// encoder when there is one (appended, so the first three keep the order of checkpoints
+    /// written before encoders existed). Gradient clipping and Adam run over all of them.
+    pub fn groups(&self) -> Vec<&Params> {
+        let mut g = vec![&self.actor.mlp.params, &self.dist.log_std, &self.critic.params];
+        if let Some(e) = &self.actor.encoder {
+            g.push(&e.mlp.params);
+        }
+        g
     }
 
     /// Mutable [`ActorCritic::groups`].
-    pub fn groups_mut(&mut self) -> [&mut Params; 3] {
-        [
-            &mut self.actor.params,
+    pub fn groups_mut(&mut self) -> Vec<&mut Params> {
+        let mut g = vec![
+            &mut self.actor.mlp.params,
             &mut self.dist.log_std,
             &mut self.critic.params,
-        ]
+        ];
+        if let Some(e) = &mut self.actor.encoder {
+            g.push(&mut e.mlp.params);
+        }
+        g
     }
 
     /// Zeroes all gradients.
@@ -421,7 +456,7 @@ impl ActorCritic {
         }
     }
 
-    /// Every trainable value, actor ++ log σ ++ critic (for comparisons and checks).
+    /// Every trainable value, actor ++ log σ ++ critic (++ encoder), for comparisons and checks.
     pub fn flat_params(&self) -> Vec<f32> {
         self.groups()
             .iter()
@@ -460,13 +495,13 @@ impl ActorCritic {
         }
     }
 
-    /// Writes `{p}.actor`, `{p}.critic`, `{p}.dist`, `{p}.norm_actor`, `{p}.norm_critic`,
-    /// `{p}.normalize` (u64 `[1]`).
+    /// Writes `{p}.actor` (and `{p}.priv_encoder`, see [`TeacherActor::save`]), `{p}.critic`,
+    /// `{p}.dist`, `{p}.norm_actor`, `{p}.norm_critic`, `{p}.normalize` (u64 `[1]`).
     ///
     /// # Errors
     /// Duplicate tensor names.
     pub fn save(&self, ckpt: &mut Checkpoint, p: &str) -> Result<(), LearnError> {
-        self.actor.save(ckpt, &format!("{p}.actor"))?;
+        self.actor.save(ckpt, p)?;
         self.critic.save(ckpt, &format!("{p}.critic"))?;
         self.dist.save(ckpt, &format!("{p}.dist"))?;
         self.actor_norm.save(ckpt, &format!("{p}.norm_actor"))?;
@@ -480,7 +515,7 @@ impl ActorCritic {
     /// # Errors
     /// Missing tensors or inconsistent shapes.
     pub fn from_checkpoint(ckpt: &Checkpoint, p: &str) -> Result<Self, LearnError> {
-        let actor = Mlp::from_checkpoint(ckpt, &format!("{p}.actor"))?;
+        let actor = TeacherActor::from_checkpoint(ckpt, p)?;
         let critic = Mlp::from_checkpoint(ckpt, &format!("{p}.critic"))?;
         let mut dist = Gaussian::new(actor.out_dim(), 1.0);
         dist.load(ckpt, &format!("{p}.dist"))?;
@@ -782,16 +817,17 @@ pub struct Ppo {
     pub ac: ActorCritic,
     /// Optimizer (its `lr` is the current, possibly adapted, learning rate).
     pub adam: Adam,
-    act_tape_a: Tape,
+    act_tape_a: ActorTape,
     act_tape_c: Tape,
-    tape_a: Tape,
+    tape_a: ActorTape,
     tape_c: Tape,
     gathered: Gathered,
 }
 
 impl Ppo {
     /// A learner for `actor_in`/`critic_in` input features and `act_dim` actions; networks
-    /// initialized from `Rng::new(seed)`; `threads` for large-batch forward/backward.
+    /// initialized from `Rng::new(seed)`; `threads` for large-batch forward/backward. For an
+    /// actor with a privileged encoder use [`Ppo::new_split`].
     ///
     /// # Errors
     /// Invalid configuration.
@@ -803,9 +839,27 @@ impl Ppo {
         seed: u64,
         threads: usize,
     ) -> Result<Self, LearnError> {
+        Self::new_split(cfg, actor_in, actor_in, critic_in, act_dim, seed, threads)
+    }
+
+    /// As [`Ppo::new`] for an actor input whose features from `priv_from` on are the
+    /// `privileged` group, which the encoder of `cfg.priv_encoder` reads (the teacher:
+    /// `priv_from` = the `policy` group's width).
+    ///
+    /// # Errors
+    /// Invalid configuration.
+    pub fn new_split(
+        cfg: PpoConfig,
+        actor_in: usize,
+        priv_from: usize,
+        critic_in: usize,
+        act_dim: usize,
+        seed: u64,
+        threads: usize,
+    ) -> Result<Self, LearnError> {
         cfg.validate()?;
         let mut rng = Rng::new(seed);
-        let ac = ActorCritic::new(&cfg, actor_in, critic_in, act_dim, &mut rng)?;
+        let ac = ActorCritic::new_split(&cfg, actor_in, priv_from, critic_in, act_dim, &mut rng)?;
         Ok(Self::from_parts(cfg, ac, threads))
     }
 
@@ -816,9 +870,9 @@ impl Ppo {
             cfg,
             ac,
             adam,
-            act_tape_a: Tape::new(threads),
+            act_tape_a: ActorTape::new(threads),
             act_tape_c: Tape::new(threads),
-            tape_a: Tape::new(threads),
+            tape_a: ActorTape::new(threads),
             tape_c: Tape::new(threads),
             gathered: Gathered::default(),
         }
@@ -848,6 +902,13 @@ impl Ppo {
     /// Mean actions `[n, act]` for normalized actor inputs `[n, actor_in]` (deterministic policy).
     pub fn act_mean(&mut self, actor_obs: &[f32], n: usize, out: &mut [f32]) {
         out.copy_from_slice(self.ac.actor.forward(&mut self.act_tape_a, actor_obs, n));
+    }
+
+    /// `priv_feature` `[n, latent]` of normalized actor inputs `[n, actor_in]` (the privileged
+    /// encoder's output, what the student's privilege adapter regresses); `None` without an
+    /// encoder.
+    pub fn priv_feature(&mut self, actor_obs: &[f32], n: usize) -> Option<&[f32]> {
+        self.ac.actor.priv_feature(&mut self.act_tape_a, actor_obs, n)
     }
 
     /// `V` `[n]` of normalized critic inputs `[n, critic_in]`.
@@ -960,7 +1021,7 @@ impl Ppo {
                 .dist
                 .log_prob_backward(&mean, mb.actions, &dlogp, &mut dmean);
             self.ac.dist.entropy_backward(-ce);
-            self.ac.actor.backward(&mut self.tape_a, &dmean, None);
+            self.ac.actor.backward(&mut self.tape_a, &dmean);
             self.ac.critic.backward(&mut self.tape_c, &dv, None);
         }
         LossParts {
@@ -1074,17 +1135,24 @@ impl Ppo {
     /// Restores a learner saved by [`Ppo::save`] (networks, normalizers, Adam state and lr).
     ///
     /// # Errors
-    /// Missing tensors or shapes that differ from `cfg`'s hidden sizes.
+    /// Missing tensors or shapes that differ from `cfg`'s hidden sizes or privileged encoder.
     pub fn load(cfg: PpoConfig, ckpt: &Checkpoint, threads: usize) -> Result<Self, LearnError> {
         let ac = ActorCritic::from_checkpoint(ckpt, "ac")?;
         let hidden = |m: &Mlp| m.sizes()[1..m.sizes().len() - 1].to_vec();
-        if hidden(&ac.actor) != cfg.actor_hidden || hidden(&ac.critic) != cfg.critic_hidden {
+        if ac.actor.hidden() != cfg.actor_hidden || hidden(&ac.critic) != cfg.critic_hidden {
             return Err(LearnError::Config(format!(
                 "checkpoint networks have hidden sizes actor {:?} / critic {:?}, config says {:?} / {:?}",
-                hidden(&ac.actor),
+                ac.actor.hidden(),
                 hidden(&ac.critic),
                 cfg.actor_hidden,
                 cfg.critic_hidden
+            )));
+        }
+        if ac.actor.encoder_config() != cfg.priv_encoder {
+            return Err(LearnError::Config(format!(
+                "checkpoint actor has privileged encoder {:?}, config says {:?}",
+                ac.actor.encoder_config(),
+                cfg.priv_encoder
             )));
         }
         let mut ppo = Self::from_parts(cfg, ac, threads);
@@ -1277,10 +1345,23 @@ mod tests {
         }
     }
 
-    #[test]
-    fn loss_gradient_matches_finite_differences_incl_clipping() {
-        let mut ppo = Ppo::new(tiny_cfg(), 3, 4, 2, 11, 1).unwrap();
-        let batch = synthetic(&mut ppo, 16, 5);
+    /// The tiny learner with a privileged encoder: actor input 3 (policy) + 4 (privileged),
+    /// encoder 4 → [4] → 3, actor MLP 6 → [5] → 2.
+    fn tiny_encoded() -> Ppo {
+        let cfg = PpoConfig {
+            priv_encoder: Some(EncoderConfig {
+                hidden: vec![4],
+                latent: 3,
+            }),
+            ..tiny_cfg()
+        };
+        Ppo::new_split(cfg, 7, 3, 7, 2, 11, 1).unwrap()
+    }
+
+    /// Central differences of the total loss against the analytic gradient of every parameter
+    /// of every group; returns the number of parameters checked.
+    fn check_loss_gradient(ppo: &mut Ppo) -> usize {
+        let batch = synthetic(ppo, 16, 5);
         let parts = ppo.minibatch_loss(&batch.mb(), true);
         assert!(
             parts.clip_fraction > 0.2 && parts.clip_fraction < 0.8,
@@ -1296,7 +1377,7 @@ mod tests {
         let h = 1e-3f32;
         let mut worst = 0f64;
         let mut flat = 0;
-        for gi in 0..3 {
+        for gi in 0..ppo.ac.groups().len() {
             let n = ppo.ac.groups()[gi].len();
             for k in 0..n {
                 let orig = ppo.ac.groups()[gi].values[k];
@@ -1316,7 +1397,70 @@ mod tests {
                 flat += 1;
             }
         }
-        assert!(flat > 60 && worst < 2e-3, "{flat} params, worst {worst}");
+        assert!(worst < 2e-3, "{flat} params, worst {worst}");
+        flat
+    }
+
+    #[test]
+    fn loss_gradient_matches_finite_differences_incl_clipping() {
+        let mut ppo = Ppo::new(tiny_cfg(), 3, 4, 2, 11, 1).unwrap();
+        assert!(check_loss_gradient(&mut ppo) > 60);
+    }
+
+    /// The same check with the privileged encoder: the surrogate's gradient reaches the encoder
+    /// through the actor's input (group 3), and every encoder parameter agrees with central
+    /// differences.
+    #[test]
+    fn loss_gradient_matches_finite_differences_through_the_privileged_encoder() {
+        let mut ppo = tiny_encoded();
+        let groups = ppo.ac.groups().len();
+        assert_eq!(groups, 4);
+        let enc_len = ppo.ac.groups()[3].len();
+        assert_eq!(enc_len, 4 * 4 + 4 + 3 * 4 + 3);
+        let checked = check_loss_gradient(&mut ppo);
+        assert_eq!(checked, ppo.ac.flat_params().len());
+        assert!(ppo.ac.groups()[3].grads.iter().filter(|&&g| g != 0.0).count() > enc_len / 2);
+    }
+
+    /// Global gradient-norm clipping measures and scales the encoder's gradients with the
+    /// others, and Adam steps its parameters.
+    #[test]
+    fn clipping_and_adam_cover_the_privileged_encoder() {
+        let mut ppo = tiny_encoded();
+        let total: usize = ppo.ac.groups().iter().map(|g| g.len()).sum();
+        assert_eq!(ppo.adam.num_params(), total);
+        let batch = synthetic(&mut ppo, 16, 3);
+        ppo.minibatch_loss(&batch.mb(), true);
+        let all = haic_nn::grad_norm(&ppo.ac.groups());
+        let without = haic_nn::grad_norm(&ppo.ac.groups()[..3]);
+        let enc = haic_nn::grad_norm(&ppo.ac.groups()[3..]);
+        assert!(enc > 1e-4 && all > without * (1.0 + 1e-6), "{all} {without} {enc}");
+        let before = ppo.ac.groups()[3].values.clone();
+        ppo.cfg.max_grad_norm = 0.01 * all;
+        let reported = ppo.step(0.01);
+        assert!((reported - all).abs() <= 1e-5 * all, "{reported} vs {all}");
+        let after_all = haic_nn::grad_norm(&ppo.ac.groups());
+        let after_enc = haic_nn::grad_norm(&ppo.ac.groups()[3..]);
+        assert!((after_all - 0.01 * all).abs() <= 1e-3 * all, "{after_all}");
+        assert!((after_enc / enc - 0.01).abs() < 1e-4, "{after_enc} / {enc}");
+        assert_ne!(ppo.ac.groups()[3].values, before, "Adam moved the encoder");
+    }
+
+    /// The latent of a batch is the encoder's output on the batch's privileged slice; a plain
+    /// actor has none.
+    #[test]
+    fn priv_feature_is_the_encoder_output_of_the_privileged_slice() {
+        let mut ppo = tiny_encoded();
+        let mut x = vec![0f32; 5 * 7];
+        Rng::new(9).fill_normal(&mut x);
+        let lat = ppo.priv_feature(&x, 5).unwrap().to_vec();
+        assert_eq!(lat.len(), 5 * 3);
+        let enc = ppo.ac.actor.encoder.clone().unwrap();
+        let mut tape = Tape::new(1);
+        let q: Vec<f32> = x.chunks(7).flat_map(|r| r[3..].to_vec()).collect();
+        assert_eq!(enc.mlp.forward(&mut tape, &q, 5), &lat[..]);
+        let mut plain = Ppo::new(tiny_cfg(), 7, 7, 2, 1, 1).unwrap();
+        assert!(plain.priv_feature(&x, 5).is_none());
     }
 
     #[test]
@@ -1333,7 +1477,7 @@ mod tests {
         ppo.cfg.entropy_coef = 0.0;
         let parts = ppo.minibatch_loss(&batch.mb(), true);
         assert_eq!(parts.clip_fraction, 1.0);
-        assert!(ppo.ac.actor.params.grads.iter().all(|&g| g == 0.0));
+        assert!(ppo.ac.actor.mlp.params.grads.iter().all(|&g| g == 0.0));
         assert!(ppo.ac.dist.log_std.grads.iter().all(|&g| g == 0.0));
         let want: f64 = batch.adv.iter().map(|&a| -(a as f64) * 1.2).sum::<f64>() / 8.0;
         assert!(
@@ -1446,9 +1590,8 @@ mod tests {
             .all(|(x, y)| x.to_bits() == y.to_bits()));
     }
 
-    #[test]
-    fn checkpoint_round_trip_is_bit_exact() {
-        let mut ppo = Ppo::new(tiny_cfg(), 3, 4, 2, 5, 1).unwrap();
+    fn round_trip(mut ppo: Ppo) {
+        let cfg = ppo.cfg.clone();
         let b = synthetic(&mut ppo, 8, 1);
         ppo.ac.actor_norm.update(&b.ao);
         ppo.minibatch_loss(&b.mb(), true);
@@ -1457,10 +1600,65 @@ mod tests {
         let mut ck = Checkpoint::new();
         ppo.save(&mut ck).unwrap();
         let ck = Checkpoint::from_bytes(&ck.to_bytes()).unwrap();
-        let back = Ppo::load(tiny_cfg(), &ck, 1).unwrap();
+        let back = Ppo::load(cfg.clone(), &ck, 1).unwrap();
         assert_eq!(back.ac, ppo.ac);
         assert_eq!(back.adam, ppo.adam);
         assert!(back.adam.lr < 3e-4);
+        // The restored learner acts identically, bit for bit.
+        let ao = synthetic(&mut ppo, 8, 2).ao;
+        let mut back = back;
+        let (mut m1, mut m2) = (vec![0f32; 8 * 2], vec![0f32; 8 * 2]);
+        ppo.act_mean(&ao, 8, &mut m1);
+        back.act_mean(&ao, 8, &mut m2);
+        assert!(m1.iter().zip(&m2).all(|(x, y)| x.to_bits() == y.to_bits()));
+    }
+
+    #[test]
+    fn checkpoint_round_trip_is_bit_exact() {
+        round_trip(Ppo::new(tiny_cfg(), 3, 4, 2, 5, 1).unwrap());
+        round_trip(tiny_encoded());
+    }
+
+    /// A checkpoint with an encoder loads only under a config with the same encoder, and one
+    /// without only under a config without; the message names both.
+    #[test]
+    fn loading_refuses_an_encoder_mismatch() {
+        let enc = tiny_encoded();
+        let mut ck = Checkpoint::new();
+        enc.save(&mut ck).unwrap();
+        let e = Ppo::load(tiny_cfg(), &ck, 1).unwrap_err().to_string();
+        assert!(e.contains("privileged encoder") && e.contains("latent: 3") && e.contains("None"), "{e}");
+        let other = PpoConfig {
+            priv_encoder: Some(EncoderConfig {
+                hidden: vec![4],
+                latent: 5,
+            }),
+            ..tiny_cfg()
+        };
+        assert!(Ppo::load(other, &ck, 1).is_err());
+        let plain = Ppo::new(tiny_cfg(), 7, 7, 2, 1, 1).unwrap();
+        let mut ck = Checkpoint::new();
+        plain.save(&mut ck).unwrap();
+        assert!(Ppo::load(enc.cfg.clone(), &ck, 1).is_err());
+        assert!(Ppo::load(tiny_cfg(), &ck, 1).is_ok());
+        // An encoder needs privileged features.
+        let e = Ppo::new(enc.cfg.clone(), 7, 7, 2, 1, 1).unwrap_err().to_string();
+        assert!(e.contains("priv_encoder"), "{e}");
+    }
+
+    /// A config written before the encoder existed (no `priv_encoder` key) parses to none.
+    #[test]
+    fn an_old_config_has_no_encoder() {
+        let mut v = serde_json::to_value(PpoConfig::default()).unwrap();
+        v.as_object_mut().unwrap().remove("priv_encoder");
+        let c: PpoConfig = serde_json::from_value(v).unwrap();
+        assert_eq!(c.priv_encoder, None);
+        let c = PpoConfig {
+            priv_encoder: Some(EncoderConfig::default()),
+            ..PpoConfig::default()
+        };
+        let back: PpoConfig = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
+        assert_eq!(back.priv_encoder.unwrap(), EncoderConfig { hidden: vec![256], latent: 256 });
     }
 
     #[test]

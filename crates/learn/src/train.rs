@@ -8,7 +8,9 @@
 //! <out>/checkpoints/ckpt_000050.bin     weights, Adam, normalizers, counters, metadata
 //! <out>/checkpoints/ckpt_000050.json    the metadata (contract, task config, PPO config, counters)
 //! ```
-//! The teacher's actor and critic both read `policy ++ privileged` (concatenated per row).
+//! The teacher's actor and critic both read `policy ++ privileged` (concatenated per row); with
+//! `ppo.priv_encoder` the actor runs its `privileged` slice through the privileged encoder
+//! first ([`crate::modules::TeacherActor`]).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -74,6 +76,11 @@ pub struct TrainConfig {
     /// Every this many iterations, one deterministic episode from frame 0 under nominal physics
     /// (no randomization, pushes or noise) goes into `log.csv` (`eval_*` columns); 0 = never.
     pub eval_every: u64,
+    /// When resuming: `Some(on)` requires the checkpoint's actor to have (`true`) or lack
+    /// (`false`) the privileged encoder and refuses it otherwise, naming both; `None` takes the
+    /// checkpoint's. (`haic train --resume … --priv-encoder on|off` sets it; a fresh run takes
+    /// `ppo.priv_encoder`.)
+    pub resume_priv_encoder: Option<bool>,
 }
 
 impl TrainConfig {
@@ -97,6 +104,7 @@ impl TrainConfig {
             residual_actions: false,
             start_sampling: None,
             eval_every: 0,
+            resume_priv_encoder: None,
         }
     }
 }
@@ -389,7 +397,16 @@ impl Trainer {
                 let task = meta.contract.task.clone();
                 let clip = load_clip(&task, &meta.task_config.clip, &cfg.data_root)?;
                 let spec = TaskSpec::new(&task, meta.task_config.clone(), clip)?;
-                let contract = PolicyContract::like(&meta.contract, &spec, &meta.ppo);
+                // The run's wish for the encoder (if stated) against the checkpoint's.
+                let mut wanted = meta.ppo.clone();
+                match cfg.resume_priv_encoder {
+                    Some(false) => wanted.priv_encoder = None,
+                    Some(true) if wanted.priv_encoder.is_none() => {
+                        wanted.priv_encoder = cfg.ppo.priv_encoder.clone().or_else(|| Some(Default::default()))
+                    }
+                    _ => {}
+                }
+                let contract = PolicyContract::like(&meta.contract, &spec, &wanted);
                 lc.check(&contract)?;
                 let ppo = lc.learner(threads)?;
                 let mut state = meta.state.clone();
@@ -416,9 +433,17 @@ impl Trainer {
                 if cfg.residual_actions && ppo_cfg.actor_output_gain == 1.0 {
                     ppo_cfg.actor_output_gain = 0.01;
                 }
-                let ppo = Ppo::new(
+                if cfg.actor_policy_only && ppo_cfg.priv_encoder.is_some() {
+                    return Err(LearnError::Config(
+                        "the privileged encoder reads the `privileged` group, which a policy-only actor does not see"
+                            .into(),
+                    ));
+                }
+                // The actor input is `policy ++ privileged`: the encoder reads it from `p` on.
+                let ppo = Ppo::new_split(
                     ppo_cfg,
                     if cfg.actor_policy_only { p } else { p + q },
+                    p,
                     p + q,
                     NUM_ACTIONS,
                     cfg.seed,
@@ -1133,6 +1158,78 @@ mod tests {
         let err = train(cfg(&d, 5), &mut |_| {}).unwrap_err().to_string();
         assert!(err.contains("resume"), "{err}");
         std::fs::remove_dir_all(d).ok();
+    }
+
+    /// The privileged encoder end to end: same seed ⇒ same bits, the contract records the
+    /// encoder, resume restores it bit for bit, a run asking for the other actor is refused, and
+    /// evaluation runs it (and refuses tensors that disagree with the contract).
+    #[test]
+    fn an_encoded_teacher_is_deterministic_resumes_bit_exactly_and_refuses_a_mismatch() {
+        let (a, b) = (tmp("enc_a"), tmp("enc_b"));
+        let enc = |out: &Path, it: u64| {
+            let mut c = cfg(out, it);
+            c.ppo.priv_encoder = Some(crate::modules::EncoderConfig::default());
+            c
+        };
+        let sa = train(enc(&a, 2), &mut |_| {}).unwrap();
+        let sb = train(enc(&b, 2), &mut |_| {}).unwrap();
+        let (pa, pb) = (params_of(&sa.checkpoint), params_of(&sb.checkpoint));
+        assert!(pa.len() == pb.len() && pa.iter().zip(&pb).all(|(x, y)| x.to_bits() == y.to_bits()));
+        let lc = LoadedCheckpoint::open(&sa.checkpoint).unwrap();
+        let spec = TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
+        let (p, q) = (spec.layout.policy.dim(), spec.layout.privileged.dim());
+        let k = &lc.meta.contract;
+        assert_eq!(k.priv_encoder_sizes, Some(vec![q, 256, 256]));
+        assert_eq!(k.actor_sizes, vec![p + 256, 512, 256, 256, 23]);
+        assert_eq!(k.critic_sizes[0], p + q);
+        // The update trained the encoder: its parameters left their initialization.
+        let learner = lc.learner(1).unwrap();
+        let init = Ppo::new_split(lc.meta.ppo.clone(), p + q, p, p + q, 23, 7, 1).unwrap();
+        assert_eq!(learner.ac.groups().len(), 4);
+        assert_ne!(learner.ac.groups()[3].values, init.ac.groups()[3].values);
+        assert_eq!(learner.ac.groups()[3].len(), init.ac.groups()[3].len());
+        // Resume: the learner equals the checkpoint bit for bit and continues.
+        let resumed = Trainer::new(&TrainConfig { resume: Some(a.clone()), ..cfg(&tmp("unused"), 3) }).unwrap();
+        assert_eq!(resumed.ppo.ac, learner.ac);
+        assert_eq!(resumed.ppo.adam, learner.adam);
+        drop(resumed);
+        let s3 = train(TrainConfig { resume: Some(a.clone()), ..cfg(&tmp("unused"), 3) }, &mut |_| {}).unwrap();
+        assert_eq!(s3.iterations, 3);
+        // Asking for a plain actor on an encoded checkpoint is refused, and vice versa.
+        let no = TrainConfig { resume: Some(a.clone()), resume_priv_encoder: Some(false), ..cfg(&tmp("unused"), 4) };
+        let e = Trainer::new(&no).err().unwrap().to_string();
+        assert!(e.contains("privileged encoder") && e.contains("asks for none"), "{e}");
+        let plain = tmp("enc_plain");
+        train(cfg(&plain, 1), &mut |_| {}).unwrap();
+        let yes = TrainConfig { resume: Some(plain.clone()), resume_priv_encoder: Some(true), ..cfg(&tmp("unused"), 2) };
+        let e = Trainer::new(&yes).err().unwrap().to_string();
+        assert!(e.contains("privileged encoder") && e.contains("has none"), "{e}");
+        assert!(Trainer::new(&TrainConfig { resume_priv_encoder: Some(false), ..yes }).is_ok());
+        // A policy-only actor cannot have the encoder.
+        let mut po = enc(&tmp("enc_po"), 1);
+        po.actor_policy_only = true;
+        assert!(Trainer::new(&po).err().unwrap().to_string().contains("privileged"));
+        // Evaluation runs the encoded actor; its latent is [n, 256].
+        let opts = crate::eval::EvalOptions { episodes: 1, parallel: 1, threads: 1, ..Default::default() };
+        let rep = crate::eval::evaluate(&a, &opts).unwrap();
+        assert_eq!((rep.episodes, rep.iteration), (1, 3));
+        let lc = LoadedCheckpoint::open(&a).unwrap();
+        let mut pol = crate::eval::TeacherPolicy::from_checkpoint(&lc, 1).unwrap();
+        let (po_, pr) = (vec![0.1f32; 2 * p], vec![-0.2f32; 2 * q]);
+        let lat = pol.priv_feature(&po_, p, &pr, q, 2).unwrap().to_vec();
+        assert!(lat.len() == 2 * 256 && lat.iter().all(|v| v.is_finite()) && lat[..256] == lat[256..]);
+        // Tensors that disagree with the recorded contract are refused.
+        let mut bad = lc.clone();
+        bad.meta.contract.priv_encoder_sizes = None;
+        let e = crate::eval::TeacherPolicy::from_checkpoint(&bad, 1).err().unwrap().to_string();
+        assert!(e.contains("privileged encoder") && e.contains("contract records none"), "{e}");
+        let mut bad = lc.clone();
+        bad.meta.contract.actor_sizes[1] = 64;
+        let e = crate::eval::TeacherPolicy::from_checkpoint(&bad, 1).err().unwrap().to_string();
+        assert!(e.contains("actor MLP"), "{e}");
+        for d in [a, b, plain, tmp("unused")] {
+            std::fs::remove_dir_all(d).ok();
+        }
     }
 
     #[test]
