@@ -13,6 +13,21 @@
 //! actions [1, 23] float32                               (the mean action; targets = default + scale·a)
 //! ```
 //!
+//! A teacher whose actor has the privileged encoder ([`encoded_mlp_onnx_bytes`]) reads
+//! `policy ++ privileged` and splits it after normalization:
+//!
+//! ```text
+//! obs [1, P + Q] → (normalizer) → x
+//!   x → Slice(axis 1, [0, P))     → obs_policy [1, P]
+//!   x → Slice(axis 1, [P, P + Q)) → obs_privileged [1, Q]
+//!        → Gemm(priv_encoder.0.…) → Elu → … → Gemm(priv_encoder.K.…) → priv_feature [1, L]
+//!   Concat(obs_policy, priv_feature; axis 1) → actor_input [1, P + L]
+//!   → the actor's Gemm/Elu stack as above → actions [1, 23]
+//! ```
+//!
+//! Its outputs are `actions` and `priv_feature` (the latent the student's privilege adapter
+//! regresses).
+//!
 //! The model's `metadata_props` carry the contract JSON under `haic_contract` (without the
 //! reference table); [`export_onnx`] also writes it as `policy.json` beside the model.
 //!
@@ -20,7 +35,7 @@
 //! producer_version 3, doc_string 6, graph 7, opset_import 8, metadata_props 14; GraphProto:
 //! node 1, name 2, initializer 5, input 11, output 12; NodeProto: input 1, output 2, name 3,
 //! op_type 4, attribute 5; AttributeProto: name 1, f 2, i 3, type 20; TensorProto: dims 1,
-//! data_type 2, name 8, raw_data 9; ValueInfoProto: name 1, type 2; TypeProto: tensor_type 1;
+//! data_type 2 (FLOAT 1, INT64 7), name 8, raw_data 9; ValueInfoProto: name 1, type 2; TypeProto: tensor_type 1;
 //! TypeProto.Tensor: elem_type 1, shape 2; TensorShapeProto: dim 1; Dimension: dim_value 1;
 //! OperatorSetIdProto: domain 1, version 2; StringStringEntryProto: key 1, value 2).
 
@@ -39,8 +54,11 @@ pub const OPSET: i64 = 13;
 pub const INPUT_NAME: &str = "obs";
 /// Output name.
 pub const OUTPUT_NAME: &str = "actions";
+/// Second output of a model with a privileged encoder: the latent `[1, L]`.
+pub const PRIV_FEATURE_NAME: &str = "priv_feature";
 
 const FLOAT: i64 = 1; // TensorProto.DataType.FLOAT
+const INT64: i64 = 7; // TensorProto.DataType.INT64
 const ATTR_FLOAT: i64 = 1;
 const ATTR_INT: i64 = 2;
 
@@ -87,6 +105,16 @@ fn tensor(name: &str, dims: &[usize], data: &[f32]) -> Msg {
         t.int(1, d as i64);
     }
     t.int(2, FLOAT);
+    t.str(8, name);
+    let raw: Vec<u8> = data.iter().flat_map(|x| x.to_le_bytes()).collect();
+    t.bytes(9, &raw);
+    t
+}
+
+fn tensor_i64(name: &str, data: &[i64]) -> Msg {
+    let mut t = Msg::default();
+    t.int(1, data.len() as i64);
+    t.int(2, INT64);
     t.str(8, name);
     let raw: Vec<u8> = data.iter().flat_map(|x| x.to_le_bytes()).collect();
     t.bytes(9, &raw);
@@ -157,78 +185,143 @@ pub fn policy_onnx_bytes(a: &PolicyArtifact) -> Vec<u8> {
     mlp_onnx_bytes(&a.actor, norm, "HAIC deployable policy: normalized `policy` observation -> mean action (23 joints, haic_core::robot::ACTION_JOINTS order)", &contract)
 }
 
+/// An input normalizer for the graph: running statistics, the eps added to the std, the clip.
+pub type OnnxNorm<'a> = (&'a haic_nn::RunningNorm, f64, Option<f32>);
+
+/// Nodes and initializers of a graph under construction.
+#[derive(Default)]
+struct Graph {
+    nodes: Vec<Msg>,
+    inits: Vec<Msg>,
+}
+
+impl Graph {
+    /// `(x − mean)/(std + eps)`, clipped when the normalizer clips; returns the output's name.
+    fn normalizer(&mut self, x: &str, dim: usize, norm: Option<OnnxNorm<'_>>) -> String {
+        let Some((n, eps, clip)) = norm else {
+            return x.to_string();
+        };
+        let mean: Vec<f32> = n.mean().iter().map(|&m| m as f32).collect();
+        let std: Vec<f32> = n.var().iter().map(|&v| (v.sqrt() + eps) as f32).collect();
+        self.inits.push(tensor("obs_mean", &[dim], &mean));
+        self.inits.push(tensor("obs_std", &[dim], &std));
+        self.nodes.push(node("Sub", "norm_sub", &[x, "obs_mean"], "obs_centered", &[]));
+        self.nodes.push(node("Div", "norm_div", &["obs_centered", "obs_std"], "obs_normalized", &[]));
+        let mut x = "obs_normalized".to_string();
+        if let Some(c) = clip {
+            self.inits.push(tensor("obs_clip_min", &[], &[-c]));
+            self.inits.push(tensor("obs_clip_max", &[], &[c]));
+            self.nodes.push(node("Clip", "norm_clip", &[&x, "obs_clip_min", "obs_clip_max"], "obs_clipped", &[]));
+            x = "obs_clipped".into();
+        }
+        x
+    }
+
+    /// One Gemm (+ Elu) per layer of `mlp` from `x`: weights `{tensors}.{i}.weight` /
+    /// `.bias`, nodes and intermediate values prefixed `{nodes}`; the last layer writes `out`.
+    fn mlp(&mut self, mlp: &haic_nn::Mlp, tensors: &str, nodes: &str, x: &str, out: &str) {
+        let layers = mlp.layers();
+        let v = &mlp.params.values;
+        let mut x = x.to_string();
+        for (i, l) in layers.iter().enumerate() {
+            let (wn, bn) = (format!("{tensors}.{i}.weight"), format!("{tensors}.{i}.bias"));
+            self.inits.push(tensor(&wn, &[l.out_dim, l.in_dim], l.weight(v)));
+            self.inits.push(tensor(&bn, &[l.out_dim], l.bias(v)));
+            let last = i + 1 == layers.len();
+            let pre = match (last, l.activation) {
+                (true, Activation::Identity) => out.to_string(),
+                _ => format!("{nodes}layer{i}_linear"),
+            };
+            self.nodes.push(node("Gemm", &format!("{nodes}layer{i}_gemm"), &[&x, &wn, &bn], &pre, &[("alpha", Attr::F(1.0)), ("beta", Attr::F(1.0)), ("transB", Attr::I(1))]));
+            x = match l.activation {
+                Activation::Identity => pre,
+                Activation::Elu => {
+                    let o = if last { out.to_string() } else { format!("{nodes}layer{i}_elu") };
+                    self.nodes.push(node("Elu", &format!("{nodes}layer{i}_act"), &[&pre], &o, &[("alpha", Attr::F(1.0))]));
+                    o
+                }
+            };
+        }
+    }
+
+    /// Columns `[from, to)` of the `[1, ·]` value `x` (`Slice`, opset 13: starts, ends and axes
+    /// as int64 initializers) into `out`.
+    fn slice_cols(&mut self, x: &str, from: usize, to: usize, out: &str) {
+        let (s, e, a) = (format!("{out}_starts"), format!("{out}_ends"), format!("{out}_axes"));
+        self.inits.push(tensor_i64(&s, &[from as i64]));
+        self.inits.push(tensor_i64(&e, &[to as i64]));
+        self.inits.push(tensor_i64(&a, &[1]));
+        self.nodes.push(node("Slice", &format!("{out}_slice"), &[x, &s, &e, &a], out, &[]));
+    }
+
+    /// The model: this graph with input `obs [1, in_dim]` and the `outputs` `(name, width)`.
+    fn model(self, doc: &str, in_dim: usize, outputs: &[(&str, usize)], contract: &str) -> Vec<u8> {
+        let mut g = Msg::default();
+        for n in self.nodes {
+            g.msg(1, n);
+        }
+        g.str(2, "haic_policy");
+        for t in self.inits {
+            g.msg(5, t);
+        }
+        g.str(10, doc);
+        g.msg(11, value_info(INPUT_NAME, &[1, in_dim]));
+        for (name, width) in outputs {
+            g.msg(12, value_info(name, &[1, *width]));
+        }
+        let mut m = Msg::default();
+        m.int(1, IR_VERSION);
+        m.str(2, "haic");
+        m.str(3, env!("CARGO_PKG_VERSION"));
+        m.str(6, "HAIC policy for the Unitree G1 (29 DoF); contract in metadata `haic_contract`");
+        m.msg(7, g);
+        let mut opset = Msg::default();
+        opset.str(1, "");
+        opset.int(2, OPSET);
+        m.msg(8, opset);
+        let mut meta = Msg::default();
+        meta.str(1, "haic_contract");
+        meta.str(2, contract);
+        m.msg(14, meta);
+        m.0
+    }
+}
+
 /// The ONNX model bytes of any actor MLP with an optional input normalizer `(stats, eps, clip)`
 /// ((x − mean)/(std + eps), clipped): `obs [1, in] → actions [1, out]`. `contract` is stored in
 /// the model's metadata under `haic_contract`.
-pub fn mlp_onnx_bytes(actor: &haic_nn::Mlp, norm: Option<(&haic_nn::RunningNorm, f64, Option<f32>)>, doc: &str, contract: &str) -> Vec<u8> {
+pub fn mlp_onnx_bytes(actor: &haic_nn::Mlp, norm: Option<OnnxNorm<'_>>, doc: &str, contract: &str) -> Vec<u8> {
     let dim = actor.in_dim();
-    let mut g = Msg::default();
-    let mut nodes: Vec<Msg> = Vec::new();
-    let mut inits: Vec<Msg> = Vec::new();
-    let mut x = INPUT_NAME.to_string();
-    if let Some((n, eps, clip)) = norm {
-        let spec_clip = clip;
-        let mean: Vec<f32> = n.mean().iter().map(|&m| m as f32).collect();
-        let std: Vec<f32> = n.var().iter().map(|&v| (v.sqrt() + eps) as f32).collect();
-        inits.push(tensor("obs_mean", &[dim], &mean));
-        inits.push(tensor("obs_std", &[dim], &std));
-        nodes.push(node("Sub", "norm_sub", &[&x, "obs_mean"], "obs_centered", &[]));
-        nodes.push(node("Div", "norm_div", &["obs_centered", "obs_std"], "obs_normalized", &[]));
-        x = "obs_normalized".into();
-        if let Some(c) = spec_clip {
-            inits.push(tensor("obs_clip_min", &[], &[-c]));
-            inits.push(tensor("obs_clip_max", &[], &[c]));
-            nodes.push(node("Clip", "norm_clip", &[&x, "obs_clip_min", "obs_clip_max"], "obs_clipped", &[]));
-            x = "obs_clipped".into();
-        }
-    }
-    let layers = actor.layers();
-    let v = &actor.params.values;
-    for (i, l) in layers.iter().enumerate() {
-        let (wn, bn) = (format!("actor.{i}.weight"), format!("actor.{i}.bias"));
-        inits.push(tensor(&wn, &[l.out_dim, l.in_dim], l.weight(v)));
-        inits.push(tensor(&bn, &[l.out_dim], l.bias(v)));
-        let last = i + 1 == layers.len();
-        let pre = match (last, l.activation) {
-            (true, Activation::Identity) => OUTPUT_NAME.to_string(),
-            _ => format!("layer{i}_linear"),
-        };
-        nodes.push(node("Gemm", &format!("layer{i}_gemm"), &[&x, &wn, &bn], &pre, &[("alpha", Attr::F(1.0)), ("beta", Attr::F(1.0)), ("transB", Attr::I(1))]));
-        x = match l.activation {
-            Activation::Identity => pre,
-            Activation::Elu => {
-                let out = if last { OUTPUT_NAME.to_string() } else { format!("layer{i}_elu") };
-                nodes.push(node("Elu", &format!("layer{i}_act"), &[&pre], &out, &[("alpha", Attr::F(1.0))]));
-                out
-            }
-        };
-    }
-    for n in nodes {
-        g.msg(1, n);
-    }
-    g.str(2, "haic_policy");
-    for t in inits {
-        g.msg(5, t);
-    }
-    g.str(10, doc);
-    g.msg(11, value_info(INPUT_NAME, &[1, dim]));
-    g.msg(12, value_info(OUTPUT_NAME, &[1, actor.out_dim()]));
+    let mut g = Graph::default();
+    let x = g.normalizer(INPUT_NAME, dim, norm);
+    g.mlp(actor, "actor", "", &x, OUTPUT_NAME);
+    g.model(doc, dim, &[(OUTPUT_NAME, actor.out_dim())], contract)
+}
 
-    let mut m = Msg::default();
-    m.int(1, IR_VERSION);
-    m.str(2, "haic");
-    m.str(3, env!("CARGO_PKG_VERSION"));
-    m.str(6, "HAIC policy for the Unitree G1 (29 DoF); contract in metadata `haic_contract`");
-    m.msg(7, g);
-    let mut opset = Msg::default();
-    opset.str(1, "");
-    opset.int(2, OPSET);
-    m.msg(8, opset);
-    let mut meta = Msg::default();
-    meta.str(1, "haic_contract");
-    meta.str(2, contract);
-    m.msg(14, meta);
-    m.0
+/// The ONNX model bytes of an actor behind a privileged encoder (see the module docs):
+/// `obs [1, split + Q]` is normalized (optional `norm` over all `split + Q` features), its
+/// columns `[split, split + Q)` go through `encoder` (`Q → … → L`) and the actor MLP
+/// (`split + L → … → out`) reads `obs_policy ++ priv_feature`. Outputs `actions [1, out]` and
+/// `priv_feature [1, L]`.
+///
+/// # Panics
+/// If the widths do not fit together (`actor.in_dim() != split + L`) or the normalizer's width
+/// is not `split + Q`.
+pub fn encoded_mlp_onnx_bytes(actor: &haic_nn::Mlp, encoder: &haic_nn::Mlp, split: usize, norm: Option<OnnxNorm<'_>>, doc: &str, contract: &str) -> Vec<u8> {
+    let (q, l) = (encoder.in_dim(), encoder.out_dim());
+    let dim = split + q;
+    assert_eq!(actor.in_dim(), split + l, "encoded_mlp_onnx_bytes: the actor must read {split} + {l} features");
+    if let Some((n, ..)) = norm {
+        assert_eq!(n.dim(), dim, "encoded_mlp_onnx_bytes: the normalizer must cover {dim} features");
+    }
+    let mut g = Graph::default();
+    let x = g.normalizer(INPUT_NAME, dim, norm);
+    g.slice_cols(&x, 0, split, "obs_policy");
+    g.slice_cols(&x, split, dim, "obs_privileged");
+    g.mlp(encoder, "priv_encoder", "priv_encoder_", "obs_privileged", PRIV_FEATURE_NAME);
+    g.nodes.push(node("Concat", "actor_input_concat", &["obs_policy", PRIV_FEATURE_NAME], "actor_input", &[("axis", Attr::I(1))]));
+    g.mlp(actor, "actor", "", "actor_input", OUTPUT_NAME);
+    g.model(doc, dim, &[(OUTPUT_NAME, actor.out_dim()), (PRIV_FEATURE_NAME, l)], contract)
 }
 
 /// How the ONNX model is fed (the `onnx` block of `policy.json`).

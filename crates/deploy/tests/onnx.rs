@@ -1,11 +1,12 @@
 //! The exported ONNX model, run by tract-onnx, computes what haic-nn computes (normalizer with
-//! clip, ELU MLP) within 1e-5; `policy.json` describes it.
+//! clip, ELU MLP; a privileged encoder in front of the actor) within 1e-5; `policy.json`
+//! describes it.
 
 mod fixture;
 
-use haic_deploy::onnx::{export_onnx, policy_onnx_bytes, INPUT_NAME, OPSET, OUTPUT_NAME};
+use haic_deploy::onnx::{encoded_mlp_onnx_bytes, export_onnx, policy_onnx_bytes, INPUT_NAME, OPSET, OUTPUT_NAME, PRIV_FEATURE_NAME};
 use haic_deploy::PolicyArtifact;
-use haic_nn::{FrozenMlp, Rng};
+use haic_nn::{Activation, FrozenMlp, Mlp, Rng, RunningNorm};
 use tract_onnx::prelude::*;
 
 fn check(a: &PolicyArtifact, trials: usize, seed: u64) -> f32 {
@@ -82,4 +83,57 @@ fn export_writes_the_model_and_its_json() {
     let bytes = std::fs::read(&onnx).unwrap();
     tract_onnx::onnx().model_for_read(&mut &bytes[..]).unwrap();
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A teacher with a privileged encoder: the graph slices `obs` after the normalizer, encodes
+/// the privileged columns, concatenates and runs the actor. Both outputs (`actions`,
+/// `priv_feature`) equal haic-nn's encoder → concat → actor within 1e-5, with and without the
+/// normalizer (and its clip), at a small and at the authors' sizes (Q → [256] → 256, actor
+/// [512, 256, 256]).
+#[test]
+fn encoded_teacher_onnx_matches_haic_nn() {
+    for (p, q, enc_hidden, latent, actor_hidden, clip, seed) in [
+        (7usize, 5usize, vec![6usize], 4usize, vec![16usize, 8], Some(3.0f32), 1u64),
+        (650, 731, vec![256], 256, vec![512, 256, 256], None, 2),
+    ] {
+        let mut rng = Rng::new(seed);
+        let enc_sizes = [&[q][..], &enc_hidden, &[latent]].concat();
+        let encoder = Mlp::new(&enc_sizes, Activation::Elu, Activation::Identity, &mut rng).unwrap();
+        let actor_sizes = [&[p + latent][..], &actor_hidden, &[23]].concat();
+        let actor = Mlp::new(&actor_sizes, Activation::Elu, Activation::Identity, &mut rng).unwrap();
+        let d = p + q;
+        let mut norm = RunningNorm::new(d).with_eps(1e-2).with_clip(clip);
+        let mut batch = vec![0f32; 32 * d];
+        rng.fill_normal(&mut batch);
+        for (i, v) in batch.iter_mut().enumerate() {
+            *v = *v * (0.5 + (i % d) as f32 * 0.01) + (i % 7) as f32 * 0.1;
+        }
+        norm.update(&batch);
+        for with_norm in [true, false] {
+            let n = with_norm.then_some((&norm, norm.eps(), clip));
+            let bytes = encoded_mlp_onnx_bytes(&actor, &encoder, p, n, "test", "{}");
+            let model = tract_onnx::onnx().model_for_read(&mut &bytes[..]).expect("tract reads the model").into_optimized().expect("optimizes").into_runnable().expect("runnable");
+            let (mut fe, mut fa) = (FrozenMlp::new(&encoder), FrozenMlp::new(&actor));
+            for _ in 0..3 {
+                let x: Vec<f32> = (0..d).map(|_| rng.uniform_range(-6.0, 6.0)).collect();
+                let out = model.run(tvec!(Tensor::from_shape(&[1, d], &x).unwrap().into_tvalue())).expect("runs");
+                assert_eq!((out[0].shape(), out[1].shape()), (&[1, 23][..], &[1, latent][..]));
+                let y: Vec<f32> = out[0].to_plain_array_view::<f32>().unwrap().iter().copied().collect();
+                let z: Vec<f32> = out[1].to_plain_array_view::<f32>().unwrap().iter().copied().collect();
+                let mut xn = x.clone();
+                if with_norm {
+                    norm.normalize(&mut xn);
+                }
+                let lat = fe.forward_one(&xn[p..]).to_vec();
+                let head: Vec<f32> = xn[..p].iter().chain(&lat).copied().collect();
+                let want = fa.forward_one(&head);
+                for (i, (a, b)) in z.iter().zip(&lat).enumerate() {
+                    assert!((a - b).abs() <= 1e-5, "{PRIV_FEATURE_NAME}[{i}]: onnx {a} vs haic-nn {b}");
+                }
+                for (i, (a, b)) in y.iter().zip(want).enumerate() {
+                    assert!((a - b).abs() <= 1e-5, "{OUTPUT_NAME}[{i}]: onnx {a} vs haic-nn {b}");
+                }
+            }
+        }
+    }
 }

@@ -37,6 +37,10 @@ pub enum BenchWhat {
         threads: usize,
         #[arg(long)]
         data: Option<std::path::PathBuf>,
+        /// The teacher's actor with the privileged encoder (`on`) or without (`off`), as
+        /// `haic train --priv-encoder`.
+        #[arg(long, default_value = "off")]
+        priv_encoder: String,
         /// Print JSON (`train_env_steps_per_s`, `sim_env_steps_per_s`, `ratio`, `sim_share`,
         /// `inference_share`, `update_share`, `threads`, …).
         #[arg(long)]
@@ -113,8 +117,9 @@ pub fn run(what: BenchWhat) -> Result<()> {
         BenchWhat::Env { task, envs, seconds, data, json } => bench_env(&task, envs, seconds, data, json),
         BenchWhat::Deploy(a) => crate::cmd_deploy::run_bench_deploy(a),
         BenchWhat::Learn(a) => crate::cmd_train::run_bench_learn(a),
-        BenchWhat::Train { task, envs, iterations, mini_batches, threads, data, json } => {
+        BenchWhat::Train { task, envs, iterations, mini_batches, threads, data, priv_encoder, json } => {
             let c = haic_learn::bench::TrainBenchConfig {
+                priv_encoder: crate::cmd_train::on_off("--priv-encoder", &priv_encoder)?,
                 task,
                 num_envs: envs,
                 iterations,
@@ -126,7 +131,7 @@ pub fn run(what: BenchWhat) -> Result<()> {
             if json {
                 println!("{}", serde_json::to_string(&r)?);
             } else {
-                println!("task {} · {} envs · {} iterations · {} threads · actor input {}", r.task, r.num_envs, r.iterations, r.threads, r.actor_in);
+                println!("task {} · {} envs · {} iterations · {} threads · actor input {} · privileged encoder {}", r.task, r.num_envs, r.iterations, r.threads, r.actor_in, if r.priv_encoder { "on" } else { "off" });
                 println!("training        {:>8.0} env steps/s", r.train_env_steps_per_s);
                 println!("envs alone      {:>8.0} env steps/s   (ratio {:.2})", r.sim_env_steps_per_s, r.ratio);
                 println!("iteration time  sim {:.0} %, inference {:.0} %, update {:.0} %", 100.0 * r.sim_share, 100.0 * r.inference_share, 100.0 * r.update_share);

@@ -258,7 +258,9 @@ fn actor_inputs(ckpt: &Path) -> Result<Option<Vec<String>>> {
 
 /// Export of a teacher (an actor of `policy ++ privileged`): the ONNX model of its actor with its
 /// normalizer, and a JSON describing its input (the terms of both groups) and the training
-/// contract. No runtime artifact: on a robot the privileged group does not exist.
+/// contract. With a privileged encoder (`{prefix}.priv_encoder.*`, `{prefix}.priv_encoder.split`)
+/// the graph slices the normalized input, encodes the privileged columns and has a second output,
+/// `priv_feature`. No runtime artifact: on a robot the privileged group does not exist.
 fn export_teacher(args: &ExportArgs, ckpt: &Path) -> Result<()> {
     let file = ckpt.display().to_string();
     let c = Checkpoint::load_file(ckpt).with_context(|| file.clone())?;
@@ -266,10 +268,27 @@ fn export_teacher(args: &ExportArgs, ckpt: &Path) -> Result<()> {
     let spec = checkpoint_task(meta.as_ref(), args.task.as_deref(), args.data.as_deref(), &file)?;
     let p = &args.prefix;
     let actor = Mlp::from_checkpoint(&c, &format!("{p}.actor")).with_context(|| format!("{file}: actor `{p}.actor`"))?;
-    let dim = spec.layout.policy.dim() + spec.layout.privileged.dim();
-    if actor.in_dim() != dim {
-        bail!("{file}: `{p}.actor` reads {} features, task `{}`'s policy ++ privileged has {dim}", actor.in_dim(), spec.name);
-    }
+    let (pd, qd) = (spec.layout.policy.dim(), spec.layout.privileged.dim());
+    let dim = pd + qd;
+    let ep = format!("{p}.priv_encoder");
+    let encoder = if c.get(&format!("{ep}.sizes")).is_some() {
+        let enc = Mlp::from_checkpoint(&c, &ep).with_context(|| format!("{file}: privileged encoder `{ep}`"))?;
+        let split = c.get_u64(&format!("{ep}.split"), &[1]).with_context(|| file.clone())?[0] as usize;
+        if split != pd || enc.in_dim() != qd || actor.in_dim() != pd + enc.out_dim() {
+            bail!(
+                "{file}: the privileged encoder reads {} features after the first {split} and the actor {} features; task `{}` has policy {pd} and privileged {qd}",
+                enc.in_dim(),
+                actor.in_dim(),
+                spec.name
+            );
+        }
+        Some(enc)
+    } else {
+        if actor.in_dim() != dim {
+            bail!("{file}: `{p}.actor` reads {} features, task `{}`'s policy ++ privileged has {dim}", actor.in_dim(), spec.name);
+        }
+        None
+    };
     let normalize = c.get(&format!("{p}.normalize")).is_some() && c.get_u64(&format!("{p}.normalize"), &[1]).with_context(|| file.clone())?[0] != 0;
     let norm = if normalize {
         let mut n = RunningNorm::new(dim);
@@ -279,29 +298,50 @@ fn export_teacher(args: &ExportArgs, ckpt: &Path) -> Result<()> {
         None
     };
     let contract = meta.as_ref().map(|m| m["contract"].clone()).unwrap_or(serde_json::Value::Null);
+    let mut outputs = vec![serde_json::json!({"name": haic_deploy::onnx::OUTPUT_NAME, "shape": [1, actor.out_dim()]})];
+    if let Some(e) = &encoder {
+        outputs.push(serde_json::json!({"name": haic_deploy::onnx::PRIV_FEATURE_NAME, "shape": [1, e.out_dim()]}));
+    }
     let side = serde_json::json!({
         "onnx": {"file": args.out.file_name().map(|n| n.to_string_lossy().to_string()), "ir_version": haic_deploy::onnx::IR_VERSION, "opset": haic_deploy::onnx::OPSET,
-                 "input": "obs", "input_shape": [1, dim], "output": "actions", "output_shape": [1, actor.out_dim()], "includes_normalizer": norm.is_some()},
+                 "input": "obs", "input_shape": [1, dim], "output": "actions", "output_shape": [1, actor.out_dim()], "outputs": outputs, "includes_normalizer": norm.is_some()},
         "kind": "teacher",
         "input_groups": ["policy", "privileged"],
         "input_terms": spec.layout.policy.terms.iter().chain(&spec.layout.privileged.terms).map(|t| serde_json::json!({"name": t.name, "size": t.size})).collect::<Vec<_>>(),
+        "priv_encoder": encoder.as_ref().map(|e| serde_json::json!({"input_group": "privileged", "input_columns": [pd, dim], "sizes": e.sizes(), "output": haic_deploy::onnx::PRIV_FEATURE_NAME})),
         "action_joints": haic_core::robot::ACTION_JOINTS,
         "joint_names": haic_core::robot::JOINT_NAMES,
         "contract": contract,
     });
-    let bytes = haic_deploy::onnx::mlp_onnx_bytes(
-        &actor,
-        norm.as_ref().map(|n| (n, n.eps(), None)),
-        "HAIC privileged teacher actor: normalized `policy ++ privileged` observation -> mean action (23 joints)",
-        &side["contract"].to_string(),
-    );
+    let norm_spec = norm.as_ref().map(|n| (n, n.eps(), n.clip()));
+    let contract_text = side["contract"].to_string();
+    let bytes = match &encoder {
+        None => haic_deploy::onnx::mlp_onnx_bytes(&actor, norm_spec, "HAIC privileged teacher actor: normalized `policy ++ privileged` observation -> mean action (23 joints)", &contract_text),
+        Some(e) => haic_deploy::onnx::encoded_mlp_onnx_bytes(
+            &actor,
+            e,
+            pd,
+            norm_spec,
+            "HAIC privileged teacher actor: normalized `policy ++ privileged` observation; `privileged` -> privileged encoder -> priv_feature; `policy ++ priv_feature` -> mean action (23 joints)",
+            &contract_text,
+        ),
+    };
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
     }
     haic_deploy::onnx::write_atomic(&args.out, &bytes)?;
     let json = args.out.with_extension("json");
     haic_deploy::onnx::write_atomic(&json, serde_json::to_string_pretty(&side)?.as_bytes())?;
-    println!("exported the teacher actor of {} (task `{}`): obs {dim} (policy ++ privileged) → {:?} → 23 actions", ckpt.display(), spec.name, actor.sizes());
+    match &encoder {
+        None => println!("exported the teacher actor of {} (task `{}`): obs {dim} (policy ++ privileged) → {:?} → 23 actions", ckpt.display(), spec.name, actor.sizes()),
+        Some(e) => println!(
+            "exported the teacher actor of {} (task `{}`): obs {dim} = policy {pd} ++ privileged {qd}; privileged → encoder {:?} → priv_feature; policy ++ priv_feature → {:?} → 23 actions",
+            ckpt.display(),
+            spec.name,
+            e.sizes(),
+            actor.sizes()
+        ),
+    }
     println!("  {}\n  {}", args.out.display(), json.display());
     println!("  no runtime artifact: the deploy runtime feeds the `policy` group alone, which a teacher cannot run on");
     Ok(())

@@ -76,6 +76,22 @@ pub struct TrainArgs {
     /// while at σ 0.5 it kept the untrained reference tracker's 239 steps.
     #[arg(long, default_value_t = 0.5)]
     pub init_std: f32,
+    /// The authors' privileged encoder in front of the teacher's actor: `on` runs the
+    /// `privileged` group through an MLP [256] (ELU) → 256-wide `priv_feature`, and the actor MLP
+    /// reads `policy ++ priv_feature`; `off` (the default of a fresh run) feeds `policy ++
+    /// privileged` to the actor directly. With `--resume`, the checkpoint's actor is kept and a
+    /// flag that disagrees with it is refused; absent = the checkpoint's.
+    #[arg(long)]
+    pub priv_encoder: Option<String>,
+}
+
+/// `on` → true, `off` → false, else an error naming `flag`.
+pub fn on_off(flag: &str, v: &str) -> Result<bool> {
+    match v {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        other => bail!("{flag} {other}: expected `on` or `off`"),
+    }
 }
 
 /// A one-line progress bar with rate and ETA (redrawn in place on a terminal, a line every 10
@@ -169,6 +185,12 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
     };
     cfg.eval_every = a.eval_every;
     cfg.ppo.init_noise_std = a.init_std;
+    let enc = a.priv_encoder.as_deref().map(|v| on_off("--priv-encoder", v)).transpose()?;
+    if enc == Some(true) && cfg.actor_policy_only {
+        bail!("--priv-encoder on needs the privileged group in the actor input; it does not go with --actor-obs policy");
+    }
+    cfg.ppo.priv_encoder = enc.unwrap_or(false).then(haic_learn::EncoderConfig::default);
+    cfg.resume_priv_encoder = if cfg.resume.is_some() { enc } else { None };
     cfg.keep_checkpoints = Some(a.keep_checkpoints.max(1));
     let cancel = Arc::new(AtomicBool::new(false));
     {

@@ -1,6 +1,7 @@
 //! The CLI glue of `haic export` / `haic bench deploy` (crates/haic/src/cmd_deploy.rs, compiled
 //! here as a module): a fake haic-learn run folder is exported, the artifact loads and runs, the
-//! ONNX model and its JSON are written; the clap structs parse their flags.
+//! ONNX model and its JSON are written; the clap structs parse their flags; a teacher with the
+//! privileged encoder exports an ONNX model that tract-onnx runs to haic-learn's outputs.
 
 #[allow(dead_code)]
 #[path = "../src/cmd_deploy.rs"]
@@ -124,6 +125,84 @@ fn export_takes_the_newest_checkpoint_of_a_run_and_writes_three_files() {
     assert!(format!("{e:#}").contains(&format!("policy observation has {dim}")), "{e:#}");
     let e = resolve_checkpoint(&dir.join("nothing")).unwrap_err();
     assert!(e.to_string().contains("nothing"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A real haic-learn checkpoint of a teacher with the privileged encoder (normalizer with
+/// statistics): `haic export` writes an ONNX model whose `actions` and `priv_feature`, run by
+/// tract-onnx on raw `policy ++ privileged` observations, equal `haic_learn::TeacherPolicy`'s
+/// within 1e-5; the JSON describes the encoder. A plain teacher's export is checked the same way.
+#[test]
+fn an_encoded_teacher_exports_an_onnx_model_that_matches_haic_learn() {
+    use haic_learn::checkpoint::{save_checkpoint, CheckpointMeta, LoadedCheckpoint, TrainState};
+    use haic_learn::{EncoderConfig, Ppo, PpoConfig, PolicyContract, TeacherPolicy};
+    use tract_onnx::prelude::*;
+    let spec = haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
+    let (p, q) = (spec.layout.policy.dim(), spec.layout.privileged.dim());
+    let dir = std::env::temp_dir().join(format!("haic_export_enc_{}", std::process::id()));
+    for (name, encoder) in [("enc", Some(EncoderConfig::default())), ("plain", None)] {
+        let cfg = PpoConfig { priv_encoder: encoder.clone(), ..PpoConfig::default() };
+        let mut ppo = Ppo::new_split(cfg.clone(), p + q, p, p + q, 23, 4, 1).unwrap();
+        let mut rng = Rng::new(5);
+        let mut batch = vec![0f32; 64 * (p + q)];
+        rng.fill_normal(&mut batch);
+        for (i, v) in batch.iter_mut().enumerate() {
+            *v = *v * (0.2 + (i % 13) as f32 * 0.3) + (i % 5) as f32 - 2.0;
+        }
+        ppo.ac.actor_norm.update(&batch);
+        let meta = CheckpointMeta {
+            contract: PolicyContract::teacher(&spec, &cfg),
+            task_config: spec.cfg.clone(),
+            ppo: cfg,
+            state: TrainState { iteration: 1, env_steps: 0, seed: 4, num_envs: 1, wall_s: 0.0, start_failures: Vec::new() },
+            writer: "test".into(),
+        };
+        let ck = save_checkpoint(&dir.join(name).join("checkpoints"), &ppo, &meta).unwrap();
+        let out = dir.join(name).join("export/teacher.onnx");
+        run_export(ExportArgs { checkpoint: dir.join(name), out: out.clone(), task: None, data: None, prefix: "ac".into() }).unwrap();
+        let side: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.with_extension("json")).unwrap()).unwrap();
+        assert_eq!(side["onnx"]["input_shape"][1], p + q);
+        let lc = LoadedCheckpoint::open(&ck).unwrap();
+        let mut pol = TeacherPolicy::from_checkpoint(&lc, 1).unwrap();
+        let bytes = std::fs::read(&out).unwrap();
+        let model = tract_onnx::onnx().model_for_read(&mut &bytes[..]).unwrap().into_optimized().unwrap().into_runnable().unwrap();
+        let mut worst = 0f32;
+        for _ in 0..4 {
+            let mut x = batch[..p + q].to_vec();
+            for v in &mut x {
+                *v += rng.uniform_range(-1.0, 1.0);
+            }
+            let res = model.run(tvec!(Tensor::from_shape(&[1, p + q], &x).unwrap().into_tvalue())).unwrap();
+            let y: Vec<f32> = res[0].to_plain_array_view::<f32>().unwrap().iter().copied().collect();
+            let mut want = vec![0f32; 23];
+            pol.act(&x[..p], p, &x[p..], q, &mut want);
+            for (a, b) in y.iter().zip(&want) {
+                assert!((a - b).abs() <= 1e-5, "{name}: actions onnx {a} vs haic-learn {b}");
+                worst = worst.max((a - b).abs());
+            }
+            match &encoder {
+                Some(e) => {
+                    assert_eq!(res.len(), 2);
+                    let z: Vec<f32> = res[1].to_plain_array_view::<f32>().unwrap().iter().copied().collect();
+                    let lat = pol.priv_feature(&x[..p], p, &x[p..], q, 1).unwrap();
+                    assert_eq!(z.len(), e.latent);
+                    for (a, b) in z.iter().zip(lat) {
+                        assert!((a - b).abs() <= 1e-5, "priv_feature onnx {a} vs haic-learn {b}");
+                    }
+                }
+                None => assert_eq!(res.len(), 1),
+            }
+        }
+        assert!(worst.is_finite());
+        if encoder.is_some() {
+            assert_eq!(side["priv_encoder"]["sizes"], serde_json::json!([q, 256, 256]));
+            assert_eq!(side["priv_encoder"]["input_columns"], serde_json::json!([p, p + q]));
+            assert_eq!(side["onnx"]["outputs"][1]["name"], "priv_feature");
+            assert_eq!(side["contract"]["priv_encoder_sizes"], serde_json::json!([q, 256, 256]));
+        } else {
+            assert!(side["priv_encoder"].is_null());
+        }
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -79,3 +79,31 @@ fn a_policy_only_actor_trains_evaluates_and_exports_a_runtime_artifact() {
     assert!(onnx.is_file());
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn a_teacher_with_the_privileged_encoder_trains_evaluates_exports_and_keeps_its_actor_on_resume() {
+    let out = std::env::temp_dir().join(format!("haic_priv_encoder_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let base = ["train", "--task", "default", "--envs", "4", "--threads", "1", "--mini-batches", "2"];
+    let st = haic().args(base).args(["--iterations", "1", "--priv-encoder", "on", "--out"]).arg(&out).status().unwrap();
+    assert!(st.success());
+    let conf = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(conf.contains("[ppo.priv_encoder]") && conf.contains("latent = 256"), "{conf}");
+    let ev = haic().args(["eval", "--episodes", "1", "--json", "--checkpoint"]).arg(&out).output().unwrap();
+    assert!(ev.status.success(), "{}", String::from_utf8_lossy(&ev.stderr));
+    let onnx = out.join("export/teacher.onnx");
+    let ex = haic().args(["export", "--checkpoint"]).arg(&out).arg("--out").arg(&onnx).output().unwrap();
+    assert!(ex.status.success(), "{}", String::from_utf8_lossy(&ex.stderr));
+    let side: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(onnx.with_extension("json")).unwrap()).unwrap();
+    assert_eq!(side["priv_encoder"]["sizes"][2], 256);
+    // Resuming with the other actor is refused with the contract's message; without the flag
+    // (or with `on`) the run continues.
+    let bad = haic().args(["train", "--resume"]).arg(&out).args(["--iterations", "2", "--threads", "1", "--priv-encoder", "off"]).output().unwrap();
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("privileged encoder"), "{err}");
+    let st = haic().args(["train", "--resume"]).arg(&out).args(["--iterations", "2", "--threads", "1", "--priv-encoder", "on"]).status().unwrap();
+    assert!(st.success());
+    let typo = haic().args(base).args(["--iterations", "1", "--priv-encoder", "yes", "--out"]).arg(out.join("x")).output().unwrap();
+    assert!(!typo.status.success() && String::from_utf8_lossy(&typo.stderr).contains("`on` or `off`"));
+    std::fs::remove_dir_all(&out).ok();
+}

@@ -52,6 +52,11 @@ impl RunningNorm {
         self
     }
 
+    /// The bound normalized values are clamped to (`None` = no clamp).
+    pub fn clip(&self) -> Option<f32> {
+        self.clip
+    }
+
     /// Clamps normalized values to `±clip`.
     pub fn with_clip(mut self, clip: Option<f32>) -> Self {
         self.clip = clip;
