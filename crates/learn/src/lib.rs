@@ -10,6 +10,8 @@
 //! * [`plot`] — a dependency-free PNG line plotter.
 //! * [`eval`] — deterministic evaluation with the paper's metrics ([`evaluate`]).
 //! * [`mod@bench`] — PPO update throughput and actor latency ([`bench_learn`]).
+//! * [`world_model`] — the dynamics-aware world model (Eq. 1–3): object adapter, geometric
+//!   projection, privilege adapter, loss, EMA copies ([`WorldModel`]).
 //!
 //! The teacher's actor and critic read `policy ++ privileged` (per row). Shapes are given as
 //! `[rows, features]` row-major `f32`.
@@ -23,6 +25,7 @@ pub mod eval;
 pub mod plot;
 pub mod ppo;
 pub mod train;
+pub mod world_model;
 
 pub use bench::{bench_learn, LearnBench, LearnBenchConfig};
 pub use checkpoint::{CheckpointMeta, LoadedCheckpoint, PolicyContract, CONTRACT_VERSION};
@@ -30,3 +33,7 @@ pub use error::LearnError;
 pub use eval::{evaluate, run_episodes, EvalOptions, EvalReport, Physics, TeacherPolicy};
 pub use ppo::{ActorCritic, AdvantageNorm, LrSchedule, Ppo, PpoConfig, Rollout, UpdateStats};
 pub use train::{train, IterLog, StopReason, TrainConfig, TrainSummary, Trainer};
+pub use world_model::{
+    canonical_points, PrivilegeInput, RotationForm, Weights, WorldModel, WorldModelBatch, WorldModelConfig,
+    WorldModelStats,
+};
