@@ -400,6 +400,11 @@ pub struct CheckpointMeta {
     pub state: TrainState,
     /// Crate version that wrote it.
     pub writer: String,
+    /// Stage 1 (world model and student distilled next to the teacher): its configuration;
+    /// the checkpoint then also holds `wm.*` and `student.*` ([`crate::stage1::Stage1::save`]).
+    /// Absent for a teacher-only run (older checkpoints load unchanged).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stage1: Option<crate::stage1::Stage1Config>,
 }
 
 /// Writes `bytes` to `path` atomically (temporary file beside it, then rename).
@@ -445,6 +450,19 @@ pub fn save_checkpoint(
     ppo: &Ppo,
     meta: &CheckpointMeta,
 ) -> Result<PathBuf, LearnError> {
+    save_checkpoint_with(ckpt_dir, ppo, meta, &|_| Ok(()))
+}
+
+/// As [`save_checkpoint`], with more tensors written by `extra` (the stage-1 learners).
+///
+/// # Errors
+/// I/O or serialization failures; duplicate tensor names from `extra`.
+pub fn save_checkpoint_with(
+    ckpt_dir: &Path,
+    ppo: &Ppo,
+    meta: &CheckpointMeta,
+    extra: &dyn Fn(&mut Checkpoint) -> Result<(), LearnError>,
+) -> Result<PathBuf, LearnError> {
     std::fs::create_dir_all(ckpt_dir).map_err(LearnError::io(ckpt_dir))?;
     let json = serde_json::to_string_pretty(meta).map_err(|e| LearnError::Format {
         what: "checkpoint metadata".into(),
@@ -452,6 +470,7 @@ pub fn save_checkpoint(
     })?;
     let mut ck = Checkpoint::new();
     ppo.save(&mut ck)?;
+    extra(&mut ck)?;
     let s = &meta.state;
     ck.put_u64("train.counters", &[3], &[s.iteration, s.env_steps, s.seed])?;
     let words = pack_bytes(json.as_bytes());

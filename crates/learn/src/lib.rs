@@ -12,6 +12,8 @@
 //! * [`plot`] — a dependency-free PNG line plotter.
 //! * [`eval`] — deterministic evaluation with the paper's metrics ([`evaluate`]).
 //! * [`mod@bench`] — PPO update throughput and actor latency ([`bench_learn`]).
+//! * [`distill`] — the student's distillation from the teacher (MSE on action means, or KL).
+//! * [`stage1`] — stage 1 (Eq. 4): world model and student trained next to the teacher.
 //! * [`world_model`] — the dynamics-aware world model (Eq. 1–3): object adapter, geometric
 //!   projection, privilege adapter, loss, EMA copies ([`WorldModel`]).
 //!
@@ -22,18 +24,22 @@
 
 pub mod bench;
 pub mod checkpoint;
+pub mod distill;
 mod error;
 pub mod eval;
 pub mod modules;
 pub mod plot;
 pub mod ppo;
+pub mod stage1;
 pub mod train;
 pub mod world_model;
 
 pub use bench::{bench_learn, LearnBench, LearnBenchConfig};
 pub use checkpoint::{CheckpointMeta, LoadedCheckpoint, PolicyContract, CONTRACT_VERSION};
 pub use error::LearnError;
-pub use modules::{EncoderConfig, TeacherActor};
+pub use modules::{EncoderConfig, StudentActor, TeacherActor};
+pub use distill::{DistillConfig, DistillLoss, Distiller};
+pub use stage1::{Stage1, Stage1Config, Stage1Log};
 pub use eval::{evaluate, run_episodes, EvalOptions, EvalReport, Physics, TeacherPolicy};
 pub use ppo::{ActorCritic, AdvantageNorm, LrSchedule, Ppo, PpoConfig, Rollout, UpdateStats};
 pub use train::{train, IterLog, StopReason, TrainConfig, TrainSummary, Trainer};

@@ -73,19 +73,33 @@ pub const PANELS: [(&str, &str); 12] = [
     ("kl", "kl"),
 ];
 
-/// Renders [`PANELS`] of `hist` against `iteration` (4 × 3 grid) and writes a PNG atomically.
+/// The panels a stage-1 run adds (when `hist` has its columns): the world-model loss terms, its
+/// position error and the distillation's action-mean error.
+pub const STAGE1_PANELS: [(&str, &str); 4] = [
+    ("wm/object_loss", "world model: object MSE"),
+    ("wm/privilege_loss", "world model: latent MSE"),
+    ("wm/pos_m", "world model: position error (m)"),
+    ("distill/action_mse", "distill: action-mean MSE"),
+];
+
+/// Renders [`PANELS`] (and [`STAGE1_PANELS`] for a stage-1 log) of `hist` against `iteration`
+/// (4 columns) and writes a PNG atomically.
 ///
 /// # Errors
 /// I/O.
 pub fn write_curves(path: &Path, hist: &History) -> Result<(), LearnError> {
     let (pw, ph, cols) = (300usize, 230usize, 4usize);
-    let rows = PANELS.len().div_ceil(cols);
+    let mut panels: Vec<(&str, &str)> = PANELS.to_vec();
+    if hist.column(STAGE1_PANELS[0].0).is_some() {
+        panels.extend(STAGE1_PANELS);
+    }
+    let rows = panels.len().div_ceil(cols);
     let mut c = Canvas::new(pw * cols, ph * rows, [255, 255, 255]);
     let x: Vec<f64> = match hist.column("iteration") {
         Some(x) => x.to_vec(),
         None => (1..=hist.len()).map(|i| i as f64).collect(),
     };
-    for (k, (col, title)) in PANELS.iter().enumerate() {
+    for (k, (col, title)) in panels.iter().enumerate() {
         let y = hist.column(col).map(|v| v.to_vec()).unwrap_or_default();
         let (xs, ys): (Vec<f64>, Vec<f64>) = if col.starts_with("eval_") {
             x.iter().zip(&y).filter(|(_, v)| v.is_finite()).map(|(a, b)| (*a, *b)).unzip()

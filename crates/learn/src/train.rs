@@ -26,11 +26,12 @@ use haic_nn::{splitmix64, Rng};
 use serde::Serialize;
 
 use crate::checkpoint::{
-    list_checkpoints, save_checkpoint, to_toml_string, write_atomic, CheckpointMeta,
+    list_checkpoints, save_checkpoint_with, to_toml_string, write_atomic, CheckpointMeta,
     LoadedCheckpoint, PolicyContract, TrainState,
 };
 use crate::plot;
 use crate::ppo::{concat_rows, Ppo, PpoConfig, Rollout, UpdateStats};
+use crate::stage1::{Stage1, Stage1Config, Stage1Log};
 use crate::LearnError;
 
 /// What to train and how long.
@@ -81,6 +82,16 @@ pub struct TrainConfig {
     /// checkpoint's. (`haic train --resume … --priv-encoder on|off` sets it; a fresh run takes
     /// `ppo.priv_encoder`.)
     pub resume_priv_encoder: Option<bool>,
+    /// Stage 1 (paper Eq. 4, `haic train --stage distill`): the world model and the student
+    /// learn next to the teacher ([`crate::stage1`]); needs a teacher with the privileged
+    /// encoder. `None` = teacher only. Ignored when resuming (the checkpoint's is used; a
+    /// teacher checkpoint resumed with it set is refused, see [`TrainConfig::teacher`]).
+    pub stage1: Option<Stage1Config>,
+    /// Stage 1 from a trained teacher: this run folder's (or file's) latest checkpoint gives
+    /// the teacher (networks, normalizers, Adam, counters, task), which keeps training under
+    /// PPO; the world model and the student start fresh in [`TrainConfig::out_dir`]. The
+    /// iteration and env-step counters continue from the teacher's.
+    pub teacher: Option<PathBuf>,
 }
 
 impl TrainConfig {
@@ -105,6 +116,8 @@ impl TrainConfig {
             start_sampling: None,
             eval_every: 0,
             resume_priv_encoder: None,
+            stage1: None,
+            teacher: None,
         }
     }
 }
@@ -172,9 +185,20 @@ pub struct IterLog {
     pub terminations: [f64; 7],
     /// Per-episode mean of each weighted reward term, [`TERMS`] order (NaN if none finished).
     pub terms: [f64; NUM_TERMS],
+    /// Stage 1's losses and world-model errors (`None` for a teacher-only run); columns
+    /// [`crate::stage1::CSV_COLUMNS`] after the reward terms.
+    pub stage1: Option<Stage1Log>,
 }
 
-/// Column names of `log.csv`.
+/// Column names of a stage-1 run's `log.csv`: [`csv_header`] then
+/// [`crate::stage1::CSV_COLUMNS`].
+pub fn csv_header_stage1() -> Vec<String> {
+    let mut h = csv_header();
+    h.extend(crate::stage1::CSV_COLUMNS.iter().map(|s| s.to_string()));
+    h
+}
+
+/// Column names of a teacher run's `log.csv`.
 pub fn csv_header() -> Vec<String> {
     let mut h: Vec<String> = [
         "iteration",
@@ -253,6 +277,9 @@ impl IterLog {
         ];
         f.extend(self.terminations.iter().map(|&t| num(t)));
         f.extend(self.terms.iter().map(|&t| num(t)));
+        if let Some(s1) = &self.stage1 {
+            f.extend(s1.csv_fields().iter().map(|&v| num(v)));
+        }
         f.join(",")
     }
 
@@ -378,6 +405,8 @@ pub struct Trainer {
     /// The task under nominal physics, for the periodic evaluation.
     eval_spec: Arc<TaskSpec>,
     eval_every: u64,
+    /// Stage 1's learners (world model, student) when distilling.
+    pub stage1: Option<Stage1>,
 }
 
 impl Trainer {
@@ -391,9 +420,35 @@ impl Trainer {
             return Err(LearnError::Config("num_envs must be ≥ 1".into()));
         }
         let threads = resolve_threads(cfg.threads);
-        let (spec, ppo, state, run_dir, contract) = match &cfg.resume {
+        if cfg.teacher.is_some() && cfg.resume.is_some() {
+            return Err(LearnError::Config("--teacher starts a stage-1 run; --resume continues one: give one of them".into()));
+        }
+        if cfg.teacher.is_some() && cfg.stage1.is_none() {
+            return Err(LearnError::Config("a teacher to start from (--teacher) is only used by stage 1 (--stage distill)".into()));
+        }
+        let mut loaded_stage1: Option<Stage1> = None;
+        let from = cfg.resume.as_ref().or(cfg.teacher.as_ref());
+        let (spec, ppo, state, run_dir, contract) = match from {
             Some(dir) => {
                 let lc = LoadedCheckpoint::open(dir)?;
+                if cfg.teacher.is_none() {
+                    match (&lc.meta.stage1, &cfg.stage1) {
+                        (Some(s1), _) => loaded_stage1 = Some(Stage1::load(s1.clone(), &lc.ckpt, threads)?),
+                        (None, Some(_)) => {
+                            return Err(LearnError::Config(format!(
+                                "{} is a teacher run; start stage 1 from it with --teacher {} (and a new --out)",
+                                dir.display(),
+                                dir.display()
+                            )))
+                        }
+                        (None, None) => {}
+                    }
+                } else if lc.meta.stage1.is_some() {
+                    return Err(LearnError::Config(format!(
+                        "{} is already a stage-1 run; continue it with --resume",
+                        dir.display()
+                    )));
+                }
                 let meta = &lc.meta;
                 let task = meta.contract.task.clone();
                 let clip = load_clip(&task, &meta.task_config.clip, &cfg.data_root)?;
@@ -412,7 +467,17 @@ impl Trainer {
                 let ppo = lc.learner(threads)?;
                 let mut state = meta.state.clone();
                 state.num_envs = cfg.num_envs;
-                let run_dir = if dir.join("checkpoints").is_dir() {
+                let run_dir = if cfg.teacher.is_some() {
+                    let ck = cfg.out_dir.join("checkpoints");
+                    if !list_checkpoints(&ck)?.is_empty() {
+                        return Err(LearnError::Config(format!(
+                            "{} already holds checkpoints; resume it (--resume {}) or choose another output folder",
+                            ck.display(),
+                            cfg.out_dir.display()
+                        )));
+                    }
+                    cfg.out_dir.clone()
+                } else if dir.join("checkpoints").is_dir() {
                     dir.clone()
                 } else {
                     run_dir_of(&lc.path)
@@ -497,6 +562,30 @@ impl Trainer {
         // The clip is already cut to the task's segment.
         eval_cfg.episode.clip_frames = None;
         let eval_spec = Arc::new(TaskSpec::new(&spec.name, eval_cfg, (*spec.clip).clone())?);
+        let stage1 = match (loaded_stage1, cfg.stage1.as_ref().filter(|_| cfg.resume.is_none())) {
+            (Some(s1), _) => Some(s1),
+            (None, Some(s1cfg)) => {
+                let Some(latent) = ppo.ac.actor.latent_dim() else {
+                    return Err(LearnError::Config(
+                        "stage 1 regresses the teacher's priv_feature: the teacher needs the privileged encoder (--priv-encoder on)"
+                            .into(),
+                    ));
+                };
+                let points = crate::world_model::canonical_points(&spec)?;
+                Some(Stage1::new(
+                    s1cfg.clone(),
+                    p,
+                    spec.objects.len(),
+                    points,
+                    latent,
+                    &ppo.ac.actor.hidden(),
+                    &ppo.ac.dist.log_std.values,
+                    state.seed,
+                    threads,
+                )?)
+            }
+            (None, None) => None,
+        };
         let t = Trainer {
             ppo,
             venv,
@@ -510,6 +599,7 @@ impl Trainer {
             sampler,
             eval_spec,
             eval_every: cfg.eval_every,
+            stage1,
         };
         t.write_config(cfg)?;
         Ok(t)
@@ -532,6 +622,8 @@ impl Trainer {
             checkpoint_every: u64,
             data_root: String,
             resumed_at_iteration: Option<u64>,
+            teacher: Option<String>,
+            stage1: Option<&'a Stage1Config>,
             ppo: &'a PpoConfig,
             task_config: &'a haic_env::TaskConfig,
             contract: &'a PolicyContract,
@@ -546,6 +638,8 @@ impl Trainer {
             checkpoint_every: cfg.checkpoint_every,
             data_root: cfg.data_root.display().to_string(),
             resumed_at_iteration: cfg.resume.as_ref().map(|_| self.state.iteration),
+            teacher: cfg.teacher.as_ref().map(|t| t.display().to_string()),
+            stage1: self.stage1.as_ref().map(|s| s.config()),
             ppo: &self.ppo.cfg,
             task_config: &self.spec().cfg,
             contract: &self.contract,
@@ -565,15 +659,33 @@ impl Trainer {
             ppo: self.ppo.cfg.clone(),
             state: self.state.clone(),
             writer: format!("haic-learn {}", env!("CARGO_PKG_VERSION")),
+            stage1: self.stage1.as_ref().map(|s| s.config().clone()),
         }
     }
 
-    /// Writes a checkpoint of the current state; returns its path.
+    /// Writes a checkpoint of the current state; returns its path. In stage 1 the world
+    /// model's EMA copies first take the online adapters ([`Stage1::prepare_save`]).
     ///
     /// # Errors
     /// I/O.
-    pub fn save(&self) -> Result<PathBuf, LearnError> {
-        save_checkpoint(&self.run_dir.join("checkpoints"), &self.ppo, &self.meta())
+    pub fn save(&mut self) -> Result<PathBuf, LearnError> {
+        if let Some(s1) = self.stage1.as_mut() {
+            s1.prepare_save()?;
+        }
+        let s1 = self.stage1.as_ref();
+        save_checkpoint_with(&self.run_dir.join("checkpoints"), &self.ppo, &self.meta(), &|ck| match s1 {
+            Some(s) => s.save(ck),
+            None => Ok(()),
+        })
+    }
+
+    /// The `log.csv` columns of this run.
+    pub fn csv_header(&self) -> Vec<String> {
+        if self.stage1.is_some() {
+            csv_header_stage1()
+        } else {
+            csv_header()
+        }
     }
 
     /// One iteration: rollout of `steps_per_env × N` steps, GAE, PPO update. Returns its log
@@ -651,8 +763,14 @@ impl Trainer {
             } else {
                 sample
             };
+            if let Some(s1) = self.stage1.as_mut() {
+                s1.record(t, steps, &self.venv);
+            }
             let t1 = Instant::now();
             self.venv.step(env_act)?;
+            if let Some(s1) = self.stage1.as_mut() {
+                s1.after_step(&self.venv);
+            }
             sim_s += t1.elapsed().as_secs_f64();
             infer_s += (t1 - t0).as_secs_f64();
             reward_sum += self.venv.rewards.iter().map(|&r| r as f64).sum::<f64>();
@@ -697,6 +815,13 @@ impl Trainer {
                 message: "non-finite parameters after the update".into(),
             });
         }
+        let stage1 = match self.stage1.as_mut() {
+            Some(s1) => {
+                let mut r = iteration_rng(self.state.seed ^ 0x5747_0001_D157_11ED, it);
+                Some(s1.update(&mut self.ppo, &self.rollout, self.contract.residual_actions, &mut r)?)
+            }
+            None => None,
+        };
         let learn_s = t_learn.elapsed().as_secs_f64();
         self.state.iteration = it;
         self.state.env_steps += (steps * n) as u64;
@@ -768,6 +893,7 @@ impl Trainer {
             start_top1_p: s_p,
             terminations: std::array::from_fn(|k| mean(&|e| (e.termination == Some(haic_env::Termination::ALL[k])) as u8 as f64)),
             terms,
+            stage1,
         })
     }
 }
@@ -791,9 +917,9 @@ impl CsvLog {
     /// Opens `path`; when resuming at `keep_upto`, keeps the header and the rows of iterations
     /// ≤ `keep_upto` (rows a killed run logged after its last checkpoint are dropped) and
     /// returns them parsed for the curves.
-    fn open(path: &Path, keep_upto: Option<u64>) -> Result<(Self, plot::History), LearnError> {
-        let header = csv_header().join(",");
-        let mut hist = plot::History::new(csv_header());
+    fn open(path: &Path, columns: Vec<String>, keep_upto: Option<u64>) -> Result<(Self, plot::History), LearnError> {
+        let header = columns.join(",");
+        let mut hist = plot::History::new(columns);
         let mut text = format!("{header}\n");
         if let (Some(upto), Ok(old)) = (keep_upto, std::fs::read_to_string(path)) {
             let mut lines = old.lines();
@@ -867,6 +993,7 @@ pub fn train(
     let ckpt_dir = tr.run_dir.join("checkpoints");
     let (mut log, mut hist) = CsvLog::open(
         &tr.run_dir.join("log.csv"),
+        tr.csv_header(),
         cfg.resume.as_ref().map(|_| tr.state.iteration),
     )?;
     let wall0 = tr.state.wall_s;
