@@ -14,9 +14,20 @@ pub struct TrainArgs {
     /// Task name (`default`, `push_cart`, …) or a task TOML file.
     #[arg(long, default_value = "default")]
     pub task: String,
-    /// Training stage. Only `teacher` exists so far.
+    /// Training stage: `teacher` (PPO on the privileged teacher) or `distill` (stage 1, paper
+    /// Eq. 4: the teacher keeps training under PPO while the world model learns with teacher
+    /// forcing and the student is distilled from it; needs the privileged encoder, on by
+    /// default for this stage).
     #[arg(long, default_value = "teacher")]
     pub stage: String,
+    /// Stage 1 from this teacher run (its latest checkpoint: weights, normalizers, Adam,
+    /// counters, task); the world model and the student start fresh in `--out`.
+    #[arg(long)]
+    pub teacher: Option<PathBuf>,
+    /// Stage-1 distillation loss: `mse` (the authors' code: MSE between the action means) or
+    /// `kl` (the paper: KL(student ‖ teacher), σ learned too).
+    #[arg(long, default_value = "mse")]
+    pub distill_loss: String,
     /// Parallel environments.
     #[arg(long, default_value_t = 64)]
     pub envs: usize,
@@ -118,8 +129,9 @@ impl Bar {
         let eta = if frac > 0.0 { el / frac - el } else { f64::NAN };
         let width = 24;
         let fill = (frac * width as f64).round() as usize;
+        let s1 = l.stage1.map_or(String::new(), |s| format!(" | wm {:.3} | distill {:.4}", s.wm_total_loss, s.distill_action_mse));
         let line = format!(
-            "[{}{}] it {:>5} | {:>6.0} steps/s | rew/step {:>7.3} | ep len {:>6.1} | succ {:>4.2} | ETA {}",
+            "[{}{}] it {:>5} | {:>6.0} steps/s | rew/step {:>7.3} | ep len {:>6.1} | succ {:>4.2}{s1} | ETA {}",
             "#".repeat(fill),
             "-".repeat(width - fill),
             l.iteration,
@@ -148,13 +160,18 @@ fn fmt_s(s: f64) -> String {
 }
 
 pub fn run_train(a: TrainArgs) -> Result<()> {
-    if a.stage != "teacher" {
-        bail!("--stage {}: only `teacher` is implemented (the world-model student stages are not)", a.stage);
+    let distill = match a.stage.as_str() {
+        "teacher" => false,
+        "distill" => true,
+        other => bail!("--stage {other}: expected `teacher` or `distill` (stage 2, `finetune`, is not implemented yet)"),
+    };
+    if a.teacher.is_some() && !distill {
+        bail!("--teacher belongs to --stage distill");
     }
     if a.iterations.is_none() && a.minutes.is_none() && a.resume.is_none() {
         bail!("give --iterations K or --minutes M");
     }
-    let out = a.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}_teacher_s{}", a.task.trim_end_matches(".toml"), a.seed)));
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}_{}_s{}", a.task.trim_end_matches(".toml"), a.stage, a.seed)));
     let mut cfg = TrainConfig::new(a.task.clone(), out);
     if let Some(d) = a.data {
         cfg.data_root = d;
@@ -189,7 +206,21 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
     if enc == Some(true) && cfg.actor_policy_only {
         bail!("--priv-encoder on needs the privileged group in the actor input; it does not go with --actor-obs policy");
     }
-    cfg.ppo.priv_encoder = enc.unwrap_or(false).then(haic_learn::EncoderConfig::default);
+    if distill && enc == Some(false) {
+        bail!("--stage distill regresses the teacher's priv_feature: it needs --priv-encoder on");
+    }
+    cfg.ppo.priv_encoder = enc.unwrap_or(distill).then(haic_learn::EncoderConfig::default);
+    if distill {
+        let loss = match a.distill_loss.as_str() {
+            "mse" => haic_learn::DistillLoss::Mse,
+            "kl" => haic_learn::DistillLoss::Kl,
+            other => bail!("--distill-loss {other}: expected `mse` or `kl`"),
+        };
+        let mut s1 = haic_learn::Stage1Config::default();
+        s1.distill.loss = loss;
+        cfg.stage1 = Some(s1);
+        cfg.teacher = a.teacher.clone();
+    }
     cfg.resume_priv_encoder = if cfg.resume.is_some() { enc } else { None };
     cfg.keep_checkpoints = Some(a.keep_checkpoints.max(1));
     let cancel = Arc::new(AtomicBool::new(false));
@@ -211,6 +242,12 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
     );
     if let Some(l) = &s.last {
         println!("last iteration  reward/step {:.3}, episode length {:.1}, success {:.2}", l.mean_reward, l.mean_episode_length, l.success_rate);
+    }
+    if let Some(s1) = s.last.as_ref().and_then(|l| l.stage1) {
+        println!(
+            "stage 1         world model: object MSE {:.4}, latent MSE {:.4}, position error {:.3} m; distillation: action-mean MSE {:.4}",
+            s1.wm_object_loss, s1.wm_privilege_loss, s1.wm_pos_m, s1.distill_action_mse
+        );
     }
     println!("checkpoint      {}", s.checkpoint.display());
     println!("log             {}", s.run_dir.join("log.csv").display());
