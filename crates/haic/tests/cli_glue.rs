@@ -157,6 +157,7 @@ fn an_encoded_teacher_exports_an_onnx_model_that_matches_haic_learn() {
             state: TrainState { iteration: 1, env_steps: 0, seed: 4, num_envs: 1, wall_s: 0.0, start_failures: Vec::new() },
             writer: "test".into(),
             stage1: None,
+            stage2: None,
         };
         let ck = save_checkpoint(&dir.join(name).join("checkpoints"), &ppo, &meta).unwrap();
         let out = dir.join(name).join("export/teacher.onnx");

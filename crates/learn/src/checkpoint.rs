@@ -405,6 +405,11 @@ pub struct CheckpointMeta {
     /// Absent for a teacher-only run (older checkpoints load unchanged).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stage1: Option<crate::stage1::Stage1Config>,
+    /// Stage 2 (the student under PPO through the EMA world model): its configuration; the
+    /// checkpoint's `ac.*` is then the student, with `wm.*`, `teacher.*` and `s2.policy_norm.*`
+    /// ([`crate::stage2::Stage2::save`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stage2: Option<crate::stage2::Stage2Config>,
 }
 
 /// Writes `bytes` to `path` atomically (temporary file beside it, then rename).

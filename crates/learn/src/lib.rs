@@ -14,6 +14,7 @@
 //! * [`mod@bench`] — PPO update throughput and actor latency ([`bench_learn`]).
 //! * [`distill`] — the student's distillation from the teacher (MSE on action means, or KL).
 //! * [`stage1`] — stage 1 (Eq. 4): world model and student trained next to the teacher.
+//! * [`stage2`] — stage 2 (Eq. 5): the student under PPO through the EMA world model.
 //! * [`world_model`] — the dynamics-aware world model (Eq. 1–3): object adapter, geometric
 //!   projection, privilege adapter, loss, EMA copies ([`WorldModel`]).
 //!
@@ -31,6 +32,7 @@ pub mod modules;
 pub mod plot;
 pub mod ppo;
 pub mod stage1;
+pub mod stage2;
 pub mod train;
 pub mod world_model;
 
@@ -40,6 +42,7 @@ pub use error::LearnError;
 pub use modules::{EncoderConfig, StudentActor, TeacherActor};
 pub use distill::{DistillConfig, DistillLoss, Distiller};
 pub use stage1::{Stage1, Stage1Config, Stage1Log};
+pub use stage2::{Stage2, Stage2Config};
 pub use eval::{evaluate, run_episodes, EvalOptions, EvalReport, Physics, TeacherPolicy};
 pub use ppo::{ActorCritic, AdvantageNorm, LrSchedule, Ppo, PpoConfig, Rollout, UpdateStats};
 pub use train::{train, IterLog, StopReason, TrainConfig, TrainSummary, Trainer};

@@ -32,6 +32,7 @@ use crate::checkpoint::{
 use crate::plot;
 use crate::ppo::{concat_rows, Ppo, PpoConfig, Rollout, UpdateStats};
 use crate::stage1::{Stage1, Stage1Config, Stage1Log};
+use crate::stage2::{Stage2, Stage2Config};
 use crate::LearnError;
 
 /// What to train and how long.
@@ -92,6 +93,14 @@ pub struct TrainConfig {
     /// PPO; the world model and the student start fresh in [`TrainConfig::out_dir`]. The
     /// iteration and env-step counters continue from the teacher's.
     pub teacher: Option<PathBuf>,
+    /// Stage 2 (paper Eq. 5, `haic train --stage finetune --from RUN`) from this stage-1 run
+    /// folder (or checkpoint file): the student acts through the EMA world model and learns by
+    /// PPO ([`crate::stage2`]); counters and normalizers carry over. The run goes to
+    /// [`TrainConfig::out_dir`].
+    pub finetune_from: Option<PathBuf>,
+    /// Stage-2 hyper-parameters for a handover (`None` = defaults with stage 1's world-model
+    /// config). Ignored when resuming.
+    pub stage2: Option<Stage2Config>,
 }
 
 impl TrainConfig {
@@ -118,6 +127,8 @@ impl TrainConfig {
             resume_priv_encoder: None,
             stage1: None,
             teacher: None,
+            finetune_from: None,
+            stage2: None,
         }
     }
 }
@@ -407,6 +418,9 @@ pub struct Trainer {
     eval_every: u64,
     /// Stage 1's learners (world model, student) when distilling.
     pub stage1: Option<Stage1>,
+    /// Stage 2's state (world model, frozen teacher, policy normalizer) when fine-tuning; the
+    /// student is then [`Trainer::ppo`]'s actor.
+    pub stage2: Option<Stage2>,
 }
 
 impl Trainer {
@@ -427,9 +441,64 @@ impl Trainer {
             return Err(LearnError::Config("a teacher to start from (--teacher) is only used by stage 1 (--stage distill)".into()));
         }
         let mut loaded_stage1: Option<Stage1> = None;
+        let mut stage2: Option<Stage2> = None;
         let from = cfg.resume.as_ref().or(cfg.teacher.as_ref());
-        let (spec, ppo, state, run_dir, contract) = match from {
-            Some(dir) => {
+        let finetune = match (&cfg.finetune_from, &cfg.resume) {
+            (Some(_), Some(_)) => {
+                return Err(LearnError::Config("--from starts a stage-2 run; --resume continues one: give one of them".into()))
+            }
+            (Some(dir), None) => Some((LoadedCheckpoint::open(dir)?, true)),
+            (None, Some(dir)) => {
+                let lc = LoadedCheckpoint::open(dir)?;
+                lc.meta.stage2.is_some().then_some((lc, false))
+            }
+            (None, None) => None,
+        };
+        let (spec, ppo, state, run_dir, contract) = match (finetune, from) {
+            (Some((lc, handover)), _) => {
+                let meta = &lc.meta;
+                let task = meta.contract.task.clone();
+                let clip = load_clip(&task, &meta.task_config.clip, &cfg.data_root)?;
+                let spec = TaskSpec::new(&task, meta.task_config.clone(), clip)?;
+                let mut state = meta.state.clone();
+                state.num_envs = cfg.num_envs;
+                let (ppo, s2, run_dir) = if handover {
+                    let Some(s1cfg) = meta.stage1.clone() else {
+                        return Err(LearnError::Config(format!(
+                            "{}: stage 2 starts from a stage-1 run (--stage distill), this checkpoint has no world model or student",
+                            lc.path.display()
+                        )));
+                    };
+                    let ck = cfg.out_dir.join("checkpoints");
+                    if !list_checkpoints(&ck)?.is_empty() {
+                        return Err(LearnError::Config(format!(
+                            "{} already holds checkpoints; resume it (--resume {}) or choose another output folder",
+                            ck.display(),
+                            cfg.out_dir.display()
+                        )));
+                    }
+                    let teacher = lc.learner(threads)?;
+                    let s1 = Stage1::load(s1cfg.clone(), &lc.ckpt, threads)?;
+                    let s2cfg = cfg.stage2.clone().unwrap_or(Stage2Config { world_model: s1cfg.world_model, ..Default::default() });
+                    let (ppo, s2) = Stage2::handover(s2cfg, teacher, s1, threads)?;
+                    (ppo, s2, cfg.out_dir.clone())
+                } else {
+                    let s2cfg = meta.stage2.clone().expect("checked: a stage-2 checkpoint");
+                    let ppo = Ppo::load(meta.ppo.clone(), &lc.ckpt, threads)?;
+                    let s2 = Stage2::load(s2cfg, &lc.ckpt, threads)?;
+                    let dir = cfg.resume.clone().expect("resuming");
+                    let run_dir = if dir.join("checkpoints").is_dir() { dir } else { run_dir_of(&lc.path) };
+                    (ppo, s2, run_dir)
+                };
+                let mut contract = meta.contract.clone();
+                contract.actor_input = vec!["policy".into(), "world_model_latent".into()];
+                contract.actor_sizes = ppo.ac.actor.mlp.sizes();
+                contract.priv_encoder_sizes = None;
+                contract.residual_actions = false;
+                stage2 = Some(s2);
+                (spec, ppo, state, run_dir, contract)
+            }
+            (None, Some(dir)) => {
                 let lc = LoadedCheckpoint::open(dir)?;
                 if cfg.teacher.is_none() {
                     match (&lc.meta.stage1, &cfg.stage1) {
@@ -484,7 +553,7 @@ impl Trainer {
                 };
                 (spec, ppo, state, run_dir, contract)
             }
-            None => {
+            (None, None) => {
                 let ck = cfg.out_dir.join("checkpoints");
                 if !list_checkpoints(&ck)?.is_empty() {
                     return Err(LearnError::Config(format!(
@@ -532,6 +601,7 @@ impl Trainer {
                 (spec, ppo, state, cfg.out_dir.clone(), contract)
             }
         };
+        let fine = stage2.is_some();
         std::fs::create_dir_all(run_dir.join("checkpoints")).map_err(LearnError::io(&run_dir))?;
         let spec = Arc::new(spec);
         let skateboard = is_skateboard(&spec);
@@ -562,7 +632,7 @@ impl Trainer {
         // The clip is already cut to the task's segment.
         eval_cfg.episode.clip_frames = None;
         let eval_spec = Arc::new(TaskSpec::new(&spec.name, eval_cfg, (*spec.clip).clone())?);
-        let stage1 = match (loaded_stage1, cfg.stage1.as_ref().filter(|_| cfg.resume.is_none())) {
+        let stage1 = match (loaded_stage1, cfg.stage1.as_ref().filter(|_| cfg.resume.is_none() && !fine)) {
             (Some(s1), _) => Some(s1),
             (None, Some(s1cfg)) => {
                 let Some(latent) = ppo.ac.actor.latent_dim() else {
@@ -600,6 +670,7 @@ impl Trainer {
             eval_spec,
             eval_every: cfg.eval_every,
             stage1,
+            stage2,
         };
         t.write_config(cfg)?;
         Ok(t)
@@ -624,6 +695,7 @@ impl Trainer {
             resumed_at_iteration: Option<u64>,
             teacher: Option<String>,
             stage1: Option<&'a Stage1Config>,
+            stage2: Option<&'a Stage2Config>,
             ppo: &'a PpoConfig,
             task_config: &'a haic_env::TaskConfig,
             contract: &'a PolicyContract,
@@ -640,6 +712,7 @@ impl Trainer {
             resumed_at_iteration: cfg.resume.as_ref().map(|_| self.state.iteration),
             teacher: cfg.teacher.as_ref().map(|t| t.display().to_string()),
             stage1: self.stage1.as_ref().map(|s| s.config()),
+            stage2: self.stage2.as_ref().map(|s| s.config()),
             ppo: &self.ppo.cfg,
             task_config: &self.spec().cfg,
             contract: &self.contract,
@@ -660,6 +733,7 @@ impl Trainer {
             state: self.state.clone(),
             writer: format!("haic-learn {}", env!("CARGO_PKG_VERSION")),
             stage1: self.stage1.as_ref().map(|s| s.config().clone()),
+            stage2: self.stage2.as_ref().map(|s| s.config().clone()),
         }
     }
 
@@ -672,16 +746,21 @@ impl Trainer {
         if let Some(s1) = self.stage1.as_mut() {
             s1.prepare_save()?;
         }
-        let s1 = self.stage1.as_ref();
-        save_checkpoint_with(&self.run_dir.join("checkpoints"), &self.ppo, &self.meta(), &|ck| match s1 {
-            Some(s) => s.save(ck),
-            None => Ok(()),
+        let (s1, s2) = (self.stage1.as_ref(), self.stage2.as_ref());
+        save_checkpoint_with(&self.run_dir.join("checkpoints"), &self.ppo, &self.meta(), &|ck| {
+            if let Some(s) = s1 {
+                s.save(ck)?;
+            }
+            if let Some(s) = s2 {
+                s.save(ck)?;
+            }
+            Ok(())
         })
     }
 
     /// The `log.csv` columns of this run.
     pub fn csv_header(&self) -> Vec<String> {
-        if self.stage1.is_some() {
+        if self.stage1.is_some() || self.stage2.is_some() {
             csv_header_stage1()
         } else {
             csv_header()
@@ -694,6 +773,9 @@ impl Trainer {
     /// # Errors
     /// Environment failures, divergence.
     pub fn iteration(&mut self) -> Result<IterLog, LearnError> {
+        if self.stage2.is_some() {
+            return self.iteration_finetune();
+        }
         let t_start = Instant::now();
         let it = self.state.iteration + 1;
         let mut rng = iteration_rng(self.state.seed, it);
@@ -823,6 +905,56 @@ impl Trainer {
             None => None,
         };
         let learn_s = t_learn.elapsed().as_secs_f64();
+        let times = (sim_s, infer_s, learn_s);
+        self.finish(it, t_start, episodes, reward_sum, times, st, stage1)
+    }
+
+    /// Stage 2's iteration: the student's rollout through the EMA world model, PPO on the
+    /// student and the privileged critic, the world model's pass ([`Stage2::update`]).
+    fn iteration_finetune(&mut self) -> Result<IterLog, LearnError> {
+        let t_start = Instant::now();
+        let it = self.state.iteration + 1;
+        let mut rng = iteration_rng(self.state.seed, it);
+        let n = self.venv.num_envs();
+        let (p, q, _) = self.venv.dims();
+        let s2 = self.stage2.as_mut().expect("called in stage 2");
+        let rs = s2.rollout(&mut self.ppo, &mut self.venv, &mut self.rollout, &mut rng)?;
+        let t0 = Instant::now();
+        let mut last_c = vec![0f32; n * (p + q)];
+        s2.critic_input(&mut self.ppo, &self.venv, &mut last_c);
+        let mut last_v = vec![0f32; n];
+        self.ppo.values(&last_c, n, &mut last_v);
+        let infer_s = rs.infer_s + t0.elapsed().as_secs_f64();
+        let t_learn = Instant::now();
+        let cfg = &self.ppo.cfg;
+        self.rollout.compute_returns(&last_v, cfg.gamma, cfg.lam, cfg.advantage_norm);
+        let st = self.ppo.update(&self.rollout, &mut rng).map_err(|e| match e {
+            LearnError::Diverged { message, .. } => LearnError::Diverged { iteration: it, message },
+            e => e,
+        })?;
+        if self.ppo.ac.flat_params().iter().any(|x| !x.is_finite()) {
+            return Err(LearnError::Diverged { iteration: it, message: "non-finite parameters after the update".into() });
+        }
+        let mut r2 = iteration_rng(self.state.seed ^ 0x5747_0002_F1E7_0E5E, it);
+        let wm = s2.update(&mut r2)?;
+        let times = (rs.sim_s, infer_s, t_learn.elapsed().as_secs_f64());
+        self.finish(it, t_start, rs.episodes, rs.reward_sum, times, st, Some(wm))
+    }
+
+    /// Counters, start sampling, the periodic evaluation (teacher runs only) and the log row.
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        &mut self,
+        it: u64,
+        t_start: Instant,
+        episodes: Vec<EpisodeInfo>,
+        reward_sum: f64,
+        (sim_s, infer_s, learn_s): (f64, f64, f64),
+        st: UpdateStats,
+        stage1: Option<Stage1Log>,
+    ) -> Result<IterLog, LearnError> {
+        let n = self.venv.num_envs();
+        let steps = self.ppo.cfg.steps_per_env;
         self.state.iteration = it;
         self.state.env_steps += (steps * n) as u64;
         let ne = episodes.len();
@@ -851,7 +983,7 @@ impl Trainer {
             (s_bin, s_p) = (b as f64, p);
         }
         let (mut e_succ, mut e_len, mut e_mpbpe) = (f64::NAN, f64::NAN, f64::NAN);
-        if self.eval_every > 0 && it.is_multiple_of(self.eval_every) {
+        if self.eval_every > 0 && it.is_multiple_of(self.eval_every) && self.stage2.is_none() {
             let mut pol = crate::eval::TeacherPolicy::from_actor_critic(&self.ppo.ac, self.contract.residual_actions, 1);
             let (infos, records) = crate::eval::run_episodes(&mut pol, &self.eval_spec, 1, 1, self.state.seed, 1)?;
             if let Some(info) = infos.first() {
