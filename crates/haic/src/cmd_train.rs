@@ -17,13 +17,19 @@ pub struct TrainArgs {
     /// Training stage: `teacher` (PPO on the privileged teacher) or `distill` (stage 1, paper
     /// Eq. 4: the teacher keeps training under PPO while the world model learns with teacher
     /// forcing and the student is distilled from it; needs the privileged encoder, on by
-    /// default for this stage).
+    /// default for this stage), or `finetune` (stage 2, Eq. 5, `--from RUN`: the student acts
+    /// through the EMA world model and learns by PPO with the privileged critic; the world model
+    /// keeps learning on its own predictions).
     #[arg(long, default_value = "teacher")]
     pub stage: String,
     /// Stage 1 from this teacher run (its latest checkpoint: weights, normalizers, Adam,
     /// counters, task); the world model and the student start fresh in `--out`.
     #[arg(long)]
     pub teacher: Option<PathBuf>,
+    /// Stage 2 from this stage-1 run (`--stage finetune`): its latest checkpoint's student,
+    /// world model, critic, normalizers and counters.
+    #[arg(long)]
+    pub from: Option<PathBuf>,
     /// Stage-1 distillation loss: `mse` (the authors' code: MSE between the action means) or
     /// `kl` (the paper: KL(student ‖ teacher), σ learned too).
     #[arg(long, default_value = "mse")]
@@ -129,7 +135,10 @@ impl Bar {
         let eta = if frac > 0.0 { el / frac - el } else { f64::NAN };
         let width = 24;
         let fill = (frac * width as f64).round() as usize;
-        let s1 = l.stage1.map_or(String::new(), |s| format!(" | wm {:.3} | distill {:.4}", s.wm_total_loss, s.distill_action_mse));
+        let s1 = l.stage1.map_or(String::new(), |s| {
+            let d = if s.distill_action_mse.is_finite() { format!(" | distill {:.4}", s.distill_action_mse) } else { String::new() };
+            format!(" | wm {:.3}{d}", s.wm_total_loss)
+        });
         let line = format!(
             "[{}{}] it {:>5} | {:>6.0} steps/s | rew/step {:>7.3} | ep len {:>6.1} | succ {:>4.2}{s1} | ETA {}",
             "#".repeat(fill),
@@ -160,11 +169,18 @@ fn fmt_s(s: f64) -> String {
 }
 
 pub fn run_train(a: TrainArgs) -> Result<()> {
-    let distill = match a.stage.as_str() {
-        "teacher" => false,
-        "distill" => true,
-        other => bail!("--stage {other}: expected `teacher` or `distill` (stage 2, `finetune`, is not implemented yet)"),
+    let (distill, finetune) = match a.stage.as_str() {
+        "teacher" => (false, false),
+        "distill" => (true, false),
+        "finetune" => (false, true),
+        other => bail!("--stage {other}: expected `teacher`, `distill` or `finetune`"),
     };
+    if finetune && a.from.is_none() && a.resume.is_none() {
+        bail!("--stage finetune starts from a stage-1 run: give --from RUN (or --resume a stage-2 run)");
+    }
+    if a.from.is_some() && !finetune {
+        bail!("--from belongs to --stage finetune");
+    }
     if a.teacher.is_some() && !distill {
         bail!("--teacher belongs to --stage distill");
     }
@@ -221,6 +237,9 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
         cfg.stage1 = Some(s1);
         cfg.teacher = a.teacher.clone();
     }
+    if finetune {
+        cfg.finetune_from = a.from.clone();
+    }
     cfg.resume_priv_encoder = if cfg.resume.is_some() { enc } else { None };
     cfg.keep_checkpoints = Some(a.keep_checkpoints.max(1));
     let cancel = Arc::new(AtomicBool::new(false));
@@ -244,9 +263,10 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
         println!("last iteration  reward/step {:.3}, episode length {:.1}, success {:.2}", l.mean_reward, l.mean_episode_length, l.success_rate);
     }
     if let Some(s1) = s.last.as_ref().and_then(|l| l.stage1) {
+        let dist = if s1.distill_action_mse.is_finite() { format!("; distillation: action-mean MSE {:.4}", s1.distill_action_mse) } else { String::new() };
         println!(
-            "stage 1         world model: object MSE {:.4}, latent MSE {:.4}, position error {:.3} m; distillation: action-mean MSE {:.4}",
-            s1.wm_object_loss, s1.wm_privilege_loss, s1.wm_pos_m, s1.distill_action_mse
+            "world model     object MSE {:.4}, latent MSE {:.4}, position error {:.3} m{dist}",
+            s1.wm_object_loss, s1.wm_privilege_loss, s1.wm_pos_m
         );
     }
     println!("checkpoint      {}", s.checkpoint.display());
