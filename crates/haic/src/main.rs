@@ -43,7 +43,7 @@ enum Command {
         what: cmd_task::TaskWhat,
     },
     /// Train a policy with PPO (the privileged teacher).
-    Train(cmd_train::TrainArgs),
+    Train(Box<cmd_train::TrainArgs>),
     /// Evaluate a checkpoint: success rate and the paper's metrics.
     Eval(cmd_train::EvalArgs),
     /// Export a checkpoint: policy.onnx + policy.json + policy.haic (runtime artifact).
@@ -65,7 +65,7 @@ fn main() -> Result<()> {
         Command::Stand { seconds, out, json } => cmd_stand::run(seconds, &out, json).context("haic stand"),
         Command::Bench { what } => cmd_bench::run(what),
         Command::Task { what } => cmd_task::run(what),
-        Command::Train(a) => cmd_train::run_train(a),
+        Command::Train(a) => cmd_train::run_train(*a),
         Command::Eval(a) => cmd_train::run_eval(a),
         Command::Export(a) => cmd_deploy::run_export(a),
         Command::Deploy(a) => cmd_deploy::run_deploy(a),

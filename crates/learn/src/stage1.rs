@@ -471,6 +471,13 @@ mod tests {
         assert_eq!(s1.distiller.student.dist.log_std.values, ppo.ac.dist.log_std.values);
         assert_eq!(s1.distiller.student.hidden(), ppo.ac.actor.hidden());
         assert_eq!(s1.distiller.student.in_dim(), lc.meta.contract.group("policy").unwrap().dim() + 256);
+        // Stage 1 draws from its own random stream and only reads the teacher: the teacher
+        // trains bit for bit as in a teacher-only run of the same seed.
+        let t = tmp("teacher_only");
+        let st = train(teacher_cfg(&t, 2), &mut |_| {}).unwrap();
+        let alone = LoadedCheckpoint::open(&st.checkpoint).unwrap().learner(1).unwrap();
+        assert_eq!(alone.ac, ppo.ac);
+        std::fs::remove_dir_all(t).ok();
         std::fs::remove_dir_all(d).ok();
     }
 
