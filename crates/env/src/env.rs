@@ -294,6 +294,12 @@ impl Env {
         &self.snap.eef_force
     }
 
+    /// The env's MuJoCo model and state (its own model copy, randomized at each reset), read-only:
+    /// what a renderer draws.
+    pub fn mj_data(&self) -> &MjData<Box<MjModel>> {
+        &self.data
+    }
+
     /// Records every step of the coming episodes for the metrics (evaluation).
     pub fn set_recording(&mut self, on: bool) {
         self.recorder = on.then(|| EpisodeRecord::new(1.0 / crate::spec::CONTROL_HZ));

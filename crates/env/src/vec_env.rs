@@ -80,6 +80,10 @@ impl VecEnv {
     pub fn dims(&self) -> (usize, usize, usize) {
         (self.spec.layout.policy.dim(), self.spec.layout.privileged.dim(), self.spec.layout.world_model.dim())
     }
+    /// The environments, read-only (rendering).
+    pub fn envs(&self) -> &[Env] {
+        &self.envs
+    }
     /// The environments (for evaluation: recording, frames).
     pub fn envs_mut(&mut self) -> &mut [Env] {
         &mut self.envs

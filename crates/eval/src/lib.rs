@@ -1,1 +1,15 @@
-//! See the crate description in Cargo.toml; filled in by later issues.
+//! `haic-eval`: everything that runs a finished policy and reports on it, above `haic-learn`
+//! (whose `eval` module still holds the episode runner and the paper's metrics).
+//!
+//! * [`render`] — offscreen MuJoCo rendering of a rollout with the reference ghost;
+//! * [`video`] — MP4 / WebM through `ffmpeg`, GIF through the `gif` crate;
+//! * [`eval_video`] — an evaluation whose first episodes are also written as videos;
+//! * [`robustness`] — one perturbation at a time, everything else nominal: CSV and PNG.
+
+pub mod error;
+pub mod eval_video;
+pub mod render;
+pub mod robustness;
+pub mod video;
+
+pub use error::{EvalError, GL_PACKAGES};

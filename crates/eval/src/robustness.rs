@@ -1,0 +1,262 @@
+//! The paper's robustness study: a policy evaluated under one perturbation at a time, everything
+//! else nominal (no other randomization, no pushes, no observation noise), episodes from frame 0.
+//!
+//! Each value of an [`Axis`] becomes a task config whose randomization is [`DrConfig::none`]
+//! except the one range, set to `[v, v]` (or, for pushes, `events.push` with the force fraction
+//! `[v, v]`). `DIR/robustness.csv` holds one row per checkpoint and value; `DIR/robustness.png`
+//! plots success rate, E_mpbpe and E_mpope against the value, one row of panels per checkpoint.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use haic_core::metrics::MetricSummary;
+use haic_env::randomize::DrConfig;
+use haic_env::TaskConfig;
+use haic_learn::eval::{run_episodes, task_for, TeacherPolicy};
+use haic_learn::{LoadedCheckpoint, PolicyContract};
+
+use crate::EvalError;
+
+/// One perturbation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Axis {
+    /// Object size, × the compiled size (box, cart, skateboard).
+    ObjectScale,
+    /// Object mass, kg (box; cart deck; skateboard deck).
+    ObjectMass,
+    /// Action delay, ms.
+    ActionDelayMs,
+    /// Pushes on the robot, fraction of its weight (the task's push timing).
+    PushForce,
+    /// Foot–ground friction coefficient (static and dynamic).
+    Friction,
+}
+
+/// Every axis with its name.
+pub const AXES: [(&str, Axis); 5] = [
+    ("object_scale", Axis::ObjectScale),
+    ("object_mass", Axis::ObjectMass),
+    ("action_delay_ms", Axis::ActionDelayMs),
+    ("push_force", Axis::PushForce),
+    ("friction", Axis::Friction),
+];
+
+impl Axis {
+    /// Parses a name of [`AXES`].
+    ///
+    /// # Errors
+    /// An unknown name (the message lists the known ones).
+    pub fn parse(s: &str) -> Result<Self, EvalError> {
+        AXES.iter().find(|(n, _)| *n == s).map(|(_, a)| *a).ok_or_else(|| {
+            EvalError::invalid("axis", format!("expected one of {}, found `{s}`", AXES.map(|a| a.0).join(", ")))
+        })
+    }
+    /// The name.
+    pub fn as_str(self) -> &'static str {
+        AXES.iter().find(|(_, a)| *a == self).map(|(n, _)| *n).expect("every axis is listed")
+    }
+    /// The unit of its values.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Axis::ObjectScale => "x",
+            Axis::ObjectMass => "kg",
+            Axis::ActionDelayMs => "ms",
+            Axis::PushForce => "x body weight",
+            Axis::Friction => "mu",
+        }
+    }
+
+    /// Makes `cfg` nominal except this axis at `v`.
+    ///
+    /// # Errors
+    /// A value outside what the axis allows (negative sizes, masses, delays, forces, friction).
+    pub fn apply(self, v: f64, cfg: &mut TaskConfig) -> Result<(), EvalError> {
+        let min = if matches!(self, Axis::ObjectScale | Axis::Friction) { f64::MIN_POSITIVE } else { 0.0 };
+        if !(v.is_finite() && v >= min) {
+            return Err(EvalError::invalid(self.as_str(), format!("expected a finite value ≥ {min}, found {v}")));
+        }
+        cfg.make_nominal();
+        let mut dr = DrConfig::none();
+        match self {
+            Axis::ObjectScale => {
+                dr.box_scale = [v, v];
+                dr.cart_scale = [v, v];
+                dr.skateboard_scale = [v, v];
+            }
+            Axis::ObjectMass => {
+                dr.object_mass_enabled = true;
+                dr.box_mass_kg = [v, v];
+                dr.cart_body_mass_kg = [v, v];
+                dr.skateboard_body_mass_kg = [v, v];
+                // The wheels keep their compiled masses.
+                dr.cart_wheel_mass_kg = [0.25, 0.25];
+                dr.skateboard_wheel_mass_kg = [0.15, 0.15];
+            }
+            Axis::ActionDelayMs => dr.action_delay_ms = [v, v],
+            Axis::PushForce => {
+                cfg.events.push = v > 0.0;
+                cfg.events.push_force_fraction = [v, v];
+            }
+            Axis::Friction => {
+                dr.foot_friction_enabled = true;
+                dr.foot_static_friction = [v, v];
+                dr.foot_dynamic_friction = [v, v];
+            }
+        }
+        cfg.randomization = dr;
+        cfg.events.randomize = !matches!(self, Axis::PushForce);
+        Ok(())
+    }
+}
+
+/// A sweep.
+#[derive(Clone, Debug)]
+pub struct SweepOptions {
+    /// Checkpoints (files or run folders), one curve each.
+    pub checkpoints: Vec<PathBuf>,
+    /// Task name or `.toml`; `None` = each checkpoint's own.
+    pub task: Option<String>,
+    /// Clip data root.
+    pub data_root: PathBuf,
+    /// The axis.
+    pub axis: Axis,
+    /// Its values.
+    pub values: Vec<f64>,
+    /// Episodes per value.
+    pub episodes: usize,
+    /// Episodes side by side.
+    pub parallel: usize,
+    /// Env seed.
+    pub seed: u64,
+    /// Threads (0 = all cores).
+    pub threads: usize,
+    /// Output folder.
+    pub out: PathBuf,
+}
+
+/// One point of a sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepRow {
+    /// Checkpoint label (its file or folder name).
+    pub checkpoint: String,
+    /// The axis value.
+    pub value: f64,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Fraction of successful episodes.
+    pub success_rate: f64,
+    /// E_mpbpe mean and std, mm.
+    pub mpbpe_mm: (f64, f64),
+    /// E_mpope mean and std, mm (NaN without objects).
+    pub mpope_mm: (f64, f64),
+    /// Mean episode length, control steps.
+    pub mean_length: f64,
+}
+
+fn label(p: &Path) -> String {
+    let name = |q: &Path| q.file_name().map(|s| s.to_string_lossy().into_owned());
+    if p.is_dir() {
+        name(p)
+    } else {
+        // runs/NAME/checkpoints/ckpt_X.bin → NAME/ckpt_X
+        let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        p.parent().and_then(Path::parent).and_then(name).map(|r| format!("{r}/{stem}"))
+    }
+    .unwrap_or_else(|| p.display().to_string())
+}
+
+fn stat(m: &MetricSummary, name: &str) -> (f64, f64) {
+    m.get(name).map_or((f64::NAN, f64::NAN), |s| (s.mean, s.std))
+}
+
+/// Runs the sweep and writes `robustness.csv` and `robustness.png` into `o.out`.
+///
+/// # Errors
+/// Checkpoint, task or I/O problems; no checkpoint or no value.
+pub fn sweep(o: &SweepOptions) -> Result<Vec<SweepRow>, EvalError> {
+    if o.checkpoints.is_empty() || o.values.is_empty() || o.episodes == 0 {
+        return Err(EvalError::invalid("sweep", "give at least one checkpoint, one value and one episode"));
+    }
+    let threads = haic_learn::train::resolve_threads(o.threads);
+    let mut rows = Vec::new();
+    for ck in &o.checkpoints {
+        let lc = LoadedCheckpoint::open(ck)?;
+        let base = task_for(&lc, o.task.as_deref(), &o.data_root)?;
+        lc.check(&PolicyContract::like(&lc.meta.contract, &base, &lc.meta.ppo))?;
+        let mut policy = TeacherPolicy::from_checkpoint(&lc, threads)?;
+        let skate = haic_learn::train::is_skateboard(&base);
+        for &v in &o.values {
+            let mut cfg = base.cfg.clone();
+            o.axis.apply(v, &mut cfg)?;
+            let spec = Arc::new(haic_env::TaskSpec::new(&base.name, cfg, (*base.clip).clone())?);
+            let (infos, records) = run_episodes(&mut policy, &spec, o.episodes, o.parallel, o.seed, threads)?;
+            let m = MetricSummary::from_episodes(&records);
+            let n = infos.len() as f64;
+            rows.push(SweepRow {
+                checkpoint: label(ck),
+                value: v,
+                episodes: infos.len(),
+                success_rate: infos.iter().filter(|e| haic_learn::train::episode_success(e, skate)).count() as f64 / n,
+                mpbpe_mm: stat(&m, "E_mpbpe"),
+                mpope_mm: stat(&m, "E_mpope"),
+                mean_length: infos.iter().map(|e| e.length as f64).sum::<f64>() / n,
+            });
+        }
+    }
+    std::fs::create_dir_all(&o.out).map_err(|e| EvalError::io(&o.out, e))?;
+    let csv = o.out.join("robustness.csv");
+    std::fs::write(&csv, to_csv(o.axis, &rows)).map_err(|e| EvalError::io(&csv, e))?;
+    let png = o.out.join("robustness.png");
+    std::fs::write(&png, plot(o.axis, &rows)).map_err(|e| EvalError::io(&png, e))?;
+    Ok(rows)
+}
+
+/// The CSV of a sweep (header line, then one row per checkpoint and value; NaN → empty cell).
+pub fn to_csv(axis: Axis, rows: &[SweepRow]) -> String {
+    let f = |v: f64| if v.is_finite() { format!("{v:.6}") } else { String::new() };
+    let mut s = String::from("checkpoint,axis,value,episodes,success_rate,E_mpbpe_mm,E_mpbpe_std_mm,E_mpope_mm,E_mpope_std_mm,mean_episode_length\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{}",
+            r.checkpoint.replace(',', "_"),
+            axis.as_str(),
+            r.value,
+            r.episodes,
+            f(r.success_rate),
+            f(r.mpbpe_mm.0),
+            f(r.mpbpe_mm.1),
+            f(r.mpope_mm.0),
+            f(r.mpope_mm.1),
+            f(r.mean_length)
+        );
+    }
+    s
+}
+
+/// The PNG of a sweep: per checkpoint a row of three panels (success rate, E_mpbpe, E_mpope).
+pub fn plot(axis: Axis, rows: &[SweepRow]) -> Vec<u8> {
+    let mut names: Vec<&str> = Vec::new();
+    for r in rows {
+        if !names.contains(&r.checkpoint.as_str()) {
+            names.push(&r.checkpoint);
+        }
+    }
+    let (pw, ph) = (320usize, 240usize);
+    let mut c = haic_learn::plot::Canvas::new(3 * pw, ph * names.len().max(1), [255, 255, 255]);
+    for (k, name) in names.iter().enumerate() {
+        let mine: Vec<&SweepRow> = rows.iter().filter(|r| r.checkpoint == *name).collect();
+        let x: Vec<f64> = mine.iter().map(|r| r.value).collect();
+        let panels: [(&str, Vec<f64>); 3] = [
+            ("success rate", mine.iter().map(|r| r.success_rate).collect()),
+            ("E_mpbpe (mm)", mine.iter().map(|r| r.mpbpe_mm.0).collect()),
+            ("E_mpope (mm)", mine.iter().map(|r| r.mpope_mm.0).collect()),
+        ];
+        for (j, (t, y)) in panels.iter().enumerate() {
+            let title = format!("{name}: {t} vs {} ({})", axis.as_str(), axis.unit());
+            c.panel(j * pw, k * ph, pw, ph, &title, &x, y);
+        }
+    }
+    c.to_png()
+}

@@ -1,0 +1,126 @@
+//! `haic eval --video` and `haic robustness` end to end on an untrained checkpoint.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use haic_eval::eval_video::{film_episodes, VideoOptions};
+use haic_eval::render::RenderSettings;
+use haic_eval::robustness::{sweep, Axis, SweepOptions};
+use haic_eval::video::{gif_frames, Encoder};
+use haic_eval::EvalError;
+use haic_env::{Env, TaskSpec};
+use haic_sim::mujoco_rs::prelude::*;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("haic_sweep_{}_{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn untrained_checkpoint(dir: &Path) -> PathBuf {
+    let cfg = haic_learn::TrainConfig {
+        num_envs: 2,
+        iterations: Some(1),
+        seed: 5,
+        checkpoint_every: 1,
+        threads: 1,
+        ..haic_learn::TrainConfig::new("default", dir)
+    };
+    haic_learn::train(cfg, &mut |_| {}).unwrap().checkpoint
+}
+
+#[test]
+fn the_videos_of_an_evaluation_are_its_own_episodes() {
+    let d = tmp("video");
+    let ck = untrained_checkpoint(&d.join("run"));
+    let opts = haic_learn::EvalOptions {
+        episodes: 2,
+        parallel: 2,
+        threads: 1,
+        physics: haic_learn::Physics::Randomized,
+        ..Default::default()
+    };
+    let report = haic_learn::evaluate(&ck, &opts).unwrap();
+    let v = VideoOptions {
+        episodes: 2,
+        format: "gif".into(),
+        settings: RenderSettings { width: 80, height: 60, ..Default::default() },
+        ..VideoOptions::new(&d.join("videos"))
+    };
+    let films = match film_episodes(&ck, &opts, &v) {
+        Err(e @ EvalError::NoGl { .. }) => return eprintln!("skipped: {e}"),
+        r => r.unwrap(),
+    };
+    assert_eq!(films.len(), 2);
+    for (i, f) in films.iter().enumerate() {
+        assert_eq!(f.episode, i);
+        // The same episode as the report's: same length under randomized physics.
+        assert_eq!(f.length, report.per_episode[i].0, "episode {i}");
+        assert_eq!(f.video.encoder, Encoder::Gif);
+        assert_eq!(f.video.path, d.join("videos").join(format!("episode_{i}.gif")));
+        // A frame at the reset and every 2nd step before the ending step.
+        assert_eq!(f.video.frames, 1 + (f.length - 1) / 2, "{f:?}");
+        assert_eq!(gif_frames(&f.video.path).unwrap(), (f.video.frames, 80, 60));
+    }
+    std::fs::remove_dir_all(d).ok();
+}
+
+#[test]
+fn an_axis_changes_its_one_parameter_and_nothing_else() {
+    let root = haic_env::spec::default_data_root();
+    let base = TaskSpec::builtin("default", &root).unwrap();
+    let mut cfg = base.cfg.clone();
+    Axis::ObjectMass.apply(3.0, &mut cfg).unwrap();
+    assert!(cfg.events.randomize && !cfg.events.push);
+    assert_eq!(cfg.randomization.box_mass_kg, [3.0, 3.0]);
+    assert_eq!(cfg.randomization.kp_scale, [1.0, 1.0]);
+    assert_eq!(cfg.randomization.action_delay_ms, [0.0, 0.0]);
+    assert_eq!(cfg.observation.noise_joint_pos, 0.0);
+    // The env's box weighs 3 kg after the reset (outside the training range 1–2 kg).
+    let spec = Arc::new(TaskSpec::new(&base.name, cfg, (*base.clip).clone()).unwrap());
+    let mut env = Env::new(spec.clone(), 1);
+    let (p, q, w) = (spec.layout.policy.dim(), spec.layout.privileged.dim(), spec.layout.world_model.dim());
+    env.reset(Some(0), &mut vec![0.0; p], &mut vec![0.0; q], &mut vec![0.0; w]);
+    let m = env.mj_data().model();
+    let b = m.name_to_id(MjtObjBase::mjOBJ_BODY, "mybox").expect("the default task has a box");
+    assert!((m.body_mass()[b] - 3.0).abs() < 1e-9, "{}", m.body_mass()[b]);
+    let mut cfg = base.cfg.clone();
+    Axis::PushForce.apply(0.3, &mut cfg).unwrap();
+    assert!(cfg.events.push && !cfg.events.randomize);
+    assert_eq!(cfg.events.push_force_fraction, [0.3, 0.3]);
+    assert!(Axis::Friction.apply(0.0, &mut cfg).is_err());
+    assert!(Axis::parse("gravity").unwrap_err().to_string().contains("object_scale"));
+}
+
+#[test]
+fn a_sweep_writes_one_row_per_value_and_the_perturbation_reaches_the_physics() {
+    let d = tmp("sweep");
+    let ck = untrained_checkpoint(&d.join("run"));
+    let o = SweepOptions {
+        checkpoints: vec![ck],
+        task: None,
+        data_root: haic_env::spec::default_data_root(),
+        axis: Axis::ActionDelayMs,
+        values: vec![0.0, 200.0],
+        episodes: 1,
+        parallel: 1,
+        seed: 0,
+        threads: 1,
+        out: d.join("out"),
+    };
+    let rows = sweep(&o).unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!((rows[0].value, rows[1].value), (0.0, 200.0));
+    assert!(rows.iter().all(|r| r.mpbpe_mm.0.is_finite() && r.episodes == 1));
+    // A 200 ms delay changes the rollout (nominal physics is deterministic otherwise).
+    assert_ne!(rows[0].mpbpe_mm.0, rows[1].mpbpe_mm.0);
+    let csv = std::fs::read_to_string(d.join("out/robustness.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 3);
+    assert!(lines[0].starts_with("checkpoint,axis,value,episodes,success_rate,E_mpbpe_mm"));
+    assert!(lines[2].contains(",action_delay_ms,200,1,"), "{}", lines[2]);
+    let png = std::fs::read(d.join("out/robustness.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    std::fs::remove_dir_all(d).ok();
+}
