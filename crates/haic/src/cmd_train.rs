@@ -301,6 +301,16 @@ pub struct EvalArgs {
     /// `randomized` (the task's training randomization).
     #[arg(long, default_value = "nominal")]
     pub physics: String,
+    /// Also write the first `--video-episodes` episodes as videos into this folder
+    /// (`episode_<i>.mp4`, with the reference ghost).
+    #[arg(long)]
+    pub video: Option<PathBuf>,
+    /// Episodes to film with `--video`.
+    #[arg(long, default_value_t = 4)]
+    pub video_episodes: usize,
+    /// `mp4`, `webm` or `gif` (MP4 / WebM need ffmpeg; without it GIFs are written).
+    #[arg(long, default_value = "mp4")]
+    pub video_format: String,
 }
 
 pub fn run_eval(a: EvalArgs) -> Result<()> {
@@ -335,6 +345,10 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
         println!("mean episode length {:.1} steps, mean return {:.2}", r.mean_episode_length, r.mean_return);
         let endings: Vec<String> = r.endings.iter().map(|(k, v)| format!("{k} {v}")).collect();
         println!("endings: {}", endings.join(", "));
+    }
+    if let Some(dir) = &a.video {
+        let Some(c) = &a.checkpoint else { bail!("--video films a checkpoint's episodes; it does not take --baseline") };
+        crate::cmd_eval::film(c, &o, dir, a.video_episodes, &a.video_format, a.json)?;
     }
     Ok(())
 }

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 mod cmd_bench;
 mod cmd_deploy;
+mod cmd_eval;
 mod cmd_motion;
 mod cmd_stand;
 mod cmd_task;
@@ -46,6 +47,10 @@ enum Command {
     Train(Box<cmd_train::TrainArgs>),
     /// Evaluate a checkpoint: success rate and the paper's metrics.
     Eval(cmd_train::EvalArgs),
+    /// Render a rollout of a checkpoint as a video, with the reference motion as a ghost.
+    Render(cmd_eval::RenderArgs),
+    /// Evaluate under one perturbation at a time (the paper's robustness study): CSV + PNG.
+    Robustness(cmd_eval::RobustnessArgs),
     /// Export a checkpoint: policy.onnx + policy.json + policy.haic (runtime artifact).
     Export(cmd_deploy::ExportArgs),
     /// Run a policy artifact on the G1 (or the sim bridge) over DDS, through the safety FSM.
@@ -67,6 +72,8 @@ fn main() -> Result<()> {
         Command::Task { what } => cmd_task::run(what),
         Command::Train(a) => cmd_train::run_train(*a),
         Command::Eval(a) => cmd_train::run_eval(a),
+        Command::Render(a) => cmd_eval::run_render(a),
+        Command::Robustness(a) => cmd_eval::run_robustness(a),
         Command::Export(a) => cmd_deploy::run_export(a),
         Command::Deploy(a) => cmd_deploy::run_deploy(a),
         Command::SimBridge(a) => cmd_deploy::run_sim_bridge(a),

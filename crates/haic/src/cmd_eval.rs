@@ -1,0 +1,172 @@
+//! `haic render`, `haic robustness` and the video part of `haic eval`.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+
+use haic_eval::render::{render_rollout, CameraMode, RenderRequest, RenderSettings};
+
+#[derive(Args)]
+pub struct RenderArgs {
+    /// A run folder (its latest checkpoint) or a checkpoint file.
+    #[arg(long)]
+    pub checkpoint: PathBuf,
+    /// Task (default: the checkpoint's own).
+    #[arg(long)]
+    pub task: Option<String>,
+    /// `nominal` or `randomized`.
+    #[arg(long, default_value = "nominal")]
+    pub physics: String,
+    /// Seconds of motion at most (the episode may end earlier).
+    #[arg(long, default_value_t = 10.0)]
+    pub seconds: f64,
+    /// `track` (looks at the pelvis) or `fixed` (at the pelvis's first position).
+    #[arg(long, default_value = "track")]
+    pub camera: String,
+    /// The video: `.mp4` / `.webm` (ffmpeg; a `.gif` next to it when ffmpeg is missing) or `.gif`.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Image width, px (even).
+    #[arg(long, default_value_t = 640)]
+    pub width: usize,
+    /// Image height, px (even).
+    #[arg(long, default_value_t = 480)]
+    pub height: usize,
+    /// Frames per second (a divisor of 50).
+    #[arg(long, default_value_t = 25.0)]
+    pub fps: f64,
+    /// No reference ghost.
+    #[arg(long)]
+    pub no_ghost: bool,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+}
+
+pub fn physics(s: &str) -> Result<haic_learn::Physics> {
+    haic_learn::Physics::parse(s).with_context(|| format!("--physics {s}: expected `nominal` or `randomized`"))
+}
+
+pub fn settings(width: usize, height: usize, camera: &str, ghost: bool) -> Result<RenderSettings> {
+    let camera = CameraMode::parse(camera).with_context(|| format!("--camera {camera}: expected `track` or `fixed`"))?;
+    Ok(RenderSettings { width, height, camera, ghost, ..Default::default() })
+}
+
+pub fn run_render(a: RenderArgs) -> Result<()> {
+    let req = RenderRequest {
+        checkpoint: a.checkpoint.clone(),
+        task: a.task,
+        data_root: a.data.unwrap_or_else(haic_env::spec::default_data_root),
+        physics: physics(&a.physics)?,
+        seconds: a.seconds,
+        fps: a.fps,
+        out: a.out,
+        seed: a.seed,
+        settings: settings(a.width, a.height, &a.camera, !a.no_ghost)?,
+    };
+    let s = render_rollout(&req).with_context(|| format!("rendering {}", a.checkpoint.display()))?;
+    let v = &s.video;
+    println!(
+        "{}: {} frames {}×{} at {} fps ({} control steps), encoder {}, {:.1} ms per rendered frame{}",
+        v.path.display(),
+        v.frames,
+        v.width,
+        v.height,
+        v.fps,
+        s.steps,
+        v.encoder.as_str(),
+        s.render_ms_per_frame,
+        s.ended.map(|e| format!(", episode ended: {e}")).unwrap_or_default()
+    );
+    if v.path != req.out {
+        println!("(no ffmpeg on PATH: wrote a GIF instead of {}; install ffmpeg for MP4)", req.out.display());
+    }
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct RobustnessArgs {
+    /// Checkpoints (files or run folders); repeat for several curves (e.g. HAIC vs Proprio).
+    #[arg(long, required = true)]
+    pub checkpoint: Vec<PathBuf>,
+    /// Task (default: each checkpoint's own).
+    #[arg(long)]
+    pub task: Option<String>,
+    /// `object_scale`, `object_mass` (kg), `action_delay_ms`, `push_force` (× body weight),
+    /// `friction` (foot μ).
+    #[arg(long)]
+    pub axis: String,
+    /// Comma-separated values, e.g. `1,2,3`.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub values: Vec<f64>,
+    #[arg(long, default_value_t = 10)]
+    pub episodes: usize,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Output folder (`robustness.csv`, `robustness.png`).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn run_robustness(a: RobustnessArgs) -> Result<()> {
+    let axis = haic_eval::robustness::Axis::parse(&a.axis)?;
+    let o = haic_eval::robustness::SweepOptions {
+        checkpoints: a.checkpoint,
+        task: a.task,
+        data_root: a.data.unwrap_or_else(haic_env::spec::default_data_root),
+        axis,
+        values: a.values,
+        episodes: a.episodes,
+        parallel: 16,
+        seed: a.seed,
+        threads: 0,
+        out: a.out.clone(),
+    };
+    let rows = haic_eval::robustness::sweep(&o).context("robustness sweep")?;
+    println!("| checkpoint | {} ({}) | SR | E_mpbpe (mm) | E_mpope (mm) | length |\n|---|---|---|---|---|---|", axis.as_str(), axis.unit());
+    for r in &rows {
+        println!(
+            "| {} | {} | {:.0}% | {:.1} ± {:.1} | {:.1} ± {:.1} | {:.0} |",
+            r.checkpoint,
+            r.value,
+            100.0 * r.success_rate,
+            r.mpbpe_mm.0,
+            r.mpbpe_mm.1,
+            r.mpope_mm.0,
+            r.mpope_mm.1,
+            r.mean_length
+        );
+    }
+    println!("wrote {} and {}", a.out.join("robustness.csv").display(), a.out.join("robustness.png").display());
+    Ok(())
+}
+
+/// `haic eval --video DIR`: films the first episodes of the evaluation just reported.
+/// With `json` the lines go to stderr (stdout holds the JSON).
+pub fn film(checkpoint: &std::path::Path, o: &haic_learn::EvalOptions, dir: &std::path::Path, episodes: usize, format: &str, json: bool) -> Result<()> {
+    if !["mp4", "webm", "gif"].contains(&format) {
+        bail!("--video-format {format}: expected mp4, webm or gif");
+    }
+    let v = haic_eval::eval_video::VideoOptions { episodes, format: format.into(), ..haic_eval::eval_video::VideoOptions::new(dir) };
+    let films = haic_eval::eval_video::film_episodes(checkpoint, o, &v).context("filming the evaluation")?;
+    for f in &films {
+        let line = format!(
+            "episode {}: {} ({} frames, {} steps, encoder {})",
+            f.episode,
+            f.video.path.display(),
+            f.video.frames,
+            f.length,
+            f.video.encoder.as_str()
+        );
+        if json {
+            eprintln!("{line}");
+        } else {
+            println!("{line}");
+        }
+    }
+    Ok(())
+}
