@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Runs every test of the workspace. Installs what it needs (MuJoCo's library from PyPI; Debian's
-# CycloneDDS for the interop test, which skips without it) first.
+# CycloneDDS for the interop test, which skips without it; Mesa's EGL and ffmpeg for the render
+# tests, which skip without EGL) first.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 bash scripts/setup-mujoco.sh
 bash scripts/setup-cyclonedds.sh
+bash scripts/setup-render.sh
 cargo test --release --workspace "$@"
