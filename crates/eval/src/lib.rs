@@ -4,10 +4,12 @@
 //! * [`render`] — offscreen MuJoCo rendering of a rollout with the reference ghost;
 //! * [`video`] — MP4 / WebM through `ffmpeg`, GIF through the `gif` crate;
 //! * [`eval_video`] — an evaluation whose first episodes are also written as videos;
-//! * [`robustness`] — one perturbation at a time, everything else nominal: CSV and PNG.
+//! * [`robustness`] — one perturbation at a time, everything else nominal: CSV and PNG;
+//! * [`plot`] — line panels with one curve per checkpoint.
 
 pub mod error;
 pub mod eval_video;
+pub mod plot;
 pub mod render;
 pub mod robustness;
 pub mod video;

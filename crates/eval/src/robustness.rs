@@ -235,7 +235,8 @@ pub fn to_csv(axis: Axis, rows: &[SweepRow]) -> String {
     s
 }
 
-/// The PNG of a sweep: per checkpoint a row of three panels (success rate, E_mpbpe, E_mpope).
+/// The PNG of a sweep: three panels (success rate, E_mpbpe, E_mpope against the value), one
+/// curve per checkpoint.
 pub fn plot(axis: Axis, rows: &[SweepRow]) -> Vec<u8> {
     let mut names: Vec<&str> = Vec::new();
     for r in rows {
@@ -243,20 +244,23 @@ pub fn plot(axis: Axis, rows: &[SweepRow]) -> Vec<u8> {
             names.push(&r.checkpoint);
         }
     }
-    let (pw, ph) = (320usize, 240usize);
-    let mut c = haic_learn::plot::Canvas::new(3 * pw, ph * names.len().max(1), [255, 255, 255]);
-    for (k, name) in names.iter().enumerate() {
-        let mine: Vec<&SweepRow> = rows.iter().filter(|r| r.checkpoint == *name).collect();
-        let x: Vec<f64> = mine.iter().map(|r| r.value).collect();
-        let panels: [(&str, Vec<f64>); 3] = [
-            ("success rate", mine.iter().map(|r| r.success_rate).collect()),
-            ("E_mpbpe (mm)", mine.iter().map(|r| r.mpbpe_mm.0).collect()),
-            ("E_mpope (mm)", mine.iter().map(|r| r.mpope_mm.0).collect()),
-        ];
-        for (j, (t, y)) in panels.iter().enumerate() {
-            let title = format!("{name}: {t} vs {} ({})", axis.as_str(), axis.unit());
-            c.panel(j * pw, k * ph, pw, ph, &title, &x, y);
-        }
+    let (pw, ph) = (360usize, 270usize);
+    let mut c = haic_learn::plot::Canvas::new(3 * pw, ph, [255, 255, 255]);
+    let metrics: [(&str, fn(&SweepRow) -> f64); 3] = [
+        ("success rate", |r| r.success_rate),
+        ("E_mpbpe (mm)", |r| r.mpbpe_mm.0),
+        ("E_mpope (mm)", |r| r.mpope_mm.0),
+    ];
+    for (j, (t, f)) in metrics.iter().enumerate() {
+        let series: Vec<crate::plot::Series> = names
+            .iter()
+            .map(|n| crate::plot::Series {
+                name: n,
+                points: rows.iter().filter(|r| r.checkpoint == *n).map(|r| (r.value, f(r))).collect(),
+            })
+            .collect();
+        let title = format!("{t} vs {} ({})", axis.as_str(), axis.unit());
+        crate::plot::panel(&mut c, (j * pw, 0, pw, ph), &title, &series, (j == 0).then_some((0.0, 1.0)));
     }
     c.to_png()
 }
