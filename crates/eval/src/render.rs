@@ -78,7 +78,7 @@ impl Default for RenderSettings {
             azimuth: 135.0,
             elevation: -15.0,
             ghost: true,
-            ghost_alpha: 0.35,
+            ghost_alpha: 0.25,
             shadow_size: 1024,
         }
     }
