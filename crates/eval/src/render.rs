@@ -325,7 +325,7 @@ pub struct RenderRequest {
 pub fn frame_stride(fps: f64) -> Result<usize, EvalError> {
     let hz = haic_env::spec::CONTROL_HZ;
     let k = (hz / fps).round();
-    if !(fps > 0.0) || k < 1.0 || (hz / k - fps).abs() > 1e-9 {
+    if fps.is_nan() || fps <= 0.0 || k < 1.0 || (hz / k - fps).abs() > 1e-9 {
         return Err(EvalError::invalid("fps", format!("expected a divisor of the {hz} Hz control rate (50, 25, 10, …), found {fps}")));
     }
     Ok(k as usize)

@@ -246,7 +246,8 @@ pub fn plot(axis: Axis, rows: &[SweepRow]) -> Vec<u8> {
     }
     let (pw, ph) = (360usize, 270usize);
     let mut c = haic_learn::plot::Canvas::new(3 * pw, ph, [255, 255, 255]);
-    let metrics: [(&str, fn(&SweepRow) -> f64); 3] = [
+    type Metric = fn(&SweepRow) -> f64;
+    let metrics: [(&str, Metric); 3] = [
         ("success rate", |r| r.success_rate),
         ("E_mpbpe (mm)", |r| r.mpbpe_mm.0),
         ("E_mpope (mm)", |r| r.mpope_mm.0),

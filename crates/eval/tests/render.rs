@@ -60,6 +60,13 @@ fn a_short_rollout_decodes_to_the_frames_and_size_written_and_leaves_the_run_unt
     let d = tmp("rollout");
     let ckpt = untrained_checkpoint(&d.join("run"));
     let before = std::fs::read(&ckpt).unwrap();
+    let listing = |dir: &Path| {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+        v.sort();
+        v
+    };
+    let run = ckpt.parent().unwrap().parent().unwrap().to_path_buf();
+    let files = listing(&run);
     let mut formats = vec!["gif"];
     if ffmpeg_available() {
         formats.push("mp4");
@@ -96,6 +103,7 @@ fn a_short_rollout_decodes_to_the_frames_and_size_written_and_leaves_the_run_unt
     }
     // Rendering reads the checkpoint and writes nothing into the run.
     assert_eq!(std::fs::read(&ckpt).unwrap(), before);
+    assert_eq!(listing(&run), files);
     std::fs::remove_dir_all(d).ok();
 }
 

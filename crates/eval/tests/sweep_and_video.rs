@@ -34,8 +34,9 @@ fn untrained_checkpoint(dir: &Path) -> PathBuf {
 fn the_videos_of_an_evaluation_are_its_own_episodes() {
     let d = tmp("video");
     let ck = untrained_checkpoint(&d.join("run"));
+    // Three episodes two at a time: the second batch (one env) is filmed too.
     let opts = haic_learn::EvalOptions {
-        episodes: 2,
+        episodes: 3,
         parallel: 2,
         threads: 1,
         physics: haic_learn::Physics::Randomized,
@@ -43,7 +44,7 @@ fn the_videos_of_an_evaluation_are_its_own_episodes() {
     };
     let report = haic_learn::evaluate(&ck, &opts).unwrap();
     let v = VideoOptions {
-        episodes: 2,
+        episodes: 3,
         format: "gif".into(),
         settings: RenderSettings { width: 80, height: 60, ..Default::default() },
         ..VideoOptions::new(&d.join("videos"))
@@ -52,7 +53,7 @@ fn the_videos_of_an_evaluation_are_its_own_episodes() {
         Err(e @ EvalError::NoGl { .. }) => return eprintln!("skipped: {e}"),
         r => r.unwrap(),
     };
-    assert_eq!(films.len(), 2);
+    assert_eq!(films.len(), 3);
     for (i, f) in films.iter().enumerate() {
         assert_eq!(f.episode, i);
         // The same episode as the report's: same length under randomized physics.
