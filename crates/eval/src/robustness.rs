@@ -3,16 +3,19 @@
 //!
 //! Each value of an [`Axis`] becomes a task config whose randomization is [`DrConfig::none`]
 //! except the one range, set to `[v, v]` (or, for pushes, `events.push` with the force fraction
-//! `[v, v]`). `DIR/robustness.csv` holds one row per checkpoint and value; `DIR/robustness.png`
+//! `[v, v]`); `terrain_yaw` turns the terrain of the clip's scene instead. `DIR/robustness.csv` holds one row per checkpoint and value; `DIR/robustness.png`
 //! plots success rate, E_mpbpe and E_mpope against the value, one row of panels per checkpoint.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use haic_core::math::{quat_from_axis_angle, quat_mul, quat_normalize};
 use haic_core::metrics::MetricSummary;
+use haic_core::motion::MotionClip;
+use haic_core::robot::NUM_TRACKED_BODIES;
 use haic_env::randomize::DrConfig;
-use haic_env::TaskConfig;
+use haic_env::{TaskConfig, TaskSpec};
 use haic_learn::eval::{run_episodes, task_for, TeacherPolicy};
 use haic_learn::{LoadedCheckpoint, PolicyContract};
 
@@ -31,15 +34,19 @@ pub enum Axis {
     PushForce,
     /// Foot–ground friction coefficient (static and dynamic).
     Friction,
+    /// The terrain (slope, stair, platform) turned about the vertical through its origin,
+    /// degrees; the reference motion is not turned.
+    TerrainYaw,
 }
 
 /// Every axis with its name.
-pub const AXES: [(&str, Axis); 5] = [
+pub const AXES: [(&str, Axis); 6] = [
     ("object_scale", Axis::ObjectScale),
     ("object_mass", Axis::ObjectMass),
     ("action_delay_ms", Axis::ActionDelayMs),
     ("push_force", Axis::PushForce),
     ("friction", Axis::Friction),
+    ("terrain_yaw", Axis::TerrainYaw),
 ];
 
 impl Axis {
@@ -64,15 +71,53 @@ impl Axis {
             Axis::ActionDelayMs => "ms",
             Axis::PushForce => "x body weight",
             Axis::Friction => "mu",
+            Axis::TerrainYaw => "deg",
         }
     }
 
-    /// Makes `cfg` nominal except this axis at `v`.
+    /// The task `base` with this axis at `v` and everything else nominal: [`Axis::apply`] on its
+    /// config, and for [`Axis::TerrainYaw`] its clip's static bodies turned (the scene places
+    /// terrain from the clip's frame 0).
+    ///
+    /// # Errors
+    /// As [`Axis::apply`]; a `terrain_yaw` on a task without terrain; the task failing to build.
+    pub fn spec(self, v: f64, base: &TaskSpec) -> Result<TaskSpec, EvalError> {
+        let mut cfg = base.cfg.clone();
+        self.apply(v, &mut cfg)?;
+        let mut clip = (*base.clip).clone();
+        if self == Axis::TerrainYaw {
+            let terrain: Vec<usize> = base.objects.iter().filter(|o| !o.asset.is_dynamic()).map(|o| NUM_TRACKED_BODIES + o.index).collect();
+            if terrain.is_empty() {
+                return Err(EvalError::invalid("terrain_yaw", format!("task `{}` has no terrain (slope, stair or platform)", base.name)));
+            }
+            let turn = quat_from_axis_angle([0.0, 0.0, 1.0], v.to_radians());
+            let mut parts = clip.into_parts();
+            let nb = parts.body_names.len();
+            for t in 0..parts.num_frames {
+                for &b in &terrain {
+                    let q = &mut parts.body_quat_w[t * nb + b];
+                    *q = quat_normalize(quat_mul(turn, *q));
+                }
+            }
+            clip = MotionClip::from_parts(parts).map_err(|e| EvalError::invalid("terrain_yaw", e.to_string()))?;
+        }
+        Ok(TaskSpec::new(&base.name, cfg, clip)?)
+    }
+
+    /// Makes `cfg` nominal except this axis at `v` (nominal only, for [`Axis::TerrainYaw`], which
+    /// changes the clip: see [`Axis::spec`]).
     ///
     /// # Errors
     /// A value outside what the axis allows (negative sizes, masses, delays, forces, friction).
     pub fn apply(self, v: f64, cfg: &mut TaskConfig) -> Result<(), EvalError> {
-        let min = if matches!(self, Axis::ObjectScale | Axis::Friction) { f64::MIN_POSITIVE } else { 0.0 };
+        let min = match self {
+            Axis::ObjectScale | Axis::Friction => f64::MIN_POSITIVE,
+            Axis::TerrainYaw => -180.0,
+            _ => 0.0,
+        };
+        if self == Axis::TerrainYaw && v > 180.0 {
+            return Err(EvalError::invalid(self.as_str(), format!("expected degrees in [-180, 180], found {v}")));
+        }
         if !(v.is_finite() && v >= min) {
             return Err(EvalError::invalid(self.as_str(), format!("expected a finite value ≥ {min}, found {v}")));
         }
@@ -103,9 +148,10 @@ impl Axis {
                 dr.foot_static_friction = [v, v];
                 dr.foot_dynamic_friction = [v, v];
             }
+            Axis::TerrainYaw => {}
         }
         cfg.randomization = dr;
-        cfg.events.randomize = !matches!(self, Axis::PushForce);
+        cfg.events.randomize = !matches!(self, Axis::PushForce | Axis::TerrainYaw);
         Ok(())
     }
 }
@@ -187,9 +233,7 @@ pub fn sweep(o: &SweepOptions) -> Result<Vec<SweepRow>, EvalError> {
         let mut policy = TeacherPolicy::from_checkpoint(&lc, threads)?;
         let skate = haic_learn::train::is_skateboard(&base);
         for &v in &o.values {
-            let mut cfg = base.cfg.clone();
-            o.axis.apply(v, &mut cfg)?;
-            let spec = Arc::new(haic_env::TaskSpec::new(&base.name, cfg, (*base.clip).clone())?);
+            let spec = Arc::new(o.axis.spec(v, &base)?);
             let (infos, records) = run_episodes(&mut policy, &spec, o.episodes, o.parallel, o.seed, threads)?;
             let m = MetricSummary::from_episodes(&records);
             let n = infos.len() as f64;

@@ -91,6 +91,19 @@ fn an_axis_changes_its_one_parameter_and_nothing_else() {
     assert!(cfg.events.push && !cfg.events.randomize);
     assert_eq!(cfg.events.push_force_fraction, [0.3, 0.3]);
     assert!(Axis::Friction.apply(0.0, &mut cfg).is_err());
+    // terrain_yaw turns the platform of the default task by the value, about the vertical.
+    let body_quat = |spec: &TaskSpec| {
+        let m: &MjModel = &spec.scene.scene.model;
+        let g = ["platform", "platform_top"].iter().find_map(|n| m.name_to_id(MjtObjBase::mjOBJ_GEOM, n)).expect("a platform geom");
+        let b = m.geom_bodyid()[g] as usize;
+        (m.body_quat()[b], m.body_pos()[b])
+    };
+    let turned = Axis::TerrainYaw.spec(30.0, &base).unwrap();
+    let ((q0, p0), (q1, p1)) = (body_quat(&base), body_quat(&turned));
+    let dot: f64 = (0..4).map(|k| q0[k] * q1[k]).sum();
+    assert!((dot.abs() - 15f64.to_radians().cos()).abs() < 1e-9, "{q0:?} {q1:?}");
+    assert_eq!(p0, p1);
+    assert!(!turned.cfg.events.randomize && !turned.cfg.events.push);
     assert!(Axis::parse("gravity").unwrap_err().to_string().contains("object_scale"));
 }
 

@@ -95,7 +95,7 @@ pub struct RobustnessArgs {
     #[arg(long)]
     pub task: Option<String>,
     /// `object_scale`, `object_mass` (kg), `action_delay_ms`, `push_force` (× body weight),
-    /// `friction` (foot μ).
+    /// `friction` (foot μ), `terrain_yaw` (degrees).
     #[arg(long)]
     pub axis: String,
     /// Comma-separated values, e.g. `1,2,3`.
