@@ -64,6 +64,11 @@ fn the_videos_of_an_evaluation_are_its_own_episodes() {
         assert_eq!(f.video.frames, 1 + (f.length - 1) / 2, "{f:?}");
         assert_eq!(gif_frames(&f.video.path).unwrap(), (f.video.frames, 80, 60));
     }
+    // Filming fewer episodes than a batch holds gives the same first episode.
+    let one = film_episodes(&ck, &opts, &VideoOptions { episodes: 1, dir: d.join("one"), ..v.clone() }).unwrap();
+    assert_eq!(one.len(), 1);
+    assert_eq!(one[0].length, report.per_episode[0].0);
+    assert_eq!(one[0].video.frames, films[0].video.frames);
     std::fs::remove_dir_all(d).ok();
 }
 
