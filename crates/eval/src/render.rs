@@ -306,6 +306,9 @@ pub struct RenderRequest {
     pub data_root: PathBuf,
     /// Nominal or randomized physics.
     pub physics: haic_learn::Physics,
+    /// A robustness perturbation to watch: nominal physics except this axis at this value
+    /// (overrides `physics`).
+    pub perturbation: Option<(crate::robustness::Axis, f64)>,
     /// Seconds of motion at most (the episode may end earlier).
     pub seconds: f64,
     /// Frames per second of the video (a divisor of the 50 Hz control rate: 50, 25, 10, …).
@@ -345,7 +348,9 @@ pub fn render_rollout(req: &RenderRequest) -> Result<RenderSummary, EvalError> {
     let mut spec = haic_learn::eval::task_for(&lc, req.task.as_deref(), &req.data_root)?;
     lc.check(&haic_learn::PolicyContract::like(&lc.meta.contract, &spec, &lc.meta.ppo))?;
     let mut policy = haic_learn::TeacherPolicy::from_checkpoint(&lc, 1)?;
-    if req.physics == haic_learn::Physics::Nominal {
+    if let Some((axis, v)) = req.perturbation {
+        spec = axis.spec(v, &spec)?;
+    } else if req.physics == haic_learn::Physics::Nominal {
         spec.cfg.make_nominal();
     }
     let mut venv = haic_env::VecEnv::new(Arc::new(spec), 1, req.seed, 1)?;

@@ -79,6 +79,7 @@ fn a_short_rollout_decodes_to_the_frames_and_size_written_and_leaves_the_run_unt
             task: None,
             data_root: haic_env::spec::default_data_root(),
             physics: haic_learn::Physics::Nominal,
+            perturbation: None,
             seconds: 0.4,
             fps: 25.0,
             out: d.join(format!("rollout.{fmt}")),
@@ -101,10 +102,40 @@ fn a_short_rollout_decodes_to_the_frames_and_size_written_and_leaves_the_run_unt
         assert_eq!(s.video.path, req.out);
         eprintln!("{fmt}: {} frames, {:.1} ms per frame, encoder {}", n, s.render_ms_per_frame, s.video.encoder.as_str());
     }
+    // A perturbation shows: the first frame with a box 1.6 × its size differs from the nominal
+    // one, and the nominal first frame is the same in a second render (deterministic).
+    let first = |scale: Option<f64>, name: &str| {
+        let req = RenderRequest {
+            checkpoint: ckpt.clone(),
+            task: None,
+            data_root: haic_env::spec::default_data_root(),
+            physics: haic_learn::Physics::Nominal,
+            perturbation: scale.map(|v| (haic_eval::robustness::Axis::ObjectScale, v)),
+            seconds: 0.04,
+            fps: 25.0,
+            out: d.join(name),
+            seed: 0,
+            settings: RenderSettings { width: 96, height: 72, ..Default::default() },
+        };
+        let s = render_rollout(&req).unwrap();
+        first_gif_frame(&s.video.path)
+    };
+    let (a, b, big) = (first(None, "a.gif"), first(None, "b.gif"), first(Some(1.6), "big.gif"));
+    assert_eq!(a, b);
+    let changed = a.chunks(4).zip(big.chunks(4)).filter(|(x, y)| x != y).count();
+    assert!(changed > 50, "{changed} pixels changed by the bigger box");
     // Rendering reads the checkpoint and writes nothing into the run.
     assert_eq!(std::fs::read(&ckpt).unwrap(), before);
     assert_eq!(listing(&run), files);
     std::fs::remove_dir_all(d).ok();
+}
+
+/// The first frame of a GIF, RGBA.
+fn first_gif_frame(path: &Path) -> Vec<u8> {
+    let mut o = gif::DecodeOptions::new();
+    o.set_color_output(gif::ColorOutput::RGBA);
+    let mut dec = o.read_info(std::fs::File::open(path).unwrap()).unwrap();
+    dec.read_next_frame().unwrap().unwrap().buffer.to_vec()
 }
 
 /// Pixels of a `2r+1` square around `(col, row)` whose RGB differs from `base` by more than 40.

@@ -39,6 +39,13 @@ pub struct RenderArgs {
     /// No reference ghost.
     #[arg(long)]
     pub no_ghost: bool,
+    /// Watch a robustness perturbation (an axis of `haic robustness`): nominal physics except
+    /// this axis at `--value`.
+    #[arg(long, requires = "value")]
+    pub axis: Option<String>,
+    /// The value of `--axis`.
+    #[arg(long, requires = "axis")]
+    pub value: Option<f64>,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     #[arg(long)]
@@ -60,6 +67,10 @@ pub fn run_render(a: RenderArgs) -> Result<()> {
         task: a.task,
         data_root: a.data.unwrap_or_else(haic_env::spec::default_data_root),
         physics: physics(&a.physics)?,
+        perturbation: match (&a.axis, a.value) {
+            (Some(ax), Some(v)) => Some((haic_eval::robustness::Axis::parse(ax)?, v)),
+            _ => None,
+        },
         seconds: a.seconds,
         fps: a.fps,
         out: a.out,
