@@ -72,6 +72,7 @@ use haic_deploy::hg::{LowCmd, LowState, MODE_PR_PR, WIRELESS_REMOTE_LEN};
 use haic_sim::mjcf::{scene_xml, SceneExtras};
 use haic_sim::mujoco_rs::prelude::*;
 use haic_sim::scene::{asset_body, default_placement, task_objects, Asset};
+use haic_sim::robot::RobotIndex;
 use haic_sim::{take_instability, Scene, Sim, SimError};
 
 use crate::BridgeError;
@@ -294,6 +295,49 @@ impl SimBridge {
         };
         b.fill_state();
         Ok(b)
+    }
+
+    /// A bridge on a model someone else built (sim2sim: the env's clip scene, with its objects
+    /// and terrain, possibly randomized): `model` is copied and given `cfg.physics_dt_s`, `robot`
+    /// says where the G1 is in it. No gantry (`cfg.gantry` must be `None`); the state is
+    /// MuJoCo's initial one until [`SimBridge::set_state`].
+    pub fn on_model(name: &str, model: &MjModel, robot: &RobotIndex, cfg: &SimConfig) -> Result<Self, BridgeError> {
+        cfg.validate()?;
+        if cfg.gantry.is_some() {
+            return Err(BridgeError::Config { field: "gantry", reason: "a bridge on a given model has no gantry".into() });
+        }
+        let mut m = model.clone();
+        m.opt_mut().timestep = cfg.physics_dt_s;
+        let scene = Scene { name: format!("{name}_bridge"), model: Arc::new(m), robot: robot.clone() };
+        let mut sim = Sim::new(&scene);
+        sim.data.reset();
+        sim.data.forward();
+        let mut b = Self {
+            sim,
+            cfg: cfg.clone(),
+            effort_nm: JOINT_MOTORS.map(|m| m.effort_limit_nm()),
+            gantry_eq: None,
+            cmd: LowCmd::default(),
+            have_cmd: false,
+            tau: [0.0; NUM_JOINTS],
+            state: LowState::default(),
+            remote: [0; WIRELESS_REMOTE_LEN],
+            stats: BridgeStats::default(),
+        };
+        b.fill_state();
+        Ok(b)
+    }
+
+    /// Sets the whole MuJoCo state (`qpos`, `qvel` of this model; velocities zero for
+    /// the actuators' history), runs forward kinematics and refreshes the state.
+    ///
+    /// # Panics
+    /// When the slices do not have the model's sizes.
+    pub fn set_state(&mut self, qpos: &[f64], qvel: &[f64]) {
+        self.sim.data.qpos_mut().copy_from_slice(qpos);
+        self.sim.data.qvel_mut().copy_from_slice(qvel);
+        self.sim.data.forward();
+        self.fill_state();
     }
 
     /// Takes a received command; returns whether it was accepted (see the module doc).

@@ -582,6 +582,40 @@ impl Env {
         }
         // MuJoCo silently resets its data after an unstable substep: end the episode instead.
         let sim_unstable = haic_sim::take_instability(&mut self.data).is_some();
+        self.finish_step(sim_unstable, policy, privileged, wm)
+    }
+
+    /// Ends a control step whose physics ran somewhere else (sim2sim: the bridge's own model, see
+    /// `haic-eval`'s `sim2sim`): `action` `[23]` is what the policy sent, `qpos` / `qvel` the
+    /// state reached (this env's model layout). The state is copied in, kinematics and contacts
+    /// recomputed, and the step ends exactly as [`Env::step`] ends one: clip clock, histories,
+    /// rewards, terminations, success, recording, reset after the end. No physics, push or
+    /// action delay runs here.
+    ///
+    /// # Panics
+    /// When `qpos` / `qvel` do not have this model's sizes.
+    pub fn step_external(
+        &mut self,
+        action: &[f32],
+        qpos: &[f64],
+        qvel: &[f64],
+        policy: &mut [f32],
+        privileged: &mut [f32],
+        wm: &mut [f32],
+    ) -> (f64, bool, bool, Option<EpisodeInfo>) {
+        self.actions.copy_within(0..3, 1);
+        for a in 0..NUM_ACTIONS {
+            let x = action[a] as f64;
+            self.actions[0][a] = if x.is_finite() { x } else { 0.0 };
+        }
+        self.data.qpos_mut().copy_from_slice(qpos);
+        self.data.qvel_mut().copy_from_slice(qvel);
+        self.data.forward();
+        self.finish_step(false, policy, privileged, wm)
+    }
+
+    fn finish_step(&mut self, sim_unstable: bool, policy: &mut [f32], privileged: &mut [f32], wm: &mut [f32]) -> (f64, bool, bool, Option<EpisodeInfo>) {
+        let spec = self.spec.clone();
         self.steps += 1;
         self.frame = (self.frame + 1).min(spec.frames() - 1);
         self.refresh_kinematics();

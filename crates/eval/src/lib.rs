@@ -5,6 +5,8 @@
 //! * [`video`] — MP4 / WebM through `ffmpeg`, GIF through the `gif` crate;
 //! * [`eval_video`] — an evaluation whose first episodes are also written as videos;
 //! * [`robustness`] — one perturbation at a time, everything else nominal: CSV and PNG;
+//! * [`sim2sim`] — the exported artifact through the deploy stack against the bridge's physics, next
+//!   to the same artifact in the training simulator;
 //! * [`plot`] — line panels with one curve per checkpoint.
 
 pub mod error;
@@ -12,6 +14,7 @@ pub mod eval_video;
 pub mod plot;
 pub mod render;
 pub mod robustness;
+pub mod sim2sim;
 pub mod video;
 
 pub use error::{EvalError, GL_PACKAGES};

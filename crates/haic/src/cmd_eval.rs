@@ -181,3 +181,58 @@ pub fn film(checkpoint: &std::path::Path, o: &haic_learn::EvalOptions, dir: &std
     }
     Ok(())
 }
+
+#[derive(Args, Debug)]
+pub struct Sim2SimArgs {
+    /// The runtime artifact written by `haic export` (`policy.haic`).
+    #[arg(long)]
+    pub policy: PathBuf,
+    /// The task; must be the one the artifact was exported for.
+    #[arg(long)]
+    pub task: String,
+    #[arg(long, default_value_t = 10)]
+    pub episodes: usize,
+    /// `nominal` or `randomized`.
+    #[arg(long, default_value = "nominal")]
+    pub physics: String,
+    /// Cap on control steps (50 Hz) per episode; default: the task's.
+    #[arg(long)]
+    pub max_steps: Option<usize>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Print JSON (both rows and their gap) instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run_sim2sim(a: Sim2SimArgs) -> Result<()> {
+    let o = haic_eval::sim2sim::Sim2SimOptions {
+        task: Some(a.task),
+        data_root: a.data.unwrap_or_else(haic_env::spec::default_data_root),
+        episodes: a.episodes,
+        seed: a.seed,
+        physics: physics(&a.physics)?,
+        max_steps: a.max_steps,
+    };
+    let r = haic_eval::sim2sim::sim2sim(&a.policy, &o).context("haic sim2sim")?;
+    if a.json {
+        println!("{}", r.to_json());
+        return Ok(());
+    }
+    println!("{}", r.sim2sim.markdown_header());
+    println!("{}", r.training_sim.markdown_row("training sim (5 ms, env PD)"));
+    println!("{}", r.sim2sim.markdown_row("sim2sim (bridge 0.25 ms, deploy stack)"));
+    println!(
+        "success {:.0}% vs {:.0}%, mean length {:.1} vs {:.1} steps (sim2sim vs training sim); FSM damped in {} of {} episodes; {} bridge physics steps",
+        100.0 * r.sim2sim.success_rate,
+        100.0 * r.training_sim.success_rate,
+        r.sim2sim.mean_episode_length,
+        r.training_sim.mean_episode_length,
+        r.fsm_damped,
+        r.sim2sim.episodes,
+        r.physics_steps
+    );
+    Ok(())
+}

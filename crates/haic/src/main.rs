@@ -57,6 +57,9 @@ enum Command {
     Deploy(cmd_deploy::DeployArgs),
     /// The MuJoCo G1 behind the rt/lowcmd / rt/lowstate DDS topics, in real time.
     SimBridge(cmd_deploy::SimBridgeArgs),
+    /// Sim2sim: a policy artifact through the deploy stack against the bridge's physics, next to
+    /// the same artifact in the training simulator.
+    Sim2sim(cmd_eval::Sim2SimArgs),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -77,6 +80,7 @@ fn main() -> Result<()> {
         Command::Export(a) => cmd_deploy::run_export(a),
         Command::Deploy(a) => cmd_deploy::run_deploy(a),
         Command::SimBridge(a) => cmd_deploy::run_sim_bridge(a),
+        Command::Sim2sim(a) => cmd_eval::run_sim2sim(a),
         Command::Motion { what } => {
             if !cmd_motion::run(what)? {
                 std::process::exit(1);

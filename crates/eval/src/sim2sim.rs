@@ -1,0 +1,285 @@
+//! Sim2sim: the exported runtime artifact run by the real deploy stack against the sim bridge's
+//! physics, scored like `haic eval`, next to the same artifact in the training simulator.
+//!
+//! **What runs.** Per episode, in one process and lock-step (no DDS; DDS adds transport only):
+//!
+//! * the robot is [`haic_bridge::SimBridge`] on a copy of the episode's env model (the clip's
+//!   scene with its objects and terrain, randomized when asked) at the bridge's own physics:
+//!   0.25 ms steps, 8 per 2 ms bridge step, the Unitree motor law from the latest `LowCmd`
+//!   before every physics step, no gantry;
+//! * the controller is `haic deploy`'s: [`haic_deploy::run_deploy`] over a
+//!   [`haic_deploy::Controller`] with the artifact's FSM configuration, on the CDR
+//!   [`haic_deploy::loopback`] link and a [`haic_deploy::ManualClock`] advanced 2 ms per tick,
+//!   the [`haic_deploy::PolicyRuntime`] called every 10th tick (50 Hz) from the newest state, as
+//!   `haic deploy` calls it (so it reads the state of the previous 2 ms tick);
+//! * the episode starts at clip frame 0 with robot and objects at the clip's state, written by
+//!   the env's own reset. The FSM is walked ZeroTorque → MoveToDefault → Hold → RunPolicy while
+//!   the physics is held at that state; the episode's clock starts on entering RunPolicy.
+//! * every 20 ms of bridge physics the env judges the state reached ([`haic_env::Env::step_external`]):
+//!   its clip clock, terminations (fall, tracking), success, reward and metric recording, the
+//!   same code as `haic eval`. A Damping FSM (tip-over) keeps the physics running until the
+//!   env's rules end the episode.
+//!
+//! **The comparison row** ("training sim") runs the same artifact through the same runtime in the
+//! training env (5 ms physics, PD inside the env) with `haic_learn`'s episode runner, the env's
+//! readings as the robot's; the two rows differ by the physics and the deploy stack only.
+//! Randomized physics carries over to the bridge as the episode's randomized model (masses,
+//! friction, gains are not: the bridge applies the command's gains); encoder offsets, action
+//! delay and pushes of the env do not act on the bridge.
+
+use std::cell::Cell;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use haic_bridge::{SimBridge, SimConfig};
+use haic_core::metrics::{EpisodeRecord, MetricSummary};
+use haic_core::robot::NUM_ACTIONS;
+use haic_deploy::{
+    loopback, run_deploy, Controller, Fsm, Input, ManualClock, Mode, PolicyArtifact, PolicyRuntime, RobotState, RobotTransport, RunConfig,
+};
+use haic_env::{EpisodeInfo, Env, TaskSpec};
+use haic_learn::eval::{run_episodes_with, EvalReport, Physics};
+
+use crate::EvalError;
+
+/// Sim2sim settings.
+#[derive(Clone, Debug)]
+pub struct Sim2SimOptions {
+    /// The task; must be the artifact's (`None`: the artifact's).
+    pub task: Option<String>,
+    /// Clip data root.
+    pub data_root: PathBuf,
+    /// Episodes (each from frame 0).
+    pub episodes: usize,
+    /// Seed of the envs (randomized physics).
+    pub seed: u64,
+    /// Nominal or randomized physics.
+    pub physics: Physics,
+    /// Cap on control steps per episode (a time-out, as the task's `max_steps`); `None`: the task's.
+    pub max_steps: Option<usize>,
+}
+
+impl Default for Sim2SimOptions {
+    fn default() -> Self {
+        Self { task: None, data_root: haic_env::spec::default_data_root(), episodes: 1, seed: 0, physics: Physics::Nominal, max_steps: None }
+    }
+}
+
+/// Both rows and the deploy side's counters.
+#[derive(Clone, Debug)]
+pub struct Sim2SimReport {
+    /// The artifact against the bridge's physics through the deploy stack.
+    pub sim2sim: EvalReport,
+    /// The artifact in the training simulator.
+    pub training_sim: EvalReport,
+    /// Episodes in which the deploy FSM left RunPolicy (it damped) before the episode ended.
+    pub fsm_damped: usize,
+    /// Bridge physics steps over all episodes.
+    pub physics_steps: u64,
+}
+
+impl Sim2SimReport {
+    /// `{sim2sim: <eval JSON>, training_sim: <eval JSON>, gap: {success_rate, E_…: sim2sim − training}, fsm_damped, physics_steps}`.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut gap = serde_json::Map::new();
+        gap.insert("success_rate".into(), serde_json::json!(self.sim2sim.success_rate - self.training_sim.success_rate));
+        for s in &self.sim2sim.metrics.stats {
+            if let Some(t) = self.training_sim.metrics.get(s.name) {
+                let d = s.mean - t.mean;
+                gap.insert(s.name.replace('-', "_"), if d.is_finite() { serde_json::json!(d) } else { serde_json::Value::Null });
+            }
+        }
+        serde_json::json!({
+            "sim2sim": self.sim2sim.to_json(),
+            "training_sim": self.training_sim.to_json(),
+            "gap": gap,
+            "fsm_damped": self.fsm_damped,
+            "physics_steps": self.physics_steps,
+        })
+    }
+}
+
+fn resolve(artifact: &PolicyArtifact, opts: &Sim2SimOptions) -> Result<Arc<TaskSpec>, EvalError> {
+    let own = &artifact.contract.task;
+    if let Some(t) = &opts.task {
+        if t != own {
+            return Err(EvalError::invalid(
+                "--task",
+                format!("the artifact was exported for task `{own}`, not `{t}`: its reference table and observation belong to `{own}`"),
+            ));
+        }
+    }
+    if opts.episodes == 0 {
+        return Err(EvalError::invalid("--episodes", "must be ≥ 1"));
+    }
+    let mut spec = TaskSpec::builtin(own, &opts.data_root)?;
+    if spec.frames() != artifact.contract.reference.frames {
+        return Err(EvalError::invalid(
+            "policy",
+            format!("the artifact's reference has {} frames, task `{own}`'s clip {}", artifact.contract.reference.frames, spec.frames()),
+        ));
+    }
+    if opts.physics == Physics::Nominal {
+        spec.cfg.make_nominal();
+    }
+    if let Some(m) = opts.max_steps {
+        spec.cfg.episode.max_steps = m.max(1);
+    }
+    Ok(Arc::new(spec))
+}
+
+fn report(spec: &TaskSpec, path: &Path, physics: Physics, infos: &[EpisodeInfo], records: &[EpisodeRecord]) -> EvalReport {
+    let n = infos.len().max(1) as f64;
+    let skate = spec.objects.iter().any(|o| o.asset == haic_sim::scene::Asset::Skateboard);
+    let mut endings = std::collections::BTreeMap::new();
+    for e in infos {
+        *endings.entry(e.termination.map_or("time_out", |t| t.as_str()).to_string()).or_insert(0) += 1;
+    }
+    EvalReport {
+        task: spec.name.clone(),
+        checkpoint: path.to_path_buf(),
+        iteration: 0,
+        episodes: infos.len(),
+        physics,
+        success_rate: infos.iter().filter(|e| e.success).count() as f64 / n,
+        glide_rate: skate.then(|| infos.iter().filter(|e| e.max_on_board_s > 1.0).count() as f64 / n),
+        mean_episode_length: infos.iter().map(|e| e.length as f64).sum::<f64>() / n,
+        mean_return: infos.iter().map(|e| e.ret).sum::<f64>() / n,
+        metrics: MetricSummary::from_episodes(records),
+        per_episode: infos.iter().map(|e| (e.length, e.ret, e.terminated, e.success)).collect(),
+        endings,
+    }
+}
+
+/// Runs `opts.episodes` sim2sim episodes of the artifact at `path` and the same number in the
+/// training simulator (see the module doc).
+///
+/// # Errors
+/// A task other than the artifact's, an artifact that does not load or fit, env or bridge
+/// failures (a MuJoCo instability in the bridge among them).
+pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, EvalError> {
+    let artifact = PolicyArtifact::load(path).map_err(|e| EvalError::invalid("policy", e.to_string()))?;
+    let spec = resolve(&artifact, opts)?;
+    let mut rt = PolicyRuntime::new(&artifact).map_err(|e| EvalError::invalid("policy", e.to_string()))?;
+
+    let (mut infos, mut records) = (Vec::new(), Vec::new());
+    let (mut fsm_damped, mut physics_steps) = (0, 0);
+    for ep in 0..opts.episodes {
+        let (info, rec, damped, steps) = episode(&spec, &mut rt, &artifact, opts.seed.wrapping_add(ep as u64))?;
+        infos.push(info);
+        records.push(rec);
+        fsm_damped += damped as usize;
+        physics_steps += steps;
+    }
+    let sim2sim = report(&spec, path, opts.physics, &infos, &records);
+
+    // The same artifact, the same runtime, in the training env.
+    let mut runtimes = vec![rt];
+    let mut act = |v: &haic_env::VecEnv, out: &mut [f32]| {
+        for (i, env) in v.envs().iter().enumerate() {
+            let r = &mut runtimes[i];
+            if env.frame() == 0 {
+                r.reset(0);
+            }
+            let (q, dq, imu_quat, gyro) = env.raw_robot_state();
+            r.tick(&RobotState { q, dq, imu_quat, gyro }, env.frame());
+            out[i * NUM_ACTIONS..(i + 1) * NUM_ACTIONS].copy_from_slice(r.action());
+        }
+    };
+    let (ti, tr) = run_episodes_with(&mut act, &spec, opts.episodes, 1, opts.seed, 1)?;
+    let training_sim = report(&spec, path, opts.physics, &ti, &tr);
+    Ok(Sim2SimReport { sim2sim, training_sim, fsm_damped, physics_steps })
+}
+
+fn episode(spec: &Arc<TaskSpec>, rt: &mut PolicyRuntime, artifact: &PolicyArtifact, seed: u64) -> Result<(EpisodeInfo, EpisodeRecord, bool, u64), EvalError> {
+    let lay = &spec.layout;
+    let (mut pol, mut prv, mut wm) = (vec![0f32; lay.policy.dim()], vec![0f32; lay.privileged.dim()], vec![0f32; lay.world_model.dim()]);
+    let mut env = Env::new(spec.clone(), seed);
+    env.set_recording(true);
+    env.reset(Some(0), &mut pol, &mut prv, &mut wm);
+    let cfg = SimConfig { gantry: None, ..SimConfig::default() };
+    let mut bridge = SimBridge::on_model(&spec.name, env.mj_data().model(), &spec.scene.scene.robot, &cfg)
+        .map_err(|e| EvalError::invalid("sim bridge", e.to_string()))?;
+    bridge.set_state(env.mj_data().qpos(), env.mj_data().qvel());
+
+    let (link, mut robot) = loopback();
+    let clock = ManualClock::new();
+    let period = Duration::from_secs_f64(bridge.period_s());
+    let mut fsm_cfg = rt.fsm_config();
+    fsm_cfg.move_duration = period; // the physics is held during the walk to RunPolicy
+    let fsm = Fsm::new(fsm_cfg).map_err(|e| EvalError::invalid("deploy FSM", e.to_string()))?;
+    let mut ctl = Controller::new(fsm, link, clock.clone());
+    let control_hz = 1.0 / period.as_secs_f64();
+    let decimation = (control_hz / artifact.contract.control_hz).round().max(1.0) as u32;
+    let run = RunConfig {
+        control_period: period,
+        policy_decimation: decimation,
+        max_ticks: Some(8 + (spec.cfg.episode.max_steps as u64 + 2) * decimation as u64),
+        realtime: false,
+        ..RunConfig::default()
+    };
+    robot.publish_state(bridge.state()).map_err(|e| EvalError::invalid("loopback", e.to_string()))?;
+
+    rt.reset(0);
+    let action = Cell::new([0f32; NUM_ACTIONS]);
+    let stop = AtomicBool::new(false);
+    let mut started = false;
+    let mut damped = false;
+    let mut ticks = 0u32;
+    let mut ended: Option<(EpisodeInfo, EpisodeRecord)> = None;
+    let mut failure: Option<EvalError> = None;
+    let mut cmd = haic_deploy::LowCmd::default();
+    let stats = run_deploy(
+        &mut ctl,
+        &run,
+        |state, targets| {
+            rt.tick_low_state(state, targets);
+            action.set(*rt.action());
+            true
+        },
+        |info| {
+            clock.advance(period);
+            if robot.poll_cmd(&mut cmd).unwrap_or(false) {
+                bridge.accept_cmd(&cmd);
+            }
+            let input = match info.mode {
+                Mode::ZeroTorque if !started => Some(Input::MoveToDefault),
+                Mode::Hold if !started => Some(Input::RunPolicy),
+                _ => None,
+            };
+            if info.mode == Mode::RunPolicy && !started {
+                started = true; // the policy runs on this tick from the clip's state
+            } else if started {
+                damped |= info.mode != Mode::RunPolicy;
+                if let Err(e) = bridge.step() {
+                    failure = Some(EvalError::invalid("sim bridge", e.to_string()));
+                    stop.store(true, Ordering::Relaxed);
+                    return None;
+                }
+                ticks += 1;
+                if ticks.is_multiple_of(decimation) {
+                    let d = &bridge.sim.data;
+                    let (_, _, _, done) = env.step_external(&action.get(), d.qpos(), d.qvel(), &mut pol, &mut prv, &mut wm);
+                    if let Some(i) = done {
+                        let rec = env.take_record().unwrap_or_else(|| EpisodeRecord::new(1.0 / haic_env::spec::CONTROL_HZ));
+                        ended = Some((i, rec));
+                        stop.store(true, Ordering::Relaxed);
+                    }
+                }
+            }
+            let _ = robot.publish_state(bridge.state());
+            input
+        },
+        &stop,
+    )
+    .map_err(|e| EvalError::invalid("deploy loop", e.to_string()))?;
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    let (info, rec) = ended.ok_or_else(|| {
+        EvalError::invalid("sim2sim", format!("the episode did not end within {} deploy ticks (final mode {:?})", stats.ticks, stats.final_mode))
+    })?;
+    Ok((info, rec, damped, bridge.stats().physics_steps))
+}
