@@ -23,9 +23,10 @@
 //! **The comparison row** ("training sim") runs the same artifact through the same runtime in the
 //! training env (5 ms physics, PD inside the env) with `haic_learn`'s episode runner, the env's
 //! readings as the robot's; the two rows differ by the physics and the deploy stack only.
-//! Randomized physics carries over to the bridge as the episode's randomized model (masses,
-//! friction, gains are not: the bridge applies the command's gains); encoder offsets, action
-//! delay and pushes of the env do not act on the bridge.
+//! Randomized physics carries over to the bridge as the episode's randomized MuJoCo model (the
+//! parameters the env writes into its model copy at reset, e.g. masses and friction); what the
+//! env applies outside the model — PD gain scales (the bridge applies the command's gains),
+//! encoder offsets, action delay, pushes — does not act on the bridge.
 
 use std::cell::Cell;
 use std::path::{Path, PathBuf};
