@@ -60,11 +60,15 @@ pub struct Sim2SimOptions {
     pub physics: Physics,
     /// Cap on control steps per episode (a time-out, as the task's `max_steps`); `None`: the task's.
     pub max_steps: Option<usize>,
+    /// The checkpoint (file or run folder) the artifact was exported from: when set, its
+    /// `haic eval` row ([`haic_learn::evaluate`], same task, episodes, seed and physics; the
+    /// task's own episode length) is reported too.
+    pub checkpoint: Option<PathBuf>,
 }
 
 impl Default for Sim2SimOptions {
     fn default() -> Self {
-        Self { task: None, data_root: haic_env::spec::default_data_root(), episodes: 1, seed: 0, physics: Physics::Nominal, max_steps: None }
+        Self { task: None, data_root: haic_env::spec::default_data_root(), episodes: 1, seed: 0, physics: Physics::Nominal, max_steps: None, checkpoint: None }
     }
 }
 
@@ -75,6 +79,8 @@ pub struct Sim2SimReport {
     pub sim2sim: EvalReport,
     /// The artifact in the training simulator.
     pub training_sim: EvalReport,
+    /// `haic eval` of [`Sim2SimOptions::checkpoint`], if given.
+    pub checkpoint_eval: Option<EvalReport>,
     /// Episodes in which the deploy FSM left RunPolicy (it damped) before the episode ended.
     pub fsm_damped: usize,
     /// Bridge physics steps over all episodes.
@@ -95,6 +101,7 @@ impl Sim2SimReport {
         serde_json::json!({
             "sim2sim": self.sim2sim.to_json(),
             "training_sim": self.training_sim.to_json(),
+            "checkpoint_eval": self.checkpoint_eval.as_ref().map(|r| r.to_json()),
             "gap": gap,
             "fsm_damped": self.fsm_damped,
             "physics_steps": self.physics_steps,
@@ -191,7 +198,22 @@ pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, Eval
     };
     let (ti, tr) = run_episodes_with(&mut act, &spec, opts.episodes, 1, opts.seed, 1)?;
     let training_sim = report(&spec, path, opts.physics, &ti, &tr);
-    Ok(Sim2SimReport { sim2sim, training_sim, fsm_damped, physics_steps })
+    let checkpoint_eval = match &opts.checkpoint {
+        None => None,
+        Some(c) => {
+            let eo = haic_learn::EvalOptions {
+                task: Some(spec.name.clone()),
+                data_root: opts.data_root.clone(),
+                episodes: opts.episodes,
+                seed: opts.seed,
+                threads: 1,
+                parallel: 1,
+                physics: opts.physics,
+            };
+            Some(haic_learn::evaluate(c, &eo)?)
+        }
+    };
+    Ok(Sim2SimReport { sim2sim, training_sim, checkpoint_eval, fsm_damped, physics_steps })
 }
 
 fn episode(spec: &Arc<TaskSpec>, rt: &mut PolicyRuntime, artifact: &PolicyArtifact, seed: u64) -> Result<(EpisodeInfo, EpisodeRecord, bool, u64), EvalError> {

@@ -202,6 +202,9 @@ pub struct Sim2SimArgs {
     pub seed: u64,
     #[arg(long)]
     pub data: Option<PathBuf>,
+    /// The checkpoint (or run folder) the artifact came from: adds its `haic eval` row.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
     /// Print JSON (both rows and their gap) instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -215,6 +218,7 @@ pub fn run_sim2sim(a: Sim2SimArgs) -> Result<()> {
         seed: a.seed,
         physics: physics(&a.physics)?,
         max_steps: a.max_steps,
+        checkpoint: a.checkpoint,
     };
     let r = haic_eval::sim2sim::sim2sim(&a.policy, &o).context("haic sim2sim")?;
     if a.json {
@@ -222,6 +226,9 @@ pub fn run_sim2sim(a: Sim2SimArgs) -> Result<()> {
         return Ok(());
     }
     println!("{}", r.sim2sim.markdown_header());
+    if let Some(c) = &r.checkpoint_eval {
+        println!("{}", c.markdown_row("haic eval (checkpoint)"));
+    }
     println!("{}", r.training_sim.markdown_row("training sim (5 ms, env PD)"));
     println!("{}", r.sim2sim.markdown_row("sim2sim (bridge 0.25 ms, deploy stack)"));
     println!(

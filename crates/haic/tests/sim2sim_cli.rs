@@ -61,6 +61,24 @@ fn sim2sim_runs_an_exported_artifact_repeatably_and_refuses_another_task() {
     let b = sim2sim_json(&policy);
     assert_eq!(a.to_string(), b.to_string());
 
+    // With the checkpoint it came from: its `haic eval` row, which the artifact's row in the
+    // training sim reproduces (the export carries the same actor and normalizer).
+    let out = haic()
+        .args(["sim2sim", "--policy"])
+        .arg(&policy)
+        .args(["--task", "default", "--episodes", "1", "--json", "--checkpoint"])
+        .arg(dir.join("run"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "sim2sim --checkpoint: {}", String::from_utf8_lossy(&out.stderr));
+    let c: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (ck, tr) = (&c["checkpoint_eval"], &c["training_sim"]);
+    assert_eq!(ck["mean_episode_length"], tr["mean_episode_length"]);
+    for m in ["E_mpbpe", "E_mpjpe", "E_mpope"] {
+        let (x, y) = (ck["metrics"][m]["mean"].as_f64().unwrap(), tr["metrics"][m]["mean"].as_f64().unwrap());
+        assert!((x - y).abs() <= 1e-4 * x.abs().max(1.0), "{m}: checkpoint {x} vs artifact {y}");
+    }
+
     // Another task: refused, naming both.
     let out = haic().args(["sim2sim", "--policy"]).arg(&policy).args(["--task", "box_1", "--episodes", "1"]).output().unwrap();
     assert!(!out.status.success());
