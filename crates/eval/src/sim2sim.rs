@@ -184,7 +184,7 @@ pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, Eval
     let sim2sim = report(&spec, path, opts.physics, &infos, &records);
 
     // The same artifact, the same runtime, in the training env.
-    let mut runtimes = vec![rt];
+    let mut runtimes = [rt];
     let mut act = |v: &haic_env::VecEnv, out: &mut [f32]| {
         for (i, env) in v.envs().iter().enumerate() {
             let r = &mut runtimes[i];
