@@ -35,7 +35,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use haic_bridge::{SimBridge, SimConfig};
-use haic_core::metrics::{EpisodeRecord, MetricSummary};
+use haic_core::metrics::EpisodeRecord;
 use haic_core::robot::NUM_ACTIONS;
 use haic_deploy::{
     loopback, run_deploy, Controller, Fsm, Input, ManualClock, Mode, PolicyArtifact, PolicyRuntime, RobotState, RobotTransport, RunConfig,
@@ -139,26 +139,7 @@ fn resolve(artifact: &PolicyArtifact, opts: &Sim2SimOptions) -> Result<Arc<TaskS
 }
 
 fn report(spec: &TaskSpec, path: &Path, physics: Physics, infos: &[EpisodeInfo], records: &[EpisodeRecord]) -> EvalReport {
-    let n = infos.len().max(1) as f64;
-    let skate = spec.objects.iter().any(|o| o.asset == haic_sim::scene::Asset::Skateboard);
-    let mut endings = std::collections::BTreeMap::new();
-    for e in infos {
-        *endings.entry(e.termination.map_or("time_out", |t| t.as_str()).to_string()).or_insert(0) += 1;
-    }
-    EvalReport {
-        task: spec.name.clone(),
-        checkpoint: path.to_path_buf(),
-        iteration: 0,
-        episodes: infos.len(),
-        physics,
-        success_rate: infos.iter().filter(|e| e.success).count() as f64 / n,
-        glide_rate: skate.then(|| infos.iter().filter(|e| e.max_on_board_s > 1.0).count() as f64 / n),
-        mean_episode_length: infos.iter().map(|e| e.length as f64).sum::<f64>() / n,
-        mean_return: infos.iter().map(|e| e.ret).sum::<f64>() / n,
-        metrics: MetricSummary::from_episodes(records),
-        per_episode: infos.iter().map(|e| (e.length, e.ret, e.terminated, e.success)).collect(),
-        endings,
-    }
+    EvalReport::from_episodes(spec, path.to_path_buf(), 0, physics, infos, records)
 }
 
 /// Runs `opts.episodes` sim2sim episodes of the artifact at `path` and the same number in the

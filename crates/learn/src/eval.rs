@@ -407,6 +407,21 @@ pub fn evaluate_baseline(task: &str, baseline: Baseline, opts: &EvalOptions) -> 
     Ok(report(&spec, PathBuf::from(name), 0, opts.physics, &infos, &records, skate))
 }
 
+impl EvalReport {
+    /// The report of finished episodes and their records (success, glide, means, the paper's
+    /// metrics, endings per termination rule), for any way the episodes were run.
+    pub fn from_episodes(
+        spec: &TaskSpec,
+        checkpoint: PathBuf,
+        iteration: u64,
+        physics: Physics,
+        infos: &[EpisodeInfo],
+        records: &[EpisodeRecord],
+    ) -> EvalReport {
+        report(spec, checkpoint, iteration, physics, infos, records, is_skateboard(spec))
+    }
+}
+
 fn report(
     spec: &TaskSpec,
     checkpoint: PathBuf,
@@ -416,7 +431,7 @@ fn report(
     records: &[EpisodeRecord],
     skate: bool,
 ) -> EvalReport {
-    let n = infos.len() as f64;
+    let n = infos.len().max(1) as f64;
     let per_episode: Vec<(usize, f64, bool, bool)> = infos
         .iter()
         .map(|e| (e.length, e.ret, e.terminated, episode_success(e, skate)))

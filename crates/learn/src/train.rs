@@ -469,14 +469,7 @@ impl Trainer {
                             lc.path.display()
                         )));
                     };
-                    let ck = cfg.out_dir.join("checkpoints");
-                    if !list_checkpoints(&ck)?.is_empty() {
-                        return Err(LearnError::Config(format!(
-                            "{} already holds checkpoints; resume it (--resume {}) or choose another output folder",
-                            ck.display(),
-                            cfg.out_dir.display()
-                        )));
-                    }
+                    ensure_no_checkpoints(&cfg.out_dir)?;
                     let teacher = lc.learner(threads)?;
                     let s1 = Stage1::load(s1cfg.clone(), &lc.ckpt, threads)?;
                     let s2cfg = cfg.stage2.clone().unwrap_or(Stage2Config { world_model: s1cfg.world_model, ..Default::default() });
@@ -537,14 +530,7 @@ impl Trainer {
                 let mut state = meta.state.clone();
                 state.num_envs = cfg.num_envs;
                 let run_dir = if cfg.teacher.is_some() {
-                    let ck = cfg.out_dir.join("checkpoints");
-                    if !list_checkpoints(&ck)?.is_empty() {
-                        return Err(LearnError::Config(format!(
-                            "{} already holds checkpoints; resume it (--resume {}) or choose another output folder",
-                            ck.display(),
-                            cfg.out_dir.display()
-                        )));
-                    }
+                    ensure_no_checkpoints(&cfg.out_dir)?;
                     cfg.out_dir.clone()
                 } else if dir.join("checkpoints").is_dir() {
                     dir.clone()
@@ -554,14 +540,7 @@ impl Trainer {
                 (spec, ppo, state, run_dir, contract)
             }
             (None, None) => {
-                let ck = cfg.out_dir.join("checkpoints");
-                if !list_checkpoints(&ck)?.is_empty() {
-                    return Err(LearnError::Config(format!(
-                        "{} already holds checkpoints; resume it (--resume {}) or choose another output folder",
-                        ck.display(),
-                        cfg.out_dir.display()
-                    )));
-                }
+                ensure_no_checkpoints(&cfg.out_dir)?;
                 let spec = TaskSpec::builtin(&cfg.task, &cfg.data_root)?;
                 let (p, q) = (spec.layout.policy.dim(), spec.layout.privileged.dim());
                 let mut ppo_cfg = cfg.ppo.clone();
@@ -1028,6 +1007,19 @@ impl Trainer {
             stage1,
         })
     }
+}
+
+/// A fresh run (or a new stage) must not write into a folder that already holds checkpoints.
+fn ensure_no_checkpoints(out_dir: &Path) -> Result<(), LearnError> {
+    let ck = out_dir.join("checkpoints");
+    if !list_checkpoints(&ck)?.is_empty() {
+        return Err(LearnError::Config(format!(
+            "{} already holds checkpoints; resume it (--resume {}) or choose another output folder",
+            ck.display(),
+            out_dir.display()
+        )));
+    }
+    Ok(())
 }
 
 /// `<run>` for `<run>/checkpoints/ckpt_x.bin` (or the file's folder).
