@@ -104,6 +104,11 @@ impl Pacer {
             std::thread::sleep(w);
         }
     }
+    /// Forgets the schedule: the next tick is due at once, and a planned pause before it (one
+    /// the caller spent on purpose, e.g. waiting for acknowledgements) is not an overrun.
+    pub fn restart(&mut self) {
+        self.next = None;
+    }
     /// Times the schedule was restarted because a tick was later than `max_lag`.
     pub fn overruns(&self) -> u64 {
         self.overruns

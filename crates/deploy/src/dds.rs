@@ -425,6 +425,13 @@ impl<Out: Encode + 'static, In: Encode + 'static> DdsEndpoint<Out, In> {
     ///   is also true while the writer has matched no reliable reader, which is why
     ///   [`Delivery::confirmed`] asks for `reliable == readers` as well.
     pub fn delivery_now(&self) -> Delivery {
+        self.delivery_within(Duration::ZERO)
+    }
+
+    /// [`Self::delivery_now`], but waiting up to `max_wait` for the acknowledgements of every
+    /// sample written so far (rustdds' `wait_for_acknowledgments(max_wait)`; it returns as soon
+    /// as they are in). Waits only where waiting can help: when every known reader is reliable.
+    pub fn delivery_within(&self, max_wait: Duration) -> Delivery {
         let own = self.participant.guid().prefix;
         let (mut readers, mut reliable) = (0, 0);
         for r in self.participant.discovered_readers() {
@@ -437,7 +444,8 @@ impl<Out: Encode + 'static, In: Encode + 'static> DdsEndpoint<Out, In> {
                 reliable += 1;
             }
         }
-        let acknowledged = self.writer.wait_for_acknowledgments(Duration::ZERO).unwrap_or(false);
+        let wait = if readers > 0 && reliable == readers { max_wait } else { Duration::ZERO };
+        let acknowledged = self.writer.wait_for_acknowledgments(wait).unwrap_or(false);
         Delivery { readers, reliable, acknowledged }
     }
 
@@ -469,8 +477,8 @@ impl Transport for DdsTransport {
     fn other_publishers(&self) -> usize {
         self.other_writers()
     }
-    fn delivery(&mut self) -> Delivery {
-        self.delivery_now()
+    fn delivery(&mut self, max_wait: Duration) -> Delivery {
+        self.delivery_within(max_wait)
     }
 }
 

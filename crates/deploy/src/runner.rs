@@ -10,7 +10,10 @@
 //! rate, so that the last command the robot sees is Damping, not the last target with gains on:
 //! for at least [`RunConfig::stop_damping_min`], then until the transport reports the commands
 //! delivered ([`crate::transport::Delivery::confirmed`]: every matched reader acknowledged them),
-//! and at most [`RunConfig::stop_damping_max`] in all. A best-effort reader (what the Unitree SDKs
+//! and at most [`RunConfig::stop_damping_max`] in all. Where every reader acknowledges, the loop
+//! pauses after each write past the minimum (one control period, doubling) so that an
+//! acknowledgement can catch up with the newest write; against best-effort readers it does not
+//! pause. A best-effort reader (what the Unitree SDKs
 //! create) never acknowledges, so against one the loop runs the whole maximum: 500 ms = 250
 //! Damping commands by default, any one of which leaves the robot damped. The counts are in
 //! [`DeployStats::stop`]. One command and an exit ≈ 20 ms later reached a CycloneDDS subscriber in
@@ -222,8 +225,14 @@ where
         let mut report = StopReport::default();
         if published_before == 0 {
             // Never heard from the robot, never commanded it: nothing to override.
-            report.delivery = ctl.transport.delivery();
+            report.delivery = ctl.transport.delivery(Duration::ZERO);
         }
+        // After the minimum, a write every 2 ms would always be newer than the last
+        // acknowledgement (an ACKNACK round trip on a loaded 2-core host exceeds a tick), so where
+        // every reader acknowledges, the loop pauses after each write to let the acknowledgement
+        // of everything written come back: one control period, doubling each time, within the
+        // maximum. The reliable writer repairs lost samples itself during the pause.
+        let mut ack_wait = cfg.control_period;
         while published_before > 0 && report.ticks < max_ticks {
             if cfg.realtime {
                 pacer.wait(&ctl.clock);
@@ -232,12 +241,24 @@ where
             report.ticks += 1;
             stats.ticks += 1;
             stats.ticks_in_mode[m as usize] += 1;
-            if report.ticks >= min_ticks {
-                report.delivery = ctl.transport.delivery();
-                if report.delivery.confirmed() {
-                    report.confirmed = true;
+            if report.ticks < min_ticks {
+                continue;
+            }
+            report.delivery = ctl.transport.delivery(Duration::ZERO);
+            let all_acknowledge = report.delivery.readers > 0 && report.delivery.reliable == report.delivery.readers;
+            if cfg.realtime && all_acknowledge && !report.delivery.acknowledged {
+                // Pausing stretches the sequence in time, so it is bounded in time here too.
+                let left = cfg.stop_damping_max.saturating_sub(ctl.clock.now().saturating_sub(t0));
+                if left.is_zero() {
                     break;
                 }
+                report.delivery = ctl.transport.delivery(ack_wait.min(left));
+                ack_wait = (ack_wait * 2).min(cfg.stop_damping_max);
+                pacer.restart();
+            }
+            if report.delivery.confirmed() {
+                report.confirmed = true;
+                break;
             }
         }
         report.damping_cmds = ctl.published() - published_before;

@@ -67,9 +67,10 @@ pub trait Transport {
     fn poll_state(&mut self, out: &mut LowState) -> Result<bool, DeployError>;
     /// Number of publishers on `rt/lowcmd` other than this transport's own writer.
     fn other_publishers(&self) -> usize;
-    /// Delivery of the commands published so far. May allocate (DDS reads its discovery
+    /// Delivery of the commands published so far, waiting up to `max_wait` for outstanding
+    /// acknowledgements (zero: look, do not wait). May allocate (DDS reads its discovery
     /// database): for the stop sequence of [`crate::run_deploy`], not for every tick.
-    fn delivery(&mut self) -> Delivery;
+    fn delivery(&mut self, max_wait: std::time::Duration) -> Delivery;
 }
 
 /// What a robot (or a simulator standing in for one) needs from the link: `rt/lowstate` out,
@@ -141,7 +142,7 @@ impl Transport for LoopbackTransport {
     }
     /// The loopback's one reader (the [`LoopbackRobot`] end) holds every command in its slot as
     /// soon as it is published: always delivered.
-    fn delivery(&mut self) -> Delivery {
+    fn delivery(&mut self, _max_wait: std::time::Duration) -> Delivery {
         Delivery { readers: 1, reliable: 1, acknowledged: true }
     }
 }

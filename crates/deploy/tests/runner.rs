@@ -97,7 +97,7 @@ impl Transport for Unacked {
     fn other_publishers(&self) -> usize {
         0
     }
-    fn delivery(&mut self) -> Delivery {
+    fn delivery(&mut self, _max_wait: std::time::Duration) -> Delivery {
         Delivery { readers: 1, reliable: 0, acknowledged: true }
     }
 }
