@@ -7,6 +7,8 @@
 //! * [`robustness`] — one perturbation at a time, everything else nominal: CSV and PNG;
 //! * [`sim2sim`] — the exported artifact through the deploy stack against the bridge's physics, next
 //!   to the same artifact in the training simulator;
+//! * [`trajectory`] — the paper's analysis figure: reference, simulated and predicted object
+//!   trajectory of a student's episode;
 //! * [`plot`] — line panels with one curve per checkpoint.
 
 pub mod error;
@@ -15,6 +17,7 @@ pub mod plot;
 pub mod render;
 pub mod robustness;
 pub mod sim2sim;
+pub mod trajectory;
 pub mod video;
 
 pub use error::{EvalError, GL_PACKAGES};

@@ -190,6 +190,7 @@ pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, Eval
                 threads: 1,
                 parallel: 1,
                 physics: opts.physics,
+                actor: haic_learn::EvalActor::Auto,
             };
             Some(haic_learn::evaluate(c, &eo)?)
         }

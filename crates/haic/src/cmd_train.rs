@@ -308,6 +308,14 @@ pub struct EvalArgs {
     /// Episodes to film with `--video`.
     #[arg(long, default_value_t = 4)]
     pub video_episodes: usize,
+    /// Which policy of the checkpoint acts: `auto` (the student of a stage-1/2 checkpoint, else
+    /// the teacher), `teacher` or `student`.
+    #[arg(long, default_value = "auto")]
+    pub actor: String,
+    /// A student only: write the first episode's object trajectory (reference, simulated,
+    /// predicted; the paper's analysis figure) to this PNG.
+    #[arg(long)]
+    pub trajectory: Option<PathBuf>,
     /// `mp4`, `webm` or `gif` (MP4 / WebM need ffmpeg; without it GIFs are written).
     #[arg(long, default_value = "mp4")]
     pub video_format: String,
@@ -315,7 +323,8 @@ pub struct EvalArgs {
 
 pub fn run_eval(a: EvalArgs) -> Result<()> {
     let physics = haic_learn::Physics::parse(&a.physics).with_context(|| format!("--physics {}: expected `nominal` or `randomized`", a.physics))?;
-    let mut o = haic_learn::eval::EvalOptions { task: a.task, episodes: a.episodes, seed: a.seed, physics, ..Default::default() };
+    let actor = haic_learn::EvalActor::parse(&a.actor).with_context(|| format!("--actor {}: expected `auto`, `teacher` or `student`", a.actor))?;
+    let mut o = haic_learn::eval::EvalOptions { task: a.task, episodes: a.episodes, seed: a.seed, physics, actor, ..Default::default() };
     if let Some(d) = a.data {
         o.data_root = d;
     }
@@ -340,11 +349,25 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
             r.iteration
         );
         println!("{}", r.markdown_header());
-        let method = if a.baseline.is_some() { r.checkpoint.display().to_string() } else { "ppo".into() };
+        let method = if a.baseline.is_some() { r.checkpoint.display().to_string() } else { r.actor.clone() };
         println!("{}", r.markdown_row(&format!("{method} ({})", r.physics.as_str())));
         println!("mean episode length {:.1} steps, mean return {:.2}", r.mean_episode_length, r.mean_return);
         let endings: Vec<String> = r.endings.iter().map(|(k, v)| format!("{k} {v}")).collect();
         println!("endings: {}", endings.join(", "));
+        if let Some(e) = &r.world_model {
+            println!(
+                "world model (object adapter vs simulator, {} samples): position {:.4} ± {:.4} m, rotation {:.4} ± {:.4} rad, velocity {:.3} ± {:.3} m/s, angular velocity {:.3} ± {:.3} rad/s, acceleration {:.2} ± {:.2} m/s², angular acceleration {:.2} ± {:.2} rad/s²",
+                e.samples, e.pos_m.mean, e.pos_m.std, e.rot_rad.mean, e.rot_rad.std, e.lin_vel_mps.mean, e.lin_vel_mps.std,
+                e.ang_vel_radps.mean, e.ang_vel_radps.std, e.lin_acc_mps2.mean, e.lin_acc_mps2.std, e.ang_acc_radps2.mean, e.ang_acc_radps2.std
+            );
+        }
+    }
+    if let Some(png) = &a.trajectory {
+        let Some(t) = &r.trajectory else { bail!("--trajectory: only a student's evaluation has an object estimate (this one ran the {})", r.actor) };
+        haic_eval::trajectory::write_trajectory_png(png, t)?;
+        if !a.json {
+            println!("trajectory      {}", png.display());
+        }
     }
     if let Some(dir) = &a.video {
         let Some(c) = &a.checkpoint else { bail!("--video films a checkpoint's episodes; it does not take --baseline") };

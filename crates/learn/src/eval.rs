@@ -20,6 +20,8 @@ use haic_nn::RunningNorm;
 use serde::Serialize;
 
 use crate::checkpoint::{LoadedCheckpoint, PolicyContract};
+use crate::student_policy::StudentPolicy;
+use crate::world_model::{object_errors, ObjectErrors};
 use crate::modules::{ActorTape, TeacherActor};
 use crate::ppo::concat_rows;
 use crate::train::{episode_success, is_skateboard, resolve_threads};
@@ -162,6 +164,33 @@ pub struct EvalOptions {
     pub parallel: usize,
     /// Nominal or randomized physics.
     pub physics: Physics,
+    /// Which policy of the checkpoint acts.
+    pub actor: EvalActor,
+}
+
+/// Which policy of a checkpoint [`evaluate`] runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum EvalActor {
+    /// The student of a stage-1/2 checkpoint, else the teacher.
+    #[default]
+    Auto,
+    /// The teacher (stage 1: the one being trained next to the student, `ac.*`; stage 2: the
+    /// frozen stage-1 teacher, `teacher.*`).
+    Teacher,
+    /// The student ([`StudentPolicy`]); refused for a teacher checkpoint.
+    Student,
+}
+
+impl EvalActor {
+    /// `auto` / `teacher` / `student`.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "auto" => Some(EvalActor::Auto),
+            "teacher" => Some(EvalActor::Teacher),
+            "student" => Some(EvalActor::Student),
+            _ => None,
+        }
+    }
 }
 
 impl Default for EvalOptions {
@@ -174,6 +203,7 @@ impl Default for EvalOptions {
             threads: 0,
             parallel: 16,
             physics: Physics::Nominal,
+            actor: EvalActor::Auto,
         }
     }
 }
@@ -219,6 +249,30 @@ pub struct EvalReport {
     /// Episodes ended by each termination rule (`haic_env::Termination::as_str`), time-outs
     /// under `time_out`.
     pub endings: std::collections::BTreeMap<String, usize>,
+    /// The policy that acted: `teacher` or `student`.
+    pub actor: String,
+    /// A student only: the object adapter's errors against the simulator's object state over
+    /// every step of every episode but each episode's first (no acceleration yet), per object.
+    pub world_model: Option<ObjectErrors>,
+    /// A student only: the first episode's object trajectory (reference, simulated, predicted).
+    pub trajectory: Option<ObjectTrajectory>,
+}
+
+/// One episode's object trajectory in the world frame (the paper's analysis figure): the clip's
+/// reference, the simulated object, and the student's estimate `p̂` (predicted in the robot's
+/// root frame, moved to the world by the simulated root pose). Positions in m, `[steps][3]`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ObjectTrajectory {
+    /// The object's clip body name.
+    pub object: String,
+    /// Time since the episode's start, s `[steps]`.
+    pub t_s: Vec<f64>,
+    /// Reference position (clip), m.
+    pub reference: Vec<[f64; 3]>,
+    /// Simulated position (MuJoCo), m.
+    pub simulated: Vec<[f64; 3]>,
+    /// Predicted position (object adapter), m.
+    pub predicted: Vec<[f64; 3]>,
 }
 
 fn sig(v: f64, digits: usize) -> String {
@@ -263,6 +317,8 @@ impl EvalReport {
             "mean_return": self.mean_return,
             "endings": self.endings,
             "metrics": m,
+            "actor": self.actor,
+            "world_model": self.world_model,
         })
     }
 
@@ -345,9 +401,39 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Lea
     }
     let lc = LoadedCheckpoint::open(checkpoint)?;
     let spec = task_for(&lc, opts.task.as_deref(), &opts.data_root)?;
-    lc.check(&PolicyContract::like(&lc.meta.contract, &spec, &lc.meta.ppo))?;
+    if lc.meta.stage2.is_some() {
+        // A stage-2 contract describes the student (`policy ++ world_model_latent`, the latent
+        // being no observation group); the observation groups are what must fit.
+        let mut recorded = lc.meta.contract.clone();
+        recorded.actor_input = vec!["policy".into(), "privileged".into()];
+        let current = PolicyContract::like(&recorded, &spec, &lc.meta.ppo);
+        // The student's network sizes are checked against its world model on loading.
+        recorded.actor_sizes = current.actor_sizes.clone();
+        recorded.priv_encoder_sizes = current.priv_encoder_sizes.clone();
+        recorded.check_compatible(&current).map_err(|message| LearnError::Contract {
+            path: lc.path.clone(),
+            message: format!("does not fit task `{}`: {message}", current.task),
+        })?;
+    } else {
+        lc.check(&PolicyContract::like(&lc.meta.contract, &spec, &lc.meta.ppo))?;
+    }
     let threads = resolve_threads(opts.threads);
-    let mut policy = TeacherPolicy::from_checkpoint(&lc, threads)?;
+    let student = match opts.actor {
+        EvalActor::Auto => StudentPolicy::in_checkpoint(&lc),
+        EvalActor::Teacher => false,
+        EvalActor::Student => true,
+    };
+    if student {
+        return evaluate_student(&lc, spec, opts, threads);
+    }
+    let mut policy = if lc.meta.stage2.is_some() {
+        // Stage 2's `ac` is the student; its frozen teacher is kept under `teacher`.
+        let ac = crate::ppo::ActorCritic::from_checkpoint(&lc.ckpt, "teacher")?;
+        let residual = lc.meta.stage2.as_ref().is_some_and(|c| c.teacher_residual_actions);
+        TeacherPolicy::from_actor_critic(&ac, residual, threads)
+    } else {
+        TeacherPolicy::from_checkpoint(&lc, threads)?
+    };
     let mut spec = spec;
     if opts.physics == Physics::Nominal {
         spec.cfg.make_nominal();
@@ -357,6 +443,92 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Lea
     let (infos, records) = run_episodes(&mut policy, &spec, opts.episodes, opts.parallel, opts.seed, threads)?;
     Ok(report(&spec, lc.path.clone(), lc.meta.state.iteration, opts.physics, &infos, &records, skate))
 }
+
+/// [`evaluate`] for the student of a stage-1/2 checkpoint: the same episodes, plus the object
+/// adapter's errors and the first episode's object trajectory.
+fn evaluate_student(lc: &LoadedCheckpoint, mut spec: TaskSpec, opts: &EvalOptions, threads: usize) -> Result<EvalReport, LearnError> {
+    let mut policy = StudentPolicy::from_checkpoint(lc, threads)?;
+    if spec.layout.policy.dim() != policy.policy_dim() {
+        return Err(LearnError::Config(format!(
+            "{}: the student reads a `policy` group of {} numbers, task `{}` has {}",
+            lc.path.display(),
+            policy.policy_dim(),
+            spec.name,
+            spec.layout.policy.dim()
+        )));
+    }
+    if opts.physics == Physics::Nominal {
+        spec.cfg.make_nominal();
+    }
+    let spec = Arc::new(spec);
+    let skate = is_skateboard(&spec);
+    let n_obj = policy.world_model.num_objects();
+    let w = haic_env::obs::OBJECT_STATE_DIM * n_obj;
+    // The object the trajectory follows: the first dynamic one (else the first).
+    let traj_obj = spec.objects.iter().position(|o| o.asset.is_dynamic()).unwrap_or(0);
+    let ob = &spec.objects[traj_obj];
+    let obj_body = spec.scene.objects[ob.index].body;
+    let clip_body = spec.scene.objects[ob.index].clip_body;
+    let pelvis = spec.scene.scene.robot.tracked_body[0];
+    let mut traj = ObjectTrajectory { object: spec.scene.objects[ob.index].name.clone(), ..Default::default() };
+    let (mut pred, mut target) = (Vec::new(), Vec::new());
+    // Per env of the current batch: steps seen in its first episode, and whether it ended.
+    let (mut seen, mut ended): (Vec<usize>, Vec<bool>) = (Vec::new(), Vec::new());
+    let mut batch = 0usize;
+    let mut failure: Option<LearnError> = None;
+    let mut act = |v: &VecEnv, out: &mut [f32]| {
+        let n = v.num_envs();
+        if seen.len() != n || v.envs().iter().all(|e| e.frame() == 0) && seen.iter().any(|&k| k > 0) {
+            // A new batch of episodes (all envs back at frame 0).
+            batch += (!seen.is_empty()) as usize;
+            seen = vec![0; n];
+            ended = vec![false; n];
+        }
+        if let Err(e) = policy.act_env(v, out) {
+            failure.get_or_insert(e);
+            out.fill(0.0);
+            return;
+        }
+        let s_hat = policy.state_estimate();
+        for i in 0..n {
+            if seen[i] > 0 && (v.terminated[i] != 0 || v.time_outs[i] != 0) {
+                ended[i] = true;
+            }
+            if ended[i] {
+                continue;
+            }
+            if seen[i] > 0 {
+                pred.extend_from_slice(&s_hat[i * w..(i + 1) * w]);
+                target.extend_from_slice(&v.world_model[i * w..(i + 1) * w]);
+            }
+            if batch == 0 && i == 0 {
+                let e = &v.envs()[0];
+                let d = e.mj_data();
+                let (rp, rq) = (d.xpos()[pelvis], d.xquat()[pelvis]);
+                let p = &s_hat[OBJECT_STATE_OFFSET * traj_obj..OBJECT_STATE_OFFSET * traj_obj + 3];
+                let local = [p[0] as f64, p[1] as f64, p[2] as f64];
+                traj.t_s.push(seen[0] as f64 / haic_env::spec::CONTROL_HZ);
+                traj.predicted.push(haic_core::math::frame_to_world(rp, rq, local));
+                traj.simulated.push(d.xpos()[obj_body]);
+                traj.reference.push(spec.clip.body_pos_w(e.frame().min(spec.frames() - 1))[clip_body]);
+            }
+            seen[i] += 1;
+        }
+    };
+    let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads)?;
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    let rows = pred.len() / w.max(1);
+    let mut r = report(&spec, lc.path.clone(), lc.meta.state.iteration, opts.physics, &infos, &records, skate);
+    r.actor = "student".into();
+    r.world_model = Some(object_errors(&pred, &target, rows, n_obj)?);
+    r.trajectory = Some(traj);
+    Ok(r)
+}
+
+/// Offset of object `o`'s state in the `world_model` group is `OBJECT_STATE_OFFSET · o`.
+const OBJECT_STATE_OFFSET: usize = haic_env::obs::OBJECT_STATE_DIM;
 
 /// A trivial policy to compare trained ones against.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -453,6 +625,9 @@ fn report(
         metrics: MetricSummary::from_episodes(records),
         per_episode,
         endings,
+        actor: "teacher".into(),
+        world_model: None,
+        trajectory: None,
     }
 }
 

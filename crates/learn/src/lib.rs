@@ -33,6 +33,7 @@ pub mod plot;
 pub mod ppo;
 pub mod stage1;
 pub mod stage2;
+pub mod student_policy;
 pub mod train;
 pub mod world_model;
 
@@ -43,7 +44,8 @@ pub use modules::{EncoderConfig, StudentActor, TeacherActor};
 pub use distill::{DistillConfig, DistillLoss, Distiller};
 pub use stage1::{Stage1, Stage1Config, Stage1Log};
 pub use stage2::{Stage2, Stage2Config};
-pub use eval::{evaluate, run_episodes, EvalOptions, EvalReport, Physics, TeacherPolicy};
+pub use eval::{evaluate, run_episodes, EvalActor, EvalOptions, EvalReport, ObjectTrajectory, Physics, TeacherPolicy};
+pub use student_policy::StudentPolicy;
 pub use ppo::{ActorCritic, AdvantageNorm, LrSchedule, Ppo, PpoConfig, Rollout, UpdateStats};
 pub use train::{train, IterLog, StopReason, TrainConfig, TrainSummary, Trainer};
 pub use world_model::{

@@ -45,11 +45,16 @@ pub struct Stage2Config {
     pub epochs: usize,
     /// Mini-batches per pass. Default 8 (the authors').
     pub mini_batches: usize,
+    /// Whether the frozen stage-1 teacher's actions are residual (reference action + network).
+    /// Recorded at the handover from the stage-1 contract (the stage-2 contract describes the
+    /// student, which has none), so that the teacher can still be evaluated. Default true (the
+    /// authors' teacher).
+    pub teacher_residual_actions: bool,
 }
 
 impl Default for Stage2Config {
     fn default() -> Self {
-        Stage2Config { world_model: WorldModelConfig::default(), epochs: 2, mini_batches: 8 }
+        Stage2Config { world_model: WorldModelConfig::default(), epochs: 2, mini_batches: 8, teacher_residual_actions: true }
     }
 }
 
@@ -103,7 +108,7 @@ pub struct Stage2 {
 }
 
 /// The `policy` slice `[..P]` of a normalizer over `policy ++ privileged`, with its eps and clip.
-fn slice_norm(n: &RunningNorm, p: usize) -> RunningNorm {
+pub(crate) fn slice_norm(n: &RunningNorm, p: usize) -> RunningNorm {
     let mut out = RunningNorm::new(p).with_eps(n.eps()).with_clip(n.clip());
     out.merge_stats(n.count(), &n.mean()[..p], &n.var()[..p]);
     out

@@ -472,7 +472,8 @@ impl Trainer {
                     ensure_no_checkpoints(&cfg.out_dir)?;
                     let teacher = lc.learner(threads)?;
                     let s1 = Stage1::load(s1cfg.clone(), &lc.ckpt, threads)?;
-                    let s2cfg = cfg.stage2.clone().unwrap_or(Stage2Config { world_model: s1cfg.world_model, ..Default::default() });
+                    let mut s2cfg = cfg.stage2.clone().unwrap_or(Stage2Config { world_model: s1cfg.world_model, ..Default::default() });
+                    s2cfg.teacher_residual_actions = meta.contract.residual_actions;
                     let (ppo, s2) = Stage2::handover(s2cfg, teacher, s1, threads)?;
                     (ppo, s2, cfg.out_dir.clone())
                 } else {
