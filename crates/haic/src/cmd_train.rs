@@ -34,6 +34,12 @@ pub struct TrainArgs {
     /// `kl` (the paper: KL(student ‖ teacher), σ learned too).
     #[arg(long, default_value = "mse")]
     pub distill_loss: String,
+    /// The student's world-model variant (the paper's ablation; `--stage distill`, carried on
+    /// into stage 2): `proprio`, `vec_pose`, `vec_dyn`, `geo_pose` or `haic` (default). The
+    /// baseline `hdmi_star` (HDMI*: a deployable actor trained by PPO from scratch, no object
+    /// estimate) is `--stage teacher` with the actor on the `policy` group; `rma` is not built.
+    #[arg(long)]
+    pub variant: Option<String>,
     /// Parallel environments.
     #[arg(long, default_value_t = 64)]
     pub envs: usize,
@@ -205,6 +211,13 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
         "policy" => true,
         other => bail!("--actor-obs {other}: expected `privileged` or `policy`"),
     };
+    match a.variant.as_deref() {
+        Some("hdmi_star") if !distill && !finetune => cfg.actor_policy_only = true,
+        Some("hdmi_star") => bail!("--variant hdmi_star is trained from scratch by PPO: use it with --stage teacher"),
+        Some("rma") => bail!("--variant rma (a latent adapted from a long proprioceptive history) is not built"),
+        Some(v) if !distill => bail!("--variant {v} is a world-model variant of the student: it goes with --stage distill (stage 2 keeps stage 1's)"),
+        _ => {}
+    }
     cfg.residual_actions = match a.residual.as_str() {
         "auto" => !cfg.actor_policy_only,
         "on" => true,
@@ -234,6 +247,11 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
         };
         let mut s1 = haic_learn::Stage1Config::default();
         s1.distill.loss = loss;
+        if let Some(v) = &a.variant {
+            s1.world_model.variant = haic_learn::world_model::Variant::parse(v).with_context(|| {
+                format!("--variant {v}: expected proprio, vec_pose, vec_dyn, geo_pose or haic for --stage distill (hdmi_star goes with --stage teacher)")
+            })?;
+        }
         cfg.stage1 = Some(s1);
         cfg.teacher = a.teacher.clone();
     }

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::projection::RotationForm;
+use super::variant::Variant;
 use crate::LearnError;
 
 /// World-model hyper-parameters. [`Default`] = the paper's table and the authors' code; a
@@ -11,6 +12,9 @@ use crate::LearnError;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WorldModelConfig {
+    /// Which of the object adapter's outputs the privilege adapter reads (the paper's ablation,
+    /// [`Variant`]). Default `haic` (all of them).
+    pub variant: Variant,
     /// Hidden widths of the object adapter, ELU. Default `[256, 256]` (paper: "adapters
     /// [256, 256]"; code: `object_adapt` MLP [256, 256]).
     pub object_hidden: Vec<usize>,
@@ -42,6 +46,7 @@ pub struct WorldModelConfig {
 impl Default for WorldModelConfig {
     fn default() -> Self {
         WorldModelConfig {
+            variant: Variant::Haic,
             object_hidden: vec![256, 256],
             privilege_hidden: vec![256, 256],
             latent_dim: 256,

@@ -17,6 +17,7 @@
 //! | [`privilege_adapter`] | the MLP to the teacher's latent, its input layout, its input gradient |
 //! | [`loss`] | Eq. 3: `λ_obj·MSE(ŝ, s) + λ_priv·MSE(ẑ, z)` and its gradient |
 //! | [`ema`] | the EMA copies of both adapters (rate 0.04 per iteration) |
+//! | [`variant`] | the paper's ablation: which outputs the privilege adapter reads (`proprio` … `haic`) |
 //! | [`config`] | [`WorldModelConfig`]: every hyper-parameter with its default and source |
 //! | [`model`] | [`WorldModel`]: the chain, one Adam and one grad-norm bound per adapter, EMA, checkpoint |
 //!
@@ -54,6 +55,7 @@ pub mod model;
 pub mod object_adapter;
 pub mod privilege_adapter;
 pub mod projection;
+pub mod variant;
 
 #[cfg(test)]
 mod tests;
@@ -64,6 +66,7 @@ pub use model::{PrivilegeInput, Weights, WorldModel, WorldModelBatch, WorldModel
 pub use object_adapter::{object_errors, MeanStd, ObjectAdapter, ObjectErrors};
 pub use privilege_adapter::PrivilegeAdapter;
 pub use projection::{RotationForm, PROJECTED_DIM};
+pub use variant::Variant;
 
 use haic_env::obs::POINTS_PER_OBJECT;
 use haic_env::TaskSpec;

@@ -147,6 +147,7 @@ impl WorldModel {
         let privilege = PrivilegeAdapter::new(
             policy_dim,
             num_objects,
+            cfg.variant,
             &cfg.privilege_hidden,
             cfg.latent_dim,
             &mut rng,
@@ -542,8 +543,8 @@ impl WorldModel {
         };
         let object = ObjectAdapter::from_mlp(mlp("object")?, o)?;
         let ema_object = ObjectAdapter::from_mlp(mlp("ema_object")?, o)?;
-        let privilege = PrivilegeAdapter::from_mlp(mlp("privilege")?, policy_dim, o)?;
-        let ema_privilege = PrivilegeAdapter::from_mlp(mlp("ema_privilege")?, policy_dim, o)?;
+        let privilege = PrivilegeAdapter::from_mlp(mlp("privilege")?, policy_dim, o, cfg.variant)?;
+        let ema_privilege = PrivilegeAdapter::from_mlp(mlp("ema_privilege")?, policy_dim, o, cfg.variant)?;
         let differs = |what: &str, stored: String, want: String| {
             Err(LearnError::Config(format!(
                 "world-model checkpoint `{p}`: {what} {stored}, config says {want}"

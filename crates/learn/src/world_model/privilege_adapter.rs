@@ -19,6 +19,7 @@ use haic_env::obs::OBJECT_STATE_DIM;
 use haic_nn::{Activation, Mlp, Rng, Tape};
 
 use super::projection::PROJECTED_DIM;
+use super::variant::Variant;
 use crate::LearnError;
 
 /// The privilege adapter: [`Mlp`] `policy ++ state ++ points → hidden… → latent`.
@@ -28,12 +29,14 @@ pub struct PrivilegeAdapter {
     pub mlp: Mlp,
     policy_dim: usize,
     num_objects: usize,
+    variant: Variant,
 }
 
 impl PrivilegeAdapter {
-    /// Input width for a policy group of `policy_dim` and `num_objects` objects.
-    pub fn input_dim(policy_dim: usize, num_objects: usize) -> usize {
-        policy_dim + (OBJECT_STATE_DIM + PROJECTED_DIM) * num_objects
+    /// Input width for a policy group of `policy_dim`, `num_objects` objects and `variant`
+    /// (which state entries and whether the points go in).
+    pub fn input_dim(policy_dim: usize, num_objects: usize, variant: Variant) -> usize {
+        policy_dim + (variant.state_entries() + if variant.points() { PROJECTED_DIM } else { 0 }) * num_objects
     }
 
     /// A fresh adapter, weights drawn from `rng`.
@@ -43,6 +46,7 @@ impl PrivilegeAdapter {
     pub fn new(
         policy_dim: usize,
         num_objects: usize,
+        variant: Variant,
         hidden: &[usize],
         latent_dim: usize,
         rng: &mut Rng,
@@ -53,7 +57,7 @@ impl PrivilegeAdapter {
             ));
         }
         let sizes = [
-            &[Self::input_dim(policy_dim, num_objects)][..],
+            &[Self::input_dim(policy_dim, num_objects, variant)][..],
             hidden,
             &[latent_dim][..],
         ]
@@ -63,26 +67,34 @@ impl PrivilegeAdapter {
             mlp,
             policy_dim,
             num_objects,
+            variant,
         })
     }
 
     /// Wraps a loaded network, checking its input width.
     ///
     /// # Errors
-    /// [`LearnError::Config`] if the input is not `policy_dim + 405·num_objects` wide.
-    pub fn from_mlp(mlp: Mlp, policy_dim: usize, num_objects: usize) -> Result<Self, LearnError> {
-        let want = Self::input_dim(policy_dim, num_objects);
+    /// [`LearnError::Config`] if the input is not [`PrivilegeAdapter::input_dim`] wide.
+    pub fn from_mlp(mlp: Mlp, policy_dim: usize, num_objects: usize, variant: Variant) -> Result<Self, LearnError> {
+        let want = Self::input_dim(policy_dim, num_objects, variant);
         if num_objects == 0 || mlp.in_dim() != want {
             return Err(LearnError::Config(format!(
-                "privilege adapter reads {} numbers, policy {policy_dim} + {num_objects} objects need {want}",
-                mlp.in_dim()
+                "privilege adapter reads {} numbers, policy {policy_dim} + {num_objects} objects of variant `{}` need {want}",
+                mlp.in_dim(),
+                variant.as_str()
             )));
         }
         Ok(PrivilegeAdapter {
             mlp,
             policy_dim,
             num_objects,
+            variant,
         })
+    }
+
+    /// The variant (which inputs it reads).
+    pub fn variant(&self) -> Variant {
+        self.variant
     }
 
     /// Input features.
@@ -112,7 +124,9 @@ impl PrivilegeAdapter {
     }
 
     /// Writes each row `policy ++ state ++ projected` into `out` `[rows, in_dim]`, from
-    /// `policy` `[rows, policy_dim]`, `state` `[rows, 21·O]` and `projected` `[rows, 384·O]`.
+    /// `policy` `[rows, policy_dim]`, `state` `[rows, 21·O]` and `projected` `[rows, 384·O]`:
+    /// of each object's state only the variant's leading entries, the points only if the
+    /// variant reads them (the `haic` variant: all of both).
     ///
     /// # Panics
     /// On a wrong length.
@@ -124,31 +138,19 @@ impl PrivilegeAdapter {
         rows: usize,
         out: &mut [f32],
     ) {
-        let (dp, ds, dq) = self.widths();
-        assert_eq!(
-            policy.len(),
-            rows * dp,
-            "assemble_input: policy must be [rows, {dp}]"
-        );
-        assert_eq!(
-            state.len(),
-            rows * ds,
-            "assemble_input: state must be [rows, {ds}]"
-        );
-        assert_eq!(
-            projected.len(),
-            rows * dq,
-            "assemble_input: projected must be [rows, {dq}]"
-        );
-        assert_eq!(
-            out.len(),
-            rows * (dp + ds + dq),
-            "assemble_input: out must be [rows, in_dim]"
-        );
-        for (r, o) in out.chunks_exact_mut(dp + ds + dq).enumerate() {
+        let (dp, ds, dq) = self.full_widths();
+        let (k, w, q) = (self.variant.state_entries(), self.in_dim(), self.points_width());
+        assert_eq!(policy.len(), rows * dp, "assemble_input: policy must be [rows, {dp}]");
+        assert_eq!(state.len(), rows * ds, "assemble_input: state must be [rows, {ds}]");
+        assert_eq!(projected.len(), rows * dq, "assemble_input: projected must be [rows, {dq}]");
+        assert_eq!(out.len(), rows * w, "assemble_input: out must be [rows, in_dim]");
+        for (r, o) in out.chunks_exact_mut(w).enumerate() {
             o[..dp].copy_from_slice(&policy[r * dp..(r + 1) * dp]);
-            o[dp..dp + ds].copy_from_slice(&state[r * ds..(r + 1) * ds]);
-            o[dp + ds..].copy_from_slice(&projected[r * dq..(r + 1) * dq]);
+            let st = &state[r * ds..(r + 1) * ds];
+            for (j, obj) in st.chunks_exact(OBJECT_STATE_DIM).enumerate() {
+                o[dp + j * k..dp + (j + 1) * k].copy_from_slice(&obj[..k]);
+            }
+            o[w - q..].copy_from_slice(&projected[r * dq..r * dq + q]);
         }
     }
 
@@ -169,9 +171,10 @@ impl PrivilegeAdapter {
         self.mlp.backward(tape, dlatent, dinput);
     }
 
-    /// From an input gradient `dinput` `[rows, in_dim]`: **adds** its state columns into
-    /// `dstate` `[rows, 21·O]` and **overwrites** `dprojected` `[rows, 384·O]` with its point
-    /// columns (the policy columns are dropped: observations are not learned).
+    /// From an input gradient `dinput` `[rows, in_dim]`: **adds** its state columns into the
+    /// entries of `dstate` `[rows, 21·O]` the variant reads and **overwrites** `dprojected`
+    /// `[rows, 384·O]` with its point columns (zeros when the variant reads no points; the
+    /// policy columns are dropped: observations are not learned).
     ///
     /// # Panics
     /// On a wrong length.
@@ -182,37 +185,36 @@ impl PrivilegeAdapter {
         dstate: &mut [f32],
         dprojected: &mut [f32],
     ) {
-        let (dp, ds, dq) = self.widths();
-        assert_eq!(
-            dinput.len(),
-            rows * (dp + ds + dq),
-            "split_input_grad: dinput must be [rows, in_dim]"
-        );
-        assert_eq!(
-            dstate.len(),
-            rows * ds,
-            "split_input_grad: dstate must be [rows, {ds}]"
-        );
-        assert_eq!(
-            dprojected.len(),
-            rows * dq,
-            "split_input_grad: dprojected must be [rows, {dq}]"
-        );
-        for (r, g) in dinput.chunks_exact(dp + ds + dq).enumerate() {
-            for (d, x) in dstate[r * ds..(r + 1) * ds].iter_mut().zip(&g[dp..dp + ds]) {
-                *d += x;
+        let (dp, ds, dq) = self.full_widths();
+        let (k, w, q) = (self.variant.state_entries(), self.in_dim(), self.points_width());
+        assert_eq!(dinput.len(), rows * w, "split_input_grad: dinput must be [rows, in_dim]");
+        assert_eq!(dstate.len(), rows * ds, "split_input_grad: dstate must be [rows, {ds}]");
+        assert_eq!(dprojected.len(), rows * dq, "split_input_grad: dprojected must be [rows, {dq}]");
+        if q == 0 {
+            dprojected.fill(0.0);
+        }
+        for (r, g) in dinput.chunks_exact(w).enumerate() {
+            for (j, obj) in dstate[r * ds..(r + 1) * ds].chunks_exact_mut(OBJECT_STATE_DIM).enumerate() {
+                for (d, x) in obj[..k].iter_mut().zip(&g[dp + j * k..dp + (j + 1) * k]) {
+                    *d += x;
+                }
             }
-            dprojected[r * dq..(r + 1) * dq].copy_from_slice(&g[dp + ds..]);
+            dprojected[r * dq..r * dq + q].copy_from_slice(&g[w - q..]);
         }
     }
 
-    /// (policy, state, projected) widths of the input.
-    fn widths(&self) -> (usize, usize, usize) {
-        (
-            self.policy_dim,
-            OBJECT_STATE_DIM * self.num_objects,
-            PROJECTED_DIM * self.num_objects,
-        )
+    /// (policy, state, projected) widths of the full inputs it is given.
+    fn full_widths(&self) -> (usize, usize, usize) {
+        (self.policy_dim, OBJECT_STATE_DIM * self.num_objects, PROJECTED_DIM * self.num_objects)
+    }
+
+    /// Point columns it reads: `384·O` or 0.
+    fn points_width(&self) -> usize {
+        if self.variant.points() {
+            PROJECTED_DIM * self.num_objects
+        } else {
+            0
+        }
     }
 }
 
@@ -223,7 +225,7 @@ mod tests {
     #[test]
     fn input_is_policy_then_state_then_points_and_the_gradient_splits_back() {
         let mut rng = Rng::new(2);
-        let a = PrivilegeAdapter::new(2, 1, &[4], 3, &mut rng).unwrap();
+        let a = PrivilegeAdapter::new(2, 1, Variant::Haic, &[4], 3, &mut rng).unwrap();
         assert_eq!(a.in_dim(), 2 + 21 + 384);
         let rows = 2;
         let policy: Vec<f32> = (0..rows * 2).map(|i| i as f32).collect();
@@ -245,7 +247,49 @@ mod tests {
         a.split_input_grad(&input, rows, &mut ds, &mut dq);
         assert_eq!(dq, proj);
         assert!(ds.iter().zip(&state).all(|(d, s)| *d == s + 1.0));
-        assert!(PrivilegeAdapter::from_mlp(a.mlp.clone(), 3, 1).is_err());
-        assert!(PrivilegeAdapter::from_mlp(a.mlp.clone(), 2, 1).is_ok());
+        assert!(PrivilegeAdapter::from_mlp(a.mlp.clone(), 3, 1, Variant::Haic).is_err());
+        assert!(PrivilegeAdapter::from_mlp(a.mlp.clone(), 2, 1, Variant::Haic).is_ok());
+        assert!(PrivilegeAdapter::from_mlp(a.mlp.clone(), 2, 1, Variant::GeoPose).is_err());
+    }
+
+    #[test]
+    fn variants_read_their_columns_only_and_the_gradient_goes_back_to_them() {
+        let mut rng = Rng::new(4);
+        let rows = 2;
+        let policy: Vec<f32> = (0..rows * 2).map(|i| i as f32).collect();
+        // Two objects: state entries 100 + index, points 1000 + index.
+        let state: Vec<f32> = (0..rows * 42).map(|i| 100.0 + i as f32).collect();
+        let proj: Vec<f32> = (0..rows * 768).map(|i| 1000.0 + i as f32).collect();
+        for (v, width) in [(Variant::Proprio, 2), (Variant::VecPose, 2 + 18), (Variant::VecDyn, 2 + 42), (Variant::GeoPose, 2 + 18 + 768)] {
+            let a = PrivilegeAdapter::new(2, 2, v, &[4], 3, &mut rng).unwrap();
+            assert_eq!(a.in_dim(), width, "{v:?}");
+            let mut input = vec![0.0; rows * width];
+            a.assemble_input(&policy, &state, &proj, rows, &mut input);
+            let row1 = &input[width..];
+            assert_eq!(&row1[..2], &policy[2..4]);
+            let k = v.state_entries();
+            if k > 0 {
+                // Row 1, object 1, entry 0 is state[42 + 21]; its first k entries follow object 0's.
+                assert_eq!(row1[2], state[42], "{v:?}");
+                assert_eq!(row1[2 + k], state[42 + 21], "{v:?}");
+                assert_eq!(row1[2 + 2 * k - 1], state[42 + 21 + k - 1], "{v:?}");
+            }
+            if v.points() {
+                assert_eq!(row1[2 + 2 * k], proj[768]);
+            }
+            // The gradient of the assembled vector lands on exactly the columns read.
+            let mut ds = vec![0.0; rows * 42];
+            let mut dq = vec![7.0; rows * 768];
+            a.split_input_grad(&input, rows, &mut ds, &mut dq);
+            for r in 0..rows {
+                for o in 0..2 {
+                    for e in 0..21 {
+                        let i = r * 42 + o * 21 + e;
+                        assert_eq!(ds[i], if e < k { state[i] } else { 0.0 }, "{v:?} {r} {o} {e}");
+                    }
+                }
+            }
+            assert_eq!(dq, if v.points() { proj.clone() } else { vec![0.0; rows * 768] }, "{v:?}");
+        }
     }
 }

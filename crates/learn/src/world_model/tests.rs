@@ -427,3 +427,28 @@ fn canonical_points_follow_the_task_objects() {
         clip.object(ob.index)[127].map(|x| x as f32)
     );
 }
+
+#[test]
+fn every_variant_passes_the_finite_difference_check_and_only_haic_reads_everything() {
+    let data = Synthetic::new(11, 4, 5, 2, 6);
+    for v in Variant::ALL {
+        let cfg = WorldModelConfig { variant: v, lambda_obj: 0.5, ..small_cfg() };
+        let mut wm = WorldModel::new(cfg, 5, 2, data.points.clone(), 9, 1).unwrap();
+        assert_eq!(wm.privilege.in_dim(), PrivilegeAdapter::input_dim(5, 2, v), "{v:?}");
+        check_fd(&mut wm, &data, PrivilegeInput::Predicted, true);
+        check_fd(&mut wm, &data, PrivilegeInput::Predicted, false);
+        // With λ_obj = 0 the object adapter learns only through what the privilege adapter
+        // reads: nothing for `proprio`.
+        let cfg = WorldModelConfig { variant: v, lambda_obj: 0.0, ..small_cfg() };
+        let mut wm = WorldModel::new(cfg, 5, 2, data.points.clone(), 9, 1).unwrap();
+        let max = check_fd(&mut wm, &data, PrivilegeInput::Predicted, true);
+        assert_eq!(max == 0.0, v == Variant::Proprio, "{v:?}: object-adapter gradient max {max}");
+        // A checkpoint of one variant does not load as another.
+        let mut ck = Checkpoint::new();
+        wm.save(&mut ck, "wm").unwrap();
+        let back = WorldModel::load(WorldModelConfig { variant: v, ..small_cfg() }, &ck, "wm", 1).unwrap();
+        assert_eq!(back.privilege.variant(), v);
+        let other = if v == Variant::Haic { Variant::Proprio } else { Variant::Haic };
+        assert!(WorldModel::load(WorldModelConfig { variant: other, ..small_cfg() }, &ck, "wm", 1).is_err());
+    }
+}
