@@ -45,6 +45,14 @@ pub enum EvalError {
         /// What went wrong.
         message: String,
     },
+    /// A folder given as a training run is not one, or one of its files is malformed.
+    #[error("{}: {message}", path.display())]
+    Run {
+        /// The folder or file.
+        path: PathBuf,
+        /// What was expected and found.
+        message: String,
+    },
     /// An option out of range.
     #[error("{what}: {message}")]
     Invalid {

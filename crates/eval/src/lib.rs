@@ -7,12 +7,15 @@
 //! * [`robustness`] — one perturbation at a time, everything else nominal: CSV and PNG;
 //! * [`sim2sim`] — the exported artifact through the deploy stack against the bridge's physics, next
 //!   to the same artifact in the training simulator;
+//! * [`report`] — `haic report`: the paper's simulation table, an ablation table and learning
+//!   curves of a set of training runs, each run's evaluation cached in its `eval/` folder;
 //! * [`plot`] — line panels with one curve per checkpoint.
 
 pub mod error;
 pub mod eval_video;
 pub mod plot;
 pub mod render;
+pub mod report;
 pub mod robustness;
 pub mod sim2sim;
 pub mod video;

@@ -8,6 +8,7 @@ mod cmd_bench;
 mod cmd_deploy;
 mod cmd_eval;
 mod cmd_motion;
+mod cmd_report;
 mod cmd_stand;
 mod cmd_task;
 mod cmd_train;
@@ -51,6 +52,9 @@ enum Command {
     Render(cmd_eval::RenderArgs),
     /// Evaluate under one perturbation at a time (the paper's robustness study): CSV + PNG.
     Robustness(cmd_eval::RobustnessArgs),
+    /// Tables (the paper's simulation table, an ablation) and learning curves of training runs;
+    /// each run's latest checkpoint is evaluated once and cached in `RUN/eval/`.
+    Report(cmd_report::ReportArgs),
     /// Export a checkpoint: policy.onnx + policy.json + policy.haic (runtime artifact).
     Export(cmd_deploy::ExportArgs),
     /// Run a policy artifact on the G1 (or the sim bridge) over DDS, through the safety FSM.
@@ -77,6 +81,7 @@ fn main() -> Result<()> {
         Command::Eval(a) => cmd_train::run_eval(a),
         Command::Render(a) => cmd_eval::run_render(a),
         Command::Robustness(a) => cmd_eval::run_robustness(a),
+        Command::Report(a) => cmd_report::run_report(a),
         Command::Export(a) => cmd_deploy::run_export(a),
         Command::Deploy(a) => cmd_deploy::run_deploy(a),
         Command::SimBridge(a) => cmd_deploy::run_sim_bridge(a),

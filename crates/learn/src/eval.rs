@@ -17,7 +17,7 @@ use haic_core::metrics::{EpisodeRecord, MetricSummary};
 use haic_env::spec::load_clip;
 use haic_env::{EpisodeInfo, TaskSpec, VecEnv};
 use haic_nn::RunningNorm;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::checkpoint::{LoadedCheckpoint, PolicyContract};
 use crate::modules::{ActorTape, TeacherActor};
@@ -42,7 +42,7 @@ pub struct TeacherPolicy {
 }
 
 /// Which physics an evaluation runs under.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Physics {
     /// No randomization, pushes or observation noise (the tables' protocol).
@@ -191,9 +191,18 @@ pub struct MetricEntry {
     pub episodes: usize,
 }
 
-/// The result of [`evaluate`].
-#[derive(Clone, Debug)]
+/// The version of the JSON that [`EvalReport::to_json`] writes and its `Deserialize` reads
+/// (the `schema` field). Every field, its unit and meaning: [`crate::eval_json`] and
+/// `docs/eval-json.md`. A change of an existing field's meaning or unit bumps the number.
+pub const EVAL_SCHEMA: &str = "haic.eval/1";
+
+/// The result of [`evaluate`]. Deserializes from its [`EvalReport::to_json`] (checked against
+/// [`EVAL_SCHEMA`], see [`crate::eval_json`]).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(try_from = "crate::eval_json::EvalJson")]
 pub struct EvalReport {
+    /// The JSON schema version, [`EVAL_SCHEMA`].
+    pub schema: String,
     /// Task evaluated.
     pub task: String,
     /// Checkpoint file.
@@ -234,8 +243,9 @@ fn sig(v: f64, digits: usize) -> String {
 }
 
 impl EvalReport {
-    /// `{task, checkpoint, iteration, episodes, success_rate, glide_rate, mean_episode_length,
-    /// mean_return, metrics: {E_mpbpe: {mean, std, unit, episodes}, E_g_mpbpe: …, …}}` (NaN → null).
+    /// `{schema, task, checkpoint, iteration, episodes, physics, success_rate, glide_rate,
+    /// mean_episode_length, mean_return, endings, metrics: {E_mpbpe: {mean, std, unit, episodes},
+    /// E_g_mpbpe: …, …}, per_episode}` (NaN → null; [`crate::eval_json`]).
     pub fn to_json(&self) -> serde_json::Value {
         let mut m = serde_json::Map::new();
         for s in &self.metrics.stats {
@@ -252,6 +262,7 @@ impl EvalReport {
             );
         }
         serde_json::json!({
+            "schema": self.schema,
             "task": self.task,
             "checkpoint": self.checkpoint.display().to_string(),
             "iteration": self.iteration,
@@ -263,6 +274,7 @@ impl EvalReport {
             "mean_return": self.mean_return,
             "endings": self.endings,
             "metrics": m,
+            "per_episode": crate::eval_json::per_episode_json(&self.per_episode),
         })
     }
 
@@ -441,6 +453,7 @@ fn report(
         *endings.entry(e.termination.map_or("time_out", |t| t.as_str()).to_string()).or_insert(0) += 1;
     }
     EvalReport {
+        schema: EVAL_SCHEMA.to_string(),
         task: spec.name.clone(),
         checkpoint,
         iteration,

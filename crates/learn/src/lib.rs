@@ -11,6 +11,7 @@
 //! * [`checkpoint`] — checkpoint files and the versioned [`PolicyContract`].
 //! * [`plot`] — a dependency-free PNG line plotter.
 //! * [`eval`] — deterministic evaluation with the paper's metrics ([`evaluate`]).
+//! * [`eval_json`] — the versioned JSON of an [`EvalReport`] ([`EVAL_SCHEMA`], [`read_eval_json`]).
 //! * [`mod@bench`] — PPO update throughput and actor latency ([`bench_learn`]).
 //! * [`distill`] — the student's distillation from the teacher (MSE on action means, or KL).
 //! * [`stage1`] — stage 1 (Eq. 4): world model and student trained next to the teacher.
@@ -28,6 +29,7 @@ pub mod checkpoint;
 pub mod distill;
 mod error;
 pub mod eval;
+pub mod eval_json;
 pub mod modules;
 pub mod plot;
 pub mod ppo;
@@ -43,7 +45,8 @@ pub use modules::{EncoderConfig, StudentActor, TeacherActor};
 pub use distill::{DistillConfig, DistillLoss, Distiller};
 pub use stage1::{Stage1, Stage1Config, Stage1Log};
 pub use stage2::{Stage2, Stage2Config};
-pub use eval::{evaluate, run_episodes, EvalOptions, EvalReport, Physics, TeacherPolicy};
+pub use eval::{evaluate, run_episodes, EvalOptions, EvalReport, Physics, TeacherPolicy, EVAL_SCHEMA};
+pub use eval_json::read_eval_json;
 pub use ppo::{ActorCritic, AdvantageNorm, LrSchedule, Ppo, PpoConfig, Rollout, UpdateStats};
 pub use train::{train, IterLog, StopReason, TrainConfig, TrainSummary, Trainer};
 pub use world_model::{

@@ -1,0 +1,265 @@
+//! The evaluation JSON: what [`EvalReport::to_json`] writes (`haic eval --json`, the cache of
+//! `haic report`) and what `EvalReport`'s `Deserialize` and [`read_eval_json`] read back.
+//!
+//! Schema `haic.eval/1` ([`EVAL_SCHEMA`]), one JSON object:
+//!
+//! | field | type | unit | meaning |
+//! |---|---|---|---|
+//! | `schema` | string | – | `"haic.eval/1"`; a reader refuses any other value, and a missing one |
+//! | `task` | string | – | the task evaluated (its name) |
+//! | `checkpoint` | string | – | the checkpoint file, as it was opened (`baseline:zero` / `baseline:reference` for a baseline) |
+//! | `iteration` | integer | PPO iterations | the checkpoint's training iteration (0 for a baseline) |
+//! | `episodes` | integer | episodes | episodes run |
+//! | `physics` | string | – | `nominal` (no randomization, pushes or observation noise) or `randomized` (the task's training randomization) |
+//! | `success_rate` | number | fraction 0–1 | episodes that reached the clip's end without termination (skateboard: and glided) |
+//! | `glide_rate` | number or null | fraction 0–1 | skateboard only: episodes with a foot on the board for more than 1 s at a stretch; null otherwise |
+//! | `mean_episode_length` | number | control steps (50 Hz) | mean episode length |
+//! | `mean_return` | number | reward × s | mean undiscounted episode return (rewards are scaled by dt) |
+//! | `endings` | object string → integer | episodes | episodes ended by each termination rule (`fall`, `torso_pos`, …); time-outs and clip ends under `time_out` |
+//! | `metrics` | object | – | the paper's eleven metrics by name (`E_g-mpbpe` written `E_g_mpbpe`), each `{mean, std, unit, episodes}` |
+//! | `metrics.*.mean` | number or null | the metric's `unit` | mean over the episodes on which it is defined; null when it is defined on none |
+//! | `metrics.*.std` | number or null | the metric's `unit` | population standard deviation over the same episodes |
+//! | `metrics.*.unit` | string | – | `mm`, `1e-3 rad`, `mm/frame`, `mm/frame^2` or `1e-3 rad/frame` (frames of the 50 fps clip) |
+//! | `metrics.*.episodes` | integer | episodes | episodes on which it is defined (object metrics need objects) |
+//! | `per_episode` | array | – | one object per episode, in run order: `length` (control steps), `return` (as `mean_return`), `terminated` (bool: ended by a termination rule), `success` (bool) |
+//!
+//! The metrics in the paper's column order, with their units: `E_mpbpe` (mm, body positions),
+//! `E_g_mpbpe` (mm, body positions in the world frame), `E_mpboe` (1e-3 rad, body orientations),
+//! `E_mpjpe` (1e-3 rad, joint positions), `E_mpbve` (mm/frame), `E_mpbae` (mm/frame²),
+//! `E_mpjve` (1e-3 rad/frame), `E_mpope` (mm, object position), `E_mpooe` (1e-3 rad, object
+//! orientation), `E_mpove` (mm/frame), `E_mpoae` (mm/frame²) — `haic_core::metrics`.
+//!
+//! Readers ignore fields they do not know, so fields may be added within a version; a change of
+//! an existing field's meaning or unit is a new version.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use haic_core::metrics::{MetricStat, MetricSummary, METRICS};
+use serde::Deserialize;
+
+use crate::eval::{EvalReport, Physics, EVAL_SCHEMA};
+use crate::LearnError;
+
+/// The JSON object as read, before its checks ([`EvalReport`]'s `Deserialize` goes through it).
+#[derive(Deserialize)]
+pub(crate) struct EvalJson {
+    schema: Option<String>,
+    task: String,
+    checkpoint: String,
+    iteration: u64,
+    episodes: usize,
+    physics: Physics,
+    success_rate: f64,
+    glide_rate: Option<f64>,
+    mean_episode_length: Option<f64>,
+    mean_return: Option<f64>,
+    endings: BTreeMap<String, usize>,
+    metrics: BTreeMap<String, MetricJson>,
+    per_episode: Vec<EpisodeJson>,
+}
+
+#[derive(Deserialize)]
+struct MetricJson {
+    mean: Option<f64>,
+    std: Option<f64>,
+    unit: String,
+    episodes: usize,
+}
+
+#[derive(Deserialize)]
+struct EpisodeJson {
+    length: usize,
+    #[serde(rename = "return")]
+    ret: Option<f64>,
+    terminated: bool,
+    success: bool,
+}
+
+/// The `per_episode` array of the JSON.
+pub(crate) fn per_episode_json(per_episode: &[(usize, f64, bool, bool)]) -> serde_json::Value {
+    per_episode
+        .iter()
+        .map(|&(length, ret, terminated, success)| {
+            serde_json::json!({"length": length, "return": ret, "terminated": terminated, "success": success})
+        })
+        .collect()
+}
+
+/// The message for a `schema` other than [`EVAL_SCHEMA`] (`None`: the field is missing).
+fn schema_message(found: Option<&str>) -> String {
+    match found {
+        None => format!("field `schema` is missing: expected \"{EVAL_SCHEMA}\""),
+        Some(s) => format!("field `schema` is \"{s}\": expected \"{EVAL_SCHEMA}\""),
+    }
+}
+
+/// Checks the `schema` field of a parsed eval JSON.
+///
+/// # Errors
+/// A message naming the field, what was found and the expected value.
+pub fn check_schema(v: &serde_json::Value) -> Result<(), String> {
+    match v.get("schema") {
+        Some(serde_json::Value::String(s)) if s == EVAL_SCHEMA => Ok(()),
+        Some(serde_json::Value::String(s)) => Err(schema_message(Some(s))),
+        Some(other) => Err(format!("field `schema` is {other}: expected \"{EVAL_SCHEMA}\"")),
+        None => Err(schema_message(None)),
+    }
+}
+
+impl TryFrom<EvalJson> for EvalReport {
+    type Error = String;
+
+    fn try_from(j: EvalJson) -> Result<Self, String> {
+        if j.schema.as_deref() != Some(EVAL_SCHEMA) {
+            return Err(schema_message(j.schema.as_deref()));
+        }
+        let mut metrics = j.metrics;
+        let stats = METRICS
+            .iter()
+            .map(|def| {
+                let key = def.name.replace('-', "_");
+                let m = metrics.remove(&key).ok_or_else(|| format!("field `metrics.{key}` is missing"))?;
+                if m.unit != def.unit {
+                    return Err(format!("field `metrics.{key}.unit` is \"{}\": expected \"{}\"", m.unit, def.unit));
+                }
+                Ok(MetricStat {
+                    name: def.name,
+                    unit: def.unit,
+                    mean: m.mean.unwrap_or(f64::NAN),
+                    std: m.std.unwrap_or(f64::NAN),
+                    episodes: m.episodes,
+                })
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        if j.per_episode.len() != j.episodes {
+            return Err(format!(
+                "field `per_episode` has {} entries: expected one per episode ({})",
+                j.per_episode.len(),
+                j.episodes
+            ));
+        }
+        Ok(EvalReport {
+            schema: EVAL_SCHEMA.to_string(),
+            task: j.task,
+            checkpoint: PathBuf::from(j.checkpoint),
+            iteration: j.iteration,
+            episodes: j.episodes,
+            physics: j.physics,
+            success_rate: j.success_rate,
+            glide_rate: j.glide_rate,
+            mean_episode_length: j.mean_episode_length.unwrap_or(f64::NAN),
+            mean_return: j.mean_return.unwrap_or(f64::NAN),
+            metrics: MetricSummary { stats },
+            per_episode: j
+                .per_episode
+                .into_iter()
+                .map(|e| (e.length, e.ret.unwrap_or(f64::NAN), e.terminated, e.success))
+                .collect(),
+            endings: j.endings,
+        })
+    }
+}
+
+/// Parses an eval JSON text: the `schema` first, then every field.
+///
+/// # Errors
+/// Not JSON; a missing or other `schema`; a missing or mistyped field (the message names it).
+pub fn parse_eval_json(text: &str) -> Result<EvalReport, String> {
+    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| format!("not JSON: {e}"))?;
+    check_schema(&v)?;
+    serde_json::from_value(v).map_err(|e| e.to_string())
+}
+
+/// Reads an eval JSON file ([`parse_eval_json`]).
+///
+/// # Errors
+/// [`LearnError::Io`]; [`LearnError::Format`] naming the file, the field and what was expected,
+/// e.g. `runs/x/eval/ckpt_000010_nominal_10.json: field `schema` is missing: expected
+/// "haic.eval/1"`.
+pub fn read_eval_json(path: &Path) -> Result<EvalReport, LearnError> {
+    let text = std::fs::read_to_string(path).map_err(LearnError::io(path))?;
+    parse_eval_json(&text).map_err(|message| LearnError::Format { what: path.display().to_string(), message })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> EvalReport {
+        let mut stats: Vec<MetricStat> = METRICS
+            .iter()
+            .enumerate()
+            .map(|(i, d)| MetricStat { name: d.name, unit: d.unit, mean: 10.0 + i as f64, std: 0.5 * i as f64, episodes: 2 })
+            .collect();
+        // Object metrics undefined (a task without objects): null in the JSON, NaN back.
+        stats[7].mean = f64::NAN;
+        stats[7].std = f64::NAN;
+        stats[7].episodes = 0;
+        EvalReport {
+            schema: EVAL_SCHEMA.to_string(),
+            task: "default".into(),
+            checkpoint: PathBuf::from("runs/a/checkpoints/ckpt_000002.bin"),
+            iteration: 2,
+            episodes: 2,
+            physics: Physics::Randomized,
+            success_rate: 0.5,
+            glide_rate: None,
+            mean_episode_length: 150.5,
+            mean_return: 3.25,
+            metrics: MetricSummary { stats },
+            per_episode: vec![(300, 5.0, false, true), (1, 1.5, true, false)],
+            endings: [("fall".to_string(), 1), ("time_out".to_string(), 1)].into_iter().collect(),
+        }
+    }
+
+    #[test]
+    fn a_report_survives_json_and_back() {
+        let r = sample();
+        let j = r.to_json();
+        assert_eq!(j["schema"], EVAL_SCHEMA);
+        assert!(j["metrics"]["E_mpope"]["mean"].is_null(), "{j}");
+        let back: EvalReport = serde_json::from_value(j.clone()).unwrap();
+        assert_eq!(back.to_json(), j);
+        assert_eq!(back.per_episode, r.per_episode);
+        assert_eq!(back.endings, r.endings);
+        assert_eq!(back.physics, Physics::Randomized);
+        assert!(back.metrics.stats[7].mean.is_nan());
+        assert_eq!(back.metrics.stats[0], r.metrics.stats[0]);
+        assert_eq!(back.metrics.get("E_g-mpbpe"), r.metrics.get("E_g-mpbpe"));
+    }
+
+    #[test]
+    fn a_missing_or_other_schema_is_refused_with_the_field_and_expected_value() {
+        let mut j = sample().to_json();
+        j.as_object_mut().unwrap().remove("schema");
+        let e = parse_eval_json(&j.to_string()).unwrap_err();
+        assert!(e.contains("`schema`") && e.contains("missing") && e.contains(EVAL_SCHEMA), "{e}");
+        // Through serde directly too.
+        let e = serde_json::from_value::<EvalReport>(j.clone()).unwrap_err().to_string();
+        assert!(e.contains("`schema`") && e.contains(EVAL_SCHEMA), "{e}");
+        j["schema"] = "haic.eval/0".into();
+        let e = parse_eval_json(&j.to_string()).unwrap_err();
+        assert!(e.contains("haic.eval/0") && e.contains(EVAL_SCHEMA), "{e}");
+        // A unit that changed is refused, naming the metric.
+        let mut j = sample().to_json();
+        j["metrics"]["E_mpjpe"]["unit"] = "rad".into();
+        let e = parse_eval_json(&j.to_string()).unwrap_err();
+        assert!(e.contains("metrics.E_mpjpe.unit") && e.contains("1e-3 rad"), "{e}");
+    }
+
+    #[test]
+    fn the_file_is_named_in_the_error() {
+        let d = std::env::temp_dir().join(format!("haic_eval_json_{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let p = d.join("old.json");
+        let mut j = sample().to_json();
+        j.as_object_mut().unwrap().remove("schema");
+        std::fs::write(&p, j.to_string()).unwrap();
+        let e = read_eval_json(&p).unwrap_err().to_string();
+        assert!(e.contains("old.json") && e.contains("`schema`") && e.contains(EVAL_SCHEMA), "{e}");
+        std::fs::write(&p, sample().to_json().to_string()).unwrap();
+        assert_eq!(read_eval_json(&p).unwrap().iteration, 2);
+        std::fs::remove_dir_all(d).ok();
+    }
+}
