@@ -9,12 +9,15 @@
 //!   to the same artifact in the training simulator;
 //! * [`trajectory`] — the paper's analysis figure: reference, simulated and predicted object
 //!   trajectory of a student's episode;
+//! * [`report`] — `haic report`: the paper's simulation table, an ablation table and learning
+//!   curves of a set of training runs, each run's evaluation cached in its `eval/` folder;
 //! * [`plot`] — line panels with one curve per checkpoint.
 
 pub mod error;
 pub mod eval_video;
 pub mod plot;
 pub mod render;
+pub mod report;
 pub mod robustness;
 pub mod sim2sim;
 pub mod trajectory;

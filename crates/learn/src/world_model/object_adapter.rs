@@ -32,7 +32,7 @@ use std::ops::Range;
 
 use haic_env::obs::OBJECT_STATE_DIM;
 use haic_nn::{Activation, Mlp, Rng, Tape};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::projection::{rotation_columns, RotationForm};
 use crate::LearnError;
@@ -139,7 +139,7 @@ impl ObjectAdapter {
 }
 
 /// Mean and standard deviation (population) of one error over samples.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct MeanStd {
     /// Mean.
     pub mean: f64,
@@ -162,7 +162,7 @@ impl MeanStd {
 
 /// Per-term errors of a predicted object state against its target, over `rows × O` samples
 /// (one per row and object). Vector errors are Euclidean norms of the difference.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ObjectErrors {
     /// `‖p̂ − p‖`, m.
     pub pos_m: MeanStd,
