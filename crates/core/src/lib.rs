@@ -16,6 +16,7 @@ pub mod metrics;
 pub mod motion;
 pub mod npy;
 pub mod robot;
+pub mod rot6;
 
 pub use error::CoreError;
 pub use metrics::{EpisodeRecord, FrameState, MetricSummary};

@@ -14,6 +14,8 @@
 //! | `norm.mean`, `norm.var`, `norm.count`, `norm.config` | | the observation normalizer ([`RunningNorm::save`] layout), only when the contract's `normalizer` is set |
 //! | `reference.table` | f32 `[T, ref_dim]` | per clip frame, the frame-dependent reference part of the `policy` observation |
 //! | `reference.static` | f32 `[static_dim]` | the frame-independent tail (the canonical point clouds) |
+//! | `student.object.*`, `student.privilege.*` | | a student only: its (EMA) object and privilege adapters ([`Mlp::save`] layout) |
+//! | `student.points` | f32 `[O, 128, 3]` | a student only: the canonical clouds its projection moves |
 //!
 //! The `policy` observation row is `proprio ++ reference.table[t] ++ reference.static`: the first
 //! five terms (`base_ang_vel`, `projected_gravity`, `joint_pos_history`, `joint_vel`,
@@ -241,6 +243,11 @@ pub struct PolicyContract {
     /// `None`: the network reads the raw observation.
     pub normalizer: Option<NormalizerSpec>,
     pub reference: ReferenceSpec,
+    /// A student: its world model, which turns the normalized observation into the latent the
+    /// actor reads after it (`network.sizes[0]` = `observation.dim + student.latent_dim`);
+    /// absent for a policy that reads the observation alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub student: Option<crate::student::StudentSpec>,
 }
 
 impl PolicyContract {
@@ -438,9 +445,13 @@ pub struct PolicyArtifact {
     pub contract: PolicyContract,
     /// The actor MLP: `policy` observation (normalized) → mean action `[23]`.
     pub actor: Mlp,
-    /// The observation normalizer (present iff `contract.normalizer` is).
+    /// The observation normalizer (present iff `contract.normalizer` is), over the `policy`
+    /// observation `[observation.dim]`.
     pub norm: Option<RunningNorm>,
     pub reference: ReferenceTable,
+    /// A student's world model (present iff `contract.student` is): the actor then reads
+    /// `normalized observation ++ ẑ`.
+    pub student: Option<crate::student::StudentNet>,
 }
 
 fn act_name(a: Activation) -> &'static str {
@@ -464,6 +475,13 @@ impl PolicyArtifact {
     /// validates it as [`PolicyArtifact::load`] would.
     pub fn build(task: &TaskDescription, clip: &MotionClip, actor: &Mlp, norm: Option<&RunningNorm>) -> Result<Self, ArtifactError> {
         let reference = build_reference_table(clip, &task.reference, &task.default_joint_pos)?;
+        let a = Self::build_unchecked(task, actor, norm, reference);
+        a.validate(MEMORY)?;
+        Ok(a)
+    }
+
+    /// The artifact of [`PolicyArtifact::build`] before validation.
+    fn build_unchecked(task: &TaskDescription, actor: &Mlp, norm: Option<&RunningNorm>, reference: ReferenceTable) -> Self {
         let terms = task.policy_terms();
         let dim = terms.iter().map(|t| t.size).sum();
         let reference_offset = terms.iter().take(PROPRIO_TERMS.len()).map(|t| t.size).sum();
@@ -504,8 +522,24 @@ impl PolicyArtifact {
                 keypoints: task.reference.keypoints.iter().map(|&k| TRACKED_BODY_NAMES.get(k).map_or(format!("body_{k}"), |s| s.to_string())).collect(),
                 objects: task.reference.objects.clone(),
             },
+            student: None,
         };
-        let a = Self { contract, actor: actor.clone(), norm: norm.cloned(), reference };
+        Self { contract, actor: actor.clone(), norm: norm.cloned(), reference, student: None }
+    }
+
+    /// [`PolicyArtifact::build`] for a student: `actor` reads `normalized observation ++ ẑ`
+    /// and `student` makes `ẑ` (see [`crate::student`]).
+    pub fn build_student(
+        task: &TaskDescription,
+        clip: &MotionClip,
+        actor: &Mlp,
+        norm: Option<&RunningNorm>,
+        student: crate::student::StudentNet,
+    ) -> Result<Self, ArtifactError> {
+        let reference = build_reference_table(clip, &task.reference, &task.default_joint_pos)?;
+        let mut a = Self::build_unchecked(task, actor, norm, reference);
+        a.contract.student = Some(student.spec.clone());
+        a.student = Some(student);
         a.validate(MEMORY)?;
         Ok(a)
     }
@@ -537,6 +571,11 @@ impl PolicyArtifact {
         let r = &self.reference;
         c.put_f32("reference.table", &[r.frames, r.dim], &r.table).map_err(nn)?;
         c.put_f32("reference.static", &[r.static_part.len()], &r.static_part).map_err(nn)?;
+        if let Some(st) = &self.student {
+            st.object.save(&mut c, "student.object").map_err(nn)?;
+            st.privilege.save(&mut c, "student.privilege").map_err(nn)?;
+            c.put_f32("student.points", &[st.spec.num_objects, POINTS_PER_OBJECT, 3], &st.points).map_err(nn)?;
+        }
         Ok(c)
     }
 
@@ -575,17 +614,26 @@ impl PolicyArtifact {
         let actor = Mlp::from_checkpoint(c, "actor").map_err(nn)?;
         let norm = match &contract.normalizer {
             Some(_) => {
-                let mut n = RunningNorm::new(actor.in_dim());
+                let mut n = RunningNorm::new(contract.observation.dim);
                 n.load(c, "norm").map_err(nn)?;
                 Some(n)
             }
+            None => None,
+        };
+        let student = match &contract.student {
+            Some(spec) => Some(crate::student::StudentNet {
+                spec: spec.clone(),
+                object: Mlp::from_checkpoint(c, "student.object").map_err(nn)?,
+                privilege: Mlp::from_checkpoint(c, "student.privilege").map_err(nn)?,
+                points: c.get_f32("student.points", &[spec.num_objects, POINTS_PER_OBJECT, 3]).map_err(nn)?.to_vec(),
+            }),
             None => None,
         };
         let rs = &contract.reference;
         let table = c.get_f32("reference.table", &[rs.frames, rs.dim]).map_err(nn)?.to_vec();
         let static_part = c.get_f32("reference.static", &[rs.static_dim]).map_err(nn)?.to_vec();
         let reference = ReferenceTable { frames: rs.frames, dim: rs.dim, table, static_part };
-        let a = Self { contract, actor, norm, reference };
+        let a = Self { contract, actor, norm, reference, student };
         a.validate(file)?;
         Ok(a)
     }
@@ -696,8 +744,33 @@ impl PolicyArtifact {
         if sizes != k.network.sizes {
             return bad("network.sizes", format!("{sizes:?} (the actor tensors)"), format!("{:?}", k.network.sizes));
         }
-        if sizes[0] != o.dim {
-            return bad("network.sizes[0]", format!("{} (observation.dim)", o.dim), sizes[0].to_string());
+        let latent = k.student.as_ref().map_or(0, |s| s.latent_dim);
+        if sizes[0] != o.dim + latent {
+            let what = if latent > 0 { format!("{} (observation.dim + student.latent_dim)", o.dim + latent) } else { format!("{} (observation.dim)", o.dim) };
+            return bad("network.sizes[0]", what, sizes[0].to_string());
+        }
+        match (&k.student, &self.student) {
+            (None, None) => {}
+            (Some(spec), Some(net)) => {
+                if net.spec != *spec {
+                    return bad("student", format!("{spec:?} (the contract)"), format!("{:?} (the networks' spec)", net.spec));
+                }
+                if let Err((field, expected, found)) = spec.check(o.dim, sizes[0]) {
+                    return bad(&field, expected, found);
+                }
+                if net.object.sizes() != spec.object_sizes || net.privilege.sizes() != spec.privilege_sizes {
+                    return bad("student.object_sizes / privilege_sizes", format!("{:?} / {:?} (the tensors)", net.object.sizes(), net.privilege.sizes()), format!("{:?} / {:?}", spec.object_sizes, spec.privilege_sizes));
+                }
+                if net.points.len() != spec.num_objects * crate::student::PROJECTED_DIM {
+                    return bad("student.points", format!("{} values", spec.num_objects * crate::student::PROJECTED_DIM), net.points.len().to_string());
+                }
+                let finite = net.object.params.values.iter().chain(&net.privilege.params.values).chain(&net.points).all(|x| x.is_finite());
+                if !finite {
+                    return bad("student", "finite weights and points".into(), "a non-finite value".into());
+                }
+            }
+            (Some(_), None) => return bad("student", "student.* tensors".into(), "none".into()),
+            (None, Some(_)) => return bad("student", "null (no student.* tensors)".into(), "a student".into()),
         }
         if *sizes.last().unwrap() != NUM_ACTIONS {
             return bad("network.sizes[-1]", NUM_ACTIONS.to_string(), sizes.last().unwrap().to_string());

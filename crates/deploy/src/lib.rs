@@ -21,6 +21,8 @@
 //!   contract, per-frame reference table.
 //! * [`runtime`] — [`PolicyRuntime`]: raw robot state → `policy` observation → actor → joint
 //!   targets, allocation-free per tick.
+//! * [`student`] — a student's world model on the robot (object adapter → projection → privilege
+//!   adapter → the latent its actor reads).
 //! * [`onnx`] — the same policy as a standard ONNX model plus `policy.json`.
 //!
 //! Motor slots `0..29` of every message are the joints in the canonical order
@@ -42,6 +44,7 @@ pub mod onnx;
 pub mod remote;
 pub mod runner;
 pub mod runtime;
+pub mod student;
 pub mod transport;
 
 pub use clock::{Clock, ManualClock, MonotonicClock, Pacer};

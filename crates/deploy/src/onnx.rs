@@ -178,10 +178,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ArtifactError> {
     })
 }
 
-/// The ONNX model bytes of `a`'s actor with its normalizer.
+/// The ONNX model bytes of `a`'s actor with its normalizer (and, for a student, its world model:
+/// [`student_onnx_bytes`]).
 pub fn policy_onnx_bytes(a: &PolicyArtifact) -> Vec<u8> {
     let norm = a.norm.as_ref().zip(a.contract.normalizer.as_ref()).map(|(n, spec)| (n, spec.eps, spec.clip));
     let contract = serde_json::to_string(&a.contract).expect("the contract serializes");
+    if let Some(st) = &a.student {
+        return student_onnx_bytes(&a.actor, st, norm, &contract);
+    }
     mlp_onnx_bytes(&a.actor, norm, "HAIC deployable policy: normalized `policy` observation -> mean action (23 joints, haic_core::robot::ACTION_JOINTS order)", &contract)
 }
 
@@ -254,6 +258,62 @@ impl Graph {
         self.nodes.push(node("Slice", &format!("{out}_slice"), &[x, &s, &e, &a], out, &[]));
     }
 
+    /// `[1, 1]`: the L2 norm of the `[1, 3]` value `x`, at least `eps` (`Max` with a scalar).
+    fn norm3(&mut self, x: &str, out: &str) {
+        self.nodes.push(node("Mul", &format!("{out}_sq"), &[x, x], &format!("{out}_sq"), &[]));
+        self.nodes.push(node("ReduceSum", &format!("{out}_sum"), &[&format!("{out}_sq"), "axes_1"], &format!("{out}_sum"), &[("keepdims", Attr::I(1))]));
+        self.nodes.push(node("Sqrt", &format!("{out}_sqrt"), &[&format!("{out}_sum")], &format!("{out}_sqrt"), &[]));
+        self.nodes.push(node("Max", &format!("{out}_max"), &[&format!("{out}_sqrt"), "norm_eps"], out, &[]));
+    }
+
+    /// `out = a·b − c·d` of four `[1, 1]` values.
+    fn cross_term(&mut self, [a, b, c, d]: [&str; 4], out: &str) {
+        self.nodes.push(node("Mul", &format!("{out}_ab"), &[a, b], &format!("{out}_ab"), &[]));
+        self.nodes.push(node("Mul", &format!("{out}_cd"), &[c, d], &format!("{out}_cd"), &[]));
+        self.nodes.push(node("Sub", &format!("{out}_sub"), &[&format!("{out}_ab"), &format!("{out}_cd")], out, &[]));
+    }
+
+    /// The projected cloud `[1, 384]` of object `o` (prefix `pre`) from the `[1, 21·O]` state:
+    /// `R̂` from entries `3..9` (Gram–Schmidt or raw, `haic_core::rot6`), `P'` = `P·[b₁; b₂; b₃] + p̂`.
+    fn projection(&mut self, state: &str, o: usize, points: &[f32], form: haic_core::rot6::RotationForm, pre: &str) -> String {
+        let base = o * crate::student::OBJECT_STATE_DIM;
+        let v = |n: &str| format!("{pre}{n}");
+        self.slice_cols(state, base, base + 3, &v("p"));
+        self.slice_cols(state, base + 3, base + 6, &v("a1"));
+        self.slice_cols(state, base + 6, base + 9, &v("a2"));
+        let (b1, b2) = match form {
+            haic_core::rot6::RotationForm::Raw => (v("a1"), v("a2")),
+            haic_core::rot6::RotationForm::GramSchmidt => {
+                self.norm3(&v("a1"), &v("n1"));
+                self.nodes.push(node("Div", &v("b1_div"), &[&v("a1"), &v("n1")], &v("b1"), &[]));
+                self.nodes.push(node("Mul", &v("c_mul"), &[&v("b1"), &v("a2")], &v("c_prod"), &[]));
+                self.nodes.push(node("ReduceSum", &v("c_sum"), &[&v("c_prod"), "axes_1"], &v("c"), &[("keepdims", Attr::I(1))]));
+                self.nodes.push(node("Mul", &v("cb1"), &[&v("c"), &v("b1")], &v("cb1"), &[]));
+                self.nodes.push(node("Sub", &v("u2_sub"), &[&v("a2"), &v("cb1")], &v("u2"), &[]));
+                self.norm3(&v("u2"), &v("n2"));
+                self.nodes.push(node("Div", &v("b2_div"), &[&v("u2"), &v("n2")], &v("b2"), &[]));
+                (v("b1"), v("b2"))
+            }
+        };
+        for (col, name) in [(&b1, "x1"), (&b2, "x2")] {
+            for (k, c) in ["x", "y", "z"].iter().enumerate() {
+                self.slice_cols(col, k, k + 1, &v(&format!("{name}{c}")));
+            }
+        }
+        // b₃ = b₁ × b₂, component by component.
+        let (e, f) = (|c: &str| v(&format!("x1{c}")), |c: &str| v(&format!("x2{c}")));
+        self.cross_term([&e("y"), &f("z"), &e("z"), &f("y")], &v("b3x"));
+        self.cross_term([&e("z"), &f("x"), &e("x"), &f("z")], &v("b3y"));
+        self.cross_term([&e("x"), &f("y"), &e("y"), &f("x")], &v("b3z"));
+        self.nodes.push(node("Concat", &v("b3_cat"), &[&v("b3x"), &v("b3y"), &v("b3z")], &v("b3"), &[("axis", Attr::I(1))]));
+        self.nodes.push(node("Concat", &v("m_cat"), &[&b1, &b2, &v("b3")], &v("m"), &[("axis", Attr::I(0))]));
+        self.inits.push(tensor(&v("points"), &[crate::artifact::POINTS_PER_OBJECT, 3], points));
+        self.nodes.push(node("MatMul", &v("rot"), &[&v("points"), &v("m")], &v("rotated"), &[]));
+        self.nodes.push(node("Add", &v("shift"), &[&v("rotated"), &v("p")], &v("moved"), &[]));
+        self.nodes.push(node("Reshape", &v("flat"), &[&v("moved"), "shape_1_384"], &v("projected"), &[]));
+        v("projected")
+    }
+
     /// The model: this graph with input `obs [1, in_dim]` and the `outputs` `(name, width)`.
     fn model(self, doc: &str, in_dim: usize, outputs: &[(&str, usize)], contract: &str) -> Vec<u8> {
         let mut g = Msg::default();
@@ -322,6 +382,58 @@ pub fn encoded_mlp_onnx_bytes(actor: &haic_nn::Mlp, encoder: &haic_nn::Mlp, spli
     g.nodes.push(node("Concat", "actor_input_concat", &["obs_policy", PRIV_FEATURE_NAME], "actor_input", &[("axis", Attr::I(1))]));
     g.mlp(actor, "actor", "", "actor_input", OUTPUT_NAME);
     g.model(doc, dim, &[(OUTPUT_NAME, actor.out_dim()), (PRIV_FEATURE_NAME, l)], contract)
+}
+
+/// Output of a student's model: the object adapter's state estimate `[1, 21·O]`.
+pub const OBJECT_STATE_NAME: &str = "object_state";
+
+/// The ONNX model bytes of a student (module docs of [`crate::student`]):
+///
+/// ```text
+/// obs [1, P] → (normalizer) → x
+///   x → object adapter (Gemm/Elu) → object_state [1, 21·O]
+///   per object o: Slice p̂, a₁, a₂ → R̂ (Gram–Schmidt: ReduceSum/Sqrt/Max/Div; or raw) → b₃ = b₁ × b₂
+///                 → MatMul(points_o [128, 3], [b₁; b₂; b₃]) + p̂ → Reshape [1, 384]
+///   Concat(x, object_state slices (k per object), projections) → privilege adapter → latent [1, L]
+///   Concat(x, latent) → actor → actions [1, 23]
+/// ```
+///
+/// Outputs `actions` and `object_state`. The clouds are constants of the graph.
+///
+/// # Panics
+/// If the networks' widths do not fit the spec (the artifact's validation checks them).
+pub fn student_onnx_bytes(actor: &haic_nn::Mlp, st: &crate::student::StudentNet, norm: Option<OnnxNorm<'_>>, contract: &str) -> Vec<u8> {
+    let spec = &st.spec;
+    let p = st.object.in_dim();
+    assert_eq!(actor.in_dim(), p + spec.latent_dim, "student_onnx_bytes: actor input");
+    let mut g = Graph::default();
+    let x = g.normalizer(INPUT_NAME, p, norm);
+    g.mlp(&st.object, "student.object", "object_", &x, OBJECT_STATE_NAME);
+    g.inits.push(tensor_i64("axes_1", &[1]));
+    g.inits.push(tensor("norm_eps", &[], &[haic_core::rot6::NORM_EPS as f32]));
+    g.inits.push(tensor_i64("shape_1_384", &[1, crate::student::PROJECTED_DIM as i64]));
+    let mut parts = vec![x.clone()];
+    let k = spec.state_entries;
+    for o in 0..spec.num_objects {
+        if k > 0 {
+            let name = format!("object{o}_state_in");
+            g.slice_cols(OBJECT_STATE_NAME, o * crate::student::OBJECT_STATE_DIM, o * crate::student::OBJECT_STATE_DIM + k, &name);
+            parts.push(name);
+        }
+    }
+    if spec.points {
+        for o in 0..spec.num_objects {
+            let pts = &st.points[o * crate::student::PROJECTED_DIM..(o + 1) * crate::student::PROJECTED_DIM];
+            parts.push(g.projection(OBJECT_STATE_NAME, o, pts, spec.rotation, &format!("object{o}_")));
+        }
+    }
+    let refs: Vec<&str> = parts.iter().map(|s| s.as_str()).collect();
+    g.nodes.push(node("Concat", "privilege_input_concat", &refs, "privilege_input", &[("axis", Attr::I(1))]));
+    g.mlp(&st.privilege, "student.privilege", "privilege_", "privilege_input", "latent");
+    g.nodes.push(node("Concat", "actor_input_concat", &[&x, "latent"], "actor_input", &[("axis", Attr::I(1))]));
+    g.mlp(actor, "actor", "", "actor_input", OUTPUT_NAME);
+    let doc = "HAIC student: normalized `policy` observation -> world model (object adapter, projection, privilege adapter) -> actor -> mean action (23 joints, haic_core::robot::ACTION_JOINTS order)";
+    g.model(doc, p, &[(OUTPUT_NAME, actor.out_dim()), (OBJECT_STATE_NAME, st.object.out_dim())], contract)
 }
 
 /// How the ONNX model is fed (the `onnx` block of `policy.json`).

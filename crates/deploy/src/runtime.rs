@@ -10,7 +10,9 @@
 //! 2. the observation, term by term in the contract's order: IMU gyro (body frame), projected
 //!    gravity `R(q_imu)ᵀ·(0, 0, −1)`, `q − default` at each history step, `dq`, the previous
 //!    actions newest first, then the artifact's reference row for the frame and its static tail;
-//! 3. normalization (`haic_nn::RunningNorm::normalize`), the actor ([`FrozenMlp::forward_one`]);
+//! 3. normalization (`haic_nn::RunningNorm::normalize`), for a student its world model
+//!    ([`crate::student::StudentChain`]: the actor reads `x ++ ẑ`), the actor
+//!    ([`FrozenMlp::forward_one`]);
 //! 4. targets: `default` (or the measured `q` for `residual`) `+ scale·a` on the 23 action joints,
 //!    wrists at default. A non-finite action entry is stored as 0 in the previous actions (as the
 //!    env does) but makes the targets NaN, so that the deploy FSM damps ([`crate::DampReason`]).
@@ -65,6 +67,8 @@ impl RobotState {
 /// The policy runtime. Build once ([`PolicyRuntime::new`]); every tick reuses its buffers.
 pub struct PolicyRuntime {
     net: FrozenMlp,
+    /// A student's world model and the actor input it fills (`x ++ ẑ`).
+    student: Option<(crate::student::StudentChain, Vec<f32>)>,
     norm: Option<RunningNorm>,
     table: Vec<f32>,
     ref_dim: usize,
@@ -99,6 +103,7 @@ impl PolicyRuntime {
         let arr29 = |v: &[f64]| -> [f64; NUM_JOINTS] { std::array::from_fn(|j| v[j]) };
         let mut rt = Self {
             net: FrozenMlp::new(&a.actor),
+            student: a.student.as_ref().map(|st| (crate::student::StudentChain::new(st), vec![0.0; a.actor.in_dim()])),
             norm: a.norm.clone(),
             table: a.reference.table.clone(),
             ref_dim: a.reference.dim,
@@ -148,7 +153,13 @@ impl PolicyRuntime {
         if let Some(n) = &self.norm {
             n.normalize(&mut self.x);
         }
-        let out = self.net.forward_one(&self.x);
+        let out = match &mut self.student {
+            Some((chain, xa)) => {
+                chain.actor_input(&self.x, xa);
+                self.net.forward_one(xa)
+            }
+            None => self.net.forward_one(&self.x),
+        };
         self.action.copy_from_slice(&out[..NUM_ACTIONS]);
         let finite = self.action.iter().all(|v| v.is_finite());
         // Previous actions, newest first; non-finite entries count as 0 (haic-env's rule).
@@ -234,6 +245,11 @@ impl PolicyRuntime {
     /// The raw `policy` observation assembled by the last tick `[policy_dim]`.
     pub fn observation(&self) -> &[f32] {
         &self.obs
+    }
+    /// A student's object-state estimate `ŝ` of the last tick `[21·O]` (`None` for a policy
+    /// without a world model).
+    pub fn state_estimate(&self) -> Option<&[f32]> {
+        self.student.as_ref().map(|(c, _)| c.state_estimate())
     }
     /// The normalized observation the network read on the last tick.
     pub fn normalized_observation(&self) -> &[f32] {

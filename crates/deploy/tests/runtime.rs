@@ -233,3 +233,31 @@ fn low_state_ticks_use_the_motor_slots_and_the_imu() {
         assert_eq!(out[j], rt.targets()[j] as f32);
     }
 }
+
+/// A student artifact survives its file format bit for bit, its runtime acts through the world
+/// model (the state estimate changes with the observation), and a spec that disagrees with its
+/// networks is refused naming the field.
+#[test]
+fn a_student_artifact_round_trips_and_its_world_model_acts() {
+    let a = fixture::student_artifact(&[32]);
+    let back = PolicyArtifact::from_checkpoint(&a.to_checkpoint().unwrap(), "student.haic").unwrap();
+    assert_eq!(back, a);
+    let mut rt = PolicyRuntime::new(&back).unwrap();
+    let mut s = RobotState { q: haic_core::robot::DEFAULT_JOINT_POS, ..Default::default() };
+    rt.tick(&s, 0);
+    let s0 = rt.state_estimate().unwrap().to_vec();
+    assert_eq!(s0.len(), 42);
+    s.q[3] += 0.3;
+    s.gyro = [0.5, -0.2, 0.1];
+    rt.tick(&s, 1);
+    assert_ne!(rt.state_estimate().unwrap(), &s0[..]);
+    assert!(rt.action().iter().all(|x| x.is_finite()));
+    let mut bad = a.clone();
+    bad.contract.student.as_mut().unwrap().latent_dim = 31;
+    let e = bad.validate("s.haic").unwrap_err().to_string();
+    assert!(e.contains("s.haic") && e.contains("student"), "{e}");
+    let mut bad = a.clone();
+    bad.student = None;
+    let e = bad.validate("s.haic").unwrap_err().to_string();
+    assert!(e.contains("student.* tensors"), "{e}");
+}

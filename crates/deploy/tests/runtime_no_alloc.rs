@@ -1,5 +1,6 @@
 //! The policy runtime's tick (observation assembly, normalization, the full-size actor
-//! [512, 256, 256], target mapping) allocates nothing: 1000 ticks under a counting allocator.
+//! [512, 256, 256], target mapping; for a student also its world model: object adapter,
+//! projection, privilege adapter) allocates nothing: 1000 ticks under a counting allocator.
 
 mod counting_alloc;
 mod fixture;
@@ -12,7 +13,13 @@ use counting_alloc::allocs;
 
 #[test]
 fn thousand_runtime_ticks_allocate_nothing() {
-    let a = fixture::artifact(&[512, 256, 256]);
+    for a in [fixture::artifact(&[512, 256, 256]), fixture::student_artifact(&[512, 256, 256])] {
+        ticks_allocate_nothing(&a);
+    }
+}
+
+fn ticks_allocate_nothing(a: &haic_deploy::PolicyArtifact) {
+    let a = a.clone();
     let mut rt = PolicyRuntime::new(&a).unwrap();
     let mut s = RobotState { q: DEFAULT_JOINT_POS, ..Default::default() };
     let mut ls = haic_deploy::LowState::default();

@@ -267,6 +267,73 @@ fn residual_actions(ckpt: &Path) -> Result<bool> {
     Ok(meta.as_ref().and_then(|m| m["contract"]["residual_actions"].as_bool()).unwrap_or(false))
 }
 
+/// Whether a training checkpoint is a stage-1 or stage-2 one (it holds a student).
+fn is_student_checkpoint(ckpt: &Path) -> Result<bool> {
+    let file = ckpt.display().to_string();
+    let c = Checkpoint::load_file(ckpt).with_context(|| file.clone())?;
+    let meta = checkpoint_meta(&c, &file)?;
+    Ok(meta.is_some_and(|m| !m["stage1"].is_null() || !m["stage2"].is_null()))
+}
+
+/// The deployable artifact of a stage-1/2 checkpoint's student: its actor, the `policy`
+/// normalizer it reads through, and its world model (the EMA adapters that act, the clouds), as
+/// `haic_learn::StudentPolicy` runs it.
+pub fn student_artifact(ckpt: &Path, task: Option<&str>, data: Option<&Path>) -> Result<PolicyArtifact> {
+    use haic_deploy::student::{StudentNet, StudentSpec};
+    let file = ckpt.display().to_string();
+    let lc = haic_learn::LoadedCheckpoint::open(ckpt).with_context(|| file.clone())?;
+    let sp = haic_learn::StudentPolicy::from_checkpoint(&lc, 1).with_context(|| file.clone())?;
+    let c = Checkpoint::load_file(ckpt).with_context(|| file.clone())?;
+    let meta = checkpoint_meta(&c, &file)?;
+    let spec = checkpoint_task(meta.as_ref(), task, data, &file)?;
+    if spec.layout.policy.dim() != sp.policy_dim() {
+        bail!("{file}: the student reads a `policy` observation of {} numbers, task `{}` has {}", sp.policy_dim(), spec.name, spec.layout.policy.dim());
+    }
+    let wm = &sp.world_model;
+    let (cfg, v) = (wm.config(), wm.config().variant);
+    let net = StudentNet {
+        spec: StudentSpec {
+            variant: v.as_str().into(),
+            num_objects: wm.num_objects(),
+            state_entries: v.state_entries(),
+            points: v.points(),
+            rotation: cfg.rotation,
+            latent_dim: wm.latent_dim(),
+            object_sizes: wm.ema_object.mlp.sizes(),
+            privilege_sizes: wm.ema_privilege.mlp.sizes(),
+        },
+        object: wm.ema_object.mlp.clone(),
+        privilege: wm.ema_privilege.mlp.clone(),
+        points: wm.points().to_vec(),
+    };
+    let norm = sp.normalize.then(|| sp.policy_norm.clone());
+    let desc = task_description(&spec)?;
+    Ok(PolicyArtifact::build_student(&desc, &spec.clip, &sp.actor, norm.as_ref(), net)?)
+}
+
+/// `haic export` of a student: the runtime artifact and the one-graph ONNX model.
+fn export_student(args: &ExportArgs, ckpt: &Path) -> Result<()> {
+    let a = student_artifact(ckpt, args.task.as_deref(), args.data.as_deref())?;
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+    }
+    let haic = args.out.with_extension("haic");
+    a.save(&haic)?;
+    let json = haic_deploy::onnx::export_onnx(&a, &args.out, Some(&haic))?;
+    let st = a.contract.student.as_ref().expect("a student artifact");
+    println!("exported the student of {} (task `{}`, clip `{}`, {} frames, variant `{}`)", ckpt.display(), a.contract.task, a.contract.reference.clip, a.contract.reference.frames, st.variant);
+    let proj = if st.points { format!("projection of {} objects ({})", st.num_objects, st.rotation.as_str()) } else { format!("{} state entries per object, no points", st.state_entries) };
+    println!(
+        "  policy obs {} → object adapter {:?} → {proj} → privilege adapter {:?} → actor {:?} → 23 actions",
+        a.policy_dim(),
+        st.object_sizes,
+        st.privilege_sizes,
+        a.actor.sizes()
+    );
+    println!("  {}\n  {}\n  {}", args.out.display(), json.display(), haic.display());
+    Ok(())
+}
+
 /// Export of a teacher (an actor of `policy ++ privileged`): the ONNX model of its actor with its
 /// normalizer, and a JSON describing its input (the terms of both groups) and the training
 /// contract. With a privileged encoder (`{prefix}.priv_encoder.*`, `{prefix}.priv_encoder.split`)
@@ -366,6 +433,9 @@ fn export_teacher(args: &ExportArgs, ckpt: &Path) -> Result<()> {
 /// its actor and the JSON (see `export_teacher`).
 pub fn run_export(args: ExportArgs) -> Result<()> {
     let ckpt = resolve_checkpoint(&args.checkpoint)?;
+    if is_student_checkpoint(&ckpt)? {
+        return export_student(&args, &ckpt);
+    }
     if actor_inputs(&ckpt)?.is_some_and(|i| i != ["policy"]) {
         return export_teacher(&args, &ckpt);
     }

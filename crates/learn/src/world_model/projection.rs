@@ -36,85 +36,12 @@
 //! `u₂ = a₂ − (b₁·a₂) b₁` (`∂/∂a₂ = g_u − (g_u·b₁) b₁`, `∂/∂b₁ −= (b₁·a₂) g_u + (g_u·b₁) a₂`).
 //! Checked against central finite differences in the tests.
 
+use haic_core::rot6::{axpy, cross, dot, gram_schmidt, project_object, Vec3};
+pub use haic_core::rot6::{rotation_columns, RotationForm};
 use haic_env::obs::{OBJECT_STATE_DIM, POINTS_PER_OBJECT};
-use serde::{Deserialize, Serialize};
 
 /// Floats per projected object: 128 points × xyz.
 pub const PROJECTED_DIM: usize = 3 * POINTS_PER_OBJECT;
-
-/// Guard on the norms divided by in Gram–Schmidt (a degenerate prediction gives a finite, if
-/// arbitrary, rotation instead of NaN).
-const NORM_EPS: f64 = 1e-8;
-
-/// How the rotation matrix is built from the 6 predicted numbers (see the module docs).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum RotationForm {
-    /// Zhou et al.'s Gram–Schmidt map: always a rotation (our default).
-    #[default]
-    GramSchmidt,
-    /// The two columns as predicted and their cross product, never orthonormalized (the
-    /// authors' raw-matrix use).
-    Raw,
-}
-
-type Vec3 = [f64; 3];
-
-fn dot(a: Vec3, b: Vec3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn axpy(y: &mut Vec3, s: f64, x: Vec3) {
-    for k in 0..3 {
-        y[k] += s * x[k];
-    }
-}
-
-/// The columns `[b₁, b₂, b₃]` of `R̂` from the 6D rotation `a = [a₁, a₂]` (two stacked columns).
-pub fn rotation_columns(a: &[f64; 6], form: RotationForm) -> [Vec3; 3] {
-    let a1 = [a[0], a[1], a[2]];
-    let a2 = [a[3], a[4], a[5]];
-    match form {
-        RotationForm::Raw => [a1, a2, cross(a1, a2)],
-        RotationForm::GramSchmidt => {
-            let g = gram_schmidt(a1, a2);
-            [g.b1, g.b2, cross(g.b1, g.b2)]
-        }
-    }
-}
-
-/// Intermediate values of Gram–Schmidt kept for the backward pass.
-struct Gs {
-    b1: Vec3,
-    b2: Vec3,
-    n1: f64,
-    n2: f64,
-    /// `b₁·a₂`.
-    c: f64,
-}
-
-fn gram_schmidt(a1: Vec3, a2: Vec3) -> Gs {
-    let n1 = dot(a1, a1).sqrt().max(NORM_EPS);
-    let b1 = a1.map(|x| x / n1);
-    let c = dot(b1, a2);
-    let u2 = [a2[0] - c * b1[0], a2[1] - c * b1[1], a2[2] - c * b1[2]];
-    let n2 = dot(u2, u2).sqrt().max(NORM_EPS);
-    Gs {
-        b1,
-        b2: u2.map(|x| x / n2),
-        n1,
-        n2,
-        c,
-    }
-}
 
 /// `∂L/∂a` `[6]` from `∂L/∂[b₁, b₂, b₃]` (the gradient of each column of `R̂`).
 pub fn rotation_columns_backward(a: &[f64; 6], form: RotationForm, g: &[Vec3; 3]) -> [f64; 6] {
@@ -194,16 +121,9 @@ pub fn project(
     for r in 0..rows {
         let s = &state[r * sd..(r + 1) * sd];
         for o in 0..num_objects {
-            let p = [0, 1, 2].map(|k| s[o * OBJECT_STATE_DIM + k] as f64);
-            let [b1, b2, b3] = rotation_columns(&rot6_of(s, o), form);
             let src = &points[o * PROJECTED_DIM..(o + 1) * PROJECTED_DIM];
             let dst = &mut out[r * pd + o * PROJECTED_DIM..r * pd + (o + 1) * PROJECTED_DIM];
-            for (q, d) in src.chunks_exact(3).zip(dst.chunks_exact_mut(3)) {
-                let (x, y, z) = (q[0] as f64, q[1] as f64, q[2] as f64);
-                for j in 0..3 {
-                    d[j] = (p[j] + x * b1[j] + y * b2[j] + z * b3[j]) as f32;
-                }
-            }
+            project_object(&s[o * OBJECT_STATE_DIM..(o + 1) * OBJECT_STATE_DIM], src, form, dst);
         }
     }
 }
