@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use haic_env::VecEnv;
-use haic_learn::eval::{run_episodes_with, task_for, EvalOptions, EvalReport, Physics, TeacherPolicy};
-use haic_learn::{LoadedCheckpoint, PolicyContract};
+use haic_learn::eval::{run_episodes_with, task_for, EvalOptions, EvalReport, Physics};
+use haic_learn::LoadedCheckpoint;
 
 use crate::render::{frame_stride, EpisodeView, FrameRenderer, Layers, RenderSettings};
 use crate::video::{VideoInfo, VideoWriter};
@@ -68,9 +68,10 @@ pub fn film_episodes(checkpoint: &Path, opts: &EvalOptions, v: &VideoOptions) ->
     let stride = frame_stride(v.fps)?;
     let lc = LoadedCheckpoint::open(checkpoint)?;
     let mut spec = task_for(&lc, opts.task.as_deref(), &opts.data_root)?;
-    lc.check(&PolicyContract::like(&lc.meta.contract, &spec, &lc.meta.ppo))?;
+    haic_learn::eval::check_task_fit(&lc, &spec)?;
     let threads = haic_learn::train::resolve_threads(opts.threads);
-    let mut policy = TeacherPolicy::from_checkpoint(&lc, threads)?;
+    // The same policy `haic_learn::evaluate` runs for these options.
+    let mut policy = haic_learn::load_policy(&lc, opts.actor, threads)?;
     if opts.physics == Physics::Nominal {
         spec.cfg.make_nominal();
     }
@@ -87,7 +88,9 @@ pub fn film_episodes(checkpoint: &Path, opts: &EvalOptions, v: &VideoOptions) ->
                 error = Some(e);
             }
         }
-        policy.act_env(venv, out);
+        if let Err(e) = policy.act_env(venv, out) {
+            error.get_or_insert(e.into());
+        }
     };
     let (infos, _) = run_episodes_with(&mut act, &spec, n, opts.parallel, opts.seed, threads)?;
     if let Some(e) = error {

@@ -346,8 +346,9 @@ pub fn render_rollout(req: &RenderRequest) -> Result<RenderSummary, EvalError> {
     let stride = frame_stride(req.fps)?;
     let lc = haic_learn::LoadedCheckpoint::open(&req.checkpoint)?;
     let mut spec = haic_learn::eval::task_for(&lc, req.task.as_deref(), &req.data_root)?;
-    lc.check(&haic_learn::PolicyContract::like(&lc.meta.contract, &spec, &lc.meta.ppo))?;
-    let mut policy = haic_learn::TeacherPolicy::from_checkpoint(&lc, 1)?;
+    haic_learn::eval::check_task_fit(&lc, &spec)?;
+    // The student of a stage-1/2 checkpoint, else its teacher.
+    let mut policy = haic_learn::load_policy(&lc, haic_learn::EvalActor::Auto, 1)?;
     if let Some((axis, v)) = req.perturbation {
         spec = axis.spec(v, &spec)?;
     } else if req.physics == haic_learn::Physics::Nominal {
@@ -370,7 +371,7 @@ pub fn render_rollout(req: &RenderRequest) -> Result<RenderSummary, EvalError> {
     };
     frame(&mut fr, &mut view, &venv.envs()[0], &mut video)?;
     while steps < max_steps {
-        policy.act_env(&venv, &mut actions);
+        policy.act_env(&venv, &mut actions)?;
         venv.step(&actions)?;
         steps += 1;
         if venv.terminated[0] != 0 || venv.time_outs[0] != 0 {

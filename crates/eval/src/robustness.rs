@@ -16,8 +16,8 @@ use haic_core::motion::MotionClip;
 use haic_core::robot::NUM_TRACKED_BODIES;
 use haic_env::randomize::DrConfig;
 use haic_env::{TaskConfig, TaskSpec};
-use haic_learn::eval::{run_episodes, task_for, TeacherPolicy};
-use haic_learn::{LoadedCheckpoint, PolicyContract};
+use haic_learn::eval::{run_episodes, task_for};
+use haic_learn::LoadedCheckpoint;
 
 use crate::EvalError;
 
@@ -229,12 +229,13 @@ pub fn sweep(o: &SweepOptions) -> Result<Vec<SweepRow>, EvalError> {
     for ck in &o.checkpoints {
         let lc = LoadedCheckpoint::open(ck)?;
         let base = task_for(&lc, o.task.as_deref(), &o.data_root)?;
-        lc.check(&PolicyContract::like(&lc.meta.contract, &base, &lc.meta.ppo))?;
-        let mut policy = TeacherPolicy::from_checkpoint(&lc, threads)?;
+        haic_learn::eval::check_task_fit(&lc, &base)?;
+        // The student of a stage-1/2 checkpoint, else its teacher.
+        let mut policy = haic_learn::load_policy(&lc, haic_learn::EvalActor::Auto, threads)?;
         let skate = haic_learn::train::is_skateboard(&base);
         for &v in &o.values {
             let spec = Arc::new(o.axis.spec(v, &base)?);
-            let (infos, records) = run_episodes(&mut policy, &spec, o.episodes, o.parallel, o.seed, threads)?;
+            let (infos, records) = run_episodes(policy.as_mut(), &spec, o.episodes, o.parallel, o.seed, threads)?;
             let m = MetricSummary::from_episodes(&records);
             let n = infos.len() as f64;
             rows.push(SweepRow {

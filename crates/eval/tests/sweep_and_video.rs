@@ -143,3 +143,48 @@ fn a_sweep_writes_one_row_per_value_and_the_perturbation_reaches_the_physics() {
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     std::fs::remove_dir_all(d).ok();
 }
+
+/// A stage-1 run's student: a robustness sweep and a filmed evaluation run the student (through
+/// its world model), the same policy `haic_learn::evaluate` reports on.
+#[test]
+fn students_are_swept_and_filmed_like_teachers() {
+    let d = tmp("student");
+    let mut cfg = haic_learn::TrainConfig {
+        num_envs: 2,
+        iterations: Some(1),
+        seed: 5,
+        checkpoint_every: 1,
+        threads: 1,
+        residual_actions: true,
+        stage1: Some(haic_learn::Stage1Config::default()),
+        ..haic_learn::TrainConfig::new("default", d.join("run"))
+    };
+    cfg.ppo.priv_encoder = Some(haic_learn::EncoderConfig::default());
+    let ck = haic_learn::train(cfg, &mut |_| {}).unwrap().checkpoint;
+    let o = SweepOptions {
+        checkpoints: vec![ck.clone()],
+        task: None,
+        data_root: haic_env::spec::default_data_root(),
+        axis: Axis::ObjectMass,
+        values: vec![1.3],
+        episodes: 1,
+        parallel: 1,
+        seed: 0,
+        threads: 1,
+        out: d.join("out"),
+    };
+    let rows = sweep(&o).unwrap();
+    let opts = haic_learn::EvalOptions { episodes: 1, parallel: 1, threads: 1, ..Default::default() };
+    let student = haic_learn::evaluate(&ck, &opts).unwrap();
+    assert_eq!(student.actor, "student");
+    // The nominal box mass is 1.3 kg: the sweep's one row is the student's own evaluation.
+    assert_eq!(rows[0].mpbpe_mm.0.to_bits(), student.metrics.stats[0].mean.to_bits(), "{:?} vs {}", rows[0].mpbpe_mm, student.metrics.stats[0].mean);
+    let teacher = haic_learn::evaluate(&ck, &haic_learn::EvalOptions { actor: haic_learn::EvalActor::Teacher, ..opts.clone() }).unwrap();
+    assert_ne!(teacher.metrics.stats[0].mean.to_bits(), student.metrics.stats[0].mean.to_bits());
+    let v = VideoOptions { episodes: 1, format: "gif".into(), settings: RenderSettings { width: 64, height: 48, ..RenderSettings::default() }, ..VideoOptions::new(&d.join("videos")) };
+    match film_episodes(&ck, &opts, &v) {
+        Ok(films) => assert_eq!(films[0].length, student.per_episode[0].0, "the filmed episode is the evaluated one"),
+        Err(EvalError::NoGl { .. }) => eprintln!("skipped the film: no EGL"),
+        Err(e) => panic!("{e}"),
+    }
+}

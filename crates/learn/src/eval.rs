@@ -402,6 +402,32 @@ pub fn task_for(
     })
 }
 
+/// Checks that `spec`'s observation groups are those `lc` was trained on (for a stage-2
+/// checkpoint, whose contract describes the student's `policy ++ world_model_latent` input, the
+/// observation groups and nothing else).
+///
+/// # Errors
+/// [`LearnError::Contract`] naming the first difference.
+pub fn check_task_fit(lc: &LoadedCheckpoint, spec: &TaskSpec) -> Result<(), LearnError> {
+    if lc.meta.stage2.is_some() {
+        // A stage-2 contract describes the student (`policy ++ world_model_latent`, the latent
+        // being no observation group); the observation groups are what must fit.
+        let mut recorded = lc.meta.contract.clone();
+        recorded.actor_input = vec!["policy".into(), "privileged".into()];
+        let current = PolicyContract::like(&recorded, spec, &lc.meta.ppo);
+        // The student's network sizes are checked against its world model on loading.
+        recorded.actor_sizes = current.actor_sizes.clone();
+        recorded.priv_encoder_sizes = current.priv_encoder_sizes.clone();
+        recorded.check_compatible(&current).map_err(|message| LearnError::Contract {
+            path: lc.path.clone(),
+            message: format!("does not fit task `{}`: {message}", current.task),
+        })?;
+    } else {
+        lc.check(&PolicyContract::like(&lc.meta.contract, spec, &lc.meta.ppo))?;
+    }
+    Ok(())
+}
+
 /// Runs `opts.episodes` deterministic episodes from frame 0 with the policy of `checkpoint`
 /// (a `.bin` file, a run folder or a checkpoints folder — then the latest checkpoint).
 ///
@@ -413,39 +439,13 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Lea
     }
     let lc = LoadedCheckpoint::open(checkpoint)?;
     let spec = task_for(&lc, opts.task.as_deref(), &opts.data_root)?;
-    if lc.meta.stage2.is_some() {
-        // A stage-2 contract describes the student (`policy ++ world_model_latent`, the latent
-        // being no observation group); the observation groups are what must fit.
-        let mut recorded = lc.meta.contract.clone();
-        recorded.actor_input = vec!["policy".into(), "privileged".into()];
-        let current = PolicyContract::like(&recorded, &spec, &lc.meta.ppo);
-        // The student's network sizes are checked against its world model on loading.
-        recorded.actor_sizes = current.actor_sizes.clone();
-        recorded.priv_encoder_sizes = current.priv_encoder_sizes.clone();
-        recorded.check_compatible(&current).map_err(|message| LearnError::Contract {
-            path: lc.path.clone(),
-            message: format!("does not fit task `{}`: {message}", current.task),
-        })?;
-    } else {
-        lc.check(&PolicyContract::like(&lc.meta.contract, &spec, &lc.meta.ppo))?;
-    }
+    check_task_fit(&lc, &spec)?;
     let threads = resolve_threads(opts.threads);
-    let student = match opts.actor {
-        EvalActor::Auto => StudentPolicy::in_checkpoint(&lc),
-        EvalActor::Teacher => false,
-        EvalActor::Student => true,
-    };
-    if student {
+    if crate::policy::picks_student(&lc, opts.actor) {
         return evaluate_student(&lc, spec, opts, threads);
     }
-    let mut policy = if lc.meta.stage2.is_some() {
-        // Stage 2's `ac` is the student; its frozen teacher is kept under `teacher`.
-        let ac = crate::ppo::ActorCritic::from_checkpoint(&lc.ckpt, "teacher")?;
-        let residual = lc.meta.stage2.as_ref().is_some_and(|c| c.teacher_residual_actions);
-        TeacherPolicy::from_actor_critic(&ac, residual, threads)
-    } else {
-        TeacherPolicy::from_checkpoint(&lc, threads)?
-    };
+    // Stage 2's `ac` is the student; its frozen teacher is kept under `teacher`.
+    let mut policy = crate::policy::teacher_of(&lc, threads)?;
     let mut spec = spec;
     if opts.physics == Physics::Nominal {
         spec.cfg.make_nominal();
@@ -650,14 +650,22 @@ fn report(
 /// # Errors
 /// Environment failures.
 pub fn run_episodes(
-    policy: &mut TeacherPolicy,
+    policy: &mut dyn crate::policy::EvalPolicy,
     spec: &Arc<TaskSpec>,
     episodes: usize,
     parallel: usize,
     seed: u64,
     threads: usize,
 ) -> Result<(Vec<EpisodeInfo>, Vec<EpisodeRecord>), LearnError> {
-    run_episodes_with(&mut |v: &VecEnv, out: &mut [f32]| policy.act_env(v, out), spec, episodes, parallel, seed, threads)
+    let mut failure = None;
+    let mut act = |v: &VecEnv, out: &mut [f32]| {
+        if let Err(e) = policy.act_env(v, out) {
+            failure.get_or_insert(e);
+            out.fill(0.0);
+        }
+    };
+    let got = run_episodes_with(&mut act, spec, episodes, parallel, seed, threads)?;
+    failure.map_or(Ok(got), Err)
 }
 
 /// [`run_episodes`] for any action source: `act(venv, out)` writes the actions `[n, 23]`.

@@ -32,6 +32,7 @@ pub mod eval;
 pub mod eval_json;
 pub mod modules;
 pub mod plot;
+pub mod policy;
 pub mod ppo;
 pub mod stage1;
 pub mod stage2;
@@ -49,6 +50,7 @@ pub use stage2::{Stage2, Stage2Config};
 pub use eval::{evaluate, run_episodes, EvalActor, EvalOptions, EvalReport, ObjectTrajectory, Physics, TeacherPolicy, EVAL_SCHEMA};
 pub use eval_json::read_eval_json;
 pub use student_policy::StudentPolicy;
+pub use policy::{load_policy, EvalPolicy};
 pub use ppo::{ActorCritic, AdvantageNorm, LrSchedule, Ppo, PpoConfig, Rollout, UpdateStats};
 pub use train::{train, IterLog, StopReason, TrainConfig, TrainSummary, Trainer};
 pub use world_model::{

@@ -1,0 +1,81 @@
+//! One interface for every kind of trained policy that evaluation, rendering and robustness
+//! sweeps run: [`EvalPolicy`], and [`load_policy`], which picks the teacher or the student of a
+//! checkpoint.
+//!
+//! | checkpoint | `EvalActor::Auto` | `EvalActor::Teacher` | `EvalActor::Student` |
+//! |---|---|---|---|
+//! | teacher run | [`TeacherPolicy`] (`ac`) | the same | refused |
+//! | stage 1 (`--stage distill`) | [`StudentPolicy`] | [`TeacherPolicy`] (`ac`, still training) | [`StudentPolicy`] |
+//! | stage 2 (`--stage finetune`) | [`StudentPolicy`] | [`TeacherPolicy`] (the frozen `teacher`) | [`StudentPolicy`] |
+
+use haic_env::VecEnv;
+
+use crate::checkpoint::LoadedCheckpoint;
+use crate::eval::{EvalActor, TeacherPolicy};
+use crate::student_policy::StudentPolicy;
+use crate::LearnError;
+
+/// A deterministic policy acting on a batch of envs.
+pub trait EvalPolicy {
+    /// The actions `out` `[n, 23]` for the envs of `venv` (their current observations).
+    ///
+    /// # Errors
+    /// Observations that do not fit the policy.
+    fn act_env(&mut self, venv: &VecEnv, out: &mut [f32]) -> Result<(), LearnError>;
+    /// `teacher` or `student`.
+    fn kind(&self) -> &'static str;
+}
+
+impl EvalPolicy for TeacherPolicy {
+    fn act_env(&mut self, venv: &VecEnv, out: &mut [f32]) -> Result<(), LearnError> {
+        TeacherPolicy::act_env(self, venv, out);
+        Ok(())
+    }
+    fn kind(&self) -> &'static str {
+        "teacher"
+    }
+}
+
+impl EvalPolicy for StudentPolicy {
+    fn act_env(&mut self, venv: &VecEnv, out: &mut [f32]) -> Result<(), LearnError> {
+        StudentPolicy::act_env(self, venv, out)
+    }
+    fn kind(&self) -> &'static str {
+        "student"
+    }
+}
+
+/// Whether `actor` picks the student of `lc` (module table).
+pub fn picks_student(lc: &LoadedCheckpoint, actor: EvalActor) -> bool {
+    match actor {
+        EvalActor::Auto => StudentPolicy::in_checkpoint(lc),
+        EvalActor::Teacher => false,
+        EvalActor::Student => true,
+    }
+}
+
+/// The teacher of `lc`: `ac` for a teacher or stage-1 run, the frozen `teacher` of stage 2 (with
+/// the residual flag its stage-2 config recorded).
+///
+/// # Errors
+/// Missing or mis-shaped tensors.
+pub fn teacher_of(lc: &LoadedCheckpoint, threads: usize) -> Result<TeacherPolicy, LearnError> {
+    if let Some(s2) = &lc.meta.stage2 {
+        let ac = crate::ppo::ActorCritic::from_checkpoint(&lc.ckpt, "teacher")?;
+        Ok(TeacherPolicy::from_actor_critic(&ac, s2.teacher_residual_actions, threads))
+    } else {
+        TeacherPolicy::from_checkpoint(lc, threads)
+    }
+}
+
+/// The policy of `lc` that `actor` picks (module table).
+///
+/// # Errors
+/// A student asked of a teacher checkpoint; missing or mis-shaped tensors.
+pub fn load_policy(lc: &LoadedCheckpoint, actor: EvalActor, threads: usize) -> Result<Box<dyn EvalPolicy>, LearnError> {
+    Ok(if picks_student(lc, actor) {
+        Box::new(StudentPolicy::from_checkpoint(lc, threads)?)
+    } else {
+        Box::new(teacher_of(lc, threads)?)
+    })
+}
