@@ -33,8 +33,10 @@ pub enum BenchWhat {
         iterations: u64,
         #[arg(long, default_value_t = 2)]
         mini_batches: usize,
-        #[arg(long, default_value_t = 0)]
-        threads: usize,
+        /// Threads, or a comma list (`1,2,4`) to measure the scaling against the first (0 = all
+        /// cores).
+        #[arg(long, default_value = "0")]
+        threads: String,
         #[arg(long)]
         data: Option<std::path::PathBuf>,
         /// The teacher's actor with the privileged encoder (`on`) or without (`off`), as
@@ -112,21 +114,53 @@ fn bench_env(task: &str, envs: usize, seconds: f64, data: Option<std::path::Path
     Ok(())
 }
 
+/// `haic bench train --threads 1,2,…`: one [`haic_learn::bench::bench_train`] per thread count,
+/// each part's scaling against the first.
+fn bench_train_scaling(c: &haic_learn::bench::TrainBenchConfig, list: &[usize], json: bool) -> Result<()> {
+    let mut runs = Vec::new();
+    for &t in list {
+        let r = haic_learn::bench::bench_train(&haic_learn::bench::TrainBenchConfig { threads: t, ..c.clone() }).with_context(|| format!("bench train, {t} threads"))?;
+        if !json {
+            eprintln!("{} threads: {:.0} env steps/s training, {:.0} envs alone", r.threads, r.train_env_steps_per_s, r.sim_env_steps_per_s);
+        }
+        runs.push(r);
+    }
+    let scaling: Vec<_> = runs.iter().map(|r| haic_learn::bench::train_scaling(&runs[0], r)).collect();
+    if json {
+        println!("{}", serde_json::json!({ "runs": runs, "scaling": scaling, "baseline_threads": runs[0].threads, "machine_threads": std::thread::available_parallelism().map_or(1, |n| n.get()) }));
+    } else {
+        println!("task {} · {} envs · {} iterations · scaling against {} thread(s)", runs[0].task, c.num_envs, runs[0].iterations, runs[0].threads);
+        println!("| threads | train env steps/s | train × | sim × | inference × | update × | envs alone × |");
+        println!("|---|---|---|---|---|---|---|");
+        for (r, s) in runs.iter().zip(&scaling) {
+            println!("| {} | {:.0} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |", r.threads, r.train_env_steps_per_s, s.train, s.sim, s.inference, s.update, s.sim_only);
+        }
+    }
+    Ok(())
+}
+
 pub fn run(what: BenchWhat) -> Result<()> {
     match what {
         BenchWhat::Env { task, envs, seconds, data, json } => bench_env(&task, envs, seconds, data, json),
         BenchWhat::Deploy(a) => crate::cmd_deploy::run_bench_deploy(a),
         BenchWhat::Learn(a) => crate::cmd_train::run_bench_learn(a),
         BenchWhat::Train { task, envs, iterations, mini_batches, threads, data, priv_encoder, json } => {
+            let list: Vec<usize> = threads
+                .split(',')
+                .map(|t| t.trim().parse::<usize>().with_context(|| format!("--threads {threads}: expected a thread count or a comma list such as 1,2,4")))
+                .collect::<Result<_>>()?;
             let c = haic_learn::bench::TrainBenchConfig {
                 priv_encoder: crate::cmd_train::on_off("--priv-encoder", &priv_encoder)?,
                 task,
                 num_envs: envs,
                 iterations,
                 mini_batches,
-                threads,
+                threads: list[0],
                 data_root: data.unwrap_or_else(haic_env::spec::default_data_root),
             };
+            if list.len() > 1 {
+                return bench_train_scaling(&c, &list, json);
+            }
             let r = haic_learn::bench::bench_train(&c).context("bench train")?;
             if json {
                 println!("{}", serde_json::to_string(&r)?);

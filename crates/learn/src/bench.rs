@@ -288,3 +288,67 @@ pub fn bench_train(c: &TrainBenchConfig) -> Result<TrainBenchReport, crate::Lear
         threads: resolve_threads(c.threads),
     })
 }
+
+/// Thread scaling of one [`bench_train`] run against a baseline run (normally 1 thread): each
+/// figure is `throughput(N) / throughput(base)` of that part, a part's throughput being env steps
+/// per second of the time spent in it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrainScaling {
+    /// Threads of this run.
+    pub threads: usize,
+    /// Whole training iterations.
+    pub train: f64,
+    /// Env stepping inside training.
+    pub sim: f64,
+    /// Rollout inference.
+    pub inference: f64,
+    /// The PPO update.
+    pub update: f64,
+    /// The envs stepping without learning.
+    pub sim_only: f64,
+}
+
+/// [`TrainScaling`] of `r` against `base`.
+pub fn train_scaling(base: &TrainBenchReport, r: &TrainBenchReport) -> TrainScaling {
+    // Seconds per env step in a part = share / (env steps per second of the whole).
+    let part = |share: f64, sps: f64| share / sps;
+    let ratio = |b: f64, x: f64| if x > 0.0 { b / x } else { f64::NAN };
+    TrainScaling {
+        threads: r.threads,
+        train: r.train_env_steps_per_s / base.train_env_steps_per_s,
+        sim: ratio(part(base.sim_share, base.train_env_steps_per_s), part(r.sim_share, r.train_env_steps_per_s)),
+        inference: ratio(part(base.inference_share, base.train_env_steps_per_s), part(r.inference_share, r.train_env_steps_per_s)),
+        update: ratio(part(base.update_share, base.train_env_steps_per_s), part(r.update_share, r.train_env_steps_per_s)),
+        sim_only: r.sim_env_steps_per_s / base.sim_env_steps_per_s,
+    }
+}
+
+#[cfg(test)]
+mod scaling_tests {
+    use super::*;
+
+    #[test]
+    fn scaling_by_hand() {
+        let base = TrainBenchReport {
+            task: "t".into(),
+            num_envs: 8,
+            iterations: 1,
+            train_env_steps_per_s: 1000.0,
+            sim_env_steps_per_s: 2000.0,
+            ratio: 0.5,
+            sim_share: 0.5,
+            inference_share: 0.2,
+            update_share: 0.3,
+            actor_in: 10,
+            priv_encoder: false,
+            threads: 1,
+        };
+        // Twice the throughput; the sim part takes 0.5/2000 s per step (was 0.5/1000): 2×;
+        // the update 0.45/2000 (was 0.3/1000): 1.33×.
+        let r = TrainBenchReport { train_env_steps_per_s: 2000.0, sim_env_steps_per_s: 3600.0, sim_share: 0.5, inference_share: 0.05, update_share: 0.45, threads: 2, ..base.clone() };
+        let s = train_scaling(&base, &r);
+        assert_eq!((s.threads, s.train), (2, 2.0));
+        assert!((s.sim - 2.0).abs() < 1e-12 && (s.update - 0.3 / 0.225).abs() < 1e-12, "{s:?}");
+        assert!((s.inference - 8.0).abs() < 1e-12 && (s.sim_only - 1.8).abs() < 1e-12);
+    }
+}
