@@ -3,6 +3,9 @@
 //! A clip is a folder with two files:
 //! * `meta.json`: `{"body_names": [...], "joint_names": [...], "fps": 50.0}` (other keys are kept);
 //! * `motion.npz`: the arrays below, `<f4` (HAIC clips) or `<f8` (HDMI clips), T frames.
+//!   Any layout [`crate::npy`] reads is accepted: C or Fortran order, either byte order, stored or
+//!   deflated; the float arrays must be `f4` or `f8`, the contact labels may be float, bool or any
+//!   integer width.
 //!
 //! | key | shape | content |
 //! |---|---|---|
@@ -362,7 +365,12 @@ impl ShapeCheck<'_> {
 fn require_float(path: &Path, key: &str, a: &NpyArray) -> Result<(), CoreError> {
     match a.dtype() {
         Dtype::F32 | Dtype::F64 => Ok(()),
-        d => Err(key_err(path, key, "dtype <f4 or <f8", d.descr())),
+        d => Err(key_err(
+            path,
+            key,
+            "a float dtype (f4 or f8, either byte order)",
+            format!("{} ({:?})", d.descr(), d),
+        )),
     }
 }
 
@@ -719,17 +727,7 @@ fn slice_extra(a: &NpyArray, t: usize, frames: &Range<usize>) -> NpyArray {
     if a.shape.first() != Some(&t) {
         return a.clone();
     }
-    let width: usize = a.shape[1..].iter().product();
-    let mut shape = a.shape.clone();
-    shape[0] = frames.len();
-    let data = match &a.data {
-        npy::NpyData::F32(v) => npy::NpyData::F32(slice_rows(v, width, frames)),
-        npy::NpyData::F64(v) => npy::NpyData::F64(slice_rows(v, width, frames)),
-        npy::NpyData::I32(v) => npy::NpyData::I32(slice_rows(v, width, frames)),
-        npy::NpyData::I64(v) => npy::NpyData::I64(slice_rows(v, width, frames)),
-        npy::NpyData::Bool(v) => npy::NpyData::Bool(slice_rows(v, width, frames)),
-    };
-    NpyArray { shape, data }
+    a.slice_rows(frames.clone()).unwrap_or_else(|| a.clone())
 }
 
 impl MotionClip {

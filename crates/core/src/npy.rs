@@ -1,13 +1,42 @@
 //! NumPy `.npy` and `.npz` files, read and written without NumPy.
 //!
-//! Supported: format versions 1.0, 2.0 and 3.0 headers; C order only (`fortran_order: True` is
-//! rejected); little-endian `<f4`, `<f8`, `<i4`, `<i8` and `|b1` (bool). `.npz` archives are zip files
-//! whose entries are `.npy` files, stored or deflated (NumPy's `savez` stores, `savez_compressed`
-//! deflates; the HAIC clips are stored, the HDMI clip is deflated).
+//! **Read** (checked against the NumPy format specification, `numpy/lib/format.py`, format
+//! versions 1.0, 2.0 and 3.0): the header dict `{'descr', 'fortran_order', 'shape'}` in any key
+//! order (Python 2 `3L` integers too); C or Fortran order (`fortran_order: True` is converted to C,
+//! row-major, order on load, so every [`NpyArray`] is C order); little-endian (`<`), big-endian
+//! (`>`), native (`=` or no prefix: this machine's order) or not-applicable (`|`) byte order; the
+//! dtypes `f4`, `f8`, `i1`, `i2`, `i4`, `i8`, `u1`, `u2`, `u4`, `u8` and `b1`/`?` (bool). `.npz`
+//! archives are zip files whose entries are `.npy` files, stored or deflated (NumPy's `savez` stores,
+//! `savez_compressed` deflates; the HAIC clips are stored, the HDMI clip is deflated).
 //!
-//! Writers emit version 1.0 headers (2.0 when the header would not fit), padded so that the data
-//! starts at a multiple of 64 bytes, exactly as NumPy does. Every file is written atomically: to a
-//! temporary file in the same folder, fsynced, then renamed over the target ([`write_atomic`]).
+//! **Still refused**, each with an error naming the field: object arrays (`|O`: they are pickles,
+//! which NumPy itself refuses without `allow_pickle=True`, and which would run code); structured or
+//! record dtypes (a list `descr`: a clip stores one plain array per key); complex (`c8`, `c16`: no
+//! clip quantity is complex); half and extended floats (`f2`, `f12`, `f16`: no writer of these clips
+//! uses them); strings, bytes, void, datetime and timedelta (`U`, `S`, `V`, `M`, `m`: not numbers);
+//! bool bytes other than 0 or 1; a payload longer or shorter than `shape × itemsize` (NumPy
+//! writes exactly that many bytes, so a difference means a broken file); headers nested more than
+//! [`MAX_HEADER_DEPTH`] deep; zip entries compressed other than stored or deflated.
+//!
+//! **Untrusted input.** Nothing is allocated from a size a header declares before the bytes are
+//! known to be there: the element count is a checked product of the shape, and the payload must
+//! hold exactly `count × itemsize` bytes before an array is built; a zip entry's preallocation is
+//! capped by what its compressed bytes can expand to. A robustness test mutates real clips
+//! thousands of times and checks that every case ends in an `Err` or a valid clip.
+//!
+//! **Why hand-written, not the `npyz` crate.** We tried `npyz` 0.9.1 (the maintained fork of
+//! `npy-rs`) on the cases above before extending this reader: it returns Fortran-order data in file
+//! order (the transpose would be ours anyway), its `npz` feature pulls in `zip` 0.6 with default
+//! features (bzip2 and zstd C libraries) next to the `zip` 2 this crate uses, it ignores bytes after
+//! the payload, its errors are `io::Error` strings without the field, and it takes the element count
+//! as an unchecked `u64` product of the shape: a header with shape `(2**32, 2**32)` and no data
+//! reads as `Ok` with zero elements in release builds and panics (overflow) in debug builds. Byte
+//! swapping and more integer widths are a few lines here.
+//!
+//! Writers emit little-endian C-order version 1.0 headers (2.0 when the header would not fit),
+//! padded so that the data starts at a multiple of 64 bytes, exactly as NumPy does. Every file is
+//! written atomically: to a temporary file in the same folder, fsynced, then renamed over the
+//! target ([`write_atomic`]).
 
 use std::collections::BTreeMap;
 use std::fmt;
@@ -19,30 +48,61 @@ use crate::error::CoreError;
 const MAGIC: &[u8; 6] = b"\x93NUMPY";
 /// The data of a written file starts at a multiple of this many bytes (NumPy's choice).
 const HEADER_ALIGN: usize = 64;
+/// Deepest nesting of tuples, lists and dicts accepted in a header (NumPy's own headers nest 2
+/// deep); bounds the parser's recursion on untrusted bytes.
+pub const MAX_HEADER_DEPTH: usize = 8;
+/// Deflate cannot expand data by more than about 1032:1 (RFC 1951's longest match per two bits);
+/// a zip entry's buffer is preallocated to at most its compressed size times this.
+const DEFLATE_MAX_RATIO: u64 = 1032;
+/// The largest buffer preallocated for one zip entry whatever its header says; larger entries grow
+/// as their bytes arrive.
+const MAX_ENTRY_PREALLOC: u64 = 256 << 20;
+/// The dtypes the reader accepts, as written in errors.
+const SUPPORTED_DESCR: &str =
+    "a plain numeric dtype: byte order '<', '>', '|' or '=' and one of f4, f8, i1, i2, i4, i8, u1, u2, u4, u8, b1 (or '?')";
 
-/// Element type of an array, by its NumPy `descr`.
+/// Element type of an array, by its NumPy `descr` (the byte order of the file is not part of it:
+/// arrays are held in this machine's order and written little-endian).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Dtype {
     /// `<f4`
     F32,
     /// `<f8`
     F64,
+    /// `|i1`
+    I8,
+    /// `<i2`
+    I16,
     /// `<i4`
     I32,
     /// `<i8`
     I64,
+    /// `|u1`
+    U8,
+    /// `<u2`
+    U16,
+    /// `<u4`
+    U32,
+    /// `<u8`
+    U64,
     /// `|b1`
     Bool,
 }
 
 impl Dtype {
-    /// The NumPy `descr` string, e.g. `"<f4"`.
+    /// The NumPy `descr` string the writer uses, e.g. `"<f4"`.
     pub fn descr(self) -> &'static str {
         match self {
             Dtype::F32 => "<f4",
             Dtype::F64 => "<f8",
+            Dtype::I8 => "|i1",
+            Dtype::I16 => "<i2",
             Dtype::I32 => "<i4",
             Dtype::I64 => "<i8",
+            Dtype::U8 => "|u1",
+            Dtype::U16 => "<u2",
+            Dtype::U32 => "<u4",
+            Dtype::U64 => "<u8",
             Dtype::Bool => "|b1",
         }
     }
@@ -50,23 +110,145 @@ impl Dtype {
     /// Bytes per element.
     pub fn size(self) -> usize {
         match self {
-            Dtype::F32 | Dtype::I32 => 4,
-            Dtype::F64 | Dtype::I64 => 8,
-            Dtype::Bool => 1,
+            Dtype::I8 | Dtype::U8 | Dtype::Bool => 1,
+            Dtype::I16 | Dtype::U16 => 2,
+            Dtype::F32 | Dtype::I32 | Dtype::U32 => 4,
+            Dtype::F64 | Dtype::I64 | Dtype::U64 => 8,
         }
     }
 
-    /// The dtype for a `descr` string, if supported.
+    /// Whether this is `F32` or `F64`.
+    pub fn is_float(self) -> bool {
+        matches!(self, Dtype::F32 | Dtype::F64)
+    }
+
+    /// The dtype of a `descr` string in any byte order, if supported (see [`parse_descr`]).
     pub fn from_descr(descr: &str) -> Option<Dtype> {
-        match descr {
-            "<f4" => Some(Dtype::F32),
-            "<f8" => Some(Dtype::F64),
-            "<i4" => Some(Dtype::I32),
-            "<i8" => Some(Dtype::I64),
-            "|b1" | "<b1" | "?" => Some(Dtype::Bool),
-            _ => None,
+        parse_descr(descr).ok().map(|(d, _)| d)
+    }
+}
+
+/// Byte order of the elements in a file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ByteOrder {
+    Little,
+    Big,
+}
+
+impl ByteOrder {
+    /// This machine's byte order (what NumPy's `=` means).
+    pub fn native() -> ByteOrder {
+        if cfg!(target_endian = "big") {
+            ByteOrder::Big
+        } else {
+            ByteOrder::Little
         }
     }
+}
+
+/// Parses a NumPy `descr` string such as `'<f4'`, `'>i2'`, `'|b1'` or `'?'` into the dtype and the
+/// byte order of the file's elements. The error names `descr`, what is accepted and, for the types
+/// that are refused on purpose, why.
+pub fn parse_descr(descr: &str) -> Result<(Dtype, ByteOrder), NpyFormatError> {
+    if descr == "?" {
+        return Ok((Dtype::Bool, ByteOrder::native()));
+    }
+    let refuse = |why: &str| format_err("descr", SUPPORTED_DESCR, format!("'{descr}' ({why})"));
+    let (order, rest) = match descr.as_bytes().first() {
+        Some(b'<') => (ByteOrder::Little, &descr[1..]),
+        Some(b'>') => (ByteOrder::Big, &descr[1..]),
+        Some(b'|') | Some(b'=') => (ByteOrder::native(), &descr[1..]),
+        _ => (ByteOrder::native(), descr),
+    };
+    let Some(kind) = rest.chars().next() else {
+        return Err(refuse("no type"));
+    };
+    let size = &rest[kind.len_utf8()..];
+    let dtype = match (kind, size) {
+        ('f', "4") => Dtype::F32,
+        ('f', "8") => Dtype::F64,
+        ('i', "1") => Dtype::I8,
+        ('i', "2") => Dtype::I16,
+        ('i', "4") => Dtype::I32,
+        ('i', "8") => Dtype::I64,
+        ('u', "1") => Dtype::U8,
+        ('u', "2") => Dtype::U16,
+        ('u', "4") => Dtype::U32,
+        ('u', "8") => Dtype::U64,
+        ('b', "1") | ('?', "") => Dtype::Bool,
+        ('f', _) => return Err(refuse("half or extended precision floats are not read")),
+        ('c', _) => {
+            return Err(refuse(
+                "complex numbers are not read: no clip quantity is complex",
+            ))
+        }
+        ('O', _) => {
+            return Err(refuse(
+                "object arrays are pickles, refused as NumPy refuses them without allow_pickle",
+            ))
+        }
+        ('U' | 'S' | 'a' | 'V', _) => return Err(refuse("strings and raw bytes are not numbers")),
+        ('M' | 'm', _) => return Err(refuse("datetimes are not read")),
+        _ => return Err(refuse("not a NumPy type string")),
+    };
+    Ok((dtype, order))
+}
+
+/// One element type of [`NpyData`]: its size and how it is read and written.
+trait Elem: Copy {
+    const SIZE: usize;
+    /// Reads one element from exactly `SIZE` bytes in `order`.
+    fn read(bytes: &[u8], order: ByteOrder) -> Self;
+    /// Appends the element little-endian.
+    fn write_le(self, out: &mut Vec<u8>);
+    fn to_f64(self) -> f64;
+}
+
+macro_rules! numeric_elem {
+    ($($t:ty),*) => {$(
+        impl Elem for $t {
+            const SIZE: usize = std::mem::size_of::<$t>();
+            fn read(bytes: &[u8], order: ByteOrder) -> Self {
+                let mut a = [0u8; std::mem::size_of::<$t>()];
+                a.copy_from_slice(bytes);
+                match order {
+                    ByteOrder::Little => <$t>::from_le_bytes(a),
+                    ByteOrder::Big => <$t>::from_be_bytes(a),
+                }
+            }
+            fn write_le(self, out: &mut Vec<u8>) {
+                out.extend_from_slice(&self.to_le_bytes());
+            }
+            fn to_f64(self) -> f64 {
+                self as f64
+            }
+        }
+    )*};
+}
+numeric_elem!(f32, f64, i8, i16, i32, i64, u8, u16, u32, u64);
+
+impl Elem for bool {
+    const SIZE: usize = 1;
+    fn read(bytes: &[u8], _: ByteOrder) -> Self {
+        bytes[0] == 1
+    }
+    fn write_le(self, out: &mut Vec<u8>) {
+        out.push(u8::from(self));
+    }
+    fn to_f64(self) -> f64 {
+        if self {
+            1.0
+        } else {
+            0.0
+        }
+    }
+}
+
+fn read_elems<T: Elem>(payload: &[u8], order: ByteOrder) -> Vec<T> {
+    payload
+        .chunks_exact(T::SIZE)
+        .map(|c| T::read(c, order))
+        .collect()
 }
 
 /// The elements of an array, flat, in C (row-major) order.
@@ -74,9 +256,72 @@ impl Dtype {
 pub enum NpyData {
     F32(Vec<f32>),
     F64(Vec<f64>),
+    I8(Vec<i8>),
+    I16(Vec<i16>),
     I32(Vec<i32>),
     I64(Vec<i64>),
+    U8(Vec<u8>),
+    U16(Vec<u16>),
+    U32(Vec<u32>),
+    U64(Vec<u64>),
     Bool(Vec<bool>),
+}
+
+/// Applies `$e` to the vector `$v` of every variant of an [`NpyData`] (an expression of one type).
+macro_rules! each_data {
+    ($data:expr, $v:ident => $e:expr) => {
+        match $data {
+            NpyData::F32($v) => $e,
+            NpyData::F64($v) => $e,
+            NpyData::I8($v) => $e,
+            NpyData::I16($v) => $e,
+            NpyData::I32($v) => $e,
+            NpyData::I64($v) => $e,
+            NpyData::U8($v) => $e,
+            NpyData::U16($v) => $e,
+            NpyData::U32($v) => $e,
+            NpyData::U64($v) => $e,
+            NpyData::Bool($v) => $e,
+        }
+    };
+}
+
+/// Maps every variant's vector `$v` through `$e` into the same variant.
+macro_rules! map_data {
+    ($data:expr, $v:ident => $e:expr) => {
+        match $data {
+            NpyData::F32($v) => NpyData::F32($e),
+            NpyData::F64($v) => NpyData::F64($e),
+            NpyData::I8($v) => NpyData::I8($e),
+            NpyData::I16($v) => NpyData::I16($e),
+            NpyData::I32($v) => NpyData::I32($e),
+            NpyData::I64($v) => NpyData::I64($e),
+            NpyData::U8($v) => NpyData::U8($e),
+            NpyData::U16($v) => NpyData::U16($e),
+            NpyData::U32($v) => NpyData::U32($e),
+            NpyData::U64($v) => NpyData::U64($e),
+            NpyData::Bool($v) => NpyData::Bool($e),
+        }
+    };
+}
+
+impl NpyData {
+    /// The elements of `dtype` read from `payload` (a whole number of elements) in `order`.
+    fn decode(dtype: Dtype, payload: &[u8], order: ByteOrder) -> NpyData {
+        match dtype {
+            Dtype::F32 => NpyData::F32(read_elems(payload, order)),
+            Dtype::F64 => NpyData::F64(read_elems(payload, order)),
+            Dtype::I8 => NpyData::I8(read_elems(payload, order)),
+            Dtype::I16 => NpyData::I16(read_elems(payload, order)),
+            Dtype::I32 => NpyData::I32(read_elems(payload, order)),
+            Dtype::I64 => NpyData::I64(read_elems(payload, order)),
+            Dtype::U8 => NpyData::U8(read_elems(payload, order)),
+            Dtype::U16 => NpyData::U16(read_elems(payload, order)),
+            Dtype::U32 => NpyData::U32(read_elems(payload, order)),
+            Dtype::U64 => NpyData::U64(read_elems(payload, order)),
+            Dtype::Bool => NpyData::Bool(read_elems(payload, order)),
+        }
+    }
 }
 
 /// An n-dimensional array: `shape` and flat C-order `data` (`data.len() == shape.iter().product()`).
@@ -120,21 +365,21 @@ impl NpyArray {
         match self.data {
             NpyData::F32(_) => Dtype::F32,
             NpyData::F64(_) => Dtype::F64,
+            NpyData::I8(_) => Dtype::I8,
+            NpyData::I16(_) => Dtype::I16,
             NpyData::I32(_) => Dtype::I32,
             NpyData::I64(_) => Dtype::I64,
+            NpyData::U8(_) => Dtype::U8,
+            NpyData::U16(_) => Dtype::U16,
+            NpyData::U32(_) => Dtype::U32,
+            NpyData::U64(_) => Dtype::U64,
             NpyData::Bool(_) => Dtype::Bool,
         }
     }
 
     /// Number of elements.
     pub fn len(&self) -> usize {
-        match &self.data {
-            NpyData::F32(v) => v.len(),
-            NpyData::F64(v) => v.len(),
-            NpyData::I32(v) => v.len(),
-            NpyData::I64(v) => v.len(),
-            NpyData::Bool(v) => v.len(),
-        }
+        each_data!(&self.data, v => v.len())
     }
 
     /// Whether the array has no elements.
@@ -142,15 +387,9 @@ impl NpyArray {
         self.len() == 0
     }
 
-    /// The elements converted to `f64` (bool → 0/1; `i64` beyond 2⁵³ loses precision).
+    /// The elements converted to `f64` (bool → 0/1; 64-bit integers beyond 2⁵³ lose precision).
     pub fn to_f64_vec(&self) -> Vec<f64> {
-        match &self.data {
-            NpyData::F32(v) => v.iter().map(|&x| f64::from(x)).collect(),
-            NpyData::F64(v) => v.clone(),
-            NpyData::I32(v) => v.iter().map(|&x| f64::from(x)).collect(),
-            NpyData::I64(v) => v.iter().map(|&x| x as f64).collect(),
-            NpyData::Bool(v) => v.iter().map(|&x| if x { 1.0 } else { 0.0 }).collect(),
-        }
+        each_data!(&self.data, v => v.iter().map(|&x| x.to_f64()).collect())
     }
 
     /// The same values as a float array of `dtype` ([`Dtype::F32`] or [`Dtype::F64`]; other
@@ -163,6 +402,23 @@ impl NpyArray {
             }
             _ => NpyArray::from_f64(self.shape.clone(), v),
         }
+    }
+
+    /// Rows `rows` along the first axis (same dtype; shape `[rows.len(), …]`). `None` for a
+    /// 0-dimensional array or rows outside `0..shape[0]`.
+    pub fn slice_rows(&self, rows: std::ops::Range<usize>) -> Option<NpyArray> {
+        let first = *self.shape.first()?;
+        if rows.start > rows.end || rows.end > first {
+            return None;
+        }
+        let width: usize = self.shape[1..].iter().product();
+        let mut shape = self.shape.clone();
+        shape[0] = rows.len();
+        let (a, b) = (rows.start * width, rows.end * width);
+        Some(NpyArray {
+            shape,
+            data: map_data!(&self.data, v => v[a..b].to_vec()),
+        })
     }
 }
 
@@ -217,6 +473,8 @@ enum PyValue {
 struct HeaderParser<'a> {
     s: &'a [u8],
     i: usize,
+    /// Open tuples, lists and dicts around the current position.
+    depth: usize,
 }
 
 impl<'a> HeaderParser<'a> {
@@ -251,6 +509,9 @@ impl<'a> HeaderParser<'a> {
     }
 
     fn value(&mut self) -> Result<PyValue, NpyFormatError> {
+        if matches!(self.peek(), Some(b'(' | b'[' | b'{')) && self.depth >= MAX_HEADER_DEPTH {
+            return Err(self.err(&format!("at most {MAX_HEADER_DEPTH} nested brackets")));
+        }
         match self.peek() {
             Some(b'\'') | Some(b'"') => self.string().map(PyValue::Str),
             Some(b'(') => self.seq(b'(', b')'),
@@ -311,10 +572,12 @@ impl<'a> HeaderParser<'a> {
 
     fn seq(&mut self, open: u8, close: u8) -> Result<PyValue, NpyFormatError> {
         self.expect(open)?;
+        self.depth += 1;
         let mut items = Vec::new();
         loop {
             if self.peek() == Some(close) {
                 self.i += 1;
+                self.depth -= 1;
                 return Ok(PyValue::Seq(items));
             }
             items.push(self.value()?);
@@ -328,11 +591,13 @@ impl<'a> HeaderParser<'a> {
 
     fn dict(&mut self) -> Result<PyValue, NpyFormatError> {
         self.expect(b'{')?;
+        self.depth += 1;
         let mut items = Vec::new();
         loop {
             match self.peek() {
                 Some(b'}') => {
                     self.i += 1;
+                    self.depth -= 1;
                     return Ok(PyValue::Dict(items));
                 }
                 Some(b'\'') | Some(b'"') => {}
@@ -354,50 +619,51 @@ impl<'a> HeaderParser<'a> {
 /// The three header fields.
 struct Header {
     dtype: Dtype,
+    order: ByteOrder,
+    fortran: bool,
     shape: Vec<usize>,
 }
 
 fn parse_header(text: &[u8]) -> Result<Header, NpyFormatError> {
-    let mut p = HeaderParser { s: text, i: 0 };
+    let mut p = HeaderParser {
+        s: text,
+        i: 0,
+        depth: 0,
+    };
     let dict = match p.value()? {
         PyValue::Dict(d) => d,
         other => return Err(format_err("header", "a dict", format!("{other:?}"))),
     };
     let get = |k: &str| dict.iter().find(|(key, _)| key == k).map(|(_, v)| v);
-    let descr = match get("descr") {
-        Some(PyValue::Str(s)) => s.clone(),
-        Some(other) => {
+    let (dtype, order) = match get("descr") {
+        Some(PyValue::Str(s)) => parse_descr(s)?,
+        Some(PyValue::Seq(_)) => {
             return Err(format_err(
                 "descr",
-                "a simple dtype string such as '<f4'",
+                SUPPORTED_DESCR,
+                "a list (a structured or record dtype; save each field as its own array)",
+            ))
+        }
+        Some(other) => return Err(format_err("descr", SUPPORTED_DESCR, format!("{other:?}"))),
+        None => return Err(format_err("descr", "a `descr` entry", "none")),
+    };
+    let fortran = match get("fortran_order") {
+        Some(PyValue::Bool(b)) => *b,
+        other => {
+            return Err(format_err(
+                "fortran_order",
+                "True or False",
                 format!("{other:?}"),
             ))
         }
-        None => return Err(format_err("descr", "a `descr` entry", "none")),
     };
-    let dtype = Dtype::from_descr(&descr).ok_or_else(|| {
-        format_err(
-            "descr",
-            "one of '<f4', '<f8', '<i4', '<i8', '|b1' (little-endian)",
-            format!("'{descr}'"),
-        )
-    })?;
-    match get("fortran_order") {
-        Some(PyValue::Bool(false)) => {}
-        Some(PyValue::Bool(true)) => {
-            return Err(format_err(
-                "fortran_order",
-                "False (C order; Fortran-order arrays are not supported, save with np.ascontiguousarray)",
-                "True",
-            ))
-        }
-        other => return Err(format_err("fortran_order", "True or False", format!("{other:?}"))),
-    }
     let shape = match get("shape") {
         Some(PyValue::Seq(items)) => items
             .iter()
             .map(|v| match v {
-                PyValue::Int(n) => Ok(*n as usize),
+                PyValue::Int(n) => usize::try_from(*n).map_err(|_| {
+                    format_err("shape", "dimensions that fit in usize", n.to_string())
+                }),
                 other => Err(format_err(
                     "shape",
                     "a tuple of non-negative integers",
@@ -413,13 +679,52 @@ fn parse_header(text: &[u8]) -> Result<Header, NpyFormatError> {
             ))
         }
     };
-    Ok(Header { dtype, shape })
+    Ok(Header {
+        dtype,
+        order,
+        fortran,
+        shape,
+    })
 }
 
 // ---------------------------------------------------------------------------------------------
 // Decoding and encoding.
 
-/// Parses the bytes of a `.npy` file.
+/// The elements of a Fortran-order payload (first index fastest) rearranged into C order (last
+/// index fastest), `esize` bytes each. `payload.len()` must be `shape.iter().product() × esize`.
+fn fortran_to_c(payload: &[u8], shape: &[usize], esize: usize) -> Vec<u8> {
+    let count = payload.len() / esize;
+    if shape.len() < 2 || count == 0 {
+        return payload.to_vec();
+    }
+    // Element offset of a unit step along axis k in the Fortran layout (no overflow: the product
+    // of all dimensions is `count`).
+    let mut fstride = Vec::with_capacity(shape.len());
+    let mut s = 1usize;
+    for &d in shape {
+        fstride.push(s);
+        s *= d;
+    }
+    let mut out = Vec::with_capacity(payload.len());
+    let mut index = vec![0usize; shape.len()];
+    let mut src = 0usize;
+    for _ in 0..count {
+        out.extend_from_slice(&payload[src * esize..(src + 1) * esize]);
+        // Next C-order index: the last axis runs fastest.
+        for k in (0..shape.len()).rev() {
+            index[k] += 1;
+            src += fstride[k];
+            if index[k] < shape[k] {
+                break;
+            }
+            src -= fstride[k] * shape[k];
+            index[k] = 0;
+        }
+    }
+    out
+}
+
+/// Parses the bytes of a `.npy` file into a C-order array.
 pub fn decode_npy(bytes: &[u8]) -> Result<NpyArray, NpyFormatError> {
     if bytes.len() < 10 || &bytes[..6] != MAGIC {
         let head: Vec<u8> = bytes.iter().take(6).copied().collect();
@@ -430,9 +735,9 @@ pub fn decode_npy(bytes: &[u8]) -> Result<NpyArray, NpyFormatError> {
         ));
     }
     let (major, minor) = (bytes[6], bytes[7]);
-    let (len_bytes, header_start) = match major {
-        1 => (2, 10),
-        2 | 3 => (4, 12),
+    let (len_bytes, header_start) = match (major, minor) {
+        (1, 0) => (2, 10),
+        (2, 0) | (3, 0) => (4, 12),
         _ => {
             return Err(format_err(
                 "version",
@@ -457,59 +762,56 @@ pub fn decode_npy(bytes: &[u8]) -> Result<NpyArray, NpyFormatError> {
         ));
     }
     let header = parse_header(&bytes[header_start..data_start])?;
-    let count: usize = header.shape.iter().product();
+    let esize = header.dtype.size();
+    // The byte size the header claims, checked against what is there before anything is allocated.
+    let want = header
+        .shape
+        .iter()
+        .try_fold(1usize, |acc, &d| acc.checked_mul(d))
+        .and_then(|count| count.checked_mul(esize));
     let payload = &bytes[data_start..];
-    let want = count * header.dtype.size();
+    let Some(want) = want else {
+        return Err(format_err(
+            "shape",
+            format!(
+                "dimensions whose product × {esize} bytes fits in memory ({} bytes follow the header)",
+                payload.len()
+            ),
+            format!("{:?}", header.shape),
+        ));
+    };
     if payload.len() != want {
         return Err(format_err(
             "data",
             format!(
-                "{want} bytes ({count} × {} for shape {:?})",
-                header.dtype.descr(),
+                "{want} bytes ({} × {esize} bytes for shape {:?})",
+                want / esize,
                 header.shape
             ),
             format!("{} bytes", payload.len()),
         ));
     }
-    let data = decode_payload(header.dtype, payload)?;
+    if header.dtype == Dtype::Bool {
+        if let Some(pos) = payload.iter().position(|&b| b > 1) {
+            return Err(format_err(
+                "data",
+                "bool bytes 0 or 1",
+                format!("{} at element {pos}", payload[pos]),
+            ));
+        }
+    }
+    let data = if header.fortran {
+        NpyData::decode(
+            header.dtype,
+            &fortran_to_c(payload, &header.shape, esize),
+            header.order,
+        )
+    } else {
+        NpyData::decode(header.dtype, payload, header.order)
+    };
     Ok(NpyArray {
         shape: header.shape,
         data,
-    })
-}
-
-fn decode_payload(dtype: Dtype, p: &[u8]) -> Result<NpyData, NpyFormatError> {
-    Ok(match dtype {
-        Dtype::F32 => NpyData::F32(
-            p.chunks_exact(4)
-                .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
-                .collect(),
-        ),
-        Dtype::F64 => NpyData::F64(
-            p.chunks_exact(8)
-                .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
-                .collect(),
-        ),
-        Dtype::I32 => NpyData::I32(
-            p.chunks_exact(4)
-                .map(|c| i32::from_le_bytes(c.try_into().unwrap()))
-                .collect(),
-        ),
-        Dtype::I64 => NpyData::I64(
-            p.chunks_exact(8)
-                .map(|c| i64::from_le_bytes(c.try_into().unwrap()))
-                .collect(),
-        ),
-        Dtype::Bool => {
-            if let Some(pos) = p.iter().position(|&b| b > 1) {
-                return Err(format_err(
-                    "data",
-                    "bool bytes 0 or 1",
-                    format!("{} at element {pos}", p[pos]),
-                ));
-            }
-            NpyData::Bool(p.iter().map(|&b| b == 1).collect())
-        }
     })
 }
 
@@ -561,21 +863,7 @@ pub fn encode_npy(array: &NpyArray) -> Vec<u8> {
 }
 
 fn encode_payload(data: &NpyData, out: &mut Vec<u8>) {
-    match data {
-        NpyData::F32(v) => v
-            .iter()
-            .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
-        NpyData::F64(v) => v
-            .iter()
-            .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
-        NpyData::I32(v) => v
-            .iter()
-            .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
-        NpyData::I64(v) => v
-            .iter()
-            .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
-        NpyData::Bool(v) => out.extend(v.iter().map(|&b| u8::from(b))),
-    }
+    each_data!(data, v => v.iter().for_each(|x| x.write_le(out)))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -659,6 +947,7 @@ pub enum NpzCompression {
 /// Errors name the archive and the key.
 pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>, CoreError> {
     let file = std::fs::File::open(path).map_err(|e| io_err(path, e))?;
+    let file_len = file.metadata().map_err(|e| io_err(path, e))?.len();
     let zip_err = |key: &str, e: zip::result::ZipError| CoreError::InvalidKey {
         path: path.to_path_buf(),
         key: key.to_string(),
@@ -681,7 +970,14 @@ pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>, CoreError> {
         }
         let name = entry.name().to_string();
         let key = name.strip_suffix(".npy").unwrap_or(&name).to_string();
-        let mut bytes = Vec::with_capacity(entry.size() as usize);
+        // The sizes in a zip header are untrusted: preallocate no more than the entry's compressed
+        // bytes can expand to, and no more than MAX_ENTRY_PREALLOC; a false size only costs regrowth.
+        let hint = entry
+            .size()
+            .min(entry.compressed_size().saturating_mul(DEFLATE_MAX_RATIO))
+            .min(file_len.saturating_mul(DEFLATE_MAX_RATIO))
+            .min(MAX_ENTRY_PREALLOC);
+        let mut bytes = Vec::with_capacity(hint as usize);
         entry
             .read_to_end(&mut bytes)
             .map_err(|e| CoreError::InvalidKey {

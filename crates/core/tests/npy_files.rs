@@ -79,27 +79,172 @@ fn decodes_version_2_header() {
 }
 
 #[test]
-fn rejects_fortran_order() {
+fn reads_fortran_order_as_c_order() {
+    // A 2 x 3 array [[1, 2, 3], [4, 5, 6]] stored column by column.
+    let payload: Vec<u8> = [1.0f32, 4.0, 2.0, 5.0, 3.0, 6.0]
+        .iter()
+        .flat_map(|x| x.to_le_bytes())
+        .collect();
     let bytes = handmade(
         1,
-        "{'descr': '<f4', 'fortran_order': True, 'shape': (1, 2), }\n",
-        &[0; 8],
+        "{'descr': '<f4', 'fortran_order': True, 'shape': (2, 3), }\n",
+        &payload,
     );
-    let e = decode_npy(&bytes).unwrap_err();
-    assert_eq!(e.part, "fortran_order");
-    assert!(e.to_string().contains("expected False (C order"), "{e}");
+    let a = decode_npy(&bytes).unwrap();
+    assert_eq!(
+        a,
+        NpyArray::from_f32(vec![2, 3], vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
+    );
+    // Three axes: element (i, j, k) of a [2, 3, 4] array is at i + 2 j + 6 k in Fortran order.
+    let shape = [2usize, 3, 4];
+    let mut fortran = [0i16; 24];
+    for i in 0..2 {
+        for j in 0..3 {
+            for k in 0..4 {
+                fortran[i + 2 * j + 6 * k] = (100 * i + 10 * j + k) as i16;
+            }
+        }
+    }
+    let payload: Vec<u8> = fortran.iter().flat_map(|x| x.to_be_bytes()).collect();
+    let bytes = handmade(
+        1,
+        "{'descr': '>i2', 'fortran_order': True, 'shape': (2, 3, 4), }\n",
+        &payload,
+    );
+    let a = decode_npy(&bytes).unwrap();
+    assert_eq!(a.shape, shape.to_vec());
+    let want: Vec<i16> = (0..2)
+        .flat_map(|i| (0..3).flat_map(move |j| (0..4).map(move |k| (100 * i + 10 * j + k) as i16)))
+        .collect();
+    assert_eq!(a.data, NpyData::I16(want));
 }
 
 #[test]
-fn rejects_big_endian_and_short_data() {
+fn reads_every_integer_width_and_byte_order() {
+    let values: [i64; 3] = [0, 1, 100];
+    for (descr, dtype) in [
+        ("i1", Dtype::I8),
+        ("i2", Dtype::I16),
+        ("i4", Dtype::I32),
+        ("i8", Dtype::I64),
+        ("u1", Dtype::U8),
+        ("u2", Dtype::U16),
+        ("u4", Dtype::U32),
+        ("u8", Dtype::U64),
+        ("f4", Dtype::F32),
+        ("f8", Dtype::F64),
+        ("b1", Dtype::Bool),
+    ] {
+        let size = dtype.size();
+        for order in ["<", ">", "|", "=", ""] {
+            let big =
+                order == ">" || (cfg!(target_endian = "big") && matches!(order, "=" | "" | "|"));
+            let payload: Vec<u8> = values
+                .iter()
+                .flat_map(|&v| {
+                    let v = if dtype == Dtype::Bool { v.min(1) } else { v };
+                    let le: Vec<u8> = match dtype {
+                        Dtype::F32 => (v as f32).to_le_bytes().to_vec(),
+                        Dtype::F64 => (v as f64).to_le_bytes().to_vec(),
+                        _ => v.to_le_bytes()[..size].to_vec(),
+                    };
+                    if big {
+                        le.into_iter().rev().collect()
+                    } else {
+                        le
+                    }
+                })
+                .collect();
+            let header =
+                format!("{{'descr': '{order}{descr}', 'fortran_order': False, 'shape': (3,), }}\n");
+            let a = decode_npy(&handmade(1, &header, &payload))
+                .unwrap_or_else(|e| panic!("{order}{descr}: {e}"));
+            assert_eq!(a.dtype(), dtype, "{order}{descr}");
+            let want: Vec<f64> = if dtype == Dtype::Bool {
+                vec![0.0, 1.0, 1.0]
+            } else {
+                vec![0.0, 1.0, 100.0]
+            };
+            assert_eq!(a.to_f64_vec(), want, "{order}{descr}");
+        }
+    }
+    // Sign and the top byte survive a big-endian read.
     let bytes = handmade(
         1,
-        "{'descr': '>f4', 'fortran_order': False, 'shape': (1,), }\n",
+        "{'descr': '>i8', 'fortran_order': False, 'shape': (2,), }\n",
+        &[(-2i64).to_be_bytes(), i64::MAX.to_be_bytes()].concat(),
+    );
+    assert_eq!(
+        decode_npy(&bytes).unwrap().data,
+        NpyData::I64(vec![-2, i64::MAX])
+    );
+    let bytes = handmade(
+        1,
+        "{'descr': '?', 'fortran_order': False, 'shape': (2,), }\n",
+        &[1, 0],
+    );
+    assert_eq!(
+        decode_npy(&bytes).unwrap().data,
+        NpyData::Bool(vec![true, false])
+    );
+}
+
+#[test]
+fn refuses_what_the_format_allows_but_clips_do_not_use() {
+    for (descr, why) in [
+        ("<c8", "complex"),
+        ("<c16", "complex"),
+        ("<f2", "half or extended"),
+        ("<f16", "half or extended"),
+        ("|O", "pickles"),
+        ("<U8", "strings"),
+        ("|S4", "strings"),
+        ("|V8", "strings"),
+        ("<M8[s]", "datetimes"),
+        ("<i3", "not a NumPy type"),
+        ("", "no type"),
+    ] {
+        let header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': (1,), }}\n");
+        let e = decode_npy(&handmade(1, &header, &[0; 16])).unwrap_err();
+        assert_eq!(e.part, "descr", "{descr}: {e}");
+        assert!(e.found.contains(why), "{descr}: {e}");
+        assert!(e.expected.contains("f4, f8, i1"), "{descr}: {e}");
+    }
+    let e = decode_npy(&handmade(
+        1,
+        "{'descr': [('x', '<f4'), ('y', '<f4')], 'fortran_order': False, 'shape': (1,), }\n",
+        &[0; 8],
+    ))
+    .unwrap_err();
+    assert_eq!(e.part, "descr");
+    assert!(e.found.contains("structured"), "{e}");
+    // Bool bytes other than 0/1, versions other than x.0, nesting beyond the bound.
+    let e = decode_npy(&handmade(
+        1,
+        "{'descr': '|b1', 'fortran_order': False, 'shape': (2,), }\n",
+        &[1, 2],
+    ))
+    .unwrap_err();
+    assert_eq!(e.part, "data");
+    let mut v = handmade(
+        1,
+        "{'descr': '<f4', 'fortran_order': False, 'shape': (1,), }\n",
         &[0; 4],
     );
-    let e = decode_npy(&bytes).unwrap_err();
-    assert_eq!(e.part, "descr");
-    assert!(e.found.contains(">f4"), "{e}");
+    v[7] = 1;
+    assert_eq!(decode_npy(&v).unwrap_err().part, "version");
+    let deep = format!(
+        "{{'descr': '<f4', 'fortran_order': False, 'shape': {}1{}, }}\n",
+        "(".repeat(10_000),
+        ")".repeat(10_000)
+    );
+    let e = decode_npy(&handmade(2, &deep, &[0; 4])).unwrap_err();
+    assert_eq!(e.part, "header");
+    assert!(e.expected.contains("nested"), "{e}");
+}
+
+#[test]
+fn refuses_short_long_and_overflowing_data_before_allocating() {
     let bytes = handmade(
         1,
         "{'descr': '<f4', 'fortran_order': False, 'shape': (3,), }\n",
@@ -111,6 +256,30 @@ fn rejects_big_endian_and_short_data() {
         e.to_string().contains("expected 12 bytes") && e.to_string().contains("found 8 bytes"),
         "{e}"
     );
+    let bytes = handmade(
+        1,
+        "{'descr': '<f4', 'fortran_order': False, 'shape': (1,), }\n",
+        &[0; 8],
+    );
+    assert_eq!(decode_npy(&bytes).unwrap_err().part, "data");
+    // 2**32 x 2**32 elements: the count overflows (npyz reads this as an empty array).
+    let bytes = handmade(
+        1,
+        "{'descr': '<f4', 'fortran_order': True, 'shape': (4294967296, 4294967296), }\n",
+        &[],
+    );
+    let e = decode_npy(&bytes).unwrap_err();
+    assert_eq!(e.part, "shape");
+    assert!(e.found.contains("4294967296"), "{e}");
+    // A huge shape that does not overflow is refused by the byte count, not by an allocation.
+    let bytes = handmade(
+        1,
+        "{'descr': '<f8', 'fortran_order': False, 'shape': (1000000000, 1000000), }\n",
+        &[0; 64],
+    );
+    let e = decode_npy(&bytes).unwrap_err();
+    assert_eq!(e.part, "data");
+    assert!(e.found.contains("64 bytes"), "{e}");
     let e = decode_npy(b"PK\x03\x04 not numpy").unwrap_err();
     assert_eq!(e.part, "magic");
 }
@@ -133,14 +302,14 @@ fn npy_file_round_trip_and_error_names_file() {
         &path,
         handmade(
             1,
-            "{'descr': '<f4', 'fortran_order': True, 'shape': (1,), }\n",
+            "{'descr': '<f4', 'fortran_order': 1, 'shape': (1,), }\n",
             &[0; 4],
         ),
     )
     .unwrap();
     let msg = npy::read_npy(&path).unwrap_err().to_string();
     assert!(
-        msg.contains("a.npy") && msg.contains("fortran_order"),
+        msg.contains("a.npy") && msg.contains("fortran_order") && msg.contains("True or False"),
         "{msg}"
     );
     std::fs::remove_dir_all(&dir).ok();
