@@ -209,12 +209,9 @@ struct Meta {
     extra: Map<String, Value>,
 }
 
-fn read_meta(path: &Path) -> Result<Meta, CoreError> {
-    let bytes = std::fs::read(path).map_err(|e| CoreError::Io {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
-    let value: Value = serde_json::from_slice(&bytes)
+/// Parses the bytes of `meta.json`; errors name `path`.
+fn parse_meta(path: &Path, bytes: &[u8]) -> Result<Meta, CoreError> {
+    let value: Value = serde_json::from_slice(bytes)
         .map_err(|e| field_err(path, "(document)", "valid JSON", e.to_string()))?;
     let Value::Object(mut obj) = value else {
         return Err(field_err(
@@ -734,9 +731,24 @@ impl MotionClip {
     /// Loads and validates the clip in folder `dir` (`dir/meta.json`, `dir/motion.npz`).
     pub fn load(dir: impl AsRef<Path>) -> Result<MotionClip, CoreError> {
         let dir = dir.as_ref();
+        let read =
+            |path: PathBuf| std::fs::read(&path).map_err(|e| CoreError::Io { path, source: e });
+        let meta = read(dir.join(META_JSON))?;
+        let npz = read(dir.join(MOTION_NPZ))?;
+        MotionClip::from_bytes(dir, &meta, &npz)
+    }
+
+    /// Loads and validates a clip from the bytes of its two files, exactly as [`MotionClip::load`]
+    /// does from `dir` (which only names the files in errors and becomes [`MotionClip::source`]).
+    pub fn from_bytes(
+        dir: impl AsRef<Path>,
+        meta_json: &[u8],
+        motion_npz: &[u8],
+    ) -> Result<MotionClip, CoreError> {
+        let dir = dir.as_ref();
         let meta_path = dir.join(META_JSON);
         let npz_path = dir.join(MOTION_NPZ);
-        let meta = read_meta(&meta_path)?;
+        let meta = parse_meta(&meta_path, meta_json)?;
         // Names first: a shape error is easier to read once the names are known to be right.
         check_names(
             &meta_path,
@@ -752,7 +764,7 @@ impl MotionClip {
             &JOINT_NAMES,
             "the 29 robot joints",
         )?;
-        let arrays = npy::read_npz(&npz_path)?;
+        let arrays = npy::decode_npz(&npz_path, motion_npz)?;
         let parts = parts_from_arrays(&npz_path, meta, arrays)?;
         validate(&parts, &meta_path, &npz_path)?;
         Ok(MotionClip {

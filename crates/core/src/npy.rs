@@ -20,8 +20,8 @@
 //!
 //! **Untrusted input.** Nothing is allocated from a size a header declares before the bytes are
 //! known to be there: the element count is a checked product of the shape, and the payload must
-//! hold exactly `count × itemsize` bytes before an array is built; a zip entry's preallocation is
-//! capped by what its compressed bytes can expand to. A robustness test mutates real clips
+//! hold exactly `count × itemsize` bytes before an array is built; a zip entry's buffer is
+//! preallocated to at most the archive's length and read to at most its declared size. A robustness test mutates real clips
 //! thousands of times and checks that every case ends in an `Err` or a valid clip.
 //!
 //! **Why hand-written, not the `npyz` crate.** We tried `npyz` 0.9.1 (the maintained fork of
@@ -51,12 +51,6 @@ const HEADER_ALIGN: usize = 64;
 /// Deepest nesting of tuples, lists and dicts accepted in a header (NumPy's own headers nest 2
 /// deep); bounds the parser's recursion on untrusted bytes.
 pub const MAX_HEADER_DEPTH: usize = 8;
-/// Deflate cannot expand data by more than about 1032:1 (RFC 1951's longest match per two bits);
-/// a zip entry's buffer is preallocated to at most its compressed size times this.
-const DEFLATE_MAX_RATIO: u64 = 1032;
-/// The largest buffer preallocated for one zip entry whatever its header says; larger entries grow
-/// as their bytes arrive.
-const MAX_ENTRY_PREALLOC: u64 = 256 << 20;
 /// The dtypes the reader accepts, as written in errors.
 const SUPPORTED_DESCR: &str =
     "a plain numeric dtype: byte order '<', '>', '|' or '=' and one of f4, f8, i1, i2, i4, i8, u1, u2, u4, u8, b1 (or '?')";
@@ -946,8 +940,14 @@ pub enum NpzCompression {
 /// Reads every array of a `.npz` archive, keyed by entry name without the `.npy` suffix.
 /// Errors name the archive and the key.
 pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>, CoreError> {
-    let file = std::fs::File::open(path).map_err(|e| io_err(path, e))?;
-    let file_len = file.metadata().map_err(|e| io_err(path, e))?.len();
+    let bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
+    decode_npz(path, &bytes)
+}
+
+/// Decodes the bytes of a `.npz` archive like [`read_npz`]; `path` only names the archive in errors.
+pub fn decode_npz(path: &Path, bytes: &[u8]) -> Result<BTreeMap<String, NpyArray>, CoreError> {
+    let file = std::io::Cursor::new(bytes);
+    let file_len = bytes.len() as u64;
     let zip_err = |key: &str, e: zip::result::ZipError| CoreError::InvalidKey {
         path: path.to_path_buf(),
         key: key.to_string(),
@@ -970,15 +970,13 @@ pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>, CoreError> {
         }
         let name = entry.name().to_string();
         let key = name.strip_suffix(".npy").unwrap_or(&name).to_string();
-        // The sizes in a zip header are untrusted: preallocate no more than the entry's compressed
-        // bytes can expand to, and no more than MAX_ENTRY_PREALLOC; a false size only costs regrowth.
-        let hint = entry
-            .size()
-            .min(entry.compressed_size().saturating_mul(DEFLATE_MAX_RATIO))
-            .min(file_len.saturating_mul(DEFLATE_MAX_RATIO))
-            .min(MAX_ENTRY_PREALLOC);
-        let mut bytes = Vec::with_capacity(hint as usize);
-        entry
+        // The sizes in a zip header are untrusted: preallocate no more than the archive's own
+        // length (a larger deflated entry grows as its bytes arrive), and read no more than the
+        // declared size (one byte beyond it marks a lying header).
+        let declared = entry.size();
+        let mut bytes = Vec::with_capacity(declared.min(file_len) as usize);
+        (&mut entry)
+            .take(declared.saturating_add(1))
             .read_to_end(&mut bytes)
             .map_err(|e| CoreError::InvalidKey {
                 path: path.to_path_buf(),
@@ -986,6 +984,14 @@ pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>, CoreError> {
                 expected: "a readable zip entry (stored or deflated)".into(),
                 found: e.to_string(),
             })?;
+        if bytes.len() as u64 != declared {
+            return Err(CoreError::InvalidKey {
+                path: path.to_path_buf(),
+                key,
+                expected: format!("{declared} bytes, the size its zip header declares"),
+                found: format!("{} bytes or more", bytes.len()),
+            });
+        }
         let array = decode_npy(&bytes).map_err(|e| CoreError::InvalidKey {
             path: path.to_path_buf(),
             key: key.clone(),
