@@ -39,8 +39,10 @@ pub struct TaskConfig {
     /// Name of the base this file extends (resolved before deserializing; kept for the record).
     #[serde(default)]
     pub extends: Option<String>,
-    /// The reference clip: `embedded:default`, or a folder relative to the data root
-    /// (`../shared/data` unless `--data` says otherwise), e.g. `haic-motions/push_cart`.
+    /// The reference clip: `embedded:default`; a folder relative to the data root
+    /// (`../shared/data` unless `--data` says otherwise), e.g. `haic-motions/push_cart`; an absolute
+    /// folder; or, in a task file on disk, a folder relative to that file when it starts with `./` or
+    /// `../` ([`load_task`] turns it into an absolute path, so checkpoints record where it is).
     pub clip: String,
     /// One line saying what the task is.
     #[serde(default)]
@@ -291,20 +293,58 @@ pub fn builtin_task(name: &str) -> Result<TaskConfig, EnvError> {
     from_toml(&format!("tasks/{name}.toml"), text)
 }
 
-/// A task from a TOML file on disk, or a shipped task when `name_or_path` is a task name.
+/// Whether `name_or_path` names a task file (ends in `.toml`) rather than a shipped task.
+pub fn is_task_file(name_or_path: &str) -> bool {
+    Path::new(name_or_path).extension().is_some_and(|e| e == "toml")
+}
+
+/// A task from a TOML file on disk, or a shipped task when `name_or_path` is a task name. A file's
+/// `clip` starting with `./` or `../` is resolved against the file's folder (see
+/// [`TaskConfig::clip`]).
 pub fn load_task(name_or_path: &str) -> Result<TaskConfig, EnvError> {
     let p = Path::new(name_or_path);
-    if p.extension().is_some_and(|e| e == "toml") {
+    if is_task_file(name_or_path) {
         let text = std::fs::read_to_string(p).map_err(|e| EnvError::Config { file: p.display().to_string(), message: e.to_string() })?;
-        from_toml(&p.display().to_string(), &text)
+        let mut cfg = from_toml(&p.display().to_string(), &text)?;
+        cfg.clip = resolve_clip(&cfg.clip, p.parent().unwrap_or(Path::new("")));
+        Ok(cfg)
     } else {
         builtin_task(name_or_path)
     }
 }
 
+/// A task file's `clip` with `./…` and `../…` made absolute against `toml_dir` (the folder of the
+/// file); every other value unchanged. Symlinks are resolved when the folder exists.
+pub fn resolve_clip(clip: &str, toml_dir: &Path) -> String {
+    if !(clip.starts_with("./") || clip.starts_with("../")) {
+        return clip.to_string();
+    }
+    let joined = toml_dir.join(clip);
+    let abs = std::fs::canonicalize(&joined).unwrap_or_else(|_| {
+        std::path::absolute(&joined).unwrap_or_else(|_| joined.clone())
+    });
+    abs.display().to_string()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_task_files_dot_relative_clip_is_resolved_against_the_file() {
+        let dir = std::env::temp_dir().join(format!("haic_cfg_rel_{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("clips/mine")).unwrap();
+        std::fs::create_dir_all(dir.join("tasks")).unwrap();
+        let file = dir.join("tasks/t.toml");
+        std::fs::write(&file, "extends = \"base\"\nclip = \"../clips/mine\"\n").unwrap();
+        let cfg = load_task(file.to_str().unwrap()).unwrap();
+        assert_eq!(Path::new(&cfg.clip), std::fs::canonicalize(dir.join("clips/mine")).unwrap());
+        // Data-root-relative, absolute and embedded clips stay as written.
+        assert_eq!(resolve_clip("haic-motions/box_1", &dir), "haic-motions/box_1");
+        assert_eq!(resolve_clip("/abs/clip", &dir), "/abs/clip");
+        assert_eq!(resolve_clip("embedded:default", &dir), "embedded:default");
+        std::fs::remove_dir_all(&dir).ok();
+    }
 
     #[test]
     fn every_shipped_task_loads_and_overrides_only_what_it_names() {

@@ -12,8 +12,12 @@ pub enum MotionWhat {
     /// Pose robot and objects at every frame of a clip in its scene and report penetrations,
     /// foot heights, contact labels recomputed by the paper's rules, and FK consistency.
     Check {
-        /// Clip folder (holding motion.npz and meta.json), or `default` for the embedded clip.
+        /// Clip folder (holding motion.npz and meta.json), `default` for the embedded clip, or a
+        /// task (a shipped task name or a task `.toml` file): its clip, cut to its `clip_frames`.
         clip: PathBuf,
+        /// Clip data root for a task's clip (default: $HAIC_DATA or ../shared/data).
+        #[arg(long)]
+        data: Option<PathBuf>,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -62,10 +66,26 @@ pub fn check_json(name: &str, c: &ClipCheck) -> Value {
 
 pub fn run(what: MotionWhat) -> Result<bool> {
     match what {
-        MotionWhat::Check { clip, json } => {
-            let name = clip.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "clip".into());
+        MotionWhat::Check { clip, data, json } => {
+            let arg = clip.to_string_lossy().to_string();
+            let is_task = haic_env::config::is_task_file(&arg) || (!clip.exists() && haic_env::config::task_names().any(|t| t == arg));
+            let name = if is_task {
+                clip.file_stem()
+            } else {
+                clip.file_name()
+            }
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| "clip".into());
             let m = if clip.as_os_str() == "default" {
                 haic_sim::default_clip::generate()?
+            } else if is_task {
+                let cfg = haic_env::config::load_task(&arg)?;
+                let root = data.unwrap_or_else(haic_env::spec::default_data_root);
+                let m = haic_env::spec::load_clip(&name, &cfg.clip, &root)?;
+                match cfg.episode.clip_frames {
+                    Some([a, b]) => m.slice(a..b).with_context(|| format!("task {arg}: episode.clip_frames [{a}, {b}]"))?,
+                    None => m,
+                }
             } else {
                 MotionClip::load(&clip)?
             };

@@ -1,4 +1,4 @@
-//! `haic task …`: the shipped tasks.
+//! `haic task …`: the shipped tasks, and new task files made from a clip.
 
 use anyhow::{Context, Result};
 use clap::Subcommand;
@@ -6,7 +6,7 @@ use haic_env::reward::TERMS;
 use haic_env::spec::default_data_root;
 use haic_env::{TaskSpec, VecEnv};
 use serde_json::json;
-use std::path::PathBuf;
+use std::path::{Component, Path, PathBuf};
 use std::sync::Arc;
 
 #[derive(Subcommand)]
@@ -35,6 +35,104 @@ pub enum TaskWhat {
         #[arg(long)]
         json: bool,
     },
+    /// Write a task file for a clip folder: `extends = "base"`, the clip (relative to the file when
+    /// it can be, else absolute) and a comment naming the clip's objects and their assets. The task
+    /// is built (clip loaded, scene made) before the file is written, so it passes `haic task check`.
+    New {
+        /// Clip folder (motion.npz + meta.json).
+        #[arg(long)]
+        clip: PathBuf,
+        /// The task file to write (`.toml`).
+        #[arg(long)]
+        out: PathBuf,
+        /// The task's one-line description (default: names the clip).
+        #[arg(long)]
+        description: Option<String>,
+        /// Replace `--out` if it exists.
+        #[arg(long)]
+        force: bool,
+    },
+}
+
+/// `to` relative to the folder `from` (both absolute), as `./…` or `../…`; `None` when they share
+/// nothing but the root.
+fn relative_to(to: &Path, from: &Path) -> Option<String> {
+    let a: Vec<Component> = to.components().collect();
+    let b: Vec<Component> = from.components().collect();
+    let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    if common <= 1 {
+        return None;
+    }
+    let mut parts: Vec<String> = vec![".".into()];
+    parts.extend(std::iter::repeat_n("..".to_string(), b.len() - common));
+    parts.extend(a[common..].iter().map(|c| c.as_os_str().to_string_lossy().into_owned()));
+    if parts.len() > 1 && parts[1] == ".." {
+        parts.remove(0);
+    }
+    Some(parts.join("/"))
+}
+
+/// `haic task new`: the text of the task file and a summary line; fails if the task does not build.
+fn new_task(clip_dir: &Path, out: &Path, description: Option<String>) -> Result<(String, String)> {
+    let clip_abs = std::fs::canonicalize(clip_dir).with_context(|| format!("clip folder {}", clip_dir.display()))?;
+    let clip = haic_core::MotionClip::load(&clip_abs)?;
+    let out_dir = match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let out_dir = std::fs::canonicalize(&out_dir).with_context(|| format!("folder of --out {}", out.display()))?;
+    let clip_field = relative_to(&clip_abs, &out_dir).unwrap_or_else(|| clip_abs.display().to_string());
+    let clip_name = clip_abs.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "clip".into());
+    let description = description.unwrap_or_else(|| format!("{clip_name} (made by haic task new)"));
+    let mut objects = Vec::new();
+    for name in clip.object_body_names() {
+        let asset = haic_sim::scene::Asset::from_body_name(name).with_context(|| {
+            format!(
+                "clip object `{name}` has no shipped asset (known object bodies: mybox, cart, skateboard, stairslope, platform, suitcase); objects from MJCF files or from the clip's own points are not built yet (issue 13)"
+            )
+        })?;
+        objects.push(format!("{name} → {asset:?}"));
+    }
+    let joints = clip.object_joint_names();
+    let mut text = String::new();
+    text.push_str(&format!("# Made by `haic task new --clip {}`.
+", clip_dir.display()));
+    text.push_str(&format!(
+        "# Clip {}: {} frames at {} fps ({:.2} s), {} bodies, {} joints.
+",
+        clip_abs.display(),
+        clip.num_frames(),
+        clip.fps(),
+        clip.duration_s(),
+        clip.num_bodies(),
+        clip.num_joints()
+    ));
+    text.push_str(&format!(
+        "# Objects (clip body → shipped asset, matched by name): {}; object joints: {}.
+",
+        if objects.is_empty() { "none".to_string() } else { objects.join(", ") },
+        if joints.is_empty() { "none".to_string() } else { joints.join(", ") }
+    ));
+    text.push_str("# Everything else is `base` (crates/env/tasks/base.toml); override a field by naming it here.
+");
+    text.push_str("extends = \"base\"\n");
+    // A JSON string is a valid TOML basic string (same escapes).
+    text.push_str(&format!("clip = {}\n", serde_json::to_string(&clip_field)?));
+    text.push_str(&format!("description = {}\n", serde_json::to_string(&description)?));
+    // Build the task exactly as `haic task check` will: parse, resolve the clip, make the scene.
+    let origin = out.display().to_string();
+    let mut cfg = haic_env::config::from_toml(&origin, &text)?;
+    cfg.clip = haic_env::config::resolve_clip(&cfg.clip, &out_dir);
+    let task = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "task".into());
+    let loaded = haic_env::spec::load_clip(&task, &cfg.clip, &default_data_root())?;
+    TaskSpec::new(&task, cfg, loaded).with_context(|| format!("building task `{task}` from {}", clip_abs.display()))?;
+    let summary = format!(
+        "wrote {}: clip {clip_field} ({} frames), objects {}",
+        out.display(),
+        clip.num_frames(),
+        if objects.is_empty() { "none".to_string() } else { objects.join(", ") }
+    );
+    Ok((text, summary))
 }
 
 /// Uniform actions in [−1, 1] from a counter-based generator (SplitMix64).
@@ -50,6 +148,18 @@ pub fn random_actions(out: &mut [f32], step: u64, seed: u64) {
 
 pub fn run(what: TaskWhat) -> Result<()> {
     match what {
+        TaskWhat::New { clip, out, description, force } => {
+            if !haic_env::config::is_task_file(&out.to_string_lossy()) {
+                anyhow::bail!("--out {}: expected a file name ending in .toml (train, eval, render and motion check take such a path in place of a task name)", out.display());
+            }
+            if out.exists() && !force {
+                anyhow::bail!("--out {} exists (pass --force to replace it)", out.display());
+            }
+            let (text, summary) = new_task(&clip, &out, description)?;
+            haic_core::npy::write_atomic(&out, text.as_bytes())?;
+            println!("{summary}");
+            Ok(())
+        }
         TaskWhat::List { data, json } => {
             let root = data.unwrap_or_else(default_data_root);
             let mut rows = Vec::new();
