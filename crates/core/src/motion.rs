@@ -3,6 +3,9 @@
 //! A clip is a folder with two files:
 //! * `meta.json`: `{"body_names": [...], "joint_names": [...], "fps": 50.0}` (other keys are kept);
 //! * `motion.npz`: the arrays below, `<f4` (HAIC clips) or `<f8` (HDMI clips), T frames.
+//!   Any layout [`crate::npy`] reads is accepted: C or Fortran order, either byte order, stored or
+//!   deflated; the float arrays must be `f4` or `f8`, the contact labels may be float, bool or any
+//!   integer width.
 //!
 //! | key | shape | content |
 //! |---|---|---|
@@ -206,12 +209,9 @@ struct Meta {
     extra: Map<String, Value>,
 }
 
-fn read_meta(path: &Path) -> Result<Meta, CoreError> {
-    let bytes = std::fs::read(path).map_err(|e| CoreError::Io {
-        path: path.to_path_buf(),
-        source: e,
-    })?;
-    let value: Value = serde_json::from_slice(&bytes)
+/// Parses the bytes of `meta.json`; errors name `path`.
+fn parse_meta(path: &Path, bytes: &[u8]) -> Result<Meta, CoreError> {
+    let value: Value = serde_json::from_slice(bytes)
         .map_err(|e| field_err(path, "(document)", "valid JSON", e.to_string()))?;
     let Value::Object(mut obj) = value else {
         return Err(field_err(
@@ -362,7 +362,12 @@ impl ShapeCheck<'_> {
 fn require_float(path: &Path, key: &str, a: &NpyArray) -> Result<(), CoreError> {
     match a.dtype() {
         Dtype::F32 | Dtype::F64 => Ok(()),
-        d => Err(key_err(path, key, "dtype <f4 or <f8", d.descr())),
+        d => Err(key_err(
+            path,
+            key,
+            "a float dtype (f4 or f8, either byte order)",
+            format!("{} ({:?})", d.descr(), d),
+        )),
     }
 }
 
@@ -719,26 +724,31 @@ fn slice_extra(a: &NpyArray, t: usize, frames: &Range<usize>) -> NpyArray {
     if a.shape.first() != Some(&t) {
         return a.clone();
     }
-    let width: usize = a.shape[1..].iter().product();
-    let mut shape = a.shape.clone();
-    shape[0] = frames.len();
-    let data = match &a.data {
-        npy::NpyData::F32(v) => npy::NpyData::F32(slice_rows(v, width, frames)),
-        npy::NpyData::F64(v) => npy::NpyData::F64(slice_rows(v, width, frames)),
-        npy::NpyData::I32(v) => npy::NpyData::I32(slice_rows(v, width, frames)),
-        npy::NpyData::I64(v) => npy::NpyData::I64(slice_rows(v, width, frames)),
-        npy::NpyData::Bool(v) => npy::NpyData::Bool(slice_rows(v, width, frames)),
-    };
-    NpyArray { shape, data }
+    a.slice_rows(frames.clone()).unwrap_or_else(|| a.clone())
 }
 
 impl MotionClip {
     /// Loads and validates the clip in folder `dir` (`dir/meta.json`, `dir/motion.npz`).
     pub fn load(dir: impl AsRef<Path>) -> Result<MotionClip, CoreError> {
         let dir = dir.as_ref();
+        let read =
+            |path: PathBuf| std::fs::read(&path).map_err(|e| CoreError::Io { path, source: e });
+        let meta = read(dir.join(META_JSON))?;
+        let npz = read(dir.join(MOTION_NPZ))?;
+        MotionClip::from_bytes(dir, &meta, &npz)
+    }
+
+    /// Loads and validates a clip from the bytes of its two files, exactly as [`MotionClip::load`]
+    /// does from `dir` (which only names the files in errors and becomes [`MotionClip::source`]).
+    pub fn from_bytes(
+        dir: impl AsRef<Path>,
+        meta_json: &[u8],
+        motion_npz: &[u8],
+    ) -> Result<MotionClip, CoreError> {
+        let dir = dir.as_ref();
         let meta_path = dir.join(META_JSON);
         let npz_path = dir.join(MOTION_NPZ);
-        let meta = read_meta(&meta_path)?;
+        let meta = parse_meta(&meta_path, meta_json)?;
         // Names first: a shape error is easier to read once the names are known to be right.
         check_names(
             &meta_path,
@@ -754,7 +764,7 @@ impl MotionClip {
             &JOINT_NAMES,
             "the 29 robot joints",
         )?;
-        let arrays = npy::read_npz(&npz_path)?;
+        let arrays = npy::decode_npz(&npz_path, motion_npz)?;
         let parts = parts_from_arrays(&npz_path, meta, arrays)?;
         validate(&parts, &meta_path, &npz_path)?;
         Ok(MotionClip {
