@@ -426,18 +426,7 @@ fn table_rows(results: &[RunResult]) -> Vec<(&RunResult, &EvalReport)> {
     rows
 }
 
-/// `v` with `digits` significant digits (at most; integers keep theirs), `--` when not finite.
-fn sig(v: f64, digits: usize) -> String {
-    if !v.is_finite() {
-        return "--".into();
-    }
-    if v == 0.0 {
-        return "0".into();
-    }
-    let mag = v.abs().log10().floor() as i64;
-    let dec = (digits as i64 - 1 - mag).max(0) as usize;
-    format!("{v:.dec$}")
-}
+use haic_learn::eval::sig;
 
 fn pm(e: &EvalReport, name: &str) -> String {
     e.metrics.get(name).map_or("--".into(), |s| {

@@ -284,7 +284,9 @@ pub struct ObjectTrajectory {
     pub predicted: Vec<[f64; 3]>,
 }
 
-fn sig(v: f64, digits: usize) -> String {
+/// `v` with `digits` significant digits (at most; integers keep theirs), `--` when not finite:
+/// how the tables print a metric.
+pub fn sig(v: f64, digits: usize) -> String {
     if !v.is_finite() {
         return "--".into();
     }
