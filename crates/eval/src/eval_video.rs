@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use haic_env::VecEnv;
-use haic_learn::eval::{run_episodes_with, task_for, EvalOptions, EvalReport, Physics};
+use haic_learn::eval::{run_episodes_with, task_for, BatchStep, EvalOptions, EvalReport, Physics};
 use haic_learn::LoadedCheckpoint;
 
 use crate::render::{frame_stride, EpisodeView, FrameRenderer, Layers, RenderSettings};
@@ -82,9 +82,9 @@ pub fn film_episodes(checkpoint: &Path, opts: &EvalOptions, v: &VideoOptions) ->
     let mut first = 0; // report index of env 0 of the current batch
     let mut done: Vec<EpisodeVideo> = Vec::new();
     let mut error: Option<EvalError> = None;
-    let mut act = |venv: &VecEnv, out: &mut [f32]| {
+    let mut act = |venv: &VecEnv, at: &BatchStep<'_>, out: &mut [f32]| {
         if error.is_none() {
-            if let Err(e) = film_step(venv, &mut renderer, &mut films, &mut first, &mut done, n, stride, v) {
+            if let Err(e) = film_step(venv, at.step == 0, &mut renderer, &mut films, &mut first, &mut done, n, stride, v) {
                 error = Some(e);
             }
         }
@@ -112,6 +112,7 @@ pub fn film_episodes(checkpoint: &Path, opts: &EvalOptions, v: &VideoOptions) ->
 #[allow(clippy::too_many_arguments)]
 fn film_step(
     venv: &VecEnv,
+    fresh: bool,
     renderer: &mut Option<FrameRenderer>,
     films: &mut Vec<Filming>,
     first: &mut usize,
@@ -121,13 +122,8 @@ fn film_step(
     v: &VideoOptions,
 ) -> Result<(), EvalError> {
     let envs = venv.envs();
-    // The runner makes every env of a batch film an episode (it runs `n` episodes in all), and
-    // a batch ends when each of its envs has finished one; the first call of the next batch sees
-    // fresh envs: at clip frame 0, no episode ends, after films that have all stepped.
-    let fresh = films.is_empty()
-        || (films.iter().all(|f| f.steps > 0)
-            && envs.iter().all(|e| e.frame() == 0)
-            && venv.terminated.iter().chain(&venv.time_outs).all(|&d| d == 0));
+    // `fresh`: the runner's first call of a batch (every env of a batch films an episode; the
+    // runner runs `n` episodes in all).
     if fresh {
         // A new batch: the previous batch's films are finished.
         let prev = films.len();

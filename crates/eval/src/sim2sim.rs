@@ -166,10 +166,10 @@ pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, Eval
 
     // The same artifact, the same runtime, in the training env.
     let mut runtimes = [rt];
-    let mut act = |v: &haic_env::VecEnv, out: &mut [f32]| {
+    let mut act = |v: &haic_env::VecEnv, at: &haic_learn::eval::BatchStep<'_>, out: &mut [f32]| {
         for (i, env) in v.envs().iter().enumerate() {
             let r = &mut runtimes[i];
-            if env.frame() == 0 {
+            if at.step == 0 {
                 r.reset(0);
             }
             let (q, dq, imu_quat, gyro) = env.raw_robot_state();

@@ -486,47 +486,31 @@ fn evaluate_student(lc: &LoadedCheckpoint, mut spec: TaskSpec, opts: &EvalOption
     let pelvis = spec.scene.scene.robot.tracked_body[0];
     let mut traj = ObjectTrajectory { object: spec.scene.objects[ob.index].name.clone(), ..Default::default() };
     let (mut pred, mut target) = (Vec::new(), Vec::new());
-    // Per env of the current batch: steps seen in its first episode, and whether it ended.
-    let (mut seen, mut ended): (Vec<usize>, Vec<bool>) = (Vec::new(), Vec::new());
-    let mut batch = 0usize;
     let mut failure: Option<LearnError> = None;
-    let mut act = |v: &VecEnv, out: &mut [f32]| {
-        let n = v.num_envs();
-        if seen.len() != n || v.envs().iter().all(|e| e.frame() == 0) && seen.iter().any(|&k| k > 0) {
-            // A new batch of episodes (all envs back at frame 0).
-            batch += (!seen.is_empty()) as usize;
-            seen = vec![0; n];
-            ended = vec![false; n];
-        }
+    let mut act = |v: &VecEnv, at: &BatchStep<'_>, out: &mut [f32]| {
         if let Err(e) = policy.act_env(v, out) {
             failure.get_or_insert(e);
             out.fill(0.0);
             return;
         }
         let s_hat = policy.state_estimate();
-        for i in 0..n {
-            if seen[i] > 0 && (v.terminated[i] != 0 || v.time_outs[i] != 0) {
-                ended[i] = true;
-            }
-            if ended[i] {
-                continue;
-            }
-            if seen[i] > 0 {
+        for i in (0..v.num_envs()).filter(|&i| !at.done[i]) {
+            // The first observation of an episode has no acceleration yet: no valid target.
+            if at.step > 0 {
                 pred.extend_from_slice(&s_hat[i * w..(i + 1) * w]);
                 target.extend_from_slice(&v.world_model[i * w..(i + 1) * w]);
             }
-            if batch == 0 && i == 0 {
+            if at.first_episode == 0 && i == 0 {
                 let e = &v.envs()[0];
                 let d = e.mj_data();
                 let (rp, rq) = (d.xpos()[pelvis], d.xquat()[pelvis]);
                 let p = &s_hat[OBJECT_STATE_OFFSET * traj_obj..OBJECT_STATE_OFFSET * traj_obj + 3];
                 let local = [p[0] as f64, p[1] as f64, p[2] as f64];
-                traj.t_s.push(seen[0] as f64 / haic_env::spec::CONTROL_HZ);
+                traj.t_s.push(at.step as f64 / haic_env::spec::CONTROL_HZ);
                 traj.predicted.push(haic_core::math::frame_to_world(rp, rq, local));
                 traj.simulated.push(d.xpos()[obj_body]);
                 traj.reference.push(spec.clip.body_pos_w(e.frame().min(spec.frames() - 1))[clip_body]);
             }
-            seen[i] += 1;
         }
     };
     let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads)?;
@@ -581,7 +565,7 @@ pub fn evaluate_baseline(task: &str, baseline: Baseline, opts: &EvalOptions) -> 
     let spec = Arc::new(spec);
     let skate = is_skateboard(&spec);
     let threads = resolve_threads(opts.threads);
-    let mut act = |v: &VecEnv, out: &mut [f32]| match baseline {
+    let mut act = |v: &VecEnv, _: &BatchStep<'_>, out: &mut [f32]| match baseline {
         Baseline::Zero => out.fill(0.0),
         Baseline::Reference => out.copy_from_slice(&v.ref_actions),
     };
@@ -660,7 +644,7 @@ pub fn run_episodes(
     threads: usize,
 ) -> Result<(Vec<EpisodeInfo>, Vec<EpisodeRecord>), LearnError> {
     let mut failure = None;
-    let mut act = |v: &VecEnv, out: &mut [f32]| {
+    let mut act = |v: &VecEnv, _: &BatchStep<'_>, out: &mut [f32]| {
         if let Err(e) = policy.act_env(v, out) {
             failure.get_or_insert(e);
             out.fill(0.0);
@@ -670,12 +654,25 @@ pub fn run_episodes(
     failure.map_or(Ok(got), Err)
 }
 
-/// [`run_episodes`] for any action source: `act(venv, out)` writes the actions `[n, 23]`.
+/// Where [`run_episodes_with`] stands when it asks for actions.
+#[derive(Clone, Copy, Debug)]
+pub struct BatchStep<'a> {
+    /// Report index of this batch's env 0 (the episodes of the earlier batches).
+    pub first_episode: usize,
+    /// Control steps this batch has run (0: every env at its episode's first observation).
+    pub step: usize,
+    /// Per env of the batch: its episode, the one the report counts, has ended (the env runs on
+    /// in a new one that nobody records until the batch is over).
+    pub done: &'a [bool],
+}
+
+/// [`run_episodes`] for any action source: `act(venv, at, out)` writes the actions `[n, 23]`
+/// for the envs' current observations, told where the run is by `at`.
 ///
 /// # Errors
 /// Environment failures.
 pub fn run_episodes_with(
-    act: &mut dyn FnMut(&VecEnv, &mut [f32]),
+    act: &mut dyn FnMut(&VecEnv, &BatchStep<'_>, &mut [f32]),
     spec: &Arc<TaskSpec>,
     episodes: usize,
     parallel: usize,
@@ -701,8 +698,10 @@ pub fn run_episodes_with(
         let mut actions = vec![0f32; m * haic_core::robot::NUM_ACTIONS];
         let mut done = vec![false; m];
         let mut got: Vec<Option<(EpisodeInfo, EpisodeRecord)>> = (0..m).map(|_| None).collect();
+        let mut step = 0;
         while done.iter().any(|d| !d) {
-            act(&venv, &mut actions);
+            act(&venv, &BatchStep { first_episode: infos.len(), step, done: &done }, &mut actions);
+            step += 1;
             venv.step(&actions)?;
             let mut finished = venv.drain_episodes().into_iter();
             for i in 0..m {
