@@ -283,9 +283,8 @@ pub fn student_artifact(ckpt: &Path, task: Option<&str>, data: Option<&Path>) ->
     let file = ckpt.display().to_string();
     let lc = haic_learn::LoadedCheckpoint::open(ckpt).with_context(|| file.clone())?;
     let sp = haic_learn::StudentPolicy::from_checkpoint(&lc, 1).with_context(|| file.clone())?;
-    let c = Checkpoint::load_file(ckpt).with_context(|| file.clone())?;
-    let meta = checkpoint_meta(&c, &file)?;
-    let spec = checkpoint_task(meta.as_ref(), task, data, &file)?;
+    let root = data.map(Path::to_path_buf).unwrap_or_else(haic_env::spec::default_data_root);
+    let spec = haic_learn::eval::task_for(&lc, task, &root).with_context(|| format!("{file}: its task"))?;
     if spec.layout.policy.dim() != sp.policy_dim() {
         bail!("{file}: the student reads a `policy` observation of {} numbers, task `{}` has {}", sp.policy_dim(), spec.name, spec.layout.policy.dim());
     }

@@ -504,7 +504,7 @@ fn evaluate_student(lc: &LoadedCheckpoint, mut spec: TaskSpec, opts: &EvalOption
                 let e = &v.envs()[0];
                 let d = e.mj_data();
                 let (rp, rq) = (d.xpos()[pelvis], d.xquat()[pelvis]);
-                let p = &s_hat[OBJECT_STATE_OFFSET * traj_obj..OBJECT_STATE_OFFSET * traj_obj + 3];
+                let p = &s_hat[haic_env::obs::OBJECT_STATE_DIM * traj_obj..][..3];
                 let local = [p[0] as f64, p[1] as f64, p[2] as f64];
                 traj.t_s.push(at.step as f64 / haic_env::spec::CONTROL_HZ);
                 traj.predicted.push(haic_core::math::frame_to_world(rp, rq, local));
@@ -525,8 +525,6 @@ fn evaluate_student(lc: &LoadedCheckpoint, mut spec: TaskSpec, opts: &EvalOption
     Ok(r)
 }
 
-/// Offset of object `o`'s state in the `world_model` group is `OBJECT_STATE_OFFSET · o`.
-const OBJECT_STATE_OFFSET: usize = haic_env::obs::OBJECT_STATE_DIM;
 
 /// A trivial policy to compare trained ones against.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
