@@ -1,10 +1,8 @@
 //! Line panels with several series (one colour each, markers at every point, a legend) on
 //! `haic_learn::plot::Canvas`, for sweeps that compare checkpoints.
 
-use haic_learn::plot::{tick_label, Canvas};
+use haic_learn::plot::Canvas;
 
-const AXIS: [u8; 3] = [40, 40, 40];
-const GRID: [u8; 3] = [225, 225, 225];
 const TEXT: [u8; 3] = [20, 20, 20];
 
 /// Series colours, in order (matplotlib's first six).
@@ -56,22 +54,7 @@ pub fn panel(
     }
     let px = |v: f64| l + ((v - xmin) / (xmax - xmin) * (r - l) as f64).round() as i64;
     let py = |v: f64| b - ((v - ymin) / (ymax - ymin) * (b - t) as f64).round() as i64;
-    for k in 0..5 {
-        let f = k as f64 / 4.0;
-        let (xv, yv) = (xmin + f * (xmax - xmin), ymin + f * (ymax - ymin));
-        let (gx, gy) = (px(xv), py(yv));
-        c.line(gx, t, gx, b, GRID);
-        c.line(l, gy, r, gy, GRID);
-        c.line(gx, b, gx, b + 4, AXIS);
-        c.line(l - 4, gy, l, gy, AXIS);
-        let xs = tick_label(xv, xmax - xmin);
-        c.text(gx - 3 * xs.len() as i64, b + 7, &xs, TEXT);
-        let ys = tick_label(yv, ymax - ymin);
-        c.text(l - 6 - 6 * ys.len() as i64, gy - 3, &ys, TEXT);
-    }
-    for (a, bb, cc, d) in [(l, t, r, t), (l, b, r, b), (l, t, l, b), (r, t, r, b)] {
-        c.line(a, bb, cc, d, AXIS);
-    }
+    c.axes((l, r, t, b), (xmin, xmax, ymin, ymax), false);
     let mut out = Vec::new();
     for (k, s) in series.iter().enumerate() {
         let col = COLOURS[k % COLOURS.len()];

@@ -244,28 +244,8 @@ impl Canvas {
         }
         let px = |v: f64| l + ((v - xmin) / (xmax - xmin) * (r - l) as f64).round() as i64;
         let py = |v: f64| b - ((v - ymin) / (ymax - ymin) * (b - t) as f64).round() as i64;
-        for k in 0..5 {
-            let f = k as f64 / 4.0;
-            let (xv, yv) = (xmin + f * (xmax - xmin), ymin + f * (ymax - ymin));
-            let (gx, gy) = (px(xv), py(yv));
-            self.line(gx, t, gx, b, GRID);
-            self.line(l, gy, r, gy, GRID);
-            self.line(gx, b, gx, b + 4, AXIS);
-            self.line(l - 4, gy, l, gy, AXIS);
-            let integral_x = pts.iter().filter(|p| fin(p)).all(|p| p.0.fract() == 0.0);
-            let xs = if integral_x && xmax - xmin >= 4.0 {
-                format!("{}", xv.round() as i64)
-            } else {
-                tick_label(xv, xmax - xmin)
-            };
-            self.text(gx - 3 * xs.len() as i64, b + 7, &xs, TEXT);
-            let ys = tick_label(yv, ymax - ymin);
-            self.text(l - 6 - 6 * ys.len() as i64, gy - 3, &ys, TEXT);
-        }
-        self.line(l, t, r, t, AXIS);
-        self.line(l, b, r, b, AXIS);
-        self.line(l, t, l, b, AXIS);
-        self.line(r, t, r, b, AXIS);
+        let integral_x = pts.iter().filter(|p| fin(p)).all(|p| p.0.fract() == 0.0);
+        self.axes((l, r, t, b), (xmin, xmax, ymin, ymax), integral_x);
         let mut prev: Option<(i64, i64)> = None;
         for p in &pts {
             if !fin(p) {
@@ -283,6 +263,36 @@ impl Canvas {
             }
             prev = Some(q);
         }
+    }
+
+    /// The frame of a plot in the pixel box `(l, r, t, b)` for the data ranges
+    /// `(xmin, xmax, ymin, ymax)`: a light grid and 5 labelled ticks per axis, then the box.
+    /// `integral_x`: every x is an integer, so x ticks are printed as integers when the range
+    /// spans at least 4.
+    pub fn axes(&mut self, (l, r, t, b): (i64, i64, i64, i64), (xmin, xmax, ymin, ymax): (f64, f64, f64, f64), integral_x: bool) {
+        let px = |v: f64| l + ((v - xmin) / (xmax - xmin) * (r - l) as f64).round() as i64;
+        let py = |v: f64| b - ((v - ymin) / (ymax - ymin) * (b - t) as f64).round() as i64;
+        for k in 0..5 {
+            let f = k as f64 / 4.0;
+            let (xv, yv) = (xmin + f * (xmax - xmin), ymin + f * (ymax - ymin));
+            let (gx, gy) = (px(xv), py(yv));
+            self.line(gx, t, gx, b, GRID);
+            self.line(l, gy, r, gy, GRID);
+            self.line(gx, b, gx, b + 4, AXIS);
+            self.line(l - 4, gy, l, gy, AXIS);
+            let xs = if integral_x && xmax - xmin >= 4.0 {
+                format!("{}", xv.round() as i64)
+            } else {
+                tick_label(xv, xmax - xmin)
+            };
+            self.text(gx - 3 * xs.len() as i64, b + 7, &xs, TEXT);
+            let ys = tick_label(yv, ymax - ymin);
+            self.text(l - 6 - 6 * ys.len() as i64, gy - 3, &ys, TEXT);
+        }
+        self.line(l, t, r, t, AXIS);
+        self.line(l, b, r, b, AXIS);
+        self.line(l, t, l, b, AXIS);
+        self.line(r, t, r, b, AXIS);
     }
 
     /// PNG bytes (8-bit RGB, `Sub` filter, fixed-Huffman deflate).
