@@ -6,9 +6,12 @@
 //! * keyframes of pelvis pitch and joints (stand → reach → carry), blended with a smoothstep;
 //!   both feet flat (hip + knee + ankle pitch = −pelvis pitch) and planted: at every frame the
 //!   pelvis is placed so the lowest sole corner is on the ground and the ankles do not move;
-//! * the reach is a hip hinge that keeps the centre of mass over the feet; its knee bend is
-//!   found by bisection so that the palms' midpoint is at the centre of the box, which rests on
-//!   the paper's 0.80 × 0.80 × 0.30 m platform;
+//! * the reach is a hip hinge that keeps the centre of mass over the feet; the box rests on the
+//!   paper's 0.80 × 0.80 × 0.30 m platform with its centre where the hand colliders first touch
+//!   it (so a pinched box has no gravity torque about the line between the hands); the waist
+//!   pitch is found by bisection for that height, the shoulder roll and yaw so that the forearm,
+//!   wrist and hand colliders reach `GRASP_DEPTH_M` into the box's side faces and the hands are
+//!   the ones that touch;
 //! * the arm joints do not move between grasp and the end, so the hands stay fixed relative to
 //!   the torso and the box is carried rigidly with the torso from the grasp frame on;
 //! * velocities are central finite differences; contact labels: `object_contact` and the wrist
@@ -56,14 +59,53 @@ fn key(pitch: f64, hip: f64, knee: f64, waist_pitch: f64, arm: [f64; 4]) -> Key 
     Key { pitch, q }
 }
 
-/// The reach: a hip hinge (pelvis pitched 0.6 rad, knees bent) that keeps the centre of mass
-/// over the feet, torso leaning, arms forward and down to the box sides. Found by a grid search
-/// over pitch, hip, knee, waist and arm angles (palms at the box's side faces, CoM within the
-/// soles, knees clear of the platform).
+/// The reach: a hip hinge (pelvis pitched 0.6 rad, knees bent 0.9 rad) that keeps the centre of
+/// mass over the feet, torso leaning, arms forward and down to the box sides (a grid search over
+/// pitch, hip, knee, waist and arm angles: hands at the box's side faces, CoM within the soles,
+/// knees clear of the platform). The arm's starting point (shoulder pitch, roll, yaw, elbow);
+/// [`generate`] refines roll and yaw.
 const REACH_ARM: [f64; 4] = [-1.2, 0.45, 0.0, 0.9];
 
-fn reach_key(knee: f64) -> Key {
-    key(0.6, -1.2, knee, 0.52, REACH_ARM)
+/// How far the hand colliders' inner surfaces reach into the box's side faces at the grasp, m.
+/// Deeper, the contact resolves the overlap within one substep of a reset and throws the arms off
+/// the box (1.1 cm did: the hands started 2 cm outside it, out of contact).
+pub const GRASP_DEPTH_M: f64 = 0.002;
+
+fn reach_key(waist_pitch: f64, arm: [f64; 4]) -> Key {
+    key(0.6, -1.2, 0.9, waist_pitch, arm)
+}
+
+/// Where the two hand colliders first touch a box between them: the midpoint of each capsule's
+/// axis end nearest the midline (y = 0), world frame, m.
+fn grip_mid(sim: &Sim) -> Vec3 {
+    let mut mid = [0.0; 3];
+    for g in sim.scene.robot.hand_geoms {
+        let (c, r) = (sim.data.geom_xpos()[g], sim.data.geom_xmat()[g]);
+        let half_len = sim.scene.model.geom_size()[g][1];
+        let ends = [-1.0, 1.0].map(|s| [c[0] + s * r[2] * half_len, c[1] + s * r[5] * half_len, c[2] + s * r[8] * half_len]);
+        let e = if ends[0][1].abs() < ends[1][1].abs() { ends[0] } else { ends[1] };
+        for k in 0..3 {
+            mid[k] += 0.5 * e[k];
+        }
+    }
+    mid
+}
+
+/// The smallest |y| over the surfaces of capsule geoms `geoms` (each axis end's |y| less the
+/// radius), world frame, m: with the box centred on y = 0, how far they stay outside its side
+/// faces is this less the box's half width.
+fn inner_y(sim: &Sim, geoms: &[usize]) -> f64 {
+    let m = &sim.scene.model;
+    let mut inner = f64::INFINITY;
+    for &g in geoms {
+        let (c, r) = (sim.data.geom_xpos()[g], sim.data.geom_xmat()[g]);
+        let (radius, half_len) = (m.geom_size()[g][0], m.geom_size()[g][1]);
+        for s in [-1.0, 1.0] {
+            let y = c[1] + s * r[5] * half_len;
+            inner = inner.min(y.abs() - radius);
+        }
+    }
+    inner
 }
 
 fn smoothstep(x: f64) -> f64 {
@@ -79,6 +121,15 @@ fn lerp(a: &Key, b: &Key, s: f64) -> Key {
     Key { pitch: a.pitch + s * (b.pitch - a.pitch), q }
 }
 
+/// How far the two axis ends of capsule `g` differ in |y|, m: 0 when it lies parallel to a side
+/// face of the box (a line contact, two contact points, which keeps a pinched box from pivoting
+/// about the line between the hands).
+fn hand_tilt(sim: &Sim, g: usize) -> f64 {
+    let (c, r) = (sim.data.geom_xpos()[g], sim.data.geom_xmat()[g]);
+    let half_len = sim.scene.model.geom_size()[g][1];
+    ((c[1] + r[5] * half_len).abs() - (c[1] - r[5] * half_len).abs()).abs()
+}
+
 /// Poses the robot at keyframe `k` with the feet planted: the lowest sole corner on z = 0 and the
 /// ankles' midpoint at the world origin (so the feet never slide between frames).
 fn stand(sim: &mut Sim, k: &Key) {
@@ -89,11 +140,6 @@ fn stand(sim: &mut Sim, k: &Key) {
     let (x, y) = (-(a[0] + b[0]) / 2.0, -(a[1] + b[1]) / 2.0);
     let z = 1.0 - sim.lowest_sole_z();
     sim.set_robot_pose([x, y, z], quat, &k.q);
-}
-
-fn palms_mid(sim: &Sim, palms: [usize; 2]) -> Vec3 {
-    let (a, b) = (sim.data.site_xpos()[palms[0]], sim.data.site_xpos()[palms[1]]);
-    [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0, (a[2] + b[2]) / 2.0]
 }
 
 /// 128 points spread over the faces of a box with half extents `h`, object frame.
@@ -127,24 +173,67 @@ pub fn generate() -> Result<MotionClip, SimError> {
     let robot_only = Scene::g1_flat()?;
     let mut sim = Sim::new(&robot_only);
     let m = &robot_only.model;
-    let site = |n: &str| m.name_to_id(MjtObjBase::mjOBJ_SITE, n).ok_or(SimError::MissingName { model: robot_only.name.clone(), kind: "site", name: n.into() });
-    let palms = [site("left_palm")?, site("right_palm")?];
     let box_z = PLATFORM_TOP_M + BOX_HALF_M[2];
 
-    // Bisection on the knee bend of the reach: palms' midpoint at the box centre height.
-    let (mut lo, mut hi) = (0.4, 1.0);
-    for _ in 0..40 {
-        let mid = 0.5 * (lo + hi);
-        stand(&mut sim, &reach_key(mid));
-        if palms_mid(&sim, palms)[2] > box_z {
-            lo = mid;
-        } else {
-            hi = mid;
+    // The reach's waist pitch (bisection: the hands' first-touch point at the box centre height)
+    // and its arm (shoulder roll and yaw, mirrored: a grid over the roll, a bisection on the yaw)
+    // so that the arm's colliders (forearm, wrist, hand) reach `GRASP_DEPTH_M` into the box's side
+    // faces and the hands are the ones that touch, as near parallel to the faces as the roll
+    // allows (a forearm inside the box wedged it: 14 mm deep before). Twice, since the waist and
+    // the arm move what the other set.
+    let gid = |n: &str| m.name_to_id(MjtObjBase::mjOBJ_GEOM, n).ok_or(SimError::MissingName { model: robot_only.name.clone(), kind: "geom", name: n.into() });
+    let arm_geoms = [
+        gid("left_forearm_collision")?,
+        gid("right_forearm_collision")?,
+        gid("left_wrist_collision")?,
+        gid("right_wrist_collision")?,
+        gid("left_hand_collision")?,
+        gid("right_hand_collision")?,
+    ];
+    let hands = robot_only.robot.hand_geoms;
+    let target = BOX_HALF_M[1] - GRASP_DEPTH_M;
+    let mut waist = 0.52;
+    let mut arm = REACH_ARM;
+    for _ in 0..2 {
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            stand(&mut sim, &reach_key(mid, arm));
+            // More waist pitch lowers the hands.
+            if grip_mid(&sim)[2] > box_z {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
         }
+        waist = 0.5 * (lo + hi);
+        let mut best: Option<(f64, [f64; 4])> = None;
+        for i in 0..=60 {
+            let roll = REACH_ARM[1] - 0.4 + 0.02 * i as f64;
+            let (mut lo, mut hi) = (-1.5, 1.5);
+            for _ in 0..40 {
+                let mid = 0.5 * (lo + hi);
+                stand(&mut sim, &reach_key(waist, [arm[0], roll, mid, arm[3]]));
+                // Positive yaw swings the left forearm outward.
+                if inner_y(&sim, &arm_geoms) > target {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            let cand = [arm[0], roll, 0.5 * (lo + hi), arm[3]];
+            stand(&mut sim, &reach_key(waist, cand));
+            let gap = inner_y(&sim, &hands) - inner_y(&sim, &arm_geoms) + hand_tilt(&sim, hands[0]);
+            let reached = (inner_y(&sim, &arm_geoms) - target).abs() < 1e-4;
+            if reached && best.map_or(true, |(g, _)| gap < g) {
+                best = Some((gap, cand));
+            }
+        }
+        arm = best.expect("a roll").1;
     }
-    let reach = reach_key(0.5 * (lo + hi));
+    let reach = reach_key(waist, arm);
     stand(&mut sim, &reach);
-    let grasp_mid = palms_mid(&sim, palms);
+    let grasp_mid = grip_mid(&sim);
     let box_rest = Placement { pos_m: [grasp_mid[0], 0.0, box_z], quat: [1.0, 0.0, 0.0, 0.0] };
     // The box sits 2 cm from the platform's near edge.
     let platform_x = box_rest.pos_m[0] - BOX_HALF_M[0] - 0.02 + PLATFORM_SIDE_M / 2.0;
@@ -152,7 +241,7 @@ pub fn generate() -> Result<MotionClip, SimError> {
 
     let standing = Key { pitch: 0.0, q: DEFAULT_JOINT_POS };
     // Carry: standing with slightly bent knees, the arms as they were at the grasp.
-    let carry = key(0.0, -0.45, 0.9, 0.0, REACH_ARM);
+    let carry = key(0.0, -0.45, 0.9, 0.0, arm);
     let torso = robot_only.robot.tracked_body[13];
 
     let b_n = NUM_TRACKED_BODIES + 2;

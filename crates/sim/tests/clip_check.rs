@@ -107,3 +107,48 @@ fn a_saved_default_clip_loads_back_equal_up_to_f32() {
     assert!((0..3).all(|k| (a[k] - b[k]).abs() < 1e-6), "{a:?} vs {b:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_default_grasp_touches_the_box_with_the_hands_only_at_its_centre() {
+    use haic_sim::mujoco_rs::prelude::*;
+    let clip = haic_sim::default_clip::generate().unwrap();
+    let cs = ClipScene::new("default", &clip).unwrap();
+    let m = &*cs.scene.model;
+    let mut d = MjData::new(Box::new(m.clone()));
+    let the_box = cs.objects.iter().find(|o| o.asset == haic_sim::scene::Asset::Box).unwrap();
+    let box_geoms = &the_box.geoms;
+    let hands = cs.scene.robot.hand_geoms;
+    for t in [haic_sim::default_clip::GRASP_FRAME, 200, 299] {
+        cs.pose(&mut d, &clip, t);
+        let mut hand_depth = [None; 2];
+        let mut touch = vec![];
+        for c in d.contact().iter().take(d.ffi().ncon as usize) {
+            let (g1, g2) = (c.geom[0] as usize, c.geom[1] as usize);
+            let other = if box_geoms.contains(&g1) { g2 } else if box_geoms.contains(&g2) { g1 } else { continue };
+            if !cs.scene.robot.robot_geoms.contains(&other) {
+                continue;
+            }
+            let name = m.id_to_name(MjtObjBase::mjOBJ_GEOM, other).unwrap_or("?").to_string();
+            match hands.iter().position(|&h| h == other) {
+                Some(k) => {
+                    hand_depth[k] = Some(-c.dist);
+                    touch.push(c.pos);
+                }
+                // The forearms sat 14 mm and the wrists 9 mm inside the box before.
+                None => assert!(c.dist > -5e-4, "frame {t}: {name} is {} m inside the box", -c.dist),
+            }
+        }
+        for (k, depth) in hand_depth.iter().enumerate() {
+            let depth = depth.unwrap_or_else(|| panic!("frame {t}: hand {k} does not touch the box"));
+            let want = haic_sim::default_clip::GRASP_DEPTH_M;
+            assert!((depth - want).abs() < 1e-3, "frame {t}: hand {k} {depth} m deep, want {want}");
+        }
+        // The box's centre is on the line between the hands' contacts (no gravity torque on a
+        // pinched box about that line): within 1 cm of the contacts' midpoint.
+        let n = touch.len() as f64;
+        let mid: Vec<f64> = (0..3).map(|k| touch.iter().map(|p| p[k]).sum::<f64>() / n).collect();
+        let centre = d.xpos()[the_box.body];
+        let off = ((mid[0] - centre[0]).powi(2) + (mid[2] - centre[2]).powi(2)).sqrt();
+        assert!(off < 0.01, "frame {t}: contacts' midpoint {mid:?}, box centre {centre:?}");
+    }
+}

@@ -134,3 +134,32 @@ fn default_pose_stands_on_its_soles_and_a_fall_lands_on_the_floor() {
     }
     assert!(lowest > -0.02, "a robot geom centre sank to {lowest} m");
 }
+
+/// World-frame axis ends of capsule geom `name`, m.
+fn capsule_ends<M: haic_sim::mujoco_rs::wrappers::mj_model::traits::ModelType>(model: &MjModel, data: &MjData<M>, name: &str) -> [[f64; 3]; 2] {
+    let g = model.name_to_id(MjtObjBase::mjOBJ_GEOM, name).unwrap_or_else(|| panic!("geom {name}"));
+    let (c, r, h) = (data.geom_xpos()[g], data.geom_xmat()[g], model.geom_size()[g][1]);
+    [-1.0, 1.0].map(|s| [c[0] + s * r[2] * h, c[1] + s * r[5] * h, c[2] + s * r[8] * h])
+}
+
+#[test]
+fn the_hand_colliders_bend_toward_the_palm_as_the_reference_hands_do() {
+    let Some(path) = reference_xml() else { return };
+    let reference = MjModel::from_xml(&path).expect("reference model loads");
+    let ours = Scene::g1_flat().expect("our scene compiles");
+    let mut dr = MjData::new(Box::new(reference.clone()));
+    let mut d = MjData::new(Box::new((*ours.model).clone()));
+    let joints = haic_core::robot::DEFAULT_JOINT_POS;
+    let root = [0.0, 0.0, 0.8, 1.0, 0.0, 0.0, 0.0];
+    set_pose(&reference, &mut dr, root, &joints);
+    set_pose(&ours.model, &mut d, root, &joints);
+    for name in haic_core::robot::model::HAND_COLLIDERS {
+        let (a, b) = (capsule_ends(&ours.model, &d, name), capsule_ends(&reference, &dr, name));
+        // Each of our axis ends within 1.5 cm of one of the reference's (the tip bent the other
+        // way, toward the back of the hand, was 3.5 cm off).
+        for e in a {
+            let dist = b.iter().map(|f| ((e[0] - f[0]).powi(2) + (e[1] - f[1]).powi(2) + (e[2] - f[2]).powi(2)).sqrt()).fold(f64::INFINITY, f64::min);
+            assert!(dist < 0.015, "{name}: axis end {e:?} is {dist} m from the reference's {b:?}");
+        }
+    }
+}

@@ -437,8 +437,8 @@ pub const COLLIDERS: [Collider; 19] = [
     capsule("right_forearm_collision", "right_elbow_link", [0.0, 0.0, -0.01], [0.085, -0.002, -0.01], 0.033),
     capsule("left_wrist_collision", "left_wrist_pitch_link", [-0.005, 0.0, 0.0], [0.055, 0.0, 0.0], 0.034),
     capsule("right_wrist_collision", "right_wrist_pitch_link", [-0.005, 0.0, 0.0], [0.055, 0.0, 0.0], 0.034),
-    capsule("left_hand_collision", "left_wrist_yaw_link", [0.065, 0.0, 0.0], [0.145, 0.015, 0.0], 0.036),
-    capsule("right_hand_collision", "right_wrist_yaw_link", [0.065, 0.0, 0.0], [0.145, -0.015, 0.0], 0.036),
+    capsule("left_hand_collision", "left_wrist_yaw_link", [0.065, 0.0, 0.0], [0.145, -0.015, 0.0], 0.036),
+    capsule("right_hand_collision", "right_wrist_yaw_link", [0.065, 0.0, 0.0], [0.145, 0.015, 0.0], 0.036),
     capsule("left_hip_collision", "left_hip_roll_link", [0.02, 0.0, -0.005], [0.02, 0.0, -0.075], 0.058),
     capsule("right_hip_collision", "right_hip_roll_link", [0.02, 0.0, -0.005], [0.02, 0.0, -0.075], 0.058),
 ];
