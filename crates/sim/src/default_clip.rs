@@ -13,14 +13,14 @@
 //!   wrist and hand colliders reach `GRASP_DEPTH_M` into the box's side faces and the hands are
 //!   the ones that touch;
 //! * the arm joints do not move between grasp and the end, so the hands stay fixed relative to
-//!   the torso and the box is carried rigidly with the torso from the grasp frame on;
+//!   the torso; from the grasp frame on the box moves with the hands' contact points and stays level;
 //! * velocities are central finite differences; contact labels: `object_contact` and the wrist
 //!   yaw columns of `body_contact` from the grasp frame on, both feet always in contact;
 //!   `object_points`: 128 points on each object's surface.
 
 use crate::scene::{Asset, Placement, BOX_HALF_M, PLATFORM_SIDE_M, STEP_HEIGHT_M};
 use crate::{Scene, Sim, SimError};
-use haic_core::math::{frame_to_world, quat_conj, quat_mul, quat_rotate, quat_rotvec_between, scale, sub, Quat, Vec3};
+use haic_core::math::{quat_rotate, quat_rotvec_between, scale, sub, Vec3};
 use haic_core::motion::{FloatDtype, MotionClip, MotionParts, ObjectPoints};
 use haic_core::robot::{DEFAULT_JOINT_POS, JOINT_NAMES, NUM_JOINTS, NUM_TRACKED_BODIES, TRACKED_BODY_NAMES};
 use mujoco_rs::prelude::*;
@@ -242,13 +242,11 @@ pub fn generate() -> Result<MotionClip, SimError> {
     let standing = Key { pitch: 0.0, q: DEFAULT_JOINT_POS };
     // Carry: standing with slightly bent knees, the arms as they were at the grasp.
     let carry = key(0.0, -0.45, 0.9, 0.0, arm);
-    let torso = robot_only.robot.tracked_body[13];
 
     let b_n = NUM_TRACKED_BODIES + 2;
     let mut body_pos = Vec::with_capacity(FRAMES * b_n);
     let mut body_quat = Vec::with_capacity(FRAMES * b_n);
     let mut joint_pos = Vec::with_capacity(FRAMES * NUM_JOINTS);
-    let mut box_in_torso: Option<(Vec3, Quat)> = None;
     for t in 0..FRAMES {
         let k = match t {
             0..50 => standing,
@@ -262,15 +260,15 @@ pub fn generate() -> Result<MotionClip, SimError> {
             body_pos.push(sim.data.xpos()[b]);
             body_quat.push(sim.data.xquat()[b]);
         }
-        let (tp, tq) = (sim.data.xpos()[torso], sim.data.xquat()[torso]);
+        // From the grasp on, the box moves with the hands' first-touch points and stays level: a
+        // pinch between two point contacts carries no torque about the line between them, so the
+        // box cannot turn with the torso as it straightens (it used to, 1.1 rad, past the
+        // orientation termination).
         let (bp, bq) = if t < GRASP_FRAME {
             (box_rest.pos_m, box_rest.quat)
         } else {
-            let (off_p, off_q) = *box_in_torso.get_or_insert_with(|| {
-                // Fix the box in the torso frame at the grasp frame.
-                (quat_rotate(quat_conj(tq), sub(box_rest.pos_m, tp)), quat_mul(quat_conj(tq), box_rest.quat))
-            });
-            (frame_to_world(tp, tq, off_p), quat_mul(tq, off_q))
+            let g = grip_mid(&sim);
+            ([box_rest.pos_m[0] + g[0] - grasp_mid[0], box_rest.pos_m[1] + g[1] - grasp_mid[1], box_rest.pos_m[2] + g[2] - grasp_mid[2]], box_rest.quat)
         };
         body_pos.push(bp);
         body_quat.push(bq);

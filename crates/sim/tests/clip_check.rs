@@ -150,5 +150,9 @@ fn the_default_grasp_touches_the_box_with_the_hands_only_at_its_centre() {
         let centre = d.xpos()[the_box.body];
         let off = ((mid[0] - centre[0]).powi(2) + (mid[2] - centre[2]).powi(2)).sqrt();
         assert!(off < 0.01, "frame {t}: contacts' midpoint {mid:?}, box centre {centre:?}");
+        // Level: point contacts cannot turn the box about the line between them (it used to turn
+        // 1.1 rad with the torso).
+        let q = clip.body_quat_w(t)[28];
+        assert!((q[0].abs() - 1.0).abs() < 1e-9, "frame {t}: box orientation {q:?}");
     }
 }
