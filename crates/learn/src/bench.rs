@@ -136,6 +136,7 @@ pub fn bench_learn(cfg: &LearnBenchConfig) -> LearnBench {
         old_values: &v,
         advantages: &adv,
         returns: &ret,
+        weights: None,
     };
     let mut times = Vec::new();
     for i in 0..=cfg.iters {

@@ -147,6 +147,18 @@ pub struct PpoConfig {
     /// 256). Absent/`None` = no encoder (the actor reads `policy ++ privileged` directly).
     #[serde(default)]
     pub priv_encoder: Option<EncoderConfig>,
+    /// `Some(k)`: rollout rows observed when their episode had taken at most `k` steps (0 = the
+    /// observation right after a reset) are left out of the PPO losses — their history buffers
+    /// and finite-difference accelerations are not filled yet. The authors' code: `k = 1` in
+    /// stage 1 (the teacher), `5` in stage 2 (the student, whose world model reads the history).
+    /// `None`: every row counts (rsl_rl; what a `config.toml` written before this field means).
+    /// Default `Some(1)`.
+    #[serde(default = "no_mask")]
+    pub ignore_steps_upto: Option<u32>,
+}
+
+fn no_mask() -> Option<u32> {
+    None
 }
 
 fn unit_gain() -> f32 {
@@ -181,6 +193,7 @@ impl Default for PpoConfig {
             norm_until: Some(100_000_000),
             actor_output_gain: 1.0,
             priv_encoder: None,
+            ignore_steps_upto: Some(1),
         }
     }
 }
@@ -574,6 +587,12 @@ pub struct Rollout {
     pub advantages: Vec<f32>,
     /// Returns `A + V` `[T·N]` (from the unnormalized advantages).
     pub returns: Vec<f32>,
+    /// Steps the row's episode had taken when the row was observed (0 right after a reset)
+    /// `[T·N]`, written by [`Rollout::store_step`].
+    pub episode_steps: Vec<u32>,
+    /// Per env: steps since its last reset, carried across rollouts `[N]` (0 at creation: the
+    /// envs start freshly reset).
+    pub env_steps: Vec<u32>,
 }
 
 impl Rollout {
@@ -604,6 +623,8 @@ impl Rollout {
             dones: vec![0.0; n],
             advantages: vec![0.0; n],
             returns: vec![0.0; n],
+            episode_steps: vec![0; n],
+            env_steps: vec![0; num_envs],
         }
     }
 
@@ -623,7 +644,8 @@ impl Rollout {
     }
 
     /// Stores step `t`'s rewards `[N]` and done flags (`terminated`, `time_outs` `[N]`, 0/1),
-    /// adding rsl_rl's time-out bootstrap `γ·V(s_t)·time_out` (see the module docs).
+    /// adding rsl_rl's time-out bootstrap `γ·V(s_t)·time_out` (see the module docs), and the
+    /// rows' episode step counts ([`Rollout::episode_steps`]).
     pub fn store_step(
         &mut self,
         t: usize,
@@ -641,8 +663,21 @@ impl Rollout {
             let k = t * n + i;
             let to = time_outs[i] != 0;
             self.rewards[k] = rewards[i] + if to { gamma * self.values[k] } else { 0.0 };
-            self.dones[k] = (terminated[i] != 0 || to) as u8 as f32;
+            let done = terminated[i] != 0 || to;
+            self.dones[k] = done as u8 as f32;
+            self.episode_steps[k] = self.env_steps[i];
+            self.env_steps[i] = if done { 0 } else { self.env_steps[i].saturating_add(1) };
         }
+    }
+
+    /// PPO loss weights `[T·N]`: 0 for rows with [`Rollout::episode_steps`] ≤ `ignore_steps_upto`,
+    /// else 1 (all 1 for `None`).
+    pub fn loss_weights(&self, ignore_steps_upto: Option<u32>, out: &mut Vec<f32>) {
+        out.clear();
+        out.extend(self.episode_steps.iter().map(|&s| match ignore_steps_upto {
+            Some(k) if s <= k => 0.0,
+            _ => 1.0,
+        }));
     }
 
     /// Switches between storing the critic input and sharing the actor's (see
@@ -685,6 +720,7 @@ impl Rollout {
             old_values: &self.values,
             advantages: &self.advantages,
             returns: &self.returns,
+            weights: None,
         }
     }
 
@@ -737,6 +773,9 @@ pub struct MiniBatch<'a> {
     pub advantages: &'a [f32],
     /// Returns `[B]`.
     pub returns: &'a [f32],
+    /// Per-row loss weights `[B]` (0 or 1, [`PpoConfig::ignore_steps_upto`]); the losses are means
+    /// over the weighted rows. `None` = every row weighs 1.
+    pub weights: Option<&'a [f32]>,
 }
 
 /// Loss terms of one mini-batch.
@@ -788,6 +827,9 @@ struct Gathered {
     old_values: Vec<f32>,
     advantages: Vec<f32>,
     returns: Vec<f32>,
+    weights: Vec<f32>,
+    /// The whole rollout's loss weights `[T·N]`.
+    all_weights: Vec<f32>,
 }
 
 fn gather(src: &[f32], width: usize, idx: &[usize], dst: &mut Vec<f32>) {
@@ -933,15 +975,21 @@ impl Ppo {
             .critic
             .forward(&mut self.tape_c, mb.critic_obs, b)
             .to_vec();
+        // Row weights (0 = left out, `PpoConfig::ignore_steps_upto`); every mean below is over
+        // the weighted rows. With no weighted row the loss is 0 and so are the gradients.
+        let w = |i: usize| mb.weights.map_or(1.0, |w| w[i] as f64);
+        let w_sum: f64 = (0..b).map(w).sum();
+        let inv_b = if w_sum > 0.0 { 1.0 / w_sum } else { 0.0 };
         // KL(old ‖ new), rsl_rl's formula, batch mean.
         let sigma = self.ac.dist.std();
         let mut kl = 0f64;
         for r in 0..b {
             let row = r * act..(r + 1) * act;
-            kl +=
-                kl_diag_gaussian(&mb.old_mu[row.clone()], mb.old_sigma, &mean[row], &sigma) as f64;
+            kl += w(r)
+                * kl_diag_gaussian(&mb.old_mu[row.clone()], mb.old_sigma, &mean[row], &sigma)
+                    as f64;
         }
-        kl /= b.max(1) as f64;
+        kl *= inv_b;
         let mut logp = vec![0f32; b];
         self.ac.dist.log_prob(&mean, mb.actions, &mut logp);
         let mut adv_buf;
@@ -952,16 +1000,15 @@ impl Ppo {
         } else {
             mb.advantages
         };
-        let inv_b = 1.0 / b as f64;
         // Surrogate.
         let mut dlogp = vec![0f32; b];
-        let (mut surr, mut clipped) = (0f64, 0usize);
+        let (mut surr, mut clipped) = (0f64, 0f64);
         for i in 0..b {
             let a = adv[i] as f64;
             let ratio = ((logp[i] - mb.old_log_probs[i]) as f64).exp();
             let (lo, hi) = (1.0 - eps as f64, 1.0 + eps as f64);
             let inside = (lo..=hi).contains(&ratio);
-            clipped += (!inside) as usize;
+            clipped += w(i) * (!inside) as u8 as f64;
             let s1 = -a * ratio;
             let s2 = -a * ratio.clamp(lo, hi);
             let g1 = -a * ratio; // d s1 / d logp
@@ -973,8 +1020,8 @@ impl Ppo {
             } else {
                 0.5 * (g1 + g2)
             };
-            surr += s1.max(s2);
-            dlogp[i] = (g * inv_b) as f32;
+            surr += w(i) * s1.max(s2);
+            dlogp[i] = (w(i) * g * inv_b) as f32;
         }
         surr *= inv_b;
         // Value loss.
@@ -1008,8 +1055,8 @@ impl Ppo {
             } else {
                 (l1, g1)
             };
-            vloss += l;
-            dv[i] = (cv as f64 * g * inv_b) as f32;
+            vloss += w(i) * l;
+            dv[i] = (w(i) * cv as f64 * g * inv_b) as f32;
         }
         vloss *= inv_b;
         let entropy = self.ac.dist.entropy() as f64;
@@ -1030,7 +1077,7 @@ impl Ppo {
             entropy,
             total,
             kl,
-            clip_fraction: clipped as f64 * inv_b,
+            clip_fraction: clipped * inv_b,
         }
     }
 
@@ -1059,6 +1106,8 @@ impl Ppo {
         }
         let perm = randperm(nmb * mb_size, rng);
         let mut g = std::mem::take(&mut self.gathered);
+        rollout.loss_weights(self.cfg.ignore_steps_upto, &mut g.all_weights);
+        let weighted = self.cfg.ignore_steps_upto.is_some();
         let mut st = UpdateStats::default();
         let (ad, cd, act) = (rollout.actor_dim, rollout.critic_dim, rollout.act_dim);
         let mut result = Ok(());
@@ -1075,6 +1124,7 @@ impl Ppo {
                 gather(&rollout.values, 1, idx, &mut g.old_values);
                 gather(&rollout.advantages, 1, idx, &mut g.advantages);
                 gather(&rollout.returns, 1, idx, &mut g.returns);
+                gather(&g.all_weights, 1, idx, &mut g.weights);
                 let mb = MiniBatch {
                     batch: mb_size,
                     actor_obs: &g.actor_obs,
@@ -1090,6 +1140,7 @@ impl Ppo {
                     old_values: &g.old_values,
                     advantages: &g.advantages,
                     returns: &g.returns,
+                    weights: weighted.then_some(&g.weights[..]),
                 };
                 let parts = self.minibatch_loss(&mb, true);
                 if !parts.total.is_finite() {
@@ -1265,6 +1316,7 @@ mod tests {
         old_v: Vec<f32>,
         adv: Vec<f32>,
         ret: Vec<f32>,
+        weights: Option<Vec<f32>>,
     }
 
     impl Batch {
@@ -1280,6 +1332,25 @@ mod tests {
                 old_values: &self.old_v,
                 advantages: &self.adv,
                 returns: &self.ret,
+                weights: self.weights.as_deref(),
+            }
+        }
+
+        /// The rows `keep` as a batch of their own (no weights).
+        fn rows(&self, keep: &[usize], ai: usize, ci: usize, act: usize) -> Batch {
+            let pick = |v: &[f32], w: usize| keep.iter().flat_map(|&r| v[r * w..(r + 1) * w].to_vec()).collect::<Vec<f32>>();
+            Batch {
+                b: keep.len(),
+                ao: pick(&self.ao, ai),
+                co: pick(&self.co, ci),
+                actions: pick(&self.actions, act),
+                old_logp: pick(&self.old_logp, 1),
+                old_mu: pick(&self.old_mu, act),
+                old_sigma: self.old_sigma.clone(),
+                old_v: pick(&self.old_v, 1),
+                adv: pick(&self.adv, 1),
+                ret: pick(&self.ret, 1),
+                weights: None,
             }
         }
     }
@@ -1330,6 +1401,7 @@ mod tests {
             old_v,
             adv,
             ret,
+            weights: None,
         }
     }
 
@@ -1361,7 +1433,12 @@ mod tests {
     /// Central differences of the total loss against the analytic gradient of every parameter
     /// of every group; returns the number of parameters checked.
     fn check_loss_gradient(ppo: &mut Ppo) -> usize {
-        let batch = synthetic(ppo, 16, 5);
+        check_loss_gradient_with(ppo, None)
+    }
+
+    fn check_loss_gradient_with(ppo: &mut Ppo, weights: Option<Vec<f32>>) -> usize {
+        let mut batch = synthetic(ppo, 16, 5);
+        batch.weights = weights;
         let parts = ppo.minibatch_loss(&batch.mb(), true);
         assert!(
             parts.clip_fraction > 0.2 && parts.clip_fraction < 0.8,
@@ -1399,6 +1476,62 @@ mod tests {
         }
         assert!(worst < 2e-3, "{flat} params, worst {worst}");
         flat
+    }
+
+    /// Rows with weight 0 (`ignore_steps_upto`) are out of every loss term: the weighted batch
+    /// gives the losses and the gradients of the batch of its kept rows alone; its gradient
+    /// agrees with central differences.
+    #[test]
+    fn rows_left_out_by_their_episode_step_are_out_of_every_loss_term() {
+        let cfg = PpoConfig { advantage_norm: AdvantageNorm::Batch, ..tiny_cfg() };
+        let mut ppo = Ppo::new(cfg, 3, 4, 2, 11, 1).unwrap();
+        let (ai, ci, act) = (ppo.ac.actor_in(), ppo.ac.critic_in(), ppo.ac.act_dim());
+        let mut full = synthetic(&mut ppo, 16, 5);
+        let w: Vec<f32> = (0..16).map(|i| if i % 3 == 0 { 0.0 } else { 1.0 }).collect();
+        let keep: Vec<usize> = (0..16).filter(|&i| w[i] == 1.0).collect();
+        full.weights = Some(w.clone());
+        let sub = full.rows(&keep, ai, ci, act);
+        let a = ppo.minibatch_loss(&full.mb(), true);
+        let ga: Vec<f32> = ppo.ac.groups().iter().flat_map(|g| g.grads.clone()).collect();
+        let b = ppo.minibatch_loss(&sub.mb(), true);
+        let gb: Vec<f32> = ppo.ac.groups().iter().flat_map(|g| g.grads.clone()).collect();
+        for (x, y, what) in [(a.surrogate, b.surrogate, "surrogate"), (a.value, b.value, "value"), (a.kl, b.kl, "kl"), (a.clip_fraction, b.clip_fraction, "clip"), (a.total, b.total, "total")] {
+            assert!((x - y).abs() <= 1e-9 * (1.0 + y.abs()), "{what}: weighted {x} vs kept rows {y}");
+        }
+        let unweighted = { full.weights = None; ppo.minibatch_loss(&full.mb(), false) };
+        assert!((unweighted.total - a.total).abs() > 1e-4, "the left-out rows change the loss when counted");
+        for (x, y) in ga.iter().zip(&gb) {
+            assert!((x - y).abs() <= 1e-6 * (1.0 + y.abs()), "{x} vs {y}");
+        }
+        assert!(check_loss_gradient_with(&mut ppo, Some(w)) > 60);
+        // Nothing weighted: only the (state-independent) entropy term is left.
+        full.weights = Some(vec![0.0; 16]);
+        let z = ppo.minibatch_loss(&full.mb(), true);
+        assert_eq!((z.surrogate, z.value, z.kl, z.clip_fraction), (0.0, 0.0, 0.0, 0.0));
+        assert!((z.total + ppo.cfg.entropy_coef as f64 * z.entropy).abs() < 1e-12, "{z:?}");
+    }
+
+    /// Each row's episode step count follows the done flags across rollouts, and the weights
+    /// leave out rows at step ≤ k.
+    #[test]
+    fn episode_step_counts_follow_resets_across_rollouts() {
+        let mut ro = Rollout::new(3, 2, 1, 1, 1);
+        let r = [0.0f32; 2];
+        // env 0 ends at t = 1; env 1 never.
+        ro.store_step(0, &r, &[0, 0], &[0, 0], 0.99);
+        ro.store_step(1, &r, &[1, 0], &[0, 0], 0.99);
+        ro.store_step(2, &r, &[0, 0], &[0, 0], 0.99);
+        assert_eq!(ro.episode_steps, vec![0, 0, 1, 1, 0, 2]);
+        // The next rollout carries on; a time-out resets too.
+        ro.store_step(0, &r, &[0, 0], &[0, 1], 0.99);
+        ro.store_step(1, &r, &[0, 0], &[0, 0], 0.99);
+        assert_eq!(&ro.episode_steps[..4], &[1, 3, 2, 0]);
+        let mut w = Vec::new();
+        ro.loss_weights(Some(1), &mut w);
+        assert_eq!(w, vec![0.0, 1.0, 1.0, 0.0, 0.0, 1.0]);
+        ro.loss_weights(None, &mut w);
+        assert!(w.iter().all(|&x| x == 1.0));
+        assert_eq!(PpoConfig::default().ignore_steps_upto, Some(1));
     }
 
     #[test]
@@ -1492,6 +1625,8 @@ mod tests {
         let cfg = PpoConfig {
             actor_hidden: vec![32, 32],
             critic_hidden: vec![32, 32],
+            // The rows are not stored by `store_step` (no episode step counts): keep them all.
+            ignore_steps_upto: None,
             ..PpoConfig::default()
         };
         let mut ppo = Ppo::new(cfg, 6, 7, 3, 1, 1).unwrap();

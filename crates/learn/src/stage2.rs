@@ -136,7 +136,9 @@ impl Stage2 {
             critic_norm: teacher.ac.critic_norm.clone(),
             normalize: teacher.ac.normalize,
         };
-        let ppo_cfg = PpoConfig { priv_encoder: None, actor_output_gain: 1.0, ..teacher.cfg.clone() };
+        // Stage 2 leaves out the first five steps of each episode from PPO (the authors' code: the
+        // world model reads a history that is still filling).
+        let ppo_cfg = PpoConfig { priv_encoder: None, actor_output_gain: 1.0, ignore_steps_upto: Some(5), ..teacher.cfg.clone() };
         let mut ppo = Ppo::from_parts(ppo_cfg, ac, threads);
         ppo.adam.lr = lr;
         let policy_norm = slice_norm(&teacher.ac.actor_norm, p);
