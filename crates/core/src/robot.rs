@@ -20,6 +20,9 @@ pub mod model;
 pub const NUM_JOINTS: usize = 29;
 /// Number of joints the policy commands: all but the six wrist joints (paper, "Action Space").
 pub const NUM_ACTIONS: usize = 23;
+/// Canonical index of the first upper-body joint (`waist_yaw_joint`): joints `12..29` are the
+/// waist, arms and wrists, `0..12` the legs.
+pub const UPPER_BODY_FIRST_JOINT: usize = 12;
 /// Number of robot bodies a clip tracks (`body_names[..28]`): pelvis, 12 leg links, torso, 14 arm links.
 pub const NUM_TRACKED_BODIES: usize = 28;
 

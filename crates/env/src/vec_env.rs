@@ -98,6 +98,13 @@ impl VecEnv {
         self.refresh_ref_actions();
     }
 
+    /// Every env's [`Env::gravity_action`] into `out` `[N, 23]`.
+    pub fn gravity_actions(&self, out: &mut [f32]) {
+        for (e, g) in self.envs.iter().zip(out.chunks_mut(NUM_ACTIONS)) {
+            e.gravity_action(g);
+        }
+    }
+
     fn refresh_ref_actions(&mut self) {
         for (e, r) in self.envs.iter().zip(self.ref_actions.chunks_mut(NUM_ACTIONS)) {
             e.reference_action(r);

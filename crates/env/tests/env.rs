@@ -126,3 +126,48 @@ fn an_episode_that_reaches_the_clip_end_is_a_success_and_a_time_out() {
     assert_eq!(first.length, 5);
     assert!(first.reached_end && first.success && !first.terminated, "{first:?}");
 }
+
+/// The gravity compensation of `Env::gravity_action` is what holds the upper body: from the
+/// clip's standing frame, the reference plus it keeps the waist and arm joints nearer their
+/// targets than the reference alone, and it is MuJoCo's bias force over kp in action units.
+#[test]
+fn gravity_actions_hold_the_upper_body_nearer_its_reference() {
+    use haic_core::robot::{ACTION_JOINTS, NUM_ACTIONS, PD_GAINS, UPPER_BODY_FIRST_JOINT};
+    let mut spec = haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
+    spec.cfg.make_nominal();
+    let spec = std::sync::Arc::new(spec);
+    let upper_err = |ff: bool| {
+        let mut v = haic_env::VecEnv::new(spec.clone(), 1, 1, 1).unwrap();
+        v.reset_all(Some(10));
+        let mut g = vec![0f32; NUM_ACTIONS];
+        let mut err = 0.0;
+        for _ in 0..25 {
+            let mut a = v.ref_actions.clone();
+            if ff {
+                v.gravity_actions(&mut g);
+                for (x, y) in a.iter_mut().zip(&g) {
+                    *x += y;
+                }
+            }
+            v.step(&a).unwrap();
+            let (q, _, _, _) = v.envs()[0].raw_robot_state();
+            let f = v.envs()[0].frame();
+            let r = spec.clip.joint_pos(f);
+            err = ACTION_JOINTS.iter().filter(|&&j| j >= UPPER_BODY_FIRST_JOINT).map(|&j| (q[j] - r[j]).abs()).sum::<f64>();
+        }
+        err
+    };
+    let (without, with) = (upper_err(false), upper_err(true));
+    assert!(with < 0.7 * without, "upper-body joint error: {with} with, {without} without");
+    // Hand-worked at the reset state: bias / kp / scale on one arm joint, 0 on a leg joint.
+    let mut v = haic_env::VecEnv::new(spec.clone(), 1, 1, 1).unwrap();
+    v.reset_all(Some(10));
+    let mut g = vec![0f32; NUM_ACTIONS];
+    v.gravity_actions(&mut g);
+    let e = &v.envs()[0];
+    let a = ACTION_JOINTS.iter().position(|&j| j == 15).unwrap();
+    let dof = spec.scene.scene.robot.joint_qvel[15];
+    let want = e.mj_data().qfrc_bias()[dof] / PD_GAINS[15].kp / spec.action_map.scale[a];
+    assert!((g[a] as f64 - want).abs() < 1e-5 && want.abs() > 1e-3, "{} vs {want}", g[a]);
+    assert_eq!(g[0], 0.0);
+}

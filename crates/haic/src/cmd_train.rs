@@ -85,6 +85,12 @@ pub struct TrainArgs {
     /// `--actor-obs policy` (whose exported artifact runs without the reference offset).
     #[arg(long, default_value = "auto")]
     pub residual: String,
+    /// `on`: the residual teacher's reference action also carries the upper body's gravity
+    /// compensation (waist and arm targets offset by MuJoCo's bias force over kp), so the
+    /// untrained teacher is PD with gravity compensation. Not in the paper or the authors' code;
+    /// default `off`.
+    #[arg(long, default_value = "off")]
+    pub gravity_ff: String,
     /// Start frames of random resets: `adaptive` (1 s bins weighted by where episodes fail,
     /// BeyondMimic) or `uniform`.
     #[arg(long, default_value = "adaptive")]
@@ -99,6 +105,11 @@ pub struct TrainArgs {
     /// while at σ 0.5 it kept the untrained reference tracker's 239 steps.
     #[arg(long, default_value_t = 0.5)]
     pub init_std: f32,
+    /// PPO leaves out rows observed at episode step ≤ K (the authors' code: 1 for the teacher
+    /// and stage 1; stage 2 always uses 5); `off` counts every row (rsl_rl, and every run trained
+    /// before this flag existed).
+    #[arg(long, default_value = "1")]
+    pub step_mask: String,
     /// The authors' privileged encoder in front of the teacher's actor: `on` runs the
     /// `privileged` group through an MLP [256] (ELU) → 256-wide `priv_feature`, and the actor MLP
     /// reads `policy ++ priv_feature`; `off` (the default of a fresh run) feeds `policy ++
@@ -224,6 +235,14 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
         "off" => false,
         other => bail!("--residual {other}: expected `auto`, `on` or `off`"),
     };
+    cfg.gravity_ff = match a.gravity_ff.as_str() {
+        "on" => true,
+        "off" => false,
+        other => bail!("--gravity-ff {other}: expected `on` or `off`"),
+    };
+    if cfg.gravity_ff && !cfg.residual_actions {
+        bail!("--gravity-ff on adds to the residual teacher's reference action: it needs --residual on");
+    }
     cfg.start_sampling = match a.start_sampling.as_str() {
         "adaptive" => Some(haic_env::StartSamplingConfig::default()),
         "uniform" => None,
@@ -231,6 +250,10 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
     };
     cfg.eval_every = a.eval_every;
     cfg.ppo.init_noise_std = a.init_std;
+    cfg.ppo.ignore_steps_upto = match a.step_mask.as_str() {
+        "off" => None,
+        k => Some(k.parse().map_err(|_| anyhow::anyhow!("--step-mask {k}: expected a step count (0, 1, 2, …) or `off`"))?),
+    };
     let enc = a.priv_encoder.as_deref().map(|v| on_off("--priv-encoder", v)).transpose()?;
     if enc == Some(true) && cfg.actor_policy_only {
         bail!("--priv-encoder on needs the privileged group in the actor input; it does not go with --actor-obs policy");
@@ -299,8 +322,9 @@ pub struct EvalArgs {
     #[arg(long, required_unless_present = "baseline")]
     pub checkpoint: Option<PathBuf>,
     /// Evaluate a trivial policy instead of a checkpoint: `zero` (standing still: the default
-    /// pose as target) or `reference` (the clip's joints as targets: an untrained residual
-    /// teacher). Needs `--task`.
+    /// pose as target), `reference` (the clip's joints as targets: an untrained residual
+    /// teacher) or `reference_gravity` (those plus the upper body's gravity compensation: an
+    /// untrained `--gravity-ff on` teacher). Needs `--task`.
     #[arg(long, requires = "task")]
     pub baseline: Option<String>,
     /// Task (default: the checkpoint's own).
@@ -348,7 +372,7 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
     }
     let r = match (&a.baseline, &a.checkpoint) {
         (Some(b), _) => {
-            let base = haic_learn::eval::Baseline::parse(b).with_context(|| format!("--baseline {b}: expected `zero` or `reference`"))?;
+            let base = haic_learn::eval::Baseline::parse(b).with_context(|| format!("--baseline {b}: expected `zero`, `reference` or `reference_gravity`"))?;
             let task = o.task.clone().unwrap_or_default();
             haic_learn::eval::evaluate_baseline(&task, base, &o).with_context(|| format!("evaluating baseline {b} on {task}"))?
         }

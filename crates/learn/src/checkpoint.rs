@@ -109,6 +109,11 @@ pub struct PolicyContract {
     /// Absent = false.
     #[serde(default)]
     pub residual_actions: bool,
+    /// A residual teacher whose reference action also carries the upper body's gravity
+    /// compensation (`haic_env::Env::gravity_action`; `haic train --gravity-ff on`). Absent =
+    /// false.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub reference_gravity: bool,
 }
 
 fn group(g: &haic_env::obs::ObsGroup) -> GroupContract {
@@ -141,6 +146,7 @@ impl PolicyContract {
     pub fn like(recorded: &PolicyContract, spec: &TaskSpec, cfg: &PpoConfig) -> Self {
         let mut c = Self::new(spec, cfg, recorded.actor_input == ["policy"]);
         c.residual_actions = recorded.residual_actions;
+        c.reference_gravity = recorded.reference_gravity;
         c
     }
 
@@ -181,6 +187,7 @@ impl PolicyContract {
             critic_sizes: sizes(d, &cfg.critic_hidden, 1),
             activation: "elu".into(),
             residual_actions: false,
+            reference_gravity: false,
         }
     }
 

@@ -39,6 +39,9 @@ pub struct TeacherPolicy {
     pub normalize: bool,
     /// The action is `reference action + actor output` ([`PolicyContract::residual_actions`]).
     pub residual: bool,
+    /// The residual base also carries the upper body's gravity compensation
+    /// ([`PolicyContract::reference_gravity`], `haic_env::Env::gravity_action`).
+    pub gravity: bool,
     tape: ActorTape,
     buf: Vec<f32>,
 }
@@ -80,7 +83,9 @@ impl TeacherPolicy {
     pub fn from_checkpoint(lc: &LoadedCheckpoint, threads: usize) -> Result<Self, LearnError> {
         let ac = crate::ppo::ActorCritic::from_checkpoint(&lc.ckpt, "ac")?;
         lc.check_networks(&ac)?;
-        Ok(Self::from_actor_critic(&ac, lc.meta.contract.residual_actions, threads))
+        let mut p = Self::from_actor_critic(&ac, lc.meta.contract.residual_actions, threads);
+        p.gravity = lc.meta.contract.reference_gravity;
+        Ok(p)
     }
 
     /// The deterministic policy of a live learner (a copy of its actor and normalizer).
@@ -90,6 +95,7 @@ impl TeacherPolicy {
             norm: ac.actor_norm.clone(),
             normalize: ac.normalize,
             residual,
+            gravity: false,
             tape: ActorTape::new(threads),
             buf: Vec::new(),
         }
@@ -103,6 +109,13 @@ impl TeacherPolicy {
         if self.residual {
             for (o, r) in out.iter_mut().zip(&venv.ref_actions) {
                 *o += r;
+            }
+            if self.gravity {
+                let mut g = vec![0f32; out.len()];
+                venv.gravity_actions(&mut g);
+                for (o, g) in out.iter_mut().zip(&g) {
+                    *o += g;
+                }
             }
         }
     }
@@ -534,6 +547,9 @@ pub enum Baseline {
     /// The reference action: the clip's next joint positions as PD targets (an untrained
     /// residual teacher).
     Reference,
+    /// The reference action plus the upper body's gravity compensation
+    /// (`haic_env::Env::gravity_action`): an untrained `--gravity-ff on` teacher.
+    ReferenceGravity,
 }
 
 impl Baseline {
@@ -542,6 +558,7 @@ impl Baseline {
         match s {
             "zero" => Some(Baseline::Zero),
             "reference" => Some(Baseline::Reference),
+            "reference_gravity" => Some(Baseline::ReferenceGravity),
             _ => None,
         }
     }
@@ -566,11 +583,18 @@ pub fn evaluate_baseline(task: &str, baseline: Baseline, opts: &EvalOptions) -> 
     let mut act = |v: &VecEnv, _: &BatchStep<'_>, out: &mut [f32]| match baseline {
         Baseline::Zero => out.fill(0.0),
         Baseline::Reference => out.copy_from_slice(&v.ref_actions),
+        Baseline::ReferenceGravity => {
+            v.gravity_actions(out);
+            for (o, r) in out.iter_mut().zip(&v.ref_actions) {
+                *o += r;
+            }
+        }
     };
     let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads)?;
     let name = match baseline {
         Baseline::Zero => "baseline:zero",
         Baseline::Reference => "baseline:reference",
+        Baseline::ReferenceGravity => "baseline:reference_gravity",
     };
     Ok(report(&spec, PathBuf::from(name), 0, opts.physics, &infos, &records, skate))
 }

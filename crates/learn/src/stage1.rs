@@ -227,7 +227,7 @@ impl Stage1 {
     /// the reference action and whether each env's observation starts an episode. A
     /// (re)created `VecEnv` has just reset every env, so the first call after construction
     /// marks every env as first.
-    pub fn record(&mut self, t: usize, steps: usize, venv: &VecEnv) {
+    pub fn record(&mut self, t: usize, steps: usize, venv: &VecEnv, gravity: bool) {
         let n = venv.num_envs();
         let w = self.wm_dim;
         if self.targets.len() != steps * n * w {
@@ -239,7 +239,17 @@ impl Stage1 {
             self.env_first = vec![1; n];
         }
         self.targets[t * n * w..(t + 1) * n * w].copy_from_slice(&venv.world_model);
-        self.ref_actions[t * n * NUM_ACTIONS..(t + 1) * n * NUM_ACTIONS].copy_from_slice(&venv.ref_actions);
+        let refs = &mut self.ref_actions[t * n * NUM_ACTIONS..(t + 1) * n * NUM_ACTIONS];
+        refs.copy_from_slice(&venv.ref_actions);
+        if gravity {
+            // The teacher's action base includes the gravity compensation
+            // (`PolicyContract::reference_gravity`): so does the distillation target.
+            let mut g = vec![0f32; refs.len()];
+            venv.gravity_actions(&mut g);
+            for (r, g) in refs.iter_mut().zip(&g) {
+                *r += g;
+            }
+        }
         self.first[t * n..(t + 1) * n].copy_from_slice(&self.env_first);
     }
 

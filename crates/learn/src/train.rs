@@ -73,6 +73,12 @@ pub struct TrainConfig {
     /// layer starts near zero (gain `ppo.actor_output_gain`), so the untrained teacher already
     /// PD-tracks the clip (the authors' stage-1 teacher and HDMI). Ignored when resuming.
     pub residual_actions: bool,
+    /// With [`TrainConfig::residual_actions`]: the reference action also carries the upper
+    /// body's gravity compensation ([`haic_env::Env::gravity_action`]), so the untrained teacher
+    /// is PD plus gravity compensation around the clip. Not in the paper or the authors' code
+    /// (an opt-in lever, `haic train --gravity-ff on`); recorded in the contract
+    /// (`reference_gravity`). Ignored when resuming.
+    pub gravity_ff: bool,
     /// Adaptive start-frame sampling over 1 s bins (`None` = uniform random starts).
     pub start_sampling: Option<haic_env::StartSamplingConfig>,
     /// Every this many iterations, one deterministic episode from frame 0 under nominal physics
@@ -122,6 +128,7 @@ impl TrainConfig {
             cancel: None,
             actor_policy_only: false,
             residual_actions: false,
+            gravity_ff: false,
             start_sampling: None,
             eval_every: 0,
             resume_priv_encoder: None,
@@ -411,6 +418,8 @@ pub struct Trainer {
     raw: Vec<f32>,
     /// Actions sent to the envs `[num_envs, 23]` (the sample, plus the reference if residual).
     env_actions: Vec<f32>,
+    /// The envs' gravity-compensation actions `[N, 23]` (with `contract.reference_gravity`).
+    grav: Vec<f32>,
     skateboard: bool,
     sampler: Option<haic_env::StartSampler>,
     /// The task under nominal physics, for the periodic evaluation.
@@ -570,6 +579,10 @@ impl Trainer {
                     PolicyContract::teacher(&spec, &cfg.ppo)
                 };
                 contract.residual_actions = cfg.residual_actions;
+                if cfg.gravity_ff && !cfg.residual_actions {
+                    return Err(LearnError::Config("gravity_ff adds to the residual teacher's reference action: it needs residual_actions".into()));
+                }
+                contract.reference_gravity = cfg.gravity_ff;
                 let state = TrainState {
                     iteration: 0,
                     env_steps: 0,
@@ -645,6 +658,7 @@ impl Trainer {
             rollout,
             raw: vec![0.0; cfg.num_envs * (p + q)],
             env_actions: vec![0.0; cfg.num_envs * NUM_ACTIONS],
+            grav: Vec::new(),
             skateboard,
             sampler,
             eval_spec,
@@ -821,12 +835,19 @@ impl Trainer {
                 for ((o, a), r) in self.env_actions.iter_mut().zip(sample).zip(&self.venv.ref_actions) {
                     *o = a + r;
                 }
+                if self.contract.reference_gravity {
+                    self.grav.resize(self.env_actions.len(), 0.0);
+                    self.venv.gravity_actions(&mut self.grav);
+                    for (o, g) in self.env_actions.iter_mut().zip(&self.grav) {
+                        *o += g;
+                    }
+                }
                 &self.env_actions
             } else {
                 sample
             };
             if let Some(s1) = self.stage1.as_mut() {
-                s1.record(t, steps, &self.venv);
+                s1.record(t, steps, &self.venv, self.contract.reference_gravity);
             }
             let t1 = Instant::now();
             self.venv.step(env_act)?;
@@ -965,6 +986,7 @@ impl Trainer {
         let (mut e_succ, mut e_len, mut e_mpbpe) = (f64::NAN, f64::NAN, f64::NAN);
         if self.eval_every > 0 && it.is_multiple_of(self.eval_every) && self.stage2.is_none() {
             let mut pol = crate::eval::TeacherPolicy::from_actor_critic(&self.ppo.ac, self.contract.residual_actions, 1);
+            pol.gravity = self.contract.reference_gravity;
             let (infos, records) = crate::eval::run_episodes(&mut pol, &self.eval_spec, 1, 1, self.state.seed, 1)?;
             if let Some(info) = infos.first() {
                 e_succ = episode_success(info, self.skateboard) as u8 as f64;
@@ -1281,6 +1303,38 @@ mod tests {
         for d in [a, b, c] {
             std::fs::remove_dir_all(d).ok();
         }
+    }
+
+    /// `gravity_ff`: the contract records it, the checkpoint's policy adds the envs' gravity
+    /// compensation to the reference, and it is refused without residual actions.
+    #[test]
+    fn a_gravity_compensated_teacher_adds_the_bias_offsets_to_its_reference() {
+        let d = tmp("gravity");
+        let c = TrainConfig { residual_actions: true, gravity_ff: true, ..cfg(&d, 1) };
+        let tr = Trainer::new(&c).unwrap();
+        assert!(tr.contract.reference_gravity);
+        let mut pol = crate::eval::TeacherPolicy::from_actor_critic(&tr.ppo.ac, true, 1);
+        let mut plain = vec![0f32; 4 * NUM_ACTIONS];
+        pol.act_env(&tr.venv, &mut plain);
+        pol.gravity = true;
+        let mut with = vec![0f32; 4 * NUM_ACTIONS];
+        pol.act_env(&tr.venv, &mut with);
+        let mut g = vec![0f32; 4 * NUM_ACTIONS];
+        tr.venv.gravity_actions(&mut g);
+        for ((w, p), g) in with.iter().zip(&plain).zip(&g) {
+            assert!((w - p - g).abs() < 1e-6, "{w} = {p} + {g}?");
+        }
+        // The legs get none, the arms some.
+        assert!(g.chunks(NUM_ACTIONS).all(|e| e[..12].iter().all(|&x| x == 0.0)));
+        assert!(g.iter().any(|&x| x.abs() > 0.05), "{g:?}");
+        drop(tr);
+        let s = train(c, &mut |_| {}).unwrap();
+        let lc = LoadedCheckpoint::open(&s.checkpoint).unwrap();
+        assert!(lc.meta.contract.reference_gravity);
+        assert!(crate::eval::TeacherPolicy::from_checkpoint(&lc, 1).unwrap().gravity);
+        std::fs::remove_dir_all(&d).ok();
+        let e = TrainConfig { residual_actions: false, gravity_ff: true, ..cfg(&tmp("gravity_no_res"), 1) };
+        assert!(Trainer::new(&e).err().unwrap().to_string().contains("residual"));
     }
 
     #[test]
