@@ -296,6 +296,11 @@ impl Env {
         &self.spec
     }
 
+    /// Control steps taken in the current episode (0 right after a reset).
+    pub fn episode_steps(&self) -> usize {
+        self.steps
+    }
+
     /// Current clip frame.
     pub fn frame(&self) -> usize {
         self.frame

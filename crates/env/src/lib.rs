@@ -17,6 +17,7 @@
 pub mod config;
 pub mod env;
 pub mod error;
+pub mod fingerprint;
 pub mod obs;
 pub mod randomize;
 pub mod reward;

@@ -32,6 +32,12 @@ pub enum TaskWhat {
         seed: u64,
         #[arg(long)]
         data: Option<PathBuf>,
+        /// `random` (a seeded hash per step and action, `random_actions`) or `zero`.
+        #[arg(long, default_value = "random")]
+        actions: String,
+        /// Stepping threads (0 = all cores; the results do not depend on it).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
         #[arg(long)]
         json: bool,
     },
@@ -136,14 +142,9 @@ fn new_task(clip_dir: &Path, out: &Path, description: Option<String>) -> Result<
 }
 
 /// Uniform actions in [−1, 1] from a counter-based generator (SplitMix64).
+/// The seeded actions of `haic task check` (`haic_env::fingerprint::check_actions`).
 pub fn random_actions(out: &mut [f32], step: u64, seed: u64) {
-    for (i, a) in out.iter_mut().enumerate() {
-        let mut z = seed ^ step.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (i as u64).wrapping_mul(0xD1B5_4A32_D192_ED03);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        *a = ((z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) as f32;
-    }
+    haic_env::fingerprint::check_actions(out, step, seed);
 }
 
 pub fn run(what: TaskWhat) -> Result<()> {
@@ -178,17 +179,30 @@ pub fn run(what: TaskWhat) -> Result<()> {
             }
             Ok(())
         }
-        TaskWhat::Check { task, steps, envs, seed, data, json } => {
+        TaskWhat::Check { task, steps, envs, seed, data, actions, threads, json } => {
             let root = data.unwrap_or_else(default_data_root);
             let spec = Arc::new(TaskSpec::builtin(&task, &root).with_context(|| format!("building task `{task}`"))?);
-            let mut v = VecEnv::new(spec.clone(), envs, seed, 0)?;
+            let random = match actions.as_str() {
+                "random" => true,
+                "zero" => false,
+                other => anyhow::bail!("--actions {other}: expected `random` or `zero`"),
+            };
+            let mut v = VecEnv::new(spec.clone(), envs, seed, threads)?;
+            // Every step's observations (policy, privileged, world_model), bit for bit: the
+            // Python binding's test compares this fingerprint.
+            let mut fp = haic_env::fingerprint::Fnv1a::new();
             let mut act = vec![0.0f32; envs * 23];
             let mut term_sums = vec![0.0f64; TERMS.len()];
             let (mut terminated, mut timeouts, mut episodes) = (0usize, 0usize, 0usize);
             let mut lens = Vec::new();
             for s in 0..steps {
-                random_actions(&mut act, s as u64, seed);
+                if random {
+                    random_actions(&mut act, s as u64, seed);
+                }
                 v.step(&act)?;
+                fp.f32s(&v.policy);
+                fp.f32s(&v.privileged);
+                fp.f32s(&v.world_model);
                 for i in 0..envs {
                     for (k, x) in v.last_terms(i).iter().enumerate() {
                         term_sums[k] += x;
@@ -214,11 +228,12 @@ pub fn run(what: TaskWhat) -> Result<()> {
                 "observation_groups": groups, "reward_term_means": terms,
                 "terminations": terminated, "time_outs": timeouts, "episodes": episodes,
                 "mean_episode_length": if mean_len.is_finite() { json!(mean_len) } else { serde_json::Value::Null },
+                "actions": actions, "seed": seed, "obs_fnv1a": format!("{:016x}", fp.finish()),
             });
             if json {
                 println!("{v}");
             } else {
-                println!("task {task}: clip {} frames, {envs} envs × {steps} random-action steps", spec.frames());
+                println!("task {task}: clip {} frames, {envs} envs × {steps} {actions}-action steps (seed {seed}; observations FNV-1a {:016x})", spec.frames(), fp.finish());
                 for g in [&layout.policy, &layout.privileged, &layout.world_model] {
                     println!("  {:<12} {:>5}  {}", g.name, g.dim(), g.terms.iter().map(|t| format!("{}:{}", t.name, t.size)).collect::<Vec<_>>().join(" "));
                 }

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Builds the `haic` Python wheel (PyO3 extension crates/python + python/haic) with maturin into
+# dist/, and installs it into the current Python (or the one in $PYTHON). MuJoCo's library is
+# unpacked by scripts/setup-mujoco.sh; `--auditwheel repair` copies it into the wheel (haic.libs/),
+# so the installed package does not depend on this checkout.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+PYTHON="${PYTHON:-python3}"
+bash scripts/setup-mujoco.sh
+"$PYTHON" -m pip install --quiet --disable-pip-version-check "maturin>=1.5,<2" patchelf
+export MUJOCO_DYNAMIC_LINK_DIR="$PWD/third_party/mujoco-3.17.0/lib"
+export LD_LIBRARY_PATH="$MUJOCO_DYNAMIC_LINK_DIR${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+# Share the workspace's build folder: the env crates are built once for both.
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
+rm -rf dist
+"$PYTHON" -m maturin build --release --interpreter "$PYTHON" --out dist --auditwheel repair "$@"
+"$PYTHON" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps dist/haic-*.whl
+echo "installed $(ls dist/haic-*.whl)"
