@@ -6,7 +6,9 @@
 //! (wheels) take their `joint_pos` columns by name; static bodies (terrain) are placed once from
 //! frame 0. Then `mj_forward` computes body frames and contacts.
 
-use crate::scene::{build_scene, Asset, Placement};
+use crate::object_asset::{match_joints, ObjectSource};
+use crate::scene::{build_scene_from, Asset, ObjectBuild, Placement};
+use std::collections::BTreeMap;
 use crate::{Scene, SimError};
 use haic_core::math::{distance, quat_rotate_inv, Vec3};
 use haic_core::motion::MotionClip;
@@ -64,37 +66,100 @@ fn body_subtree(model: &MjModel, root: usize) -> Vec<usize> {
 }
 
 impl ClipScene {
-    /// Builds the scene for `clip`: the G1 plus one asset per clip object body, placed at its
-    /// frame-0 pose. Fails if an object or joint name of the clip has no counterpart.
+    /// Builds the scene for `clip`: the G1 plus one shipped asset per clip object body, placed at
+    /// its frame-0 pose. Fails if an object or joint name of the clip has no counterpart.
     pub fn new(name: &str, clip: &MotionClip) -> Result<Self, SimError> {
+        Self::with_objects(name, clip, &BTreeMap::new())
+    }
+
+    /// As [`ClipScene::new`], where the clip objects named in `custom` come from their source (an
+    /// MJCF file or the convex hull of the clip's points, [`crate::object_asset`]) instead of a
+    /// shipped asset. A name in `custom` that is not a clip object is an error, as is a hull
+    /// object whose clip has no `object_points`. The clip's object joints that no shipped asset
+    /// has are matched by name to the MJCF objects' joints ([`match_joints`]).
+    pub fn with_objects(name: &str, clip: &MotionClip, custom: &BTreeMap<String, ObjectSource>) -> Result<Self, SimError> {
         let names = clip.object_body_names();
-        let mut placed = Vec::new();
+        let missing = |kind: &'static str, n: &str| SimError::MissingName { model: name.to_string(), kind, name: n.to_string() };
+        if let Some(extra) = custom.keys().find(|k| !names.contains(k)) {
+            return Err(SimError::ObjectAsset {
+                object: extra.clone(),
+                file: "the task's [objects] table".into(),
+                message: format!("not an object of the clip (its objects: {})", if names.is_empty() { "none".into() } else { names.join(", ") }),
+            });
+        }
+        let mut builds = Vec::new();
         for (k, n) in names.iter().enumerate() {
             let b = NUM_TRACKED_BODIES + k;
-            placed.push((n.as_str(), Placement { pos_m: clip.body_pos_w(0)[b], quat: clip.body_quat_w(0)[b] }));
-        }
-        let scene = build_scene(name, &placed)?;
-        let model = &scene.model;
-        let missing = |kind: &'static str, n: &str| SimError::MissingName { model: name.to_string(), kind, name: n.to_string() };
-        let mut objects = Vec::new();
-        for (k, n) in names.iter().enumerate() {
-            let asset = Asset::from_body_name(n).ok_or_else(|| missing("object asset", n))?;
-            let body = model.name_to_id(MjtObjBase::mjOBJ_BODY, n).ok_or_else(|| missing("body", n))?;
-            let (free_qpos, free_qvel) = if asset.is_dynamic() {
-                let j = model.body_jntadr()[body] as usize;
-                (Some(model.jnt_qposadr()[j] as usize), Some(model.jnt_dofadr()[j] as usize))
-            } else {
-                (None, None)
+            let at = Placement { pos_m: clip.body_pos_w(0)[b], quat: clip.body_quat_w(0)[b] };
+            let how = match custom.get(n) {
+                Some(ObjectSource::Mjcf(file)) => ObjectBuild::Mjcf(file.as_path()),
+                Some(ObjectSource::Hull { mass_kg, friction }) => {
+                    let pts = clip.object_points().filter(|p| p.num_objects == names.len()).ok_or_else(|| SimError::ObjectAsset {
+                        object: n.clone(),
+                        file: "the clip".into(),
+                        message: format!("a convex-hull object needs the clip's object_points for each of its {} objects", names.len()),
+                    })?;
+                    ObjectBuild::Hull { points: pts.object(k), mass_kg: *mass_kg, friction: *friction }
+                }
+                None => ObjectBuild::Shipped(Asset::from_body_name(n).ok_or_else(|| SimError::MissingName {
+                    model: name.to_string(),
+                    kind: "object asset (known: mybox, cart, skateboard, stairslope, platform, suitcase; other objects need an MJCF file or the clip's points)",
+                    name: n.to_string(),
+                })?),
             };
+            builds.push((n.as_str(), how, at));
+        }
+        let scene = build_scene_from(name, &builds)?;
+        let model = &scene.model;
+        let mut objects = Vec::new();
+        let mut mjcf_joints: Vec<(String, Vec<String>)> = Vec::new();
+        for (k, (n, how, _)) in builds.iter().enumerate() {
+            let asset = match how {
+                ObjectBuild::Shipped(a) => *a,
+                _ => Asset::Custom,
+            };
+            let body = model.name_to_id(MjtObjBase::mjOBJ_BODY, n).ok_or_else(|| missing("body", n))?;
+            // A free object has a free joint as its root's first joint; terrain and fixed custom
+            // roots (a door frame) have none.
+            let j = model.body_jntadr()[body];
+            let free = asset.is_dynamic() && j >= 0 && model.jnt_type()[j as usize] == MjtJoint::mjJNT_FREE;
+            let (free_qpos, free_qvel) =
+                if free { (Some(model.jnt_qposadr()[j as usize] as usize), Some(model.jnt_dofadr()[j as usize] as usize)) } else { (None, None) };
             let sub = body_subtree(model, body);
             let geoms = (0..model.ffi().ngeom as usize)
                 .filter(|&g| sub.contains(&(model.geom_bodyid()[g] as usize)) && model.geom_contype()[g] != 0)
                 .collect();
-            objects.push(SceneObject { name: n.clone(), asset, clip_body: NUM_TRACKED_BODIES + k, body, free_qpos, free_qvel, geoms });
+            if matches!(how, ObjectBuild::Mjcf(_)) {
+                let prefix = format!("{n}/");
+                let mut joints = Vec::new();
+                for jj in 0..model.ffi().njnt as usize {
+                    if sub.contains(&(model.jnt_bodyid()[jj] as usize)) && model.jnt_type()[jj] != MjtJoint::mjJNT_FREE {
+                        let full = model.id_to_name(MjtObjBase::mjOBJ_JOINT, jj).unwrap_or("");
+                        joints.push(full.strip_prefix(&prefix).map(str::to_string).unwrap_or_else(|| format!("(unnamed joint {jj})")));
+                    }
+                }
+                mjcf_joints.push((n.to_string(), joints));
+            }
+            objects.push(SceneObject { name: n.to_string(), asset, clip_body: NUM_TRACKED_BODIES + k, body, free_qpos, free_qvel, geoms });
+        }
+        // Clip joints: a shipped asset's by its exact name, the rest matched to the MJCF objects.
+        let shipped_joint = |n: &str| {
+            model.name_to_id(MjtObjBase::mjOBJ_JOINT, n).filter(|&j| {
+                objects.iter().any(|o| o.asset != Asset::Custom && body_subtree(model, o.body).contains(&(model.jnt_bodyid()[j] as usize)))
+            })
+        };
+        let mut scene_joint: Vec<Option<String>> = clip.object_joint_names().iter().map(|n| shipped_joint(n).map(|_| n.clone())).collect();
+        let rest: Vec<String> = clip.object_joint_names().iter().zip(&scene_joint).filter(|(_, s)| s.is_none()).map(|(n, _)| n.clone()).collect();
+        if !mjcf_joints.is_empty() {
+            let mut matched = match_joints(&rest, &mjcf_joints)?.into_iter();
+            for s in scene_joint.iter_mut().filter(|s| s.is_none()) {
+                *s = matched.next();
+            }
         }
         let (mut extra_joint_qpos, mut extra_joint_dof) = (Vec::new(), Vec::new());
-        for n in clip.object_joint_names() {
-            let j = model.name_to_id(MjtObjBase::mjOBJ_JOINT, n).ok_or_else(|| missing("joint", n))?;
+        for (n, s) in clip.object_joint_names().iter().zip(&scene_joint) {
+            let full = s.as_deref().ok_or_else(|| missing("joint", n))?;
+            let j = model.name_to_id(MjtObjBase::mjOBJ_JOINT, full).ok_or_else(|| missing("joint", full))?;
             extra_joint_qpos.push(model.jnt_qposadr()[j] as usize);
             extra_joint_dof.push(model.jnt_dofadr()[j] as usize);
         }

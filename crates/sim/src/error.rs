@@ -12,6 +12,12 @@ pub enum SimError {
     /// A buffer handed in has the wrong length.
     #[error("{what}: expected length {expected}, found {found}")]
     Length { what: &'static str, expected: usize, found: usize },
+    /// An object the task brings (an MJCF file or the clip's points) could not be built.
+    #[error("object `{object}` from {file}: {message}")]
+    ObjectAsset { object: String, file: String, message: String },
+    /// The clip's object joints and the MJCF objects' joints differ (the message lists both).
+    #[error("object joints do not match: {message}")]
+    JointMismatch { message: String },
     /// A clip did not load or does not fit the scene.
     #[error(transparent)]
     Clip(#[from] haic_core::CoreError),

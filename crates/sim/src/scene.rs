@@ -75,6 +75,10 @@ pub enum Asset {
     StairSlope,
     Platform,
     Suitcase,
+    /// An object the task brings: a body tree from an MJCF file or the convex hull of the clip's
+    /// points ([`crate::object_asset`]). Dynamic; its body carries the clip's name, and
+    /// [`asset_body`] has no text for it (the scene builder makes it from its source).
+    Custom,
 }
 
 impl Asset {
@@ -99,6 +103,8 @@ impl Asset {
             Self::StairSlope => "stairslope",
             Self::Platform => "platform",
             Self::Suitcase => "suitcase",
+            // A placeholder: each custom object's body has its own clip name.
+            Self::Custom => "custom",
         }
     }
     /// Whether it moves (has a free joint). Terrain is static.
@@ -236,6 +242,8 @@ pub fn asset_body(asset: Asset, at: Placement) -> String {
             let _ = writeln!(s, r#"      <geom name="platform_top" type="box" size="{half} {half} {fz}" {a} rgba="0.8 0.55 0.35 1"/>"#);
             let _ = writeln!(s, "    </body>");
         }
+        // Built from its source by `build_scene_from` (MJCF attach or hull mesh), not from text here.
+        Asset::Custom => {}
         Asset::StairSlope => {
             // Frame: platform centre (its top is 0.15 m above the frame). Stair on −x, slope on +x.
             let top = 3.0 * STEP_HEIGHT_M;
@@ -290,6 +298,60 @@ pub fn build_scene(name: &str, objects: &[(&str, Placement)]) -> Result<Scene, S
     Scene::from_xml(name, &scene_xml(name, &extras))
 }
 
+/// How [`build_scene_from`] makes one clip object.
+#[derive(Debug, Clone, Copy)]
+pub enum ObjectBuild<'a> {
+    /// A shipped asset ([`asset_body`]).
+    Shipped(Asset),
+    /// The convex hull of `points` (object frame, m), with its mass (kg) and sliding friction.
+    Hull { points: &'a [haic_core::math::Vec3], mass_kg: f64, friction: f64 },
+    /// The one top-level body of an MJCF file, attached through mjSpec.
+    Mjcf(&'a std::path::Path),
+}
+
+/// Builds a scene whose objects may be shipped assets, hulls or MJCF files:
+/// `(clip body name, how, placement)` per object. With shipped assets only it compiles the same
+/// text as [`build_scene`]; MJCF objects go through mjSpec ([`crate::object_asset`] says why).
+pub fn build_scene_from(name: &str, objects: &[(&str, ObjectBuild, Placement)]) -> Result<Scene, SimError> {
+    let mut extras = SceneExtras::default();
+    let mut mjcf = Vec::new();
+    for (body, how, at) in objects {
+        match how {
+            ObjectBuild::Shipped(asset) => extras.worldbody.push_str(&asset_body(*asset, *at)),
+            ObjectBuild::Hull { points, mass_kg, friction } => {
+                let (a, b) = crate::object_asset::hull_xml(body, points, *mass_kg, *friction, *at)?;
+                extras.assets.push_str(&a);
+                extras.worldbody.push_str(&b);
+            }
+            ObjectBuild::Mjcf(file) => mjcf.push((*body, *file, *at)),
+        }
+    }
+    let xml = scene_xml(name, &extras);
+    if mjcf.is_empty() {
+        return Scene::from_xml(name, &xml).map_err(|e| hull_error(e, objects));
+    }
+    let load = |m: String| SimError::Load { model: name.to_string(), message: m };
+    let mut spec = mujoco_rs::prelude::MjSpec::from_xml_string(&xml).map_err(|e| load(format!("{e:?}")))?;
+    for (body, file, at) in mjcf {
+        crate::object_asset::attach_mjcf(&mut spec, body, file, at)?;
+    }
+    let model = spec.compile().map_err(|e| load(format!("{e:?}")))?;
+    Scene::from_model(name, model).map_err(|e| hull_error(e, objects))
+}
+
+/// A compile error of a scene with hull objects names them: a flat or degenerate point set is
+/// the usual cause.
+fn hull_error(e: SimError, objects: &[(&str, ObjectBuild, Placement)]) -> SimError {
+    let hulls: Vec<&str> = objects.iter().filter(|o| matches!(o.1, ObjectBuild::Hull { .. })).map(|o| o.0).collect();
+    match e {
+        SimError::Load { model, message } if !hulls.is_empty() => SimError::Load {
+            model,
+            message: format!("{message} (the scene has convex-hull objects built from the clip's points: {}; a flat or degenerate point set cannot make a hull)", hulls.join(", ")),
+        },
+        e => e,
+    }
+}
+
 /// Default placement of an asset in front of the robot (used where no clip says otherwise).
 pub fn default_placement(asset: Asset) -> Placement {
     let id = [1.0, 0.0, 0.0, 0.0];
@@ -301,6 +363,7 @@ pub fn default_placement(asset: Asset) -> Placement {
         Asset::StairSlope => Placement { pos_m: [2.0, 0.0, 1.5 * STEP_HEIGHT_M], quat: id },
         Asset::Platform => Placement { pos_m: [0.65, 0.0, 1.5 * STEP_HEIGHT_M], quat: id },
         Asset::Suitcase => Placement { pos_m: [0.5, 0.0, 0.275], quat: id },
+        Asset::Custom => Placement { pos_m: [0.5, 0.0, 0.3], quat: id },
     }
 }
 

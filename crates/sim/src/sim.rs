@@ -33,6 +33,12 @@ impl Scene {
         Ok(Self { name: name.to_string(), model: Arc::new(model), robot })
     }
 
+    /// Wraps an already compiled model (e.g. from an mjSpec with attached objects).
+    pub fn from_model(name: &str, model: MjModel) -> Result<Self, SimError> {
+        let robot = RobotIndex::new(&model, name)?;
+        Ok(Self { name: name.to_string(), model: Arc::new(model), robot })
+    }
+
     /// The G1 alone on flat ground.
     pub fn g1_flat() -> Result<Self, SimError> {
         Self::from_xml("haic_g1_flat", &crate::mjcf::g1_scene_xml())
