@@ -9,6 +9,7 @@
 use crate::randomize::DrConfig;
 use crate::EnvError;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The shipped task files: (name, TOML text). Task names are the clip folder names.
@@ -56,6 +57,35 @@ pub struct TaskConfig {
     /// Domain randomization ranges (the paper's table); absent = the table's values.
     #[serde(default)]
     pub randomization: DrConfig,
+    /// Objects of the clip that no shipped asset describes, keyed by the clip's object body name
+    /// (`[objects.door]`, `[objects.breadbox]`, …); absent = none. A clip object with neither a
+    /// shipped asset nor an entry here becomes a convex hull of the clip's `object_points` when
+    /// the clip has them ([`ObjectConfig`]).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub objects: BTreeMap<String, ObjectConfig>,
+}
+
+/// Where one clip object comes from when no shipped asset describes it.
+///
+/// * `mjcf = "door.xml"`: the one top-level `<body>` of that MJCF file (relative to the task
+///   file, or absolute), with its own joints (hinges, casters, wheels), placed at the clip's
+///   object pose and named after the clip object (`haic_sim::object_asset`); the clip's object
+///   joints must be the file's joints, by name. Masses and frictions are the file's.
+/// * no `mjcf`: the convex hull of the clip's `object_points` for this object, a free rigid body
+///   of `mass_kg` (default 2.0 kg) and sliding friction `friction` (default 0.8).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectConfig {
+    /// MJCF file of the object (made absolute on load, like `clip`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mjcf: Option<String>,
+    /// Mass of a hull object, kg (> 0). Default 2.0 (`haic_sim::object_asset::HULL_DEFAULT_MASS_KG`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_kg: Option<f64>,
+    /// Sliding friction of a hull object's surface (≥ 0). Default 0.8
+    /// (`haic_sim::object_asset::HULL_DEFAULT_FRICTION`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<f64>,
 }
 
 /// Actuation.
@@ -306,10 +336,25 @@ pub fn load_task(name_or_path: &str) -> Result<TaskConfig, EnvError> {
     if is_task_file(name_or_path) {
         let text = std::fs::read_to_string(p).map_err(|e| EnvError::Config { file: p.display().to_string(), message: e.to_string() })?;
         let mut cfg = from_toml(&p.display().to_string(), &text)?;
-        cfg.clip = resolve_clip(&cfg.clip, p.parent().unwrap_or(Path::new("")));
+        resolve_paths(&mut cfg, p.parent().unwrap_or(Path::new("")));
         Ok(cfg)
     } else {
         builtin_task(name_or_path)
+    }
+}
+
+/// Makes a task file's paths absolute against `toml_dir` (the folder of the file): `clip` as
+/// [`resolve_clip`] does, and every relative `objects.<name>.mjcf`.
+pub fn resolve_paths(cfg: &mut TaskConfig, toml_dir: &Path) {
+    cfg.clip = resolve_clip(&cfg.clip, toml_dir);
+    for o in cfg.objects.values_mut() {
+        if let Some(m) = o.mjcf.as_mut() {
+            if Path::new(m.as_str()).is_relative() {
+                let joined = toml_dir.join(m.as_str());
+                let abs = std::fs::canonicalize(&joined).unwrap_or_else(|_| std::path::absolute(&joined).unwrap_or(joined));
+                *m = abs.display().to_string();
+            }
+        }
     }
 }
 
@@ -368,6 +413,25 @@ mod tests {
         assert!(err.contains("sigmaa"), "{err}");
         let err = builtin_task("nope").unwrap_err().to_string();
         assert!(err.contains("nope") && err.contains("push_cart"), "{err}");
+    }
+
+    #[test]
+    fn object_tables_parse_resolve_against_the_file_and_reject_unknown_fields() {
+        let dir = std::env::temp_dir().join(format!("haic_cfg_obj_{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("assets")).unwrap();
+        let file = dir.join("t.toml");
+        let text = "extends = \"base\"\nclip = \"./c\"\n[objects.door]\nmjcf = \"assets/door.xml\"\n[objects.bag]\nmass_kg = 3.5\n";
+        std::fs::write(&file, text).unwrap();
+        let cfg = load_task(file.to_str().unwrap()).unwrap();
+        let door = cfg.objects["door"].mjcf.as_deref().unwrap();
+        assert_eq!(Path::new(door), std::fs::canonicalize(dir.join("assets")).unwrap().join("door.xml"));
+        assert_eq!(cfg.objects["bag"], ObjectConfig { mjcf: None, mass_kg: Some(3.5), friction: None });
+        let err = from_toml("o.toml", "extends = \"base\"\nclip = \"x\"\n[objects.door]\nmjfc = \"d.xml\"\n").unwrap_err().to_string();
+        assert!(err.contains("o.toml") && err.contains("mjfc"), "{err}");
+        // Serialized without the table when there are no objects (checkpoints stay as they were).
+        let plain = builtin_task("box_1").unwrap();
+        assert!(!toml::to_string(&plain).unwrap().contains("[objects"));
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]

@@ -23,6 +23,7 @@
 //! | cart body / wheel mass, wheel joint friction / damping, scale | model | deck body, each `*_wheel` body, every caster hinge (swivel `_0` and axle `_1`) |
 //! | skateboard body / wheel mass, wheel armature / damping, scale | model | deck body, each `*_wheel` body and `*_wheel_joint` |
 //! | slope / stair scale U(0.98, 1.02) | model | `stairslope` and `platform` terrain bodies |
+//! | (ours) custom object mass scale U(0.9, 1.1) | model | every body with mass of an object from an MJCF file or a hull, one factor per object; its surface as any dynamic object's; never scaled in size |
 //! | push                              | env   | [`sample_push`] |
 //!
 //! Per-wheel and per-joint quantities are sampled independently for each wheel / joint (as
@@ -112,7 +113,8 @@
 //!    * skateboard: μ, restitution, deck mass, 4 wheel masses, 4 wheel armatures (kg·m²),
 //!      4 wheel dampings, scale — 16;
 //!    * suitcase: μ, restitution — 2;
-//!    * stair/slope, platform: scale — 1.
+//!    * stair/slope, platform: scale — 1;
+//!    * a custom object (MJCF file or hull): μ, restitution, mass scale — 3.
 //!
 //! Each entry is the applied value normalized over its configured range,
 //! `2 (v − lo)/(hi − lo) − 1` ∈ [−1, 1], and 0 where the quantity is not randomized (switch off or
@@ -214,6 +216,10 @@ pub struct DrConfig {
     /// Mass of each cart wheel body (`*_wheel`; the caster forks keep 0.25 kg), kg. Default
     /// `[0.2, 0.4]` (paper; compiled 0.25).
     pub cart_wheel_mass_kg: [f64; 2],
+    /// Mass scale of each custom object (an MJCF file or a convex hull of the clip's points): one
+    /// factor per object on every body of it with mass (and its inertia). Dimensionless. Default
+    /// `[0.9, 1.1]` (ours: the paper randomizes only its own objects; the robot links' range).
+    pub custom_object_mass_scale: [f64; 2],
     /// Skateboard deck body mass (without wheels), kg. Default `[2.0, 5.0]` (paper; compiled 2.869).
     pub skateboard_body_mass_kg: [f64; 2],
     /// Mass of each skateboard wheel body, kg. Default `[0.1, 0.2]` (paper; compiled 0.1).
@@ -271,6 +277,7 @@ impl Default for DrConfig {
             box_mass_kg: [1.0, 2.0],
             cart_body_mass_kg: [11.0, 13.0],
             cart_wheel_mass_kg: [0.2, 0.4],
+            custom_object_mass_scale: [0.9, 1.1],
             skateboard_body_mass_kg: [2.0, 5.0],
             skateboard_wheel_mass_kg: [0.1, 0.2],
             wheel_joints_enabled: true,
@@ -313,7 +320,7 @@ impl DrConfig {
     }
 
     /// Every range with its field name.
-    fn ranges(&self) -> [(&'static str, [f64; 2]); 24] {
+    fn ranges(&self) -> [(&'static str, [f64; 2]); 25] {
         [
             ("robot_mass_scale", self.robot_mass_scale),
             ("robot_com_offset_m", self.robot_com_offset_m),
@@ -329,6 +336,7 @@ impl DrConfig {
             ("box_mass_kg", self.box_mass_kg),
             ("cart_body_mass_kg", self.cart_body_mass_kg),
             ("cart_wheel_mass_kg", self.cart_wheel_mass_kg),
+            ("custom_object_mass_scale", self.custom_object_mass_scale),
             ("skateboard_body_mass_kg", self.skateboard_body_mass_kg),
             ("skateboard_wheel_mass_kg", self.skateboard_wheel_mass_kg),
             ("cart_wheel_frictionloss_nm", self.cart_wheel_frictionloss_nm),
@@ -519,7 +527,7 @@ impl DrTargets {
                     )));
                 }
             }
-            let scaled = !matches!(asset, Asset::Suitcase);
+            let scaled = !matches!(asset, Asset::Suitcase | Asset::Custom);
             if scaled {
                 for &g in &geoms {
                     let t = model.geom_type()[g];
@@ -535,7 +543,7 @@ impl DrTargets {
                 Asset::Skateboard => BOARD_FRAME_HEIGHT_M,
                 Asset::StairSlope | Asset::Platform => 1.5 * STEP_HEIGHT_M,
                 Asset::Box => 0.0,
-                Asset::Suitcase => 0.0,
+                Asset::Suitcase | Asset::Custom => 0.0,
             };
             // (Static terrain keeps its CoM, which has no dynamics, so a simple terrain body
             // still scales about the ground.)
@@ -596,6 +604,7 @@ impl DrTargets {
                     n.extend([format!("{on}/friction"), format!("{on}/restitution"), format!("{on}/mass_kg"), format!("{on}/scale")]);
                 }
                 Asset::Suitcase => n.extend([format!("{on}/friction"), format!("{on}/restitution")]),
+                Asset::Custom => n.extend([format!("{on}/friction"), format!("{on}/restitution"), format!("{on}/mass_scale")]),
                 Asset::Cart | Asset::Skateboard => {
                     n.extend([format!("{on}/friction"), format!("{on}/restitution"), format!("{on}/body_mass_kg")]);
                     for &b in &o.wheel_bodies {
@@ -626,6 +635,7 @@ impl DrTargets {
             match o.asset {
                 Asset::Box => v.extend([mu, 0.0, model.body_mass()[o.root], 1.0]),
                 Asset::Suitcase => v.extend([mu, 0.0]),
+                Asset::Custom => v.extend([mu, 0.0, 1.0]),
                 Asset::Cart | Asset::Skateboard => {
                     v.extend([mu, 0.0, model.body_mass()[o.root]]);
                     v.extend(o.wheel_bodies.iter().map(|&b| model.body_mass()[b]));
@@ -992,6 +1002,20 @@ pub fn randomize_held(model: &mut MjModel, base: &MjModel, t: &DrTargets, cfg: &
                 pv.extend([norm(ma, cfg.box_mass_kg, mass_on), norm(scale, cfg.box_scale, true)]);
             }
             Asset::Suitcase => surface(&mut raw, &mut pv),
+            Asset::Custom => {
+                surface(&mut raw, &mut pv);
+                let k = uniform(rng, cfg.custom_object_mass_scale);
+                if mass_on {
+                    for &b in &o.bodies {
+                        let m0 = base.body_mass()[b];
+                        if m0 > 0.0 {
+                            set_mass(model, b, m0 * k);
+                        }
+                    }
+                }
+                raw.push(if mass_on { k } else { 1.0 });
+                pv.push(norm(k, cfg.custom_object_mass_scale, mass_on));
+            }
             Asset::Cart | Asset::Skateboard => {
                 surface(&mut raw, &mut pv);
                 let cart = o.asset == Asset::Cart;

@@ -8,7 +8,9 @@ use haic_core::motion::MotionClip;
 use haic_core::robot::{tracked_body_index, NUM_ACTIONS, NUM_TRACKED_BODIES};
 use haic_sim::clip::ClipScene;
 use haic_sim::pd::{ActionMap, ActionMapping};
+use haic_sim::object_asset::{ObjectSource, HULL_DEFAULT_FRICTION, HULL_DEFAULT_MASS_KG};
 use haic_sim::scene::Asset;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -63,9 +65,70 @@ pub struct TaskSpec {
     pub robot_weight_n: f64,
     /// Whether the scene has terrain (then ground heights come from rays).
     pub has_terrain: bool,
-    /// Geom ids of every dynamic object (box, cart, skateboard, suitcase): a foot touching one
-    /// of these is not grounded.
+    /// Geom ids of every dynamic object (box, cart, skateboard, suitcase, custom objects): a foot
+    /// touching one of these is not grounded.
     pub dynamic_geoms: Vec<usize>,
+    /// How objects without a shipped asset were made (one line each; printed when the task is built).
+    pub notes: Vec<String>,
+}
+
+/// The sources of the clip objects that no shipped asset describes, from the task's `[objects]`
+/// table and the clip (`haic_sim::object_asset`), with a note per object built as a hull.
+///
+/// An `[objects.<name>]` entry with `mjcf` is that file; one without is a hull of the clip's
+/// points (`mass_kg`, `friction`, defaults 2.0 kg and 0.8). A clip object with neither a shipped
+/// asset nor an entry becomes a hull with the defaults when the clip has `object_points`, and is
+/// an error naming it when it does not.
+pub fn object_sources(task: &str, cfg: &TaskConfig, clip: &MotionClip) -> Result<(BTreeMap<String, ObjectSource>, Vec<String>), EnvError> {
+    let invalid = |field: String, expected: &str, found: String| EnvError::Invalid { task: task.into(), field, expected: expected.into(), found };
+    let has_points = clip.object_points().is_some_and(|p| p.num_objects == clip.object_body_names().len());
+    let mut out = BTreeMap::new();
+    let mut notes = Vec::new();
+    for (name, o) in &cfg.objects {
+        if let Some(file) = &o.mjcf {
+            for (field, v) in [("mass_kg", o.mass_kg), ("friction", o.friction)] {
+                if v.is_some() {
+                    return Err(invalid(
+                        format!("objects.{name}.{field}"),
+                        "absent for an MJCF object (the file sets its masses and frictions; mass_kg and friction are for hull objects)",
+                        format!("{v:?}"),
+                    ));
+                }
+            }
+            out.insert(name.clone(), ObjectSource::Mjcf(PathBuf::from(file)));
+        } else {
+            let (mass_kg, friction) = (o.mass_kg.unwrap_or(HULL_DEFAULT_MASS_KG), o.friction.unwrap_or(HULL_DEFAULT_FRICTION));
+            if !(mass_kg.is_finite() && mass_kg > 0.0) {
+                return Err(invalid(format!("objects.{name}.mass_kg"), "a mass in kg > 0", mass_kg.to_string()));
+            }
+            if !(friction.is_finite() && friction >= 0.0) {
+                return Err(invalid(format!("objects.{name}.friction"), "a sliding friction coefficient ≥ 0", friction.to_string()));
+            }
+            out.insert(name.clone(), ObjectSource::Hull { mass_kg, friction });
+        }
+    }
+    for name in clip.object_body_names() {
+        if out.contains_key(name) || Asset::from_body_name(name).is_some() {
+            continue;
+        }
+        if !has_points {
+            return Err(invalid(
+                format!("objects.{name}"),
+                "an `mjcf = \"FILE.xml\"` entry: the clip object has no shipped asset (mybox, cart, skateboard, stairslope, platform, suitcase) and the clip has no object_points to build a hull from",
+                "no entry".into(),
+            ));
+        }
+        out.insert(name.clone(), ObjectSource::Hull { mass_kg: HULL_DEFAULT_MASS_KG, friction: HULL_DEFAULT_FRICTION });
+    }
+    for (name, src) in &out {
+        if let ObjectSource::Hull { mass_kg, friction } = src {
+            let n = clip.object_points().map_or(0, |p| p.points_per_object);
+            notes.push(format!(
+                "object `{name}`: no asset file, built as the convex hull of the clip's {n} object points ({mass_kg} kg, friction {friction}; set [objects.{name}] mass_kg / friction or mjcf in the task file)"
+            ));
+        }
+    }
+    Ok((out, notes))
 }
 
 /// Where clips are looked up: `$HAIC_DATA`, else `../shared/data` beside the repository.
@@ -106,7 +169,11 @@ impl TaskSpec {
         if (clip.fps() - CONTROL_HZ).abs() > 1e-9 {
             return Err(invalid("clip fps", "50 (the control rate)", clip.fps().to_string()));
         }
-        let scene = ClipScene::new(&format!("haic_{name}"), &clip).map_err(|e| EnvError::Clip {
+        let (sources, notes) = object_sources(name, &cfg, &clip)?;
+        for n in &notes {
+            eprintln!("note: task `{name}`: {n}");
+        }
+        let scene = ClipScene::with_objects(&format!("haic_{name}"), &clip, &sources).map_err(|e| EnvError::Clip {
             task: name.into(),
             clip: cfg.clip.clone(),
             message: e.to_string(),
@@ -174,6 +241,7 @@ impl TaskSpec {
             robot_weight_n,
             has_terrain,
             dynamic_geoms,
+            notes,
         })
     }
 

@@ -98,9 +98,16 @@ fn a_clip_whose_names_do_not_match_the_scene_is_refused() {
     let clip = haic_sim::default_clip::generate().unwrap();
     let mut parts = clip.parts().clone();
     parts.body_names[28] = "anvil".into();
+    // With the clip's points an unknown rigid object becomes their convex hull, and says so …
+    let hull = haic_core::motion::MotionClip::from_parts(parts.clone()).unwrap();
+    let spec = TaskSpec::new("default", cfg.clone(), hull).unwrap();
+    assert!(spec.notes.iter().any(|n| n.contains("anvil") && n.contains("convex hull")), "{:?}", spec.notes);
+    assert_eq!(spec.scene.objects[0].asset, haic_sim::scene::Asset::Custom);
+    // … without them it is refused, naming it.
+    parts.object_points = None;
     let odd = haic_core::motion::MotionClip::from_parts(parts).unwrap();
     let err = TaskSpec::new("default", cfg.clone(), odd).err().expect("refused").to_string();
-    assert!(err.contains("anvil") && err.contains("default"), "{err}");
+    assert!(err.contains("anvil") && err.contains("default") && err.contains("mjcf"), "{err}");
     // A robot joint renamed is refused by the clip's own validation.
     let mut parts = clip.parts().clone();
     parts.joint_names[3] = "left_knee".into();

@@ -76,20 +76,28 @@ pub fn run(what: MotionWhat) -> Result<bool> {
             }
             .map(|s| s.to_string_lossy().to_string())
             .unwrap_or_else(|| "clip".into());
+            // A task file's own objects (MJCF files, hulls) are built as the task builds them.
+            let mut sources = std::collections::BTreeMap::new();
             let m = if clip.as_os_str() == "default" {
                 haic_sim::default_clip::generate()?
             } else if is_task {
                 let cfg = haic_env::config::load_task(&arg)?;
                 let root = data.unwrap_or_else(haic_env::spec::default_data_root);
                 let m = haic_env::spec::load_clip(&name, &cfg.clip, &root)?;
-                match cfg.episode.clip_frames {
+                let m = match cfg.episode.clip_frames {
                     Some([a, b]) => m.slice(a..b).with_context(|| format!("task {arg}: episode.clip_frames [{a}, {b}]"))?,
                     None => m,
+                };
+                let (s, notes) = haic_env::spec::object_sources(&name, &cfg, &m)?;
+                for n in notes {
+                    eprintln!("note: task `{name}`: {n}");
                 }
+                sources = s;
+                m
             } else {
                 MotionClip::load(&clip)?
             };
-            let cs = ClipScene::new(&format!("haic_{name}"), &m).with_context(|| format!("scene for {}", clip.display()))?;
+            let cs = ClipScene::with_objects(&format!("haic_{name}"), &m, &sources).with_context(|| format!("scene for {}", clip.display()))?;
             let c = check_clip(&cs, &m, &CheckConfig::default());
             let v = check_json(&name, &c);
             if json {

@@ -36,8 +36,10 @@ pub enum TaskWhat {
         json: bool,
     },
     /// Write a task file for a clip folder: `extends = "base"`, the clip (relative to the file when
-    /// it can be, else absolute) and a comment naming the clip's objects and their assets. The task
-    /// is built (clip loaded, scene made) before the file is written, so it passes `haic task check`.
+    /// it can be, else absolute), an `[objects.NAME]` table per object that no shipped asset
+    /// describes (`mjcf` from `--object`, or a convex hull of the clip's points) and a comment
+    /// naming the clip's objects and where each comes from. The task is built (clip loaded, scene
+    /// made) before the file is written, so it passes `haic task check`.
     New {
         /// Clip folder (motion.npz + meta.json).
         #[arg(long)]
@@ -51,6 +53,10 @@ pub enum TaskWhat {
         /// Replace `--out` if it exists.
         #[arg(long)]
         force: bool,
+        /// `NAME=FILE.xml`: clip object NAME is the one top-level body of that MJCF file (written
+        /// relative to the task file). Repeat for several objects.
+        #[arg(long = "object", value_name = "NAME=FILE.xml")]
+        objects: Vec<String>,
     },
 }
 
@@ -73,7 +79,7 @@ fn relative_to(to: &Path, from: &Path) -> Option<String> {
 }
 
 /// `haic task new`: the text of the task file and a summary line; fails if the task does not build.
-fn new_task(clip_dir: &Path, out: &Path, description: Option<String>) -> Result<(String, String)> {
+fn new_task(clip_dir: &Path, out: &Path, description: Option<String>, object_args: &[String]) -> Result<(String, String)> {
     let clip_abs = std::fs::canonicalize(clip_dir).with_context(|| format!("clip folder {}", clip_dir.display()))?;
     let clip = haic_core::MotionClip::load(&clip_abs)?;
     let out_dir = match out.parent() {
@@ -84,14 +90,51 @@ fn new_task(clip_dir: &Path, out: &Path, description: Option<String>) -> Result<
     let clip_field = relative_to(&clip_abs, &out_dir).unwrap_or_else(|| clip_abs.display().to_string());
     let clip_name = clip_abs.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "clip".into());
     let description = description.unwrap_or_else(|| format!("{clip_name} (made by haic task new)"));
+    let clip_objects = clip.object_body_names();
+    let mut mjcf: Vec<(String, String)> = Vec::new();
+    for arg in object_args {
+        let (name, file) = arg
+            .split_once('=')
+            .filter(|(n, f)| !n.is_empty() && !f.is_empty())
+            .with_context(|| format!("--object {arg}: expected NAME=FILE.xml"))?;
+        if !clip_objects.iter().any(|o| o == name) {
+            anyhow::bail!(
+                "--object {arg}: `{name}` is not an object of the clip (its objects: {})",
+                if clip_objects.is_empty() { "none".to_string() } else { clip_objects.join(", ") }
+            );
+        }
+        if mjcf.iter().any(|(n, _)| n == name) {
+            anyhow::bail!("--object {arg}: `{name}` is given twice");
+        }
+        let abs = std::fs::canonicalize(file).with_context(|| format!("--object {arg}: MJCF file {file}"))?;
+        mjcf.push((name.to_string(), relative_to(&abs, &out_dir).unwrap_or_else(|| abs.display().to_string())));
+    }
+    let has_points = clip.object_points().is_some_and(|p| p.num_objects == clip_objects.len());
     let mut objects = Vec::new();
-    for name in clip.object_body_names() {
-        let asset = haic_sim::scene::Asset::from_body_name(name).with_context(|| {
-            format!(
-                "clip object `{name}` has no shipped asset (known object bodies: mybox, cart, skateboard, stairslope, platform, suitcase); objects from MJCF files or from the clip's own points are not built yet (issue 13)"
-            )
-        })?;
-        objects.push(format!("{name} → {asset:?}"));
+    let mut tables = String::new();
+    for name in clip_objects {
+        if let Some((_, file)) = mjcf.iter().find(|(n, _)| n == name) {
+            objects.push(format!("{name} → MJCF {file}"));
+            tables.push_str(&format!("\n# `{name}`: the one top-level body of this MJCF file (path relative to this file).\n"));
+            tables.push_str(&format!("[objects.{name}]\nmjcf = {}\n", serde_json::to_string(file)?));
+        } else if let Some(asset) = haic_sim::scene::Asset::from_body_name(name) {
+            objects.push(format!("{name} → {asset:?}"));
+        } else if has_points {
+            let n = clip.object_points().map_or(0, |p| p.points_per_object);
+            objects.push(format!("{name} → convex hull of its {n} clip points"));
+            tables.push_str(&format!(
+                "\n# `{name}` has no shipped asset and no --object file: it is built as the convex hull of the\n# clip's {n} object points, a free rigid body with this mass (kg) and sliding friction.\n# Give it an MJCF file instead with `mjcf = \"FILE.xml\"` (and no mass_kg / friction).\n"
+            ));
+            tables.push_str(&format!(
+                "[objects.{name}]\nmass_kg = {:?}\nfriction = {:?}\n",
+                haic_sim::object_asset::HULL_DEFAULT_MASS_KG,
+                haic_sim::object_asset::HULL_DEFAULT_FRICTION
+            ));
+        } else {
+            anyhow::bail!(
+                "clip object `{name}` has no shipped asset (known object bodies: mybox, cart, skateboard, stairslope, platform, suitcase) and the clip has no object_points to build a convex hull from: pass --object {name}=FILE.xml with an MJCF file of it"
+            );
+        }
     }
     let joints = clip.object_joint_names();
     let mut text = String::new();
@@ -108,7 +151,7 @@ fn new_task(clip_dir: &Path, out: &Path, description: Option<String>) -> Result<
         clip.num_joints()
     ));
     text.push_str(&format!(
-        "# Objects (clip body → shipped asset, matched by name): {}; object joints: {}.
+        "# Objects (clip body → shipped asset matched by name, MJCF file or hull): {}; object joints: {}.
 ",
         if objects.is_empty() { "none".to_string() } else { objects.join(", ") },
         if joints.is_empty() { "none".to_string() } else { joints.join(", ") }
@@ -119,10 +162,11 @@ fn new_task(clip_dir: &Path, out: &Path, description: Option<String>) -> Result<
     // A JSON string is a valid TOML basic string (same escapes).
     text.push_str(&format!("clip = {}\n", serde_json::to_string(&clip_field)?));
     text.push_str(&format!("description = {}\n", serde_json::to_string(&description)?));
-    // Build the task exactly as `haic task check` will: parse, resolve the clip, make the scene.
+    text.push_str(&tables);
+    // Build the task exactly as `haic task check` will: parse, resolve the paths, make the scene.
     let origin = out.display().to_string();
     let mut cfg = haic_env::config::from_toml(&origin, &text)?;
-    cfg.clip = haic_env::config::resolve_clip(&cfg.clip, &out_dir);
+    haic_env::config::resolve_paths(&mut cfg, &out_dir);
     let task = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "task".into());
     let loaded = haic_env::spec::load_clip(&task, &cfg.clip, &default_data_root())?;
     TaskSpec::new(&task, cfg, loaded).with_context(|| format!("building task `{task}` from {}", clip_abs.display()))?;
@@ -148,14 +192,14 @@ pub fn random_actions(out: &mut [f32], step: u64, seed: u64) {
 
 pub fn run(what: TaskWhat) -> Result<()> {
     match what {
-        TaskWhat::New { clip, out, description, force } => {
+        TaskWhat::New { clip, out, description, force, objects } => {
             if !haic_env::config::is_task_file(&out.to_string_lossy()) {
                 anyhow::bail!("--out {}: expected a file name ending in .toml (train, eval, render and motion check take such a path in place of a task name)", out.display());
             }
             if out.exists() && !force {
                 anyhow::bail!("--out {} exists (pass --force to replace it)", out.display());
             }
-            let (text, summary) = new_task(&clip, &out, description)?;
+            let (text, summary) = new_task(&clip, &out, description, &objects)?;
             haic_core::npy::write_atomic(&out, text.as_bytes())?;
             println!("{summary}");
             Ok(())

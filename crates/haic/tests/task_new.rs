@@ -88,17 +88,14 @@ fn a_new_task_from_a_clip_folder_checks_trains_and_evaluates() {
 
 #[test]
 fn an_object_without_an_asset_is_refused_naming_it() {
+    // A clip object with no shipped asset, no --object file and no points to make a hull from
+    // (tests/task_new_objects.rs has the objects that are built).
     let dir = temp_dir("unknown");
     let clip = dir.join("wheelchair_clip");
-    run_ok(haic().args(["motion", "write-default"]).arg(&clip));
-    let meta_path = clip.join("meta.json");
-    let mut meta: serde_json::Value = serde_json::from_slice(&std::fs::read(&meta_path).unwrap()).unwrap();
-    for n in meta["body_names"].as_array_mut().unwrap() {
-        if n == "mybox" {
-            *n = "wheelchair".into();
-        }
-    }
-    std::fs::write(&meta_path, serde_json::to_vec(&meta).unwrap()).unwrap();
+    let mut parts = haic_sim::default_clip::generate().unwrap().into_parts();
+    parts.body_names[haic_core::robot::NUM_TRACKED_BODIES] = "wheelchair".into();
+    parts.object_points = None;
+    haic_core::MotionClip::from_parts(parts).unwrap().save(&clip).unwrap();
     let task = dir.join("w.toml");
     let out = haic().args(["task", "new", "--clip"]).arg(&clip).arg("--out").arg(&task).output().unwrap();
     assert!(!out.status.success());
