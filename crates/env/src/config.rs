@@ -429,8 +429,9 @@ mod tests {
         let err = from_toml("o.toml", "extends = \"base\"\nclip = \"x\"\n[objects.door]\nmjfc = \"d.xml\"\n").unwrap_err().to_string();
         assert!(err.contains("o.toml") && err.contains("mjfc"), "{err}");
         // Serialized without the table when there are no objects (checkpoints stay as they were).
-        let plain = builtin_task("box_1").unwrap();
-        assert!(!toml::to_string(&plain).unwrap().contains("[objects"));
+        let plain = serde_json::to_value(builtin_task("box_1").unwrap()).unwrap();
+        assert!(plain.get("objects").is_none(), "{plain}");
+        assert!(serde_json::to_value(&cfg).unwrap()["objects"]["bag"].get("mjcf").is_none());
         std::fs::remove_dir_all(&dir).ok();
     }
 

@@ -531,3 +531,37 @@ fn scaled_terrain_keeps_its_base_on_the_ground() {
         }
     }
 }
+
+#[test]
+fn a_custom_objects_mass_scale_and_surface_are_randomized_and_reported() {
+    // The default clip's box as an unknown object: the convex hull of its points, 2 kg.
+    let mut parts = haic_sim::default_clip::generate().unwrap().into_parts();
+    parts.body_names[haic_core::robot::NUM_TRACKED_BODIES] = "breadbox".into();
+    let clip = haic_core::motion::MotionClip::from_parts(parts).unwrap();
+    let src = [("breadbox".to_string(), haic_sim::object_asset::ObjectSource::Hull { mass_kg: 2.0, friction: 0.8 })].into();
+    let cs = ClipScene::with_objects("hull", &clip, &src).unwrap();
+    let t = DrTargets::new(&cs.scene.model, &cs).unwrap();
+    let base = &cs.scene.model;
+    let (fr, re, ms) = (idx(&t, "breadbox/friction"), idx(&t, "breadbox/restitution"), idx(&t, "breadbox/mass_scale"));
+    assert_eq!((re, ms), (fr + 1, fr + 2), "{:?}", t.privileged_names());
+    let b = cs.objects[0].body;
+    let g = cs.objects[0].geoms[0];
+    let cfg = DrConfig::default();
+    let mut model = base.as_ref().clone();
+    let mut masses = Vec::new();
+    for seed in 0..40 {
+        let p = randomize(&mut model, base, &t, &cfg, &mut StdRng::seed_from_u64(seed));
+        let k = p.privileged_raw[ms];
+        assert!((0.9..=1.1).contains(&k), "{k}");
+        assert!((model.body_mass()[b] - 2.0 * k).abs() < 1e-9, "mass {} for scale {k}", model.body_mass()[b]);
+        let mu = model.geom_friction()[g][0];
+        assert!((0.3..=0.8).contains(&mu) && p.privileged_raw[fr] == mu, "{mu}");
+        assert_eq!(p.object_scale[0], 1.0, "custom objects keep their size");
+        masses.push(model.body_mass()[b]);
+    }
+    assert!(masses.iter().cloned().fold(0.0, f64::max) - masses.iter().cloned().fold(9.0, f64::min) > 0.1, "{masses:?}");
+    // Off: the compiled values and the nominal privileged entries.
+    let p = randomize(&mut model, base, &t, &DrConfig::none(), &mut StdRng::seed_from_u64(1));
+    assert_eq!(model.body_mass()[b], 2.0);
+    assert_eq!((p.privileged_raw[fr], p.privileged_raw[ms]), (0.8, 1.0));
+}
