@@ -65,6 +65,9 @@ pub enum ObjectSource {
 /// `points` are in the object's frame, m; the body sits at `at`.
 pub fn hull_xml(name: &str, points: &[Vec3], mass_kg: f64, friction: f64, at: Placement) -> Result<(String, String), SimError> {
     let bad = |m: String| SimError::ObjectAsset { object: name.to_string(), file: "the clip's object_points".into(), message: m };
+    if name.is_empty() || name.chars().any(|c| matches!(c, '"' | '<' | '>' | '&' | '\'') || c.is_control()) {
+        return Err(bad("the name must be non-empty without quotes, `<`, `>`, `&` or control characters (it goes into the scene's MJCF)".into()));
+    }
     if points.len() < 4 {
         return Err(bad(format!("a hull needs at least 4 points, found {}", points.len())));
     }

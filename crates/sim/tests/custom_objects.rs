@@ -256,6 +256,15 @@ fn an_object_given_as_points_becomes_their_convex_hull() {
     for (k, h) in haic_sim::scene::BOX_HALF_M.iter().enumerate() {
         assert!((aabb[3 + k] - h).abs() < 0.01, "half extent {k}: {} vs {h}", aabb[3 + k]);
     }
+    // Flat points make no solid: the compile error names the hull objects.
+    let mut flat = clip.parts().clone();
+    let pts = flat.object_points.as_mut().unwrap();
+    for p in pts.points.iter_mut().take(128) {
+        p[2] = 0.0;
+    }
+    let flat = MotionClip::from_parts(flat).unwrap();
+    let err = ClipScene::with_objects("flat", &flat, &src).err().expect("refused").to_string();
+    assert!(err.contains("convex-hull objects") && err.contains("breadbox"), "{err}");
     // A hull needs the clip's points.
     let mut parts = clip.into_parts();
     parts.object_points = None;
