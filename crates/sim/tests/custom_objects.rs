@@ -214,6 +214,18 @@ fn a_wheeled_chair_follows_its_clip_joints_and_rolls_on_the_floor() {
     assert!((z - z0).abs() < 0.01, "chair root z {z0} → {z}");
     let q = &data.qpos()[free + 3..free + 7];
     assert!(q[0].abs() > 0.99, "upright: {q:?}");
+    // Pushed along +x it rolls: the root moves and the wheels turn with it.
+    let x0 = data.qpos()[free];
+    let w0 = data.qpos()[m.jnt_qposadr()[wheel] as usize];
+    for _ in 0..200 {
+        data.xfrc_applied_mut()[o.body][0] = 15.0;
+        data.step();
+    }
+    let dx = data.qpos()[free] - x0;
+    let dw = (data.qpos()[m.jnt_qposadr()[wheel] as usize] - w0).abs();
+    assert!(dx > 0.05, "the chair moved {dx} m");
+    assert!(dw > 0.5 * dx / 0.03, "wheel turned {dw} rad for {dx} m");
+    assert!((data.qpos()[free + 2] - z0).abs() < 0.01, "still on the floor");
     std::fs::remove_dir_all(&dir).ok();
 }
 
