@@ -8,12 +8,12 @@
 
 use crate::object_asset::{match_joints, ObjectSource};
 use crate::scene::{build_scene_from, Asset, ObjectBuild, Placement};
-use std::collections::BTreeMap;
 use crate::{Scene, SimError};
 use haic_core::math::{distance, quat_rotate_inv, Vec3};
 use haic_core::motion::MotionClip;
 use haic_core::robot::{NUM_JOINTS, NUM_TRACKED_BODIES};
 use mujoco_rs::prelude::*;
+use std::collections::BTreeMap;
 use std::sync::Arc;
 
 /// One clip object inside a compiled scene.
@@ -135,6 +135,17 @@ impl ClipScene {
                 for jj in 0..model.ffi().njnt as usize {
                     if sub.contains(&(model.jnt_bodyid()[jj] as usize)) && model.jnt_type()[jj] != MjtJoint::mjJNT_FREE {
                         let full = model.id_to_name(MjtObjBase::mjOBJ_JOINT, jj).unwrap_or("");
+                        // A clip carries one number per object joint: hinges and slides only.
+                        if !matches!(model.jnt_type()[jj], MjtJoint::mjJNT_HINGE | MjtJoint::mjJNT_SLIDE) {
+                            return Err(SimError::ObjectAsset {
+                                object: n.to_string(),
+                                file: match how {
+                                    ObjectBuild::Mjcf(f) => f.display().to_string(),
+                                    _ => String::new(),
+                                },
+                                message: format!("joint `{full}` is a ball joint: a clip gives one value per object joint, so only hinge and slide joints (and a free joint on the root) are supported"),
+                            });
+                        }
                         joints.push(full.strip_prefix(&prefix).map(str::to_string).unwrap_or_else(|| format!("(unnamed joint {jj})")));
                     }
                 }

@@ -128,6 +128,9 @@ fn clip_with(objects: &[(&str, Pose)], joints: &[(&str, Angle)], points: Option<
     MotionClip::from_parts(parts).unwrap()
 }
 
+fn door_clip_hinge() -> MotionClip {
+    clip_with(&[("door", door_pose)], &[("hinge", door_angle)], None)
+}
 fn door_pose(_: f64) -> ([f64; 3], [f64; 4]) {
     ([1.2, -0.45, 0.0], [1.0, 0.0, 0.0, 0.0])
 }
@@ -239,6 +242,10 @@ fn object_joints_that_differ_from_the_files_are_refused_listing_both_sides() {
     let two = DOOR.replace("</worldbody>", "<body name=\"extra\"/></worldbody>");
     let err = ClipScene::with_objects("m", &clip, &mjcf_sources(&dir, &[("door", &two)])).err().unwrap().to_string();
     assert!(err.contains("door.xml") && err.contains("exactly one top-level"), "{err}");
+    // A ball joint cannot follow a clip's one value per joint.
+    let ball = DOOR.replace(r#"type="hinge" axis="0 0 1" range="0 120""#, r#"type="ball""#);
+    let err = ClipScene::with_objects("m", &door_clip_hinge(), &mjcf_sources(&dir, &[("door", &ball)])).err().unwrap().to_string();
+    assert!(err.contains("ball joint") && err.contains("door/hinge"), "{err}");
     let gone: BTreeMap<String, ObjectSource> = [("door".to_string(), ObjectSource::Mjcf(dir.join("nope.xml")))].into();
     let err = ClipScene::with_objects("m", &clip, &gone).err().unwrap().to_string();
     assert!(err.contains("nope.xml") && err.contains("does not exist"), "{err}");
