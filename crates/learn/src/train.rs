@@ -23,7 +23,7 @@ use haic_env::reward::{NUM_TERMS, TERMS};
 use haic_env::spec::load_clip;
 use haic_env::{EpisodeInfo, TaskSpec, VecEnv};
 use haic_nn::{splitmix64, Rng};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::checkpoint::{
     list_checkpoints, save_checkpoint_with, to_toml_string, write_atomic, CheckpointMeta,
@@ -1106,6 +1106,65 @@ impl CsvLog {
     }
 }
 
+/// The best periodic nominal evaluation of a teacher run so far, kept in `RUN/best/`: its
+/// checkpoint (`ckpt_<iteration>.{bin,json}`, a copy of the one in `checkpoints/`) and
+/// `record.json`. Ordered by success, then episode length, then lower E_mpbpe, so the first
+/// frame-0 episode that reaches the clip's end is kept even when later iterations lose it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BestEval {
+    /// Iteration of the evaluation.
+    pub iteration: u64,
+    /// Env steps then.
+    pub env_steps: u64,
+    /// 1 when the frame-0 episode reached the clip's end.
+    pub eval_success: f64,
+    /// Its length, control steps.
+    pub eval_episode_length: f64,
+    /// Its E_mpbpe, mm.
+    pub eval_mpbpe_mm: f64,
+}
+
+impl BestEval {
+    fn beats(&self, other: &BestEval) -> bool {
+        let key = |b: &BestEval| (b.eval_success, b.eval_episode_length, -b.eval_mpbpe_mm);
+        key(self).partial_cmp(&key(other)) == Some(std::cmp::Ordering::Greater)
+    }
+
+    /// The record in `best_dir` (`None` when there is none).
+    ///
+    /// # Errors
+    /// An unreadable or malformed `record.json`.
+    pub fn load(best_dir: &Path) -> Result<Option<Self>, LearnError> {
+        let p = best_dir.join("record.json");
+        if !p.is_file() {
+            return Ok(None);
+        }
+        let text = std::fs::read_to_string(&p).map_err(LearnError::io(&p))?;
+        serde_json::from_str(&text).map(Some).map_err(|e| LearnError::Config(format!("{}: {e}", p.display())))
+    }
+}
+
+/// Replaces the checkpoint in `best_dir` by a copy of `ckpt` (`.bin` and `.json`) and writes
+/// `record.json`; every file through a temporary and a rename.
+fn keep_best(ckpt: &Path, best_dir: &Path, rec: &BestEval) -> Result<(), LearnError> {
+    std::fs::create_dir_all(best_dir).map_err(LearnError::io(best_dir))?;
+    let old = list_checkpoints(best_dir)?;
+    for ext in ["bin", "json"] {
+        let src = ckpt.with_extension(ext);
+        let bytes = std::fs::read(&src).map_err(LearnError::io(&src))?;
+        write_atomic(&best_dir.join(src.file_name().expect("a checkpoint file name")), &bytes)?;
+    }
+    let json = serde_json::to_string_pretty(rec).map_err(|e| LearnError::Config(e.to_string()))?;
+    write_atomic(&best_dir.join("record.json"), json.as_bytes())?;
+    for (_, p) in old {
+        if p.file_name() != ckpt.file_name() {
+            let _ = std::fs::remove_file(&p);
+            let _ = std::fs::remove_file(p.with_extension("json"));
+        }
+    }
+    Ok(())
+}
+
 fn prune(ckpt_dir: &Path, keep: Option<usize>) -> Result<(), LearnError> {
     if let Some(k) = keep {
         let all = list_checkpoints(ckpt_dir)?;
@@ -1148,6 +1207,11 @@ pub fn train(
     let mut last: Option<IterLog> = None;
     let mut last_ckpt: Option<(u64, PathBuf)> = None;
     let (mut sim, mut inf, mut learn) = (0f64, 0f64, 0f64);
+    // A teacher run keeps its best periodic evaluation in `RUN/best/` (stage 1 and 2 do not: a
+    // stage-1 save also hard-copies the EMA adapters, which an extra save would change).
+    let best_dir = tr.run_dir.join("best");
+    let keeps_best = tr.stage1.is_none() && tr.stage2.is_none();
+    let mut best = if keeps_best { BestEval::load(&best_dir)? } else { None };
     let stopped = loop {
         if cfg.iterations.is_some_and(|n| tr.state.iteration >= n) {
             break StopReason::Iterations;
@@ -1175,6 +1239,22 @@ pub fn train(
         log.push(&line)?;
         hist.push_csv_row(&line);
         progress(&row);
+        if keeps_best && row.eval_episode_length.is_finite() {
+            let rec = BestEval {
+                iteration: row.iteration,
+                env_steps: tr.state.env_steps,
+                eval_success: row.eval_success,
+                eval_episode_length: row.eval_episode_length,
+                eval_mpbpe_mm: row.eval_mpbpe_mm,
+            };
+            if best.as_ref().is_none_or(|b| rec.beats(b)) {
+                let p = tr.save()?;
+                keep_best(&p, &best_dir, &rec)?;
+                best = Some(rec);
+                last_ckpt = Some((row.iteration, p));
+                prune(&ckpt_dir, cfg.keep_checkpoints)?;
+            }
+        }
         if cfg.checkpoint_every > 0 && row.iteration % cfg.checkpoint_every == 0 {
             last_ckpt = Some((row.iteration, tr.save()?));
             plot::write_curves(&tr.run_dir.join("curves.png"), &hist)?;
@@ -1305,6 +1385,16 @@ mod tests {
         }
     }
 
+    #[test]
+    fn the_best_evaluation_is_success_then_length_then_body_error() {
+        let b = |s: f64, l: f64, e: f64| BestEval { iteration: 0, env_steps: 0, eval_success: s, eval_episode_length: l, eval_mpbpe_mm: e };
+        assert!(b(1.0, 299.0, 120.0).beats(&b(0.0, 300.0, 30.0)));
+        assert!(b(0.0, 250.0, 90.0).beats(&b(0.0, 246.0, 30.0)));
+        assert!(b(0.0, 246.0, 30.0).beats(&b(0.0, 246.0, 36.0)));
+        assert!(!b(0.0, 246.0, 36.0).beats(&b(0.0, 246.0, 36.0)));
+        assert!(!b(0.0, f64::NAN, 1.0).beats(&b(0.0, 1.0, 1.0)));
+    }
+
     /// `gravity_ff`: the contract records it, the checkpoint's policy adds the envs' gravity
     /// compensation to the reference, and it is refused without residual actions.
     #[test]
@@ -1369,6 +1459,12 @@ mod tests {
         let k = head.iter().position(|h| *h == "eval_episode_length").unwrap();
         assert!(!row[k].is_empty());
         assert!(head.contains(&"term/fall") && head.contains(&"term/object_pos"));
+        // The best periodic evaluation is kept in `best/`, with its record.
+        let best = BestEval::load(&d.join("best")).unwrap().expect("a best record");
+        assert_eq!((best.iteration, best.eval_episode_length), (1, r.eval_episode_length));
+        let kept = list_checkpoints(&d.join("best")).unwrap();
+        assert_eq!(kept.len(), 1);
+        assert!(LoadedCheckpoint::open(&kept[0].1).is_ok());
         // The checkpoint records the residual contract; evaluation adds the reference back.
         let lc = LoadedCheckpoint::open(&s.checkpoint).unwrap();
         assert!(lc.meta.contract.residual_actions);
