@@ -5,7 +5,7 @@ use clap::Args;
 use haic_learn::train::{train, IterLog, TrainConfig};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -260,10 +260,15 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
     }
     cfg.resume_priv_encoder = if cfg.resume.is_some() { enc } else { None };
     cfg.keep_checkpoints = Some(a.keep_checkpoints.max(1));
+    // SIGINT (Ctrl-C), SIGTERM (kill, scancel) and SIGUSR1 (Slurm's warning signal, passed on by
+    // `haic sweep exec`) end the run after the current iteration, with a checkpoint, exit 0. A
+    // second SIGINT or SIGTERM ends the process at once (130 / 143).
     let cancel = Arc::new(AtomicBool::new(false));
-    {
-        let c = cancel.clone();
-        let _ = ctrlc::set_handler(move || c.store(true, Ordering::SeqCst));
+    for (sig, code) in [(signal_hook::consts::SIGINT, 130), (signal_hook::consts::SIGTERM, 143)] {
+        signal_hook::flag::register_conditional_shutdown(sig, code, cancel.clone()).context("installing the signal handlers")?;
+    }
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM, signal_hook::consts::SIGUSR1] {
+        signal_hook::flag::register(sig, cancel.clone()).context("installing the signal handlers")?;
     }
     cfg.cancel = Some(cancel);
     let mut bar = Bar { start: Instant::now(), first_it: None, target_it: a.iterations, minutes: a.minutes, tty: std::io::stderr().is_terminal() };

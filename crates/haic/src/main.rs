@@ -10,6 +10,7 @@ mod cmd_eval;
 mod cmd_motion;
 mod cmd_report;
 mod cmd_stand;
+mod cmd_sweep;
 mod cmd_task;
 mod cmd_train;
 
@@ -64,6 +65,9 @@ enum Command {
     /// Sim2sim: a policy artifact through the deploy stack against the bridge's physics, next to
     /// the same artifact in the training simulator.
     Sim2sim(cmd_eval::Sim2SimArgs),
+    /// A grid of training runs from a plan (tasks × stages × variants × seeds) on Slurm or on
+    /// this machine; `haic sweep status DIR` shows each run's state and progress.
+    Sweep(Box<cmd_sweep::SweepArgs>),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -86,6 +90,7 @@ fn main() -> Result<()> {
         Command::Deploy(a) => cmd_deploy::run_deploy(a),
         Command::SimBridge(a) => cmd_deploy::run_sim_bridge(a),
         Command::Sim2sim(a) => cmd_eval::run_sim2sim(a),
+        Command::Sweep(a) => cmd_sweep::run(*a),
         Command::Motion { what } => {
             if !cmd_motion::run(what)? {
                 std::process::exit(1);
