@@ -60,7 +60,14 @@ pub fn error_tail(log: &Path) -> Option<String> {
             .filter(|l| !l.is_empty() && *l != "Caused by:")
             .map(|l| l.trim_start_matches(|c: char| c.is_ascii_digit() || c == ':').trim())
             .collect();
-        return Some(lines.join(" | "));
+        // A cause that only repeats the end of the line before (an I/O error's source) goes.
+        let mut kept: Vec<&str> = Vec::new();
+        for l in lines {
+            if !kept.last().is_some_and(|k| k.ends_with(l)) {
+                kept.push(l);
+            }
+        }
+        return Some(kept.join(" | "));
     }
     let p = text.rfind("panicked at")?;
     Some(text[p..].lines().take(2).collect::<Vec<_>>().join(" "))

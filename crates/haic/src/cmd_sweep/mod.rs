@@ -221,7 +221,7 @@ fn local(dir: &Path, rec: &SweepRecord, parallel: usize) -> Result<()> {
                     None => true,
                     Some(p) => phase(p)? == Some(Phase::Done),
                 };
-                let blocked = r.after.as_ref().is_some_and(|p| finished.get(p) == Some(&false) || (!todo.iter().any(|t| &t.name == p) && phase(p).ok().flatten() != Some(Phase::Done)));
+                let blocked = r.after.as_ref().is_some_and(|p| finished.get(p) == Some(&false));
                 if blocked {
                     println!("{}: not started: {} did not finish", r.name, r.after.as_deref().unwrap_or(""));
                     finished.insert(r.name.clone(), false);
