@@ -24,7 +24,7 @@ stop() {
     [ -n "$pid" ] && kill "$pid" 2>/dev/null
   done
   for _ in $(seq 50); do
-    pgrep -x 'slurmd|slurmctld|munged' >/dev/null 2>&1 || break
+    pgrep -x slurmd >/dev/null 2>&1 || pgrep -x slurmctld >/dev/null 2>&1 || pgrep -x munged >/dev/null 2>&1 || break
     sleep 0.1
   done
   rm -f "$STARTED"

@@ -1,6 +1,6 @@
 //! `haic sweep`: plan checks, the Slurm scripts (dry run), the local backend with a failing run
 //! and a re-run, and a real one-machine Slurm (scripts/setup-slurm.sh) with a preempted and
-//! requeued run. Without a running Slurm the Slurm test prints `skipped: <why>` and passes.
+//! requeued run, a failed one and a re-run. Without a running Slurm the Slurm test prints `skipped: <why>` and passes.
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -224,7 +224,7 @@ fn wait_for<T>(what: &str, limit: Duration, mut f: impl FnMut() -> Option<T>) ->
 }
 
 #[test]
-fn a_slurm_sweep_runs_every_run_and_a_preempted_run_requeues_and_resumes() {
+fn a_slurm_sweep_survives_a_failed_run_requeues_a_preempted_one_and_a_rerun_submits_only_the_rest() {
     if let Some(why) = slurm_missing() {
         println!("skipped: {why}");
         return;
@@ -232,6 +232,11 @@ fn a_slurm_sweep_runs_every_run_and_a_preempted_run_requeues_and_resumes() {
     let d = tmp("slurm");
     let plan = write_plan(&d, GRID);
     let out = d.join("sweep");
+    // Seed 1's teacher cannot create its run folder: it fails, and the distill task after it is
+    // cancelled by Slurm (its dependency can never be met).
+    std::fs::create_dir_all(out.join("runs")).unwrap();
+    let blocker = out.join("runs").join(NAMES[2]);
+    std::fs::write(&blocker, "not a folder").unwrap();
     let t0 = Instant::now();
     let o = haic().args(["sweep"]).arg(&plan).arg("--out").arg(&out).args(["--backend", "slurm"]).output().unwrap();
     assert!(o.status.success(), "{}", text(&o));
@@ -254,25 +259,46 @@ fn a_slurm_sweep_runs_every_run_and_a_preempted_run_requeues_and_resumes() {
     let st = Command::new("scancel").args(["--signal=USR1", "--batch", &job]).status().unwrap();
     assert!(st.success(), "scancel --signal=USR1 --batch {job}");
 
-    // Everything finishes, the requeued run included.
-    let limit = Duration::from_secs(300);
-    let t1 = Instant::now();
-    loop {
-        let s = status(&out);
-        if NAMES.iter().all(|n| s[*n]["state"] == "done") {
-            break;
+    // Seed 0's chain finishes, the requeued run included; seed 1's teacher fails.
+    let until = |want: &dyn Fn(&std::collections::BTreeMap<String, Value>) -> bool, jobs: &[String]| {
+        let t1 = Instant::now();
+        loop {
+            let s = status(&out);
+            if want(&s) {
+                return s;
+            }
+            if let Some((n, v)) = s.iter().find(|(n, v)| v["state"] == "failed" && n.as_str() != NAMES[2]) {
+                cleanup(jobs);
+                panic!("{n} failed: {v}");
+            }
+            if t1.elapsed() > Duration::from_secs(300) {
+                cleanup(jobs);
+                panic!("not there after 300 s: {s:?}");
+            }
+            std::thread::sleep(Duration::from_millis(500));
         }
-        if let Some((n, v)) = s.iter().find(|(_, v)| v["state"] == "failed") {
-            cleanup(&jobs);
-            panic!("{n} failed: {v}");
-        }
-        if t1.elapsed() > limit {
-            cleanup(&jobs);
-            panic!("not done after {} s: {s:?}", limit.as_secs());
-        }
-        std::thread::sleep(Duration::from_millis(500));
-    }
-    eprintln!("slurm sweep with one requeue: {:.1} s", t0.elapsed().as_secs_f64());
+    };
+    let s = until(
+        &|s| s[NAMES[0]]["state"] == "done" && s[NAMES[1]]["state"] == "done" && s[NAMES[2]]["state"] == "failed" && s[NAMES[3]]["detail"].as_str().unwrap_or("").contains("no longer queued"),
+        &jobs,
+    );
+    eprintln!("slurm sweep with one requeue and one failure: {:.1} s", t0.elapsed().as_secs_f64());
+    assert!(s[NAMES[2]]["detail"].as_str().unwrap().contains(NAMES[2]), "the error names the path: {s:?}");
+    assert_eq!(s[NAMES[3]]["state"], "pending", "{s:?}");
+
+    // Clear the way; the same sweep again submits seed 1's two runs only, the second after the first.
+    std::fs::remove_file(&blocker).unwrap();
+    let o = haic().args(["sweep"]).arg(&plan).arg("--out").arg(&out).args(["--backend", "slurm"]).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let rec: Value = serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    let subs = rec["submissions"].as_array().unwrap().clone();
+    assert_eq!(subs.len(), 4, "{rec}");
+    assert_eq!(subs[2]["indices"], serde_json::json!([1]), "{rec}");
+    assert_eq!(subs[3]["indices"], serde_json::json!([1]), "{rec}");
+    assert_eq!(subs[3]["dependency"], format!("aftercorr:{}", subs[2]["job_id"].as_str().unwrap()), "{rec}");
+    let jobs: Vec<String> = subs.iter().map(|s| s["job_id"].as_str().unwrap().to_string()).collect();
+    until(&|s| NAMES.iter().all(|n| s[*n]["state"] == "done"), &jobs);
+    eprintln!("slurm sweep, re-run included: {:.1} s", t0.elapsed().as_secs_f64());
 
     let v = run_state(&out, victim);
     let a = v["attempts"].as_array().unwrap();
@@ -294,13 +320,40 @@ fn a_slurm_sweep_runs_every_run_and_a_preempted_run_requeues_and_resumes() {
         assert_eq!(latest_checkpoint(&run), Some(want), "{n}");
         assert_eq!(log_iterations(&run), if want == 2 { vec![2] } else { vec![1] }, "{n}: log.csv");
         if n != victim {
-            assert_eq!(run_state(&out, n)["attempts"].as_array().unwrap().len(), 1, "{n}");
+            let want = if n == NAMES[2] { 2 } else { 1 };
+            assert_eq!(run_state(&out, n)["attempts"].as_array().unwrap().len(), want, "{n}");
         }
     }
     // The same sweep again submits nothing.
     let o = haic().args(["sweep"]).arg(&plan).arg("--out").arg(&out).args(["--backend", "slurm"]).output().unwrap();
     assert!(o.status.success(), "{}", text(&o));
     let rec: Value = serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
-    assert_eq!(rec["submissions"].as_array().unwrap().len(), 2, "a finished sweep submitted again: {}", text(&o));
+    assert_eq!(rec["submissions"].as_array().unwrap().len(), 4, "a finished sweep submitted again: {}", text(&o));
     std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn haic_train_checkpoints_and_exits_cleanly_on_sigusr1_and_sigterm() {
+    for sig in ["USR1", "TERM"] {
+        let out = tmp(&format!("signal_{sig}"));
+        let mut child = haic()
+            .args(["train", "--task", "default", "--envs", "4", "--threads", "1", "--mini-batches", "2", "--eval-every", "0", "--checkpoint-every", "1000", "--iterations", "100000", "--out"])
+            .arg(&out)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        // Wait for two logged iterations (no checkpoint yet: every 1000), then the signal.
+        wait_for("two iterations in log.csv", Duration::from_secs(120), || {
+            assert!(child.try_wait().unwrap().is_none(), "training ended before the signal");
+            (std::fs::read_to_string(out.join("log.csv")).ok()?.lines().count() > 2).then_some(())
+        });
+        assert!(Command::new("kill").arg(format!("-{sig}")).arg(child.id().to_string()).status().unwrap().success());
+        let st = child.wait().unwrap();
+        assert!(st.success(), "SIG{sig}: haic train ended with {st}");
+        let its = log_iterations(&out);
+        assert!(its.len() >= 2, "{its:?}");
+        assert_eq!(latest_checkpoint(&out), its.last().copied(), "SIG{sig}: a checkpoint of the last iteration");
+        std::fs::remove_dir_all(&out).ok();
+    }
 }
