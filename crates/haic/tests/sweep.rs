@@ -1,6 +1,7 @@
 //! `haic sweep`: plan checks, the Slurm scripts (dry run), the local backend with a failing run
 //! and a re-run, and a real one-machine Slurm (scripts/setup-slurm.sh) with a preempted and
-//! requeued run, a failed one and a re-run. Without a running Slurm the Slurm test prints `skipped: <why>` and passes.
+//! requeued run, a failed one and a re-run; `haic train` on SIGUSR1 and SIGTERM. Without a
+//! running Slurm the Slurm test prints `skipped: <why>` and passes.
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};

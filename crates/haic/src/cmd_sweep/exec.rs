@@ -2,7 +2,7 @@
 //!
 //! It starts `haic train` as a child (fresh, or `--resume` when the run folder holds a
 //! checkpoint), writes the run's state before and after, and on SIGUSR1 (Slurm's warning signal,
-//! `--signal=B:USR1@…`), SIGTERM or SIGINT passes the signal on to the training, which checkpoints
+//! `--signal=B:USR1@…`), SIGTERM or SIGINT sends the training SIGUSR1, on which it checkpoints
 //! and exits; after USR1 under Slurm it requeues its own job (`scontrol requeue`), and the next
 //! start resumes from that checkpoint. A child keeps the supervisor out of training's failure
 //! modes: whatever the training does (error, panic, abort), the state file says how it ended.
@@ -153,10 +153,11 @@ pub fn exec(dir: &Path, run_name: Option<&str>, stage: Option<&str>, index: Opti
         if let Some(s) = child.try_wait().context("waiting for haic train")? {
             break s;
         }
-        if let (Some(k), false) = (first_caught(), forwarded) {
-            // The training checkpoints and exits on any of the three (`haic train`'s handler).
-            let sig = nix::sys::signal::Signal::try_from(SIGNALS[k].0).expect("a signal");
-            let _ = nix::sys::signal::kill(pid, sig);
+        if first_caught().is_some() && !forwarded {
+            // Always USR1: `haic train` checkpoints and exits on it, and unlike a second SIGINT
+            // or SIGTERM it never ends the training at once (a Ctrl-C in a terminal or a
+            // `scancel` may already have sent the child the same signal directly).
+            let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGUSR1);
             forwarded = true;
         }
         std::thread::sleep(Duration::from_millis(100));
