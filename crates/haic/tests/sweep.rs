@@ -79,6 +79,23 @@ fn log_iterations(run: &Path) -> Vec<u64> {
 
 const NAMES: [&str; 4] = ["default__teacher__haic__s0", "default__distill__haic__s0", "default__teacher__haic__s1", "default__distill__haic__s1"];
 
+/// `haic sweep PLAN --out OUT ARGS…`.
+fn sweep(plan: &Path, out: &Path, args: &[&str]) -> Output {
+    haic().arg("sweep").arg(plan).arg("--out").arg(out).args(args).output().unwrap()
+}
+
+/// A sweep of [`GRID`] in a fresh folder whose seed-1 teacher cannot create its run folder (a
+/// file is in the way): (folder, plan, sweep folder, the file).
+fn grid_with_blocker(name: &str) -> (PathBuf, PathBuf, PathBuf, PathBuf) {
+    let d = tmp(name);
+    let plan = write_plan(&d, GRID);
+    let out = d.join("sweep");
+    std::fs::create_dir_all(out.join("runs")).unwrap();
+    let blocker = out.join("runs").join(NAMES[2]);
+    std::fs::write(&blocker, "not a folder").unwrap();
+    (d, plan, out, blocker)
+}
+
 #[test]
 fn plan_errors_name_the_file_the_field_and_what_was_expected() {
     let d = tmp("plan_errors");
@@ -93,7 +110,7 @@ fn plan_errors_name_the_file_the_field_and_what_was_expected() {
     for (i, (body, want)) in cases.iter().enumerate() {
         let plan = write_plan(&d, body);
         let out = d.join(format!("out{i}"));
-        let o = haic().args(["sweep"]).arg(&plan).arg("--out").arg(&out).args(["--backend", "slurm"]).output().unwrap();
+        let o = sweep(&plan, &out, &["--backend", "slurm"]);
         let t = text(&o);
         assert!(!o.status.success(), "case {i} passed: {t}");
         assert!(t.contains(&plan.display().to_string()), "case {i}: the file is not named: {t}");
@@ -104,7 +121,7 @@ fn plan_errors_name_the_file_the_field_and_what_was_expected() {
     }
     // No iterations or minutes for a stage.
     let plan = write_plan(&d, "tasks = [\"default\"]\nstages = [\"teacher\", \"distill\"]\n[stage.teacher]\niterations = 1\n");
-    let o = haic().args(["sweep"]).arg(&plan).args(["--dry-run", "--out"]).arg(d.join("x")).output().unwrap();
+    let o = sweep(&plan, &d.join("x"), &["--dry-run"]);
     assert!(!o.status.success() && text(&o).contains("distill stage"), "{}", text(&o));
     std::fs::remove_dir_all(&d).ok();
 }
@@ -114,7 +131,7 @@ fn a_slurm_dry_run_prints_one_array_script_per_stage_and_the_dependency() {
     let d = tmp("dry_run");
     let plan = write_plan(&d, GRID);
     let out = d.join("sweep");
-    let o = haic().args(["sweep"]).arg(&plan).arg("--out").arg(&out).args(["--backend", "slurm", "--dry-run"]).output().unwrap();
+    let o = sweep(&plan, &out, &["--backend", "slurm", "--dry-run"]);
     let t = text(&o);
     assert!(o.status.success(), "{t}");
     for n in NAMES {
@@ -143,15 +160,9 @@ fn a_slurm_dry_run_prints_one_array_script_per_stage_and_the_dependency() {
 
 #[test]
 fn the_local_backend_survives_a_failed_run_and_a_rerun_starts_only_what_is_missing() {
-    let d = tmp("local");
-    let plan = write_plan(&d, GRID);
-    let out = d.join("sweep");
-    // Seed 1's teacher cannot create its run folder: a file is in the way.
-    std::fs::create_dir_all(out.join("runs")).unwrap();
-    let blocker = out.join("runs").join(NAMES[2]);
-    std::fs::write(&blocker, "not a folder").unwrap();
+    let (d, plan, out, blocker) = grid_with_blocker("local");
     let t0 = Instant::now();
-    let o = haic().args(["sweep"]).arg(&plan).arg("--out").arg(&out).args(["--backend", "local", "--parallel", "2"]).output().unwrap();
+    let o = sweep(&plan, &out, &["--backend", "local", "--parallel", "2"]);
     eprintln!("first local sweep: {:.1} s", t0.elapsed().as_secs_f64());
     assert!(!o.status.success(), "a failed run must make the sweep's exit status non-zero: {}", text(&o));
     let s = status(&out);
@@ -168,7 +179,7 @@ fn the_local_backend_survives_a_failed_run_and_a_rerun_starts_only_what_is_missi
 
     // Clear the way and run the same sweep again: only seed 1 trains.
     std::fs::remove_file(&blocker).unwrap();
-    let o = haic().args(["sweep"]).arg(&plan).arg("--out").arg(&out).args(["--backend", "local", "--parallel", "2"]).output().unwrap();
+    let o = sweep(&plan, &out, &["--backend", "local", "--parallel", "2"]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("2 of 4 runs to do"), "{}", text(&o));
     let s = status(&out);
@@ -182,11 +193,11 @@ fn the_local_backend_survives_a_failed_run_and_a_rerun_starts_only_what_is_missi
     assert_eq!(run_state(&out, NAMES[0])["attempts"].as_array().unwrap().len(), 1, "a done run ran again");
     assert_eq!(run_state(&out, NAMES[2])["attempts"].as_array().unwrap().len(), 2);
     // A third time there is nothing to do.
-    let o = haic().args(["sweep"]).arg(&plan).arg("--out").arg(&out).args(["--backend", "local"]).output().unwrap();
+    let o = sweep(&plan, &out, &["--backend", "local"]);
     assert!(o.status.success() && text(&o).contains("0 of 4 runs to do"), "{}", text(&o));
     // A changed plan for the same runs is refused.
     let changed = write_plan(&d, &GRID.replace("envs = 4", "envs = 8"));
-    let o = haic().args(["sweep"]).arg(&changed).arg("--out").arg(&out).output().unwrap();
+    let o = sweep(&changed, &out, &[]);
     assert!(!o.status.success() && text(&o).contains("other settings"), "{}", text(&o));
     std::fs::remove_dir_all(&d).ok();
 }
@@ -230,16 +241,11 @@ fn a_slurm_sweep_survives_a_failed_run_requeues_a_preempted_one_and_a_rerun_subm
         println!("skipped: {why}");
         return;
     }
-    let d = tmp("slurm");
-    let plan = write_plan(&d, GRID);
-    let out = d.join("sweep");
-    // Seed 1's teacher cannot create its run folder: it fails, and the distill task after it is
-    // cancelled by Slurm (its dependency can never be met).
-    std::fs::create_dir_all(out.join("runs")).unwrap();
-    let blocker = out.join("runs").join(NAMES[2]);
-    std::fs::write(&blocker, "not a folder").unwrap();
+    // Seed 1's teacher fails, and Slurm cancels the distill task after it (its dependency can
+    // never be met).
+    let (d, plan, out, blocker) = grid_with_blocker("slurm");
     let t0 = Instant::now();
-    let o = haic().args(["sweep"]).arg(&plan).arg("--out").arg(&out).args(["--backend", "slurm"]).output().unwrap();
+    let o = sweep(&plan, &out, &["--backend", "slurm"]);
     assert!(o.status.success(), "{}", text(&o));
     let rec: Value = serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
     let subs = rec["submissions"].as_array().unwrap().clone();
@@ -289,7 +295,7 @@ fn a_slurm_sweep_survives_a_failed_run_requeues_a_preempted_one_and_a_rerun_subm
 
     // Clear the way; the same sweep again submits seed 1's two runs only, the second after the first.
     std::fs::remove_file(&blocker).unwrap();
-    let o = haic().args(["sweep"]).arg(&plan).arg("--out").arg(&out).args(["--backend", "slurm"]).output().unwrap();
+    let o = sweep(&plan, &out, &["--backend", "slurm"]);
     assert!(o.status.success(), "{}", text(&o));
     let rec: Value = serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
     let subs = rec["submissions"].as_array().unwrap().clone();
@@ -326,7 +332,7 @@ fn a_slurm_sweep_survives_a_failed_run_requeues_a_preempted_one_and_a_rerun_subm
         }
     }
     // The same sweep again submits nothing.
-    let o = haic().args(["sweep"]).arg(&plan).arg("--out").arg(&out).args(["--backend", "slurm"]).output().unwrap();
+    let o = sweep(&plan, &out, &["--backend", "slurm"]);
     assert!(o.status.success(), "{}", text(&o));
     let rec: Value = serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
     assert_eq!(rec["submissions"].as_array().unwrap().len(), 4, "a finished sweep submitted again: {}", text(&o));

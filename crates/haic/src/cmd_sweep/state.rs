@@ -157,7 +157,7 @@ pub fn log_progress(run: &Path) -> Option<(u64, u64)> {
     let header: Vec<&str> = lines.next()?.split(',').collect();
     let it = header.iter().position(|c| *c == "iteration")?;
     let st = header.iter().position(|c| *c == "env_steps")?;
-    let last = lines.filter(|l| !l.trim().is_empty()).last()?;
+    let last = lines.rfind(|l| !l.trim().is_empty())?;
     let cols: Vec<&str> = last.split(',').collect();
     Some((cols.get(it)?.parse().ok()?, cols.get(st)?.parse().ok()?))
 }
