@@ -431,7 +431,7 @@ use haic_learn::eval::sig;
 fn pm(e: &EvalReport, name: &str) -> String {
     e.metrics.get(name).map_or("--".into(), |s| {
         if s.mean.is_finite() {
-            format!("{} ± {}", sig(s.mean, 4), sig(s.std, 3))
+            format!("{} ± {}", sig(s.mean, 4), haic_learn::eval::sig_std(s.mean, s.std))
         } else {
             "--".into()
         }

@@ -311,6 +311,15 @@ pub fn sig(v: f64, digits: usize) -> String {
     format!("{v:.dec$}")
 }
 
+/// `std` of a metric whose mean is `mean` to 3 significant digits, "0" when it is rounding noise
+/// (below 1e-9 of the mean: identical episodes, e.g. nominal physics, give std ≈ 1e-14).
+pub fn sig_std(mean: f64, std: f64) -> String {
+    if std.is_finite() && std.abs() <= 1e-9 * mean.abs() {
+        return "0".into();
+    }
+    sig(std, 3)
+}
+
 impl EvalReport {
     /// `{schema, task, checkpoint, iteration, episodes, physics, success_rate, glide_rate,
     /// mean_episode_length, mean_return, endings, metrics: {E_mpbpe: {mean, std, unit, episodes},
@@ -360,7 +369,7 @@ impl EvalReport {
         ];
         for s in &self.metrics.stats {
             cells.push(if s.mean.is_finite() {
-                format!("{}$^{{\\pm {}}}$", sig(s.mean, 4), sig(s.std, 3))
+                format!("{}$^{{\\pm {}}}$", sig(s.mean, 4), sig_std(s.mean, s.std))
             } else {
                 "--".into()
             });
@@ -377,7 +386,7 @@ impl EvalReport {
         ];
         for s in &self.metrics.stats {
             cells.push(if s.mean.is_finite() {
-                format!("{} ± {}", sig(s.mean, 4), sig(s.std, 3))
+                format!("{} ± {}", sig(s.mean, 4), sig_std(s.mean, s.std))
             } else {
                 "--".into()
             });
@@ -745,4 +754,20 @@ pub fn run_episodes_with(
         }
     }
     Ok((infos, records))
+}
+
+#[cfg(test)]
+mod format_tests {
+    use super::{sig, sig_std};
+
+    #[test]
+    fn rounding_noise_in_a_spread_prints_as_zero() {
+        // 16 identical nominal episodes: std 5.7e-14 on a mean of 450.8 (what the row printed).
+        assert_eq!(sig_std(450.8, 5.68e-14), "0");
+        assert_eq!(sig_std(0.0, 0.0), "0");
+        assert_eq!(sig_std(450.8, 12.34), "12.3");
+        assert_eq!(sig_std(1.0, 0.1234), "0.123");
+        assert_eq!(sig(450.83, 4), "450.8");
+        assert_eq!(sig_std(f64::NAN, f64::NAN), "--");
+    }
 }
