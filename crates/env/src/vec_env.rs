@@ -105,6 +105,18 @@ impl VecEnv {
         }
     }
 
+    /// Adds every env's [`Env::gravity_action`] to `out` `[N, 23]` in place (a residual
+    /// teacher's action base with `--gravity-ff on`); allocates nothing.
+    pub fn add_gravity_actions(&self, out: &mut [f32]) {
+        let mut g = [0f32; NUM_ACTIONS];
+        for (e, o) in self.envs.iter().zip(out.chunks_mut(NUM_ACTIONS)) {
+            e.gravity_action(&mut g);
+            for (x, y) in o.iter_mut().zip(&g) {
+                *x += y;
+            }
+        }
+    }
+
     fn refresh_ref_actions(&mut self) {
         for (e, r) in self.envs.iter().zip(self.ref_actions.chunks_mut(NUM_ACTIONS)) {
             e.reference_action(r);

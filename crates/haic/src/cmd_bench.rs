@@ -78,13 +78,13 @@ fn bench_env(task: &str, envs: usize, seconds: f64, data: Option<std::path::Path
         let mut act = vec![0.0f32; envs * 23];
         // Warm-up, then measure.
         for s in 0..10 {
-            crate::cmd_task::random_actions(&mut act, s, 1);
+            haic_env::fingerprint::check_actions(&mut act, s, 1);
             v.step(&act)?;
         }
         v.set_timing(timing);
         let (start, mut steps, mut s) = (Instant::now(), 0usize, 10u64);
         while start.elapsed().as_secs_f64() < seconds {
-            crate::cmd_task::random_actions(&mut act, s, 1);
+            haic_env::fingerprint::check_actions(&mut act, s, 1);
             v.step(&act)?;
             steps += envs;
             s += 1;

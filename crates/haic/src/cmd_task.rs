@@ -32,7 +32,7 @@ pub enum TaskWhat {
         seed: u64,
         #[arg(long)]
         data: Option<PathBuf>,
-        /// `random` (a seeded hash per step and action, `random_actions`) or `zero`.
+        /// `random` (a seeded hash per step and action, `haic_env::fingerprint::check_actions`) or `zero`.
         #[arg(long, default_value = "random")]
         actions: String,
         /// Stepping threads (0 = all cores; the results do not depend on it).
@@ -186,11 +186,6 @@ fn new_task(clip_dir: &Path, out: &Path, description: Option<String>, object_arg
 }
 
 /// Uniform actions in [−1, 1] from a counter-based generator (SplitMix64).
-/// The seeded actions of `haic task check` (`haic_env::fingerprint::check_actions`).
-pub fn random_actions(out: &mut [f32], step: u64, seed: u64) {
-    haic_env::fingerprint::check_actions(out, step, seed);
-}
-
 pub fn run(what: TaskWhat) -> Result<()> {
     match what {
         TaskWhat::New { clip, out, description, force, objects } => {
@@ -241,7 +236,7 @@ pub fn run(what: TaskWhat) -> Result<()> {
             let mut lens = Vec::new();
             for s in 0..steps {
                 if random {
-                    random_actions(&mut act, s as u64, seed);
+                    haic_env::fingerprint::check_actions(&mut act, s as u64, seed);
                 }
                 v.step(&act)?;
                 fp.f32s(&v.policy);

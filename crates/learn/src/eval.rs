@@ -111,11 +111,7 @@ impl TeacherPolicy {
                 *o += r;
             }
             if self.gravity {
-                let mut g = vec![0f32; out.len()];
-                venv.gravity_actions(&mut g);
-                for (o, g) in out.iter_mut().zip(&g) {
-                    *o += g;
-                }
+                venv.add_gravity_actions(out);
             }
         }
     }
@@ -593,10 +589,8 @@ pub fn evaluate_baseline(task: &str, baseline: Baseline, opts: &EvalOptions) -> 
         Baseline::Zero => out.fill(0.0),
         Baseline::Reference => out.copy_from_slice(&v.ref_actions),
         Baseline::ReferenceGravity => {
-            v.gravity_actions(out);
-            for (o, r) in out.iter_mut().zip(&v.ref_actions) {
-                *o += r;
-            }
+            out.copy_from_slice(&v.ref_actions);
+            v.add_gravity_actions(out);
         }
     };
     let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads)?;

@@ -244,11 +244,7 @@ impl Stage1 {
         if gravity {
             // The teacher's action base includes the gravity compensation
             // (`PolicyContract::reference_gravity`): so does the distillation target.
-            let mut g = vec![0f32; refs.len()];
-            venv.gravity_actions(&mut g);
-            for (r, g) in refs.iter_mut().zip(&g) {
-                *r += g;
-            }
+            venv.add_gravity_actions(refs);
         }
         self.first[t * n..(t + 1) * n].copy_from_slice(&self.env_first);
     }

@@ -418,8 +418,6 @@ pub struct Trainer {
     raw: Vec<f32>,
     /// Actions sent to the envs `[num_envs, 23]` (the sample, plus the reference if residual).
     env_actions: Vec<f32>,
-    /// The envs' gravity-compensation actions `[N, 23]` (with `contract.reference_gravity`).
-    grav: Vec<f32>,
     skateboard: bool,
     sampler: Option<haic_env::StartSampler>,
     /// The task under nominal physics, for the periodic evaluation.
@@ -658,7 +656,6 @@ impl Trainer {
             rollout,
             raw: vec![0.0; cfg.num_envs * (p + q)],
             env_actions: vec![0.0; cfg.num_envs * NUM_ACTIONS],
-            grav: Vec::new(),
             skateboard,
             sampler,
             eval_spec,
@@ -836,11 +833,7 @@ impl Trainer {
                     *o = a + r;
                 }
                 if self.contract.reference_gravity {
-                    self.grav.resize(self.env_actions.len(), 0.0);
-                    self.venv.gravity_actions(&mut self.grav);
-                    for (o, g) in self.env_actions.iter_mut().zip(&self.grav) {
-                        *o += g;
-                    }
+                    self.venv.add_gravity_actions(&mut self.env_actions);
                 }
                 &self.env_actions
             } else {
