@@ -40,8 +40,6 @@ fn arr2<'py>(py: Python<'py>, data: &[f32], n: usize, d: usize) -> Bound<'py, Py
 struct PyVecEnv {
     inner: VecEnv,
     spec: Arc<TaskSpec>,
-    /// Steps taken in each env's current episode `[N]` (rsl_rl's `episode_length_buf`).
-    episode_steps: Vec<u32>,
     /// `[N, 23]` scratch for actions that are not C-contiguous float32.
     actions: Vec<f32>,
 }
@@ -55,12 +53,6 @@ impl PyVecEnv {
         d.set_item("privileged", arr2(py, &self.inner.privileged, n, q))?;
         d.set_item("world_model", arr2(py, &self.inner.world_model, n, w))?;
         Ok(d)
-    }
-
-    fn refresh_episode_steps(&mut self) {
-        for (s, e) in self.episode_steps.iter_mut().zip(self.inner.envs()) {
-            *s = e.episode_steps() as u32;
-        }
     }
 }
 
@@ -87,7 +79,7 @@ impl PyVecEnv {
         let threads = if threads == 0 { std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1) } else { threads };
         // Built reset (random start frames), as `haic task check` builds it.
         let inner = VecEnv::new(spec.clone(), num_envs, seed, threads).map_err(value_error)?;
-        Ok(PyVecEnv { inner, spec, episode_steps: vec![0; num_envs], actions: vec![0.0; num_envs * NUM_ACTIONS] })
+        Ok(PyVecEnv { inner, spec, actions: vec![0.0; num_envs * NUM_ACTIONS] })
     }
 
     /// Number of environments.
@@ -123,7 +115,7 @@ impl PyVecEnv {
     /// Steps taken in each env's current episode, int32 `[num_envs]` (0 right after a reset).
     #[getter]
     fn episode_steps<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i32>> {
-        let v: Vec<i32> = self.episode_steps.iter().map(|&s| s as i32).collect();
+        let v: Vec<i32> = self.inner.envs().iter().map(|e| e.episode_steps() as i32).collect();
         PyArray1::from_vec_bound(py, v)
     }
 
@@ -162,7 +154,6 @@ impl PyVecEnv {
         }
         py.allow_threads(|| self.inner.reset_all(start));
         self.inner.drain_episodes();
-        self.refresh_episode_steps();
         self.obs_dict(py)
     }
 
@@ -206,7 +197,6 @@ impl PyVecEnv {
         let inner = &mut self.inner;
         py.allow_threads(|| inner.step(acts)).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         drop(ro);
-        self.refresh_episode_steps();
         let obs = self.obs_dict(py)?;
         let rewards = PyArray1::from_slice_bound(py, &self.inner.rewards);
         let term = PyArray1::from_vec_bound(py, self.inner.terminated.iter().map(|&t| t != 0).collect::<Vec<bool>>());
@@ -247,7 +237,6 @@ impl PyVecEnv {
             }
             Ok::<f64, haic_env::EnvError>(t0.elapsed().as_secs_f64())
         });
-        self.refresh_episode_steps();
         t.map_err(|e| PyRuntimeError::new_err(e.to_string()))
     }
 
