@@ -271,26 +271,6 @@ impl Env {
         }
     }
 
-    /// The joint-target offsets that hold the upper body against gravity at the current state,
-    /// in action units `[23]`: for the waist and arm joints `qfrc_bias / kp / scale` (MuJoCo's
-    /// bias force, gravity plus Coriolis, over this episode's PD stiffness), 0 for the legs (a
-    /// floating-base bias at a leg joint is not the torque that supports the body on its feet).
-    /// An opt-in addition to a residual teacher's reference action (`haic train --gravity-ff on`):
-    /// with it the untrained teacher is PD with gravity compensation. Not in the paper or the
-    /// authors' code.
-    pub fn gravity_action(&self, out: &mut [f32]) {
-        let bias = self.data.qfrc_bias();
-        let r = &self.spec.scene.scene.robot;
-        let scale = &self.spec.action_map.scale;
-        for (a, &j) in ACTION_JOINTS.iter().enumerate() {
-            out[a] = if j >= haic_core::robot::UPPER_BODY_FIRST_JOINT {
-                (bias[r.joint_qvel[j]] / self.pd.kp[j] / scale[a]) as f32
-            } else {
-                0.0
-            };
-        }
-    }
-
     /// The task.
     pub fn spec(&self) -> &Arc<TaskSpec> {
         &self.spec

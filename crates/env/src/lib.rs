@@ -17,6 +17,7 @@
 pub mod config;
 pub mod env;
 pub mod error;
+pub mod feedforward;
 pub mod fingerprint;
 pub mod obs;
 pub mod randomize;
@@ -28,6 +29,7 @@ pub mod vec_env;
 pub use config::{builtin_task, load_task, TaskConfig};
 pub use env::{EpisodeInfo, Env, Termination};
 pub use error::EnvError;
+pub use feedforward::Feedforward;
 pub use spec::TaskSpec;
 pub use start_sampling::{StartSampler, StartSamplingConfig};
 pub use vec_env::VecEnv;

@@ -105,15 +105,15 @@ impl VecEnv {
         }
     }
 
-    /// Adds every env's [`Env::gravity_action`] to `out` `[N, 23]` in place (a residual
-    /// teacher's action base with `--gravity-ff on`); allocates nothing.
-    pub fn add_gravity_actions(&self, out: &mut [f32]) {
-        let mut g = [0f32; NUM_ACTIONS];
+    /// Adds every env's feedforward terms ([`Env::add_feedforward`]: gravity compensation, grip)
+    /// to `out` `[N, 23]` in place (a residual teacher's action base with `--gravity-ff on` /
+    /// `--grip-ff N`); allocates nothing.
+    pub fn add_feedforward(&self, ff: crate::Feedforward, out: &mut [f32]) {
+        if !ff.any() {
+            return;
+        }
         for (e, o) in self.envs.iter().zip(out.chunks_mut(NUM_ACTIONS)) {
-            e.gravity_action(&mut g);
-            for (x, y) in o.iter_mut().zip(&g) {
-                *x += y;
-            }
+            e.add_feedforward(ff, o);
         }
     }
 

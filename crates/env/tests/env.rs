@@ -178,3 +178,55 @@ fn gravity_actions_hold_the_upper_body_nearer_its_reference() {
     assert!((g[a] as f64 - want).abs() < 1e-5 && want.abs() > 1e-3, "{} vs {want}", g[a]);
     assert_eq!(g[0], 0.0);
 }
+
+/// The grip feedforward of `Env::grip_action`: nothing before the clip's grasp, arm joints only
+/// while the hands are labelled in contact (mirror-symmetric on the symmetric default clip),
+/// linear in the force, and what it is for: at a held frame the hands press the box harder by
+/// about the force asked for.
+#[test]
+fn grip_actions_press_the_labelled_hands_toward_the_object() {
+    use haic_core::robot::{ACTION_JOINTS, NUM_ACTIONS};
+    use haic_env::feedforward::ARM_JOINTS;
+    let mut spec = haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
+    spec.cfg.make_nominal();
+    let spec = std::sync::Arc::new(spec);
+    let grasp = haic_sim::default_clip::GRASP_FRAME;
+    let mut v = haic_env::VecEnv::new(spec.clone(), 1, 1, 1).unwrap();
+    let mut g = vec![0f32; NUM_ACTIONS];
+    v.reset_all(Some(10));
+    v.envs()[0].grip_action(10.0, &mut g);
+    assert!(g.iter().all(|&x| x == 0.0), "before the grasp: {g:?}");
+    v.reset_all(Some(grasp + 15));
+    v.envs()[0].grip_action(10.0, &mut g);
+    let idx = |j: usize| ACTION_JOINTS.iter().position(|&k| k == j).unwrap();
+    let arms: Vec<usize> = ARM_JOINTS.iter().flatten().map(|&j| idx(j)).collect();
+    for (a, &x) in g.iter().enumerate() {
+        if !arms.contains(&a) {
+            assert_eq!(x, 0.0, "action {a} is not an arm joint: {x}");
+        }
+    }
+    // Shoulder roll closes the arms: left negative, right positive, equal magnitude (mirror).
+    let (lr, rr) = (g[idx(16)], g[idx(23)]);
+    assert!(lr < -0.05 && rr > 0.05, "shoulder rolls {lr} {rr}");
+    assert!((lr + rr).abs() < 1e-3 * lr.abs().max(1.0), "mirror: {lr} vs {rr}");
+    let mut g2 = vec![0f32; NUM_ACTIONS];
+    v.envs()[0].grip_action(20.0, &mut g2);
+    for (a, b) in g.iter().zip(&g2) {
+        assert!((2.0 * a - b).abs() < 1e-5, "linear in the force: {a} {b}");
+    }
+    // Physics: five steps from a held frame with the reference action, with and without 10 N.
+    let pressed = |grip_n: f64| {
+        let mut v = haic_env::VecEnv::new(spec.clone(), 1, 1, 1).unwrap();
+        v.reset_all(Some(grasp + 15));
+        for _ in 0..5 {
+            let mut a = v.ref_actions.clone();
+            v.add_feedforward(haic_env::Feedforward { gravity: false, grip_n }, &mut a);
+            v.step(&a).unwrap();
+        }
+        v.envs()[0].end_effector_forces()[0]
+    };
+    let (without, with) = (pressed(0.0), pressed(10.0));
+    for k in 0..2 {
+        assert!(with[k] > without[k] + 5.0, "hand {k}: {} N with 10 N grip, {} N without", with[k], without[k]);
+    }
+}

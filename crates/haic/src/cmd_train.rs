@@ -91,6 +91,13 @@ pub struct TrainArgs {
     /// default `off`.
     #[arg(long, default_value = "off")]
     pub gravity_ff: String,
+    /// Grip feedforward, N per hand (`off` = 0): while the clip labels a hand as in contact with
+    /// an object, the residual teacher's reference action also offsets that arm's targets so the
+    /// blocked hand presses toward the object's centre with this force (Jacobian-transpose
+    /// torque over kp, `haic_env::Env::grip_action`). Not in the paper or the authors' code;
+    /// default `off`.
+    #[arg(long, default_value = "off")]
+    pub grip_ff: String,
     /// Start frames of random resets: `adaptive` (1 s bins weighted by where episodes fail,
     /// BeyondMimic) or `uniform`.
     #[arg(long, default_value = "adaptive")]
@@ -243,6 +250,16 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
     if cfg.gravity_ff && !cfg.residual_actions {
         bail!("--gravity-ff on adds to the residual teacher's reference action: it needs --residual on");
     }
+    cfg.grip_ff_n = match a.grip_ff.as_str() {
+        "off" => 0.0,
+        v => match v.parse::<f64>() {
+            Ok(n) if n >= 0.0 && n.is_finite() => n,
+            _ => bail!("--grip-ff {v}: expected `off` or a force in N ≥ 0 (e.g. 10)"),
+        },
+    };
+    if cfg.grip_ff_n != 0.0 && !cfg.residual_actions {
+        bail!("--grip-ff {} adds to the residual teacher's reference action: it needs --residual on", a.grip_ff);
+    }
     cfg.start_sampling = match a.start_sampling.as_str() {
         "adaptive" => Some(haic_env::StartSamplingConfig::default()),
         "uniform" => None,
@@ -377,7 +394,7 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
     }
     let r = match (&a.baseline, &a.checkpoint) {
         (Some(b), _) => {
-            let base = haic_learn::eval::Baseline::parse(b).with_context(|| format!("--baseline {b}: expected `zero`, `reference` or `reference_gravity`"))?;
+            let base = haic_learn::eval::Baseline::parse(b).with_context(|| format!("--baseline {b}: expected `zero`, `reference`, `reference_gravity` or `reference_grip`"))?;
             let task = o.task.clone().unwrap_or_default();
             haic_learn::eval::evaluate_baseline(&task, base, &o).with_context(|| format!("evaluating baseline {b} on {task}"))?
         }

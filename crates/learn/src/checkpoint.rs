@@ -114,6 +114,15 @@ pub struct PolicyContract {
     /// false.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub reference_gravity: bool,
+    /// A residual teacher whose reference action also carries the grip feedforward of this many
+    /// newtons per hand in labelled contact (`haic_env::Env::grip_action`; `haic train --grip-ff
+    /// N`). Absent = 0 (off).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub reference_grip_n: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 fn group(g: &haic_env::obs::ObsGroup) -> GroupContract {
@@ -147,7 +156,13 @@ impl PolicyContract {
         let mut c = Self::new(spec, cfg, recorded.actor_input == ["policy"]);
         c.residual_actions = recorded.residual_actions;
         c.reference_gravity = recorded.reference_gravity;
+        c.reference_grip_n = recorded.reference_grip_n;
         c
+    }
+
+    /// The feedforward terms the action base carries besides the reference (residual teachers).
+    pub fn feedforward(&self) -> haic_env::Feedforward {
+        haic_env::Feedforward { gravity: self.reference_gravity, grip_n: self.reference_grip_n }
     }
 
     fn new(spec: &TaskSpec, cfg: &PpoConfig, actor_policy_only: bool) -> Self {
@@ -188,6 +203,7 @@ impl PolicyContract {
             activation: "elu".into(),
             residual_actions: false,
             reference_gravity: false,
+            reference_grip_n: 0.0,
         }
     }
 

@@ -39,9 +39,9 @@ pub struct TeacherPolicy {
     pub normalize: bool,
     /// The action is `reference action + actor output` ([`PolicyContract::residual_actions`]).
     pub residual: bool,
-    /// The residual base also carries the upper body's gravity compensation
-    /// ([`PolicyContract::reference_gravity`], `haic_env::Env::gravity_action`).
-    pub gravity: bool,
+    /// The feedforward terms the residual base also carries (gravity compensation, grip:
+    /// [`PolicyContract::feedforward`], `haic_env::feedforward`).
+    pub feedforward: haic_env::Feedforward,
     tape: ActorTape,
     buf: Vec<f32>,
 }
@@ -84,7 +84,7 @@ impl TeacherPolicy {
         let ac = crate::ppo::ActorCritic::from_checkpoint(&lc.ckpt, "ac")?;
         lc.check_networks(&ac)?;
         let mut p = Self::from_actor_critic(&ac, lc.meta.contract.residual_actions, threads);
-        p.gravity = lc.meta.contract.reference_gravity;
+        p.feedforward = lc.meta.contract.feedforward();
         Ok(p)
     }
 
@@ -95,7 +95,7 @@ impl TeacherPolicy {
             norm: ac.actor_norm.clone(),
             normalize: ac.normalize,
             residual,
-            gravity: false,
+            feedforward: haic_env::Feedforward::NONE,
             tape: ActorTape::new(threads),
             buf: Vec::new(),
         }
@@ -110,9 +110,7 @@ impl TeacherPolicy {
             for (o, r) in out.iter_mut().zip(&venv.ref_actions) {
                 *o += r;
             }
-            if self.gravity {
-                venv.add_gravity_actions(out);
-            }
+            venv.add_feedforward(self.feedforward, out);
         }
     }
 
@@ -555,7 +553,14 @@ pub enum Baseline {
     /// The reference action plus the upper body's gravity compensation
     /// (`haic_env::Env::gravity_action`): an untrained `--gravity-ff on` teacher.
     ReferenceGravity,
+    /// The reference action plus the grip feedforward of [`GRIP_BASELINE_N`] per hand
+    /// (`haic_env::Env::grip_action`): an untrained `--grip-ff` teacher.
+    ReferenceGrip,
 }
+
+/// The grip force of the `reference_grip` baseline, N per hand (the CLI's `--grip-ff` default
+/// when switched on).
+pub const GRIP_BASELINE_N: f64 = 10.0;
 
 impl Baseline {
     /// `zero` / `reference`.
@@ -564,6 +569,7 @@ impl Baseline {
             "zero" => Some(Baseline::Zero),
             "reference" => Some(Baseline::Reference),
             "reference_gravity" => Some(Baseline::ReferenceGravity),
+            "reference_grip" => Some(Baseline::ReferenceGrip),
             _ => None,
         }
     }
@@ -590,7 +596,11 @@ pub fn evaluate_baseline(task: &str, baseline: Baseline, opts: &EvalOptions) -> 
         Baseline::Reference => out.copy_from_slice(&v.ref_actions),
         Baseline::ReferenceGravity => {
             out.copy_from_slice(&v.ref_actions);
-            v.add_gravity_actions(out);
+            v.add_feedforward(haic_env::Feedforward { gravity: true, grip_n: 0.0 }, out);
+        }
+        Baseline::ReferenceGrip => {
+            out.copy_from_slice(&v.ref_actions);
+            v.add_feedforward(haic_env::Feedforward { gravity: false, grip_n: GRIP_BASELINE_N }, out);
         }
     };
     let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads)?;
@@ -598,6 +608,7 @@ pub fn evaluate_baseline(task: &str, baseline: Baseline, opts: &EvalOptions) -> 
         Baseline::Zero => "baseline:zero",
         Baseline::Reference => "baseline:reference",
         Baseline::ReferenceGravity => "baseline:reference_gravity",
+        Baseline::ReferenceGrip => "baseline:reference_grip",
     };
     Ok(report(&spec, PathBuf::from(name), 0, opts.physics, &infos, &records, skate))
 }

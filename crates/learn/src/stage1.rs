@@ -227,7 +227,7 @@ impl Stage1 {
     /// the reference action and whether each env's observation starts an episode. A
     /// (re)created `VecEnv` has just reset every env, so the first call after construction
     /// marks every env as first.
-    pub fn record(&mut self, t: usize, steps: usize, venv: &VecEnv, gravity: bool) {
+    pub fn record(&mut self, t: usize, steps: usize, venv: &VecEnv, ff: haic_env::Feedforward) {
         let n = venv.num_envs();
         let w = self.wm_dim;
         if self.targets.len() != steps * n * w {
@@ -241,11 +241,9 @@ impl Stage1 {
         self.targets[t * n * w..(t + 1) * n * w].copy_from_slice(&venv.world_model);
         let refs = &mut self.ref_actions[t * n * NUM_ACTIONS..(t + 1) * n * NUM_ACTIONS];
         refs.copy_from_slice(&venv.ref_actions);
-        if gravity {
-            // The teacher's action base includes the gravity compensation
-            // (`PolicyContract::reference_gravity`): so does the distillation target.
-            venv.add_gravity_actions(refs);
-        }
+        // The teacher's action base includes its feedforward terms
+        // (`PolicyContract::feedforward`): so does the distillation target.
+        venv.add_feedforward(ff, refs);
         self.first[t * n..(t + 1) * n].copy_from_slice(&self.env_first);
     }
 

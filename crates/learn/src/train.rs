@@ -79,6 +79,12 @@ pub struct TrainConfig {
     /// (an opt-in lever, `haic train --gravity-ff on`); recorded in the contract
     /// (`reference_gravity`). Ignored when resuming.
     pub gravity_ff: bool,
+    /// Grip feedforward, N per hand in labelled contact: the residual teacher's reference action
+    /// also carries [`haic_env::Env::grip_action`] of this force, so the untrained teacher
+    /// squeezes a held object. 0 = off. Not in the paper or the authors' code (an opt-in lever,
+    /// `haic train --grip-ff N`); recorded in the contract (`reference_grip_n`). Ignored when
+    /// resuming.
+    pub grip_ff_n: f64,
     /// Adaptive start-frame sampling over 1 s bins (`None` = uniform random starts).
     pub start_sampling: Option<haic_env::StartSamplingConfig>,
     /// Every this many iterations, one deterministic episode from frame 0 under nominal physics
@@ -129,6 +135,7 @@ impl TrainConfig {
             actor_policy_only: false,
             residual_actions: false,
             gravity_ff: false,
+            grip_ff_n: 0.0,
             start_sampling: None,
             eval_every: 0,
             resume_priv_encoder: None,
@@ -581,6 +588,13 @@ impl Trainer {
                     return Err(LearnError::Config("gravity_ff adds to the residual teacher's reference action: it needs residual_actions".into()));
                 }
                 contract.reference_gravity = cfg.gravity_ff;
+                if cfg.grip_ff_n != 0.0 && !cfg.residual_actions {
+                    return Err(LearnError::Config("grip_ff_n adds to the residual teacher's reference action: it needs residual_actions".into()));
+                }
+                if !(cfg.grip_ff_n >= 0.0 && cfg.grip_ff_n.is_finite()) {
+                    return Err(LearnError::Config(format!("grip_ff_n = {}: expected a force in N ≥ 0", cfg.grip_ff_n)));
+                }
+                contract.reference_grip_n = cfg.grip_ff_n;
                 let state = TrainState {
                     iteration: 0,
                     env_steps: 0,
@@ -832,15 +846,13 @@ impl Trainer {
                 for ((o, a), r) in self.env_actions.iter_mut().zip(sample).zip(&self.venv.ref_actions) {
                     *o = a + r;
                 }
-                if self.contract.reference_gravity {
-                    self.venv.add_gravity_actions(&mut self.env_actions);
-                }
+                self.venv.add_feedforward(self.contract.feedforward(), &mut self.env_actions);
                 &self.env_actions
             } else {
                 sample
             };
             if let Some(s1) = self.stage1.as_mut() {
-                s1.record(t, steps, &self.venv, self.contract.reference_gravity);
+                s1.record(t, steps, &self.venv, self.contract.feedforward());
             }
             let t1 = Instant::now();
             self.venv.step(env_act)?;
@@ -979,7 +991,7 @@ impl Trainer {
         let (mut e_succ, mut e_len, mut e_mpbpe) = (f64::NAN, f64::NAN, f64::NAN);
         if self.eval_every > 0 && it.is_multiple_of(self.eval_every) && self.stage2.is_none() {
             let mut pol = crate::eval::TeacherPolicy::from_actor_critic(&self.ppo.ac, self.contract.residual_actions, 1);
-            pol.gravity = self.contract.reference_gravity;
+            pol.feedforward = self.contract.feedforward();
             let (infos, records) = crate::eval::run_episodes(&mut pol, &self.eval_spec, 1, 1, self.state.seed, 1)?;
             if let Some(info) = infos.first() {
                 e_succ = episode_success(info, self.skateboard) as u8 as f64;
@@ -1399,7 +1411,7 @@ mod tests {
         let mut pol = crate::eval::TeacherPolicy::from_actor_critic(&tr.ppo.ac, true, 1);
         let mut plain = vec![0f32; 4 * NUM_ACTIONS];
         pol.act_env(&tr.venv, &mut plain);
-        pol.gravity = true;
+        pol.feedforward.gravity = true;
         let mut with = vec![0f32; 4 * NUM_ACTIONS];
         pol.act_env(&tr.venv, &mut with);
         let mut g = vec![0f32; 4 * NUM_ACTIONS];
@@ -1414,10 +1426,32 @@ mod tests {
         let s = train(c, &mut |_| {}).unwrap();
         let lc = LoadedCheckpoint::open(&s.checkpoint).unwrap();
         assert!(lc.meta.contract.reference_gravity);
-        assert!(crate::eval::TeacherPolicy::from_checkpoint(&lc, 1).unwrap().gravity);
+        assert!(crate::eval::TeacherPolicy::from_checkpoint(&lc, 1).unwrap().feedforward.gravity);
         std::fs::remove_dir_all(&d).ok();
         let e = TrainConfig { residual_actions: false, gravity_ff: true, ..cfg(&tmp("gravity_no_res"), 1) };
         assert!(Trainer::new(&e).err().unwrap().to_string().contains("residual"));
+    }
+
+    /// `grip_ff_n`: recorded in the contract and read back with the checkpoint's policy (old
+    /// contracts without it read as 0); refused without residual actions or below 0.
+    #[test]
+    fn a_grip_teacher_records_its_force_in_the_contract() {
+        let d = tmp("grip");
+        let c = TrainConfig { residual_actions: true, grip_ff_n: 10.0, ..cfg(&d, 1) };
+        let s = train(c, &mut |_| {}).unwrap();
+        let lc = LoadedCheckpoint::open(&s.checkpoint).unwrap();
+        assert_eq!(lc.meta.contract.reference_grip_n, 10.0);
+        let pol = crate::eval::TeacherPolicy::from_checkpoint(&lc, 1).unwrap();
+        assert_eq!(pol.feedforward, haic_env::Feedforward { gravity: false, grip_n: 10.0 });
+        let mut json: serde_json::Value = serde_json::to_value(&lc.meta.contract).unwrap();
+        json.as_object_mut().unwrap().remove("reference_grip_n");
+        let old: PolicyContract = serde_json::from_value(json).unwrap();
+        assert_eq!(old.reference_grip_n, 0.0);
+        std::fs::remove_dir_all(&d).ok();
+        let e = TrainConfig { residual_actions: false, grip_ff_n: 10.0, ..cfg(&tmp("grip_no_res"), 1) };
+        assert!(Trainer::new(&e).err().unwrap().to_string().contains("residual"));
+        let n = TrainConfig { residual_actions: true, grip_ff_n: -1.0, ..cfg(&tmp("grip_neg"), 1) };
+        assert!(Trainer::new(&n).err().unwrap().to_string().contains("grip_ff_n"));
     }
 
     #[test]

@@ -1,0 +1,133 @@
+//! Feedforward terms a residual teacher may add to its action base (the reference joint
+//! targets): opt-in levers of ours, not in the paper or the authors' code.
+//!
+//! * **Gravity** ([`Env::gravity_action`], `haic train --gravity-ff on`): the waist and arm
+//!   targets offset by MuJoCo's bias force over kp, so the untrained teacher is PD with gravity
+//!   compensation.
+//! * **Grip** ([`Env::grip_action`], `haic train --grip-ff N`): while the clip labels a hand as
+//!   in contact with an object, that arm's targets are offset so that, with the hand blocked by
+//!   the object, the PD torque equals `Jᵀ·F` for a force `F` of N newtons from the hand toward
+//!   the object's centre. Why: with the paper's soft PD gains a hand placed on the box by the
+//!   reference presses it with the PD error only — on `default` 1–5 N per hand at the grasp,
+//!   less than the 6.4 N each hand needs to hold the 1.3 kg box by friction (μ = 1) — so the
+//!   box slips from the moment it is lifted unless the policy first discovers a squeeze.
+//!
+//! [`Feedforward`] names which terms a policy's action base carries (recorded in a checkpoint's
+//! contract), and [`crate::VecEnv::add_feedforward`] adds them for every env in place.
+
+use crate::env::{contact_mask, Env};
+use haic_core::math::{cross, dot, norm, sub, Vec3};
+use haic_core::robot::{ACTION_JOINTS, NUM_ACTIONS, UPPER_BODY_FIRST_JOINT};
+
+/// Commanded arm joints (canonical joint order) of the left and right arm: shoulder pitch, roll,
+/// yaw and elbow; the wrists are not commanded.
+pub const ARM_JOINTS: [[usize; 4]; 2] = [[15, 16, 17, 18], [22, 23, 24, 25]];
+
+/// The feedforward terms of an action base.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Feedforward {
+    /// Upper-body gravity compensation ([`Env::gravity_action`]).
+    pub gravity: bool,
+    /// Grip force per hand in labelled contact, N ([`Env::grip_action`]); 0 = off.
+    pub grip_n: f64,
+}
+
+impl Feedforward {
+    /// No feedforward: the action base is the reference alone.
+    pub const NONE: Feedforward = Feedforward { gravity: false, grip_n: 0.0 };
+
+    /// Whether any term is on.
+    pub fn any(&self) -> bool {
+        self.gravity || self.grip_n != 0.0
+    }
+}
+
+fn action_index(joint: usize) -> usize {
+    ACTION_JOINTS.iter().position(|&j| j == joint).expect("arm joints are commanded")
+}
+
+impl Env {
+    /// The joint-target offsets that hold the upper body against gravity at the current state,
+    /// in action units `[23]`: for the waist and arm joints `qfrc_bias / kp / scale` (MuJoCo's
+    /// bias force, gravity plus Coriolis, over this episode's PD stiffness), 0 for the legs (a
+    /// floating-base bias at a leg joint is not the torque that supports the body on its feet).
+    /// An opt-in addition to a residual teacher's reference action (`haic train --gravity-ff on`):
+    /// with it the untrained teacher is PD with gravity compensation. Not in the paper or the
+    /// authors' code.
+    pub fn gravity_action(&self, out: &mut [f32]) {
+        let bias = self.data.qfrc_bias();
+        let r = &self.spec.scene.scene.robot;
+        let scale = &self.spec.action_map.scale;
+        for (a, &j) in ACTION_JOINTS.iter().enumerate() {
+            out[a] = if j >= UPPER_BODY_FIRST_JOINT {
+                (bias[r.joint_qvel[j]] / self.pd.kp[j] / scale[a]) as f32
+            } else {
+                0.0
+            };
+        }
+    }
+
+    /// The joint-target offsets, in action units `[23]`, that make every hand the clip labels as
+    /// in contact with an object at the frame the next step moves to (the contact mask of the
+    /// contact reward, Eq. 6–8) push toward that object's centre with `force_n` newtons:
+    /// for each commanded joint of that arm, `τ = (axis × (p_hand − anchor)) · F` (the
+    /// Jacobian-transpose torque of a revolute joint), offset `τ / kp / scale`. `p_hand` is the
+    /// hand collider's centre, `F = force_n · (c − p_hand)/‖c − p_hand‖` with `c` the object's
+    /// body position (this step's snapshot). Feet (the skateboard's end effectors) get no grip. 0 everywhere else.
+    /// An opt-in addition to a residual teacher's reference action (`haic train --grip-ff N`).
+    pub fn grip_action(&self, force_n: f64, out: &mut [f32]) {
+        out[..NUM_ACTIONS].fill(0.0);
+        if force_n == 0.0 {
+            return;
+        }
+        let spec = &self.spec;
+        let r = &spec.scene.scene.robot;
+        let model = self.data.model();
+        let dof_jnt = model.dof_jntid();
+        let (xaxis, xanchor) = (self.data.xaxis(), self.data.xanchor());
+        let geom_xpos = self.data.geom_xpos();
+        let scale = &spec.action_map.scale;
+        let t = (self.frame + 1).min(spec.frames() - 1);
+        for (i, ob) in spec.objects.iter().enumerate() {
+            let mask = contact_mask(spec, ob, t);
+            let centre: Vec3 = self.snap.obj_pos[i];
+            for (k, &g) in ob.eef_geoms.iter().enumerate() {
+                let Some(side) = r.hand_geoms.iter().position(|&h| h == g) else { continue };
+                if mask[k] < 0.5 {
+                    continue;
+                }
+                let p: Vec3 = geom_xpos[g];
+                let d = sub(centre, p);
+                let n = norm(d);
+                if n < 1e-6 {
+                    continue;
+                }
+                let f = [force_n * d[0] / n, force_n * d[1] / n, force_n * d[2] / n];
+                for &j in &ARM_JOINTS[side] {
+                    let jid = dof_jnt[r.joint_qvel[j]] as usize;
+                    let tau = dot(cross(xaxis[jid], sub(p, xanchor[jid])), f);
+                    let a = action_index(j);
+                    out[a] += (tau / self.pd.kp[j] / scale[a]) as f32;
+                }
+            }
+        }
+    }
+
+    /// [`Env::gravity_action`] and [`Env::grip_action`] as `ff` names them, added to `out`
+    /// `[23]` in place; allocates nothing.
+    pub fn add_feedforward(&self, ff: Feedforward, out: &mut [f32]) {
+        let mut g = [0f32; NUM_ACTIONS];
+        if ff.gravity {
+            self.gravity_action(&mut g);
+            for (o, x) in out.iter_mut().zip(&g) {
+                *o += x;
+            }
+        }
+        if ff.grip_n != 0.0 {
+            self.grip_action(ff.grip_n, &mut g);
+            for (o, x) in out.iter_mut().zip(&g) {
+                *o += x;
+            }
+        }
+    }
+}
