@@ -1,7 +1,8 @@
 //! Typed task configuration, loaded from TOML.
 //!
-//! A task file names a base (`extends = "base"`) and overrides only what differs: the two TOML
-//! documents are merged table by table (the task's values win) and the result is deserialized into
+//! A task file names a base (`extends = "base"`, or a shipped task such as `extends = "default"`,
+//! whose own base is followed in turn) and overrides only what differs: the TOML documents are
+//! merged table by table, inline tables included (the task's values win), and the result is deserialized into
 //! [`TaskConfig`]; unknown fields anywhere are rejected with the file and field named. The shipped
 //! files live in `crates/env/tasks/` and are embedded in the binary ([`builtin_task`]).
 //! Every field's unit, default and source is documented in `tasks/base.toml`.
@@ -297,21 +298,45 @@ fn parse(origin: &str, text: &str) -> Result<toml::Value, EnvError> {
     })
 }
 
-/// Resolves `extends` chains (shipped bases only) and deserializes.
+/// Resolves `extends` chains and deserializes. `extends` names `base` or any shipped task
+/// (`extends = "default"`: the default task with a few values changed); a shipped task's own
+/// `extends` is followed in turn. Tables are merged key by key at every depth, inline tables
+/// included: `[rewards] contact = { tolerance = 0.1 }` changes that one field and keeps the
+/// base's others.
 pub fn from_toml(origin: &str, text: &str) -> Result<TaskConfig, EnvError> {
     let over = parse(origin, text)?;
-    let mut merged = match over.get("extends").and_then(|v| v.as_str()) {
-        Some(base) => {
-            let (_, base_text) = BUILTIN_TASKS.iter().find(|(n, _)| *n == base).ok_or_else(|| EnvError::Config {
-                file: origin.to_string(),
-                message: format!("field `extends`: expected one of the shipped bases (base), found `{base}`"),
-            })?;
-            parse(base, base_text)?
-        }
-        None => toml::Value::Table(Default::default()),
-    };
-    merge(&mut merged, over);
+    let merged = resolve_extends(origin, over, &mut Vec::new())?;
     TaskConfig::deserialize(merged).map_err(|e| EnvError::Config { file: origin.to_string(), message: e.to_string() })
+}
+
+/// `over` merged onto its `extends` chain (shipped files only); `seen` guards against cycles.
+fn resolve_extends(origin: &str, over: toml::Value, seen: &mut Vec<String>) -> Result<toml::Value, EnvError> {
+    let base = match over.get("extends") {
+        None => return Ok(over),
+        Some(toml::Value::String(b)) => b.clone(),
+        Some(v) => {
+            return Err(EnvError::Config {
+                file: origin.to_string(),
+                message: format!("field `extends`: expected a string naming `base` or a shipped task, found a {}", v.type_str()),
+            })
+        }
+    };
+    let known = || BUILTIN_TASKS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ");
+    let (name, base_text) = BUILTIN_TASKS.iter().find(|(n, _)| *n == base).ok_or_else(|| EnvError::Config {
+        file: origin.to_string(),
+        message: format!("field `extends`: expected `base` or a shipped task ({}), found `{base}`", known()),
+    })?;
+    if seen.iter().any(|s| s == name) {
+        return Err(EnvError::Config {
+            file: origin.to_string(),
+            message: format!("field `extends`: a cycle through `{name}` ({} → {name})", seen.join(" → ")),
+        });
+    }
+    seen.push(name.to_string());
+    let origin_base = format!("tasks/{name}.toml");
+    let mut merged = resolve_extends(&origin_base, parse(&origin_base, base_text)?, seen)?;
+    merge(&mut merged, over);
+    Ok(merged)
 }
 
 /// A shipped task by name.
@@ -442,5 +467,35 @@ mod tests {
         assert_eq!(t.rewards.joint_pos.sigma, 0.1);
         assert_eq!(t.rewards.joint_pos.weight, 0.5);
         assert_eq!(t.observation.future_steps, vec![1, 2, 8, 16, 32]);
+    }
+
+    #[test]
+    fn a_task_can_extend_a_shipped_task_and_inline_tables_merge_key_by_key() {
+        // The paper's three contact-threshold rows (configs/default_contact_*.toml): the default
+        // task with ε_tol and F_thr changed, every other value (the contact term's other three
+        // fields included) the default task's.
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        let default = builtin_task("default").unwrap();
+        for (file, tol, f_thr) in [("default_contact_tol0.1_f0.toml", 0.1, 0.0), ("default_contact_tol0.05_f5.toml", 0.05, 5.0), ("default_contact_tol0_f10.toml", 0.0, 10.0)] {
+            let t = load_task(root.join(file).to_str().unwrap()).unwrap_or_else(|e| panic!("{file}: {e}"));
+            assert_eq!((t.rewards.contact.tolerance, t.rewards.contact.force_threshold), (tol, f_thr), "{file}");
+            assert_eq!(t.extends.as_deref(), Some("default"));
+            let mut same = t.clone();
+            same.rewards.contact.tolerance = default.rewards.contact.tolerance;
+            same.rewards.contact.force_threshold = default.rewards.contact.force_threshold;
+            same.extends = default.extends.clone();
+            same.description = default.description.clone();
+            assert_eq!(same, default, "{file} changes only the two thresholds");
+        }
+        // An inline table in the overriding file merges too (it does not replace the base's).
+        let t = from_toml("i.toml", "extends = \"default\"\n[rewards]\ncontact = { tolerance = 0.2 }\n").unwrap();
+        assert_eq!(t.rewards.contact.tolerance, 0.2);
+        assert_eq!((t.rewards.contact.weight, t.rewards.contact.force_sigma), (default.rewards.contact.weight, default.rewards.contact.force_sigma));
+        assert_eq!(t.clip, "embedded:default");
+        // Unknown bases and non-string values are refused naming the file and the field.
+        let err = from_toml("e.toml", "extends = \"defualt\"\n").unwrap_err().to_string();
+        assert!(err.contains("e.toml") && err.contains("`extends`") && err.contains("defualt") && err.contains("default"), "{err}");
+        let err = from_toml("e.toml", "extends = 3\n").unwrap_err().to_string();
+        assert!(err.contains("e.toml") && err.contains("`extends`") && err.contains("expected a string"), "{err}");
     }
 }

@@ -1,6 +1,6 @@
 //! `haic-env`: the paper's task environments over MuJoCo.
 //!
-//! * [`config`] — typed task configs (TOML, `extends = "base"`, unknown fields rejected);
+//! * [`config`] — typed task configs (TOML, `extends = "base"` or a shipped task, unknown fields rejected);
 //! * [`spec`] — a task resolved against its clip and scene (indices, layouts), shared by envs;
 //! * [`env`] — one environment: reset at a random clip phase, PD stepping with action delay and
 //!   pushes, observation groups, reward terms, terminations, episode statistics;

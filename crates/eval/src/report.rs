@@ -20,6 +20,16 @@
 //!   training budget in env steps and wall minutes from the last row of `log.csv`);
 //! * `ablation.md`, `ablation.csv` — only when runs of one task have different variants (the
 //!   config's `variant`, else the folder name): per task, one row per variant;
+//! * `contact_thresholds.md`, `contact_thresholds.csv` — the paper's Table "Ablation study on
+//!   contact reward thresholds" (`tab:ablation_thresholds`), only when two or more runs of one
+//!   method on one task differ in the contact reward's `tolerance` (ε_tol) / `force_threshold`
+//!   (F_thr) (Eq. 7–8), read from `config.toml`'s `[task_config.rewards.contact]`. "One task":
+//!   resolved task configurations that are equal but for those two values and the bookkeeping
+//!   fields `extends` and `description`, so `configs/default_contact_*.toml` (the paper's three
+//!   rows on `default`, each its own task name) and `default` itself are one task. Per such
+//!   group, one row per run, ordered like the paper (ε_tol descending, then F_thr ascending);
+//!   when there is none, [`Report::notes`] says why in one line and an earlier report's files of
+//!   that name in the output folder are removed;
 //! * `curves_<column>.png` — [`CURVE_COLUMNS`] of every run's `log.csv` against env steps, one
 //!   curve per run (columns no run has are left out).
 
@@ -46,6 +56,19 @@ pub const CURVE_COLUMNS: [(&str, &str); 5] = [
 
 /// The metrics of `results.md` (the paper's simulation table), in its column order.
 pub const TABLE_METRICS: [&str; 5] = ["E_mpbpe", "E_mpboe", "E_mpjpe", "E_mpope", "E_mpooe"];
+
+/// The metrics of `contact_thresholds.md`: the paper's threshold table's columns (those of
+/// [`TABLE_METRICS`] with E_g-mpbpe, which that table adds), in its order.
+pub const THRESHOLD_METRICS: [&str; 6] = ["E_mpbpe", "E_g-mpbpe", "E_mpboe", "E_mpjpe", "E_mpope", "E_mpooe"];
+
+/// The contact reward's thresholds of a run (paper Eq. 7–8), from its `config.toml`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactThresholds {
+    /// ε_tol, m (`task_config.rewards.contact.tolerance`).
+    pub tolerance: f64,
+    /// F_thr, N (`task_config.rewards.contact.force_threshold`).
+    pub force_threshold: f64,
+}
 
 /// Settings of [`report`].
 #[derive(Clone, Debug)]
@@ -130,6 +153,12 @@ pub struct Run {
     pub residual: Option<bool>,
     /// The actor's input groups (`contract.actor_input`), joined by `+`.
     pub actor_input: Option<String>,
+    /// The contact reward's thresholds it trained with; `None` when `config.toml` has no
+    /// `task_config` (a hand-written or foreign config).
+    pub contact: Option<ContactThresholds>,
+    /// Its resolved task configuration without the contact thresholds, `extends` and
+    /// `description`: runs with equal keys trained the same task but for those thresholds.
+    pub task_key: Option<toml::Table>,
     /// `log.csv`.
     pub log: History,
     /// The latest checkpoint: iteration and file.
@@ -145,8 +174,9 @@ impl Run {
     ///
     /// # Errors
     /// [`EvalError::Run`] naming the file and what was expected: not a folder, no
-    /// `config.toml` or `log.csv`, a `config.toml` that is not TOML or has no `task`, a `log.csv`
-    /// without its header columns or with a malformed row.
+    /// `config.toml` or `log.csv`, a `config.toml` that is not TOML or has no `task`, a
+    /// `task_config` without a non-negative finite `rewards.contact.tolerance` and
+    /// `force_threshold`, a `log.csv` without its header columns or with a malformed row.
     pub fn open(dir: &Path) -> Result<Run, EvalError> {
         const WHAT: &str = "a training run folder (config.toml, log.csv, checkpoints/ckpt_*.bin, as `haic train` writes)";
         if !dir.is_dir() {
@@ -173,6 +203,13 @@ impl Run {
         };
         let int = |k: &str| cfg.get(k).and_then(|v| v.as_integer()).and_then(|v| u64::try_from(v).ok());
         let contract = cfg.get("contract").and_then(|c| c.as_table());
+        let (contact, task_key) = match cfg.get("task_config") {
+            None => (None, None),
+            Some(tc) => {
+                let (c, key) = contact_thresholds_of(tc, &cfg_path)?;
+                (Some(c), Some(key))
+            }
+        };
         let log_path = dir.join("log.csv");
         if !log_path.is_file() {
             return Err(run_error(&log_path, format!("missing: expected {WHAT}")));
@@ -203,6 +240,8 @@ impl Run {
             actor_input: contract.and_then(|c| c.get("actor_input")).and_then(|v| v.as_array()).map(|a| {
                 a.iter().filter_map(|g| g.as_str()).collect::<Vec<_>>().join("+")
             }),
+            contact,
+            task_key,
             log,
             checkpoint,
         })
@@ -231,6 +270,41 @@ impl Run {
     pub fn wall_minutes(&self) -> f64 {
         self.last("wall_s") / 60.0
     }
+}
+
+/// The contact thresholds of a `config.toml`'s `task_config`, and that table without them (nor
+/// `extends` and `description`).
+fn contact_thresholds_of(tc: &toml::Value, cfg_path: &Path) -> Result<(ContactThresholds, toml::Table), EvalError> {
+    const FIELD: &str = "task_config.rewards.contact";
+    let Some(tc) = tc.as_table() else {
+        return Err(run_error(cfg_path, format!("field `task_config`: expected a table (the run's resolved task configuration), found a {}", tc.type_str())));
+    };
+    let contact = tc.get("rewards").and_then(|r| r.get("contact"));
+    let number = |name: &str, what: &str| -> Result<f64, EvalError> {
+        let expected = format!("expected a finite number ≥ 0 ({what}, paper Eq. 7–8)");
+        let v = contact
+            .and_then(|c| c.get(name))
+            .ok_or_else(|| run_error(cfg_path, format!("field `{FIELD}.{name}`: missing; {expected}")))?;
+        let x = match v {
+            toml::Value::Float(x) => *x,
+            toml::Value::Integer(i) => *i as f64,
+            toml::Value::String(t) => return Err(run_error(cfg_path, format!("field `{FIELD}.{name}`: {expected}, found the string {t:?}"))),
+            other => return Err(run_error(cfg_path, format!("field `{FIELD}.{name}`: {expected}, found a {}", other.type_str()))),
+        };
+        if !(x.is_finite() && x >= 0.0) {
+            return Err(run_error(cfg_path, format!("field `{FIELD}.{name}`: {expected}, found {x}")));
+        }
+        Ok(x)
+    };
+    let c = ContactThresholds { tolerance: number("tolerance", "ε_tol in m")?, force_threshold: number("force_threshold", "F_thr in N")? };
+    let mut key = tc.clone();
+    key.remove("extends");
+    key.remove("description");
+    if let Some(ct) = key.get_mut("rewards").and_then(|r| r.get_mut("contact")).and_then(|c| c.as_table_mut()) {
+        ct.remove("tolerance");
+        ct.remove("force_threshold");
+    }
+    Ok((c, key))
 }
 
 /// Reads `log.csv` strictly: a header with `iteration`, `env_steps` and `wall_s`, then rows of
@@ -309,6 +383,8 @@ pub struct Report {
     pub runs: Vec<RunResult>,
     /// The files written into the output folder.
     pub files: Vec<PathBuf>,
+    /// One line per optional table that was not written, saying why (`contact_thresholds.md`).
+    pub notes: Vec<String>,
 }
 
 /// The cache file of a run's evaluation under `o` for checkpoint `ckpt`.
@@ -401,12 +477,31 @@ pub fn report(o: &ReportOptions) -> Result<Report, EvalError> {
         write("ablation.md", md.as_bytes())?;
         write("ablation.csv", csv.as_bytes())?;
     }
+    let mut notes = Vec::new();
+    match contact_thresholds(&rows, o) {
+        Ok((md, csv)) => {
+            write("contact_thresholds.md", md.as_bytes())?;
+            write("contact_thresholds.csv", csv.as_bytes())?;
+        }
+        Err(why) => {
+            let mut removed = Vec::new();
+            for name in ["contact_thresholds.md", "contact_thresholds.csv"] {
+                let p = o.out.join(name);
+                if p.is_file() {
+                    std::fs::remove_file(&p).map_err(|e| EvalError::io(&p, e))?;
+                    removed.push(name);
+                }
+            }
+            let removed = if removed.is_empty() { String::new() } else { format!(" (an earlier report's {} removed)", removed.join(", ")) };
+            notes.push(format!("contact_thresholds.md not written: {why}{removed}"));
+        }
+    }
     for (column, title) in CURVE_COLUMNS {
         if let Some(png) = curves(&results, column, title) {
             write(&format!("curves_{column}.png"), &png)?;
         }
     }
-    Ok(Report { runs: results, files })
+    Ok(Report { runs: results, files, notes })
 }
 
 /// The evaluated runs, grouped by task in order of first appearance, then in the order given.
@@ -675,6 +770,117 @@ fn ablation(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> Option<(St
         }
     }
     Some((md, csv))
+}
+
+/// The groups of the threshold table: runs of one method and one task key (see [`Run::task_key`])
+/// with at least two different thresholds, in order of first appearance; each group's rows
+/// ordered like the paper (ε_tol descending, then F_thr ascending, then as given).
+fn threshold_groups<'a>(rows: &[(&'a RunResult, &'a EvalReport)]) -> Result<Vec<Vec<(&'a RunResult, &'a EvalReport, ContactThresholds)>>, String> {
+    type Row<'a> = (&'a RunResult, &'a EvalReport, ContactThresholds);
+    let mut groups: Vec<(String, &toml::Table, Vec<Row<'a>>)> = Vec::new();
+    for (r, e) in rows {
+        let (Some(c), Some(key)) = (r.run.contact, r.run.task_key.as_ref()) else { continue };
+        let method = r.run.method();
+        match groups.iter_mut().find(|(m, k, _)| *m == method && *k == key) {
+            Some(g) => g.2.push((r, e, c)),
+            None => groups.push((method, key, vec![(r, e, c)])),
+        }
+    }
+    if groups.is_empty() {
+        return Err(if rows.is_empty() {
+            "no run was evaluated".into()
+        } else {
+            "no evaluated run's config.toml records its task configuration (`[task_config.rewards.contact]`)".into()
+        });
+    }
+    let mut out = Vec::new();
+    for (_, _, mut g) in groups {
+        let mut pairs: Vec<(f64, f64)> = g.iter().map(|x| (x.2.tolerance, x.2.force_threshold)).collect();
+        pairs.sort_by(|a, b| a.partial_cmp(b).expect("thresholds are finite"));
+        pairs.dedup();
+        if pairs.len() < 2 {
+            continue;
+        }
+        g.sort_by(|a, b| {
+            b.2.tolerance.total_cmp(&a.2.tolerance).then(a.2.force_threshold.total_cmp(&b.2.force_threshold))
+        });
+        out.push(g);
+    }
+    if out.is_empty() {
+        return Err("no two evaluated runs of one task and method differ in the contact reward's tolerance / force_threshold \
+                    (`[task_config.rewards.contact]` in config.toml)"
+            .into());
+    }
+    Ok(out)
+}
+
+/// `contact_thresholds.{md,csv}`: the paper's threshold table per group of [`threshold_groups`];
+/// `Err(why)` when there is no group.
+fn contact_thresholds(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> Result<(String, String), String> {
+    let groups = threshold_groups(rows)?;
+    let mut md = String::from("# Contact reward thresholds\n\n");
+    md.push_str(&protocol(o));
+    md.push_str(
+        "ε_tol (m) and F_thr (N): the contact reward's `tolerance` and `force_threshold` (paper Eq. 7–8, Table \
+         \"Ablation study on contact reward thresholds\") the run trained with, from `[task_config.rewards.contact]` in \
+         its `config.toml`. One table per method and task: runs whose resolved task configurations are equal but for \
+         these two values (and the task's name, `extends` and `description`). Rows ordered like the paper's table \
+         (ε_tol descending, then F_thr ascending).\n",
+    );
+    let mut csv = String::from("group,task,method,tolerance_m,force_threshold_n,run,iteration,env_steps,wall_minutes,train_seed,success_rate,mean_episode_length");
+    for m in THRESHOLD_METRICS {
+        let (n, u) = (m.replace('-', "_"), unit_slug(unit(m)));
+        let _ = write!(csv, ",{n}_{u},{n}_std_{u}");
+    }
+    csv.push('\n');
+    for (k, g) in groups.iter().enumerate() {
+        let mut tasks: Vec<&str> = Vec::new();
+        for (r, _, _) in g {
+            if !tasks.contains(&r.run.task.as_str()) {
+                tasks.push(&r.run.task);
+            }
+        }
+        let tasks = tasks.iter().map(|t| format!("`{t}`")).collect::<Vec<_>>().join(", ");
+        let _ = writeln!(md, "\n## {}. {tasks}, method `{}`\n", k + 1, g[0].0.run.method());
+        let mut h = vec!["ε_tol (m)".to_string(), "F_thr (N)".into(), "SR".into()];
+        h.extend(THRESHOLD_METRICS.iter().map(|m| format!("{m} ({})", unit(m))));
+        h.extend(["task", "run", "iteration", "env steps", "wall (min)", "train seed"].map(String::from));
+        let _ = writeln!(md, "| {} |\n|{}", h.join(" | "), "---|".repeat(h.len()));
+        for (r, e, c) in g {
+            let mut cells = vec![c.tolerance.to_string(), c.force_threshold.to_string(), format!("{:.0}%", 100.0 * e.success_rate)];
+            cells.extend(THRESHOLD_METRICS.iter().map(|m| pm(e, m)));
+            cells.extend([
+                r.run.task.clone(),
+                r.run.name.clone(),
+                e.iteration.to_string(),
+                millions(r.run.env_steps()),
+                sig(r.run.wall_minutes(), 3),
+                opt_u64(r.run.seed),
+            ]);
+            let _ = writeln!(md, "| {} |", cells.join(" | "));
+            let mut f = vec![
+                (k + 1).to_string(),
+                r.run.task.clone(),
+                r.run.method(),
+                num(c.tolerance),
+                num(c.force_threshold),
+                r.run.name.clone(),
+                e.iteration.to_string(),
+                num(r.run.env_steps()),
+                num(r.run.wall_minutes()),
+                opt_u64(r.run.seed).replace("--", ""),
+                num(e.success_rate),
+                num(e.mean_episode_length),
+            ];
+            for m in THRESHOLD_METRICS {
+                let st = e.metrics.get(m);
+                f.push(st.map_or(String::new(), |x| num(x.mean)));
+                f.push(st.map_or(String::new(), |x| num(x.std)));
+            }
+            let _ = writeln!(csv, "{}", f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
+        }
+    }
+    Ok((md, csv))
 }
 
 /// One panel: `column` of every run's log against env steps (rows without a value left out, so

@@ -13,7 +13,9 @@ pub struct ReportArgs {
     #[arg(required = true)]
     pub runs: Vec<PathBuf>,
     /// Output folder: `results.md/csv`, `ablation.md/csv` (runs of one task with different
-    /// variants), `curves_<column>.png`.
+    /// variants), `contact_thresholds.md/csv` (runs of one task and method with different
+    /// contact-reward `tolerance` / `force_threshold`, the paper's threshold table),
+    /// `curves_<column>.png`.
     #[arg(long)]
     pub out: PathBuf,
     /// Episodes per run (each run's evaluation is cached in `RUN/eval/`).
@@ -56,6 +58,9 @@ pub fn run_report(a: ReportArgs) -> Result<()> {
     let md = a.out.join("results.md");
     print!("\n{}", std::fs::read_to_string(&md).with_context(|| format!("reading back {}", md.display()))?);
     println!();
+    for n in &r.notes {
+        println!("{n}");
+    }
     for f in &r.files {
         println!("wrote {}", f.display());
     }
