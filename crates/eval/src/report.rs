@@ -772,11 +772,14 @@ fn ablation(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> Option<(St
     Some((md, csv))
 }
 
+/// A row of the threshold table: the run, its evaluation, its thresholds.
+type ThresholdRow<'a> = (&'a RunResult, &'a EvalReport, ContactThresholds);
+
 /// The groups of the threshold table: runs of one method and one task key (see [`Run::task_key`])
 /// with at least two different thresholds, in order of first appearance; each group's rows
 /// ordered like the paper (ε_tol descending, then F_thr ascending, then as given).
-fn threshold_groups<'a>(rows: &[(&'a RunResult, &'a EvalReport)]) -> Result<Vec<Vec<(&'a RunResult, &'a EvalReport, ContactThresholds)>>, String> {
-    type Row<'a> = (&'a RunResult, &'a EvalReport, ContactThresholds);
+fn threshold_groups<'a>(rows: &[(&'a RunResult, &'a EvalReport)]) -> Result<Vec<Vec<ThresholdRow<'a>>>, String> {
+    type Row<'a> = ThresholdRow<'a>;
     let mut groups: Vec<(String, &toml::Table, Vec<Row<'a>>)> = Vec::new();
     for (r, e) in rows {
         let (Some(c), Some(key)) = (r.run.contact, r.run.task_key.as_ref()) else { continue };
