@@ -610,6 +610,15 @@ fn results_markdown(rows: &[(&RunResult, &EvalReport)], results: &[RunResult], o
 }
 
 /// A CSV field, quoted when it needs to be.
+/// Appends `mean, std` of each of `metrics` in `e` to a CSV row (empty cells where absent).
+fn push_metric_cells(row: &mut Vec<String>, e: &EvalReport, metrics: &[&str]) {
+    for m in metrics {
+        let st = e.metrics.get(*m);
+        row.push(st.map_or(String::new(), |x| num(x.mean)));
+        row.push(st.map_or(String::new(), |x| num(x.std)));
+    }
+}
+
 fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
         format!("\"{}\"", s.replace('"', "\"\""))
@@ -761,11 +770,7 @@ fn ablation(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> Option<(St
                 num(e.success_rate),
                 num(e.mean_episode_length),
             ];
-            for m in TABLE_METRICS {
-                let st = e.metrics.get(m);
-                f.push(st.map_or(String::new(), |x| num(x.mean)));
-                f.push(st.map_or(String::new(), |x| num(x.std)));
-            }
+            push_metric_cells(&mut f, e, &TABLE_METRICS);
             let _ = writeln!(csv, "{}", f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
         }
     }
@@ -875,11 +880,7 @@ fn contact_thresholds(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> 
                 num(e.success_rate),
                 num(e.mean_episode_length),
             ];
-            for m in THRESHOLD_METRICS {
-                let st = e.metrics.get(m);
-                f.push(st.map_or(String::new(), |x| num(x.mean)));
-                f.push(st.map_or(String::new(), |x| num(x.std)));
-            }
+            push_metric_cells(&mut f, e, &THRESHOLD_METRICS);
             let _ = writeln!(csv, "{}", f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
         }
     }

@@ -1,6 +1,7 @@
 //! `haic report`'s contact-threshold table (the paper's Table "Ablation study on contact reward
 //! thresholds") over real 1-iteration runs of `configs/default_contact_*.toml` and `default`.
 
+mod common;
 use std::path::{Path, PathBuf};
 
 use haic_eval::report::{report, ReportOptions, THRESHOLD_METRICS};
@@ -17,17 +18,8 @@ fn config(file: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs").join(file).display().to_string()
 }
 
-/// One PPO iteration of `task` on 2 envs, checkpointed: a real run folder.
 fn tiny_run(task: &str, dir: &Path) {
-    let cfg = haic_learn::TrainConfig {
-        num_envs: 2,
-        iterations: Some(1),
-        seed: 5,
-        checkpoint_every: 1,
-        threads: 1,
-        ..haic_learn::TrainConfig::new(task, dir)
-    };
-    haic_learn::train(cfg, &mut |_| {}).unwrap();
+    common::tiny_run(task, dir, 5);
 }
 
 /// A copy of run `src` (config, log, checkpoints, eval cache) with `edit` applied to its config.

@@ -2,6 +2,7 @@
 //! size written; the robot and the reference ghost are both visible where the pelvis projects.
 //! A machine without an EGL stack skips these tests and says why.
 
+mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::{Arc, Mutex};
@@ -22,15 +23,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn untrained_checkpoint(dir: &Path) -> PathBuf {
-    let cfg = haic_learn::TrainConfig {
-        num_envs: 2,
-        iterations: Some(1),
-        seed: 3,
-        checkpoint_every: 1,
-        threads: 1,
-        ..haic_learn::TrainConfig::new("default", dir)
-    };
-    haic_learn::train(cfg, &mut |_| {}).unwrap().checkpoint
+    common::tiny_run("default", dir, 3)
 }
 
 fn skip(e: &EvalError) -> bool {

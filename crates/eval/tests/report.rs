@@ -1,6 +1,7 @@
 //! `haic report` end to end on a 1-iteration run of the `default` task: tables, cache, curves,
 //! skipped runs, bad folders, the eval JSON's schema.
 
+mod common;
 use std::path::{Path, PathBuf};
 
 use haic_eval::report::{report, ReportOptions, Source};
@@ -15,15 +16,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn tiny_run(dir: &Path) {
-    let cfg = haic_learn::TrainConfig {
-        num_envs: 2,
-        iterations: Some(1),
-        seed: 3,
-        checkpoint_every: 1,
-        threads: 1,
-        ..haic_learn::TrainConfig::new("default", dir)
-    };
-    haic_learn::train(cfg, &mut |_| {}).unwrap();
+    common::tiny_run("default", dir, 3);
 }
 
 /// A copy of run `src` (config, log, checkpoints) whose config gets `top` among its top-level

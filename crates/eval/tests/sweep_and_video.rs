@@ -1,5 +1,6 @@
 //! `haic eval --video` and `haic robustness` end to end on an untrained checkpoint.
 
+mod common;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -19,15 +20,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn untrained_checkpoint(dir: &Path) -> PathBuf {
-    let cfg = haic_learn::TrainConfig {
-        num_envs: 2,
-        iterations: Some(1),
-        seed: 5,
-        checkpoint_every: 1,
-        threads: 1,
-        ..haic_learn::TrainConfig::new("default", dir)
-    };
-    haic_learn::train(cfg, &mut |_| {}).unwrap().checkpoint
+    common::tiny_run("default", dir, 5)
 }
 
 #[test]
