@@ -610,13 +610,24 @@ fn results_markdown(rows: &[(&RunResult, &EvalReport)], results: &[RunResult], o
 }
 
 /// A CSV field, quoted when it needs to be.
-/// Appends `mean, std` of each of `metrics` in `e` to a CSV row (empty cells where absent).
-fn push_metric_cells(row: &mut Vec<String>, e: &EvalReport, metrics: &[&str]) {
+/// Writes one CSV row of a table: the cells in `head`, then the run's evaluated iteration,
+/// env steps, wall minutes, seed, success rate and mean episode length, then `mean, std` of each
+/// of `metrics` (empty cells where absent).
+fn write_csv_row(csv: &mut String, mut row: Vec<String>, r: &RunResult, e: &EvalReport, metrics: &[&str]) {
+    row.extend([
+        e.iteration.to_string(),
+        num(r.run.env_steps()),
+        num(r.run.wall_minutes()),
+        opt_u64(r.run.seed).replace("--", ""),
+        num(e.success_rate),
+        num(e.mean_episode_length),
+    ]);
     for m in metrics {
         let st = e.metrics.get(*m);
         row.push(st.map_or(String::new(), |x| num(x.mean)));
         row.push(st.map_or(String::new(), |x| num(x.std)));
     }
+    let _ = writeln!(csv, "{}", row.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
 }
 
 fn csv_field(s: &str) -> String {
@@ -756,22 +767,15 @@ fn ablation(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> Option<(St
             ];
             c.extend(TABLE_METRICS.iter().map(|m| pm(e, m)));
             let _ = writeln!(md, "| {} |", c.join(" | "));
-            let mut f = vec![
+            let f = vec![
                 t.to_string(),
                 r.run.variant_label(),
                 r.run.name.clone(),
                 r.run.stage.as_str().into(),
                 r.run.residual.map_or(String::new(), |b| b.to_string()),
                 r.run.actor_input.clone().unwrap_or_default(),
-                e.iteration.to_string(),
-                num(r.run.env_steps()),
-                num(r.run.wall_minutes()),
-                opt_u64(r.run.seed).replace("--", ""),
-                num(e.success_rate),
-                num(e.mean_episode_length),
             ];
-            push_metric_cells(&mut f, e, &TABLE_METRICS);
-            let _ = writeln!(csv, "{}", f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
+            write_csv_row(&mut csv, f, r, e, &TABLE_METRICS);
         }
     }
     Some((md, csv))
@@ -866,22 +870,15 @@ fn contact_thresholds(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> 
                 opt_u64(r.run.seed),
             ]);
             let _ = writeln!(md, "| {} |", cells.join(" | "));
-            let mut f = vec![
+            let f = vec![
                 (k + 1).to_string(),
                 r.run.task.clone(),
                 r.run.method(),
                 num(c.tolerance),
                 num(c.force_threshold),
                 r.run.name.clone(),
-                e.iteration.to_string(),
-                num(r.run.env_steps()),
-                num(r.run.wall_minutes()),
-                opt_u64(r.run.seed).replace("--", ""),
-                num(e.success_rate),
-                num(e.mean_episode_length),
             ];
-            push_metric_cells(&mut f, e, &THRESHOLD_METRICS);
-            let _ = writeln!(csv, "{}", f.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
+            write_csv_row(&mut csv, f, r, e, &THRESHOLD_METRICS);
         }
     }
     Ok((md, csv))
