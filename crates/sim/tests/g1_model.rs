@@ -163,3 +163,56 @@ fn the_hand_colliders_bend_toward_the_palm_as_the_reference_hands_do() {
         }
     }
 }
+
+/// The hand colliders' torsional friction (`HAND_GEOM_ATTRS`): two capsules of the G1 hand's
+/// radius, pressed end-on with 10 N each onto opposite faces of a free box (one contact point
+/// each, as the tilted hands touch the default box; no gravity), hold it against a 0.1 Nm torque
+/// about the line between the contacts; with `ROBOT_GEOM_ATTRS` (`condim="3"`, no torsional
+/// friction) the same box spins away.
+#[test]
+fn hand_colliders_hold_a_pinched_box_against_a_torque_about_the_pinch_axis() {
+    use haic_sim::mjcf::{HAND_GEOM_ATTRS, ROBOT_GEOM_ATTRS, WORLD_GEOM_ATTRS};
+    let turned = |hand_attrs: &str| -> f64 {
+        let h = 0.15;
+        let y = h + 0.036;
+        let xml = format!(
+            r#"<mujoco>
+  <option timestep="0.005" gravity="0 0 0" iterations="10" ls_iterations="20" cone="pyramidal"/>
+  <worldbody>
+    <body name="left" pos="0 {y} 0"><joint name="lj" type="slide" axis="0 1 0"/>
+      <geom type="capsule" fromto="0 0 0 0 0.08 0" size="0.036" mass="0.5" {hand_attrs}/></body>
+    <body name="right" pos="0 -{y} 0"><joint name="rj" type="slide" axis="0 1 0"/>
+      <geom type="capsule" fromto="0 0 0 0 -0.08 0" size="0.036" mass="0.5" {hand_attrs}/></body>
+    <body name="box"><freejoint/>
+      <geom type="box" size="{h} {h} {h}" mass="1.3" {WORLD_GEOM_ATTRS} friction="0.8 0.005 0.0001"/></body>
+  </worldbody>
+</mujoco>"#
+        );
+        let path = std::env::temp_dir().join(format!("haic_pinch_{}_{}.xml", std::process::id(), hand_attrs.len()));
+        std::fs::write(&path, xml).unwrap();
+        let model = MjModel::from_xml(&path).unwrap();
+        std::fs::remove_file(&path).ok();
+        let mut data = MjData::new(&model);
+        let (l, r, b) = (1, 2, 3);
+        for _ in 0..400 {
+            data.xfrc_applied_mut()[l][1] = -10.0;
+            data.xfrc_applied_mut()[r][1] = 10.0;
+            data.xfrc_applied_mut()[b][4] = 0.1;
+            data.step();
+        }
+        let q = data.xquat()[b];
+        2.0 * q[0].abs().min(1.0).acos()
+    };
+    let (hand, plain) = (turned(HAND_GEOM_ATTRS), turned(ROBOT_GEOM_ATTRS));
+    eprintln!("turned: hand colliders {hand} rad, condim 3 {plain} rad");
+    assert!(hand < 0.05, "hand colliders let the box turn {hand} rad");
+    assert!(plain > 0.5, "condim 3 colliders held the box ({plain} rad): the test no longer discriminates");
+    // Our G1's hand colliders carry these attributes, its other colliders do not.
+    let scene = Scene::g1_flat().unwrap();
+    let m = &scene.model;
+    for (k, &g) in scene.robot.hand_geoms.iter().enumerate() {
+        assert_eq!(m.geom_condim()[g], 4, "hand {k}");
+        assert_eq!(m.geom_friction()[g][1], 0.1, "hand {k}");
+    }
+    assert_eq!(m.geom_condim()[scene.robot.foot_geoms[0]], 3);
+}
