@@ -9,7 +9,7 @@
 //!   with itself (as in HDMI's G1 configuration — self-collision is off there too);
 //! * physics at 200 Hz (`timestep` 0.005 s) with MuJoCo's Newton solver, 10 iterations.
 
-use haic_core::robot::model::{BodySpec, Collider, Shape, BODIES, COLLIDERS, HAND_COLLIDERS};
+use haic_core::robot::model::{BodySpec, Collider, Shape, BODIES, COLLIDERS};
 use haic_core::robot::{JOINT_MOTORS, JOINT_NAMES};
 use std::fmt::Write;
 
@@ -50,16 +50,6 @@ pub fn collider_geom(c: &Collider, attrs: &str) -> String {
 
 /// Contact bits and material of robot collision geoms (geom group 1: rays that look for the ground skip it).
 pub const ROBOT_GEOM_ATTRS: &str = r#"group="1" contype="2" conaffinity="1" condim="3" friction="1.0 0.005 0.0001" rgba="0.55 0.6 0.65 1""#;
-/// The hand colliders' attributes: those of [`ROBOT_GEOM_ATTRS`] with torsional friction
-/// (`condim="4"`, 0.1 m). The tilted hand capsule touches a box face at one point, and two point
-/// contacts on opposite faces cannot resist the box turning about the line between them: with
-/// `condim="3"` a pinched box spins freely in the hands (on `default` with a 10 N grip,
-/// `--grip-ff 10`, half the training episodes came to end by the object-orientation rule). The
-/// authors' scenes give the rubber-hand mesh `friction="1.0 0.1 0.1"` and let a mesh touch at
-/// several points (`multiccd`); one capsule point with their 0.1 m torsional coefficient stands
-/// in for that patch (0.02 m still let a pinched box creep 0.6 rad in 2 s under 0.1 Nm, 0.1 m
-/// 0.03 rad: `crates/sim/tests/g1_model.rs`).
-pub const HAND_GEOM_ATTRS: &str = r#"group="1" contype="2" conaffinity="1" condim="4" friction="1.0 0.1 0.0001" rgba="0.55 0.6 0.65 1""#;
 /// Contact bits of world, terrain and object geoms.
 pub const WORLD_GEOM_ATTRS: &str = r#"contype="1" conaffinity="3" condim="3""#;
 
@@ -98,8 +88,7 @@ fn write_body(out: &mut String, b: &BodySpec, depth: usize) {
         }
     }
     for c in COLLIDERS.iter().filter(|c| c.body == b.name) {
-        let attrs = if HAND_COLLIDERS.contains(&c.name) { HAND_GEOM_ATTRS } else { ROBOT_GEOM_ATTRS };
-        let _ = writeln!(out, "{pad}  {}", collider_geom(c, attrs));
+        let _ = writeln!(out, "{pad}  {}", collider_geom(c, ROBOT_GEOM_ATTRS));
     }
     if b.name == "left_wrist_yaw_link" || b.name == "right_wrist_yaw_link" {
         let side = if b.name.starts_with("left") { "left" } else { "right" };
