@@ -99,13 +99,15 @@ fn grid_with_blocker(name: &str) -> (PathBuf, PathBuf, PathBuf, PathBuf) {
 #[test]
 fn plan_errors_name_the_file_the_field_and_what_was_expected() {
     let d = tmp("plan_errors");
-    let cases: [(&str, &[&str]); 6] = [
+    let cases: [(&str, &[&str]); 8] = [
         ("tasks = [\"default\"]\nstages = [\"teacher\"]\nseed = [1]\n[train]\niterations = 1\n", &["unknown field `seed`", "seeds"]),
         ("tasks = [\"default\"]\nstages = [\"teacher\", \"distil\"]\n[train]\niterations = 1\n", &["stages[1]", "\"distil\"", "teacher, distill, finetune"]),
         ("tasks = [\"default\"]\nstages = [\"finetune\"]\n[train]\niterations = 1\n", &["stages", "finetune starts from a distill run"]),
         ("tasks = [\"default\", \"no_such_task\"]\n[train]\niterations = 1\n", &["tasks[1]", "no_such_task", "box_1"]),
         ("tasks = [\"default\"]\nvariants = [\"geo_pose\"]\n[train]\niterations = 1\n", &["variants[0]", "distill stage"]),
         ("tasks = [\"default\"]\n[train]\niterations = 1\n[train.extra]\n", &["unknown field `extra`"]),
+        ("tasks = [\"default\"]\n[train]\niterations = 1\ngrip_ff = -2.0\n", &["train.grip_ff", "-2", "a force in N"]),
+        ("tasks = [\"default\"]\n[train]\niterations = 1\nstep_mask = \"often\"\n", &["train.step_mask", "often", "\"off\" or a step count"]),
     ];
     for (i, (body, want)) in cases.iter().enumerate() {
         let plan = write_plan(&d, body);

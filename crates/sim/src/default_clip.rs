@@ -70,6 +70,13 @@ const REACH_ARM: [f64; 4] = [-1.2, 0.45, 0.0, 0.9];
 /// Deeper, the contact resolves the overlap within one substep of a reset and throws the arms off
 /// the box (1.1 cm did: the hands started 2 cm outside it, out of contact).
 pub const GRASP_DEPTH_M: f64 = 0.002;
+/// How far above the box's centre the hands' first-touch points are, m (ours). Two point
+/// contacts on opposite faces let the box turn freely about the line between them; with that
+/// line through the centre the box's pitch is neutral, so any knock (the platform's edge as it
+/// lifts off, the robot's motion) leaves it turned, and teachers with a grip lost half their
+/// training episodes to the object-orientation rule. Held above its centre the box hangs like a
+/// pendulum and levels itself (restoring torque m·g·d·sin θ, 0.38 N·m at 90° for 1.3 kg).
+pub const GRIP_ABOVE_CENTRE_M: f64 = 0.03;
 
 fn reach_key(waist_pitch: f64, arm: [f64; 4]) -> Key {
     key(0.6, -1.2, 0.9, waist_pitch, arm)
@@ -175,7 +182,8 @@ pub fn generate() -> Result<MotionClip, SimError> {
     let m = &robot_only.model;
     let box_z = PLATFORM_TOP_M + BOX_HALF_M[2];
 
-    // The reach's waist pitch (bisection: the hands' first-touch point at the box centre height)
+    // The reach's waist pitch (bisection: the hands' first-touch point `GRIP_ABOVE_CENTRE_M` above
+    // the box centre's height)
     // and its arm (shoulder roll and yaw, mirrored: a grid over the roll, a bisection on the yaw)
     // so that the arm's colliders (forearm, wrist, hand) reach `GRASP_DEPTH_M` into the box's side
     // faces and the hands are the ones that touch, as near parallel to the faces as the roll
@@ -200,7 +208,7 @@ pub fn generate() -> Result<MotionClip, SimError> {
             let mid = 0.5 * (lo + hi);
             stand(&mut sim, &reach_key(mid, arm));
             // More waist pitch lowers the hands.
-            if grip_mid(&sim)[2] > box_z {
+            if grip_mid(&sim)[2] > box_z + GRIP_ABOVE_CENTRE_M {
                 lo = mid;
             } else {
                 hi = mid;
@@ -263,7 +271,7 @@ pub fn generate() -> Result<MotionClip, SimError> {
         // From the grasp on, the box moves with the hands' first-touch points and stays level: a
         // pinch between two point contacts carries no torque about the line between them, so the
         // box cannot turn with the torso as it straightens (it used to, 1.1 rad, past the
-        // orientation termination).
+        // orientation termination); hanging below that line, gravity keeps it level.
         let (bp, bq) = if t < GRASP_FRAME {
             (box_rest.pos_m, box_rest.quat)
         } else {

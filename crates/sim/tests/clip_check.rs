@@ -109,7 +109,7 @@ fn a_saved_default_clip_loads_back_equal_up_to_f32() {
 }
 
 #[test]
-fn the_default_grasp_touches_the_box_with_the_hands_only_at_its_centre() {
+fn the_default_grasp_touches_the_box_with_the_hands_only_just_above_its_centre() {
     use haic_sim::mujoco_rs::prelude::*;
     let clip = haic_sim::default_clip::generate().unwrap();
     let cs = ClipScene::new("default", &clip).unwrap();
@@ -143,13 +143,15 @@ fn the_default_grasp_touches_the_box_with_the_hands_only_at_its_centre() {
             let want = haic_sim::default_clip::GRASP_DEPTH_M;
             assert!((depth - want).abs() < 1e-3, "frame {t}: hand {k} {depth} m deep, want {want}");
         }
-        // The box's centre is on the line between the hands' contacts (no gravity torque on a
-        // pinched box about that line): within 1 cm of the contacts' midpoint.
+        // The box's centre is `GRIP_ABOVE_CENTRE_M` below the line between the hands' contacts
+        // (the pinched box hangs from it and levels itself; through the centre its pitch was
+        // neutral): within 1 cm, and not forward or back of it by more than 1 cm.
         let n = touch.len() as f64;
         let mid: Vec<f64> = (0..3).map(|k| touch.iter().map(|p| p[k]).sum::<f64>() / n).collect();
         let centre = d.xpos()[the_box.body];
-        let off = ((mid[0] - centre[0]).powi(2) + (mid[2] - centre[2]).powi(2)).sqrt();
-        assert!(off < 0.01, "frame {t}: contacts' midpoint {mid:?}, box centre {centre:?}");
+        let above = mid[2] - centre[2];
+        let want = haic_sim::default_clip::GRIP_ABOVE_CENTRE_M;
+        assert!((above - want).abs() < 0.01 && (mid[0] - centre[0]).abs() < 0.01, "frame {t}: contacts' midpoint {mid:?}, box centre {centre:?}");
         // Level: point contacts cannot turn the box about the line between them (it used to turn
         // 1.1 rad with the torso).
         let q = clip.body_quat_w(t)[28];

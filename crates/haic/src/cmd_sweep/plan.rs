@@ -124,6 +124,13 @@ pub struct TrainOverrides {
     pub priv_encoder: Option<String>,
     /// `mse` or `kl` (`--distill-loss`; distill stage only). Default `mse`.
     pub distill_loss: Option<String>,
+    /// `on` or `off` (`--gravity-ff`: the residual teacher's gravity compensation). Default `off`.
+    pub gravity_ff: Option<String>,
+    /// Grip feedforward, N per hand (`--grip-ff`, ≥ 0; 0 = off). Default off.
+    pub grip_ff: Option<f64>,
+    /// PPO's step mask (`--step-mask`): `"K"` leaves rows at episode step ≤ K out of the
+    /// losses, `"off"` counts every row. Default `"1"`.
+    pub step_mask: Option<String>,
 }
 
 impl TrainOverrides {
@@ -132,7 +139,7 @@ impl TrainOverrides {
         macro_rules! pick {
             ($($f:ident),*) => { TrainOverrides { $($f: over.$f.clone().or_else(|| self.$f.clone())),* } };
         }
-        pick!(envs, iterations, minutes, mini_batches, checkpoint_every, keep_checkpoints, threads, eval_every, init_std, actor_obs, residual, start_sampling, priv_encoder, distill_loss)
+        pick!(envs, iterations, minutes, mini_batches, checkpoint_every, keep_checkpoints, threads, eval_every, init_std, actor_obs, residual, start_sampling, priv_encoder, distill_loss, gravity_ff, grip_ff, step_mask)
     }
 }
 
@@ -266,6 +273,17 @@ fn check_overrides(file: &Path, table: &str, o: &TrainOverrides) -> Result<()> {
     one_of(file, &f("start_sampling"), &o.start_sampling, &["adaptive", "uniform"])?;
     one_of(file, &f("priv_encoder"), &o.priv_encoder, &["on", "off"])?;
     one_of(file, &f("distill_loss"), &o.distill_loss, &["mse", "kl"])?;
+    one_of(file, &f("gravity_ff"), &o.gravity_ff, &["on", "off"])?;
+    if let Some(n) = o.grip_ff {
+        if !(n.is_finite() && n >= 0.0) {
+            return Err(err_field(file, &f("grip_ff"), &n.to_string(), "a force in N ≥ 0 (0 = off)"));
+        }
+    }
+    if let Some(m) = &o.step_mask {
+        if m != "off" && m.parse::<u32>().is_err() {
+            return Err(err_field(file, &f("step_mask"), &format!("{m:?}"), "\"off\" or a step count ≥ 0 as a string, e.g. \"1\""));
+        }
+    }
     Ok(())
 }
 
@@ -449,6 +467,9 @@ pub fn load(path: &Path) -> Result<LoadedPlan> {
                     push("--start-sampling", o.start_sampling.clone());
                     push("--priv-encoder", o.priv_encoder.clone());
                     push("--distill-loss", o.distill_loss.clone());
+                    push("--gravity-ff", o.gravity_ff.clone());
+                    push("--grip-ff", o.grip_ff.map(|n| if n == 0.0 { "off".to_string() } else { n.to_string() }));
+                    push("--step-mask", o.step_mask.clone());
                     push("--data", data.as_ref().map(|d| d.display().to_string()));
                     flags.push("--seed".into());
                     flags.push(seed.to_string());
