@@ -214,16 +214,22 @@ fn grip_actions_press_the_labelled_hands_toward_the_object() {
     for (a, b) in g.iter().zip(&g2) {
         assert!((2.0 * a - b).abs() < 1e-5, "linear in the force: {a} {b}");
     }
-    // Physics: five steps from a held frame with the reference action, with and without 10 N.
+    // Physics: the hands' mean contact force over ten steps from a held frame with the reference
+    // action, with and without 10 N (a step's reading can be 0 where a hand bounces).
     let pressed = |grip_n: f64| {
         let mut v = haic_env::VecEnv::new(spec.clone(), 1, 1, 1).unwrap();
         v.reset_all(Some(grasp + 15));
-        for _ in 0..5 {
+        let mut mean = [0.0; 2];
+        for _ in 0..10 {
             let mut a = v.ref_actions.clone();
             v.add_feedforward(haic_env::Feedforward { gravity: false, grip_n }, &mut a);
             v.step(&a).unwrap();
+            let f = v.envs()[0].end_effector_forces()[0];
+            for k in 0..2 {
+                mean[k] += f[k] / 10.0;
+            }
         }
-        v.envs()[0].end_effector_forces()[0]
+        mean
     };
     let (without, with) = (pressed(0.0), pressed(10.0));
     for k in 0..2 {
