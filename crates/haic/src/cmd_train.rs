@@ -345,8 +345,9 @@ pub struct EvalArgs {
     pub checkpoint: Option<PathBuf>,
     /// Evaluate a trivial policy instead of a checkpoint: `zero` (standing still: the default
     /// pose as target), `reference` (the clip's joints as targets: an untrained residual
-    /// teacher) or `reference_gravity` (those plus the upper body's gravity compensation: an
-    /// untrained `--gravity-ff on` teacher). Needs `--task`.
+    /// teacher), `reference_gravity` (those plus the upper body's gravity compensation: an
+    /// untrained `--gravity-ff on` teacher) or `reference_grip` (the clip's joints plus a 10 N
+    /// grip: an untrained `--grip-ff 10` teacher). Needs `--task`.
     #[arg(long, requires = "task")]
     pub baseline: Option<String>,
     /// Task (default: the checkpoint's own).
