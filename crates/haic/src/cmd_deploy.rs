@@ -290,6 +290,9 @@ pub fn student_artifact(ckpt: &Path, task: Option<&str>, data: Option<&Path>) ->
     }
     let wm = &sp.world_model;
     let (cfg, v) = (wm.config(), wm.config().variant);
+    if v.history() {
+        bail!("{file}: an `{}` student reads a proprioceptive history of {} steps, which the deploy runtime does not keep: it evaluates (`haic eval`) but does not export", v.as_str(), cfg.history_steps);
+    }
     let net = StudentNet {
         spec: StudentSpec {
             variant: v.as_str().into(),

@@ -35,9 +35,11 @@ pub struct TrainArgs {
     #[arg(long, default_value = "mse")]
     pub distill_loss: String,
     /// The student's world-model variant (the paper's ablation; `--stage distill`, carried on
-    /// into stage 2): `proprio`, `vec_pose`, `vec_dyn`, `geo_pose` or `haic` (default). The
-    /// baseline `hdmi_star` (HDMI*: a deployable actor trained by PPO from scratch, no object
-    /// estimate) is `--stage teacher` with the actor on the `policy` group; `rma` is not built.
+    /// into stage 2): `proprio`, `vec_pose`, `vec_dyn`, `geo_pose` or `haic` (default), or the
+    /// baseline `rma` (the privilege adapter reads the last 25 steps of proprioception instead
+    /// of an object estimate). The baseline `hdmi_star` (HDMI*: a deployable actor trained by
+    /// PPO from scratch, no object estimate) is `--stage teacher` with the actor on the
+    /// `policy` group.
     #[arg(long)]
     pub variant: Option<String>,
     /// Parallel environments.
@@ -232,7 +234,6 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
     match a.variant.as_deref() {
         Some("hdmi_star") if !distill && !finetune => cfg.actor_policy_only = true,
         Some("hdmi_star") => bail!("--variant hdmi_star is trained from scratch by PPO: use it with --stage teacher"),
-        Some("rma") => bail!("--variant rma (a latent adapted from a long proprioceptive history) is not built"),
         Some(v) if !distill => bail!("--variant {v} is a world-model variant of the student: it goes with --stage distill (stage 2 keeps stage 1's)"),
         _ => {}
     }
@@ -289,7 +290,7 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
         s1.distill.loss = loss;
         if let Some(v) = &a.variant {
             s1.world_model.variant = haic_learn::world_model::Variant::parse(v).with_context(|| {
-                format!("--variant {v}: expected proprio, vec_pose, vec_dyn, geo_pose or haic for --stage distill (hdmi_star goes with --stage teacher)")
+                format!("--variant {v}: expected proprio, vec_pose, vec_dyn, geo_pose, haic or rma for --stage distill (hdmi_star goes with --stage teacher)")
             })?;
         }
         cfg.stage1 = Some(s1);

@@ -117,6 +117,14 @@ fn a_student_exports_runs_on_the_runtime_and_matches_haic_learn_and_onnx() {
         assert!(act <= 1e-4, "{name}: the runtime acts as haic-learn's StudentPolicy (worst {act})");
         assert!(onnx <= 1e-5, "{name}: ONNX (tract) vs runtime actions (worst {onnx})");
     }
+    // An rma student keeps a proprioceptive history the runtime does not: refused, saying why.
+    let rma = tmp("rma");
+    stage1(&rma, WorldModelConfig { variant: Variant::Rma, history_steps: 4, ..Default::default() });
+    let e = run_export(ExportArgs { checkpoint: rma.clone(), out: rma.join("rma.onnx"), task: None, data: None, prefix: "ac".into() }).unwrap_err();
+    let e = format!("{e:#}");
+    assert!(e.contains("rma") && e.contains("history") && e.contains("does not export"), "{e}");
+    assert!(!rma.join("rma.onnx").exists() && !rma.join("rma.haic").exists(), "nothing written");
+    let _ = std::fs::remove_dir_all(&rma);
     // A teacher checkpoint is not taken for a student; a stage-1 artifact says what it holds.
     let art = PolicyArtifact::load(a.join("export/haic_stage1.haic")).unwrap();
     let st = art.contract.student.as_ref().unwrap();

@@ -20,7 +20,9 @@
 //!
 //! The `policy` input of both the world model and the student is the first `P` columns of the
 //! teacher's normalized actor input (the teacher's running normalizer over `policy ++
-//! privileged`; the student inherits its `policy` slice).
+//! privileged`; the student inherits its `policy` slice). For the `rma` variant each row also
+//! carries its proprioceptive history ([`crate::world_model::history`]), pushed from those
+//! normalized rows as the rollout runs.
 //!
 //! Checkpoint tensors: `wm.*` ([`WorldModel::save`]) and `student.*` ([`Distiller::save`]);
 //! the [`Stage1Config`] goes into the checkpoint's metadata (`stage1`).
@@ -33,7 +35,7 @@ use serde::{Deserialize, Serialize};
 use crate::distill::{DistillConfig, Distiller};
 use crate::modules::StudentActor;
 use crate::ppo::{randperm, Ppo, Rollout};
-use crate::world_model::{PrivilegeInput, WorldModel, WorldModelBatch, WorldModelConfig};
+use crate::world_model::{HistorySpec, PrivilegeInput, ProprioHistory, WorldModel, WorldModelBatch, WorldModelConfig};
 use crate::LearnError;
 
 /// Stage-1 hyper-parameters; missing fields take the default, unknown ones are refused.
@@ -174,13 +176,18 @@ pub struct Stage1 {
     first: Vec<u8>,
     /// 1 where the env's current observation is its episode's first `[N]`.
     env_first: Vec<u8>,
+    /// The `rma` variant's per-env history ring (built at the first record).
+    history: Option<ProprioHistory>,
+    /// Its rows per rollout row `[T·N, H·87]` (empty for the other variants).
+    history_rows: Vec<f32>,
 }
 
 impl Stage1 {
     /// Fresh learners for a task whose `policy` group has `policy_dim` features, `num_objects`
     /// objects with canonical clouds `points` `[O, 128, 3]`, a teacher latent of `latent_dim`
     /// and a teacher actor with `actor_hidden` widths and log σ `teacher_log_std` `[23]`; weights
-    /// from `seed` (world model, then student), `num_envs` envs, `steps` rollout steps.
+    /// from `seed` (world model, then student); `history` is the `rma` variant's history layout
+    /// (`None` for the others).
     ///
     /// # Errors
     /// [`LearnError::Config`] on invalid configs or a latent width that differs from the world
@@ -191,6 +198,7 @@ impl Stage1 {
         policy_dim: usize,
         num_objects: usize,
         points: Vec<f32>,
+        history: Option<HistorySpec>,
         latent_dim: usize,
         actor_hidden: &[usize],
         teacher_log_std: &[f32],
@@ -204,7 +212,7 @@ impl Stage1 {
                 cfg.world_model.latent_dim
             )));
         }
-        let wm = WorldModel::new(cfg.world_model.clone(), policy_dim, num_objects, points, seed ^ 0x57A6_E001, threads)?;
+        let wm = WorldModel::new_with_history(cfg.world_model.clone(), policy_dim, num_objects, points, history, seed ^ 0x57A6_E001, threads)?;
         let mut rng = Rng::new(seed ^ 0x57A6_E002);
         let student = StudentActor::new(policy_dim, latent_dim, actor_hidden, NUM_ACTIONS, 1.0, &mut rng)?;
         let mut distiller = Distiller::new(cfg.distill.clone(), student, threads)?;
@@ -215,7 +223,19 @@ impl Stage1 {
     fn from_parts(cfg: Stage1Config, world_model: WorldModel, distiller: Distiller) -> Self {
         let policy_dim = world_model.policy_dim();
         let wm_dim = haic_env::obs::OBJECT_STATE_DIM * world_model.num_objects();
-        Stage1 { cfg, world_model, distiller, policy_dim, wm_dim, targets: Vec::new(), ref_actions: Vec::new(), first: Vec::new(), env_first: Vec::new() }
+        Stage1 {
+            cfg,
+            world_model,
+            distiller,
+            policy_dim,
+            wm_dim,
+            targets: Vec::new(),
+            ref_actions: Vec::new(),
+            first: Vec::new(),
+            env_first: Vec::new(),
+            history: None,
+            history_rows: Vec::new(),
+        }
     }
 
     /// The hyper-parameters.
@@ -224,19 +244,30 @@ impl Stage1 {
     }
 
     /// Records rollout step `t` of `venv` (call before stepping it): the `world_model` target,
-    /// the reference action and whether each env's observation starts an episode. A
-    /// (re)created `VecEnv` has just reset every env, so the first call after construction
-    /// marks every env as first.
-    pub fn record(&mut self, t: usize, steps: usize, venv: &VecEnv, ff: haic_env::Feedforward) {
+    /// the reference action and whether each env's observation starts an episode; for `rma`,
+    /// the history after pushing this step's normalized actor input `actor_obs` `[N, stride]`
+    /// (its first `P` columns the `policy` group). A (re)created `VecEnv` has just reset every
+    /// env, so the first call after construction marks every env as first.
+    pub fn record(&mut self, t: usize, steps: usize, venv: &VecEnv, ff: haic_env::Feedforward, actor_obs: &[f32], stride: usize) {
         let n = venv.num_envs();
         let w = self.wm_dim;
+        let hd = self.world_model.history_dim();
         if self.targets.len() != steps * n * w {
             self.targets = vec![0.0; steps * n * w];
             self.ref_actions = vec![0.0; steps * n * NUM_ACTIONS];
             self.first = vec![0; steps * n];
+            self.history_rows = vec![0.0; steps * n * hd];
         }
         if self.env_first.len() != n {
             self.env_first = vec![1; n];
+        }
+        if let Some(spec) = self.world_model.history() {
+            if self.history.as_ref().is_none_or(|h| h.num_envs() != n) {
+                self.history = Some(ProprioHistory::new(spec.clone(), n));
+            }
+            let h = self.history.as_mut().expect("just built");
+            h.push(actor_obs, stride, &self.env_first);
+            self.history_rows[t * n * hd..(t + 1) * n * hd].copy_from_slice(h.rows());
         }
         self.targets[t * n * w..(t + 1) * n * w].copy_from_slice(&venv.world_model);
         let refs = &mut self.ref_actions[t * n * NUM_ACTIONS..(t + 1) * n * NUM_ACTIONS];
@@ -279,7 +310,9 @@ impl Stage1 {
         let l = self.world_model.latent_dim();
         let mut acc = [0f64; 13];
         let mut batches = 0usize;
+        let hd = self.world_model.history_dim();
         let (mut obs, mut pol, mut tgt, mut mu, mut x) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut hist = Vec::new();
         if !keep.is_empty() {
             let nb = self.cfg.mini_batches.min(keep.len());
             for _ in 0..self.cfg.epochs {
@@ -289,6 +322,7 @@ impl Stage1 {
                     obs.clear();
                     pol.clear();
                     tgt.clear();
+                    hist.clear();
                     let mut refs = Vec::with_capacity(b * a);
                     for &k in chunk {
                         let r = keep[k];
@@ -296,6 +330,7 @@ impl Stage1 {
                         obs.extend_from_slice(row);
                         pol.extend_from_slice(&row[..p]);
                         tgt.extend_from_slice(&self.targets[r * w..(r + 1) * w]);
+                        hist.extend_from_slice(&self.history_rows[r * hd..(r + 1) * hd]);
                         refs.extend_from_slice(&self.ref_actions[r * a..(r + 1) * a]);
                     }
                     mu.resize(b * a, 0.0);
@@ -307,7 +342,7 @@ impl Stage1 {
                     }
                     let z = ppo.priv_feature(&obs, b).expect("checked: the teacher has an encoder").to_vec();
                     let wm = self.world_model.update(
-                        &WorldModelBatch { rows: b, policy: &pol, object_state: &tgt, target_latent: &z },
+                        &WorldModelBatch { rows: b, policy: &pol, history: &hist, object_state: &tgt, target_latent: &z },
                         PrivilegeInput::TeacherForced,
                     )?;
                     x.resize(b * (p + l), 0.0);

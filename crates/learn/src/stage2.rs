@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 use crate::modules::TeacherActor;
 use crate::ppo::{concat_rows, randperm, ActorCritic, Ppo, PpoConfig, Rollout};
 use crate::stage1::{Stage1, Stage1Log};
-use crate::world_model::{PrivilegeInput, Weights, WorldModel, WorldModelBatch, WorldModelConfig};
+use crate::world_model::{PrivilegeInput, ProprioHistory, Weights, WorldModel, WorldModelBatch, WorldModelConfig};
 use crate::LearnError;
 
 /// Stage-2 hyper-parameters; missing fields take the default, unknown ones are refused.
@@ -105,6 +105,10 @@ pub struct Stage2 {
     /// 1 where the row is an episode's first observation `[T·N]`.
     first: Vec<u8>,
     env_first: Vec<u8>,
+    /// The `rma` variant's per-env history ring (built at the first rollout).
+    history: Option<ProprioHistory>,
+    /// Its rows per rollout row `[T·N, H·87]` (empty for the other variants).
+    history_rows: Vec<f32>,
 }
 
 /// The `policy` slice `[..P]` of a normalizer over `policy ++ privileged`, with its eps and clip.
@@ -157,6 +161,8 @@ impl Stage2 {
             latents: Vec::new(),
             first: Vec::new(),
             env_first: Vec::new(),
+            history: None,
+            history_rows: Vec::new(),
         }
     }
 
@@ -176,7 +182,14 @@ impl Stage2 {
         let (p, q, _) = venv.dims();
         let (w, l) = (haic_env::obs::OBJECT_STATE_DIM * self.world_model.num_objects(), self.world_model.latent_dim());
         let (da, dc) = (p + l, p + q);
+        let hd = self.world_model.history_dim();
+        if let Some(spec) = self.world_model.history() {
+            if self.history.as_ref().is_none_or(|h| h.num_envs() != n) {
+                self.history = Some(ProprioHistory::new(spec.clone(), n));
+            }
+        }
         if self.first.len() != steps * n {
+            self.history_rows = vec![0.0; steps * n * hd];
             self.policy = vec![0.0; steps * n * p];
             self.targets = vec![0.0; steps * n * w];
             self.latents = vec![0.0; steps * n * l];
@@ -201,7 +214,15 @@ impl Stage2 {
             if ppo.ac.normalize {
                 self.policy_norm.normalize(&mut pn);
             }
-            self.world_model.infer(&pn, n, Weights::Ema, &mut s_hat, &mut z_hat)?;
+            let hist: &[f32] = match self.history.as_mut() {
+                Some(h) => {
+                    h.push(&pn, p, &self.env_first);
+                    self.history_rows[t * n * hd..(t + 1) * n * hd].copy_from_slice(h.rows());
+                    h.rows()
+                }
+                None => &[],
+            };
+            self.world_model.infer(&pn, hist, n, Weights::Ema, &mut s_hat, &mut z_hat)?;
             concat_rows(&pn, p, &z_hat, l, &mut ro.actor_obs[t * n * da..(t + 1) * n * da]);
             // The world model's training rows: the teacher's latent is the privilege target.
             self.teacher.normalize_actor(&raw, false, &mut tnorm);
@@ -255,25 +276,28 @@ impl Stage2 {
         let t0 = std::time::Instant::now();
         let rows = self.first.len();
         let (p, w, l) = (self.world_model.policy_dim(), haic_env::obs::OBJECT_STATE_DIM * self.world_model.num_objects(), self.world_model.latent_dim());
+        let hd = self.world_model.history_dim();
         let keep: Vec<usize> = (0..rows).filter(|&r| self.first[r] == 0).collect();
         let mut acc = [0f64; 11];
         let mut batches = 0usize;
         if !keep.is_empty() && self.cfg.epochs > 0 {
             let nb = self.cfg.mini_batches.min(keep.len());
-            let (mut pol, mut tgt, mut lat) = (Vec::new(), Vec::new(), Vec::new());
+            let (mut pol, mut tgt, mut lat, mut hist) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
             for _ in 0..self.cfg.epochs {
                 let perm = randperm(keep.len(), rng);
                 for chunk in perm.chunks(keep.len().div_ceil(nb)) {
                     pol.clear();
                     tgt.clear();
                     lat.clear();
+                    hist.clear();
                     for &k in chunk {
                         let r = keep[k];
                         pol.extend_from_slice(&self.policy[r * p..(r + 1) * p]);
                         tgt.extend_from_slice(&self.targets[r * w..(r + 1) * w]);
                         lat.extend_from_slice(&self.latents[r * l..(r + 1) * l]);
+                        hist.extend_from_slice(&self.history_rows[r * hd..(r + 1) * hd]);
                     }
-                    let b = WorldModelBatch { rows: chunk.len(), policy: &pol, object_state: &tgt, target_latent: &lat };
+                    let b = WorldModelBatch { rows: chunk.len(), policy: &pol, history: &hist, object_state: &tgt, target_latent: &lat };
                     let st = self.world_model.update(&b, PrivilegeInput::Predicted)?;
                     let e = &st.errors;
                     let vals = [

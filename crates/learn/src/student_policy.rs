@@ -16,13 +16,18 @@
 //!
 //! After [`StudentPolicy::act_env`], [`StudentPolicy::state_estimate`] holds the object adapter's
 //! `ŝ` of that step, which the evaluation compares with the simulator's object state.
+//!
+//! An `rma` student keeps a proprioceptive history per env ([`crate::world_model::history`]):
+//! [`StudentPolicy::act_env`] restarts an env's history where its episode has just begun
+//! (episode step 0); [`StudentPolicy::act`] continues it (a fresh policy starts each env's
+//! history at its first call).
 
 use haic_env::VecEnv;
 use haic_nn::{Mlp, RunningNorm, Tape};
 
 use crate::checkpoint::LoadedCheckpoint;
 use crate::ppo::{concat_rows, ActorCritic};
-use crate::world_model::{Weights, WorldModel};
+use crate::world_model::{ProprioHistory, Weights, WorldModel};
 use crate::LearnError;
 
 /// A student's deterministic policy (see the module docs).
@@ -43,6 +48,9 @@ pub struct StudentPolicy {
     s_hat: Vec<f32>,
     z_hat: Vec<f32>,
     x: Vec<f32>,
+    /// The `rma` variant's per-env history (built at the first call).
+    history: Option<ProprioHistory>,
+    first: Vec<u8>,
 }
 
 impl StudentPolicy {
@@ -98,6 +106,8 @@ impl StudentPolicy {
             s_hat: Vec::new(),
             z_hat: Vec::new(),
             x: Vec::new(),
+            history: None,
+            first: Vec::new(),
         })
     }
 
@@ -111,6 +121,12 @@ impl StudentPolicy {
     /// # Errors
     /// [`LearnError::Config`] on wrong lengths.
     pub fn act(&mut self, policy: &[f32], n: usize, out: &mut [f32]) -> Result<(), LearnError> {
+        self.first.clear();
+        self.first.resize(n, 0);
+        self.act_inner(policy, n, out)
+    }
+
+    fn act_inner(&mut self, policy: &[f32], n: usize, out: &mut [f32]) -> Result<(), LearnError> {
         let (p, l) = (self.policy_dim(), self.world_model.latent_dim());
         let w = haic_env::obs::OBJECT_STATE_DIM * self.world_model.num_objects();
         if policy.len() != n * p || out.len() != n * self.actor.out_dim() {
@@ -128,7 +144,18 @@ impl StudentPolicy {
         }
         self.s_hat.resize(n * w, 0.0);
         self.z_hat.resize(n * l, 0.0);
-        self.world_model.infer(&self.pn, n, Weights::Ema, &mut self.s_hat, &mut self.z_hat)?;
+        let hist: &[f32] = match self.world_model.history() {
+            Some(spec) => {
+                if self.history.as_ref().is_none_or(|h| h.num_envs() != n) {
+                    self.history = Some(ProprioHistory::new(spec.clone(), n));
+                }
+                let h = self.history.as_mut().expect("just built");
+                h.push(&self.pn, p, &self.first);
+                h.rows()
+            }
+            None => &[],
+        };
+        self.world_model.infer(&self.pn, hist, n, Weights::Ema, &mut self.s_hat, &mut self.z_hat)?;
         self.x.resize(n * (p + l), 0.0);
         concat_rows(&self.pn, p, &self.z_hat, l, &mut self.x);
         out.copy_from_slice(self.actor.forward(&mut self.tape, &self.x, n));
@@ -140,7 +167,9 @@ impl StudentPolicy {
     /// # Errors
     /// As [`StudentPolicy::act`] (a task whose `policy` group is not the student's width).
     pub fn act_env(&mut self, venv: &VecEnv, out: &mut [f32]) -> Result<(), LearnError> {
-        self.act(&venv.policy, venv.num_envs(), out)
+        self.first.clear();
+        self.first.extend(venv.envs().iter().map(|e| (e.episode_steps() == 0) as u8));
+        self.act_inner(&venv.policy, venv.num_envs(), out)
     }
 
     /// `ŝ` of the last [`StudentPolicy::act`] `[n, 21·O]` (layout of `world_model::object_adapter`).

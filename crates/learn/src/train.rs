@@ -486,7 +486,10 @@ impl Trainer {
                     ensure_no_checkpoints(&cfg.out_dir)?;
                     let teacher = lc.learner(threads)?;
                     let s1 = Stage1::load(s1cfg.clone(), &lc.ckpt, threads)?;
-                    let mut s2cfg = cfg.stage2.clone().unwrap_or(Stage2Config { world_model: s1cfg.world_model, ..Default::default() });
+                    let mut s2cfg = cfg.stage2.clone().unwrap_or_default();
+                    // The world model continues stage 1's (its variant, sizes and history): its
+                    // config is recorded as it is, whatever a given Stage2Config said.
+                    s2cfg.world_model = s1cfg.world_model.clone();
                     s2cfg.teacher_residual_actions = meta.contract.residual_actions;
                     let (ppo, s2) = Stage2::handover(s2cfg, teacher, s1, threads)?;
                     (ppo, s2, cfg.out_dir.clone())
@@ -647,11 +650,17 @@ impl Trainer {
                     ));
                 };
                 let points = crate::world_model::canonical_points(&spec)?;
+                let history = if s1cfg.world_model.variant.history() {
+                    Some(crate::world_model::HistorySpec::from_layout(&spec.layout.policy, s1cfg.world_model.history_steps)?)
+                } else {
+                    None
+                };
                 Some(Stage1::new(
                     s1cfg.clone(),
                     p,
                     spec.objects.len(),
                     points,
+                    history,
                     latent,
                     &ppo.ac.actor.hidden(),
                     &ppo.ac.dist.log_std.values,
@@ -852,7 +861,7 @@ impl Trainer {
                 sample
             };
             if let Some(s1) = self.stage1.as_mut() {
-                s1.record(t, steps, &self.venv, self.contract.feedforward());
+                s1.record(t, steps, &self.venv, self.contract.feedforward(), &ro.actor_obs[t * n * da..(t + 1) * n * da], da);
             }
             let t1 = Instant::now();
             self.venv.step(env_act)?;

@@ -26,7 +26,7 @@ use std::path::{Path, PathBuf};
 /// The three training stages, in chain order.
 pub const STAGES: [&str; 3] = ["teacher", "distill", "finetune"];
 /// The paper's world-model variants (the student's privilege adapter inputs; `--stage distill`).
-pub const WM_VARIANTS: [&str; 5] = ["proprio", "vec_pose", "vec_dyn", "geo_pose", "haic"];
+pub const WM_VARIANTS: [&str; 6] = ["proprio", "vec_pose", "vec_dyn", "geo_pose", "haic", "rma"];
 /// Baselines that are a teacher stage alone: the privileged teacher and HDMI*.
 pub const TEACHER_VARIANTS: [&str; 2] = ["teacher", "hdmi_star"];
 
@@ -341,10 +341,8 @@ pub fn load(path: &Path) -> Result<LoadedPlan> {
             if plan.stages != ["teacher"] {
                 return Err(err_field(file, &field, &format!("{v:?}"), "the baselines `teacher` and `hdmi_star` are a teacher stage alone (stages = [\"teacher\"])"));
             }
-        } else if v == "rma" {
-            return Err(err_field(file, &field, "\"rma\"", "a built variant (rma is not built): proprio, vec_pose, vec_dyn, geo_pose, haic, teacher or hdmi_star"));
         } else {
-            return Err(err_field(file, &field, &format!("{v:?}"), "one of proprio, vec_pose, vec_dyn, geo_pose, haic, teacher, hdmi_star"));
+            return Err(err_field(file, &field, &format!("{v:?}"), "one of proprio, vec_pose, vec_dyn, geo_pose, haic, rma, teacher, hdmi_star"));
         }
         if variants[..i].contains(v) {
             return Err(err_field(file, &field, &format!("{v:?}"), "each variant once"));

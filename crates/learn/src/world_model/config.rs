@@ -41,6 +41,10 @@ pub struct WorldModelConfig {
     /// EMA rate `r` of `ema ← ema + r·(online − ema)`, per PPO iteration. Default 0.04 (code;
     /// the paper only says an EMA drives the rollouts).
     pub ema_rate: f32,
+    /// Frames of proprioceptive history the `rma` variant's privilege adapter reads, control
+    /// steps (20 ms each). Default 25 = 0.5 s, RMA's window (Kumar et al. 2021: 50 steps at
+    /// 100 Hz); ignored by the other variants.
+    pub history_steps: usize,
 }
 
 impl Default for WorldModelConfig {
@@ -56,6 +60,7 @@ impl Default for WorldModelConfig {
             learning_rate: 3e-4,
             max_grad_norm: 1.0,
             ema_rate: 0.04,
+            history_steps: 25,
         }
     }
 }
@@ -97,6 +102,9 @@ impl WorldModelConfig {
                 "`max_grad_norm` must be > 0, got {}",
                 self.max_grad_norm
             ));
+        }
+        if self.variant.history() && self.history_steps == 0 {
+            return bad("`history_steps` must be ≥ 1 for the rma variant".into());
         }
         if !(self.ema_rate > 0.0 && self.ema_rate <= 1.0) {
             return bad(format!(

@@ -17,7 +17,8 @@
 //! | [`privilege_adapter`] | the MLP to the teacher's latent, its input layout, its input gradient |
 //! | [`loss`] | Eq. 3: `λ_obj·MSE(ŝ, s) + λ_priv·MSE(ẑ, z)` and its gradient |
 //! | [`ema`] | the EMA copies of both adapters (rate 0.04 per iteration) |
-//! | [`variant`] | the paper's ablation: which outputs the privilege adapter reads (`proprio` … `haic`) |
+//! | [`variant`] | the paper's ablation: which outputs the privilege adapter reads (`proprio` … `haic`, and the `rma` baseline) |
+//! | [`history`] | the `rma` baseline's proprioceptive history: which `policy` columns make a frame, the per-env ring |
 //! | [`config`] | [`WorldModelConfig`]: every hyper-parameter with its default and source |
 //! | [`model`] | [`WorldModel`]: the chain, one Adam and one grad-norm bound per adapter, EMA, checkpoint |
 //!
@@ -50,6 +51,7 @@
 
 pub mod config;
 pub mod ema;
+pub mod history;
 pub mod loss;
 pub mod model;
 pub mod object_adapter;
@@ -61,6 +63,7 @@ pub mod variant;
 mod tests;
 
 pub use config::WorldModelConfig;
+pub use history::{HistorySpec, ProprioHistory};
 pub use loss::WorldModelLoss;
 pub use model::{PrivilegeInput, Weights, WorldModel, WorldModelBatch, WorldModelStats};
 pub use object_adapter::{object_errors, MeanStd, ObjectAdapter, ObjectErrors};

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::config::WorldModelConfig;
 use super::ema::{ema_update, hard_copy};
+use super::history::HistorySpec;
 use super::loss::{mse_backward, world_model_loss, WorldModelLoss};
 use super::object_adapter::{object_errors, ObjectAdapter, ObjectErrors};
 use super::privilege_adapter::PrivilegeAdapter;
@@ -43,6 +44,9 @@ pub struct WorldModelBatch<'a> {
     pub rows: usize,
     /// Normalized `policy` observations `[rows, policy_dim]`.
     pub policy: &'a [f32],
+    /// The `rma` variant's proprioceptive histories `[rows, H·87]` ([`super::history`]); empty
+    /// for the other variants.
+    pub history: &'a [f32],
     /// True object states, the env's `world_model` group `[rows, 21·O]` (root frame; m, m/s,
     /// m/s², rad/s, rad/s²). Rows from the first step of an episode have no acceleration and
     /// should be left out.
@@ -120,6 +124,8 @@ pub struct WorldModel {
     privilege_adam: Adam,
     /// Canonical clouds `[O, 128, 3]`, object body frames, m.
     points: Vec<f32>,
+    /// The `rma` variant's history layout (`None` for the other variants).
+    history: Option<HistorySpec>,
     updates: u64,
     train: Chain,
     infer: Chain,
@@ -132,12 +138,32 @@ impl WorldModel {
     /// over `threads`.
     ///
     /// # Errors
-    /// [`LearnError::Config`] on an invalid config, zero objects or a wrong `points` length.
+    /// [`LearnError::Config`] on an invalid config, zero objects or a wrong `points` length,
+    /// and for the `rma` variant (which needs [`WorldModel::new_with_history`]).
     pub fn new(
         cfg: WorldModelConfig,
         policy_dim: usize,
         num_objects: usize,
         points: Vec<f32>,
+        seed: u64,
+        threads: usize,
+    ) -> Result<Self, LearnError> {
+        Self::new_with_history(cfg, policy_dim, num_objects, points, None, seed, threads)
+    }
+
+    /// [`WorldModel::new`] with the history layout the `rma` variant reads (`None` for the
+    /// others; build it with [`HistorySpec::from_layout`] from the task's `policy` group and
+    /// [`WorldModelConfig::history_steps`]).
+    ///
+    /// # Errors
+    /// As [`WorldModel::new`]; a history given to a variant without one or missing for `rma`,
+    /// or one whose frames need columns past `policy_dim`.
+    pub fn new_with_history(
+        cfg: WorldModelConfig,
+        policy_dim: usize,
+        num_objects: usize,
+        points: Vec<f32>,
+        history: Option<HistorySpec>,
         seed: u64,
         threads: usize,
     ) -> Result<Self, LearnError> {
@@ -148,6 +174,7 @@ impl WorldModel {
             policy_dim,
             num_objects,
             cfg.variant,
+            history.as_ref().map_or(0, |h| h.dim()),
             &cfg.privilege_hidden,
             cfg.latent_dim,
             &mut rng,
@@ -159,10 +186,12 @@ impl WorldModel {
             object,
             privilege,
             points,
+            history,
             threads,
         )
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn from_parts(
         cfg: WorldModelConfig,
         object: ObjectAdapter,
@@ -170,9 +199,21 @@ impl WorldModel {
         ema_object: ObjectAdapter,
         ema_privilege: PrivilegeAdapter,
         points: Vec<f32>,
+        history: Option<HistorySpec>,
         threads: usize,
     ) -> Result<Self, LearnError> {
         let o = object.num_objects();
+        if let Some(h) = &history {
+            if h.min_policy_dim() > object.in_dim() || h.steps != cfg.history_steps {
+                return Err(LearnError::Config(format!(
+                    "world model: a history of {} frames over `policy` columns up to {}, the policy has {} and history_steps is {}",
+                    h.steps,
+                    h.min_policy_dim(),
+                    object.in_dim(),
+                    cfg.history_steps
+                )));
+            }
+        }
         if points.len() != o * PROJECTED_DIM {
             return Err(LearnError::Config(format!(
                 "world model: {} point coordinates, {o} objects × 128 points × 3 are {}",
@@ -195,6 +236,7 @@ impl WorldModel {
             ema_object,
             ema_privilege,
             points,
+            history,
             updates: 0,
             train: Chain::new(threads),
             infer: Chain::new(threads),
@@ -226,6 +268,16 @@ impl WorldModel {
         &self.points
     }
 
+    /// The `rma` variant's history layout (`None` for the other variants).
+    pub fn history(&self) -> Option<&HistorySpec> {
+        self.history.as_ref()
+    }
+
+    /// History features per row (0 unless `rma`).
+    pub fn history_dim(&self) -> usize {
+        self.privilege.history_dim()
+    }
+
     /// Optimizer steps taken ([`WorldModel::update`] calls).
     pub fn updates(&self) -> u64 {
         self.updates
@@ -240,6 +292,7 @@ impl WorldModel {
         let n = b.rows;
         let want = [
             ("policy", b.policy.len(), n * self.policy_dim()),
+            ("history", b.history.len(), n * self.history_dim()),
             (
                 "object_state",
                 b.object_state.len(),
@@ -288,6 +341,7 @@ impl WorldModel {
         );
         self.privilege.assemble_input(
             b.policy,
+            b.history,
             state,
             &c.proj,
             n,
@@ -432,14 +486,16 @@ impl WorldModel {
     }
 
     /// The student's path: `ŝ` from `policy` `[rows, policy_dim]`, the projection of `ŝ`'s pose,
-    /// `ẑ` from both; writes `state` `[rows, 21·O]` and `latent` `[rows, latent_dim]`. No
-    /// gradients are kept.
+    /// `ẑ` from both (and, for `rma`, from `history` `[rows, history_dim]`; empty otherwise);
+    /// writes `state` `[rows, 21·O]` and `latent` `[rows, latent_dim]`. No gradients are kept.
     ///
     /// # Errors
     /// [`LearnError::Config`] on wrong lengths.
+    #[allow(clippy::too_many_arguments)]
     pub fn infer(
         &mut self,
         policy: &[f32],
+        history: &[f32],
         rows: usize,
         weights: Weights,
         state: &mut [f32],
@@ -448,6 +504,7 @@ impl WorldModel {
         let o = self.num_objects();
         let sd = OBJECT_STATE_DIM * o;
         if policy.len() != rows * self.policy_dim()
+            || history.len() != rows * self.history_dim()
             || state.len() != rows * sd
             || latent.len() != rows * self.latent_dim()
         {
@@ -476,6 +533,7 @@ impl WorldModel {
         );
         pa.assemble_input(
             policy,
+            history,
             state,
             &c.proj,
             rows,
@@ -487,8 +545,9 @@ impl WorldModel {
 
     /// Writes `{p}.object`, `{p}.privilege`, `{p}.ema_object`, `{p}.ema_privilege` (MLPs),
     /// `{p}.adam_object`, `{p}.adam_privilege`, `{p}.points` (f32 `[O, 128, 3]`), `{p}.dims`
-    /// (u64 `[policy_dim, O, latent_dim]`) and `{p}.updates` (u64 `[1]`). The config itself is
-    /// not stored: like `PpoConfig` it belongs to the run's `config.toml`.
+    /// (u64 `[policy_dim, O, latent_dim]`), `{p}.updates` (u64 `[1]`) and, for `rma`,
+    /// `{p}.history` ([`HistorySpec::to_u64`]). The config itself is not stored: like
+    /// `PpoConfig` it belongs to the run's `config.toml`.
     ///
     /// # Errors
     /// Duplicate tensor names.
@@ -511,6 +570,10 @@ impl WorldModel {
         let dims = [self.policy_dim() as u64, o as u64, self.latent_dim() as u64];
         ckpt.put_u64(&format!("{p}.dims"), &[3], &dims)?;
         ckpt.put_u64(&format!("{p}.updates"), &[1], &[self.updates])?;
+        if let Some(h) = &self.history {
+            let v = h.to_u64();
+            ckpt.put_u64(&format!("{p}.history"), &[v.len()], &v)?;
+        }
         Ok(())
     }
 
@@ -543,8 +606,14 @@ impl WorldModel {
         };
         let object = ObjectAdapter::from_mlp(mlp("object")?, o)?;
         let ema_object = ObjectAdapter::from_mlp(mlp("ema_object")?, o)?;
-        let privilege = PrivilegeAdapter::from_mlp(mlp("privilege")?, policy_dim, o, cfg.variant)?;
-        let ema_privilege = PrivilegeAdapter::from_mlp(mlp("ema_privilege")?, policy_dim, o, cfg.variant)?;
+        let hname = format!("{p}.history");
+        let history = match ckpt.shape_of(&hname).map(|s| s.to_vec()) {
+            Some(shape) => Some(HistorySpec::from_u64(ckpt.get_u64(&hname, &shape)?)?),
+            None => None,
+        };
+        let hd = history.as_ref().map_or(0, |h| h.dim());
+        let privilege = PrivilegeAdapter::from_mlp(mlp("privilege")?, policy_dim, o, cfg.variant, hd)?;
+        let ema_privilege = PrivilegeAdapter::from_mlp(mlp("ema_privilege")?, policy_dim, o, cfg.variant, hd)?;
         let differs = |what: &str, stored: String, want: String| {
             Err(LearnError::Config(format!(
                 "world-model checkpoint `{p}`: {what} {stored}, config says {want}"
@@ -591,6 +660,7 @@ impl WorldModel {
             ema_object,
             ema_privilege,
             points,
+            history,
             threads,
         )?;
         wm.object_adam.load(ckpt, &format!("{p}.adam_object"))?;

@@ -2,7 +2,8 @@
 //! its privileged encoder, 256-d) from what the student can have.
 //!
 //! * Input `[rows, policy_dim + 21·O + 384·O]` = `policy ++ object state ++ projected points`
-//!   ([`PrivilegeAdapter::assemble_input`]), the authors' `adapt_module` input. Which object state
+//!   ([`PrivilegeAdapter::assemble_input`]), the authors' `adapt_module` input; the `rma`
+//!   variant reads `policy ++ history` (`[rows, H·87]`, [`super::history`]) and no object state. Which object state
 //!   goes in is the stage's choice ([`super::PrivilegeInput`]): the true state and the projection
 //!   of the true pose in stage 1 (teacher forcing), the object adapter's `ŝ` and the projection
 //!   of `ŝ`'s pose in stage 2.
@@ -28,25 +29,39 @@ pub struct PrivilegeAdapter {
     /// The network (ELU hidden layers, identity output).
     pub mlp: Mlp,
     policy_dim: usize,
+    history_dim: usize,
     num_objects: usize,
     variant: Variant,
 }
 
 impl PrivilegeAdapter {
-    /// Input width for a policy group of `policy_dim`, `num_objects` objects and `variant`
-    /// (which state entries and whether the points go in).
-    pub fn input_dim(policy_dim: usize, num_objects: usize, variant: Variant) -> usize {
-        policy_dim + (variant.state_entries() + if variant.points() { PROJECTED_DIM } else { 0 }) * num_objects
+    /// Input width for a policy group of `policy_dim`, a history of `history_dim` numbers (0
+    /// unless the variant reads one), `num_objects` objects and `variant` (which state entries
+    /// and whether the points go in).
+    pub fn input_dim(policy_dim: usize, num_objects: usize, variant: Variant, history_dim: usize) -> usize {
+        policy_dim + history_dim + (variant.state_entries() + if variant.points() { PROJECTED_DIM } else { 0 }) * num_objects
+    }
+
+    fn check_history(variant: Variant, history_dim: usize) -> Result<(), LearnError> {
+        if variant.history() != (history_dim > 0) {
+            return Err(LearnError::Config(format!(
+                "privilege adapter of variant `{}` with a history of {history_dim} numbers: only `rma` reads one, and it needs one",
+                variant.as_str()
+            )));
+        }
+        Ok(())
     }
 
     /// A fresh adapter, weights drawn from `rng`.
     ///
     /// # Errors
     /// [`LearnError::Config`] for zero objects; network construction errors (zero widths).
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         policy_dim: usize,
         num_objects: usize,
         variant: Variant,
+        history_dim: usize,
         hidden: &[usize],
         latent_dim: usize,
         rng: &mut Rng,
@@ -56,8 +71,9 @@ impl PrivilegeAdapter {
                 "the privilege adapter needs at least one object".into(),
             ));
         }
+        Self::check_history(variant, history_dim)?;
         let sizes = [
-            &[Self::input_dim(policy_dim, num_objects, variant)][..],
+            &[Self::input_dim(policy_dim, num_objects, variant, history_dim)][..],
             hidden,
             &[latent_dim][..],
         ]
@@ -66,6 +82,7 @@ impl PrivilegeAdapter {
         Ok(PrivilegeAdapter {
             mlp,
             policy_dim,
+            history_dim,
             num_objects,
             variant,
         })
@@ -75,8 +92,9 @@ impl PrivilegeAdapter {
     ///
     /// # Errors
     /// [`LearnError::Config`] if the input is not [`PrivilegeAdapter::input_dim`] wide.
-    pub fn from_mlp(mlp: Mlp, policy_dim: usize, num_objects: usize, variant: Variant) -> Result<Self, LearnError> {
-        let want = Self::input_dim(policy_dim, num_objects, variant);
+    pub fn from_mlp(mlp: Mlp, policy_dim: usize, num_objects: usize, variant: Variant, history_dim: usize) -> Result<Self, LearnError> {
+        Self::check_history(variant, history_dim)?;
+        let want = Self::input_dim(policy_dim, num_objects, variant, history_dim);
         if num_objects == 0 || mlp.in_dim() != want {
             return Err(LearnError::Config(format!(
                 "privilege adapter reads {} numbers, policy {policy_dim} + {num_objects} objects of variant `{}` need {want}",
@@ -87,9 +105,15 @@ impl PrivilegeAdapter {
         Ok(PrivilegeAdapter {
             mlp,
             policy_dim,
+            history_dim,
             num_objects,
             variant,
         })
+    }
+
+    /// History features it reads after `policy` (0 unless `rma`).
+    pub fn history_dim(&self) -> usize {
+        self.history_dim
     }
 
     /// The variant (which inputs it reads).
@@ -123,16 +147,19 @@ impl PrivilegeAdapter {
         s[1..s.len() - 1].to_vec()
     }
 
-    /// Writes each row `policy ++ state ++ projected` into `out` `[rows, in_dim]`, from
-    /// `policy` `[rows, policy_dim]`, `state` `[rows, 21·O]` and `projected` `[rows, 384·O]`:
-    /// of each object's state only the variant's leading entries, the points only if the
-    /// variant reads them (the `haic` variant: all of both).
+    /// Writes each row `policy ++ history ++ state ++ projected` into `out` `[rows, in_dim]`,
+    /// from `policy` `[rows, policy_dim]`, `history` `[rows, history_dim]` (empty unless `rma`),
+    /// `state` `[rows, 21·O]` and `projected` `[rows, 384·O]`: of each object's state only the
+    /// variant's leading entries, the points only if the variant reads them (the `haic`
+    /// variant: all of both).
     ///
     /// # Panics
     /// On a wrong length.
+    #[allow(clippy::too_many_arguments)]
     pub fn assemble_input(
         &self,
         policy: &[f32],
+        history: &[f32],
         state: &[f32],
         projected: &[f32],
         rows: usize,
@@ -140,15 +167,19 @@ impl PrivilegeAdapter {
     ) {
         let (dp, ds, dq) = self.full_widths();
         let (k, w, q) = (self.variant.state_entries(), self.in_dim(), self.points_width());
+        let dh = self.history_dim;
         assert_eq!(policy.len(), rows * dp, "assemble_input: policy must be [rows, {dp}]");
+        assert_eq!(history.len(), rows * dh, "assemble_input: history must be [rows, {dh}]");
         assert_eq!(state.len(), rows * ds, "assemble_input: state must be [rows, {ds}]");
         assert_eq!(projected.len(), rows * dq, "assemble_input: projected must be [rows, {dq}]");
         assert_eq!(out.len(), rows * w, "assemble_input: out must be [rows, in_dim]");
+        let front = dp + dh;
         for (r, o) in out.chunks_exact_mut(w).enumerate() {
             o[..dp].copy_from_slice(&policy[r * dp..(r + 1) * dp]);
+            o[dp..front].copy_from_slice(&history[r * dh..(r + 1) * dh]);
             let st = &state[r * ds..(r + 1) * ds];
             for (j, obj) in st.chunks_exact(OBJECT_STATE_DIM).enumerate() {
-                o[dp + j * k..dp + (j + 1) * k].copy_from_slice(&obj[..k]);
+                o[front + j * k..front + (j + 1) * k].copy_from_slice(&obj[..k]);
             }
             o[w - q..].copy_from_slice(&projected[r * dq..r * dq + q]);
         }
@@ -174,7 +205,7 @@ impl PrivilegeAdapter {
     /// From an input gradient `dinput` `[rows, in_dim]`: **adds** its state columns into the
     /// entries of `dstate` `[rows, 21·O]` the variant reads and **overwrites** `dprojected`
     /// `[rows, 384·O]` with its point columns (zeros when the variant reads no points; the
-    /// policy columns are dropped: observations are not learned).
+    /// policy and history columns are dropped: observations are not learned).
     ///
     /// # Panics
     /// On a wrong length.
@@ -193,9 +224,10 @@ impl PrivilegeAdapter {
         if q == 0 {
             dprojected.fill(0.0);
         }
+        let front = dp + self.history_dim;
         for (r, g) in dinput.chunks_exact(w).enumerate() {
             for (j, obj) in dstate[r * ds..(r + 1) * ds].chunks_exact_mut(OBJECT_STATE_DIM).enumerate() {
-                for (d, x) in obj[..k].iter_mut().zip(&g[dp + j * k..dp + (j + 1) * k]) {
+                for (d, x) in obj[..k].iter_mut().zip(&g[front + j * k..front + (j + 1) * k]) {
                     *d += x;
                 }
             }
@@ -225,14 +257,14 @@ mod tests {
     #[test]
     fn input_is_policy_then_state_then_points_and_the_gradient_splits_back() {
         let mut rng = Rng::new(2);
-        let a = PrivilegeAdapter::new(2, 1, Variant::Haic, &[4], 3, &mut rng).unwrap();
+        let a = PrivilegeAdapter::new(2, 1, Variant::Haic, 0, &[4], 3, &mut rng).unwrap();
         assert_eq!(a.in_dim(), 2 + 21 + 384);
         let rows = 2;
         let policy: Vec<f32> = (0..rows * 2).map(|i| i as f32).collect();
         let state: Vec<f32> = (0..rows * 21).map(|i| 100.0 + i as f32).collect();
         let proj: Vec<f32> = (0..rows * 384).map(|i| 1000.0 + i as f32).collect();
         let mut input = vec![0.0; rows * a.in_dim()];
-        a.assemble_input(&policy, &state, &proj, rows, &mut input);
+        a.assemble_input(&policy, &[], &state, &proj, rows, &mut input);
         let w = a.in_dim();
         assert_eq!(
             &input[w..w + 2],
@@ -247,9 +279,9 @@ mod tests {
         a.split_input_grad(&input, rows, &mut ds, &mut dq);
         assert_eq!(dq, proj);
         assert!(ds.iter().zip(&state).all(|(d, s)| *d == s + 1.0));
-        assert!(PrivilegeAdapter::from_mlp(a.mlp.clone(), 3, 1, Variant::Haic).is_err());
-        assert!(PrivilegeAdapter::from_mlp(a.mlp.clone(), 2, 1, Variant::Haic).is_ok());
-        assert!(PrivilegeAdapter::from_mlp(a.mlp.clone(), 2, 1, Variant::GeoPose).is_err());
+        assert!(PrivilegeAdapter::from_mlp(a.mlp.clone(), 3, 1, Variant::Haic, 0).is_err());
+        assert!(PrivilegeAdapter::from_mlp(a.mlp.clone(), 2, 1, Variant::Haic, 0).is_ok());
+        assert!(PrivilegeAdapter::from_mlp(a.mlp.clone(), 2, 1, Variant::GeoPose, 0).is_err());
     }
 
     #[test]
@@ -261,10 +293,10 @@ mod tests {
         let state: Vec<f32> = (0..rows * 42).map(|i| 100.0 + i as f32).collect();
         let proj: Vec<f32> = (0..rows * 768).map(|i| 1000.0 + i as f32).collect();
         for (v, width) in [(Variant::Proprio, 2), (Variant::VecPose, 2 + 18), (Variant::VecDyn, 2 + 42), (Variant::GeoPose, 2 + 18 + 768)] {
-            let a = PrivilegeAdapter::new(2, 2, v, &[4], 3, &mut rng).unwrap();
+            let a = PrivilegeAdapter::new(2, 2, v, 0, &[4], 3, &mut rng).unwrap();
             assert_eq!(a.in_dim(), width, "{v:?}");
             let mut input = vec![0.0; rows * width];
-            a.assemble_input(&policy, &state, &proj, rows, &mut input);
+            a.assemble_input(&policy, &[], &state, &proj, rows, &mut input);
             let row1 = &input[width..];
             assert_eq!(&row1[..2], &policy[2..4]);
             let k = v.state_entries();
@@ -291,5 +323,28 @@ mod tests {
             }
             assert_eq!(dq, if v.points() { proj.clone() } else { vec![0.0; rows * 768] }, "{v:?}");
         }
+    }
+
+    #[test]
+    fn rma_reads_policy_then_history_and_no_object_column() {
+        let mut rng = Rng::new(6);
+        let rows = 2;
+        let a = PrivilegeAdapter::new(2, 2, Variant::Rma, 5, &[4], 3, &mut rng).unwrap();
+        assert_eq!((a.in_dim(), a.history_dim()), (2 + 5, 5));
+        let policy: Vec<f32> = (0..rows * 2).map(|i| i as f32).collect();
+        let hist: Vec<f32> = (0..rows * 5).map(|i| 50.0 + i as f32).collect();
+        let state: Vec<f32> = (0..rows * 42).map(|i| 100.0 + i as f32).collect();
+        let proj: Vec<f32> = (0..rows * 768).map(|i| 1000.0 + i as f32).collect();
+        let mut input = vec![0.0; rows * 7];
+        a.assemble_input(&policy, &hist, &state, &proj, rows, &mut input);
+        assert_eq!(&input[7..], &[2.0, 3.0, 55.0, 56.0, 57.0, 58.0, 59.0]);
+        let (mut ds, mut dq) = (vec![0.0; rows * 42], vec![7.0; rows * 768]);
+        a.split_input_grad(&input, rows, &mut ds, &mut dq);
+        assert!(ds.iter().chain(&dq).all(|&x| x == 0.0), "no gradient reaches an object estimate");
+        // A history is rma's alone, and rma needs one.
+        assert!(PrivilegeAdapter::new(2, 2, Variant::Rma, 0, &[4], 3, &mut rng).is_err());
+        assert!(PrivilegeAdapter::new(2, 2, Variant::Proprio, 5, &[4], 3, &mut rng).is_err());
+        assert!(PrivilegeAdapter::from_mlp(a.mlp.clone(), 2, 2, Variant::Rma, 4).is_err());
+        assert!(PrivilegeAdapter::from_mlp(a.mlp.clone(), 2, 2, Variant::Rma, 5).is_ok());
     }
 }
