@@ -39,6 +39,7 @@ use std::path::{Path, PathBuf};
 use haic_core::metrics::METRICS;
 use haic_learn::checkpoint::{latest_checkpoint, write_atomic};
 use haic_learn::eval::{EvalOptions, EvalReport, Physics};
+use haic_learn::world_model::{MeanStd, ObjectErrors};
 use haic_learn::eval_json::{check_schema, parse_eval_json};
 use haic_learn::plot::{Canvas, History};
 
@@ -612,8 +613,8 @@ fn results_markdown(rows: &[(&RunResult, &EvalReport)], results: &[RunResult], o
 /// A CSV field, quoted when it needs to be.
 /// Writes one CSV row of a table: the cells in `head`, then the run's evaluated iteration,
 /// env steps, wall minutes, seed, success rate and mean episode length, then `mean, std` of each
-/// of `metrics` (empty cells where absent).
-fn write_csv_row(csv: &mut String, mut row: Vec<String>, r: &RunResult, e: &EvalReport, metrics: &[&str]) {
+/// of `metrics` (empty cells where absent), then the cells in `tail`.
+fn write_csv_row(csv: &mut String, mut row: Vec<String>, r: &RunResult, e: &EvalReport, metrics: &[&str], tail: Vec<String>) {
     row.extend([
         e.iteration.to_string(),
         num(r.run.env_steps()),
@@ -627,6 +628,7 @@ fn write_csv_row(csv: &mut String, mut row: Vec<String>, r: &RunResult, e: &Eval
         row.push(st.map_or(String::new(), |x| num(x.mean)));
         row.push(st.map_or(String::new(), |x| num(x.std)));
     }
+    row.extend(tail);
     let _ = writeln!(csv, "{}", row.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
 }
 
@@ -717,6 +719,29 @@ fn results_csv(rows: &[(&RunResult, &EvalReport)], results: &[RunResult], o: &Re
     s
 }
 
+/// The object adapter's errors in the ablation table (a student's evaluation, mean ± std over
+/// its steps × objects; `--` for a teacher): CSV slug with unit, Markdown header, field.
+type WmColumn = (&'static str, &'static str, fn(&ObjectErrors) -> MeanStd);
+const WM_COLUMNS: [WmColumn; 6] = [
+    ("pos_m", "ŝ pos (m)", |w| w.pos_m),
+    ("rot_rad", "ŝ rot (rad)", |w| w.rot_rad),
+    ("lin_vel_mps", "ŝ lin vel (m/s)", |w| w.lin_vel_mps),
+    ("ang_vel_radps", "ŝ ang vel (rad/s)", |w| w.ang_vel_radps),
+    ("lin_acc_mps2", "ŝ lin acc (m/s²)", |w| w.lin_acc_mps2),
+    ("ang_acc_radps2", "ŝ ang acc (rad/s²)", |w| w.ang_acc_radps2),
+];
+
+/// The CSV cells of [`WM_COLUMNS`] (`mean, std` each; empty for a teacher).
+fn wm_csv(e: &EvalReport) -> Vec<String> {
+    WM_COLUMNS
+        .iter()
+        .flat_map(|(_, _, get)| match &e.world_model {
+            Some(w) => [num(get(w).mean), num(get(w).std)],
+            None => [String::new(), String::new()],
+        })
+        .collect()
+}
+
 /// Per task with runs of at least two variants: one row per run, variant first.
 fn ablation(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> Option<(String, String)> {
     let mut tasks: Vec<&str> = Vec::new();
@@ -745,11 +770,15 @@ fn ablation(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> Option<(St
         let u = unit_slug(unit(m));
         let _ = write!(csv, ",{m}_{u},{m}_std_{u}");
     }
+    for (slug, _, _) in WM_COLUMNS {
+        let _ = write!(csv, ",wm_{slug},wm_{slug}_std");
+    }
     csv.push('\n');
     for t in tasks {
         let _ = writeln!(md, "\n## `{t}`\n");
         let mut h = vec!["variant".to_string(), "run".into(), "stage".into(), "residual".into(), "actor input".into(), "iteration".into(), "env steps".into(), "wall (min)".into(), "SR".into(), "length (steps)".into()];
         h.extend(TABLE_METRICS.iter().map(|m| format!("{m} ({})", unit(m))));
+        h.extend(WM_COLUMNS.iter().map(|(_, head, _)| head.to_string()));
         let _ = writeln!(md, "| {} |\n|{}", h.join(" | "), "---|".repeat(h.len()));
         for (r, e) in rows.iter().filter(|(_, e)| e.task == t) {
             let yes_no = |b: Option<bool>| b.map_or("--", |b| if b { "on" } else { "off" });
@@ -766,6 +795,12 @@ fn ablation(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> Option<(St
                 sig(e.mean_episode_length, 4),
             ];
             c.extend(TABLE_METRICS.iter().map(|m| pm(e, m)));
+            c.extend(WM_COLUMNS.iter().map(|(_, _, get)| {
+                e.world_model.as_ref().map_or("--".into(), |w| {
+                    let m = get(w);
+                    format!("{} ± {}", sig(m.mean, 3), haic_learn::eval::sig_std(m.mean, m.std))
+                })
+            }));
             let _ = writeln!(md, "| {} |", c.join(" | "));
             let f = vec![
                 t.to_string(),
@@ -775,7 +810,7 @@ fn ablation(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> Option<(St
                 r.run.residual.map_or(String::new(), |b| b.to_string()),
                 r.run.actor_input.clone().unwrap_or_default(),
             ];
-            write_csv_row(&mut csv, f, r, e, &TABLE_METRICS);
+            write_csv_row(&mut csv, f, r, e, &TABLE_METRICS, wm_csv(e));
         }
     }
     Some((md, csv))
@@ -878,7 +913,7 @@ fn contact_thresholds(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> 
                 num(c.force_threshold),
                 r.run.name.clone(),
             ];
-            write_csv_row(&mut csv, f, r, e, &THRESHOLD_METRICS);
+            write_csv_row(&mut csv, f, r, e, &THRESHOLD_METRICS, Vec::new());
         }
     }
     Ok((md, csv))

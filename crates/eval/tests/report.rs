@@ -92,7 +92,14 @@ fn a_report_evaluates_once_then_reads_its_cache() {
     // Two variants of one task: the ablation table.
     let ab = std::fs::read_to_string(out.join("ablation.md")).unwrap();
     assert!(ab.contains("| tiny_a | tiny_a |") && ab.contains("| copy | tiny_b |"), "{ab}");
-    assert!(out.join("ablation.csv").is_file());
+    assert!(ab.contains("| ŝ pos (m) |") && ab.contains("| ŝ ang acc (rad/s²) |"), "{ab}");
+    let abc = std::fs::read_to_string(out.join("ablation.csv")).unwrap();
+    let head: Vec<&str> = abc.lines().next().unwrap().split(',').collect();
+    assert_eq!(&head[head.len() - 2..], ["wm_ang_acc_radps2", "wm_ang_acc_radps2_std"], "{head:?}");
+    // Teachers have no object estimate: empty world-model cells, as many as the header.
+    let row: Vec<&str> = abc.lines().find(|l| l.contains(",tiny_a,")).unwrap().split(',').collect();
+    assert_eq!(row.len(), head.len());
+    assert!(row[row.len() - 12..].iter().all(|c| c.is_empty()), "{row:?}");
     // Learning curves of the columns that have values (one iteration: no finished episode yet).
     let png = std::fs::read(out.join("curves_mean_reward.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
