@@ -8,6 +8,10 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 PYTHON="${PYTHON:-python3}"
 bash scripts/setup-mujoco.sh
 "$PYTHON" -m pip install --quiet --disable-pip-version-check "maturin>=1.5,<2" patchelf
+# maturin calls `patchelf` by name: put the folder pip installed it into (the venv's bin/, which
+# is not on PATH when the venv is not activated) in front, so no system patchelf is needed.
+PATH="$("$PYTHON" -c 'import sysconfig; print(sysconfig.get_path("scripts"))'):$PATH"
+export PATH
 export MUJOCO_DYNAMIC_LINK_DIR="$PWD/third_party/mujoco-3.17.0/lib"
 export LD_LIBRARY_PATH="$MUJOCO_DYNAMIC_LINK_DIR${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 # Share the workspace's build folder: the env crates are built once for both.
