@@ -35,7 +35,7 @@ use serde::{Deserialize, Serialize};
 use crate::distill::{DistillConfig, Distiller};
 use crate::modules::StudentActor;
 use crate::ppo::{randperm, Ppo, Rollout};
-use crate::world_model::{HistorySpec, PrivilegeInput, ProprioHistory, WorldModel, WorldModelBatch, WorldModelConfig};
+use crate::world_model::{history, HistorySpec, PrivilegeInput, ProprioHistory, WorldModel, WorldModelBatch, WorldModelConfig};
 use crate::LearnError;
 
 /// Stage-1 hyper-parameters; missing fields take the default, unknown ones are refused.
@@ -261,14 +261,8 @@ impl Stage1 {
         if self.env_first.len() != n {
             self.env_first = vec![1; n];
         }
-        if let Some(spec) = self.world_model.history() {
-            if self.history.as_ref().is_none_or(|h| h.num_envs() != n) {
-                self.history = Some(ProprioHistory::new(spec.clone(), n));
-            }
-            let h = self.history.as_mut().expect("just built");
-            h.push(actor_obs, stride, &self.env_first);
-            self.history_rows[t * n * hd..(t + 1) * n * hd].copy_from_slice(h.rows());
-        }
+        let rows = history::push_into(&mut self.history, self.world_model.history(), actor_obs, stride, &self.env_first);
+        self.history_rows[t * n * hd..(t + 1) * n * hd].copy_from_slice(rows);
         self.targets[t * n * w..(t + 1) * n * w].copy_from_slice(&venv.world_model);
         let refs = &mut self.ref_actions[t * n * NUM_ACTIONS..(t + 1) * n * NUM_ACTIONS];
         refs.copy_from_slice(&venv.ref_actions);

@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 use crate::modules::TeacherActor;
 use crate::ppo::{concat_rows, randperm, ActorCritic, Ppo, PpoConfig, Rollout};
 use crate::stage1::{Stage1, Stage1Log};
-use crate::world_model::{PrivilegeInput, ProprioHistory, Weights, WorldModel, WorldModelBatch, WorldModelConfig};
+use crate::world_model::{history, PrivilegeInput, ProprioHistory, Weights, WorldModel, WorldModelBatch, WorldModelConfig};
 use crate::LearnError;
 
 /// Stage-2 hyper-parameters; missing fields take the default, unknown ones are refused.
@@ -183,11 +183,6 @@ impl Stage2 {
         let (w, l) = (haic_env::obs::OBJECT_STATE_DIM * self.world_model.num_objects(), self.world_model.latent_dim());
         let (da, dc) = (p + l, p + q);
         let hd = self.world_model.history_dim();
-        if let Some(spec) = self.world_model.history() {
-            if self.history.as_ref().is_none_or(|h| h.num_envs() != n) {
-                self.history = Some(ProprioHistory::new(spec.clone(), n));
-            }
-        }
         if self.first.len() != steps * n {
             self.history_rows = vec![0.0; steps * n * hd];
             self.policy = vec![0.0; steps * n * p];
@@ -214,14 +209,8 @@ impl Stage2 {
             if ppo.ac.normalize {
                 self.policy_norm.normalize(&mut pn);
             }
-            let hist: &[f32] = match self.history.as_mut() {
-                Some(h) => {
-                    h.push(&pn, p, &self.env_first);
-                    self.history_rows[t * n * hd..(t + 1) * n * hd].copy_from_slice(h.rows());
-                    h.rows()
-                }
-                None => &[],
-            };
+            let hist = history::push_into(&mut self.history, self.world_model.history(), &pn, p, &self.env_first);
+            self.history_rows[t * n * hd..(t + 1) * n * hd].copy_from_slice(hist);
             self.world_model.infer(&pn, hist, n, Weights::Ema, &mut s_hat, &mut z_hat)?;
             concat_rows(&pn, p, &z_hat, l, &mut ro.actor_obs[t * n * da..(t + 1) * n * da]);
             // The world model's training rows: the teacher's latent is the privilege target.

@@ -27,7 +27,7 @@ use haic_nn::{Mlp, RunningNorm, Tape};
 
 use crate::checkpoint::LoadedCheckpoint;
 use crate::ppo::{concat_rows, ActorCritic};
-use crate::world_model::{ProprioHistory, Weights, WorldModel};
+use crate::world_model::{history, ProprioHistory, Weights, WorldModel};
 use crate::LearnError;
 
 /// A student's deterministic policy (see the module docs).
@@ -144,17 +144,7 @@ impl StudentPolicy {
         }
         self.s_hat.resize(n * w, 0.0);
         self.z_hat.resize(n * l, 0.0);
-        let hist: &[f32] = match self.world_model.history() {
-            Some(spec) => {
-                if self.history.as_ref().is_none_or(|h| h.num_envs() != n) {
-                    self.history = Some(ProprioHistory::new(spec.clone(), n));
-                }
-                let h = self.history.as_mut().expect("just built");
-                h.push(&self.pn, p, &self.first);
-                h.rows()
-            }
-            None => &[],
-        };
+        let hist = history::push_into(&mut self.history, self.world_model.history(), &self.pn, p, &self.first);
         self.world_model.infer(&self.pn, hist, n, Weights::Ema, &mut self.s_hat, &mut self.z_hat)?;
         self.x.resize(n * (p + l), 0.0);
         concat_rows(&self.pn, p, &self.z_hat, l, &mut self.x);

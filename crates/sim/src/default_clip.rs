@@ -233,7 +233,7 @@ pub fn generate() -> Result<MotionClip, SimError> {
             stand(&mut sim, &reach_key(waist, cand));
             let gap = inner_y(&sim, &hands) - inner_y(&sim, &arm_geoms) + hand_tilt(&sim, hands[0]);
             let reached = (inner_y(&sim, &arm_geoms) - target).abs() < 1e-4;
-            if reached && best.map_or(true, |(g, _)| gap < g) {
+            if reached && best.is_none_or(|(g, _)| gap < g) {
                 best = Some((gap, cand));
             }
         }

@@ -104,7 +104,7 @@ impl HistorySpec {
     /// # Errors
     /// [`LearnError::Config`] on an even length, zero steps or an empty segment list.
     pub fn from_u64(v: &[u64]) -> Result<Self, LearnError> {
-        if v.len() < 3 || v.len() % 2 == 0 || v[0] == 0 {
+        if v.len() < 3 || v.len().is_multiple_of(2) || v[0] == 0 {
             return Err(LearnError::Config(format!("rma history spec: {} numbers {v:?}, expected [steps ≥ 1, start, len, …]", v.len())));
         }
         let segments = v[1..].chunks(2).map(|c| (c[0] as usize, c[1] as usize)).collect();
@@ -173,6 +173,20 @@ impl ProprioHistory {
     }
 }
 
+/// Pushes `policy` `[n, stride]` into the history in `slot` (built for `spec` and `n =
+/// first.len()` envs when there is none or it has another env count) and returns its rows
+/// `[n, H·F]`; returns `&[]` and leaves `slot` alone when `spec` is `None` (a variant without a
+/// history). The one entry point of the rollouts and the student's policy.
+pub fn push_into<'a>(slot: &'a mut Option<ProprioHistory>, spec: Option<&HistorySpec>, policy: &[f32], stride: usize, first: &[u8]) -> &'a [f32] {
+    let Some(spec) = spec else { return &[] };
+    if slot.as_ref().is_none_or(|h| h.num_envs() != first.len() || h.spec() != spec) {
+        *slot = Some(ProprioHistory::new(spec.clone(), first.len()));
+    }
+    let h = slot.as_mut().expect("just built");
+    h.push(policy, stride, first);
+    h.rows()
+}
+
 fn write_frame(segments: &[(usize, usize)], row: &[f32], out: &mut [f32]) {
     let mut k = 0;
     for &(s, l) in segments {
@@ -230,5 +244,17 @@ mod tests {
         assert_eq!(h.rows(), &[3.0, 3.5, 2.0, 2.5, 1.0, 1.5, 30.0, 30.5, 30.0, 30.5, 30.0, 30.5]);
         h.push(&row(4.0, 40.0), 3, &[0, 0]); // the oldest frame of env 0 is dropped
         assert_eq!(h.rows(), &[4.0, 4.5, 3.0, 3.5, 2.0, 2.5, 40.0, 40.5, 30.0, 30.5, 30.0, 30.5]);
+    }
+
+    #[test]
+    fn push_into_builds_the_ring_once_and_is_a_no_op_without_a_spec() {
+        let spec = HistorySpec { steps: 2, segments: vec![(1, 1)] };
+        let mut slot = None;
+        assert!(push_into(&mut slot, None, &[1.0, 2.0], 2, &[0]).is_empty());
+        assert!(slot.is_none());
+        assert_eq!(push_into(&mut slot, Some(&spec), &[1.0, 2.0], 2, &[0]), &[2.0, 2.0]);
+        assert_eq!(push_into(&mut slot, Some(&spec), &[1.0, 3.0], 2, &[0]), &[3.0, 2.0], "kept, not rebuilt");
+        // Another env count rebuilds it.
+        assert_eq!(push_into(&mut slot, Some(&spec), &[0.0, 5.0, 0.0, 6.0], 2, &[0, 0]), &[5.0, 5.0, 6.0, 6.0]);
     }
 }
