@@ -624,7 +624,7 @@ fn write_csv_row(csv: &mut String, mut row: Vec<String>, r: &RunResult, e: &Eval
         num(e.mean_episode_length),
     ]);
     for m in metrics {
-        let st = e.metrics.get(*m);
+        let st = e.metrics.get(m);
         row.push(st.map_or(String::new(), |x| num(x.mean)));
         row.push(st.map_or(String::new(), |x| num(x.std)));
     }

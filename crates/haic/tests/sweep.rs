@@ -128,6 +128,72 @@ fn plan_errors_name_the_file_the_field_and_what_was_expected() {
     std::fs::remove_dir_all(&d).ok();
 }
 
+/// A one-iteration teacher of `default` (4 envs) into `out`, with or without the encoder.
+fn train_teacher(out: &Path, encoder: &str) {
+    let o = haic()
+        .args(["train", "--task", "default", "--envs", "4", "--iterations", "1", "--mini-batches", "2", "--threads", "1"])
+        .args(["--eval-every", "0", "--priv-encoder", encoder, "--out"])
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+}
+
+#[test]
+fn a_plan_with_a_shared_teacher_starts_every_chain_from_it_and_refuses_a_teacher_it_cannot_use() {
+    let d = tmp("shared_teacher");
+    train_teacher(&d.join("teacher"), "on");
+    train_teacher(&d.join("plain"), "off");
+    let body = |teacher: &str, stages: &str| {
+        format!(
+            "tasks = [\"default\"]\nstages = {stages}\nvariants = [\"haic\", \"proprio\"]\nteacher = \"{teacher}\"\n\
+             [train]\nenvs = 4\niterations = 1\nmini_batches = 2\nthreads = 1\neval_every = 0\ncheckpoint_every = 1\n"
+        )
+    };
+    // Refused before anything is written: a teacher without the encoder, a chain that trains
+    // its own teacher, a path that holds no checkpoint.
+    let refused: [(String, &[&str]); 3] = [
+        (body("plain", "[\"distill\"]"), &["teacher = \"plain\"", "privileged encoder", "--priv-encoder on"]),
+        (body("teacher", "[\"teacher\", \"distill\"]"), &["teacher = \"teacher\"", "must start with \"distill\""]),
+        (body("nowhere", "[\"distill\"]"), &["teacher = \"nowhere\"", "a teacher run folder"]),
+    ];
+    for (i, (b, want)) in refused.iter().enumerate() {
+        let plan = write_plan(&d, b);
+        let out = d.join(format!("refused{i}"));
+        let o = sweep(&plan, &out, &["--backend", "local"]);
+        let t = text(&o);
+        assert!(!o.status.success(), "case {i} passed: {t}");
+        assert!(t.contains(&plan.display().to_string()), "case {i}: the file is not named: {t}");
+        for w in *want {
+            assert!(t.contains(w), "case {i}: {w:?} missing from: {t}");
+        }
+        assert!(!out.exists(), "case {i}: the sweep folder was created although the plan is wrong");
+    }
+
+    let plan = write_plan(&d, &body("teacher", "[\"distill\", \"finetune\"]"));
+    let out = d.join("sweep");
+    let o = sweep(&plan, &out, &["--backend", "local", "--parallel", "2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let s = status(&out);
+    let teacher = std::fs::canonicalize(d.join("teacher")).unwrap();
+    for v in ["haic", "proprio"] {
+        let distill = format!("default__distill__{v}__s0");
+        let finetune = format!("default__finetune__{v}__s0");
+        assert_eq!(s[&distill]["state"], "done", "{s:?}");
+        assert_eq!(s[&finetune]["state"], "done", "{s:?}");
+        // Stage 1 continues the teacher's counter (1), stage 2 stage 1's.
+        assert_eq!(latest_checkpoint(&out.join("runs").join(&distill)), Some(2), "{distill}");
+        assert_eq!(latest_checkpoint(&out.join("runs").join(&finetune)), Some(3), "{finetune}");
+        let cfg = std::fs::read_to_string(out.join("runs").join(&distill).join("config.toml")).unwrap();
+        assert!(cfg.contains(&format!("teacher = {:?}", teacher.display().to_string())), "{distill} does not name the shared teacher:\n{cfg}");
+        let cfg = std::fs::read_to_string(out.join("runs").join(&finetune).join("config.toml")).unwrap();
+        assert!(!cfg.contains("\nteacher = "), "{finetune} starts from its stage 1, not the teacher:\n{cfg}");
+    }
+    // The teacher itself is only read.
+    assert_eq!(latest_checkpoint(&d.join("teacher")), Some(1));
+    std::fs::remove_dir_all(&d).ok();
+}
+
 #[test]
 fn a_slurm_dry_run_prints_one_array_script_per_stage_and_the_dependency() {
     let d = tmp("dry_run");

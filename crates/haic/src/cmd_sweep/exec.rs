@@ -31,6 +31,8 @@ fn train_args(dir: &Path, run: &RunSpec, target: Option<u64>, resume: bool) -> V
         if let Some(prev) = &run.after {
             let flag = if run.stage == "finetune" { "--from" } else { "--teacher" };
             a.extend([flag.into(), state::run_dir(dir, prev).display().to_string()]);
+        } else if let Some(t) = &run.teacher {
+            a.extend(["--teacher".into(), t.clone()]);
         }
     }
     a.extend(run.flags.iter().cloned());
@@ -122,7 +124,11 @@ pub fn exec(dir: &Path, run_name: Option<&str>, stage: Option<&str>, index: Opti
     }
     if st.target_iterations.is_none() {
         if let Some(k) = run.iterations {
-            let base = run.after.as_ref().and_then(|p| state::latest_checkpoint(&state::run_dir(dir, p))).unwrap_or(0);
+            let base = match &run.after {
+                Some(p) => state::latest_checkpoint(&state::run_dir(dir, p)),
+                None => run.teacher_iteration,
+            }
+            .unwrap_or(0);
             st.target_iterations = Some(base + k);
         }
     }

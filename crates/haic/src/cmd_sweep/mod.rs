@@ -132,7 +132,7 @@ fn submit(plan_path: &Path, out: &Path, backend: &str, dry_run: bool, parallel: 
     if dry_run {
         for r in &rec.runs {
             let st = state::load_state(&dir, &r.name)?;
-            println!("{:<48} {:<10} after {}", r.name, st.phase.map(|p| format!("{p:?}").to_lowercase()).unwrap_or_else(|| "new".into()), r.after.as_deref().unwrap_or("-"));
+            println!("{:<48} {:<10} after {}", r.name, st.phase.map(|p| format!("{p:?}").to_lowercase()).unwrap_or_else(|| "new".into()), r.after.as_deref().or(r.teacher.as_deref()).unwrap_or("-"));
         }
         if backend == "slurm" {
             slurm::submit(&dir, &mut rec, &lp.plan.stages, &lp.plan.slurm, true)?;

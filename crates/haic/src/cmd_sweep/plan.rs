@@ -14,6 +14,9 @@
 //! [stage.distill]                     # on top of [train], for one stage
 //! iterations = 300
 //!
+//! # or: every chain's stage 1 starts from one trained teacher (stages = ["distill", …])
+//! # teacher = "../runs/default_grip_enc_s1/best"
+//!
 //! [slurm]
 //! time_minutes = 240
 //! cpus_per_task = 8
@@ -52,6 +55,14 @@ pub struct Plan {
     /// Training seeds (`haic train --seed`), one run chain each. Default `[0]`.
     #[serde(default = "default_seeds")]
     pub seeds: Vec<u64>,
+    /// One trained teacher every chain's stage 1 starts from (`haic train --teacher`): a run
+    /// folder, a checkpoints folder (its latest checkpoint) or a `.bin` checkpoint; relative to
+    /// the plan's folder. It must carry the privileged encoder (`--priv-encoder on`) and the
+    /// plan's stages must start with `distill`. The variants then differ only in their world
+    /// model and student, not in their teacher. Default: none (stage 1 trains its own teacher
+    /// from scratch, or starts from the chain's teacher stage).
+    #[serde(default)]
+    pub teacher: Option<PathBuf>,
     /// Clip data root for every run (`haic train --data`; relative to the plan's folder).
     /// Default: `$HAIC_DATA` or `../shared/data`, as `haic train`.
     #[serde(default)]
@@ -212,6 +223,12 @@ pub struct RunSpec {
     pub index: usize,
     /// The run this one starts from (the stage before in its chain).
     pub after: Option<String>,
+    /// The plan's shared teacher (absolute path) for a chain's first (distill) stage.
+    #[serde(default)]
+    pub teacher: Option<String>,
+    /// The shared teacher's iteration: a distill stage from it continues that counter.
+    #[serde(default)]
+    pub teacher_iteration: Option<u64>,
     /// This stage's iterations (added to where the run before ended) or minutes.
     pub iterations: Option<u64>,
     pub minutes: Option<f64>,
@@ -327,6 +344,25 @@ pub fn load(path: &Path) -> Result<LoadedPlan> {
         );
     }
     let has_distill = plan.stages.iter().any(|s| s == "distill");
+    let shared_teacher = match &plan.teacher {
+        None => None,
+        Some(t) => {
+            let shown = format!("{:?}", t.display().to_string());
+            if plan.stages[0] != "distill" {
+                return Err(err_field(file, "teacher", &shown, &format!("no teacher key when the chain trains its own teacher: the stages must start with \"distill\" (stages = {:?})", plan.stages)));
+            }
+            let path = if t.is_absolute() { t.clone() } else { base.join(t) };
+            let lc = haic_learn::LoadedCheckpoint::open(&path)
+                .map_err(|e| err_field(file, "teacher", &shown, &format!("a teacher run folder, checkpoints folder or .bin checkpoint ({e})")))?;
+            if lc.meta.ppo.priv_encoder.is_none() {
+                return Err(err_field(file, "teacher", &shown, &format!("a teacher with the privileged encoder (trained with --priv-encoder on); {} has none", lc.path.display())));
+            }
+            if lc.meta.stage1.is_some() || lc.meta.stage2.is_some() {
+                return Err(err_field(file, "teacher", &shown, &format!("a teacher run; {} is a stage-1 or stage-2 run", lc.path.display())));
+            }
+            Some((path.display().to_string(), lc.meta.state.iteration))
+        }
+    };
     let variants = plan.variants.clone().unwrap_or_else(|| vec![if has_distill { "haic".into() } else { "teacher".into() }]);
     if variants.is_empty() {
         bail!("{}: variants = []: expected at least one variant (or leave it out)", file.display());
@@ -484,6 +520,8 @@ pub fn load(path: &Path) -> Result<LoadedPlan> {
                         seed,
                         index,
                         after: prev.clone(),
+                        teacher: if prev.is_none() { shared_teacher.as_ref().map(|t| t.0.clone()) } else { None },
+                        teacher_iteration: if prev.is_none() { shared_teacher.as_ref().map(|t| t.1) } else { None },
                         iterations: o.iterations,
                         minutes: o.minutes,
                         threads: o.threads,
