@@ -73,13 +73,15 @@ pub const PANELS: [(&str, &str); 12] = [
     ("kl", "kl"),
 ];
 
-/// The panels a stage-1 run adds (when `hist` has its columns): the world-model loss terms, its
-/// position error and the distillation's action-mean error.
-pub const STAGE1_PANELS: [(&str, &str); 4] = [
+/// The panels a stage-1/2 run adds (when `hist` has its columns): the world-model loss terms, its
+/// position error, the distillation's action-mean error and the student's frame-0 evaluation.
+pub const STAGE1_PANELS: [(&str, &str); 6] = [
     ("wm/object_loss", "world model: object MSE"),
     ("wm/privilege_loss", "world model: latent MSE"),
     ("wm/pos_m", "world model: position error (m)"),
     ("distill/action_mse", "distill: action-mean MSE"),
+    ("eval_student/success", "student nominal eval success"),
+    ("eval_student/episode_length", "student nominal eval length"),
 ];
 
 /// Renders [`PANELS`] (and [`STAGE1_PANELS`] for a stage-1 log) of `hist` against `iteration`

@@ -84,11 +84,25 @@ impl StudentPolicy {
                 lc.path.display()
             )));
         };
+        Self::from_parts(actor, policy_norm, normalize, world_model, stage, threads)
+            .map_err(|e| match e {
+                LearnError::Config(m) => LearnError::Config(format!("{}: {m}", lc.path.display())),
+                e => e,
+            })
+    }
+
+    /// A student from its parts: the actor `(P + L) → … → 23`, the `policy` normalizer `[P]`,
+    /// whether it normalizes, the world model (its EMA adapters act) and the stage (1 or 2).
+    /// The periodic evaluation during stage 1 and 2 builds one from the learners in memory.
+    ///
+    /// # Errors
+    /// [`LearnError::Config`] when the actor's input is not `P + L` of the world model or the
+    /// normalizer is not `[P]`.
+    pub fn from_parts(actor: Mlp, policy_norm: RunningNorm, normalize: bool, world_model: WorldModel, stage: u8, threads: usize) -> Result<Self, LearnError> {
         let want = world_model.policy_dim() + world_model.latent_dim();
         if actor.in_dim() != want || policy_norm.dim() != world_model.policy_dim() {
             return Err(LearnError::Config(format!(
-                "{}: the student's actor reads {} inputs and its normalizer {}, the world model gives policy {} + latent {}",
-                lc.path.display(),
+                "the student's actor reads {} inputs and its normalizer {}, the world model gives policy {} + latent {}",
                 actor.in_dim(),
                 policy_norm.dim(),
                 world_model.policy_dim(),

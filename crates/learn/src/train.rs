@@ -33,6 +33,7 @@ use crate::plot;
 use crate::ppo::{concat_rows, Ppo, PpoConfig, Rollout, UpdateStats};
 use crate::stage1::{Stage1, Stage1Config, Stage1Log};
 use crate::stage2::{Stage2, Stage2Config};
+use crate::student_policy::StudentPolicy;
 use crate::LearnError;
 
 /// What to train and how long.
@@ -198,6 +199,10 @@ pub struct IterLog {
     pub eval_episode_length: f64,
     /// Its E_mpbpe, mm (NaN when not run).
     pub eval_mpbpe_mm: f64,
+    /// The student's nominal frame-0 evaluation in stage 1 and 2 (in stage 2 the same as
+    /// `eval_*`, the student being the acting policy): `[success 0/1, length in control steps,
+    /// E_mpbpe in mm]`, NaN when not run; columns [`STUDENT_EVAL_COLUMNS`].
+    pub eval_student: [f64; 3],
     /// Normalized entropy of the start-frame distribution (1 = uniform).
     pub start_entropy: f64,
     /// Most likely start bin (1 s each) and its probability.
@@ -220,8 +225,13 @@ pub struct IterLog {
 pub fn csv_header_stage1() -> Vec<String> {
     let mut h = csv_header();
     h.extend(crate::stage1::CSV_COLUMNS.iter().map(|s| s.to_string()));
+    h.extend(STUDENT_EVAL_COLUMNS.iter().map(|s| s.to_string()));
     h
 }
+
+/// The student's periodic evaluation in a stage-1/2 `log.csv`, after the stage-1 columns
+/// ([`IterLog::eval_student`]).
+pub const STUDENT_EVAL_COLUMNS: [&str; 3] = ["eval_student/success", "eval_student/episode_length", "eval_student/mpbpe_mm"];
 
 /// Column names of a teacher run's `log.csv`.
 pub fn csv_header() -> Vec<String> {
@@ -304,6 +314,7 @@ impl IterLog {
         f.extend(self.terms.iter().map(|&t| num(t)));
         if let Some(s1) = &self.stage1 {
             f.extend(s1.csv_fields().iter().map(|&v| num(v)));
+            f.extend(self.eval_student.iter().map(|&v| num(v)));
         }
         f.join(",")
     }
@@ -926,6 +937,39 @@ impl Trainer {
 
     /// Stage 2's iteration: the student's rollout through the EMA world model, PPO on the
     /// student and the privileged critic, the world model's pass ([`Stage2::update`]).
+    /// The nominal frame-0 evaluation of `pol` (one deterministic episode of the eval task, the
+    /// run's seed): `[success 0/1, length in control steps, E_mpbpe in mm]`.
+    fn eval_frame0(&self, pol: &mut dyn crate::policy::EvalPolicy) -> Result<[f64; 3], LearnError> {
+        let (infos, records) = crate::eval::run_episodes(pol, &self.eval_spec, 1, 1, self.state.seed, 1)?;
+        let (mut succ, mut len) = (f64::NAN, f64::NAN);
+        if let Some(info) = infos.first() {
+            succ = episode_success(info, self.skateboard) as u8 as f64;
+            len = info.length as f64;
+        }
+        let m = haic_core::metrics::MetricSummary::from_episodes(&records);
+        let mpbpe = m.stats.iter().find(|s| s.name == "E_mpbpe").map_or(f64::NAN, |s| s.mean);
+        Ok([succ, len, mpbpe])
+    }
+
+    /// The student as it stands, for the periodic evaluation (`None` in a teacher run): the
+    /// same policy `haic eval` builds from a checkpoint written now (stage 1: the distilled
+    /// actor on the teacher's `policy` normalizer, with the EMA adapters a checkpoint would
+    /// hard-copy from the online ones, here in a copy; stage 2: the PPO-trained actor, the
+    /// frozen normalizer and the EMA adapters).
+    fn student_policy(&self) -> Result<Option<StudentPolicy>, LearnError> {
+        let ac = &self.ppo.ac;
+        if let Some(s2) = &self.stage2 {
+            let pol = StudentPolicy::from_parts(ac.actor.mlp.clone(), s2.policy_norm.clone(), ac.normalize, s2.world_model.clone(), 2, 1)?;
+            return Ok(Some(pol));
+        }
+        let Some(s1) = &self.stage1 else { return Ok(None) };
+        let mut wm = s1.world_model.clone();
+        wm.hard_copy_ema()?;
+        let norm = crate::stage2::slice_norm(&ac.actor_norm, wm.policy_dim());
+        let pol = StudentPolicy::from_parts(s1.distiller.student.mlp.clone(), norm, ac.normalize, wm, 1, 1)?;
+        Ok(Some(pol))
+    }
+
     fn iteration_finetune(&mut self) -> Result<IterLog, LearnError> {
         let t_start = Instant::now();
         let it = self.state.iteration + 1;
@@ -998,16 +1042,19 @@ impl Trainer {
             (s_bin, s_p) = (b as f64, p);
         }
         let (mut e_succ, mut e_len, mut e_mpbpe) = (f64::NAN, f64::NAN, f64::NAN);
-        if self.eval_every > 0 && it.is_multiple_of(self.eval_every) && self.stage2.is_none() {
-            let mut pol = crate::eval::TeacherPolicy::from_actor_critic(&self.ppo.ac, self.contract.residual_actions, 1);
-            pol.feedforward = self.contract.feedforward();
-            let (infos, records) = crate::eval::run_episodes(&mut pol, &self.eval_spec, 1, 1, self.state.seed, 1)?;
-            if let Some(info) = infos.first() {
-                e_succ = episode_success(info, self.skateboard) as u8 as f64;
-                e_len = info.length as f64;
+        let mut e_student = [f64::NAN; 3];
+        if self.eval_every > 0 && it.is_multiple_of(self.eval_every) {
+            if let Some(mut pol) = self.student_policy()? {
+                e_student = self.eval_frame0(&mut pol)?;
             }
-            let m = haic_core::metrics::MetricSummary::from_episodes(&records);
-            e_mpbpe = m.stats.iter().find(|s| s.name == "E_mpbpe").map_or(f64::NAN, |s| s.mean);
+            if self.stage2.is_none() {
+                let mut pol = crate::eval::TeacherPolicy::from_actor_critic(&self.ppo.ac, self.contract.residual_actions, 1);
+                pol.feedforward = self.contract.feedforward();
+                [e_succ, e_len, e_mpbpe] = self.eval_frame0(&mut pol)?;
+            } else {
+                // Stage 2's acting policy is the student.
+                [e_succ, e_len, e_mpbpe] = e_student;
+            }
         }
         let sb = self.skateboard;
         let std = self.ppo.ac.dist.std();
@@ -1036,6 +1083,7 @@ impl Trainer {
             eval_success: e_succ,
             eval_episode_length: e_len,
             eval_mpbpe_mm: e_mpbpe,
+            eval_student: e_student,
             start_entropy: s_ent,
             start_top1_bin: s_bin,
             start_top1_p: s_p,
@@ -1120,7 +1168,7 @@ impl CsvLog {
     }
 }
 
-/// The best periodic nominal evaluation of a teacher run so far, kept in `RUN/best/`: its
+/// The best periodic nominal evaluation of a teacher run (or of a stage-2 student) so far, kept in `RUN/best/`: its
 /// checkpoint (`ckpt_<iteration>.{bin,json}`, a copy of the one in `checkpoints/`) and
 /// `record.json`. Ordered by success, then episode length, then lower E_mpbpe, so the first
 /// frame-0 episode that reaches the clip's end is kept even when later iterations lose it.
@@ -1221,10 +1269,11 @@ pub fn train(
     let mut last: Option<IterLog> = None;
     let mut last_ckpt: Option<(u64, PathBuf)> = None;
     let (mut sim, mut inf, mut learn) = (0f64, 0f64, 0f64);
-    // A teacher run keeps its best periodic evaluation in `RUN/best/` (stage 1 and 2 do not: a
-    // stage-1 save also hard-copies the EMA adapters, which an extra save would change).
+    // A teacher run keeps its best periodic evaluation in `RUN/best/`, and so does stage 2 (the
+    // student's); stage 1 does not: its save also hard-copies the EMA adapters, which an extra
+    // save would change.
     let best_dir = tr.run_dir.join("best");
-    let keeps_best = tr.stage1.is_none() && tr.stage2.is_none();
+    let keeps_best = tr.stage1.is_none();
     let mut best = if keeps_best { BestEval::load(&best_dir)? } else { None };
     let stopped = loop {
         if cfg.iterations.is_some_and(|n| tr.state.iteration >= n) {

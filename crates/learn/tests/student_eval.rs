@@ -92,3 +92,63 @@ fn students_of_both_stages_evaluate_through_the_world_model() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+/// `log.csv` of `run` as (header, rows of fields).
+fn log_rows(run: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(run.join("log.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<String> = lines.next().unwrap().split(',').map(str::to_string).collect();
+    (head, lines.map(|l| l.split(',').map(str::to_string).collect()).collect())
+}
+
+fn field(head: &[String], row: &[String], name: &str) -> f64 {
+    let k = head.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name} in {head:?}"));
+    row[k].parse().unwrap_or_else(|_| panic!("{name} = {:?}", row[k]))
+}
+
+#[test]
+fn the_periodic_evaluation_of_both_stages_is_the_student_haic_eval_sees_and_stage_2_keeps_its_best() {
+    let (t, s1, s2) = (tmp("pt"), tmp("ps1"), tmp("ps2"));
+    train(teacher(&t, 1), &mut |_| {}).unwrap();
+    let s1cfg = TrainConfig { stage1: Some(Stage1Config::default()), teacher: Some(t.clone()), eval_every: 1, ..teacher(&s1, 3) };
+    train(s1cfg, &mut |_| {}).unwrap();
+    let (head, rows) = log_rows(&s1);
+    assert_eq!(rows.len(), 2, "stage 1 ran iterations 2 and 3");
+    // The last row's student evaluation is the frame-0 episode `haic eval` runs on the checkpoint
+    // written at that iteration (nominal physics, the run's seed).
+    let one = EvalOptions { episodes: 1, parallel: 1, threads: 1, seed: 7, actor: EvalActor::Student, ..Default::default() };
+    let ev = evaluate(&s1, &one).unwrap();
+    let last = rows.last().unwrap();
+    assert_eq!(field(&head, last, "eval_student/episode_length"), ev.per_episode[0].0 as f64);
+    assert_eq!(field(&head, last, "eval_student/success"), ev.success_rate);
+    let mpbpe = ev.metrics.stats.iter().find(|s| s.name == "E_mpbpe").unwrap().mean;
+    assert!((field(&head, last, "eval_student/mpbpe_mm") - mpbpe).abs() < 1e-9, "{mpbpe}");
+    // The teacher's columns evaluate the teacher, another policy.
+    let te = evaluate(&s1, &EvalOptions { actor: EvalActor::Teacher, ..one.clone() }).unwrap();
+    assert_eq!(field(&head, last, "eval_episode_length"), te.per_episode[0].0 as f64);
+    assert!(!s1.join("best").exists(), "stage 1 keeps no best/ (a save would hard-copy its EMA adapters)");
+
+    let s2cfg = TrainConfig { finetune_from: Some(s1.clone()), stage2: Some(Stage2Config::default()), eval_every: 1, ..teacher(&s2, 5) };
+    train(s2cfg, &mut |_| {}).unwrap();
+    let (head, rows) = log_rows(&s2);
+    assert_eq!(rows.len(), 2, "stage 2 ran iterations 4 and 5");
+    for r in &rows {
+        // Stage 2's acting policy is the student: both column groups agree.
+        for (a, b) in [("eval_success", "eval_student/success"), ("eval_episode_length", "eval_student/episode_length")] {
+            assert_eq!(field(&head, r, a), field(&head, r, b), "{a} vs {b}");
+        }
+    }
+    let ev2 = evaluate(&s2, &one).unwrap();
+    assert_eq!(field(&head, rows.last().unwrap(), "eval_student/episode_length"), ev2.per_episode[0].0 as f64);
+    // best/ holds the student's best periodic evaluation, as a loadable stage-2 checkpoint.
+    let rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(s2.join("best/record.json")).unwrap()).unwrap();
+    let it = rec["iteration"].as_u64().unwrap();
+    assert!(it == 4 || it == 5, "{rec}");
+    let k = rows.iter().position(|r| field(&head, r, "iteration") == it as f64).unwrap();
+    assert_eq!(rec["eval_episode_length"].as_f64().unwrap(), field(&head, &rows[k], "eval_episode_length"));
+    let lc = LoadedCheckpoint::open(&s2.join("best")).unwrap();
+    assert_eq!((lc.meta.state.iteration, StudentPolicy::from_checkpoint(&lc, 1).unwrap().stage), (it, 2));
+    for d in [t, s1, s2] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
