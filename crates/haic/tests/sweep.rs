@@ -96,6 +96,21 @@ fn grid_with_blocker(name: &str) -> (PathBuf, PathBuf, PathBuf, PathBuf) {
     (d, plan, out, blocker)
 }
 
+/// A sweep of the plan `body` (written in `d`) into `d/out` with `backend` fails naming the plan
+/// file and every string of `want`, and creates no sweep folder.
+fn assert_refused(d: &Path, out: &str, body: &str, backend: &str, want: &[&str]) {
+    let plan = write_plan(d, body);
+    let out = d.join(out);
+    let o = sweep(&plan, &out, &["--backend", backend]);
+    let t = text(&o);
+    assert!(!o.status.success(), "{out:?} passed: {t}");
+    assert!(t.contains(&plan.display().to_string()), "{out:?}: the file is not named: {t}");
+    for w in want {
+        assert!(t.contains(w), "{out:?}: {w:?} missing from: {t}");
+    }
+    assert!(!out.exists(), "{out:?}: the sweep folder was created although the plan is wrong");
+}
+
 #[test]
 fn plan_errors_name_the_file_the_field_and_what_was_expected() {
     let d = tmp("plan_errors");
@@ -110,16 +125,7 @@ fn plan_errors_name_the_file_the_field_and_what_was_expected() {
         ("tasks = [\"default\"]\n[train]\niterations = 1\nstep_mask = \"often\"\n", &["train.step_mask", "often", "\"off\" or a step count"]),
     ];
     for (i, (body, want)) in cases.iter().enumerate() {
-        let plan = write_plan(&d, body);
-        let out = d.join(format!("out{i}"));
-        let o = sweep(&plan, &out, &["--backend", "slurm"]);
-        let t = text(&o);
-        assert!(!o.status.success(), "case {i} passed: {t}");
-        assert!(t.contains(&plan.display().to_string()), "case {i}: the file is not named: {t}");
-        for w in *want {
-            assert!(t.contains(w), "case {i}: {w:?} missing from: {t}");
-        }
-        assert!(!out.exists(), "case {i}: the sweep folder was created although the plan is wrong");
+        assert_refused(&d, &format!("out{i}"), body, "slurm", want);
     }
     // No iterations or minutes for a stage.
     let plan = write_plan(&d, "tasks = [\"default\"]\nstages = [\"teacher\", \"distill\"]\n[stage.teacher]\niterations = 1\n");
@@ -158,16 +164,7 @@ fn a_plan_with_a_shared_teacher_starts_every_chain_from_it_and_refuses_a_teacher
         (body("nowhere", "[\"distill\"]"), &["teacher = \"nowhere\"", "a teacher run folder"]),
     ];
     for (i, (b, want)) in refused.iter().enumerate() {
-        let plan = write_plan(&d, b);
-        let out = d.join(format!("refused{i}"));
-        let o = sweep(&plan, &out, &["--backend", "local"]);
-        let t = text(&o);
-        assert!(!o.status.success(), "case {i} passed: {t}");
-        assert!(t.contains(&plan.display().to_string()), "case {i}: the file is not named: {t}");
-        for w in *want {
-            assert!(t.contains(w), "case {i}: {w:?} missing from: {t}");
-        }
-        assert!(!out.exists(), "case {i}: the sweep folder was created although the plan is wrong");
+        assert_refused(&d, &format!("refused{i}"), b, "local", want);
     }
 
     let plan = write_plan(&d, &body("teacher", "[\"distill\", \"finetune\"]"));
