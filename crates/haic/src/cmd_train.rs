@@ -145,6 +145,12 @@ struct Bar {
     target_it: Option<u64>,
     minutes: Option<f64>,
     tty: bool,
+    /// The latest frame-0 evaluations: the acting policy's and (stage 1) the student's
+    /// `[success, length]`.
+    eval: Option<[f64; 2]>,
+    student_eval: Option<[f64; 2]>,
+    /// Stage 1: the bar shows the teacher's and the student's frame-0 episodes.
+    distill: bool,
 }
 
 impl Bar {
@@ -165,8 +171,21 @@ impl Bar {
             let d = if s.distill_action_mse.is_finite() { format!(" | distill {:.4}", s.distill_action_mse) } else { String::new() };
             format!(" | wm {:.3}{d}", s.wm_total_loss)
         });
+        if l.eval_episode_length.is_finite() {
+            self.eval = Some([l.eval_success, l.eval_episode_length]);
+        }
+        if l.eval_student[1].is_finite() && self.distill {
+            self.student_eval = Some([l.eval_student[0], l.eval_student[1]]);
+        }
+        // The frame-0 episode's length, `*` when it reached the clip's end.
+        let mark = |e: [f64; 2]| format!("{:.0}{}", e[1], if e[0] == 1.0 { "*" } else { "" });
+        let ev = match (self.eval, self.student_eval) {
+            (Some(t), Some(st)) => format!(" | frame 0: teacher {} student {}", mark(t), mark(st)),
+            (Some(t), None) => format!(" | frame 0: {}", mark(t)),
+            _ => String::new(),
+        };
         let line = format!(
-            "[{}{}] it {:>5} | {:>6.0} steps/s | rew/step {:>7.3} | ep len {:>6.1} | succ {:>4.2}{s1} | ETA {}",
+            "[{}{}] it {:>5} | {:>6.0} steps/s | rew/step {:>7.3} | ep len {:>6.1} | succ {:>4.2}{s1}{ev} | ETA {}",
             "#".repeat(fill),
             "-".repeat(width - fill),
             l.iteration,
@@ -312,7 +331,7 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
         signal_hook::flag::register(sig, cancel.clone()).context("installing the signal handlers")?;
     }
     cfg.cancel = Some(cancel);
-    let mut bar = Bar { start: Instant::now(), first_it: None, target_it: a.iterations, minutes: a.minutes, tty: std::io::stderr().is_terminal() };
+    let mut bar = Bar { start: Instant::now(), first_it: None, target_it: a.iterations, minutes: a.minutes, tty: std::io::stderr().is_terminal(), eval: None, student_eval: None, distill };
     let s = train(cfg, &mut |l| bar.draw(l)).context("training")?;
     if bar.tty {
         eprintln!();
