@@ -62,7 +62,9 @@ pub fn picks_student(lc: &LoadedCheckpoint, actor: EvalActor) -> bool {
 pub fn teacher_of(lc: &LoadedCheckpoint, threads: usize) -> Result<TeacherPolicy, LearnError> {
     if let Some(s2) = &lc.meta.stage2 {
         let ac = crate::ppo::ActorCritic::from_checkpoint(&lc.ckpt, "teacher")?;
-        Ok(TeacherPolicy::from_actor_critic(&ac, s2.teacher_residual_actions, threads))
+        let mut p = TeacherPolicy::from_actor_critic(&ac, s2.teacher_residual_actions, threads);
+        p.feedforward = s2.teacher_feedforward.into();
+        Ok(p)
     } else {
         TeacherPolicy::from_checkpoint(lc, threads)
     }

@@ -50,11 +50,41 @@ pub struct Stage2Config {
     /// student, which has none), so that the teacher can still be evaluated. Default true (the
     /// authors' teacher).
     pub teacher_residual_actions: bool,
+    /// The frozen teacher's feedforward terms (its residual base's gravity compensation and
+    /// grip, stage 1's contract `reference_gravity` / `reference_grip_n`), recorded at the
+    /// handover for the same reason; the student acts without them. Absent (a checkpoint from
+    /// before this field) = none.
+    #[serde(default)]
+    pub teacher_feedforward: TeacherFeedforward,
+}
+
+/// [`Stage2Config::teacher_feedforward`], as serialized.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TeacherFeedforward {
+    /// Upper-body gravity compensation on the residual base.
+    #[serde(default)]
+    pub gravity: bool,
+    /// Grip force per hand in labelled contact, N (0 = off).
+    #[serde(default)]
+    pub grip_n: f64,
+}
+
+impl From<TeacherFeedforward> for haic_env::Feedforward {
+    fn from(t: TeacherFeedforward) -> Self {
+        haic_env::Feedforward { gravity: t.gravity, grip_n: t.grip_n }
+    }
 }
 
 impl Default for Stage2Config {
     fn default() -> Self {
-        Stage2Config { world_model: WorldModelConfig::default(), epochs: 2, mini_batches: 8, teacher_residual_actions: true }
+        Stage2Config {
+            world_model: WorldModelConfig::default(),
+            epochs: 2,
+            mini_batches: 8,
+            teacher_residual_actions: true,
+            teacher_feedforward: TeacherFeedforward::default(),
+        }
     }
 }
 

@@ -502,6 +502,10 @@ impl Trainer {
                     // config is recorded as it is, whatever a given Stage2Config said.
                     s2cfg.world_model = s1cfg.world_model.clone();
                     s2cfg.teacher_residual_actions = meta.contract.residual_actions;
+                    s2cfg.teacher_feedforward = crate::stage2::TeacherFeedforward {
+                        gravity: meta.contract.reference_gravity,
+                        grip_n: meta.contract.reference_grip_n,
+                    };
                     let (ppo, s2) = Stage2::handover(s2cfg, teacher, s1, threads)?;
                     (ppo, s2, cfg.out_dir.clone())
                 } else {
@@ -517,6 +521,10 @@ impl Trainer {
                 contract.actor_sizes = ppo.ac.actor.mlp.sizes();
                 contract.priv_encoder_sizes = None;
                 contract.residual_actions = false;
+                // The student acts without the teacher's feedforward (recorded in stage 2's
+                // config for the frozen teacher).
+                contract.reference_gravity = false;
+                contract.reference_grip_n = 0.0;
                 stage2 = Some(s2);
                 (spec, ppo, state, run_dir, contract)
             }

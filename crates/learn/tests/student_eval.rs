@@ -22,6 +22,8 @@ fn teacher(out: &Path, iterations: u64) -> TrainConfig {
         checkpoint_every: 1,
         threads: 1,
         residual_actions: true,
+        // The grip rides on the residual base: stage 2's frozen teacher must keep it.
+        grip_ff_n: 10.0,
         ..TrainConfig::new("default", out)
     };
     c.ppo.priv_encoder = Some(haic_learn::EncoderConfig::default());
@@ -85,9 +87,14 @@ fn students_of_both_stages_evaluate_through_the_world_model() {
     let st2 = evaluate(&s2, &opts(EvalActor::Auto)).unwrap();
     assert_eq!(st2.actor, "student");
     assert!(st2.world_model.unwrap().samples > 0);
-    // Stage 2's teacher is the frozen stage-1 one: the same row as the stage-1 checkpoint's.
+    // Stage 2's teacher is the frozen stage-1 one: the same row as the stage-1 checkpoint's,
+    // its grip included; the student's contract carries no feedforward.
     let te2 = evaluate(&s2, &opts(EvalActor::Teacher)).unwrap();
     assert_eq!(te2.mean_return.to_bits(), te.mean_return.to_bits());
+    assert_eq!(lc.meta.stage2.as_ref().unwrap().teacher_feedforward.grip_n, 10.0);
+    let frozen = haic_learn::policy::teacher_of(&lc, 1).unwrap();
+    assert_eq!(frozen.feedforward, haic_env::Feedforward { gravity: false, grip_n: 10.0 });
+    assert_eq!((lc.meta.contract.reference_grip_n, lc.meta.contract.reference_gravity, lc.meta.contract.residual_actions), (0.0, false, false));
     for d in [t, s1, s2] {
         let _ = std::fs::remove_dir_all(d);
     }
