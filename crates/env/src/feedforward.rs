@@ -23,8 +23,10 @@ use haic_core::robot::{ACTION_JOINTS, NUM_ACTIONS, UPPER_BODY_FIRST_JOINT};
 /// yaw and elbow; the wrists are not commanded.
 pub const ARM_JOINTS: [[usize; 4]; 2] = [[15, 16, 17, 18], [22, 23, 24, 25]];
 
-/// The feedforward terms of an action base.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// The feedforward terms of an action base (serialized in stage 2's config for its frozen
+/// teacher; absent fields = off).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct Feedforward {
     /// Upper-body gravity compensation ([`Env::gravity_action`]).
     pub gravity: bool,

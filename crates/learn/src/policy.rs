@@ -63,7 +63,7 @@ pub fn teacher_of(lc: &LoadedCheckpoint, threads: usize) -> Result<TeacherPolicy
     if let Some(s2) = &lc.meta.stage2 {
         let ac = crate::ppo::ActorCritic::from_checkpoint(&lc.ckpt, "teacher")?;
         let mut p = TeacherPolicy::from_actor_critic(&ac, s2.teacher_residual_actions, threads);
-        p.feedforward = s2.teacher_feedforward.into();
+        p.feedforward = s2.teacher_feedforward;
         Ok(p)
     } else {
         TeacherPolicy::from_checkpoint(lc, threads)

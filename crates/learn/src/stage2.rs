@@ -55,25 +55,7 @@ pub struct Stage2Config {
     /// handover for the same reason; the student acts without them. Absent (a checkpoint from
     /// before this field) = none.
     #[serde(default)]
-    pub teacher_feedforward: TeacherFeedforward,
-}
-
-/// [`Stage2Config::teacher_feedforward`], as serialized.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TeacherFeedforward {
-    /// Upper-body gravity compensation on the residual base.
-    #[serde(default)]
-    pub gravity: bool,
-    /// Grip force per hand in labelled contact, N (0 = off).
-    #[serde(default)]
-    pub grip_n: f64,
-}
-
-impl From<TeacherFeedforward> for haic_env::Feedforward {
-    fn from(t: TeacherFeedforward) -> Self {
-        haic_env::Feedforward { gravity: t.gravity, grip_n: t.grip_n }
-    }
+    pub teacher_feedforward: haic_env::Feedforward,
 }
 
 impl Default for Stage2Config {
@@ -83,7 +65,7 @@ impl Default for Stage2Config {
             epochs: 2,
             mini_batches: 8,
             teacher_residual_actions: true,
-            teacher_feedforward: TeacherFeedforward::default(),
+            teacher_feedforward: haic_env::Feedforward::NONE,
         }
     }
 }

@@ -502,10 +502,7 @@ impl Trainer {
                     // config is recorded as it is, whatever a given Stage2Config said.
                     s2cfg.world_model = s1cfg.world_model.clone();
                     s2cfg.teacher_residual_actions = meta.contract.residual_actions;
-                    s2cfg.teacher_feedforward = crate::stage2::TeacherFeedforward {
-                        gravity: meta.contract.reference_gravity,
-                        grip_n: meta.contract.reference_grip_n,
-                    };
+                    s2cfg.teacher_feedforward = meta.contract.feedforward();
                     let (ppo, s2) = Stage2::handover(s2cfg, teacher, s1, threads)?;
                     (ppo, s2, cfg.out_dir.clone())
                 } else {
@@ -943,8 +940,6 @@ impl Trainer {
         self.finish(it, t_start, episodes, reward_sum, times, st, stage1)
     }
 
-    /// Stage 2's iteration: the student's rollout through the EMA world model, PPO on the
-    /// student and the privileged critic, the world model's pass ([`Stage2::update`]).
     /// The nominal frame-0 evaluation of `pol` (one deterministic episode of the eval task, the
     /// run's seed): `[success 0/1, length in control steps, E_mpbpe in mm]`.
     fn eval_frame0(&self, pol: &mut dyn crate::policy::EvalPolicy) -> Result<[f64; 3], LearnError> {
@@ -978,6 +973,8 @@ impl Trainer {
         Ok(Some(pol))
     }
 
+    /// Stage 2's iteration: the student's rollout through the EMA world model, PPO on the
+    /// student and the privileged critic, the world model's pass ([`Stage2::update`]).
     fn iteration_finetune(&mut self) -> Result<IterLog, LearnError> {
         let t_start = Instant::now();
         let it = self.state.iteration + 1;
