@@ -4,6 +4,9 @@
 //! * **Gravity** ([`Env::gravity_action`], `haic train --gravity-ff on`): the waist and arm
 //!   targets offset by MuJoCo's bias force over kp, so the untrained teacher is PD with gravity
 //!   compensation.
+//! * **Pre-grasp opening** ([`Env::pregrasp_action`], `haic train --pregrasp S`): in the S
+//!   seconds before a hand's labelled contact, the same force pushes it horizontally away from
+//!   the object, so the hand arrives beside the box rather than on its top.
 //! * **Grip** ([`Env::grip_action`], `haic train --grip-ff N`): while the clip labels a hand as
 //!   in contact with an object, that arm's targets are offset so that, with the hand blocked by
 //!   the object, the PD torque equals `Jᵀ·F` for a force `F` of N newtons from the hand toward
@@ -32,11 +35,24 @@ pub struct Feedforward {
     pub gravity: bool,
     /// Grip force per hand in labelled contact, N ([`Env::grip_action`]); 0 = off.
     pub grip_n: f64,
+    /// Pre-grasp opening window, s ([`Env::pregrasp_action`] with `grip_n` newtons over this
+    /// many seconds before each hand's labelled contact); 0 = off (absent in older configs).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub pregrasp_s: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Feedforward {
     /// No feedforward: the action base is the reference alone.
-    pub const NONE: Feedforward = Feedforward { gravity: false, grip_n: 0.0 };
+    pub const NONE: Feedforward = Feedforward { gravity: false, grip_n: 0.0, pregrasp_s: 0.0 };
+
+    /// The pre-grasp window in clip frames (50 Hz control steps), rounded.
+    pub fn pregrasp_frames(&self) -> usize {
+        (self.pregrasp_s * crate::spec::CONTROL_HZ).round().max(0.0) as usize
+    }
 
     /// Whether any term is on.
     pub fn any(&self) -> bool {
@@ -115,6 +131,59 @@ impl Env {
         }
     }
 
+    /// The joint-target offsets, in action units `[23]`, that open the arms before a grasp: every
+    /// hand the clip does not label as in contact at the frame the next step moves to, but labels
+    /// within the following `frames` frames, is pushed with `force_n` newtons horizontally away
+    /// from that object's centre (the Jacobian-transpose rule of [`Env::grip_action`]). Why: the
+    /// authors' clips squeeze a box by penetration (box_1's reference hands descend at
+    /// |y| ≈ 0.15–0.19 m onto a box 0.18 m half-wide), so a tracker's hands come down onto the
+    /// box's top instead of beside it; this lever makes the untrained teacher's hands arrive
+    /// outside the faces, to be closed by [`Env::grip_action`]. Ours; 0 where it does not apply.
+    pub fn pregrasp_action(&self, force_n: f64, frames: usize, out: &mut [f32]) {
+        out[..NUM_ACTIONS].fill(0.0);
+        if force_n == 0.0 || frames == 0 {
+            return;
+        }
+        let spec = &self.spec;
+        let r = &spec.scene.scene.robot;
+        let model = self.data.model();
+        let dof_jnt = model.dof_jntid();
+        let (xaxis, xanchor) = (self.data.xaxis(), self.data.xanchor());
+        let geom_xpos = self.data.geom_xpos();
+        let scale = &spec.action_map.scale;
+        let last = spec.frames() - 1;
+        let t = (self.frame + 1).min(last);
+        for (i, ob) in spec.objects.iter().enumerate() {
+            let now = contact_mask(spec, ob, t);
+            let mut soon = [0.0f64; 2];
+            for u in t + 1..=(t + frames).min(last) {
+                let m = contact_mask(spec, ob, u);
+                soon[0] = soon[0].max(m[0]);
+                soon[1] = soon[1].max(m[1]);
+            }
+            let centre: Vec3 = self.snap.obj_pos[i];
+            for (k, &g) in ob.eef_geoms.iter().enumerate() {
+                let Some(side) = r.hand_geoms.iter().position(|&h| h == g) else { continue };
+                if now[k] > 0.5 || soon[k] < 0.5 {
+                    continue;
+                }
+                let p: Vec3 = geom_xpos[g];
+                let d = [p[0] - centre[0], p[1] - centre[1], 0.0];
+                let n = norm(d);
+                if n < 1e-6 {
+                    continue;
+                }
+                let f = [force_n * d[0] / n, force_n * d[1] / n, 0.0];
+                for &j in &ARM_JOINTS[side] {
+                    let jid = dof_jnt[r.joint_qvel[j]] as usize;
+                    let tau = dot(cross(xaxis[jid], sub(p, xanchor[jid])), f);
+                    let a = action_index(j);
+                    out[a] += (tau / self.pd.kp[j] / scale[a]) as f32;
+                }
+            }
+        }
+    }
+
     /// [`Env::gravity_action`] and [`Env::grip_action`] as `ff` names them, added to `out`
     /// `[23]` in place; allocates nothing.
     pub fn add_feedforward(&self, ff: Feedforward, out: &mut [f32]) {
@@ -129,6 +198,12 @@ impl Env {
             self.grip_action(ff.grip_n, &mut g);
             for (o, x) in out.iter_mut().zip(&g) {
                 *o += x;
+            }
+            if ff.pregrasp_s > 0.0 {
+                self.pregrasp_action(ff.grip_n, ff.pregrasp_frames(), &mut g);
+                for (o, x) in out.iter_mut().zip(&g) {
+                    *o += x;
+                }
             }
         }
     }

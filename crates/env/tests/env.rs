@@ -222,7 +222,7 @@ fn grip_actions_press_the_labelled_hands_toward_the_object() {
         let mut mean = [0.0; 2];
         for _ in 0..10 {
             let mut a = v.ref_actions.clone();
-            v.add_feedforward(haic_env::Feedforward { gravity: false, grip_n }, &mut a);
+            v.add_feedforward(haic_env::Feedforward { grip_n, ..haic_env::Feedforward::NONE }, &mut a);
             v.step(&a).unwrap();
             let f = v.envs()[0].end_effector_forces()[0];
             for k in 0..2 {
@@ -235,4 +235,48 @@ fn grip_actions_press_the_labelled_hands_toward_the_object() {
     for k in 0..2 {
         assert!(with[k] > without[k] + 5.0, "hand {k}: {} N with 10 N grip, {} N without", with[k], without[k]);
     }
+}
+
+/// The pre-grasp opening of `Env::pregrasp_action`: zero long before the grasp and once the hands
+/// are labelled in contact; inside the window before the grasp it opens the arms (shoulder rolls
+/// outward: left positive, right negative, mirror-symmetric on the default clip), with nothing
+/// on the legs; and `Feedforward` applies it only with the grip's force and a window.
+#[test]
+fn pregrasp_actions_open_the_arms_just_before_the_labelled_grasp() {
+    use haic_core::robot::{ACTION_JOINTS, NUM_ACTIONS};
+    let mut spec = haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
+    spec.cfg.make_nominal();
+    let spec = std::sync::Arc::new(spec);
+    let grasp = haic_sim::default_clip::GRASP_FRAME;
+    let idx = |j: usize| ACTION_JOINTS.iter().position(|&k| k == j).unwrap();
+    let mut v = haic_env::VecEnv::new(spec.clone(), 1, 1, 1).unwrap();
+    let mut g = vec![1f32; NUM_ACTIONS];
+    for (start, open) in [(grasp - 30, false), (grasp - 8, true), (grasp + 15, false)] {
+        v.reset_all(Some(start));
+        v.envs()[0].pregrasp_action(10.0, 15, &mut g);
+        if open {
+            let (lr, rr) = (g[idx(16)], g[idx(23)]);
+            assert!(lr > 0.02 && rr < -0.02, "frame {start}: shoulder rolls {lr} {rr}");
+            assert!((lr + rr).abs() < 1e-3 * lr.abs().max(1.0), "mirror: {lr} vs {rr}");
+            assert!(g[..12].iter().all(|&x| x == 0.0), "legs: {g:?}");
+        } else {
+            assert!(g.iter().all(|&x| x == 0.0), "frame {start}: {g:?}");
+        }
+    }
+    // Through `add_feedforward`: the window in seconds (0.3 s = 15 frames), the grip's force.
+    v.reset_all(Some(grasp - 8));
+    let mut want = vec![0f32; NUM_ACTIONS];
+    v.envs()[0].pregrasp_action(10.0, 15, &mut want);
+    let mut got = vec![0f32; NUM_ACTIONS];
+    let ff = haic_env::Feedforward { grip_n: 10.0, pregrasp_s: 0.3, ..haic_env::Feedforward::NONE };
+    assert_eq!(ff.pregrasp_frames(), 15);
+    v.add_feedforward(ff, &mut got);
+    let mut grip = vec![0f32; NUM_ACTIONS];
+    v.envs()[0].grip_action(10.0, &mut grip);
+    for a in 0..NUM_ACTIONS {
+        assert!((got[a] - want[a] - grip[a]).abs() < 1e-6, "action {a}: {} vs {} + {}", got[a], want[a], grip[a]);
+    }
+    let mut none = vec![0f32; NUM_ACTIONS];
+    v.add_feedforward(haic_env::Feedforward { pregrasp_s: 0.3, ..haic_env::Feedforward::NONE }, &mut none);
+    assert!(none.iter().all(|&x| x == 0.0), "no grip force, no opening: {none:?}");
 }

@@ -100,6 +100,12 @@ pub struct TrainArgs {
     /// default `off`.
     #[arg(long, default_value = "off")]
     pub grip_ff: String,
+    /// Pre-grasp opening window, s (`off` = 0): with `--grip-ff N`, in the S seconds before the
+    /// clip labels a hand in contact, the reference action pushes that hand with N newtons
+    /// horizontally away from the object's centre (`haic_env::Env::pregrasp_action`), so it
+    /// arrives beside the box instead of on its top. Ours; default `off`.
+    #[arg(long, default_value = "off")]
+    pub pregrasp: String,
     /// Start frames of random resets: `adaptive` (1 s bins weighted by where episodes fail,
     /// BeyondMimic) or `uniform`.
     #[arg(long, default_value = "adaptive")]
@@ -279,6 +285,16 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
     };
     if cfg.grip_ff_n != 0.0 && !cfg.residual_actions {
         bail!("--grip-ff {} adds to the residual teacher's reference action: it needs --residual on", a.grip_ff);
+    }
+    cfg.pregrasp_s = match a.pregrasp.as_str() {
+        "off" => 0.0,
+        v => match v.parse::<f64>() {
+            Ok(s) if s >= 0.0 && s.is_finite() => s,
+            _ => bail!("--pregrasp {v}: expected `off` or a window in s ≥ 0 (e.g. 0.3)"),
+        },
+    };
+    if cfg.pregrasp_s > 0.0 && cfg.grip_ff_n == 0.0 {
+        bail!("--pregrasp {} opens the hands with the grip's force: it needs --grip-ff N", a.pregrasp);
     }
     cfg.start_sampling = match a.start_sampling.as_str() {
         "adaptive" => Some(haic_env::StartSamplingConfig::default()),

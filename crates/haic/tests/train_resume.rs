@@ -141,3 +141,17 @@ fn a_teacher_with_the_privileged_encoder_trains_evaluates_exports_and_keeps_its_
     assert!(!typo.status.success() && String::from_utf8_lossy(&typo.stderr).contains("`on` or `off`"));
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn the_pregrasp_window_needs_the_grip_and_a_number_and_writes_nothing_when_refused() {
+    let out = std::env::temp_dir().join(format!("haic_pregrasp_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let base = ["train", "--task", "default", "--envs", "2", "--threads", "1", "--iterations", "1"];
+    let no_grip = haic().args(base).args(["--pregrasp", "0.3", "--out"]).arg(&out).output().unwrap();
+    let err = String::from_utf8_lossy(&no_grip.stderr);
+    assert!(!no_grip.status.success() && err.contains("--grip-ff"), "{err}");
+    let typo = haic().args(base).args(["--grip-ff", "10", "--pregrasp", "soon", "--out"]).arg(&out).output().unwrap();
+    let err = String::from_utf8_lossy(&typo.stderr);
+    assert!(!typo.status.success() && err.contains("window in s"), "{err}");
+    assert!(!out.exists(), "nothing written");
+}

@@ -119,6 +119,10 @@ pub struct PolicyContract {
     /// N`). Absent = 0 (off).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub reference_grip_n: f64,
+    /// With `reference_grip_n`: the pre-grasp opening window, s (`haic_env::Env::pregrasp_action`;
+    /// `haic train --pregrasp S`). Absent = 0 (off).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub reference_pregrasp_s: f64,
 }
 
 fn is_zero(v: &f64) -> bool {
@@ -157,12 +161,13 @@ impl PolicyContract {
         c.residual_actions = recorded.residual_actions;
         c.reference_gravity = recorded.reference_gravity;
         c.reference_grip_n = recorded.reference_grip_n;
+        c.reference_pregrasp_s = recorded.reference_pregrasp_s;
         c
     }
 
     /// The feedforward terms the action base carries besides the reference (residual teachers).
     pub fn feedforward(&self) -> haic_env::Feedforward {
-        haic_env::Feedforward { gravity: self.reference_gravity, grip_n: self.reference_grip_n }
+        haic_env::Feedforward { gravity: self.reference_gravity, grip_n: self.reference_grip_n, pregrasp_s: self.reference_pregrasp_s }
     }
 
     fn new(spec: &TaskSpec, cfg: &PpoConfig, actor_policy_only: bool) -> Self {
@@ -204,6 +209,7 @@ impl PolicyContract {
             residual_actions: false,
             reference_gravity: false,
             reference_grip_n: 0.0,
+            reference_pregrasp_s: 0.0,
         }
     }
 

@@ -596,11 +596,11 @@ pub fn evaluate_baseline(task: &str, baseline: Baseline, opts: &EvalOptions) -> 
         Baseline::Reference => out.copy_from_slice(&v.ref_actions),
         Baseline::ReferenceGravity => {
             out.copy_from_slice(&v.ref_actions);
-            v.add_feedforward(haic_env::Feedforward { gravity: true, grip_n: 0.0 }, out);
+            v.add_feedforward(haic_env::Feedforward { gravity: true, ..haic_env::Feedforward::NONE }, out);
         }
         Baseline::ReferenceGrip => {
             out.copy_from_slice(&v.ref_actions);
-            v.add_feedforward(haic_env::Feedforward { gravity: false, grip_n: GRIP_BASELINE_N }, out);
+            v.add_feedforward(haic_env::Feedforward { grip_n: GRIP_BASELINE_N, ..haic_env::Feedforward::NONE }, out);
         }
     };
     let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads)?;

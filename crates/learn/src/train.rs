@@ -86,6 +86,11 @@ pub struct TrainConfig {
     /// `haic train --grip-ff N`); recorded in the contract (`reference_grip_n`). Ignored when
     /// resuming.
     pub grip_ff_n: f64,
+    /// With [`TrainConfig::grip_ff_n`]: the reference action also opens each hand with that
+    /// force in the this many seconds before its labelled contact
+    /// ([`haic_env::Env::pregrasp_action`]); 0 = off. Ours (`haic train --pregrasp S`); recorded in
+    /// the contract (`reference_pregrasp_s`). Ignored when resuming.
+    pub pregrasp_s: f64,
     /// Adaptive start-frame sampling over 1 s bins (`None` = uniform random starts).
     pub start_sampling: Option<haic_env::StartSamplingConfig>,
     /// Every this many iterations, one deterministic episode from frame 0 under nominal physics
@@ -137,6 +142,7 @@ impl TrainConfig {
             residual_actions: false,
             gravity_ff: false,
             grip_ff_n: 0.0,
+            pregrasp_s: 0.0,
             start_sampling: None,
             eval_every: 0,
             resume_priv_encoder: None,
@@ -522,6 +528,7 @@ impl Trainer {
                 // config for the frozen teacher).
                 contract.reference_gravity = false;
                 contract.reference_grip_n = 0.0;
+                contract.reference_pregrasp_s = 0.0;
                 stage2 = Some(s2);
                 (spec, ppo, state, run_dir, contract)
             }
@@ -614,6 +621,13 @@ impl Trainer {
                     return Err(LearnError::Config(format!("grip_ff_n = {}: expected a force in N ≥ 0", cfg.grip_ff_n)));
                 }
                 contract.reference_grip_n = cfg.grip_ff_n;
+                if !(cfg.pregrasp_s >= 0.0 && cfg.pregrasp_s.is_finite()) {
+                    return Err(LearnError::Config(format!("pregrasp_s = {}: expected a window in s ≥ 0", cfg.pregrasp_s)));
+                }
+                if cfg.pregrasp_s > 0.0 && cfg.grip_ff_n == 0.0 {
+                    return Err(LearnError::Config("pregrasp_s opens the hands with the grip's force: it needs grip_ff_n > 0".into()));
+                }
+                contract.reference_pregrasp_s = cfg.pregrasp_s;
                 let state = TrainState {
                     iteration: 0,
                     env_steps: 0,
@@ -1495,26 +1509,30 @@ mod tests {
         assert!(Trainer::new(&e).err().unwrap().to_string().contains("residual"));
     }
 
-    /// `grip_ff_n`: recorded in the contract and read back with the checkpoint's policy (old
-    /// contracts without it read as 0); refused without residual actions or below 0.
+    /// `grip_ff_n` and `pregrasp_s`: recorded in the contract and read back with the checkpoint's
+    /// policy (old contracts without them read as 0); refused without residual actions, below 0,
+    /// or (the pre-grasp window) without a grip force.
     #[test]
     fn a_grip_teacher_records_its_force_in_the_contract() {
         let d = tmp("grip");
-        let c = TrainConfig { residual_actions: true, grip_ff_n: 10.0, ..cfg(&d, 1) };
+        let c = TrainConfig { residual_actions: true, grip_ff_n: 10.0, pregrasp_s: 0.3, ..cfg(&d, 1) };
         let s = train(c, &mut |_| {}).unwrap();
         let lc = LoadedCheckpoint::open(&s.checkpoint).unwrap();
-        assert_eq!(lc.meta.contract.reference_grip_n, 10.0);
+        assert_eq!((lc.meta.contract.reference_grip_n, lc.meta.contract.reference_pregrasp_s), (10.0, 0.3));
         let pol = crate::eval::TeacherPolicy::from_checkpoint(&lc, 1).unwrap();
-        assert_eq!(pol.feedforward, haic_env::Feedforward { gravity: false, grip_n: 10.0 });
+        assert_eq!(pol.feedforward, haic_env::Feedforward { grip_n: 10.0, pregrasp_s: 0.3, ..haic_env::Feedforward::NONE });
         let mut json: serde_json::Value = serde_json::to_value(&lc.meta.contract).unwrap();
         json.as_object_mut().unwrap().remove("reference_grip_n");
+        json.as_object_mut().unwrap().remove("reference_pregrasp_s");
         let old: PolicyContract = serde_json::from_value(json).unwrap();
-        assert_eq!(old.reference_grip_n, 0.0);
+        assert_eq!((old.reference_grip_n, old.reference_pregrasp_s), (0.0, 0.0));
         std::fs::remove_dir_all(&d).ok();
         let e = TrainConfig { residual_actions: false, grip_ff_n: 10.0, ..cfg(&tmp("grip_no_res"), 1) };
         assert!(Trainer::new(&e).err().unwrap().to_string().contains("residual"));
         let n = TrainConfig { residual_actions: true, grip_ff_n: -1.0, ..cfg(&tmp("grip_neg"), 1) };
         assert!(Trainer::new(&n).err().unwrap().to_string().contains("grip_ff_n"));
+        let p = TrainConfig { residual_actions: true, pregrasp_s: 0.3, ..cfg(&tmp("pregrasp_no_grip"), 1) };
+        assert!(Trainer::new(&p).err().unwrap().to_string().contains("needs grip_ff_n"));
     }
 
     #[test]

@@ -93,7 +93,7 @@ fn students_of_both_stages_evaluate_through_the_world_model() {
     assert_eq!(te2.mean_return.to_bits(), te.mean_return.to_bits());
     assert_eq!(lc.meta.stage2.as_ref().unwrap().teacher_feedforward.grip_n, 10.0);
     let frozen = haic_learn::policy::teacher_of(&lc, 1).unwrap();
-    assert_eq!(frozen.feedforward, haic_env::Feedforward { gravity: false, grip_n: 10.0 });
+    assert_eq!(frozen.feedforward, haic_env::Feedforward { grip_n: 10.0, ..haic_env::Feedforward::NONE });
     assert_eq!((lc.meta.contract.reference_grip_n, lc.meta.contract.reference_gravity, lc.meta.contract.residual_actions), (0.0, false, false));
     for d in [t, s1, s2] {
         let _ = std::fs::remove_dir_all(d);
