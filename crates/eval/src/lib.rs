@@ -13,6 +13,7 @@
 //!   curves of a set of training runs, each run's evaluation cached in its `eval/` folder;
 //! * [`plot`] — line panels with one curve per checkpoint.
 
+pub mod contact_trace;
 pub mod error;
 pub mod eval_video;
 pub mod plot;

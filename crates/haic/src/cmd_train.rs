@@ -420,6 +420,12 @@ pub struct EvalArgs {
     /// `mp4`, `webm` or `gif` (MP4 / WebM need ffmpeg; without it GIFs are written).
     #[arg(long, default_value = "mp4")]
     pub video_format: String,
+    /// Also write a per-step CSV of the first episode for contact tasks: each end effector in
+    /// its object's frame next to the clip's, contact forces, the clip's contact labels, pelvis
+    /// and object heights against the reference (`haic_eval::contact_trace`); prints how many
+    /// labelled steps each hand touched.
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
 }
 
 pub fn run_eval(a: EvalArgs) -> Result<()> {
@@ -468,6 +474,24 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
         haic_eval::trajectory::write_trajectory_png(png, t)?;
         if !a.json {
             println!("trajectory      {}", png.display());
+        }
+    }
+    if let Some(csv) = &a.trace {
+        let Some(c) = &a.checkpoint else { bail!("--trace follows a checkpoint's episode; it does not take --baseline") };
+        let rows = haic_eval::contact_trace::trace_checkpoint(c, &o).context("tracing the first episode")?;
+        haic_eval::contact_trace::write_trace_csv(csv, &rows)?;
+        let mut lines = vec![format!("trace           {} ({} steps)", csv.display(), rows.len())];
+        for (k, sides) in haic_eval::contact_trace::contact_summary(&rows).iter().enumerate() {
+            for (side, (labelled, touching, miss)) in haic_eval::contact_trace::SIDES.iter().zip(sides) {
+                lines.push(format!("  object {k} {side}: labelled in contact {labelled} steps, touching (> 1 N) {touching} of them, {:.0} mm from the clip's contact position (object frame)", miss * 1000.0));
+            }
+        }
+        for l in lines {
+            if a.json {
+                eprintln!("{l}");
+            } else {
+                println!("{l}");
+            }
         }
     }
     if let Some(dir) = &a.video {
