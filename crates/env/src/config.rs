@@ -184,6 +184,14 @@ pub struct RewardConfig {
     /// file = false (the behaviour of checkpoints written before the field existed).
     #[serde(default)]
     pub scale_by_dt: bool,
+    /// The joint-limit penalty's soft range widens to contain the clip's own joint position at
+    /// the frame (`reward::soft_limit_excess_around`): tracking the reference is never penalized.
+    /// Ours: the authors' squats reach 0.91 of the hip-pitch half-range (box_1 frames 80–100)
+    /// and several clips pass the hard waist-pitch limit, so HDMI's 0.9 soft limit fights the
+    /// reference itself. Absent in a file = false (HDMI's rule, and that of checkpoints written
+    /// before the field existed).
+    #[serde(default)]
+    pub joint_limits_around_reference: bool,
     pub joint_pos: Term,
     pub joint_vel: Term,
     pub upper_body_pos: Term,

@@ -68,8 +68,19 @@ pub fn contact_reward(pairs: &[[(f64, f64); 2]]) -> f64 {
 
 /// Soft-limit violation of `x` against `[lo, hi]` shrunk to `frac` of its width about the middle.
 pub fn soft_limit_excess(x: f64, lo: f64, hi: f64, frac: f64) -> f64 {
+    soft_limit_excess_around(x, lo, hi, frac, None)
+}
+
+/// [`soft_limit_excess`] with the soft range widened to contain `reference` (the clip's own joint
+/// position at this frame) when given: a robot that matches the reference is never penalized,
+/// one that goes beyond both the soft limit and the reference is, by the part beyond both.
+pub fn soft_limit_excess_around(x: f64, lo: f64, hi: f64, frac: f64, reference: Option<f64>) -> f64 {
     let (mid, half) = ((lo + hi) / 2.0, (hi - lo) / 2.0 * frac);
-    (x - (mid + half)).max(0.0) + ((mid - half) - x).max(0.0)
+    let (mut l, mut h) = (mid - half, mid + half);
+    if let Some(r) = reference {
+        (l, h) = (l.min(r), h.max(r));
+    }
+    (x - h).max(0.0) + (l - x).max(0.0)
 }
 
 /// Mean of `|x|` over the items (0 for none): the kernel error of a term.
@@ -187,7 +198,12 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
     r[18] = -(0..NUM_ACTIONS).map(|a| (env.actions[0][a] - env.actions[1][a]).powi(2)).sum::<f64>();
     r[19] = -s.qd.iter().map(|v| v * v).sum::<f64>();
     let ranges = joint_ranges_rad();
-    r[20] = -(0..NUM_JOINTS).map(|j| soft_limit_excess(q_true[j], ranges[j][0], ranges[j][1], c.joint_limits.threshold)).sum::<f64>();
+    r[20] = -(0..NUM_JOINTS)
+        .map(|j| {
+            let reference = c.joint_limits_around_reference.then_some(rjp[j]);
+            soft_limit_excess_around(q_true[j], ranges[j][0], ranges[j][1], c.joint_limits.threshold, reference)
+        })
+        .sum::<f64>();
     r[21] = -(0..NUM_JOINTS)
         .map(|j| {
             let e = JOINT_MOTORS[j].effort_limit_nm();
@@ -250,5 +266,13 @@ mod tests {
         assert!((soft_limit_excess(-1.0, -1.0, 3.0, 0.9) - 0.2).abs() < 1e-12);
         assert_eq!(soft_limit_excess(1.0, -1.0, 3.0, 0.9), 0.0);
         assert!((exp_kernel(0.5, 0.25) - (-2.0f64).exp()).abs() < 1e-15);
+        // Widened to the reference: 2.95 beyond 2.8 → only 3.0 − 2.95 = 0.05 counts; a reference
+        // inside the soft range changes nothing; the lower side likewise (−0.9 → 0.1).
+        let around = |x, r| soft_limit_excess_around(x, -1.0, 3.0, 0.9, Some(r));
+        assert!((around(3.0, 2.95) - 0.05).abs() < 1e-12);
+        assert_eq!(around(2.9, 2.95), 0.0);
+        assert!((around(3.0, 2.0) - 0.2).abs() < 1e-12);
+        assert!((around(-1.0, -0.9) - 0.1).abs() < 1e-12);
+        assert_eq!(soft_limit_excess_around(3.0, -1.0, 3.0, 0.9, None), soft_limit_excess(3.0, -1.0, 3.0, 0.9));
     }
 }

@@ -280,3 +280,53 @@ fn pregrasp_actions_open_the_arms_just_before_the_labelled_grasp() {
     v.add_feedforward(haic_env::Feedforward { pregrasp_s: 0.3, ..haic_env::Feedforward::NONE }, &mut none);
     assert!(none.iter().all(|&x| x == 0.0), "no grip force, no opening: {none:?}");
 }
+
+/// The joint-limit penalty around the reference (`[rewards] joint_limits_around_reference`): the
+/// embedded default clip stays inside HDMI's 0.9 soft range at every frame (the switch changes
+/// nothing there), while box_1's squat (frames 80–100) is itself penalized by HDMI's rule and
+/// not by the widened one; a robot posed on the clip earns no joint-limit penalty with it.
+#[test]
+fn the_joint_limit_penalty_does_not_fight_the_reference() {
+    use haic_core::robot::{model::joint_ranges_rad, NUM_JOINTS};
+    use haic_env::reward::{soft_limit_excess, soft_limit_excess_around};
+    let root = haic_env::spec::default_data_root();
+    let ranges = joint_ranges_rad();
+    let penalty = |spec: &haic_env::TaskSpec, t: usize, around: bool| -> f64 {
+        let q = spec.clip.joint_pos(t);
+        let thr = spec.cfg.rewards.joint_limits.threshold;
+        (0..NUM_JOINTS)
+            .map(|j| if around { soft_limit_excess_around(q[j], ranges[j][0], ranges[j][1], thr, Some(q[j])) } else { soft_limit_excess(q[j], ranges[j][0], ranges[j][1], thr) })
+            .sum()
+    };
+    let default = haic_env::TaskSpec::builtin("default", &root).unwrap();
+    assert!(default.cfg.rewards.joint_limits_around_reference, "base.toml turns it on");
+    assert!((0..default.frames()).all(|t| penalty(&default, t, false) == 0.0));
+    if !root.join("haic-motions/box_1/motion.npz").exists() {
+        eprintln!("skipped the box_1 half: no ../shared/data");
+        return;
+    }
+    let box1 = haic_env::TaskSpec::builtin("box_1", &root).unwrap();
+    let hdmi: f64 = (80..=100).map(|t| penalty(&box1, t, false)).sum();
+    assert!(hdmi > 0.05, "HDMI's rule penalizes box_1's own squat: {hdmi} rad");
+    assert!((80..=100).all(|t| penalty(&box1, t, true) == 0.0));
+    // Through the env: posed on the clip at frame 90 with the reference action, the step's
+    // joint-limit term charges only the part beyond the reference (the robot sags a few
+    // centiradians past the clip's hips and ankles under PD): the widened rule's value, below
+    // HDMI's for the same joints.
+    let mut spec = haic_env::TaskSpec::builtin("box_1", &root).unwrap();
+    spec.cfg.make_nominal();
+    let thr = spec.cfg.rewards.joint_limits.threshold;
+    let w = spec.cfg.rewards.joint_limits.weight / haic_env::spec::CONTROL_HZ;
+    let spec = std::sync::Arc::new(spec);
+    let mut v = haic_env::VecEnv::new(spec.clone(), 1, 1, 1).unwrap();
+    v.reset_all(Some(90));
+    let a = v.ref_actions.clone();
+    v.step(&a).unwrap();
+    let (q, _, _, _) = v.envs()[0].raw_robot_state();
+    let r = spec.clip.joint_pos(v.envs()[0].frame());
+    let widened: f64 = (0..NUM_JOINTS).map(|j| soft_limit_excess_around(q[j], ranges[j][0], ranges[j][1], thr, Some(r[j]))).sum();
+    let old: f64 = (0..NUM_JOINTS).map(|j| soft_limit_excess(q[j], ranges[j][0], ranges[j][1], thr)).sum();
+    let got = v.last_terms(0)[20];
+    assert!((got + w * widened).abs() < 1e-9, "the env's term {got} is the widened rule's {}", -w * widened);
+    assert!(old > widened + 0.01, "HDMI's rule {old} rad vs widened {widened} rad");
+}
