@@ -85,6 +85,23 @@ impl Env {
         }
     }
 
+    /// Adds to `out` `[23]` the joint-target offsets of arm `side` (0 left, 1 right) whose PD
+    /// torque, with the hand at `p` blocked, equals the Jacobian-transpose torque of force `f`
+    /// (N, world) at `p`: for each commanded arm joint `τ = (axis × (p − anchor)) · f`, offset
+    /// `τ / kp / scale`.
+    fn add_arm_force(&self, side: usize, p: Vec3, f: Vec3, out: &mut [f32]) {
+        let r = &self.spec.scene.scene.robot;
+        let dof_jnt = self.data.model().dof_jntid();
+        let (xaxis, xanchor) = (self.data.xaxis(), self.data.xanchor());
+        let scale = &self.spec.action_map.scale;
+        for &j in &ARM_JOINTS[side] {
+            let jid = dof_jnt[r.joint_qvel[j]] as usize;
+            let tau = dot(cross(xaxis[jid], sub(p, xanchor[jid])), f);
+            let a = action_index(j);
+            out[a] += (tau / self.pd.kp[j] / scale[a]) as f32;
+        }
+    }
+
     /// The joint-target offsets, in action units `[23]`, that make every hand the clip labels as
     /// in contact with an object at the frame the next step moves to (the contact mask of the
     /// contact reward, Eq. 6–8) push toward that object's centre with `force_n` newtons:
@@ -100,11 +117,7 @@ impl Env {
         }
         let spec = &self.spec;
         let r = &spec.scene.scene.robot;
-        let model = self.data.model();
-        let dof_jnt = model.dof_jntid();
-        let (xaxis, xanchor) = (self.data.xaxis(), self.data.xanchor());
         let geom_xpos = self.data.geom_xpos();
-        let scale = &spec.action_map.scale;
         let t = (self.frame + 1).min(spec.frames() - 1);
         for (i, ob) in spec.objects.iter().enumerate() {
             let mask = contact_mask(spec, ob, t);
@@ -120,13 +133,7 @@ impl Env {
                 if n < 1e-6 {
                     continue;
                 }
-                let f = [force_n * d[0] / n, force_n * d[1] / n, force_n * d[2] / n];
-                for &j in &ARM_JOINTS[side] {
-                    let jid = dof_jnt[r.joint_qvel[j]] as usize;
-                    let tau = dot(cross(xaxis[jid], sub(p, xanchor[jid])), f);
-                    let a = action_index(j);
-                    out[a] += (tau / self.pd.kp[j] / scale[a]) as f32;
-                }
+                self.add_arm_force(side, p, [force_n * d[0] / n, force_n * d[1] / n, force_n * d[2] / n], out);
             }
         }
     }
@@ -146,11 +153,7 @@ impl Env {
         }
         let spec = &self.spec;
         let r = &spec.scene.scene.robot;
-        let model = self.data.model();
-        let dof_jnt = model.dof_jntid();
-        let (xaxis, xanchor) = (self.data.xaxis(), self.data.xanchor());
         let geom_xpos = self.data.geom_xpos();
-        let scale = &spec.action_map.scale;
         let last = spec.frames() - 1;
         let t = (self.frame + 1).min(last);
         for (i, ob) in spec.objects.iter().enumerate() {
@@ -173,13 +176,7 @@ impl Env {
                 if n < 1e-6 {
                     continue;
                 }
-                let f = [force_n * d[0] / n, force_n * d[1] / n, 0.0];
-                for &j in &ARM_JOINTS[side] {
-                    let jid = dof_jnt[r.joint_qvel[j]] as usize;
-                    let tau = dot(cross(xaxis[jid], sub(p, xanchor[jid])), f);
-                    let a = action_index(j);
-                    out[a] += (tau / self.pd.kp[j] / scale[a]) as f32;
-                }
+                self.add_arm_force(side, p, [force_n * d[0] / n, force_n * d[1] / n, 0.0], out);
             }
         }
     }
