@@ -942,8 +942,11 @@ pub(crate) fn object_state(s: &Snapshot, i: usize, out: &mut [f64; 21]) {
 
 }
 
-/// Contact mask `[2]` (0/1) of object `ob`'s end effectors at clip frame `t`.
-pub(crate) fn contact_mask(spec: &TaskSpec, ob: &crate::spec::TaskObject, t: usize) -> [f64; 2] {
+/// Contact mask `[2]` (0/1) of object `ob`'s end effectors at clip frame `t`: 1 where the clip
+/// labels the object in contact (`object_contact`) and that end effector too (`body_contact`; the
+/// object's label alone when the clip has none). The mask of the contact reward (Eq. 6–8), of the
+/// grip feedforward and of `haic eval --trace`.
+pub fn contact_mask(spec: &TaskSpec, ob: &crate::spec::TaskObject, t: usize) -> [f64; 2] {
     {
         let clip = &spec.clip;
         let Some(col) = ob.contact_col else { return [0.0; 2] };

@@ -140,9 +140,7 @@ fn an_episode_that_reaches_the_clip_end_is_a_success_and_a_time_out() {
 #[test]
 fn gravity_actions_hold_the_upper_body_nearer_its_reference() {
     use haic_core::robot::{ACTION_JOINTS, NUM_ACTIONS, PD_GAINS, UPPER_BODY_FIRST_JOINT};
-    let mut spec = haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
-    spec.cfg.make_nominal();
-    let spec = std::sync::Arc::new(spec);
+    let spec = nominal_default();
     let upper_err = |ff: bool| {
         let mut v = haic_env::VecEnv::new(spec.clone(), 1, 1, 1).unwrap();
         v.reset_all(Some(10));
@@ -187,9 +185,7 @@ fn gravity_actions_hold_the_upper_body_nearer_its_reference() {
 fn grip_actions_press_the_labelled_hands_toward_the_object() {
     use haic_core::robot::{ACTION_JOINTS, NUM_ACTIONS};
     use haic_env::feedforward::ARM_JOINTS;
-    let mut spec = haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
-    spec.cfg.make_nominal();
-    let spec = std::sync::Arc::new(spec);
+    let spec = nominal_default();
     let grasp = haic_sim::default_clip::GRASP_FRAME;
     let mut v = haic_env::VecEnv::new(spec.clone(), 1, 1, 1).unwrap();
     let mut g = vec![0f32; NUM_ACTIONS];
@@ -244,9 +240,7 @@ fn grip_actions_press_the_labelled_hands_toward_the_object() {
 #[test]
 fn pregrasp_actions_open_the_arms_just_before_the_labelled_grasp() {
     use haic_core::robot::{ACTION_JOINTS, NUM_ACTIONS};
-    let mut spec = haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
-    spec.cfg.make_nominal();
-    let spec = std::sync::Arc::new(spec);
+    let spec = nominal_default();
     let grasp = haic_sim::default_clip::GRASP_FRAME;
     let idx = |j: usize| ACTION_JOINTS.iter().position(|&k| k == j).unwrap();
     let mut v = haic_env::VecEnv::new(spec.clone(), 1, 1, 1).unwrap();
@@ -329,4 +323,11 @@ fn the_joint_limit_penalty_does_not_fight_the_reference() {
     let got = v.last_terms(0)[20];
     assert!((got + w * widened).abs() < 1e-9, "the env's term {got} is the widened rule's {}", -w * widened);
     assert!(old > widened + 0.01, "HDMI's rule {old} rad vs widened {widened} rad");
+}
+
+/// The default task under nominal physics (no randomization, pushes or noise).
+fn nominal_default() -> Arc<TaskSpec> {
+    let mut spec = TaskSpec::builtin("default", &default_data_root()).unwrap();
+    spec.cfg.make_nominal();
+    Arc::new(spec)
 }

@@ -84,11 +84,7 @@ fn row(venv: &VecEnv, step: usize) -> TraceRow {
         let body = spec.scene.objects[i].body;
         let (p, q) = (xpos[body], xquat[body]);
         let (p_ref, q_ref) = (rp[b + ob.index], rq[b + ob.index]);
-        let on = ob.contact_col.is_some_and(|c| clip.object_contact(t)[c] > 0.5);
-        let label = |k: usize| match clip.body_contact(t) {
-            Some(bc) => (on && bc[ob.eef_cols[k]] > 0.5) as u8,
-            None => on as u8,
-        };
+        let mask = haic_env::env::contact_mask(spec, ob, t);
         let force = e.end_effector_forces()[i];
         objects.push(ObjectTrace {
             pos_err_m: norm(sub(p, p_ref)),
@@ -97,7 +93,7 @@ fn row(venv: &VecEnv, step: usize) -> TraceRow {
             local_m: [0, 1].map(|k| local(xpos[ob.eef_bodies[k]], p, q)),
             ref_local_m: [0, 1].map(|k| local(rp[ob.eef_tracked[k]], p_ref, q_ref)),
             force_n: force,
-            label: [label(0), label(1)],
+            label: mask.map(|m| (m > 0.5) as u8),
         });
     }
     TraceRow { step, frame: t, pelvis_z_m: xpos[r.tracked_body[0]][2], ref_pelvis_z_m: rp[0][2], objects }
@@ -133,9 +129,7 @@ pub fn trace_episode(policy: &mut dyn EvalPolicy, spec: &Arc<TaskSpec>, seed: u6
 /// # Errors
 /// Checkpoint, task or environment problems.
 pub fn trace_checkpoint(checkpoint: &Path, opts: &haic_learn::EvalOptions) -> Result<Vec<TraceRow>, EvalError> {
-    let lc = haic_learn::checkpoint::LoadedCheckpoint::open(checkpoint)?;
-    let mut spec = haic_learn::eval::task_for(&lc, opts.task.as_deref(), &opts.data_root)?;
-    haic_learn::eval::check_task_fit(&lc, &spec)?;
+    let (lc, mut spec) = haic_learn::eval::open_for_task(checkpoint, opts.task.as_deref(), &opts.data_root)?;
     let mut policy = haic_learn::load_policy(&lc, opts.actor, 1)?;
     if opts.physics == haic_learn::Physics::Nominal {
         spec.cfg.make_nominal();

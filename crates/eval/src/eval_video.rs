@@ -9,8 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use haic_env::VecEnv;
-use haic_learn::eval::{run_episodes_with, task_for, BatchStep, EvalOptions, EvalReport, Physics};
-use haic_learn::LoadedCheckpoint;
+use haic_learn::eval::{run_episodes_with, BatchStep, EvalOptions, EvalReport, Physics};
 
 use crate::render::{frame_stride, EpisodeView, FrameRenderer, Layers, RenderSettings};
 use crate::video::{VideoInfo, VideoWriter};
@@ -66,9 +65,7 @@ pub fn film_episodes(checkpoint: &Path, opts: &EvalOptions, v: &VideoOptions) ->
         return Ok(Vec::new());
     }
     let stride = frame_stride(v.fps)?;
-    let lc = LoadedCheckpoint::open(checkpoint)?;
-    let mut spec = task_for(&lc, opts.task.as_deref(), &opts.data_root)?;
-    haic_learn::eval::check_task_fit(&lc, &spec)?;
+    let (lc, mut spec) = haic_learn::eval::open_for_task(checkpoint, opts.task.as_deref(), &opts.data_root)?;
     let threads = haic_learn::train::resolve_threads(opts.threads);
     // The same policy `haic_learn::evaluate` runs for these options.
     let mut policy = haic_learn::load_policy(&lc, opts.actor, threads)?;

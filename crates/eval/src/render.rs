@@ -344,9 +344,7 @@ pub fn render_rollout(req: &RenderRequest) -> Result<RenderSummary, EvalError> {
         return Err(EvalError::invalid("seconds", format!("expected > 0, found {}", req.seconds)));
     }
     let stride = frame_stride(req.fps)?;
-    let lc = haic_learn::LoadedCheckpoint::open(&req.checkpoint)?;
-    let mut spec = haic_learn::eval::task_for(&lc, req.task.as_deref(), &req.data_root)?;
-    haic_learn::eval::check_task_fit(&lc, &spec)?;
+    let (lc, mut spec) = haic_learn::eval::open_for_task(&req.checkpoint, req.task.as_deref(), &req.data_root)?;
     // The student of a stage-1/2 checkpoint, else its teacher.
     let mut policy = haic_learn::load_policy(&lc, haic_learn::EvalActor::Auto, 1)?;
     if let Some((axis, v)) = req.perturbation {

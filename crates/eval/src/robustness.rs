@@ -16,8 +16,7 @@ use haic_core::motion::MotionClip;
 use haic_core::robot::NUM_TRACKED_BODIES;
 use haic_env::randomize::DrConfig;
 use haic_env::{TaskConfig, TaskSpec};
-use haic_learn::eval::{run_episodes, task_for};
-use haic_learn::LoadedCheckpoint;
+use haic_learn::eval::run_episodes;
 
 use crate::EvalError;
 
@@ -227,9 +226,7 @@ pub fn sweep(o: &SweepOptions) -> Result<Vec<SweepRow>, EvalError> {
     let threads = haic_learn::train::resolve_threads(o.threads);
     let mut rows = Vec::new();
     for ck in &o.checkpoints {
-        let lc = LoadedCheckpoint::open(ck)?;
-        let base = task_for(&lc, o.task.as_deref(), &o.data_root)?;
-        haic_learn::eval::check_task_fit(&lc, &base)?;
+        let (lc, base) = haic_learn::eval::open_for_task(ck, o.task.as_deref(), &o.data_root)?;
         // The student of a stage-1/2 checkpoint, else its teacher.
         let mut policy = haic_learn::load_policy(&lc, haic_learn::EvalActor::Auto, threads)?;
         let skate = haic_learn::train::is_skateboard(&base);

@@ -219,6 +219,18 @@ fn fmt_s(s: f64) -> String {
     format!("{}m{:02}s", s / 60, s % 60)
 }
 
+/// A flag's value: `off` (0) or a finite number ≥ 0; otherwise an error naming the flag, the
+/// value and `expected`.
+fn off_or_non_negative(flag: &str, value: &str, expected: &str) -> Result<f64> {
+    match value {
+        "off" => Ok(0.0),
+        v => match v.parse::<f64>() {
+            Ok(x) if x >= 0.0 && x.is_finite() => Ok(x),
+            _ => bail!("{flag} {v}: expected `off` or {expected}"),
+        },
+    }
+}
+
 pub fn run_train(a: TrainArgs) -> Result<()> {
     let (distill, finetune) = match a.stage.as_str() {
         "teacher" => (false, false),
@@ -276,23 +288,11 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
     if cfg.gravity_ff && !cfg.residual_actions {
         bail!("--gravity-ff on adds to the residual teacher's reference action: it needs --residual on");
     }
-    cfg.grip_ff_n = match a.grip_ff.as_str() {
-        "off" => 0.0,
-        v => match v.parse::<f64>() {
-            Ok(n) if n >= 0.0 && n.is_finite() => n,
-            _ => bail!("--grip-ff {v}: expected `off` or a force in N ≥ 0 (e.g. 10)"),
-        },
-    };
+    cfg.grip_ff_n = off_or_non_negative("--grip-ff", &a.grip_ff, "a force in N ≥ 0 (e.g. 10)")?;
     if cfg.grip_ff_n != 0.0 && !cfg.residual_actions {
         bail!("--grip-ff {} adds to the residual teacher's reference action: it needs --residual on", a.grip_ff);
     }
-    cfg.pregrasp_s = match a.pregrasp.as_str() {
-        "off" => 0.0,
-        v => match v.parse::<f64>() {
-            Ok(s) if s >= 0.0 && s.is_finite() => s,
-            _ => bail!("--pregrasp {v}: expected `off` or a window in s ≥ 0 (e.g. 0.3)"),
-        },
-    };
+    cfg.pregrasp_s = off_or_non_negative("--pregrasp", &a.pregrasp, "a window in s ≥ 0 (e.g. 0.3)")?;
     if cfg.pregrasp_s > 0.0 && cfg.grip_ff_n == 0.0 {
         bail!("--pregrasp {} opens the hands with the grip's force: it needs --grip-ff N", a.pregrasp);
     }

@@ -159,15 +159,21 @@ impl PolicyContract {
     pub fn like(recorded: &PolicyContract, spec: &TaskSpec, cfg: &PpoConfig) -> Self {
         let mut c = Self::new(spec, cfg, recorded.actor_input == ["policy"]);
         c.residual_actions = recorded.residual_actions;
-        c.reference_gravity = recorded.reference_gravity;
-        c.reference_grip_n = recorded.reference_grip_n;
-        c.reference_pregrasp_s = recorded.reference_pregrasp_s;
+        c.set_feedforward(recorded.feedforward());
         c
     }
 
     /// The feedforward terms the action base carries besides the reference (residual teachers).
     pub fn feedforward(&self) -> haic_env::Feedforward {
         haic_env::Feedforward { gravity: self.reference_gravity, grip_n: self.reference_grip_n, pregrasp_s: self.reference_pregrasp_s }
+    }
+
+    /// Records `ff` as the action base's feedforward terms (the inverse of
+    /// [`PolicyContract::feedforward`]).
+    pub fn set_feedforward(&mut self, ff: haic_env::Feedforward) {
+        self.reference_gravity = ff.gravity;
+        self.reference_grip_n = ff.grip_n;
+        self.reference_pregrasp_s = ff.pregrasp_s;
     }
 
     fn new(spec: &TaskSpec, cfg: &PpoConfig, actor_policy_only: bool) -> Self {

@@ -420,6 +420,19 @@ pub fn task_for(
     })
 }
 
+/// Opens `checkpoint` and resolves the task to run it on ([`task_for`]: `task`, or the
+/// checkpoint's own), checked to fit it ([`check_task_fit`]): the start of every evaluation,
+/// film, render, trace and robustness sweep.
+///
+/// # Errors
+/// Checkpoint or task problems; [`LearnError::Contract`] when the task does not fit.
+pub fn open_for_task(checkpoint: &Path, task: Option<&str>, data_root: &Path) -> Result<(LoadedCheckpoint, TaskSpec), LearnError> {
+    let lc = LoadedCheckpoint::open(checkpoint)?;
+    let spec = task_for(&lc, task, data_root)?;
+    check_task_fit(&lc, &spec)?;
+    Ok((lc, spec))
+}
+
 /// Checks that `spec`'s observation groups are those `lc` was trained on (for a stage-2
 /// checkpoint, whose contract describes the student's `policy ++ world_model_latent` input, the
 /// observation groups and nothing else).
@@ -455,9 +468,7 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Lea
     if opts.episodes == 0 {
         return Err(LearnError::Config("episodes must be ≥ 1".into()));
     }
-    let lc = LoadedCheckpoint::open(checkpoint)?;
-    let spec = task_for(&lc, opts.task.as_deref(), &opts.data_root)?;
-    check_task_fit(&lc, &spec)?;
+    let (lc, spec) = open_for_task(checkpoint, opts.task.as_deref(), &opts.data_root)?;
     let threads = resolve_threads(opts.threads);
     if crate::policy::picks_student(&lc, opts.actor) {
         return evaluate_student(&lc, spec, opts, threads);

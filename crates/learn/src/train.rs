@@ -526,9 +526,7 @@ impl Trainer {
                 contract.residual_actions = false;
                 // The student acts without the teacher's feedforward (recorded in stage 2's
                 // config for the frozen teacher).
-                contract.reference_gravity = false;
-                contract.reference_grip_n = 0.0;
-                contract.reference_pregrasp_s = 0.0;
+                contract.set_feedforward(haic_env::Feedforward::NONE);
                 stage2 = Some(s2);
                 (spec, ppo, state, run_dir, contract)
             }
@@ -613,21 +611,19 @@ impl Trainer {
                 if cfg.gravity_ff && !cfg.residual_actions {
                     return Err(LearnError::Config("gravity_ff adds to the residual teacher's reference action: it needs residual_actions".into()));
                 }
-                contract.reference_gravity = cfg.gravity_ff;
                 if cfg.grip_ff_n != 0.0 && !cfg.residual_actions {
                     return Err(LearnError::Config("grip_ff_n adds to the residual teacher's reference action: it needs residual_actions".into()));
                 }
                 if !(cfg.grip_ff_n >= 0.0 && cfg.grip_ff_n.is_finite()) {
                     return Err(LearnError::Config(format!("grip_ff_n = {}: expected a force in N ≥ 0", cfg.grip_ff_n)));
                 }
-                contract.reference_grip_n = cfg.grip_ff_n;
                 if !(cfg.pregrasp_s >= 0.0 && cfg.pregrasp_s.is_finite()) {
                     return Err(LearnError::Config(format!("pregrasp_s = {}: expected a window in s ≥ 0", cfg.pregrasp_s)));
                 }
                 if cfg.pregrasp_s > 0.0 && cfg.grip_ff_n == 0.0 {
                     return Err(LearnError::Config("pregrasp_s opens the hands with the grip's force: it needs grip_ff_n > 0".into()));
                 }
-                contract.reference_pregrasp_s = cfg.pregrasp_s;
+                contract.set_feedforward(haic_env::Feedforward { gravity: cfg.gravity_ff, grip_n: cfg.grip_ff_n, pregrasp_s: cfg.pregrasp_s });
                 let state = TrainState {
                     iteration: 0,
                     env_steps: 0,
