@@ -110,6 +110,10 @@ pub struct EpisodeConfig {
     /// Use only clip frames `[start, end)` (a short segment of a long clip); absent = all.
     #[serde(default)]
     pub clip_frames: Option<[usize; 2]>,
+    /// Move the arms out of any dynamic object they overlap in the reset state
+    /// ([`crate::depenetrate`]); ours. Default false (older configs); true in base.toml.
+    #[serde(default)]
+    pub reset_depenetration: bool,
 }
 
 /// Observation groups.

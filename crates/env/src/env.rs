@@ -346,6 +346,9 @@ impl Env {
         self.delay_substeps = (self.dynp.action_delay_s / haic_sim::mjcf::PHYSICS_DT_S).round() as usize;
         self.data.reset();
         self.set_clip_state(f0);
+        if spec.cfg.episode.reset_depenetration {
+            self.depenetrate_arms();
+        }
         self.frame = f0;
         self.start_frame = f0;
         self.steps = 0;

@@ -2,6 +2,7 @@
 //!
 //! * [`config`] — typed task configs (TOML, `extends = "base"` or a shipped task, unknown fields rejected);
 //! * [`spec`] — a task resolved against its clip and scene (indices, layouts), shared by envs;
+//! * [`depenetrate`] — arms moved out of a held object at reset (the clips squeeze by overlap);
 //! * [`env`] — one environment: reset at a random clip phase, PD stepping with action delay and
 //!   pushes, observation groups, reward terms, terminations, episode statistics;
 //! * [`obs`] — the observation layout (names and sizes of every term of every group);
@@ -15,6 +16,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod config;
+pub mod depenetrate;
 pub mod env;
 pub mod error;
 pub mod feedforward;

@@ -331,3 +331,74 @@ fn nominal_default() -> Arc<TaskSpec> {
     spec.cfg.make_nominal();
     Arc::new(spec)
 }
+
+/// Arm de-penetration at reset (`[episode] reset_depenetration`, crates/env/src/depenetrate.rs):
+/// box_1's clip squeezes the box by overlap (the hand capsules start centimetres inside it at
+/// the held frames); the reset moves only the four commanded joints of each arm until no arm
+/// geom overlaps the box by more than the tolerance, with the hands left beside the side faces
+/// (not around the near face), the box where the clip puts it, and every other joint as the clip
+/// has it. On `default` nothing overlaps, so the reset is the clip's state bit for bit.
+#[test]
+fn reset_moves_the_arms_out_of_a_held_box() {
+    use haic_env::depenetrate::DEPENETRATION_TOLERANCE_M;
+    use haic_env::feedforward::ARM_JOINTS;
+    // default: no overlap anywhere, so switching it on changes no bit of the reset state.
+    let root = default_data_root();
+    let pair = |task: &str| {
+        let make = |depen: bool| {
+            let mut s = TaskSpec::builtin(task, &root).unwrap();
+            s.cfg.make_nominal();
+            assert!(s.cfg.episode.reset_depenetration, "base.toml turns it on");
+            s.cfg.episode.reset_depenetration = depen;
+            Arc::new(s)
+        };
+        (make(true), make(false))
+    };
+    let (on, off) = pair("default");
+    for f in [0, 100, 150, 200] {
+        let (mut a, mut b) = (VecEnv::new(on.clone(), 1, 3, 1).unwrap(), VecEnv::new(off.clone(), 1, 3, 1).unwrap());
+        a.reset_all(Some(f));
+        b.reset_all(Some(f));
+        assert_eq!(a.policy, b.policy, "default frame {f}");
+        assert_eq!(a.privileged, b.privileged, "default frame {f}");
+    }
+    if !root.join("haic-motions/box_1/motion.npz").exists() {
+        eprintln!("skipped the box_1 half: no ../shared/data");
+        return;
+    }
+    let (on, off) = pair("box_1");
+    for f in [100, 115, 140] {
+        let (mut a, mut b) = (VecEnv::new(on.clone(), 1, 3, 1).unwrap(), VecEnv::new(off.clone(), 1, 3, 1).unwrap());
+        a.reset_all(Some(f));
+        b.reset_all(Some(f));
+        let (ea, eb) = (&a.envs()[0], &b.envs()[0]);
+        let before = eb.arm_object_penetration();
+        let after = ea.arm_object_penetration();
+        assert!(before[0].max(before[1]) > 0.03, "frame {f}: the clip overlaps the box: {before:?}");
+        assert!(after.iter().all(|&d| d <= DEPENETRATION_TOLERANCE_M + 1e-4), "frame {f}: {after:?}");
+        let (qa, qda, _, _) = ea.raw_robot_state();
+        let (qb, qdb, _, _) = eb.raw_robot_state();
+        assert_eq!(qda, qdb, "velocities are the clip's");
+        let arm: Vec<usize> = ARM_JOINTS.iter().flatten().copied().collect();
+        for j in 0..qa.len() {
+            if arm.contains(&j) {
+                assert!((qa[j] - qb[j]).abs() < 0.5, "frame {f} joint {j}: {} → {}", qb[j], qa[j]);
+            } else {
+                assert_eq!(qa[j], qb[j], "frame {f}: joint {j} is not an arm joint");
+            }
+        }
+        assert!(arm.iter().any(|&j| qa[j] != qb[j]), "frame {f}: the arms moved");
+        // The box keeps the clip's pose; each hand ends beside its side face (|y| in the box's
+        // frame beyond the half width 0.18 m, at the face: within a capsule radius + 2 cm).
+        let (da, db) = (ea.mj_data(), eb.mj_data());
+        let bb = on.scene.objects[0].body;
+        assert_eq!(da.xpos()[bb], db.xpos()[bb]);
+        assert_eq!(da.xquat()[bb], db.xquat()[bb]);
+        let q = da.xquat()[bb];
+        for (side, &g) in on.scene.scene.robot.hand_geoms.iter().enumerate() {
+            let p = haic_core::math::quat_rotate_inv(q, haic_core::math::sub(da.geom_xpos()[g], da.xpos()[bb]));
+            let y = if side == 0 { p[1] } else { -p[1] };
+            assert!(y > 0.18 && y < 0.18 + 0.036 + 0.02, "frame {f} hand {side}: y {:.3} m in the box frame", p[1]);
+        }
+    }
+}
