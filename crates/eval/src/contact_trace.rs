@@ -19,7 +19,7 @@ use std::sync::Arc;
 
 use haic_core::math::{norm, quat_rotate_inv, sub, Quat, Vec3};
 use haic_env::{TaskSpec, VecEnv};
-use haic_learn::eval::{run_episodes_with, BatchStep};
+use haic_learn::eval::{run_episodes_from, BatchStep};
 use haic_learn::policy::EvalPolicy;
 
 use crate::EvalError;
@@ -99,12 +99,12 @@ fn row(venv: &VecEnv, step: usize) -> TraceRow {
     TraceRow { step, frame: t, pelvis_z_m: xpos[r.tracked_body[0]][2], ref_pelvis_z_m: rp[0][2], objects }
 }
 
-/// Runs `policy` for one deterministic episode of `spec` from frame 0 (seed `seed`) and returns
-/// its trace, one row per control step.
+/// Runs `policy` for one deterministic episode of `spec` from clip frame `start` (seed `seed`)
+/// and returns its trace, one row per control step.
 ///
 /// # Errors
 /// Environment or policy failures.
-pub fn trace_episode(policy: &mut dyn EvalPolicy, spec: &Arc<TaskSpec>, seed: u64) -> Result<Vec<TraceRow>, EvalError> {
+pub fn trace_episode(policy: &mut dyn EvalPolicy, spec: &Arc<TaskSpec>, seed: u64, start: usize) -> Result<Vec<TraceRow>, EvalError> {
     let mut rows = Vec::new();
     let mut failure = None;
     let mut act = |v: &VecEnv, s: &BatchStep<'_>, out: &mut [f32]| {
@@ -116,7 +116,8 @@ pub fn trace_episode(policy: &mut dyn EvalPolicy, spec: &Arc<TaskSpec>, seed: u6
             out.fill(0.0);
         }
     };
-    run_episodes_with(&mut act, spec, 1, 1, seed, 1)?;
+    haic_learn::eval::check_start_frame(spec, start)?;
+    run_episodes_from(&mut act, spec, 1, 1, seed, 1, start)?;
     if let Some(e) = failure {
         return Err(e.into());
     }
@@ -124,7 +125,7 @@ pub fn trace_episode(policy: &mut dyn EvalPolicy, spec: &Arc<TaskSpec>, seed: u6
 }
 
 /// [`trace_episode`] of the policy that `haic eval` runs for `checkpoint` and `opts` (task,
-/// physics, actor, seed; `opts.episodes` is ignored: one episode).
+/// physics, actor, seed, start frame; `opts.episodes` is ignored: one episode).
 ///
 /// # Errors
 /// Checkpoint, task or environment problems.
@@ -134,7 +135,7 @@ pub fn trace_checkpoint(checkpoint: &Path, opts: &haic_learn::EvalOptions) -> Re
     if opts.physics == haic_learn::Physics::Nominal {
         spec.cfg.make_nominal();
     }
-    trace_episode(policy.as_mut(), &Arc::new(spec), opts.seed)
+    trace_episode(policy.as_mut(), &Arc::new(spec), opts.seed, opts.start_frame)
 }
 
 /// The CSV text of `rows` (header and column order in the module docs).

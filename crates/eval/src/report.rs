@@ -412,6 +412,9 @@ fn read_cache(path: &Path, iteration: u64, ckpt: &Path, o: &ReportOptions) -> Re
     if r.physics != o.physics || r.episodes != o.episodes {
         return Err(format!("it holds {} episodes under {} physics", r.episodes, r.physics.as_str()));
     }
+    if r.start_frame != 0 {
+        return Err(format!("its episodes start at frame {}, not 0", r.start_frame));
+    }
     Ok(r)
 }
 
@@ -439,6 +442,7 @@ fn evaluate_run(run: Run, o: &ReportOptions) -> Result<RunResult, EvalError> {
         physics: o.physics,
         // A stage-1/2 run is judged by its student (through the EMA world model).
         actor: if run.stage == Stage::Teacher { haic_learn::EvalActor::Teacher } else { haic_learn::EvalActor::Student },
+        start_frame: 0,
     };
     let r = match haic_learn::evaluate(&ckpt, &eo) {
         Ok(r) => r,

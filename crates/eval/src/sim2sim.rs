@@ -191,6 +191,7 @@ pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, Eval
                 parallel: 1,
                 physics: opts.physics,
                 actor: haic_learn::EvalActor::Auto,
+                start_frame: 0,
             };
             Some(haic_learn::evaluate(c, &eo)?)
         }

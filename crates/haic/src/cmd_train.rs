@@ -426,12 +426,17 @@ pub struct EvalArgs {
     /// labelled steps each hand touched.
     #[arg(long)]
     pub trace: Option<PathBuf>,
+    /// Start every episode (and the trace and videos) at this clip frame instead of 0: success
+    /// is then reaching the clip's end from there. A diagnostic of one phase (e.g. box_1's lift
+    /// from frame 100); the tables' protocol is 0.
+    #[arg(long, default_value_t = 0)]
+    pub start_frame: usize,
 }
 
 pub fn run_eval(a: EvalArgs) -> Result<()> {
     let physics = haic_learn::Physics::parse(&a.physics).with_context(|| format!("--physics {}: expected `nominal` or `randomized`", a.physics))?;
     let actor = haic_learn::EvalActor::parse(&a.actor).with_context(|| format!("--actor {}: expected `auto`, `teacher` or `student`", a.actor))?;
-    let mut o = haic_learn::eval::EvalOptions { task: a.task, episodes: a.episodes, seed: a.seed, physics, actor, ..Default::default() };
+    let mut o = haic_learn::eval::EvalOptions { task: a.task, episodes: a.episodes, seed: a.seed, physics, actor, start_frame: a.start_frame, ..Default::default() };
     if let Some(d) = a.data {
         o.data_root = d;
     }
@@ -448,9 +453,10 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
         println!("{}", r.to_json());
     } else {
         println!(
-            "{} episodes of `{}` from frame 0, mean actions, {} physics, checkpoint {} (iteration {})",
+            "{} episodes of `{}` from frame {}, mean actions, {} physics, checkpoint {} (iteration {})",
             r.episodes,
             r.task,
+            r.start_frame,
             r.physics.as_str(),
             r.checkpoint.display(),
             r.iteration

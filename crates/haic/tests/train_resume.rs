@@ -97,6 +97,23 @@ fn trivial_baselines_evaluate_like_a_checkpoint() {
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("zero"));
 }
 
+/// `haic eval --start-frame F`: every episode starts at clip frame F (the JSON says so, and on
+/// the 300-frame default clip an episode from frame 260 lasts at most the 39 steps to its last
+/// frame, where standing still from frame 0 lasts > 150); a frame without two frames after it
+/// is refused with the value and the range.
+#[test]
+fn eval_starts_at_a_chosen_frame() {
+    let o = haic().args(["eval", "--baseline", "zero", "--task", "default", "--episodes", "1", "--json", "--start-frame", "260"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["start_frame"], 260);
+    let len = j["per_episode"][0]["length"].as_u64().unwrap();
+    assert!((1..=39).contains(&len), "{j}");
+    let bad = haic().args(["eval", "--baseline", "zero", "--task", "default", "--episodes", "1", "--start-frame", "299"]).output().unwrap();
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("start frame 299") && err.contains("0..=298"), "{err}");
+}
+
 #[test]
 fn a_residual_deployable_policy_is_not_exported_without_its_reference_offset() {
     let out = std::env::temp_dir().join(format!("haic_residual_dep_{}", std::process::id()));

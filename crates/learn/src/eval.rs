@@ -173,6 +173,9 @@ pub struct EvalOptions {
     pub physics: Physics,
     /// Which policy of the checkpoint acts.
     pub actor: EvalActor,
+    /// Clip frame every episode starts at (0 = the clip's first); success is reaching the clip's
+    /// end from there. A diagnostic of one phase (box_1's lift from frame 100); the tables use 0.
+    pub start_frame: usize,
 }
 
 /// Which policy of a checkpoint [`evaluate`] runs.
@@ -211,6 +214,7 @@ impl Default for EvalOptions {
             parallel: 16,
             physics: Physics::Nominal,
             actor: EvalActor::Auto,
+            start_frame: 0,
         }
     }
 }
@@ -267,6 +271,8 @@ pub struct EvalReport {
     pub endings: std::collections::BTreeMap<String, usize>,
     /// The policy that acted: `teacher` or `student`.
     pub actor: String,
+    /// The clip frame every episode started at (0 = the tables' protocol).
+    pub start_frame: usize,
     /// A student only: the object adapter's errors against the simulator's object state over
     /// every step of every episode but each episode's first (no acceleration yet), per object.
     pub world_model: Option<ObjectErrors>,
@@ -348,6 +354,7 @@ impl EvalReport {
             "metrics": m,
             "per_episode": crate::eval_json::per_episode_json(&self.per_episode),
             "actor": self.actor,
+            "start_frame": self.start_frame,
             "world_model": self.world_model,
         })
     }
@@ -481,8 +488,28 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Lea
     }
     let spec = Arc::new(spec);
     let skate = is_skateboard(&spec);
-    let (infos, records) = run_episodes(&mut policy, &spec, opts.episodes, opts.parallel, opts.seed, threads)?;
-    Ok(report(&spec, lc.path.clone(), lc.meta.state.iteration, opts.physics, &infos, &records, skate))
+    check_start_frame(&spec, opts.start_frame)?;
+    let mut act = |v: &VecEnv, _: &BatchStep<'_>, out: &mut [f32]| policy.act_env(v, out);
+    let (infos, records) = run_episodes_from(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads, opts.start_frame)?;
+    let mut r = report(&spec, lc.path.clone(), lc.meta.state.iteration, opts.physics, &infos, &records, skate);
+    r.start_frame = opts.start_frame;
+    Ok(r)
+}
+
+/// Refuses a start frame with fewer than two clip frames after it.
+///
+/// # Errors
+/// [`LearnError::Config`] naming the value and the range.
+pub fn check_start_frame(spec: &TaskSpec, start: usize) -> Result<(), LearnError> {
+    let last = spec.frames().saturating_sub(2);
+    if start > last {
+        return Err(LearnError::Config(format!(
+            "start frame {start}: task `{}` has {} frames; expected 0..={last}",
+            spec.name,
+            spec.frames()
+        )));
+    }
+    Ok(())
 }
 
 /// [`evaluate`] for the student of a stage-1/2 checkpoint: the same episodes, plus the object
@@ -540,13 +567,15 @@ fn evaluate_student(lc: &LoadedCheckpoint, mut spec: TaskSpec, opts: &EvalOption
             }
         }
     };
-    let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads)?;
+    check_start_frame(&spec, opts.start_frame)?;
+    let (infos, records) = run_episodes_from(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads, opts.start_frame)?;
     if let Some(e) = failure {
         return Err(e);
     }
     let rows = pred.len() / w.max(1);
     let mut r = report(&spec, lc.path.clone(), lc.meta.state.iteration, opts.physics, &infos, &records, skate);
     r.actor = "student".into();
+    r.start_frame = opts.start_frame;
     r.world_model = Some(object_errors(&pred, &target, rows, n_obj)?);
     r.trajectory = Some(traj);
     Ok(r)
@@ -614,14 +643,17 @@ pub fn evaluate_baseline(task: &str, baseline: Baseline, opts: &EvalOptions) -> 
             v.add_feedforward(haic_env::Feedforward { grip_n: GRIP_BASELINE_N, ..haic_env::Feedforward::NONE }, out);
         }
     };
-    let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads)?;
+    check_start_frame(&spec, opts.start_frame)?;
+    let (infos, records) = run_episodes_from(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads, opts.start_frame)?;
     let name = match baseline {
         Baseline::Zero => "baseline:zero",
         Baseline::Reference => "baseline:reference",
         Baseline::ReferenceGravity => "baseline:reference_gravity",
         Baseline::ReferenceGrip => "baseline:reference_grip",
     };
-    Ok(report(&spec, PathBuf::from(name), 0, opts.physics, &infos, &records, skate))
+    let mut r = report(&spec, PathBuf::from(name), 0, opts.physics, &infos, &records, skate);
+    r.start_frame = opts.start_frame;
+    Ok(r)
 }
 
 impl EvalReport {
@@ -672,6 +704,7 @@ fn report(
         per_episode,
         endings,
         actor: "teacher".into(),
+        start_frame: 0,
         world_model: None,
         trajectory: None,
     }
@@ -726,6 +759,22 @@ pub fn run_episodes_with(
     seed: u64,
     threads: usize,
 ) -> Result<(Vec<EpisodeInfo>, Vec<EpisodeRecord>), LearnError> {
+    run_episodes_from(act, spec, episodes, parallel, seed, threads, 0)
+}
+
+/// [`run_episodes_with`] with every episode starting at clip frame `start` instead of 0.
+///
+/// # Errors
+/// Environment failures.
+pub fn run_episodes_from(
+    act: &mut dyn FnMut(&VecEnv, &BatchStep<'_>, &mut [f32]),
+    spec: &Arc<TaskSpec>,
+    episodes: usize,
+    parallel: usize,
+    seed: u64,
+    threads: usize,
+    start: usize,
+) -> Result<(Vec<EpisodeInfo>, Vec<EpisodeRecord>), LearnError> {
     let mut infos: Vec<EpisodeInfo> = Vec::new();
     let mut records: Vec<EpisodeRecord> = Vec::new();
     let mut batch = 0u64;
@@ -741,7 +790,7 @@ pub fn run_episodes_with(
         for e in venv.envs_mut() {
             e.set_recording(true);
         }
-        venv.reset_all(Some(0));
+        venv.reset_all(Some(start));
         let mut actions = vec![0f32; m * haic_core::robot::NUM_ACTIONS];
         let mut done = vec![false; m];
         let mut got: Vec<Option<(EpisodeInfo, EpisodeRecord)>> = (0..m).map(|_| None).collect();

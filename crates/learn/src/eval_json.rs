@@ -62,6 +62,8 @@ pub(crate) struct EvalJson {
     #[serde(default)]
     actor: Option<String>,
     #[serde(default)]
+    start_frame: usize,
+    #[serde(default)]
     world_model: Option<crate::world_model::ObjectErrors>,
 }
 
@@ -164,6 +166,7 @@ impl TryFrom<EvalJson> for EvalReport {
                 .collect(),
             endings: j.endings,
             actor: j.actor.unwrap_or_else(|| "teacher".into()),
+            start_frame: j.start_frame,
             world_model: j.world_model,
             trajectory: None,
         })
@@ -220,6 +223,7 @@ mod tests {
             per_episode: vec![(300, 5.0, false, true), (1, 1.5, true, false)],
             endings: [("fall".to_string(), 1), ("time_out".to_string(), 1)].into_iter().collect(),
             actor: "student".into(),
+            start_frame: 100,
             world_model: Some(crate::world_model::ObjectErrors {
                 pos_m: crate::world_model::MeanStd { mean: 0.125, std: 0.5 },
                 samples: 7,
@@ -241,6 +245,7 @@ mod tests {
         assert_eq!(back.endings, r.endings);
         assert_eq!(back.physics, Physics::Randomized);
         assert_eq!((back.actor.as_str(), back.world_model), ("student", r.world_model));
+        assert_eq!(back.start_frame, 100);
         assert!(back.metrics.stats[7].mean.is_nan());
         assert_eq!(back.metrics.stats[0], r.metrics.stats[0]);
         assert_eq!(back.metrics.get("E_g-mpbpe"), r.metrics.get("E_g-mpbpe"));
