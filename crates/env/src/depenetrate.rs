@@ -134,18 +134,7 @@ impl Env {
     /// Whether body `body` moves with joint `jid` (the joint's body is `body` or an ancestor).
     fn body_below_joint(&self, body: usize, jid: usize) -> bool {
         let m = self.data.model();
-        let jb = m.jnt_bodyid()[jid] as usize;
-        let parent = m.body_parentid();
-        let mut b = body;
-        loop {
-            if b == jb {
-                return true;
-            }
-            if b == 0 {
-                return false;
-            }
-            b = parent[b] as usize;
-        }
+        crate::randomize::in_subtree(m, body, m.jnt_bodyid()[jid] as usize)
     }
 
     /// The current contacts between an arm's geoms (bodies below a shoulder-pitch joint) and a

@@ -441,21 +441,22 @@ pub struct DrTargets {
 }
 
 fn subtree(model: &MjModel, root: usize) -> Vec<usize> {
+    (0..model.ffi().nbody as usize).filter(|&b| in_subtree(model, b, root)).collect()
+}
+
+/// Whether body `body` is `root` or one of its descendants.
+pub(crate) fn in_subtree(model: &MjModel, body: usize, root: usize) -> bool {
     let parent = model.body_parentid();
-    (0..model.ffi().nbody as usize)
-        .filter(|&b| {
-            let mut x = b;
-            loop {
-                if x == root {
-                    return true;
-                }
-                if x == 0 {
-                    return false;
-                }
-                x = parent[x] as usize;
-            }
-        })
-        .collect()
+    let mut x = body;
+    loop {
+        if x == root {
+            return true;
+        }
+        if x == 0 {
+            return false;
+        }
+        x = parent[x] as usize;
+    }
 }
 
 fn body_name(model: &MjModel, b: usize) -> String {
