@@ -251,6 +251,21 @@ pub struct TerminationConfig {
     pub object_pos: f64,
     /// Any object's orientation error, rad.
     pub object_ori: f64,
+    /// Contact lost (the authors' code, HDMI's `cum_lost_contact_steps`): an end effector the
+    /// clip labels in contact is farther than this from its contact target (the reference's
+    /// end-effector position carried by the object, as in the contact reward, Eq. 7), m, or
+    /// presses it with less than `contact_lost_force_n`, for `min_steps` consecutive steps.
+    /// 0 = off; absent = 0 (older configs). The authors': 0.2 m.
+    #[serde(default)]
+    pub contact_lost_distance: f64,
+    /// Contact lost: least contact force of a labelled end effector, N (the authors': 1).
+    /// Absent = 1.
+    #[serde(default = "one_newton")]
+    pub contact_lost_force_n: f64,
+}
+
+fn one_newton() -> f64 {
+    1.0
 }
 
 /// Events besides resets.

@@ -15,7 +15,7 @@ use crate::start_sampling::StartDistribution;
 use crate::reward::{self, NUM_TERMS};
 use crate::spec::TaskSpec;
 use haic_core::math::{
-    norm, quat_angle_distance, quat_conj, quat_mul, quat_rotate, quat_rotate_inv, quat_rotvec_between, quat_to_matrix, quat_yaw_only, scale, sub, Quat, Vec3,
+    add, norm, quat_angle_distance, quat_conj, quat_mul, quat_rotate, quat_rotate_inv, quat_rotvec_between, quat_to_matrix, quat_yaw_only, scale, sub, Quat, Vec3,
 };
 use haic_core::metrics::{EpisodeRecord, FrameState};
 use haic_core::robot::{ACTION_JOINTS, DEFAULT_JOINT_POS, NUM_ACTIONS, NUM_JOINTS, NUM_TRACKED_BODIES};
@@ -47,13 +47,17 @@ pub enum Termination {
     ObjectPos,
     /// An object's orientation off for `min_steps`.
     ObjectOri,
+    /// An end effector the clip labels in contact away from its contact target, or not
+    /// pressing, for `min_steps` (`[terminations] contact_lost_distance`).
+    ContactLost,
     /// MuJoCo flagged a bad state (and would have reset its data silently).
     SimUnstable,
 }
 
 impl Termination {
     /// Every reason, in the order of `log.csv`'s `term/…` columns.
-    pub const ALL: [Termination; 7] = [Self::Fall, Self::TorsoPos, Self::TorsoOri, Self::BodyPos, Self::ObjectPos, Self::ObjectOri, Self::SimUnstable];
+    pub const ALL: [Termination; 8] =
+        [Self::Fall, Self::TorsoPos, Self::TorsoOri, Self::BodyPos, Self::ObjectPos, Self::ObjectOri, Self::ContactLost, Self::SimUnstable];
     /// Snake-case name.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -63,9 +67,19 @@ impl Termination {
             Self::BodyPos => "body_pos",
             Self::ObjectPos => "object_pos",
             Self::ObjectOri => "object_ori",
+            Self::ContactLost => "contact_lost",
             Self::SimUnstable => "sim_unstable",
         }
     }
+}
+
+/// The contact target of an end effector (Eq. 7): the reference end effector's position on its
+/// object (tracked body `eef` relative to the clip's object body `cb`, in the object's frame, at
+/// the frame whose reference positions and orientations are `rp`, `rq`), carried by the object's
+/// simulated pose `obj_pos`, `obj_quat`; world frame, m.
+pub(crate) fn contact_target(rp: &[Vec3], rq: &[Quat], cb: usize, eef: usize, obj_pos: Vec3, obj_quat: Quat) -> Vec3 {
+    let on_obj = quat_rotate_inv(rq[cb], sub(rp[eef], rp[cb]));
+    add(quat_rotate(obj_quat, on_obj), obj_pos)
 }
 
 /// Statistics of one finished episode.
@@ -160,7 +174,7 @@ pub struct Env {
     prev_obj_ang: Vec<Vec3>,
     pub(crate) air_time: [f64; 2],
     pub(crate) first_contact: [bool; 2],
-    fail_steps: [usize; 5],
+    fail_steps: [usize; 6],
     next_push_step: usize,
     push_left: usize,
     push_force: Vec3,
@@ -228,7 +242,7 @@ impl Env {
             prev_obj_ang: vec![[0.0; 3]; n_obj],
             air_time: [0.0; 2],
             first_contact: [false; 2],
-            fail_steps: [0; 5],
+            fail_steps: [0; 6],
             next_push_step: usize::MAX,
             push_left: 0,
             push_force: [0.0; 3],
@@ -357,7 +371,7 @@ impl Env {
         self.applied = q0;
         self.actions = [[0.0; NUM_ACTIONS]; 4];
         self.air_time = [0.0; 2];
-        self.fail_steps = [0; 5];
+        self.fail_steps = [0; 6];
         self.ep_terms = [0.0; NUM_TERMS];
         self.board_run = 0;
         self.board_best = 0;
@@ -720,7 +734,8 @@ impl Env {
             op = op.max(norm(sub(s.obj_pos[i], rp[cb])));
             oo = oo.max(quat_angle_distance(s.obj_quat[i], rq[cb]));
         }
-        let over = [torso_p > tc.torso_pos, torso_o > tc.torso_ori, body_local > tc.body_pos_local, op > tc.object_pos, oo > tc.object_ori];
+        let lost = tc.contact_lost_distance > 0.0 && self.contact_lost(tc.contact_lost_distance, tc.contact_lost_force_n);
+        let over = [torso_p > tc.torso_pos, torso_o > tc.torso_ori, body_local > tc.body_pos_local, op > tc.object_pos, oo > tc.object_ori, lost];
         let mut end = None;
         for (k, (c, o)) in self.fail_steps.iter_mut().zip(over).enumerate() {
             *c = if o { *c + 1 } else { 0 };
@@ -729,6 +744,31 @@ impl Env {
             }
         }
         end
+    }
+
+    /// Whether an end effector that the clip labels in contact at the current frame is farther
+    /// than `max_dist_m` from its contact target (the reference end effector's position on the
+    /// object, carried by the object's current pose: the contact reward's target, Eq. 7) or
+    /// presses its object with less than `min_force_n` newtons.
+    pub fn contact_lost(&self, max_dist_m: f64, min_force_n: f64) -> bool {
+        let spec = &self.spec;
+        let s = &self.snap;
+        let t = self.frame;
+        let (rp, rq) = (spec.clip.body_pos_w(t), spec.clip.body_quat_w(t));
+        for o in spec.objects.iter().filter(|o| o.asset.is_dynamic()) {
+            let mask = contact_mask(spec, o, t);
+            let cb = NUM_TRACKED_BODIES + o.index;
+            for e in 0..2 {
+                if mask[e] < 0.5 {
+                    continue;
+                }
+                let target = contact_target(rp, rq, cb, o.eef_tracked[e], s.obj_pos[o.index], s.obj_quat[o.index]);
+                if norm(sub(s.body_pos[o.eef_tracked[e]], target)) > max_dist_m || s.eef_force[o.index][e] < min_force_n {
+                    return true;
+                }
+            }
+        }
+        false
     }
 
     /// Writes the three observation groups for the current state.

@@ -12,7 +12,7 @@
 //! documented at their line below and in `tasks/base.toml`.
 
 use crate::env::{contact_mask, Env};
-use haic_core::math::{add, norm, quat_angle_distance, quat_rotate, quat_rotate_inv, quat_yaw_only, sub};
+use haic_core::math::{norm, quat_angle_distance, quat_rotate_inv, quat_yaw_only, sub};
 use haic_core::robot::{model::joint_ranges_rad, ACTION_JOINTS, JOINT_MOTORS, NUM_ACTIONS, NUM_JOINTS, NUM_TRACKED_BODIES};
 
 /// Term names, in the order of [`compute`]'s output and of the config's `[rewards]` table.
@@ -152,8 +152,7 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
                 if mask[e] == 0.0 {
                     continue;
                 }
-                let on_obj = quat_rotate_inv(rq[cb], sub(rp[o.eef_tracked[e]], rp[cb]));
-                let tgt = add(quat_rotate(s.obj_quat[o.index], on_obj), s.obj_pos[o.index]);
+                let tgt = crate::env::contact_target(rp, rq, cb, o.eef_tracked[e], s.obj_pos[o.index], s.obj_quat[o.index]);
                 let d = norm(sub(s.body_pos[o.eef_tracked[e]], tgt));
                 let k = &c.contact;
                 sum += mask[e] * contact_pair(d, s.eef_force[o.index][e], k.tolerance, k.sigma, k.force_threshold, k.force_sigma);

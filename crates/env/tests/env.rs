@@ -402,3 +402,42 @@ fn reset_moves_the_arms_out_of_a_held_box() {
         }
     }
 }
+
+/// The contact-lost termination (`[terminations] contact_lost_distance`, the authors' code):
+/// from a reset into box_1's grasp (both hands labelled in contact from frame 100 on), a force
+/// floor no hand can reach ends the episode by `contact_lost` after exactly `min_steps` steps,
+/// and with the rule off (0) the same episode runs past them; at the reset the de-penetrated
+/// hands are within the 0.2 m of their targets.
+#[test]
+fn losing_a_labelled_contact_ends_the_episode() {
+    let root = default_data_root();
+    let d = TaskSpec::builtin("default", &root).unwrap();
+    assert_eq!((d.cfg.terminations.contact_lost_distance, d.cfg.terminations.contact_lost_force_n), (0.2, 1.0), "base.toml: the authors' values");
+    if !root.join("haic-motions/box_1/motion.npz").exists() {
+        eprintln!("skipped: no ../shared/data");
+        return;
+    }
+    let run = |distance: f64, force: f64| -> (usize, Option<haic_env::Termination>) {
+        let mut spec = TaskSpec::builtin("box_1", &root).unwrap();
+        spec.cfg.make_nominal();
+        spec.cfg.terminations.contact_lost_distance = distance;
+        spec.cfg.terminations.contact_lost_force_n = force;
+        let spec = Arc::new(spec);
+        let mut v = VecEnv::new(spec.clone(), 1, 5, 1).unwrap();
+        v.reset_all(Some(100));
+        assert!(!v.envs()[0].contact_lost(0.2, 0.0), "the reset hands are within 0.2 m of their targets");
+        for step in 1..=60 {
+            let a = v.ref_actions.clone();
+            v.step(&a).unwrap();
+            if v.terminated[0] != 0 {
+                let info = v.drain_episodes().pop().unwrap();
+                return (step, info.termination);
+            }
+        }
+        (60, None)
+    };
+    let min_steps = TaskSpec::builtin("box_1", &root).unwrap().cfg.terminations.min_steps;
+    assert_eq!(run(0.2, 1e9), (min_steps, Some(haic_env::Termination::ContactLost)));
+    let (steps, why) = run(0.0, 1e9);
+    assert!(steps > min_steps && why != Some(haic_env::Termination::ContactLost), "{steps} {why:?}");
+}

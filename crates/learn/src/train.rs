@@ -218,7 +218,7 @@ pub struct IterLog {
     /// Share of this iteration's finished episodes ended by each termination rule, in
     /// [`haic_env::Termination::ALL`] order (NaN if none finished); `term/sim_unstable` counts
     /// episodes MuJoCo flagged as diverged.
-    pub terminations: [f64; 7],
+    pub terminations: [f64; haic_env::Termination::ALL.len()],
     /// Per-episode mean of each weighted reward term, [`TERMS`] order (NaN if none finished).
     pub terms: [f64; NUM_TERMS],
     /// Stage 1's losses and world-model errors (`None` for a teacher-only run); columns
@@ -1147,13 +1147,27 @@ impl CsvLog {
         let mut text = format!("{header}\n");
         if let (Some(upto), Ok(old)) = (keep_upto, std::fs::read_to_string(path)) {
             let mut lines = old.lines();
-            if lines.next() == Some(header.as_str()) {
+            let old_header = lines.next().unwrap_or("");
+            // A log written by a version with fewer columns (a new `term/…` rule, say) keeps its
+            // rows, each field moved under its column's name and the new columns left empty.
+            let old_cols: Vec<&str> = old_header.split(',').collect();
+            let remap: Option<Vec<Option<usize>>> = (old_header != header.as_str()
+                && old_cols.iter().all(|c| hist.columns.iter().any(|n| n == c)))
+            .then(|| hist.columns.iter().map(|n| old_cols.iter().position(|c| c == n)).collect());
+            if old_header == header.as_str() || remap.is_some() {
                 for l in lines {
                     let it = l.split(',').next().and_then(|s| s.parse::<u64>().ok());
                     if it.is_some_and(|i| i <= upto) {
-                        text.push_str(l);
+                        let row = match &remap {
+                            None => l.to_string(),
+                            Some(m) => {
+                                let f: Vec<&str> = l.split(',').collect();
+                                m.iter().map(|k| k.and_then(|k| f.get(k).copied()).unwrap_or("")).collect::<Vec<_>>().join(",")
+                            }
+                        };
+                        text.push_str(&row);
                         text.push('\n');
-                        hist.push_csv_row(l);
+                        hist.push_csv_row(&row);
                     }
                 }
             } else if !old.is_empty() {
@@ -1380,6 +1394,32 @@ mod tests {
         let d = std::env::temp_dir().join(format!("haic_learn_{name}_{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&d);
         d
+    }
+
+    /// Resuming a run whose `log.csv` an older version wrote with fewer columns keeps its rows
+    /// (up to the checkpoint), each field under its column's name and the new column empty; a log
+    /// with a column the new header lacks is moved aside whole instead.
+    #[test]
+    fn a_resumed_log_keeps_the_rows_of_an_older_header() {
+        let d = tmp("csv_remap");
+        std::fs::create_dir_all(&d).unwrap();
+        let path = d.join("log.csv");
+        std::fs::write(&path, "iteration,a,c\n1,10,30\n2,11,31\n3,12,32\n").unwrap();
+        let cols = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let (log, hist) = CsvLog::open(&path, cols(&["iteration", "a", "b", "c"]), Some(2)).unwrap();
+        drop(log);
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "iteration,a,b,c\n1,10,,30\n2,11,,31\n");
+        assert_eq!(hist.values[3], vec![30.0, 31.0]);
+        assert!(hist.values[2].iter().all(|v| v.is_nan()));
+        // A column that the new header lacks: nothing is dropped, the old file goes aside.
+        std::fs::write(&path, "iteration,a,z\n1,10,5\n").unwrap();
+        let (log, _) = CsvLog::open(&path, cols(&["iteration", "a"]), Some(2)).unwrap();
+        drop(log);
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "iteration,a\n");
+        let aside: Vec<_> = std::fs::read_dir(&d).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().starts_with("log.1")).collect();
+        assert_eq!(aside.len(), 1);
+        assert_eq!(std::fs::read_to_string(aside[0].path()).unwrap(), "iteration,a,z\n1,10,5\n");
+        std::fs::remove_dir_all(&d).ok();
     }
 
     fn cfg(out: &Path, iterations: u64) -> TrainConfig {
