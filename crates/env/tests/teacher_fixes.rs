@@ -93,7 +93,8 @@ fn the_reference_action_puts_the_targets_on_the_clip() {
 fn reference_targets_track_the_clip_better_than_standing_still() {
     // The point of residual actions: zero network output (the reference as PD target) starts
     // closer to the clip than zero actions (the default pose as target). Nominal physics, the
-    // joint-position reward summed over the first 150 steps from frame 0.
+    // joint-position reward summed over the first 140 steps from frame 0 (before the
+    // contact-lost rule ends a standing-still episode, 25 steps into the clip's grasp).
     let mut cfg = builtin_task("default").unwrap();
     cfg.make_nominal();
     let clip = haic_env::spec::load_clip("default", &cfg.clip, &default_data_root()).unwrap();
@@ -104,11 +105,11 @@ fn reference_targets_track_the_clip_better_than_standing_still() {
         v.reset_all(Some(0));
         let zero = vec![0.0f32; NUM_ACTIONS];
         let mut sum = 0.0;
-        for _ in 0..150 {
+        for _ in 0..140 {
             let a = if residual { v.ref_actions.clone() } else { zero.clone() };
             v.step(&a).unwrap();
             sum += v.last_terms(0)[k];
-            assert!(v.drain_episodes().is_empty(), "no episode ends in the first 150 steps");
+            assert!(v.drain_episodes().is_empty(), "no episode ends in the first 140 steps");
         }
         sum
     };
