@@ -19,7 +19,7 @@ use std::sync::Arc;
 
 use haic_core::math::{norm, quat_rotate_inv, sub, Quat, Vec3};
 use haic_env::{TaskSpec, VecEnv};
-use haic_learn::eval::{run_episodes_from, BatchStep};
+use haic_learn::eval::{run_episodes_with, BatchStep};
 use haic_learn::policy::EvalPolicy;
 
 use crate::EvalError;
@@ -117,7 +117,7 @@ pub fn trace_episode(policy: &mut dyn EvalPolicy, spec: &Arc<TaskSpec>, seed: u6
         }
     };
     haic_learn::eval::check_start_frame(spec, start)?;
-    run_episodes_from(&mut act, spec, 1, 1, seed, 1, start)?;
+    run_episodes_with(&mut act, spec, 1, 1, seed, 1, start)?;
     if let Some(e) = failure {
         return Err(e.into());
     }

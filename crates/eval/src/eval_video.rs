@@ -1,7 +1,7 @@
 //! `haic eval --video DIR`: the evaluation's first `n` episodes written as videos.
 //!
 //! The report is [`haic_learn::evaluate`]'s own. The videos come from a second run of the same
-//! episodes: [`haic_learn::eval::run_episodes_from`] with the same seed, batch size and start frame gives every
+//! episodes: [`haic_learn::eval::run_episodes_with`] with the same seed, batch size and start frame gives every
 //! env the same seed as in the evaluation, so episode `i` of the videos is episode `i` of the
 //! report (same length, same ending), under nominal and randomized physics alike.
 
@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use haic_env::VecEnv;
-use haic_learn::eval::{run_episodes_from, BatchStep, EvalOptions, EvalReport, Physics};
+use haic_learn::eval::{run_episodes_with, BatchStep, EvalOptions, EvalReport, Physics};
 
 use crate::render::{frame_stride, EpisodeView, FrameRenderer, Layers, RenderSettings};
 use crate::video::{VideoInfo, VideoWriter};
@@ -90,7 +90,7 @@ pub fn film_episodes(checkpoint: &Path, opts: &EvalOptions, v: &VideoOptions) ->
         }
     };
     haic_learn::eval::check_start_frame(&spec, opts.start_frame)?;
-    let (infos, _) = run_episodes_from(&mut act, &spec, n, opts.parallel, opts.seed, threads, opts.start_frame)?;
+    let (infos, _) = run_episodes_with(&mut act, &spec, n, opts.parallel, opts.seed, threads, opts.start_frame)?;
     if let Some(e) = error {
         return Err(e);
     }

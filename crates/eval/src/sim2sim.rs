@@ -177,7 +177,7 @@ pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, Eval
             out[i * NUM_ACTIONS..(i + 1) * NUM_ACTIONS].copy_from_slice(r.action());
         }
     };
-    let (ti, tr) = run_episodes_with(&mut act, &spec, opts.episodes, 1, opts.seed, 1)?;
+    let (ti, tr) = run_episodes_with(&mut act, &spec, opts.episodes, 1, opts.seed, 1, 0)?;
     let training_sim = report(&spec, path, opts.physics, &ti, &tr);
     let checkpoint_eval = match &opts.checkpoint {
         None => None,

@@ -490,7 +490,7 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Lea
     let skate = is_skateboard(&spec);
     check_start_frame(&spec, opts.start_frame)?;
     let mut act = |v: &VecEnv, _: &BatchStep<'_>, out: &mut [f32]| policy.act_env(v, out);
-    let (infos, records) = run_episodes_from(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads, opts.start_frame)?;
+    let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads, opts.start_frame)?;
     let mut r = report(&spec, lc.path.clone(), lc.meta.state.iteration, opts.physics, &infos, &records, skate);
     r.start_frame = opts.start_frame;
     Ok(r)
@@ -568,7 +568,7 @@ fn evaluate_student(lc: &LoadedCheckpoint, mut spec: TaskSpec, opts: &EvalOption
         }
     };
     check_start_frame(&spec, opts.start_frame)?;
-    let (infos, records) = run_episodes_from(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads, opts.start_frame)?;
+    let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads, opts.start_frame)?;
     if let Some(e) = failure {
         return Err(e);
     }
@@ -644,7 +644,7 @@ pub fn evaluate_baseline(task: &str, baseline: Baseline, opts: &EvalOptions) -> 
         }
     };
     check_start_frame(&spec, opts.start_frame)?;
-    let (infos, records) = run_episodes_from(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads, opts.start_frame)?;
+    let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads, opts.start_frame)?;
     let name = match baseline {
         Baseline::Zero => "baseline:zero",
         Baseline::Reference => "baseline:reference",
@@ -730,7 +730,7 @@ pub fn run_episodes(
             out.fill(0.0);
         }
     };
-    let got = run_episodes_with(&mut act, spec, episodes, parallel, seed, threads)?;
+    let got = run_episodes_with(&mut act, spec, episodes, parallel, seed, threads, 0)?;
     failure.map_or(Ok(got), Err)
 }
 
@@ -746,27 +746,13 @@ pub struct BatchStep<'a> {
     pub done: &'a [bool],
 }
 
-/// [`run_episodes`] for any action source: `act(venv, at, out)` writes the actions `[n, 23]`
-/// for the envs' current observations, told where the run is by `at`.
+/// [`run_episodes`] for any action source, every episode starting at clip frame `start` (0 =
+/// the tables' protocol): `act(venv, at, out)` writes the actions `[n, 23]` for the envs'
+/// current observations, told where the run is by `at`.
 ///
 /// # Errors
 /// Environment failures.
 pub fn run_episodes_with(
-    act: &mut dyn FnMut(&VecEnv, &BatchStep<'_>, &mut [f32]),
-    spec: &Arc<TaskSpec>,
-    episodes: usize,
-    parallel: usize,
-    seed: u64,
-    threads: usize,
-) -> Result<(Vec<EpisodeInfo>, Vec<EpisodeRecord>), LearnError> {
-    run_episodes_from(act, spec, episodes, parallel, seed, threads, 0)
-}
-
-/// [`run_episodes_with`] with every episode starting at clip frame `start` instead of 0.
-///
-/// # Errors
-/// Environment failures.
-pub fn run_episodes_from(
     act: &mut dyn FnMut(&VecEnv, &BatchStep<'_>, &mut [f32]),
     spec: &Arc<TaskSpec>,
     episodes: usize,
