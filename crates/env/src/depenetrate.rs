@@ -12,9 +12,10 @@
 //! What: after the reset state is written, each arm whose geoms overlap a dynamic object is
 //! moved out of it by damped least squares over that arm's four commanded joints (shoulder
 //! pitch, roll, yaw, elbow): every overlapping contact asks its robot-side point to move by its
-//! depth sideways, away from the other hand (along the contact normal if the hands are together). The object, the other joints and all
-//! velocities keep the clip's values; the PD targets (the reference) stay inside the box, so
-//! the squeeze builds from the PD error from zero instead of from an overlap.
+//! depth sideways, away from the other hand (along the contact normal if the hands are
+//! together). The object, the other joints and all velocities keep the clip's values; the PD
+//! targets (the reference) stay inside the box, so the squeeze builds from the PD error from
+//! zero instead of from an overlap.
 
 use crate::env::Env;
 use crate::feedforward::ARM_JOINTS;
@@ -28,17 +29,6 @@ pub const DEPENETRATION_MAX_ITERS: usize = 30;
 const DAMPING: f64 = 1e-3;
 /// Largest joint change per iteration, rad.
 const MAX_STEP_RAD: f64 = 0.05;
-
-/// What one de-penetration did.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Depenetration {
-    /// Deepest robot–object overlap before, m (0 if none).
-    pub max_depth_before_m: f64,
-    /// Deepest robot–object overlap after, m.
-    pub max_depth_after_m: f64,
-    /// Iterations run.
-    pub iterations: usize,
-}
 
 impl Env {
     /// The deepest overlap of each arm (0 left, 1 right) with any dynamic object at the current
@@ -54,7 +44,7 @@ impl Env {
     /// Moves each arm out of the dynamic objects it overlaps (see the module docs); leaves the
     /// state forwarded. A no-op, bit for bit, where nothing overlaps by more than
     /// [`DEPENETRATION_TOLERANCE_M`].
-    pub fn depenetrate_arms(&mut self) -> Depenetration {
+    pub fn depenetrate_arms(&mut self) {
         let r = self.spec.scene.scene.robot.clone();
         // Per arm joint: qpos address, joint id, range (lo ≥ hi = unlimited).
         let joints: [[(usize, usize, f64, f64); 4]; 2] = {
@@ -67,18 +57,11 @@ impl Env {
                 })
             })
         };
-        let mut out = Depenetration::default();
-        for it in 0..DEPENETRATION_MAX_ITERS {
+        for _ in 0..DEPENETRATION_MAX_ITERS {
             let contacts = self.arm_object_contacts();
-            let depth = contacts.iter().map(|c| -c.dist).fold(0.0, f64::max);
-            if it == 0 {
-                out.max_depth_before_m = depth;
-            }
-            out.max_depth_after_m = depth;
-            if depth <= DEPENETRATION_TOLERANCE_M {
+            if contacts.iter().all(|c| -c.dist <= DEPENETRATION_TOLERANCE_M) {
                 break;
             }
-            out.iterations = it + 1;
             for side in 0..2 {
                 // Normal equations (JᵀJ + λI) Δq = Jᵀe over this arm's four joints.
                 let mut a = [[0.0f64; 4]; 4];
@@ -116,7 +99,6 @@ impl Env {
             }
             self.data.forward();
         }
-        out
     }
 
     /// The horizontal unit direction from the other hand's collider to arm `side`'s (0 left,
@@ -134,7 +116,7 @@ impl Env {
     /// Whether body `body` moves with joint `jid` (the joint's body is `body` or an ancestor).
     fn body_below_joint(&self, body: usize, jid: usize) -> bool {
         let m = self.data.model();
-        crate::randomize::in_subtree(m, body, m.jnt_bodyid()[jid] as usize)
+        haic_sim::robot::in_subtree(m, body, m.jnt_bodyid()[jid] as usize)
     }
 
     /// The current contacts between an arm's geoms (bodies below a shoulder-pitch joint) and a

@@ -73,13 +73,23 @@ impl Termination {
     }
 }
 
-/// The contact target of an end effector (Eq. 7): the reference end effector's position on its
-/// object (tracked body `eef` relative to the clip's object body `cb`, in the object's frame, at
-/// the frame whose reference positions and orientations are `rp`, `rq`), carried by the object's
-/// simulated pose `obj_pos`, `obj_quat`; world frame, m.
-pub(crate) fn contact_target(rp: &[Vec3], rq: &[Quat], cb: usize, eef: usize, obj_pos: Vec3, obj_quat: Quat) -> Vec3 {
-    let on_obj = quat_rotate_inv(rq[cb], sub(rp[eef], rp[cb]));
-    add(quat_rotate(obj_quat, on_obj), obj_pos)
+/// Per end effector of dynamic object `o` at clip frame `t` in state `s`: where the clip labels it
+/// in contact ([`contact_mask`]), its distance to its contact target (Eq. 7: the reference end
+/// effector's position on the object, carried by the object's simulated pose), m, and its contact
+/// force on the object, N; `None` where it is not labelled. What the contact reward (Eq. 6–8) and
+/// the contact-lost termination read.
+pub(crate) fn labelled_contacts(spec: &TaskSpec, s: &Snapshot, o: &crate::spec::TaskObject, t: usize) -> [Option<(f64, f64)>; 2] {
+    let mask = contact_mask(spec, o, t);
+    let (rp, rq) = (spec.clip.body_pos_w(t), spec.clip.body_quat_w(t));
+    let cb = NUM_TRACKED_BODIES + o.index;
+    [0, 1].map(|e| {
+        (mask[e] != 0.0).then(|| {
+            let eef = o.eef_tracked[e];
+            let on_obj = quat_rotate_inv(rq[cb], sub(rp[eef], rp[cb]));
+            let target = add(quat_rotate(s.obj_quat[o.index], on_obj), s.obj_pos[o.index]);
+            (norm(sub(s.body_pos[eef], target)), s.eef_force[o.index][e])
+        })
+    })
 }
 
 /// Statistics of one finished episode.
@@ -752,23 +762,12 @@ impl Env {
     /// presses its object with less than `min_force_n` newtons.
     pub fn contact_lost(&self, max_dist_m: f64, min_force_n: f64) -> bool {
         let spec = &self.spec;
-        let s = &self.snap;
-        let t = self.frame;
-        let (rp, rq) = (spec.clip.body_pos_w(t), spec.clip.body_quat_w(t));
-        for o in spec.objects.iter().filter(|o| o.asset.is_dynamic()) {
-            let mask = contact_mask(spec, o, t);
-            let cb = NUM_TRACKED_BODIES + o.index;
-            for e in 0..2 {
-                if mask[e] < 0.5 {
-                    continue;
-                }
-                let target = contact_target(rp, rq, cb, o.eef_tracked[e], s.obj_pos[o.index], s.obj_quat[o.index]);
-                if norm(sub(s.body_pos[o.eef_tracked[e]], target)) > max_dist_m || s.eef_force[o.index][e] < min_force_n {
-                    return true;
-                }
-            }
-        }
-        false
+        spec.objects
+            .iter()
+            .filter(|o| o.asset.is_dynamic())
+            .flat_map(|o| labelled_contacts(spec, &self.snap, o, self.frame))
+            .flatten()
+            .any(|(d, f)| d > max_dist_m || f < min_force_n)
     }
 
     /// Writes the three observation groups for the current state.

@@ -440,25 +440,6 @@ pub struct DrTargets {
     nominal_raw: Vec<f64>,
 }
 
-fn subtree(model: &MjModel, root: usize) -> Vec<usize> {
-    (0..model.ffi().nbody as usize).filter(|&b| in_subtree(model, b, root)).collect()
-}
-
-/// Whether body `body` is `root` or one of its descendants.
-pub(crate) fn in_subtree(model: &MjModel, body: usize, root: usize) -> bool {
-    let parent = model.body_parentid();
-    let mut x = body;
-    loop {
-        if x == root {
-            return true;
-        }
-        if x == 0 {
-            return false;
-        }
-        x = parent[x] as usize;
-    }
-}
-
 fn body_name(model: &MjModel, b: usize) -> String {
     model.id_to_name(MjtObjBase::mjOBJ_BODY, b).unwrap_or("?").to_string()
 }
@@ -500,7 +481,7 @@ impl DrTargets {
 
         let mut objs = Vec::new();
         for &(asset, root) in objects {
-            let bodies = subtree(model, root);
+            let bodies = haic_sim::robot::body_subtree(model, root);
             let in_sub = |b: i32| bodies.contains(&(b as usize));
             let geoms: Vec<usize> = (0..ngeom).filter(|&g| in_sub(model.geom_bodyid()[g])).collect();
             let contact_geoms: Vec<usize> = geoms

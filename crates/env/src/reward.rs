@@ -11,7 +11,7 @@
 //! robot's and the reference's each in its own. The contact term is Eq. 6–8; the others are
 //! documented at their line below and in `tasks/base.toml`.
 
-use crate::env::{contact_mask, Env};
+use crate::env::Env;
 use haic_core::math::{norm, quat_angle_distance, quat_rotate_inv, quat_yaw_only, sub};
 use haic_core::robot::{model::joint_ranges_rad, ACTION_JOINTS, JOINT_MOTORS, NUM_ACTIONS, NUM_JOINTS, NUM_TRACKED_BODIES};
 
@@ -141,21 +141,15 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
         let mut acc = 0.0;
         let mut n_active = 0usize;
         for o in dynamic() {
-            let cb = NUM_TRACKED_BODIES + o.index;
-            let mask = contact_mask(spec, o, t);
-            if mask == [0.0, 0.0] {
+            let labelled = crate::env::labelled_contacts(spec, s, o, t);
+            if labelled == [None, None] {
                 continue;
             }
             n_active += 1;
             let mut sum = 0.0;
-            for e in 0..2 {
-                if mask[e] == 0.0 {
-                    continue;
-                }
-                let tgt = crate::env::contact_target(rp, rq, cb, o.eef_tracked[e], s.obj_pos[o.index], s.obj_quat[o.index]);
-                let d = norm(sub(s.body_pos[o.eef_tracked[e]], tgt));
+            for (d, f) in labelled.into_iter().flatten() {
                 let k = &c.contact;
-                sum += mask[e] * contact_pair(d, s.eef_force[o.index][e], k.tolerance, k.sigma, k.force_threshold, k.force_sigma);
+                sum += contact_pair(d, f, k.tolerance, k.sigma, k.force_threshold, k.force_sigma);
             }
             acc += sum / 2.0;
         }

@@ -116,7 +116,6 @@ pub fn trace_episode(policy: &mut dyn EvalPolicy, spec: &Arc<TaskSpec>, seed: u6
             out.fill(0.0);
         }
     };
-    haic_learn::eval::check_start_frame(spec, start)?;
     run_episodes_with(&mut act, spec, 1, 1, seed, 1, start)?;
     if let Some(e) = failure {
         return Err(e.into());

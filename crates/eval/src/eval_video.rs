@@ -89,7 +89,6 @@ pub fn film_episodes(checkpoint: &Path, opts: &EvalOptions, v: &VideoOptions) ->
             error.get_or_insert(e.into());
         }
     };
-    haic_learn::eval::check_start_frame(&spec, opts.start_frame)?;
     let (infos, _) = run_episodes_with(&mut act, &spec, n, opts.parallel, opts.seed, threads, opts.start_frame)?;
     if let Some(e) = error {
         return Err(e);

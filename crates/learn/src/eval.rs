@@ -488,19 +488,13 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Lea
     }
     let spec = Arc::new(spec);
     let skate = is_skateboard(&spec);
-    check_start_frame(&spec, opts.start_frame)?;
     let mut act = |v: &VecEnv, _: &BatchStep<'_>, out: &mut [f32]| policy.act_env(v, out);
     let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads, opts.start_frame)?;
-    let mut r = report(&spec, lc.path.clone(), lc.meta.state.iteration, opts.physics, &infos, &records, skate);
-    r.start_frame = opts.start_frame;
-    Ok(r)
+    Ok(report(&spec, lc.path.clone(), lc.meta.state.iteration, opts.physics, &infos, &records, skate))
 }
 
 /// Refuses a start frame with fewer than two clip frames after it.
-///
-/// # Errors
-/// [`LearnError::Config`] naming the value and the range.
-pub fn check_start_frame(spec: &TaskSpec, start: usize) -> Result<(), LearnError> {
+fn check_start_frame(spec: &TaskSpec, start: usize) -> Result<(), LearnError> {
     let last = spec.frames().saturating_sub(2);
     if start > last {
         return Err(LearnError::Config(format!(
@@ -567,7 +561,6 @@ fn evaluate_student(lc: &LoadedCheckpoint, mut spec: TaskSpec, opts: &EvalOption
             }
         }
     };
-    check_start_frame(&spec, opts.start_frame)?;
     let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads, opts.start_frame)?;
     if let Some(e) = failure {
         return Err(e);
@@ -575,7 +568,6 @@ fn evaluate_student(lc: &LoadedCheckpoint, mut spec: TaskSpec, opts: &EvalOption
     let rows = pred.len() / w.max(1);
     let mut r = report(&spec, lc.path.clone(), lc.meta.state.iteration, opts.physics, &infos, &records, skate);
     r.actor = "student".into();
-    r.start_frame = opts.start_frame;
     r.world_model = Some(object_errors(&pred, &target, rows, n_obj)?);
     r.trajectory = Some(traj);
     Ok(r)
@@ -643,7 +635,6 @@ pub fn evaluate_baseline(task: &str, baseline: Baseline, opts: &EvalOptions) -> 
             v.add_feedforward(haic_env::Feedforward { grip_n: GRIP_BASELINE_N, ..haic_env::Feedforward::NONE }, out);
         }
     };
-    check_start_frame(&spec, opts.start_frame)?;
     let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads, opts.start_frame)?;
     let name = match baseline {
         Baseline::Zero => "baseline:zero",
@@ -651,9 +642,7 @@ pub fn evaluate_baseline(task: &str, baseline: Baseline, opts: &EvalOptions) -> 
         Baseline::ReferenceGravity => "baseline:reference_gravity",
         Baseline::ReferenceGrip => "baseline:reference_grip",
     };
-    let mut r = report(&spec, PathBuf::from(name), 0, opts.physics, &infos, &records, skate);
-    r.start_frame = opts.start_frame;
-    Ok(r)
+    Ok(report(&spec, PathBuf::from(name), 0, opts.physics, &infos, &records, skate))
 }
 
 impl EvalReport {
@@ -704,7 +693,8 @@ fn report(
         per_episode,
         endings,
         actor: "teacher".into(),
-        start_frame: 0,
+        // Every episode of a batch starts at the same frame (`run_episodes_with`).
+        start_frame: infos.first().map_or(0, |e| e.start_frame),
         world_model: None,
         trajectory: None,
     }
@@ -751,7 +741,8 @@ pub struct BatchStep<'a> {
 /// current observations, told where the run is by `at`.
 ///
 /// # Errors
-/// Environment failures.
+/// A `start` with fewer than two clip frames after it ([`LearnError::Config`] naming the value
+/// and the range); environment failures.
 pub fn run_episodes_with(
     act: &mut dyn FnMut(&VecEnv, &BatchStep<'_>, &mut [f32]),
     spec: &Arc<TaskSpec>,
@@ -761,6 +752,7 @@ pub fn run_episodes_with(
     threads: usize,
     start: usize,
 ) -> Result<(Vec<EpisodeInfo>, Vec<EpisodeRecord>), LearnError> {
+    check_start_frame(spec, start)?;
     let mut infos: Vec<EpisodeInfo> = Vec::new();
     let mut records: Vec<EpisodeRecord> = Vec::new();
     let mut batch = 0u64;

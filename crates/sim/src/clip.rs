@@ -8,6 +8,7 @@
 
 use crate::object_asset::{match_joints, ObjectSource};
 use crate::scene::{build_scene_from, Asset, ObjectBuild, Placement};
+use crate::robot::body_subtree;
 use crate::{Scene, SimError};
 use haic_core::math::{distance, quat_rotate_inv, Vec3};
 use haic_core::motion::MotionClip;
@@ -46,23 +47,6 @@ pub struct ClipScene {
     pub extra_joint_qpos: Vec<usize>,
     /// `qvel` address of each clip joint beyond the robot's 29 (clip order).
     pub extra_joint_dof: Vec<usize>,
-}
-
-fn body_subtree(model: &MjModel, root: usize) -> Vec<usize> {
-    (0..model.ffi().nbody as usize)
-        .filter(|&b| {
-            let mut x = b;
-            loop {
-                if x == root {
-                    return true;
-                }
-                if x == 0 {
-                    return false;
-                }
-                x = model.body_parentid()[x] as usize;
-            }
-        })
-        .collect()
 }
 
 impl ClipScene {

@@ -83,3 +83,23 @@ impl RobotIndex {
         })
     }
 }
+
+/// Whether body `body` of `model` is `root` or one of its descendants.
+pub fn in_subtree(model: &MjModel, body: usize, root: usize) -> bool {
+    let parent = model.body_parentid();
+    let mut x = body;
+    loop {
+        if x == root {
+            return true;
+        }
+        if x == 0 {
+            return false;
+        }
+        x = parent[x] as usize;
+    }
+}
+
+/// The bodies of `model` in the subtree rooted at `root` (itself included), in body order.
+pub fn body_subtree(model: &MjModel, root: usize) -> Vec<usize> {
+    (0..model.ffi().nbody as usize).filter(|&b| in_subtree(model, b, root)).collect()
+}
