@@ -1,7 +1,8 @@
 //! Typed task configuration, loaded from TOML.
 //!
-//! A task file names a base (`extends = "base"`, or a shipped task such as `extends = "default"`,
-//! whose own base is followed in turn) and overrides only what differs: the TOML documents are
+//! A task file names a base (`extends = "base"`, a shipped task such as `extends = "default"`, or
+//! another task file such as `extends = "./box_1_segment.toml"`, whose own base is followed in
+//! turn) and overrides only what differs: the TOML documents are
 //! merged table by table, inline tables included (the task's values win), and the result is deserialized into
 //! [`TaskConfig`]; unknown fields anywhere are rejected with the file and field named. The shipped
 //! files live in `crates/env/tasks/` and are embedded in the binary ([`builtin_task`]).
@@ -329,41 +330,89 @@ fn parse(origin: &str, text: &str) -> Result<toml::Value, EnvError> {
 /// (`extends = "default"`: the default task with a few values changed); a shipped task's own
 /// `extends` is followed in turn. Tables are merged key by key at every depth, inline tables
 /// included: `[rewards] contact = { tolerance = 0.1 }` changes that one field and keeps the
-/// base's others.
+/// base's others. A text with no file behind it can only extend shipped tasks; see
+/// [`from_toml_in`] for `extends = "./other.toml"`.
 pub fn from_toml(origin: &str, text: &str) -> Result<TaskConfig, EnvError> {
+    from_toml_in(origin, text, None)
+}
+
+/// [`from_toml`] for a task file in folder `dir`: its `extends` may also name another task file
+/// (ends in `.toml`, relative to `dir` or absolute), whose own `extends` is followed in turn, so
+/// a variant is a few lines over the file it varies (`configs/box_1_segment_contact5.toml`). A
+/// base file's `./`/`../` clip and relative object MJCFs are made absolute against *its* folder
+/// before the merge, so they point where its author meant.
+pub fn from_toml_in(origin: &str, text: &str, dir: Option<&Path>) -> Result<TaskConfig, EnvError> {
     let over = parse(origin, text)?;
-    let merged = resolve_extends(origin, over, &mut Vec::new())?;
+    let merged = resolve_extends(origin, dir, over, &mut Vec::new())?;
     TaskConfig::deserialize(merged).map_err(|e| EnvError::Config { file: origin.to_string(), message: e.to_string() })
 }
 
-/// `over` merged onto its `extends` chain (shipped files only); `seen` guards against cycles.
-fn resolve_extends(origin: &str, over: toml::Value, seen: &mut Vec<String>) -> Result<toml::Value, EnvError> {
+/// `over` (from `origin`, a file in `dir` when given) merged onto its `extends` chain; `seen`
+/// guards against cycles (shipped names and canonical file paths).
+fn resolve_extends(origin: &str, dir: Option<&Path>, over: toml::Value, seen: &mut Vec<String>) -> Result<toml::Value, EnvError> {
+    let err = |message: String| EnvError::Config { file: origin.to_string(), message };
     let base = match over.get("extends") {
         None => return Ok(over),
         Some(toml::Value::String(b)) => b.clone(),
         Some(v) => {
-            return Err(EnvError::Config {
-                file: origin.to_string(),
-                message: format!("field `extends`: expected a string naming `base` or a shipped task, found a {}", v.type_str()),
-            })
+            return Err(err(format!(
+                "field `extends`: expected a string naming `base`, a shipped task or a .toml file, found a {}",
+                v.type_str()
+            )))
         }
     };
-    let known = || BUILTIN_TASKS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ");
-    let (name, base_text) = BUILTIN_TASKS.iter().find(|(n, _)| *n == base).ok_or_else(|| EnvError::Config {
-        file: origin.to_string(),
-        message: format!("field `extends`: expected `base` or a shipped task ({}), found `{base}`", known()),
-    })?;
-    if seen.iter().any(|s| s == name) {
-        return Err(EnvError::Config {
-            file: origin.to_string(),
-            message: format!("field `extends`: a cycle through `{name}` ({} → {name})", seen.join(" → ")),
-        });
+    let (key, base_origin, base_text, base_dir) = if is_task_file(&base) {
+        let Some(dir) = dir else {
+            return Err(err(format!("field `extends`: `{base}` is a file, which only a task file on disk can extend")));
+        };
+        let path = dir.join(&base);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| err(format!("field `extends`: expected a readable task file at {}: {e}", path.display())))?;
+        let canon = std::fs::canonicalize(&path).unwrap_or(path.clone());
+        let parent = canon.parent().map(Path::to_path_buf).unwrap_or_default();
+        (canon.display().to_string(), canon.display().to_string(), text, Some(parent))
+    } else {
+        let known = || BUILTIN_TASKS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ");
+        let (name, text) = BUILTIN_TASKS.iter().find(|(n, _)| *n == base).ok_or_else(|| {
+            err(format!("field `extends`: expected `base`, a shipped task ({}) or a .toml file, found `{base}`", known()))
+        })?;
+        (name.to_string(), format!("tasks/{name}.toml"), text.to_string(), None)
+    };
+    if seen.iter().any(|s| *s == key) {
+        return Err(err(format!("field `extends`: a cycle through `{key}` ({} → {key})", seen.join(" → "))));
     }
-    seen.push(name.to_string());
-    let origin_base = format!("tasks/{name}.toml");
-    let mut merged = resolve_extends(&origin_base, parse(&origin_base, base_text)?, seen)?;
+    seen.push(key);
+    let mut base_value = parse(&base_origin, &base_text)?;
+    if let Some(d) = base_dir.as_deref() {
+        absolutize_paths(&mut base_value, d);
+    }
+    let mut merged = resolve_extends(&base_origin, base_dir.as_deref(), base_value, seen)?;
     merge(&mut merged, over);
     Ok(merged)
+}
+
+/// In a parsed task file from folder `dir`: `clip` as [`resolve_clip`] makes it, and every
+/// relative `objects.<name>.mjcf` joined to `dir` (the TOML-level twin of [`resolve_paths`]).
+fn absolutize_paths(v: &mut toml::Value, dir: &Path) {
+    if let Some(toml::Value::String(c)) = v.get_mut("clip") {
+        *c = resolve_clip(c, dir);
+    }
+    if let Some(toml::Value::Table(objs)) = v.get_mut("objects") {
+        for (_, o) in objs.iter_mut() {
+            if let Some(toml::Value::String(m)) = o.get_mut("mjcf") {
+                if Path::new(m.as_str()).is_relative() {
+                    *m = absolute_in(dir, m.as_str());
+                }
+            }
+        }
+    }
+}
+
+/// `rel` joined to `dir`, canonical when it exists.
+fn absolute_in(dir: &Path, rel: &str) -> String {
+    let joined = dir.join(rel);
+    let abs = std::fs::canonicalize(&joined).unwrap_or_else(|_| std::path::absolute(&joined).unwrap_or(joined));
+    abs.display().to_string()
 }
 
 /// A shipped task by name.
@@ -387,8 +436,9 @@ pub fn load_task(name_or_path: &str) -> Result<TaskConfig, EnvError> {
     let p = Path::new(name_or_path);
     if is_task_file(name_or_path) {
         let text = std::fs::read_to_string(p).map_err(|e| EnvError::Config { file: p.display().to_string(), message: e.to_string() })?;
-        let mut cfg = from_toml(&p.display().to_string(), &text)?;
-        resolve_paths(&mut cfg, p.parent().unwrap_or(Path::new("")));
+        let dir = p.parent().unwrap_or(Path::new(""));
+        let mut cfg = from_toml_in(&p.display().to_string(), &text, Some(dir))?;
+        resolve_paths(&mut cfg, dir);
         Ok(cfg)
     } else {
         builtin_task(name_or_path)
@@ -402,9 +452,7 @@ pub fn resolve_paths(cfg: &mut TaskConfig, toml_dir: &Path) {
     for o in cfg.objects.values_mut() {
         if let Some(m) = o.mjcf.as_mut() {
             if Path::new(m.as_str()).is_relative() {
-                let joined = toml_dir.join(m.as_str());
-                let abs = std::fs::canonicalize(&joined).unwrap_or_else(|_| std::path::absolute(&joined).unwrap_or(joined));
-                *m = abs.display().to_string();
+                *m = absolute_in(toml_dir, m);
             }
         }
     }
@@ -416,11 +464,7 @@ pub fn resolve_clip(clip: &str, toml_dir: &Path) -> String {
     if !(clip.starts_with("./") || clip.starts_with("../")) {
         return clip.to_string();
     }
-    let joined = toml_dir.join(clip);
-    let abs = std::fs::canonicalize(&joined).unwrap_or_else(|_| {
-        std::path::absolute(&joined).unwrap_or_else(|_| joined.clone())
-    });
-    abs.display().to_string()
+    absolute_in(toml_dir, clip)
 }
 
 #[cfg(test)]
@@ -440,6 +484,41 @@ mod tests {
         assert_eq!(resolve_clip("haic-motions/box_1", &dir), "haic-motions/box_1");
         assert_eq!(resolve_clip("/abs/clip", &dir), "/abs/clip");
         assert_eq!(resolve_clip("embedded:default", &dir), "embedded:default");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_task_file_extends_another_file_whose_paths_stay_its_own() {
+        let dir = std::env::temp_dir().join(format!("haic_cfg_ext_{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("a/clips/mine")).unwrap();
+        std::fs::create_dir_all(dir.join("b")).unwrap();
+        std::fs::write(
+            dir.join("a/seg.toml"),
+            "extends = \"base\"\nclip = \"./clips/mine\"\n[episode]\nclip_frames = [0, 200]\n[objects.door]\nmjcf = \"door.xml\"\n",
+        )
+        .unwrap();
+        let variant = dir.join("b/v.toml");
+        std::fs::write(&variant, "extends = \"../a/seg.toml\"\n[rewards.contact]\nweight = 5.0\n").unwrap();
+        let cfg = load_task(variant.to_str().unwrap()).unwrap();
+        // The variant's one override, the base file's values, and base.toml's under both.
+        assert_eq!(cfg.rewards.contact.weight, 5.0);
+        assert_eq!(cfg.rewards.contact.sigma, 0.3);
+        assert_eq!(cfg.episode.clip_frames, Some([0, 200]));
+        assert_eq!(cfg.rewards.joint_pos.weight, 0.5);
+        // The base file's relative paths resolve against its own folder, not the variant's.
+        let a = std::fs::canonicalize(dir.join("a")).unwrap();
+        assert_eq!(Path::new(&cfg.clip), a.join("clips/mine"));
+        assert_eq!(Path::new(cfg.objects["door"].mjcf.as_deref().unwrap()), a.join("door.xml"));
+        // A cycle, a missing file and a file base without a folder are refused, naming the field.
+        std::fs::write(dir.join("b/c1.toml"), "extends = \"c2.toml\"\n").unwrap();
+        std::fs::write(dir.join("b/c2.toml"), "extends = \"c1.toml\"\n").unwrap();
+        let e = load_task(dir.join("b/c1.toml").to_str().unwrap()).unwrap_err().to_string();
+        assert!(e.contains("cycle") && e.contains("extends"), "{e}");
+        std::fs::write(dir.join("b/m.toml"), "extends = \"nope.toml\"\n").unwrap();
+        let e = load_task(dir.join("b/m.toml").to_str().unwrap()).unwrap_err().to_string();
+        assert!(e.contains("m.toml") && e.contains("extends") && e.contains("nope.toml"), "{e}");
+        let e = from_toml("inline", "extends = \"x.toml\"\n").unwrap_err().to_string();
+        assert!(e.contains("inline") && e.contains("only a task file on disk"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }
 

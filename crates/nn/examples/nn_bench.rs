@@ -1,4 +1,4 @@
-//! `cargo run -p haic-nn --release --example bench [-- BATCH THREADS ITERS]`
+//! `cargo run -p haic-nn --release --example nn_bench [-- BATCH THREADS ITERS]`
 //!
 //! Times PPO-shaped actor+critic updates (400→[512,256,256]→23, 600→[512,256,128]→1)
 //! and batch-1 actor latency.

@@ -1,4 +1,4 @@
-//! `cargo run -p haic-learn --release --example bench -- [batch] [threads]`: `haic bench learn`'s numbers.
+//! `cargo run -p haic-learn --release --example learn_bench -- [batch] [threads]`: `haic bench learn`'s numbers.
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
