@@ -17,6 +17,11 @@ export LD_LIBRARY_PATH="$MUJOCO_DYNAMIC_LINK_DIR${LD_LIBRARY_PATH:+:$LD_LIBRARY_
 # Share the workspace's build folder: the env crates are built once for both.
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
 rm -rf dist
+# `--auditwheel repair` patches the extension's NEEDED entry (libmujoco → its hashed copy) in
+# place, and target/maturin/lib_native.so is a hard link to cargo's own artifact; a second build
+# with nothing changed would hand repair that patched file, which it then cannot resolve. Remove
+# both so cargo links a fresh one (measured: a re-run of test.sh in one checkout failed here).
+rm -f "$CARGO_TARGET_DIR/maturin/lib_native.so" "$CARGO_TARGET_DIR/release/deps/lib_native.so"
 "$PYTHON" -m maturin build --release --interpreter "$PYTHON" --out dist --auditwheel repair "$@"
 "$PYTHON" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps dist/haic-*.whl
 echo "installed $(ls dist/haic-*.whl)"
