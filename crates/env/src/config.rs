@@ -338,18 +338,23 @@ pub fn from_toml(origin: &str, text: &str) -> Result<TaskConfig, EnvError> {
 
 /// [`from_toml`] for a task file in folder `dir`: its `extends` may also name another task file
 /// (ends in `.toml`, relative to `dir` or absolute), whose own `extends` is followed in turn, so
-/// a variant is a few lines over the file it varies (`configs/box_1_segment_contact5.toml`). A
-/// base file's `./`/`../` clip and relative object MJCFs are made absolute against *its* folder
-/// before the merge, so they point where its author meant.
+/// a variant is a few lines over the file it varies (`configs/box_1_segment_contact5.toml`).
+/// Each file's `./`/`../` clip and relative object MJCFs are made absolute against *its own*
+/// folder before the merge ([`absolutize_paths`]), so they point where its author meant and a
+/// checkpoint records where they are.
 pub fn from_toml_in(origin: &str, text: &str, dir: Option<&Path>) -> Result<TaskConfig, EnvError> {
     let over = parse(origin, text)?;
     let merged = resolve_extends(origin, dir, over, &mut Vec::new())?;
     TaskConfig::deserialize(merged).map_err(|e| EnvError::Config { file: origin.to_string(), message: e.to_string() })
 }
 
-/// `over` (from `origin`, a file in `dir` when given) merged onto its `extends` chain; `seen`
-/// guards against cycles (shipped names and canonical file paths).
-fn resolve_extends(origin: &str, dir: Option<&Path>, over: toml::Value, seen: &mut Vec<String>) -> Result<toml::Value, EnvError> {
+/// `over` (from `origin`, a file in `dir` when given, whose relative paths are made absolute
+/// against `dir` here) merged onto its `extends` chain; `seen` guards against cycles (shipped
+/// names and canonical file paths).
+fn resolve_extends(origin: &str, dir: Option<&Path>, mut over: toml::Value, seen: &mut Vec<String>) -> Result<toml::Value, EnvError> {
+    if let Some(d) = dir {
+        absolutize_paths(&mut over, d);
+    }
     let err = |message: String| EnvError::Config { file: origin.to_string(), message };
     let base = match over.get("extends") {
         None => return Ok(over),
@@ -382,17 +387,13 @@ fn resolve_extends(origin: &str, dir: Option<&Path>, over: toml::Value, seen: &m
         return Err(err(format!("field `extends`: a cycle through `{key}` ({} → {key})", seen.join(" → "))));
     }
     seen.push(key);
-    let mut base_value = parse(&base_origin, &base_text)?;
-    if let Some(d) = base_dir.as_deref() {
-        absolutize_paths(&mut base_value, d);
-    }
-    let mut merged = resolve_extends(&base_origin, base_dir.as_deref(), base_value, seen)?;
+    let mut merged = resolve_extends(&base_origin, base_dir.as_deref(), parse(&base_origin, &base_text)?, seen)?;
     merge(&mut merged, over);
     Ok(merged)
 }
 
 /// In a parsed task file from folder `dir`: `clip` as [`resolve_clip`] makes it, and every
-/// relative `objects.<name>.mjcf` joined to `dir` (the TOML-level twin of [`resolve_paths`]).
+/// relative `objects.<name>.mjcf` joined to `dir`.
 fn absolutize_paths(v: &mut toml::Value, dir: &Path) {
     if let Some(toml::Value::String(c)) = v.get_mut("clip") {
         *c = resolve_clip(c, dir);
@@ -436,25 +437,9 @@ pub fn load_task(name_or_path: &str) -> Result<TaskConfig, EnvError> {
     let p = Path::new(name_or_path);
     if is_task_file(name_or_path) {
         let text = std::fs::read_to_string(p).map_err(|e| EnvError::Config { file: p.display().to_string(), message: e.to_string() })?;
-        let dir = p.parent().unwrap_or(Path::new(""));
-        let mut cfg = from_toml_in(&p.display().to_string(), &text, Some(dir))?;
-        resolve_paths(&mut cfg, dir);
-        Ok(cfg)
+        from_toml_in(&p.display().to_string(), &text, Some(p.parent().unwrap_or(Path::new(""))))
     } else {
         builtin_task(name_or_path)
-    }
-}
-
-/// Makes a task file's paths absolute against `toml_dir` (the folder of the file): `clip` as
-/// [`resolve_clip`] does, and every relative `objects.<name>.mjcf`.
-pub fn resolve_paths(cfg: &mut TaskConfig, toml_dir: &Path) {
-    cfg.clip = resolve_clip(&cfg.clip, toml_dir);
-    for o in cfg.objects.values_mut() {
-        if let Some(m) = o.mjcf.as_mut() {
-            if Path::new(m.as_str()).is_relative() {
-                *m = absolute_in(toml_dir, m);
-            }
-        }
     }
 }
 

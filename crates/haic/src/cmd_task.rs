@@ -171,8 +171,7 @@ fn new_task(clip_dir: &Path, out: &Path, description: Option<String>, object_arg
     text.push_str(&tables);
     // Build the task exactly as `haic task check` will: parse, resolve the paths, make the scene.
     let origin = out.display().to_string();
-    let mut cfg = haic_env::config::from_toml(&origin, &text)?;
-    haic_env::config::resolve_paths(&mut cfg, &out_dir);
+    let cfg = haic_env::config::from_toml_in(&origin, &text, Some(out_dir.as_path()))?;
     let task = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "task".into());
     let loaded = haic_env::spec::load_clip(&task, &cfg.clip, &default_data_root())?;
     TaskSpec::new(&task, cfg, loaded).with_context(|| format!("building task `{task}` from {}", clip_abs.display()))?;
