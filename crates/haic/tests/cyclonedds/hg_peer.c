@@ -194,8 +194,9 @@ static int controller(uint32_t domain, double seconds) {
   dds_entity_t w = make_endpoint(pp, &unitree_hg_msg_dds__LowCmd__desc, "rt/lowcmd", 1);
   dds_entity_t r = make_endpoint(pp, &unitree_hg_msg_dds__LowState__desc, "rt/lowstate", 0);
   setvbuf(stdout, NULL, _IOLBF, 0);
-  long states = 0, crc_ok = 0, mm5 = 0, sent_valid = 0, sent_bad = 0;
+  long states = 0, crc_ok = 0, mm5 = 0, sent_valid = 0, sent_bad = 0, tick_back = 0;
   double t0 = now_ms(), t_first = -1, t_last = -1;
+  uint32_t tick_first = 0, tick_last = 0;
   uint8_t mode_machine = 0;
   while (now_ms() - t0 < seconds * 1e3) {
     void *samples[16] = {NULL};
@@ -208,6 +209,10 @@ static int controller(uint32_t domain, double seconds) {
       states++;
       if (s->crc == crc_words(s, sizeof *s)) crc_ok++;
       if (s->mode_machine == 5) mm5++;
+      /* The bridge's tick is its simulated time in ms: each new state must carry a later one. */
+      if (states > 1 && s->tick <= tick_last) tick_back++;
+      if (states == 1) tick_first = s->tick;
+      tick_last = s->tick;
       mode_machine = s->mode_machine;
       t_last = now_ms();
       if (t_first < 0) t_first = t_last;
@@ -229,8 +234,9 @@ static int controller(uint32_t domain, double seconds) {
     dds_sleepfor(DDS_MSECS(2));
   }
   double span = t_last - t_first;
-  printf("CONTROLLER states=%ld crc_ok=%ld mm5=%ld sent_valid=%ld sent_bad=%ld rate_hz=%.1f\n", states, crc_ok, mm5, sent_valid,
-         sent_bad, span > 0 ? (states - 1) / span * 1e3 : 0.0);
+  printf("CONTROLLER states=%ld crc_ok=%ld mm5=%ld sent_valid=%ld sent_bad=%ld tick_back=%ld tick_span_ms=%lu rate_hz=%.1f\n",
+         states, crc_ok, mm5, sent_valid, sent_bad, tick_back, (unsigned long)(tick_last - tick_first),
+         span > 0 ? (states - 1) / span * 1e3 : 0.0);
   dds_delete(pp);
   return 0;
 }
