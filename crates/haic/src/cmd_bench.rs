@@ -169,6 +169,11 @@ pub fn run(what: BenchWhat) -> Result<()> {
                 println!("training        {:>8.0} env steps/s", r.train_env_steps_per_s);
                 println!("envs alone      {:>8.0} env steps/s   (ratio {:.2})", r.sim_env_steps_per_s, r.ratio);
                 println!("iteration time  sim {:.0} %, inference {:.0} %, update {:.0} %", 100.0 * r.sim_share, 100.0 * r.inference_share, 100.0 * r.update_share);
+                println!(
+                    "learner         inference {:.1} GFLOP at {:.0} GFLOP/s, update {:.1} GFLOP at {:.0} GFLOP/s per iteration; gemm peak {:.0} GFLOP/s",
+                    r.inference_gflop_per_iteration, r.inference_gflop_per_s, r.update_gflop_per_iteration, r.update_gflop_per_s, r.gemm_peak_gflop_per_s
+                );
+                println!("ratio bound     {:.2}   (the ratio with inference and update at the gemm peak)", r.ratio_bound);
             }
             Ok(())
         }

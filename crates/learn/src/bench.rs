@@ -233,6 +233,23 @@ pub struct TrainBenchReport {
     pub priv_encoder: bool,
     /// Threads.
     pub threads: usize,
+    /// Matrix-product work of one iteration's rollout inference (actor and critic forward on
+    /// every env step, and the critic on the last observation), GFLOP.
+    pub inference_gflop_per_iteration: f64,
+    /// Matrix-product work of one iteration's update (epochs × rows × forward + backward of
+    /// actor, encoder and critic), GFLOP.
+    pub update_gflop_per_iteration: f64,
+    /// `inference_gflop_per_iteration` over the inference's measured time, GFLOP/s.
+    pub inference_gflop_per_s: f64,
+    /// `update_gflop_per_iteration` over the update's measured time, GFLOP/s.
+    pub update_gflop_per_s: f64,
+    /// What `threads` threads of the same `gemm` reach on 1024² products in this run
+    /// ([`haic_nn::gemm_peak_gflop_per_s`]), GFLOP/s.
+    pub gemm_peak_gflop_per_s: f64,
+    /// The `ratio` if inference and update ran at `gemm_peak_gflop_per_s` and the env stepping
+    /// took the time it took here: the most a faster learner could give at these network
+    /// and input widths on this machine.
+    pub ratio_bound: f64,
 }
 
 /// Runs real training iterations of the residual teacher (the CLI's defaults) into a temporary
@@ -274,6 +291,11 @@ pub fn bench_train(c: &TrainBenchConfig) -> Result<TrainBenchReport, crate::Lear
     let _ = std::fs::remove_dir_all(&dir);
     let train_sps = steps / wall;
     let sim_sps = steps / sim_only;
+    let threads = resolve_threads(c.threads);
+    let (inf_gflop, upd_gflop) = learner_gflop(&tr.ppo, c.num_envs);
+    let its = c.iterations.max(1) as f64;
+    let peak = haic_nn::gemm_peak_gflop_per_s(threads, 1.0);
+    let bound_wall = sim + its * (inf_gflop + upd_gflop) / peak;
     Ok(TrainBenchReport {
         task: tr.spec().name.clone(),
         num_envs: c.num_envs,
@@ -286,8 +308,39 @@ pub fn bench_train(c: &TrainBenchConfig) -> Result<TrainBenchReport, crate::Lear
         update_share: learn / wall,
         actor_in: tr.ppo.ac.actor_in(),
         priv_encoder: tr.ppo.ac.actor.encoder.is_some(),
-        threads: resolve_threads(c.threads),
+        threads,
+        inference_gflop_per_iteration: inf_gflop,
+        update_gflop_per_iteration: upd_gflop,
+        inference_gflop_per_s: its * inf_gflop / inf,
+        update_gflop_per_s: its * upd_gflop / learn,
+        gemm_peak_gflop_per_s: peak,
+        ratio_bound: steps / bound_wall / sim_sps,
     })
+}
+
+/// Matrix-product GFLOP of one training iteration of `ppo` with `num_envs` envs: (rollout
+/// inference, update). Inference: actor (and encoder) and critic forward on every env step,
+/// plus the critic on the last observation. Update: `num_epochs` passes over the rollout,
+/// each row forward and backward through actor, encoder and critic; the backward computes no
+/// input gradient of the first layers except the latent columns of the actor MLP behind an
+/// encoder (see `TeacherActor::backward`).
+pub fn learner_gflop(ppo: &Ppo, num_envs: usize) -> (f64, f64) {
+    let rows = ppo.cfg.steps_per_env * num_envs;
+    let (actor, critic) = (&ppo.ac.actor, &ppo.ac.critic);
+    let (mut fwd, mut bwd) = (
+        actor.mlp.forward_flop(1) + critic.forward_flop(1),
+        critic.backward_flop(1, 0),
+    );
+    match &actor.encoder {
+        Some(e) => {
+            fwd += e.mlp.forward_flop(1);
+            bwd += e.mlp.backward_flop(1, 0) + actor.mlp.backward_flop(1, e.mlp.out_dim());
+        }
+        None => bwd += actor.mlp.backward_flop(1, 0),
+    }
+    let inference = fwd * rows as f64 + critic.forward_flop(num_envs);
+    let update = (fwd + bwd) * (ppo.cfg.num_epochs * rows) as f64;
+    (inference / 1e9, update / 1e9)
 }
 
 /// Thread scaling of one [`bench_train`] run against a baseline run (normally 1 thread): each
@@ -343,6 +396,12 @@ mod scaling_tests {
             actor_in: 10,
             priv_encoder: false,
             threads: 1,
+            inference_gflop_per_iteration: 1.0,
+            update_gflop_per_iteration: 1.0,
+            inference_gflop_per_s: 1.0,
+            update_gflop_per_s: 1.0,
+            gemm_peak_gflop_per_s: 1.0,
+            ratio_bound: 1.0,
         };
         // Twice the throughput; the sim part takes 0.5/2000 s per step (was 0.5/1000): 2×;
         // the update 0.45/2000 (was 0.3/1000): 1.33×.
@@ -351,5 +410,23 @@ mod scaling_tests {
         assert_eq!((s.threads, s.train), (2, 2.0));
         assert!((s.sim - 2.0).abs() < 1e-12 && (s.update - 0.3 / 0.225).abs() < 1e-12, "{s:?}");
         assert!((s.inference - 8.0).abs() < 1e-12 && (s.sim_only - 1.8).abs() < 1e-12);
+    }
+
+    #[test]
+    fn learner_gflop_by_hand() {
+        let cfg = PpoConfig {
+            actor_hidden: vec![4],
+            critic_hidden: vec![5],
+            steps_per_env: 32,
+            num_epochs: 3,
+            ..PpoConfig::default()
+        };
+        let ppo = Ppo::new(cfg, 3, 3, 2, 0, 1).unwrap();
+        // 2 envs × 32 steps = 64 rows. Actor [3, 4, 2]: forward 2·(12 + 8) = 40 FLOP per row,
+        // backward 40 + 2·8 (the second layer's input gradient) = 56. Critic [3, 5, 1]:
+        // forward 2·(15 + 5) = 40, backward 40 + 2·5 = 50. Inference: 80 · 64 + the critic's
+        // 40 on the 2 last observations = 5200; update: 3 epochs · 64 rows · (80 + 106) = 35712.
+        let (inf, upd) = learner_gflop(&ppo, 2);
+        assert!((inf * 1e9 - 5200.0).abs() < 1e-6 && (upd * 1e9 - 35712.0).abs() < 1e-6, "{inf} {upd}");
     }
 }

@@ -840,6 +840,140 @@ fn gather(src: &[f32], width: usize, idx: &[usize], dst: &mut Vec<f32>) {
     }
 }
 
+/// Row `i`'s loss weight (1 without [`MiniBatch::weights`]).
+fn row_weight(mb: &MiniBatch<'_>, i: usize) -> f64 {
+    mb.weights.map_or(1.0, |w| w[i] as f64)
+}
+
+/// The actor's share of a mini-batch loss: surrogate, KL, entropy, clip fraction
+/// (`LossParts` with `value` and `total` unset).
+struct ActorLoss {
+    surrogate: f64,
+    entropy: f64,
+    kl: f64,
+    clip_fraction: f64,
+}
+
+/// The actor's part of [`Ppo::minibatch_loss`]: forward, KL(old ‖ new), clipped surrogate and
+/// entropy; with `backward`, the actor's (and log σ's, and the encoder's) gradients are zeroed
+/// and filled. `inv_b` = 1 / Σ row weights (0 with none).
+fn actor_loss(
+    cfg: &PpoConfig,
+    actor: &mut TeacherActor,
+    dist: &mut Gaussian,
+    tape: &mut ActorTape,
+    mb: &MiniBatch<'_>,
+    inv_b: f64,
+    backward: bool,
+) -> ActorLoss {
+    let b = mb.batch;
+    let act = dist.act_dim();
+    let (eps, ce) = (cfg.clip, cfg.entropy_coef);
+    let w = |i: usize| row_weight(mb, i);
+    let mean = actor.forward(tape, mb.actor_obs, b).to_vec();
+    // KL(old ‖ new), rsl_rl's formula, batch mean.
+    let sigma = dist.std();
+    let mut kl = 0f64;
+    for r in 0..b {
+        let row = r * act..(r + 1) * act;
+        kl += w(r) * kl_diag_gaussian(&mb.old_mu[row.clone()], mb.old_sigma, &mean[row], &sigma) as f64;
+    }
+    kl *= inv_b;
+    let mut logp = vec![0f32; b];
+    dist.log_prob(&mean, mb.actions, &mut logp);
+    let mut adv_buf;
+    let adv: &[f32] = if cfg.advantage_norm == AdvantageNorm::MiniBatch {
+        adv_buf = mb.advantages.to_vec();
+        normalize_advantages(&mut adv_buf);
+        &adv_buf
+    } else {
+        mb.advantages
+    };
+    // Surrogate.
+    let mut dlogp = vec![0f32; b];
+    let (mut surr, mut clipped) = (0f64, 0f64);
+    for i in 0..b {
+        let a = adv[i] as f64;
+        let ratio = ((logp[i] - mb.old_log_probs[i]) as f64).exp();
+        let (lo, hi) = (1.0 - eps as f64, 1.0 + eps as f64);
+        let inside = (lo..=hi).contains(&ratio);
+        clipped += w(i) * (!inside) as u8 as f64;
+        let s1 = -a * ratio;
+        let s2 = -a * ratio.clamp(lo, hi);
+        let g1 = -a * ratio; // d s1 / d logp
+        let g2 = if inside { -a * ratio } else { 0.0 };
+        let g = if s1 > s2 {
+            g1
+        } else if s1 < s2 {
+            g2
+        } else {
+            0.5 * (g1 + g2)
+        };
+        surr += w(i) * s1.max(s2);
+        dlogp[i] = (w(i) * g * inv_b) as f32;
+    }
+    surr *= inv_b;
+    let entropy = dist.entropy() as f64;
+    if backward {
+        actor.mlp.params.zero_grad();
+        if let Some(e) = &mut actor.encoder {
+            e.mlp.params.zero_grad();
+        }
+        dist.log_std.zero_grad();
+        let mut dmean = vec![0f32; b * act];
+        dist.log_prob_backward(&mean, mb.actions, &dlogp, &mut dmean);
+        dist.entropy_backward(-ce);
+        actor.backward(tape, &dmean);
+    }
+    ActorLoss { surrogate: surr, entropy, kl, clip_fraction: clipped * inv_b }
+}
+
+/// The critic's part of [`Ppo::minibatch_loss`]: forward and the (clipped) value loss; with
+/// `backward`, the critic's gradients are zeroed and filled (scaled by `value_coef`).
+fn critic_loss(
+    cfg: &PpoConfig,
+    critic: &mut Mlp,
+    tape: &mut Tape,
+    mb: &MiniBatch<'_>,
+    inv_b: f64,
+    backward: bool,
+) -> f64 {
+    let b = mb.batch;
+    let (eps, cv) = (cfg.clip, cfg.value_coef);
+    let w = |i: usize| row_weight(mb, i);
+    let value = critic.forward(tape, mb.critic_obs, b).to_vec();
+    let mut dv = vec![0f32; b];
+    let mut vloss = 0f64;
+    for i in 0..b {
+        let (v, r, vo) = (value[i] as f64, mb.returns[i] as f64, mb.old_values[i] as f64);
+        let l1 = (v - r) * (v - r);
+        let g1 = 2.0 * (v - r);
+        let (l, g) = if cfg.clipped_value_loss {
+            let d = v - vo;
+            let e = eps as f64;
+            let vc = vo + d.clamp(-e, e);
+            let l2 = (vc - r) * (vc - r);
+            let g2 = if (-e..=e).contains(&d) { 2.0 * (vc - r) } else { 0.0 };
+            if l1 > l2 {
+                (l1, g1)
+            } else if l1 < l2 {
+                (l2, g2)
+            } else {
+                (l1, 0.5 * (g1 + g2))
+            }
+        } else {
+            (l1, g1)
+        };
+        vloss += w(i) * l;
+        dv[i] = (w(i) * cv as f64 * g * inv_b) as f32;
+    }
+    if backward {
+        critic.params.zero_grad();
+        critic.backward(tape, &dv, None);
+    }
+    vloss * inv_b
+}
+
 /// A uniformly random permutation of `0..n` (Fisher–Yates on `rng`).
 pub fn randperm(n: usize, rng: &mut Rng) -> Vec<usize> {
     let mut p: Vec<usize> = (0..n).collect();
@@ -864,6 +998,9 @@ pub struct Ppo {
     tape_a: ActorTape,
     tape_c: Tape,
     gathered: Gathered,
+    /// Whether the actor and the critic run side by side on two threads (`threads` ≥ 2, see
+    /// [`Ppo::from_parts`]).
+    split_networks: bool,
 }
 
 impl Ppo {
@@ -908,15 +1045,25 @@ impl Ppo {
     /// A learner around existing networks with a fresh Adam at `cfg.learning_rate`.
     pub fn from_parts(cfg: PpoConfig, ac: ActorCritic, threads: usize) -> Self {
         let adam = Adam::for_groups(&ac.groups(), cfg.learning_rate);
+        // With two or more threads the actor and the critic (independent until the global
+        // gradient clip) run side by side, each on its share of the threads, rather than each
+        // network's rows being split over all of them in turn. Measured on the 2-core VM
+        // (`haic bench train`, README "Throughput"): each network then runs its whole
+        // mini-batch in one thread, with no gradient reduction between row chunks and no
+        // idle core at batch-64 inference (which is below the row-split threshold). With one
+        // thread per network the results are those of `threads = 1`, bit for bit.
+        let split_networks = threads >= 2;
+        let (ta, tc) = if split_networks { (threads.div_ceil(2), threads / 2) } else { (1, 1) };
         Ppo {
             cfg,
             ac,
             adam,
-            act_tape_a: ActorTape::new(threads),
-            act_tape_c: Tape::new(threads),
-            tape_a: ActorTape::new(threads),
-            tape_c: Tape::new(threads),
+            act_tape_a: ActorTape::new(ta),
+            act_tape_c: Tape::new(tc),
+            tape_a: ActorTape::new(ta),
+            tape_c: Tape::new(tc),
             gathered: Gathered::default(),
+            split_networks,
         }
     }
 
@@ -934,11 +1081,24 @@ impl Ppo {
         log_probs: &mut [f32],
         values: &mut [f32],
     ) {
-        let mean = self.ac.actor.forward(&mut self.act_tape_a, actor_obs, n);
-        mu.copy_from_slice(mean);
-        self.ac.dist.sample(mu, rng, actions);
-        self.ac.dist.log_prob(mu, actions, log_probs);
-        values.copy_from_slice(self.ac.critic.forward(&mut self.act_tape_c, critic_obs, n));
+        let ActorCritic { actor, critic, dist, .. } = &self.ac;
+        let (tape_a, tape_c) = (&mut self.act_tape_a, &mut self.act_tape_c);
+        let mut actor_side = move || {
+            mu.copy_from_slice(actor.forward(tape_a, actor_obs, n));
+            dist.sample(mu, rng, actions);
+            dist.log_prob(mu, actions, log_probs);
+        };
+        let mut critic_side = move || values.copy_from_slice(critic.forward(tape_c, critic_obs, n));
+        if self.split_networks {
+            std::thread::scope(|s| {
+                let c = s.spawn(critic_side);
+                actor_side();
+                c.join().expect("critic thread panicked");
+            });
+        } else {
+            actor_side();
+            critic_side();
+        }
     }
 
     /// Mean actions `[n, act]` for normalized actor inputs `[n, actor_in]` (deterministic policy).
@@ -959,125 +1119,38 @@ impl Ppo {
     }
 
     /// Loss of one mini-batch; with `backward`, gradients are zeroed and then filled
-    /// (see the module docs for the derivation). Uses the current σ and networks.
+    /// (see the module docs for the derivation). Uses the current σ and networks. The actor's
+    /// part (surrogate, KL, entropy) and the critic's (value loss) share nothing but the row
+    /// weights, so with `threads` ≥ 2 they run on two threads.
     pub fn minibatch_loss(&mut self, mb: &MiniBatch<'_>, backward: bool) -> LossParts {
         let b = mb.batch;
-        let act = self.ac.act_dim();
-        let cfg = &self.cfg;
-        let (eps, cv, ce) = (cfg.clip, cfg.value_coef, cfg.entropy_coef);
-        let mean = self
-            .ac
-            .actor
-            .forward(&mut self.tape_a, mb.actor_obs, b)
-            .to_vec();
-        let value = self
-            .ac
-            .critic
-            .forward(&mut self.tape_c, mb.critic_obs, b)
-            .to_vec();
         // Row weights (0 = left out, `PpoConfig::ignore_steps_upto`); every mean below is over
         // the weighted rows. With no weighted row the loss is 0 and so are the gradients.
-        let w = |i: usize| mb.weights.map_or(1.0, |w| w[i] as f64);
-        let w_sum: f64 = (0..b).map(w).sum();
+        let w_sum: f64 = (0..b).map(|i| row_weight(mb, i)).sum();
         let inv_b = if w_sum > 0.0 { 1.0 / w_sum } else { 0.0 };
-        // KL(old ‖ new), rsl_rl's formula, batch mean.
-        let sigma = self.ac.dist.std();
-        let mut kl = 0f64;
-        for r in 0..b {
-            let row = r * act..(r + 1) * act;
-            kl += w(r)
-                * kl_diag_gaussian(&mb.old_mu[row.clone()], mb.old_sigma, &mean[row], &sigma)
-                    as f64;
-        }
-        kl *= inv_b;
-        let mut logp = vec![0f32; b];
-        self.ac.dist.log_prob(&mean, mb.actions, &mut logp);
-        let mut adv_buf;
-        let adv: &[f32] = if cfg.advantage_norm == AdvantageNorm::MiniBatch {
-            adv_buf = mb.advantages.to_vec();
-            normalize_advantages(&mut adv_buf);
-            &adv_buf
+        let cfg = &self.cfg;
+        let ActorCritic { actor, critic, dist, .. } = &mut self.ac;
+        let (tape_a, tape_c) = (&mut self.tape_a, &mut self.tape_c);
+        let mut actor_side = move || actor_loss(cfg, actor, dist, tape_a, mb, inv_b, backward);
+        let mut critic_side = move || critic_loss(cfg, critic, tape_c, mb, inv_b, backward);
+        let (a, vloss) = if self.split_networks {
+            std::thread::scope(|s| {
+                let c = s.spawn(critic_side);
+                let a = actor_side();
+                (a, c.join().expect("critic thread panicked"))
+            })
         } else {
-            mb.advantages
+            let a = actor_side();
+            (a, critic_side())
         };
-        // Surrogate.
-        let mut dlogp = vec![0f32; b];
-        let (mut surr, mut clipped) = (0f64, 0f64);
-        for i in 0..b {
-            let a = adv[i] as f64;
-            let ratio = ((logp[i] - mb.old_log_probs[i]) as f64).exp();
-            let (lo, hi) = (1.0 - eps as f64, 1.0 + eps as f64);
-            let inside = (lo..=hi).contains(&ratio);
-            clipped += w(i) * (!inside) as u8 as f64;
-            let s1 = -a * ratio;
-            let s2 = -a * ratio.clamp(lo, hi);
-            let g1 = -a * ratio; // d s1 / d logp
-            let g2 = if inside { -a * ratio } else { 0.0 };
-            let g = if s1 > s2 {
-                g1
-            } else if s1 < s2 {
-                g2
-            } else {
-                0.5 * (g1 + g2)
-            };
-            surr += w(i) * s1.max(s2);
-            dlogp[i] = (w(i) * g * inv_b) as f32;
-        }
-        surr *= inv_b;
-        // Value loss.
-        let mut dv = vec![0f32; b];
-        let mut vloss = 0f64;
-        for i in 0..b {
-            let (v, r, vo) = (
-                value[i] as f64,
-                mb.returns[i] as f64,
-                mb.old_values[i] as f64,
-            );
-            let l1 = (v - r) * (v - r);
-            let g1 = 2.0 * (v - r);
-            let (l, g) = if cfg.clipped_value_loss {
-                let d = v - vo;
-                let e = eps as f64;
-                let vc = vo + d.clamp(-e, e);
-                let l2 = (vc - r) * (vc - r);
-                let g2 = if (-e..=e).contains(&d) {
-                    2.0 * (vc - r)
-                } else {
-                    0.0
-                };
-                if l1 > l2 {
-                    (l1, g1)
-                } else if l1 < l2 {
-                    (l2, g2)
-                } else {
-                    (l1, 0.5 * (g1 + g2))
-                }
-            } else {
-                (l1, g1)
-            };
-            vloss += w(i) * l;
-            dv[i] = (w(i) * cv as f64 * g * inv_b) as f32;
-        }
-        vloss *= inv_b;
-        let entropy = self.ac.dist.entropy() as f64;
-        let total = surr + cv as f64 * vloss - ce as f64 * entropy;
-        if backward {
-            self.ac.zero_grad();
-            let mut dmean = vec![0f32; b * act];
-            self.ac
-                .dist
-                .log_prob_backward(&mean, mb.actions, &dlogp, &mut dmean);
-            self.ac.dist.entropy_backward(-ce);
-            self.ac.actor.backward(&mut self.tape_a, &dmean);
-            self.ac.critic.backward(&mut self.tape_c, &dv, None);
-        }
+        let (cv, ce) = (self.cfg.value_coef, self.cfg.entropy_coef);
         LossParts {
-            surrogate: surr,
+            surrogate: a.surrogate,
             value: vloss,
-            entropy,
-            total,
-            kl,
-            clip_fraction: clipped * inv_b,
+            entropy: a.entropy,
+            total: a.surrogate + cv as f64 * vloss - ce as f64 * a.entropy,
+            kl: a.kl,
+            clip_fraction: a.clip_fraction,
         }
     }
 
@@ -1723,6 +1796,53 @@ mod tests {
             .iter()
             .zip(b.ac.flat_params())
             .all(|(x, y)| x.to_bits() == y.to_bits()));
+    }
+
+    /// One rollout and one update of a learner built with `threads`: its parameters afterwards
+    /// and the rollout's sampled actions, log-probabilities and values, as bits.
+    fn rollout_and_update_bits(encoder: bool, threads: usize) -> (Vec<u32>, Adam) {
+        let cfg = PpoConfig {
+            actor_hidden: vec![24, 16],
+            critic_hidden: vec![20],
+            num_mini_batches: 2,
+            ignore_steps_upto: None,
+            priv_encoder: encoder.then(|| EncoderConfig { hidden: vec![8], latent: 4 }),
+            ..PpoConfig::default()
+        };
+        let (ai, ci, act) = (9, 11, 3);
+        let mut ppo = Ppo::new_split(cfg, ai, 5, ci, act, 3, threads).unwrap();
+        // 2 × 256 rows: enough for a row split over two threads in the old scheme.
+        let (t, n) = (4, 128);
+        let mut ro = Rollout::new(t, n, ai, ci, act);
+        let mut rng = Rng::new(5);
+        rng.fill_normal(&mut ro.actor_obs);
+        rng.fill_normal(&mut ro.critic_obs);
+        ro.sigma = ppo.ac.dist.std();
+        {
+            let Rollout { actor_obs, critic_obs, actions, mu, log_probs, values, .. } = &mut ro;
+            ppo.act(actor_obs, critic_obs, t * n, &mut rng, actions, mu, log_probs, values);
+        }
+        rng.fill_normal(&mut ro.rewards);
+        ro.compute_returns(&vec![0.1; n], 0.99, 0.95, AdvantageNorm::Batch);
+        let st = ppo.update(&ro, &mut Rng::new(6)).unwrap();
+        assert_eq!(st.steps, 6);
+        let mut bits: Vec<u32> = ppo.ac.flat_params().iter().map(|x| x.to_bits()).collect();
+        for v in [&ro.actions, &ro.log_probs, &ro.values] {
+            bits.extend(v.iter().map(|x| x.to_bits()));
+        }
+        (bits, ppo.adam)
+    }
+
+    #[test]
+    fn actor_and_critic_side_by_side_give_the_bits_of_one_thread() {
+        for encoder in [false, true] {
+            let (one, adam_one) = rollout_and_update_bits(encoder, 1);
+            let (two, adam_two) = rollout_and_update_bits(encoder, 2);
+            assert_eq!(adam_one, adam_two, "encoder {encoder}: Adam's moments");
+            assert_eq!(one.len(), two.len());
+            let differ = one.iter().zip(&two).filter(|(a, b)| a != b).count();
+            assert_eq!(differ, 0, "encoder {encoder}: {differ} of {} values differ", one.len());
+        }
     }
 
     fn round_trip(mut ppo: Ppo) {

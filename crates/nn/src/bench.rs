@@ -255,3 +255,27 @@ pub fn bench_actor_latency(actor_in: usize, iters: usize) -> LatencyReport {
         iters,
     }
 }
+
+/// Matrix-product rate this machine reaches with the layers' own `gemm` calls: `threads`
+/// threads at once, each multiplying two 1024 × 1024 matrices (`mm_xwt`, the forward's
+/// product) for about `seconds`; the sum of the threads' rates, GFLOP/s (2 FLOP per
+/// multiply-add). The roofline that `haic bench train` holds the learner's rate against.
+pub fn gemm_peak_gflop_per_s(threads: usize, seconds: f64) -> f64 {
+    const N: usize = 1024;
+    let one = || {
+        let (x, w) = (vec![0.5f32; N * N], vec![0.25f32; N * N]);
+        let mut y = vec![0f32; N * N];
+        crate::kernels::mm_xwt(&mut y, &x, &w, N, N, N); // warm-up
+        let (t0, mut reps) = (Instant::now(), 0u64);
+        while reps == 0 || t0.elapsed().as_secs_f64() < seconds {
+            crate::kernels::mm_xwt(&mut y, &x, &w, N, N, N);
+            reps += 1;
+        }
+        std::hint::black_box(&y);
+        2.0 * (N * N * N) as f64 * reps as f64 / t0.elapsed().as_secs_f64() / 1e9
+    };
+    std::thread::scope(|s| {
+        let hs: Vec<_> = (0..threads.max(1)).map(|_| s.spawn(one)).collect();
+        hs.into_iter().map(|h| h.join().expect("gemm thread panicked")).sum()
+    })
+}

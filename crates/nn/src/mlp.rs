@@ -106,6 +106,29 @@ impl Mlp {
         self.layers[self.layers.len() - 1].out_dim
     }
 
+    /// Floating-point operations of the matrix products of a forward pass over `rows` rows:
+    /// `2 · rows · Σ in·out` over the layers (bias, activation and elementwise work not
+    /// counted).
+    pub fn forward_flop(&self, rows: usize) -> f64 {
+        self.layers.iter().map(|l| 2.0 * (rows * l.in_dim * l.out_dim) as f64).sum()
+    }
+
+    /// Floating-point operations of the matrix products of a backward pass over `rows` rows
+    /// that computes the input gradient of `input_cols` of the input's columns (0: none, as
+    /// [`Mlp::backward`] with `dx = None`): every layer's weight gradient, the inner layers'
+    /// input gradients and the first layer's for those columns.
+    pub fn backward_flop(&self, rows: usize, input_cols: usize) -> f64 {
+        let r = rows as f64;
+        self.layers
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                let dx_cols = if i == 0 { input_cols } else { l.in_dim };
+                2.0 * r * (l.in_dim * l.out_dim + dx_cols * l.out_dim) as f64
+            })
+            .sum()
+    }
+
     /// Number of scalar parameters.
     pub fn num_params(&self) -> usize {
         self.params.len()
