@@ -87,17 +87,22 @@ impl Proc {
 
     /// The next output line containing `pat` (lines before it are kept in `seen`).
     fn wait_for(&mut self, pat: &str) -> String {
+        self.wait_for_any(&[pat])
+    }
+
+    /// The next output line containing any of `pats`.
+    fn wait_for_any(&mut self, pats: &[&str]) -> String {
         let t0 = Instant::now();
         loop {
             let left = WAIT.checked_sub(t0.elapsed()).unwrap_or_default();
             match self.lines.recv_timeout(left) {
                 Ok(l) => {
                     self.seen.push(l.clone());
-                    if l.contains(pat) {
+                    if pats.iter().any(|p| l.contains(p)) {
                         return l;
                     }
                 }
-                Err(_) => panic!("{}: no line with `{pat}` within {WAIT:?}; output so far:\n{}", self.name, self.seen.join("\n")),
+                Err(_) => panic!("{}: no line with any of {pats:?} within {WAIT:?}; output so far:\n{}", self.name, self.seen.join("\n")),
             }
         }
     }
@@ -166,9 +171,21 @@ fn deploy_against_a_cyclonedds_robot() {
                 .args(["--domain", &d, "--interface", "lo", "--move-seconds", "0.2"]),
         )
     };
+    // Into Hold. The FSM refuses the move while its last valid state is older than the state
+    // timeout (100 ms), which is right: after the robot's silence or bad-CRC spell its states
+    // resume only once it has seen Damping, and on a loaded machine the first fresh one can
+    // arrive after the key. Such a refusal is retried (at most 20 times, 50 ms apart); any other
+    // outcome fails.
     let to_hold = |p: &mut Proc| {
-        p.send("s");
-        p.wait_for("mode MoveToDefault");
+        for attempt in 0.. {
+            p.send("s");
+            let l = p.wait_for_any(&["mode MoveToDefault", "refused MoveToDefault"]);
+            if l.contains("mode MoveToDefault") {
+                break;
+            }
+            assert!(l.contains("no valid rt/lowstate") && attempt < 20, "{l}");
+            std::thread::sleep(Duration::from_millis(50));
+        }
         p.wait_for("mode Hold");
     };
 

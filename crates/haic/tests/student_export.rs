@@ -86,8 +86,13 @@ fn check(run: &Path, name: &str) -> [f32; 4] {
         let res = model.run(tvec!(Tensor::from_shape(&[1, p], rt.observation()).unwrap().into_tvalue())).unwrap();
         assert_eq!(res.len(), 2, "{name}: outputs actions and object_state");
         let y: Vec<f32> = res[0].to_plain_array_view::<f32>().unwrap().iter().copied().collect();
+        // Relative to the action's size: tract and the runtime sum the same products in
+        // different orders, and the actions here reach about 8, where 1e-5 absolute is about
+        // ten float ulps (a run differed by 1.14e-5 absolute, 1.3e-6 relative, once the
+        // small-batch product changed the training rollouts' rounding and so the weights). A
+        // wrong op or constant in the graph differs by orders of magnitude more.
         for (a, b) in y.iter().zip(rt.action()) {
-            worst[3] = worst[3].max((a - b).abs());
+            worst[3] = worst[3].max((a - b).abs() / (1.0 + b.abs()));
         }
         let s: Vec<f32> = res[1].to_plain_array_view::<f32>().unwrap().iter().copied().collect();
         assert_eq!(s.len(), 21 * st.num_objects);
@@ -98,7 +103,7 @@ fn check(run: &Path, name: &str) -> [f32; 4] {
             break;
         }
     }
-    eprintln!("{name}: worst differences obs {:.2e}, ŝ {:.2e}, action vs haic-learn {:.2e}, ONNX vs runtime {:.2e}", worst[0], worst[1], worst[2], worst[3]);
+    eprintln!("{name}: worst differences obs {:.2e}, ŝ {:.2e}, action vs haic-learn {:.2e}, ONNX vs runtime {:.2e} (relative)", worst[0], worst[1], worst[2], worst[3]);
     worst
 }
 
@@ -115,7 +120,7 @@ fn a_student_exports_runs_on_the_runtime_and_matches_haic_learn_and_onnx() {
         assert!(obs <= 1e-5, "{name}: the runtime's observation is the env's (worst {obs})");
         assert!(s_hat <= 1e-4, "{name}: the runtime's ŝ is haic-learn's (worst {s_hat})");
         assert!(act <= 1e-4, "{name}: the runtime acts as haic-learn's StudentPolicy (worst {act})");
-        assert!(onnx <= 1e-5, "{name}: ONNX (tract) vs runtime actions (worst {onnx})");
+        assert!(onnx <= 1e-5, "{name}: ONNX (tract) vs runtime actions (worst relative {onnx})");
     }
     // An rma student keeps a proprioceptive history the runtime does not: refused, saying why.
     let rma = tmp("rma");

@@ -279,3 +279,31 @@ pub fn gemm_peak_gflop_per_s(threads: usize, seconds: f64) -> f64 {
         hs.into_iter().map(|h| h.join().expect("gemm thread panicked")).sum()
     })
 }
+
+/// One layer's forward product `[rows, n_in] · [n_out, n_in]ᵀ` by the small-batch kernel and by
+/// `gemm`, one thread, interleaved rounds: the median GFLOP/s of each over `reps` calls per round
+/// and `rounds` rounds. How [`crate::kernels`]'s `SMALL_BATCH_ROWS` was chosen (`nn_bench`
+/// example, `--products`).
+pub fn bench_layer_product(rows: usize, n_in: usize, n_out: usize, reps: usize, rounds: usize) -> (f64, f64) {
+    let mut rng = Rng::new(7);
+    let (mut x, mut w) = (vec![0f32; rows * n_in], vec![0f32; n_out * n_in]);
+    rng.fill_normal(&mut x);
+    rng.fill_normal(&mut w);
+    let mut y = vec![0f32; rows * n_out];
+    let flop = 2.0 * (rows * n_in * n_out) as f64 * reps.max(1) as f64;
+    let (mut small, mut big) = (Vec::new(), Vec::new());
+    for _ in 0..rounds.max(1) {
+        let t = Instant::now();
+        for _ in 0..reps.max(1) {
+            crate::kernels::mm_xwt_small(&mut y, &x, &w, rows, n_in, n_out);
+        }
+        small.push(flop / t.elapsed().as_secs_f64() / 1e9);
+        let t = Instant::now();
+        for _ in 0..reps.max(1) {
+            crate::kernels::mm_xwt(&mut y, &x, &w, rows, n_in, n_out);
+        }
+        big.push(flop / t.elapsed().as_secs_f64() / 1e9);
+        std::hint::black_box(&y);
+    }
+    (median(small), median(big))
+}

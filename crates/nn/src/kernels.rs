@@ -6,7 +6,8 @@
 //! The variant is chosen at run time from `is_x86_feature_detected!`, so one binary runs
 //! everywhere and uses the widest vectors available. Except for `matvec_t_bias` (which uses
 //! fused multiply-add where available) every kernel performs the same IEEE operations in
-//! every variant, so results are bit-identical across CPUs.
+//! every variant, so results are bit-identical across CPUs. `mm_xwt_small` is AVX-512
+//! intrinsics where the CPU has them and `gemm` elsewhere.
 //!
 //! `gemm` does its own runtime dispatch (see `gemm-common`'s `gemm_def!`): AVX-512 kernels
 //! when the `x86-v4` feature is compiled in *and* `avx512f` is detected, else AVX2/FMA
@@ -207,6 +208,105 @@ multiversion! {
             for (d, &v) in db.iter_mut().zip(grow) {
                 *d += v;
             }
+        }
+    }
+}
+
+/// Up to this many rows a layer's forward product is [`mm_xwt_small`]'s, above it `gemm`'s
+/// (measured, README "Throughput").
+pub(crate) const SMALL_BATCH_ROWS: usize = 128;
+
+/// `y[rows, out] = x[rows, in] · Wᵀ` with `W` `[out, in]` (overwrites `y`) for small batches:
+/// with AVX-512 (and not capped below it, [`cap_simd_level`]) as dot products of the contiguous
+/// rows of `x` and `W`, four outputs by four rows at a time in sixteen 16-lane partial sums, `W`
+/// read in place once (no packing; `gemm`'s packing is 57 % of batch-64 acting, README
+/// "Throughput"); otherwise by `gemm`. Every output of the AVX-512 path is the same sum in the same
+/// order (fused multiply-adds lane-wise over `in / 16` chunks, the tail chunk masked, then
+/// `_mm512_reduce_add_ps`), whichever block or edge computes it, so a row's result does not
+/// depend on `rows`.
+pub(crate) fn mm_xwt_small(y: &mut [f32], x: &[f32], w: &[f32], rows: usize, n_in: usize, n_out: usize) {
+    assert!(y.len() >= rows * n_out && x.len() >= rows * n_in && w.len() >= n_out * n_in);
+    #[cfg(target_arch = "x86_64")]
+    if level_u8() == SimdLevel::Avx512 as u8 {
+        // SAFETY: level 3 is only reported when avx512f was detected; slice lengths checked above.
+        unsafe { avx512_dots(y, x, w, rows, n_in, n_out) };
+        return;
+    }
+    mm_xwt(y, x, w, rows, n_in, n_out);
+}
+
+/// The AVX-512 path of [`mm_xwt_small`].
+///
+/// # Safety
+/// The CPU supports AVX-512F; `y`, `x`, `w` hold at least `rows·out`, `rows·in`, `out·in` values.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn avx512_dots(y: &mut [f32], x: &[f32], w: &[f32], rows: usize, n_in: usize, n_out: usize) {
+    use std::arch::x86_64::*;
+    const L: usize = 16;
+    let (body, tail) = (n_in - n_in % L, n_in % L);
+    let mask: __mmask16 = ((1u32 << tail) - 1) as __mmask16;
+    let (xp, wp) = (x.as_ptr(), w.as_ptr());
+    // SAFETY (every load below): row `r < rows` of x and row `o < n_out` of w are `n_in` long;
+    // chunk offsets `c < body` leave 16 values in the row, the masked tail reads `tail` values.
+    let load = |p: *const f32, c: usize| unsafe { _mm512_loadu_ps(p.add(c)) };
+    let load_tail = |p: *const f32| unsafe { _mm512_maskz_loadu_ps(mask, p.add(body)) };
+    // One output alone: the edge rows and columns, the same sum as in a block.
+    let one = |r: usize, o: usize| -> f32 {
+        let (xr, wr) = (unsafe { xp.add(r * n_in) }, unsafe { wp.add(o * n_in) });
+        let mut acc = _mm512_setzero_ps();
+        let mut c = 0;
+        while c < body {
+            acc = _mm512_fmadd_ps(load(xr, c), load(wr, c), acc);
+            c += L;
+        }
+        if tail > 0 {
+            acc = _mm512_fmadd_ps(load_tail(xr), load_tail(wr), acc);
+        }
+        _mm512_reduce_add_ps(acc)
+    };
+    let (rb, ob) = (rows - rows % 4, n_out - n_out % 4);
+    // Outputs outer, rows inner: four rows of W (4·in values) stay in cache while x streams by.
+    for o in (0..ob).step_by(4) {
+        let ws: [*const f32; 4] = std::array::from_fn(|j| unsafe { wp.add((o + j) * n_in) });
+        for r in (0..rb).step_by(4) {
+            let xs: [*const f32; 4] = std::array::from_fn(|i| unsafe { xp.add((r + i) * n_in) });
+            let mut acc = [[_mm512_setzero_ps(); 4]; 4];
+            let mut c = 0;
+            while c < body {
+                let wv = [load(ws[0], c), load(ws[1], c), load(ws[2], c), load(ws[3], c)];
+                for i in 0..4 {
+                    let xv = load(xs[i], c);
+                    for j in 0..4 {
+                        acc[i][j] = _mm512_fmadd_ps(xv, wv[j], acc[i][j]);
+                    }
+                }
+                c += L;
+            }
+            if tail > 0 {
+                let wv = [load_tail(ws[0]), load_tail(ws[1]), load_tail(ws[2]), load_tail(ws[3])];
+                for i in 0..4 {
+                    let xv = load_tail(xs[i]);
+                    for j in 0..4 {
+                        acc[i][j] = _mm512_fmadd_ps(xv, wv[j], acc[i][j]);
+                    }
+                }
+            }
+            for i in 0..4 {
+                for j in 0..4 {
+                    y[(r + i) * n_out + o + j] = _mm512_reduce_add_ps(acc[i][j]);
+                }
+            }
+        }
+        for r in rb..rows {
+            for j in 0..4 {
+                y[r * n_out + o + j] = one(r, o + j);
+            }
+        }
+    }
+    for o in ob..n_out {
+        for r in 0..rows {
+            y[r * n_out + o] = one(r, o);
         }
     }
 }
@@ -463,6 +563,56 @@ pub(crate) fn mm_gw_cols(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn filled(n: usize, seed: u32) -> Vec<f32> {
+        // Small integers and halves: every product and partial sum below is exact in f32.
+        (0..n as u32).map(|i| ((i.wrapping_mul(2_654_435_761).wrapping_add(seed) >> 7) % 9) as f32 * 0.5 - 2.0).collect()
+    }
+
+    #[test]
+    fn small_batch_product_matches_the_hand_count_and_gemm() {
+        // 2 × 3 by W 2 × 3: [1 2 3; 4 5 6] · [1 0 -1; 2 1 0]ᵀ = [-2 4; -2 13].
+        let mut y = [0f32; 4];
+        mm_xwt_small(&mut y, &[1., 2., 3., 4., 5., 6.], &[1., 0., -1., 2., 1., 0.], 2, 3, 2);
+        assert_eq!(y, [-2., 4., -2., 13.]);
+        // Every block/edge combination (rows and outputs around multiples of 4, inputs around
+        // multiples of 16): with exact values the two kernels agree to the bit.
+        for rows in [1, 3, 4, 5, 8, 9] {
+            for n_in in [1, 15, 16, 17, 33, 64] {
+                for n_out in [1, 4, 6, 9] {
+                    let (x, w) = (filled(rows * n_in, 1), filled(n_out * n_in, 2));
+                    let (mut a, mut b) = (vec![0f32; rows * n_out], vec![1f32; rows * n_out]);
+                    mm_xwt(&mut a, &x, &w, rows, n_in, n_out);
+                    mm_xwt_small(&mut b, &x, &w, rows, n_in, n_out);
+                    assert_eq!(a, b, "rows {rows} in {n_in} out {n_out}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_row_of_the_small_batch_product_does_not_depend_on_the_batch() {
+        // Inexact values: each row of a 7-row product equals, bit for bit, the same row computed
+        // alone (an edge row) and in a 4-row block; and it is within float error of gemm's.
+        let (n_in, n_out) = (1381, 13);
+        let mut rng = crate::Rng::new(3);
+        let (mut x, mut w) = (vec![0f32; 7 * n_in], vec![0f32; n_out * n_in]);
+        rng.fill_normal(&mut x);
+        rng.fill_normal(&mut w);
+        let mut all = vec![0f32; 7 * n_out];
+        mm_xwt_small(&mut all, &x, &w, 7, n_in, n_out);
+        for r in 0..7 {
+            let mut one = vec![0f32; n_out];
+            mm_xwt_small(&mut one, &x[r * n_in..(r + 1) * n_in], &w, 1, n_in, n_out);
+            let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&one), bits(&all[r * n_out..(r + 1) * n_out]), "row {r}");
+        }
+        let mut g = vec![0f32; 7 * n_out];
+        mm_xwt(&mut g, &x, &w, 7, n_in, n_out);
+        for (a, b) in all.iter().zip(&g) {
+            assert!((a - b).abs() <= 1e-4 * (1.0 + b.abs()), "{a} vs gemm {b}");
+        }
+    }
 
     #[test]
     fn expm1_matches_libm() {

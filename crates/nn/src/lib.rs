@@ -56,7 +56,7 @@ mod rng;
 
 pub use adam::{clip_grad_norm, grad_norm, Adam};
 pub use bench::{
-    bench_actor_latency, bench_update, gemm_peak_gflop_per_s, BenchReport, LatencyReport, ACTOR_HIDDEN, ACTOR_OUT,
+    bench_actor_latency, bench_layer_product, bench_update, gemm_peak_gflop_per_s, BenchReport, LatencyReport, ACTOR_HIDDEN, ACTOR_OUT,
     CRITIC_HIDDEN,
 };
 pub use error::{NnError, Result};

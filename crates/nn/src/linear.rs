@@ -95,7 +95,8 @@ impl Linear {
         rng.fill_uniform(b, -bound, bound);
     }
 
-    /// Forward for `rows` samples: `y[rows, out] = act(x[rows, in] · Wᵀ + b)`.
+    /// Forward for `rows` samples: `y[rows, out] = act(x[rows, in] · Wᵀ + b)`; the product by
+    /// `kernels::mm_xwt_small` up to `kernels::SMALL_BATCH_ROWS` rows, else by `gemm`.
     ///
     /// # Panics
     /// If `x` is shorter than `rows*in`, `y` than `rows*out`, or `params` lacks the layer.
@@ -103,7 +104,11 @@ impl Linear {
         let (n_in, n_out) = (self.in_dim, self.out_dim);
         let (w, b) = (self.weight(params), self.bias(params));
         let (x, y) = (&x[..rows * n_in], &mut y[..rows * n_out]);
-        kernels::mm_xwt(y, x, w, rows, n_in, n_out);
+        if rows <= kernels::SMALL_BATCH_ROWS {
+            kernels::mm_xwt_small(y, x, w, rows, n_in, n_out);
+        } else {
+            kernels::mm_xwt(y, x, w, rows, n_in, n_out);
+        }
         match self.activation {
             Activation::Elu => kernels::bias_elu(y, b),
             Activation::Identity => kernels::bias_add(y, b),
