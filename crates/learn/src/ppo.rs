@@ -840,6 +840,20 @@ fn gather(src: &[f32], width: usize, idx: &[usize], dst: &mut Vec<f32>) {
     }
 }
 
+/// `(actor(), critic())`: with `split`, the critic's part on a scoped thread while the actor's
+/// runs on this one ([`Ppo::from_parts`]); otherwise one after the other, actor first.
+fn side_by_side<A, C: Send>(split: bool, actor: impl FnOnce() -> A, critic: impl FnOnce() -> C + Send) -> (A, C) {
+    if !split {
+        let a = actor();
+        return (a, critic());
+    }
+    std::thread::scope(|s| {
+        let c = s.spawn(critic);
+        let a = actor();
+        (a, c.join().expect("critic thread panicked"))
+    })
+}
+
 /// Row `i`'s loss weight (1 without [`MiniBatch::weights`]).
 fn row_weight(mb: &MiniBatch<'_>, i: usize) -> f64 {
     mb.weights.map_or(1.0, |w| w[i] as f64)
@@ -1083,22 +1097,15 @@ impl Ppo {
     ) {
         let ActorCritic { actor, critic, dist, .. } = &self.ac;
         let (tape_a, tape_c) = (&mut self.act_tape_a, &mut self.act_tape_c);
-        let mut actor_side = move || {
-            mu.copy_from_slice(actor.forward(tape_a, actor_obs, n));
-            dist.sample(mu, rng, actions);
-            dist.log_prob(mu, actions, log_probs);
-        };
-        let mut critic_side = move || values.copy_from_slice(critic.forward(tape_c, critic_obs, n));
-        if self.split_networks {
-            std::thread::scope(|s| {
-                let c = s.spawn(critic_side);
-                actor_side();
-                c.join().expect("critic thread panicked");
-            });
-        } else {
-            actor_side();
-            critic_side();
-        }
+        side_by_side(
+            self.split_networks,
+            || {
+                mu.copy_from_slice(actor.forward(tape_a, actor_obs, n));
+                dist.sample(mu, rng, actions);
+                dist.log_prob(mu, actions, log_probs);
+            },
+            || values.copy_from_slice(critic.forward(tape_c, critic_obs, n)),
+        );
     }
 
     /// Mean actions `[n, act]` for normalized actor inputs `[n, actor_in]` (deterministic policy).
@@ -1131,18 +1138,11 @@ impl Ppo {
         let cfg = &self.cfg;
         let ActorCritic { actor, critic, dist, .. } = &mut self.ac;
         let (tape_a, tape_c) = (&mut self.tape_a, &mut self.tape_c);
-        let mut actor_side = move || actor_loss(cfg, actor, dist, tape_a, mb, inv_b, backward);
-        let mut critic_side = move || critic_loss(cfg, critic, tape_c, mb, inv_b, backward);
-        let (a, vloss) = if self.split_networks {
-            std::thread::scope(|s| {
-                let c = s.spawn(critic_side);
-                let a = actor_side();
-                (a, c.join().expect("critic thread panicked"))
-            })
-        } else {
-            let a = actor_side();
-            (a, critic_side())
-        };
+        let (a, vloss) = side_by_side(
+            self.split_networks,
+            || actor_loss(cfg, actor, dist, tape_a, mb, inv_b, backward),
+            || critic_loss(cfg, critic, tape_c, mb, inv_b, backward),
+        );
         let (cv, ce) = (self.cfg.value_coef, self.cfg.entropy_coef);
         LossParts {
             surrogate: a.surrogate,
