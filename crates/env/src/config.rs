@@ -383,7 +383,7 @@ fn resolve_extends(origin: &str, dir: Option<&Path>, mut over: toml::Value, seen
         })?;
         (name.to_string(), format!("tasks/{name}.toml"), text.to_string(), None)
     };
-    if seen.iter().any(|s| *s == key) {
+    if seen.contains(&key) {
         return Err(err(format!("field `extends`: a cycle through `{key}` ({} → {key})", seen.join(" → "))));
     }
     seen.push(key);
