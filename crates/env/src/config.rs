@@ -561,6 +561,25 @@ mod tests {
     }
 
     #[test]
+    fn the_contact_lost_rule_is_off_on_default_and_its_a_b_arm_only_switches_it_on() {
+        // default.toml switches base.toml's contact-lost rule off (README "Learning runs");
+        // configs/default_contact_lost.toml, the A/B's other arm, switches it back on and changes
+        // nothing else.
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        let default = builtin_task("default").unwrap();
+        let box_1 = builtin_task("box_1").unwrap();
+        assert_eq!(default.terminations.contact_lost_distance, 0.0);
+        assert_eq!(box_1.terminations.contact_lost_distance, 0.2, "the paper's tasks keep the authors' rule");
+        let t = load_task(root.join("default_contact_lost.toml").to_str().unwrap()).unwrap();
+        assert_eq!(t.terminations.contact_lost_distance, box_1.terminations.contact_lost_distance);
+        let mut same = t.clone();
+        same.terminations.contact_lost_distance = 0.0;
+        same.extends = default.extends.clone();
+        same.description = default.description.clone();
+        assert_eq!(same, default, "only the contact-lost distance differs");
+    }
+
+    #[test]
     fn a_task_can_extend_a_shipped_task_and_inline_tables_merge_key_by_key() {
         // The paper's three contact-threshold rows (configs/default_contact_*.toml): the default
         // task with ε_tol and F_thr changed, every other value (the contact term's other three

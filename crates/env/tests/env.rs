@@ -411,8 +411,8 @@ fn reset_moves_the_arms_out_of_a_held_box() {
 #[test]
 fn losing_a_labelled_contact_ends_the_episode() {
     let root = default_data_root();
-    let d = TaskSpec::builtin("default", &root).unwrap();
-    assert_eq!((d.cfg.terminations.contact_lost_distance, d.cfg.terminations.contact_lost_force_n), (0.2, 1.0), "base.toml: the authors' values");
+    let b = haic_env::config::builtin_task("box_1").unwrap();
+    assert_eq!((b.terminations.contact_lost_distance, b.terminations.contact_lost_force_n), (0.2, 1.0), "base.toml: the authors' values");
     if !root.join("haic-motions/box_1/motion.npz").exists() {
         eprintln!("skipped: no ../shared/data");
         return;

@@ -93,8 +93,8 @@ fn the_reference_action_puts_the_targets_on_the_clip() {
 fn reference_targets_track_the_clip_better_than_standing_still() {
     // The point of residual actions: zero network output (the reference as PD target) starts
     // closer to the clip than zero actions (the default pose as target). Nominal physics, the
-    // joint-position reward summed over the first 140 steps from frame 0 (before the
-    // contact-lost rule ends a standing-still episode, 25 steps into the clip's grasp).
+    // joint-position reward summed over the first 140 steps from frame 0 (in the reach, before
+    // the clip's grasp).
     let mut cfg = builtin_task("default").unwrap();
     cfg.make_nominal();
     let clip = haic_env::spec::load_clip("default", &cfg.clip, &default_data_root()).unwrap();

@@ -82,9 +82,10 @@ fn a_policy_only_actor_trains_evaluates_and_exports_a_runtime_artifact() {
 
 #[test]
 fn trivial_baselines_evaluate_like_a_checkpoint() {
-    // Standing still on `default` under nominal physics lasts until the clip's grasp, whose hands
-    // it never brings to the box, and the contact-lost rule ends it `min_steps` (25) steps into
-    // the grasp — 149 steps, far beyond a fall; the reference-target policy tracks better.
+    // Standing still on `default` under nominal physics lasts until the clip lifts the box, which
+    // stays on its platform, and the object-position rule ends it `min_steps` (25) steps later —
+    // 249 steps, far beyond a fall (the default task has no contact-lost rule, default.toml);
+    // the reference-target policy tracks better.
     let run = |b: &str| -> serde_json::Value {
         let o = haic().args(["eval", "--baseline", b, "--task", "default", "--episodes", "1", "--json"]).output().unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -92,8 +93,8 @@ fn trivial_baselines_evaluate_like_a_checkpoint() {
     };
     let (zero, reference) = (run("zero"), run("reference"));
     assert_eq!(zero["checkpoint"], "baseline:zero");
-    assert!(zero["mean_episode_length"].as_f64().unwrap() > 140.0, "{zero}");
-    assert_eq!(zero["endings"]["contact_lost"], 1, "{zero}");
+    assert!(zero["mean_episode_length"].as_f64().unwrap() > 200.0, "{zero}");
+    assert_eq!(zero["endings"]["object_pos"], 1, "{zero}");
     assert!(reference["metrics"]["E_mpbpe"]["mean"].as_f64().unwrap() < zero["metrics"]["E_mpbpe"]["mean"].as_f64().unwrap(), "{reference} vs {zero}");
     let bad = haic().args(["eval", "--baseline", "random", "--task", "default"]).output().unwrap();
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("zero"));
