@@ -248,9 +248,11 @@ pub struct TerminationConfig {
     pub torso_ori: f64,
     /// Any keypoint's root-relative position error, m.
     pub body_pos_local: f64,
-    /// Any object's position error, m.
+    /// Any dynamic object's position error, m. 0 = off (the authors' cart and skateboard
+    /// tasks: an underactuated object may roll or swing away from the clip's path and the robot
+    /// recover it; notes/haic-world-model-from-code.md §A8, the authors' `hdmi-base.yaml`).
     pub object_pos: f64,
-    /// Any object's orientation error, rad.
+    /// Any dynamic object's orientation error, rad. 0 = off (as `object_pos`).
     pub object_ori: f64,
     /// Contact lost (the authors' code, HDMI's `cum_lost_contact_steps`): an end effector the
     /// clip labels in contact is farther than this from its contact target (the reference's
@@ -514,8 +516,16 @@ mod tests {
             assert_eq!(t.extends.as_deref(), Some("base"));
             assert_eq!(t.rewards.joint_pos.weight, 0.5);
         }
-        assert_eq!(builtin_task("board6").unwrap().terminations.object_ori, 1.2);
-        assert_eq!(builtin_task("push_cart").unwrap().terminations.object_ori, 0.8);
+        // The authors switch the object terminations off for the cart and skateboard tasks and
+        // keep them (0.5 m, 0.8 rad) for the box tasks.
+        for name in ["push_cart", "pull_cart", "push_cart_box", "pull_cart_box", "board6"] {
+            let t = builtin_task(name).unwrap().terminations;
+            assert_eq!((t.object_pos, t.object_ori), (0.0, 0.0), "{name}");
+        }
+        for name in ["box_1", "box_stair", "box_slope", "box_slopestair", "box_stairslope", "default"] {
+            let t = builtin_task(name).unwrap().terminations;
+            assert_eq!((t.object_pos, t.object_ori), (0.5, 0.8), "{name}");
+        }
         assert_eq!(builtin_task("default").unwrap().clip, "embedded:default");
     }
 

@@ -22,18 +22,19 @@ use haic_core::robot::{ACTION_JOINTS, DEFAULT_JOINT_POS, NUM_ACTIONS, NUM_JOINTS
 use haic_sim::mujoco_rs::prelude::*;
 use haic_sim::pd::PdController;
 use haic_sim::DECIMATION;
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+// rand 0.8's `StdRng` is this generator; named so that its state can be saved (env_state.rs).
+use rand_chacha::ChaCha12Rng as StdRng;
 use rand_distr::{Distribution, StandardNormal};
 use std::sync::Arc;
 
 /// Ring length of the command history (covers 120 ms of delay at 50 Hz plus the current step).
-const CMD_RING: usize = 8;
+pub(crate) const CMD_RING: usize = 8;
 /// Ring length of proprioceptive histories.
-const HIST: usize = 16;
+pub(crate) const HIST: usize = 16;
 
 /// Why an episode was terminated (the first rule that fired).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Termination {
     /// Fall: pelvis under the absolute floor, too far below the reference, or tilted.
     Fall,
@@ -122,7 +123,7 @@ pub struct EpisodeInfo {
 }
 
 /// Per-step state of the robot, the reference and the objects (reused buffers).
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Snapshot {
     pub body_pos: [Vec3; NUM_TRACKED_BODIES],
     pub body_quat: [Quat; NUM_TRACKED_BODIES],
@@ -159,38 +160,41 @@ pub(crate) struct Snapshot {
 pub struct Env {
     pub(crate) spec: Arc<TaskSpec>,
     pub(crate) data: MjData<Box<MjModel>>,
-    spare: Option<Box<MjModel>>,
+    pub(crate) spare: Option<Box<MjModel>>,
     pub(crate) pd: PdController,
     pub(crate) dynp: DynParams,
     pub(crate) rng: StdRng,
-    dr: DrConfig,
+    pub(crate) dr: DrConfig,
+    /// The random stream as it stood before the last reset's domain randomization: what
+    /// rebuilds that episode's model and [`DynParams`] on a resume (`env_state.rs`).
+    pub(crate) dr_rng: StdRng,
     /// Current clip frame.
     pub(crate) frame: usize,
-    start_frame: usize,
+    pub(crate) start_frame: usize,
     pub(crate) steps: usize,
-    delay_substeps: usize,
-    cmd: [[f64; NUM_JOINTS]; CMD_RING],
+    pub(crate) delay_substeps: usize,
+    pub(crate) cmd: [[f64; NUM_JOINTS]; CMD_RING],
     pub(crate) applied: [f64; NUM_JOINTS],
     pub(crate) tau: [f64; NUM_JOINTS],
     /// Actions, newest first: `actions[0]` = a_t, `actions[1]` = a_{t−1}, …
     pub(crate) actions: [[f64; NUM_ACTIONS]; 4],
     /// Proprioceptive rings, newest at `hist_head`.
-    hist_q: [[f64; NUM_JOINTS]; HIST],
-    hist_w: [Vec3; HIST],
-    hist_g: [Vec3; HIST],
-    hist_head: usize,
+    pub(crate) hist_q: [[f64; NUM_JOINTS]; HIST],
+    pub(crate) hist_w: [Vec3; HIST],
+    pub(crate) hist_g: [Vec3; HIST],
+    pub(crate) hist_head: usize,
     pub(crate) snap: Snapshot,
-    prev_obj_lin: Vec<Vec3>,
-    prev_obj_ang: Vec<Vec3>,
+    pub(crate) prev_obj_lin: Vec<Vec3>,
+    pub(crate) prev_obj_ang: Vec<Vec3>,
     pub(crate) air_time: [f64; 2],
     pub(crate) first_contact: [bool; 2],
-    fail_steps: [usize; 6],
-    next_push_step: usize,
-    push_left: usize,
-    push_force: Vec3,
-    ep_terms: [f64; NUM_TERMS],
-    board_run: usize,
-    board_best: usize,
+    pub(crate) fail_steps: [usize; 6],
+    pub(crate) next_push_step: usize,
+    pub(crate) push_left: usize,
+    pub(crate) push_force: Vec3,
+    pub(crate) ep_terms: [f64; NUM_TERMS],
+    pub(crate) board_run: usize,
+    pub(crate) board_best: usize,
     /// Last step's weighted reward terms.
     pub(crate) last_terms: [f64; NUM_TERMS],
     recorder: Option<EpisodeRecord>,
@@ -199,7 +203,7 @@ pub struct Env {
     pub timing: Option<(std::time::Duration, std::time::Duration)>,
     /// Adaptive start-frame distribution for random resets (`None` = uniform).
     start_dist: Option<Arc<StartDistribution>>,
-    last_termination: Option<Termination>,
+    pub(crate) last_termination: Option<Termination>,
 }
 
 fn rot6(q: Quat) -> [f64; 6] {
@@ -234,6 +238,7 @@ impl Env {
             pd: PdController::default(),
             dynp,
             rng: StdRng::seed_from_u64(seed),
+            dr_rng: StdRng::seed_from_u64(seed),
             dr,
             frame: 0,
             start_frame: 0,
@@ -357,17 +362,8 @@ impl Env {
         // Domain randomization on a spare copy of the model, swapped in. An object held at the
         // start frame keeps its nominal size: scaling it about its centre would start the hands
         // inside it or off it.
-        let held: Vec<bool> = spec.objects.iter().map(|o| contact_mask(&spec, o, f0) != [0.0, 0.0]).collect();
-        let mut m = self.spare.take().expect("spare model");
-        self.dynp = randomize_held(&mut m, &spec.scene.scene.model, &spec.dr, &self.dr, &mut self.rng, &held);
-        let old = self.data.swap_model(m);
-        self.spare = Some(old);
-        self.pd = PdController::default();
-        for j in 0..NUM_JOINTS {
-            self.pd.kp[j] *= self.dynp.kp_scale[j];
-            self.pd.kd[j] *= self.dynp.kd_scale[j];
-        }
-        self.delay_substeps = (self.dynp.action_delay_s / haic_sim::mjcf::PHYSICS_DT_S).round() as usize;
+        self.dr_rng = self.rng.clone();
+        self.randomize_episode(f0);
         self.data.reset();
         self.set_clip_state(f0);
         if spec.cfg.episode.reset_depenetration {
@@ -399,6 +395,24 @@ impl Env {
         }
         self.record_frame();
         self.write_obs(policy, privileged, wm);
+    }
+
+    /// The episode's domain randomization from `self.rng`, for an episode starting at clip frame
+    /// `f0`: a model drawn on the spare copy and swapped in, the PD gains and the action delay.
+    /// A resume calls it again on the saved stream to rebuild the same model bit for bit.
+    pub(crate) fn randomize_episode(&mut self, f0: usize) {
+        let spec = self.spec.clone();
+        let held: Vec<bool> = spec.objects.iter().map(|o| contact_mask(&spec, o, f0) != [0.0, 0.0]).collect();
+        let mut m = self.spare.take().expect("spare model");
+        self.dynp = randomize_held(&mut m, &spec.scene.scene.model, &spec.dr, &self.dr, &mut self.rng, &held);
+        let old = self.data.swap_model(m);
+        self.spare = Some(old);
+        self.pd = PdController::default();
+        for j in 0..NUM_JOINTS {
+            self.pd.kp[j] *= self.dynp.kp_scale[j];
+            self.pd.kd[j] *= self.dynp.kd_scale[j];
+        }
+        self.delay_substeps = (self.dynp.action_delay_s / haic_sim::mjcf::PHYSICS_DT_S).round() as usize;
     }
 
     fn schedule_push(&mut self) {
@@ -745,7 +759,7 @@ impl Env {
             oo = oo.max(quat_angle_distance(s.obj_quat[i], rq[cb]));
         }
         let lost = tc.contact_lost_distance > 0.0 && self.contact_lost(tc.contact_lost_distance, tc.contact_lost_force_n);
-        let over = [torso_p > tc.torso_pos, torso_o > tc.torso_ori, body_local > tc.body_pos_local, op > tc.object_pos, oo > tc.object_ori, lost];
+        let over = [torso_p > tc.torso_pos, torso_o > tc.torso_ori, body_local > tc.body_pos_local, tc.object_pos > 0.0 && op > tc.object_pos, tc.object_ori > 0.0 && oo > tc.object_ori, lost];
         let mut end = None;
         for (k, (c, o)) in self.fail_steps.iter_mut().zip(over).enumerate() {
             *c = if o { *c + 1 } else { 0 };

@@ -5,6 +5,7 @@
 //! * [`depenetrate`] — arms moved out of a held object at reset (the clips squeeze by overlap);
 //! * [`env`] — one environment: reset at a random clip phase, PD stepping with action delay and
 //!   pushes, observation groups, reward terms, terminations, episode statistics;
+//! * [`env_state`] — an env's state between two steps, saved and restored for an exact resume;
 //! * [`obs`] — the observation layout (names and sizes of every term of every group);
 //! * [`reward`] — the reward terms of the paper's table, including the contact reward (Eq. 6–8);
 //! * [`randomize`] — domain randomization of a per-env model copy (the paper's table);
@@ -18,6 +19,7 @@
 pub mod config;
 pub mod depenetrate;
 pub mod env;
+pub mod env_state;
 pub mod error;
 pub mod feedforward;
 pub mod fingerprint;
@@ -30,6 +32,7 @@ pub mod vec_env;
 
 pub use config::{builtin_task, load_task, TaskConfig};
 pub use env::{EpisodeInfo, Env, Termination};
+pub use env_state::{EnvState, VecEnvState};
 pub use error::EnvError;
 pub use feedforward::Feedforward;
 pub use spec::TaskSpec;

@@ -56,9 +56,21 @@ pub struct TrainArgs {
     /// Run folder (default: runs/<task>_teacher_s<seed>).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Continue the run in this folder from its latest checkpoint.
+    /// Continue the run in this folder from its newest checkpoint that reads back whole, with
+    /// every setting of the run (envs, seeds, cadences, PPO, task, stages, feature flags) and
+    /// every env where it was: the log of a run that was never stopped. Only `--iterations`,
+    /// `--minutes`, `--threads` and `--data` may be given besides; any other flag must repeat
+    /// the run's value (a different one is refused, naming the run's), unless `--override`
+    /// changes it.
     #[arg(long)]
     pub resume: Option<PathBuf>,
+    /// With `--resume`: change one of the run's settings from the resumed iteration on,
+    /// `KEY=VALUE` (repeatable). Keys: `envs` (starts fresh episodes), `mini_batches`,
+    /// `checkpoint_every`, `keep_checkpoints`, `eval_every`, and `env_state=fresh` (fresh
+    /// episodes; what a checkpoint written before env states were saved needs). Recorded with
+    /// its iteration in every later checkpoint and in `config.toml`.
+    #[arg(long = "override", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
     /// Checkpoint every this many iterations (and at the end).
     #[arg(long, default_value_t = 25)]
     pub checkpoint_every: u64,
@@ -231,7 +243,57 @@ fn off_or_non_negative(flag: &str, value: &str, expected: &str) -> Result<f64> {
     }
 }
 
-pub fn run_train(a: TrainArgs) -> Result<()> {
+/// The `haic train` arguments given on the command line (not defaults), by id.
+pub fn given_flags(m: &clap::ArgMatches) -> Vec<String> {
+    m.ids()
+        .filter(|id| m.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine))
+        .map(|id| id.as_str().to_string())
+        .collect()
+}
+
+/// Flags a resume accepts whatever the run says.
+const RESUME_FREE: [&str; 6] = ["resume", "iterations", "minutes", "threads", "data", "overrides"];
+
+/// `--resume`: every flag given besides [`RESUME_FREE`] must agree with the run; the first that
+/// does not is refused, naming the run's value and the way to change it.
+fn check_resume_flags(dir: &std::path::Path, given: &[String], cfg: &TrainConfig, stage: &str) -> Result<()> {
+    let asked: Vec<&String> = given.iter().filter(|g| !RESUME_FREE.contains(&g.as_str())).collect();
+    if asked.is_empty() {
+        return Ok(());
+    }
+    let lc = haic_learn::LoadedCheckpoint::open(dir).with_context(|| format!("reading the run to resume, {}", dir.display()))?;
+    let run = haic_learn::run_settings::RunValues::of_run(&lc.meta);
+    let line = haic_learn::run_settings::RunValues::of_config(cfg, stage);
+    for id in asked {
+        let flag = format!("--{}", id.replace('_', "-"));
+        let key = if id == "variant" && cfg.actor_policy_only && stage == "teacher" { "actor_obs" } else { id.as_str() };
+        if matches!(key, "out" | "teacher" | "from") {
+            bail!("{flag} with --resume: a resume continues the run in {} (its folder and its start are the run's)", dir.display());
+        }
+        let Some(want) = line.get(key) else { continue };
+        match run.get(key) {
+            // A checkpoint written before the run's settings were saved: the flag's value is
+            // used (with --override env_state=fresh, which such a checkpoint needs).
+            None if lc.meta.run.is_none() => {}
+            None => bail!("{flag} {want}: the run in {} has no such setting (a {} run)", dir.display(), run.get("stage").unwrap_or("teacher")),
+            Some(have) => {
+                let same = have == want || (key == "task" && std::path::Path::new(want).file_stem().is_some_and(|s| s == have));
+                if !same {
+                    let hint = if haic_learn::run_settings::OVERRIDABLE.contains(&key) {
+                        format!("to change it from the next iteration on, give --override {key}={want}")
+                    } else {
+                        "it is fixed for the run's life: start a new run to change it".to_string()
+                    };
+                    let what = if key == "priv_encoder" { " (the privileged encoder of the run's actor)" } else { "" };
+                    bail!("{flag} {want}: the run in {} has {key} = {have}{what}; a resume takes every setting from its run ({hint})", dir.display());
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+pub fn run_train(a: TrainArgs, given: &[String]) -> Result<()> {
     let (distill, finetune) = match a.stage.as_str() {
         "teacher" => (false, false),
         "distill" => (true, false),
@@ -335,7 +397,11 @@ pub fn run_train(a: TrainArgs) -> Result<()> {
         cfg.finetune_from = a.from.clone();
     }
     cfg.resume_priv_encoder = if cfg.resume.is_some() { enc } else { None };
+    cfg.overrides = a.overrides.iter().map(|o| haic_learn::run_settings::parse_override(o)).collect::<Result<_, _>>()?;
     cfg.keep_checkpoints = Some(a.keep_checkpoints.max(1));
+    if let Some(dir) = &cfg.resume {
+        check_resume_flags(dir, given, &cfg, &a.stage)?;
+    }
     // SIGINT (Ctrl-C), SIGTERM (kill, scancel) and SIGUSR1 (Slurm's warning signal, passed on by
     // `haic sweep exec`) end the run after the current iteration, with a checkpoint, exit 0. A
     // second SIGINT or SIGTERM ends the process at once (130 / 143).

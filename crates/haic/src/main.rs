@@ -1,7 +1,7 @@
 //! `haic` — the one command line of the project.
 
 use anyhow::{Context, Result};
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::path::PathBuf;
 
 mod cmd_bench;
@@ -76,12 +76,18 @@ enum Command {
 }
 
 fn main() -> Result<()> {
-    let cli = Cli::parse();
+    // The matches are kept: `haic train --resume` tells a flag given on the command line from
+    // a default (`ArgMatches::value_source`).
+    let matches = Cli::command().get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     match cli.command {
         Command::Stand { seconds, out, json } => cmd_stand::run(seconds, &out, json).context("haic stand"),
         Command::Bench { what } => cmd_bench::run(what),
         Command::Task { what } => cmd_task::run(what),
-        Command::Train(a) => cmd_train::run_train(*a),
+        Command::Train(a) => {
+            let given = matches.subcommand_matches("train").map(cmd_train::given_flags).unwrap_or_default();
+            cmd_train::run_train(*a, &given)
+        }
         Command::Eval(a) => cmd_train::run_eval(a),
         Command::Render(a) => cmd_eval::run_render(a),
         Command::Robustness(a) => cmd_eval::run_robustness(a),

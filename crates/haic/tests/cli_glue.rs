@@ -158,6 +158,7 @@ fn an_encoded_teacher_exports_an_onnx_model_that_matches_haic_learn() {
             writer: "test".into(),
             stage1: None,
             stage2: None,
+            run: None,
         };
         let ck = save_checkpoint(&dir.join(name).join("checkpoints"), &ppo, &meta).unwrap();
         let out = dir.join(name).join("export/teacher.onnx");

@@ -1,4 +1,4 @@
-//! `haic train` killed with SIGKILL and resumed: it continues from its last checkpoint.
+//! `haic train` killed with SIGKILL and resumed: it continues exactly, as the run never killed.
 
 use std::path::Path;
 use std::process::Command;
@@ -19,35 +19,88 @@ fn latest_checkpoint(dir: &Path) -> Option<u64> {
         .max()
 }
 
+/// `log.csv` without its timing columns, one `Vec` of fields per row.
+fn untimed_rows(dir: &Path) -> Vec<Vec<String>> {
+    const TIMING: [&str; 6] = ["steps_per_s", "sim_s", "infer_s", "learn_s", "wall_s", "stage1/seconds"];
+    let text = std::fs::read_to_string(dir.join("log.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    lines.map(|l| l.split(',').zip(&head).filter(|(_, h)| !TIMING.contains(h)).map(|(f, _)| f.to_string()).collect()).collect()
+}
+
+/// Killed with SIGKILL and resumed with nothing but `--resume` and the budget, a run gives the
+/// log of the same run never killed, every non-timing column of every row (its 8 envs, its
+/// checkpoint and evaluation cadences kept, on the machine's threads where it trained on one);
+/// a flag that disagrees with the run is refused naming the run's value and writes nothing; an
+/// explicit `--override` is taken and recorded with its iteration.
 #[test]
-fn a_killed_run_resumes_from_its_last_checkpoint() {
-    let out = std::env::temp_dir().join(format!("haic_kill_resume_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    let args = ["train", "--task", "default", "--envs", "4", "--threads", "1", "--checkpoint-every", "1", "--seed", "3"];
-    let mut child = haic().args(args).args(["--iterations", "40", "--out"]).arg(&out).spawn().expect("haic runs");
+fn a_killed_run_resumes_to_the_log_of_the_run_never_killed() {
+    let tmp = |n: &str| std::env::temp_dir().join(format!("haic_kill_resume_{n}_{}", std::process::id()));
+    let (out, whole) = (tmp("cut"), tmp("whole"));
+    for d in [&out, &whole] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+    let n = 40;
+    let args = ["train", "--task", "default", "--envs", "8", "--threads", "1", "--checkpoint-every", "4", "--eval-every", "3", "--mini-batches", "2", "--seed", "3", "--iterations"];
+    let mut child = haic().args(args).arg(n.to_string()).arg("--out").arg(&out).spawn().expect("haic runs");
     // Wait for the second checkpoint, then kill without warning.
     let t0 = Instant::now();
-    while latest_checkpoint(&out).unwrap_or(0) < 2 {
-        assert!(t0.elapsed() < Duration::from_secs(120), "no checkpoint after 120 s");
+    while latest_checkpoint(&out).unwrap_or(0) < 8 {
+        assert!(t0.elapsed() < Duration::from_secs(300), "no checkpoint after 300 s");
         assert!(child.try_wait().unwrap().is_none(), "training ended before it was killed");
-        std::thread::sleep(Duration::from_millis(50));
+        std::thread::sleep(Duration::from_millis(20));
     }
     child.kill().unwrap(); // SIGKILL on Unix
     child.wait().unwrap();
     let k = latest_checkpoint(&out).unwrap();
-    assert!(k >= 2);
+    assert!((8..n).contains(&k), "killed at checkpoint {k}");
+    let st = haic().args(args).arg(n.to_string()).arg("--out").arg(&whole).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
 
-    // Resume to k + 2 iterations.
-    let target = k + 2;
-    let st = haic().args(["train", "--resume"]).arg(&out).args(["--iterations", &target.to_string(), "--threads", "1"]).status().unwrap();
-    assert!(st.success());
-    assert_eq!(latest_checkpoint(&out), Some(target));
-    // The log has one row per iteration 1..=target, no gaps and no duplicates of the resumed ones.
-    let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
-    let its: Vec<u64> = log.lines().skip(1).map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
-    assert_eq!(its, (1..=target).collect::<Vec<_>>(), "log.csv iterations");
+    // A flag that disagrees is refused, naming the run's value; nothing is written.
+    let log_before = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    let bad = haic().args(["train", "--resume"]).arg(&out).args(["--iterations", "44", "--envs", "64"]).output().unwrap();
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("--envs 64") && err.contains("envs = 8") && err.contains("--override envs=64"), "{err}");
+    let bad = haic().args(["train", "--resume"]).arg(&out).args(["--iterations", "44", "--seed", "4"]).output().unwrap();
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("seed = 3") && err.contains("fixed for the run's life"), "{err}");
+    assert_eq!(std::fs::read_to_string(out.join("log.csv")).unwrap(), log_before);
+    assert_eq!(latest_checkpoint(&out), Some(k));
+
+    // Only the budget (the threads left at the machine's): the log of the run never killed.
+    let st = haic().args(["train", "--resume"]).arg(&out).args(["--iterations", &n.to_string()]).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let (a, b) = (untimed_rows(&whole), untimed_rows(&out));
+    assert_eq!(a.len(), n as usize);
+    assert_eq!(b.len(), n as usize, "one row per iteration, no gaps or repeats");
+    for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert_eq!(x, y, "row {} differs from the run never killed (resumed at {k})", i + 1);
+    }
+    assert_eq!(latest_checkpoint(&out), Some(n));
     assert!(out.join("curves.png").exists());
-    std::fs::remove_dir_all(&out).ok();
+    // A flag that repeats the run's value is fine.
+    let st = haic().args(["train", "--resume"]).arg(&out).args(["--iterations", "41", "--envs", "8", "--seed", "3"]).status().unwrap();
+    assert!(st.success());
+
+    // An explicit override: taken from the next iteration, recorded in config.toml.
+    let st = haic().args(["train", "--resume"]).arg(&out).args(["--iterations", "42", "--override", "envs=16"]).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(String::from_utf8_lossy(&st.stderr).contains("override envs 8 -> 16 from iteration 42"));
+    let rows = untimed_rows(&out);
+    let steps: Vec<u64> = rows[40..].iter().map(|r| r[1].parse().unwrap()).collect();
+    assert_eq!(steps[1] - steps[0], 16 * 32, "iteration 42 ran 16 envs × 32 steps");
+    let conf: toml::Table = std::fs::read_to_string(out.join("config.toml")).unwrap().parse().unwrap();
+    let resumes = conf["settings"]["resumes"].as_array().unwrap();
+    let last = resumes.last().unwrap();
+    assert_eq!(last["at_iteration"].as_integer(), Some(41));
+    assert_eq!(last["exact"].as_bool(), Some(false), "a new env count starts fresh episodes");
+    let o = &last["overrides"].as_array().unwrap()[0];
+    assert_eq!((o["key"].as_str(), o["from"].as_str(), o["to"].as_str()), (Some("envs"), Some("8"), Some("16")));
+    assert_eq!(conf["settings"]["num_envs"].as_integer(), Some(16));
+    for d in [out, whole] {
+        std::fs::remove_dir_all(d).ok();
+    }
 }
 
 #[test]

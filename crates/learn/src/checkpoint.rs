@@ -11,14 +11,17 @@
 //!   8 per word) and `meta.json_len` (u64 `[1]`, byte count).
 //!
 //! The same JSON is written beside it as `ckpt_<iter:06>.json` for people and tools. Both files
-//! are written atomically (temporary file + rename).
+//! are written atomically and durably (temporary file, fsync, rename, fsync of the folder).
 //!
-//! **RNG state for resume.** The learner's random stream (action noise, mini-batch permutation)
-//! is re-seeded every iteration from `(seed, iteration)`, so `seed` and the iteration counter
-//! *are* its state. The environments' state (MuJoCo data, per-env RNGs, episode progress) is not
-//! checkpointed: a resumed run rebuilds its environments with a seed derived from
-//! `(seed, iteration)` and starts fresh episodes, so it is deterministic given the checkpoint but
-//! not bit-identical to an uninterrupted run.
+//! **Resume.** The learner's random stream (action noise, mini-batch permutation) is re-seeded
+//! every iteration from `(seed, iteration)`, so `seed` and the iteration counter *are* its state.
+//! Everything else a run carries across iterations is saved too: the run's own settings
+//! (`meta.json`'s `run`, [`crate::run_settings::RunSettings`]) and, as `resume.state` /
+//! `resume.state_len` (bytes packed like `meta.json`), every env between two steps, the rollout's
+//! per-env step counters and stage 1's or 2's per-env state ([`crate::resume_state`]). A resumed
+//! run therefore writes the log of the run that was never stopped, bit for bit but for the
+//! timings. Files are written atomically and durably (`haic_nn::write_durable`), and opening a
+//! run folder takes the newest checkpoint that reads back whole ([`LoadedCheckpoint::skipped`]).
 //!
 //! The [`PolicyContract`] records everything a consumer needs to run the policy (observation
 //! layout, joint order, action mapping and scale, default pose, PD gains, control rate, network
@@ -445,21 +448,23 @@ pub struct CheckpointMeta {
     /// ([`crate::stage2::Stage2::save`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stage2: Option<crate::stage2::Stage2Config>,
+    /// The run's own settings (envs, cadences, start sampling, its resumes): what a resume
+    /// continues with ([`crate::run_settings`]). Absent in checkpoints written before resumes
+    /// kept them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub run: Option<crate::run_settings::RunSettings>,
 }
 
-/// Writes `bytes` to `path` atomically (temporary file beside it, then rename).
+/// Writes `bytes` to `path` atomically and durably ([`haic_nn::write_durable`]: a temporary
+/// file beside it, synced, renamed over `path`, and the folder synced).
 ///
 /// # Errors
 /// [`LearnError::Io`].
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), LearnError> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, bytes).map_err(LearnError::io(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(LearnError::io(path))
+    haic_nn::write_durable(path, bytes).map_err(LearnError::io(path))
 }
 
-fn pack_bytes(b: &[u8]) -> Vec<u64> {
+pub(crate) fn pack_bytes(b: &[u8]) -> Vec<u64> {
     b.chunks(8)
         .map(|c| {
             let mut w = [0u8; 8];
@@ -469,7 +474,7 @@ fn pack_bytes(b: &[u8]) -> Vec<u64> {
         .collect()
 }
 
-fn unpack_bytes(words: &[u64], len: usize) -> Vec<u8> {
+pub(crate) fn unpack_bytes(words: &[u64], len: usize) -> Vec<u8> {
     let mut out: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
     out.truncate(len);
     out
@@ -531,6 +536,9 @@ pub struct LoadedCheckpoint {
     pub ckpt: Checkpoint,
     /// Its metadata.
     pub meta: CheckpointMeta,
+    /// Newer checkpoints of the folder that did not read back whole (a file cut short by a
+    /// crash, say), each with its error: [`LoadedCheckpoint::open`] of a folder skipped them.
+    pub skipped: Vec<String>,
 }
 
 impl LoadedCheckpoint {
@@ -540,18 +548,34 @@ impl LoadedCheckpoint {
     /// # Errors
     /// Missing files, corrupt checkpoints, malformed metadata.
     pub fn open(path: &Path) -> Result<Self, LearnError> {
-        let file = if path.is_dir() {
-            let dir = if path.join("checkpoints").is_dir() {
-                path.join("checkpoints")
-            } else {
-                path.to_path_buf()
-            };
-            latest_checkpoint(&dir)?
-                .ok_or_else(|| LearnError::NoCheckpoint(dir.clone()))?
-                .1
-        } else {
-            path.to_path_buf()
-        };
+        if !path.is_dir() {
+            return Self::open_file(path);
+        }
+        let dir = if path.join("checkpoints").is_dir() { path.join("checkpoints") } else { path.to_path_buf() };
+        // The newest checkpoint that reads back whole; newer ones that do not are skipped, named.
+        let all = list_checkpoints(&dir)?;
+        let mut skipped = Vec::new();
+        for (_, file) in all.iter().rev() {
+            match Self::open_file(file) {
+                Ok(mut lc) => {
+                    lc.skipped = skipped;
+                    return Ok(lc);
+                }
+                Err(e) => skipped.push(format!("skipped {}: {e}", file.display())),
+            }
+        }
+        match skipped.pop() {
+            None => Err(LearnError::NoCheckpoint(dir)),
+            Some(last) => Err(LearnError::Format { what: dir.display().to_string(), message: format!("no checkpoint reads back whole ({last})") }),
+        }
+    }
+
+    /// Reads one `.bin` checkpoint file.
+    ///
+    /// # Errors
+    /// Missing file, corrupt checkpoint, malformed metadata.
+    pub fn open_file(file: &Path) -> Result<Self, LearnError> {
+        let file = file.to_path_buf();
         let ckpt = Checkpoint::load_file(&file)?;
         let n = ckpt.get_u64("meta.json_len", &[1])?[0] as usize;
         let words = ckpt.get_u64("meta.json", &[n.div_ceil(8)])?;
@@ -575,6 +599,7 @@ impl LoadedCheckpoint {
             path: file,
             ckpt,
             meta,
+            skipped: Vec::new(),
         })
     }
 

@@ -9,6 +9,9 @@
 //! * [`mod@train`] — the teacher training loop over a `haic_env::VecEnv` ([`train()`]): rollouts,
 //!   updates, `log.csv`, checkpoints, `curves.png`, resume.
 //! * [`checkpoint`] — checkpoint files and the versioned [`PolicyContract`].
+//! * [`resume_state`] — what a run carries across iterations besides its networks (envs,
+//!   rollout counters, stage histories), saved for an exact resume.
+//! * [`run_settings`] — a run's settings that a resume keeps, `--override`, resume records.
 //! * [`plot`] — a dependency-free PNG line plotter.
 //! * [`eval`] — deterministic evaluation with the paper's metrics ([`evaluate`]).
 //! * [`eval_json`] — the versioned JSON of an [`EvalReport`] ([`EVAL_SCHEMA`], [`read_eval_json`]).
@@ -34,6 +37,8 @@ pub mod modules;
 pub mod plot;
 pub mod policy;
 pub mod ppo;
+pub mod resume_state;
+pub mod run_settings;
 pub mod stage1;
 pub mod stage2;
 pub mod student_policy;

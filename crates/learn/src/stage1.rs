@@ -183,6 +183,18 @@ pub struct Stage1 {
 }
 
 impl Stage1 {
+    /// The per-env state this stage carries across iterations (which env's next observation
+    /// starts an episode, the `rma` variant's history rings), for an exact resume.
+    pub fn per_env_state(&self) -> crate::resume_state::PerEnvState {
+        crate::resume_state::PerEnvState { env_first: self.env_first.clone(), history: self.history.clone() }
+    }
+
+    /// Restores [`Stage1::per_env_state`].
+    pub fn set_per_env_state(&mut self, s: crate::resume_state::PerEnvState) {
+        self.env_first = s.env_first;
+        self.history = s.history;
+    }
+
     /// Fresh learners for a task whose `policy` group has `policy_dim` features, `num_objects`
     /// objects with canonical clouds `points` `[O, 128, 3]`, a teacher latent of `latent_dim`
     /// and a teacher actor with `actor_hidden` widths and log σ `teacher_log_std` `[23]`; weights

@@ -131,6 +131,18 @@ pub(crate) fn slice_norm(n: &RunningNorm, p: usize) -> RunningNorm {
 }
 
 impl Stage2 {
+    /// The per-env state this stage carries across iterations (which env's next observation
+    /// starts an episode, the `rma` variant's history rings), for an exact resume.
+    pub fn per_env_state(&self) -> crate::resume_state::PerEnvState {
+        crate::resume_state::PerEnvState { env_first: self.env_first.clone(), history: self.history.clone() }
+    }
+
+    /// Restores [`Stage2::per_env_state`].
+    pub fn set_per_env_state(&mut self, s: crate::resume_state::PerEnvState) {
+        self.env_first = s.env_first;
+        self.history = s.history;
+    }
+
     /// The handover from stage 1: the student becomes the PPO actor (a plain actor over
     /// `P + L` inputs, its σ), the teacher's critic and critic normalizer continue, the teacher
     /// itself is kept frozen, the policy normalizer is the teacher's `policy` slice, and the

@@ -26,9 +26,11 @@ use haic_nn::{splitmix64, Rng};
 use serde::{Deserialize, Serialize};
 
 use crate::checkpoint::{
-    list_checkpoints, save_checkpoint_with, to_toml_string, write_atomic, CheckpointMeta,
-    LoadedCheckpoint, PolicyContract, TrainState,
+    list_checkpoints, pack_bytes, save_checkpoint_with, to_toml_string, unpack_bytes, write_atomic,
+    CheckpointMeta, LoadedCheckpoint, PolicyContract, TrainState,
 };
+use crate::resume_state::{ResumeState, RESUME_STATE_VERSION};
+use crate::run_settings::{Override, ResumeRecord, RunSettings};
 use crate::plot;
 use crate::ppo::{concat_rows, Ppo, PpoConfig, Rollout, UpdateStats};
 use crate::stage1::{Stage1, Stage1Config, Stage1Log};
@@ -119,6 +121,12 @@ pub struct TrainConfig {
     /// Stage-2 hyper-parameters for a handover (`None` = defaults with stage 1's world-model
     /// config). Ignored when resuming.
     pub stage2: Option<Stage2Config>,
+    /// Resume only: settings changed explicitly from the resumed iteration on, `(key, value)`
+    /// as [`crate::run_settings::parse_override`] gives them (`haic train --override`). A resume
+    /// takes every other setting from its run (`num_envs`, `checkpoint_every`,
+    /// `keep_checkpoints`, `eval_every`, `start_sampling`, PPO, task, stages), whatever this
+    /// config says.
+    pub overrides: Vec<(String, String)>,
 }
 
 impl TrainConfig {
@@ -150,6 +158,7 @@ impl TrainConfig {
             teacher: None,
             finetune_from: None,
             stage2: None,
+            overrides: Vec::new(),
         }
     }
 }
@@ -446,7 +455,8 @@ pub struct Trainer {
     sampler: Option<haic_env::StartSampler>,
     /// The task under nominal physics, for the periodic evaluation.
     eval_spec: Arc<TaskSpec>,
-    eval_every: u64,
+    /// The run's settings (a resumed run's own, with its overrides and resume records).
+    pub settings: RunSettings,
     /// Stage 1's learners (world model, student) when distilling.
     pub stage1: Option<Stage1>,
     /// Stage 2's state (world model, frozen teacher, policy normalizer) when fine-tuning; the
@@ -471,18 +481,33 @@ impl Trainer {
         if cfg.teacher.is_some() && cfg.stage1.is_none() {
             return Err(LearnError::Config("a teacher to start from (--teacher) is only used by stage 1 (--stage distill)".into()));
         }
+        if cfg.resume.is_none() && !cfg.overrides.is_empty() {
+            return Err(LearnError::Config("--override changes a setting of a resumed run: it goes with --resume".into()));
+        }
+        // A resume: the newest checkpoint that reads back whole, and the run's own settings.
+        let resumed = match &cfg.resume {
+            Some(dir) => {
+                let lc = LoadedCheckpoint::open(dir)?;
+                for s in &lc.skipped {
+                    eprintln!("resume: {s}");
+                }
+                Some(lc)
+            }
+            None => None,
+        };
+        let (settings, exact, mini_batches) = match &resumed {
+            Some(lc) => resume_settings(lc, cfg, threads)?,
+            None => (RunSettings::of(cfg), false, None),
+        };
         let mut loaded_stage1: Option<Stage1> = None;
         let mut stage2: Option<Stage2> = None;
         let from = cfg.resume.as_ref().or(cfg.teacher.as_ref());
-        let finetune = match (&cfg.finetune_from, &cfg.resume) {
+        let finetune = match (&cfg.finetune_from, &resumed) {
             (Some(_), Some(_)) => {
                 return Err(LearnError::Config("--from starts a stage-2 run; --resume continues one: give one of them".into()))
             }
             (Some(dir), None) => Some((LoadedCheckpoint::open(dir)?, true)),
-            (None, Some(dir)) => {
-                let lc = LoadedCheckpoint::open(dir)?;
-                lc.meta.stage2.is_some().then_some((lc, false))
-            }
+            (None, Some(lc)) => lc.meta.stage2.is_some().then(|| (lc.clone(), false)),
             (None, None) => None,
         };
         let (spec, ppo, state, run_dir, contract) = match (finetune, from) {
@@ -492,7 +517,7 @@ impl Trainer {
                 let clip = load_clip(&task, &meta.task_config.clip, &cfg.data_root)?;
                 let spec = TaskSpec::new(&task, meta.task_config.clone(), clip)?;
                 let mut state = meta.state.clone();
-                state.num_envs = cfg.num_envs;
+                state.num_envs = settings.num_envs;
                 let (ppo, s2, run_dir) = if handover {
                     let Some(s1cfg) = meta.stage1.clone() else {
                         return Err(LearnError::Config(format!(
@@ -531,7 +556,10 @@ impl Trainer {
                 (spec, ppo, state, run_dir, contract)
             }
             (None, Some(dir)) => {
-                let lc = LoadedCheckpoint::open(dir)?;
+                let lc = match &resumed {
+                    Some(r) => r.clone(),
+                    None => LoadedCheckpoint::open(dir)?,
+                };
                 if cfg.teacher.is_none() {
                     match (&lc.meta.stage1, &cfg.stage1) {
                         (Some(s1), _) => loaded_stage1 = Some(Stage1::load(s1.clone(), &lc.ckpt, threads)?),
@@ -567,7 +595,7 @@ impl Trainer {
                 lc.check(&contract)?;
                 let ppo = lc.learner(threads)?;
                 let mut state = meta.state.clone();
-                state.num_envs = cfg.num_envs;
+                state.num_envs = settings.num_envs;
                 let run_dir = if cfg.teacher.is_some() {
                     ensure_no_checkpoints(&cfg.out_dir)?;
                     cfg.out_dir.clone()
@@ -628,7 +656,7 @@ impl Trainer {
                     iteration: 0,
                     env_steps: 0,
                     seed: cfg.seed,
-                    num_envs: cfg.num_envs,
+                    num_envs: settings.num_envs,
                     wall_s: 0.0,
                     start_failures: Vec::new(),
                 };
@@ -639,23 +667,28 @@ impl Trainer {
         std::fs::create_dir_all(run_dir.join("checkpoints")).map_err(LearnError::io(&run_dir))?;
         let spec = Arc::new(spec);
         let skateboard = is_skateboard(&spec);
+        let mut ppo = ppo;
+        if let Some(mb) = mini_batches {
+            ppo.cfg.num_mini_batches = mb;
+        }
+        let n_envs = settings.num_envs;
         let venv = VecEnv::new(
             spec.clone(),
-            cfg.num_envs,
+            n_envs,
             env_seed(state.seed, state.iteration),
             threads,
         )?;
         let (p, q, _) = venv.dims();
         let mut rollout = Rollout::new(
             ppo.cfg.steps_per_env,
-            cfg.num_envs,
+            n_envs,
             ppo.ac.actor_in(),
             p + q,
             NUM_ACTIONS,
         );
         rollout.set_shared_obs(ppo.ac.actor_norm == ppo.ac.critic_norm);
         let mut venv = venv;
-        let sampler = cfg.start_sampling.map(|sc| {
+        let sampler = settings.start_sampling.map(|sc| {
             let mut s = haic_env::StartSampler::new(sc, venv.start_frames());
             s.set_state(&state.start_failures);
             venv.set_start_distribution(Some(s.distribution()));
@@ -696,6 +729,38 @@ impl Trainer {
             }
             (None, None) => None,
         };
+        let mut stage1 = stage1;
+        if exact {
+            // Every env, the rollout's step counters and the stage's per-env state as they were.
+            let lc = resumed.as_ref().expect("an exact resume has its checkpoint");
+            let rs = read_resume_state(lc)?;
+            venv.restore_state(&rs.envs)?;
+            if rs.rollout_env_steps.len() != n_envs {
+                return Err(LearnError::Format {
+                    what: format!("{}: resume state", lc.path.display()),
+                    message: format!("rollout step counters for {} envs, the run has {n_envs}", rs.rollout_env_steps.len()),
+                });
+            }
+            rollout.env_steps = rs.rollout_env_steps;
+            match (stage1.as_mut(), stage2.as_mut(), rs.stage) {
+                (Some(s1), None, Some(st)) => s1.set_per_env_state(st),
+                (None, Some(s2), Some(st)) => s2.set_per_env_state(st),
+                (None, None, None) => {}
+                (_, _, st) => {
+                    return Err(LearnError::Format {
+                        what: format!("{}: resume state", lc.path.display()),
+                        message: format!("per-env stage state {}, the run is {}", if st.is_some() { "present" } else { "absent" }, if fine { "stage 2" } else if stage1.is_some() { "stage 1" } else { "a teacher run" }),
+                    })
+                }
+            }
+        }
+        if let Some(r) = settings.resumes.last().filter(|_| resumed.is_some()) {
+            let what = if r.exact { "every env, rollout counter and stage history as saved" } else { "fresh episodes" };
+            eprintln!("resume: {} at iteration {} with {what}", run_dir.display(), r.at_iteration);
+            for o in &r.overrides {
+                eprintln!("resume: override {} {} -> {} from iteration {}", o.key, o.from, o.to, r.at_iteration + 1);
+            }
+        }
         let t = Trainer {
             ppo,
             venv,
@@ -703,12 +768,12 @@ impl Trainer {
             run_dir,
             contract,
             rollout,
-            raw: vec![0.0; cfg.num_envs * (p + q)],
-            env_actions: vec![0.0; cfg.num_envs * NUM_ACTIONS],
+            raw: vec![0.0; n_envs * (p + q)],
+            env_actions: vec![0.0; n_envs * NUM_ACTIONS],
             skateboard,
             sampler,
             eval_spec,
-            eval_every: cfg.eval_every,
+            settings,
             stage1,
             stage2,
         };
@@ -734,6 +799,7 @@ impl Trainer {
             data_root: String,
             resumed_at_iteration: Option<u64>,
             teacher: Option<String>,
+            settings: &'a RunSettings,
             stage1: Option<&'a Stage1Config>,
             stage2: Option<&'a Stage2Config>,
             ppo: &'a PpoConfig,
@@ -743,14 +809,15 @@ impl Trainer {
         let r = Resolved {
             task: &self.contract.task,
             seed: self.state.seed,
-            num_envs: cfg.num_envs,
+            num_envs: self.settings.num_envs,
             threads: resolve_threads(cfg.threads),
             iterations: cfg.iterations,
             minutes: cfg.minutes,
-            checkpoint_every: cfg.checkpoint_every,
+            checkpoint_every: self.settings.checkpoint_every,
             data_root: cfg.data_root.display().to_string(),
             resumed_at_iteration: cfg.resume.as_ref().map(|_| self.state.iteration),
             teacher: cfg.teacher.as_ref().map(|t| t.display().to_string()),
+            settings: &self.settings,
             stage1: self.stage1.as_ref().map(|s| s.config()),
             stage2: self.stage2.as_ref().map(|s| s.config()),
             ppo: &self.ppo.cfg,
@@ -774,6 +841,7 @@ impl Trainer {
             writer: format!("haic-learn {}", env!("CARGO_PKG_VERSION")),
             stage1: self.stage1.as_ref().map(|s| s.config().clone()),
             stage2: self.stage2.as_ref().map(|s| s.config().clone()),
+            run: Some(self.settings.clone()),
         }
     }
 
@@ -787,6 +855,14 @@ impl Trainer {
             s1.prepare_save()?;
         }
         let (s1, s2) = (self.stage1.as_ref(), self.stage2.as_ref());
+        let resume = ResumeState {
+            version: RESUME_STATE_VERSION,
+            envs: self.venv.save_state(),
+            rollout_env_steps: self.rollout.env_steps.clone(),
+            stage: s1.map(Stage1::per_env_state).or(s2.map(Stage2::per_env_state)),
+        }
+        .to_bytes()?;
+        let words = pack_bytes(&resume);
         save_checkpoint_with(&self.run_dir.join("checkpoints"), &self.ppo, &self.meta(), &|ck| {
             if let Some(s) = s1 {
                 s.save(ck)?;
@@ -794,6 +870,8 @@ impl Trainer {
             if let Some(s) = s2 {
                 s.save(ck)?;
             }
+            ck.put_u64(crate::resume_state::TENSOR, &[words.len()], &words)?;
+            ck.put_u64(crate::resume_state::TENSOR_LEN, &[1], &[resume.len() as u64])?;
             Ok(())
         })
     }
@@ -1058,7 +1136,7 @@ impl Trainer {
         }
         let (mut e_succ, mut e_len, mut e_mpbpe) = (f64::NAN, f64::NAN, f64::NAN);
         let mut e_student = [f64::NAN; 3];
-        if self.eval_every > 0 && it.is_multiple_of(self.eval_every) {
+        if self.settings.eval_every > 0 && it.is_multiple_of(self.settings.eval_every) {
             if let Some(mut pol) = self.student_policy()? {
                 e_student = self.eval_frame0(&mut pol)?;
             }
@@ -1107,6 +1185,65 @@ impl Trainer {
             stage1,
         })
     }
+}
+
+/// A resumed run's settings: the checkpoint's own ([`RunSettings`]; for a checkpoint written
+/// before them, `cfg`'s), `cfg.overrides` applied and this resume recorded. Returns them, whether
+/// the envs continue from their saved state, and the mini-batch count when overridden.
+///
+/// # Errors
+/// A bad override; a checkpoint that lacks what an exact continuation needs, naming each missing
+/// piece, unless `env_state=fresh` asks for fresh episodes.
+fn resume_settings(lc: &LoadedCheckpoint, cfg: &TrainConfig, threads: usize) -> Result<(RunSettings, bool, Option<usize>), LearnError> {
+    let mut s = lc.meta.run.clone().unwrap_or_else(|| RunSettings::of(cfg));
+    let has_state = lc.ckpt.get(crate::resume_state::TENSOR).is_some();
+    let (mut fresh, mut overrides) = (false, Vec::new());
+    let mut mb = lc.meta.ppo.num_mini_batches;
+    let mut mb_changed = false;
+    for (k, v) in &cfg.overrides {
+        if k == "env_state" {
+            if v != "fresh" {
+                return Err(LearnError::Config(format!("--override env_state={v}: expected env_state=fresh (the envs start fresh episodes)")));
+            }
+            fresh = true;
+            overrides.push(Override { key: k.clone(), from: if has_state { "saved" } else { "not saved" }.into(), to: "fresh".into() });
+            continue;
+        }
+        let o = s.apply(&mut mb, k, v)?;
+        if k == "envs" && o.from != o.to {
+            // The saved episodes cannot be split among or extended to another number of envs.
+            fresh = true;
+        }
+        mb_changed |= k == "mini_batches";
+        overrides.push(o);
+    }
+    let mut missing = Vec::new();
+    if lc.meta.run.is_none() {
+        missing.push("the run's settings (envs, checkpoint_every, keep_checkpoints, eval_every, start sampling)");
+    }
+    if !has_state {
+        missing.push("the environments' state (MuJoCo, random streams, episode bookkeeping), the rollout's step counters and the stage's per-env state");
+    }
+    if !missing.is_empty() && !fresh {
+        return Err(LearnError::Config(format!(
+            "{} was written before checkpoints held what an exact resume needs; it lacks {}. Continue it with fresh episodes (and the flags given now, or their defaults, for the settings it lacks) with --override env_state=fresh",
+            lc.path.display(),
+            missing.join(", and ")
+        )));
+    }
+    s.resumes.push(ResumeRecord { at_iteration: lc.meta.state.iteration, threads, exact: !fresh, overrides });
+    Ok((s, !fresh, mb_changed.then_some(mb)))
+}
+
+/// The resume state a checkpoint holds.
+///
+/// # Errors
+/// [`LearnError::Format`] when it is missing or malformed.
+fn read_resume_state(lc: &LoadedCheckpoint) -> Result<ResumeState, LearnError> {
+    let what = lc.path.display().to_string();
+    let n = lc.ckpt.get_u64(crate::resume_state::TENSOR_LEN, &[1])?[0] as usize;
+    let words = lc.ckpt.get_u64(crate::resume_state::TENSOR, &[n.div_ceil(8)])?;
+    ResumeState::from_bytes(&unpack_bytes(words, n), &what)
 }
 
 /// A fresh run (or a new stage) must not write into a folder that already holds checkpoints.
@@ -1344,13 +1481,14 @@ pub fn train(
                 keep_best(&p, &best_dir, &rec)?;
                 best = Some(rec);
                 last_ckpt = Some((row.iteration, p));
-                prune(&ckpt_dir, cfg.keep_checkpoints)?;
+                prune(&ckpt_dir, tr.settings.keep_checkpoints)?;
             }
         }
-        if cfg.checkpoint_every > 0 && row.iteration % cfg.checkpoint_every == 0 {
+        let every = tr.settings.checkpoint_every;
+        if every > 0 && row.iteration.is_multiple_of(every) {
             last_ckpt = Some((row.iteration, tr.save()?));
             plot::write_curves(&tr.run_dir.join("curves.png"), &hist)?;
-            prune(&ckpt_dir, cfg.keep_checkpoints)?;
+            prune(&ckpt_dir, tr.settings.keep_checkpoints)?;
         }
         last = Some(row);
     };
@@ -1359,7 +1497,7 @@ pub fn train(
         _ => {
             let p = tr.save()?;
             plot::write_curves(&tr.run_dir.join("curves.png"), &hist)?;
-            prune(&ckpt_dir, cfg.keep_checkpoints)?;
+            prune(&ckpt_dir, tr.settings.keep_checkpoints)?;
             p
         }
     };
@@ -1440,6 +1578,145 @@ mod tests {
             .unwrap()
             .ac
             .flat_params()
+    }
+
+    /// `log.csv` without its timing columns: one `Vec` of fields per row.
+    fn untimed_rows(dir: &Path) -> Vec<Vec<String>> {
+        const TIMING: [&str; 6] = ["steps_per_s", "sim_s", "infer_s", "learn_s", "wall_s", "stage1/seconds"];
+        let text = std::fs::read_to_string(dir.join("log.csv")).unwrap();
+        let mut lines = text.lines();
+        let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+        lines.map(|l| l.split(',').zip(&head).filter(|(_, h)| !TIMING.contains(h)).map(|(f, _)| f.to_string()).collect()).collect()
+    }
+
+    /// Runs `make(dir, n)` uninterrupted, and again stopped after `cut + 1` iterations with its
+    /// checkpoint `cut + 1` removed (a kill between checkpoints), then resumed to `n` with
+    /// `resume_threads` and nothing else of the config: the two logs agree in every column but
+    /// the timings, row by row.
+    fn assert_resume_is_exact(name: &str, make: &dyn Fn(&Path, u64) -> TrainConfig, start: u64, cut: u64, n: u64, resume_threads: usize) {
+        let (a, b) = (tmp(&format!("{name}_whole")), tmp(&format!("{name}_cut")));
+        train(TrainConfig { checkpoint_every: cut, ..make(&a, n) }, &mut |_| {}).unwrap();
+        train(TrainConfig { checkpoint_every: cut, ..make(&b, cut + 1) }, &mut |_| {}).unwrap();
+        std::fs::remove_file(b.join(format!("checkpoints/ckpt_{:06}.bin", cut + 1))).unwrap();
+        // Only the budget and the threads: every other field is a default the run must ignore.
+        let mut again = TrainConfig::new("default", tmp("unused_out"));
+        again.resume = Some(b.clone());
+        again.iterations = Some(n);
+        again.threads = resume_threads;
+        let s = train(again, &mut |_| {}).unwrap();
+        assert_eq!((s.iterations, s.iterations_this_run), (n, n - cut));
+        let (ra, rb) = (untimed_rows(&a), untimed_rows(&b));
+        assert_eq!(ra.len() as u64, n - start);
+        for (k, (x, y)) in ra.iter().zip(&rb).enumerate() {
+            assert_eq!(x, y, "{name}: row {} differs after a resume at {cut}", k + 1);
+        }
+        assert_eq!(ra.len(), rb.len());
+        let lc = LoadedCheckpoint::open(&b).unwrap();
+        let r = lc.meta.run.as_ref().unwrap().resumes.last().unwrap().clone();
+        assert_eq!((r.at_iteration, r.exact, r.threads), (cut, true, resume_threads));
+        for d in [a, b] {
+            std::fs::remove_dir_all(d).ok();
+        }
+    }
+
+    /// Teacher runs resumed on one and on two threads give the log of the run never stopped (the
+    /// periodic evaluation, the adaptive start sampler, randomization, pushes and resets all
+    /// crossing the resume).
+    #[test]
+    fn a_resumed_teacher_gives_the_log_of_the_run_never_stopped() {
+        let make = |d: &Path, n: u64| TrainConfig {
+            eval_every: 2,
+            residual_actions: true,
+            start_sampling: Some(haic_env::StartSamplingConfig::default()),
+            ..cfg(d, n)
+        };
+        assert_resume_is_exact("exact_teacher_1", &make, 0, 3, 6, 1);
+        assert_resume_is_exact("exact_teacher_2", &make, 0, 2, 5, 2);
+    }
+
+    /// Stage 1 (the `haic` variant and the `rma` one, whose history rings cross the resume) and
+    /// stage 2 resume exactly too.
+    #[test]
+    fn resumed_stage_1_and_stage_2_runs_give_the_logs_of_the_runs_never_stopped() {
+        let s1 = |variant: crate::world_model::Variant| {
+            move |d: &Path, n: u64| {
+                let mut c = TrainConfig { residual_actions: true, eval_every: 2, ..cfg(d, n) };
+                c.ppo.priv_encoder = Some(crate::modules::EncoderConfig::default());
+                let mut st = Stage1Config::default();
+                st.world_model.variant = variant;
+                c.stage1 = Some(st);
+                c
+            }
+        };
+        assert_resume_is_exact("exact_s1", &s1(crate::world_model::Variant::Haic), 0, 2, 4, 2);
+        assert_resume_is_exact("exact_s1_rma", &s1(crate::world_model::Variant::Rma), 0, 2, 4, 1);
+        let from = tmp("exact_s2_from");
+        train(s1(crate::world_model::Variant::Haic)(&from, 1), &mut |_| {}).unwrap();
+        let s2 = |d: &Path, n: u64| TrainConfig { finetune_from: Some(from.clone()), ..TrainConfig { residual_actions: true, eval_every: 2, ..cfg(d, n) } };
+        assert_resume_is_exact("exact_s2", &s2, 1, 3, 5, 2);
+        std::fs::remove_dir_all(from).ok();
+    }
+
+    /// A checkpoint written before resumes were exact (no run settings, no resume state) is
+    /// refused naming both missing pieces; `env_state=fresh` continues it with fresh episodes,
+    /// recorded as such. A bad override is refused naming the key.
+    #[test]
+    fn an_older_checkpoint_is_refused_naming_what_it_lacks_or_continued_fresh_on_request() {
+        let d = tmp("legacy");
+        train(cfg(&d, 2), &mut |_| {}).unwrap();
+        let lc = LoadedCheckpoint::open(&d).unwrap();
+        let mut old = haic_nn::Checkpoint::new();
+        for t in lc.ckpt.tensors() {
+            if !t.name.starts_with("resume.") && !t.name.starts_with("meta.json") {
+                old.put(&t.name, &t.shape, t.data.clone()).unwrap();
+            }
+        }
+        let mut meta = lc.meta.clone();
+        meta.run = None;
+        let json = serde_json::to_string(&meta).unwrap();
+        let words = pack_bytes(json.as_bytes());
+        old.put_u64("meta.json", &[words.len()], &words).unwrap();
+        old.put_u64("meta.json_len", &[1], &[json.len() as u64]).unwrap();
+        old.save_file(&lc.path).unwrap();
+        let mut again = cfg(&tmp("unused_legacy"), 3);
+        again.resume = Some(d.clone());
+        let e = Trainer::new(&again).err().unwrap().to_string();
+        assert!(e.contains("run's settings") && e.contains("environments' state") && e.contains("--override env_state=fresh"), "{e}");
+        again.overrides = vec![("env_state".into(), "fresh".into())];
+        let s = train(again.clone(), &mut |_| {}).unwrap();
+        assert_eq!(s.iterations, 3);
+        let r = LoadedCheckpoint::open(&d).unwrap().meta.run.unwrap().resumes;
+        assert_eq!((r.len(), r[0].at_iteration, r[0].exact), (1, 2, false));
+        assert_eq!((r[0].overrides[0].key.as_str(), r[0].overrides[0].to.as_str()), ("env_state", "fresh"));
+        again.overrides = vec![("envs".into(), "none".into())];
+        again.iterations = Some(4);
+        let e = Trainer::new(&again).err().unwrap().to_string();
+        assert!(e.contains("envs=none") && e.contains("whole number"), "{e}");
+        let mut fresh = cfg(&tmp("unused_fresh"), 1);
+        fresh.overrides = vec![("envs".into(), "8".into())];
+        assert!(Trainer::new(&fresh).err().unwrap().to_string().contains("goes with --resume"));
+        std::fs::remove_dir_all(d).ok();
+    }
+
+    /// Resume reads the newest checkpoint that reads back whole: a truncated newest file is
+    /// skipped, named in `skipped`; the writes are atomic (no `.tmp` left beside them).
+    #[test]
+    fn a_truncated_newest_checkpoint_is_skipped_with_its_name() {
+        let d = tmp("truncated");
+        train(TrainConfig { checkpoint_every: 1, ..cfg(&d, 3) }, &mut |_| {}).unwrap();
+        let newest = d.join("checkpoints/ckpt_000003.bin");
+        let bytes = std::fs::read(&newest).unwrap();
+        std::fs::write(&newest, &bytes[..bytes.len() / 2]).unwrap();
+        let lc = LoadedCheckpoint::open(&d).unwrap();
+        assert_eq!(lc.meta.state.iteration, 2);
+        assert!(lc.skipped.len() == 1 && lc.skipped[0].contains("ckpt_000003.bin"), "{:?}", lc.skipped);
+        let mut again = TrainConfig::new("default", tmp("unused_trunc"));
+        again.resume = Some(d.clone());
+        again.iterations = Some(4);
+        assert_eq!(train(again, &mut |_| {}).unwrap().iterations, 4);
+        let left: Vec<_> = std::fs::read_dir(d.join("checkpoints")).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().ends_with(".tmp")).collect();
+        assert!(left.is_empty());
+        std::fs::remove_dir_all(d).ok();
     }
 
     #[test]
@@ -1695,7 +1972,9 @@ mod tests {
             .iter()
             .map(|c| c.0)
             .collect();
-        assert_eq!(ck, vec![2, 3, 4]);
+        // The run's own cadence (every 2), not the resuming config's (every 1): checkpoint 3 was
+        // removed above and is not written again.
+        assert_eq!(ck, vec![2, 4]);
         let conf: toml::Table = std::fs::read_to_string(d.join("config.toml"))
             .unwrap()
             .parse()

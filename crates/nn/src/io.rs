@@ -322,16 +322,14 @@ impl Checkpoint {
     ///
     /// # Errors
     /// [`NnError::Io`].
+    /// (Atomic and durable: [`write_durable`].)
     pub fn save_file(&self, path: impl AsRef<std::path::Path>) -> Result<()> {
         let path = path.as_ref();
         let io = |source| NnError::Io {
             path: path.display().to_string(),
             source,
         };
-        let mut tmp = path.as_os_str().to_owned();
-        tmp.push(".tmp");
-        std::fs::write(&tmp, self.to_bytes()).map_err(io)?;
-        std::fs::rename(&tmp, path).map_err(io)
+        write_durable(path, &self.to_bytes()).map_err(io)
     }
 
     /// Reads a checkpoint file.
@@ -379,4 +377,28 @@ impl<'a> Reader<'a> {
             self.take(8, what)?.try_into().expect("8 bytes"),
         ))
     }
+}
+
+/// Writes `bytes` to `path` so that a crash at any moment leaves either the old file or the new
+/// one, whole: a temporary file beside it (`<path>.tmp`) is written and synced, renamed over
+/// `path`, and the folder is synced so that the rename itself survives a power loss.
+///
+/// # Errors
+/// The first I/O error.
+pub fn write_durable(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = std::path::PathBuf::from(tmp);
+    {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => std::path::Path::new("."),
+    };
+    std::fs::File::open(dir)?.sync_all()
 }

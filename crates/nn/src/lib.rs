@@ -61,7 +61,7 @@ pub use bench::{
 };
 pub use error::{NnError, Result};
 pub use gaussian::{kl_diag_gaussian, kl_diag_gaussian_mean, Gaussian};
-pub use io::{Checkpoint, Tensor, TensorData, FORMAT_VERSION};
+pub use io::{write_durable, Checkpoint, Tensor, TensorData, FORMAT_VERSION};
 pub use kernels::{cap_simd_level, elu, elu_grad_from_output, simd_level, SimdLevel};
 pub use linear::{Activation, Linear};
 pub use mlp::{FrozenMlp, Mlp, Tape, MIN_ROWS_PER_THREAD};

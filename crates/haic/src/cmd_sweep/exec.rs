@@ -24,7 +24,12 @@ fn train_args(dir: &Path, run: &RunSpec, target: Option<u64>, resume: bool) -> V
     let out = state::run_dir(dir, &run.name).display().to_string();
     let mut a = vec!["train".to_string()];
     if resume {
+        // A resume takes every setting from the run's checkpoint (`haic train --resume`): only
+        // where the clips live on this machine, the budget and the threads go with it.
         a.extend(["--resume".into(), out]);
+        if let Some(k) = run.flags.iter().position(|f| f == "--data") {
+            a.extend(run.flags[k..(k + 2).min(run.flags.len())].iter().cloned());
+        }
     } else {
         a.extend(run.fresh_flags.iter().cloned());
         a.extend(["--out".into(), out]);
@@ -35,7 +40,9 @@ fn train_args(dir: &Path, run: &RunSpec, target: Option<u64>, resume: bool) -> V
             a.extend(["--teacher".into(), t.clone()]);
         }
     }
-    a.extend(run.flags.iter().cloned());
+    if !resume {
+        a.extend(run.flags.iter().cloned());
+    }
     match (target, run.minutes) {
         (Some(t), _) => a.extend(["--iterations".into(), t.to_string()]),
         (None, Some(m)) => a.extend(["--minutes".into(), m.to_string()]),

@@ -112,8 +112,9 @@ impl HistorySpec {
     }
 }
 
-/// Per-env history rings `[n, H, F]`, newest frame first (see the module docs).
-#[derive(Clone, Debug)]
+/// Per-env history rings `[n, H, F]`, newest frame first (see the module docs); saved with a
+/// checkpoint for an exact resume (`crate::resume_state`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ProprioHistory {
     spec: HistorySpec,
     num_envs: usize,
