@@ -289,9 +289,11 @@ pub struct EventConfig {
 }
 
 impl TaskConfig {
-    /// Nominal physics, the protocol of the evaluation tables: no domain randomization (nominal
-    /// masses, friction, gains, no joint offsets, no action delay), no pushes, no observation
-    /// noise. Everything else (clip, rewards, terminations) is unchanged.
+    /// Unperturbed physics: no domain randomization (the model's compiled masses, friction and
+    /// gains, no joint offsets, no action delay), no pushes, no observation noise. Everything else
+    /// (clip, rewards, terminations) is unchanged. What sim2sim, rendering tests and the
+    /// simulator's own checks compare against; the evaluation's `nominal` diagnostic is
+    /// [`TaskConfig::make_mid_range`].
     pub fn make_nominal(&mut self) {
         self.events.randomize = false;
         self.events.push = false;
@@ -302,6 +304,17 @@ impl TaskConfig {
         o.noise_joint_vel = 0.0;
         o.noise_contact_pos = 0.0;
         o.noise_object_state = 0.0;
+    }
+
+    /// The evaluation's `nominal` diagnostic (`haic eval --physics nominal`): no pushes and no
+    /// observation noise, and every randomized parameter at the middle of its training range
+    /// instead of drawn from it — the action delay included (80 ms for the paper's 40–120 ms),
+    /// so the diagnostic stays inside what training saw ([`DrConfig::middle`]). The tables'
+    /// protocol is the training randomization itself.
+    pub fn make_mid_range(&mut self) {
+        self.make_nominal();
+        self.events.randomize = true;
+        self.randomization = self.randomization.middle();
     }
 }
 

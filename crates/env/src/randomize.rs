@@ -294,6 +294,27 @@ impl Default for DrConfig {
 }
 
 impl DrConfig {
+    /// Every range `[lo, hi]` collapsed to `[m, m]`, `m = (lo + hi) / 2`, switches kept: a draw
+    /// then gives each parameter the middle of its training range (the evaluation's nominal
+    /// diagnostic, [`crate::TaskConfig::make_mid_range`]). Walks the serialized config, so a
+    /// range added later is collapsed too.
+    pub fn middle(&self) -> Self {
+        fn walk(v: &mut serde_json::Value) {
+            match v {
+                serde_json::Value::Array(a) if a.len() == 2 && a.iter().all(|x| x.is_f64() || x.is_i64() || x.is_u64()) => {
+                    let (lo, hi) = (a[0].as_f64().unwrap_or(0.0), a[1].as_f64().unwrap_or(0.0));
+                    let m = serde_json::json!(0.5 * (lo + hi));
+                    *a = vec![m.clone(), m];
+                }
+                serde_json::Value::Object(o) => o.values_mut().for_each(walk),
+                _ => {}
+            }
+        }
+        let mut v = serde_json::to_value(self).expect("a DrConfig serializes");
+        walk(&mut v);
+        serde_json::from_value(v).expect("the same fields, ranges collapsed")
+    }
+
     /// No randomization: scales 1, offsets 0, no delay, every switch off (the absolute ranges keep
     /// the paper's values but are unused). [`randomize`] with it leaves the model bit-identical to
     /// the base and returns [`DynParams::nominal`]-equivalent parameters.
@@ -1082,6 +1103,26 @@ mod tests {
     use super::*;
     use rand::rngs::StdRng;
     use rand::SeedableRng;
+
+    /// `middle` puts every range at its midpoint (the paper's delay 40–120 ms at 80 ms), keeps
+    /// the switches, and a draw from it gives exactly those values.
+    #[test]
+    fn the_middle_of_every_range_is_what_a_draw_from_it_gives() {
+        let d = DrConfig::default();
+        let m = d.middle();
+        assert_eq!(m.action_delay_ms, [80.0, 80.0]);
+        assert_eq!(m.kp_scale, [0.5 * (d.kp_scale[0] + d.kp_scale[1]); 2]);
+        assert_eq!(m.box_mass_kg, [0.5 * (d.box_mass_kg[0] + d.box_mass_kg[1]); 2]);
+        assert_eq!((m.enabled, m.object_mass_enabled, m.foot_friction_enabled), (d.enabled, d.object_mass_enabled, d.foot_friction_enabled));
+        let v = serde_json::to_value(&m).unwrap();
+        for (k, x) in v.as_object().unwrap() {
+            if let Some(a) = x.as_array() {
+                assert_eq!(a[0], a[1], "{k} is not collapsed");
+            }
+        }
+        let mut rng = StdRng::seed_from_u64(3);
+        assert_eq!(uniform(&mut rng, m.action_delay_ms), 80.0);
+    }
 
     #[test]
     fn restitution_mapping_is_monotone_and_inverts() {

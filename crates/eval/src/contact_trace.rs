@@ -131,9 +131,7 @@ pub fn trace_episode(policy: &mut dyn EvalPolicy, spec: &Arc<TaskSpec>, seed: u6
 pub fn trace_checkpoint(checkpoint: &Path, opts: &haic_learn::EvalOptions) -> Result<Vec<TraceRow>, EvalError> {
     let (lc, mut spec) = haic_learn::eval::open_for_task(checkpoint, opts.task.as_deref(), &opts.data_root)?;
     let mut policy = haic_learn::load_policy(&lc, opts.actor, 1)?;
-    if opts.physics == haic_learn::Physics::Nominal {
-        spec.cfg.make_nominal();
-    }
+    opts.physics.apply(&mut spec.cfg);
     trace_episode(policy.as_mut(), &Arc::new(spec), opts.seed, opts.start_frame)
 }
 

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use haic_env::VecEnv;
-use haic_learn::eval::{run_episodes_with, BatchStep, EvalOptions, EvalReport, Physics};
+use haic_learn::eval::{run_episodes_with, BatchStep, EvalOptions, EvalReport};
 
 use crate::render::{frame_stride, EpisodeView, FrameRenderer, Layers, RenderSettings};
 use crate::video::{VideoInfo, VideoWriter};
@@ -69,9 +69,7 @@ pub fn film_episodes(checkpoint: &Path, opts: &EvalOptions, v: &VideoOptions) ->
     let threads = haic_learn::train::resolve_threads(opts.threads);
     // The same policy `haic_learn::evaluate` runs for these options.
     let mut policy = haic_learn::load_policy(&lc, opts.actor, threads)?;
-    if opts.physics == Physics::Nominal {
-        spec.cfg.make_nominal();
-    }
+    opts.physics.apply(&mut spec.cfg);
     let spec = Arc::new(spec);
     std::fs::create_dir_all(&v.dir).map_err(|e| EvalError::io(&v.dir, e))?;
     let mut renderer: Option<FrameRenderer> = None;

@@ -350,7 +350,7 @@ pub fn render_rollout(req: &RenderRequest) -> Result<RenderSummary, EvalError> {
     if let Some((axis, v)) = req.perturbation {
         spec = axis.spec(v, &spec)?;
     } else if req.physics == haic_learn::Physics::Nominal {
-        spec.cfg.make_nominal();
+        req.physics.apply(&mut spec.cfg);
     }
     let mut venv = haic_env::VecEnv::new(Arc::new(spec), 1, req.seed, 1)?;
     venv.reset_all(Some(0));

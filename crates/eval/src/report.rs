@@ -50,8 +50,8 @@ use crate::EvalError;
 pub const CURVE_COLUMNS: [(&str, &str); 5] = [
     ("mean_reward", "mean reward per step (dt-scaled)"),
     ("mean_episode_length", "mean training episode length (steps)"),
-    ("eval_episode_length", "nominal frame-0 episode length (steps)"),
-    ("eval_mpbpe_mm", "nominal frame-0 E_mpbpe (mm)"),
+    ("eval_episode_length", "periodic frame-0 evaluation: mean episode length (steps)"),
+    ("eval_mpbpe_mm", "periodic frame-0 evaluation: mean E_mpbpe (mm)"),
     ("success_rate", "training success rate"),
 ];
 
@@ -95,13 +95,13 @@ pub struct ReportOptions {
 }
 
 impl ReportOptions {
-    /// Defaults: 10 episodes, nominal physics, each run's task, seed 0, all cores, 16 side by side.
+    /// Defaults: 64 episodes, randomized physics (the table protocol), each run's task, seed 0, all cores, 16 side by side.
     pub fn new(runs: Vec<PathBuf>, out: impl Into<PathBuf>) -> Self {
         ReportOptions {
             runs,
             out: out.into(),
-            episodes: 10,
-            physics: Physics::Nominal,
+            episodes: 64,
+            physics: Physics::Randomized,
             task: None,
             data_root: haic_env::spec::default_data_root(),
             seed: 0,
@@ -543,10 +543,7 @@ fn unit(name: &str) -> &'static str {
 }
 
 fn protocol(o: &ReportOptions) -> String {
-    let physics = match o.physics {
-        Physics::Nominal => "nominal physics (no domain randomization, pushes or observation noise)",
-        Physics::Randomized => "randomized physics (the task's training randomization, pushes and noise)",
-    };
+    let physics = format!("{} physics ({})", o.physics.as_str(), o.physics.detail());
     format!(
         "Protocol: {physics}; {} episode{} per run from clip frame 0 with the deterministic policy (the Gaussian's mean); \
          evaluation seed {}; task: {}; the latest checkpoint of each run (its iteration in the table). Training budget: env \
@@ -964,10 +961,10 @@ mod tests {
         let mut o = ReportOptions::new(vec![], "out");
         o.episodes = 3;
         let ck = Path::new("r/checkpoints/ckpt_000002.bin");
-        assert_eq!(cache_path(Path::new("r"), ck, &o), Path::new("r/eval/ckpt_000002_nominal_3.json"));
+        assert_eq!(cache_path(Path::new("r"), ck, &o), Path::new("r/eval/ckpt_000002_randomized_3.json"));
         o.task = Some("configs/box_1 segment.toml".into());
         o.seed = 4;
-        o.physics = Physics::Randomized;
-        assert_eq!(cache_path(Path::new("r"), ck, &o), Path::new("r/eval/ckpt_000002_box_1_segment_randomized_3_seed4.json"));
+        o.physics = Physics::Nominal;
+        assert_eq!(cache_path(Path::new("r"), ck, &o), Path::new("r/eval/ckpt_000002_box_1_segment_nominal_3_seed4.json"));
     }
 }

@@ -1,8 +1,9 @@
 //! The paper's robustness study: a policy evaluated under one perturbation at a time, everything
-//! else nominal (no other randomization, no pushes, no observation noise), episodes from frame 0.
+//! else at `haic eval --physics nominal` (every randomized parameter at the middle of its training
+//! range, the action delay included; no pushes, no observation noise), episodes from frame 0.
 //!
-//! Each value of an [`Axis`] becomes a task config whose randomization is [`DrConfig::none`]
-//! except the one range, set to `[v, v]` (or, for pushes, `events.push` with the force fraction
+//! Each value of an [`Axis`] becomes a task config whose randomization is the task's collapsed to
+//! its middle ([`haic_env::TaskConfig::make_mid_range`]) except the one range, set to `[v, v]` (or, for pushes, `events.push` with the force fraction
 //! `[v, v]`); `terrain_yaw` turns the terrain of the clip's scene instead. `DIR/robustness.csv` holds one row per checkpoint and value; `DIR/robustness.png`
 //! plots success rate, E_mpbpe and E_mpope against the value, one row of panels per checkpoint.
 
@@ -14,7 +15,6 @@ use haic_core::math::{quat_from_axis_angle, quat_mul, quat_normalize};
 use haic_core::metrics::MetricSummary;
 use haic_core::motion::MotionClip;
 use haic_core::robot::NUM_TRACKED_BODIES;
-use haic_env::randomize::DrConfig;
 use haic_env::{TaskConfig, TaskSpec};
 use haic_learn::eval::run_episodes;
 
@@ -120,8 +120,9 @@ impl Axis {
         if !(v.is_finite() && v >= min) {
             return Err(EvalError::invalid(self.as_str(), format!("expected a finite value ≥ {min}, found {v}")));
         }
-        cfg.make_nominal();
-        let mut dr = DrConfig::none();
+        // Everything but the axis at `haic eval`'s nominal: the middle of its training range.
+        cfg.make_mid_range();
+        let mut dr = cfg.randomization.clone();
         match self {
             Axis::ObjectScale => {
                 dr.box_scale = [v, v];
@@ -150,7 +151,6 @@ impl Axis {
             Axis::TerrainYaw => {}
         }
         cfg.randomization = dr;
-        cfg.events.randomize = !matches!(self, Axis::PushForce | Axis::TerrainYaw);
         Ok(())
     }
 }

@@ -129,9 +129,8 @@ fn resolve(artifact: &PolicyArtifact, opts: &Sim2SimOptions) -> Result<Arc<TaskS
             format!("the artifact's reference has {} frames, task `{own}`'s clip {}", artifact.contract.reference.frames, spec.frames()),
         ));
     }
-    if opts.physics == Physics::Nominal {
-        spec.cfg.make_nominal();
-    }
+    // The same physics as `haic eval` under that name (its `checkpoint_eval` row runs it).
+    opts.physics.apply(&mut spec.cfg);
     if let Some(m) = opts.max_steps {
         spec.cfg.episode.max_steps = m.max(1);
     }

@@ -80,7 +80,7 @@ fn runs_that_differ_in_contact_thresholds_get_the_papers_table_in_its_order() {
     assert_eq!(r.runs[2].run.task, "default_contact_tol0.1_f0");
 
     let md = std::fs::read_to_string(out.join("contact_thresholds.md")).unwrap();
-    assert!(md.contains("nominal physics") && md.contains("1 episode per run"), "{md}");
+    assert!(md.contains("randomized physics (the table protocol") && md.contains("1 episode per run"), "{md}");
     assert!(md.contains("| ε_tol (m) | F_thr (N) | SR | E_mpbpe (mm) | E_g-mpbpe (mm) | E_mpboe (1e-3 rad) |"), "{md}");
     let rows: Vec<Vec<&str>> = md
         .lines()

@@ -65,14 +65,14 @@ fn a_report_evaluates_once_then_reads_its_cache() {
     assert_eq!(r.runs[0].run.method(), "teacher");
 
     // The cache file is where it is documented, and it is the report's evaluation.
-    let cache = a.join("eval").join("ckpt_000001_nominal_2.json");
+    let cache = a.join("eval").join("ckpt_000001_randomized_2.json");
     assert_eq!(r.runs[0].cache.as_deref(), Some(cache.as_path()));
     let cached = haic_learn::read_eval_json(&cache).unwrap();
     assert_eq!(cached.to_json(), e.to_json());
 
     // Tables: the run's row with its success rate; the skipped runs with their reasons.
     let md = std::fs::read_to_string(out.join("results.md")).unwrap();
-    assert!(md.contains("nominal physics") && md.contains("2 episodes per run"), "{md}");
+    assert!(md.contains("randomized physics (the table protocol") && md.contains("2 episodes per run"), "{md}");
     let row = md.lines().find(|l| l.starts_with("| default | teacher | tiny_a |")).unwrap_or_else(|| panic!("{md}"));
     assert!(row.contains(&format!("| {:.0}% |", 100.0 * e.success_rate)), "{row}");
     let mpbpe = e.metrics.get("E_mpbpe").unwrap();
@@ -119,7 +119,7 @@ fn a_report_evaluates_once_then_reads_its_cache() {
     j["schema"] = "haic.eval/0".into();
     std::fs::write(&cache, j.to_string()).unwrap();
     let err = haic_learn::read_eval_json(&cache).unwrap_err().to_string();
-    assert!(err.contains("ckpt_000001_nominal_2.json") && err.contains("`schema`") && err.contains(EVAL_SCHEMA), "{err}");
+    assert!(err.contains("ckpt_000001_randomized_2.json") && err.contains("`schema`") && err.contains(EVAL_SCHEMA), "{err}");
     let r3 = report(&options(vec![a.clone()], &out)).unwrap();
     assert_eq!(r3.runs[0].source, Source::Evaluated);
     assert!(r3.runs[0].note.as_deref().is_some_and(|n| n.contains("haic.eval/0")), "{:?}", r3.runs[0].note);
@@ -127,7 +127,7 @@ fn a_report_evaluates_once_then_reads_its_cache() {
     // A different episode count is another cache file.
     let r4 = report(&ReportOptions { episodes: 1, parallel: 1, ..options(vec![a.clone()], &out) }).unwrap();
     assert_eq!(r4.runs[0].source, Source::Evaluated);
-    assert!(a.join("eval").join("ckpt_000001_nominal_1.json").is_file());
+    assert!(a.join("eval").join("ckpt_000001_randomized_1.json").is_file());
 
     // Round trip of the evaluated report through its JSON text.
     let text = serde_json::to_string(&e.to_json()).unwrap();

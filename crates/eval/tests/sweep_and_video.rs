@@ -73,8 +73,10 @@ fn an_axis_changes_its_one_parameter_and_nothing_else() {
     Axis::ObjectMass.apply(3.0, &mut cfg).unwrap();
     assert!(cfg.events.randomize && !cfg.events.push);
     assert_eq!(cfg.randomization.box_mass_kg, [3.0, 3.0]);
-    assert_eq!(cfg.randomization.kp_scale, [1.0, 1.0]);
-    assert_eq!(cfg.randomization.action_delay_ms, [0.0, 0.0]);
+    // Everything else at the middle of its training range (`haic eval --physics nominal`).
+    let mid = base.cfg.randomization.middle();
+    assert_eq!(cfg.randomization.kp_scale, mid.kp_scale);
+    assert_eq!(cfg.randomization.action_delay_ms, [80.0, 80.0]);
     assert_eq!(cfg.observation.noise_joint_pos, 0.0);
     // The env's box weighs 3 kg after the reset (outside the training range 1–2 kg).
     let spec = Arc::new(TaskSpec::new(&base.name, cfg, (*base.clip).clone()).unwrap());
@@ -86,8 +88,9 @@ fn an_axis_changes_its_one_parameter_and_nothing_else() {
     assert!((m.body_mass()[b] - 3.0).abs() < 1e-9, "{}", m.body_mass()[b]);
     let mut cfg = base.cfg.clone();
     Axis::PushForce.apply(0.3, &mut cfg).unwrap();
-    assert!(cfg.events.push && !cfg.events.randomize);
+    assert!(cfg.events.push && cfg.events.randomize);
     assert_eq!(cfg.events.push_force_fraction, [0.3, 0.3]);
+    assert_eq!(cfg.randomization, mid);
     assert!(Axis::Friction.apply(0.0, &mut cfg).is_err());
     // terrain_yaw turns the platform of the default task by the value, about the vertical.
     let body_quat = |spec: &TaskSpec| {
@@ -101,7 +104,8 @@ fn an_axis_changes_its_one_parameter_and_nothing_else() {
     let dot: f64 = (0..4).map(|k| q0[k] * q1[k]).sum();
     assert!((dot.abs() - 15f64.to_radians().cos()).abs() < 1e-9, "{q0:?} {q1:?}");
     assert_eq!(p0, p1);
-    assert!(!turned.cfg.events.randomize && !turned.cfg.events.push);
+    assert!(turned.cfg.events.randomize && !turned.cfg.events.push);
+    assert_eq!(turned.cfg.randomization, mid);
     assert!(Axis::parse("gravity").unwrap_err().to_string().contains("object_scale"));
 }
 
@@ -159,7 +163,7 @@ fn students_are_swept_and_filmed_like_teachers() {
         task: None,
         data_root: haic_env::spec::default_data_root(),
         axis: Axis::ObjectMass,
-        values: vec![1.3],
+        values: vec![haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap().cfg.randomization.middle().box_mass_kg[0]],
         episodes: 1,
         parallel: 1,
         seed: 0,
@@ -167,10 +171,11 @@ fn students_are_swept_and_filmed_like_teachers() {
         out: d.join("out"),
     };
     let rows = sweep(&o).unwrap();
-    let opts = haic_learn::EvalOptions { episodes: 1, parallel: 1, threads: 1, ..Default::default() };
+    let opts = haic_learn::EvalOptions { episodes: 1, parallel: 1, threads: 1, physics: haic_learn::Physics::Nominal, ..Default::default() };
     let student = haic_learn::evaluate(&ck, &opts).unwrap();
     assert_eq!(student.actor, "student");
-    // The nominal box mass is 1.3 kg: the sweep's one row is the student's own evaluation.
+    // The sweep's value is the nominal (middle) box mass: its one row is the student's nominal
+    // evaluation.
     assert_eq!(rows[0].mpbpe_mm.0.to_bits(), student.metrics.stats[0].mean.to_bits(), "{:?} vs {}", rows[0].mpbpe_mm, student.metrics.stats[0].mean);
     let teacher = haic_learn::evaluate(&ck, &haic_learn::EvalOptions { actor: haic_learn::EvalActor::Teacher, ..opts.clone() }).unwrap();
     assert_ne!(teacher.metrics.stats[0].mean.to_bits(), student.metrics.stats[0].mean.to_bits());

@@ -18,11 +18,12 @@ pub struct ReportArgs {
     /// `curves_<column>.png`.
     #[arg(long)]
     pub out: PathBuf,
-    /// Episodes per run (each run's evaluation is cached in `RUN/eval/`).
-    #[arg(long, default_value_t = 10)]
+    /// Episodes per run, each with its own seed (each run's evaluation is cached in `RUN/eval/`).
+    #[arg(long, default_value_t = 64)]
     pub episodes: usize,
-    /// `nominal` (the tables' protocol) or `randomized`.
-    #[arg(long, default_value = "nominal")]
+    /// `randomized` (the table protocol: the training randomization, pushes and noise) or
+    /// `nominal` (a diagnostic: every randomized parameter at the middle of its range).
+    #[arg(long, default_value = "randomized")]
     pub physics: String,
     /// Evaluate every run on this task (default: each run's own).
     #[arg(long)]

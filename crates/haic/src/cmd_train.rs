@@ -66,7 +66,7 @@ pub struct TrainArgs {
     pub resume: Option<PathBuf>,
     /// With `--resume`: change one of the run's settings from the resumed iteration on,
     /// `KEY=VALUE` (repeatable). Keys: `envs` (starts fresh episodes), `mini_batches`,
-    /// `checkpoint_every`, `keep_checkpoints`, `eval_every`, and `env_state=fresh` (fresh
+    /// `checkpoint_every`, `keep_checkpoints`, `eval_every`, `eval_episodes`, and `env_state=fresh` (fresh
     /// episodes; what a checkpoint written before env states were saved needs). Recorded with
     /// its iteration in every later checkpoint and in `config.toml`.
     #[arg(long = "override", value_name = "KEY=VALUE")]
@@ -122,10 +122,16 @@ pub struct TrainArgs {
     /// BeyondMimic) or `uniform`.
     #[arg(long, default_value = "adaptive")]
     pub start_sampling: String,
-    /// Every this many iterations, a deterministic nominal episode from frame 0 goes into
-    /// log.csv (`eval_success`, `eval_episode_length`, `eval_mpbpe_mm`); 0 = never.
+    /// Every this many iterations, `--eval-episodes` deterministic episodes from frame 0 under
+    /// the table protocol (the training randomization, pushes and noise, a seed each) go into
+    /// log.csv (`eval_success` as a rate, `eval_episode_length`, `eval_mpbpe_mm` as means) and
+    /// decide `RUN/best/`; 0 = never.
     #[arg(long, default_value_t = 10)]
     pub eval_every: u64,
+    /// Episodes of each periodic evaluation (default 4: about a tenth of training's env steps at
+    /// 64 envs and `--eval-every 10`).
+    #[arg(long, default_value_t = 4)]
+    pub eval_episodes: usize,
     /// Initial action noise σ, action units (paper: 1.0). Default 0.5, the σ the authors' code
     /// resets a loaded policy to: measured on `default` (64 envs, seed 0), a residual teacher at
     /// σ 1.0 fell at step 60–78 of its deterministic frame-0 episode after 15–145 iterations,
@@ -196,7 +202,8 @@ impl Bar {
             self.student_eval = Some([l.eval_student[0], l.eval_student[1]]);
         }
         // The frame-0 episode's length, `*` when it reached the clip's end.
-        let mark = |e: [f64; 2]| format!("{:.0}{}", e[1], if e[0] == 1.0 { "*" } else { "" });
+        // The periodic evaluation's mean length, and its success rate when any episode succeeded.
+        let mark = |e: [f64; 2]| format!("{:.0}{}", e[1], if e[0] > 0.0 { format!(" ({:.0} % succeed)", 100.0 * e[0]) } else { String::new() });
         let ev = match (self.eval, self.student_eval) {
             (Some(t), Some(st)) => format!(" | frame 0: teacher {} student {}", mark(t), mark(st)),
             (Some(t), None) => format!(" | frame 0: {}", mark(t)),
@@ -364,6 +371,10 @@ pub fn run_train(a: TrainArgs, given: &[String]) -> Result<()> {
         other => bail!("--start-sampling {other}: expected `adaptive` or `uniform`"),
     };
     cfg.eval_every = a.eval_every;
+    if a.eval_episodes == 0 {
+        bail!("--eval-episodes 0: expected at least 1 (switch the evaluation off with --eval-every 0)");
+    }
+    cfg.eval_episodes = a.eval_episodes;
     cfg.ppo.init_noise_std = a.init_std;
     cfg.ppo.ignore_steps_upto = match a.step_mask.as_str() {
         "off" => None,
@@ -455,7 +466,8 @@ pub struct EvalArgs {
     /// Task (default: the checkpoint's own).
     #[arg(long)]
     pub task: Option<String>,
-    #[arg(long, default_value_t = 10)]
+    /// Episodes, each with its own seed (the table protocol: at least 64).
+    #[arg(long, default_value_t = 64)]
     pub episodes: usize,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -464,9 +476,11 @@ pub struct EvalArgs {
     /// Print JSON (`success_rate`, `metrics` {name: {mean, std}}).
     #[arg(long)]
     pub json: bool,
-    /// `nominal` (no randomization, pushes or observation noise: the tables' protocol) or
-    /// `randomized` (the task's training randomization).
-    #[arg(long, default_value = "nominal")]
+    /// `randomized` (the table protocol, the authors': the task's training randomization —
+    /// delay, gains, masses, friction, object properties — pushes and observation noise) or
+    /// `nominal` (a diagnostic: every randomized parameter at the middle of its training range,
+    /// the action delay included, no pushes, no noise).
+    #[arg(long, default_value = "randomized")]
     pub physics: String,
     /// Also write the first `--video-episodes` episodes as videos into this folder
     /// (`episode_<i>.mp4`, with the reference ghost).

@@ -117,11 +117,13 @@ fn a_policy_only_actor_trains_evaluates_and_exports_a_runtime_artifact() {
     assert!(ev.status.success(), "{}", String::from_utf8_lossy(&ev.stderr));
     let v: serde_json::Value = serde_json::from_slice(&ev.stdout).unwrap();
     assert!(v["metrics"]["E_g_mpbpe"]["mean"].is_number(), "{v}");
-    assert_eq!(v["physics"], "nominal", "{v}");
-    assert!(v["endings"].is_object(), "{v}");
-    let ev = haic().args(["eval", "--episodes", "1", "--json", "--physics", "randomized", "--checkpoint"]).arg(&out).output().unwrap();
-    let v: serde_json::Value = serde_json::from_slice(&ev.stdout).unwrap();
+    // The table protocol by default; `nominal` is the mid-range diagnostic, named as such.
     assert_eq!(v["physics"], "randomized", "{v}");
+    assert!(v["endings"].is_object(), "{v}");
+    let ev = haic().args(["eval", "--episodes", "1", "--json", "--physics", "nominal", "--checkpoint"]).arg(&out).output().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&ev.stdout).unwrap();
+    assert_eq!(v["physics"], "nominal", "{v}");
+    assert!(v["physics_detail"].as_str().unwrap().contains("middle of its training range"), "{v}");
     let bad = haic().args(["eval", "--episodes", "1", "--physics", "noisy", "--checkpoint"]).arg(&out).output().unwrap();
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("nominal"));
     let onnx = out.join("export/policy.onnx");
@@ -135,20 +137,23 @@ fn a_policy_only_actor_trains_evaluates_and_exports_a_runtime_artifact() {
 
 #[test]
 fn trivial_baselines_evaluate_like_a_checkpoint() {
-    // Standing still on `default` under nominal physics lasts until the clip lifts the box, which
-    // stays on its platform, and the object-position rule ends it `min_steps` (25) steps later —
-    // 249 steps, far beyond a fall (the default task has no contact-lost rule, default.toml);
-    // the reference-target policy tracks better.
+    // Under the nominal diagnostic (mid-range parameters, 80 ms of delay) the reference-target
+    // policy tracks the clip until it lifts the box, which it does not hold: the object-position
+    // rule ends it `min_steps` (25) steps later, 249 steps (the default task has no contact-lost
+    // rule, default.toml). Standing still drifts off the reference sooner (measured: 136 steps,
+    // a body-position ending).
     let run = |b: &str| -> serde_json::Value {
-        let o = haic().args(["eval", "--baseline", b, "--task", "default", "--episodes", "1", "--json"]).output().unwrap();
+        let o = haic().args(["eval", "--baseline", b, "--task", "default", "--episodes", "1", "--json", "--physics", "nominal"]).output().unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         serde_json::from_slice(&o.stdout).unwrap()
     };
     let (zero, reference) = (run("zero"), run("reference"));
     assert_eq!(zero["checkpoint"], "baseline:zero");
-    assert!(zero["mean_episode_length"].as_f64().unwrap() > 200.0, "{zero}");
-    assert_eq!(zero["endings"]["object_pos"], 1, "{zero}");
-    assert!(reference["metrics"]["E_mpbpe"]["mean"].as_f64().unwrap() < zero["metrics"]["E_mpbpe"]["mean"].as_f64().unwrap(), "{reference} vs {zero}");
+    assert!(reference["mean_episode_length"].as_f64().unwrap() > 200.0, "{reference}");
+    assert_eq!(reference["endings"]["object_pos"], 1, "{reference}");
+    assert!(zero["mean_episode_length"].as_f64().unwrap() < reference["mean_episode_length"].as_f64().unwrap(), "{zero}");
+    // It follows the clip's joints (measured E_mpjpe 63 against standing still's 132 × 1e-3 rad).
+    assert!(reference["metrics"]["E_mpjpe"]["mean"].as_f64().unwrap() < zero["metrics"]["E_mpjpe"]["mean"].as_f64().unwrap(), "{reference} vs {zero}");
     let bad = haic().args(["eval", "--baseline", "random", "--task", "default"]).output().unwrap();
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("zero"));
 }

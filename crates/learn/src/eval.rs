@@ -50,9 +50,11 @@ pub struct TeacherPolicy {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Physics {
-    /// No randomization, pushes or observation noise (the tables' protocol).
+    /// A diagnostic: no pushes or observation noise, and every randomized parameter at the middle
+    /// of its training range, the action delay included ([`haic_env::TaskConfig::make_mid_range`]).
     Nominal,
-    /// The task's training randomization, pushes and noise.
+    /// The tables' protocol (the authors' evaluation): the task's training randomization
+    /// (delay, gains, masses, friction, object properties), pushes and observation noise.
     Randomized,
 }
 
@@ -64,6 +66,22 @@ impl Physics {
             Physics::Randomized => "randomized",
         }
     }
+    /// What the name stands for, as the JSON's `physics_detail` and the report state it.
+    pub fn detail(self) -> &'static str {
+        match self {
+            Physics::Nominal => "diagnostic: every randomized parameter at the middle of its training range (action delay included), no pushes, no observation noise",
+            Physics::Randomized => "the table protocol: the training randomization, pushes and observation noise",
+        }
+    }
+
+    /// Puts `cfg` under this physics (the one place every evaluation, film and trace of a
+    /// checkpoint does so).
+    pub fn apply(self, cfg: &mut haic_env::TaskConfig) {
+        if self == Physics::Nominal {
+            cfg.make_mid_range();
+        }
+    }
+
     /// Parses [`Physics::as_str`].
     pub fn parse(s: &str) -> Option<Self> {
         match s {
@@ -208,11 +226,11 @@ impl Default for EvalOptions {
         EvalOptions {
             task: None,
             data_root: haic_env::spec::default_data_root(),
-            episodes: 10,
+            episodes: 64,
             seed: 0,
             threads: 0,
             parallel: 16,
-            physics: Physics::Nominal,
+            physics: Physics::Randomized,
             actor: EvalActor::Auto,
             start_frame: 0,
         }
@@ -235,7 +253,7 @@ pub struct MetricEntry {
 /// The version of the JSON that [`EvalReport::to_json`] writes and its `Deserialize` reads
 /// (the `schema` field). Every field, its unit and meaning: [`crate::eval_json`] and
 /// `docs/eval-json.md`. A change of an existing field's meaning or unit bumps the number.
-pub const EVAL_SCHEMA: &str = "haic.eval/1";
+pub const EVAL_SCHEMA: &str = "haic.eval/2";
 
 /// The result of [`evaluate`]. Deserializes from its [`EvalReport::to_json`] (checked against
 /// [`EVAL_SCHEMA`], see [`crate::eval_json`]).
@@ -346,6 +364,7 @@ impl EvalReport {
             "iteration": self.iteration,
             "episodes": self.episodes,
             "physics": self.physics.as_str(),
+            "physics_detail": self.physics.detail(),
             "success_rate": self.success_rate,
             "glide_rate": self.glide_rate,
             "mean_episode_length": self.mean_episode_length,
@@ -483,9 +502,7 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Lea
     // Stage 2's `ac` is the student; its frozen teacher is kept under `teacher`.
     let mut policy = crate::policy::teacher_of(&lc, threads)?;
     let mut spec = spec;
-    if opts.physics == Physics::Nominal {
-        spec.cfg.make_nominal();
-    }
+    opts.physics.apply(&mut spec.cfg);
     let spec = Arc::new(spec);
     let skate = is_skateboard(&spec);
     let mut act = |v: &VecEnv, _: &BatchStep<'_>, out: &mut [f32]| policy.act_env(v, out);
@@ -519,9 +536,7 @@ fn evaluate_student(lc: &LoadedCheckpoint, mut spec: TaskSpec, opts: &EvalOption
             spec.layout.policy.dim()
         )));
     }
-    if opts.physics == Physics::Nominal {
-        spec.cfg.make_nominal();
-    }
+    opts.physics.apply(&mut spec.cfg);
     let spec = Arc::new(spec);
     let skate = is_skateboard(&spec);
     let n_obj = policy.world_model.num_objects();
@@ -617,9 +632,7 @@ pub fn evaluate_baseline(task: &str, baseline: Baseline, opts: &EvalOptions) -> 
         return Err(LearnError::Config("episodes must be ≥ 1".into()));
     }
     let mut spec = TaskSpec::builtin(task, &opts.data_root)?;
-    if opts.physics == Physics::Nominal {
-        spec.cfg.make_nominal();
-    }
+    opts.physics.apply(&mut spec.cfg);
     let spec = Arc::new(spec);
     let skate = is_skateboard(&spec);
     let threads = resolve_threads(opts.threads);

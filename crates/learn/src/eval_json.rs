@@ -1,16 +1,17 @@
 //! The evaluation JSON: what [`EvalReport::to_json`] writes (`haic eval --json`, the cache of
 //! `haic report`) and what `EvalReport`'s `Deserialize` and [`read_eval_json`] read back.
 //!
-//! Schema `haic.eval/1` ([`EVAL_SCHEMA`]), one JSON object:
+//! Schema `haic.eval/2` ([`EVAL_SCHEMA`]), one JSON object:
 //!
 //! | field | type | unit | meaning |
 //! |---|---|---|---|
-//! | `schema` | string | – | `"haic.eval/1"`; a reader refuses any other value, and a missing one |
+//! | `schema` | string | – | `"haic.eval/2"`; a reader refuses any other value, and a missing one (version 1 meant by `nominal` the unperturbed physics: no delay, no randomization) |
 //! | `task` | string | – | the task evaluated (its name) |
 //! | `checkpoint` | string | – | the checkpoint file, as it was opened (`baseline:zero` / `baseline:reference` for a baseline) |
 //! | `iteration` | integer | PPO iterations | the checkpoint's training iteration (0 for a baseline) |
 //! | `episodes` | integer | episodes | episodes run |
-//! | `physics` | string | – | `nominal` (no randomization, pushes or observation noise) or `randomized` (the task's training randomization) |
+//! | `physics` | string | – | `randomized` (the table protocol: the task's training randomization, pushes and observation noise, a seed per episode) or `nominal` (a diagnostic: every randomized parameter at the middle of its training range, action delay included, no pushes, no noise) |
+//! | `physics_detail` | string | – | that sentence, for a reader of the file (written, not read) |
 //! | `success_rate` | number | fraction 0–1 | episodes that reached the clip's end without termination (skateboard: and glided) |
 //! | `glide_rate` | number or null | fraction 0–1 | skateboard only: episodes with a foot on the board for more than 1 s at a stretch; null otherwise |
 //! | `mean_episode_length` | number | control steps (50 Hz) | mean episode length |

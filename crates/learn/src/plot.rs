@@ -63,9 +63,9 @@ pub const PANELS: [(&str, &str); 12] = [
     ("mean_reward", "reward per step"),
     ("mean_episode_return", "episode return"),
     ("success_rate", "success rate (training)"),
-    ("eval_success", "nominal eval success, frame 0"),
-    ("eval_episode_length", "nominal eval length (steps)"),
-    ("eval_mpbpe_mm", "nominal eval E_mpbpe (mm)"),
+    ("eval_success", "periodic eval success rate, frame 0"),
+    ("eval_episode_length", "periodic eval mean length (steps)"),
+    ("eval_mpbpe_mm", "periodic eval E_mpbpe (mm)"),
     ("start_entropy", "start sampling entropy"),
     ("value_loss", "value loss"),
     ("surrogate_loss", "surrogate loss"),
@@ -80,8 +80,8 @@ pub const STAGE1_PANELS: [(&str, &str); 6] = [
     ("wm/privilege_loss", "world model: latent MSE"),
     ("wm/pos_m", "world model: position error (m)"),
     ("distill/action_mse", "distill: action-mean MSE"),
-    ("eval_student/success", "student nominal eval success"),
-    ("eval_student/episode_length", "student nominal eval length"),
+    ("eval_student/success", "student periodic eval success rate"),
+    ("eval_student/episode_length", "student periodic eval length"),
 ];
 
 /// Renders [`PANELS`] (and [`STAGE1_PANELS`] for a stage-1 log) of `hist` against `iteration`

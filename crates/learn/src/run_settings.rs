@@ -31,6 +31,12 @@ pub struct RunSettings {
     pub keep_checkpoints: Option<usize>,
     /// Periodic frame-0 evaluation every this many iterations (0 = never).
     pub eval_every: u64,
+    /// Episodes of each periodic evaluation (absent in settings saved before it: 1).
+    #[serde(default = "one")]
+    pub eval_episodes: usize,
+    /// Their physics (absent: `nominal`, the earlier single-episode protocol).
+    #[serde(default = "nominal")]
+    pub eval_physics: crate::Physics,
     /// Adaptive start-frame sampling (`None` = uniform random starts).
     pub start_sampling: Option<haic_env::StartSamplingConfig>,
     /// Every resume of this run, oldest first.
@@ -66,7 +72,7 @@ pub struct Override {
 }
 
 /// Keys `--override` accepts.
-pub const OVERRIDABLE: [&str; 6] = ["envs", "mini_batches", "checkpoint_every", "keep_checkpoints", "eval_every", "env_state"];
+pub const OVERRIDABLE: [&str; 7] = ["envs", "mini_batches", "checkpoint_every", "keep_checkpoints", "eval_every", "eval_episodes", "env_state"];
 
 /// Splits `key=value` (hyphens in the key read as underscores) and checks the key.
 ///
@@ -84,6 +90,14 @@ pub fn parse_override(text: &str) -> Result<(String, String), LearnError> {
         )));
     }
     Ok((k, v.trim().to_string()))
+}
+
+fn one() -> usize {
+    1
+}
+
+fn nominal() -> crate::Physics {
+    crate::Physics::Nominal
 }
 
 fn positive(key: &str, v: &str, allow_zero: bool) -> Result<u64, LearnError> {
@@ -104,6 +118,8 @@ impl RunSettings {
             checkpoint_every: cfg.checkpoint_every,
             keep_checkpoints: cfg.keep_checkpoints,
             eval_every: cfg.eval_every,
+            eval_episodes: cfg.eval_episodes,
+            eval_physics: cfg.eval_physics,
             start_sampling: cfg.start_sampling,
             resumes: Vec::new(),
         }
@@ -140,6 +156,11 @@ impl RunSettings {
             "eval_every" => {
                 let from = self.eval_every.to_string();
                 self.eval_every = positive(key, value, true)?;
+                rec(from)
+            }
+            "eval_episodes" => {
+                let from = self.eval_episodes.to_string();
+                self.eval_episodes = positive(key, value, false)? as usize;
                 rec(from)
             }
             other => return Err(LearnError::Config(format!("--override {other}: not a setting of the run ({})", OVERRIDABLE.join(", ")))),
@@ -209,6 +230,7 @@ impl RunValues {
                 ("checkpoint_every", r.checkpoint_every.to_string()),
                 ("keep_checkpoints", r.keep_checkpoints.map_or("all".into(), |k| k.to_string())),
                 ("eval_every", r.eval_every.to_string()),
+                ("eval_episodes", r.eval_episodes.to_string()),
                 ("start_sampling", if r.start_sampling.is_some() { "adaptive" } else { "uniform" }.to_string()),
             ]);
         }
@@ -234,6 +256,7 @@ impl RunValues {
             ("checkpoint_every", cfg.checkpoint_every.to_string()),
             ("keep_checkpoints", cfg.keep_checkpoints.map_or("all".into(), |k| k.to_string())),
             ("eval_every", cfg.eval_every.to_string()),
+            ("eval_episodes", cfg.eval_episodes.to_string()),
             ("start_sampling", if cfg.start_sampling.is_some() { "adaptive" } else { "uniform" }.to_string()),
         ];
         if let Some(s1) = &cfg.stage1 {
@@ -249,7 +272,7 @@ mod tests {
     use super::*;
 
     fn settings() -> RunSettings {
-        RunSettings { num_envs: 8, checkpoint_every: 5, keep_checkpoints: Some(3), eval_every: 10, start_sampling: None, resumes: Vec::new() }
+        RunSettings { num_envs: 8, checkpoint_every: 5, keep_checkpoints: Some(3), eval_every: 10, eval_episodes: 4, eval_physics: crate::Physics::Randomized, start_sampling: None, resumes: Vec::new() }
     }
 
     #[test]
@@ -292,7 +315,7 @@ mod tests {
             writer: String::new(),
             stage1: None,
             stage2: None,
-            run: Some(RunSettings { num_envs: 8, checkpoint_every: 5, keep_checkpoints: Some(3), eval_every: 0, start_sampling: None, resumes: Vec::new() }),
+            run: Some(RunSettings { num_envs: 8, checkpoint_every: 5, keep_checkpoints: Some(3), eval_every: 0, eval_episodes: 4, eval_physics: crate::Physics::Randomized, start_sampling: None, resumes: Vec::new() }),
         };
         let (run, line) = (RunValues::of_run(&meta), RunValues::of_config(&cfg, "teacher"));
         assert_eq!(run, line, "the same settings read the same from both sides");

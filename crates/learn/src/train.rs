@@ -95,9 +95,17 @@ pub struct TrainConfig {
     pub pregrasp_s: f64,
     /// Adaptive start-frame sampling over 1 s bins (`None` = uniform random starts).
     pub start_sampling: Option<haic_env::StartSamplingConfig>,
-    /// Every this many iterations, one deterministic episode from frame 0 under nominal physics
-    /// (no randomization, pushes or noise) goes into `log.csv` (`eval_*` columns); 0 = never.
+    /// Every this many iterations, [`TrainConfig::eval_episodes`] deterministic episodes from
+    /// frame 0 under [`TrainConfig::eval_physics`] go into `log.csv` (`eval_*` columns: success
+    /// rate, mean length, mean E_mpbpe) and decide `RUN/best/`; 0 = never.
     pub eval_every: u64,
+    /// Episodes of each periodic evaluation, each with its own seed (the same seeds every time,
+    /// so evaluations compare policies on the same draws). Default 4: at 64 envs and the default
+    /// cadence about a tenth of the training's env steps.
+    pub eval_episodes: usize,
+    /// Physics of the periodic evaluation: [`crate::Physics::Randomized`] (the table protocol,
+    /// default) or [`crate::Physics::Nominal`] (the mid-range diagnostic).
+    pub eval_physics: crate::Physics,
     /// When resuming: `Some(on)` requires the checkpoint's actor to have (`true`) or lack
     /// (`false`) the privileged encoder and refuses it otherwise, naming both; `None` takes the
     /// checkpoint's. (`haic train --resume … --priv-encoder on|off` sets it; a fresh run takes
@@ -153,6 +161,8 @@ impl TrainConfig {
             pregrasp_s: 0.0,
             start_sampling: None,
             eval_every: 0,
+            eval_episodes: 4,
+            eval_physics: crate::Physics::Randomized,
             resume_priv_encoder: None,
             stage1: None,
             teacher: None,
@@ -207,15 +217,15 @@ pub struct IterLog {
     pub clip_fraction: f64,
     /// Mean gradient norm before clipping.
     pub grad_norm: f64,
-    /// Nominal evaluation from frame 0 (see [`TrainConfig::eval_every`]): 1 = success, 0 = not,
-    /// NaN when not run this iteration.
+    /// The periodic evaluation from frame 0 (see [`TrainConfig::eval_every`]): its success rate
+    /// 0–1 (one episode: 1 = success, 0 = not), NaN when not run this iteration.
     pub eval_success: f64,
-    /// Its episode length, control steps (NaN when not run).
+    /// Its mean episode length, control steps (NaN when not run).
     pub eval_episode_length: f64,
-    /// Its E_mpbpe, mm (NaN when not run).
+    /// Its mean E_mpbpe, mm (NaN when not run).
     pub eval_mpbpe_mm: f64,
-    /// The student's nominal frame-0 evaluation in stage 1 and 2 (in stage 2 the same as
-    /// `eval_*`, the student being the acting policy): `[success 0/1, length in control steps,
+    /// The student's periodic evaluation in stage 1 and 2 (in stage 2 the same as `eval_*`, the
+    /// student being the acting policy): `[success rate, mean length in control steps, mean
     /// E_mpbpe in mm]`, NaN when not run; columns [`STUDENT_EVAL_COLUMNS`].
     pub eval_student: [f64; 3],
     /// Normalized entropy of the start-frame distribution (1 = uniform).
@@ -695,7 +705,7 @@ impl Trainer {
             s
         });
         let mut eval_cfg = spec.cfg.clone();
-        eval_cfg.make_nominal();
+        settings.eval_physics.apply(&mut eval_cfg);
         // The clip is already cut to the task's segment.
         eval_cfg.episode.clip_frames = None;
         let eval_spec = Arc::new(TaskSpec::new(&spec.name, eval_cfg, (*spec.clip).clone())?);
@@ -1028,14 +1038,17 @@ impl Trainer {
         self.finish(it, t_start, episodes, reward_sum, times, st, stage1)
     }
 
-    /// The nominal frame-0 evaluation of `pol` (one deterministic episode of the eval task, the
-    /// run's seed): `[success 0/1, length in control steps, E_mpbpe in mm]`.
+    /// The periodic evaluation of `pol`: [`RunSettings::eval_episodes`] deterministic episodes
+    /// from frame 0 of the eval task under [`RunSettings::eval_physics`], side by side, seeded by
+    /// the run's seed: `[success rate, mean length in control steps, mean E_mpbpe in mm]`.
     fn eval_frame0(&self, pol: &mut dyn crate::policy::EvalPolicy) -> Result<[f64; 3], LearnError> {
-        let (infos, records) = crate::eval::run_episodes(pol, &self.eval_spec, 1, 1, self.state.seed, 1)?;
+        let n = self.settings.eval_episodes.max(1);
+        let (infos, records) = crate::eval::run_episodes(pol, &self.eval_spec, n, n, self.state.seed, 1)?;
         let (mut succ, mut len) = (f64::NAN, f64::NAN);
-        if let Some(info) = infos.first() {
-            succ = episode_success(info, self.skateboard) as u8 as f64;
-            len = info.length as f64;
+        if !infos.is_empty() {
+            let k = infos.len() as f64;
+            succ = infos.iter().filter(|i| episode_success(i, self.skateboard)).count() as f64 / k;
+            len = infos.iter().map(|i| i.length as f64).sum::<f64>() / k;
         }
         let m = haic_core::metrics::MetricSummary::from_episodes(&records);
         let mpbpe = m.stats.iter().find(|s| s.name == "E_mpbpe").map_or(f64::NAN, |s| s.mean);
@@ -1860,6 +1873,14 @@ mod tests {
         let tr = Trainer::new(&c).unwrap();
         assert!(tr.contract.residual_actions);
         assert!((tr.ppo.cfg.actor_output_gain - 0.01).abs() < 1e-9);
+        // The periodic evaluation runs the table protocol (the training randomization, pushes,
+        // noise), 4 episodes; asked for, the nominal diagnostic at the middle of every range.
+        assert_eq!((tr.settings.eval_episodes, tr.settings.eval_physics), (4, crate::Physics::Randomized));
+        assert_eq!(tr.eval_spec.cfg.events, tr.spec().cfg.events);
+        assert_eq!(tr.eval_spec.cfg.randomization, tr.spec().cfg.randomization);
+        let nominal = Trainer::new(&TrainConfig { eval_physics: crate::Physics::Nominal, ..cfg(&tmp("residual_nominal"), 1) }).unwrap();
+        assert!(!nominal.eval_spec.cfg.events.push && nominal.eval_spec.cfg.randomization.action_delay_ms == [80.0, 80.0]);
+        drop(nominal);
         // Untrained: the deterministic action is the reference action within a few hundredths.
         let mut pol = crate::eval::TeacherPolicy::from_actor_critic(&tr.ppo.ac, true, 1);
         let mut a = vec![0f32; 4 * NUM_ACTIONS];
@@ -1871,7 +1892,7 @@ mod tests {
         let mut rows = Vec::new();
         let s = train(c, &mut |r| rows.push(r.clone())).unwrap();
         let r = &rows[0];
-        assert!(r.eval_success == 0.0 || r.eval_success == 1.0);
+        assert!((0.0..=1.0).contains(&r.eval_success), "a success rate: {}", r.eval_success);
         assert!(r.eval_episode_length >= 1.0 && r.eval_mpbpe_mm.is_finite(), "{r:?}");
         assert!(r.start_entropy > 0.0 && r.start_entropy <= 1.0 + 1e-9);
         let log = std::fs::read_to_string(d.join("log.csv")).unwrap();

@@ -121,18 +121,18 @@ fn the_periodic_evaluation_of_both_stages_is_the_student_haic_eval_sees_and_stag
     train(s1cfg, &mut |_| {}).unwrap();
     let (head, rows) = log_rows(&s1);
     assert_eq!(rows.len(), 2, "stage 1 ran iterations 2 and 3");
-    // The last row's student evaluation is the frame-0 episode `haic eval` runs on the checkpoint
-    // written at that iteration (nominal physics, the run's seed).
-    let one = EvalOptions { episodes: 1, parallel: 1, threads: 1, seed: 7, actor: EvalActor::Student, ..Default::default() };
+    // The last row's student evaluation is the one `haic eval` runs on the checkpoint written at
+    // that iteration: 4 episodes side by side under the table protocol, the run's seed.
+    let one = EvalOptions { episodes: 4, parallel: 4, threads: 1, seed: 7, actor: EvalActor::Student, ..Default::default() };
     let ev = evaluate(&s1, &one).unwrap();
     let last = rows.last().unwrap();
-    assert_eq!(field(&head, last, "eval_student/episode_length"), ev.per_episode[0].0 as f64);
+    assert_eq!(field(&head, last, "eval_student/episode_length"), ev.mean_episode_length);
     assert_eq!(field(&head, last, "eval_student/success"), ev.success_rate);
     let mpbpe = ev.metrics.stats.iter().find(|s| s.name == "E_mpbpe").unwrap().mean;
     assert!((field(&head, last, "eval_student/mpbpe_mm") - mpbpe).abs() < 1e-9, "{mpbpe}");
     // The teacher's columns evaluate the teacher, another policy.
     let te = evaluate(&s1, &EvalOptions { actor: EvalActor::Teacher, ..one.clone() }).unwrap();
-    assert_eq!(field(&head, last, "eval_episode_length"), te.per_episode[0].0 as f64);
+    assert_eq!(field(&head, last, "eval_episode_length"), te.mean_episode_length);
     assert!(!s1.join("best").exists(), "stage 1 keeps no best/ (a save would hard-copy its EMA adapters)");
 
     let s2cfg = TrainConfig { finetune_from: Some(s1.clone()), stage2: Some(Stage2Config::default()), eval_every: 1, ..teacher(&s2, 5) };
@@ -146,7 +146,7 @@ fn the_periodic_evaluation_of_both_stages_is_the_student_haic_eval_sees_and_stag
         }
     }
     let ev2 = evaluate(&s2, &one).unwrap();
-    assert_eq!(field(&head, rows.last().unwrap(), "eval_student/episode_length"), ev2.per_episode[0].0 as f64);
+    assert_eq!(field(&head, rows.last().unwrap(), "eval_student/episode_length"), ev2.mean_episode_length);
     // best/ holds the student's best periodic evaluation, as a loadable stage-2 checkpoint.
     let rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(s2.join("best/record.json")).unwrap()).unwrap();
     let it = rec["iteration"].as_u64().unwrap();
