@@ -441,3 +441,34 @@ fn losing_a_labelled_contact_ends_the_episode() {
     let (steps, why) = run(0.0, 1e9);
     assert!(steps > min_steps && why != Some(haic_env::Termination::ContactLost), "{steps} {why:?}");
 }
+
+/// The object terminations switch off at 0 (the authors' cart and skateboard tasks): standing
+/// still on the unperturbed `default` task ends by the object-position rule once the clip lifts
+/// the box that stays on its platform; with `object_pos = object_ori = 0` the same episode
+/// outlasts that step and ends by no object rule.
+#[test]
+fn object_terminations_are_off_at_zero() {
+    let episode = |off: bool| -> haic_env::EpisodeInfo {
+        let mut spec = TaskSpec::builtin("default", &default_data_root()).unwrap();
+        spec.cfg.make_nominal();
+        if off {
+            spec.cfg.terminations.object_pos = 0.0;
+            spec.cfg.terminations.object_ori = 0.0;
+        }
+        let mut v = VecEnv::new(Arc::new(spec), 1, 3, 1).unwrap();
+        v.reset_all(Some(0));
+        let zero = vec![0f32; 23];
+        for _ in 0..400 {
+            v.step(&zero).unwrap();
+            if let Some(e) = v.drain_episodes().pop() {
+                return e;
+            }
+        }
+        panic!("no episode ended in 400 steps");
+    };
+    let on = episode(false);
+    assert_eq!(on.termination, Some(haic_env::Termination::ObjectPos), "{on:?}");
+    let off = episode(true);
+    assert!(!matches!(off.termination, Some(haic_env::Termination::ObjectPos | haic_env::Termination::ObjectOri)), "{off:?}");
+    assert!(off.length > on.length, "{} vs {}", off.length, on.length);
+}

@@ -56,6 +56,11 @@ pub struct Stage2Config {
     /// before this field) = none.
     #[serde(default)]
     pub teacher_feedforward: haic_env::Feedforward,
+    /// The student's action σ at the handover, action units: the authors' `ppo_haic_finetune`
+    /// resets a loaded policy's σ to 0.5, whatever the distilled σ (the teacher's, which PPO may
+    /// have shrunk far below it). `None` keeps the distilled σ. Default 0.5; used at the handover
+    /// only (a resume keeps the run's σ).
+    pub init_std: Option<f32>,
 }
 
 impl Default for Stage2Config {
@@ -66,6 +71,7 @@ impl Default for Stage2Config {
             mini_batches: 8,
             teacher_residual_actions: true,
             teacher_feedforward: haic_env::Feedforward::NONE,
+            init_std: Some(0.5),
         }
     }
 }
@@ -79,6 +85,11 @@ impl Stage2Config {
         self.world_model.validate()?;
         if self.mini_batches == 0 {
             return Err(LearnError::Config("stage 2: `mini_batches` must be ≥ 1".into()));
+        }
+        if let Some(s) = self.init_std {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(LearnError::Config(format!("stage 2: `init_std` = {s}: expected a σ > 0 in action units (or none: keep the distilled σ)")));
+            }
         }
         Ok(())
     }
@@ -154,7 +165,10 @@ impl Stage2 {
     pub fn handover(cfg: Stage2Config, teacher: Ppo, s1: Stage1, threads: usize) -> Result<(Ppo, Self), LearnError> {
         cfg.validate()?;
         let p = s1.world_model.policy_dim();
-        let student = s1.distiller.student;
+        let mut student = s1.distiller.student;
+        if let Some(s) = cfg.init_std {
+            student.dist.log_std.values.fill(s.ln());
+        }
         let lr = teacher.adam.lr;
         let ac = ActorCritic {
             actor: TeacherActor { mlp: student.mlp, encoder: None },
@@ -444,6 +458,14 @@ mod tests {
         assert_eq!(s.policy_norm.mean(), &teacher.ac.actor_norm.mean()[..p]);
         assert_eq!(s.policy_norm.var(), &teacher.ac.actor_norm.var()[..p]);
         assert_eq!(tr.ppo.ac.actor.mlp, st1.distiller.student.mlp);
+        // σ is reset to the authors' 0.5 (the distilled one is the teacher's).
+        assert!(tr.ppo.ac.dist.std().iter().all(|&s| (s - 0.5).abs() < 1e-6), "{:?}", tr.ppo.ac.dist.std());
+        assert_ne!(st1.distiller.student.dist.log_std.values, tr.ppo.ac.dist.log_std.values);
+        let kept = Trainer::new(&TrainConfig { stage2: Some(Stage2Config { init_std: None, ..Default::default() }), ..finetune(&s1, &tmp("s2_kept"), 3, 0) }).unwrap();
+        assert_eq!(kept.ppo.ac.dist.log_std.values, st1.distiller.student.dist.log_std.values);
+        drop(kept);
+        let bad = Stage2Config { init_std: Some(0.0), ..Default::default() };
+        assert!(bad.validate().unwrap_err().to_string().contains("init_std"));
         assert!(tr.ppo.ac.actor.encoder.is_none());
         assert_eq!(tr.ppo.ac.actor_in(), p + 256);
         assert_eq!(tr.ppo.adam.lr, teacher.adam.lr);
