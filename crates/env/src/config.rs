@@ -145,6 +145,13 @@ pub struct ObservationConfig {
     pub noise_object_state: f64,
     /// Whether the actor group includes the objects' canonical point clouds.
     pub point_cloud: bool,
+    /// Whether the privileged group includes each object's points posed by its true pose in the
+    /// robot root frame (`object_points_i`, 128 × 3, `R·P + p` of the clip's object points): the
+    /// shape the authors' privileged encoder (`encoder_priv`) reads besides the object state,
+    /// so the latent the privilege adapter learns to predict carries the geometry. On for the
+    /// paper's tasks (their TOML files); absent = off (`default`, and every run trained before).
+    #[serde(default)]
+    pub privileged_object_points: bool,
 }
 
 /// An exp-kernel or penalty term: weight and its parameters.
@@ -539,6 +546,11 @@ mod tests {
             let t = builtin_task(name).unwrap().terminations;
             assert_eq!((t.object_pos, t.object_ori), (0.5, 0.8), "{name}");
         }
+        // The paper's tasks give the privileged encoder the objects' posed points; ours does not.
+        for name in task_names().filter(|n| *n != "default") {
+            assert!(builtin_task(name).unwrap().observation.privileged_object_points, "{name}");
+        }
+        assert!(!builtin_task("default").unwrap().observation.privileged_object_points);
         assert_eq!(builtin_task("default").unwrap().clip, "embedded:default");
     }
 

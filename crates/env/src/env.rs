@@ -939,6 +939,27 @@ impl Env {
                 w.push(x + n);
             }
         }
+        if o.privileged_object_points {
+            // The clip's object points posed by the true object pose, root frame: R·P + p with the
+            // pose `object_state` gives (clean: privileged), what the authors' encoder_priv reads.
+            let (rp, rq) = (s.body_pos[0], s.body_quat[0]);
+            for (i, ob) in spec.objects.iter().enumerate() {
+                let p = quat_rotate_inv(rq, sub(s.obj_pos[i], rp));
+                let rel = quat_mul(quat_conj(rq), s.obj_quat[i]);
+                match clip.object_points() {
+                    Some(pts) => {
+                        for q in pts.object(ob.index) {
+                            w.push3(add(quat_rotate(rel, *q), p));
+                        }
+                    }
+                    None => {
+                        for _ in 0..POINTS_PER_OBJECT {
+                            w.push3([0.0; 3]);
+                        }
+                    }
+                }
+            }
+        }
         let effort = haic_core::robot::JOINT_MOTORS;
         for j in 0..NUM_JOINTS {
             w.push(self.tau[j] / effort[j].effort_limit_nm());

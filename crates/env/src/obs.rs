@@ -10,7 +10,8 @@
 //! * `privileged` — what only the simulator knows (paper table, "Privileged"): clean histories,
 //!   root linear velocity, key body velocities and heights, future reference root state, current
 //!   vs reference differences, each object's state relative to the robot root (with linear and
-//!   angular acceleration), applied actions and torques, randomized dynamics parameters.
+//!   angular acceleration), with `privileged_object_points` each object's points posed by its true
+//!   pose in the root frame, applied actions and torques, randomized dynamics parameters.
 //!   The teacher's actor and the critic read `policy ++ privileged`. `[num_envs, privileged_dim]`.
 //! * `world_model` — the regression target of the dynamics-aware world model: per object, its
 //!   state in the robot root frame, clean. `[num_envs, 21 · num_objects]`.
@@ -100,6 +101,11 @@ impl ObsLayout {
         ];
         for i in 0..n_obj {
             privileged.push(t(format!("object_state_{i}"), OBJECT_STATE_DIM));
+        }
+        if o.privileged_object_points {
+            for i in 0..n_obj {
+                privileged.push(t(format!("object_points_{i}"), 3 * POINTS_PER_OBJECT));
+            }
         }
         privileged.push(t("applied_torque", NUM_JOINTS));
         privileged.push(t("applied_action", NUM_ACTIONS));

@@ -472,3 +472,44 @@ fn object_terminations_are_off_at_zero() {
     assert!(!matches!(off.termination, Some(haic_env::Termination::ObjectPos | haic_env::Termination::ObjectOri)), "{off:?}");
     assert!(off.length > on.length, "{} vs {}", off.length, on.length);
 }
+
+/// `privileged_object_points`: the privileged term `object_points_i` is the clip's object points
+/// posed by the object's true pose in the root frame — `R·P + p` with the rotation (6D, first two
+/// matrix columns) and position of the same row's `object_state_i` — and it is absent without the
+/// switch.
+#[test]
+fn the_privileged_object_points_are_the_clip_points_at_the_true_pose() {
+    let root = default_data_root();
+    let mut spec = TaskSpec::builtin("default", &root).unwrap();
+    let plain = spec.layout.privileged.clone();
+    assert!(plain.terms.iter().all(|t| !t.name.starts_with("object_points")));
+    spec.cfg.make_nominal();
+    spec.cfg.observation.privileged_object_points = true;
+    let spec = Arc::new(TaskSpec::new(&spec.name.clone(), spec.cfg.clone(), (*spec.clip).clone()).unwrap());
+    let lay = &spec.layout.privileged;
+    assert_eq!(lay.dim(), plain.dim() + spec.objects.len() * 3 * 128);
+    let offset = |name: &str| {
+        let k = lay.terms.iter().position(|t| t.name == name).unwrap_or_else(|| panic!("no term {name}"));
+        lay.terms[..k].iter().map(|t| t.size).sum::<usize>()
+    };
+    let mut v = VecEnv::new(spec.clone(), 1, 5, 1).unwrap();
+    v.reset_all(Some(40));
+    let zero = vec![0f32; 23];
+    for _ in 0..10 {
+        v.step(&zero).unwrap();
+    }
+    let row = &v.privileged;
+    let pts = spec.clip.object_points().expect("the default clip has object points");
+    for (i, ob) in spec.objects.iter().enumerate() {
+        let st = &row[offset(&format!("object_state_{i}"))..][..21];
+        let got = &row[offset(&format!("object_points_{i}"))..][..3 * 128];
+        let (c0, c1) = ([st[3], st[4], st[5]], [st[6], st[7], st[8]]);
+        let c2 = [c0[1] * c1[2] - c0[2] * c1[1], c0[2] * c1[0] - c0[0] * c1[2], c0[0] * c1[1] - c0[1] * c1[0]];
+        for (k, q) in pts.object(ob.index).iter().enumerate() {
+            for a in 0..3 {
+                let want = c0[a] as f64 * q[0] + c1[a] as f64 * q[1] + c2[a] as f64 * q[2] + st[a] as f64;
+                assert!((got[3 * k + a] as f64 - want).abs() < 1e-4, "object {i} point {k} axis {a}: {} vs {want}", got[3 * k + a]);
+            }
+        }
+    }
+}

@@ -195,6 +195,12 @@ pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, Eval
             Some(haic_learn::evaluate(c, &eo)?)
         }
     };
+    // Name the policy that acted: an exported student carries its world model.
+    let (mut sim2sim, mut training_sim) = (sim2sim, training_sim);
+    if artifact.contract.student.is_some() {
+        sim2sim.actor = "student".into();
+        training_sim.actor = "student".into();
+    }
     Ok(Sim2SimReport { sim2sim, training_sim, checkpoint_eval, fsm_damped, physics_steps })
 }
 

@@ -549,9 +549,18 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
         println!("endings: {}", endings.join(", "));
         if let Some(e) = &r.world_model {
             println!(
-                "world model (object adapter vs simulator, {} samples): position {:.4} ± {:.4} m, rotation {:.4} ± {:.4} rad, velocity {:.3} ± {:.3} m/s, angular velocity {:.3} ± {:.3} rad/s, acceleration {:.2} ± {:.2} m/s², angular acceleration {:.2} ± {:.2} rad/s²",
+                "world model (object adapter vs simulator, dynamic objects pooled, {} samples): position {:.4} ± {:.4} m, rotation {:.4} ± {:.4} rad, velocity {:.3} ± {:.3} m/s, angular velocity {:.3} ± {:.3} rad/s, acceleration {:.2} ± {:.2} m/s², angular acceleration {:.2} ± {:.2} rad/s²",
                 e.samples, e.pos_m.mean, e.pos_m.std, e.rot_rad.mean, e.rot_rad.std, e.lin_vel_mps.mean, e.lin_vel_mps.std,
                 e.ang_vel_radps.mean, e.ang_vel_radps.std, e.lin_acc_mps2.mean, e.lin_acc_mps2.std, e.ang_acc_radps2.mean, e.ang_acc_radps2.std
+            );
+        }
+        for o in &r.world_model_objects {
+            let e = &o.errors;
+            println!(
+                "  {} ({}): position {:.4} ± {:.4} m, rotation {:.4} ± {:.4} rad, velocity {:.3} ± {:.3} m/s, acceleration {:.2} ± {:.2} m/s²",
+                o.object,
+                if o.dynamic { "dynamic" } else { "static" },
+                e.pos_m.mean, e.pos_m.std, e.rot_rad.mean, e.rot_rad.std, e.lin_vel_mps.mean, e.lin_vel_mps.std, e.lin_acc_mps2.mean, e.lin_acc_mps2.std
             );
         }
     }

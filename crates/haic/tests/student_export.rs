@@ -135,6 +135,10 @@ fn a_student_exports_runs_on_the_runtime_and_matches_haic_learn_and_onnx() {
     let st = art.contract.student.as_ref().unwrap();
     assert_eq!((st.variant.as_str(), st.state_entries, st.points), ("haic", 21, true));
     assert_eq!(art.actor.in_dim(), art.policy_dim() + st.latent_dim);
+    // Sim2sim names the exported student as the policy that acted, in both of its rows.
+    let so = haic_eval::sim2sim::Sim2SimOptions { episodes: 1, max_steps: Some(10), ..Default::default() };
+    let r = haic_eval::sim2sim::sim2sim(&a.join("export/haic_stage1.haic"), &so).unwrap();
+    assert_eq!((r.sim2sim.actor.as_str(), r.training_sim.actor.as_str()), ("student", "student"));
     // A corrupted spec is refused, naming the field.
     let mut bad = art.clone();
     bad.contract.student.as_mut().unwrap().state_entries = 9;

@@ -46,6 +46,17 @@ pub struct TeacherPolicy {
     buf: Vec<f32>,
 }
 
+/// One object's world-model errors in a student's evaluation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObjectErrorsOf {
+    /// The clip object's name.
+    pub object: String,
+    /// Whether it moves (box, cart, skateboard) or is terrain (platform, stair, slope).
+    pub dynamic: bool,
+    /// Its errors ([`ObjectErrors`], samples = steps).
+    pub errors: ObjectErrors,
+}
+
 /// Which physics an evaluation runs under.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -292,8 +303,12 @@ pub struct EvalReport {
     /// The clip frame every episode started at (0 = the tables' protocol).
     pub start_frame: usize,
     /// A student only: the object adapter's errors against the simulator's object state over
-    /// every step of every episode but each episode's first (no acceleration yet), per object.
+    /// every step of every episode but each episode's first (no acceleration yet), pooled over
+    /// the task's dynamic objects only (a static platform, stair or slope is never pooled with
+    /// them; over every object when the task has none).
     pub world_model: Option<ObjectErrors>,
+    /// A student only: the same errors of each clip object on its own, in clip order.
+    pub world_model_objects: Vec<ObjectErrorsOf>,
     /// A student only: the first episode's object trajectory (reference, simulated, predicted).
     pub trajectory: Option<ObjectTrajectory>,
 }
@@ -375,6 +390,7 @@ impl EvalReport {
             "actor": self.actor,
             "start_frame": self.start_frame,
             "world_model": self.world_model,
+            "world_model_objects": self.world_model_objects,
         })
     }
 
@@ -583,7 +599,16 @@ fn evaluate_student(lc: &LoadedCheckpoint, mut spec: TaskSpec, opts: &EvalOption
     let rows = pred.len() / w.max(1);
     let mut r = report(&spec, lc.path.clone(), lc.meta.state.iteration, opts.physics, &infos, &records, skate);
     r.actor = "student".into();
-    r.world_model = Some(object_errors(&pred, &target, rows, n_obj)?);
+    // Each object's columns on their own, and the dynamic objects' pooled.
+    let d = haic_env::obs::OBJECT_STATE_DIM;
+    let gather = |which: &[usize], v: &[f32]| -> Vec<f32> { v.chunks_exact(w).flat_map(|row| which.iter().flat_map(move |&k| row[k * d..(k + 1) * d].iter().copied())).collect() };
+    for (k, o) in spec.objects.iter().enumerate().take(n_obj) {
+        let e = object_errors(&gather(&[k], &pred), &gather(&[k], &target), rows, 1)?;
+        r.world_model_objects.push(ObjectErrorsOf { object: spec.scene.objects[o.index].name.clone(), dynamic: o.asset.is_dynamic(), errors: e });
+    }
+    let dynamic: Vec<usize> = r.world_model_objects.iter().enumerate().filter(|(_, o)| o.dynamic).map(|(k, _)| k).collect();
+    let pooled = if dynamic.is_empty() { (0..n_obj).collect() } else { dynamic };
+    r.world_model = Some(object_errors(&gather(&pooled, &pred), &gather(&pooled, &target), rows, pooled.len())?);
     r.trajectory = Some(traj);
     Ok(r)
 }
@@ -709,6 +734,7 @@ fn report(
         // Every episode of a batch starts at the same frame (`run_episodes_with`).
         start_frame: infos.first().map_or(0, |e| e.start_frame),
         world_model: None,
+        world_model_objects: Vec::new(),
         trajectory: None,
     }
 }

@@ -24,7 +24,8 @@
 //! | `metrics.*.episodes` | integer | episodes | episodes on which it is defined (object metrics need objects) |
 //! | `per_episode` | array | – | one object per episode, in run order: `length` (control steps), `return` (as `mean_return`), `terminated` (bool: ended by a termination rule), `success` (bool) |
 //! | `actor` | string | – | the policy that acted: `teacher` or `student` (absent: `teacher`) |
-//! | `world_model` | object or null | – | a student only: its object adapter's errors against the simulator over every step but each episode's first, each `{mean, std}`: `pos_m` (m), `rot_rad` (rad, geodesic), `lin_vel_mps` (m/s), `ang_vel_radps` (rad/s), `lin_acc_mps2` (m/s²), `ang_acc_radps2` (rad/s²), and `samples` (steps × objects) |
+//! | `world_model` | object or null | – | a student only: its object adapter's errors against the simulator over every step but each episode's first, pooled over the task's dynamic objects (never with a static platform, stair or slope; over all objects when none moves), each `{mean, std}`: `pos_m` (m), `rot_rad` (rad, geodesic), `lin_vel_mps` (m/s), `ang_vel_radps` (rad/s), `lin_acc_mps2` (m/s²), `ang_acc_radps2` (rad/s²), and `samples` (steps × objects) |
+//! | `world_model_objects` | array | – | a student only: one entry per clip object, `{object, dynamic, errors}` with `errors` as `world_model` (samples = steps); absent: none |
 //!
 //! The metrics in the paper's column order, with their units: `E_mpbpe` (mm, body positions),
 //! `E_g_mpbpe` (mm, body positions in the world frame), `E_mpboe` (1e-3 rad, body orientations),
@@ -66,6 +67,8 @@ pub(crate) struct EvalJson {
     start_frame: usize,
     #[serde(default)]
     world_model: Option<crate::world_model::ObjectErrors>,
+    #[serde(default)]
+    world_model_objects: Vec<crate::eval::ObjectErrorsOf>,
 }
 
 #[derive(Deserialize)]
@@ -169,6 +172,7 @@ impl TryFrom<EvalJson> for EvalReport {
             actor: j.actor.unwrap_or_else(|| "teacher".into()),
             start_frame: j.start_frame,
             world_model: j.world_model,
+            world_model_objects: j.world_model_objects,
             trajectory: None,
         })
     }
@@ -230,6 +234,7 @@ mod tests {
                 samples: 7,
                 ..Default::default()
             }),
+            world_model_objects: vec![crate::eval::ObjectErrorsOf { object: "mybox".into(), dynamic: true, errors: crate::world_model::ObjectErrors::default() }],
             trajectory: None,
         }
     }
@@ -246,6 +251,7 @@ mod tests {
         assert_eq!(back.endings, r.endings);
         assert_eq!(back.physics, Physics::Randomized);
         assert_eq!((back.actor.as_str(), back.world_model), ("student", r.world_model));
+        assert_eq!(back.world_model_objects, r.world_model_objects);
         assert_eq!(back.start_frame, 100);
         assert!(back.metrics.stats[7].mean.is_nan());
         assert_eq!(back.metrics.stats[0], r.metrics.stats[0]);

@@ -48,10 +48,15 @@ fn students_of_both_stages_evaluate_through_the_world_model() {
     let st = evaluate(&s1, &opts(EvalActor::Auto)).unwrap();
     assert_eq!((st.actor.as_str(), st.episodes), ("student", 2));
     let wm = st.world_model.expect("object adapter errors");
-    // Every step of both episodes but their first, for each of the default task's two objects
-    // (box and platform).
+    // Every step of both episodes but their first, for the default task's one dynamic object
+    // (the box): the static platform is reported on its own, never pooled with it.
     let steps: usize = st.per_episode.iter().map(|e| e.0).sum();
-    assert_eq!(wm.samples, 2 * (steps - 2), "{wm:?} over {steps} steps");
+    assert_eq!(wm.samples, steps - 2, "{wm:?} over {steps} steps");
+    let objs = &st.world_model_objects;
+    assert_eq!(objs.iter().map(|o| (o.object.as_str(), o.dynamic)).collect::<Vec<_>>(), vec![("mybox", true), ("platform", false)], "{objs:?}");
+    assert_eq!(objs[0].errors, wm, "the pooled errors are the box's");
+    assert_eq!(objs[1].errors.samples, steps - 2);
+    assert_ne!(objs[1].errors.pos_m.mean.to_bits(), wm.pos_m.mean.to_bits());
     assert!(wm.pos_m.mean > 0.0 && wm.pos_m.mean.is_finite() && wm.rot_rad.mean.is_finite());
     let tr = st.trajectory.as_ref().expect("a trajectory");
     let n = st.per_episode[0].0;
@@ -74,6 +79,9 @@ fn students_of_both_stages_evaluate_through_the_world_model() {
     let j = st.to_json();
     assert_eq!(j["actor"], "student");
     assert!(j["world_model"]["pos_m"]["mean"].as_f64().is_some(), "{j}");
+    assert_eq!(j["world_model_objects"][1]["object"], "platform", "{j}");
+    let back: haic_learn::EvalReport = serde_json::from_value(j.clone()).unwrap();
+    assert_eq!(back.world_model_objects, st.world_model_objects);
 
     let fin = TrainConfig {
         finetune_from: Some(s1.clone()),
