@@ -349,7 +349,7 @@ pub fn render_rollout(req: &RenderRequest) -> Result<RenderSummary, EvalError> {
     let mut policy = haic_learn::load_policy(&lc, haic_learn::EvalActor::Auto, 1)?;
     if let Some((axis, v)) = req.perturbation {
         spec = axis.spec(v, &spec)?;
-    } else if req.physics == haic_learn::Physics::Nominal {
+    } else {
         req.physics.apply(&mut spec.cfg);
     }
     let mut venv = haic_env::VecEnv::new(Arc::new(spec), 1, req.seed, 1)?;

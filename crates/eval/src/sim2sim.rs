@@ -137,8 +137,14 @@ fn resolve(artifact: &PolicyArtifact, opts: &Sim2SimOptions) -> Result<Arc<TaskS
     Ok(Arc::new(spec))
 }
 
-fn report(spec: &TaskSpec, path: &Path, physics: Physics, infos: &[EpisodeInfo], records: &[EpisodeRecord]) -> EvalReport {
-    EvalReport::from_episodes(spec, path.to_path_buf(), 0, physics, infos, records)
+/// The row of `artifact`'s episodes, naming the policy that acted (an exported student carries
+/// its world model).
+fn report(artifact: &PolicyArtifact, spec: &TaskSpec, path: &Path, physics: Physics, infos: &[EpisodeInfo], records: &[EpisodeRecord]) -> EvalReport {
+    let mut r = EvalReport::from_episodes(spec, path.to_path_buf(), 0, physics, infos, records);
+    if artifact.contract.student.is_some() {
+        r.actor = "student".into();
+    }
+    r
 }
 
 /// Runs `opts.episodes` sim2sim episodes of the artifact at `path` and the same number in the
@@ -161,7 +167,7 @@ pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, Eval
         fsm_damped += damped as usize;
         physics_steps += steps;
     }
-    let sim2sim = report(&spec, path, opts.physics, &infos, &records);
+    let sim2sim = report(&artifact, &spec, path, opts.physics, &infos, &records);
 
     // The same artifact, the same runtime, in the training env.
     let mut runtimes = [rt];
@@ -177,7 +183,7 @@ pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, Eval
         }
     };
     let (ti, tr) = run_episodes_with(&mut act, &spec, opts.episodes, 1, opts.seed, 1, 0)?;
-    let training_sim = report(&spec, path, opts.physics, &ti, &tr);
+    let training_sim = report(&artifact, &spec, path, opts.physics, &ti, &tr);
     let checkpoint_eval = match &opts.checkpoint {
         None => None,
         Some(c) => {
@@ -195,12 +201,6 @@ pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, Eval
             Some(haic_learn::evaluate(c, &eo)?)
         }
     };
-    // Name the policy that acted: an exported student carries its world model.
-    let (mut sim2sim, mut training_sim) = (sim2sim, training_sim);
-    if artifact.contract.student.is_some() {
-        sim2sim.actor = "student".into();
-        training_sim.actor = "student".into();
-    }
     Ok(Sim2SimReport { sim2sim, training_sim, checkpoint_eval, fsm_damped, physics_steps })
 }
 

@@ -21,11 +21,10 @@ fn latest_checkpoint(dir: &Path) -> Option<u64> {
 
 /// `log.csv` without its timing columns, one `Vec` of fields per row.
 fn untimed_rows(dir: &Path) -> Vec<Vec<String>> {
-    const TIMING: [&str; 6] = ["steps_per_s", "sim_s", "infer_s", "learn_s", "wall_s", "stage1/seconds"];
     let text = std::fs::read_to_string(dir.join("log.csv")).unwrap();
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    lines.map(|l| l.split(',').zip(&head).filter(|(_, h)| !TIMING.contains(h)).map(|(f, _)| f.to_string()).collect()).collect()
+    lines.map(|l| l.split(',').zip(&head).filter(|(_, h)| !haic_learn::train::TIMING_COLUMNS.contains(h)).map(|(f, _)| f.to_string()).collect()).collect()
 }
 
 /// Killed with SIGKILL and resumed with nothing but `--resume` and the budget, a run gives the

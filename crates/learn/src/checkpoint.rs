@@ -464,7 +464,29 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), LearnError> {
     haic_nn::write_durable(path, bytes).map_err(LearnError::io(path))
 }
 
-pub(crate) fn pack_bytes(b: &[u8]) -> Vec<u64> {
+/// Puts `bytes` into `ck` as `name` (u64 `[⌈len/8⌉]`, 8 bytes a word, little-endian) and
+/// `<name>_len` (u64 `[1]`, the byte count): how `meta.json` and `resume.state` travel.
+///
+/// # Errors
+/// A name already in `ck`.
+pub(crate) fn put_bytes(ck: &mut Checkpoint, name: &str, bytes: &[u8]) -> Result<(), LearnError> {
+    let words = pack_bytes(bytes);
+    ck.put_u64(name, &[words.len()], &words)?;
+    ck.put_u64(&format!("{name}_len"), &[1], &[bytes.len() as u64])?;
+    Ok(())
+}
+
+/// The bytes [`put_bytes`] stored as `name`.
+///
+/// # Errors
+/// Missing or mis-shaped tensors.
+pub(crate) fn get_bytes(ck: &Checkpoint, name: &str) -> Result<Vec<u8>, LearnError> {
+    let n = ck.get_u64(&format!("{name}_len"), &[1])?[0] as usize;
+    let words = ck.get_u64(name, &[n.div_ceil(8)])?;
+    Ok(unpack_bytes(words, n))
+}
+
+fn pack_bytes(b: &[u8]) -> Vec<u64> {
     b.chunks(8)
         .map(|c| {
             let mut w = [0u8; 8];
@@ -474,7 +496,7 @@ pub(crate) fn pack_bytes(b: &[u8]) -> Vec<u64> {
         .collect()
 }
 
-pub(crate) fn unpack_bytes(words: &[u64], len: usize) -> Vec<u8> {
+fn unpack_bytes(words: &[u64], len: usize) -> Vec<u8> {
     let mut out: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
     out.truncate(len);
     out
@@ -518,9 +540,7 @@ pub fn save_checkpoint_with(
     extra(&mut ck)?;
     let s = &meta.state;
     ck.put_u64("train.counters", &[3], &[s.iteration, s.env_steps, s.seed])?;
-    let words = pack_bytes(json.as_bytes());
-    ck.put_u64("meta.json", &[words.len()], &words)?;
-    ck.put_u64("meta.json_len", &[1], &[json.len() as u64])?;
+    put_bytes(&mut ck, "meta.json", json.as_bytes())?;
     let path = checkpoint_path(ckpt_dir, s.iteration);
     ck.save_file(&path)?;
     write_atomic(&path.with_extension("json"), json.as_bytes())?;
@@ -577,9 +597,7 @@ impl LoadedCheckpoint {
     pub fn open_file(file: &Path) -> Result<Self, LearnError> {
         let file = file.to_path_buf();
         let ckpt = Checkpoint::load_file(&file)?;
-        let n = ckpt.get_u64("meta.json_len", &[1])?[0] as usize;
-        let words = ckpt.get_u64("meta.json", &[n.div_ceil(8)])?;
-        let bytes = unpack_bytes(words, n);
+        let bytes = get_bytes(&ckpt, "meta.json")?;
         let meta: CheckpointMeta =
             serde_json::from_slice(&bytes).map_err(|e| LearnError::Format {
                 what: format!("{}: metadata", file.display()),

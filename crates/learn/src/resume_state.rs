@@ -5,8 +5,8 @@
 //! the adaptive start sampler's EMAs (`TrainState::start_failures`, JSON with exact float
 //! round-trips) and the best evaluation (`RUN/best/record.json`) were saved before. The learner's
 //! random streams are re-seeded every iteration from `(seed, iteration)`, so they need nothing.
-//! What this adds, as one `postcard` blob (`resume.state`, bytes packed 8 per `u64` word, and
-//! `resume.state_len`):
+//! What this adds, as one `postcard` blob (`resume.state` and `resume.state_len`, bytes packed
+//! as `meta.json`'s, `checkpoint::put_bytes`):
 //! * every env between two steps ([`haic_env::VecEnvState`]: MuJoCo's integration state, the
 //!   env's random stream, the episode's bookkeeping, the next observations);
 //! * the rollout's per-env episode step counters ([`crate::ppo::Rollout::env_steps`], which the
@@ -26,10 +26,8 @@ use crate::LearnError;
 /// Version of [`ResumeState`]'s layout; a checkpoint with another version is refused by name.
 pub const RESUME_STATE_VERSION: u32 = 1;
 
-/// Tensor names in the checkpoint.
+/// Tensor name in the checkpoint (its byte count under `<name>_len`).
 pub const TENSOR: &str = "resume.state";
-/// Its byte count.
-pub const TENSOR_LEN: &str = "resume.state_len";
 
 /// Per-env state of stage 1 or stage 2.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -26,7 +26,7 @@ use haic_nn::{splitmix64, Rng};
 use serde::{Deserialize, Serialize};
 
 use crate::checkpoint::{
-    list_checkpoints, pack_bytes, save_checkpoint_with, to_toml_string, unpack_bytes, write_atomic,
+    get_bytes, list_checkpoints, put_bytes, save_checkpoint_with, to_toml_string, write_atomic,
     CheckpointMeta, LoadedCheckpoint, PolicyContract, TrainState,
 };
 use crate::resume_state::{ResumeState, RESUME_STATE_VERSION};
@@ -257,6 +257,10 @@ pub fn csv_header_stage1() -> Vec<String> {
 /// The student's periodic evaluation in a stage-1/2 `log.csv`, after the stage-1 columns
 /// ([`IterLog::eval_student`]).
 pub const STUDENT_EVAL_COLUMNS: [&str; 3] = ["eval_student/success", "eval_student/episode_length", "eval_student/mpbpe_mm"];
+
+/// The `log.csv` columns that measure the machine rather than the run (seconds and rates): a
+/// resumed run's log equals the uninterrupted run's in every other column.
+pub const TIMING_COLUMNS: [&str; 6] = ["steps_per_s", "sim_s", "infer_s", "learn_s", "wall_s", "stage1/seconds"];
 
 /// Column names of a teacher run's `log.csv`.
 pub fn csv_header() -> Vec<String> {
@@ -872,7 +876,6 @@ impl Trainer {
             stage: s1.map(Stage1::per_env_state).or(s2.map(Stage2::per_env_state)),
         }
         .to_bytes()?;
-        let words = pack_bytes(&resume);
         save_checkpoint_with(&self.run_dir.join("checkpoints"), &self.ppo, &self.meta(), &|ck| {
             if let Some(s) = s1 {
                 s.save(ck)?;
@@ -880,9 +883,7 @@ impl Trainer {
             if let Some(s) = s2 {
                 s.save(ck)?;
             }
-            ck.put_u64(crate::resume_state::TENSOR, &[words.len()], &words)?;
-            ck.put_u64(crate::resume_state::TENSOR_LEN, &[1], &[resume.len() as u64])?;
-            Ok(())
+            put_bytes(ck, crate::resume_state::TENSOR, &resume)
         })
     }
 
@@ -1212,7 +1213,6 @@ fn resume_settings(lc: &LoadedCheckpoint, cfg: &TrainConfig, threads: usize) -> 
     let has_state = lc.ckpt.get(crate::resume_state::TENSOR).is_some();
     let (mut fresh, mut overrides) = (false, Vec::new());
     let mut mb = lc.meta.ppo.num_mini_batches;
-    let mut mb_changed = false;
     for (k, v) in &cfg.overrides {
         if k == "env_state" {
             if v != "fresh" {
@@ -1227,7 +1227,6 @@ fn resume_settings(lc: &LoadedCheckpoint, cfg: &TrainConfig, threads: usize) -> 
             // The saved episodes cannot be split among or extended to another number of envs.
             fresh = true;
         }
-        mb_changed |= k == "mini_batches";
         overrides.push(o);
     }
     let mut missing = Vec::new();
@@ -1245,7 +1244,7 @@ fn resume_settings(lc: &LoadedCheckpoint, cfg: &TrainConfig, threads: usize) -> 
         )));
     }
     s.resumes.push(ResumeRecord { at_iteration: lc.meta.state.iteration, threads, exact: !fresh, overrides });
-    Ok((s, !fresh, mb_changed.then_some(mb)))
+    Ok((s, !fresh, (mb != lc.meta.ppo.num_mini_batches).then_some(mb)))
 }
 
 /// The resume state a checkpoint holds.
@@ -1253,10 +1252,7 @@ fn resume_settings(lc: &LoadedCheckpoint, cfg: &TrainConfig, threads: usize) -> 
 /// # Errors
 /// [`LearnError::Format`] when it is missing or malformed.
 fn read_resume_state(lc: &LoadedCheckpoint) -> Result<ResumeState, LearnError> {
-    let what = lc.path.display().to_string();
-    let n = lc.ckpt.get_u64(crate::resume_state::TENSOR_LEN, &[1])?[0] as usize;
-    let words = lc.ckpt.get_u64(crate::resume_state::TENSOR, &[n.div_ceil(8)])?;
-    ResumeState::from_bytes(&unpack_bytes(words, n), &what)
+    ResumeState::from_bytes(&get_bytes(&lc.ckpt, crate::resume_state::TENSOR)?, &lc.path.display().to_string())
 }
 
 /// A fresh run (or a new stage) must not write into a folder that already holds checkpoints.
@@ -1595,11 +1591,10 @@ mod tests {
 
     /// `log.csv` without its timing columns: one `Vec` of fields per row.
     fn untimed_rows(dir: &Path) -> Vec<Vec<String>> {
-        const TIMING: [&str; 6] = ["steps_per_s", "sim_s", "infer_s", "learn_s", "wall_s", "stage1/seconds"];
         let text = std::fs::read_to_string(dir.join("log.csv")).unwrap();
         let mut lines = text.lines();
         let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-        lines.map(|l| l.split(',').zip(&head).filter(|(_, h)| !TIMING.contains(h)).map(|(f, _)| f.to_string()).collect()).collect()
+        lines.map(|l| l.split(',').zip(&head).filter(|(_, h)| !TIMING_COLUMNS.contains(h)).map(|(f, _)| f.to_string()).collect()).collect()
     }
 
     /// Runs `make(dir, n)` uninterrupted, and again stopped after `cut + 1` iterations with its
@@ -1687,9 +1682,7 @@ mod tests {
         let mut meta = lc.meta.clone();
         meta.run = None;
         let json = serde_json::to_string(&meta).unwrap();
-        let words = pack_bytes(json.as_bytes());
-        old.put_u64("meta.json", &[words.len()], &words).unwrap();
-        old.put_u64("meta.json_len", &[1], &[json.len() as u64]).unwrap();
+        crate::checkpoint::put_bytes(&mut old, "meta.json", json.as_bytes()).unwrap();
         old.save_file(&lc.path).unwrap();
         let mut again = cfg(&tmp("unused_legacy"), 3);
         again.resume = Some(d.clone());
