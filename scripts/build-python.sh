@@ -23,5 +23,8 @@ rm -rf dist
 # both so cargo links a fresh one (measured: a re-run of test.sh in one checkout failed here).
 rm -f "$CARGO_TARGET_DIR/maturin/lib_native.so" "$CARGO_TARGET_DIR/release/deps/lib_native.so"
 "$PYTHON" -m maturin build --release --interpreter "$PYTHON" --out dist --auditwheel repair "$@"
+# Replace an installed haic with this build (--no-deps: leave an installed numpy as it is), then
+# install what the wheel declares and is missing (numpy), so `import haic` works in a fresh venv.
 "$PYTHON" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps dist/haic-*.whl
+"$PYTHON" -m pip install --quiet --disable-pip-version-check dist/haic-*.whl
 echo "installed $(ls dist/haic-*.whl)"
