@@ -5,6 +5,7 @@
 //! * [`error`] — the crate's one error type.
 //! * [`npy`] — NumPy `.npy` / `.npz` reading and (atomic) writing.
 //! * [`motion`] — reference motion clips in the HAIC/HDMI format (`motion.npz` + `meta.json`).
+//! * [`resample`] — a clip at another frame rate (the control rate, 50 Hz, at load).
 //! * [`math`] — f64 vectors and `[w, x, y, z]` quaternions.
 //! * [`metrics`] — the paper's tracking metrics (E_mpbpe, E_mpjpe, …) over recorded episodes.
 //!
@@ -15,6 +16,7 @@ pub mod math;
 pub mod metrics;
 pub mod motion;
 pub mod npy;
+pub mod resample;
 pub mod robot;
 pub mod rot6;
 

@@ -952,6 +952,12 @@ impl MotionClip {
         Ok(())
     }
 
+    /// The same clip, named as loaded from `source` (in errors and [`MotionClip::source`]).
+    pub(crate) fn with_source(mut self, source: Option<PathBuf>) -> Self {
+        self.source = source;
+        self
+    }
+
     /// The folder this clip was loaded from, if any.
     pub fn source(&self) -> Option<&Path> {
         self.source.as_deref()

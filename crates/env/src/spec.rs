@@ -149,7 +149,8 @@ pub fn load_clip(task: &str, clip: &str, data_root: &Path) -> Result<MotionClip,
     if !dir.exists() {
         return Err(err(format!("folder {} does not exist (set --data or HAIC_DATA)", dir.display())));
     }
-    MotionClip::load(&dir).map_err(|e| err(e.to_string()))
+    // A clip at another frame rate is resampled to the control rate (50 fps clips untouched).
+    MotionClip::load(&dir).and_then(MotionClip::at_control_rate).map_err(|e| err(e.to_string()))
 }
 
 impl TaskSpec {
@@ -161,15 +162,16 @@ impl TaskSpec {
             expected: expected.into(),
             found,
         };
+        let clip = clip.at_control_rate().map_err(|e| EnvError::Clip { task: name.into(), clip: cfg.clip.clone(), message: e.to_string() })?;
         let clip = match cfg.episode.clip_frames {
             Some([a, b]) if a + 2 <= b && b <= clip.num_frames() => clip.slice(a..b).map_err(|e| EnvError::Clip { task: name.into(), clip: cfg.clip.clone(), message: e.to_string() })?,
             Some([a, b]) => return Err(invalid("episode.clip_frames", &format!("[start, end) with start + 2 ≤ end ≤ {}", clip.num_frames()), format!("[{a}, {b}]"))),
             None => clip,
         };
-        if (clip.fps() - CONTROL_HZ).abs() > 1e-9 {
-            return Err(invalid("clip fps", "50 (the control rate)", clip.fps().to_string()));
+        let (sources, mut notes) = object_sources(name, &cfg, &clip)?;
+        if let Some((fps, frames)) = clip.resampled_from() {
+            notes.insert(0, format!("clip resampled from {fps} fps ({frames} frames) to {CONTROL_HZ} fps ({} frames)", clip.num_frames()));
         }
-        let (sources, notes) = object_sources(name, &cfg, &clip)?;
         for n in &notes {
             eprintln!("note: task `{name}`: {n}");
         }

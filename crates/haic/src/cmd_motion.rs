@@ -97,9 +97,16 @@ pub fn run(what: MotionWhat) -> Result<bool> {
             } else {
                 MotionClip::load(&clip)?
             };
+            // Checked as a task plays it: at the control rate (a task's clip is resampled already).
+            let (source_fps, source_frames) = m.resampled_from().unwrap_or((m.fps(), m.num_frames()));
+            let m = m.at_control_rate()?;
             let cs = ClipScene::with_objects(&format!("haic_{name}"), &m, &sources).with_context(|| format!("scene for {}", clip.display()))?;
             let c = check_clip(&cs, &m, &CheckConfig::default());
-            let v = check_json(&name, &c);
+            let mut v = check_json(&name, &c);
+            v["fps"] = json!(m.fps());
+            v["source_fps"] = json!(source_fps);
+            v["source_frames"] = json!(source_frames);
+            v["resampled"] = json!(m.resampled_from().is_some());
             if json {
                 println!("{v}");
             } else {

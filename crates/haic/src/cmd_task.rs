@@ -143,15 +143,21 @@ fn new_task(clip_dir: &Path, out: &Path, description: Option<String>, object_arg
         }
     }
     let joints = clip.object_joint_names();
+    // A clip at another rate is resampled to the control rate when the task loads it.
+    let resampled = ((clip.fps() - haic_core::resample::CONTROL_FPS).abs() > haic_core::resample::SAME_RATE_TOLERANCE).then(|| {
+        let n = haic_core::resample::resampled_frame_count(clip.num_frames(), clip.fps(), haic_core::resample::CONTROL_FPS);
+        format!(", resampled to 50 fps at load: {n} frames")
+    });
     let mut text = String::new();
     text.push_str(&format!("# Made by `haic task new --clip {}`.
 ", clip_dir.display()));
     text.push_str(&format!(
-        "# Clip {}: {} frames at {} fps ({:.2} s), {} bodies, {} joints.
+        "# Clip {}: {} frames at {} fps{} ({:.2} s), {} bodies, {} joints.
 ",
         clip_abs.display(),
         clip.num_frames(),
         clip.fps(),
+        resampled.as_deref().unwrap_or(""),
         clip.duration_s(),
         clip.num_bodies(),
         clip.num_joints()
@@ -175,10 +181,13 @@ fn new_task(clip_dir: &Path, out: &Path, description: Option<String>, object_arg
     let task = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "task".into());
     let loaded = haic_env::spec::load_clip(&task, &cfg.clip, &default_data_root())?;
     TaskSpec::new(&task, cfg, loaded).with_context(|| format!("building task `{task}` from {}", clip_abs.display()))?;
+    let rate = match &resampled {
+        Some(note) => format!("{} frames at {} fps{note}", clip.num_frames(), clip.fps()),
+        None => format!("{} frames", clip.num_frames()),
+    };
     let summary = format!(
-        "wrote {}: clip {clip_field} ({} frames), objects {}",
+        "wrote {}: clip {clip_field} ({rate}), objects {}",
         out.display(),
-        clip.num_frames(),
         if objects.is_empty() { "none".to_string() } else { objects.join(", ") }
     );
     Ok((text, summary))
