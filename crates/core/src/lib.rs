@@ -5,6 +5,7 @@
 //! * [`error`] — the crate's one error type.
 //! * [`npy`] — NumPy `.npy` / `.npz` reading and (atomic) writing.
 //! * [`motion`] — reference motion clips in the HAIC/HDMI format (`motion.npz` + `meta.json`).
+//! * [`lafan1_csv`] — Unitree's LAFAN1-retargeting CSV (root xyz, xyzw quaternion, 29 joints).
 //! * [`resample`] — a clip at another frame rate (the control rate, 50 Hz, at load).
 //! * [`math`] — f64 vectors and `[w, x, y, z]` quaternions.
 //! * [`metrics`] — the paper's tracking metrics (E_mpbpe, E_mpjpe, …) over recorded episodes.
@@ -12,6 +13,7 @@
 //! Nothing here links MuJoCo or a neural-network library.
 
 pub mod error;
+pub mod lafan1_csv;
 pub mod math;
 pub mod metrics;
 pub mod motion;

@@ -8,6 +8,7 @@ mod cmd_bench;
 mod cmd_deploy;
 mod cmd_eval;
 mod cmd_motion;
+mod cmd_motion_import;
 mod cmd_report;
 mod cmd_stand;
 mod cmd_sweep;

@@ -4,6 +4,7 @@
 //! * [`robot`] — where the robot's joints, bodies and geoms are in a compiled model;
 //! * [`object_asset`] — objects a task brings: MJCF body trees (mjSpec attach) and convex hulls
 //!   of a clip's points;
+//! * [`motion_import`] — clips from robot-only motions (root pose + joints) by forward kinematics;
 //! * [`pd`] — the paper's PD actuation and the action → target mappings;
 //! * [`sim`] — one world: model + data + PD, stepped at 200 Hz physics / 50 Hz control; MuJoCo's
 //!   instability warnings ([`take_instability`]);
@@ -18,6 +19,7 @@ pub mod clip;
 pub mod default_clip;
 pub mod error;
 pub mod mjcf;
+pub mod motion_import;
 pub mod object_asset;
 pub mod pd;
 pub mod robot;
