@@ -98,6 +98,16 @@ pub struct SimConfig {
     pub action_mapping: String,
     /// `beyondmimic` (0.25·effort/kp per joint) or a number (rad per unit action, all joints).
     pub action_scale: toml::Value,
+    /// Count each wrist collider's object contacts as its hand's (the contact force the contact
+    /// reward, the contact-lost rule and the grip read): the authors' contact sensor is on the
+    /// wrist-yaw link, whose wrist mesh collides too; ours has the hand capsule alone by default.
+    /// Absent = false (ours; `configs/push_cart_fit_arms.toml`).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub wrist_contacts: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 /// Episode bounds.
@@ -115,6 +125,10 @@ pub struct EpisodeConfig {
     /// ([`crate::depenetrate`]); ours. Default false (older configs); true in base.toml.
     #[serde(default)]
     pub reset_depenetration: bool,
+    /// Fit each arm's commanded joints so that our forward kinematics puts the wrists where the
+    /// clip stores them (`haic_sim::clip_fit`); absent = false (ours; see that module).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub fit_arms: bool,
 }
 
 /// Observation groups.

@@ -534,7 +534,9 @@ impl Env {
                 let og = &spec.scene.objects[i].geoms;
                 for e in 0..2 {
                     let eg = o.eef_geoms[e];
-                    if (g1 == eg && og.contains(&g2)) || (g2 == eg && og.contains(&g1)) {
+                    let ex = o.eef_extra_geoms[e];
+                    let is_eef = |g: usize| g == eg || ex == Some(g);
+                    if (is_eef(g1) && og.contains(&g2)) || (is_eef(g2) && og.contains(&g1)) {
                         s.eef_force[i][e] += f;
                         if o.asset == haic_sim::scene::Asset::Skateboard {
                             s.on_board = true;

@@ -35,6 +35,9 @@ pub struct TaskObject {
     pub eef_cols: [usize; 2],
     /// Robot geoms of the end effectors (hand capsules or foot boxes).
     pub eef_geoms: [usize; 2],
+    /// Further robot geoms whose contact counts as the end effector's (the wrists for hands, with
+    /// `[sim] wrist_contacts`).
+    pub eef_extra_geoms: [Option<usize>; 2],
 }
 
 /// Everything shared by the environments of one task.
@@ -178,6 +181,16 @@ impl TaskSpec {
             clip: cfg.clip.clone(),
             message: e.to_string(),
         })?;
+        let clip = if cfg.episode.fit_arms {
+            let (fitted, rep) = haic_sim::clip_fit::fit_arms(&scene, &clip).map_err(|e| EnvError::Clip { task: name.into(), clip: cfg.clip.clone(), message: e.to_string() })?;
+            eprintln!(
+                "note: task `{name}`: arms fitted to the clip's wrists: error {:.1} mm mean / {:.1} max → {:.1} / {:.1}, joints moved ≤ {:.3} rad",
+                rep.before_mean_m * 1e3, rep.before_max_m * 1e3, rep.after_mean_m * 1e3, rep.after_max_m * 1e3, rep.max_change_rad
+            );
+            fitted
+        } else {
+            clip
+        };
         let r = &scene.scene.robot;
         let mut keypoints = Vec::new();
         for k in &cfg.observation.keypoints {
@@ -204,6 +217,7 @@ impl TaskSpec {
                 eef_tracked,
                 eef_cols: if board { [0, 1] } else { [4, 7] },
                 eef_geoms: if board { r.foot_geoms } else { r.hand_geoms },
+                eef_extra_geoms: if board || !cfg.sim.wrist_contacts { [None; 2] } else { r.wrist_geoms.map(Some) },
             });
         }
         let mapping = ActionMapping::parse(&cfg.sim.action_mapping)

@@ -15,6 +15,7 @@
 
 pub mod bench;
 pub mod clip;
+pub mod clip_fit;
 pub mod default_clip;
 pub mod error;
 pub mod mjcf;

@@ -1,7 +1,7 @@
 //! Where the G1's joints, bodies and geoms live inside a compiled MuJoCo model.
 
 use crate::SimError;
-use haic_core::robot::model::{FOOT_COLLIDERS, HAND_COLLIDERS};
+use haic_core::robot::model::{FOOT_COLLIDERS, HAND_COLLIDERS, WRIST_COLLIDERS};
 use haic_core::robot::{JOINT_NAMES, NUM_JOINTS, NUM_TRACKED_BODIES, TRACKED_BODY_NAMES};
 
 use mujoco_rs::prelude::*;
@@ -28,6 +28,8 @@ pub struct RobotIndex {
     pub foot_geoms: [usize; 2],
     /// Geom ids of the left and right hands.
     pub hand_geoms: [usize; 2],
+    /// Wrist collider geoms `[left, right]`.
+    pub wrist_geoms: [usize; 2],
     /// Body ids of the left and right ankle-roll links.
     pub foot_bodies: [usize; 2],
     /// Every geom id that belongs to the robot (pelvis subtree).
@@ -63,6 +65,7 @@ impl RobotIndex {
         let g = |n: &str| id(model, n, MjtObjBase::mjOBJ_GEOM, "geom", model_name);
         let foot_geoms = [g(FOOT_COLLIDERS[0])?, g(FOOT_COLLIDERS[1])?];
         let hand_geoms = [g(HAND_COLLIDERS[0])?, g(HAND_COLLIDERS[1])?];
+        let wrist_geoms = [g(WRIST_COLLIDERS[0])?, g(WRIST_COLLIDERS[1])?];
         let foot_bodies = [tracked_body[6], tracked_body[12]];
         let rootid = model.body_rootid();
         let robot_geoms = (0..model.ffi().ngeom as usize)
@@ -78,6 +81,7 @@ impl RobotIndex {
             pelvis,
             foot_geoms,
             hand_geoms,
+            wrist_geoms,
             foot_bodies,
             robot_geoms,
         })

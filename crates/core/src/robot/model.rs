@@ -445,6 +445,10 @@ pub const COLLIDERS: [Collider; 19] = [
 
 /// Geom names of the end effectors whose contact with objects the contact reward reads.
 pub const HAND_COLLIDERS: [&str; 2] = ["left_hand_collision", "right_hand_collision"];
+/// Geom names of the wrists, whose object contacts count as the hands' (the authors' contact
+/// sensor is on the wrist-yaw link, whose wrist mesh collides with the cart's handle bar in the
+/// push_cart clip's reference pose).
+pub const WRIST_COLLIDERS: [&str; 2] = ["left_wrist_collision", "right_wrist_collision"];
 /// Geom names of the feet.
 pub const FOOT_COLLIDERS: [&str; 2] = ["left_foot_collision", "right_foot_collision"];
 

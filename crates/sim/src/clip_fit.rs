@@ -1,0 +1,169 @@
+//! Fitting a clip's arm joints to its stored wrist positions (`[clip] fit_arms`): ours, not in
+//! the paper or the authors' code.
+//!
+//! Why: the authors' clips store body positions of an upper body that our G1 model (the same as
+//! their MJCF) does not reproduce from the stored joints: posed at the clip's root and joints,
+//! our torso and arm bodies sit ≈ 4 cm lower and 1.5 cm back of the stored ones (push_cart frames
+//! 150–400; ../shared/notes/haic-clips-measured.md: box_1 the same). The objects were recorded
+//! with the stored bodies, so the clip's joints hold our hands 4 cm under the cart's handle bar.
+//!
+//! What: per frame, the four commanded joints of each arm (shoulder pitch, roll, yaw, elbow) are
+//! moved by damped least squares until our forward kinematics puts the wrist-yaw link where the
+//! clip stores it (world frame), starting from the previous frame's solution's offset; the joint
+//! velocities of those joints are then central differences of the fitted positions (one-sided at
+//! the ends). Everything else of the clip — body positions, orientations, objects, labels — stays.
+
+use std::sync::Arc;
+
+use haic_core::math::{cross, norm, sub, Vec3};
+use haic_core::motion::MotionClip;
+use mujoco_rs::prelude::*;
+
+use crate::clip::ClipScene;
+use crate::error::SimError;
+
+/// Commanded arm joints (canonical order) of the left and right arm.
+const ARM: [[usize; 4]; 2] = [[15, 16, 17, 18], [22, 23, 24, 25]];
+/// Tracked-body indices of the wrist-yaw links.
+const WRIST: [usize; 2] = [20, 27];
+/// Residual at which a frame's fit stops, m.
+const TOL_M: f64 = 5e-4;
+const MAX_ITERS: usize = 40;
+const DAMPING: f64 = 1e-4;
+const MAX_STEP_RAD: f64 = 0.1;
+
+/// What a fit did: the wrist error before and after, m (mean and max over frames and sides), and
+/// the largest joint change, rad.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitReport {
+    pub before_mean_m: f64,
+    pub before_max_m: f64,
+    pub after_mean_m: f64,
+    pub after_max_m: f64,
+    pub max_change_rad: f64,
+}
+
+/// The clip with its arm joints fitted to its wrist positions in `cs` (see the module docs).
+pub fn fit_arms(cs: &ClipScene, clip: &MotionClip) -> Result<(MotionClip, FitReport), SimError> {
+    let model = cs.scene.model.clone();
+    let mut data = MjData::new(Arc::clone(&model));
+    let r = &cs.scene.robot;
+    let (t_n, jn) = (clip.num_frames(), clip.num_joints());
+    let mut parts = clip.parts().clone();
+    let joints: [[(usize, usize, f64, f64); 4]; 2] = {
+        let (range, dof_jnt) = (model.jnt_range(), model.dof_jntid());
+        ARM.map(|arm| {
+            arm.map(|j| {
+                let jid = dof_jnt[r.joint_qvel[j]] as usize;
+                (r.joint_qpos[j], jid, range[jid][0], range[jid][1])
+            })
+        })
+    };
+    let mut offset = [[0.0f64; 4]; 2];
+    let (mut before, mut after, mut bmax, mut amax, mut dmax) = (0.0, 0.0, 0.0f64, 0.0f64, 0.0f64);
+    for t in 0..t_n {
+        cs.pose(&mut data, clip, t);
+        let target = clip.body_pos_w(t);
+        for side in 0..2 {
+            let e0 = norm(sub(target[WRIST[side]], data.xpos()[r.tracked_body[WRIST[side]]]));
+            before += e0;
+            bmax = bmax.max(e0);
+        }
+        for side in 0..2 {
+            for (k, &(adr, _, lo, hi)) in joints[side].iter().enumerate() {
+                let q = data.qpos()[adr] + offset[side][k];
+                data.qpos_mut()[adr] = if lo < hi { q.clamp(lo, hi) } else { q };
+            }
+        }
+        data.forward();
+        for _ in 0..MAX_ITERS {
+            let mut done = true;
+            for side in 0..2 {
+                let body = r.tracked_body[WRIST[side]];
+                let p: Vec3 = data.xpos()[body];
+                let e = sub(target[WRIST[side]], p);
+                if norm(e) < TOL_M {
+                    continue;
+                }
+                done = false;
+                let mut jac = [[0.0f64; 3]; 4];
+                for (k, &(_, jid, _, _)) in joints[side].iter().enumerate() {
+                    jac[k] = cross(data.xaxis()[jid], sub(p, data.xanchor()[jid]));
+                }
+                let mut a = [[0.0f64; 4]; 4];
+                let mut b = [0.0f64; 4];
+                for k in 0..4 {
+                    b[k] = jac[k][0] * e[0] + jac[k][1] * e[1] + jac[k][2] * e[2];
+                    for l in 0..4 {
+                        a[k][l] = jac[k][0] * jac[l][0] + jac[k][1] * jac[l][1] + jac[k][2] * jac[l][2];
+                    }
+                    a[k][k] += DAMPING;
+                }
+                let dq = solve4(a, b);
+                for (k, &(adr, _, lo, hi)) in joints[side].iter().enumerate() {
+                    let q = data.qpos()[adr] + dq[k].clamp(-MAX_STEP_RAD, MAX_STEP_RAD);
+                    data.qpos_mut()[adr] = if lo < hi { q.clamp(lo, hi) } else { q };
+                }
+            }
+            data.forward();
+            if done {
+                break;
+            }
+        }
+        let jp = clip.joint_pos(t);
+        for side in 0..2 {
+            let e = norm(sub(target[WRIST[side]], data.xpos()[r.tracked_body[WRIST[side]]]));
+            after += e;
+            amax = amax.max(e);
+            for (k, &(adr, _, _, _)) in joints[side].iter().enumerate() {
+                let j = ARM[side][k];
+                let q = data.qpos()[adr];
+                offset[side][k] = q - jp[j];
+                dmax = dmax.max(offset[side][k].abs());
+                parts.joint_pos[t * jn + j] = q;
+            }
+        }
+    }
+    let dt = 1.0 / parts.fps;
+    for side in 0..2 {
+        for &j in &ARM[side] {
+            for t in 0..t_n {
+                let (a, b) = (t.saturating_sub(1), (t + 1).min(t_n - 1));
+                if a == b {
+                    continue;
+                }
+                parts.joint_vel[t * jn + j] = (parts.joint_pos[b * jn + j] - parts.joint_pos[a * jn + j]) / ((b - a) as f64 * dt);
+            }
+        }
+    }
+    let n = (2 * t_n) as f64;
+    let report = FitReport { before_mean_m: before / n, before_max_m: bmax, after_mean_m: after / n, after_max_m: amax, max_change_rad: dmax };
+    let fitted = MotionClip::from_parts(parts)?;
+    Ok((fitted, report))
+}
+
+/// Solves the 4×4 system `a x = b` (Gaussian elimination with partial pivoting).
+fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> [f64; 4] {
+    for col in 0..4 {
+        let p = (col..4).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs())).unwrap_or(col);
+        a.swap(col, p);
+        b.swap(col, p);
+        let d = a[col][col];
+        if d.abs() < 1e-12 {
+            continue;
+        }
+        for row in col + 1..4 {
+            let f = a[row][col] / d;
+            for k in col..4 {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; 4];
+    for row in (0..4).rev() {
+        let s: f64 = (row + 1..4).map(|k| a[row][k] * x[k]).sum();
+        x[row] = if a[row][row].abs() < 1e-12 { 0.0 } else { (b[row] - s) / a[row][row] };
+    }
+    x
+}
