@@ -2,6 +2,8 @@
 //!
 //! * [`robot`] — the Unitree G1 29-DoF description: the one canonical joint order, body names,
 //!   kinematic tree, inertias, limits, actuator groups and the paper's PD gains.
+//! * [`contract`] — the sim↔robot contract: rates, dimensions, action mapping, `policy` terms and
+//!   the reference-observation writer the env and the deploy runtime share.
 //! * [`error`] — the crate's one error type.
 //! * [`npy`] — NumPy `.npy` / `.npz` reading and (atomic) writing.
 //! * [`motion`] — reference motion clips in the HAIC/HDMI format (`motion.npz` + `meta.json`).
@@ -10,6 +12,7 @@
 //!
 //! Nothing here links MuJoCo or a neural-network library.
 
+pub mod contract;
 pub mod error;
 pub mod math;
 pub mod metrics;

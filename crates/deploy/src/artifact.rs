@@ -20,19 +20,20 @@
 //! The `policy` observation row is `proprio ++ reference.table[t] ++ reference.static`: the first
 //! five terms (`base_ang_vel`, `projected_gravity`, `joint_pos_history`, `joint_vel`,
 //! `prev_actions`) come from the robot, everything from `ref_phase` on depends only on the clip
-//! frame `t` (see `haic_env::env::Env::write_obs`, whose order this mirrors term by term).
+//! frame `t`: [`haic_core::contract::write_reference_frame`] writes it, for the env's observation and
+//! for this table alike.
 //!
 //! Loading ([`PolicyArtifact::load`], [`PolicyArtifact::from_checkpoint`]) validates everything the
 //! runtime relies on; an error names the file, the field, what was expected and what was found.
 
 use std::path::Path;
 
-use haic_core::math::{quat_rotate_inv, quat_yaw_only, sub};
-use haic_core::motion::MotionClip;
-use haic_core::robot::{
-    beyondmimic_action_scale, ACTION_JOINTS, DEFAULT_JOINT_POS, JOINT_NAMES, NUM_ACTIONS, NUM_JOINTS,
-    PD_GAINS, TRACKED_BODY_NAMES,
+use haic_core::contract::{
+    proprio_terms, write_reference_frame, ActionMapping, ObsTerm, ReferenceLayout, ReferenceObject, TaskDescription, CONTROL_HZ, HISTORY_RING,
+    POINTS_PER_OBJECT, PROJECTED_DIM, PROPRIO_TERMS,
 };
+use haic_core::motion::MotionClip;
+use haic_core::robot::{ACTION_JOINTS, JOINT_NAMES, NUM_ACTIONS, NUM_JOINTS, TRACKED_BODY_NAMES};
 use haic_nn::{Activation, Checkpoint, Mlp, RunningNorm};
 use serde::{Deserialize, Serialize};
 
@@ -40,15 +41,6 @@ use serde::{Deserialize, Serialize};
 pub const ARTIFACT_FORMAT: &str = "haic-policy";
 /// The artifact format version written and read by this build.
 pub const ARTIFACT_VERSION: u32 = 1;
-/// The control (policy) rate every artifact must state, Hz (haic-env's `CONTROL_HZ`).
-pub const CONTROL_HZ: f64 = 50.0;
-/// Length of haic-env's proprioceptive history ring: a history step `h` reads `min(h, 15)` steps
-/// back, exactly as the env does.
-pub const HISTORY_RING: usize = 16;
-/// Points per canonical point cloud (haic-env's `POINTS_PER_OBJECT`).
-pub const POINTS_PER_OBJECT: usize = 128;
-/// The names of the robot-side (proprioceptive) terms, in order; the rest of the row is reference.
-pub const PROPRIO_TERMS: [&str; 5] = ["base_ang_vel", "projected_gravity", "joint_pos_history", "joint_vel", "prev_actions"];
 
 /// Failures of building, saving or loading an artifact. Every variant names the file
 /// (`<memory>` for one built in memory).
@@ -82,46 +74,6 @@ fn contract_err(file: &str, field: &str, expected: impl std::fmt::Display, found
     ArtifactError::Contract { file: file.into(), field: field.into(), expected: expected.to_string(), found: found.to_string() }
 }
 
-/// One named term of the observation group (plain-data mirror of `haic_env::obs::ObsTerm`).
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ObsTermSpec {
-    pub name: String,
-    pub size: usize,
-}
-
-impl ObsTermSpec {
-    pub fn new(name: impl Into<String>, size: usize) -> Self {
-        Self { name: name.into(), size }
-    }
-}
-
-/// How an action becomes joint targets (mirror of `haic_sim::pd::ActionMapping`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ActionMappingKind {
-    /// `q_target[j] = default[j] + scale[a]·a` (the default).
-    DefaultOffset,
-    /// `q_target[j] = q[j] + scale[a]·a` with the measured `q` of the same tick.
-    Residual,
-}
-
-impl ActionMappingKind {
-    /// Parses `default_offset` or `residual` (haic-env's `sim.action_mapping`).
-    pub fn parse(s: &str) -> Option<Self> {
-        match s {
-            "default_offset" => Some(Self::DefaultOffset),
-            "residual" => Some(Self::Residual),
-            _ => None,
-        }
-    }
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::DefaultOffset => "default_offset",
-            Self::Residual => "residual",
-        }
-    }
-}
-
 /// The `policy` observation group.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObservationSpec {
@@ -130,7 +82,7 @@ pub struct ObservationSpec {
     /// Total size (= the actor's input).
     pub dim: usize,
     /// The terms in order.
-    pub terms: Vec<ObsTermSpec>,
+    pub terms: Vec<ObsTerm>,
     /// Offset of the first reference term (`ref_phase`) in the row.
     pub reference_offset: usize,
 }
@@ -168,33 +120,6 @@ pub struct NormalizerSpec {
     pub clip: Option<f32>,
 }
 
-/// One clip object as the reference observation sees it (mirror of the parts of
-/// `haic_env::spec::TaskObject` the `policy` group reads).
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ReferenceObject {
-    /// Index among the clip's object bodies (0 = first body after the robot's 28).
-    pub index: usize,
-    /// `object_contact` column (dynamic objects), or `None` (mask 0).
-    pub contact_col: Option<usize>,
-    /// Tracked-body indices (clip order) of the two end effectors.
-    pub eef_tracked: [usize; 2],
-    /// `body_contact` columns of the two end effectors.
-    pub eef_cols: [usize; 2],
-}
-
-/// What the reference part of the observation is made of.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct ReferenceLayout {
-    /// Future clip frames.
-    pub future_steps: Vec<usize>,
-    /// Tracked-body indices of the keypoints.
-    pub keypoints: Vec<usize>,
-    /// The clip's objects, in clip order.
-    pub objects: Vec<ReferenceObject>,
-    /// Whether the canonical point clouds are in the row.
-    pub point_cloud: bool,
-}
-
 /// The reference table's description.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReferenceSpec {
@@ -230,7 +155,7 @@ pub struct PolicyContract {
     pub joint_names: Vec<String>,
     /// Canonical indices of the 23 action joints, in action order (must equal `ACTION_JOINTS`).
     pub action_joints: Vec<usize>,
-    pub action_mapping: ActionMappingKind,
+    pub action_mapping: ActionMapping,
     /// rad per unit action, action order `[23]`.
     pub action_scale: Vec<f64>,
     /// Default pose, rad `[29]` (observations are `q − default`; wrists target it).
@@ -257,73 +182,6 @@ impl PolicyContract {
     }
 }
 
-/// What an artifact is built from besides the clip and the networks: the task's observation and
-/// action configuration, as plain data (what `haic_env::TaskSpec` knows).
-#[derive(Debug, Clone, PartialEq)]
-pub struct TaskDescription {
-    pub task: String,
-    pub clip: String,
-    pub joint_pos_history: Vec<usize>,
-    pub prev_actions: usize,
-    pub reference: ReferenceLayout,
-    pub action_mapping: ActionMappingKind,
-    pub action_scale: [f64; NUM_ACTIONS],
-    pub default_joint_pos: [f64; NUM_JOINTS],
-    pub kp: [f64; NUM_JOINTS],
-    pub kd: [f64; NUM_JOINTS],
-}
-
-impl TaskDescription {
-    /// A task with the G1 defaults of `haic_core::robot`: default-offset mapping, BeyondMimic
-    /// scale, [`DEFAULT_JOINT_POS`], [`PD_GAINS`].
-    pub fn with_robot_defaults(task: &str, clip: &str, joint_pos_history: Vec<usize>, prev_actions: usize, reference: ReferenceLayout) -> Self {
-        Self {
-            task: task.into(),
-            clip: clip.into(),
-            joint_pos_history,
-            prev_actions,
-            reference,
-            action_mapping: ActionMappingKind::DefaultOffset,
-            action_scale: beyondmimic_action_scale(),
-            default_joint_pos: DEFAULT_JOINT_POS,
-            kp: PD_GAINS.map(|g| g.kp),
-            kd: PD_GAINS.map(|g| g.kd),
-        }
-    }
-
-    /// The `policy` group's terms, in haic-env's order (`haic_env::obs::ObsLayout::new`).
-    pub fn policy_terms(&self) -> Vec<ObsTermSpec> {
-        let mut v = vec![
-            ObsTermSpec::new("base_ang_vel", 3),
-            ObsTermSpec::new("projected_gravity", 3),
-            ObsTermSpec::new("joint_pos_history", NUM_JOINTS * self.joint_pos_history.len()),
-            ObsTermSpec::new("joint_vel", NUM_JOINTS),
-            ObsTermSpec::new("prev_actions", NUM_ACTIONS * self.prev_actions),
-        ];
-        v.extend(reference_terms(&self.reference));
-        v
-    }
-}
-
-/// The reference terms of the `policy` group for `layout`, in order.
-pub fn reference_terms(layout: &ReferenceLayout) -> Vec<ObsTermSpec> {
-    let f = layout.future_steps.len();
-    let mut v = vec![
-        ObsTermSpec::new("ref_phase", 1),
-        ObsTermSpec::new("ref_joint_pos_future", NUM_ACTIONS * f),
-        ObsTermSpec::new("ref_body_pos_future_local", 3 * layout.keypoints.len() * f),
-    ];
-    for i in 0..layout.objects.len() {
-        v.push(ObsTermSpec::new(format!("ref_contact_pos_{i}"), 8));
-    }
-    if layout.point_cloud {
-        for i in 0..layout.objects.len() {
-            v.push(ObsTermSpec::new(format!("point_cloud_{i}"), 3 * POINTS_PER_OBJECT));
-        }
-    }
-    v
-}
-
 /// The reference table of a clip: per frame the frame-dependent reference values, plus the
 /// frame-independent tail.
 #[derive(Debug, Clone, PartialEq)]
@@ -346,18 +204,8 @@ impl ReferenceTable {
     }
 }
 
-/// Contact mask of object `ob`'s end effectors at frame `t` (haic-env's `contact_mask`).
-fn contact_mask(clip: &MotionClip, ob: &ReferenceObject, t: usize) -> [f64; 2] {
-    let Some(col) = ob.contact_col else { return [0.0; 2] };
-    let on = clip.object_contact(t)[col] > 0.5;
-    match clip.body_contact(t) {
-        Some(b) => [(on && b[ob.eef_cols[0]] > 0.5) as u8 as f64, (on && b[ob.eef_cols[1]] > 0.5) as u8 as f64],
-        None => [on as u8 as f64; 2],
-    }
-}
-
-/// Builds the reference table of `clip` for `layout`, value for value as haic-env writes the
-/// reference terms of the `policy` group (`Env::write_obs`, noise off): phase `t/(T−1)`, future
+/// Builds the reference table of `clip` for `layout` with the function haic-env writes the
+/// reference terms of the `policy` group with ([`write_reference_frame`]; noise off): phase `t/(T−1)`, future
 /// reference joint positions of the action joints minus `default_joint_pos`, future keypoint
 /// positions in the reference frame (origin under the reference root at `t` with z = 0, axes by
 /// the reference root's heading), per object the two end-effector reference positions in that
@@ -385,34 +233,11 @@ pub fn build_reference_table(clip: &MotionClip, layout: &ReferenceLayout, defaul
             }
         }
     }
-    let dim: usize = reference_terms(layout).iter().filter(|t| !t.name.starts_with("point_cloud_")).map(|t| t.size).sum();
+    let dim: usize = layout.terms().iter().filter(|t| !t.name.starts_with("point_cloud_")).map(|t| t.size).sum();
     let mut table = Vec::with_capacity(t_n * dim);
     for t in 0..t_n {
         let start = table.len();
-        table.push((t as f64 / (t_n - 1).max(1) as f64) as f32);
-        for &f in &layout.future_steps {
-            let jp = clip.joint_pos((t + f).min(t_n - 1));
-            for &j in &ACTION_JOINTS {
-                table.push((jp[j] - default_joint_pos[j]) as f32);
-            }
-        }
-        let (rp, rq) = (clip.body_pos_w(t), clip.body_quat_w(t));
-        let ref_origin = [rp[0][0], rp[0][1], 0.0];
-        let ref_yaw = quat_yaw_only(rq[0]);
-        for &f in &layout.future_steps {
-            let bp = clip.body_pos_w((t + f).min(t_n - 1));
-            for &k in &layout.keypoints {
-                table.extend(quat_rotate_inv(ref_yaw, sub(bp[k], ref_origin)).map(|x| x as f32));
-            }
-        }
-        for ob in &layout.objects {
-            let mask = contact_mask(clip, ob, t);
-            for e in 0..2 {
-                table.extend(quat_rotate_inv(ref_yaw, sub(rp[ob.eef_tracked[e]], ref_origin)).map(|x| x as f32));
-            }
-            table.push(mask[0] as f32);
-            table.push(mask[1] as f32);
-        }
+        write_reference_frame(clip, &layout.future_steps, &layout.keypoints, layout.objects.iter().copied(), default_joint_pos, t, &mut table);
         debug_assert_eq!(table.len() - start, dim);
     }
     let mut static_part = Vec::new();
@@ -684,10 +509,10 @@ impl PolicyArtifact {
         if h.history_ring != HISTORY_RING {
             return bad("history.history_ring", HISTORY_RING.to_string(), h.history_ring.to_string());
         }
-        let proprio_sizes = [3, 3, NUM_JOINTS * h.joint_pos_history.len(), NUM_JOINTS, NUM_ACTIONS * h.prev_actions];
-        for (i, (name, size)) in PROPRIO_TERMS.iter().zip(proprio_sizes).enumerate() {
+        let proprio = proprio_terms(h.joint_pos_history.len(), h.prev_actions);
+        for (i, ObsTerm { name, size }) in proprio.iter().enumerate() {
             match o.terms.get(i) {
-                Some(t) if t.name == *name && t.size == size => {}
+                Some(t) if t.name == *name && t.size == *size => {}
                 t => {
                     return bad(
                         &format!("observation.terms[{i}]"),
@@ -702,7 +527,7 @@ impl PolicyArtifact {
         let kp_n = k.reference.keypoints.len();
         let has_pc = o.terms.iter().any(|t| t.name.starts_with("point_cloud_"));
         let layout = ReferenceLayout { future_steps: h.future_steps.clone(), keypoints: vec![0; kp_n], objects: k.reference.objects.clone(), point_cloud: has_pc };
-        let expect_ref = reference_terms(&layout);
+        let expect_ref = layout.terms();
         let got_ref = &o.terms[PROPRIO_TERMS.len()..];
         if got_ref != &expect_ref[..] {
             let i = got_ref.iter().zip(&expect_ref).position(|(a, b)| a != b).unwrap_or(got_ref.len().min(expect_ref.len()));
@@ -720,7 +545,7 @@ impl PolicyArtifact {
         if dim != o.dim {
             return bad("observation.dim", format!("{dim} (the sum of the term sizes)"), o.dim.to_string());
         }
-        let off: usize = proprio_sizes.iter().sum();
+        let off: usize = proprio.iter().map(|t| t.size).sum();
         if o.reference_offset != off {
             return bad("observation.reference_offset", off.to_string(), o.reference_offset.to_string());
         }
@@ -761,8 +586,8 @@ impl PolicyArtifact {
                 if net.object.sizes() != spec.object_sizes || net.privilege.sizes() != spec.privilege_sizes {
                     return bad("student.object_sizes / privilege_sizes", format!("{:?} / {:?} (the tensors)", net.object.sizes(), net.privilege.sizes()), format!("{:?} / {:?}", spec.object_sizes, spec.privilege_sizes));
                 }
-                if net.points.len() != spec.num_objects * crate::student::PROJECTED_DIM {
-                    return bad("student.points", format!("{} values", spec.num_objects * crate::student::PROJECTED_DIM), net.points.len().to_string());
+                if net.points.len() != spec.num_objects * PROJECTED_DIM {
+                    return bad("student.points", format!("{} values", spec.num_objects * PROJECTED_DIM), net.points.len().to_string());
                 }
                 let finite = net.object.params.values.iter().chain(&net.privilege.params.values).chain(&net.points).all(|x| x.is_finite());
                 if !finite {

@@ -41,6 +41,7 @@
 
 use std::path::{Path, PathBuf};
 
+use haic_core::contract::{OBJECT_STATE_DIM, POINTS_PER_OBJECT, PROJECTED_DIM};
 use haic_nn::Activation;
 use serde::Serialize;
 
@@ -276,7 +277,7 @@ impl Graph {
     /// The projected cloud `[1, 384]` of object `o` (prefix `pre`) from the `[1, 21·O]` state:
     /// `R̂` from entries `3..9` (Gram–Schmidt or raw, `haic_core::rot6`), `P'` = `P·[b₁; b₂; b₃] + p̂`.
     fn projection(&mut self, state: &str, o: usize, points: &[f32], form: haic_core::rot6::RotationForm, pre: &str) -> String {
-        let base = o * crate::student::OBJECT_STATE_DIM;
+        let base = o * OBJECT_STATE_DIM;
         let v = |n: &str| format!("{pre}{n}");
         self.slice_cols(state, base, base + 3, &v("p"));
         self.slice_cols(state, base + 3, base + 6, &v("a1"));
@@ -307,7 +308,7 @@ impl Graph {
         self.cross_term([&e("x"), &f("y"), &e("y"), &f("x")], &v("b3z"));
         self.nodes.push(node("Concat", &v("b3_cat"), &[&v("b3x"), &v("b3y"), &v("b3z")], &v("b3"), &[("axis", Attr::I(1))]));
         self.nodes.push(node("Concat", &v("m_cat"), &[&b1, &b2, &v("b3")], &v("m"), &[("axis", Attr::I(0))]));
-        self.inits.push(tensor(&v("points"), &[crate::artifact::POINTS_PER_OBJECT, 3], points));
+        self.inits.push(tensor(&v("points"), &[POINTS_PER_OBJECT, 3], points));
         self.nodes.push(node("MatMul", &v("rot"), &[&v("points"), &v("m")], &v("rotated"), &[]));
         self.nodes.push(node("Add", &v("shift"), &[&v("rotated"), &v("p")], &v("moved"), &[]));
         self.nodes.push(node("Reshape", &v("flat"), &[&v("moved"), "shape_1_384"], &v("projected"), &[]));
@@ -411,19 +412,19 @@ pub fn student_onnx_bytes(actor: &haic_nn::Mlp, st: &crate::student::StudentNet,
     g.mlp(&st.object, "student.object", "object_", &x, OBJECT_STATE_NAME);
     g.inits.push(tensor_i64("axes_1", &[1]));
     g.inits.push(tensor("norm_eps", &[], &[haic_core::rot6::NORM_EPS as f32]));
-    g.inits.push(tensor_i64("shape_1_384", &[1, crate::student::PROJECTED_DIM as i64]));
+    g.inits.push(tensor_i64("shape_1_384", &[1, PROJECTED_DIM as i64]));
     let mut parts = vec![x.clone()];
     let k = spec.state_entries;
     for o in 0..spec.num_objects {
         if k > 0 {
             let name = format!("object{o}_state_in");
-            g.slice_cols(OBJECT_STATE_NAME, o * crate::student::OBJECT_STATE_DIM, o * crate::student::OBJECT_STATE_DIM + k, &name);
+            g.slice_cols(OBJECT_STATE_NAME, o * OBJECT_STATE_DIM, o * OBJECT_STATE_DIM + k, &name);
             parts.push(name);
         }
     }
     if spec.points {
         for o in 0..spec.num_objects {
-            let pts = &st.points[o * crate::student::PROJECTED_DIM..(o + 1) * crate::student::PROJECTED_DIM];
+            let pts = &st.points[o * PROJECTED_DIM..(o + 1) * PROJECTED_DIM];
             parts.push(g.projection(OBJECT_STATE_NAME, o, pts, spec.rotation, &format!("object{o}_")));
         }
     }

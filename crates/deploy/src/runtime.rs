@@ -27,7 +27,8 @@ use haic_core::math::{projected_gravity, quat_normalize};
 use haic_core::robot::{ACTION_JOINTS, NUM_ACTIONS, NUM_JOINTS};
 use haic_nn::{FrozenMlp, RunningNorm};
 
-use crate::artifact::{ActionMappingKind, ArtifactError, PolicyArtifact, HISTORY_RING};
+use crate::artifact::{ArtifactError, PolicyArtifact};
+use haic_core::contract::{ActionMapping, HISTORY_RING};
 use crate::fsm::FsmConfig;
 use crate::hg::LowState;
 
@@ -76,7 +77,7 @@ pub struct PolicyRuntime {
     frames: usize,
     ref_offset: usize,
     hist_steps: Vec<usize>,
-    mapping: ActionMappingKind,
+    mapping: ActionMapping,
     scale: [f64; NUM_ACTIONS],
     default: [f64; NUM_JOINTS],
     kp: [f64; NUM_JOINTS],
@@ -173,8 +174,8 @@ impl PolicyRuntime {
         self.targets = self.default;
         for (a, &j) in ACTION_JOINTS.iter().enumerate() {
             let base = match self.mapping {
-                ActionMappingKind::DefaultOffset => self.default[j],
-                ActionMappingKind::Residual => state.q[j],
+                ActionMapping::DefaultOffset => self.default[j],
+                ActionMapping::Residual => state.q[j],
             };
             self.targets[j] = if finite { base + self.scale[a] * self.action[a] as f64 } else { f64::NAN };
         }

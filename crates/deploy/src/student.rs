@@ -13,14 +13,11 @@
 //! ([`StudentSpec`]); the actor itself is the artifact's `actor`. [`StudentChain`] runs it for one
 //! sample without allocating.
 
+use haic_core::contract::{OBJECT_STATE_DIM, PROJECTED_DIM};
 use haic_core::rot6::{project_object, RotationForm};
 use haic_nn::{FrozenMlp, Mlp};
 use serde::{Deserialize, Serialize};
 
-/// Numbers per object state (haic-env's `OBJECT_STATE_DIM`).
-pub const OBJECT_STATE_DIM: usize = 21;
-/// Floats per projected object: 128 points × xyz.
-pub const PROJECTED_DIM: usize = 3 * crate::artifact::POINTS_PER_OBJECT;
 
 /// The contract's description of a student's world model (`student` in the artifact's JSON).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

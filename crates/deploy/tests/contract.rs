@@ -11,7 +11,6 @@
 use std::sync::Arc;
 
 use haic_core::robot::{NUM_ACTIONS, NUM_JOINTS};
-use haic_deploy::artifact::{ActionMappingKind, ObsTermSpec, ReferenceLayout, ReferenceObject, TaskDescription};
 use haic_deploy::{PolicyArtifact, PolicyRuntime, RobotState};
 use haic_env::{TaskSpec, VecEnv};
 use haic_nn::{Activation, Mlp, Rng, RunningNorm, Tape};
@@ -31,30 +30,6 @@ randomize = false
 push = false
 "#;
 
-/// What the artifact needs from a `TaskSpec` (the same adapter `haic export` uses).
-fn describe(spec: &TaskSpec) -> TaskDescription {
-    let o = &spec.cfg.observation;
-    let mut d = TaskDescription::with_robot_defaults(
-        &spec.name,
-        &spec.cfg.clip,
-        o.joint_pos_history.clone(),
-        o.prev_actions,
-        ReferenceLayout {
-            future_steps: o.future_steps.clone(),
-            keypoints: spec.keypoints.clone(),
-            objects: spec
-                .objects
-                .iter()
-                .map(|ob| ReferenceObject { index: ob.index, contact_col: ob.contact_col, eef_tracked: ob.eef_tracked, eef_cols: ob.eef_cols })
-                .collect(),
-            point_cloud: o.point_cloud,
-        },
-    );
-    d.action_mapping = ActionMappingKind::parse(spec.action_map.mapping.as_str()).unwrap();
-    d.action_scale = spec.action_map.scale;
-    d
-}
-
 #[test]
 fn runtime_reproduces_the_env_observation_and_the_training_targets() {
     let cfg = haic_env::config::from_toml("contract_test.toml", NOISE_OFF).unwrap();
@@ -62,10 +37,10 @@ fn runtime_reproduces_the_env_observation_and_the_training_targets() {
     assert!(!cfg.events.randomize && !cfg.events.push);
     let clip = haic_env::spec::load_clip("default", &cfg.clip, &haic_env::spec::default_data_root()).unwrap();
     let spec = Arc::new(TaskSpec::new("default", cfg, clip.clone()).unwrap());
-    let desc = describe(&spec);
+    // What the artifact needs from the task: the adapter `haic export` uses.
+    let desc = spec.task_description();
     // The contract's layout is the env's.
-    let env_terms: Vec<ObsTermSpec> = spec.layout.policy.terms.iter().map(|t| ObsTermSpec::new(t.name.clone(), t.size)).collect();
-    assert_eq!(desc.policy_terms(), env_terms);
+    assert_eq!(desc.policy_terms(), spec.layout.policy.terms);
     let dim = spec.layout.policy.dim();
 
     // A random actor and a normalizer with nonzero statistics.

@@ -6,7 +6,8 @@
 mod fixture;
 
 use haic_core::robot::{ACTION_JOINTS, DEFAULT_JOINT_POS, NUM_ACTIONS, NUM_JOINTS};
-use haic_deploy::artifact::{build_reference_table, ArtifactError, PolicyArtifact, HISTORY_RING};
+use haic_core::contract::HISTORY_RING;
+use haic_deploy::artifact::{build_reference_table, ArtifactError, PolicyArtifact};
 use haic_deploy::{PolicyRuntime, RobotState};
 use haic_nn::Tape;
 
@@ -195,7 +196,7 @@ fn a_non_finite_action_gives_nan_targets_and_a_zero_previous_action() {
 #[test]
 fn residual_mapping_adds_to_the_measured_position() {
     let mut t = fixture::task();
-    t.action_mapping = haic_deploy::artifact::ActionMappingKind::Residual;
+    t.action_mapping = haic_core::contract::ActionMapping::Residual;
     let dim: usize = t.policy_terms().iter().map(|x| x.size).sum();
     let (actor, norm) = fixture::nets(dim, &[8], 3);
     let a = PolicyArtifact::build(&t, &fixture::clip(), &actor, Some(&norm)).unwrap();

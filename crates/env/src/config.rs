@@ -94,7 +94,7 @@ pub struct ObjectConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimConfig {
-    /// `default_offset` or `residual` (see `haic_sim::pd::ActionMapping`).
+    /// `default_offset` or `residual` (see `haic_core::contract::ActionMapping`).
     pub action_mapping: String,
     /// `beyondmimic` (0.25·effort/kp per joint) or a number (rad per unit action, all joints).
     pub action_scale: toml::Value,

@@ -10,6 +10,7 @@
 //! Nothing allocates per step once the env is built.
 
 use crate::obs::{Writer, POINTS_PER_OBJECT};
+use haic_core::contract::{contact_mask, write_reference_frame, ReferenceSink, HISTORY_RING};
 use crate::randomize::{randomize_held, DrConfig, DynParams};
 use crate::start_sampling::StartDistribution;
 use crate::reward::{self, NUM_TERMS};
@@ -30,8 +31,6 @@ use std::sync::Arc;
 
 /// Ring length of the command history (covers 120 ms of delay at 50 Hz plus the current step).
 pub(crate) const CMD_RING: usize = 8;
-/// Ring length of proprioceptive histories.
-pub(crate) const HIST: usize = 16;
 
 /// Why an episode was terminated (the first rule that fired).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -80,7 +79,7 @@ impl Termination {
 /// force on the object, N; `None` where it is not labelled. What the contact reward (Eq. 6–8) and
 /// the contact-lost termination read.
 pub(crate) fn labelled_contacts(spec: &TaskSpec, s: &Snapshot, o: &crate::spec::TaskObject, t: usize) -> [Option<(f64, f64)>; 2] {
-    let mask = contact_mask(spec, o, t);
+    let mask = contact_mask(&spec.clip, &o.reference(), t);
     let (rp, rq) = (spec.clip.body_pos_w(t), spec.clip.body_quat_w(t));
     let cb = NUM_TRACKED_BODIES + o.index;
     [0, 1].map(|e| {
@@ -179,9 +178,9 @@ pub struct Env {
     /// Actions, newest first: `actions[0]` = a_t, `actions[1]` = a_{t−1}, …
     pub(crate) actions: [[f64; NUM_ACTIONS]; 4],
     /// Proprioceptive rings, newest at `hist_head`.
-    pub(crate) hist_q: [[f64; NUM_JOINTS]; HIST],
-    pub(crate) hist_w: [Vec3; HIST],
-    pub(crate) hist_g: [Vec3; HIST],
+    pub(crate) hist_q: [[f64; NUM_JOINTS]; HISTORY_RING],
+    pub(crate) hist_w: [Vec3; HISTORY_RING],
+    pub(crate) hist_g: [Vec3; HISTORY_RING],
     pub(crate) hist_head: usize,
     pub(crate) snap: Snapshot,
     pub(crate) prev_obj_lin: Vec<Vec3>,
@@ -248,9 +247,9 @@ impl Env {
             applied: DEFAULT_JOINT_POS,
             tau: [0.0; NUM_JOINTS],
             actions: [[0.0; NUM_ACTIONS]; 4],
-            hist_q: [[0.0; NUM_JOINTS]; HIST],
-            hist_w: [[0.0; 3]; HIST],
-            hist_g: [[0.0; 3]; HIST],
+            hist_q: [[0.0; NUM_JOINTS]; HISTORY_RING],
+            hist_w: [[0.0; 3]; HISTORY_RING],
+            hist_g: [[0.0; 3]; HISTORY_RING],
             hist_head: 0,
             snap,
             prev_obj_lin: vec![[0.0; 3]; n_obj],
@@ -293,8 +292,8 @@ impl Env {
         let map = &spec.action_map;
         for (a, &j) in ACTION_JOINTS.iter().enumerate() {
             let base = match map.mapping {
-                haic_sim::pd::ActionMapping::DefaultOffset => DEFAULT_JOINT_POS[j],
-                haic_sim::pd::ActionMapping::Residual => self.snap.q[j],
+                haic_core::contract::ActionMapping::DefaultOffset => DEFAULT_JOINT_POS[j],
+                haic_core::contract::ActionMapping::Residual => self.snap.q[j],
             };
             out[a] = ((jp[j] - base) / map.scale[a]) as f32;
         }
@@ -385,7 +384,7 @@ impl Env {
         self.schedule_push();
         self.refresh_kinematics();
         self.snapshot(true);
-        for k in 0..HIST {
+        for k in 0..HISTORY_RING {
             self.hist_q[k] = self.snap.q;
             self.hist_w[k] = self.snap.root_ang_local;
             self.hist_g[k] = self.snap.gravity_local;
@@ -402,7 +401,7 @@ impl Env {
     /// A resume calls it again on the saved stream to rebuild the same model bit for bit.
     pub(crate) fn randomize_episode(&mut self, f0: usize) {
         let spec = self.spec.clone();
-        let held: Vec<bool> = spec.objects.iter().map(|o| contact_mask(&spec, o, f0) != [0.0, 0.0]).collect();
+        let held: Vec<bool> = spec.objects.iter().map(|o| contact_mask(&spec.clip, &o.reference(), f0) != [0.0, 0.0]).collect();
         let mut m = self.spare.take().expect("spare model");
         self.dynp = randomize_held(&mut m, &spec.scene.scene.model, &spec.dr, &self.dr, &mut self.rng, &held);
         let old = self.data.swap_model(m);
@@ -667,7 +666,7 @@ impl Env {
         self.refresh_kinematics();
         self.snapshot(false);
         // Histories.
-        self.hist_head = (self.hist_head + 1) % HIST;
+        self.hist_head = (self.hist_head + 1) % HISTORY_RING;
         self.hist_q[self.hist_head] = self.snap.q;
         self.hist_w[self.hist_head] = self.snap.root_ang_local;
         self.hist_g[self.hist_head] = self.snap.gravity_local;
@@ -795,7 +794,7 @@ impl Env {
         let rng = &mut self.rng;
         let s = &self.snap;
         let head = self.hist_head;
-        let hist = |back: usize| (head + HIST - back.min(HIST - 1)) % HIST;
+        let hist = |back: usize| (head + HISTORY_RING - back.min(HISTORY_RING - 1)) % HISTORY_RING;
         let mut noise = |sigma: f64| -> f64 {
             if sigma == 0.0 {
                 0.0
@@ -835,37 +834,18 @@ impl Env {
                 w.push(self.actions[p - 1][a]);
             }
         }
-        w.push(t as f64 / (t_n - 1).max(1) as f64);
-        for &f in &o.future_steps {
-            let jp = clip.joint_pos((t + f).min(t_n - 1));
-            for &j in &ACTION_JOINTS {
-                w.push(jp[j] - DEFAULT_JOINT_POS[j]);
-            }
-        }
-        // Reference-only frame (deployable): origin under the reference root at frame t (z = 0),
-        // axes by the reference root's heading.
+        // The reference terms: the contract's writer (the artifact's reference table is built by
+        // the same function), observation noise on the contact positions.
+        write_reference_frame(
+            clip,
+            &o.future_steps,
+            &spec.keypoints,
+            spec.objects.iter().map(|ob| ob.reference()),
+            &DEFAULT_JOINT_POS,
+            t,
+            &mut NoisyReference { w: &mut w, noise: &mut noise, sigma: o.noise_contact_pos },
+        );
         let (rp, rq) = (clip.body_pos_w(t), clip.body_quat_w(t));
-        let ref_origin = [rp[0][0], rp[0][1], 0.0];
-        let ref_yaw = quat_yaw_only(rq[0]);
-        for &f in &o.future_steps {
-            let bp = clip.body_pos_w((t + f).min(t_n - 1));
-            for &k in &spec.keypoints {
-                w.push3(quat_rotate_inv(ref_yaw, sub(bp[k], ref_origin)));
-            }
-        }
-        for ob in &spec.objects {
-            let mask = contact_mask(&spec, ob, t);
-            for e in 0..2 {
-                // The reference contact position: the end effector where the reference puts it.
-                let l = quat_rotate_inv(ref_yaw, sub(rp[ob.eef_tracked[e]], ref_origin));
-                for k in 0..3 {
-                    let n = noise(o.noise_contact_pos);
-                    w.push(l[k] + n);
-                }
-            }
-            w.push(mask[0]);
-            w.push(mask[1]);
-        }
         if o.point_cloud {
             for ob in &spec.objects {
                 match clip.object_points() {
@@ -1019,23 +999,6 @@ pub(crate) fn object_state(s: &Snapshot, i: usize, out: &mut [f64; 21]) {
 
 }
 
-/// Contact mask `[2]` (0/1) of object `ob`'s end effectors at clip frame `t`: 1 where the clip
-/// labels the object in contact (`object_contact`) and that end effector too (`body_contact`; the
-/// object's label alone when the clip has none). The mask of the contact reward (Eq. 6–8), of the
-/// grip feedforward and of `haic eval --trace`.
-pub fn contact_mask(spec: &TaskSpec, ob: &crate::spec::TaskObject, t: usize) -> [f64; 2] {
-    {
-        let clip = &spec.clip;
-        let Some(col) = ob.contact_col else { return [0.0; 2] };
-        let on = clip.object_contact(t)[col] > 0.5;
-        match clip.body_contact(t) {
-            Some(b) => [(on && b[ob.eef_cols[0]] > 0.5) as u8 as f64, (on && b[ob.eef_cols[1]] > 0.5) as u8 as f64],
-            None => [on as u8 as f64; 2],
-        }
-    }
-
-}
-
 impl Env {
     fn record_frame(&mut self) {
         if self.recorder.is_none() {
@@ -1075,6 +1038,24 @@ impl Env {
         if let Some(r) = &mut self.recorder {
             r.push(actual, reference).expect("frame sizes are fixed per task");
         }
+    }
+}
+
+/// The `policy` row's writer as [`write_reference_frame`]'s sink: each value as written, a
+/// contact-position coordinate plus one noise draw of `sigma`.
+struct NoisyReference<'a, 'w, F: FnMut(f64) -> f64> {
+    w: &'a mut Writer<'w>,
+    noise: &'a mut F,
+    sigma: f64,
+}
+
+impl<F: FnMut(f64) -> f64> ReferenceSink for NoisyReference<'_, '_, F> {
+    fn push(&mut self, x: f64) {
+        self.w.push(x);
+    }
+    fn push_contact_pos(&mut self, x: f64) {
+        let n = (self.noise)(self.sigma);
+        self.w.push(x + n);
     }
 }
 

@@ -22,7 +22,8 @@
 //! actions. Not saved: the task itself (the checkpoint's resolved task config rebuilds it), the
 //! start-frame distribution (the trainer sets it from its sampler), recorders and timers.
 
-use crate::env::{Env, Snapshot, Termination, CMD_RING, HIST};
+use crate::env::{Env, Snapshot, Termination, CMD_RING};
+use haic_core::contract::HISTORY_RING;
 use crate::vec_env::VecEnv;
 use crate::EnvError;
 use haic_core::math::Vec3;
@@ -48,9 +49,9 @@ pub struct EnvState {
     applied: [f64; NUM_JOINTS],
     tau: [f64; NUM_JOINTS],
     actions: [[f64; NUM_ACTIONS]; 4],
-    hist_q: [[f64; NUM_JOINTS]; HIST],
-    hist_w: [Vec3; HIST],
-    hist_g: [Vec3; HIST],
+    hist_q: [[f64; NUM_JOINTS]; HISTORY_RING],
+    hist_w: [Vec3; HISTORY_RING],
+    hist_g: [Vec3; HISTORY_RING],
     hist_head: usize,
     snap: Snapshot,
     prev_obj_lin: Vec<Vec3>,

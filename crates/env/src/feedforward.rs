@@ -18,7 +18,8 @@
 //! [`Feedforward`] names which terms a policy's action base carries (recorded in a checkpoint's
 //! contract), and [`crate::VecEnv::add_feedforward`] adds them for every env in place.
 
-use crate::env::{contact_mask, Env};
+use crate::env::Env;
+use haic_core::contract::contact_mask;
 use haic_core::math::{cross, dot, norm, sub, Vec3};
 use haic_core::robot::{ACTION_JOINTS, NUM_ACTIONS, UPPER_BODY_FIRST_JOINT};
 
@@ -120,7 +121,7 @@ impl Env {
         let geom_xpos = self.data.geom_xpos();
         let t = (self.frame + 1).min(spec.frames() - 1);
         for (i, ob) in spec.objects.iter().enumerate() {
-            let mask = contact_mask(spec, ob, t);
+            let mask = contact_mask(&spec.clip, &ob.reference(), t);
             let centre: Vec3 = self.snap.obj_pos[i];
             for (k, &g) in ob.eef_geoms.iter().enumerate() {
                 let Some(side) = r.hand_geoms.iter().position(|&h| h == g) else { continue };
@@ -157,10 +158,10 @@ impl Env {
         let last = spec.frames() - 1;
         let t = (self.frame + 1).min(last);
         for (i, ob) in spec.objects.iter().enumerate() {
-            let now = contact_mask(spec, ob, t);
+            let now = contact_mask(&spec.clip, &ob.reference(), t);
             let mut soon = [0.0f64; 2];
             for u in t + 1..=(t + frames).min(last) {
-                let m = contact_mask(spec, ob, u);
+                let m = contact_mask(&spec.clip, &ob.reference(), u);
                 soon[0] = soon[0].max(m[0]);
                 soon[1] = soon[1].max(m[1]);
             }

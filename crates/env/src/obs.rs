@@ -22,20 +22,13 @@
 //! action order (`haic_core::robot::ACTION_JOINTS`).
 
 use crate::config::TaskConfig;
+use haic_core::contract::{proprio_terms, reference_terms};
 use haic_core::robot::{NUM_ACTIONS, NUM_JOINTS};
 use serde::Serialize;
 
-/// Numbers per object in the world-model target: pos 3, rot 6, lin vel 3, ang vel 3, lin acc 3, ang acc 3.
-pub const OBJECT_STATE_DIM: usize = 21;
-/// Points per canonical point cloud.
-pub const POINTS_PER_OBJECT: usize = 128;
-
-/// One named term of a group.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
-pub struct ObsTerm {
-    pub name: String,
-    pub size: usize,
-}
+// The contract's numbers and term type, defined once in `haic_core::contract` (re-exported here
+// for the crates that name them through haic-env).
+pub use haic_core::contract::{ObsTerm, OBJECT_STATE_DIM, POINTS_PER_OBJECT};
 
 /// A group: ordered terms.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
@@ -70,24 +63,9 @@ impl ObsLayout {
         let o = &cfg.observation;
         let f = o.future_steps.len();
         let h = o.privileged_history;
-        let mut policy = vec![
-            t("base_ang_vel", 3),
-            t("projected_gravity", 3),
-            t("joint_pos_history", NUM_JOINTS * o.joint_pos_history.len()),
-            t("joint_vel", NUM_JOINTS),
-            t("prev_actions", NUM_ACTIONS * o.prev_actions),
-            t("ref_phase", 1),
-            t("ref_joint_pos_future", NUM_ACTIONS * f),
-            t("ref_body_pos_future_local", 3 * k * f),
-        ];
-        for i in 0..n_obj {
-            policy.push(t(format!("ref_contact_pos_{i}"), 8));
-        }
-        if o.point_cloud {
-            for i in 0..n_obj {
-                policy.push(t(format!("point_cloud_{i}"), 3 * POINTS_PER_OBJECT));
-            }
-        }
+        // The deployable group: the contract's terms (the artifact lists the same).
+        let mut policy = proprio_terms(o.joint_pos_history.len(), o.prev_actions);
+        policy.extend(reference_terms(f, k, n_obj, o.point_cloud));
         let mut privileged = vec![
             t("clean_ang_vel_history", 3 * h),
             t("clean_gravity_history", 3 * h),

@@ -7,15 +7,17 @@ use crate::EnvError;
 use haic_core::motion::MotionClip;
 use haic_core::robot::{tracked_body_index, NUM_ACTIONS, NUM_TRACKED_BODIES};
 use haic_sim::clip::ClipScene;
-use haic_sim::pd::{ActionMap, ActionMapping};
+use haic_core::contract::{ActionMapping, ReferenceLayout, ReferenceObject, TaskDescription};
+use haic_sim::pd::ActionMap;
 use haic_sim::object_asset::{ObjectSource, HULL_DEFAULT_FRICTION, HULL_DEFAULT_MASS_KG};
 use haic_sim::scene::Asset;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// Control rate of every task, Hz (the clips must be at this frame rate).
-pub const CONTROL_HZ: f64 = 50.0;
+/// Control rate of every task, Hz (the clips must be at this frame rate); defined once in
+/// `haic_core::contract` (re-exported here for the crates that name it through haic-env).
+pub use haic_core::contract::CONTROL_HZ;
 
 /// One clip object as the task sees it.
 #[derive(Debug, Clone)]
@@ -35,6 +37,13 @@ pub struct TaskObject {
     pub eef_cols: [usize; 2],
     /// Robot geoms of the end effectors (hand capsules or foot boxes).
     pub eef_geoms: [usize; 2],
+}
+
+impl TaskObject {
+    /// The object as the reference observation sees it (the contract's plain data).
+    pub fn reference(&self) -> ReferenceObject {
+        ReferenceObject { index: self.index, contact_col: self.contact_col, eef_tracked: self.eef_tracked, eef_cols: self.eef_cols }
+    }
 }
 
 /// Everything shared by the environments of one task.
@@ -256,5 +265,27 @@ impl TaskSpec {
     /// Number of clip frames.
     pub fn frames(&self) -> usize {
         self.clip.num_frames()
+    }
+
+    /// What the reference part of the `policy` observation is made of (the contract's plain data).
+    pub fn reference_layout(&self) -> ReferenceLayout {
+        let o = &self.cfg.observation;
+        ReferenceLayout {
+            future_steps: o.future_steps.clone(),
+            keypoints: self.keypoints.clone(),
+            objects: self.objects.iter().map(TaskObject::reference).collect(),
+            point_cloud: o.point_cloud,
+        }
+    }
+
+    /// What a policy artifact needs from the task: its observation configuration, keypoints,
+    /// objects and action mapping, as plain data (`haic export` and the sim-to-real contract test
+    /// both build their artifacts from this).
+    pub fn task_description(&self) -> TaskDescription {
+        let o = &self.cfg.observation;
+        let mut d = TaskDescription::with_robot_defaults(&self.name, &self.cfg.clip, o.joint_pos_history.clone(), o.prev_actions, self.reference_layout());
+        d.action_mapping = self.action_map.mapping;
+        d.action_scale = self.action_map.scale;
+        d
     }
 }

@@ -84,7 +84,7 @@ fn row(venv: &VecEnv, step: usize) -> TraceRow {
         let body = spec.scene.objects[i].body;
         let (p, q) = (xpos[body], xquat[body]);
         let (p_ref, q_ref) = (rp[b + ob.index], rq[b + ob.index]);
-        let mask = haic_env::env::contact_mask(spec, ob, t);
+        let mask = haic_core::contract::contact_mask(&spec.clip, &ob.reference(), t);
         let force = e.end_effector_forces()[i];
         objects.push(ObjectTrace {
             pos_err_m: norm(sub(p, p_ref)),

@@ -23,7 +23,6 @@ use std::sync::Arc;
 
 use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;
-use haic_deploy::artifact::{ActionMappingKind, ReferenceLayout, ReferenceObject, TaskDescription};
 use haic_deploy::runtime::{bench_ticks, TickLatency};
 use haic_deploy::{PolicyArtifact, PolicyRuntime};
 use haic_env::TaskSpec;
@@ -117,31 +116,6 @@ pub struct BenchDeployArgs {
     /// Print JSON (`tick_p50_us`, `tick_p99_us`, …).
     #[arg(long)]
     pub json: bool,
-}
-
-/// What the artifact needs from a task: its observation configuration, keypoints, objects and
-/// action mapping, as plain data.
-pub fn task_description(spec: &TaskSpec) -> Result<TaskDescription> {
-    let o = &spec.cfg.observation;
-    let mut d = TaskDescription::with_robot_defaults(
-        &spec.name,
-        &spec.cfg.clip,
-        o.joint_pos_history.clone(),
-        o.prev_actions,
-        ReferenceLayout {
-            future_steps: o.future_steps.clone(),
-            keypoints: spec.keypoints.clone(),
-            objects: spec
-                .objects
-                .iter()
-                .map(|ob| ReferenceObject { index: ob.index, contact_col: ob.contact_col, eef_tracked: ob.eef_tracked, eef_cols: ob.eef_cols })
-                .collect(),
-            point_cloud: o.point_cloud,
-        },
-    );
-    d.action_mapping = ActionMappingKind::parse(spec.action_map.mapping.as_str()).ok_or_else(|| anyhow!("unknown action mapping"))?;
-    d.action_scale = spec.action_map.scale;
-    Ok(d)
 }
 
 fn load_task(task: &str, data: Option<&Path>) -> Result<TaskSpec> {
@@ -240,7 +214,7 @@ pub fn artifact_from_checkpoint(ckpt_path: &Path, prefix: &str, task: Option<&st
     } else {
         None
     };
-    let desc = task_description(&spec)?;
+    let desc = spec.task_description();
     Ok(PolicyArtifact::build(&desc, &spec.clip, &actor, norm.as_ref())?)
 }
 
@@ -309,7 +283,7 @@ pub fn student_artifact(ckpt: &Path, task: Option<&str>, data: Option<&Path>) ->
         points: wm.points().to_vec(),
     };
     let norm = sp.normalize.then(|| sp.policy_norm.clone());
-    let desc = task_description(&spec)?;
+    let desc = spec.task_description();
     Ok(PolicyArtifact::build_student(&desc, &spec.clip, &sp.actor, norm.as_ref(), net)?)
 }
 
@@ -681,7 +655,7 @@ pub fn random_artifact(spec: &TaskSpec, seed: u64) -> Result<PolicyArtifact> {
     let mut batch = vec![0f32; 16 * dim];
     rng.fill_normal(&mut batch);
     norm.update(&batch);
-    Ok(PolicyArtifact::build(&task_description(spec)?, &spec.clip, &actor, Some(&norm))?)
+    Ok(PolicyArtifact::build(&spec.task_description(), &spec.clip, &actor, Some(&norm))?)
 }
 
 /// Times runtime ticks; see [`run_bench_deploy`].

@@ -4,41 +4,8 @@
 //! physics substep (200 Hz) while the target is held for the whole control step (50 Hz,
 //! decimation 4). Gains default to the paper's table ([`haic_core::robot::PD_GAINS`]).
 
+use haic_core::contract::ActionMapping;
 use haic_core::robot::{ACTION_JOINTS, DEFAULT_JOINT_POS, JOINT_MOTORS, NUM_ACTIONS, NUM_JOINTS, PD_GAINS};
-
-/// How a 23-D action becomes 29 joint targets.
-///
-/// * `DefaultOffset` — `q_target = q_default + scale ⊙ a` (HDMI, BeyondMimic and the HAIC
-///   authors' MuJoCo deploy script `deploy_haic.py`, whose action is mapped back to 29 joints with
-///   `target = action·scale + default`). This is what the paper's code implies, and our default.
-/// * `Residual` — `q_target = q_t + scale ⊙ a`, with `q_t` the measured joint positions at the
-///   start of the control step: the formula the paper's text writes ("Action Space").
-///
-/// Wrist joints (not commanded) always target their default.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ActionMapping {
-    #[default]
-    DefaultOffset,
-    Residual,
-}
-
-impl ActionMapping {
-    /// Parses `default_offset` or `residual`.
-    pub fn parse(s: &str) -> Option<Self> {
-        match s {
-            "default_offset" => Some(Self::DefaultOffset),
-            "residual" => Some(Self::Residual),
-            _ => None,
-        }
-    }
-    /// The config spelling.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::DefaultOffset => "default_offset",
-            Self::Residual => "residual",
-        }
-    }
-}
 
 /// Per-joint PD parameters of one robot (randomizable per environment).
 #[derive(Debug, Clone, PartialEq)]
