@@ -5,6 +5,8 @@
 //! * [`contract`] — the sim↔robot contract: rates, dimensions, action mapping, `policy` terms and
 //!   the reference-observation writer the env and the deploy runtime share.
 //! * [`error`] — the crate's one error type.
+//! * [`fs`] — the one atomic, durable file write (`write_atomic`).
+//! * [`fnv`] — FNV-1a 64, the checkpoint checksum and the observation fingerprint.
 //! * [`npy`] — NumPy `.npy` / `.npz` reading and (atomic) writing.
 //! * [`motion`] — reference motion clips in the HAIC/HDMI format (`motion.npz` + `meta.json`).
 //! * [`math`] — f64 vectors and `[w, x, y, z]` quaternions.
@@ -14,6 +16,8 @@
 
 pub mod contract;
 pub mod error;
+pub mod fnv;
+pub mod fs;
 pub mod math;
 pub mod metrics;
 pub mod motion;

@@ -797,7 +797,7 @@ impl MotionClip {
         npy::write_npz(&dir.join(MOTION_NPZ), &refs, NpzCompression::Stored)?;
         let text = serde_json::to_string_pretty(&meta_json(&self.data))
             .expect("JSON of strings and numbers");
-        npy::write_atomic(&dir.join(META_JSON), text.as_bytes())
+        npy::write_file(&dir.join(META_JSON), text.as_bytes())
     }
 
     /// The arrays written to `motion.npz`, in file order.

@@ -36,12 +36,12 @@
 //! Writers emit little-endian C-order version 1.0 headers (2.0 when the header would not fit),
 //! padded so that the data starts at a multiple of 64 bytes, exactly as NumPy does. Every file is
 //! written atomically: to a temporary file in the same folder, fsynced, then renamed over the
-//! target ([`write_atomic`]).
+//! target, and the folder fsynced ([`crate::fs::write_atomic`]).
 
 use std::collections::BTreeMap;
 use std::fmt;
 use std::io::{Read, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use crate::error::CoreError;
 
@@ -870,41 +870,9 @@ fn io_err(path: &Path, source: std::io::Error) -> CoreError {
     }
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same folder is written, fsynced and
-/// renamed over `path`, so a reader sees either the old file or the whole new one. The folder must exist.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CoreError> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.subsec_nanos())
-        .unwrap_or(0);
-    let tmp = dir.join(format!(".{name}.tmp-{}-{nanos}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io_err(path, e));
-    }
-    // Make the rename itself durable (best effort: not every platform can open a folder).
-    if let Ok(d) = std::fs::File::open(&dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
+/// [`crate::fs::write_atomic`] with the error naming `path`.
+pub(crate) fn write_file(path: &Path, bytes: &[u8]) -> Result<(), CoreError> {
+    crate::fs::write_atomic(path, bytes).map_err(|e| io_err(path, e))
 }
 
 fn npy_error(path: &Path, e: NpyFormatError) -> CoreError {
@@ -924,7 +892,7 @@ pub fn read_npy(path: &Path) -> Result<NpyArray, CoreError> {
 
 /// Writes a `.npy` file atomically.
 pub fn write_npy(path: &Path, array: &NpyArray) -> Result<(), CoreError> {
-    write_atomic(path, &encode_npy(array))
+    write_file(path, &encode_npy(array))
 }
 
 /// How `.npz` entries are stored.
@@ -1041,7 +1009,7 @@ pub fn write_npz(
         expected: "a writable archive".into(),
         found: e.to_string(),
     })?;
-    write_atomic(path, &bytes)
+    write_file(path, &bytes)
 }
 
 #[cfg(test)]

@@ -114,7 +114,7 @@ fn broken_clip(
     edit(&mut arrays, &mut meta);
     let refs: Vec<(&str, &NpyArray)> = arrays.iter().map(|(k, a)| (k.as_str(), a)).collect();
     npy::write_npz(&dir.join(MOTION_NPZ), &refs, NpzCompression::Stored).unwrap();
-    npy::write_atomic(
+    haic_core::fs::write_atomic(
         &dir.join(META_JSON),
         serde_json::to_string(&meta).unwrap().as_bytes(),
     )

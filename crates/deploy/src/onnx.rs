@@ -171,12 +171,9 @@ fn node(op: &str, name: &str, inputs: &[&str], output: &str, attrs: &[(&str, Att
     n
 }
 
-/// Writes `bytes` to `path` atomically (temporary file, fsync, rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ArtifactError> {
-    haic_core::npy::write_atomic(path, bytes).map_err(|e| match e {
-        haic_core::CoreError::Io { path, source } => ArtifactError::Io { file: path.display().to_string(), source },
-        other => ArtifactError::Io { file: path.display().to_string(), source: std::io::Error::other(other.to_string()) },
-    })
+/// [`haic_core::fs::write_atomic`] with the error as an [`ArtifactError`] naming `path`.
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ArtifactError> {
+    haic_core::fs::write_atomic(path, bytes).map_err(|source| ArtifactError::Io { file: path.display().to_string(), source })
 }
 
 /// The ONNX model bytes of `a`'s actor with its normalizer (and, for a student, its world model:
@@ -470,14 +467,14 @@ pub struct OnnxSidecar<'a> {
 /// `<stem>.reference_static.npy`), so that an ONNX consumer has the whole observation;
 /// `runtime_artifact` names the `.haic` file in the JSON. Returns the JSON's path.
 pub fn export_onnx(a: &PolicyArtifact, onnx_path: &Path, runtime_artifact: Option<&Path>) -> Result<PathBuf, ArtifactError> {
-    write_atomic(onnx_path, &policy_onnx_bytes(a))?;
+    write_file(onnx_path, &policy_onnx_bytes(a))?;
     let json_path = onnx_path.with_extension("json");
     let name = |p: &Path| p.file_name().map_or(p.display().to_string(), |n| n.to_string_lossy().into_owned());
     let r = &a.reference;
     let (table_path, static_path) = (onnx_path.with_extension("reference.npy"), onnx_path.with_extension("reference_static.npy"));
     for (p, shape, data) in [(&table_path, vec![r.frames, r.dim], &r.table), (&static_path, vec![r.static_part.len()], &r.static_part)] {
         let bytes = haic_core::npy::encode_npy(&haic_core::npy::NpyArray::from_f32(shape, data.clone()));
-        write_atomic(p, &bytes)?;
+        write_file(p, &bytes)?;
     }
     let side = OnnxSidecar {
         reference_table: name(&table_path),
@@ -496,6 +493,6 @@ pub fn export_onnx(a: &PolicyArtifact, onnx_path: &Path, runtime_artifact: Optio
         contract: &a.contract,
     };
     let text = serde_json::to_string_pretty(&side).expect("the sidecar serializes");
-    write_atomic(&json_path, text.as_bytes())?;
+    write_file(&json_path, text.as_bytes())?;
     Ok(json_path)
 }

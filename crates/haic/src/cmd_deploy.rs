@@ -383,9 +383,9 @@ fn export_teacher(args: &ExportArgs, ckpt: &Path) -> Result<()> {
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
     }
-    haic_deploy::onnx::write_atomic(&args.out, &bytes)?;
+    haic_core::fs::write_atomic(&args.out, &bytes)?;
     let json = args.out.with_extension("json");
-    haic_deploy::onnx::write_atomic(&json, serde_json::to_string_pretty(&side)?.as_bytes())?;
+    haic_core::fs::write_atomic(&json, serde_json::to_string_pretty(&side)?.as_bytes())?;
     match &encoder {
         None => println!("exported the teacher actor of {} (task `{}`): obs {dim} (policy ++ privileged) → {:?} → 23 actions", ckpt.display(), spec.name, actor.sizes()),
         Some(e) => println!(

@@ -195,7 +195,7 @@ pub fn run(what: TaskWhat) -> Result<()> {
                 anyhow::bail!("--out {} exists (pass --force to replace it)", out.display());
             }
             let (text, summary) = new_task(&clip, &out, description, &objects)?;
-            haic_core::npy::write_atomic(&out, text.as_bytes())?;
+            haic_core::fs::write_atomic(&out, text.as_bytes())?;
             println!("{summary}");
             Ok(())
         }
@@ -228,7 +228,7 @@ pub fn run(what: TaskWhat) -> Result<()> {
             let mut v = VecEnv::new(spec.clone(), envs, seed, threads)?;
             // Every step's observations (policy, privileged, world_model), bit for bit: the
             // Python binding's test compares this fingerprint.
-            let mut fp = haic_env::fingerprint::Fnv1a::new();
+            let mut fp = haic_core::fnv::Fnv1a::new();
             let mut act = vec![0.0f32; envs * 23];
             let mut term_sums = vec![0.0f64; TERMS.len()];
             let (mut terminated, mut timeouts, mut episodes) = (0usize, 0usize, 0usize);

@@ -15,6 +15,7 @@
 //! Components write themselves under a name prefix (`Mlp::save(&mut ckpt, "actor")` →
 //! `actor.0.weight`, ...), so one checkpoint can hold a whole training state.
 
+use haic_core::fnv::fnv1a;
 use crate::error::{NnError, Result};
 
 const MAGIC: [u8; 8] = *b"HAIC-NN\n";
@@ -65,15 +66,6 @@ pub struct Tensor {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Checkpoint {
     tensors: Vec<Tensor>,
-}
-
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
 }
 
 impl Checkpoint {
@@ -322,14 +314,14 @@ impl Checkpoint {
     ///
     /// # Errors
     /// [`NnError::Io`].
-    /// (Atomic and durable: [`write_durable`].)
+    /// (Atomic and durable: [`haic_core::fs::write_atomic`].)
     pub fn save_file(&self, path: impl AsRef<std::path::Path>) -> Result<()> {
         let path = path.as_ref();
         let io = |source| NnError::Io {
             path: path.display().to_string(),
             source,
         };
-        write_durable(path, &self.to_bytes()).map_err(io)
+        haic_core::fs::write_atomic(path, &self.to_bytes()).map_err(io)
     }
 
     /// Reads a checkpoint file.
@@ -379,26 +371,3 @@ impl<'a> Reader<'a> {
     }
 }
 
-/// Writes `bytes` to `path` so that a crash at any moment leaves either the old file or the new
-/// one, whole: a temporary file beside it (`<path>.tmp`) is written and synced, renamed over
-/// `path`, and the folder is synced so that the rename itself survives a power loss.
-///
-/// # Errors
-/// The first I/O error.
-pub fn write_durable(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
-    use std::io::Write;
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = std::path::PathBuf::from(tmp);
-    {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-    }
-    std::fs::rename(&tmp, path)?;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => std::path::Path::new("."),
-    };
-    std::fs::File::open(dir)?.sync_all()
-}

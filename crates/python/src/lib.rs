@@ -250,13 +250,13 @@ impl PyVecEnv {
 /// fingerprint of every step's observations as `obs_fnv1a`, so a test compares Python and Rust
 /// bit for bit.
 #[pyclass(name = "Fnv1a", module = "haic._native")]
-struct PyFnv1a(haic_env::fingerprint::Fnv1a);
+struct PyFnv1a(haic_core::fnv::Fnv1a);
 
 #[pymethods]
 impl PyFnv1a {
     #[new]
     fn new() -> Self {
-        PyFnv1a(haic_env::fingerprint::Fnv1a::new())
+        PyFnv1a(haic_core::fnv::Fnv1a::new())
     }
 
     /// Adds every value of a float32 array, in C order.
