@@ -4,20 +4,19 @@
 //! PD loop after the episode's action delay (40–120 ms, in 5 ms substeps); 4 physics substeps
 //! run with PD torques recomputed before each; a push, when due, acts on the pelvis. Then the
 //! clip advances one frame, and the env computes its state snapshot, reward terms,
-//! terminations and the three observation groups. Episodes reset at a random clip frame
+//! terminations (`terminations.rs`) and the three observation groups (`observations.rs`; contact
+//! forces and labelled contacts in `contacts.rs`). Episodes reset at a random clip frame
 //! with robot and objects at the clip's state there (positions and velocities).
 //!
 //! Nothing allocates per step once the env is built.
 
-use crate::obs::{Writer, POINTS_PER_OBJECT};
-use haic_core::contract::{contact_mask, write_reference_frame, ReferenceSink, HISTORY_RING};
 use crate::randomize::{randomize_held, DrConfig, DynParams};
-use crate::start_sampling::StartDistribution;
 use crate::reward::{self, NUM_TERMS};
 use crate::spec::TaskSpec;
-use haic_core::math::{
-    add, norm, quat_angle_distance, quat_conj, quat_mul, quat_rotate, quat_rotate_inv, quat_rotvec_between, quat_to_matrix, quat_yaw_only, scale, sub, Quat, Vec3,
-};
+use crate::start_sampling::StartDistribution;
+use crate::terminations::Termination;
+use haic_core::contract::{contact_mask, HISTORY_RING};
+use haic_core::math::{quat_rotate_inv, quat_yaw_only, scale, sub, Quat, Vec3};
 use haic_core::metrics::{EpisodeRecord, FrameState};
 use haic_core::robot::{ACTION_JOINTS, DEFAULT_JOINT_POS, NUM_ACTIONS, NUM_JOINTS, NUM_TRACKED_BODIES};
 use haic_sim::mujoco_rs::prelude::*;
@@ -26,71 +25,10 @@ use haic_sim::DECIMATION;
 use rand::{Rng, SeedableRng};
 // rand 0.8's `StdRng` is this generator; named so that its state can be saved (env_state.rs).
 use rand_chacha::ChaCha12Rng as StdRng;
-use rand_distr::{Distribution, StandardNormal};
 use std::sync::Arc;
 
 /// Ring length of the command history (covers 120 ms of delay at 50 Hz plus the current step).
 pub(crate) const CMD_RING: usize = 8;
-
-/// Why an episode was terminated (the first rule that fired).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-pub enum Termination {
-    /// Fall: pelvis under the absolute floor, too far below the reference, or tilted.
-    Fall,
-    /// Torso world position off the reference for `min_steps`.
-    TorsoPos,
-    /// Torso world orientation off for `min_steps`.
-    TorsoOri,
-    /// A keypoint's root-relative position off for `min_steps`.
-    BodyPos,
-    /// An object's position off for `min_steps`.
-    ObjectPos,
-    /// An object's orientation off for `min_steps`.
-    ObjectOri,
-    /// An end effector the clip labels in contact away from its contact target, or not
-    /// pressing, for `min_steps` (`[terminations] contact_lost_distance`).
-    ContactLost,
-    /// MuJoCo flagged a bad state (and would have reset its data silently).
-    SimUnstable,
-}
-
-impl Termination {
-    /// Every reason, in the order of `log.csv`'s `term/…` columns.
-    pub const ALL: [Termination; 8] =
-        [Self::Fall, Self::TorsoPos, Self::TorsoOri, Self::BodyPos, Self::ObjectPos, Self::ObjectOri, Self::ContactLost, Self::SimUnstable];
-    /// Snake-case name.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Fall => "fall",
-            Self::TorsoPos => "torso_pos",
-            Self::TorsoOri => "torso_ori",
-            Self::BodyPos => "body_pos",
-            Self::ObjectPos => "object_pos",
-            Self::ObjectOri => "object_ori",
-            Self::ContactLost => "contact_lost",
-            Self::SimUnstable => "sim_unstable",
-        }
-    }
-}
-
-/// Per end effector of dynamic object `o` at clip frame `t` in state `s`: where the clip labels it
-/// in contact ([`contact_mask`]), its distance to its contact target (Eq. 7: the reference end
-/// effector's position on the object, carried by the object's simulated pose), m, and its contact
-/// force on the object, N; `None` where it is not labelled. What the contact reward (Eq. 6–8) and
-/// the contact-lost termination read.
-pub(crate) fn labelled_contacts(spec: &TaskSpec, s: &Snapshot, o: &crate::spec::TaskObject, t: usize) -> [Option<(f64, f64)>; 2] {
-    let mask = contact_mask(&spec.clip, &o.reference(), t);
-    let (rp, rq) = (spec.clip.body_pos_w(t), spec.clip.body_quat_w(t));
-    let cb = NUM_TRACKED_BODIES + o.index;
-    [0, 1].map(|e| {
-        (mask[e] != 0.0).then(|| {
-            let eef = o.eef_tracked[e];
-            let on_obj = quat_rotate_inv(rq[cb], sub(rp[eef], rp[cb]));
-            let target = add(quat_rotate(s.obj_quat[o.index], on_obj), s.obj_pos[o.index]);
-            (norm(sub(s.body_pos[eef], target)), s.eef_force[o.index][e])
-        })
-    })
-}
 
 /// Statistics of one finished episode.
 #[derive(Debug, Clone, PartialEq)]
@@ -203,11 +141,6 @@ pub struct Env {
     /// Adaptive start-frame distribution for random resets (`None` = uniform).
     start_dist: Option<Arc<StartDistribution>>,
     pub(crate) last_termination: Option<Termination>,
-}
-
-fn rot6(q: Quat) -> [f64; 6] {
-    let m = quat_to_matrix(q);
-    [m[0][0], m[1][0], m[2][0], m[0][1], m[1][1], m[2][1]]
 }
 
 impl Env {
@@ -507,43 +440,7 @@ impl Env {
             self.prev_obj_ang[i] = s.obj_ang[i];
         }
         // Contact forces from the last substep's contacts.
-        s.foot_force = [0.0; 2];
-        s.foot_ground_force = [0.0; 2];
-        s.on_board = false;
-        for f in s.eef_force.iter_mut() {
-            *f = [0.0; 2];
-        }
-        let ncon = self.data.ffi().ncon as usize;
-        for c in 0..ncon {
-            let con = &self.data.contact()[c];
-            let (g1, g2) = (con.geom[0] as usize, con.geom[1] as usize);
-            let fv = self.data.contact_force(c);
-            let f = norm([fv[0], fv[1], fv[2]]);
-            for k in 0..2 {
-                let fg = r.foot_geoms[k];
-                if g1 == fg || g2 == fg {
-                    s.foot_force[k] += f;
-                    let other = if g1 == fg { g2 } else { g1 };
-                    if !spec.dynamic_geoms.contains(&other) {
-                        s.foot_ground_force[k] += f;
-                    }
-                }
-            }
-            for (i, o) in spec.objects.iter().enumerate() {
-                let og = &spec.scene.objects[i].geoms;
-                for e in 0..2 {
-                    let eg = o.eef_geoms[e];
-                    if (g1 == eg && og.contains(&g2)) || (g2 == eg && og.contains(&g1)) {
-                        s.eef_force[i][e] += f;
-                        if o.asset == haic_sim::scene::Asset::Skateboard {
-                            s.on_board = true;
-                        }
-                    }
-                }
-            }
-        }
-        // "Grounded": ground or terrain contact only (not a foot on the skateboard or a box).
-        s.foot_contact = [s.foot_ground_force[0] > 1.0, s.foot_ground_force[1] > 1.0];
+        crate::contacts::contact_forces(&self.data, &spec, s);
         let pts = [s.body_pos[0], s.body_pos[13], s.body_pos[6], s.body_pos[12]];
         for (k, p) in pts.into_iter().enumerate() {
             let g = self.ground_height(p);
@@ -697,7 +594,7 @@ impl Env {
         for (acc, x) in self.ep_terms.iter_mut().zip(w.iter()) {
             *acc += x;
         }
-        self.last_termination = if sim_unstable { Some(Termination::SimUnstable) } else { self.check_terminations() };
+        self.last_termination = if sim_unstable { Some(Termination::SimUnstable) } else { crate::terminations::check(&spec, &self.snap, self.frame, &mut self.fail_steps) };
         let terminated = self.last_termination.is_some();
         let reached_end = self.frame >= spec.frames() - 1;
         let time_out = !terminated && (reached_end || self.steps >= spec.cfg.episode.max_steps);
@@ -727,274 +624,12 @@ impl Env {
         (total, false, false, None)
     }
 
-    fn check_terminations(&mut self) -> Option<Termination> {
-        let spec = self.spec.clone();
-        let tc = &spec.cfg.terminations;
-        let s = &self.snap;
-        let t = self.frame;
-        let clip = &spec.clip;
-        let (rp, rq) = (clip.body_pos_w(t), clip.body_quat_w(t));
-        // Fall: an absolute floor, a drop below the reference pelvis height, a tilt.
-        if fell(tc, s.body_pos[0][2] - s.ground[0], rp[0][2] - s.ground[0], s.body_quat[0], rq[0]) {
-            return Some(Termination::Fall);
-        }
-        // Sustained tracking failure.
-        let torso_p = norm(sub(s.body_pos[13], rp[13]));
-        let torso_o = quat_angle_distance(s.body_quat[13], rq[13]);
-        let yaw_ref = quat_yaw_only(rq[0]);
-        let mut body_local: f64 = 0.0;
-        for &k in &spec.keypoints {
-            let a = quat_rotate_inv(s.yaw, sub(s.body_pos[k], s.body_pos[0]));
-            let b = quat_rotate_inv(yaw_ref, sub(rp[k], rp[0]));
-            body_local = body_local.max(norm(sub(a, b)));
-        }
-        let (mut op, mut oo): (f64, f64) = (0.0, 0.0);
-        for (i, o) in spec.objects.iter().enumerate() {
-            if !o.asset.is_dynamic() {
-                continue;
-            }
-            let cb = NUM_TRACKED_BODIES + i;
-            op = op.max(norm(sub(s.obj_pos[i], rp[cb])));
-            oo = oo.max(quat_angle_distance(s.obj_quat[i], rq[cb]));
-        }
-        let lost = tc.contact_lost_distance > 0.0 && self.contact_lost(tc.contact_lost_distance, tc.contact_lost_force_n);
-        let over = [torso_p > tc.torso_pos, torso_o > tc.torso_ori, body_local > tc.body_pos_local, tc.object_pos > 0.0 && op > tc.object_pos, tc.object_ori > 0.0 && oo > tc.object_ori, lost];
-        let mut end = None;
-        for (k, (c, o)) in self.fail_steps.iter_mut().zip(over).enumerate() {
-            *c = if o { *c + 1 } else { 0 };
-            if *c >= tc.min_steps && end.is_none() {
-                end = Some(Termination::ALL[k + 1]);
-            }
-        }
-        end
-    }
-
     /// Whether an end effector that the clip labels in contact at the current frame is farther
     /// than `max_dist_m` from its contact target (the reference end effector's position on the
     /// object, carried by the object's current pose: the contact reward's target, Eq. 7) or
     /// presses its object with less than `min_force_n` newtons.
     pub fn contact_lost(&self, max_dist_m: f64, min_force_n: f64) -> bool {
-        let spec = &self.spec;
-        spec.objects
-            .iter()
-            .filter(|o| o.asset.is_dynamic())
-            .flat_map(|o| labelled_contacts(spec, &self.snap, o, self.frame))
-            .flatten()
-            .any(|(d, f)| d > max_dist_m || f < min_force_n)
-    }
-
-    /// Writes the three observation groups for the current state.
-    fn write_obs(&mut self, policy: &mut [f32], privileged: &mut [f32], wm: &mut [f32]) {
-        let spec = self.spec.clone();
-        let o = &spec.cfg.observation;
-        let clip = &spec.clip;
-        let t = self.frame;
-        let t_n = spec.frames();
-        // Disjoint borrows: the RNG mutably, everything else shared.
-        let rng = &mut self.rng;
-        let s = &self.snap;
-        let head = self.hist_head;
-        let hist = |back: usize| (head + HISTORY_RING - back.min(HISTORY_RING - 1)) % HISTORY_RING;
-        let mut noise = |sigma: f64| -> f64 {
-            if sigma == 0.0 {
-                0.0
-            } else {
-                let z: f64 = StandardNormal.sample(rng);
-                sigma * z
-            }
-        };
-        let root_p = s.body_pos[0];
-        let root_q = s.body_quat[0];
-        let yaw = s.yaw;
-
-        // --- policy --- (everything here is computable on the robot: IMU, encoders, the last
-        // actions and the reference clip)
-        let mut w = Writer::new(policy);
-        for k in 0..3 {
-            let n = noise(o.noise_ang_vel);
-            w.push(s.root_ang_local[k] + n);
-        }
-        for k in 0..3 {
-            let n = noise(o.noise_gravity);
-            w.push(s.gravity_local[k] + n);
-        }
-        for &h in &o.joint_pos_history {
-            let idx = hist(h);
-            for j in 0..NUM_JOINTS {
-                let n = noise(o.noise_joint_pos);
-                w.push(self.hist_q[idx][j] - DEFAULT_JOINT_POS[j] + n);
-            }
-        }
-        for j in 0..NUM_JOINTS {
-            let n = noise(o.noise_joint_vel);
-            w.push(s.qd[j] + n);
-        }
-        for p in 1..=o.prev_actions {
-            for a in 0..NUM_ACTIONS {
-                w.push(self.actions[p - 1][a]);
-            }
-        }
-        // The reference terms: the contract's writer (the artifact's reference table is built by
-        // the same function), observation noise on the contact positions.
-        write_reference_frame(
-            clip,
-            &o.future_steps,
-            &spec.keypoints,
-            spec.objects.iter().map(|ob| ob.reference()),
-            &DEFAULT_JOINT_POS,
-            t,
-            &mut NoisyReference { w: &mut w, noise: &mut noise, sigma: o.noise_contact_pos },
-        );
-        let (rp, rq) = (clip.body_pos_w(t), clip.body_quat_w(t));
-        if o.point_cloud {
-            for ob in &spec.objects {
-                match clip.object_points() {
-                    Some(pts) => {
-                        for p in pts.object(ob.index) {
-                            w.push3(*p);
-                        }
-                    }
-                    None => {
-                        for _ in 0..POINTS_PER_OBJECT {
-                            w.push3([0.0; 3]);
-                        }
-                    }
-                }
-            }
-        }
-        w.finish("policy");
-
-        // --- privileged ---
-        let mut w = Writer::new(privileged);
-        for h in 0..o.privileged_history {
-            w.push3(self.hist_w[hist(h)]);
-        }
-        for h in 0..o.privileged_history {
-            w.push3(self.hist_g[hist(h)]);
-        }
-        for h in 0..o.privileged_history {
-            let idx = hist(h);
-            for j in 0..NUM_JOINTS {
-                w.push(self.hist_q[idx][j] - DEFAULT_JOINT_POS[j]);
-            }
-        }
-        for j in 0..NUM_JOINTS {
-            w.push(s.qd[j]);
-        }
-        w.push3(quat_rotate_inv(root_q, s.body_lin[0]));
-        w.push3(quat_rotate_inv(yaw, s.body_lin[6]));
-        w.push3(quat_rotate_inv(yaw, s.body_lin[12]));
-        w.push(s.body_pos[0][2] - s.ground[0]);
-        w.push(s.body_pos[13][2] - s.ground[1]);
-        w.push(s.body_pos[6][2] - s.ground[2]);
-        w.push(s.body_pos[12][2] - s.ground[3]);
-        for &f in &o.future_steps {
-            let tf = (t + f).min(t_n - 1);
-            w.push3(sub(clip.body_pos_w(tf)[0], root_p));
-            for x in rot6(clip.body_quat_w(tf)[0]) {
-                w.push(x);
-            }
-        }
-        let (rl, ra) = (clip.body_lin_vel_w(t), clip.body_ang_vel_w(t));
-        let yaw_ref = quat_yaw_only(rq[0]);
-        for &k in &spec.keypoints {
-            let a = quat_rotate_inv(yaw, sub(s.body_pos[k], root_p));
-            let b = quat_rotate_inv(yaw_ref, sub(rp[k], rp[0]));
-            w.push3(sub(b, a));
-        }
-        for &k in &spec.keypoints {
-            w.push3(quat_rotate_inv(yaw, quat_rotvec_world(s.body_quat[k], rq[k])));
-        }
-        for &k in &spec.keypoints {
-            w.push3(quat_rotate_inv(yaw, sub(rl[k], s.body_lin[k])));
-        }
-        for &k in &spec.keypoints {
-            w.push3(quat_rotate_inv(yaw, sub(ra[k], s.body_ang[k])));
-        }
-        let mut state = [0.0; 21];
-        for i in 0..spec.objects.len() {
-            object_state(s, i, &mut state);
-            for x in state {
-                let n = noise(o.noise_object_state);
-                w.push(x + n);
-            }
-        }
-        if o.privileged_object_points {
-            // The clip's object points posed by the true object pose, root frame: R·P + p with the
-            // pose `object_state` gives (clean: privileged), what the authors' encoder_priv reads.
-            let (rp, rq) = (s.body_pos[0], s.body_quat[0]);
-            for (i, ob) in spec.objects.iter().enumerate() {
-                let p = quat_rotate_inv(rq, sub(s.obj_pos[i], rp));
-                let rel = quat_mul(quat_conj(rq), s.obj_quat[i]);
-                match clip.object_points() {
-                    Some(pts) => {
-                        for q in pts.object(ob.index) {
-                            w.push3(add(quat_rotate(rel, *q), p));
-                        }
-                    }
-                    None => {
-                        for _ in 0..POINTS_PER_OBJECT {
-                            w.push3([0.0; 3]);
-                        }
-                    }
-                }
-            }
-        }
-        let effort = haic_core::robot::JOINT_MOTORS;
-        for j in 0..NUM_JOINTS {
-            w.push(self.tau[j] / effort[j].effort_limit_nm());
-        }
-        for &j in &ACTION_JOINTS {
-            w.push(self.applied[j] - DEFAULT_JOINT_POS[j]);
-        }
-        for &x in &self.dynp.privileged {
-            w.push(x as f64);
-        }
-        w.finish("privileged");
-
-        // --- world-model target ---
-        let mut w = Writer::new(wm);
-        for i in 0..spec.objects.len() {
-            object_state(s, i, &mut state);
-            for x in state {
-                w.push(x);
-            }
-        }
-        w.finish("world_model");
-    }
-
-}
-
-/// The fall rule: pelvis height `h_m` above the ground below it under the absolute floor, or
-/// more than `pelvis_height_drop` below the reference's `h_ref_m`, or the pelvis up axis (of
-/// `q`) tilted more than `max_tilt` from world up — from the reference pelvis's up axis (of
-/// `q_ref`) with `tilt_relative`.
-pub fn fell(tc: &crate::config::TerminationConfig, h_m: f64, h_ref_m: f64, q: Quat, q_ref: Quat) -> bool {
-    let up = quat_rotate(q, [0.0, 0.0, 1.0]);
-    let up_ref = if tc.tilt_relative { quat_rotate(q_ref, [0.0, 0.0, 1.0]) } else { [0.0, 0.0, 1.0] };
-    let tilt = (up[0] * up_ref[0] + up[1] * up_ref[1] + up[2] * up_ref[2]).clamp(-1.0, 1.0).acos();
-    let dropped = tc.pelvis_height_drop.is_some_and(|d| h_m < h_ref_m - d);
-    h_m < tc.min_pelvis_height || dropped || tilt > tc.max_tilt
-}
-
-/// Object `i` in the robot root frame: pos 3, rot 6, lin vel 3, ang vel 3, lin acc 3, ang acc 3.
-pub(crate) fn object_state(s: &Snapshot, i: usize, out: &mut [f64; 21]) {
-    {
-        let (rp, rq) = (s.body_pos[0], s.body_quat[0]);
-        let p = quat_rotate_inv(rq, sub(s.obj_pos[i], rp));
-        let rel = quat_mul(quat_conj(rq), s.obj_quat[i]);
-        let r6 = rot6(rel);
-        let parts = [
-            quat_rotate_inv(rq, s.obj_lin[i]),
-            quat_rotate_inv(rq, s.obj_ang[i]),
-            quat_rotate_inv(rq, s.obj_lin_acc[i]),
-            quat_rotate_inv(rq, s.obj_ang_acc[i]),
-        ];
-        out[..3].copy_from_slice(&p);
-        out[3..9].copy_from_slice(&r6);
-        for (k, v) in parts.iter().enumerate() {
-            out[9 + 3 * k..12 + 3 * k].copy_from_slice(v);
-        }
+        crate::contacts::contact_lost(&self.spec, &self.snap, self.frame, max_dist_m, min_force_n)
     }
 
 }
@@ -1041,25 +676,3 @@ impl Env {
     }
 }
 
-/// The `policy` row's writer as [`write_reference_frame`]'s sink: each value as written, a
-/// contact-position coordinate plus one noise draw of `sigma`.
-struct NoisyReference<'a, 'w, F: FnMut(f64) -> f64> {
-    w: &'a mut Writer<'w>,
-    noise: &'a mut F,
-    sigma: f64,
-}
-
-impl<F: FnMut(f64) -> f64> ReferenceSink for NoisyReference<'_, '_, F> {
-    fn push(&mut self, x: f64) {
-        self.w.push(x);
-    }
-    fn push_contact_pos(&mut self, x: f64) {
-        let n = (self.noise)(self.sigma);
-        self.w.push(x + n);
-    }
-}
-
-/// Rotation vector (world axes) from orientation `a` to orientation `b`.
-fn quat_rotvec_world(a: Quat, b: Quat) -> Vec3 {
-    quat_rotate(a, quat_rotvec_between(a, b))
-}

@@ -3,8 +3,10 @@
 //! * [`config`] — typed task configs (TOML, `extends = "base"` or a shipped task, unknown fields rejected);
 //! * [`spec`] — a task resolved against its clip and scene (indices, layouts), shared by envs;
 //! * [`depenetrate`] — arms moved out of a held object at reset (the clips squeeze by overlap);
-//! * [`env`] — one environment: reset at a random clip phase, PD stepping with action delay and
-//!   pushes, observation groups, reward terms, terminations, episode statistics;
+//! * [`env`] — one environment: its state snapshot, reset at a random clip phase, PD stepping
+//!   with action delay and pushes, episode statistics; its observation groups are written in
+//!   `observations.rs`, its contact forces and labelled contacts computed in `contacts.rs`;
+//! * [`terminations`] — why an episode ends early, as functions of the snapshot and the task;
 //! * [`env_state`] — an env's state between two steps, saved and restored for an exact resume;
 //! * [`obs`] — the observation layout (names and sizes of every term of every group);
 //! * [`reward`] — the reward terms of the paper's table, including the contact reward (Eq. 6–8);
@@ -17,6 +19,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod config;
+mod contacts;
 pub mod depenetrate;
 pub mod env;
 pub mod env_state;
@@ -24,14 +27,17 @@ pub mod error;
 pub mod feedforward;
 pub mod fingerprint;
 pub mod obs;
+mod observations;
 pub mod randomize;
 pub mod reward;
 pub mod spec;
+pub mod terminations;
 pub mod start_sampling;
 pub mod vec_env;
 
 pub use config::{builtin_task, load_task, TaskConfig};
-pub use env::{EpisodeInfo, Env, Termination};
+pub use env::{EpisodeInfo, Env};
+pub use terminations::Termination;
 pub use env_state::{EnvState, VecEnvState};
 pub use error::EnvError;
 pub use feedforward::Feedforward;

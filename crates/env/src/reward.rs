@@ -11,38 +11,123 @@
 //! robot's and the reference's each in its own. The contact term is Eq. 6–8; the others are
 //! documented at their line below and in `tasks/base.toml`.
 
+use crate::config::RewardConfig;
 use crate::env::Env;
 use haic_core::math::{norm, quat_angle_distance, quat_rotate_inv, quat_yaw_only, sub};
 use haic_core::robot::{model::joint_ranges_rad, ACTION_JOINTS, JOINT_MOTORS, NUM_ACTIONS, NUM_JOINTS, NUM_TRACKED_BODIES};
 
-/// Term names, in the order of [`compute`]'s output and of the config's `[rewards]` table.
-pub const TERMS: [&str; 23] = [
-    "joint_pos",
-    "joint_vel",
-    "upper_body_pos",
-    "upper_body_ori",
-    "lower_body_pos",
-    "lower_body_ori",
-    "root_pos",
-    "root_ori",
-    "body_lin_vel",
-    "body_ang_vel",
-    "object_pos",
-    "object_ori",
-    "contact",
-    "feet_air_time",
-    "feet_slip",
-    "feet_contact_match",
-    "feet_air_lift",
-    "impact_force",
-    "action_rate",
-    "joint_vel_l2",
-    "joint_limits",
-    "torque_limits",
-    "survival",
-];
+/// One reward term of the paper's table. Its discriminant is its column: in [`TERMS`], in
+/// [`compute`]'s output and in `log.csv`'s reward columns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RewardTerm {
+    JointPos,
+    JointVel,
+    UpperBodyPos,
+    UpperBodyOri,
+    LowerBodyPos,
+    LowerBodyOri,
+    RootPos,
+    RootOri,
+    BodyLinVel,
+    BodyAngVel,
+    ObjectPos,
+    ObjectOri,
+    Contact,
+    FeetAirTime,
+    FeetSlip,
+    FeetContactMatch,
+    FeetAirLift,
+    ImpactForce,
+    ActionRate,
+    JointVelL2,
+    JointLimits,
+    TorqueLimits,
+    Survival,
+}
+
+impl RewardTerm {
+    /// Every term, in column order.
+    pub const ALL: [RewardTerm; 23] = [
+        Self::JointPos, Self::JointVel, Self::UpperBodyPos, Self::UpperBodyOri, Self::LowerBodyPos,
+        Self::LowerBodyOri, Self::RootPos, Self::RootOri, Self::BodyLinVel, Self::BodyAngVel,
+        Self::ObjectPos, Self::ObjectOri, Self::Contact, Self::FeetAirTime, Self::FeetSlip,
+        Self::FeetContactMatch, Self::FeetAirLift, Self::ImpactForce, Self::ActionRate,
+        Self::JointVelL2, Self::JointLimits, Self::TorqueLimits, Self::Survival,
+    ];
+
+    /// The term's name: its key in the config's `[rewards]` table and its column name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::JointPos => "joint_pos",
+            Self::JointVel => "joint_vel",
+            Self::UpperBodyPos => "upper_body_pos",
+            Self::UpperBodyOri => "upper_body_ori",
+            Self::LowerBodyPos => "lower_body_pos",
+            Self::LowerBodyOri => "lower_body_ori",
+            Self::RootPos => "root_pos",
+            Self::RootOri => "root_ori",
+            Self::BodyLinVel => "body_lin_vel",
+            Self::BodyAngVel => "body_ang_vel",
+            Self::ObjectPos => "object_pos",
+            Self::ObjectOri => "object_ori",
+            Self::Contact => "contact",
+            Self::FeetAirTime => "feet_air_time",
+            Self::FeetSlip => "feet_slip",
+            Self::FeetContactMatch => "feet_contact_match",
+            Self::FeetAirLift => "feet_air_lift",
+            Self::ImpactForce => "impact_force",
+            Self::ActionRate => "action_rate",
+            Self::JointVelL2 => "joint_vel_l2",
+            Self::JointLimits => "joint_limits",
+            Self::TorqueLimits => "torque_limits",
+            Self::Survival => "survival",
+        }
+    }
+
+    /// The term's weight in `c`.
+    pub fn weight(self, c: &RewardConfig) -> f64 {
+        match self {
+            Self::JointPos => c.joint_pos.weight,
+            Self::JointVel => c.joint_vel.weight,
+            Self::UpperBodyPos => c.upper_body_pos.weight,
+            Self::UpperBodyOri => c.upper_body_ori.weight,
+            Self::LowerBodyPos => c.lower_body_pos.weight,
+            Self::LowerBodyOri => c.lower_body_ori.weight,
+            Self::RootPos => c.root_pos.weight,
+            Self::RootOri => c.root_ori.weight,
+            Self::BodyLinVel => c.body_lin_vel.weight,
+            Self::BodyAngVel => c.body_ang_vel.weight,
+            Self::ObjectPos => c.object_pos.weight,
+            Self::ObjectOri => c.object_ori.weight,
+            Self::Contact => c.contact.weight,
+            Self::FeetAirTime => c.feet_air_time.weight,
+            Self::FeetSlip => c.feet_slip.weight,
+            Self::FeetContactMatch => c.feet_contact_match.weight,
+            Self::FeetAirLift => c.feet_air_lift.weight,
+            Self::ImpactForce => c.impact_force.weight,
+            Self::ActionRate => c.action_rate.weight,
+            Self::JointVelL2 => c.joint_vel_l2.weight,
+            Self::JointLimits => c.joint_limits.weight,
+            Self::TorqueLimits => c.torque_limits.weight,
+            Self::Survival => c.survival.weight,
+        }
+    }
+}
+
 /// Number of reward terms.
-pub const NUM_TERMS: usize = TERMS.len();
+pub const NUM_TERMS: usize = RewardTerm::ALL.len();
+
+/// Term names, in the order of [`compute`]'s output and of the config's `[rewards]` table
+/// ([`RewardTerm::name`] of [`RewardTerm::ALL`]).
+pub const TERMS: [&str; NUM_TERMS] = {
+    let mut names = [""; NUM_TERMS];
+    let mut i = 0;
+    while i < NUM_TERMS {
+        names[i] = RewardTerm::ALL[i].name();
+        i += 1;
+    }
+    names
+};
 
 /// `exp(−err/σ)`.
 #[inline]
@@ -114,18 +199,19 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
     let ori_err = |set: &[usize]| mean_abs(set.iter().map(|&k| quat_angle_distance(s.body_quat[k], rq[k])));
     let q_true: [f64; NUM_JOINTS] = std::array::from_fn(|j| s.q[j] - env.dynp.joint_offset[j]);
 
+    use RewardTerm as T;
     let mut r = [0.0; NUM_TERMS];
     // Commanded joints only: the wrists are held at their default by PD.
-    r[0] = exp_kernel(mean_abs(ACTION_JOINTS.iter().map(|&j| q_true[j] - rjp[j])), c.joint_pos.sigma);
-    r[1] = exp_kernel(mean_abs(ACTION_JOINTS.iter().map(|&j| s.qd[j] - rjv[j])), c.joint_vel.sigma);
-    r[2] = exp_kernel(pos_err(&spec.upper), c.upper_body_pos.sigma);
-    r[3] = exp_kernel(ori_err(&spec.upper), c.upper_body_ori.sigma);
-    r[4] = exp_kernel(pos_err(&spec.lower), c.lower_body_pos.sigma);
-    r[5] = exp_kernel(ori_err(&spec.lower), c.lower_body_ori.sigma);
-    r[6] = exp_kernel(norm(sub(s.body_pos[0], rp[0])), c.root_pos.sigma);
-    r[7] = exp_kernel(quat_angle_distance(s.body_quat[0], rq[0]), c.root_ori.sigma);
-    r[8] = exp_kernel(mean_abs((0..NUM_TRACKED_BODIES).map(|k| norm(sub(s.body_lin[k], rl[k])))), c.body_lin_vel.sigma);
-    r[9] = exp_kernel(mean_abs((0..NUM_TRACKED_BODIES).map(|k| norm(sub(s.body_ang[k], ra[k])))), c.body_ang_vel.sigma);
+    r[T::JointPos as usize] = exp_kernel(mean_abs(ACTION_JOINTS.iter().map(|&j| q_true[j] - rjp[j])), c.joint_pos.sigma);
+    r[T::JointVel as usize] = exp_kernel(mean_abs(ACTION_JOINTS.iter().map(|&j| s.qd[j] - rjv[j])), c.joint_vel.sigma);
+    r[T::UpperBodyPos as usize] = exp_kernel(pos_err(&spec.upper), c.upper_body_pos.sigma);
+    r[T::UpperBodyOri as usize] = exp_kernel(ori_err(&spec.upper), c.upper_body_ori.sigma);
+    r[T::LowerBodyPos as usize] = exp_kernel(pos_err(&spec.lower), c.lower_body_pos.sigma);
+    r[T::LowerBodyOri as usize] = exp_kernel(ori_err(&spec.lower), c.lower_body_ori.sigma);
+    r[T::RootPos as usize] = exp_kernel(norm(sub(s.body_pos[0], rp[0])), c.root_pos.sigma);
+    r[T::RootOri as usize] = exp_kernel(quat_angle_distance(s.body_quat[0], rq[0]), c.root_ori.sigma);
+    r[T::BodyLinVel as usize] = exp_kernel(mean_abs((0..NUM_TRACKED_BODIES).map(|k| norm(sub(s.body_lin[k], rl[k])))), c.body_lin_vel.sigma);
+    r[T::BodyAngVel as usize] = exp_kernel(mean_abs((0..NUM_TRACKED_BODIES).map(|k| norm(sub(s.body_ang[k], ra[k])))), c.body_ang_vel.sigma);
 
     // Objects (dynamic ones; terrain does not move).
     let dynamic = || spec.objects.iter().filter(|o| o.asset.is_dynamic());
@@ -133,15 +219,15 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
     if n_dyn > 0 {
         let pe = mean_abs(dynamic().map(|o| norm(sub(s.obj_pos[o.index], rp[NUM_TRACKED_BODIES + o.index]))));
         let oe = mean_abs(dynamic().map(|o| quat_angle_distance(s.obj_quat[o.index], rq[NUM_TRACKED_BODIES + o.index])));
-        r[10] = exp_kernel(pe, c.object_pos.sigma);
-        r[11] = exp_kernel(oe, c.object_ori.sigma);
+        r[T::ObjectPos as usize] = exp_kernel(pe, c.object_pos.sigma);
+        r[T::ObjectOri as usize] = exp_kernel(oe, c.object_ori.sigma);
         // Contact (Eq. 6–8): target = the reference end-effector position carried by the object;
         // the mean runs over the *active* objects (those with a contact mask set at this frame),
         // and over each one's two end effectors (masked ones add 0).
         let mut acc = 0.0;
         let mut n_active = 0usize;
         for o in dynamic() {
-            let labelled = crate::env::labelled_contacts(spec, s, o, t);
+            let labelled = crate::contacts::labelled_contacts(spec, s, o, t);
             if labelled == [None, None] {
                 continue;
             }
@@ -153,7 +239,7 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
             }
             acc += sum / 2.0;
         }
-        r[12] = if n_active > 0 { acc / n_active as f64 } else { 0.0 };
+        r[T::Contact as usize] = if n_active > 0 { acc / n_active as f64 } else { 0.0 };
     }
 
     // Feet.
@@ -162,24 +248,24 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
     for k in 0..2 {
         if env.first_contact[k] {
             // exp(min(t_air − t_thr, 0)/σ) at touchdown: 1 for swings longer than the threshold.
-            r[13] += ((env.air_time[k] - c.feet_air_time.threshold).min(0.0) / c.feet_air_time.sigma).exp();
+            r[T::FeetAirTime as usize] += ((env.air_time[k] - c.feet_air_time.threshold).min(0.0) / c.feet_air_time.sigma).exp();
         }
         if s.foot_contact[k] {
             let v = s.body_lin[feet[k]];
-            r[14] -= (v[0] * v[0] + v[1] * v[1]).sqrt();
+            r[T::FeetSlip as usize] -= (v[0] * v[0] + v[1] * v[1]).sqrt();
         }
         if let Some(lab) = ref_contact {
             let swing = lab[k] < 0.5;
             let h = s.body_pos[feet[k]][2] - s.ground[2 + k];
             let h_ref = rp[feet[k]][2] - s.ground[2 + k];
             if swing && h_ref > c.feet_air_lift.threshold && h < c.feet_air_lift.threshold {
-                r[16] -= 1.0;
+                r[T::FeetAirLift as usize] -= 1.0;
             }
         }
         let weight = spec.robot_weight_n;
-        r[17] -= ((s.foot_force[k] - weight).max(0.0) / weight).powi(2);
+        r[T::ImpactForce as usize] -= ((s.foot_force[k] - weight).max(0.0) / weight).powi(2);
     }
-    r[15] = match ref_contact {
+    r[T::FeetContactMatch as usize] = match ref_contact {
         Some(lab) => {
             let e: f64 = (0..2).map(|k| (s.foot_contact[k] as u8 as f64 - lab[k]).powi(2)).sum();
             exp_kernel(e, c.feet_contact_match.sigma)
@@ -188,48 +274,24 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
     };
 
     // Regularization.
-    r[18] = -(0..NUM_ACTIONS).map(|a| (env.actions[0][a] - env.actions[1][a]).powi(2)).sum::<f64>();
-    r[19] = -s.qd.iter().map(|v| v * v).sum::<f64>();
+    r[T::ActionRate as usize] = -(0..NUM_ACTIONS).map(|a| (env.actions[0][a] - env.actions[1][a]).powi(2)).sum::<f64>();
+    r[T::JointVelL2 as usize] = -s.qd.iter().map(|v| v * v).sum::<f64>();
     let ranges = joint_ranges_rad();
-    r[20] = -(0..NUM_JOINTS)
+    r[T::JointLimits as usize] = -(0..NUM_JOINTS)
         .map(|j| {
             let reference = c.joint_limits_around_reference.then_some(rjp[j]);
             soft_limit_excess_around(q_true[j], ranges[j][0], ranges[j][1], c.joint_limits.threshold, reference)
         })
         .sum::<f64>();
-    r[21] = -(0..NUM_JOINTS)
+    r[T::TorqueLimits as usize] = -(0..NUM_JOINTS)
         .map(|j| {
             let e = JOINT_MOTORS[j].effort_limit_nm();
             soft_limit_excess(env.tau[j], -e, e, c.torque_limits.threshold)
         })
         .sum::<f64>();
-    r[22] = 1.0;
+    r[T::Survival as usize] = 1.0;
 
-    let w = [
-        c.joint_pos.weight,
-        c.joint_vel.weight,
-        c.upper_body_pos.weight,
-        c.upper_body_ori.weight,
-        c.lower_body_pos.weight,
-        c.lower_body_ori.weight,
-        c.root_pos.weight,
-        c.root_ori.weight,
-        c.body_lin_vel.weight,
-        c.body_ang_vel.weight,
-        c.object_pos.weight,
-        c.object_ori.weight,
-        c.contact.weight,
-        c.feet_air_time.weight,
-        c.feet_slip.weight,
-        c.feet_contact_match.weight,
-        c.feet_air_lift.weight,
-        c.impact_force.weight,
-        c.action_rate.weight,
-        c.joint_vel_l2.weight,
-        c.joint_limits.weight,
-        c.torque_limits.weight,
-        c.survival.weight,
-    ];
+    let w: [f64; NUM_TERMS] = RewardTerm::ALL.map(|t| t.weight(c));
     let k = if c.scale_by_dt { 1.0 / crate::spec::CONTROL_HZ } else { 1.0 };
     std::array::from_fn(|i| k * w[i] * r[i])
 }
@@ -237,6 +299,16 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn terms_are_in_column_order() {
+        for (i, t) in RewardTerm::ALL.iter().enumerate() {
+            assert_eq!(*t as usize, i);
+            assert_eq!(TERMS[i], t.name());
+        }
+        assert_eq!(TERMS[0], "joint_pos");
+        assert_eq!(TERMS[NUM_TERMS - 1], "survival");
+    }
 
     #[test]
     fn contact_factor_hand_worked() {

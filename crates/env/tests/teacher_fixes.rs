@@ -4,7 +4,7 @@
 use haic_core::math::Quat;
 use haic_core::robot::{ACTION_JOINTS, DEFAULT_JOINT_POS, NUM_ACTIONS};
 use haic_env::config::builtin_task;
-use haic_env::env::fell;
+use haic_env::terminations::fell;
 use haic_env::reward::{contact_reward, exp_kernel, mean_abs};
 use haic_env::spec::default_data_root;
 use haic_env::{TaskSpec, VecEnv};
