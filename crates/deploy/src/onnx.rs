@@ -64,6 +64,17 @@ const ATTR_FLOAT: i64 = 1;
 const ATTR_INT: i64 = 2;
 
 /// A protobuf message under construction.
+///
+/// Why a hand-written encoder and not `prost` (0.14.6, already in Cargo.lock through tract-onnx, a
+/// dev-dependency): the wire encoder is these 34 lines (varint, tag, int, float, bytes), and the
+/// message builders below would stay (as prost structs of the 12 ONNX messages we write, declared
+/// by hand or generated from `onnx.proto` by prost-build with `protoc` at build time). As a normal
+/// dependency of haic-deploy, which builds for the robot's PC, prost would add prost,
+/// prost-derive, bytes, itertools, either, anyhow and a second syn major (2.0 beside the 3.0 there)
+/// to the 49 crates of `cargo tree -p haic-deploy -e normal --no-default-features` (measured:
+/// +7 crates; +5 of the 105 with `dds`). Replacing it would also have to prove the written graph
+/// the same (tests/onnx.rs and haic's cli_glue.rs run it in tract; the fingerprint hashes the
+/// bytes).
 #[derive(Default)]
 struct Msg(Vec<u8>);
 
