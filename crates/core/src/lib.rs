@@ -2,7 +2,11 @@
 //!
 //! * [`robot`] — the Unitree G1 29-DoF description: the one canonical joint order, body names,
 //!   kinematic tree, inertias, limits, actuator groups and the paper's PD gains.
+//! * [`contract`] — the sim↔robot contract: rates, dimensions, action mapping, `policy` terms and
+//!   the reference-observation writer the env and the deploy runtime share.
 //! * [`error`] — the crate's one error type.
+//! * [`fs`] — the one atomic, durable file write (`write_atomic`).
+//! * [`fnv`] — FNV-1a 64, the checkpoint checksum and the observation fingerprint.
 //! * [`npy`] — NumPy `.npy` / `.npz` reading and (atomic) writing.
 //! * [`motion`] — reference motion clips in the HAIC/HDMI format (`motion.npz` + `meta.json`).
 //! * [`lafan1_csv`] — Unitree's LAFAN1-retargeting CSV (root xyz, xyzw quaternion, 29 joints).
@@ -12,7 +16,10 @@
 //!
 //! Nothing here links MuJoCo or a neural-network library.
 
+pub mod contract;
 pub mod error;
+pub mod fnv;
+pub mod fs;
 pub mod lafan1_csv;
 pub mod math;
 pub mod metrics;

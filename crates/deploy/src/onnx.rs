@@ -41,6 +41,7 @@
 
 use std::path::{Path, PathBuf};
 
+use haic_core::contract::{OBJECT_STATE_DIM, POINTS_PER_OBJECT, PROJECTED_DIM};
 use haic_nn::Activation;
 use serde::Serialize;
 
@@ -63,6 +64,17 @@ const ATTR_FLOAT: i64 = 1;
 const ATTR_INT: i64 = 2;
 
 /// A protobuf message under construction.
+///
+/// Why a hand-written encoder and not `prost` (0.14.6, already in Cargo.lock through tract-onnx, a
+/// dev-dependency): the wire encoder is these 34 lines (varint, tag, int, float, bytes), and the
+/// message builders below would stay (as prost structs of the 12 ONNX messages we write, declared
+/// by hand or generated from `onnx.proto` by prost-build with `protoc` at build time). As a normal
+/// dependency of haic-deploy, which builds for the robot's PC, prost would add prost,
+/// prost-derive, bytes, itertools, either, anyhow and a second syn major (2.0 beside the 3.0 there)
+/// to the 49 crates of `cargo tree -p haic-deploy -e normal --no-default-features` (measured:
+/// +7 crates; +5 of the 105 with `dds`). Replacing it would also have to prove the written graph
+/// the same (tests/onnx.rs and haic's cli_glue.rs run it in tract; the fingerprint hashes the
+/// bytes).
 #[derive(Default)]
 struct Msg(Vec<u8>);
 
@@ -170,12 +182,9 @@ fn node(op: &str, name: &str, inputs: &[&str], output: &str, attrs: &[(&str, Att
     n
 }
 
-/// Writes `bytes` to `path` atomically (temporary file, fsync, rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ArtifactError> {
-    haic_core::npy::write_atomic(path, bytes).map_err(|e| match e {
-        haic_core::CoreError::Io { path, source } => ArtifactError::Io { file: path.display().to_string(), source },
-        other => ArtifactError::Io { file: path.display().to_string(), source: std::io::Error::other(other.to_string()) },
-    })
+/// [`haic_core::fs::write_atomic`] with the error as an [`ArtifactError`] naming `path`.
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ArtifactError> {
+    haic_core::fs::write_atomic(path, bytes).map_err(|source| ArtifactError::Io { file: path.display().to_string(), source })
 }
 
 /// The ONNX model bytes of `a`'s actor with its normalizer (and, for a student, its world model:
@@ -276,7 +285,7 @@ impl Graph {
     /// The projected cloud `[1, 384]` of object `o` (prefix `pre`) from the `[1, 21·O]` state:
     /// `R̂` from entries `3..9` (Gram–Schmidt or raw, `haic_core::rot6`), `P'` = `P·[b₁; b₂; b₃] + p̂`.
     fn projection(&mut self, state: &str, o: usize, points: &[f32], form: haic_core::rot6::RotationForm, pre: &str) -> String {
-        let base = o * crate::student::OBJECT_STATE_DIM;
+        let base = o * OBJECT_STATE_DIM;
         let v = |n: &str| format!("{pre}{n}");
         self.slice_cols(state, base, base + 3, &v("p"));
         self.slice_cols(state, base + 3, base + 6, &v("a1"));
@@ -307,7 +316,7 @@ impl Graph {
         self.cross_term([&e("x"), &f("y"), &e("y"), &f("x")], &v("b3z"));
         self.nodes.push(node("Concat", &v("b3_cat"), &[&v("b3x"), &v("b3y"), &v("b3z")], &v("b3"), &[("axis", Attr::I(1))]));
         self.nodes.push(node("Concat", &v("m_cat"), &[&b1, &b2, &v("b3")], &v("m"), &[("axis", Attr::I(0))]));
-        self.inits.push(tensor(&v("points"), &[crate::artifact::POINTS_PER_OBJECT, 3], points));
+        self.inits.push(tensor(&v("points"), &[POINTS_PER_OBJECT, 3], points));
         self.nodes.push(node("MatMul", &v("rot"), &[&v("points"), &v("m")], &v("rotated"), &[]));
         self.nodes.push(node("Add", &v("shift"), &[&v("rotated"), &v("p")], &v("moved"), &[]));
         self.nodes.push(node("Reshape", &v("flat"), &[&v("moved"), "shape_1_384"], &v("projected"), &[]));
@@ -411,19 +420,19 @@ pub fn student_onnx_bytes(actor: &haic_nn::Mlp, st: &crate::student::StudentNet,
     g.mlp(&st.object, "student.object", "object_", &x, OBJECT_STATE_NAME);
     g.inits.push(tensor_i64("axes_1", &[1]));
     g.inits.push(tensor("norm_eps", &[], &[haic_core::rot6::NORM_EPS as f32]));
-    g.inits.push(tensor_i64("shape_1_384", &[1, crate::student::PROJECTED_DIM as i64]));
+    g.inits.push(tensor_i64("shape_1_384", &[1, PROJECTED_DIM as i64]));
     let mut parts = vec![x.clone()];
     let k = spec.state_entries;
     for o in 0..spec.num_objects {
         if k > 0 {
             let name = format!("object{o}_state_in");
-            g.slice_cols(OBJECT_STATE_NAME, o * crate::student::OBJECT_STATE_DIM, o * crate::student::OBJECT_STATE_DIM + k, &name);
+            g.slice_cols(OBJECT_STATE_NAME, o * OBJECT_STATE_DIM, o * OBJECT_STATE_DIM + k, &name);
             parts.push(name);
         }
     }
     if spec.points {
         for o in 0..spec.num_objects {
-            let pts = &st.points[o * crate::student::PROJECTED_DIM..(o + 1) * crate::student::PROJECTED_DIM];
+            let pts = &st.points[o * PROJECTED_DIM..(o + 1) * PROJECTED_DIM];
             parts.push(g.projection(OBJECT_STATE_NAME, o, pts, spec.rotation, &format!("object{o}_")));
         }
     }
@@ -469,14 +478,14 @@ pub struct OnnxSidecar<'a> {
 /// `<stem>.reference_static.npy`), so that an ONNX consumer has the whole observation;
 /// `runtime_artifact` names the `.haic` file in the JSON. Returns the JSON's path.
 pub fn export_onnx(a: &PolicyArtifact, onnx_path: &Path, runtime_artifact: Option<&Path>) -> Result<PathBuf, ArtifactError> {
-    write_atomic(onnx_path, &policy_onnx_bytes(a))?;
+    write_file(onnx_path, &policy_onnx_bytes(a))?;
     let json_path = onnx_path.with_extension("json");
     let name = |p: &Path| p.file_name().map_or(p.display().to_string(), |n| n.to_string_lossy().into_owned());
     let r = &a.reference;
     let (table_path, static_path) = (onnx_path.with_extension("reference.npy"), onnx_path.with_extension("reference_static.npy"));
     for (p, shape, data) in [(&table_path, vec![r.frames, r.dim], &r.table), (&static_path, vec![r.static_part.len()], &r.static_part)] {
         let bytes = haic_core::npy::encode_npy(&haic_core::npy::NpyArray::from_f32(shape, data.clone()));
-        write_atomic(p, &bytes)?;
+        write_file(p, &bytes)?;
     }
     let side = OnnxSidecar {
         reference_table: name(&table_path),
@@ -495,6 +504,6 @@ pub fn export_onnx(a: &PolicyArtifact, onnx_path: &Path, runtime_artifact: Optio
         contract: &a.contract,
     };
     let text = serde_json::to_string_pretty(&side).expect("the sidecar serializes");
-    write_atomic(&json_path, text.as_bytes())?;
+    write_file(&json_path, text.as_bytes())?;
     Ok(json_path)
 }

@@ -39,119 +39,20 @@ use std::collections::BTreeMap;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use serde_json::{Map, Value};
 
 use crate::error::CoreError;
-use crate::math::{quat_norm, Quat, Vec3};
+use crate::math::{Quat, Vec3};
 use crate::npy::{self, Dtype, NpyArray, NpzCompression};
 use crate::robot::{JOINT_NAMES, NUM_JOINTS, NUM_TRACKED_BODIES, TRACKED_BODY_NAMES};
 
-/// File name of the arrays inside a clip folder.
-pub const MOTION_NPZ: &str = "motion.npz";
-/// File name of the names and frame rate inside a clip folder.
-pub const META_JSON: &str = "meta.json";
-/// Largest accepted `|‖q‖ − 1|` of a stored quaternion.
-pub const QUAT_NORM_TOLERANCE: f64 = 1e-3;
-/// Columns of `body_contact`.
-pub const BODY_CONTACT_COLS: usize = 8;
-/// Columns of `feet_contact`.
-pub const FEET_CONTACT_COLS: usize = 2;
+mod meta;
+mod parts;
+mod validate;
 
-/// Keys of `motion.npz` that every clip must hold.
-pub const REQUIRED_KEYS: [&str; 7] = [
-    "body_pos_w",
-    "body_quat_w",
-    "body_lin_vel_w",
-    "body_ang_vel_w",
-    "joint_pos",
-    "joint_vel",
-    "object_contact",
-];
-/// Keys of `motion.npz` that a clip may hold and that are interpreted.
-pub const OPTIONAL_KEYS: [&str; 3] = ["body_contact", "feet_contact", "object_points"];
-
-/// The origin named in errors about a clip that has no file.
-const IN_MEMORY: &str = "<in-memory clip>";
-
-/// Float type used when a clip is written.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum FloatDtype {
-    /// `<f4`, as the HAIC clips.
-    F32,
-    /// `<f8`, as the HDMI clips.
-    #[default]
-    F64,
-}
-
-impl FloatDtype {
-    fn npy(self) -> Dtype {
-        match self {
-            FloatDtype::F32 => Dtype::F32,
-            FloatDtype::F64 => Dtype::F64,
-        }
-    }
-}
-
-/// Surface points of each object body, in the object's own frame, m.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ObjectPoints {
-    /// Number of objects `N_obj` (equals the number of non-robot bodies).
-    pub num_objects: usize,
-    /// Points per object `P` (128 in the HAIC clips).
-    pub points_per_object: usize,
-    /// `[N_obj, P]` points, object-major: point `k` of object `i` is element `i·P + k`.
-    pub points: Vec<Vec3>,
-}
-
-impl ObjectPoints {
-    /// The `P` points of object `i` (`i` counts the bodies after the 28 robot bodies).
-    pub fn object(&self, i: usize) -> &[Vec3] {
-        &self.points[i * self.points_per_object..(i + 1) * self.points_per_object]
-    }
-}
-
-/// Everything a clip holds, as plain data, for building a clip in code ([`MotionClip::from_parts`])
-/// and for read access to whole arrays ([`MotionClip::parts`]). Layouts are described in the module
-/// documentation (frame-major, flat).
-#[derive(Debug, Clone, PartialEq)]
-pub struct MotionParts {
-    /// Frame rate, frames per second (> 0).
-    pub fps: f64,
-    /// `[B]`: the 28 tracked robot bodies, then objects/terrain.
-    pub body_names: Vec<String>,
-    /// `[J]`: the 29 robot joints, then object joints.
-    pub joint_names: Vec<String>,
-    /// `T ≥ 1`.
-    pub num_frames: usize,
-    /// `[T, B]` positions, world, m.
-    pub body_pos_w: Vec<Vec3>,
-    /// `[T, B]` orientations `[w, x, y, z]`, world, unit.
-    pub body_quat_w: Vec<Quat>,
-    /// `[T, B]` linear velocities, world, m/s.
-    pub body_lin_vel_w: Vec<Vec3>,
-    /// `[T, B]` angular velocities, world, rad/s.
-    pub body_ang_vel_w: Vec<Vec3>,
-    /// `[T, J]` joint positions, rad.
-    pub joint_pos: Vec<f64>,
-    /// `[T, J]` joint velocities, rad/s.
-    pub joint_vel: Vec<f64>,
-    /// `C ≥ 1`: columns of `object_contact`.
-    pub object_contact_cols: usize,
-    /// `[T, C]` contact-expected flags (0/1).
-    pub object_contact: Vec<f64>,
-    /// `[T, 8]` body contact flags, if present.
-    pub body_contact: Option<Vec<f64>>,
-    /// `[T, 2]` foot contact flags, if present.
-    pub feet_contact: Option<Vec<f64>>,
-    /// Object surface points, if present.
-    pub object_points: Option<ObjectPoints>,
-    /// Keys of `meta.json` other than `body_names`, `joint_names`, `fps`.
-    pub extra_meta: Map<String, Value>,
-    /// Arrays of `motion.npz` with keys not listed in [`REQUIRED_KEYS`] / [`OPTIONAL_KEYS`], as read.
-    pub extra_arrays: BTreeMap<String, NpyArray>,
-    /// Float type used by [`MotionClip::save`].
-    pub dtype: FloatDtype,
-}
+pub use parts::{FloatDtype, MotionParts, ObjectPoints, BODY_CONTACT_COLS, FEET_CONTACT_COLS, META_JSON, MOTION_NPZ, OPTIONAL_KEYS, QUAT_NORM_TOLERANCE, REQUIRED_KEYS};
+use meta::*;
+use parts::*;
+use validate::*;
 
 /// A validated reference motion clip. See the module documentation for the format.
 #[derive(Debug, Clone)]
@@ -166,135 +67,6 @@ impl PartialEq for MotionClip {
     fn eq(&self, other: &Self) -> bool {
         self.data == other.data
     }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Errors.
-
-fn key_err(
-    path: &Path,
-    key: &str,
-    expected: impl Into<String>,
-    found: impl Into<String>,
-) -> CoreError {
-    CoreError::InvalidKey {
-        path: path.to_path_buf(),
-        key: key.to_string(),
-        expected: expected.into(),
-        found: found.into(),
-    }
-}
-
-fn field_err(
-    path: &Path,
-    field: &str,
-    expected: impl Into<String>,
-    found: impl Into<String>,
-) -> CoreError {
-    CoreError::Invalid {
-        path: path.to_path_buf(),
-        field: field.to_string(),
-        expected: expected.into(),
-        found: found.into(),
-    }
-}
-
-// ---------------------------------------------------------------------------------------------
-// meta.json.
-
-struct Meta {
-    fps: f64,
-    body_names: Vec<String>,
-    joint_names: Vec<String>,
-    extra: Map<String, Value>,
-}
-
-/// Parses the bytes of `meta.json`; errors name `path`.
-fn parse_meta(path: &Path, bytes: &[u8]) -> Result<Meta, CoreError> {
-    let value: Value = serde_json::from_slice(bytes)
-        .map_err(|e| field_err(path, "(document)", "valid JSON", e.to_string()))?;
-    let Value::Object(mut obj) = value else {
-        return Err(field_err(
-            path,
-            "(document)",
-            "a JSON object",
-            json_kind(&value),
-        ));
-    };
-    let fps = match obj.remove("fps") {
-        Some(Value::Number(n)) => n.as_f64().unwrap_or(f64::NAN),
-        Some(other) => return Err(field_err(path, "fps", "a number", json_kind(&other))),
-        None => {
-            return Err(field_err(
-                path,
-                "fps",
-                "a number (frames per second)",
-                "no `fps` key",
-            ))
-        }
-    };
-    let body_names = string_list(path, "body_names", obj.remove("body_names"))?;
-    let joint_names = string_list(path, "joint_names", obj.remove("joint_names"))?;
-    Ok(Meta {
-        fps,
-        body_names,
-        joint_names,
-        extra: obj,
-    })
-}
-
-fn json_kind(v: &Value) -> String {
-    match v {
-        Value::Null => "null".into(),
-        Value::Bool(b) => format!("the boolean {b}"),
-        Value::Number(n) => format!("the number {n}"),
-        Value::String(s) => format!("the string {s:?}"),
-        Value::Array(a) => format!("an array of {} items", a.len()),
-        Value::Object(_) => "an object".into(),
-    }
-}
-
-fn string_list(path: &Path, field: &str, v: Option<Value>) -> Result<Vec<String>, CoreError> {
-    let items = match v {
-        Some(Value::Array(items)) => items,
-        Some(other) => {
-            return Err(field_err(
-                path,
-                field,
-                "an array of strings",
-                json_kind(&other),
-            ))
-        }
-        None => {
-            return Err(field_err(
-                path,
-                field,
-                "an array of strings",
-                format!("no `{field}` key"),
-            ))
-        }
-    };
-    items
-        .into_iter()
-        .enumerate()
-        .map(|(i, item)| match item {
-            Value::String(s) => Ok(s),
-            other => Err(field_err(
-                path,
-                &format!("{field}[{i}]"),
-                "a string",
-                json_kind(&other),
-            )),
-        })
-        .collect()
-}
-
-fn meta_json(parts: &MotionParts) -> Value {
-    let mut obj = parts.extra_meta.clone();
-    obj.insert("body_names".into(), Value::from(parts.body_names.clone()));
-    obj.insert("joint_names".into(), Value::from(parts.joint_names.clone()));
-    obj.insert("fps".into(), Value::from(parts.fps));
-    Value::Object(obj)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -379,10 +151,6 @@ fn to_quat(v: Vec<f64>) -> Vec<Quat> {
     v.chunks_exact(4)
         .map(|c| [c[0], c[1], c[2], c[3]])
         .collect()
-}
-
-fn flatten<const N: usize>(v: &[[f64; N]]) -> Vec<f64> {
-    v.iter().flat_map(|x| x.iter().copied()).collect()
 }
 
 /// Turns the arrays of `motion.npz` into parts, checking keys, dtypes and shapes.
@@ -507,212 +275,6 @@ fn parts_from_arrays(
 }
 
 // ---------------------------------------------------------------------------------------------
-// Content validation.
-
-fn check_names(
-    meta: &Path,
-    field: &str,
-    names: &[String],
-    canonical: &[&str],
-    what: &str,
-) -> Result<(), CoreError> {
-    if names.len() < canonical.len() {
-        return Err(field_err(
-            meta,
-            field,
-            format!("at least {} names ({what} first)", canonical.len()),
-            format!("{} names", names.len()),
-        ));
-    }
-    for (i, (got, want)) in names.iter().zip(canonical).enumerate() {
-        if got != want {
-            return Err(field_err(
-                meta,
-                &format!("{field}[{i}]"),
-                format!("`{want}` ({what}, canonical G1 order)"),
-                format!("`{got}`"),
-            ));
-        }
-    }
-    for (i, name) in names.iter().enumerate() {
-        if let Some(k) = names[..i].iter().position(|n| n == name) {
-            return Err(field_err(
-                meta,
-                &format!("{field}[{i}]"),
-                "unique names",
-                format!("`{name}` again (first at index {k})"),
-            ));
-        }
-    }
-    Ok(())
-}
-
-fn check_len(
-    npz: &Path,
-    key: &str,
-    len: usize,
-    rows: usize,
-    cols: usize,
-    dims: &str,
-) -> Result<(), CoreError> {
-    if len == rows * cols {
-        Ok(())
-    } else {
-        Err(key_err(
-            npz,
-            key,
-            format!("{} = {rows} × {cols} entries ({dims})", rows * cols),
-            format!("{len}"),
-        ))
-    }
-}
-
-/// Index `[a, b, c]` of flat element `i` of an array with trailing dims `inner`.
-fn unravel(mut i: usize, inner: &[usize]) -> Vec<usize> {
-    let mut idx = vec![0; inner.len() + 1];
-    for (k, &n) in inner.iter().enumerate().rev() {
-        idx[k + 1] = i % n;
-        i /= n;
-    }
-    idx[0] = i;
-    idx
-}
-
-fn check_finite(npz: &Path, key: &str, values: &[f64], inner: &[usize]) -> Result<(), CoreError> {
-    match values.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(i) => Err(key_err(
-            npz,
-            key,
-            "finite values",
-            format!("{} at index {:?}", values[i], unravel(i, inner)),
-        )),
-    }
-}
-
-fn validate(p: &MotionParts, meta: &Path, npz: &Path) -> Result<(), CoreError> {
-    if !(p.fps.is_finite() && p.fps > 0.0) {
-        return Err(field_err(
-            meta,
-            "fps",
-            "a finite number > 0",
-            p.fps.to_string(),
-        ));
-    }
-    check_names(
-        meta,
-        "body_names",
-        &p.body_names,
-        &TRACKED_BODY_NAMES,
-        "the 28 tracked robot bodies",
-    )?;
-    check_names(
-        meta,
-        "joint_names",
-        &p.joint_names,
-        &JOINT_NAMES,
-        "the 29 robot joints",
-    )?;
-    let (t, b, j) = (p.num_frames, p.body_names.len(), p.joint_names.len());
-    if t == 0 {
-        return Err(key_err(npz, "body_pos_w", "at least 1 frame", "T = 0"));
-    }
-    let tb = format!("T = {t}, B = {b}");
-    let tj = format!("T = {t}, J = {j}");
-    check_len(npz, "body_pos_w", p.body_pos_w.len(), t, b, &tb)?;
-    check_len(npz, "body_quat_w", p.body_quat_w.len(), t, b, &tb)?;
-    check_len(npz, "body_lin_vel_w", p.body_lin_vel_w.len(), t, b, &tb)?;
-    check_len(npz, "body_ang_vel_w", p.body_ang_vel_w.len(), t, b, &tb)?;
-    check_len(npz, "joint_pos", p.joint_pos.len(), t, j, &tj)?;
-    check_len(npz, "joint_vel", p.joint_vel.len(), t, j, &tj)?;
-    if p.object_contact_cols == 0 {
-        return Err(key_err(npz, "object_contact", "at least 1 column", "0"));
-    }
-    check_len(
-        npz,
-        "object_contact",
-        p.object_contact.len(),
-        t,
-        p.object_contact_cols,
-        "T, C",
-    )?;
-    if let Some(c) = &p.body_contact {
-        check_len(npz, "body_contact", c.len(), t, BODY_CONTACT_COLS, "T, 8")?;
-    }
-    if let Some(c) = &p.feet_contact {
-        check_len(npz, "feet_contact", c.len(), t, FEET_CONTACT_COLS, "T, 2")?;
-    }
-    check_finite(npz, "body_pos_w", &flatten(&p.body_pos_w), &[b, 3])?;
-    check_finite(npz, "body_quat_w", &flatten(&p.body_quat_w), &[b, 4])?;
-    check_finite(npz, "body_lin_vel_w", &flatten(&p.body_lin_vel_w), &[b, 3])?;
-    check_finite(npz, "body_ang_vel_w", &flatten(&p.body_ang_vel_w), &[b, 3])?;
-    check_finite(npz, "joint_pos", &p.joint_pos, &[j])?;
-    check_finite(npz, "joint_vel", &p.joint_vel, &[j])?;
-    check_finite(
-        npz,
-        "object_contact",
-        &p.object_contact,
-        &[p.object_contact_cols],
-    )?;
-    if let Some(c) = &p.body_contact {
-        check_finite(npz, "body_contact", c, &[BODY_CONTACT_COLS])?;
-    }
-    if let Some(c) = &p.feet_contact {
-        check_finite(npz, "feet_contact", c, &[FEET_CONTACT_COLS])?;
-    }
-    check_unit_quats(npz, p)?;
-    if let Some(op) = &p.object_points {
-        check_object_points(npz, op, b - NUM_TRACKED_BODIES)?;
-    }
-    Ok(())
-}
-
-fn check_unit_quats(npz: &Path, p: &MotionParts) -> Result<(), CoreError> {
-    let b = p.body_names.len();
-    for (i, q) in p.body_quat_w.iter().enumerate() {
-        let n = quat_norm(*q);
-        if (n - 1.0).abs() >= QUAT_NORM_TOLERANCE {
-            let (t, body) = (i / b, i % b);
-            return Err(key_err(
-                npz,
-                "body_quat_w",
-                format!("unit quaternions (|‖q‖ − 1| < {QUAT_NORM_TOLERANCE})"),
-                format!(
-                    "‖q‖ = {n} at frame {t}, body {body} (`{}`)",
-                    p.body_names[body]
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
-fn check_object_points(npz: &Path, op: &ObjectPoints, n_obj: usize) -> Result<(), CoreError> {
-    if op.num_objects != n_obj || op.points_per_object == 0 {
-        return Err(key_err(
-            npz,
-            "object_points",
-            format!("shape [{n_obj}, P, 3] ({n_obj} = number of object bodies, P ≥ 1)"),
-            format!("[{}, {}, 3]", op.num_objects, op.points_per_object),
-        ));
-    }
-    check_len(
-        npz,
-        "object_points",
-        op.points.len(),
-        op.num_objects,
-        op.points_per_object,
-        "N_obj, P",
-    )?;
-    check_finite(
-        npz,
-        "object_points",
-        &flatten(&op.points),
-        &[op.points_per_object, 3],
-    )
-}
-
-// ---------------------------------------------------------------------------------------------
 // The clip.
 
 fn slice_rows<X: Clone>(v: &[X], width: usize, frames: &Range<usize>) -> Vec<X> {
@@ -797,7 +359,7 @@ impl MotionClip {
         npy::write_npz(&dir.join(MOTION_NPZ), &refs, NpzCompression::Stored)?;
         let text = serde_json::to_string_pretty(&meta_json(&self.data))
             .expect("JSON of strings and numbers");
-        npy::write_atomic(&dir.join(META_JSON), text.as_bytes())
+        npy::write_file(&dir.join(META_JSON), text.as_bytes())
     }
 
     /// The arrays written to `motion.npz`, in file order.
