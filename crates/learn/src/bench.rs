@@ -6,7 +6,8 @@ use std::time::Instant;
 use haic_nn::{bench_actor_latency, bench_update, BenchReport, LatencyReport, Rng};
 use serde::Serialize;
 
-use crate::ppo::{MiniBatch, Ppo, PpoConfig};
+use crate::algorithms::{Ppo, PpoConfig};
+use crate::storage::MiniBatch;
 use crate::train::resolve_threads;
 
 /// What to time.

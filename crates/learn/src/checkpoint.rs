@@ -35,7 +35,8 @@ use haic_env::{TaskConfig, TaskSpec};
 use haic_nn::Checkpoint;
 use serde::{Deserialize, Serialize};
 
-use crate::ppo::{ActorCritic, Ppo, PpoConfig};
+use crate::algorithms::{Ppo, PpoConfig};
+use crate::modules::ActorCritic;
 use crate::LearnError;
 
 /// Version of [`PolicyContract`] (bump on any change of meaning).

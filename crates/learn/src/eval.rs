@@ -23,7 +23,7 @@ use crate::checkpoint::{LoadedCheckpoint, PolicyContract};
 use crate::student_policy::StudentPolicy;
 use crate::world_model::{object_errors, ObjectErrors};
 use crate::modules::{ActorTape, TeacherActor};
-use crate::ppo::concat_rows;
+use crate::rows::concat_rows;
 use crate::train::{episode_success, is_skateboard, resolve_threads};
 use crate::LearnError;
 
@@ -110,7 +110,7 @@ impl TeacherPolicy {
     /// Missing tensors; networks that differ from the sizes its contract records
     /// ([`LoadedCheckpoint::check_networks`]).
     pub fn from_checkpoint(lc: &LoadedCheckpoint, threads: usize) -> Result<Self, LearnError> {
-        let ac = crate::ppo::ActorCritic::from_checkpoint(&lc.ckpt, "ac")?;
+        let ac = crate::modules::ActorCritic::from_checkpoint(&lc.ckpt, "ac")?;
         lc.check_networks(&ac)?;
         let mut p = Self::from_actor_critic(&ac, lc.meta.contract.residual_actions, threads);
         p.feedforward = lc.meta.contract.feedforward();
@@ -118,7 +118,7 @@ impl TeacherPolicy {
     }
 
     /// The deterministic policy of a live learner (a copy of its actor and normalizer).
-    pub fn from_actor_critic(ac: &crate::ppo::ActorCritic, residual: bool, threads: usize) -> Self {
+    pub fn from_actor_critic(ac: &crate::modules::ActorCritic, residual: bool, threads: usize) -> Self {
         TeacherPolicy {
             actor: ac.actor.clone(),
             norm: ac.actor_norm.clone(),

@@ -1,11 +1,14 @@
 //! # haic-learn — PPO and the teacher trainer of HAIC
 //!
 //! * [`modules`] — network modules, one per file: the teacher's actor with the optional
-//!   privileged encoder ([`TeacherActor`]).
-//! * [`ppo`] — PPO exactly as rsl_rl with the paper's hyper-parameters (32 steps × N envs,
-//!   8 mini-batches × 3 epochs, γ 0.99, λ 0.95, clip 0.2, entropy 0.001, value coefficient 1
-//!   with clipped value loss, global grad-norm 1.0, Adam 3e-4 with the adaptive-KL schedule);
-//!   hand-derived gradients back-propagated through `haic-nn` MLPs.
+//!   privileged encoder ([`TeacherActor`]), the actor-critic ([`ActorCritic`]), the student's
+//!   actor ([`StudentActor`]).
+//! * [`algorithms`] — PPO exactly as rsl_rl with the paper's hyper-parameters (32 steps × N
+//!   envs, 8 mini-batches × 3 epochs, γ 0.99, λ 0.95, clip 0.2, entropy 0.001, value
+//!   coefficient 1 with clipped value loss, global grad-norm 1.0, Adam 3e-4 with the
+//!   adaptive-KL schedule); hand-derived gradients back-propagated through `haic-nn` MLPs.
+//! * [`storage`] — the rollout buffer, GAE and the mini-batch view.
+//! * [`rows`] — row-major `[rows, features]` helpers ([`rows::concat_rows`]).
 //! * [`mod@train`] — the teacher training loop over a `haic_env::VecEnv` ([`train()`]): rollouts,
 //!   updates, `log.csv`, checkpoints, `curves.png`, resume.
 //! * [`checkpoint`] — checkpoint files and the versioned [`PolicyContract`].
@@ -27,6 +30,7 @@
 
 #![warn(missing_docs)]
 
+pub mod algorithms;
 pub mod bench;
 pub mod checkpoint;
 pub mod distill;
@@ -36,11 +40,12 @@ pub mod eval_json;
 pub mod modules;
 pub mod plot;
 pub mod policy;
-pub mod ppo;
 pub mod resume_state;
+pub mod rows;
 pub mod run_settings;
 pub mod stage1;
 pub mod stage2;
+pub mod storage;
 pub mod student_policy;
 pub mod train;
 pub mod world_model;
@@ -48,7 +53,7 @@ pub mod world_model;
 pub use bench::{bench_learn, LearnBench, LearnBenchConfig};
 pub use checkpoint::{CheckpointMeta, LoadedCheckpoint, PolicyContract, CONTRACT_VERSION};
 pub use error::LearnError;
-pub use modules::{EncoderConfig, StudentActor, TeacherActor};
+pub use modules::{ActorCritic, EncoderConfig, StudentActor, TeacherActor};
 pub use distill::{DistillConfig, DistillLoss, Distiller};
 pub use stage1::{Stage1, Stage1Config, Stage1Log};
 pub use stage2::{Stage2, Stage2Config};
@@ -56,7 +61,8 @@ pub use eval::{evaluate, run_episodes, EvalActor, EvalOptions, EvalReport, Objec
 pub use eval_json::read_eval_json;
 pub use student_policy::StudentPolicy;
 pub use policy::{load_policy, EvalPolicy};
-pub use ppo::{ActorCritic, AdvantageNorm, LrSchedule, Ppo, PpoConfig, Rollout, UpdateStats};
+pub use algorithms::{LrSchedule, Ppo, PpoConfig, UpdateStats};
+pub use storage::{AdvantageNorm, Rollout};
 pub use train::{train, IterLog, StopReason, TrainConfig, TrainSummary, Trainer};
 pub use world_model::{
     canonical_points, PrivilegeInput, RotationForm, Weights, WorldModel, WorldModelBatch, WorldModelConfig,

@@ -61,7 +61,7 @@ pub fn picks_student(lc: &LoadedCheckpoint, actor: EvalActor) -> bool {
 /// Missing or mis-shaped tensors.
 pub fn teacher_of(lc: &LoadedCheckpoint, threads: usize) -> Result<TeacherPolicy, LearnError> {
     if let Some(s2) = &lc.meta.stage2 {
-        let ac = crate::ppo::ActorCritic::from_checkpoint(&lc.ckpt, "teacher")?;
+        let ac = crate::modules::ActorCritic::from_checkpoint(&lc.ckpt, "teacher")?;
         let mut p = TeacherPolicy::from_actor_critic(&ac, s2.teacher_residual_actions, threads);
         p.feedforward = s2.teacher_feedforward;
         Ok(p)

@@ -9,7 +9,7 @@
 //! as `meta.json`'s, `checkpoint::put_bytes`):
 //! * every env between two steps ([`haic_env::VecEnvState`]: MuJoCo's integration state, the
 //!   env's random stream, the episode's bookkeeping, the next observations);
-//! * the rollout's per-env episode step counters ([`crate::ppo::Rollout::env_steps`], which the
+//! * the rollout's per-env episode step counters ([`crate::storage::Rollout::env_steps`], which the
 //!   step mask reads);
 //! * stage 1's or stage 2's per-env state ([`PerEnvState`]).
 //!
@@ -45,7 +45,7 @@ pub struct ResumeState {
     pub version: u32,
     /// The environments.
     pub envs: VecEnvState,
-    /// [`crate::ppo::Rollout::env_steps`] `[N]`.
+    /// [`crate::storage::Rollout::env_steps`] `[N]`.
     pub rollout_env_steps: Vec<u32>,
     /// Stage 1's or stage 2's per-env state.
     pub stage: Option<PerEnvState>,

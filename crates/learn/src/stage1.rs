@@ -34,7 +34,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::distill::{DistillConfig, Distiller};
 use crate::modules::StudentActor;
-use crate::ppo::{randperm, Ppo, Rollout};
+use crate::algorithms::Ppo;
+use crate::storage::{randperm, Rollout};
 use crate::world_model::{history, HistorySpec, PrivilegeInput, ProprioHistory, WorldModel, WorldModelBatch, WorldModelConfig};
 use crate::LearnError;
 

@@ -29,7 +29,10 @@ use haic_nn::{Checkpoint, Rng, RunningNorm};
 use serde::{Deserialize, Serialize};
 
 use crate::modules::TeacherActor;
-use crate::ppo::{concat_rows, randperm, ActorCritic, Ppo, PpoConfig, Rollout};
+use crate::algorithms::{Ppo, PpoConfig};
+use crate::modules::ActorCritic;
+use crate::rows::concat_rows;
+use crate::storage::{randperm, Rollout};
 use crate::stage1::{Stage1, Stage1Log};
 use crate::world_model::{history, PrivilegeInput, ProprioHistory, Weights, WorldModel, WorldModelBatch, WorldModelConfig};
 use crate::LearnError;

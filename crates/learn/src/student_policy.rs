@@ -26,7 +26,8 @@ use haic_env::VecEnv;
 use haic_nn::{Mlp, RunningNorm, Tape};
 
 use crate::checkpoint::LoadedCheckpoint;
-use crate::ppo::{concat_rows, ActorCritic};
+use crate::modules::ActorCritic;
+use crate::rows::concat_rows;
 use crate::world_model::{history, ProprioHistory, Weights, WorldModel};
 use crate::LearnError;
 

@@ -32,7 +32,9 @@ use crate::checkpoint::{
 use crate::resume_state::{ResumeState, RESUME_STATE_VERSION};
 use crate::run_settings::{Override, ResumeRecord, RunSettings};
 use crate::plot;
-use crate::ppo::{concat_rows, Ppo, PpoConfig, Rollout, UpdateStats};
+use crate::algorithms::{Ppo, PpoConfig, UpdateStats};
+use crate::rows::concat_rows;
+use crate::storage::Rollout;
 use crate::stage1::{Stage1, Stage1Config, Stage1Log};
 use crate::stage2::{Stage2, Stage2Config};
 use crate::student_policy::StudentPolicy;

@@ -96,7 +96,7 @@ impl StudentActor {
             latent.len(),
             out.len()
         );
-        crate::ppo::concat_rows(policy, p, latent, l, out);
+        crate::rows::concat_rows(policy, p, latent, l, out);
     }
 
     /// The action mean `[rows, act]` of inputs `x` `[rows, P + L]`, kept in `tape` for

@@ -26,7 +26,6 @@
 use haic_nn::{Activation, Checkpoint, Mlp, NnError, Params, Rng, Tape};
 use serde::{Deserialize, Serialize};
 
-use crate::ppo::PpoConfig;
 use crate::LearnError;
 
 /// Sizes of the privileged encoder. [`Default`] = the authors' `encoder_priv`
@@ -38,6 +37,19 @@ pub struct EncoderConfig {
     pub hidden: Vec<usize>,
     /// Width of the linear output `priv_feature`, features (authors: 256).
     pub latent: usize,
+}
+
+/// The actor's sizes ([`TeacherActor::new`]; `PpoConfig::teacher_actor` gives them from
+/// `actor_hidden`, `actor_output_gain` and `priv_encoder`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TeacherActorConfig {
+    /// Action-MLP hidden widths (paper: [512, 256, 256]), ELU.
+    pub hidden: Vec<usize>,
+    /// Factor on the action MLP's output-layer weights and bias after init (1 = PyTorch's
+    /// default; a residual teacher uses 0.01).
+    pub output_gain: f32,
+    /// The privileged encoder, if any.
+    pub priv_encoder: Option<EncoderConfig>,
 }
 
 impl Default for EncoderConfig {
@@ -105,14 +117,14 @@ impl TeacherActor {
     /// A fresh actor for `actor_in` input features of which those from `split` on are the
     /// privileged group, and `act_dim` actions. The encoder (when `cfg.priv_encoder` is set)
     /// is drawn from `rng` first, then the action MLP (PyTorch-default init); the output
-    /// layer's weights and bias are then scaled by `cfg.actor_output_gain`. Without an encoder
+    /// layer's weights and bias are then scaled by `cfg.output_gain`. Without an encoder
     /// nothing else is drawn, so a plain actor has the same bits as before encoders existed.
     ///
     /// # Errors
     /// [`LearnError::Config`] if an encoder is configured but `split` leaves no privileged
     /// features; invalid sizes.
     pub fn new(
-        cfg: &PpoConfig,
+        cfg: &TeacherActorConfig,
         actor_in: usize,
         split: usize,
         act_dim: usize,
@@ -141,15 +153,15 @@ impl TeacherActor {
             .as_ref()
             .map_or(actor_in, |e| e.split + e.mlp.out_dim());
         let mut mlp = Mlp::new(
-            &sizes(mlp_in, &cfg.actor_hidden, act_dim),
+            &sizes(mlp_in, &cfg.hidden, act_dim),
             Activation::Elu,
             Activation::Identity,
             rng,
         )?;
-        if cfg.actor_output_gain != 1.0 {
+        if cfg.output_gain != 1.0 {
             let last = *mlp.layers().last().expect("an MLP has layers");
             for v in &mut mlp.params.values[last.offset..last.offset + last.num_params()] {
-                *v *= cfg.actor_output_gain;
+                *v *= cfg.output_gain;
             }
         }
         Ok(TeacherActor { mlp, encoder })
@@ -336,14 +348,23 @@ impl TeacherActor {
 mod tests {
     use super::*;
 
-    fn cfg() -> PpoConfig {
-        PpoConfig {
-            actor_hidden: vec![6, 5],
+    fn cfg() -> TeacherActorConfig {
+        TeacherActorConfig {
+            hidden: vec![6, 5],
+            output_gain: 1.0,
             priv_encoder: Some(EncoderConfig {
                 hidden: vec![4],
                 latent: 3,
             }),
-            ..PpoConfig::default()
+        }
+    }
+
+    /// `PpoConfig::default()`'s actor: [512, 256, 256], no encoder.
+    fn plain_cfg() -> TeacherActorConfig {
+        TeacherActorConfig {
+            hidden: vec![512, 256, 256],
+            output_gain: 1.0,
+            priv_encoder: None,
         }
     }
 
@@ -378,7 +399,7 @@ mod tests {
         let lat = a.priv_feature(&mut tape, &x, n).unwrap().to_vec();
         assert_eq!(lat, lat_after_forward);
         // A plain actor has no latent.
-        let plain = TeacherActor::new(&PpoConfig::default(), 8, 3, 2, &mut Rng::new(1)).unwrap();
+        let plain = TeacherActor::new(&plain_cfg(), 8, 3, 2, &mut Rng::new(1)).unwrap();
         assert!(plain.priv_feature(&mut tape, &x, n).is_none() && plain.encoder.is_none());
         assert!(TeacherActor::new(&cfg(), 8, 8, 2, &mut Rng::new(1))
             .unwrap_err()
