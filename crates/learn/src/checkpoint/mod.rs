@@ -1,0 +1,17 @@
+//! Training checkpoints and the policy **contract**, one concept per file:
+//!
+//! * [`contract`] — the versioned [`PolicyContract`]: what a consumer needs to run a policy,
+//!   and the checks that refuse a checkpoint for a task it does not fit.
+//! * [`format`] — the checkpoint files (`<run>/checkpoints/ckpt_<iter:06>.bin` and its `.json`
+//!   twin), the byte blobs they carry (`meta.json`, `resume.state`), finding and opening the
+//!   newest one ([`LoadedCheckpoint::open`]), and the run folder's `config.toml` writer.
+
+pub mod contract;
+pub mod format;
+
+pub use contract::{GroupContract, PolicyContract, TermContract, CONTRACT_VERSION};
+pub(crate) use format::{get_bytes, put_bytes};
+pub use format::{
+    checkpoint_path, latest_checkpoint, list_checkpoints, save_checkpoint, save_checkpoint_with, to_toml_string,
+    write_atomic, CheckpointMeta, LoadedCheckpoint, TrainState,
+};
