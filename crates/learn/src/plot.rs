@@ -1,7 +1,10 @@
-//! Training curves as a PNG, with no plotting or image crate: line plots rasterized into an RGB
-//! buffer (axes, ticks, labels in a built-in 5×7 bitmap font) and encoded as PNG with our own
-//! zlib stream (one fixed-Huffman deflate block with run-length matches; with the PNG `Sub`
-//! filter the flat background compresses to almost nothing).
+//! Training curves as a PNG: line plots rasterized into an RGB [`Canvas`] `[h, w, 3]` (axes,
+//! ticks, labels) and encoded by the `png` crate ([`encode_png`]).
+//!
+//! The labels are drawn in a built-in 5×7 bitmap font ([`Canvas::text`]) rather than by a
+//! plotting crate: `plotters`' bitmap text needs a font file (its `ttf` backend reads system
+//! fonts through font-kit), which a fresh machine or a container does not have, and no crate
+//! in the workspace's lock carries a bitmap font.
 
 use std::path::Path;
 
@@ -297,7 +300,7 @@ impl Canvas {
         self.line(r, t, r, b, AXIS);
     }
 
-    /// PNG bytes (8-bit RGB, `Sub` filter, fixed-Huffman deflate).
+    /// PNG bytes (8-bit RGB, [`encode_png`]).
     pub fn to_png(&self) -> Vec<u8> {
         encode_png(self.w, self.h, &self.rgb)
     }
@@ -380,163 +383,23 @@ fn glyph(c: char) -> [u8; 7] {
     }
 }
 
-// ---------------------------------------------------------------------------------------------
-// PNG / zlib / deflate
-
-fn crc32(bytes: &[u8]) -> u32 {
-    static TABLE: std::sync::OnceLock<[u32; 256]> = std::sync::OnceLock::new();
-    let t = TABLE.get_or_init(|| {
-        let mut t = [0u32; 256];
-        for (n, e) in t.iter_mut().enumerate() {
-            let mut c = n as u32;
-            for _ in 0..8 {
-                c = if c & 1 != 0 {
-                    0xEDB8_8320 ^ (c >> 1)
-                } else {
-                    c >> 1
-                };
-            }
-            *e = c;
-        }
-        t
-    });
-    let mut c = 0xFFFF_FFFFu32;
-    for &b in bytes {
-        c = t[((c ^ b as u32) & 0xFF) as usize] ^ (c >> 8);
-    }
-    c ^ 0xFFFF_FFFF
-}
-
-fn adler32(bytes: &[u8]) -> u32 {
-    let (mut a, mut b) = (1u32, 0u32);
-    for chunk in bytes.chunks(5552) {
-        for &x in chunk {
-            a += x as u32;
-            b += a;
-        }
-        a %= 65521;
-        b %= 65521;
-    }
-    (b << 16) | a
-}
-
-struct BitWriter {
-    out: Vec<u8>,
-    acc: u64,
-    n: u32,
-}
-
-impl BitWriter {
-    /// `n` bits of `v`, LSB first (deflate's bit order for extra bits and headers).
-    fn bits(&mut self, v: u32, n: u32) {
-        self.acc |= (v as u64) << self.n;
-        self.n += n;
-        while self.n >= 8 {
-            self.out.push(self.acc as u8);
-            self.acc >>= 8;
-            self.n -= 8;
-        }
-    }
-    /// A Huffman code of `len` bits, most significant bit first.
-    fn code(&mut self, code: u32, len: u32) {
-        let rev = code.reverse_bits() >> (32 - len);
-        self.bits(rev, len);
-    }
-    fn finish(mut self) -> Vec<u8> {
-        if self.n > 0 {
-            self.out.push(self.acc as u8);
-        }
-        self.out
-    }
-}
-
-const LEN_BASE: [u16; 29] = [
-    3, 4, 5, 6, 7, 8, 9, 10, 11, 13, 15, 17, 19, 23, 27, 31, 35, 43, 51, 59, 67, 83, 99, 115, 131,
-    163, 195, 227, 258,
-];
-const LEN_EXTRA: [u8; 29] = [
-    0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0,
-];
-
-fn fixed_litlen(w: &mut BitWriter, sym: u32) {
-    match sym {
-        0..=143 => w.code(0x30 + sym, 8),
-        144..=255 => w.code(0x190 + sym - 144, 9),
-        256..=279 => w.code(sym - 256, 7),
-        _ => w.code(0xC0 + sym - 280, 8),
-    }
-}
-
-/// One final fixed-Huffman deflate block: literals, and runs of a repeated byte as matches at
-/// distance 1 (lengths 3–258).
-pub fn deflate_rle(data: &[u8]) -> Vec<u8> {
-    let mut w = BitWriter {
-        out: Vec::with_capacity(data.len() / 4 + 16),
-        acc: 0,
-        n: 0,
-    };
-    w.bits(1, 1); // BFINAL
-    w.bits(1, 2); // BTYPE = 01 fixed Huffman
-    let mut i = 0;
-    while i < data.len() {
-        let byte = data[i];
-        fixed_litlen(&mut w, byte as u32);
-        i += 1;
-        let mut run = data[i..].iter().take_while(|&&b| b == byte).count();
-        while run >= 3 {
-            let len = run.min(258);
-            let k = LEN_BASE
-                .iter()
-                .rposition(|&b| b as usize <= len)
-                .expect("len ≥ 3");
-            fixed_litlen(&mut w, 257 + k as u32);
-            w.bits((len - LEN_BASE[k] as usize) as u32, LEN_EXTRA[k] as u32);
-            w.code(0, 5); // distance code 0 = distance 1
-            i += len;
-            run -= len;
-        }
-    }
-    fixed_litlen(&mut w, 256);
-    w.finish()
-}
-
-/// zlib stream (CMF 0x78, FLG 0x01, deflate, Adler-32).
-pub fn zlib_rle(data: &[u8]) -> Vec<u8> {
-    let mut out = vec![0x78, 0x01];
-    out.extend(deflate_rle(data));
-    out.extend_from_slice(&adler32(data).to_be_bytes());
-    out
-}
-
-fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
-    out.extend_from_slice(&(data.len() as u32).to_be_bytes());
-    let start = out.len();
-    out.extend_from_slice(kind);
-    out.extend_from_slice(data);
-    let crc = crc32(&out[start..]);
-    out.extend_from_slice(&crc.to_be_bytes());
-}
-
-/// PNG of an 8-bit RGB image `rgb` `[h, w, 3]` (every scanline `Sub`-filtered).
+/// PNG of an 8-bit RGB image `rgb` `[h, w, 3]`, encoded by the `png` crate (its default
+/// compression: adaptive filters, fdeflate).
+///
+/// # Panics
+/// If `rgb` is not `[h, w, 3]` or a side is 0 or beyond `u32` (the canvases are sized by code).
 pub fn encode_png(w: usize, h: usize, rgb: &[u8]) -> Vec<u8> {
     assert_eq!(rgb.len(), w * h * 3, "encode_png: rgb must be [h, w, 3]");
-    let stride = w * 3;
-    let mut raw = Vec::with_capacity(h * (stride + 1));
-    for row in rgb.chunks_exact(stride.max(1)).take(h) {
-        raw.push(1); // Sub
-        for i in 0..stride {
-            let left = if i >= 3 { row[i - 3] } else { 0 };
-            raw.push(row[i].wrapping_sub(left));
-        }
-    }
-    let mut out = vec![0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A];
-    let mut ihdr = Vec::with_capacity(13);
-    ihdr.extend_from_slice(&(w as u32).to_be_bytes());
-    ihdr.extend_from_slice(&(h as u32).to_be_bytes());
-    ihdr.extend_from_slice(&[8, 2, 0, 0, 0]);
-    chunk(&mut out, b"IHDR", &ihdr);
-    chunk(&mut out, b"IDAT", &zlib_rle(&raw));
-    chunk(&mut out, b"IEND", &[]);
+    let side = |v: usize| u32::try_from(v).expect("encode_png: side beyond u32");
+    let mut out = Vec::new();
+    let mut enc = png::Encoder::new(&mut out, side(w), side(h));
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    // Writing into a Vec fails only on an invalid header (a zero side) or a wrong data length,
+    // both excluded above.
+    let mut writer = enc.write_header().expect("encode_png: PNG header");
+    writer.write_image_data(rgb).expect("encode_png: PNG image data");
+    writer.finish().expect("encode_png: PNG end");
     out
 }
 
@@ -544,87 +407,25 @@ pub fn encode_png(w: usize, h: usize, rgb: &[u8]) -> Vec<u8> {
 mod tests {
     use super::*;
 
-    /// A minimal inflater for fixed-Huffman blocks (enough to check our encoder independently).
-    fn inflate_fixed(z: &[u8]) -> Vec<u8> {
-        struct R<'a> {
-            b: &'a [u8],
-            pos: usize,
-        }
-        impl R<'_> {
-            fn bit(&mut self) -> u32 {
-                let v = (self.b[self.pos / 8] >> (self.pos % 8)) & 1;
-                self.pos += 1;
-                v as u32
-            }
-            fn bits(&mut self, n: u32) -> u32 {
-                (0..n).map(|k| self.bit() << k).sum()
-            }
-            fn huff(&mut self, n: u32) -> u32 {
-                (0..n).fold(0, |c, _| (c << 1) | self.bit())
-            }
-        }
-        assert_eq!((z[0], z[1]), (0x78, 0x01));
-        assert_eq!(((z[0] as u32) << 8 | z[1] as u32) % 31, 0);
-        let mut r = R { b: &z[2..], pos: 0 };
-        let mut out: Vec<u8> = Vec::new();
-        loop {
-            let last = r.bit();
-            assert_eq!(r.bits(2), 1, "fixed Huffman block");
-            loop {
-                let mut c = r.huff(7);
-                let sym = if c <= 23 {
-                    256 + c
-                } else {
-                    c = (c << 1) | r.bit();
-                    if (48..=191).contains(&c) {
-                        c - 48
-                    } else if (192..=199).contains(&c) {
-                        280 + c - 192
-                    } else {
-                        c = (c << 1) | r.bit();
-                        144 + c - 400
-                    }
-                };
-                match sym {
-                    0..=255 => out.push(sym as u8),
-                    256 => break,
-                    _ => {
-                        let k = (sym - 257) as usize;
-                        let len = LEN_BASE[k] as usize + r.bits(LEN_EXTRA[k] as u32) as usize;
-                        let dcode = r.huff(5);
-                        assert!(dcode < 4, "only short distances used");
-                        let dist = dcode as usize + 1;
-                        for _ in 0..len {
-                            out.push(out[out.len() - dist]);
-                        }
-                    }
-                }
-            }
-            if last == 1 {
-                break;
-            }
-        }
-        let n = 2 + r.pos.div_ceil(8);
-        assert_eq!(
-            u32::from_be_bytes(z[n..n + 4].try_into().unwrap()),
-            adler32(&out)
-        );
-        assert_eq!(n + 4, z.len());
-        out
+    /// The 8-bit RGB image of a PNG.
+    fn decode(png: &[u8]) -> Canvas {
+        let mut reader = png::Decoder::new(std::io::Cursor::new(png)).read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!((info.color_type, info.bit_depth), (png::ColorType::Rgb, png::BitDepth::Eight));
+        let (w, h) = (info.width as usize, info.height as usize);
+        buf.truncate(w * h * 3);
+        Canvas { w, h, rgb: buf }
     }
 
+    /// A PNG decodes to its canvas, pixel for pixel.
     #[test]
-    fn zlib_stream_inflates_back() {
-        let mut data: Vec<u8> = vec![0; 1000];
-        data.extend((0..=255u8).cycle().take(700));
-        data.extend(vec![7u8; 5]);
-        data.extend(vec![9u8; 300]);
-        data.extend([1, 1, 2, 2, 2, 3]);
-        assert_eq!(inflate_fixed(&zlib_rle(&data)), data);
-        assert_eq!(inflate_fixed(&zlib_rle(&[])), Vec::<u8>::new());
-        // Known checksums.
-        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
-        assert_eq!(adler32(b"Wikipedia"), 0x11E6_0398);
+    fn png_round_trips_the_canvas() {
+        let mut c = Canvas::new(37, 11, [255, 255, 255]);
+        c.line(0, 0, 36, 10, LINE);
+        c.text(2, 2, "1.2E-4", TEXT);
+        c.put(36, 0, [1, 2, 3]);
+        assert_eq!(decode(&c.to_png()), c);
     }
 
     #[test]
@@ -649,33 +450,9 @@ mod tests {
         let path = dir.join("curves.png");
         write_curves(&path, &hist).unwrap();
         let png = std::fs::read(&path).unwrap();
-        assert_eq!(&png[..8], &[0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A]);
-        let w = u32::from_be_bytes(png[16..20].try_into().unwrap()) as usize;
-        let h = u32::from_be_bytes(png[20..24].try_into().unwrap()) as usize;
+        let c = decode(&png);
+        let (w, h) = (c.w, c.h);
         assert_eq!((w, h), (1200, 690), "4 × 3 panels of 300 × 230");
-        // Walk the chunks, check CRCs, collect IDAT.
-        let (mut p, mut idat) = (8, Vec::new());
-        while p < png.len() {
-            let n = u32::from_be_bytes(png[p..p + 4].try_into().unwrap()) as usize;
-            let crc = u32::from_be_bytes(png[p + 8 + n..p + 12 + n].try_into().unwrap());
-            assert_eq!(crc, crc32(&png[p + 4..p + 8 + n]));
-            if &png[p + 4..p + 8] == b"IDAT" {
-                idat.extend_from_slice(&png[p + 8..p + 8 + n]);
-            }
-            p += 12 + n;
-        }
-        let raw = inflate_fixed(&idat);
-        assert_eq!(raw.len(), h * (3 * w + 1));
-        // Undo the Sub filter and compare with a fresh rendering.
-        let mut c = Canvas::new(w, h, [0; 3]);
-        for y in 0..h {
-            let row = &raw[y * (3 * w + 1)..(y + 1) * (3 * w + 1)];
-            assert_eq!(row[0], 1);
-            for i in 0..3 * w {
-                let left = if i >= 3 { c.rgb[y * 3 * w + i - 3] } else { 0 };
-                c.rgb[y * 3 * w + i] = row[1 + i].wrapping_add(left);
-            }
-        }
         let blue = (0..h)
             .flat_map(|y| (0..w).map(move |x| (x, y)))
             .filter(|&(x, y)| c.get(x, y) == LINE)
