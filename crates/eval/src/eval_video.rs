@@ -66,7 +66,7 @@ pub fn film_episodes(checkpoint: &Path, opts: &EvalOptions, v: &VideoOptions) ->
     }
     let stride = frame_stride(v.fps)?;
     let (lc, mut spec) = haic_learn::eval::open_for_task(checkpoint, opts.task.as_deref(), &opts.data_root)?;
-    let threads = haic_learn::train::resolve_threads(opts.threads);
+    let threads = haic_learn::threads::resolve_threads(opts.threads);
     // The same policy `haic_learn::evaluate` runs for these options.
     let mut policy = haic_learn::load_policy(&lc, opts.actor, threads)?;
     opts.physics.apply(&mut spec.cfg);

@@ -223,13 +223,13 @@ pub fn sweep(o: &SweepOptions) -> Result<Vec<SweepRow>, EvalError> {
     if o.checkpoints.is_empty() || o.values.is_empty() || o.episodes == 0 {
         return Err(EvalError::invalid("sweep", "give at least one checkpoint, one value and one episode"));
     }
-    let threads = haic_learn::train::resolve_threads(o.threads);
+    let threads = haic_learn::threads::resolve_threads(o.threads);
     let mut rows = Vec::new();
     for ck in &o.checkpoints {
         let (lc, base) = haic_learn::eval::open_for_task(ck, o.task.as_deref(), &o.data_root)?;
         // The student of a stage-1/2 checkpoint, else its teacher.
         let mut policy = haic_learn::load_policy(&lc, haic_learn::EvalActor::Auto, threads)?;
-        let skate = haic_learn::train::is_skateboard(&base);
+        let skate = haic_learn::task_rules::is_skateboard(&base);
         for &v in &o.values {
             let spec = Arc::new(o.axis.spec(v, &base)?);
             let (infos, records) = run_episodes(policy.as_mut(), &spec, o.episodes, o.parallel, o.seed, threads)?;
@@ -239,7 +239,7 @@ pub fn sweep(o: &SweepOptions) -> Result<Vec<SweepRow>, EvalError> {
                 checkpoint: label(ck),
                 value: v,
                 episodes: infos.len(),
-                success_rate: infos.iter().filter(|e| haic_learn::train::episode_success(e, skate)).count() as f64 / n,
+                success_rate: infos.iter().filter(|e| haic_learn::task_rules::episode_success(e, skate)).count() as f64 / n,
                 mpbpe_mm: stat(&m, "E_mpbpe"),
                 mpope_mm: stat(&m, "E_mpope"),
                 mean_length: infos.iter().map(|e| e.length as f64).sum::<f64>() / n,

@@ -2,7 +2,8 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use haic_learn::train::{train, IterLog, TrainConfig};
+use haic_learn::train::{train, TrainConfig};
+use haic_learn::IterLog;
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;

@@ -76,7 +76,7 @@ fn stage_fingerprint(dir: &Path) -> u64 {
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     for l in lines {
         for (f, name) in l.split(',').zip(&head) {
-            if !haic_learn::train::TIMING_COLUMNS.contains(name) {
+            if !haic_learn::runners::TIMING_COLUMNS.contains(name) {
                 h.text(name);
                 h.text(f);
             }

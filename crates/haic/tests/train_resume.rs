@@ -24,7 +24,7 @@ fn untimed_rows(dir: &Path) -> Vec<Vec<String>> {
     let text = std::fs::read_to_string(dir.join("log.csv")).unwrap();
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    lines.map(|l| l.split(',').zip(&head).filter(|(_, h)| !haic_learn::train::TIMING_COLUMNS.contains(h)).map(|(f, _)| f.to_string()).collect()).collect()
+    lines.map(|l| l.split(',').zip(&head).filter(|(_, h)| !haic_learn::runners::TIMING_COLUMNS.contains(h)).map(|(f, _)| f.to_string()).collect()).collect()
 }
 
 /// Killed with SIGKILL and resumed with nothing but `--resume` and the budget, a run gives the

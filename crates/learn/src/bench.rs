@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use crate::algorithms::{Ppo, PpoConfig};
 use crate::storage::MiniBatch;
-use crate::train::resolve_threads;
+use crate::threads::resolve_threads;
 
 /// What to time.
 #[derive(Clone, Debug)]

@@ -24,7 +24,8 @@ use crate::student_policy::StudentPolicy;
 use crate::world_model::{object_errors, ObjectErrors};
 use crate::modules::{ActorTape, TeacherActor};
 use crate::rows::concat_rows;
-use crate::train::{episode_success, is_skateboard, resolve_threads};
+use crate::task_rules::{episode_success, is_skateboard};
+use crate::threads::resolve_threads;
 use crate::LearnError;
 
 /// A teacher's deterministic policy: normalizer + actor (mean action; with the privileged

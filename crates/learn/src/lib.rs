@@ -11,6 +11,10 @@
 //! * [`rows`] — row-major `[rows, features]` helpers ([`rows::concat_rows`]).
 //! * [`mod@train`] — the teacher training loop over a `haic_env::VecEnv` ([`train()`]): rollouts,
 //!   updates, `log.csv`, checkpoints, `curves.png`, resume.
+//! * [`runners`] — a run's folder besides checkpoints: `log.csv` ([`runners::csv_log`]) and the
+//!   best evaluation ([`runners::best`]).
+//! * [`task_rules`] — episode success and the skateboard rule, for training and evaluation.
+//! * [`threads`] — thread sizing ([`threads::resolve_threads`]).
 //! * [`checkpoint`] — checkpoint files and the versioned [`PolicyContract`].
 //! * [`resume_state`] — what a run carries across iterations besides its networks (envs,
 //!   rollout counters, stage histories), saved for an exact resume.
@@ -43,10 +47,13 @@ pub mod policy;
 pub mod resume_state;
 pub mod rows;
 pub mod run_settings;
+pub mod runners;
 pub mod stage1;
 pub mod stage2;
 pub mod storage;
 pub mod student_policy;
+pub mod task_rules;
+pub mod threads;
 pub mod train;
 pub mod world_model;
 
@@ -63,7 +70,8 @@ pub use student_policy::StudentPolicy;
 pub use policy::{load_policy, EvalPolicy};
 pub use algorithms::{LrSchedule, Ppo, PpoConfig, UpdateStats};
 pub use storage::{AdvantageNorm, Rollout};
-pub use train::{train, IterLog, StopReason, TrainConfig, TrainSummary, Trainer};
+pub use runners::{BestEval, IterLog};
+pub use train::{train, StopReason, TrainConfig, TrainSummary, Trainer};
 pub use world_model::{
     canonical_points, PrivilegeInput, RotationForm, Weights, WorldModel, WorldModelBatch, WorldModelConfig,
     WorldModelStats,

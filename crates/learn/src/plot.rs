@@ -430,7 +430,7 @@ mod tests {
 
     #[test]
     fn png_decodes_to_the_canvas_and_curves_render() {
-        let mut hist = History::new(crate::train::csv_header());
+        let mut hist = History::new(crate::runners::csv_header());
         for i in 1..=20 {
             let mut row: Vec<String> = vec![String::new(); hist.columns.len()];
             row[0] = i.to_string();

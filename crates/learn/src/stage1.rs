@@ -539,7 +539,7 @@ mod tests {
         let (a, b) = (stage1_tensors(&ck), stage1_tensors(&lc.ckpt));
         assert!(!a.is_empty());
         assert_eq!(a, b, "world model, EMA, student and both Adams restored bit for bit");
-        assert_eq!(resumed.csv_header(), crate::train::csv_header_stage1());
+        assert_eq!(resumed.csv_header(), crate::runners::csv_header_stage1());
         drop(resumed);
         let s = train(TrainConfig { resume: Some(d.clone()), ..stage1_cfg(&tmp("unused"), 3) }, &mut |_| {}).unwrap();
         assert_eq!(s.iterations, 3);
