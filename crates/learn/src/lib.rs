@@ -20,6 +20,7 @@
 //!   rollout counters, stage histories), saved for an exact resume.
 //! * [`run_settings`] — a run's settings that a resume keeps, `--override`, resume records.
 //! * [`plot`] — a dependency-free PNG line plotter.
+//! * [`teacher_policy`] — a teacher's deterministic policy ([`TeacherPolicy`]).
 //! * [`eval`] — deterministic evaluation with the paper's metrics ([`evaluate`]).
 //! * [`eval_json`] — the versioned JSON of an [`EvalReport`] ([`EVAL_SCHEMA`], [`read_eval_json`]).
 //! * [`mod@bench`] — PPO update throughput and actor latency ([`bench_learn`]).
@@ -53,6 +54,7 @@ pub mod stage2;
 pub mod storage;
 pub mod student_policy;
 pub mod task_rules;
+pub mod teacher_policy;
 pub mod threads;
 pub mod train;
 pub mod world_model;
@@ -64,10 +66,11 @@ pub use modules::{ActorCritic, EncoderConfig, StudentActor, TeacherActor};
 pub use distill::{DistillConfig, DistillLoss, Distiller};
 pub use stage1::{Stage1, Stage1Config, Stage1Log};
 pub use stage2::{Stage2, Stage2Config};
-pub use eval::{evaluate, run_episodes, EvalActor, EvalOptions, EvalReport, ObjectTrajectory, Physics, TeacherPolicy, EVAL_SCHEMA};
+pub use eval::{evaluate, run_episodes, EvalOptions, EvalReport, ObjectTrajectory, Physics, EVAL_SCHEMA};
 pub use eval_json::read_eval_json;
 pub use student_policy::StudentPolicy;
-pub use policy::{load_policy, EvalPolicy};
+pub use policy::{load_policy, EvalActor, EvalPolicy};
+pub use teacher_policy::TeacherPolicy;
 pub use algorithms::{LrSchedule, Ppo, PpoConfig, UpdateStats};
 pub use storage::{AdvantageNorm, Rollout};
 pub use runners::{BestEval, IterLog};

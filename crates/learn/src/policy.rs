@@ -11,9 +11,34 @@
 use haic_env::VecEnv;
 
 use crate::checkpoint::LoadedCheckpoint;
-use crate::eval::{EvalActor, TeacherPolicy};
+use crate::teacher_policy::TeacherPolicy;
 use crate::student_policy::StudentPolicy;
 use crate::LearnError;
+
+/// Which policy of a checkpoint [`crate::eval::evaluate`] runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum EvalActor {
+    /// The student of a stage-1/2 checkpoint, else the teacher.
+    #[default]
+    Auto,
+    /// The teacher (stage 1: the one being trained next to the student, `ac.*`; stage 2: the
+    /// frozen stage-1 teacher, `teacher.*`).
+    Teacher,
+    /// The student ([`StudentPolicy`]); refused for a teacher checkpoint.
+    Student,
+}
+
+impl EvalActor {
+    /// `auto` / `teacher` / `student`.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "auto" => Some(EvalActor::Auto),
+            "teacher" => Some(EvalActor::Teacher),
+            "student" => Some(EvalActor::Student),
+            _ => None,
+        }
+    }
+}
 
 /// A deterministic policy acting on a batch of envs.
 pub trait EvalPolicy {

@@ -939,7 +939,7 @@ impl Trainer {
                 e_student = self.eval_frame0(&mut pol)?;
             }
             if self.stage2.is_none() {
-                let mut pol = crate::eval::TeacherPolicy::from_actor_critic(&self.ppo.ac, self.contract.residual_actions, 1);
+                let mut pol = crate::teacher_policy::TeacherPolicy::from_actor_critic(&self.ppo.ac, self.contract.residual_actions, 1);
                 pol.feedforward = self.contract.feedforward();
                 [e_succ, e_len, e_mpbpe] = self.eval_frame0(&mut pol)?;
             } else {
@@ -1429,7 +1429,7 @@ mod tests {
         let c = TrainConfig { residual_actions: true, gravity_ff: true, ..cfg(&d, 1) };
         let tr = Trainer::new(&c).unwrap();
         assert!(tr.contract.reference_gravity);
-        let mut pol = crate::eval::TeacherPolicy::from_actor_critic(&tr.ppo.ac, true, 1);
+        let mut pol = crate::teacher_policy::TeacherPolicy::from_actor_critic(&tr.ppo.ac, true, 1);
         let mut plain = vec![0f32; 4 * NUM_ACTIONS];
         pol.act_env(&tr.venv, &mut plain);
         pol.feedforward.gravity = true;
@@ -1447,7 +1447,7 @@ mod tests {
         let s = train(c, &mut |_| {}).unwrap();
         let lc = LoadedCheckpoint::open(&s.checkpoint).unwrap();
         assert!(lc.meta.contract.reference_gravity);
-        assert!(crate::eval::TeacherPolicy::from_checkpoint(&lc, 1).unwrap().feedforward.gravity);
+        assert!(crate::teacher_policy::TeacherPolicy::from_checkpoint(&lc, 1).unwrap().feedforward.gravity);
         std::fs::remove_dir_all(&d).ok();
         let e = TrainConfig { residual_actions: false, gravity_ff: true, ..cfg(&tmp("gravity_no_res"), 1) };
         assert!(Trainer::new(&e).err().unwrap().to_string().contains("residual"));
@@ -1463,7 +1463,7 @@ mod tests {
         let s = train(c, &mut |_| {}).unwrap();
         let lc = LoadedCheckpoint::open(&s.checkpoint).unwrap();
         assert_eq!((lc.meta.contract.reference_grip_n, lc.meta.contract.reference_pregrasp_s), (10.0, 0.3));
-        let pol = crate::eval::TeacherPolicy::from_checkpoint(&lc, 1).unwrap();
+        let pol = crate::teacher_policy::TeacherPolicy::from_checkpoint(&lc, 1).unwrap();
         assert_eq!(pol.feedforward, haic_env::Feedforward { grip_n: 10.0, pregrasp_s: 0.3, ..haic_env::Feedforward::NONE });
         let mut json: serde_json::Value = serde_json::to_value(&lc.meta.contract).unwrap();
         json.as_object_mut().unwrap().remove("reference_grip_n");
@@ -1500,7 +1500,7 @@ mod tests {
         assert!(!nominal.eval_spec.cfg.events.push && nominal.eval_spec.cfg.randomization.action_delay_ms == [80.0, 80.0]);
         drop(nominal);
         // Untrained: the deterministic action is the reference action within a few hundredths.
-        let mut pol = crate::eval::TeacherPolicy::from_actor_critic(&tr.ppo.ac, true, 1);
+        let mut pol = crate::teacher_policy::TeacherPolicy::from_actor_critic(&tr.ppo.ac, true, 1);
         let mut a = vec![0f32; 4 * NUM_ACTIONS];
         pol.act_env(&tr.venv, &mut a);
         let worst = a.iter().zip(&tr.venv.ref_actions).map(|(x, r)| (x - r).abs()).fold(0f32, f32::max);
@@ -1679,18 +1679,18 @@ mod tests {
         let rep = crate::eval::evaluate(&a, &opts).unwrap();
         assert_eq!((rep.episodes, rep.iteration), (1, 3));
         let lc = LoadedCheckpoint::open(&a).unwrap();
-        let mut pol = crate::eval::TeacherPolicy::from_checkpoint(&lc, 1).unwrap();
+        let mut pol = crate::teacher_policy::TeacherPolicy::from_checkpoint(&lc, 1).unwrap();
         let (po_, pr) = (vec![0.1f32; 2 * p], vec![-0.2f32; 2 * q]);
         let lat = pol.priv_feature(&po_, p, &pr, q, 2).unwrap().to_vec();
         assert!(lat.len() == 2 * 256 && lat.iter().all(|v| v.is_finite()) && lat[..256] == lat[256..]);
         // Tensors that disagree with the recorded contract are refused.
         let mut bad = lc.clone();
         bad.meta.contract.priv_encoder_sizes = None;
-        let e = crate::eval::TeacherPolicy::from_checkpoint(&bad, 1).err().unwrap().to_string();
+        let e = crate::teacher_policy::TeacherPolicy::from_checkpoint(&bad, 1).err().unwrap().to_string();
         assert!(e.contains("privileged encoder") && e.contains("contract records none"), "{e}");
         let mut bad = lc.clone();
         bad.meta.contract.actor_sizes[1] = 64;
-        let e = crate::eval::TeacherPolicy::from_checkpoint(&bad, 1).err().unwrap().to_string();
+        let e = crate::teacher_policy::TeacherPolicy::from_checkpoint(&bad, 1).err().unwrap().to_string();
         assert!(e.contains("actor MLP"), "{e}");
         for d in [a, b, plain, tmp("unused")] {
             std::fs::remove_dir_all(d).ok();
