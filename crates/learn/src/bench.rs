@@ -6,8 +6,9 @@ use std::time::Instant;
 use haic_nn::{bench_actor_latency, bench_update, BenchReport, LatencyReport, Rng};
 use serde::Serialize;
 
-use crate::ppo::{MiniBatch, Ppo, PpoConfig};
-use crate::train::resolve_threads;
+use crate::algorithms::{Ppo, PpoConfig};
+use crate::storage::MiniBatch;
+use crate::threads::resolve_threads;
 
 /// What to time.
 #[derive(Clone, Debug)]

@@ -1,18 +1,26 @@
 //! # haic-learn — PPO and the teacher trainer of HAIC
 //!
 //! * [`modules`] — network modules, one per file: the teacher's actor with the optional
-//!   privileged encoder ([`TeacherActor`]).
-//! * [`ppo`] — PPO exactly as rsl_rl with the paper's hyper-parameters (32 steps × N envs,
-//!   8 mini-batches × 3 epochs, γ 0.99, λ 0.95, clip 0.2, entropy 0.001, value coefficient 1
-//!   with clipped value loss, global grad-norm 1.0, Adam 3e-4 with the adaptive-KL schedule);
-//!   hand-derived gradients back-propagated through `haic-nn` MLPs.
+//!   privileged encoder ([`TeacherActor`]), the actor-critic ([`ActorCritic`]), the student's
+//!   actor ([`StudentActor`]).
+//! * [`algorithms`] — PPO exactly as rsl_rl with the paper's hyper-parameters (32 steps × N
+//!   envs, 8 mini-batches × 3 epochs, γ 0.99, λ 0.95, clip 0.2, entropy 0.001, value
+//!   coefficient 1 with clipped value loss, global grad-norm 1.0, Adam 3e-4 with the
+//!   adaptive-KL schedule); hand-derived gradients back-propagated through `haic-nn` MLPs.
+//! * [`storage`] — the rollout buffer, GAE and the mini-batch view.
+//! * [`rows`] — row-major `[rows, features]` helpers ([`rows::concat_rows`]).
 //! * [`mod@train`] — the teacher training loop over a `haic_env::VecEnv` ([`train()`]): rollouts,
 //!   updates, `log.csv`, checkpoints, `curves.png`, resume.
+//! * [`runners`] — a run's folder besides checkpoints: `log.csv` ([`runners::csv_log`]) and the
+//!   best evaluation ([`runners::best`]).
+//! * [`task_rules`] — episode success and the skateboard rule, for training and evaluation.
+//! * [`threads`] — thread sizing ([`threads::resolve_threads`]).
 //! * [`checkpoint`] — checkpoint files and the versioned [`PolicyContract`].
 //! * [`resume_state`] — what a run carries across iterations besides its networks (envs,
 //!   rollout counters, stage histories), saved for an exact resume.
 //! * [`run_settings`] — a run's settings that a resume keeps, `--override`, resume records.
 //! * [`plot`] — a dependency-free PNG line plotter.
+//! * [`teacher_policy`] — a teacher's deterministic policy ([`TeacherPolicy`]).
 //! * [`eval`] — deterministic evaluation with the paper's metrics ([`evaluate`]).
 //! * [`eval_json`] — the versioned JSON of an [`EvalReport`] ([`EVAL_SCHEMA`], [`read_eval_json`]).
 //! * [`mod@bench`] — PPO update throughput and actor latency ([`bench_learn`]).
@@ -27,6 +35,7 @@
 
 #![warn(missing_docs)]
 
+pub mod algorithms;
 pub mod bench;
 pub mod checkpoint;
 pub mod distill;
@@ -36,28 +45,36 @@ pub mod eval_json;
 pub mod modules;
 pub mod plot;
 pub mod policy;
-pub mod ppo;
 pub mod resume_state;
+pub mod rows;
 pub mod run_settings;
+pub mod runners;
 pub mod stage1;
 pub mod stage2;
+pub mod storage;
 pub mod student_policy;
+pub mod task_rules;
+pub mod teacher_policy;
+pub mod threads;
 pub mod train;
 pub mod world_model;
 
 pub use bench::{bench_learn, LearnBench, LearnBenchConfig};
 pub use checkpoint::{CheckpointMeta, LoadedCheckpoint, PolicyContract, CONTRACT_VERSION};
 pub use error::LearnError;
-pub use modules::{EncoderConfig, StudentActor, TeacherActor};
+pub use modules::{ActorCritic, EncoderConfig, StudentActor, TeacherActor};
 pub use distill::{DistillConfig, DistillLoss, Distiller};
 pub use stage1::{Stage1, Stage1Config, Stage1Log};
 pub use stage2::{Stage2, Stage2Config};
-pub use eval::{evaluate, run_episodes, EvalActor, EvalOptions, EvalReport, ObjectTrajectory, Physics, TeacherPolicy, EVAL_SCHEMA};
+pub use eval::{evaluate, run_episodes, EvalOptions, EvalReport, ObjectTrajectory, Physics, EVAL_SCHEMA};
 pub use eval_json::read_eval_json;
 pub use student_policy::StudentPolicy;
-pub use policy::{load_policy, EvalPolicy};
-pub use ppo::{ActorCritic, AdvantageNorm, LrSchedule, Ppo, PpoConfig, Rollout, UpdateStats};
-pub use train::{train, IterLog, StopReason, TrainConfig, TrainSummary, Trainer};
+pub use policy::{load_policy, EvalActor, EvalPolicy};
+pub use teacher_policy::TeacherPolicy;
+pub use algorithms::{LrSchedule, Ppo, PpoConfig, UpdateStats};
+pub use storage::{AdvantageNorm, Rollout};
+pub use runners::{BestEval, IterLog};
+pub use train::{train, StopReason, TrainConfig, TrainSummary, Trainer};
 pub use world_model::{
     canonical_points, PrivilegeInput, RotationForm, Weights, WorldModel, WorldModelBatch, WorldModelConfig,
     WorldModelStats,

@@ -11,9 +11,34 @@
 use haic_env::VecEnv;
 
 use crate::checkpoint::LoadedCheckpoint;
-use crate::eval::{EvalActor, TeacherPolicy};
+use crate::teacher_policy::TeacherPolicy;
 use crate::student_policy::StudentPolicy;
 use crate::LearnError;
+
+/// Which policy of a checkpoint [`crate::eval::evaluate`] runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum EvalActor {
+    /// The student of a stage-1/2 checkpoint, else the teacher.
+    #[default]
+    Auto,
+    /// The teacher (stage 1: the one being trained next to the student, `ac.*`; stage 2: the
+    /// frozen stage-1 teacher, `teacher.*`).
+    Teacher,
+    /// The student ([`StudentPolicy`]); refused for a teacher checkpoint.
+    Student,
+}
+
+impl EvalActor {
+    /// `auto` / `teacher` / `student`.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "auto" => Some(EvalActor::Auto),
+            "teacher" => Some(EvalActor::Teacher),
+            "student" => Some(EvalActor::Student),
+            _ => None,
+        }
+    }
+}
 
 /// A deterministic policy acting on a batch of envs.
 pub trait EvalPolicy {
@@ -61,7 +86,7 @@ pub fn picks_student(lc: &LoadedCheckpoint, actor: EvalActor) -> bool {
 /// Missing or mis-shaped tensors.
 pub fn teacher_of(lc: &LoadedCheckpoint, threads: usize) -> Result<TeacherPolicy, LearnError> {
     if let Some(s2) = &lc.meta.stage2 {
-        let ac = crate::ppo::ActorCritic::from_checkpoint(&lc.ckpt, "teacher")?;
+        let ac = crate::modules::ActorCritic::from_checkpoint(&lc.ckpt, "teacher")?;
         let mut p = TeacherPolicy::from_actor_critic(&ac, s2.teacher_residual_actions, threads);
         p.feedforward = s2.teacher_feedforward;
         Ok(p)
