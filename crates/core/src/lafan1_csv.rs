@@ -25,38 +25,9 @@ pub const LAFAN1_CSV_COLUMNS: usize = 7 + NUM_JOINTS;
 
 /// The joint order of the CSV's columns 7–35: Unitree's SDK motor order (left leg hip pitch, roll,
 /// yaw, knee, ankle pitch, roll; right leg; waist yaw, roll, pitch; left arm shoulder pitch, roll,
-/// yaw, elbow, wrist roll, pitch, yaw; right arm).
-pub const LAFAN1_CSV_JOINTS: [&str; NUM_JOINTS] = [
-    "left_hip_pitch_joint",
-    "left_hip_roll_joint",
-    "left_hip_yaw_joint",
-    "left_knee_joint",
-    "left_ankle_pitch_joint",
-    "left_ankle_roll_joint",
-    "right_hip_pitch_joint",
-    "right_hip_roll_joint",
-    "right_hip_yaw_joint",
-    "right_knee_joint",
-    "right_ankle_pitch_joint",
-    "right_ankle_roll_joint",
-    "waist_yaw_joint",
-    "waist_roll_joint",
-    "waist_pitch_joint",
-    "left_shoulder_pitch_joint",
-    "left_shoulder_roll_joint",
-    "left_shoulder_yaw_joint",
-    "left_elbow_joint",
-    "left_wrist_roll_joint",
-    "left_wrist_pitch_joint",
-    "left_wrist_yaw_joint",
-    "right_shoulder_pitch_joint",
-    "right_shoulder_roll_joint",
-    "right_shoulder_yaw_joint",
-    "right_elbow_joint",
-    "right_wrist_roll_joint",
-    "right_wrist_pitch_joint",
-    "right_wrist_yaw_joint",
-];
+/// yaw, elbow, wrist roll, pitch, yaw; right arm), which is our canonical order
+/// ([`crate::robot::JOINT_NAMES`]); the columns are still mapped by name.
+pub const LAFAN1_CSV_JOINTS: [&str; NUM_JOINTS] = crate::robot::JOINT_NAMES;
 
 /// Default frame rate of LAFAN1 retargeted CSVs, fps.
 pub const LAFAN1_DEFAULT_FPS: f64 = 30.0;

@@ -268,3 +268,50 @@ pub fn world_to_frame(frame_pos: Vec3, frame_quat: Quat, point_w: Vec3) -> Vec3 
 pub fn frame_to_world(frame_pos: Vec3, frame_quat: Quat, point_f: Vec3) -> Vec3 {
     add(quat_rotate(frame_quat, point_f), frame_pos)
 }
+
+/// Solves the 4×4 system `a x = b` (Gaussian elimination with partial pivoting; a zero pivot
+/// leaves its unknown at 0): the damped least-squares steps over an arm's four joints
+/// (`haic_env::depenetrate`, `haic_sim::clip_fit`).
+pub fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> [f64; 4] {
+    for col in 0..4 {
+        let p = (col..4).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs())).unwrap_or(col);
+        a.swap(col, p);
+        b.swap(col, p);
+        let d = a[col][col];
+        if d.abs() < 1e-12 {
+            continue;
+        }
+        for row in col + 1..4 {
+            let f = a[row][col] / d;
+            for k in col..4 {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; 4];
+    for row in (0..4).rev() {
+        let s: f64 = (row + 1..4).map(|k| a[row][k] * x[k]).sum();
+        x[row] = if a[row][row].abs() < 1e-12 { 0.0 } else { (b[row] - s) / a[row][row] };
+    }
+    x
+}
+
+#[cfg(test)]
+mod solve4_tests {
+    use super::solve4;
+
+    /// A hand-worked 4×4 system: x = [1, −2, 0.5, 3].
+    #[test]
+    fn solve4_hand_worked() {
+        let a = [[4.0, 1.0, 0.0, 0.0], [1.0, 3.0, 1.0, 0.0], [0.0, 1.0, 2.0, 0.5], [0.0, 0.0, 0.5, 1.0]];
+        let x = [1.0, -2.0, 0.5, 3.0];
+        let b = [0, 1, 2, 3].map(|r| (0..4).map(|k| a[r][k] * x[k]).sum::<f64>());
+        // b = [4 − 2, 1 − 6 + 0.5, −2 + 1 + 1.5, 0.25 + 3] = [2, −4.5, 0.5, 3.25]
+        assert_eq!(b, [2.0, -4.5, 0.5, 3.25]);
+        let got = solve4(a, b);
+        for k in 0..4 {
+            assert!((got[k] - x[k]).abs() < 1e-12, "{got:?}");
+        }
+    }
+}

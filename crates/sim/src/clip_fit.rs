@@ -15,7 +15,7 @@
 
 use std::sync::Arc;
 
-use haic_core::math::{cross, norm, sub, Vec3};
+use haic_core::math::{cross, norm, solve4, sub, Vec3};
 use haic_core::motion::MotionClip;
 use mujoco_rs::prelude::*;
 
@@ -140,30 +140,4 @@ pub fn fit_arms(cs: &ClipScene, clip: &MotionClip) -> Result<(MotionClip, FitRep
     let report = FitReport { before_mean_m: before / n, before_max_m: bmax, after_mean_m: after / n, after_max_m: amax, max_change_rad: dmax };
     let fitted = MotionClip::from_parts(parts)?;
     Ok((fitted, report))
-}
-
-/// Solves the 4×4 system `a x = b` (Gaussian elimination with partial pivoting).
-fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> [f64; 4] {
-    for col in 0..4 {
-        let p = (col..4).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs())).unwrap_or(col);
-        a.swap(col, p);
-        b.swap(col, p);
-        let d = a[col][col];
-        if d.abs() < 1e-12 {
-            continue;
-        }
-        for row in col + 1..4 {
-            let f = a[row][col] / d;
-            for k in col..4 {
-                a[row][k] -= f * a[col][k];
-            }
-            b[row] -= f * b[col];
-        }
-    }
-    let mut x = [0.0; 4];
-    for row in (0..4).rev() {
-        let s: f64 = (row + 1..4).map(|k| a[row][k] * x[k]).sum();
-        x[row] = if a[row][row].abs() < 1e-12 { 0.0 } else { (b[row] - s) / a[row][row] };
-    }
-    x
 }
