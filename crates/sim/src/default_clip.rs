@@ -285,25 +285,7 @@ pub fn generate() -> Result<MotionClip, SimError> {
         joint_pos.extend_from_slice(&k.q);
     }
 
-    // Central differences (one-sided at the ends).
-    let dt = 1.0 / FPS;
-    let idx = |t: usize| (t.saturating_sub(1), (t + 1).min(FRAMES - 1));
-    let mut lin = vec![[0.0; 3]; FRAMES * b_n];
-    let mut ang = vec![[0.0; 3]; FRAMES * b_n];
-    let mut jvel = vec![0.0; FRAMES * NUM_JOINTS];
-    for t in 0..FRAMES {
-        let (a, b) = idx(t);
-        let h = (b - a) as f64 * dt;
-        for k in 0..b_n {
-            lin[t * b_n + k] = scale(sub(body_pos[b * b_n + k], body_pos[a * b_n + k]), 1.0 / h);
-            // ω (world) = R_a · log(q_a* q_b) / h
-            let w_local = quat_rotvec_between(body_quat[a * b_n + k], body_quat[b * b_n + k]);
-            ang[t * b_n + k] = scale(quat_rotate(body_quat[a * b_n + k], w_local), 1.0 / h);
-        }
-        for j in 0..NUM_JOINTS {
-            jvel[t * NUM_JOINTS + j] = (joint_pos[b * NUM_JOINTS + j] - joint_pos[a * NUM_JOINTS + j]) / h;
-        }
-    }
+    let (lin, ang, jvel) = central_differences(&body_pos, &body_quat, &joint_pos, b_n, 1.0 / FPS);
     let contact: Vec<f64> = (0..FRAMES).map(|t| (t >= GRASP_FRAME) as u8 as f64).collect();
     let mut body_contact = vec![0.0; FRAMES * 8];
     for t in GRASP_FRAME..FRAMES {
@@ -337,4 +319,33 @@ pub fn generate() -> Result<MotionClip, SimError> {
         dtype: FloatDtype::F32,
     };
     Ok(MotionClip::from_parts(parts)?)
+}
+
+/// Velocities of a clip by central differences (one-sided at the ends; all zero for a one-frame
+/// clip), the default clip's and an imported motion's: body linear velocities (world, m/s),
+/// angular velocities `ω = R_a · log(q_a* q_b) / h` (world, rad/s), both `[T, b_n]`, and joint
+/// velocities `[T, 29]` (rad/s), from `[T, b_n]` positions and quaternions and `[T, 29]` joints
+/// sampled every `dt_s` seconds.
+pub(crate) fn central_differences(body_pos: &[Vec3], body_quat: &[[f64; 4]], joint_pos: &[f64], b_n: usize, dt_s: f64) -> (Vec<Vec3>, Vec<Vec3>, Vec<f64>) {
+    let t_n = body_pos.len() / b_n;
+    let idx = |t: usize| (t.saturating_sub(1), (t + 1).min(t_n.saturating_sub(1)));
+    let mut lin = vec![[0.0; 3]; t_n * b_n];
+    let mut ang = vec![[0.0; 3]; t_n * b_n];
+    let mut jvel = vec![0.0; t_n * NUM_JOINTS];
+    for t in 0..t_n {
+        let (a, b) = idx(t);
+        if a == b {
+            continue; // one frame: zero velocities
+        }
+        let h = (b - a) as f64 * dt_s;
+        for k in 0..b_n {
+            lin[t * b_n + k] = scale(sub(body_pos[b * b_n + k], body_pos[a * b_n + k]), 1.0 / h);
+            let w_local = quat_rotvec_between(body_quat[a * b_n + k], body_quat[b * b_n + k]);
+            ang[t * b_n + k] = scale(quat_rotate(body_quat[a * b_n + k], w_local), 1.0 / h);
+        }
+        for j in 0..NUM_JOINTS {
+            jvel[t * NUM_JOINTS + j] = (joint_pos[b * NUM_JOINTS + j] - joint_pos[a * NUM_JOINTS + j]) / h;
+        }
+    }
+    (lin, ang, jvel)
 }

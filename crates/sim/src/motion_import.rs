@@ -18,7 +18,7 @@
 use crate::clip::CheckConfig;
 use crate::{Scene, Sim, SimError};
 use haic_core::lafan1_csv::RobotFrame;
-use haic_core::math::{norm, quat_rotate, quat_rotvec_between, scale, sub};
+use haic_core::math::norm;
 use haic_core::motion::{FloatDtype, MotionClip, MotionParts};
 use haic_core::robot::{JOINT_NAMES, NUM_JOINTS, NUM_TRACKED_BODIES, TRACKED_BODY_NAMES};
 
@@ -40,26 +40,7 @@ pub fn clip_from_robot_frames(frames: &[RobotFrame], fps: f64) -> Result<MotionC
         }
         joint_pos.extend_from_slice(&f.joints);
     }
-    let dt = 1.0 / fps;
-    let idx = |t: usize| (t.saturating_sub(1), (t + 1).min(t_n.saturating_sub(1)));
-    let mut lin = vec![[0.0; 3]; t_n * b_n];
-    let mut ang = vec![[0.0; 3]; t_n * b_n];
-    let mut jvel = vec![0.0; t_n * NUM_JOINTS];
-    for t in 0..t_n {
-        let (a, b) = idx(t);
-        if a == b {
-            continue; // one frame: zero velocities
-        }
-        let h = (b - a) as f64 * dt;
-        for k in 0..b_n {
-            lin[t * b_n + k] = scale(sub(body_pos[b * b_n + k], body_pos[a * b_n + k]), 1.0 / h);
-            let w_local = quat_rotvec_between(body_quat[a * b_n + k], body_quat[b * b_n + k]);
-            ang[t * b_n + k] = scale(quat_rotate(body_quat[a * b_n + k], w_local), 1.0 / h);
-        }
-        for j in 0..NUM_JOINTS {
-            jvel[t * NUM_JOINTS + j] = (joint_pos[b * NUM_JOINTS + j] - joint_pos[a * NUM_JOINTS + j]) / h;
-        }
-    }
+    let (lin, ang, jvel) = crate::default_clip::central_differences(&body_pos, &body_quat, &joint_pos, b_n, 1.0 / fps);
     let feet = feet_labels(&body_pos, &lin, t_n, &CheckConfig::default());
     let parts = MotionParts {
         fps,
