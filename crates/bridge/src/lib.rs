@@ -26,5 +26,6 @@ pub mod sim_bridge;
 pub use error::BridgeError;
 pub use run::{run_bridge, run_bridge_monitored, run_bridge_on, BridgeConfig, BridgeMonitor};
 pub use sim_bridge::{
-    kd_bound, BridgeStats, GantryConfig, SimBridge, SimConfig, BRIDGE_PHYSICS_DT_S, BRIDGE_SUBSTEPS, MODE_MACHINE_G1_29DOF,
+    kd_bound, BridgeStats, GantryConfig, SimBridge, SimConfig, BRIDGE_PHYSICS_DT_S,
+    BRIDGE_SUBSTEPS, MODE_MACHINE_G1_29DOF,
 };

@@ -71,9 +71,12 @@ impl BridgeMonitor {
         self.steps.store(s.steps, Ordering::Relaxed);
         self.sim_unstable.store(s.sim_unstable, Ordering::Relaxed);
         self.cmds_accepted.store(s.cmds_accepted, Ordering::Relaxed);
-        self.cmds_rejected.store(s.cmds_bad_crc + s.cmds_bad_mode_pr, Ordering::Relaxed);
-        self.states_published.store(s.states_published, Ordering::Relaxed);
-        self.sim_time_us.store((time_s * 1e6) as u64, Ordering::Relaxed);
+        self.cmds_rejected
+            .store(s.cmds_bad_crc + s.cmds_bad_mode_pr, Ordering::Relaxed);
+        self.states_published
+            .store(s.states_published, Ordering::Relaxed);
+        self.sim_time_us
+            .store((time_s * 1e6) as u64, Ordering::Relaxed);
     }
 }
 
@@ -84,10 +87,21 @@ pub fn run_bridge(cfg: BridgeConfig, stop: &AtomicBool) -> Result<BridgeStats, B
 }
 
 /// [`run_bridge`] with live counters in `monitor`.
-pub fn run_bridge_monitored(cfg: BridgeConfig, stop: &AtomicBool, monitor: &BridgeMonitor) -> Result<BridgeStats, BridgeError> {
+pub fn run_bridge_monitored(
+    cfg: BridgeConfig,
+    stop: &AtomicBool,
+    monitor: &BridgeMonitor,
+) -> Result<BridgeStats, BridgeError> {
     let mut bridge = SimBridge::new(&cfg.sim)?;
     let mut link = RobotSideTransport::robot(&cfg.dds)?;
-    run_bridge_on(&mut bridge, &mut link, &MonotonicClock::new(), &cfg, stop, monitor)
+    run_bridge_on(
+        &mut bridge,
+        &mut link,
+        &MonotonicClock::new(),
+        &cfg,
+        stop,
+        monitor,
+    )
 }
 
 /// The loop itself, on any robot-side link and clock (tests: the loopback and a manual clock
@@ -102,7 +116,10 @@ pub fn run_bridge_on<L: RobotTransport, C: Clock>(
     monitor: &BridgeMonitor,
 ) -> Result<BridgeStats, BridgeError> {
     if cfg.publish_every_steps == 0 {
-        return Err(BridgeError::Config { field: "publish_every_steps", reason: "must be ≥ 1".into() });
+        return Err(BridgeError::Config {
+            field: "publish_every_steps",
+            reason: "must be ≥ 1".into(),
+        });
     }
     let mut pacer = Pacer::new(Duration::from_secs_f64(bridge.period_s()));
     let mut cmd = LowCmd::default();

@@ -71,8 +71,8 @@ use haic_core::robot::{model, JOINT_MOTORS, NUM_JOINTS};
 use haic_deploy::hg::{LowCmd, LowState, MODE_PR_PR, WIRELESS_REMOTE_LEN};
 use haic_sim::mjcf::{scene_xml, SceneExtras};
 use haic_sim::mujoco_rs::prelude::*;
-use haic_sim::scene::{asset_body, default_placement, task_objects, Asset};
 use haic_sim::robot::RobotIndex;
+use haic_sim::scene::{asset_body, default_placement, task_objects, Asset};
 use haic_sim::{take_instability, Scene, Sim, SimError};
 
 use crate::BridgeError;
@@ -105,7 +105,9 @@ pub struct GantryConfig {
 
 impl Default for GantryConfig {
     fn default() -> Self {
-        Self { solref: [0.02, 1.0] }
+        Self {
+            solref: [0.02, 1.0],
+        }
     }
 }
 
@@ -157,23 +159,44 @@ impl SimConfig {
     pub fn validate(&self) -> Result<(), BridgeError> {
         let bad = |field, reason: String| Err(BridgeError::Config { field, reason });
         if !(self.hoist_clearance_m.is_finite() && (0.0..=1.0).contains(&self.hoist_clearance_m)) {
-            return bad("hoist_clearance_m", format!("must be in [0, 1] m, got {}", self.hoist_clearance_m));
+            return bad(
+                "hoist_clearance_m",
+                format!("must be in [0, 1] m, got {}", self.hoist_clearance_m),
+            );
         }
-        if !(self.physics_dt_s.is_finite() && self.physics_dt_s > 0.0 && self.physics_dt_s <= 0.005) {
-            return bad("physics_dt_s", format!("must be in (0, 0.005] s, got {}", self.physics_dt_s));
+        if !(self.physics_dt_s.is_finite() && self.physics_dt_s > 0.0 && self.physics_dt_s <= 0.005)
+        {
+            return bad(
+                "physics_dt_s",
+                format!("must be in (0, 0.005] s, got {}", self.physics_dt_s),
+            );
         }
         if self.substeps == 0 {
             return bad("substeps", "must be ≥ 1".into());
         }
         if let Some(g) = &self.gantry {
             let min = 2.0 * self.physics_dt_s;
-            if !(g.solref[0] >= min && g.solref[1] > 0.0 && g.solref.iter().all(|v| v.is_finite())) {
-                return bad("gantry.solref", format!("need timeconst ≥ {min} s and dampratio > 0, got {:?}", g.solref));
+            if !(g.solref[0] >= min && g.solref[1] > 0.0 && g.solref.iter().all(|v| v.is_finite()))
+            {
+                return bad(
+                    "gantry.solref",
+                    format!(
+                        "need timeconst ≥ {min} s and dampratio > 0, got {:?}",
+                        g.solref
+                    ),
+                );
             }
         }
-        for (j, ([lo, hi], q)) in model::joint_ranges_rad().iter().zip(&self.initial_joint_pos).enumerate() {
+        for (j, ([lo, hi], q)) in model::joint_ranges_rad()
+            .iter()
+            .zip(&self.initial_joint_pos)
+            .enumerate()
+        {
             if !(lo..=hi).contains(&q) {
-                return bad("initial_joint_pos", format!("joint {j}: {q} outside [{lo}, {hi}]"));
+                return bad(
+                    "initial_joint_pos",
+                    format!("joint {j}: {q} outside [{lo}, {hi}]"),
+                );
             }
         }
         Ok(())
@@ -228,7 +251,8 @@ fn scene_with_gantry(cfg: &SimConfig) -> Result<Scene, BridgeError> {
             let mut e = SceneExtras::default();
             for o in objs {
                 let asset = Asset::from_body_name(o).expect("registry names known assets");
-                e.worldbody.push_str(&asset_body(asset, default_placement(asset)));
+                e.worldbody
+                    .push_str(&asset_body(asset, default_placement(asset)));
             }
             (format!("haic_{task}_bridge"), e)
         }
@@ -247,14 +271,19 @@ fn scene_with_gantry(cfg: &SimConfig) -> Result<Scene, BridgeError> {
             "  <equality>\n    <weld name=\"{GANTRY_NAME}\" body1=\"{GANTRY_NAME}\" body2=\"pelvis\" solref=\"{} {}\"/>\n  </equality>\n",
             g.solref[0], g.solref[1]
         );
-        let at = xml.find("  <actuator>").expect("scene_xml writes an <actuator> section");
+        let at = xml
+            .find("  <actuator>")
+            .expect("scene_xml writes an <actuator> section");
         xml.insert_str(at, &eq);
     } else {
         xml = scene_xml(&name, &extras);
     }
     let mut scene = Scene::from_xml(&name, &xml)?;
     // The bridge's own model: nothing else holds it yet.
-    Arc::get_mut(&mut scene.model).expect("a freshly compiled model has one owner").opt_mut().timestep = cfg.physics_dt_s;
+    Arc::get_mut(&mut scene.model)
+        .expect("a freshly compiled model has one owner")
+        .opt_mut()
+        .timestep = cfg.physics_dt_s;
     Ok(scene)
 }
 
@@ -267,13 +296,19 @@ impl SimBridge {
         let scene = scene_with_gantry(cfg)?;
         let mut sim = Sim::new(&scene);
         sim.data.reset();
-        sim.set_robot_pose([0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0], &cfg.initial_joint_pos);
+        sim.set_robot_pose(
+            [0.0, 0.0, 1.0],
+            [1.0, 0.0, 0.0, 0.0],
+            &cfg.initial_joint_pos,
+        );
         let z = 1.0 - sim.lowest_sole_z() + cfg.hoist_clearance_m;
         sim.set_robot_pose([0.0, 0.0, z], [1.0, 0.0, 0.0, 0.0], &cfg.initial_joint_pos);
         let mut gantry_eq = None;
         if cfg.gantry.is_some() {
             let model = &scene.model;
-            let body = model.name_to_id(MjtObjBase::mjOBJ_BODY, GANTRY_NAME).expect("gantry body was added");
+            let body = model
+                .name_to_id(MjtObjBase::mjOBJ_BODY, GANTRY_NAME)
+                .expect("gantry body was added");
             let mocap = model.body_mocapid()[body] as usize;
             sim.data.mocap_pos_mut()[mocap] = [0.0, 0.0, z];
             sim.data.mocap_quat_mut()[mocap] = [1.0, 0.0, 0.0, 0.0];
@@ -301,14 +336,26 @@ impl SimBridge {
     /// and terrain, possibly randomized): `model` is copied and given `cfg.physics_dt_s`, `robot`
     /// says where the G1 is in it. No gantry (`cfg.gantry` must be `None`); the state is
     /// MuJoCo's initial one until [`SimBridge::set_state`].
-    pub fn on_model(name: &str, model: &MjModel, robot: &RobotIndex, cfg: &SimConfig) -> Result<Self, BridgeError> {
+    pub fn on_model(
+        name: &str,
+        model: &MjModel,
+        robot: &RobotIndex,
+        cfg: &SimConfig,
+    ) -> Result<Self, BridgeError> {
         cfg.validate()?;
         if cfg.gantry.is_some() {
-            return Err(BridgeError::Config { field: "gantry", reason: "a bridge on a given model has no gantry".into() });
+            return Err(BridgeError::Config {
+                field: "gantry",
+                reason: "a bridge on a given model has no gantry".into(),
+            });
         }
         let mut m = model.clone();
         m.opt_mut().timestep = cfg.physics_dt_s;
-        let scene = Scene { name: format!("{name}_bridge"), model: Arc::new(m), robot: robot.clone() };
+        let scene = Scene {
+            name: format!("{name}_bridge"),
+            model: Arc::new(m),
+            robot: robot.clone(),
+        };
         let mut sim = Sim::new(&scene);
         sim.data.reset();
         sim.data.forward();
@@ -380,9 +427,15 @@ impl SimBridge {
                 self.tau[j] = if self.have_cmd && m.mode != 0 {
                     let q = qpos[r.joint_qpos[j]];
                     let dq = qvel[r.joint_qvel[j]];
-                    let t = m.tau as f64 + m.kp as f64 * (m.q as f64 - q) + m.kd as f64 * (m.dq as f64 - dq);
+                    let t = m.tau as f64
+                        + m.kp as f64 * (m.q as f64 - q)
+                        + m.kd as f64 * (m.dq as f64 - dq);
                     // NaN (a corrupt command) gives no torque rather than poisoning the physics.
-                    if t.is_finite() { t.clamp(-self.effort_nm[j], self.effort_nm[j]) } else { 0.0 }
+                    if t.is_finite() {
+                        t.clamp(-self.effort_nm[j], self.effort_nm[j])
+                    } else {
+                        0.0
+                    }
                 } else {
                     0.0
                 };
@@ -401,8 +454,14 @@ impl SimBridge {
             return Err(SimError::Unstable { warning, time_s }.into());
         }
         let root = self.sim.scene.robot.root_qpos;
-        if !self.sim.data.qpos()[root..root + 7].iter().all(|v| v.is_finite()) {
-            return Err(SimError::Diverged { time_s: self.sim.data.time() }.into());
+        if !self.sim.data.qpos()[root..root + 7]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return Err(SimError::Diverged {
+                time_s: self.sim.data.time(),
+            }
+            .into());
         }
         Ok(())
     }
@@ -416,7 +475,12 @@ impl SimBridge {
         s.mode_pr = MODE_PR_PR;
         s.mode_machine = self.cfg.mode_machine;
         s.tick = (d.time() * 1000.0).round() as u32;
-        let qw = [qpos[r.root_qpos + 3], qpos[r.root_qpos + 4], qpos[r.root_qpos + 5], qpos[r.root_qpos + 6]];
+        let qw = [
+            qpos[r.root_qpos + 3],
+            qpos[r.root_qpos + 4],
+            qpos[r.root_qpos + 5],
+            qpos[r.root_qpos + 6],
+        ];
         let n = qw.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-12);
         let [w, x, y, z] = qw.map(|v| v / n);
         let imu = &mut s.imu_state;
@@ -426,16 +490,26 @@ impl SimBridge {
         }
         // Specific force in the body frame: Rᵀ (a − g).
         let g = self.sim.scene.model.opt().gravity;
-        let a = [qacc[r.root_qvel] - g[0], qacc[r.root_qvel + 1] - g[1], qacc[r.root_qvel + 2] - g[2]];
+        let a = [
+            qacc[r.root_qvel] - g[0],
+            qacc[r.root_qvel + 1] - g[1],
+            qacc[r.root_qvel + 2] - g[2],
+        ];
         let rot = quat_to_mat([w, x, y, z]);
-        imu.accelerometer = std::array::from_fn(|k| (rot[0][k] * a[0] + rot[1][k] * a[1] + rot[2][k] * a[2]) as f32);
+        imu.accelerometer = std::array::from_fn(|k| {
+            (rot[0][k] * a[0] + rot[1][k] * a[1] + rot[2][k] * a[2]) as f32
+        });
         let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
         let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
         let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
         imu.rpy = [roll as f32, pitch as f32, yaw as f32];
         for j in 0..NUM_JOINTS {
             let m = &mut s.motor_state[j];
-            m.mode = if self.have_cmd { self.cmd.motor_cmd[j].mode } else { 0 };
+            m.mode = if self.have_cmd {
+                self.cmd.motor_cmd[j].mode
+            } else {
+                0
+            };
             m.q = qpos[r.joint_qpos[j]] as f32;
             m.dq = qvel[r.joint_qvel[j]] as f32;
             m.ddq = qacc[r.joint_qvel[j]] as f32;
@@ -506,8 +580,20 @@ impl SimBridge {
 /// Rotation matrix (rows) of a unit quaternion `[w, x, y, z]` (body → world).
 fn quat_to_mat([w, x, y, z]: [f64; 4]) -> [[f64; 3]; 3] {
     [
-        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
-        [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
-        [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
     ]
 }

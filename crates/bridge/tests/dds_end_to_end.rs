@@ -21,7 +21,9 @@ use std::time::Duration;
 use haic_bridge::{run_bridge_monitored, BridgeConfig, BridgeMonitor, SimConfig};
 use haic_core::robot::{DEFAULT_JOINT_POS, JOINT_NAMES, NUM_JOINTS};
 use haic_deploy::dds::{DdsConfig, DdsTransport};
-use haic_deploy::{run_deploy, Controller, DampReason, Fsm, FsmConfig, Input, MonotonicClock, Mode, RunConfig};
+use haic_deploy::{
+    run_deploy, Controller, DampReason, Fsm, FsmConfig, Input, Mode, MonotonicClock, RunConfig,
+};
 
 #[test]
 fn fsm_controller_drives_the_sim_bridge_over_dds() {
@@ -49,7 +51,11 @@ fn fsm_controller_drives_the_sim_bridge_over_dds() {
         let bridge = s.spawn(|| run_bridge_monitored(bridge_cfg, &bridge_stop, &monitor));
 
         let transport = DdsTransport::controller(&dds).unwrap();
-        let mut ctl = Controller::new(Fsm::new(FsmConfig::default()).unwrap(), transport, MonotonicClock::new());
+        let mut ctl = Controller::new(
+            Fsm::new(FsmConfig::default()).unwrap(),
+            transport,
+            MonotonicClock::new(),
+        );
         let stop = AtomicBool::new(false);
         let mut modes = vec![Mode::ZeroTorque];
         let (mut t_hold, mut t_run) = (None, None);
@@ -103,13 +109,34 @@ fn fsm_controller_drives_the_sim_bridge_over_dds() {
         let bstats = bridge.join().unwrap().unwrap();
 
         eprintln!("modes {modes:?}\ndeploy {stats:?}\nbridge {bstats:?}\nrate (accepted/s, published/s) {rate:?}");
-        assert_eq!(modes, [Mode::ZeroTorque, Mode::MoveToDefault, Mode::Hold, Mode::RunPolicy], "FSM sequence");
+        assert_eq!(
+            modes,
+            [
+                Mode::ZeroTorque,
+                Mode::MoveToDefault,
+                Mode::Hold,
+                Mode::RunPolicy
+            ],
+            "FSM sequence"
+        );
         assert_eq!(stats.final_mode, Some(Mode::Damping));
-        assert_eq!(stats.damp_reason, Some(DampReason::Requested), "damped by the stop, not by a safety rule");
-        assert!(stats.policy_outputs >= 100, "policy ran at ~50 Hz for 3 s: {}", stats.policy_outputs);
+        assert_eq!(
+            stats.damp_reason,
+            Some(DampReason::Requested),
+            "damped by the stop, not by a safety rule"
+        );
+        assert!(
+            stats.policy_outputs >= 100,
+            "policy ran at ~50 Hz for 3 s: {}",
+            stats.policy_outputs
+        );
 
         // Valid CRCs both ways.
-        assert_eq!(bstats.cmds_bad_crc + bstats.cmds_bad_mode_pr, 0, "every received LowCmd valid");
+        assert_eq!(
+            bstats.cmds_bad_crc + bstats.cmds_bad_mode_pr,
+            0,
+            "every received LowCmd valid"
+        );
         assert!(bstats.cmds_accepted > 300, "{}", bstats.cmds_accepted);
         let f = ctl.fsm.stats();
         assert_eq!(f.states_bad_crc, 0, "every received LowState valid");
@@ -118,18 +145,39 @@ fn fsm_controller_drives_the_sim_bridge_over_dds() {
 
         // Commands arrive at the publish rate (100/s); the bridge polls at 500 Hz.
         let (accepted, published) = rate.expect("reached 3 s of RunPolicy");
-        assert!(published > 50.0 && published <= 101.0, "controller published {published:.1}/s");
-        assert!(accepted >= 0.5 * published && accepted <= published * 1.05 + 2.0, "bridge got {accepted:.1}/s of {published:.1}/s");
+        assert!(
+            published > 50.0 && published <= 101.0,
+            "controller published {published:.1}/s"
+        );
+        assert!(
+            accepted >= 0.5 * published && accepted <= published * 1.05 + 2.0,
+            "bridge got {accepted:.1}/s of {published:.1}/s"
+        );
 
         // The pose: within tolerance of default, and where the lockstep run without DDS ends.
         let (q_ref, _) = common::lockstep_pose(3.0);
         let err = common::errors(&final_q);
         for j in 0..NUM_JOINTS {
-            eprintln!("{:>28} err {:.4}  vs lockstep {:+.4}", JOINT_NAMES[j], err[j], final_q[j] - q_ref[j]);
+            eprintln!(
+                "{:>28} err {:.4}  vs lockstep {:+.4}",
+                JOINT_NAMES[j],
+                err[j],
+                final_q[j] - q_ref[j]
+            );
         }
         for j in 0..NUM_JOINTS {
-            assert!(err[j] < common::tolerance_rad(j), "{}: {:.3} rad from default", JOINT_NAMES[j], err[j]);
-            assert!((final_q[j] - q_ref[j]).abs() < 0.03, "{}: {:.3} rad from the lockstep run", JOINT_NAMES[j], final_q[j] - q_ref[j]);
+            assert!(
+                err[j] < common::tolerance_rad(j),
+                "{}: {:.3} rad from default",
+                JOINT_NAMES[j],
+                err[j]
+            );
+            assert!(
+                (final_q[j] - q_ref[j]).abs() < 0.03,
+                "{}: {:.3} rad from the lockstep run",
+                JOINT_NAMES[j],
+                final_q[j] - q_ref[j]
+            );
         }
         // Hoisted and level the whole time: the tip-over rule never fired (checked above), and
         // the last state's IMU is level.

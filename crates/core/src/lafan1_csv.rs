@@ -96,10 +96,20 @@ pub fn parse(path: &Path, text: &str) -> Result<Vec<RobotFrame>, CoreError> {
         let mut v = [0.0; LAFAN1_CSV_COLUMNS];
         for (c, cell) in cells.iter().enumerate() {
             let x: f64 = cell.parse().map_err(|_| {
-                bad(line, format!("column {} ({})", c + 1, column_name(c)), "a number", format!("`{cell}`"))
+                bad(
+                    line,
+                    format!("column {} ({})", c + 1, column_name(c)),
+                    "a number",
+                    format!("`{cell}`"),
+                )
             })?;
             if !x.is_finite() {
-                return Err(bad(line, format!("column {} ({})", c + 1, column_name(c)), "a finite number", format!("`{cell}`")));
+                return Err(bad(
+                    line,
+                    format!("column {} ({})", c + 1, column_name(c)),
+                    "a finite number",
+                    format!("`{cell}`"),
+                ));
             }
             v[c] = x;
         }
@@ -117,10 +127,19 @@ pub fn parse(path: &Path, text: &str) -> Result<Vec<RobotFrame>, CoreError> {
         for (c, &j) in map.iter().enumerate() {
             joints[j] = v[7 + c];
         }
-        frames.push(RobotFrame { root_pos: [v[0], v[1], v[2]], root_quat: q.map(|x| x / n), joints });
+        frames.push(RobotFrame {
+            root_pos: [v[0], v[1], v[2]],
+            root_quat: q.map(|x| x / n),
+            joints,
+        });
     }
     if frames.is_empty() {
-        return Err(bad(0, "rows".into(), "at least one row", "an empty file".into()));
+        return Err(bad(
+            0,
+            "rows".into(),
+            "at least one row",
+            "an empty file".into(),
+        ));
     }
     Ok(frames)
 }
@@ -129,9 +148,21 @@ pub fn parse(path: &Path, text: &str) -> Result<Vec<RobotFrame>, CoreError> {
 pub fn format_row(f: &RobotFrame) -> String {
     let map = joint_map(Path::new("")).unwrap_or([0; NUM_JOINTS]);
     let q = f.root_quat;
-    let mut cells: Vec<f64> = vec![f.root_pos[0], f.root_pos[1], f.root_pos[2], q[1], q[2], q[3], q[0]];
+    let mut cells: Vec<f64> = vec![
+        f.root_pos[0],
+        f.root_pos[1],
+        f.root_pos[2],
+        q[1],
+        q[2],
+        q[3],
+        q[0],
+    ];
     cells.extend(map.iter().map(|&j| f.joints[j]));
-    cells.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",")
+    cells
+        .iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 #[cfg(test)]
@@ -149,13 +180,20 @@ mod tests {
     #[test]
     fn the_csv_joint_order_is_ours_by_name() {
         assert_eq!(LAFAN1_CSV_JOINTS, JOINT_NAMES);
-        assert_eq!(joint_map(Path::new("x")).unwrap(), std::array::from_fn(|j| j));
+        assert_eq!(
+            joint_map(Path::new("x")).unwrap(),
+            std::array::from_fn(|j| j)
+        );
     }
 
     #[test]
     fn a_row_parses_with_the_quaternion_reordered_to_wxyz() {
         let s = std::f64::consts::FRAC_1_SQRT_2;
-        let text = format!("{}\n{}\n\n", row([0.0, 0.0, s, s]), row([0.0, 0.0, 0.0, 1.0]));
+        let text = format!(
+            "{}\n{}\n\n",
+            row([0.0, 0.0, s, s]),
+            row([0.0, 0.0, 0.0, 1.0])
+        );
         let f = parse(Path::new("a.csv"), &text).unwrap();
         assert_eq!(f.len(), 2);
         assert_eq!(f[0].root_pos, [0.1, -0.2, 0.79]);
@@ -169,16 +207,34 @@ mod tests {
     #[test]
     fn bad_rows_name_the_file_line_and_field() {
         let ok = row([0.0, 0.0, 0.0, 1.0]);
-        let e = parse(Path::new("m.csv"), &format!("{ok}\n{ok},1\n")).unwrap_err().to_string();
-        assert!(e.contains("m.csv") && e.contains("line 2, columns") && e.contains("37 columns"), "{e}");
+        let e = parse(Path::new("m.csv"), &format!("{ok}\n{ok},1\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("m.csv") && e.contains("line 2, columns") && e.contains("37 columns"),
+            "{e}"
+        );
         let bad = ok.replacen("0.79", "abc", 1);
-        let e = parse(Path::new("m.csv"), &format!("{ok}\n{ok}\n{bad}\n")).unwrap_err().to_string();
-        assert!(e.contains("line 3, column 3 (root_z)") && e.contains("`abc`"), "{e}");
-        let e = parse(Path::new("m.csv"), &row([0.0, 0.0, 0.0, 1.1])).unwrap_err().to_string();
-        assert!(e.contains("line 1, columns 4-7") && e.contains("unit quaternion"), "{e}");
+        let e = parse(Path::new("m.csv"), &format!("{ok}\n{ok}\n{bad}\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 3, column 3 (root_z)") && e.contains("`abc`"),
+            "{e}"
+        );
+        let e = parse(Path::new("m.csv"), &row([0.0, 0.0, 0.0, 1.1]))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 1, columns 4-7") && e.contains("unit quaternion"),
+            "{e}"
+        );
         let nan = ok.replacen("-0.2", "NaN", 1);
         let e = parse(Path::new("m.csv"), &nan).unwrap_err().to_string();
-        assert!(e.contains("column 2 (root_y)") && e.contains("finite"), "{e}");
+        assert!(
+            e.contains("column 2 (root_y)") && e.contains("finite"),
+            "{e}"
+        );
         assert!(parse(Path::new("m.csv"), "\n").is_err());
     }
 }

@@ -274,7 +274,9 @@ pub fn frame_to_world(frame_pos: Vec3, frame_quat: Quat, point_f: Vec3) -> Vec3 
 /// (`haic_env::depenetrate`, `haic_sim::clip_fit`).
 pub fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> [f64; 4] {
     for col in 0..4 {
-        let p = (col..4).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs())).unwrap_or(col);
+        let p = (col..4)
+            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+            .unwrap_or(col);
         a.swap(col, p);
         b.swap(col, p);
         let d = a[col][col];
@@ -283,8 +285,9 @@ pub fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> [f64; 4] {
         }
         for row in col + 1..4 {
             let f = a[row][col] / d;
-            for k in col..4 {
-                a[row][k] -= f * a[col][k];
+            let pivot_row = a[col];
+            for (v, p) in a[row].iter_mut().zip(pivot_row).skip(col) {
+                *v -= f * p;
             }
             b[row] -= f * b[col];
         }
@@ -292,7 +295,11 @@ pub fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> [f64; 4] {
     let mut x = [0.0; 4];
     for row in (0..4).rev() {
         let s: f64 = (row + 1..4).map(|k| a[row][k] * x[k]).sum();
-        x[row] = if a[row][row].abs() < 1e-12 { 0.0 } else { (b[row] - s) / a[row][row] };
+        x[row] = if a[row][row].abs() < 1e-12 {
+            0.0
+        } else {
+            (b[row] - s) / a[row][row]
+        };
     }
     x
 }
@@ -304,7 +311,12 @@ mod solve4_tests {
     /// A hand-worked 4×4 system: x = [1, −2, 0.5, 3].
     #[test]
     fn solve4_hand_worked() {
-        let a = [[4.0, 1.0, 0.0, 0.0], [1.0, 3.0, 1.0, 0.0], [0.0, 1.0, 2.0, 0.5], [0.0, 0.0, 0.5, 1.0]];
+        let a = [
+            [4.0, 1.0, 0.0, 0.0],
+            [1.0, 3.0, 1.0, 0.0],
+            [0.0, 1.0, 2.0, 0.5],
+            [0.0, 0.0, 0.5, 1.0],
+        ];
         let x = [1.0, -2.0, 0.5, 3.0];
         let b = [0, 1, 2, 3].map(|r| (0..4).map(|k| a[r][k] * x[k]).sum::<f64>());
         // b = [4 − 2, 1 − 6 + 0.5, −2 + 1 + 1.5, 0.25 + 3] = [2, −4.5, 0.5, 3.25]

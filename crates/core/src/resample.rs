@@ -111,7 +111,12 @@ fn taps(frames: usize, fps: f64, to_fps: f64, n_out: usize) -> Vec<Tap> {
                 a = 0.0;
             }
             let nearest = ((s + 0.5).floor() as usize).min(last);
-            Tap { i0, i1: (i0 + 1).min(last), a, nearest }
+            Tap {
+                i0,
+                i1: (i0 + 1).min(last),
+                a,
+                nearest,
+            }
         })
         .collect()
 }
@@ -204,8 +209,17 @@ impl MotionClip {
                     "a frame rate in ({lo}, {hi}] fps, so that its {t} frames resample to 2 … {MAX_RESAMPLED_FRAMES} frames at {to_fps} fps"
                 )
             };
-            let found = if n.is_finite() { format!("{fps} ({n} frames at {to_fps} fps)") } else { fps.to_string() };
-            return Err(CoreError::Invalid { path: meta_path(self), field: "fps".into(), expected, found });
+            let found = if n.is_finite() {
+                format!("{fps} ({n} frames at {to_fps} fps)")
+            } else {
+                fps.to_string()
+            };
+            return Err(CoreError::Invalid {
+                path: meta_path(self),
+                field: "fps".into(),
+                expected,
+                found,
+            });
         }
         let taps = taps(t, fps, to_fps, n as usize);
         let (b, j) = (p.body_names.len(), p.joint_names.len());
@@ -224,11 +238,21 @@ impl MotionClip {
             joint_vel: lerp_rows(&p.joint_vel, j, &taps),
             object_contact_cols: p.object_contact_cols,
             object_contact: nearest_rows(&p.object_contact, p.object_contact_cols, &taps),
-            body_contact: p.body_contact.as_ref().map(|c| nearest_rows(c, BODY_CONTACT_COLS, &taps)),
-            feet_contact: p.feet_contact.as_ref().map(|c| nearest_rows(c, FEET_CONTACT_COLS, &taps)),
+            body_contact: p
+                .body_contact
+                .as_ref()
+                .map(|c| nearest_rows(c, BODY_CONTACT_COLS, &taps)),
+            feet_contact: p
+                .feet_contact
+                .as_ref()
+                .map(|c| nearest_rows(c, FEET_CONTACT_COLS, &taps)),
             object_points: p.object_points.clone(),
             extra_meta,
-            extra_arrays: p.extra_arrays.iter().map(|(k, a)| (k.clone(), nearest_extra(a, t, &taps))).collect(),
+            extra_arrays: p
+                .extra_arrays
+                .iter()
+                .map(|(k, a)| (k.clone(), nearest_extra(a, t, &taps)))
+                .collect(),
             dtype: p.dtype,
         };
         let source = self.source().map(Path::to_path_buf);

@@ -240,7 +240,9 @@ mod tests {
 
     #[test]
     fn action_joints_are_the_non_wrist_joints_in_order() {
-        let expected: Vec<usize> = (0..NUM_JOINTS).filter(|j| !WRIST_JOINTS.contains(j)).collect();
+        let expected: Vec<usize> = (0..NUM_JOINTS)
+            .filter(|j| !WRIST_JOINTS.contains(j))
+            .collect();
         assert_eq!(ACTION_JOINTS.to_vec(), expected);
         for &j in &WRIST_JOINTS {
             assert!(JOINT_NAMES[j].contains("wrist"), "{}", JOINT_NAMES[j]);
@@ -257,8 +259,20 @@ mod tests {
             }
             let a = JOINT_MOTORS[j].armature();
             let (kp, kd) = (a * w * w, 4.0 * a * w);
-            assert!((PD_GAINS[j].kp - kp).abs() / kp < 2e-3, "{} kp {} vs {}", JOINT_NAMES[j], PD_GAINS[j].kp, kp);
-            assert!((PD_GAINS[j].kd - kd).abs() / kd < 2e-3, "{} kd {} vs {}", JOINT_NAMES[j], PD_GAINS[j].kd, kd);
+            assert!(
+                (PD_GAINS[j].kp - kp).abs() / kp < 2e-3,
+                "{} kp {} vs {}",
+                JOINT_NAMES[j],
+                PD_GAINS[j].kp,
+                kp
+            );
+            assert!(
+                (PD_GAINS[j].kd - kd).abs() / kd < 2e-3,
+                "{} kd {} vs {}",
+                JOINT_NAMES[j],
+                PD_GAINS[j].kd,
+                kd
+            );
         }
     }
 

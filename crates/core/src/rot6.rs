@@ -45,7 +45,11 @@ pub fn dot(a: Vec3, b: Vec3) -> f64 {
 
 /// `a × b`.
 pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 /// `y += s·x`.
@@ -89,7 +93,13 @@ pub fn gram_schmidt(a1: Vec3, a2: Vec3) -> GramSchmidt {
     let c = dot(b1, a2);
     let u2 = [a2[0] - c * b1[0], a2[1] - c * b1[1], a2[2] - c * b1[2]];
     let n2 = dot(u2, u2).sqrt().max(NORM_EPS);
-    GramSchmidt { b1, b2: u2.map(|x| x / n2), n1, n2, c }
+    GramSchmidt {
+        b1,
+        b2: u2.map(|x| x / n2),
+        n1,
+        n2,
+        c,
+    }
 }
 
 /// Moves one object's cloud: `out[3k + j] = (R̂ P_k + p)_j` for `pose` = `[p (3), rot6 (6)]`
@@ -99,7 +109,10 @@ pub fn gram_schmidt(a1: Vec3, a2: Vec3) -> GramSchmidt {
 /// # Panics
 /// If `pose` has fewer than 9 entries or `out` is not as long as `points`.
 pub fn project_object(pose: &[f32], points: &[f32], form: RotationForm, out: &mut [f32]) {
-    assert!(pose.len() >= 9 && out.len() == points.len(), "project_object: pose [9+], out like points");
+    assert!(
+        pose.len() >= 9 && out.len() == points.len(),
+        "project_object: pose [9+], out like points"
+    );
     let p = [0, 1, 2].map(|k| pose[k] as f64);
     let a: [f64; 6] = std::array::from_fn(|k| pose[3 + k] as f64);
     let [b1, b2, b3] = rotation_columns(&a, form);

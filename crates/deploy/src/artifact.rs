@@ -29,8 +29,8 @@
 use std::path::Path;
 
 use haic_core::contract::{
-    proprio_terms, write_reference_frame, ActionMapping, ObsTerm, ReferenceLayout, ReferenceObject, TaskDescription, CONTROL_HZ, HISTORY_RING,
-    POINTS_PER_OBJECT, PROJECTED_DIM, PROPRIO_TERMS,
+    proprio_terms, write_reference_frame, ActionMapping, ObsTerm, ReferenceLayout, ReferenceObject,
+    TaskDescription, CONTROL_HZ, HISTORY_RING, POINTS_PER_OBJECT, PROJECTED_DIM, PROPRIO_TERMS,
 };
 use haic_core::motion::MotionClip;
 use haic_core::robot::{ACTION_JOINTS, JOINT_NAMES, NUM_ACTIONS, NUM_JOINTS, TRACKED_BODY_NAMES};
@@ -48,7 +48,12 @@ pub const ARTIFACT_VERSION: u32 = 1;
 pub enum ArtifactError {
     /// A contract field has a value this build cannot run.
     #[error("{file}: field `{field}`: expected {expected}, found {found}")]
-    Contract { file: String, field: String, expected: String, found: String },
+    Contract {
+        file: String,
+        field: String,
+        expected: String,
+        found: String,
+    },
     /// A tensor is missing or malformed.
     #[error("{file}: {source}")]
     Nn {
@@ -70,8 +75,18 @@ pub enum ArtifactError {
 
 const MEMORY: &str = "<memory>";
 
-fn contract_err(file: &str, field: &str, expected: impl std::fmt::Display, found: impl std::fmt::Display) -> ArtifactError {
-    ArtifactError::Contract { file: file.into(), field: field.into(), expected: expected.to_string(), found: found.to_string() }
+fn contract_err(
+    file: &str,
+    field: &str,
+    expected: impl std::fmt::Display,
+    found: impl std::fmt::Display,
+) -> ArtifactError {
+    ArtifactError::Contract {
+        file: file.into(),
+        field: field.into(),
+        expected: expected.to_string(),
+        found: found.to_string(),
+    }
 }
 
 /// The `policy` observation group.
@@ -212,32 +227,73 @@ impl ReferenceTable {
 /// frame and the two contact masks, then (static) per object its canonical point cloud.
 ///
 /// Fails (naming the field) when the clip lacks a body, column or object the layout names.
-pub fn build_reference_table(clip: &MotionClip, layout: &ReferenceLayout, default_joint_pos: &[f64; NUM_JOINTS]) -> Result<ReferenceTable, ArtifactError> {
+pub fn build_reference_table(
+    clip: &MotionClip,
+    layout: &ReferenceLayout,
+    default_joint_pos: &[f64; NUM_JOINTS],
+) -> Result<ReferenceTable, ArtifactError> {
     let t_n = clip.num_frames();
     if t_n == 0 {
-        return Err(contract_err(MEMORY, "reference.frames", "≥ 1 clip frame", 0));
+        return Err(contract_err(
+            MEMORY,
+            "reference.frames",
+            "≥ 1 clip frame",
+            0,
+        ));
     }
     let nb = clip.num_bodies();
-    for &k in layout.keypoints.iter().chain(layout.objects.iter().flat_map(|o| o.eef_tracked.iter())) {
+    for &k in layout
+        .keypoints
+        .iter()
+        .chain(layout.objects.iter().flat_map(|o| o.eef_tracked.iter()))
+    {
         if k >= nb {
-            return Err(contract_err(MEMORY, "reference.keypoints", format!("body indices < {nb} (the clip's bodies)"), k));
+            return Err(contract_err(
+                MEMORY,
+                "reference.keypoints",
+                format!("body indices < {nb} (the clip's bodies)"),
+                k,
+            ));
         }
     }
     if clip.num_joints() < NUM_JOINTS {
-        return Err(contract_err(MEMORY, "clip joint_names", format!("≥ {NUM_JOINTS} joints"), clip.num_joints()));
+        return Err(contract_err(
+            MEMORY,
+            "clip joint_names",
+            format!("≥ {NUM_JOINTS} joints"),
+            clip.num_joints(),
+        ));
     }
     for ob in &layout.objects {
         if let Some(c) = ob.contact_col {
             if c >= clip.object_contact_cols() {
-                return Err(contract_err(MEMORY, "reference.objects.contact_col", format!("< {} (object_contact columns)", clip.object_contact_cols()), c));
+                return Err(contract_err(
+                    MEMORY,
+                    "reference.objects.contact_col",
+                    format!("< {} (object_contact columns)", clip.object_contact_cols()),
+                    c,
+                ));
             }
         }
     }
-    let dim: usize = layout.terms().iter().filter(|t| !t.name.starts_with("point_cloud_")).map(|t| t.size).sum();
+    let dim: usize = layout
+        .terms()
+        .iter()
+        .filter(|t| !t.name.starts_with("point_cloud_"))
+        .map(|t| t.size)
+        .sum();
     let mut table = Vec::with_capacity(t_n * dim);
     for t in 0..t_n {
         let start = table.len();
-        write_reference_frame(clip, &layout.future_steps, &layout.keypoints, layout.objects.iter().copied(), default_joint_pos, t, &mut table);
+        write_reference_frame(
+            clip,
+            &layout.future_steps,
+            &layout.keypoints,
+            layout.objects.iter().copied(),
+            default_joint_pos,
+            t,
+            &mut table,
+        );
         debug_assert_eq!(table.len() - start, dim);
     }
     let mut static_part = Vec::new();
@@ -250,7 +306,10 @@ pub fn build_reference_table(clip: &MotionClip, layout: &ReferenceLayout, defaul
                             MEMORY,
                             "clip object_points",
                             format!("{POINTS_PER_OBJECT} points for object {}", ob.index),
-                            format!("{} objects × {} points", pts.num_objects, pts.points_per_object),
+                            format!(
+                                "{} objects × {} points",
+                                pts.num_objects, pts.points_per_object
+                            ),
                         ));
                     }
                     for p in pts.object(ob.index) {
@@ -261,7 +320,12 @@ pub fn build_reference_table(clip: &MotionClip, layout: &ReferenceLayout, defaul
             }
         }
     }
-    Ok(ReferenceTable { frames: t_n, dim, table, static_part })
+    Ok(ReferenceTable {
+        frames: t_n,
+        dim,
+        table,
+        static_part,
+    })
 }
 
 /// A loaded (or freshly built) policy artifact.
@@ -298,7 +362,12 @@ pub fn norm_eps_clip(norm: &RunningNorm) -> (f64, Option<f32>) {
 impl PolicyArtifact {
     /// Builds an artifact for `task` from its clip, the actor and (optionally) the normalizer;
     /// validates it as [`PolicyArtifact::load`] would.
-    pub fn build(task: &TaskDescription, clip: &MotionClip, actor: &Mlp, norm: Option<&RunningNorm>) -> Result<Self, ArtifactError> {
+    pub fn build(
+        task: &TaskDescription,
+        clip: &MotionClip,
+        actor: &Mlp,
+        norm: Option<&RunningNorm>,
+    ) -> Result<Self, ArtifactError> {
         let reference = build_reference_table(clip, &task.reference, &task.default_joint_pos)?;
         let a = Self::build_unchecked(task, actor, norm, reference);
         a.validate(MEMORY)?;
@@ -306,7 +375,12 @@ impl PolicyArtifact {
     }
 
     /// The artifact of [`PolicyArtifact::build`] before validation.
-    fn build_unchecked(task: &TaskDescription, actor: &Mlp, norm: Option<&RunningNorm>, reference: ReferenceTable) -> Self {
+    fn build_unchecked(
+        task: &TaskDescription,
+        actor: &Mlp,
+        norm: Option<&RunningNorm>,
+        reference: ReferenceTable,
+    ) -> Self {
         let terms = task.policy_terms();
         let dim = terms.iter().map(|t| t.size).sum();
         let reference_offset = terms.iter().take(PROPRIO_TERMS.len()).map(|t| t.size).sum();
@@ -316,7 +390,12 @@ impl PolicyArtifact {
             format_version: ARTIFACT_VERSION,
             task: task.task.clone(),
             control_hz: CONTROL_HZ,
-            observation: ObservationSpec { group: "policy".into(), dim, terms, reference_offset },
+            observation: ObservationSpec {
+                group: "policy".into(),
+                dim,
+                terms,
+                reference_offset,
+            },
             history: HistorySpec {
                 joint_pos_history: task.joint_pos_history.clone(),
                 prev_actions: task.prev_actions,
@@ -344,12 +423,27 @@ impl PolicyArtifact {
                 frames: reference.frames,
                 dim: reference.dim,
                 static_dim: reference.static_part.len(),
-                keypoints: task.reference.keypoints.iter().map(|&k| TRACKED_BODY_NAMES.get(k).map_or(format!("body_{k}"), |s| s.to_string())).collect(),
+                keypoints: task
+                    .reference
+                    .keypoints
+                    .iter()
+                    .map(|&k| {
+                        TRACKED_BODY_NAMES
+                            .get(k)
+                            .map_or(format!("body_{k}"), |s| s.to_string())
+                    })
+                    .collect(),
                 objects: task.reference.objects.clone(),
             },
             student: None,
         };
-        Self { contract, actor: actor.clone(), norm: norm.cloned(), reference, student: None }
+        Self {
+            contract,
+            actor: actor.clone(),
+            norm: norm.cloned(),
+            reference,
+            student: None,
+        }
     }
 
     /// [`PolicyArtifact::build`] for a student: `actor` reads `normalized observation ++ ẑ`
@@ -376,9 +470,15 @@ impl PolicyArtifact {
 
     /// The artifact as a checkpoint (see the module docs for the tensors).
     pub fn to_checkpoint(&self) -> Result<Checkpoint, ArtifactError> {
-        let nn = |source| ArtifactError::Nn { file: MEMORY.into(), source };
+        let nn = |source| ArtifactError::Nn {
+            file: MEMORY.into(),
+            source,
+        };
         let mut c = Checkpoint::new();
-        let json = serde_json::to_vec(&self.contract).map_err(|e| ArtifactError::Json { file: MEMORY.into(), message: e.to_string() })?;
+        let json = serde_json::to_vec(&self.contract).map_err(|e| ArtifactError::Json {
+            file: MEMORY.into(),
+            message: e.to_string(),
+        })?;
         let words: Vec<u64> = json
             .chunks(8)
             .map(|ch| {
@@ -387,19 +487,28 @@ impl PolicyArtifact {
                 u64::from_le_bytes(b)
             })
             .collect();
-        c.put_u64("contract.json", &[words.len()], &words).map_err(nn)?;
-        c.put_u64("contract.json_bytes", &[1], &[json.len() as u64]).map_err(nn)?;
+        c.put_u64("contract.json", &[words.len()], &words)
+            .map_err(nn)?;
+        c.put_u64("contract.json_bytes", &[1], &[json.len() as u64])
+            .map_err(nn)?;
         self.actor.save(&mut c, "actor").map_err(nn)?;
         if let Some(n) = &self.norm {
             n.save(&mut c, "norm").map_err(nn)?;
         }
         let r = &self.reference;
-        c.put_f32("reference.table", &[r.frames, r.dim], &r.table).map_err(nn)?;
-        c.put_f32("reference.static", &[r.static_part.len()], &r.static_part).map_err(nn)?;
+        c.put_f32("reference.table", &[r.frames, r.dim], &r.table)
+            .map_err(nn)?;
+        c.put_f32("reference.static", &[r.static_part.len()], &r.static_part)
+            .map_err(nn)?;
         if let Some(st) = &self.student {
             st.object.save(&mut c, "student.object").map_err(nn)?;
             st.privilege.save(&mut c, "student.privilege").map_err(nn)?;
-            c.put_f32("student.points", &[st.spec.num_objects, POINTS_PER_OBJECT, 3], &st.points).map_err(nn)?;
+            c.put_f32(
+                "student.points",
+                &[st.spec.num_objects, POINTS_PER_OBJECT, 3],
+                &st.points,
+            )
+            .map_err(nn)?;
         }
         Ok(c)
     }
@@ -416,25 +525,48 @@ impl PolicyArtifact {
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ArtifactError> {
         let path = path.as_ref();
         let file = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|source| ArtifactError::Io { file: file.clone(), source })?;
-        let c = Checkpoint::from_bytes(&bytes).map_err(|source| ArtifactError::Nn { file: file.clone(), source })?;
+        let bytes = std::fs::read(path).map_err(|source| ArtifactError::Io {
+            file: file.clone(),
+            source,
+        })?;
+        let c = Checkpoint::from_bytes(&bytes).map_err(|source| ArtifactError::Nn {
+            file: file.clone(),
+            source,
+        })?;
         Self::from_checkpoint(&c, &file)
     }
 
     /// Reads and validates an artifact from its checkpoint; `file` names it in errors.
     pub fn from_checkpoint(c: &Checkpoint, file: &str) -> Result<Self, ArtifactError> {
-        let nn = |source| ArtifactError::Nn { file: file.into(), source };
+        let nn = |source| ArtifactError::Nn {
+            file: file.into(),
+            source,
+        };
         let n = c.get_u64("contract.json_bytes", &[1]).map_err(nn)?[0] as usize;
         let words = c.get_u64("contract.json", &[n.div_ceil(8)]).map_err(nn)?;
         let mut json: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
         json.truncate(n);
-        let contract: PolicyContract = serde_json::from_slice(&json).map_err(|e| ArtifactError::Json { file: file.into(), message: e.to_string() })?;
+        let contract: PolicyContract =
+            serde_json::from_slice(&json).map_err(|e| ArtifactError::Json {
+                file: file.into(),
+                message: e.to_string(),
+            })?;
         // Version first: later checks may not apply to another format.
         if contract.format != ARTIFACT_FORMAT {
-            return Err(contract_err(file, "format", format!("`{ARTIFACT_FORMAT}`"), format!("`{}`", contract.format)));
+            return Err(contract_err(
+                file,
+                "format",
+                format!("`{ARTIFACT_FORMAT}`"),
+                format!("`{}`", contract.format),
+            ));
         }
         if contract.format_version != ARTIFACT_VERSION {
-            return Err(contract_err(file, "format_version", ARTIFACT_VERSION, contract.format_version));
+            return Err(contract_err(
+                file,
+                "format_version",
+                ARTIFACT_VERSION,
+                contract.format_version,
+            ));
         }
         let actor = Mlp::from_checkpoint(c, "actor").map_err(nn)?;
         let norm = match &contract.normalizer {
@@ -450,15 +582,35 @@ impl PolicyArtifact {
                 spec: spec.clone(),
                 object: Mlp::from_checkpoint(c, "student.object").map_err(nn)?,
                 privilege: Mlp::from_checkpoint(c, "student.privilege").map_err(nn)?,
-                points: c.get_f32("student.points", &[spec.num_objects, POINTS_PER_OBJECT, 3]).map_err(nn)?.to_vec(),
+                points: c
+                    .get_f32("student.points", &[spec.num_objects, POINTS_PER_OBJECT, 3])
+                    .map_err(nn)?
+                    .to_vec(),
             }),
             None => None,
         };
         let rs = &contract.reference;
-        let table = c.get_f32("reference.table", &[rs.frames, rs.dim]).map_err(nn)?.to_vec();
-        let static_part = c.get_f32("reference.static", &[rs.static_dim]).map_err(nn)?.to_vec();
-        let reference = ReferenceTable { frames: rs.frames, dim: rs.dim, table, static_part };
-        let a = Self { contract, actor, norm, reference, student };
+        let table = c
+            .get_f32("reference.table", &[rs.frames, rs.dim])
+            .map_err(nn)?
+            .to_vec();
+        let static_part = c
+            .get_f32("reference.static", &[rs.static_dim])
+            .map_err(nn)?
+            .to_vec();
+        let reference = ReferenceTable {
+            frames: rs.frames,
+            dim: rs.dim,
+            table,
+            static_part,
+        };
+        let a = Self {
+            contract,
+            actor,
+            norm,
+            reference,
+            student,
+        };
         a.validate(file)?;
         Ok(a)
     }
@@ -466,18 +618,39 @@ impl PolicyArtifact {
     /// Checks the contract against this build and against the tensors.
     pub fn validate(&self, file: &str) -> Result<(), ArtifactError> {
         let k = &self.contract;
-        let bad = |field: &str, expected: String, found: String| Err(contract_err(file, field, expected, found));
+        let bad = |field: &str, expected: String, found: String| {
+            Err(contract_err(file, field, expected, found))
+        };
         if k.format != ARTIFACT_FORMAT {
-            return bad("format", format!("`{ARTIFACT_FORMAT}`"), format!("`{}`", k.format));
+            return bad(
+                "format",
+                format!("`{ARTIFACT_FORMAT}`"),
+                format!("`{}`", k.format),
+            );
         }
         if k.format_version != ARTIFACT_VERSION {
-            return bad("format_version", ARTIFACT_VERSION.to_string(), k.format_version.to_string());
+            return bad(
+                "format_version",
+                ARTIFACT_VERSION.to_string(),
+                k.format_version.to_string(),
+            );
         }
         if k.control_hz != CONTROL_HZ {
-            return bad("control_hz", CONTROL_HZ.to_string(), k.control_hz.to_string());
+            return bad(
+                "control_hz",
+                CONTROL_HZ.to_string(),
+                k.control_hz.to_string(),
+            );
         }
-        if k.joint_names.len() != NUM_JOINTS || k.joint_names.iter().zip(JOINT_NAMES).any(|(a, b)| a != b) {
-            let i = k.joint_names.iter().zip(JOINT_NAMES).position(|(a, b)| a != b).unwrap_or(k.joint_names.len().min(NUM_JOINTS));
+        if k.joint_names.len() != NUM_JOINTS
+            || k.joint_names.iter().zip(JOINT_NAMES).any(|(a, b)| a != b)
+        {
+            let i = k
+                .joint_names
+                .iter()
+                .zip(JOINT_NAMES)
+                .position(|(a, b)| a != b)
+                .unwrap_or(k.joint_names.len().min(NUM_JOINTS));
             return bad(
                 "joint_names",
                 format!("haic_core::robot::JOINT_NAMES ({NUM_JOINTS} joints, Unitree SDK order; entry {i} = `{}`)", JOINT_NAMES.get(i).unwrap_or(&"-")),
@@ -485,17 +658,35 @@ impl PolicyArtifact {
             );
         }
         if k.action_joints != ACTION_JOINTS {
-            return bad("action_joints", format!("{ACTION_JOINTS:?}"), format!("{:?}", k.action_joints));
+            return bad(
+                "action_joints",
+                format!("{ACTION_JOINTS:?}"),
+                format!("{:?}", k.action_joints),
+            );
         }
-        let check_vec = |field: &str, v: &[f64], n: usize, positive: bool| -> Result<(), ArtifactError> {
-            if v.len() != n {
-                return Err(contract_err(file, field, format!("{n} values"), v.len()));
-            }
-            if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite() || (positive && **x < 0.0)) {
-                return Err(contract_err(file, &format!("{field}[{i}]"), if positive { "a finite value ≥ 0" } else { "a finite value" }, x));
-            }
-            Ok(())
-        };
+        let check_vec =
+            |field: &str, v: &[f64], n: usize, positive: bool| -> Result<(), ArtifactError> {
+                if v.len() != n {
+                    return Err(contract_err(file, field, format!("{n} values"), v.len()));
+                }
+                if let Some((i, x)) = v
+                    .iter()
+                    .enumerate()
+                    .find(|(_, x)| !x.is_finite() || (positive && **x < 0.0))
+                {
+                    return Err(contract_err(
+                        file,
+                        &format!("{field}[{i}]"),
+                        if positive {
+                            "a finite value ≥ 0"
+                        } else {
+                            "a finite value"
+                        },
+                        x,
+                    ));
+                }
+                Ok(())
+            };
         check_vec("action_scale", &k.action_scale, NUM_ACTIONS, true)?;
         check_vec("default_joint_pos", &k.default_joint_pos, NUM_JOINTS, false)?;
         check_vec("kp", &k.kp, NUM_JOINTS, true)?;
@@ -503,11 +694,19 @@ impl PolicyArtifact {
         // Observation layout.
         let o = &k.observation;
         if o.group != "policy" {
-            return bad("observation.group", "`policy`".into(), format!("`{}`", o.group));
+            return bad(
+                "observation.group",
+                "`policy`".into(),
+                format!("`{}`", o.group),
+            );
         }
         let h = &k.history;
         if h.history_ring != HISTORY_RING {
-            return bad("history.history_ring", HISTORY_RING.to_string(), h.history_ring.to_string());
+            return bad(
+                "history.history_ring",
+                HISTORY_RING.to_string(),
+                h.history_ring.to_string(),
+            );
         }
         let proprio = proprio_terms(h.joint_pos_history.len(), h.prev_actions);
         for (i, ObsTerm { name, size }) in proprio.iter().enumerate() {
@@ -517,7 +716,9 @@ impl PolicyArtifact {
                     return bad(
                         &format!("observation.terms[{i}]"),
                         format!("`{name}` of size {size}"),
-                        t.map_or("nothing".into(), |t| format!("`{}` of size {}", t.name, t.size)),
+                        t.map_or("nothing".into(), |t| {
+                            format!("`{}` of size {}", t.name, t.size)
+                        }),
                     )
                 }
             }
@@ -526,11 +727,20 @@ impl PolicyArtifact {
         let n_obj = k.reference.objects.len();
         let kp_n = k.reference.keypoints.len();
         let has_pc = o.terms.iter().any(|t| t.name.starts_with("point_cloud_"));
-        let layout = ReferenceLayout { future_steps: h.future_steps.clone(), keypoints: vec![0; kp_n], objects: k.reference.objects.clone(), point_cloud: has_pc };
+        let layout = ReferenceLayout {
+            future_steps: h.future_steps.clone(),
+            keypoints: vec![0; kp_n],
+            objects: k.reference.objects.clone(),
+            point_cloud: has_pc,
+        };
         let expect_ref = layout.terms();
         let got_ref = &o.terms[PROPRIO_TERMS.len()..];
         if got_ref != &expect_ref[..] {
-            let i = got_ref.iter().zip(&expect_ref).position(|(a, b)| a != b).unwrap_or(got_ref.len().min(expect_ref.len()));
+            let i = got_ref
+                .iter()
+                .zip(&expect_ref)
+                .position(|(a, b)| a != b)
+                .unwrap_or(got_ref.len().min(expect_ref.len()));
             return bad(
                 &format!("observation.terms[{}]", PROPRIO_TERMS.len() + i),
                 format!(
@@ -543,90 +753,210 @@ impl PolicyArtifact {
         }
         let dim: usize = o.terms.iter().map(|t| t.size).sum();
         if dim != o.dim {
-            return bad("observation.dim", format!("{dim} (the sum of the term sizes)"), o.dim.to_string());
+            return bad(
+                "observation.dim",
+                format!("{dim} (the sum of the term sizes)"),
+                o.dim.to_string(),
+            );
         }
         let off: usize = proprio.iter().map(|t| t.size).sum();
         if o.reference_offset != off {
-            return bad("observation.reference_offset", off.to_string(), o.reference_offset.to_string());
+            return bad(
+                "observation.reference_offset",
+                off.to_string(),
+                o.reference_offset.to_string(),
+            );
         }
         // Reference table.
         let r = &self.reference;
-        let static_dim: usize = expect_ref.iter().filter(|t| t.name.starts_with("point_cloud_")).map(|t| t.size).sum();
+        let static_dim: usize = expect_ref
+            .iter()
+            .filter(|t| t.name.starts_with("point_cloud_"))
+            .map(|t| t.size)
+            .sum();
         if k.reference.static_dim != static_dim || r.static_part.len() != static_dim {
-            return bad("reference.static_dim", static_dim.to_string(), format!("{} (tensor {})", k.reference.static_dim, r.static_part.len()));
+            return bad(
+                "reference.static_dim",
+                static_dim.to_string(),
+                format!(
+                    "{} (tensor {})",
+                    k.reference.static_dim,
+                    r.static_part.len()
+                ),
+            );
         }
         if k.reference.dim != dim - off - static_dim || r.dim != k.reference.dim {
-            return bad("reference.dim", format!("{} (policy dim − proprioception − static)", dim - off - static_dim), k.reference.dim.to_string());
+            return bad(
+                "reference.dim",
+                format!(
+                    "{} (policy dim − proprioception − static)",
+                    dim - off - static_dim
+                ),
+                k.reference.dim.to_string(),
+            );
         }
-        if k.reference.frames == 0 || r.frames != k.reference.frames || r.table.len() != r.frames * r.dim {
-            return bad("reference.frames", "≥ 1 and the table's rows".into(), format!("{} (table {} values)", k.reference.frames, r.table.len()));
+        if k.reference.frames == 0
+            || r.frames != k.reference.frames
+            || r.table.len() != r.frames * r.dim
+        {
+            return bad(
+                "reference.frames",
+                "≥ 1 and the table's rows".into(),
+                format!("{} (table {} values)", k.reference.frames, r.table.len()),
+            );
         }
-        if let Some(i) = r.table.iter().chain(&r.static_part).position(|x| !x.is_finite()) {
-            return bad("reference.table", "finite values".into(), format!("a non-finite value at flat index {i}"));
+        if let Some(i) = r
+            .table
+            .iter()
+            .chain(&r.static_part)
+            .position(|x| !x.is_finite())
+        {
+            return bad(
+                "reference.table",
+                "finite values".into(),
+                format!("a non-finite value at flat index {i}"),
+            );
         }
         // Network.
         let sizes = self.actor.sizes();
         if sizes != k.network.sizes {
-            return bad("network.sizes", format!("{sizes:?} (the actor tensors)"), format!("{:?}", k.network.sizes));
+            return bad(
+                "network.sizes",
+                format!("{sizes:?} (the actor tensors)"),
+                format!("{:?}", k.network.sizes),
+            );
         }
         let latent = k.student.as_ref().map_or(0, |s| s.latent_dim);
         if sizes[0] != o.dim + latent {
-            let what = if latent > 0 { format!("{} (observation.dim + student.latent_dim)", o.dim + latent) } else { format!("{} (observation.dim)", o.dim) };
+            let what = if latent > 0 {
+                format!("{} (observation.dim + student.latent_dim)", o.dim + latent)
+            } else {
+                format!("{} (observation.dim)", o.dim)
+            };
             return bad("network.sizes[0]", what, sizes[0].to_string());
         }
         match (&k.student, &self.student) {
             (None, None) => {}
             (Some(spec), Some(net)) => {
                 if net.spec != *spec {
-                    return bad("student", format!("{spec:?} (the contract)"), format!("{:?} (the networks' spec)", net.spec));
+                    return bad(
+                        "student",
+                        format!("{spec:?} (the contract)"),
+                        format!("{:?} (the networks' spec)", net.spec),
+                    );
                 }
                 if let Err((field, expected, found)) = spec.check(o.dim, sizes[0]) {
                     return bad(&field, expected, found);
                 }
-                if net.object.sizes() != spec.object_sizes || net.privilege.sizes() != spec.privilege_sizes {
-                    return bad("student.object_sizes / privilege_sizes", format!("{:?} / {:?} (the tensors)", net.object.sizes(), net.privilege.sizes()), format!("{:?} / {:?}", spec.object_sizes, spec.privilege_sizes));
+                if net.object.sizes() != spec.object_sizes
+                    || net.privilege.sizes() != spec.privilege_sizes
+                {
+                    return bad(
+                        "student.object_sizes / privilege_sizes",
+                        format!(
+                            "{:?} / {:?} (the tensors)",
+                            net.object.sizes(),
+                            net.privilege.sizes()
+                        ),
+                        format!("{:?} / {:?}", spec.object_sizes, spec.privilege_sizes),
+                    );
                 }
                 if net.points.len() != spec.num_objects * PROJECTED_DIM {
-                    return bad("student.points", format!("{} values", spec.num_objects * PROJECTED_DIM), net.points.len().to_string());
+                    return bad(
+                        "student.points",
+                        format!("{} values", spec.num_objects * PROJECTED_DIM),
+                        net.points.len().to_string(),
+                    );
                 }
-                let finite = net.object.params.values.iter().chain(&net.privilege.params.values).chain(&net.points).all(|x| x.is_finite());
+                let finite = net
+                    .object
+                    .params
+                    .values
+                    .iter()
+                    .chain(&net.privilege.params.values)
+                    .chain(&net.points)
+                    .all(|x| x.is_finite());
                 if !finite {
-                    return bad("student", "finite weights and points".into(), "a non-finite value".into());
+                    return bad(
+                        "student",
+                        "finite weights and points".into(),
+                        "a non-finite value".into(),
+                    );
                 }
             }
             (Some(_), None) => return bad("student", "student.* tensors".into(), "none".into()),
-            (None, Some(_)) => return bad("student", "null (no student.* tensors)".into(), "a student".into()),
+            (None, Some(_)) => {
+                return bad(
+                    "student",
+                    "null (no student.* tensors)".into(),
+                    "a student".into(),
+                )
+            }
         }
         if *sizes.last().unwrap() != NUM_ACTIONS {
-            return bad("network.sizes[-1]", NUM_ACTIONS.to_string(), sizes.last().unwrap().to_string());
+            return bad(
+                "network.sizes[-1]",
+                NUM_ACTIONS.to_string(),
+                sizes.last().unwrap().to_string(),
+            );
         }
         let layers = self.actor.layers();
         for (l, layer) in layers.iter().enumerate() {
-            let want = if l + 1 == layers.len() { &k.network.output_activation } else { &k.network.hidden_activation };
+            let want = if l + 1 == layers.len() {
+                &k.network.output_activation
+            } else {
+                &k.network.hidden_activation
+            };
             if act_name(layer.activation) != want {
-                return bad(&format!("network activation of layer {l}"), format!("`{want}`"), format!("`{}`", act_name(layer.activation)));
+                return bad(
+                    &format!("network activation of layer {l}"),
+                    format!("`{want}`"),
+                    format!("`{}`", act_name(layer.activation)),
+                );
             }
         }
         if let Some(i) = self.actor.params.values.iter().position(|x| !x.is_finite()) {
-            return bad("actor", "finite weights".into(), format!("a non-finite value at parameter {i}"));
+            return bad(
+                "actor",
+                "finite weights".into(),
+                format!("a non-finite value at parameter {i}"),
+            );
         }
         // Normalizer.
         match (&k.normalizer, &self.norm) {
             (None, None) => {}
             (Some(spec), Some(n)) => {
                 if n.dim() != o.dim {
-                    return bad("norm.mean", format!("{} values", o.dim), n.dim().to_string());
+                    return bad(
+                        "norm.mean",
+                        format!("{} values", o.dim),
+                        n.dim().to_string(),
+                    );
                 }
                 let (eps, clip) = norm_eps_clip(n);
                 if eps != spec.eps || clip != spec.clip {
-                    return bad("normalizer", format!("eps {eps}, clip {clip:?} (the norm.config tensor)"), format!("eps {}, clip {:?}", spec.eps, spec.clip));
+                    return bad(
+                        "normalizer",
+                        format!("eps {eps}, clip {clip:?} (the norm.config tensor)"),
+                        format!("eps {}, clip {:?}", spec.eps, spec.clip),
+                    );
                 }
                 if let Some(i) = n.mean().iter().chain(n.var()).position(|x| !x.is_finite()) {
-                    return bad("norm.mean/norm.var", "finite values".into(), format!("a non-finite value at {i}"));
+                    return bad(
+                        "norm.mean/norm.var",
+                        "finite values".into(),
+                        format!("a non-finite value at {i}"),
+                    );
                 }
             }
             (Some(_), None) => return bad("normalizer", "norm.* tensors".into(), "none".into()),
-            (None, Some(_)) => return bad("normalizer", "null (no norm.* tensors)".into(), "a normalizer".into()),
+            (None, Some(_)) => {
+                return bad(
+                    "normalizer",
+                    "null (no norm.* tensors)".into(),
+                    "a normalizer".into(),
+                )
+            }
         }
         Ok(())
     }

@@ -40,7 +40,11 @@ pub struct Enc<'a> {
 impl<'a> Enc<'a> {
     /// An encoder writing from `buf[0]`, which is the payload start (CDR) or the struct start (C).
     pub fn new(buf: &'a mut [u8], layout: Layout) -> Self {
-        Self { buf, pos: 0, layout }
+        Self {
+            buf,
+            pos: 0,
+            layout,
+        }
     }
     /// Bytes written (or needed) so far.
     pub fn pos(&self) -> usize {
@@ -96,7 +100,11 @@ pub struct Dec<'a> {
 impl<'a> Dec<'a> {
     /// A decoder over a payload whose size was already checked to be sufficient.
     pub fn new(payload: &'a [u8], little_endian: bool) -> Self {
-        Self { buf: payload, pos: 0, little_endian }
+        Self {
+            buf: payload,
+            pos: 0,
+            little_endian,
+        }
     }
     fn take<const N: usize>(&mut self) -> [u8; N] {
         self.pos = self.pos.next_multiple_of(N.max(1));
@@ -142,7 +150,11 @@ pub trait Encode: Sized {
 pub fn write_cdr<T: Encode>(v: &T, out: &mut [u8]) -> Result<usize, DeployError> {
     let needed = 4 + T::CDR_PAYLOAD_SIZE;
     if out.len() < needed {
-        return Err(DeployError::BufferTooSmall { type_name: T::TYPE_NAME, needed, got: out.len() });
+        return Err(DeployError::BufferTooSmall {
+            type_name: T::TYPE_NAME,
+            needed,
+            got: out.len(),
+        });
     }
     out[..4].copy_from_slice(&CDR_LE_HEADER);
     let mut e = Enc::new(&mut out[4..needed], Layout::Cdr);
@@ -163,12 +175,21 @@ pub fn to_cdr<T: Encode>(v: &T) -> Vec<u8> {
 pub fn from_cdr<T: Encode>(bytes: &[u8]) -> Result<T, DeployError> {
     let needed = 4 + T::CDR_PAYLOAD_SIZE;
     if bytes.len() < needed {
-        return Err(DeployError::CdrTooShort { type_name: T::TYPE_NAME, needed, got: bytes.len() });
+        return Err(DeployError::CdrTooShort {
+            type_name: T::TYPE_NAME,
+            needed,
+            got: bytes.len(),
+        });
     }
     let little_endian = match [bytes[0], bytes[1]] {
         [0x00, 0x01] => true,
         [0x00, 0x00] => false,
-        found => return Err(DeployError::CdrEncapsulation { type_name: T::TYPE_NAME, found }),
+        found => {
+            return Err(DeployError::CdrEncapsulation {
+                type_name: T::TYPE_NAME,
+                found,
+            })
+        }
     };
     Ok(T::decode(&mut Dec::new(&bytes[4..needed], little_endian)))
 }
@@ -179,7 +200,11 @@ pub fn from_cdr<T: Encode>(bytes: &[u8]) -> Result<T, DeployError> {
 pub fn write_cdr_payload<T: Encode>(v: &T, out: &mut [u8]) -> Result<usize, DeployError> {
     let needed = T::CDR_PAYLOAD_SIZE;
     if out.len() < needed {
-        return Err(DeployError::BufferTooSmall { type_name: T::TYPE_NAME, needed, got: out.len() });
+        return Err(DeployError::BufferTooSmall {
+            type_name: T::TYPE_NAME,
+            needed,
+            got: out.len(),
+        });
     }
     let mut e = Enc::new(&mut out[..needed], Layout::Cdr);
     v.encode(&mut e);
@@ -193,7 +218,11 @@ pub fn from_cdr_payload<T: Encode>(payload: &[u8], little_endian: bool) -> Resul
     let needed = T::CDR_PAYLOAD_SIZE;
     if payload.len() < needed {
         // Report the size with the header, as `from_cdr` does.
-        return Err(DeployError::CdrTooShort { type_name: T::TYPE_NAME, needed: needed + 4, got: payload.len() + 4 });
+        return Err(DeployError::CdrTooShort {
+            type_name: T::TYPE_NAME,
+            needed: needed + 4,
+            got: payload.len() + 4,
+        });
     }
     Ok(T::decode(&mut Dec::new(&payload[..needed], little_endian)))
 }

@@ -23,7 +23,9 @@ pub struct MonotonicClock {
 
 impl MonotonicClock {
     pub fn new() -> Self {
-        Self { start: Instant::now() }
+        Self {
+            start: Instant::now(),
+        }
     }
 }
 
@@ -54,7 +56,8 @@ impl ManualClock {
         self.nanos.store(t.as_nanos() as u64, Ordering::Relaxed);
     }
     pub fn advance(&self, dt: Duration) {
-        self.nanos.fetch_add(dt.as_nanos() as u64, Ordering::Relaxed);
+        self.nanos
+            .fetch_add(dt.as_nanos() as u64, Ordering::Relaxed);
     }
 }
 
@@ -78,7 +81,12 @@ pub struct Pacer {
 impl Pacer {
     /// A pacer with `period` > 0 and `max_lag` = 5 periods.
     pub fn new(period: Duration) -> Self {
-        Self { period, max_lag: period * 5, next: None, overruns: 0 }
+        Self {
+            period,
+            max_lag: period * 5,
+            next: None,
+            overruns: 0,
+        }
     }
     /// Tick period.
     pub fn period(&self) -> Duration {

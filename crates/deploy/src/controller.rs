@@ -23,7 +23,15 @@ pub struct Controller<T: Transport, C: Clock> {
 
 impl<T: Transport, C: Clock> Controller<T, C> {
     pub fn new(fsm: Fsm, transport: T, clock: C) -> Self {
-        Self { fsm, transport, clock, state: LowState::default(), poll_errors: 0, published: 0, withheld: 0 }
+        Self {
+            fsm,
+            transport,
+            clock,
+            state: LowState::default(),
+            poll_errors: 0,
+            published: 0,
+            withheld: 0,
+        }
     }
 
     /// The last state received (all zero before the first).
@@ -55,7 +63,11 @@ impl<T: Transport, C: Clock> Controller<T, C> {
     /// Nothing is published until the FSM has taken in a valid state ([`Fsm::has_valid_state`]):
     /// a command needs the robot's `mode_machine`, and a robot that has not been heard from is
     /// not commanded (counted in [`Controller::withheld`]).
-    pub fn step(&mut self, input: Option<Input>, policy: Option<&[f32]>) -> Result<Mode, DeployError> {
+    pub fn step(
+        &mut self,
+        input: Option<Input>,
+        policy: Option<&[f32]>,
+    ) -> Result<Mode, DeployError> {
         let now = self.clock.now();
         let fresh = match self.transport.poll_state(&mut self.state) {
             Ok(f) => f,
@@ -64,7 +76,8 @@ impl<T: Transport, C: Clock> Controller<T, C> {
                 false
             }
         };
-        self.fsm.set_other_publishers(self.transport.other_publishers());
+        self.fsm
+            .set_other_publishers(self.transport.other_publishers());
         if let Some(i) = input {
             self.fsm.input(i);
         }

@@ -15,7 +15,11 @@ const TABLE: [u32; 256] = {
         let mut c = (i as u32) << 24;
         let mut k = 0;
         while k < 8 {
-            c = if c & 0x8000_0000 != 0 { (c << 1) ^ 0x04C1_1DB7 } else { c << 1 };
+            c = if c & 0x8000_0000 != 0 {
+                (c << 1) ^ 0x04C1_1DB7
+            } else {
+                c << 1
+            };
             k += 1;
         }
         t[i] = c;
@@ -40,7 +44,11 @@ pub fn crc32_core(words: impl IntoIterator<Item = u32>) -> u32 {
 pub fn sdk_crc(c_bytes: &[u8]) -> u32 {
     debug_assert!(c_bytes.len().is_multiple_of(4) && !c_bytes.is_empty());
     let n = c_bytes.len() / 4 - 1;
-    crc32_core(c_bytes[..4 * n].chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])))
+    crc32_core(
+        c_bytes[..4 * n]
+            .chunks_exact(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])),
+    )
 }
 
 #[cfg(test)]
@@ -53,7 +61,11 @@ mod tests {
         for &data in words {
             let mut xbit = 1u32 << 31;
             for _ in 0..32 {
-                crc = if crc & 0x8000_0000 != 0 { (crc << 1) ^ 0x04C1_1DB7 } else { crc << 1 };
+                crc = if crc & 0x8000_0000 != 0 {
+                    (crc << 1) ^ 0x04C1_1DB7
+                } else {
+                    crc << 1
+                };
                 if data & xbit != 0 {
                     crc ^= 0x04C1_1DB7;
                 }
@@ -75,7 +87,11 @@ mod tests {
             })
             .collect();
         for n in [0, 1, 2, 7, 250, 300] {
-            assert_eq!(crc32_core(words[..n].iter().copied()), crc32_core_bitwise(&words[..n]), "n={n}");
+            assert_eq!(
+                crc32_core(words[..n].iter().copied()),
+                crc32_core_bitwise(&words[..n]),
+                "n={n}"
+            );
         }
     }
 

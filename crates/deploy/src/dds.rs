@@ -47,20 +47,22 @@ use std::marker::PhantomData;
 use std::net::IpAddr;
 use std::time::Duration;
 
-use rustdds::no_key::{DataReader, DataWriter, Decode, DefaultDecoder, DeserializerAdapter, SerializerAdapter};
+use rustdds::no_key::{
+    DataReader, DataWriter, Decode, DefaultDecoder, DeserializerAdapter, SerializerAdapter,
+};
 use rustdds::policy::{Durability, History, Reliability};
 use rustdds::{
-    DomainParticipant, DomainParticipantBuilder, QosPolicies, QosPolicyBuilder, RTPSEntity, RepresentationIdentifier,
-    TopicKind,
+    DomainParticipant, DomainParticipantBuilder, QosPolicies, QosPolicyBuilder, RTPSEntity,
+    RepresentationIdentifier, TopicKind,
 };
 
 use crate::cdr::{self, Encode};
 
-/// The rustdds version this module is built on, for callers that need its types.
-pub use rustdds;
 use crate::hg::{LowCmd, LowState};
 use crate::transport::{Delivery, RobotTransport, Transport, TOPIC_LOWCMD, TOPIC_LOWSTATE};
 use crate::DeployError;
+/// The rustdds version this module is built on, for callers that need its types.
+pub use rustdds;
 
 /// Which local network interfaces the participant uses.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -79,9 +81,10 @@ impl NetworkSelect {
     pub fn resolve(&self) -> Result<Option<Vec<IpAddr>>, DeployError> {
         match self {
             NetworkSelect::All => Ok(None),
-            NetworkSelect::Addresses(a) if a.is_empty() => {
-                Err(DeployError::Config { field: "network", reason: "empty address list".into() })
-            }
+            NetworkSelect::Addresses(a) if a.is_empty() => Err(DeployError::Config {
+                field: "network",
+                reason: "empty address list".into(),
+            }),
             NetworkSelect::Addresses(a) => Ok(Some(a.clone())),
             NetworkSelect::Interface(name) => {
                 let ifaces = netdev::get_interfaces();
@@ -146,16 +149,26 @@ impl DdsConfig {
     /// A config on `domain_id` using only the loopback interface (127.0.0.1); for same-host
     /// simulation and tests.
     pub fn loopback(domain_id: u16) -> Self {
-        Self { domain_id, network: NetworkSelect::Addresses(vec![IpAddr::from([127, 0, 0, 1])]), ..Self::default() }
+        Self {
+            domain_id,
+            network: NetworkSelect::Addresses(vec![IpAddr::from([127, 0, 0, 1])]),
+            ..Self::default()
+        }
     }
 
     /// Checks ranges; the error names the field.
     pub fn validate(&self) -> Result<(), DeployError> {
         if self.domain_id > 232 {
-            return Err(DeployError::Config { field: "domain_id", reason: format!("must be ≤ 232, got {}", self.domain_id) });
+            return Err(DeployError::Config {
+                field: "domain_id",
+                reason: format!("must be ≤ 232, got {}", self.domain_id),
+            });
         }
         if self.discovery_scan_polls == 0 {
-            return Err(DeployError::Config { field: "discovery_scan_polls", reason: "must be ≥ 1".into() });
+            return Err(DeployError::Config {
+                field: "discovery_scan_polls",
+                reason: "must be ≥ 1".into(),
+            });
         }
         Ok(())
     }
@@ -163,7 +176,9 @@ impl DdsConfig {
     /// Writer QoS: RELIABLE, KEEP_LAST 1, VOLATILE.
     pub fn writer_qos(&self) -> QosPolicies {
         QosPolicyBuilder::new()
-            .reliability(Reliability::Reliable { max_blocking_time: self.max_blocking_time.into() })
+            .reliability(Reliability::Reliable {
+                max_blocking_time: self.max_blocking_time.into(),
+            })
             .history(History::KeepLast { depth: 1 })
             .durability(Durability::Volatile)
             .build()
@@ -173,7 +188,9 @@ impl DdsConfig {
     /// VOLATILE.
     pub fn reader_qos(&self) -> QosPolicies {
         let reliability = if self.reliable_reader {
-            Reliability::Reliable { max_blocking_time: self.max_blocking_time.into() }
+            Reliability::Reliable {
+                max_blocking_time: self.max_blocking_time.into(),
+            }
         } else {
             Reliability::BestEffort
         };
@@ -210,7 +227,10 @@ impl<D: Encode> SerializerAdapter<D> for HgCdrAdapter<D> {
     }
 }
 
-const HG_ENCODINGS: [RepresentationIdentifier; 2] = [RepresentationIdentifier::CDR_LE, RepresentationIdentifier::CDR_BE];
+const HG_ENCODINGS: [RepresentationIdentifier; 2] = [
+    RepresentationIdentifier::CDR_LE,
+    RepresentationIdentifier::CDR_BE,
+];
 
 impl<D: Encode> DeserializerAdapter<D> for HgCdrAdapter<D> {
     type Error = DeployError;
@@ -225,12 +245,19 @@ impl<D: Encode> DeserializerAdapter<D> for HgCdrAdapter<D> {
 
 impl<'de, D: Encode> Decode<'de, D> for HgCdrDecoder<D> {
     type Error = DeployError;
-    fn decode_bytes(self, input_bytes: &'de [u8], encoding: RepresentationIdentifier) -> Result<D, DeployError> {
+    fn decode_bytes(
+        self,
+        input_bytes: &'de [u8],
+        encoding: RepresentationIdentifier,
+    ) -> Result<D, DeployError> {
         let little_endian = match encoding {
             RepresentationIdentifier::CDR_LE => true,
             RepresentationIdentifier::CDR_BE => false,
             other => {
-                return Err(DeployError::CdrEncapsulation { type_name: D::TYPE_NAME, found: other.to_bytes() });
+                return Err(DeployError::CdrEncapsulation {
+                    type_name: D::TYPE_NAME,
+                    found: other.to_bytes(),
+                });
             }
         };
         cdr::from_cdr_payload(input_bytes, little_endian)
@@ -294,24 +321,43 @@ impl RobotSideTransport {
 impl<Out: Encode + 'static, In: Encode + 'static> DdsEndpoint<Out, In> {
     /// Joins the domain and creates the writer (on `out_topic`, type [`Encode::TYPE_NAME`] of
     /// `Out`) and the reader (on `in_topic`). Both topics key-less.
-    pub fn new(cfg: &DdsConfig, out_topic: &'static str, in_topic: &'static str) -> Result<Self, DeployError> {
+    pub fn new(
+        cfg: &DdsConfig,
+        out_topic: &'static str,
+        in_topic: &'static str,
+    ) -> Result<Self, DeployError> {
         cfg.validate()?;
         let mut b = DomainParticipantBuilder::new(cfg.domain_id);
         if let Some(addrs) = cfg.network.resolve()? {
             b = b.with_only_networks(addrs);
         }
-        let participant = b.build().map_err(|e| dds_err("create participant")(format!("{e:?}")))?;
+        let participant = b
+            .build()
+            .map_err(|e| dds_err("create participant")(format!("{e:?}")))?;
         let wq = cfg.writer_qos();
         let rq = cfg.reader_qos();
         let t_out = participant
-            .create_topic(out_topic.to_string(), Out::TYPE_NAME.to_string(), &wq, TopicKind::NoKey)
+            .create_topic(
+                out_topic.to_string(),
+                Out::TYPE_NAME.to_string(),
+                &wq,
+                TopicKind::NoKey,
+            )
             .map_err(|e| dds_err("create topic")(format!("{out_topic}: {e:?}")))?;
         let t_in = participant
-            .create_topic(in_topic.to_string(), In::TYPE_NAME.to_string(), &rq, TopicKind::NoKey)
+            .create_topic(
+                in_topic.to_string(),
+                In::TYPE_NAME.to_string(),
+                &rq,
+                TopicKind::NoKey,
+            )
             .map_err(|e| dds_err("create topic")(format!("{in_topic}: {e:?}")))?;
-        let publisher = participant.create_publisher(&wq).map_err(|e| dds_err("create publisher")(format!("{e:?}")))?;
-        let subscriber =
-            participant.create_subscriber(&rq).map_err(|e| dds_err("create subscriber")(format!("{e:?}")))?;
+        let publisher = participant
+            .create_publisher(&wq)
+            .map_err(|e| dds_err("create publisher")(format!("{e:?}")))?;
+        let subscriber = participant
+            .create_subscriber(&rq)
+            .map_err(|e| dds_err("create subscriber")(format!("{e:?}")))?;
         let writer = publisher
             .create_datawriter_no_key::<Out, HgCdrAdapter<Out>>(&t_out, Some(wq))
             .map_err(|e| dds_err("create writer")(format!("{out_topic}: {e:?}")))?;
@@ -338,7 +384,9 @@ impl<Out: Encode + 'static, In: Encode + 'static> DdsEndpoint<Out, In> {
     where
         Out: Copy,
     {
-        self.writer.write(*v, None).map_err(|e| dds_err("write")(format!("{}: {e}", self.out_topic)))?;
+        self.writer
+            .write(*v, None)
+            .map_err(|e| dds_err("write")(format!("{}: {e}", self.out_topic)))?;
         self.published += 1;
         Ok(())
     }
@@ -379,7 +427,8 @@ impl<Out: Encode + 'static, In: Encode + 'static> DdsEndpoint<Out, In> {
             .discovered_writers()
             .iter()
             .filter(|w| {
-                w.publication_topic_data.topic_name == self.out_topic && w.writer_proxy.remote_writer_guid.prefix != own
+                w.publication_topic_data.topic_name == self.out_topic
+                    && w.writer_proxy.remote_writer_guid.prefix != own
             })
             .count();
     }
@@ -397,7 +446,8 @@ impl<Out: Encode + 'static, In: Encode + 'static> DdsEndpoint<Out, In> {
             .discovered_writers()
             .iter()
             .filter(|w| {
-                w.publication_topic_data.topic_name == self.in_topic && w.writer_proxy.remote_writer_guid.prefix != own
+                w.publication_topic_data.topic_name == self.in_topic
+                    && w.writer_proxy.remote_writer_guid.prefix != own
             })
             .count()
     }
@@ -436,7 +486,10 @@ impl<Out: Encode + 'static, In: Encode + 'static> DdsEndpoint<Out, In> {
         let (mut readers, mut reliable) = (0, 0);
         for r in self.participant.discovered_readers() {
             let t = &r.subscription_topic_data;
-            if t.topic_name() != self.out_topic || t.type_name() != Out::TYPE_NAME || r.reader_proxy.remote_reader_guid.prefix == own {
+            if t.topic_name() != self.out_topic
+                || t.type_name() != Out::TYPE_NAME
+                || r.reader_proxy.remote_reader_guid.prefix == own
+            {
                 continue;
             }
             readers += 1;
@@ -444,9 +497,17 @@ impl<Out: Encode + 'static, In: Encode + 'static> DdsEndpoint<Out, In> {
                 reliable += 1;
             }
         }
-        let wait = if readers > 0 && reliable == readers { max_wait } else { Duration::ZERO };
+        let wait = if readers > 0 && reliable == readers {
+            max_wait
+        } else {
+            Duration::ZERO
+        };
         let acknowledged = self.writer.wait_for_acknowledgments(wait).unwrap_or(false);
-        Delivery { readers, reliable, acknowledged }
+        Delivery {
+            readers,
+            reliable,
+            acknowledged,
+        }
     }
 
     /// DDS domain id.

@@ -9,13 +9,24 @@
 pub enum DeployError {
     /// A CDR sample is shorter than its type needs.
     #[error("{type_name}: CDR sample too short: need {needed} bytes (with the 4-byte encapsulation header), got {got}")]
-    CdrTooShort { type_name: &'static str, needed: usize, got: usize },
+    CdrTooShort {
+        type_name: &'static str,
+        needed: usize,
+        got: usize,
+    },
     /// The encapsulation header is not plain CDR (XCDR1) little- or big-endian.
     #[error("{type_name}: unsupported CDR encapsulation id {found:02x?}: expected [00, 01] (CDR_LE) or [00, 00] (CDR_BE)")]
-    CdrEncapsulation { type_name: &'static str, found: [u8; 2] },
+    CdrEncapsulation {
+        type_name: &'static str,
+        found: [u8; 2],
+    },
     /// An output buffer cannot hold the serialized sample.
     #[error("{type_name}: output buffer too small: need {needed} bytes, got {got}")]
-    BufferTooSmall { type_name: &'static str, needed: usize, got: usize },
+    BufferTooSmall {
+        type_name: &'static str,
+        needed: usize,
+        got: usize,
+    },
     /// A configuration value is out of its valid range.
     #[error("deploy config: field `{field}`: {reason}")]
     Config { field: &'static str, reason: String },

@@ -133,9 +133,10 @@ impl Input {
     }
     /// The input to act on in `mode` among the [`REMOTE_BINDINGS`] that fire on these edges.
     pub fn from_remote(edges: &ButtonEdges, mode: Mode) -> Option<Input> {
-        REMOTE_BINDINGS.iter().filter(|(combo, _)| edges.fired(*combo)).fold(None, |best, &(_, i)| {
-            Input::pick(best, Some(i), mode)
-        })
+        REMOTE_BINDINGS
+            .iter()
+            .filter(|(combo, _)| edges.fired(*combo))
+            .fold(None, |best, &(_, i)| Input::pick(best, Some(i), mode))
     }
 }
 
@@ -264,18 +265,30 @@ impl FsmConfig {
             return bad("state_timeout", "must be > 0".into());
         }
         if !(self.tilt_limit_rad > 0.0 && self.tilt_limit_rad <= std::f32::consts::PI) {
-            return bad("tilt_limit_rad", format!("must be in (0, π], got {}", self.tilt_limit_rad));
+            return bad(
+                "tilt_limit_rad",
+                format!("must be in (0, π], got {}", self.tilt_limit_rad),
+            );
         }
         if !(self.damping_kd.is_finite() && self.damping_kd >= 0.0) {
-            return bad("damping_kd", format!("must be finite and ≥ 0, got {}", self.damping_kd));
+            return bad(
+                "damping_kd",
+                format!("must be finite and ≥ 0, got {}", self.damping_kd),
+            );
         }
         for j in 0..NUM_JOINTS {
             let (lo, hi) = self.joint_limits[j];
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                return bad("joint_limits", format!("joint {j}: need finite lo < hi, got ({lo}, {hi})"));
+                return bad(
+                    "joint_limits",
+                    format!("joint {j}: need finite lo < hi, got ({lo}, {hi})"),
+                );
             }
             if !(lo..=hi).contains(&self.default_pos[j]) {
-                return bad("default_pos", format!("joint {j}: {} outside [{lo}, {hi}]", self.default_pos[j]));
+                return bad(
+                    "default_pos",
+                    format!("joint {j}: {} outside [{lo}, {hi}]", self.default_pos[j]),
+                );
             }
             for (field, v) in [("kp", self.kp[j]), ("kd", self.kd[j])] {
                 if !(v.is_finite() && v >= 0.0) {
@@ -307,7 +320,11 @@ pub fn projected_gravity(q: [f32; 4]) -> Option<[f32; 3]> {
     if !(n2.is_finite() && n2 > 1e-12) {
         return None;
     }
-    Some([-2.0 * (x * z - w * y) / n2, -2.0 * (y * z + w * x) / n2, -(w * w - x * x - y * y + z * z) / n2])
+    Some([
+        -2.0 * (x * z - w * y) / n2,
+        -2.0 * (y * z + w * x) / n2,
+        -(w * w - x * x - y * y + z * z) / n2,
+    ])
 }
 
 /// The deploy FSM. Owns one preallocated [`LowCmd`] that [`Fsm::tick`] rewrites.
@@ -418,13 +435,22 @@ impl Fsm {
     ///   output this tick (the previous targets are held). Used only in RunPolicy.
     ///
     /// Returns the command to publish (CRC set). Allocates nothing.
-    pub fn tick(&mut self, now: Duration, state: Option<&LowState>, policy: Option<&[f32]>) -> &LowCmd {
+    pub fn tick(
+        &mut self,
+        now: Duration,
+        state: Option<&LowState>,
+        policy: Option<&[f32]>,
+    ) -> &LowCmd {
         self.stats.ticks += 1;
         let remote = match state {
-            Some(s) => self.ingest(now, s).and_then(|e| Input::from_remote(&e, self.mode)),
+            Some(s) => self
+                .ingest(now, s)
+                .and_then(|e| Input::from_remote(&e, self.mode)),
             None => None,
         };
-        let fresh = self.last_valid.is_some_and(|t| now.saturating_sub(t) <= self.cfg.state_timeout);
+        let fresh = self
+            .last_valid
+            .is_some_and(|t| now.saturating_sub(t) <= self.cfg.state_timeout);
         if let Some(i) = Input::pick(self.pending.take(), remote, self.mode) {
             self.apply(i, now, fresh);
         }
@@ -445,13 +471,16 @@ impl Fsm {
             }
         }
         if self.mode == Mode::MoveToDefault {
-            let s = (now.saturating_sub(self.move_t0).as_secs_f32() / self.cfg.move_duration.as_secs_f32()).min(1.0);
+            let s = (now.saturating_sub(self.move_t0).as_secs_f32()
+                / self.cfg.move_duration.as_secs_f32())
+            .min(1.0);
             let s = match self.cfg.interpolation {
                 Interpolation::Linear => s,
                 Interpolation::Cosine => 0.5 * (1.0 - (std::f32::consts::PI * s).cos()),
             };
             for j in 0..NUM_JOINTS {
-                self.target[j] = self.move_from[j] + (self.cfg.default_pos[j] - self.move_from[j]) * s;
+                self.target[j] =
+                    self.move_from[j] + (self.cfg.default_pos[j] - self.move_from[j]) * s;
             }
             if now.saturating_sub(self.move_t0) >= self.cfg.move_duration {
                 self.target = self.cfg.default_pos;
@@ -475,7 +504,10 @@ impl Fsm {
         }
         self.quat = s.imu_state.quaternion;
         self.mode_machine = s.mode_machine;
-        Some(self.edges.update(RemoteState::decode(&s.wireless_remote).buttons))
+        Some(
+            self.edges
+                .update(RemoteState::decode(&s.wireless_remote).buttons),
+        )
     }
 
     fn tipped(&self) -> bool {
@@ -526,7 +558,10 @@ impl Fsm {
         self.cmd.mode_pr = cfg.mode_pr;
         self.cmd.mode_machine = self.mode_machine;
         for (i, m) in self.cmd.motor_cmd.iter_mut().enumerate() {
-            *m = MotorCmd { mode: MOTOR_MODE_ENABLE, ..MotorCmd::ZERO };
+            *m = MotorCmd {
+                mode: MOTOR_MODE_ENABLE,
+                ..MotorCmd::ZERO
+            };
             if i >= NUM_JOINTS {
                 continue;
             }

@@ -126,7 +126,15 @@ pub struct LowState {
 }
 
 impl MotorCmd {
-    pub const ZERO: Self = Self { mode: 0, q: 0.0, dq: 0.0, tau: 0.0, kp: 0.0, kd: 0.0, reserve: 0 };
+    pub const ZERO: Self = Self {
+        mode: 0,
+        q: 0.0,
+        dq: 0.0,
+        tau: 0.0,
+        kp: 0.0,
+        kd: 0.0,
+        reserve: 0,
+    };
 }
 impl MotorState {
     pub const ZERO: Self = Self {
@@ -143,14 +151,25 @@ impl MotorState {
     };
 }
 impl ImuState {
-    pub const ZERO: Self =
-        Self { quaternion: [0.0; 4], gyroscope: [0.0; 3], accelerometer: [0.0; 3], rpy: [0.0; 3], temperature: 0 };
+    pub const ZERO: Self = Self {
+        quaternion: [0.0; 4],
+        gyroscope: [0.0; 3],
+        accelerometer: [0.0; 3],
+        rpy: [0.0; 3],
+        temperature: 0,
+    };
 }
 
 impl Default for LowCmd {
     /// All zero (mode 0 on every motor, CRC 0 — not a valid CRC).
     fn default() -> Self {
-        Self { mode_pr: 0, mode_machine: 0, motor_cmd: [MotorCmd::ZERO; NUM_MOTORS], reserve: [0; 4], crc: 0 }
+        Self {
+            mode_pr: 0,
+            mode_machine: 0,
+            motor_cmd: [MotorCmd::ZERO; NUM_MOTORS],
+            reserve: [0; 4],
+            crc: 0,
+        }
     }
 }
 impl Default for LowState {
@@ -184,7 +203,15 @@ impl Encode for MotorCmd {
         e.end_struct();
     }
     fn decode(d: &mut Dec<'_>) -> Self {
-        Self { mode: d.u8(), q: d.f32(), dq: d.f32(), tau: d.f32(), kp: d.f32(), kd: d.f32(), reserve: d.u32() }
+        Self {
+            mode: d.u8(),
+            q: d.f32(),
+            dq: d.f32(),
+            tau: d.f32(),
+            kp: d.f32(),
+            kd: d.f32(),
+            reserve: d.u32(),
+        }
     }
 }
 
@@ -223,7 +250,12 @@ impl Encode for ImuState {
     const C_SIZE: usize = 56;
     fn encode(&self, e: &mut Enc<'_>) {
         e.begin_struct();
-        let floats = self.quaternion.iter().chain(&self.gyroscope).chain(&self.accelerometer).chain(&self.rpy);
+        let floats = self
+            .quaternion
+            .iter()
+            .chain(&self.gyroscope)
+            .chain(&self.accelerometer)
+            .chain(&self.rpy);
         for &v in floats {
             e.f32(v);
         }
@@ -232,7 +264,13 @@ impl Encode for ImuState {
     }
     fn decode(d: &mut Dec<'_>) -> Self {
         let mut s = Self::ZERO;
-        for v in s.quaternion.iter_mut().chain(&mut s.gyroscope).chain(&mut s.accelerometer).chain(&mut s.rpy) {
+        for v in s
+            .quaternion
+            .iter_mut()
+            .chain(&mut s.gyroscope)
+            .chain(&mut s.accelerometer)
+            .chain(&mut s.rpy)
+        {
             *v = d.f32();
         }
         s.temperature = d.i16();
@@ -253,7 +291,12 @@ impl Encode for MotorState {
         e.i16(self.temperature[0]);
         e.i16(self.temperature[1]);
         e.f32(self.vol);
-        for &v in self.sensor.iter().chain([self.motorstate].iter()).chain(&self.reserve) {
+        for &v in self
+            .sensor
+            .iter()
+            .chain([self.motorstate].iter())
+            .chain(&self.reserve)
+        {
             e.u32(v);
         }
         e.end_struct();
@@ -383,10 +426,22 @@ mod tests {
 
     /// A command with every field distinct and non-zero.
     fn sample_cmd() -> LowCmd {
-        let mut c = LowCmd { mode_pr: 1, mode_machine: 5, ..Default::default() };
+        let mut c = LowCmd {
+            mode_pr: 1,
+            mode_machine: 5,
+            ..Default::default()
+        };
         for (k, m) in c.motor_cmd.iter_mut().enumerate() {
             let f = k as f32;
-            *m = MotorCmd { mode: k as u8 + 1, q: f + 0.1, dq: -f, tau: 0.5 * f, kp: 100.0 + f, kd: 2.0 + f, reserve: 7 * k as u32 };
+            *m = MotorCmd {
+                mode: k as u8 + 1,
+                q: f + 0.1,
+                dq: -f,
+                tau: 0.5 * f,
+                kp: 100.0 + f,
+                kd: 2.0 + f,
+                reserve: 7 * k as u32,
+            };
         }
         c.reserve = [1, 2, 3, 4];
         c.set_crc();
@@ -394,7 +449,13 @@ mod tests {
     }
 
     fn sample_state() -> LowState {
-        let mut s = LowState { version: [3, 4], mode_pr: 0, mode_machine: 5, tick: 123_456, ..Default::default() };
+        let mut s = LowState {
+            version: [3, 4],
+            mode_pr: 0,
+            mode_machine: 5,
+            tick: 123_456,
+            ..Default::default()
+        };
         s.imu_state = ImuState {
             quaternion: [0.9, 0.1, -0.2, 0.3],
             gyroscope: [0.01, 0.02, 0.03],
@@ -434,7 +495,9 @@ mod tests {
         assert_eq!(ImuState::ZERO.to_cdr().len(), 4 + 54);
         // The encoders' own byte counts equal the declared sizes in both layouts.
         let mut big = [0u8; 4096];
-        for (layout, cmd_n, state_n) in [(cdr::Layout::Cdr, 1000, 2088), (cdr::Layout::C, 1004, 2092)] {
+        for (layout, cmd_n, state_n) in
+            [(cdr::Layout::Cdr, 1000, 2088), (cdr::Layout::C, 1004, 2092)]
+        {
             let mut e = Enc::new(&mut big, layout);
             sample_cmd().encode(&mut e);
             e.end_struct();
@@ -468,49 +531,104 @@ mod tests {
         let p = &b[4..]; // offsets are relative to the payload
         assert_eq!((p[0], p[1]), (1, 5));
         assert_eq!(p[2], 1, "motor_cmd[0].mode at 2");
-        assert_eq!(f32::from_le_bytes(p[4..8].try_into().unwrap()), 0.1, "motor_cmd[0].q at 4");
+        assert_eq!(
+            f32::from_le_bytes(p[4..8].try_into().unwrap()),
+            0.1,
+            "motor_cmd[0].q at 4"
+        );
         for k in 1..NUM_MOTORS {
             assert_eq!(p[28 * k], k as u8 + 1, "motor_cmd[{k}].mode at 28k");
         }
-        assert_eq!(u32::from_le_bytes(p[980..984].try_into().unwrap()), 1, "reserve at 980");
-        assert_eq!(u32::from_le_bytes(p[996..1000].try_into().unwrap()), c.crc, "crc at 996");
+        assert_eq!(
+            u32::from_le_bytes(p[980..984].try_into().unwrap()),
+            1,
+            "reserve at 980"
+        );
+        assert_eq!(
+            u32::from_le_bytes(p[996..1000].try_into().unwrap()),
+            c.crc,
+            "crc at 996"
+        );
 
         let s = sample_state();
         let b = s.to_cdr();
         let p = &b[4..];
-        assert_eq!(u32::from_le_bytes(p[12..16].try_into().unwrap()), 123_456, "tick at 12");
-        assert_eq!(f32::from_le_bytes(p[16..20].try_into().unwrap()), 0.9, "imu quaternion at 16");
-        assert_eq!(i16::from_le_bytes(p[68..70].try_into().unwrap()), -12, "imu temperature at 68..70");
-        assert_eq!(f32::from_le_bytes(p[72..76].try_into().unwrap()), 0.0, "motor_state[0].q at 72");
+        assert_eq!(
+            u32::from_le_bytes(p[12..16].try_into().unwrap()),
+            123_456,
+            "tick at 12"
+        );
+        assert_eq!(
+            f32::from_le_bytes(p[16..20].try_into().unwrap()),
+            0.9,
+            "imu quaternion at 16"
+        );
+        assert_eq!(
+            i16::from_le_bytes(p[68..70].try_into().unwrap()),
+            -12,
+            "imu temperature at 68..70"
+        );
+        assert_eq!(
+            f32::from_le_bytes(p[72..76].try_into().unwrap()),
+            0.0,
+            "motor_state[0].q at 72"
+        );
         for k in 1..NUM_MOTORS {
             assert_eq!(p[68 + 56 * k], k as u8, "motor_state[{k}].mode at 68+56k");
-            assert_eq!(f32::from_le_bytes(p[72 + 56 * k..76 + 56 * k].try_into().unwrap()), 0.01 * k as f32);
+            assert_eq!(
+                f32::from_le_bytes(p[72 + 56 * k..76 + 56 * k].try_into().unwrap()),
+                0.01 * k as f32
+            );
         }
         assert_eq!(p[2028], 200, "wireless_remote at 2028");
-        assert_eq!(u32::from_le_bytes(p[2084..2088].try_into().unwrap()), s.crc, "crc at 2084");
+        assert_eq!(
+            u32::from_le_bytes(p[2084..2088].try_into().unwrap()),
+            s.crc,
+            "crc at 2084"
+        );
     }
 
     #[test]
     fn c_layout_offsets_match_the_note() {
         let c = sample_cmd();
         let b = c.c_layout();
-        assert_eq!((b[0], b[1], b[2], b[3]), (1, 5, 0, 0), "2 pad bytes after mode_machine");
+        assert_eq!(
+            (b[0], b[1], b[2], b[3]),
+            (1, 5, 0, 0),
+            "2 pad bytes after mode_machine"
+        );
         for k in 0..NUM_MOTORS {
             assert_eq!(b[4 + 28 * k], k as u8 + 1, "motor_cmd[{k}].mode at 4+28k");
         }
-        assert_eq!(u32::from_le_bytes(b[984..988].try_into().unwrap()), 1, "reserve at 984");
-        assert_eq!(u32::from_le_bytes(b[1000..1004].try_into().unwrap()), c.crc, "crc at 1000");
+        assert_eq!(
+            u32::from_le_bytes(b[984..988].try_into().unwrap()),
+            1,
+            "reserve at 984"
+        );
+        assert_eq!(
+            u32::from_le_bytes(b[1000..1004].try_into().unwrap()),
+            c.crc,
+            "crc at 1000"
+        );
 
         let s = sample_state();
         let b = s.c_layout();
-        assert_eq!(f32::from_le_bytes(b[16..20].try_into().unwrap()), 0.9, "imu at 16");
+        assert_eq!(
+            f32::from_le_bytes(b[16..20].try_into().unwrap()),
+            0.9,
+            "imu at 16"
+        );
         assert_eq!(i16::from_le_bytes(b[68..70].try_into().unwrap()), -12);
         assert_eq!((b[70], b[71]), (0, 0), "2 pad bytes after imu temperature");
         for k in 0..NUM_MOTORS {
             assert_eq!(b[72 + 56 * k], k as u8, "motor_state[{k}].mode at 72+56k");
         }
         assert_eq!(b[2032], 200, "wireless_remote at 2032");
-        assert_eq!(u32::from_le_bytes(b[2088..2092].try_into().unwrap()), s.crc, "crc at 2088");
+        assert_eq!(
+            u32::from_le_bytes(b[2088..2092].try_into().unwrap()),
+            s.crc,
+            "crc at 2088"
+        );
     }
 
     #[test]
@@ -518,7 +636,10 @@ mod tests {
         assert_eq!(LowCmd::default().compute_crc(), 0xfe17_2f9f);
         assert_eq!(LowState::default().compute_crc(), 0xd64b_b04a);
         // The crc field itself is not covered.
-        let mut c = LowCmd { crc: 0xdead_beef, ..Default::default() };
+        let mut c = LowCmd {
+            crc: 0xdead_beef,
+            ..Default::default()
+        };
         assert_eq!(c.compute_crc(), 0xfe17_2f9f);
         c.set_crc();
         assert_eq!(c.crc, 0xfe17_2f9f);
@@ -534,7 +655,10 @@ mod tests {
         assert!(s.crc_valid());
         s.wireless_remote[39] ^= 1; // the last covered bytes before `reserve`
         assert!(!s.crc_valid());
-        assert!(!LowState::default().crc_valid(), "crc 0 is not the CRC of the zero state");
+        assert!(
+            !LowState::default().crc_valid(),
+            "crc 0 is not the CRC of the zero state"
+        );
         let mut c = sample_cmd();
         let before = c.crc;
         c.reserve[3] = 99; // last covered word
@@ -544,7 +668,11 @@ mod tests {
     #[test]
     fn cdr_big_endian_and_errors() {
         // Build a CDR_BE sample by byte-swapping every primitive of the LE payload: re-encode by hand.
-        let i = ImuState { quaternion: [1.0, 2.0, 3.0, 4.0], temperature: -3, ..ImuState::ZERO };
+        let i = ImuState {
+            quaternion: [1.0, 2.0, 3.0, 4.0],
+            temperature: -3,
+            ..ImuState::ZERO
+        };
         let le = i.to_cdr();
         let mut be = vec![0x00, 0x00, 0x00, 0x00];
         for w in le[4..56].chunks_exact(4) {
@@ -555,7 +683,11 @@ mod tests {
 
         let b = sample_cmd().to_cdr();
         match LowCmd::from_cdr(&b[..1003]) {
-            Err(DeployError::CdrTooShort { needed: 1004, got: 1003, .. }) => {}
+            Err(DeployError::CdrTooShort {
+                needed: 1004,
+                got: 1003,
+                ..
+            }) => {}
             other => panic!("{other:?}"),
         }
         let mut bad = b.clone();
@@ -563,6 +695,9 @@ mod tests {
         let e = LowCmd::from_cdr(&bad).unwrap_err();
         assert!(e.to_string().contains("LowCmd_"), "{e}");
         let mut small = [0u8; 100];
-        assert!(matches!(sample_cmd().write_cdr(&mut small), Err(DeployError::BufferTooSmall { needed: 1004, .. })));
+        assert!(matches!(
+            sample_cmd().write_cdr(&mut small),
+            Err(DeployError::BufferTooSmall { needed: 1004, .. })
+        ));
     }
 }

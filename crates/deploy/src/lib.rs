@@ -32,10 +32,10 @@
 pub mod artifact;
 pub mod cdr;
 pub mod clock;
-#[cfg(feature = "dds")]
-pub mod dds;
 pub mod controller;
 pub mod crc;
+#[cfg(feature = "dds")]
+pub mod dds;
 pub mod error;
 pub mod fsm;
 pub mod hg;
@@ -47,18 +47,20 @@ pub mod runtime;
 pub mod student;
 pub mod transport;
 
+pub use artifact::{ArtifactError, PolicyArtifact, PolicyContract};
 pub use clock::{Clock, ManualClock, MonotonicClock, Pacer};
 pub use controller::Controller;
 pub use error::DeployError;
 pub use fsm::{DampReason, Fsm, FsmConfig, Input, Interpolation, Mode, Refusal};
 pub use hg::{ImuState, LowCmd, LowState, MotorCmd, MotorState, NUM_MOTORS};
 pub use remote::{ButtonEdges, Buttons, EdgeDetector, RemoteState};
-pub use runner::{run_deploy, DeployStats, RunConfig, StopReport, TickInfo};
-pub use artifact::{ArtifactError, PolicyArtifact, PolicyContract};
-pub use runtime::{PolicyRuntime, RobotState};
 #[cfg(feature = "dds")]
 pub use runner::run_deploy_dds;
-pub use transport::{loopback, Delivery, LoopbackRobot, LoopbackTransport, RobotTransport, Transport};
+pub use runner::{run_deploy, DeployStats, RunConfig, StopReport, TickInfo};
+pub use runtime::{PolicyRuntime, RobotState};
+pub use transport::{
+    loopback, Delivery, LoopbackRobot, LoopbackTransport, RobotTransport, Transport,
+};
 
 #[cfg(feature = "dds")]
 pub use dds::{DdsConfig, DdsEndpoint, DdsTransport, NetworkSelect, RobotSideTransport};

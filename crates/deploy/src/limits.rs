@@ -24,24 +24,36 @@ mod tests {
         let lim = joint_limits_rad();
         for j in 0..NUM_JOINTS {
             let (lo, hi) = lim[j];
-            assert!(lo < hi && (lo..=hi).contains(&DEFAULT_JOINT_POS[j]), "{}", JOINT_NAMES[j]);
+            assert!(
+                lo < hi && (lo..=hi).contains(&DEFAULT_JOINT_POS[j]),
+                "{}",
+                JOINT_NAMES[j]
+            );
         }
     }
 
     /// Cross-check against the reference MJCF when the shared assets are present (skipped otherwise).
     #[test]
     fn table_matches_the_reference_mjcf() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/assets/reference/g1-mjlab/g1.xml");
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../../shared/assets/reference/g1-mjlab/g1.xml"
+        );
         let Ok(xml) = std::fs::read_to_string(path) else {
             eprintln!("skipped: {path} not present");
             return;
         };
         let lim = joint_limits_rad();
         for (j, name) in JOINT_NAMES.iter().enumerate() {
-            let at = xml.find(&format!("<joint name=\"{name}\"")).unwrap_or_else(|| panic!("{name} not in {path}"));
+            let at = xml
+                .find(&format!("<joint name=\"{name}\""))
+                .unwrap_or_else(|| panic!("{name} not in {path}"));
             let tag = &xml[at..at + xml[at..].find('>').unwrap()];
             let r = &tag[tag.find("range=\"").unwrap() + 7..];
-            let r: Vec<f64> = r[..r.find('"').unwrap()].split_whitespace().map(|v| v.parse().unwrap()).collect();
+            let r: Vec<f64> = r[..r.find('"').unwrap()]
+                .split_whitespace()
+                .map(|v| v.parse().unwrap())
+                .collect();
             assert_eq!((r[0], r[1]), lim[j], "{name}");
         }
     }

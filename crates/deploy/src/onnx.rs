@@ -184,13 +184,20 @@ fn node(op: &str, name: &str, inputs: &[&str], output: &str, attrs: &[(&str, Att
 
 /// [`haic_core::fs::write_atomic`] with the error as an [`ArtifactError`] naming `path`.
 fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ArtifactError> {
-    haic_core::fs::write_atomic(path, bytes).map_err(|source| ArtifactError::Io { file: path.display().to_string(), source })
+    haic_core::fs::write_atomic(path, bytes).map_err(|source| ArtifactError::Io {
+        file: path.display().to_string(),
+        source,
+    })
 }
 
 /// The ONNX model bytes of `a`'s actor with its normalizer (and, for a student, its world model:
 /// [`student_onnx_bytes`]).
 pub fn policy_onnx_bytes(a: &PolicyArtifact) -> Vec<u8> {
-    let norm = a.norm.as_ref().zip(a.contract.normalizer.as_ref()).map(|(n, spec)| (n, spec.eps, spec.clip));
+    let norm = a
+        .norm
+        .as_ref()
+        .zip(a.contract.normalizer.as_ref())
+        .map(|(n, spec)| (n, spec.eps, spec.clip));
     let contract = serde_json::to_string(&a.contract).expect("the contract serializes");
     if let Some(st) = &a.student {
         return student_onnx_bytes(&a.actor, st, norm, &contract);
@@ -218,13 +225,31 @@ impl Graph {
         let std: Vec<f32> = n.var().iter().map(|&v| (v.sqrt() + eps) as f32).collect();
         self.inits.push(tensor("obs_mean", &[dim], &mean));
         self.inits.push(tensor("obs_std", &[dim], &std));
-        self.nodes.push(node("Sub", "norm_sub", &[x, "obs_mean"], "obs_centered", &[]));
-        self.nodes.push(node("Div", "norm_div", &["obs_centered", "obs_std"], "obs_normalized", &[]));
+        self.nodes.push(node(
+            "Sub",
+            "norm_sub",
+            &[x, "obs_mean"],
+            "obs_centered",
+            &[],
+        ));
+        self.nodes.push(node(
+            "Div",
+            "norm_div",
+            &["obs_centered", "obs_std"],
+            "obs_normalized",
+            &[],
+        ));
         let mut x = "obs_normalized".to_string();
         if let Some(c) = clip {
             self.inits.push(tensor("obs_clip_min", &[], &[-c]));
             self.inits.push(tensor("obs_clip_max", &[], &[c]));
-            self.nodes.push(node("Clip", "norm_clip", &[&x, "obs_clip_min", "obs_clip_max"], "obs_clipped", &[]));
+            self.nodes.push(node(
+                "Clip",
+                "norm_clip",
+                &[&x, "obs_clip_min", "obs_clip_max"],
+                "obs_clipped",
+                &[],
+            ));
             x = "obs_clipped".into();
         }
         x
@@ -237,20 +262,44 @@ impl Graph {
         let v = &mlp.params.values;
         let mut x = x.to_string();
         for (i, l) in layers.iter().enumerate() {
-            let (wn, bn) = (format!("{tensors}.{i}.weight"), format!("{tensors}.{i}.bias"));
-            self.inits.push(tensor(&wn, &[l.out_dim, l.in_dim], l.weight(v)));
+            let (wn, bn) = (
+                format!("{tensors}.{i}.weight"),
+                format!("{tensors}.{i}.bias"),
+            );
+            self.inits
+                .push(tensor(&wn, &[l.out_dim, l.in_dim], l.weight(v)));
             self.inits.push(tensor(&bn, &[l.out_dim], l.bias(v)));
             let last = i + 1 == layers.len();
             let pre = match (last, l.activation) {
                 (true, Activation::Identity) => out.to_string(),
                 _ => format!("{nodes}layer{i}_linear"),
             };
-            self.nodes.push(node("Gemm", &format!("{nodes}layer{i}_gemm"), &[&x, &wn, &bn], &pre, &[("alpha", Attr::F(1.0)), ("beta", Attr::F(1.0)), ("transB", Attr::I(1))]));
+            self.nodes.push(node(
+                "Gemm",
+                &format!("{nodes}layer{i}_gemm"),
+                &[&x, &wn, &bn],
+                &pre,
+                &[
+                    ("alpha", Attr::F(1.0)),
+                    ("beta", Attr::F(1.0)),
+                    ("transB", Attr::I(1)),
+                ],
+            ));
             x = match l.activation {
                 Activation::Identity => pre,
                 Activation::Elu => {
-                    let o = if last { out.to_string() } else { format!("{nodes}layer{i}_elu") };
-                    self.nodes.push(node("Elu", &format!("{nodes}layer{i}_act"), &[&pre], &o, &[("alpha", Attr::F(1.0))]));
+                    let o = if last {
+                        out.to_string()
+                    } else {
+                        format!("{nodes}layer{i}_elu")
+                    };
+                    self.nodes.push(node(
+                        "Elu",
+                        &format!("{nodes}layer{i}_act"),
+                        &[&pre],
+                        &o,
+                        &[("alpha", Attr::F(1.0))],
+                    ));
                     o
                 }
             };
@@ -260,31 +309,90 @@ impl Graph {
     /// Columns `[from, to)` of the `[1, ·]` value `x` (`Slice`, opset 13: starts, ends and axes
     /// as int64 initializers) into `out`.
     fn slice_cols(&mut self, x: &str, from: usize, to: usize, out: &str) {
-        let (s, e, a) = (format!("{out}_starts"), format!("{out}_ends"), format!("{out}_axes"));
+        let (s, e, a) = (
+            format!("{out}_starts"),
+            format!("{out}_ends"),
+            format!("{out}_axes"),
+        );
         self.inits.push(tensor_i64(&s, &[from as i64]));
         self.inits.push(tensor_i64(&e, &[to as i64]));
         self.inits.push(tensor_i64(&a, &[1]));
-        self.nodes.push(node("Slice", &format!("{out}_slice"), &[x, &s, &e, &a], out, &[]));
+        self.nodes.push(node(
+            "Slice",
+            &format!("{out}_slice"),
+            &[x, &s, &e, &a],
+            out,
+            &[],
+        ));
     }
 
     /// `[1, 1]`: the L2 norm of the `[1, 3]` value `x`, at least `eps` (`Max` with a scalar).
     fn norm3(&mut self, x: &str, out: &str) {
-        self.nodes.push(node("Mul", &format!("{out}_sq"), &[x, x], &format!("{out}_sq"), &[]));
-        self.nodes.push(node("ReduceSum", &format!("{out}_sum"), &[&format!("{out}_sq"), "axes_1"], &format!("{out}_sum"), &[("keepdims", Attr::I(1))]));
-        self.nodes.push(node("Sqrt", &format!("{out}_sqrt"), &[&format!("{out}_sum")], &format!("{out}_sqrt"), &[]));
-        self.nodes.push(node("Max", &format!("{out}_max"), &[&format!("{out}_sqrt"), "norm_eps"], out, &[]));
+        self.nodes.push(node(
+            "Mul",
+            &format!("{out}_sq"),
+            &[x, x],
+            &format!("{out}_sq"),
+            &[],
+        ));
+        self.nodes.push(node(
+            "ReduceSum",
+            &format!("{out}_sum"),
+            &[&format!("{out}_sq"), "axes_1"],
+            &format!("{out}_sum"),
+            &[("keepdims", Attr::I(1))],
+        ));
+        self.nodes.push(node(
+            "Sqrt",
+            &format!("{out}_sqrt"),
+            &[&format!("{out}_sum")],
+            &format!("{out}_sqrt"),
+            &[],
+        ));
+        self.nodes.push(node(
+            "Max",
+            &format!("{out}_max"),
+            &[&format!("{out}_sqrt"), "norm_eps"],
+            out,
+            &[],
+        ));
     }
 
     /// `out = a·b − c·d` of four `[1, 1]` values.
     fn cross_term(&mut self, [a, b, c, d]: [&str; 4], out: &str) {
-        self.nodes.push(node("Mul", &format!("{out}_ab"), &[a, b], &format!("{out}_ab"), &[]));
-        self.nodes.push(node("Mul", &format!("{out}_cd"), &[c, d], &format!("{out}_cd"), &[]));
-        self.nodes.push(node("Sub", &format!("{out}_sub"), &[&format!("{out}_ab"), &format!("{out}_cd")], out, &[]));
+        self.nodes.push(node(
+            "Mul",
+            &format!("{out}_ab"),
+            &[a, b],
+            &format!("{out}_ab"),
+            &[],
+        ));
+        self.nodes.push(node(
+            "Mul",
+            &format!("{out}_cd"),
+            &[c, d],
+            &format!("{out}_cd"),
+            &[],
+        ));
+        self.nodes.push(node(
+            "Sub",
+            &format!("{out}_sub"),
+            &[&format!("{out}_ab"), &format!("{out}_cd")],
+            out,
+            &[],
+        ));
     }
 
     /// The projected cloud `[1, 384]` of object `o` (prefix `pre`) from the `[1, 21·O]` state:
     /// `R̂` from entries `3..9` (Gram–Schmidt or raw, `haic_core::rot6`), `P'` = `P·[b₁; b₂; b₃] + p̂`.
-    fn projection(&mut self, state: &str, o: usize, points: &[f32], form: haic_core::rot6::RotationForm, pre: &str) -> String {
+    fn projection(
+        &mut self,
+        state: &str,
+        o: usize,
+        points: &[f32],
+        form: haic_core::rot6::RotationForm,
+        pre: &str,
+    ) -> String {
         let base = o * OBJECT_STATE_DIM;
         let v = |n: &str| format!("{pre}{n}");
         self.slice_cols(state, base, base + 3, &v("p"));
@@ -294,13 +402,44 @@ impl Graph {
             haic_core::rot6::RotationForm::Raw => (v("a1"), v("a2")),
             haic_core::rot6::RotationForm::GramSchmidt => {
                 self.norm3(&v("a1"), &v("n1"));
-                self.nodes.push(node("Div", &v("b1_div"), &[&v("a1"), &v("n1")], &v("b1"), &[]));
-                self.nodes.push(node("Mul", &v("c_mul"), &[&v("b1"), &v("a2")], &v("c_prod"), &[]));
-                self.nodes.push(node("ReduceSum", &v("c_sum"), &[&v("c_prod"), "axes_1"], &v("c"), &[("keepdims", Attr::I(1))]));
-                self.nodes.push(node("Mul", &v("cb1"), &[&v("c"), &v("b1")], &v("cb1"), &[]));
-                self.nodes.push(node("Sub", &v("u2_sub"), &[&v("a2"), &v("cb1")], &v("u2"), &[]));
+                self.nodes.push(node(
+                    "Div",
+                    &v("b1_div"),
+                    &[&v("a1"), &v("n1")],
+                    &v("b1"),
+                    &[],
+                ));
+                self.nodes.push(node(
+                    "Mul",
+                    &v("c_mul"),
+                    &[&v("b1"), &v("a2")],
+                    &v("c_prod"),
+                    &[],
+                ));
+                self.nodes.push(node(
+                    "ReduceSum",
+                    &v("c_sum"),
+                    &[&v("c_prod"), "axes_1"],
+                    &v("c"),
+                    &[("keepdims", Attr::I(1))],
+                ));
+                self.nodes
+                    .push(node("Mul", &v("cb1"), &[&v("c"), &v("b1")], &v("cb1"), &[]));
+                self.nodes.push(node(
+                    "Sub",
+                    &v("u2_sub"),
+                    &[&v("a2"), &v("cb1")],
+                    &v("u2"),
+                    &[],
+                ));
                 self.norm3(&v("u2"), &v("n2"));
-                self.nodes.push(node("Div", &v("b2_div"), &[&v("u2"), &v("n2")], &v("b2"), &[]));
+                self.nodes.push(node(
+                    "Div",
+                    &v("b2_div"),
+                    &[&v("u2"), &v("n2")],
+                    &v("b2"),
+                    &[],
+                ));
                 (v("b1"), v("b2"))
             }
         };
@@ -310,16 +449,50 @@ impl Graph {
             }
         }
         // b₃ = b₁ × b₂, component by component.
-        let (e, f) = (|c: &str| v(&format!("x1{c}")), |c: &str| v(&format!("x2{c}")));
+        let (e, f) = (
+            |c: &str| v(&format!("x1{c}")),
+            |c: &str| v(&format!("x2{c}")),
+        );
         self.cross_term([&e("y"), &f("z"), &e("z"), &f("y")], &v("b3x"));
         self.cross_term([&e("z"), &f("x"), &e("x"), &f("z")], &v("b3y"));
         self.cross_term([&e("x"), &f("y"), &e("y"), &f("x")], &v("b3z"));
-        self.nodes.push(node("Concat", &v("b3_cat"), &[&v("b3x"), &v("b3y"), &v("b3z")], &v("b3"), &[("axis", Attr::I(1))]));
-        self.nodes.push(node("Concat", &v("m_cat"), &[&b1, &b2, &v("b3")], &v("m"), &[("axis", Attr::I(0))]));
-        self.inits.push(tensor(&v("points"), &[POINTS_PER_OBJECT, 3], points));
-        self.nodes.push(node("MatMul", &v("rot"), &[&v("points"), &v("m")], &v("rotated"), &[]));
-        self.nodes.push(node("Add", &v("shift"), &[&v("rotated"), &v("p")], &v("moved"), &[]));
-        self.nodes.push(node("Reshape", &v("flat"), &[&v("moved"), "shape_1_384"], &v("projected"), &[]));
+        self.nodes.push(node(
+            "Concat",
+            &v("b3_cat"),
+            &[&v("b3x"), &v("b3y"), &v("b3z")],
+            &v("b3"),
+            &[("axis", Attr::I(1))],
+        ));
+        self.nodes.push(node(
+            "Concat",
+            &v("m_cat"),
+            &[&b1, &b2, &v("b3")],
+            &v("m"),
+            &[("axis", Attr::I(0))],
+        ));
+        self.inits
+            .push(tensor(&v("points"), &[POINTS_PER_OBJECT, 3], points));
+        self.nodes.push(node(
+            "MatMul",
+            &v("rot"),
+            &[&v("points"), &v("m")],
+            &v("rotated"),
+            &[],
+        ));
+        self.nodes.push(node(
+            "Add",
+            &v("shift"),
+            &[&v("rotated"), &v("p")],
+            &v("moved"),
+            &[],
+        ));
+        self.nodes.push(node(
+            "Reshape",
+            &v("flat"),
+            &[&v("moved"), "shape_1_384"],
+            &v("projected"),
+            &[],
+        ));
         v("projected")
     }
 
@@ -342,7 +515,10 @@ impl Graph {
         m.int(1, IR_VERSION);
         m.str(2, "haic");
         m.str(3, env!("CARGO_PKG_VERSION"));
-        m.str(6, "HAIC policy for the Unitree G1 (29 DoF); contract in metadata `haic_contract`");
+        m.str(
+            6,
+            "HAIC policy for the Unitree G1 (29 DoF); contract in metadata `haic_contract`",
+        );
         m.msg(7, g);
         let mut opset = Msg::default();
         opset.str(1, "");
@@ -359,7 +535,12 @@ impl Graph {
 /// The ONNX model bytes of any actor MLP with an optional input normalizer `(stats, eps, clip)`
 /// ((x − mean)/(std + eps), clipped): `obs [1, in] → actions [1, out]`. `contract` is stored in
 /// the model's metadata under `haic_contract`.
-pub fn mlp_onnx_bytes(actor: &haic_nn::Mlp, norm: Option<OnnxNorm<'_>>, doc: &str, contract: &str) -> Vec<u8> {
+pub fn mlp_onnx_bytes(
+    actor: &haic_nn::Mlp,
+    norm: Option<OnnxNorm<'_>>,
+    doc: &str,
+    contract: &str,
+) -> Vec<u8> {
     let dim = actor.in_dim();
     let mut g = Graph::default();
     let x = g.normalizer(INPUT_NAME, dim, norm);
@@ -376,21 +557,53 @@ pub fn mlp_onnx_bytes(actor: &haic_nn::Mlp, norm: Option<OnnxNorm<'_>>, doc: &st
 /// # Panics
 /// If the widths do not fit together (`actor.in_dim() != split + L`) or the normalizer's width
 /// is not `split + Q`.
-pub fn encoded_mlp_onnx_bytes(actor: &haic_nn::Mlp, encoder: &haic_nn::Mlp, split: usize, norm: Option<OnnxNorm<'_>>, doc: &str, contract: &str) -> Vec<u8> {
+pub fn encoded_mlp_onnx_bytes(
+    actor: &haic_nn::Mlp,
+    encoder: &haic_nn::Mlp,
+    split: usize,
+    norm: Option<OnnxNorm<'_>>,
+    doc: &str,
+    contract: &str,
+) -> Vec<u8> {
     let (q, l) = (encoder.in_dim(), encoder.out_dim());
     let dim = split + q;
-    assert_eq!(actor.in_dim(), split + l, "encoded_mlp_onnx_bytes: the actor must read {split} + {l} features");
+    assert_eq!(
+        actor.in_dim(),
+        split + l,
+        "encoded_mlp_onnx_bytes: the actor must read {split} + {l} features"
+    );
     if let Some((n, ..)) = norm {
-        assert_eq!(n.dim(), dim, "encoded_mlp_onnx_bytes: the normalizer must cover {dim} features");
+        assert_eq!(
+            n.dim(),
+            dim,
+            "encoded_mlp_onnx_bytes: the normalizer must cover {dim} features"
+        );
     }
     let mut g = Graph::default();
     let x = g.normalizer(INPUT_NAME, dim, norm);
     g.slice_cols(&x, 0, split, "obs_policy");
     g.slice_cols(&x, split, dim, "obs_privileged");
-    g.mlp(encoder, "priv_encoder", "priv_encoder_", "obs_privileged", PRIV_FEATURE_NAME);
-    g.nodes.push(node("Concat", "actor_input_concat", &["obs_policy", PRIV_FEATURE_NAME], "actor_input", &[("axis", Attr::I(1))]));
+    g.mlp(
+        encoder,
+        "priv_encoder",
+        "priv_encoder_",
+        "obs_privileged",
+        PRIV_FEATURE_NAME,
+    );
+    g.nodes.push(node(
+        "Concat",
+        "actor_input_concat",
+        &["obs_policy", PRIV_FEATURE_NAME],
+        "actor_input",
+        &[("axis", Attr::I(1))],
+    ));
     g.mlp(actor, "actor", "", "actor_input", OUTPUT_NAME);
-    g.model(doc, dim, &[(OUTPUT_NAME, actor.out_dim()), (PRIV_FEATURE_NAME, l)], contract)
+    g.model(
+        doc,
+        dim,
+        &[(OUTPUT_NAME, actor.out_dim()), (PRIV_FEATURE_NAME, l)],
+        contract,
+    )
 }
 
 /// Output of a student's model: the object adapter's state estimate `[1, 21·O]`.
@@ -411,38 +624,92 @@ pub const OBJECT_STATE_NAME: &str = "object_state";
 ///
 /// # Panics
 /// If the networks' widths do not fit the spec (the artifact's validation checks them).
-pub fn student_onnx_bytes(actor: &haic_nn::Mlp, st: &crate::student::StudentNet, norm: Option<OnnxNorm<'_>>, contract: &str) -> Vec<u8> {
+pub fn student_onnx_bytes(
+    actor: &haic_nn::Mlp,
+    st: &crate::student::StudentNet,
+    norm: Option<OnnxNorm<'_>>,
+    contract: &str,
+) -> Vec<u8> {
     let spec = &st.spec;
     let p = st.object.in_dim();
-    assert_eq!(actor.in_dim(), p + spec.latent_dim, "student_onnx_bytes: actor input");
+    assert_eq!(
+        actor.in_dim(),
+        p + spec.latent_dim,
+        "student_onnx_bytes: actor input"
+    );
     let mut g = Graph::default();
     let x = g.normalizer(INPUT_NAME, p, norm);
-    g.mlp(&st.object, "student.object", "object_", &x, OBJECT_STATE_NAME);
+    g.mlp(
+        &st.object,
+        "student.object",
+        "object_",
+        &x,
+        OBJECT_STATE_NAME,
+    );
     g.inits.push(tensor_i64("axes_1", &[1]));
-    g.inits.push(tensor("norm_eps", &[], &[haic_core::rot6::NORM_EPS as f32]));
-    g.inits.push(tensor_i64("shape_1_384", &[1, PROJECTED_DIM as i64]));
+    g.inits
+        .push(tensor("norm_eps", &[], &[haic_core::rot6::NORM_EPS as f32]));
+    g.inits
+        .push(tensor_i64("shape_1_384", &[1, PROJECTED_DIM as i64]));
     let mut parts = vec![x.clone()];
     let k = spec.state_entries;
     for o in 0..spec.num_objects {
         if k > 0 {
             let name = format!("object{o}_state_in");
-            g.slice_cols(OBJECT_STATE_NAME, o * OBJECT_STATE_DIM, o * OBJECT_STATE_DIM + k, &name);
+            g.slice_cols(
+                OBJECT_STATE_NAME,
+                o * OBJECT_STATE_DIM,
+                o * OBJECT_STATE_DIM + k,
+                &name,
+            );
             parts.push(name);
         }
     }
     if spec.points {
         for o in 0..spec.num_objects {
             let pts = &st.points[o * PROJECTED_DIM..(o + 1) * PROJECTED_DIM];
-            parts.push(g.projection(OBJECT_STATE_NAME, o, pts, spec.rotation, &format!("object{o}_")));
+            parts.push(g.projection(
+                OBJECT_STATE_NAME,
+                o,
+                pts,
+                spec.rotation,
+                &format!("object{o}_"),
+            ));
         }
     }
     let refs: Vec<&str> = parts.iter().map(|s| s.as_str()).collect();
-    g.nodes.push(node("Concat", "privilege_input_concat", &refs, "privilege_input", &[("axis", Attr::I(1))]));
-    g.mlp(&st.privilege, "student.privilege", "privilege_", "privilege_input", "latent");
-    g.nodes.push(node("Concat", "actor_input_concat", &[&x, "latent"], "actor_input", &[("axis", Attr::I(1))]));
+    g.nodes.push(node(
+        "Concat",
+        "privilege_input_concat",
+        &refs,
+        "privilege_input",
+        &[("axis", Attr::I(1))],
+    ));
+    g.mlp(
+        &st.privilege,
+        "student.privilege",
+        "privilege_",
+        "privilege_input",
+        "latent",
+    );
+    g.nodes.push(node(
+        "Concat",
+        "actor_input_concat",
+        &[&x, "latent"],
+        "actor_input",
+        &[("axis", Attr::I(1))],
+    ));
     g.mlp(actor, "actor", "", "actor_input", OUTPUT_NAME);
     let doc = "HAIC student: normalized `policy` observation -> world model (object adapter, projection, privilege adapter) -> actor -> mean action (23 joints, haic_core::robot::ACTION_JOINTS order)";
-    g.model(doc, p, &[(OUTPUT_NAME, actor.out_dim()), (OBJECT_STATE_NAME, st.object.out_dim())], contract)
+    g.model(
+        doc,
+        p,
+        &[
+            (OUTPUT_NAME, actor.out_dim()),
+            (OBJECT_STATE_NAME, st.object.out_dim()),
+        ],
+        contract,
+    )
 }
 
 /// How the ONNX model is fed (the `onnx` block of `policy.json`).
@@ -477,14 +744,29 @@ pub struct OnnxSidecar<'a> {
 /// `json`) and the reference table as `.npy` (`<stem>.reference.npy` `[T, dim]` and
 /// `<stem>.reference_static.npy`), so that an ONNX consumer has the whole observation;
 /// `runtime_artifact` names the `.haic` file in the JSON. Returns the JSON's path.
-pub fn export_onnx(a: &PolicyArtifact, onnx_path: &Path, runtime_artifact: Option<&Path>) -> Result<PathBuf, ArtifactError> {
+pub fn export_onnx(
+    a: &PolicyArtifact,
+    onnx_path: &Path,
+    runtime_artifact: Option<&Path>,
+) -> Result<PathBuf, ArtifactError> {
     write_file(onnx_path, &policy_onnx_bytes(a))?;
     let json_path = onnx_path.with_extension("json");
-    let name = |p: &Path| p.file_name().map_or(p.display().to_string(), |n| n.to_string_lossy().into_owned());
+    let name = |p: &Path| {
+        p.file_name().map_or(p.display().to_string(), |n| {
+            n.to_string_lossy().into_owned()
+        })
+    };
     let r = &a.reference;
-    let (table_path, static_path) = (onnx_path.with_extension("reference.npy"), onnx_path.with_extension("reference_static.npy"));
-    for (p, shape, data) in [(&table_path, vec![r.frames, r.dim], &r.table), (&static_path, vec![r.static_part.len()], &r.static_part)] {
-        let bytes = haic_core::npy::encode_npy(&haic_core::npy::NpyArray::from_f32(shape, data.clone()));
+    let (table_path, static_path) = (
+        onnx_path.with_extension("reference.npy"),
+        onnx_path.with_extension("reference_static.npy"),
+    );
+    for (p, shape, data) in [
+        (&table_path, vec![r.frames, r.dim], &r.table),
+        (&static_path, vec![r.static_part.len()], &r.static_part),
+    ] {
+        let bytes =
+            haic_core::npy::encode_npy(&haic_core::npy::NpyArray::from_f32(shape, data.clone()));
         write_file(p, &bytes)?;
     }
     let side = OnnxSidecar {

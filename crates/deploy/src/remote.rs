@@ -87,7 +87,13 @@ impl RemoteState {
     pub fn encode(&self) -> [u8; WIRELESS_REMOTE_LEN] {
         let mut b = [0u8; WIRELESS_REMOTE_LEN];
         b[2..4].copy_from_slice(&self.buttons.0.to_le_bytes());
-        for (o, v) in [(4, self.lx), (8, self.rx), (12, self.ry), (16, self.l2), (20, self.ly)] {
+        for (o, v) in [
+            (4, self.lx),
+            (8, self.rx),
+            (12, self.ry),
+            (16, self.l2),
+            (20, self.ly),
+        ] {
             b[o..o + 4].copy_from_slice(&v.to_le_bytes());
         }
         b
@@ -139,16 +145,32 @@ mod tests {
         raw[20..24].copy_from_slice(&(-1.0f32).to_le_bytes());
         let r = RemoteState::decode(&raw);
         assert_eq!(r.buttons, Buttons::START | Buttons::A | Buttons::LEFT);
-        assert_eq!((r.lx, r.rx, r.ry, r.l2, r.ly), (0.25, -0.5, 0.75, 1.0, -1.0));
+        assert_eq!(
+            (r.lx, r.rx, r.ry, r.l2, r.ly),
+            (0.25, -0.5, 0.75, 1.0, -1.0)
+        );
         assert_eq!(RemoteState::decode(&r.encode()), r);
     }
 
     #[test]
     fn bit_order_is_r1_l1_start_select_r2_l2_f1_f2_a_b_x_y_up_right_down_left() {
         let order = [
-            Buttons::R1, Buttons::L1, Buttons::START, Buttons::SELECT, Buttons::R2, Buttons::L2, Buttons::F1,
-            Buttons::F2, Buttons::A, Buttons::B, Buttons::X, Buttons::Y, Buttons::UP, Buttons::RIGHT,
-            Buttons::DOWN, Buttons::LEFT,
+            Buttons::R1,
+            Buttons::L1,
+            Buttons::START,
+            Buttons::SELECT,
+            Buttons::R2,
+            Buttons::L2,
+            Buttons::F1,
+            Buttons::F2,
+            Buttons::A,
+            Buttons::B,
+            Buttons::X,
+            Buttons::Y,
+            Buttons::UP,
+            Buttons::RIGHT,
+            Buttons::DOWN,
+            Buttons::LEFT,
         ];
         for (bit, b) in order.iter().enumerate() {
             assert_eq!(b.0, 1 << bit);
@@ -168,8 +190,12 @@ mod tests {
         // Combo: L2 held first, then B.
         let mut d = EdgeDetector::default();
         assert!(!d.update(Buttons::L2).fired(Buttons::L2 | Buttons::B));
-        assert!(d.update(Buttons::L2 | Buttons::B).fired(Buttons::L2 | Buttons::B));
-        assert!(!d.update(Buttons::L2 | Buttons::B).fired(Buttons::L2 | Buttons::B));
+        assert!(d
+            .update(Buttons::L2 | Buttons::B)
+            .fired(Buttons::L2 | Buttons::B));
+        assert!(!d
+            .update(Buttons::L2 | Buttons::B)
+            .fired(Buttons::L2 | Buttons::B));
         // B alone does not fire L2+B.
         let mut d = EdgeDetector::default();
         assert!(!d.update(Buttons::B).fired(Buttons::L2 | Buttons::B));

@@ -70,15 +70,24 @@ impl RunConfig {
     /// Checks ranges; the error names the field.
     pub fn validate(&self) -> Result<(), DeployError> {
         if self.control_period.is_zero() {
-            return Err(DeployError::Config { field: "control_period", reason: "must be > 0".into() });
+            return Err(DeployError::Config {
+                field: "control_period",
+                reason: "must be > 0".into(),
+            });
         }
         if self.policy_decimation == 0 {
-            return Err(DeployError::Config { field: "policy_decimation", reason: "must be ≥ 1".into() });
+            return Err(DeployError::Config {
+                field: "policy_decimation",
+                reason: "must be ≥ 1".into(),
+            });
         }
         if self.stop_damping_max < self.stop_damping_min {
             return Err(DeployError::Config {
                 field: "stop_damping_max",
-                reason: format!("{:?} is below stop_damping_min {:?}", self.stop_damping_max, self.stop_damping_min),
+                reason: format!(
+                    "{:?} is below stop_damping_min {:?}",
+                    self.stop_damping_max, self.stop_damping_min
+                ),
             });
         }
         Ok(())
@@ -86,7 +95,8 @@ impl RunConfig {
 
     /// Control ticks of the stop sequence: (minimum, maximum), each at least 1.
     pub fn stop_ticks(&self) -> (u64, u64) {
-        let ticks = |d: Duration| (d.as_nanos().div_ceil(self.control_period.as_nanos()) as u64).max(1);
+        let ticks =
+            |d: Duration| (d.as_nanos().div_ceil(self.control_period.as_nanos()) as u64).max(1);
         let min = ticks(self.stop_damping_min);
         (min, ticks(self.stop_damping_max).max(min))
     }
@@ -245,10 +255,13 @@ where
                 continue;
             }
             report.delivery = ctl.transport.delivery(Duration::ZERO);
-            let all_acknowledge = report.delivery.readers > 0 && report.delivery.reliable == report.delivery.readers;
+            let all_acknowledge =
+                report.delivery.readers > 0 && report.delivery.reliable == report.delivery.readers;
             if cfg.realtime && all_acknowledge && !report.delivery.acknowledged {
                 // Pausing stretches the sequence in time, so it is bounded in time here too.
-                let left = cfg.stop_damping_max.saturating_sub(ctl.clock.now().saturating_sub(t0));
+                let left = cfg
+                    .stop_damping_max
+                    .saturating_sub(ctl.clock.now().saturating_sub(t0));
                 if left.is_zero() {
                     break;
                 }
@@ -292,6 +305,10 @@ where
     I: FnMut(&TickInfo<'_>) -> Option<Input>,
 {
     let transport = crate::dds::DdsTransport::controller(dds)?;
-    let mut ctl = Controller::new(crate::fsm::Fsm::new(fsm)?, transport, crate::clock::MonotonicClock::new());
+    let mut ctl = Controller::new(
+        crate::fsm::Fsm::new(fsm)?,
+        transport,
+        crate::clock::MonotonicClock::new(),
+    );
     run_deploy(&mut ctl, cfg, policy, input, stop)
 }

@@ -28,9 +28,9 @@ use haic_core::robot::{ACTION_JOINTS, NUM_ACTIONS, NUM_JOINTS};
 use haic_nn::{FrozenMlp, RunningNorm};
 
 use crate::artifact::{ArtifactError, PolicyArtifact};
-use haic_core::contract::{ActionMapping, HISTORY_RING};
 use crate::fsm::FsmConfig;
 use crate::hg::LowState;
+use haic_core::contract::{ActionMapping, HISTORY_RING};
 
 /// The raw robot state the runtime needs (all in the canonical joint order).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,7 +47,12 @@ pub struct RobotState {
 
 impl Default for RobotState {
     fn default() -> Self {
-        Self { q: [0.0; NUM_JOINTS], dq: [0.0; NUM_JOINTS], imu_quat: [1.0, 0.0, 0.0, 0.0], gyro: [0.0; 3] }
+        Self {
+            q: [0.0; NUM_JOINTS],
+            dq: [0.0; NUM_JOINTS],
+            imu_quat: [1.0, 0.0, 0.0, 0.0],
+            gyro: [0.0; 3],
+        }
     }
 }
 
@@ -104,7 +109,12 @@ impl PolicyRuntime {
         let arr29 = |v: &[f64]| -> [f64; NUM_JOINTS] { std::array::from_fn(|j| v[j]) };
         let mut rt = Self {
             net: FrozenMlp::new(&a.actor),
-            student: a.student.as_ref().map(|st| (crate::student::StudentChain::new(st), vec![0.0; a.actor.in_dim()])),
+            student: a.student.as_ref().map(|st| {
+                (
+                    crate::student::StudentChain::new(st),
+                    vec![0.0; a.actor.in_dim()],
+                )
+            }),
             norm: a.norm.clone(),
             table: a.reference.table.clone(),
             ref_dim: a.reference.dim,
@@ -177,7 +187,11 @@ impl PolicyRuntime {
                 ActionMapping::DefaultOffset => self.default[j],
                 ActionMapping::Residual => state.q[j],
             };
-            self.targets[j] = if finite { base + self.scale[a] * self.action[a] as f64 } else { f64::NAN };
+            self.targets[j] = if finite {
+                base + self.scale[a] * self.action[a] as f64
+            } else {
+                f64::NAN
+            };
         }
         self.frame = (frame + 1).min(self.frames - 1);
         self.ticks += 1;
@@ -307,7 +321,10 @@ pub struct TickLatency {
 /// through the clip. Resets `rt` before and after.
 pub fn bench_ticks(rt: &mut PolicyRuntime, iters: usize) -> TickLatency {
     let iters = iters.max(1);
-    let mut st = RobotState { q: rt.default, ..RobotState::default() };
+    let mut st = RobotState {
+        q: rt.default,
+        ..RobotState::default()
+    };
     let mut times = vec![0f64; iters];
     let warm = iters / 10 + 10;
     rt.reset(0);
@@ -332,5 +349,11 @@ pub fn bench_ticks(rt: &mut PolicyRuntime, iters: usize) -> TickLatency {
     let mean_us = times.iter().sum::<f64>() / iters as f64;
     times.sort_by(|a, b| a.total_cmp(b));
     let q = |p: f64| times[((iters as f64 * p).ceil() as usize).clamp(1, iters) - 1];
-    TickLatency { iters, p50_us: q(0.50), p99_us: q(0.99), mean_us, max_us: times[iters - 1] }
+    TickLatency {
+        iters,
+        p50_us: q(0.50),
+        p99_us: q(0.99),
+        mean_us,
+        max_us: times[iters - 1],
+    }
 }

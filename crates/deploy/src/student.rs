@@ -18,7 +18,6 @@ use haic_core::rot6::{project_object, RotationForm};
 use haic_nn::{FrozenMlp, Mlp};
 use serde::{Deserialize, Serialize};
 
-
 /// The contract's description of a student's world model (`student` in the artifact's JSON).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -55,17 +54,36 @@ impl StudentSpec {
             return bad("num_objects", "≥ 1".into(), "0".into());
         }
         if ![0, 9, OBJECT_STATE_DIM].contains(&self.state_entries) {
-            return bad("state_entries", "0, 9 or 21".into(), self.state_entries.to_string());
+            return bad(
+                "state_entries",
+                "0, 9 or 21".into(),
+                self.state_entries.to_string(),
+            );
         }
-        let (o, l) = (self.object_sizes.as_slice(), self.privilege_sizes.as_slice());
+        let (o, l) = (
+            self.object_sizes.as_slice(),
+            self.privilege_sizes.as_slice(),
+        );
         if o.len() < 2 || o[0] != p || o[o.len() - 1] != OBJECT_STATE_DIM * self.num_objects {
-            return bad("object_sizes", format!("[{p}, …, {}]", OBJECT_STATE_DIM * self.num_objects), format!("{o:?}"));
+            return bad(
+                "object_sizes",
+                format!("[{p}, …, {}]", OBJECT_STATE_DIM * self.num_objects),
+                format!("{o:?}"),
+            );
         }
         if l.len() < 2 || l[0] != self.privilege_in(p) || l[l.len() - 1] != self.latent_dim {
-            return bad("privilege_sizes", format!("[{}, …, {}]", self.privilege_in(p), self.latent_dim), format!("{l:?}"));
+            return bad(
+                "privilege_sizes",
+                format!("[{}, …, {}]", self.privilege_in(p), self.latent_dim),
+                format!("{l:?}"),
+            );
         }
         if actor_in != p + self.latent_dim {
-            return bad("latent_dim", format!("actor input {actor_in} − policy {p}"), self.latent_dim.to_string());
+            return bad(
+                "latent_dim",
+                format!("actor input {actor_in} − policy {p}"),
+                self.latent_dim.to_string(),
+            );
         }
         Ok(())
     }
@@ -128,7 +146,12 @@ impl StudentChain {
             for j in 0..o {
                 let r = j * PROJECTED_DIM..(j + 1) * PROJECTED_DIM;
                 let s = &self.state[j * OBJECT_STATE_DIM..(j + 1) * OBJECT_STATE_DIM];
-                project_object(s, &self.points[r.clone()], self.spec.rotation, &mut self.proj[r]);
+                project_object(
+                    s,
+                    &self.points[r.clone()],
+                    self.spec.rotation,
+                    &mut self.proj[r],
+                );
             }
             let q = p + o * k;
             self.priv_in[q..].copy_from_slice(&self.proj);

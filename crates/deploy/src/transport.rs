@@ -47,11 +47,18 @@ impl std::fmt::Display for Delivery {
         let best_effort = self.readers - self.reliable;
         write!(f, "{} reader(s) of rt/lowcmd", self.readers)?;
         if self.reliable > 0 {
-            let state = if self.acknowledged { "acknowledged everything" } else { "not all acknowledged" };
+            let state = if self.acknowledged {
+                "acknowledged everything"
+            } else {
+                "not all acknowledged"
+            };
             write!(f, ", {} reliable: {state}", self.reliable)?;
         }
         if best_effort > 0 {
-            write!(f, ", {best_effort} best-effort (they never acknowledge; covered by repetition)")?;
+            write!(
+                f,
+                ", {best_effort} best-effort (they never acknowledge; covered by repetition)"
+            )?;
         }
         Ok(())
     }
@@ -118,7 +125,12 @@ pub fn loopback() -> (LoopbackTransport, LoopbackRobot) {
         state_new: false,
         other_publishers: 0,
     }));
-    (LoopbackTransport { shared: shared.clone() }, LoopbackRobot { shared, seen: 0 })
+    (
+        LoopbackTransport {
+            shared: shared.clone(),
+        },
+        LoopbackRobot { shared, seen: 0 },
+    )
 }
 
 impl Transport for LoopbackTransport {
@@ -143,7 +155,11 @@ impl Transport for LoopbackTransport {
     /// The loopback's one reader (the [`LoopbackRobot`] end) holds every command in its slot as
     /// soon as it is published: always delivered.
     fn delivery(&mut self, _max_wait: std::time::Duration) -> Delivery {
-        Delivery { readers: 1, reliable: 1, acknowledged: true }
+        Delivery {
+            readers: 1,
+            reliable: 1,
+            acknowledged: true,
+        }
     }
 }
 
@@ -151,7 +167,9 @@ impl LoopbackRobot {
     /// Publishes a state sample (replacing an unread one). The CRC is sent as given.
     pub fn send_state(&self, state: &LowState) {
         let mut s = lock(&self.shared);
-        state.write_cdr(&mut s.state).expect("buffer sized from the type");
+        state
+            .write_cdr(&mut s.state)
+            .expect("buffer sized from the type");
         s.state_new = true;
     }
     /// The last command received, decoded; `None` before the first.

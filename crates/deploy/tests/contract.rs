@@ -35,7 +35,9 @@ fn runtime_reproduces_the_env_observation_and_the_training_targets() {
     let cfg = haic_env::config::from_toml("contract_test.toml", NOISE_OFF).unwrap();
     assert_eq!(cfg.observation.noise_joint_pos, 0.0);
     assert!(!cfg.events.randomize && !cfg.events.push);
-    let clip = haic_env::spec::load_clip("default", &cfg.clip, &haic_env::spec::default_data_root()).unwrap();
+    let clip =
+        haic_env::spec::load_clip("default", &cfg.clip, &haic_env::spec::default_data_root())
+            .unwrap();
     let spec = Arc::new(TaskSpec::new("default", cfg, clip.clone()).unwrap());
     // What the artifact needs from the task: the adapter `haic export` uses.
     let desc = spec.task_description();
@@ -45,7 +47,13 @@ fn runtime_reproduces_the_env_observation_and_the_training_targets() {
 
     // A random actor and a normalizer with nonzero statistics.
     let mut rng = Rng::new(42);
-    let actor = Mlp::new(&[dim, 512, 256, 256, NUM_ACTIONS], Activation::Elu, Activation::Identity, &mut rng).unwrap();
+    let actor = Mlp::new(
+        &[dim, 512, 256, 256, NUM_ACTIONS],
+        Activation::Elu,
+        Activation::Identity,
+        &mut rng,
+    )
+    .unwrap();
     let mut normz = RunningNorm::new(dim).with_eps(1e-2).with_clip(Some(5.0));
     let mut v = VecEnv::new(spec.clone(), 1, 3, 1).unwrap();
     v.reset_all(Some(0));
@@ -59,7 +67,9 @@ fn runtime_reproduces_the_env_observation_and_the_training_targets() {
     }
     let artifact = PolicyArtifact::build(&desc, &clip, &actor, Some(&normz)).unwrap();
     // Through the file format, as on the robot.
-    let artifact = PolicyArtifact::from_checkpoint(&artifact.to_checkpoint().unwrap(), "contract.haic").unwrap();
+    let artifact =
+        PolicyArtifact::from_checkpoint(&artifact.to_checkpoint().unwrap(), "contract.haic")
+            .unwrap();
     let mut rt = PolicyRuntime::new(&artifact).unwrap();
     rt.reset(0);
 
@@ -72,7 +82,12 @@ fn runtime_reproduces_the_env_observation_and_the_training_targets() {
         let frame = v.envs_mut()[0].frame();
         let row = v.policy[..dim].to_vec();
         let (q, dq, imu_quat, gyro) = v.envs_mut()[0].raw_robot_state();
-        let st = RobotState { q, dq, imu_quat, gyro };
+        let st = RobotState {
+            q,
+            dq,
+            imu_quat,
+            gyro,
+        };
         assert_eq!(rt.frame(), frame, "runtime frame counter at step {step}");
         let targets = *rt.tick_next(&st);
         // The assembled observation is the env's row.
@@ -85,7 +100,11 @@ fn runtime_reproduces_the_env_observation_and_the_training_targets() {
                     i < off
                 })
             };
-            assert!(d <= 1e-5, "step {step} (frame {frame}) element {i} ({}): runtime {a} vs env {b}", term.unwrap().name);
+            assert!(
+                d <= 1e-5,
+                "step {step} (frame {frame}) element {i} ({}): runtime {a} vs env {b}",
+                term.unwrap().name
+            );
             worst_obs = worst_obs.max(d);
         }
         // The training side: normalize the env row, forward the same Mlp, map with ActionMap.
@@ -96,7 +115,12 @@ fn runtime_reproduces_the_env_observation_and_the_training_targets() {
         spec.action_map.targets(&y, &st.q, &mut want);
         for j in 0..NUM_JOINTS {
             let d = (targets[j] - want[j]).abs();
-            assert!(d <= 1e-5, "step {step} joint {j}: runtime {} vs training {}", targets[j], want[j]);
+            assert!(
+                d <= 1e-5,
+                "step {step} joint {j}: runtime {} vs training {}",
+                targets[j],
+                want[j]
+            );
             worst_tgt = worst_tgt.max(d);
         }
         let action: Vec<f32> = rt.action().to_vec();

@@ -12,7 +12,9 @@ use std::time::{Duration, Instant};
 
 use haic_deploy::dds::{DdsConfig, DdsTransport, HgCdrAdapter, NetworkSelect, RobotSideTransport};
 use haic_deploy::transport::{TOPIC_LOWCMD, TOPIC_LOWSTATE};
-use haic_deploy::{DeployError, ImuState, LowCmd, LowState, MotorCmd, MotorState, RobotTransport, Transport};
+use haic_deploy::{
+    DeployError, ImuState, LowCmd, LowState, MotorCmd, MotorState, RobotTransport, Transport,
+};
 use rustdds::no_key::{DataReader, Decode, DefaultDecoder, DeserializerAdapter};
 use rustdds::{DomainParticipantBuilder, RepresentationIdentifier, TopicKind};
 
@@ -29,16 +31,31 @@ fn wait_for<T>(what: &str, mut f: impl FnMut() -> Option<T>) -> T {
         if let Some(v) = f() {
             return v;
         }
-        assert!(t0.elapsed() < WAIT, "timed out after {WAIT:?} waiting for {what}");
+        assert!(
+            t0.elapsed() < WAIT,
+            "timed out after {WAIT:?} waiting for {what}"
+        );
         sleep(Duration::from_millis(10));
     }
 }
 
 fn sample_cmd() -> LowCmd {
-    let mut c = LowCmd { mode_pr: 0, mode_machine: 5, ..Default::default() };
+    let mut c = LowCmd {
+        mode_pr: 0,
+        mode_machine: 5,
+        ..Default::default()
+    };
     for (k, m) in c.motor_cmd.iter_mut().enumerate() {
         let f = k as f32;
-        *m = MotorCmd { mode: 1, q: 0.1 * f - 1.0, dq: -0.01 * f, tau: 0.5 * f, kp: 40.0 + f, kd: 1.0 + 0.1 * f, reserve: k as u32 };
+        *m = MotorCmd {
+            mode: 1,
+            q: 0.1 * f - 1.0,
+            dq: -0.01 * f,
+            tau: 0.5 * f,
+            kp: 40.0 + f,
+            kd: 1.0 + 0.1 * f,
+            reserve: k as u32,
+        };
     }
     c.reserve = [1, 2, 3, 4];
     c.set_crc();
@@ -46,7 +63,13 @@ fn sample_cmd() -> LowCmd {
 }
 
 fn sample_state() -> LowState {
-    let mut s = LowState { version: [1, 2], mode_pr: 0, mode_machine: 5, tick: 987_654, ..Default::default() };
+    let mut s = LowState {
+        version: [1, 2],
+        mode_pr: 0,
+        mode_machine: 5,
+        tick: 987_654,
+        ..Default::default()
+    };
     s.imu_state = ImuState {
         quaternion: [0.99, 0.01, -0.02, 0.03],
         gyroscope: [0.1, -0.2, 0.3],
@@ -87,7 +110,10 @@ impl DeserializerAdapter<Raw> for RawAdapter {
     type Error = DeployError;
     type Decoded = Raw;
     fn supported_encodings() -> &'static [RepresentationIdentifier] {
-        &[RepresentationIdentifier::CDR_LE, RepresentationIdentifier::CDR_BE]
+        &[
+            RepresentationIdentifier::CDR_LE,
+            RepresentationIdentifier::CDR_BE,
+        ]
     }
     fn transform_decoded(d: Raw) -> Raw {
         d
@@ -96,7 +122,10 @@ impl DeserializerAdapter<Raw> for RawAdapter {
 impl<'de> Decode<'de, Raw> for RawDecoder {
     type Error = DeployError;
     fn decode_bytes(self, b: &'de [u8], enc: RepresentationIdentifier) -> Result<Raw, DeployError> {
-        Ok(Raw { rep: enc.to_bytes(), payload: b.to_vec() })
+        Ok(Raw {
+            rep: enc.to_bytes(),
+            payload: b.to_vec(),
+        })
     }
 }
 impl DefaultDecoder<Raw> for RawAdapter {
@@ -118,13 +147,19 @@ fn state_and_cmd_cross_dds_unchanged_with_valid_crcs() {
         .unwrap();
     let rq = cfg.reader_qos();
     let sub = spy.create_subscriber(&rq).unwrap();
-    let mut raw_readers: Vec<DataReader<Raw, RawAdapter>> = [(TOPIC_LOWSTATE, "unitree_hg::msg::dds_::LowState_"), (TOPIC_LOWCMD, "unitree_hg::msg::dds_::LowCmd_")]
-        .iter()
-        .map(|&(topic, ty)| {
-            let t = spy.create_topic(topic.into(), ty.into(), &rq, TopicKind::NoKey).unwrap();
-            sub.create_datareader_no_key::<Raw, RawAdapter>(&t, Some(rq.clone())).unwrap()
-        })
-        .collect();
+    let mut raw_readers: Vec<DataReader<Raw, RawAdapter>> = [
+        (TOPIC_LOWSTATE, "unitree_hg::msg::dds_::LowState_"),
+        (TOPIC_LOWCMD, "unitree_hg::msg::dds_::LowCmd_"),
+    ]
+    .iter()
+    .map(|&(topic, ty)| {
+        let t = spy
+            .create_topic(topic.into(), ty.into(), &rq, TopicKind::NoKey)
+            .unwrap();
+        sub.create_datareader_no_key::<Raw, RawAdapter>(&t, Some(rq.clone()))
+            .unwrap()
+    })
+    .collect();
 
     let state = sample_state();
     let cmd = sample_cmd();
@@ -149,7 +184,11 @@ fn state_and_cmd_cross_dds_unchanged_with_valid_crcs() {
     assert_eq!(got_state, state, "LowState arrives unchanged");
     assert!(got_state.crc_valid(), "LowState CRC valid after the trip");
     assert_eq!(got_cmd, cmd, "LowCmd arrives unchanged");
-    assert_eq!(got_cmd.crc, got_cmd.compute_crc(), "LowCmd CRC valid after the trip");
+    assert_eq!(
+        got_cmd.crc,
+        got_cmd.compute_crc(),
+        "LowCmd CRC valid after the trip"
+    );
     assert_eq!(ctl.decode_errors() + robot.decode_errors(), 0);
     assert!(ctl.received() >= 1 && robot.received() >= 1 && ctl.published() >= 1);
 
@@ -159,25 +198,43 @@ fn state_and_cmd_cross_dds_unchanged_with_valid_crcs() {
     assert_eq!(rc.rep, [0x00, 0x01], "CDR_LE");
     assert_eq!(rs.payload.len(), 2088);
     assert_eq!(rc.payload.len(), 1000);
-    assert_eq!(rs.payload[..], state.to_cdr()[4..], "LowState payload byte-exact");
-    assert_eq!(rc.payload[..], cmd.to_cdr()[4..], "LowCmd payload byte-exact");
+    assert_eq!(
+        rs.payload[..],
+        state.to_cdr()[4..],
+        "LowState payload byte-exact"
+    );
+    assert_eq!(
+        rc.payload[..],
+        cmd.to_cdr()[4..],
+        "LowCmd payload byte-exact"
+    );
 }
 
 #[test]
 fn other_publishers_on_lowcmd_are_counted_but_not_our_own() {
-    let cfg = DdsConfig { discovery_scan_polls: 1, ..DdsConfig::loopback(domain(1)) };
+    let cfg = DdsConfig {
+        discovery_scan_polls: 1,
+        ..DdsConfig::loopback(domain(1))
+    };
     let mut ctl = DdsTransport::controller(&cfg).unwrap();
     let mut robot = RobotSideTransport::robot(&cfg).unwrap();
     let mut scratch = LowState::default();
     // Wait until the controller has discovered the robot (its rt/lowstate writer): from then on
     // its discovery database is populated, and still no other writer is on rt/lowcmd.
-    wait_for("controller discovers the robot's rt/lowstate writer", || {
-        robot.publish_state(&sample_state()).unwrap();
-        ctl.poll_state(&mut scratch).unwrap();
-        (ctl.discovered_peer_writers() == 1).then_some(())
-    });
+    wait_for(
+        "controller discovers the robot's rt/lowstate writer",
+        || {
+            robot.publish_state(&sample_state()).unwrap();
+            ctl.poll_state(&mut scratch).unwrap();
+            (ctl.discovered_peer_writers() == 1).then_some(())
+        },
+    );
     ctl.refresh_discovery();
-    assert_eq!(ctl.other_publishers(), 0, "our own rt/lowcmd writer is not counted");
+    assert_eq!(
+        ctl.other_publishers(),
+        0,
+        "our own rt/lowcmd writer is not counted"
+    );
 
     // A second controller appears.
     let _intruder = DdsTransport::controller(&cfg).unwrap();
@@ -189,21 +246,55 @@ fn other_publishers_on_lowcmd_are_counted_but_not_our_own() {
     // The robot side counts writers on its own outgoing topic, rt/lowstate: none but its own.
     robot.refresh_discovery();
     assert_eq!(robot.other_writers(), 0);
-    assert!(robot.discovered_peer_writers() >= 2, "robot sees both rt/lowcmd writers");
+    assert!(
+        robot.discovered_peer_writers() >= 2,
+        "robot sees both rt/lowcmd writers"
+    );
 }
 
 #[test]
 fn network_selection_and_config_checks() {
-    let lo = NetworkSelect::Interface("lo".into()).resolve().unwrap().unwrap();
-    assert!(lo.contains(&std::net::IpAddr::from([127, 0, 0, 1])), "{lo:?}");
-    assert!(NetworkSelect::Interface("no-such-if0".into()).resolve().is_err());
+    let lo = NetworkSelect::Interface("lo".into())
+        .resolve()
+        .unwrap()
+        .unwrap();
+    assert!(
+        lo.contains(&std::net::IpAddr::from([127, 0, 0, 1])),
+        "{lo:?}"
+    );
+    assert!(NetworkSelect::Interface("no-such-if0".into())
+        .resolve()
+        .is_err());
     assert!(NetworkSelect::Addresses(vec![]).resolve().is_err());
     assert_eq!(NetworkSelect::All.resolve().unwrap(), None);
-    assert_eq!(DdsConfig::default().domain_id, 0, "the real robot's domain (note §1.2)");
-    assert!(DdsConfig { domain_id: 233, ..Default::default() }.validate().is_err());
-    assert!(DdsConfig { discovery_scan_polls: 0, ..Default::default() }.validate().is_err());
-    let e = DdsTransport::controller(&DdsConfig { network: NetworkSelect::Interface("no-such-if0".into()), ..Default::default() });
-    assert!(matches!(e, Err(DeployError::Config { field: "network", .. })));
+    assert_eq!(
+        DdsConfig::default().domain_id,
+        0,
+        "the real robot's domain (note §1.2)"
+    );
+    assert!(DdsConfig {
+        domain_id: 233,
+        ..Default::default()
+    }
+    .validate()
+    .is_err());
+    assert!(DdsConfig {
+        discovery_scan_polls: 0,
+        ..Default::default()
+    }
+    .validate()
+    .is_err());
+    let e = DdsTransport::controller(&DdsConfig {
+        network: NetworkSelect::Interface("no-such-if0".into()),
+        ..Default::default()
+    });
+    assert!(matches!(
+        e,
+        Err(DeployError::Config {
+            field: "network",
+            ..
+        })
+    ));
 }
 
 #[test]
@@ -211,9 +302,27 @@ fn adapter_decodes_our_payload_and_rejects_short_or_parameter_list_input() {
     let s = sample_state();
     let le = s.to_cdr();
     let dec = || <HgCdrAdapter<LowState> as DefaultDecoder<LowState>>::DECODER;
-    assert_eq!(dec().decode_bytes(&le[4..], RepresentationIdentifier::CDR_LE).unwrap(), s);
+    assert_eq!(
+        dec()
+            .decode_bytes(&le[4..], RepresentationIdentifier::CDR_LE)
+            .unwrap(),
+        s
+    );
     let short = dec().decode_bytes(&le[4..100], RepresentationIdentifier::CDR_LE);
-    assert!(matches!(short, Err(DeployError::CdrTooShort { needed: 2092, got: 100, .. })), "{short:?}");
+    assert!(
+        matches!(
+            short,
+            Err(DeployError::CdrTooShort {
+                needed: 2092,
+                got: 100,
+                ..
+            })
+        ),
+        "{short:?}"
+    );
     let pl = dec().decode_bytes(&le[4..], RepresentationIdentifier::PL_CDR_LE);
-    assert!(matches!(pl, Err(DeployError::CdrEncapsulation { .. })), "{pl:?}");
+    assert!(
+        matches!(pl, Err(DeployError::CdrEncapsulation { .. })),
+        "{pl:?}"
+    );
 }

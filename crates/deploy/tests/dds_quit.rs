@@ -19,7 +19,10 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use haic_deploy::dds::{DdsConfig, DdsTransport, RobotSideTransport};
-use haic_deploy::{run_deploy, Controller, Fsm, FsmConfig, Input, LowCmd, MonotonicClock, Mode, RobotTransport, RunConfig, StopReport};
+use haic_deploy::{
+    run_deploy, Controller, Fsm, FsmConfig, Input, LowCmd, Mode, MonotonicClock, RobotTransport,
+    RunConfig, StopReport,
+};
 
 /// What the robot saw since the last `take`.
 #[derive(Default, Clone, Copy)]
@@ -35,7 +38,9 @@ struct Seen {
 }
 
 fn is_damping(c: &LowCmd) -> bool {
-    c.motor_cmd[..29].iter().all(|m| m.mode == 1 && m.kp == 0.0 && m.kd == 8.0)
+    c.motor_cmd[..29]
+        .iter()
+        .all(|m| m.mode == 1 && m.kp == 0.0 && m.kd == 8.0)
 }
 
 /// Runs the robot side until `done`: publishes an upright state every 2 ms, records commands.
@@ -65,9 +70,16 @@ fn robot(cfg: DdsConfig, seen: Arc<Mutex<Seen>>, done: Arc<AtomicBool>) {
 /// One controller life: up, to Hold, quit 100 ms into Hold, down. Returns its stop report.
 fn one_quit(cfg: &DdsConfig) -> StopReport {
     let transport = DdsTransport::controller(cfg).unwrap();
-    let fsm = Fsm::new(FsmConfig { move_duration: Duration::from_millis(50), ..FsmConfig::default() }).unwrap();
+    let fsm = Fsm::new(FsmConfig {
+        move_duration: Duration::from_millis(50),
+        ..FsmConfig::default()
+    })
+    .unwrap();
     let mut ctl = Controller::new(fsm, transport, MonotonicClock::new());
-    let run = RunConfig { max_ticks: Some(5000), ..RunConfig::default() };
+    let run = RunConfig {
+        max_ticks: Some(5000),
+        ..RunConfig::default()
+    };
     let stop = AtomicBool::new(false);
     let mut t_hold = None;
     let stats = run_deploy(
@@ -89,7 +101,10 @@ fn one_quit(cfg: &DdsConfig) -> StopReport {
     .unwrap();
     assert!(t_hold.is_some(), "reached Hold within 10 s: {stats:?}");
     let report = stats.stop.expect("stopped by the flag");
-    assert_eq!(report.damping_cmds, report.ticks, "every stop tick published Damping");
+    assert_eq!(
+        report.damping_cmds, report.ticks,
+        "every stop tick published Damping"
+    );
     report
     // The controller (its participant) is dropped here.
 }
@@ -99,7 +114,10 @@ fn quits(offset: u16, reliable: bool, n: usize) -> Vec<(StopReport, Seen)> {
     let cfg = DdsConfig::loopback(domain);
     let seen = Arc::new(Mutex::new(Seen::default()));
     let done = Arc::new(AtomicBool::new(false));
-    let robot_cfg = DdsConfig { reliable_reader: reliable, ..cfg.clone() };
+    let robot_cfg = DdsConfig {
+        reliable_reader: reliable,
+        ..cfg.clone()
+    };
     let r = {
         let (seen, done) = (seen.clone(), done.clone());
         std::thread::spawn(move || robot(robot_cfg, seen, done))
@@ -130,23 +148,50 @@ fn damping_is_the_last_command_after_every_quit_against_a_best_effort_reader() {
             seen.hold,
             seen.damping
         );
-        assert!(seen.hold > 0, "quit {k}: the robot was holding with gains on before the quit");
+        assert!(
+            seen.hold > 0,
+            "quit {k}: the robot was holding with gains on before the quit"
+        );
         let last = seen.last.expect("commands arrived");
-        assert!(is_damping(&last) && last.crc == last.compute_crc(), "quit {k}: the last command is not Damping: {:?}", last.motor_cmd[0]);
-        assert_eq!(seen.bad, 0, "quit {k}: every command CRC-valid with mode_machine 5 (none sent before the state)");
+        assert!(
+            is_damping(&last) && last.crc == last.compute_crc(),
+            "quit {k}: the last command is not Damping: {:?}",
+            last.motor_cmd[0]
+        );
+        assert_eq!(
+            seen.bad, 0,
+            "quit {k}: every command CRC-valid with mode_machine 5 (none sent before the state)"
+        );
         // Best effort: no acknowledgement, so Damping went out for the whole 500 ms (250 ticks).
-        assert!(!report.confirmed && report.delivery.readers == 1 && report.delivery.reliable == 0, "quit {k}: {report:?}");
+        assert!(
+            !report.confirmed && report.delivery.readers == 1 && report.delivery.reliable == 0,
+            "quit {k}: {report:?}"
+        );
         assert_eq!(report.ticks, 250, "quit {k}");
-        assert!(seen.damping >= 20, "quit {k}: the robot saw a stream of Damping, got {}", seen.damping);
+        assert!(
+            seen.damping >= 20,
+            "quit {k}: the robot saw a stream of Damping, got {}",
+            seen.damping
+        );
     }
 }
 
 #[test]
 fn the_stop_ends_on_acknowledgement_against_a_reliable_reader() {
     for (k, (report, seen)) in quits(6, true, 3).iter().enumerate() {
-        eprintln!("quit {k}: {} Damping in {:?}, {}; robot got {} damping", report.damping_cmds, report.elapsed, report.delivery, seen.damping);
-        assert!(report.confirmed && report.delivery.reliable == 1, "quit {k}: {report:?}");
-        assert!(report.ticks >= 50 && report.ticks < 250, "at least the 100 ms minimum, less than the maximum: {}", report.ticks);
+        eprintln!(
+            "quit {k}: {} Damping in {:?}, {}; robot got {} damping",
+            report.damping_cmds, report.elapsed, report.delivery, seen.damping
+        );
+        assert!(
+            report.confirmed && report.delivery.reliable == 1,
+            "quit {k}: {report:?}"
+        );
+        assert!(
+            report.ticks >= 50 && report.ticks < 250,
+            "at least the 100 ms minimum, less than the maximum: {}",
+            report.ticks
+        );
         let last = seen.last.expect("commands arrived");
         assert!(is_damping(&last), "quit {k}: last command not Damping");
         assert_eq!(seen.bad, 0);

@@ -10,8 +10,8 @@ use haic_core::robot::{DEFAULT_JOINT_POS, PD_GAINS};
 use haic_deploy::fsm::projected_gravity;
 use haic_deploy::limits::joint_limits_rad;
 use haic_deploy::{
-    loopback, Buttons, Controller, DampReason, DeployError, Fsm, FsmConfig, Input, Interpolation, LowCmd,
-    ManualClock, Mode, Refusal,
+    loopback, Buttons, Controller, DampReason, DeployError, Fsm, FsmConfig, Input, Interpolation,
+    LowCmd, ManualClock, Mode, Refusal,
 };
 
 const MS: Duration = Duration::from_millis(1);
@@ -62,7 +62,10 @@ fn remote_sequence_start_a_select_and_commands_per_mode() {
     assert_eq!(f.mode(), Mode::ZeroTorque);
     assert_common(&c);
     assert_eq!(c.mode_machine, 5, "mode_machine echoed from the state");
-    assert!(c.motor_cmd.iter().all(|m| m.kp == 0.0 && m.kd == 0.0 && m.tau == 0.0));
+    assert!(c
+        .motor_cmd
+        .iter()
+        .all(|m| m.kp == 0.0 && m.kd == 0.0 && m.tau == 0.0));
 
     // Start: interpolate from the measured pose to default over 2 s, linearly.
     let q: [f32; 29] = std::array::from_fn(|j| if j == 3 { 1.0 } else { 0.0 });
@@ -73,7 +76,11 @@ fn remote_sequence_start_a_select_and_commands_per_mode() {
     let d = default_pos();
     for j in 0..29 {
         let want = q[j] + 0.5 * (d[j] - q[j]);
-        assert!((c.motor_cmd[j].q - want).abs() < 1e-6, "joint {j}: {} vs {want}", c.motor_cmd[j].q);
+        assert!(
+            (c.motor_cmd[j].q - want).abs() < 1e-6,
+            "joint {j}: {} vs {want}",
+            c.motor_cmd[j].q
+        );
         assert_eq!(c.motor_cmd[j].kp, PD_GAINS[j].kp as f32);
         assert_eq!(c.motor_cmd[j].kd, PD_GAINS[j].kd as f32);
     }
@@ -89,7 +96,10 @@ fn remote_sequence_start_a_select_and_commands_per_mode() {
     assert_eq!(c.motor_cmd[0].q, d[0]);
     let c = *f.tick(2020 * MS, Some(&state(&q, 0.0, Buttons::A)), None);
     assert_eq!(f.mode(), Mode::RunPolicy);
-    assert_eq!(c.motor_cmd[0].q, d[0], "no policy output yet: hold the default pose");
+    assert_eq!(
+        c.motor_cmd[0].q, d[0],
+        "no policy output yet: hold the default pose"
+    );
     let c = *f.tick(2030 * MS, Some(&upright(&q)), Some(&targets));
     assert_common(&c);
     for j in 0..29 {
@@ -97,31 +107,62 @@ fn remote_sequence_start_a_select_and_commands_per_mode() {
         assert_eq!(c.motor_cmd[j].kp, PD_GAINS[j].kp as f32);
     }
     let c = tick_at(&mut f, 2040 * MS, &q);
-    assert_eq!(c.motor_cmd[5].q, targets[5], "None keeps the previous targets");
+    assert_eq!(
+        c.motor_cmd[5].q, targets[5],
+        "None keeps the previous targets"
+    );
 
     // Select damps: kp 0, kd 8, q = measured.
     let c = *f.tick(2050 * MS, Some(&state(&q, 0.0, Buttons::SELECT)), None);
-    assert_eq!((f.mode(), f.damp_reason()), (Mode::Damping, Some(DampReason::Requested)));
+    assert_eq!(
+        (f.mode(), f.damp_reason()),
+        (Mode::Damping, Some(DampReason::Requested))
+    );
     assert_common(&c);
     for j in 0..29 {
-        assert_eq!((c.motor_cmd[j].q, c.motor_cmd[j].kp, c.motor_cmd[j].kd), (q[j], 0.0, 8.0));
+        assert_eq!(
+            (c.motor_cmd[j].q, c.motor_cmd[j].kp, c.motor_cmd[j].kd),
+            (q[j], 0.0, 8.0)
+        );
     }
     // Terminal: Start and A do nothing.
     f.tick(2060 * MS, Some(&upright(&q)), None);
     f.tick(2070 * MS, Some(&state(&q, 0.0, Buttons::START)), None);
     f.tick(2080 * MS, Some(&state(&q, 0.0, Buttons::A)), None);
     assert_eq!(f.mode(), Mode::Damping);
-    assert!(matches!(f.last_refusal(), Some(Refusal::NotInMode { input: Input::RunPolicy, mode: Mode::Damping })));
+    assert!(matches!(
+        f.last_refusal(),
+        Some(Refusal::NotInMode {
+            input: Input::RunPolicy,
+            mode: Mode::Damping
+        })
+    ));
     // Select+Start resets to ZeroTorque (pressed together, or Start while Select is held).
-    f.tick(2100 * MS, Some(&state(&q, 0.0, Buttons::SELECT | Buttons::START)), None);
+    f.tick(
+        2100 * MS,
+        Some(&state(&q, 0.0, Buttons::SELECT | Buttons::START)),
+        None,
+    );
     assert_eq!((f.mode(), f.damp_reason()), (Mode::ZeroTorque, None));
     f.tick(2110 * MS, Some(&upright(&q)), None); // release
     let t = to_hold(&mut f, &q);
     f.tick(t + MS, Some(&upright(&q)), None);
-    f.tick(t + 2 * MS, Some(&state(&q, 0.0, Buttons::SELECT | Buttons::START)), None);
-    assert_eq!(f.mode(), Mode::Damping, "the same chord damps when not damping");
+    f.tick(
+        t + 2 * MS,
+        Some(&state(&q, 0.0, Buttons::SELECT | Buttons::START)),
+        None,
+    );
+    assert_eq!(
+        f.mode(),
+        Mode::Damping,
+        "the same chord damps when not damping"
+    );
     f.tick(t + 3 * MS, Some(&state(&q, 0.0, Buttons::SELECT)), None);
-    f.tick(t + 4 * MS, Some(&state(&q, 0.0, Buttons::SELECT | Buttons::START)), None);
+    f.tick(
+        t + 4 * MS,
+        Some(&state(&q, 0.0, Buttons::SELECT | Buttons::START)),
+        None,
+    );
     assert_eq!(f.mode(), Mode::ZeroTorque);
 }
 
@@ -134,10 +175,18 @@ fn rl_lab_combos_and_keyboard_map_to_the_same_inputs() {
     tick_at(&mut f, 3000 * MS, &Q0);
     assert_eq!(f.mode(), Mode::Hold);
     f.tick(3001 * MS, Some(&state(&Q0, 0.0, Buttons::R1)), None);
-    f.tick(3002 * MS, Some(&state(&Q0, 0.0, Buttons::R1 | Buttons::X)), None);
+    f.tick(
+        3002 * MS,
+        Some(&state(&Q0, 0.0, Buttons::R1 | Buttons::X)),
+        None,
+    );
     assert_eq!(f.mode(), Mode::RunPolicy);
     f.tick(3003 * MS, Some(&state(&Q0, 0.0, Buttons::L2)), None);
-    f.tick(3004 * MS, Some(&state(&Q0, 0.0, Buttons::L2 | Buttons::B)), None);
+    f.tick(
+        3004 * MS,
+        Some(&state(&Q0, 0.0, Buttons::L2 | Buttons::B)),
+        None,
+    );
     assert_eq!(f.mode(), Mode::Damping);
 
     assert_eq!(Input::from_key('s'), Some(Input::MoveToDefault));
@@ -165,13 +214,26 @@ fn rl_lab_combos_and_keyboard_map_to_the_same_inputs() {
 
 #[test]
 fn cosine_interpolation() {
-    let cfg = FsmConfig { interpolation: Interpolation::Cosine, move_duration: 4000 * MS, ..Default::default() };
+    let cfg = FsmConfig {
+        interpolation: Interpolation::Cosine,
+        move_duration: 4000 * MS,
+        ..Default::default()
+    };
     let mut f = Fsm::new(cfg).unwrap();
     f.tick(Duration::ZERO, Some(&state(&Q0, 0.0, Buttons::START)), None);
     let d = default_pos();
-    for (t, s) in [(1000, 0.5 * (1.0 - (std::f32::consts::PI / 4.0).cos())), (2000, 0.5), (3000, 0.853_553_4)] {
+    for (t, s) in [
+        (1000, 0.5 * (1.0 - (std::f32::consts::PI / 4.0).cos())),
+        (2000, 0.5),
+        (3000, 0.853_553_4),
+    ] {
         let c = tick_at(&mut f, t * MS, &Q0);
-        assert!((c.motor_cmd[3].q - s * d[3]).abs() < 1e-5, "t={t}: {} vs {}", c.motor_cmd[3].q, s * d[3]);
+        assert!(
+            (c.motor_cmd[3].q - s * d[3]).abs() < 1e-5,
+            "t={t}: {} vs {}",
+            c.motor_cmd[3].q,
+            s * d[3]
+        );
     }
     assert_eq!(f.mode(), Mode::MoveToDefault);
     tick_at(&mut f, 4000 * MS, &Q0);
@@ -186,7 +248,10 @@ fn stale_state_damps() {
     f.tick(t + 100 * MS, None, None);
     assert_eq!(f.mode(), Mode::Hold);
     f.tick(t + 101 * MS, None, None);
-    assert_eq!((f.mode(), f.damp_reason()), (Mode::Damping, Some(DampReason::StaleState)));
+    assert_eq!(
+        (f.mode(), f.damp_reason()),
+        (Mode::Damping, Some(DampReason::StaleState))
+    );
     // Stays damping even when states come back.
     tick_at(&mut f, t + 200 * MS, &Q0);
     assert_eq!(f.mode(), Mode::Damping);
@@ -195,7 +260,10 @@ fn stale_state_damps() {
     f.tick(Duration::ZERO, None, None);
     f.input(Input::MoveToDefault);
     f.tick(Duration::from_secs(5), None, None);
-    assert_eq!((f.mode(), f.last_refusal()), (Mode::ZeroTorque, Some(Refusal::NoFreshState)));
+    assert_eq!(
+        (f.mode(), f.last_refusal()),
+        (Mode::ZeroTorque, Some(Refusal::NoFreshState))
+    );
 }
 
 #[test]
@@ -207,7 +275,10 @@ fn crc_invalid_states_count_as_missing() {
     for k in 1..=20 {
         f.tick(t + k * 10 * MS, Some(&bad), None);
     }
-    assert_eq!((f.mode(), f.damp_reason()), (Mode::Damping, Some(DampReason::StaleState)));
+    assert_eq!(
+        (f.mode(), f.damp_reason()),
+        (Mode::Damping, Some(DampReason::StaleState))
+    );
     assert_eq!(f.stats().states_bad_crc, 20);
     // Buttons inside a bad-CRC state are ignored.
     let mut f = fsm();
@@ -216,7 +287,11 @@ fn crc_invalid_states_count_as_missing() {
     f.tick(Duration::ZERO, Some(&s), None);
     assert_eq!(f.mode(), Mode::ZeroTorque);
     // …unless the CRC check is switched off (Python unitree_mujoco sends no CRC).
-    let mut f = Fsm::new(FsmConfig { require_crc: false, ..Default::default() }).unwrap();
+    let mut f = Fsm::new(FsmConfig {
+        require_crc: false,
+        ..Default::default()
+    })
+    .unwrap();
     f.tick(Duration::ZERO, Some(&s), None);
     assert_eq!(f.mode(), Mode::MoveToDefault);
 }
@@ -225,14 +300,33 @@ fn crc_invalid_states_count_as_missing() {
 fn tip_over_damps() {
     let mut f = fsm();
     let t = to_hold(&mut f, &Q0);
-    f.tick(t + MS, Some(&state(&Q0, 55f32.to_radians(), Buttons::NONE)), None);
+    f.tick(
+        t + MS,
+        Some(&state(&Q0, 55f32.to_radians(), Buttons::NONE)),
+        None,
+    );
     assert_eq!(f.mode(), Mode::Hold, "55° is inside the 60° limit");
-    f.tick(t + 2 * MS, Some(&state(&Q0, 65f32.to_radians(), Buttons::NONE)), None);
-    assert_eq!((f.mode(), f.damp_reason()), (Mode::Damping, Some(DampReason::TipOver)));
+    f.tick(
+        t + 2 * MS,
+        Some(&state(&Q0, 65f32.to_radians(), Buttons::NONE)),
+        None,
+    );
+    assert_eq!(
+        (f.mode(), f.damp_reason()),
+        (Mode::Damping, Some(DampReason::TipOver))
+    );
     // A configurable limit; a garbage quaternion counts as tipped.
-    let mut f = Fsm::new(FsmConfig { tilt_limit_rad: 30f32.to_radians(), ..Default::default() }).unwrap();
+    let mut f = Fsm::new(FsmConfig {
+        tilt_limit_rad: 30f32.to_radians(),
+        ..Default::default()
+    })
+    .unwrap();
     let t = to_hold(&mut f, &Q0);
-    f.tick(t + MS, Some(&state(&Q0, 35f32.to_radians(), Buttons::NONE)), None);
+    f.tick(
+        t + MS,
+        Some(&state(&Q0, 35f32.to_radians(), Buttons::NONE)),
+        None,
+    );
     assert_eq!(f.damp_reason(), Some(DampReason::TipOver));
     let mut f = fsm();
     let t = to_hold(&mut f, &Q0);
@@ -244,7 +338,10 @@ fn tip_over_damps() {
     // Lying down in ZeroTorque: Start is refused instead.
     let mut f = fsm();
     f.tick(Duration::ZERO, Some(&state(&Q0, 1.5, Buttons::START)), None);
-    assert_eq!((f.mode(), f.last_refusal()), (Mode::ZeroTorque, Some(Refusal::TippedOver)));
+    assert_eq!(
+        (f.mode(), f.last_refusal()),
+        (Mode::ZeroTorque, Some(Refusal::TippedOver))
+    );
 }
 
 #[test]
@@ -254,7 +351,10 @@ fn projected_gravity_of_known_rotations() {
     // Pitched +90° about y: body x points to world −z, so gravity is along body +x.
     let h = std::f32::consts::FRAC_1_SQRT_2;
     let g = projected_gravity([h, 0.0, h, 0.0]).unwrap();
-    assert!((g[0] - 1.0).abs() < 1e-6 && g[1].abs() < 1e-6 && g[2].abs() < 1e-6, "{g:?}");
+    assert!(
+        (g[0] - 1.0).abs() < 1e-6 && g[1].abs() < 1e-6 && g[2].abs() < 1e-6,
+        "{g:?}"
+    );
     // Rolled +90° about x: body y points up, so gravity is along body −y.
     let g = projected_gravity([h, h, 0.0, 0.0]).unwrap();
     assert!((g[1] + 1.0).abs() < 1e-6, "{g:?}");
@@ -268,8 +368,22 @@ fn projected_gravity_of_known_rotations() {
 fn bad_policy_output_damps() {
     let d = default_pos();
     for (bad, reason) in [
-        ({ let mut a = d; a[7] = f32::NAN; a.to_vec() }, DampReason::NonFiniteAction),
-        ({ let mut a = d; a[0] = f32::INFINITY; a.to_vec() }, DampReason::NonFiniteAction),
+        (
+            {
+                let mut a = d;
+                a[7] = f32::NAN;
+                a.to_vec()
+            },
+            DampReason::NonFiniteAction,
+        ),
+        (
+            {
+                let mut a = d;
+                a[0] = f32::INFINITY;
+                a.to_vec()
+            },
+            DampReason::NonFiniteAction,
+        ),
         (d[..23].to_vec(), DampReason::ActionLength { got: 23 }),
     ] {
         let mut f = fsm();
@@ -278,7 +392,10 @@ fn bad_policy_output_damps() {
         assert_eq!(f.mode(), Mode::RunPolicy);
         let c = *f.tick(t + 2 * MS, Some(&upright(&Q0)), Some(&bad));
         assert_eq!((f.mode(), f.damp_reason()), (Mode::Damping, Some(reason)));
-        assert!(c.motor_cmd.iter().all(|m| m.q.is_finite() && m.kp == 0.0), "the NaN never reaches the command");
+        assert!(
+            c.motor_cmd.iter().all(|m| m.q.is_finite() && m.kp == 0.0),
+            "the NaN never reaches the command"
+        );
     }
 }
 
@@ -309,7 +426,10 @@ fn other_publisher_on_lowcmd_blocks_start() {
     let mut f = fsm();
     f.set_other_publishers(1);
     f.tick(Duration::ZERO, Some(&state(&Q0, 0.0, Buttons::START)), None);
-    assert_eq!((f.mode(), f.last_refusal()), (Mode::ZeroTorque, Some(Refusal::OtherPublishers(1))));
+    assert_eq!(
+        (f.mode(), f.last_refusal()),
+        (Mode::ZeroTorque, Some(Refusal::OtherPublishers(1)))
+    );
     let c = tick_at(&mut f, MS, &Q0);
     assert!(c.motor_cmd.iter().all(|m| m.kp == 0.0 && m.kd == 0.0));
     f.set_other_publishers(0);
@@ -320,10 +440,35 @@ fn other_publisher_on_lowcmd_blocks_start() {
 #[test]
 fn config_is_validated() {
     let cases: [(FsmConfig, &str); 4] = [
-        (FsmConfig { move_duration: Duration::ZERO, ..Default::default() }, "move_duration"),
-        (FsmConfig { tilt_limit_rad: 0.0, ..Default::default() }, "tilt_limit_rad"),
-        (FsmConfig { damping_kd: f32::NAN, ..Default::default() }, "damping_kd"),
-        ({ let mut c = FsmConfig::default(); c.default_pos[5] = 1.0; c }, "default_pos"),
+        (
+            FsmConfig {
+                move_duration: Duration::ZERO,
+                ..Default::default()
+            },
+            "move_duration",
+        ),
+        (
+            FsmConfig {
+                tilt_limit_rad: 0.0,
+                ..Default::default()
+            },
+            "tilt_limit_rad",
+        ),
+        (
+            FsmConfig {
+                damping_kd: f32::NAN,
+                ..Default::default()
+            },
+            "damping_kd",
+        ),
+        (
+            {
+                let mut c = FsmConfig::default();
+                c.default_pos[5] = 1.0;
+                c
+            },
+            "default_pos",
+        ),
     ];
     for (cfg, field) in cases {
         match Fsm::new(cfg) {
@@ -340,12 +485,20 @@ fn controller_over_loopback_with_manual_clock() {
     let clock = ManualClock::new();
     let mut ctl = Controller::new(fsm(), transport, clock.clone());
     assert_eq!(ctl.step(None, None).unwrap(), Mode::ZeroTorque);
-    assert_eq!(robot.cmds_received(), 0, "nothing is sent before the first valid state");
+    assert_eq!(
+        robot.cmds_received(),
+        0,
+        "nothing is sent before the first valid state"
+    );
     assert_eq!((ctl.published(), ctl.withheld()), (0, 1));
 
     robot.set_other_publishers(2);
     robot.send_state(&state(&Q0, 0.0, Buttons::START));
-    assert_eq!(ctl.step(None, None).unwrap(), Mode::ZeroTorque, "someone else is on rt/lowcmd");
+    assert_eq!(
+        ctl.step(None, None).unwrap(),
+        Mode::ZeroTorque,
+        "someone else is on rt/lowcmd"
+    );
     robot.set_other_publishers(0);
     robot.send_state(&upright(&Q0));
     ctl.step(None, None).unwrap();
@@ -358,14 +511,21 @@ fn controller_over_loopback_with_manual_clock() {
     }
     assert_eq!(ctl.fsm.mode(), Mode::Hold);
     let cmd = robot.last_cmd().unwrap();
-    assert_eq!(cmd.crc, cmd.compute_crc(), "the robot receives a valid CRC over CDR");
+    assert_eq!(
+        cmd.crc,
+        cmd.compute_crc(),
+        "the robot receives a valid CRC over CDR"
+    );
     assert_eq!(cmd.mode_machine, 5);
     assert_eq!(cmd.motor_cmd[3].q, default_pos()[3]);
     // The link goes quiet: the clock alone drives the stale-state rule.
     clock.advance(50 * MS);
     assert_eq!(ctl.step(None, None).unwrap(), Mode::Hold);
     clock.advance(60 * MS);
-    assert_eq!(ctl.step(Some(Input::RunPolicy), None).unwrap(), Mode::Damping);
+    assert_eq!(
+        ctl.step(Some(Input::RunPolicy), None).unwrap(),
+        Mode::Damping
+    );
     assert_eq!(robot.last_cmd().unwrap().motor_cmd[0].kd, 8.0);
 }
 
@@ -383,7 +543,11 @@ fn nothing_is_sent_before_a_valid_state_and_the_first_command_echoes_its_mode_ma
     bad.crc ^= 1;
     robot.send_state(&bad);
     ctl.step(Some(Input::Damp), None).unwrap();
-    assert_eq!(robot.cmds_received(), 0, "no command before a valid state, whatever the mode");
+    assert_eq!(
+        robot.cmds_received(),
+        0,
+        "no command before a valid state, whatever the mode"
+    );
     assert!(!ctl.fsm.has_valid_state());
     assert_eq!((ctl.published(), ctl.withheld()), (0, 4));
     // The first valid state: from this tick on every command goes out, with mode_machine 5.
@@ -407,8 +571,18 @@ fn each_refusal_is_reported_once_with_its_reason() {
     tick_at(&mut f, MS, &Q0);
     let (input, why) = f.take_refusal().expect("refused");
     assert_eq!(input, Input::RunPolicy);
-    assert_eq!(why, Refusal::NotInMode { input: Input::RunPolicy, mode: Mode::ZeroTorque });
-    assert!(why.to_string().contains("does not apply in ZeroTorque") && why.to_string().contains("Hold"), "{why}");
+    assert_eq!(
+        why,
+        Refusal::NotInMode {
+            input: Input::RunPolicy,
+            mode: Mode::ZeroTorque
+        }
+    );
+    assert!(
+        why.to_string().contains("does not apply in ZeroTorque")
+            && why.to_string().contains("Hold"),
+        "{why}"
+    );
     assert_eq!(f.take_refusal(), None, "reported once");
     tick_at(&mut f, 2 * MS, &Q0);
     assert_eq!(f.take_refusal(), None, "no new refusal on a quiet tick");
@@ -417,8 +591,14 @@ fn each_refusal_is_reported_once_with_its_reason() {
     f.input(Input::MoveToDefault);
     tick_at(&mut f, 3 * MS, &Q0);
     let (input, why) = f.take_refusal().unwrap();
-    assert_eq!((input, why), (Input::MoveToDefault, Refusal::OtherPublishers(1)));
-    assert!(why.to_string().contains("other writer(s) on rt/lowcmd"), "{why}");
+    assert_eq!(
+        (input, why),
+        (Input::MoveToDefault, Refusal::OtherPublishers(1))
+    );
+    assert!(
+        why.to_string().contains("other writer(s) on rt/lowcmd"),
+        "{why}"
+    );
     f.set_other_publishers(0);
     // No fresh state: the last one is 200 ms old.
     f.input(Input::MoveToDefault);

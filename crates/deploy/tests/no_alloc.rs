@@ -1,8 +1,8 @@
 //! The real-time path allocates nothing: 1000 controller steps (loopback transport, manual
 //! clock, remote presses, policy outputs, every FSM mode) under a counting global allocator.
 
-mod counting_alloc;
 mod common;
+mod counting_alloc;
 
 use std::time::Duration;
 
@@ -15,13 +15,25 @@ use counting_alloc::allocs;
 fn thousand_ticks_allocate_nothing() {
     let (transport, robot) = loopback();
     let clock = ManualClock::new();
-    let mut ctl = Controller::new(Fsm::new(FsmConfig { move_duration: Duration::from_secs(1), ..Default::default() }).unwrap(), transport, clock.clone());
+    let mut ctl = Controller::new(
+        Fsm::new(FsmConfig {
+            move_duration: Duration::from_secs(1),
+            ..Default::default()
+        })
+        .unwrap(),
+        transport,
+        clock.clone(),
+    );
     let q = [0.0f32; 29];
     // Prebuilt states: plain, Start, A, Select, Select+Start.
     let plain = common::upright(&q);
     let press = |b| common::state(&q, 0.0, b);
-    let (start, a, select, reset) =
-        (press(Buttons::START), press(Buttons::A), press(Buttons::SELECT), press(Buttons::SELECT | Buttons::START));
+    let (start, a, select, reset) = (
+        press(Buttons::START),
+        press(Buttons::A),
+        press(Buttons::SELECT),
+        press(Buttons::SELECT | Buttons::START),
+    );
     let targets: [f32; 29] = DEFAULT_JOINT_POS.map(|v| v as f32 + 0.05);
     let mut modes = [0usize; 5];
 
@@ -42,7 +54,10 @@ fn thousand_ticks_allocate_nothing() {
     }
     let n = allocs() - before;
     assert_eq!(n, 0, "{n} allocations in 1000 ticks");
-    assert!(modes.iter().all(|&c| c > 0), "every mode visited: {modes:?}");
+    assert!(
+        modes.iter().all(|&c| c > 0),
+        "every mode visited: {modes:?}"
+    );
     assert_eq!(ctl.fsm.mode(), Mode::MoveToDefault);
     // The counter does see allocations on this thread.
     let before = allocs();

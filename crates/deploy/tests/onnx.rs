@@ -4,14 +4,23 @@
 
 mod fixture;
 
-use haic_deploy::onnx::{encoded_mlp_onnx_bytes, export_onnx, policy_onnx_bytes, INPUT_NAME, OPSET, OUTPUT_NAME, PRIV_FEATURE_NAME};
+use haic_deploy::onnx::{
+    encoded_mlp_onnx_bytes, export_onnx, policy_onnx_bytes, INPUT_NAME, OPSET, OUTPUT_NAME,
+    PRIV_FEATURE_NAME,
+};
 use haic_deploy::PolicyArtifact;
 use haic_nn::{Activation, FrozenMlp, Mlp, Rng, RunningNorm};
 use tract_onnx::prelude::*;
 
 fn check(a: &PolicyArtifact, trials: usize, seed: u64) -> f32 {
     let bytes = policy_onnx_bytes(a);
-    let model = tract_onnx::onnx().model_for_read(&mut &bytes[..]).expect("tract reads the model").into_optimized().expect("optimizes").into_runnable().expect("runnable");
+    let model = tract_onnx::onnx()
+        .model_for_read(&mut &bytes[..])
+        .expect("tract reads the model")
+        .into_optimized()
+        .expect("optimizes")
+        .into_runnable()
+        .expect("runnable");
     let dim = a.policy_dim();
     let mut net = FrozenMlp::new(&a.actor);
     let mut rng = Rng::new(seed);
@@ -21,7 +30,12 @@ fn check(a: &PolicyArtifact, trials: usize, seed: u64) -> f32 {
         let x: Vec<f32> = (0..dim).map(|_| rng.uniform_range(-8.0, 8.0)).collect();
         let t = Tensor::from_shape(&[1, dim], &x).unwrap();
         let out = model.run(tvec!(t.into_tvalue())).expect("runs");
-        let y: Vec<f32> = out[0].to_plain_array_view::<f32>().unwrap().iter().copied().collect();
+        let y: Vec<f32> = out[0]
+            .to_plain_array_view::<f32>()
+            .unwrap()
+            .iter()
+            .copied()
+            .collect();
         assert_eq!(out[0].shape(), &[1, 23]);
         let mut xn = x.clone();
         if let Some(n) = &a.norm {
@@ -50,7 +64,13 @@ fn onnx_matches_haic_nn_at_full_size_and_without_a_normalizer() {
     let t = fixture::task();
     let dim: usize = t.policy_terms().iter().map(|x| x.size).sum();
     let (actor, norm) = fixture::nets(dim, &[512, 256, 256], 11);
-    let with = PolicyArtifact::build(&t, &fixture::clip(), &actor, Some(&norm.clone().with_clip(None))).unwrap();
+    let with = PolicyArtifact::build(
+        &t,
+        &fixture::clip(),
+        &actor,
+        Some(&norm.clone().with_clip(None)),
+    )
+    .unwrap();
     check(&with, 5, 2);
     let without = PolicyArtifact::build(&t, &fixture::clip(), &actor, None).unwrap();
     check(&without, 5, 3);
@@ -64,7 +84,8 @@ fn export_writes_the_model_and_its_json() {
     let onnx = dir.join("policy.onnx");
     let json = export_onnx(&a, &onnx, Some(&dir.join("policy.haic"))).unwrap();
     assert_eq!(json, dir.join("policy.json"));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(v["onnx"]["input"], INPUT_NAME);
     assert_eq!(v["onnx"]["output"], OUTPUT_NAME);
     assert_eq!(v["onnx"]["opset"], OPSET);
@@ -72,12 +93,22 @@ fn export_writes_the_model_and_its_json() {
     assert_eq!(v["runtime_artifact"], "policy.haic");
     assert_eq!(v["contract"]["format"], "haic-policy");
     assert_eq!(v["contract"]["joint_names"][0], "left_hip_pitch_joint");
-    assert_eq!(v["contract"]["observation"]["terms"][0]["name"], "base_ang_vel");
+    assert_eq!(
+        v["contract"]["observation"]["terms"][0]["name"],
+        "base_ang_vel"
+    );
     assert_eq!(v["contract"]["action_mapping"], "default_offset");
     assert_eq!(v["reference_table"], "policy.reference.npy");
     let t = haic_core::npy::read_npy(&dir.join("policy.reference.npy")).unwrap();
     assert_eq!(t.shape, [a.reference.frames, a.reference.dim]);
-    assert_eq!(t.to_f64_vec(), a.reference.table.iter().map(|&x| x as f64).collect::<Vec<_>>());
+    assert_eq!(
+        t.to_f64_vec(),
+        a.reference
+            .table
+            .iter()
+            .map(|&x| x as f64)
+            .collect::<Vec<_>>()
+    );
     let st = haic_core::npy::read_npy(&dir.join("policy.reference_static.npy")).unwrap();
     assert_eq!(st.shape, [a.reference.static_part.len()]);
     let bytes = std::fs::read(&onnx).unwrap();
@@ -93,14 +124,29 @@ fn export_writes_the_model_and_its_json() {
 #[test]
 fn encoded_teacher_onnx_matches_haic_nn() {
     for (p, q, enc_hidden, latent, actor_hidden, clip, seed) in [
-        (7usize, 5usize, vec![6usize], 4usize, vec![16usize, 8], Some(3.0f32), 1u64),
+        (
+            7usize,
+            5usize,
+            vec![6usize],
+            4usize,
+            vec![16usize, 8],
+            Some(3.0f32),
+            1u64,
+        ),
         (650, 731, vec![256], 256, vec![512, 256, 256], None, 2),
     ] {
         let mut rng = Rng::new(seed);
         let enc_sizes = [&[q][..], &enc_hidden, &[latent]].concat();
-        let encoder = Mlp::new(&enc_sizes, Activation::Elu, Activation::Identity, &mut rng).unwrap();
+        let encoder =
+            Mlp::new(&enc_sizes, Activation::Elu, Activation::Identity, &mut rng).unwrap();
         let actor_sizes = [&[p + latent][..], &actor_hidden, &[23]].concat();
-        let actor = Mlp::new(&actor_sizes, Activation::Elu, Activation::Identity, &mut rng).unwrap();
+        let actor = Mlp::new(
+            &actor_sizes,
+            Activation::Elu,
+            Activation::Identity,
+            &mut rng,
+        )
+        .unwrap();
         let d = p + q;
         let mut norm = RunningNorm::new(d).with_eps(1e-2).with_clip(clip);
         let mut batch = vec![0f32; 32 * d];
@@ -112,14 +158,37 @@ fn encoded_teacher_onnx_matches_haic_nn() {
         for with_norm in [true, false] {
             let n = with_norm.then_some((&norm, norm.eps(), clip));
             let bytes = encoded_mlp_onnx_bytes(&actor, &encoder, p, n, "test", "{}");
-            let model = tract_onnx::onnx().model_for_read(&mut &bytes[..]).expect("tract reads the model").into_optimized().expect("optimizes").into_runnable().expect("runnable");
+            let model = tract_onnx::onnx()
+                .model_for_read(&mut &bytes[..])
+                .expect("tract reads the model")
+                .into_optimized()
+                .expect("optimizes")
+                .into_runnable()
+                .expect("runnable");
             let (mut fe, mut fa) = (FrozenMlp::new(&encoder), FrozenMlp::new(&actor));
             for _ in 0..3 {
                 let x: Vec<f32> = (0..d).map(|_| rng.uniform_range(-6.0, 6.0)).collect();
-                let out = model.run(tvec!(Tensor::from_shape(&[1, d], &x).unwrap().into_tvalue())).expect("runs");
-                assert_eq!((out[0].shape(), out[1].shape()), (&[1, 23][..], &[1, latent][..]));
-                let y: Vec<f32> = out[0].to_plain_array_view::<f32>().unwrap().iter().copied().collect();
-                let z: Vec<f32> = out[1].to_plain_array_view::<f32>().unwrap().iter().copied().collect();
+                let out = model
+                    .run(tvec!(Tensor::from_shape(&[1, d], &x)
+                        .unwrap()
+                        .into_tvalue()))
+                    .expect("runs");
+                assert_eq!(
+                    (out[0].shape(), out[1].shape()),
+                    (&[1, 23][..], &[1, latent][..])
+                );
+                let y: Vec<f32> = out[0]
+                    .to_plain_array_view::<f32>()
+                    .unwrap()
+                    .iter()
+                    .copied()
+                    .collect();
+                let z: Vec<f32> = out[1]
+                    .to_plain_array_view::<f32>()
+                    .unwrap()
+                    .iter()
+                    .copied()
+                    .collect();
                 let mut xn = x.clone();
                 if with_norm {
                     norm.normalize(&mut xn);
@@ -128,10 +197,16 @@ fn encoded_teacher_onnx_matches_haic_nn() {
                 let head: Vec<f32> = xn[..p].iter().chain(&lat).copied().collect();
                 let want = fa.forward_one(&head);
                 for (i, (a, b)) in z.iter().zip(&lat).enumerate() {
-                    assert!((a - b).abs() <= 1e-5, "{PRIV_FEATURE_NAME}[{i}]: onnx {a} vs haic-nn {b}");
+                    assert!(
+                        (a - b).abs() <= 1e-5,
+                        "{PRIV_FEATURE_NAME}[{i}]: onnx {a} vs haic-nn {b}"
+                    );
                 }
                 for (i, (a, b)) in y.iter().zip(want).enumerate() {
-                    assert!((a - b).abs() <= 1e-5, "{OUTPUT_NAME}[{i}]: onnx {a} vs haic-nn {b}");
+                    assert!(
+                        (a - b).abs() <= 1e-5,
+                        "{OUTPUT_NAME}[{i}]: onnx {a} vs haic-nn {b}"
+                    );
                 }
             }
         }

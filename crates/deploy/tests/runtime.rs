@@ -5,8 +5,8 @@
 
 mod fixture;
 
-use haic_core::robot::{ACTION_JOINTS, DEFAULT_JOINT_POS, NUM_ACTIONS, NUM_JOINTS};
 use haic_core::contract::HISTORY_RING;
+use haic_core::robot::{ACTION_JOINTS, DEFAULT_JOINT_POS, NUM_ACTIONS, NUM_JOINTS};
 use haic_deploy::artifact::{build_reference_table, ArtifactError, PolicyArtifact};
 use haic_deploy::{PolicyRuntime, RobotState};
 use haic_nn::Tape;
@@ -34,7 +34,15 @@ fn artifact_round_trips_through_a_file() {
     assert_eq!(a, b);
     assert_eq!(b.contract.reference.frames, fixture::FRAMES);
     assert_eq!(b.contract.reference.static_dim, 384);
-    assert_eq!(b.policy_dim(), b.contract.observation.terms.iter().map(|t| t.size).sum::<usize>());
+    assert_eq!(
+        b.policy_dim(),
+        b.contract
+            .observation
+            .terms
+            .iter()
+            .map(|t| t.size)
+            .sum::<usize>()
+    );
     // A flipped byte is caught by the checksum, and the error names the file.
     let mut bytes = std::fs::read(&p).unwrap();
     let n = bytes.len();
@@ -60,12 +68,18 @@ fn loading_refuses_contracts_this_build_cannot_run() {
     let mut a = good.clone();
     a.contract.joint_names.swap(0, 1);
     let e = reload_err(&a);
-    assert!(e.contains("bad.haic") && e.contains("joint_names") && e.contains("left_hip_pitch_joint"), "{e}");
+    assert!(
+        e.contains("bad.haic") && e.contains("joint_names") && e.contains("left_hip_pitch_joint"),
+        "{e}"
+    );
 
     let mut a = good.clone();
     a.contract.format_version = 99;
     let e = reload_err(&a);
-    assert!(e.contains("format_version") && e.contains("expected 1") && e.contains("99"), "{e}");
+    assert!(
+        e.contains("format_version") && e.contains("expected 1") && e.contains("99"),
+        "{e}"
+    );
 
     let mut a = good.clone();
     a.contract.control_hz = 100.0;
@@ -83,12 +97,18 @@ fn loading_refuses_contracts_this_build_cannot_run() {
     let mut a = good.clone();
     a.contract.observation.terms[2].size += 1;
     let e = reload_err(&a);
-    assert!(e.contains("observation.terms[2]") && e.contains("joint_pos_history"), "{e}");
+    assert!(
+        e.contains("observation.terms[2]") && e.contains("joint_pos_history"),
+        "{e}"
+    );
 
     let mut a = good.clone();
     a.contract.observation.terms[5].name = "phase".into();
     let e = reload_err(&a);
-    assert!(e.contains("observation.terms[5]") && e.contains("ref_phase"), "{e}");
+    assert!(
+        e.contains("observation.terms[5]") && e.contains("ref_phase"),
+        "{e}"
+    );
 
     let mut a = good.clone();
     a.contract.history.history_ring = 8;
@@ -112,7 +132,12 @@ fn runtime_assembles_the_observation_and_maps_the_actions() {
     let a = fixture::artifact(&[32, 16]);
     let mut rt = PolicyRuntime::new(&a).unwrap();
     let off = a.contract.observation.reference_offset;
-    let table = build_reference_table(&fixture::clip(), &fixture::task().reference, &DEFAULT_JOINT_POS).unwrap();
+    let table = build_reference_table(
+        &fixture::clip(),
+        &fixture::task().reference,
+        &DEFAULT_JOINT_POS,
+    )
+    .unwrap();
     assert_eq!(table, a.reference);
     let mut tape = Tape::new(1);
     let mut states = Vec::new();
@@ -128,19 +153,36 @@ fn runtime_assembles_the_observation_and_maps_the_actions() {
         assert_eq!(&obs[..3], &s.gyro.map(|v| v as f32));
         let g = [0.0, -(0.05f64).sin(), -(0.05f64).cos()];
         for i in 0..3 {
-            assert!((obs[3 + i] as f64 - g[i]).abs() < 1e-6, "gravity {i}: {} vs {}", obs[3 + i], g[i]);
+            assert!(
+                (obs[3 + i] as f64 - g[i]).abs() < 1e-6,
+                "gravity {i}: {} vs {}",
+                obs[3 + i],
+                g[i]
+            );
         }
         for (n, &h) in [0usize, 1, 2, 3, 4, 8].iter().enumerate() {
             let back = states[k.saturating_sub(h.min(HISTORY_RING - 1))];
             for j in 0..NUM_JOINTS {
-                assert_eq!(obs[6 + n * 29 + j], (back.q[j] - DEFAULT_JOINT_POS[j]) as f32, "history {h} joint {j} at tick {k}");
+                assert_eq!(
+                    obs[6 + n * 29 + j],
+                    (back.q[j] - DEFAULT_JOINT_POS[j]) as f32,
+                    "history {h} joint {j} at tick {k}"
+                );
             }
         }
         let jv = 6 + 6 * 29;
         assert_eq!(&obs[jv..jv + 29], &s.dq.map(|v| v as f32)[..]);
         for p in 0..3 {
-            let want = if k > p { actions[k - 1 - p] } else { [0.0; NUM_ACTIONS] };
-            assert_eq!(&obs[jv + 29 + p * 23..jv + 29 + (p + 1) * 23], &want[..], "prev action {p} at tick {k}");
+            let want = if k > p {
+                actions[k - 1 - p]
+            } else {
+                [0.0; NUM_ACTIONS]
+            };
+            assert_eq!(
+                &obs[jv + 29 + p * 23..jv + 29 + (p + 1) * 23],
+                &want[..],
+                "prev action {p} at tick {k}"
+            );
         }
         // Reference row of frame 3 + k, then the point cloud.
         assert_eq!(&obs[off..off + a.reference.dim], a.reference.row(3 + k));
@@ -151,14 +193,25 @@ fn runtime_assembles_the_observation_and_maps_the_actions() {
         assert_eq!(rt.normalized_observation(), &x[..]);
         let y = a.actor.forward(&mut tape, &x, 1).to_vec();
         for i in 0..NUM_ACTIONS {
-            assert!((y[i] - rt.action()[i]).abs() < 1e-5, "action {i}: {} vs {}", y[i], rt.action()[i]);
+            assert!(
+                (y[i] - rt.action()[i]).abs() < 1e-5,
+                "action {i}: {} vs {}",
+                y[i],
+                rt.action()[i]
+            );
         }
         let scale = &a.contract.action_scale;
         for (i, &j) in ACTION_JOINTS.iter().enumerate() {
-            assert!((targets[j] - (DEFAULT_JOINT_POS[j] + scale[i] * rt.action()[i] as f64)).abs() < 1e-12);
+            assert!(
+                (targets[j] - (DEFAULT_JOINT_POS[j] + scale[i] * rt.action()[i] as f64)).abs()
+                    < 1e-12
+            );
         }
         for j in [19, 20, 21, 26, 27, 28] {
-            assert_eq!(targets[j], DEFAULT_JOINT_POS[j], "wrist {j} stays at default");
+            assert_eq!(
+                targets[j], DEFAULT_JOINT_POS[j],
+                "wrist {j} stays at default"
+            );
         }
         actions.push(*rt.action());
     }
@@ -172,7 +225,9 @@ fn runtime_assembles_the_observation_and_maps_the_actions() {
     rt.reset(0);
     rt.tick(&state(5), 0);
     let obs = rt.observation();
-    assert!(obs[6 + 6 * 29 + 29..6 + 6 * 29 + 29 + 69].iter().all(|&v| v == 0.0));
+    assert!(obs[6 + 6 * 29 + 29..6 + 6 * 29 + 29 + 69]
+        .iter()
+        .all(|&v| v == 0.0));
     for n in 1..6 {
         assert_eq!(&obs[6..6 + 29], &obs[6 + n * 29..6 + (n + 1) * 29]);
     }
@@ -189,7 +244,9 @@ fn a_non_finite_action_gives_nan_targets_and_a_zero_previous_action() {
     assert!(rt.action().iter().any(|v| !v.is_finite()));
     rt.tick(&state(1), 1);
     let jv = 6 + 6 * 29;
-    assert!(rt.observation()[jv + 29..jv + 29 + 23].iter().all(|&v| v == 0.0));
+    assert!(rt.observation()[jv + 29..jv + 29 + 23]
+        .iter()
+        .all(|&v| v == 0.0));
     assert!(rt.targets().iter().all(|v| v.is_finite()));
 }
 
@@ -204,7 +261,10 @@ fn residual_mapping_adds_to_the_measured_position() {
     let s = state(2);
     let targets = *rt.tick(&s, 0);
     for (i, &j) in ACTION_JOINTS.iter().enumerate() {
-        assert!((targets[j] - (s.q[j] + a.contract.action_scale[i] * rt.action()[i] as f64)).abs() < 1e-12);
+        assert!(
+            (targets[j] - (s.q[j] + a.contract.action_scale[i] * rt.action()[i] as f64)).abs()
+                < 1e-12
+        );
     }
     let cfg = rt.fsm_config();
     assert_eq!(cfg.default_pos, DEFAULT_JOINT_POS.map(|v| v as f32));
@@ -241,10 +301,14 @@ fn low_state_ticks_use_the_motor_slots_and_the_imu() {
 #[test]
 fn a_student_artifact_round_trips_and_its_world_model_acts() {
     let a = fixture::student_artifact(&[32]);
-    let back = PolicyArtifact::from_checkpoint(&a.to_checkpoint().unwrap(), "student.haic").unwrap();
+    let back =
+        PolicyArtifact::from_checkpoint(&a.to_checkpoint().unwrap(), "student.haic").unwrap();
     assert_eq!(back, a);
     let mut rt = PolicyRuntime::new(&back).unwrap();
-    let mut s = RobotState { q: haic_core::robot::DEFAULT_JOINT_POS, ..Default::default() };
+    let mut s = RobotState {
+        q: haic_core::robot::DEFAULT_JOINT_POS,
+        ..Default::default()
+    };
     rt.tick(&s, 0);
     let s0 = rt.state_estimate().unwrap().to_vec();
     assert_eq!(s0.len(), 42);

@@ -5,7 +5,6 @@
 mod counting_alloc;
 mod fixture;
 
-
 use haic_core::robot::{DEFAULT_JOINT_POS, NUM_JOINTS};
 use haic_deploy::{PolicyRuntime, RobotState};
 
@@ -13,7 +12,10 @@ use counting_alloc::allocs;
 
 #[test]
 fn thousand_runtime_ticks_allocate_nothing() {
-    for a in [fixture::artifact(&[512, 256, 256]), fixture::student_artifact(&[512, 256, 256])] {
+    for a in [
+        fixture::artifact(&[512, 256, 256]),
+        fixture::student_artifact(&[512, 256, 256]),
+    ] {
         ticks_allocate_nothing(&a);
     }
 }
@@ -21,7 +23,10 @@ fn thousand_runtime_ticks_allocate_nothing() {
 fn ticks_allocate_nothing(a: &haic_deploy::PolicyArtifact) {
     let a = a.clone();
     let mut rt = PolicyRuntime::new(&a).unwrap();
-    let mut s = RobotState { q: DEFAULT_JOINT_POS, ..Default::default() };
+    let mut s = RobotState {
+        q: DEFAULT_JOINT_POS,
+        ..Default::default()
+    };
     let mut ls = haic_deploy::LowState::default();
     let mut out = [0f32; NUM_JOINTS];
     let mut sum = 0.0;

@@ -21,9 +21,15 @@ pub const BUILTIN_TASKS: [(&str, &str); 12] = [
     ("board6", include_str!("../tasks/board6.toml")),
     ("box_1", include_str!("../tasks/box_1.toml")),
     ("box_slope", include_str!("../tasks/box_slope.toml")),
-    ("box_slopestair", include_str!("../tasks/box_slopestair.toml")),
+    (
+        "box_slopestair",
+        include_str!("../tasks/box_slopestair.toml"),
+    ),
     ("box_stair", include_str!("../tasks/box_stair.toml")),
-    ("box_stairslope", include_str!("../tasks/box_stairslope.toml")),
+    (
+        "box_stairslope",
+        include_str!("../tasks/box_stairslope.toml"),
+    ),
     ("pull_cart", include_str!("../tasks/pull_cart.toml")),
     ("push_cart", include_str!("../tasks/push_cart.toml")),
     ("pull_cart_box", include_str!("../tasks/pull_cart_box.toml")),
@@ -32,7 +38,10 @@ pub const BUILTIN_TASKS: [(&str, &str); 12] = [
 
 /// Names of the runnable tasks (every shipped file but `base`).
 pub fn task_names() -> impl Iterator<Item = &'static str> {
-    BUILTIN_TASKS.iter().map(|(n, _)| *n).filter(|n| *n != "base")
+    BUILTIN_TASKS
+        .iter()
+        .map(|(n, _)| *n)
+        .filter(|n| *n != "base")
 }
 
 /// A whole task.
@@ -356,10 +365,12 @@ fn merge(base: &mut toml::Value, over: toml::Value) {
 }
 
 fn parse(origin: &str, text: &str) -> Result<toml::Value, EnvError> {
-    text.parse::<toml::Table>().map(toml::Value::Table).map_err(|e| EnvError::Config {
-        file: origin.to_string(),
-        message: e.to_string(),
-    })
+    text.parse::<toml::Table>()
+        .map(toml::Value::Table)
+        .map_err(|e| EnvError::Config {
+            file: origin.to_string(),
+            message: e.to_string(),
+        })
 }
 
 /// Resolves `extends` chains and deserializes. `extends` names `base` or any shipped task
@@ -381,17 +392,28 @@ pub fn from_toml(origin: &str, text: &str) -> Result<TaskConfig, EnvError> {
 pub fn from_toml_in(origin: &str, text: &str, dir: Option<&Path>) -> Result<TaskConfig, EnvError> {
     let over = parse(origin, text)?;
     let merged = resolve_extends(origin, dir, over, &mut Vec::new())?;
-    TaskConfig::deserialize(merged).map_err(|e| EnvError::Config { file: origin.to_string(), message: e.to_string() })
+    TaskConfig::deserialize(merged).map_err(|e| EnvError::Config {
+        file: origin.to_string(),
+        message: e.to_string(),
+    })
 }
 
 /// `over` (from `origin`, a file in `dir` when given, whose relative paths are made absolute
 /// against `dir` here) merged onto its `extends` chain; `seen` guards against cycles (shipped
 /// names and canonical file paths).
-fn resolve_extends(origin: &str, dir: Option<&Path>, mut over: toml::Value, seen: &mut Vec<String>) -> Result<toml::Value, EnvError> {
+fn resolve_extends(
+    origin: &str,
+    dir: Option<&Path>,
+    mut over: toml::Value,
+    seen: &mut Vec<String>,
+) -> Result<toml::Value, EnvError> {
     if let Some(d) = dir {
         absolutize_paths(&mut over, d);
     }
-    let err = |message: String| EnvError::Config { file: origin.to_string(), message };
+    let err = |message: String| EnvError::Config {
+        file: origin.to_string(),
+        message,
+    };
     let base = match over.get("extends") {
         None => return Ok(over),
         Some(toml::Value::String(b)) => b.clone(),
@@ -404,26 +426,56 @@ fn resolve_extends(origin: &str, dir: Option<&Path>, mut over: toml::Value, seen
     };
     let (key, base_origin, base_text, base_dir) = if is_task_file(&base) {
         let Some(dir) = dir else {
-            return Err(err(format!("field `extends`: `{base}` is a file, which only a task file on disk can extend")));
+            return Err(err(format!(
+                "field `extends`: `{base}` is a file, which only a task file on disk can extend"
+            )));
         };
         let path = dir.join(&base);
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| err(format!("field `extends`: expected a readable task file at {}: {e}", path.display())))?;
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            err(format!(
+                "field `extends`: expected a readable task file at {}: {e}",
+                path.display()
+            ))
+        })?;
         let canon = std::fs::canonicalize(&path).unwrap_or(path.clone());
         let parent = canon.parent().map(Path::to_path_buf).unwrap_or_default();
-        (canon.display().to_string(), canon.display().to_string(), text, Some(parent))
+        (
+            canon.display().to_string(),
+            canon.display().to_string(),
+            text,
+            Some(parent),
+        )
     } else {
-        let known = || BUILTIN_TASKS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ");
+        let known = || {
+            BUILTIN_TASKS
+                .iter()
+                .map(|(n, _)| *n)
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         let (name, text) = BUILTIN_TASKS.iter().find(|(n, _)| *n == base).ok_or_else(|| {
             err(format!("field `extends`: expected `base`, a shipped task ({}) or a .toml file, found `{base}`", known()))
         })?;
-        (name.to_string(), format!("tasks/{name}.toml"), text.to_string(), None)
+        (
+            name.to_string(),
+            format!("tasks/{name}.toml"),
+            text.to_string(),
+            None,
+        )
     };
     if seen.contains(&key) {
-        return Err(err(format!("field `extends`: a cycle through `{key}` ({} → {key})", seen.join(" → "))));
+        return Err(err(format!(
+            "field `extends`: a cycle through `{key}` ({} → {key})",
+            seen.join(" → ")
+        )));
     }
     seen.push(key);
-    let mut merged = resolve_extends(&base_origin, base_dir.as_deref(), parse(&base_origin, &base_text)?, seen)?;
+    let mut merged = resolve_extends(
+        &base_origin,
+        base_dir.as_deref(),
+        parse(&base_origin, &base_text)?,
+        seen,
+    )?;
     merge(&mut merged, over);
     Ok(merged)
 }
@@ -448,22 +500,28 @@ fn absolutize_paths(v: &mut toml::Value, dir: &Path) {
 /// `rel` joined to `dir`, canonical when it exists.
 fn absolute_in(dir: &Path, rel: &str) -> String {
     let joined = dir.join(rel);
-    let abs = std::fs::canonicalize(&joined).unwrap_or_else(|_| std::path::absolute(&joined).unwrap_or(joined));
+    let abs = std::fs::canonicalize(&joined)
+        .unwrap_or_else(|_| std::path::absolute(&joined).unwrap_or(joined));
     abs.display().to_string()
 }
 
 /// A shipped task by name.
 pub fn builtin_task(name: &str) -> Result<TaskConfig, EnvError> {
-    let (_, text) = BUILTIN_TASKS.iter().find(|(n, _)| *n == name && *n != "base").ok_or_else(|| EnvError::UnknownTask {
-        name: name.to_string(),
-        known: task_names().collect::<Vec<_>>().join(", "),
-    })?;
+    let (_, text) = BUILTIN_TASKS
+        .iter()
+        .find(|(n, _)| *n == name && *n != "base")
+        .ok_or_else(|| EnvError::UnknownTask {
+            name: name.to_string(),
+            known: task_names().collect::<Vec<_>>().join(", "),
+        })?;
     from_toml(&format!("tasks/{name}.toml"), text)
 }
 
 /// Whether `name_or_path` names a task file (ends in `.toml`) rather than a shipped task.
 pub fn is_task_file(name_or_path: &str) -> bool {
-    Path::new(name_or_path).extension().is_some_and(|e| e == "toml")
+    Path::new(name_or_path)
+        .extension()
+        .is_some_and(|e| e == "toml")
 }
 
 /// A task from a TOML file on disk, or a shipped task when `name_or_path` is a task name. A file's
@@ -472,8 +530,15 @@ pub fn is_task_file(name_or_path: &str) -> bool {
 pub fn load_task(name_or_path: &str) -> Result<TaskConfig, EnvError> {
     let p = Path::new(name_or_path);
     if is_task_file(name_or_path) {
-        let text = std::fs::read_to_string(p).map_err(|e| EnvError::Config { file: p.display().to_string(), message: e.to_string() })?;
-        from_toml_in(&p.display().to_string(), &text, Some(p.parent().unwrap_or(Path::new(""))))
+        let text = std::fs::read_to_string(p).map_err(|e| EnvError::Config {
+            file: p.display().to_string(),
+            message: e.to_string(),
+        })?;
+        from_toml_in(
+            &p.display().to_string(),
+            &text,
+            Some(p.parent().unwrap_or(Path::new(""))),
+        )
     } else {
         builtin_task(name_or_path)
     }
@@ -500,9 +565,15 @@ mod tests {
         let file = dir.join("tasks/t.toml");
         std::fs::write(&file, "extends = \"base\"\nclip = \"../clips/mine\"\n").unwrap();
         let cfg = load_task(file.to_str().unwrap()).unwrap();
-        assert_eq!(Path::new(&cfg.clip), std::fs::canonicalize(dir.join("clips/mine")).unwrap());
+        assert_eq!(
+            Path::new(&cfg.clip),
+            std::fs::canonicalize(dir.join("clips/mine")).unwrap()
+        );
         // Data-root-relative, absolute and embedded clips stay as written.
-        assert_eq!(resolve_clip("haic-motions/box_1", &dir), "haic-motions/box_1");
+        assert_eq!(
+            resolve_clip("haic-motions/box_1", &dir),
+            "haic-motions/box_1"
+        );
         assert_eq!(resolve_clip("/abs/clip", &dir), "/abs/clip");
         assert_eq!(resolve_clip("embedded:default", &dir), "embedded:default");
         std::fs::remove_dir_all(&dir).ok();
@@ -519,7 +590,11 @@ mod tests {
         )
         .unwrap();
         let variant = dir.join("b/v.toml");
-        std::fs::write(&variant, "extends = \"../a/seg.toml\"\n[rewards.contact]\nweight = 5.0\n").unwrap();
+        std::fs::write(
+            &variant,
+            "extends = \"../a/seg.toml\"\n[rewards.contact]\nweight = 5.0\n",
+        )
+        .unwrap();
         let cfg = load_task(variant.to_str().unwrap()).unwrap();
         // The variant's one override, the base file's values, and base.toml's under both.
         assert_eq!(cfg.rewards.contact.weight, 5.0);
@@ -529,17 +604,32 @@ mod tests {
         // The base file's relative paths resolve against its own folder, not the variant's.
         let a = std::fs::canonicalize(dir.join("a")).unwrap();
         assert_eq!(Path::new(&cfg.clip), a.join("clips/mine"));
-        assert_eq!(Path::new(cfg.objects["door"].mjcf.as_deref().unwrap()), a.join("door.xml"));
+        assert_eq!(
+            Path::new(cfg.objects["door"].mjcf.as_deref().unwrap()),
+            a.join("door.xml")
+        );
         // A cycle, a missing file and a file base without a folder are refused, naming the field.
         std::fs::write(dir.join("b/c1.toml"), "extends = \"c2.toml\"\n").unwrap();
         std::fs::write(dir.join("b/c2.toml"), "extends = \"c1.toml\"\n").unwrap();
-        let e = load_task(dir.join("b/c1.toml").to_str().unwrap()).unwrap_err().to_string();
+        let e = load_task(dir.join("b/c1.toml").to_str().unwrap())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("cycle") && e.contains("extends"), "{e}");
         std::fs::write(dir.join("b/m.toml"), "extends = \"nope.toml\"\n").unwrap();
-        let e = load_task(dir.join("b/m.toml").to_str().unwrap()).unwrap_err().to_string();
-        assert!(e.contains("m.toml") && e.contains("extends") && e.contains("nope.toml"), "{e}");
-        let e = from_toml("inline", "extends = \"x.toml\"\n").unwrap_err().to_string();
-        assert!(e.contains("inline") && e.contains("only a task file on disk"), "{e}");
+        let e = load_task(dir.join("b/m.toml").to_str().unwrap())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("m.toml") && e.contains("extends") && e.contains("nope.toml"),
+            "{e}"
+        );
+        let e = from_toml("inline", "extends = \"x.toml\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("inline") && e.contains("only a task file on disk"),
+            "{e}"
+        );
         std::fs::remove_dir_all(&dir).ok();
     }
 
@@ -552,19 +642,43 @@ mod tests {
         }
         // The authors switch the object terminations off for the cart and skateboard tasks and
         // keep them (0.5 m, 0.8 rad) for the box tasks.
-        for name in ["push_cart", "pull_cart", "push_cart_box", "pull_cart_box", "board6"] {
+        for name in [
+            "push_cart",
+            "pull_cart",
+            "push_cart_box",
+            "pull_cart_box",
+            "board6",
+        ] {
             let t = builtin_task(name).unwrap().terminations;
             assert_eq!((t.object_pos, t.object_ori), (0.0, 0.0), "{name}");
         }
-        for name in ["box_1", "box_stair", "box_slope", "box_slopestair", "box_stairslope", "default"] {
+        for name in [
+            "box_1",
+            "box_stair",
+            "box_slope",
+            "box_slopestair",
+            "box_stairslope",
+            "default",
+        ] {
             let t = builtin_task(name).unwrap().terminations;
             assert_eq!((t.object_pos, t.object_ori), (0.5, 0.8), "{name}");
         }
         // The paper's tasks give the privileged encoder the objects' posed points; ours does not.
         for name in task_names().filter(|n| *n != "default") {
-            assert!(builtin_task(name).unwrap().observation.privileged_object_points, "{name}");
+            assert!(
+                builtin_task(name)
+                    .unwrap()
+                    .observation
+                    .privileged_object_points,
+                "{name}"
+            );
         }
-        assert!(!builtin_task("default").unwrap().observation.privileged_object_points);
+        assert!(
+            !builtin_task("default")
+                .unwrap()
+                .observation
+                .privileged_object_points
+        );
         assert_eq!(builtin_task("default").unwrap().clip, "embedded:default");
     }
 
@@ -572,8 +686,12 @@ mod tests {
     fn unknown_fields_are_rejected_with_file_and_field() {
         let text = "extends = \"base\"\nclip = \"embedded:default\"\n[rewards]\njoint_poz = { weight = 1.0 }\n";
         let err = from_toml("my_task.toml", text).unwrap_err().to_string();
-        assert!(err.contains("my_task.toml") && err.contains("joint_poz"), "{err}");
-        let text = "extends = \"base\"\nclip = \"x\"\n[rewards.joint_pos]\nweight = 1.0\nsigmaa = 2.0\n";
+        assert!(
+            err.contains("my_task.toml") && err.contains("joint_poz"),
+            "{err}"
+        );
+        let text =
+            "extends = \"base\"\nclip = \"x\"\n[rewards.joint_pos]\nweight = 1.0\nsigmaa = 2.0\n";
         let err = from_toml("t.toml", text).unwrap_err().to_string();
         assert!(err.contains("sigmaa"), "{err}");
         let err = builtin_task("nope").unwrap_err().to_string();
@@ -589,20 +707,40 @@ mod tests {
         std::fs::write(&file, text).unwrap();
         let cfg = load_task(file.to_str().unwrap()).unwrap();
         let door = cfg.objects["door"].mjcf.as_deref().unwrap();
-        assert_eq!(Path::new(door), std::fs::canonicalize(dir.join("assets")).unwrap().join("door.xml"));
-        assert_eq!(cfg.objects["bag"], ObjectConfig { mjcf: None, mass_kg: Some(3.5), friction: None });
-        let err = from_toml("o.toml", "extends = \"base\"\nclip = \"x\"\n[objects.door]\nmjfc = \"d.xml\"\n").unwrap_err().to_string();
+        assert_eq!(
+            Path::new(door),
+            std::fs::canonicalize(dir.join("assets"))
+                .unwrap()
+                .join("door.xml")
+        );
+        assert_eq!(
+            cfg.objects["bag"],
+            ObjectConfig {
+                mjcf: None,
+                mass_kg: Some(3.5),
+                friction: None
+            }
+        );
+        let err = from_toml(
+            "o.toml",
+            "extends = \"base\"\nclip = \"x\"\n[objects.door]\nmjfc = \"d.xml\"\n",
+        )
+        .unwrap_err()
+        .to_string();
         assert!(err.contains("o.toml") && err.contains("mjfc"), "{err}");
         // Serialized without the table when there are no objects (checkpoints stay as they were).
         let plain = serde_json::to_value(builtin_task("box_1").unwrap()).unwrap();
         assert!(plain.get("objects").is_none(), "{plain}");
-        assert!(serde_json::to_value(&cfg).unwrap()["objects"]["bag"].get("mjcf").is_none());
+        assert!(serde_json::to_value(&cfg).unwrap()["objects"]["bag"]
+            .get("mjcf")
+            .is_none());
         std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]
     fn an_override_changes_one_value_and_keeps_the_rest() {
-        let text = "extends = \"base\"\nclip = \"embedded:default\"\n[rewards.joint_pos]\nsigma = 0.1\n";
+        let text =
+            "extends = \"base\"\nclip = \"embedded:default\"\n[rewards.joint_pos]\nsigma = 0.1\n";
         let t = from_toml("o.toml", text).unwrap();
         assert_eq!(t.rewards.joint_pos.sigma, 0.1);
         assert_eq!(t.rewards.joint_pos.weight, 0.5);
@@ -618,9 +756,15 @@ mod tests {
         let default = builtin_task("default").unwrap();
         let box_1 = builtin_task("box_1").unwrap();
         assert_eq!(default.terminations.contact_lost_distance, 0.0);
-        assert_eq!(box_1.terminations.contact_lost_distance, 0.2, "the paper's tasks keep the authors' rule");
+        assert_eq!(
+            box_1.terminations.contact_lost_distance, 0.2,
+            "the paper's tasks keep the authors' rule"
+        );
         let t = load_task(root.join("default_contact_lost.toml").to_str().unwrap()).unwrap();
-        assert_eq!(t.terminations.contact_lost_distance, box_1.terminations.contact_lost_distance);
+        assert_eq!(
+            t.terminations.contact_lost_distance,
+            box_1.terminations.contact_lost_distance
+        );
         let mut same = t.clone();
         same.terminations.contact_lost_distance = 0.0;
         same.extends = default.extends.clone();
@@ -635,9 +779,21 @@ mod tests {
         // fields included) the default task's.
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
         let default = builtin_task("default").unwrap();
-        for (file, tol, f_thr) in [("default_contact_tol0.1_f0.toml", 0.1, 0.0), ("default_contact_tol0.05_f5.toml", 0.05, 5.0), ("default_contact_tol0_f10.toml", 0.0, 10.0)] {
-            let t = load_task(root.join(file).to_str().unwrap()).unwrap_or_else(|e| panic!("{file}: {e}"));
-            assert_eq!((t.rewards.contact.tolerance, t.rewards.contact.force_threshold), (tol, f_thr), "{file}");
+        for (file, tol, f_thr) in [
+            ("default_contact_tol0.1_f0.toml", 0.1, 0.0),
+            ("default_contact_tol0.05_f5.toml", 0.05, 5.0),
+            ("default_contact_tol0_f10.toml", 0.0, 10.0),
+        ] {
+            let t = load_task(root.join(file).to_str().unwrap())
+                .unwrap_or_else(|e| panic!("{file}: {e}"));
+            assert_eq!(
+                (
+                    t.rewards.contact.tolerance,
+                    t.rewards.contact.force_threshold
+                ),
+                (tol, f_thr),
+                "{file}"
+            );
             assert_eq!(t.extends.as_deref(), Some("default"));
             let mut same = t.clone();
             same.rewards.contact.tolerance = default.rewards.contact.tolerance;
@@ -647,14 +803,39 @@ mod tests {
             assert_eq!(same, default, "{file} changes only the two thresholds");
         }
         // An inline table in the overriding file merges too (it does not replace the base's).
-        let t = from_toml("i.toml", "extends = \"default\"\n[rewards]\ncontact = { tolerance = 0.2 }\n").unwrap();
+        let t = from_toml(
+            "i.toml",
+            "extends = \"default\"\n[rewards]\ncontact = { tolerance = 0.2 }\n",
+        )
+        .unwrap();
         assert_eq!(t.rewards.contact.tolerance, 0.2);
-        assert_eq!((t.rewards.contact.weight, t.rewards.contact.force_sigma), (default.rewards.contact.weight, default.rewards.contact.force_sigma));
+        assert_eq!(
+            (t.rewards.contact.weight, t.rewards.contact.force_sigma),
+            (
+                default.rewards.contact.weight,
+                default.rewards.contact.force_sigma
+            )
+        );
         assert_eq!(t.clip, "embedded:default");
         // Unknown bases and non-string values are refused naming the file and the field.
-        let err = from_toml("e.toml", "extends = \"defualt\"\n").unwrap_err().to_string();
-        assert!(err.contains("e.toml") && err.contains("`extends`") && err.contains("defualt") && err.contains("default"), "{err}");
-        let err = from_toml("e.toml", "extends = 3\n").unwrap_err().to_string();
-        assert!(err.contains("e.toml") && err.contains("`extends`") && err.contains("expected a string"), "{err}");
+        let err = from_toml("e.toml", "extends = \"defualt\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("e.toml")
+                && err.contains("`extends`")
+                && err.contains("defualt")
+                && err.contains("default"),
+            "{err}"
+        );
+        let err = from_toml("e.toml", "extends = 3\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("e.toml")
+                && err.contains("`extends`")
+                && err.contains("expected a string"),
+            "{err}"
+        );
     }
 }

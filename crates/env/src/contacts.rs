@@ -15,7 +15,12 @@ use haic_sim::mujoco_rs::prelude::*;
 /// effector's position on the object, carried by the object's simulated pose), m, and its contact
 /// force on the object, N; `None` where it is not labelled. What the contact reward (Eq. 6–8) and
 /// the contact-lost termination read.
-pub(crate) fn labelled_contacts(spec: &TaskSpec, s: &Snapshot, o: &crate::spec::TaskObject, t: usize) -> [Option<(f64, f64)>; 2] {
+pub(crate) fn labelled_contacts(
+    spec: &TaskSpec,
+    s: &Snapshot,
+    o: &crate::spec::TaskObject,
+    t: usize,
+) -> [Option<(f64, f64)>; 2] {
     let mask = contact_mask(&spec.clip, &o.reference(), t);
     let (rp, rq) = (spec.clip.body_pos_w(t), spec.clip.body_quat_w(t));
     let cb = NUM_TRACKED_BODIES + o.index;
@@ -33,7 +38,13 @@ pub(crate) fn labelled_contacts(spec: &TaskSpec, s: &Snapshot, o: &crate::spec::
 /// than `max_dist_m` from its contact target (the reference end effector's position on the
 /// object, carried by the object's current pose: the contact reward's target, Eq. 7) or
 /// presses its object with less than `min_force_n` newtons.
-pub(crate) fn contact_lost(spec: &TaskSpec, s: &Snapshot, t: usize, max_dist_m: f64, min_force_n: f64) -> bool {
+pub(crate) fn contact_lost(
+    spec: &TaskSpec,
+    s: &Snapshot,
+    t: usize,
+    max_dist_m: f64,
+    min_force_n: f64,
+) -> bool {
     spec.objects
         .iter()
         .filter(|o| o.asset.is_dynamic())

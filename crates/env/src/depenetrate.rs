@@ -59,7 +59,10 @@ impl Env {
         };
         for _ in 0..DEPENETRATION_MAX_ITERS {
             let contacts = self.arm_object_contacts();
-            if contacts.iter().all(|c| -c.dist <= DEPENETRATION_TOLERANCE_M) {
+            if contacts
+                .iter()
+                .all(|c| -c.dist <= DEPENETRATION_TOLERANCE_M)
+            {
                 break;
             }
             for side in 0..2 {
@@ -68,20 +71,26 @@ impl Env {
                 let mut b = [0.0f64; 4];
                 let mut any = false;
                 let apart = self.hands_apart(side);
-                for c in contacts.iter().filter(|c| c.side == side && -c.dist > DEPENETRATION_TOLERANCE_M) {
+                for c in contacts
+                    .iter()
+                    .filter(|c| c.side == side && -c.dist > DEPENETRATION_TOLERANCE_M)
+                {
                     any = true;
                     let dir = apart.unwrap_or(c.away);
                     let e: Vec3 = [dir[0] * -c.dist, dir[1] * -c.dist, dir[2] * -c.dist];
                     let mut jac = [[0.0f64; 3]; 4];
                     for (k, &(_, jid, _, _)) in joints[side].iter().enumerate() {
                         if self.body_below_joint(c.body, jid) {
-                            jac[k] = cross(self.data.xaxis()[jid], sub(c.pos, self.data.xanchor()[jid]));
+                            jac[k] =
+                                cross(self.data.xaxis()[jid], sub(c.pos, self.data.xanchor()[jid]));
                         }
                     }
                     for k in 0..4 {
                         b[k] += jac[k][0] * e[0] + jac[k][1] * e[1] + jac[k][2] * e[2];
                         for l in 0..4 {
-                            a[k][l] += jac[k][0] * jac[l][0] + jac[k][1] * jac[l][1] + jac[k][2] * jac[l][2];
+                            a[k][l] += jac[k][0] * jac[l][0]
+                                + jac[k][1] * jac[l][1]
+                                + jac[k][2] * jac[l][2];
                         }
                     }
                 }
@@ -107,7 +116,10 @@ impl Env {
     /// frame 100: the right hand 9.5 cm inside would leave through the near face, not the side).
     fn hands_apart(&self, side: usize) -> Option<Vec3> {
         let h = self.spec.scene.scene.robot.hand_geoms;
-        let (p, q) = (self.data.geom_xpos()[h[side]], self.data.geom_xpos()[h[1 - side]]);
+        let (p, q) = (
+            self.data.geom_xpos()[h[side]],
+            self.data.geom_xpos()[h[1 - side]],
+        );
         let d = [p[0] - q[0], p[1] - q[1], 0.0];
         let n = (d[0] * d[0] + d[1] * d[1]).sqrt();
         (n > 0.05).then(|| [d[0] / n, d[1] / n, 0.0])
@@ -142,7 +154,9 @@ impl Env {
                 continue;
             };
             let body = geom_body[rg] as usize;
-            let Some(side) = (0..2).find(|&s| self.body_below_joint(body, shoulders[s])) else { continue };
+            let Some(side) = (0..2).find(|&s| self.body_below_joint(body, shoulders[s])) else {
+                continue;
+            };
             let n = [con.frame[0], con.frame[1], con.frame[2]];
             out.push(ArmContact {
                 side,

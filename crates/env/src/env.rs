@@ -18,7 +18,9 @@ use crate::terminations::Termination;
 use haic_core::contract::{contact_mask, HISTORY_RING};
 use haic_core::math::{quat_rotate_inv, quat_yaw_only, scale, sub, Quat, Vec3};
 use haic_core::metrics::{EpisodeRecord, FrameState};
-use haic_core::robot::{ACTION_JOINTS, DEFAULT_JOINT_POS, NUM_ACTIONS, NUM_JOINTS, NUM_TRACKED_BODIES};
+use haic_core::robot::{
+    ACTION_JOINTS, DEFAULT_JOINT_POS, NUM_ACTIONS, NUM_JOINTS, NUM_TRACKED_BODIES,
+};
 use haic_sim::mujoco_rs::prelude::*;
 use haic_sim::pd::PdController;
 use haic_sim::DECIMATION;
@@ -151,7 +153,11 @@ impl Env {
         let spare = Some(Box::new(base.clone()));
         let data = MjData::new(model);
         let n_obj = spec.objects.len();
-        let dr = if spec.cfg.events.randomize { spec.cfg.randomization.clone() } else { DrConfig::none() };
+        let dr = if spec.cfg.events.randomize {
+            spec.cfg.randomization.clone()
+        } else {
+            DrConfig::none()
+        };
         let dynp = DynParams::nominal(&spec.dr);
         let snap = Snapshot {
             obj_pos: vec![[0.0; 3]; n_obj],
@@ -212,7 +218,10 @@ impl Env {
 
     /// Frames a random reset may start at: `[0, T − min_remaining_frames)` (at least 1).
     pub fn start_frames(&self) -> usize {
-        self.spec.frames().saturating_sub(self.spec.cfg.episode.min_remaining_frames).max(1)
+        self.spec
+            .frames()
+            .saturating_sub(self.spec.cfg.episode.min_remaining_frames)
+            .max(1)
     }
 
     /// The reference joint positions of the frame this step moves to (`t + 1`, clamped), in
@@ -251,7 +260,12 @@ impl Env {
     /// encoders q `[29]` rad (with the episode's calibration offsets), dq `[29]` rad/s, the
     /// pelvis IMU orientation `[w, x, y, z]` and its angular velocity in the body frame, rad/s.
     pub fn raw_robot_state(&self) -> ([f64; NUM_JOINTS], [f64; NUM_JOINTS], Quat, Vec3) {
-        (self.snap.q, self.snap.qd, self.snap.body_quat[0], self.snap.root_ang_local)
+        (
+            self.snap.q,
+            self.snap.qd,
+            self.snap.body_quat[0],
+            self.snap.root_ang_local,
+        )
     }
 
     /// Contact force magnitude on each end effector of each object at the last step, N
@@ -278,10 +292,18 @@ impl Env {
 
     /// Starts an episode at `start` (or at a uniformly random frame) and writes its first
     /// observations.
-    pub fn reset(&mut self, start: Option<usize>, policy: &mut [f32], privileged: &mut [f32], wm: &mut [f32]) {
+    pub fn reset(
+        &mut self,
+        start: Option<usize>,
+        policy: &mut [f32],
+        privileged: &mut [f32],
+        wm: &mut [f32],
+    ) {
         let spec = self.spec.clone();
         let t_n = spec.frames();
-        let hi = t_n.saturating_sub(spec.cfg.episode.min_remaining_frames).max(1);
+        let hi = t_n
+            .saturating_sub(spec.cfg.episode.min_remaining_frames)
+            .max(1);
         let f0 = match (start, &self.start_dist) {
             (Some(f), _) => f,
             (None, Some(d)) => {
@@ -334,9 +356,20 @@ impl Env {
     /// A resume calls it again on the saved stream to rebuild the same model bit for bit.
     pub(crate) fn randomize_episode(&mut self, f0: usize) {
         let spec = self.spec.clone();
-        let held: Vec<bool> = spec.objects.iter().map(|o| contact_mask(&spec.clip, &o.reference(), f0) != [0.0, 0.0]).collect();
+        let held: Vec<bool> = spec
+            .objects
+            .iter()
+            .map(|o| contact_mask(&spec.clip, &o.reference(), f0) != [0.0, 0.0])
+            .collect();
         let mut m = self.spare.take().expect("spare model");
-        self.dynp = randomize_held(&mut m, &spec.scene.scene.model, &spec.dr, &self.dr, &mut self.rng, &held);
+        self.dynp = randomize_held(
+            &mut m,
+            &spec.scene.scene.model,
+            &spec.dr,
+            &self.dr,
+            &mut self.rng,
+            &held,
+        );
         let old = self.data.swap_model(m);
         self.spare = Some(old);
         self.pd = PdController::default();
@@ -344,13 +377,16 @@ impl Env {
             self.pd.kp[j] *= self.dynp.kp_scale[j];
             self.pd.kd[j] *= self.dynp.kd_scale[j];
         }
-        self.delay_substeps = (self.dynp.action_delay_s / haic_sim::mjcf::PHYSICS_DT_S).round() as usize;
+        self.delay_substeps =
+            (self.dynp.action_delay_s / haic_sim::mjcf::PHYSICS_DT_S).round() as usize;
     }
 
     fn schedule_push(&mut self) {
         let e = &self.spec.cfg.events;
         self.next_push_step = if e.push {
-            let s = self.rng.gen_range(e.push_min_interval_s..=e.push_max_interval_s.max(e.push_min_interval_s));
+            let s = self.rng.gen_range(
+                e.push_min_interval_s..=e.push_max_interval_s.max(e.push_min_interval_s),
+            );
             self.steps + (s * crate::spec::CONTROL_HZ).round() as usize
         } else {
             usize::MAX
@@ -396,7 +432,10 @@ impl Env {
         }
         let from = [p[0], p[1], p[2] + 0.5];
         let groups: [u8; 6] = [1, 0, 0, 0, 0, 0];
-        match self.data.ray(&from, &[0.0, 0.0, -1.0], Some(&groups), true, None, None) {
+        match self
+            .data
+            .ray(&from, &[0.0, 0.0, -1.0], Some(&groups), true, None, None)
+        {
             (Some(_), d) if d >= 0.0 => from[2] - d,
             _ => 0.0,
         }
@@ -419,14 +458,20 @@ impl Env {
             s.q[j] = qpos[r.joint_qpos[j]] + self.dynp.joint_offset[j];
             s.qd[j] = qvel[r.joint_qvel[j]];
         }
-        s.root_ang_local = [qvel[r.root_qvel + 3], qvel[r.root_qvel + 4], qvel[r.root_qvel + 5]];
+        s.root_ang_local = [
+            qvel[r.root_qvel + 3],
+            qvel[r.root_qvel + 4],
+            qvel[r.root_qvel + 5],
+        ];
         s.gravity_local = quat_rotate_inv(s.body_quat[0], [0.0, 0.0, -1.0]);
         s.yaw = quat_yaw_only(s.body_quat[0]);
         let dt = 1.0 / crate::spec::CONTROL_HZ;
         for (i, o) in spec.scene.objects.iter().enumerate() {
             s.obj_pos[i] = self.data.xpos()[o.body];
             s.obj_quat[i] = self.data.xquat()[o.body];
-            let v = self.data.object_velocity(MjtObjBase::mjOBJ_XBODY, o.body, false);
+            let v = self
+                .data
+                .object_velocity(MjtObjBase::mjOBJ_XBODY, o.body, false);
             s.obj_ang[i] = [v[0], v[1], v[2]];
             s.obj_lin[i] = [v[3], v[4], v[5]];
             if reset {
@@ -450,7 +495,13 @@ impl Env {
 
     /// Steps with `action` `[23]` and writes the next observations (after an automatic reset
     /// when the episode ended). Returns (weighted reward, terminated, time_out, finished episode).
-    pub fn step(&mut self, action: &[f32], policy: &mut [f32], privileged: &mut [f32], wm: &mut [f32]) -> (f64, bool, bool, Option<EpisodeInfo>) {
+    pub fn step(
+        &mut self,
+        action: &[f32],
+        policy: &mut [f32],
+        privileged: &mut [f32],
+        wm: &mut [f32],
+    ) -> (f64, bool, bool, Option<EpisodeInfo>) {
         let t0 = self.timing.map(|_| std::time::Instant::now());
         let out = self.step_inner(action, policy, privileged, wm);
         if let (Some(t0), Some((_, total))) = (t0, self.timing.as_mut()) {
@@ -459,7 +510,13 @@ impl Env {
         out
     }
 
-    fn step_inner(&mut self, action: &[f32], policy: &mut [f32], privileged: &mut [f32], wm: &mut [f32]) -> (f64, bool, bool, Option<EpisodeInfo>) {
+    fn step_inner(
+        &mut self,
+        action: &[f32],
+        policy: &mut [f32],
+        privileged: &mut [f32],
+        wm: &mut [f32],
+    ) -> (f64, bool, bool, Option<EpisodeInfo>) {
         let spec = self.spec.clone();
         // Actions: non-finite entries count as 0.
         self.actions.copy_within(0..3, 1);
@@ -474,8 +531,13 @@ impl Env {
         // Pushes.
         if self.steps >= self.next_push_step {
             let e = &spec.cfg.events;
-            let weight = if self.dynp.robot_mass_kg > 0.0 { self.dynp.robot_mass_kg * 9.81 } else { spec.robot_weight_n };
-            self.push_force = crate::randomize::sample_push(&mut self.rng, e.push_force_fraction, weight);
+            let weight = if self.dynp.robot_mass_kg > 0.0 {
+                self.dynp.robot_mass_kg * 9.81
+            } else {
+                spec.robot_weight_n
+            };
+            self.push_force =
+                crate::randomize::sample_push(&mut self.rng, e.push_force_fraction, weight);
             self.push_left = (e.push_duration_s / haic_sim::mjcf::PHYSICS_DT_S).round() as usize;
             self.schedule_push();
         }
@@ -483,7 +545,11 @@ impl Env {
         for k in 0..DECIMATION {
             // The command issued at control step n reaches the motors `delay` substeps later.
             let s = (self.steps * DECIMATION + k) as isize - self.delay_substeps as isize;
-            let n = if s < 0 { None } else { Some(s as usize / DECIMATION) };
+            let n = if s < 0 {
+                None
+            } else {
+                Some(s as usize / DECIMATION)
+            };
             if let Some(n) = n {
                 if self.steps - n < CMD_RING {
                     self.applied = self.cmd[n % CMD_RING];
@@ -556,7 +622,13 @@ impl Env {
         self.finish_step(false, policy, privileged, wm)
     }
 
-    fn finish_step(&mut self, sim_unstable: bool, policy: &mut [f32], privileged: &mut [f32], wm: &mut [f32]) -> (f64, bool, bool, Option<EpisodeInfo>) {
+    fn finish_step(
+        &mut self,
+        sim_unstable: bool,
+        policy: &mut [f32],
+        privileged: &mut [f32],
+        wm: &mut [f32],
+    ) -> (f64, bool, bool, Option<EpisodeInfo>) {
         let spec = self.spec.clone();
         self.steps += 1;
         self.frame = (self.frame + 1).min(spec.frames() - 1);
@@ -594,7 +666,11 @@ impl Env {
         for (acc, x) in self.ep_terms.iter_mut().zip(w.iter()) {
             *acc += x;
         }
-        self.last_termination = if sim_unstable { Some(Termination::SimUnstable) } else { crate::terminations::check(&spec, &self.snap, self.frame, &mut self.fail_steps) };
+        self.last_termination = if sim_unstable {
+            Some(Termination::SimUnstable)
+        } else {
+            crate::terminations::check(&spec, &self.snap, self.frame, &mut self.fail_steps)
+        };
         let terminated = self.last_termination.is_some();
         let reached_end = self.frame >= spec.frames() - 1;
         let time_out = !terminated && (reached_end || self.steps >= spec.cfg.episode.max_steps);
@@ -611,7 +687,11 @@ impl Env {
                 max_on_board_s: self.board_best as f64 * dt,
                 success: reached_end
                     && !terminated
-                    && (!spec.objects.iter().any(|o| o.asset == haic_sim::scene::Asset::Skateboard) || self.board_best as f64 * dt > 1.0),
+                    && (!spec
+                        .objects
+                        .iter()
+                        .any(|o| o.asset == haic_sim::scene::Asset::Skateboard)
+                        || self.board_best as f64 * dt > 1.0),
                 sim_unstable,
             };
             if let Some(rec) = &mut self.recorder {
@@ -631,7 +711,6 @@ impl Env {
     pub fn contact_lost(&self, max_dist_m: f64, min_force_n: f64) -> bool {
         crate::contacts::contact_lost(&self.spec, &self.snap, self.frame, max_dist_m, min_force_n)
     }
-
 }
 
 impl Env {
@@ -643,14 +722,22 @@ impl Env {
         let t = self.frame;
         let clip = &spec.clip;
         let s = &self.snap;
-        let dyn_objs: Vec<usize> = spec.objects.iter().filter(|o| o.asset.is_dynamic()).map(|o| o.index).collect();
+        let dyn_objs: Vec<usize> = spec
+            .objects
+            .iter()
+            .filter(|o| o.asset.is_dynamic())
+            .map(|o| o.index)
+            .collect();
         let actual = FrameState {
             body_pos: s.body_pos.to_vec(),
             body_quat: s.body_quat.to_vec(),
             body_lin_vel: s.body_lin.to_vec(),
             body_ang_vel: s.body_ang.to_vec(),
             // The 23 commanded joints (wrists are held, not tracked; as the paper and HDMI).
-            joint_pos: ACTION_JOINTS.iter().map(|&j| s.q[j] - self.dynp.joint_offset[j]).collect(),
+            joint_pos: ACTION_JOINTS
+                .iter()
+                .map(|&j| s.q[j] - self.dynp.joint_offset[j])
+                .collect(),
             joint_vel: ACTION_JOINTS.iter().map(|&j| s.qd[j]).collect(),
             object_pos: dyn_objs.iter().map(|&i| s.obj_pos[i]).collect(),
             object_quat: dyn_objs.iter().map(|&i| s.obj_quat[i]).collect(),
@@ -663,16 +750,34 @@ impl Env {
             body_quat: clip.body_quat_w(t)[..b].to_vec(),
             body_lin_vel: clip.body_lin_vel_w(t)[..b].to_vec(),
             body_ang_vel: clip.body_ang_vel_w(t)[..b].to_vec(),
-            joint_pos: ACTION_JOINTS.iter().map(|&j| clip.joint_pos(t)[j]).collect(),
-            joint_vel: ACTION_JOINTS.iter().map(|&j| clip.joint_vel(t)[j]).collect(),
-            object_pos: dyn_objs.iter().map(|&i| clip.body_pos_w(t)[b + i]).collect(),
-            object_quat: dyn_objs.iter().map(|&i| clip.body_quat_w(t)[b + i]).collect(),
-            object_lin_vel: dyn_objs.iter().map(|&i| clip.body_lin_vel_w(t)[b + i]).collect(),
-            object_ang_vel: dyn_objs.iter().map(|&i| clip.body_ang_vel_w(t)[b + i]).collect(),
+            joint_pos: ACTION_JOINTS
+                .iter()
+                .map(|&j| clip.joint_pos(t)[j])
+                .collect(),
+            joint_vel: ACTION_JOINTS
+                .iter()
+                .map(|&j| clip.joint_vel(t)[j])
+                .collect(),
+            object_pos: dyn_objs
+                .iter()
+                .map(|&i| clip.body_pos_w(t)[b + i])
+                .collect(),
+            object_quat: dyn_objs
+                .iter()
+                .map(|&i| clip.body_quat_w(t)[b + i])
+                .collect(),
+            object_lin_vel: dyn_objs
+                .iter()
+                .map(|&i| clip.body_lin_vel_w(t)[b + i])
+                .collect(),
+            object_ang_vel: dyn_objs
+                .iter()
+                .map(|&i| clip.body_ang_vel_w(t)[b + i])
+                .collect(),
         };
         if let Some(r) = &mut self.recorder {
-            r.push(actual, reference).expect("frame sizes are fixed per task");
+            r.push(actual, reference)
+                .expect("frame sizes are fixed per task");
         }
     }
 }
-

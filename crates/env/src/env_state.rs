@@ -24,9 +24,9 @@
 
 use crate::env::{Env, Snapshot, CMD_RING};
 use crate::terminations::Termination;
-use haic_core::contract::HISTORY_RING;
 use crate::vec_env::VecEnv;
 use crate::EnvError;
+use haic_core::contract::HISTORY_RING;
 use haic_core::math::Vec3;
 use haic_core::robot::{NUM_ACTIONS, NUM_JOINTS};
 use haic_sim::mujoco_rs::prelude::MjtState;
@@ -115,19 +115,47 @@ impl Env {
         let n_obj = self.spec.objects.len();
         let need = self.data.model().state_size(PHYSICS);
         if s.physics.len() != need {
-            return Err(EnvError::Size { what: "saved env state: MuJoCo integration state of this task's model", expected: need, found: s.physics.len() });
+            return Err(EnvError::Size {
+                what: "saved env state: MuJoCo integration state of this task's model",
+                expected: need,
+                found: s.physics.len(),
+            });
         }
-        for (what, v) in [("saved env state: object velocities [objects, 3]", &s.prev_obj_lin), ("saved env state: object angular velocities [objects, 3]", &s.prev_obj_ang)] {
+        for (what, v) in [
+            (
+                "saved env state: object velocities [objects, 3]",
+                &s.prev_obj_lin,
+            ),
+            (
+                "saved env state: object angular velocities [objects, 3]",
+                &s.prev_obj_ang,
+            ),
+        ] {
             if v.len() != n_obj {
-                return Err(EnvError::Size { what, expected: n_obj, found: v.len() });
+                return Err(EnvError::Size {
+                    what,
+                    expected: n_obj,
+                    found: v.len(),
+                });
             }
         }
         if s.snap.obj_pos.len() != n_obj {
-            return Err(EnvError::Size { what: "saved env state: object positions [objects, 3]", expected: n_obj, found: s.snap.obj_pos.len() });
+            return Err(EnvError::Size {
+                what: "saved env state: object positions [objects, 3]",
+                expected: n_obj,
+                found: s.snap.obj_pos.len(),
+            });
         }
-        for (what, v) in [("saved env state: episode reward sums [terms]", &s.ep_terms), ("saved env state: last reward terms [terms]", &s.last_terms)] {
+        for (what, v) in [
+            ("saved env state: episode reward sums [terms]", &s.ep_terms),
+            ("saved env state: last reward terms [terms]", &s.last_terms),
+        ] {
             if v.len() != self.ep_terms.len() {
-                return Err(EnvError::Size { what, expected: self.ep_terms.len(), found: v.len() });
+                return Err(EnvError::Size {
+                    what,
+                    expected: self.ep_terms.len(),
+                    found: v.len(),
+                });
             }
         }
         // The episode's model, gains and delay, from the stream the reset drew them from.
@@ -135,7 +163,9 @@ impl Env {
         self.randomize_episode(s.start_frame);
         self.dr_rng = s.dr_rng.clone();
         self.rng = s.rng.clone();
-        self.data.set_state(&s.physics, PHYSICS).map_err(|e| EnvError::Randomize(format!("restoring MuJoCo's state: {e}")))?;
+        self.data
+            .set_state(&s.physics, PHYSICS)
+            .map_err(|e| EnvError::Randomize(format!("restoring MuJoCo's state: {e}")))?;
         self.data.forward();
         self.frame = s.frame;
         self.start_frame = s.start_frame;
@@ -208,16 +238,40 @@ impl VecEnv {
     pub fn restore_state(&mut self, s: &VecEnvState) -> Result<(), EnvError> {
         let n = self.num_envs();
         if s.envs.len() != n {
-            return Err(EnvError::Size { what: "saved env state: environments", expected: n, found: s.envs.len() });
+            return Err(EnvError::Size {
+                what: "saved env state: environments",
+                expected: n,
+                found: s.envs.len(),
+            });
         }
         for (what, have, saved) in [
-            ("saved env state: policy observations [num_envs, policy_dim]", self.policy.len(), s.policy.len()),
-            ("saved env state: privileged observations [num_envs, privileged_dim]", self.privileged.len(), s.privileged.len()),
-            ("saved env state: world-model targets [num_envs, world_model_dim]", self.world_model.len(), s.world_model.len()),
-            ("saved env state: reference actions [num_envs, 23]", self.ref_actions.len(), s.ref_actions.len()),
+            (
+                "saved env state: policy observations [num_envs, policy_dim]",
+                self.policy.len(),
+                s.policy.len(),
+            ),
+            (
+                "saved env state: privileged observations [num_envs, privileged_dim]",
+                self.privileged.len(),
+                s.privileged.len(),
+            ),
+            (
+                "saved env state: world-model targets [num_envs, world_model_dim]",
+                self.world_model.len(),
+                s.world_model.len(),
+            ),
+            (
+                "saved env state: reference actions [num_envs, 23]",
+                self.ref_actions.len(),
+                s.ref_actions.len(),
+            ),
         ] {
             if have != saved {
-                return Err(EnvError::Size { what, expected: have, found: saved });
+                return Err(EnvError::Size {
+                    what,
+                    expected: have,
+                    found: saved,
+                });
             }
         }
         for (e, st) in self.envs_mut().iter_mut().zip(&s.envs) {
@@ -240,7 +294,9 @@ mod tests {
     /// Deterministic, varied actions `[n, 23]` for step `t` (large enough to make robots fall,
     /// so episodes end and reset within the test).
     fn actions(t: usize, n: usize) -> Vec<f32> {
-        (0..n * NUM_ACTIONS).map(|k| ((k * 7 + t * 13) % 17) as f32 / 8.0 - 1.0).collect()
+        (0..n * NUM_ACTIONS)
+            .map(|k| ((k * 7 + t * 13) % 17) as f32 / 8.0 - 1.0)
+            .collect()
     }
 
     fn bits(v: &[f32]) -> Vec<u32> {
@@ -252,8 +308,12 @@ mod tests {
     /// over 120 steps that include resets (new randomized models, pushes, observation noise).
     #[test]
     fn a_restored_vec_env_steps_on_bit_for_bit() {
-        let spec = Arc::new(TaskSpec::builtin("default", &crate::spec::default_data_root()).unwrap());
-        assert!(spec.cfg.events.randomize && spec.cfg.events.push, "the test needs randomization and pushes on");
+        let spec =
+            Arc::new(TaskSpec::builtin("default", &crate::spec::default_data_root()).unwrap());
+        assert!(
+            spec.cfg.events.randomize && spec.cfg.events.push,
+            "the test needs randomization and pushes on"
+        );
         let n = 3;
         let mut a = VecEnv::new(spec.clone(), n, 11, 1).unwrap();
         for t in 0..40 {
@@ -262,27 +322,57 @@ mod tests {
         a.drain_episodes();
         let saved = a.save_state();
         let mut b = VecEnv::new(spec.clone(), n, 999, 2).unwrap();
-        assert_ne!(bits(&a.policy), bits(&b.policy), "another seed starts elsewhere");
+        assert_ne!(
+            bits(&a.policy),
+            bits(&b.policy),
+            "another seed starts elsewhere"
+        );
         b.restore_state(&saved).unwrap();
-        assert_eq!(b.save_state(), saved, "restoring then saving gives the saved state back");
+        assert_eq!(
+            b.save_state(),
+            saved,
+            "restoring then saving gives the saved state back"
+        );
         let mut ends = 0;
         for t in 40..160 {
             let act = actions(t, n);
             a.step(&act).unwrap();
             b.step(&act).unwrap();
-            assert_eq!(bits(&a.policy), bits(&b.policy), "policy observations at step {t}");
-            assert_eq!(bits(&a.privileged), bits(&b.privileged), "privileged observations at step {t}");
-            assert_eq!(bits(&a.world_model), bits(&b.world_model), "world-model targets at step {t}");
+            assert_eq!(
+                bits(&a.policy),
+                bits(&b.policy),
+                "policy observations at step {t}"
+            );
+            assert_eq!(
+                bits(&a.privileged),
+                bits(&b.privileged),
+                "privileged observations at step {t}"
+            );
+            assert_eq!(
+                bits(&a.world_model),
+                bits(&b.world_model),
+                "world-model targets at step {t}"
+            );
             assert_eq!(bits(&a.rewards), bits(&b.rewards), "rewards at step {t}");
-            assert_eq!((&a.terminated, &a.time_outs), (&b.terminated, &b.time_outs), "ends at step {t}");
+            assert_eq!(
+                (&a.terminated, &a.time_outs),
+                (&b.terminated, &b.time_outs),
+                "ends at step {t}"
+            );
             let (ea, eb) = (a.drain_episodes(), b.drain_episodes());
             ends += ea.len();
             assert_eq!(format!("{ea:?}"), format!("{eb:?}"), "episodes at step {t}");
         }
-        assert!(ends >= 3, "the test should cross resets: {ends} episodes ended");
+        assert!(
+            ends >= 3,
+            "the test should cross resets: {ends} episodes ended"
+        );
         // A state of another size is refused, naming what does not fit.
         let mut c = VecEnv::new(spec, n + 1, 1, 1).unwrap();
         let e = c.restore_state(&saved).unwrap_err().to_string();
-        assert!(e.contains("environments") && e.contains('4') && e.contains('3'), "{e}");
+        assert!(
+            e.contains("environments") && e.contains('4') && e.contains('3'),
+            "{e}"
+        );
     }
 }

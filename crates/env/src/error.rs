@@ -11,10 +11,19 @@ pub enum EnvError {
     UnknownTask { name: String, known: String },
     /// The task's clip is missing, invalid, or does not fit the scene.
     #[error("task `{task}`: clip `{clip}`: {message}")]
-    Clip { task: String, clip: String, message: String },
+    Clip {
+        task: String,
+        clip: String,
+        message: String,
+    },
     /// A value in the task is out of its domain.
     #[error("task `{task}`: field `{field}`: expected {expected}, found {found}")]
-    Invalid { task: String, field: String, expected: String, found: String },
+    Invalid {
+        task: String,
+        field: String,
+        expected: String,
+        found: String,
+    },
     /// The simulator failed.
     #[error(transparent)]
     Sim(#[from] haic_sim::SimError),
@@ -23,5 +32,9 @@ pub enum EnvError {
     Randomize(String),
     /// A buffer handed in has the wrong size.
     #[error("{what}: expected {expected} values, found {found}")]
-    Size { what: &'static str, expected: usize, found: usize },
+    Size {
+        what: &'static str,
+        expected: usize,
+        found: usize,
+    },
 }

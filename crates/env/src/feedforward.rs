@@ -48,7 +48,11 @@ fn is_zero(v: &f64) -> bool {
 
 impl Feedforward {
     /// No feedforward: the action base is the reference alone.
-    pub const NONE: Feedforward = Feedforward { gravity: false, grip_n: 0.0, pregrasp_s: 0.0 };
+    pub const NONE: Feedforward = Feedforward {
+        gravity: false,
+        grip_n: 0.0,
+        pregrasp_s: 0.0,
+    };
 
     /// The pre-grasp window in clip frames (50 Hz control steps), rounded.
     pub fn pregrasp_frames(&self) -> usize {
@@ -62,7 +66,10 @@ impl Feedforward {
 }
 
 fn action_index(joint: usize) -> usize {
-    ACTION_JOINTS.iter().position(|&j| j == joint).expect("arm joints are commanded")
+    ACTION_JOINTS
+        .iter()
+        .position(|&j| j == joint)
+        .expect("arm joints are commanded")
 }
 
 impl Env {
@@ -124,7 +131,9 @@ impl Env {
             let mask = contact_mask(&spec.clip, &ob.reference(), t);
             let centre: Vec3 = self.snap.obj_pos[i];
             for (k, &g) in ob.eef_geoms.iter().enumerate() {
-                let Some(side) = r.hand_geoms.iter().position(|&h| h == g) else { continue };
+                let Some(side) = r.hand_geoms.iter().position(|&h| h == g) else {
+                    continue;
+                };
                 if mask[k] < 0.5 {
                     continue;
                 }
@@ -134,7 +143,12 @@ impl Env {
                 if n < 1e-6 {
                     continue;
                 }
-                self.add_arm_force(side, p, [force_n * d[0] / n, force_n * d[1] / n, force_n * d[2] / n], out);
+                self.add_arm_force(
+                    side,
+                    p,
+                    [force_n * d[0] / n, force_n * d[1] / n, force_n * d[2] / n],
+                    out,
+                );
             }
         }
     }
@@ -167,7 +181,9 @@ impl Env {
             }
             let centre: Vec3 = self.snap.obj_pos[i];
             for (k, &g) in ob.eef_geoms.iter().enumerate() {
-                let Some(side) = r.hand_geoms.iter().position(|&h| h == g) else { continue };
+                let Some(side) = r.hand_geoms.iter().position(|&h| h == g) else {
+                    continue;
+                };
                 if now[k] > 0.5 || soon[k] < 0.5 {
                     continue;
                 }

@@ -6,7 +6,9 @@
 /// (seed, step, index), mapped to [−1, 1).
 pub fn check_actions(out: &mut [f32], step: u64, seed: u64) {
     for (i, a) in out.iter_mut().enumerate() {
-        let mut z = seed ^ step.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (i as u64).wrapping_mul(0xD1B5_4A32_D192_ED03);
+        let mut z = seed
+            ^ step.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            ^ (i as u64).wrapping_mul(0xD1B5_4A32_D192_ED03);
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         z ^= z >> 31;

@@ -53,7 +53,10 @@ pub struct ObsLayout {
 }
 
 fn t(name: impl Into<String>, size: usize) -> ObsTerm {
-    ObsTerm { name: name.into(), size }
+    ObsTerm {
+        name: name.into(),
+        size,
+    }
 }
 
 impl ObsLayout {
@@ -88,11 +91,22 @@ impl ObsLayout {
         privileged.push(t("applied_torque", NUM_JOINTS));
         privileged.push(t("applied_action", NUM_ACTIONS));
         privileged.push(t("dynamics_params", n_dyn));
-        let world_model = (0..n_obj).map(|i| t(format!("object_state_{i}"), OBJECT_STATE_DIM)).collect();
+        let world_model = (0..n_obj)
+            .map(|i| t(format!("object_state_{i}"), OBJECT_STATE_DIM))
+            .collect();
         Self {
-            policy: ObsGroup { name: "policy", terms: policy },
-            privileged: ObsGroup { name: "privileged", terms: privileged },
-            world_model: ObsGroup { name: "world_model", terms: world_model },
+            policy: ObsGroup {
+                name: "policy",
+                terms: policy,
+            },
+            privileged: ObsGroup {
+                name: "privileged",
+                terms: privileged,
+            },
+            world_model: ObsGroup {
+                name: "world_model",
+                terms: world_model,
+            },
         }
     }
 }
@@ -119,6 +133,12 @@ impl<'a> Writer<'a> {
         self.push(v[2]);
     }
     pub(crate) fn finish(self, what: &str) {
-        assert_eq!(self.pos, self.buf.len(), "{what}: wrote {} of {} values", self.pos, self.buf.len());
+        assert_eq!(
+            self.pos,
+            self.buf.len(),
+            "{what}: wrote {} of {} values",
+            self.pos,
+            self.buf.len()
+        );
     }
 }

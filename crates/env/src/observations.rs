@@ -6,7 +6,10 @@
 use crate::env::{Env, Snapshot};
 use crate::obs::{Writer, POINTS_PER_OBJECT};
 use haic_core::contract::{write_reference_frame, ReferenceSink, HISTORY_RING};
-use haic_core::math::{add, quat_conj, quat_mul, quat_rotate, quat_rotate_inv, quat_rotvec_between, quat_to_matrix, quat_yaw_only, sub, Quat, Vec3};
+use haic_core::math::{
+    add, quat_conj, quat_mul, quat_rotate, quat_rotate_inv, quat_rotvec_between, quat_to_matrix,
+    quat_yaw_only, sub, Quat, Vec3,
+};
 use haic_core::robot::{ACTION_JOINTS, DEFAULT_JOINT_POS, NUM_ACTIONS, NUM_JOINTS};
 use rand_distr::{Distribution, StandardNormal};
 
@@ -71,7 +74,11 @@ impl Env {
             spec.objects.iter().map(|ob| ob.reference()),
             &DEFAULT_JOINT_POS,
             t,
-            &mut NoisyReference { w: &mut w, noise: &mut noise, sigma: o.noise_contact_pos },
+            &mut NoisyReference {
+                w: &mut w,
+                noise: &mut noise,
+                sigma: o.noise_contact_pos,
+            },
         );
         let (rp, rq) = (clip.body_pos_w(t), clip.body_quat_w(t));
         if o.point_cloud {
@@ -131,7 +138,10 @@ impl Env {
             w.push3(sub(b, a));
         }
         for &k in &spec.keypoints {
-            w.push3(quat_rotate_inv(yaw, quat_rotvec_world(s.body_quat[k], rq[k])));
+            w.push3(quat_rotate_inv(
+                yaw,
+                quat_rotvec_world(s.body_quat[k], rq[k]),
+            ));
         }
         for &k in &spec.keypoints {
             w.push3(quat_rotate_inv(yaw, sub(rl[k], s.body_lin[k])));
@@ -211,7 +221,6 @@ pub(crate) fn object_state(s: &Snapshot, i: usize, out: &mut [f64; 21]) {
             out[9 + 3 * k..12 + 3 * k].copy_from_slice(v);
         }
     }
-
 }
 
 fn rot6(q: Quat) -> [f64; 6] {

@@ -14,7 +14,10 @@
 use crate::config::RewardConfig;
 use crate::env::Env;
 use haic_core::math::{norm, quat_angle_distance, quat_rotate_inv, quat_yaw_only, sub};
-use haic_core::robot::{model::joint_ranges_rad, ACTION_JOINTS, JOINT_MOTORS, NUM_ACTIONS, NUM_JOINTS, NUM_TRACKED_BODIES};
+use haic_core::robot::{
+    model::joint_ranges_rad, ACTION_JOINTS, JOINT_MOTORS, NUM_ACTIONS, NUM_JOINTS,
+    NUM_TRACKED_BODIES,
+};
 
 /// One reward term of the paper's table. Its discriminant is its column: in [`TERMS`], in
 /// [`compute`]'s output and in `log.csv`'s reward columns.
@@ -48,11 +51,29 @@ pub enum RewardTerm {
 impl RewardTerm {
     /// Every term, in column order.
     pub const ALL: [RewardTerm; 23] = [
-        Self::JointPos, Self::JointVel, Self::UpperBodyPos, Self::UpperBodyOri, Self::LowerBodyPos,
-        Self::LowerBodyOri, Self::RootPos, Self::RootOri, Self::BodyLinVel, Self::BodyAngVel,
-        Self::ObjectPos, Self::ObjectOri, Self::Contact, Self::FeetAirTime, Self::FeetSlip,
-        Self::FeetContactMatch, Self::FeetAirLift, Self::ImpactForce, Self::ActionRate,
-        Self::JointVelL2, Self::JointLimits, Self::TorqueLimits, Self::Survival,
+        Self::JointPos,
+        Self::JointVel,
+        Self::UpperBodyPos,
+        Self::UpperBodyOri,
+        Self::LowerBodyPos,
+        Self::LowerBodyOri,
+        Self::RootPos,
+        Self::RootOri,
+        Self::BodyLinVel,
+        Self::BodyAngVel,
+        Self::ObjectPos,
+        Self::ObjectOri,
+        Self::Contact,
+        Self::FeetAirTime,
+        Self::FeetSlip,
+        Self::FeetContactMatch,
+        Self::FeetAirLift,
+        Self::ImpactForce,
+        Self::ActionRate,
+        Self::JointVelL2,
+        Self::JointLimits,
+        Self::TorqueLimits,
+        Self::Survival,
     ];
 
     /// The term's name: its key in the config's `[rewards]` table and its column name.
@@ -137,18 +158,32 @@ pub fn exp_kernel(err: f64, sigma: f64) -> f64 {
 
 /// One end effector's factor of the contact reward (Eq. 7 × Eq. 8):
 /// `exp(−max(0, d − ε_tol)/σ_p) · exp(−max(0, F_thr − |F|)/σ_f)`.
-pub fn contact_pair(dist_m: f64, force_n: f64, tol_m: f64, sigma_p: f64, f_thr_n: f64, sigma_f: f64) -> f64 {
+pub fn contact_pair(
+    dist_m: f64,
+    force_n: f64,
+    tol_m: f64,
+    sigma_p: f64,
+    f_thr_n: f64,
+    sigma_f: f64,
+) -> f64 {
     (-(dist_m - tol_m).max(0.0) / sigma_p).exp() * (-(f_thr_n - force_n).max(0.0) / sigma_f).exp()
 }
 
 /// Eq. 6: the mean over the *active* objects (any mask set) of the mean over their two end
 /// effectors of `mask · pair`. `pairs[o][e] = (mask, pair factor)`; 0 when no object is active.
 pub fn contact_reward(pairs: &[[(f64, f64); 2]]) -> f64 {
-    let active: Vec<_> = pairs.iter().filter(|p| p.iter().any(|(m, _)| *m > 0.0)).collect();
+    let active: Vec<_> = pairs
+        .iter()
+        .filter(|p| p.iter().any(|(m, _)| *m > 0.0))
+        .collect();
     if active.is_empty() {
         return 0.0;
     }
-    active.iter().map(|p| p.iter().map(|(m, r)| m * r).sum::<f64>() / 2.0).sum::<f64>() / active.len() as f64
+    active
+        .iter()
+        .map(|p| p.iter().map(|(m, r)| m * r).sum::<f64>() / 2.0)
+        .sum::<f64>()
+        / active.len() as f64
 }
 
 /// Soft-limit violation of `x` against `[lo, hi]` shrunk to `frac` of its width about the middle.
@@ -159,7 +194,13 @@ pub fn soft_limit_excess(x: f64, lo: f64, hi: f64, frac: f64) -> f64 {
 /// [`soft_limit_excess`] with the soft range widened to contain `reference` (the clip's own joint
 /// position at this frame) when given: a robot that matches the reference is never penalized,
 /// one that goes beyond both the soft limit and the reference is, by the part beyond both.
-pub fn soft_limit_excess_around(x: f64, lo: f64, hi: f64, frac: f64, reference: Option<f64>) -> f64 {
+pub fn soft_limit_excess_around(
+    x: f64,
+    lo: f64,
+    hi: f64,
+    frac: f64,
+    reference: Option<f64>,
+) -> f64 {
     let (mid, half) = ((lo + hi) / 2.0, (hi - lo) / 2.0 * frac);
     let (mut l, mut h) = (mid - half, mid + half);
     if let Some(r) = reference {
@@ -189,36 +230,69 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
     let s = &env.snap;
     let t = env.frame;
     let clip = &spec.clip;
-    let (rp, rq, rl, ra) = (clip.body_pos_w(t), clip.body_quat_w(t), clip.body_lin_vel_w(t), clip.body_ang_vel_w(t));
+    let (rp, rq, rl, ra) = (
+        clip.body_pos_w(t),
+        clip.body_quat_w(t),
+        clip.body_lin_vel_w(t),
+        clip.body_ang_vel_w(t),
+    );
     let (rjp, rjv) = (clip.joint_pos(t), clip.joint_vel(t));
     let yaw_ref = quat_yaw_only(rq[0]);
     let local = |p: [f64; 3], root: [f64; 3], yaw: [f64; 4]| quat_rotate_inv(yaw, sub(p, root));
     let pos_err = |set: &[usize]| {
-        mean_abs(set.iter().map(|&k| norm(sub(local(s.body_pos[k], s.body_pos[0], s.yaw), local(rp[k], rp[0], yaw_ref)))))
+        mean_abs(set.iter().map(|&k| {
+            norm(sub(
+                local(s.body_pos[k], s.body_pos[0], s.yaw),
+                local(rp[k], rp[0], yaw_ref),
+            ))
+        }))
     };
-    let ori_err = |set: &[usize]| mean_abs(set.iter().map(|&k| quat_angle_distance(s.body_quat[k], rq[k])));
+    let ori_err = |set: &[usize]| {
+        mean_abs(
+            set.iter()
+                .map(|&k| quat_angle_distance(s.body_quat[k], rq[k])),
+        )
+    };
     let q_true: [f64; NUM_JOINTS] = std::array::from_fn(|j| s.q[j] - env.dynp.joint_offset[j]);
 
     use RewardTerm as T;
     let mut r = [0.0; NUM_TERMS];
     // Commanded joints only: the wrists are held at their default by PD.
-    r[T::JointPos as usize] = exp_kernel(mean_abs(ACTION_JOINTS.iter().map(|&j| q_true[j] - rjp[j])), c.joint_pos.sigma);
-    r[T::JointVel as usize] = exp_kernel(mean_abs(ACTION_JOINTS.iter().map(|&j| s.qd[j] - rjv[j])), c.joint_vel.sigma);
+    r[T::JointPos as usize] = exp_kernel(
+        mean_abs(ACTION_JOINTS.iter().map(|&j| q_true[j] - rjp[j])),
+        c.joint_pos.sigma,
+    );
+    r[T::JointVel as usize] = exp_kernel(
+        mean_abs(ACTION_JOINTS.iter().map(|&j| s.qd[j] - rjv[j])),
+        c.joint_vel.sigma,
+    );
     r[T::UpperBodyPos as usize] = exp_kernel(pos_err(&spec.upper), c.upper_body_pos.sigma);
     r[T::UpperBodyOri as usize] = exp_kernel(ori_err(&spec.upper), c.upper_body_ori.sigma);
     r[T::LowerBodyPos as usize] = exp_kernel(pos_err(&spec.lower), c.lower_body_pos.sigma);
     r[T::LowerBodyOri as usize] = exp_kernel(ori_err(&spec.lower), c.lower_body_ori.sigma);
     r[T::RootPos as usize] = exp_kernel(norm(sub(s.body_pos[0], rp[0])), c.root_pos.sigma);
-    r[T::RootOri as usize] = exp_kernel(quat_angle_distance(s.body_quat[0], rq[0]), c.root_ori.sigma);
-    r[T::BodyLinVel as usize] = exp_kernel(mean_abs((0..NUM_TRACKED_BODIES).map(|k| norm(sub(s.body_lin[k], rl[k])))), c.body_lin_vel.sigma);
-    r[T::BodyAngVel as usize] = exp_kernel(mean_abs((0..NUM_TRACKED_BODIES).map(|k| norm(sub(s.body_ang[k], ra[k])))), c.body_ang_vel.sigma);
+    r[T::RootOri as usize] =
+        exp_kernel(quat_angle_distance(s.body_quat[0], rq[0]), c.root_ori.sigma);
+    r[T::BodyLinVel as usize] = exp_kernel(
+        mean_abs((0..NUM_TRACKED_BODIES).map(|k| norm(sub(s.body_lin[k], rl[k])))),
+        c.body_lin_vel.sigma,
+    );
+    r[T::BodyAngVel as usize] = exp_kernel(
+        mean_abs((0..NUM_TRACKED_BODIES).map(|k| norm(sub(s.body_ang[k], ra[k])))),
+        c.body_ang_vel.sigma,
+    );
 
     // Objects (dynamic ones; terrain does not move).
     let dynamic = || spec.objects.iter().filter(|o| o.asset.is_dynamic());
     let n_dyn = dynamic().count();
     if n_dyn > 0 {
-        let pe = mean_abs(dynamic().map(|o| norm(sub(s.obj_pos[o.index], rp[NUM_TRACKED_BODIES + o.index]))));
-        let oe = mean_abs(dynamic().map(|o| quat_angle_distance(s.obj_quat[o.index], rq[NUM_TRACKED_BODIES + o.index])));
+        let pe = mean_abs(
+            dynamic().map(|o| norm(sub(s.obj_pos[o.index], rp[NUM_TRACKED_BODIES + o.index]))),
+        );
+        let oe =
+            mean_abs(dynamic().map(|o| {
+                quat_angle_distance(s.obj_quat[o.index], rq[NUM_TRACKED_BODIES + o.index])
+            }));
         r[T::ObjectPos as usize] = exp_kernel(pe, c.object_pos.sigma);
         r[T::ObjectOri as usize] = exp_kernel(oe, c.object_ori.sigma);
         // Contact (Eq. 6–8): target = the reference end-effector position carried by the object;
@@ -239,7 +313,11 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
             }
             acc += sum / 2.0;
         }
-        r[T::Contact as usize] = if n_active > 0 { acc / n_active as f64 } else { 0.0 };
+        r[T::Contact as usize] = if n_active > 0 {
+            acc / n_active as f64
+        } else {
+            0.0
+        };
     }
 
     // Feet.
@@ -248,7 +326,9 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
     for k in 0..2 {
         if env.first_contact[k] {
             // exp(min(t_air − t_thr, 0)/σ) at touchdown: 1 for swings longer than the threshold.
-            r[T::FeetAirTime as usize] += ((env.air_time[k] - c.feet_air_time.threshold).min(0.0) / c.feet_air_time.sigma).exp();
+            r[T::FeetAirTime as usize] += ((env.air_time[k] - c.feet_air_time.threshold).min(0.0)
+                / c.feet_air_time.sigma)
+                .exp();
         }
         if s.foot_contact[k] {
             let v = s.body_lin[feet[k]];
@@ -267,20 +347,30 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
     }
     r[T::FeetContactMatch as usize] = match ref_contact {
         Some(lab) => {
-            let e: f64 = (0..2).map(|k| (s.foot_contact[k] as u8 as f64 - lab[k]).powi(2)).sum();
+            let e: f64 = (0..2)
+                .map(|k| (s.foot_contact[k] as u8 as f64 - lab[k]).powi(2))
+                .sum();
             exp_kernel(e, c.feet_contact_match.sigma)
         }
         None => 0.0,
     };
 
     // Regularization.
-    r[T::ActionRate as usize] = -(0..NUM_ACTIONS).map(|a| (env.actions[0][a] - env.actions[1][a]).powi(2)).sum::<f64>();
+    r[T::ActionRate as usize] = -(0..NUM_ACTIONS)
+        .map(|a| (env.actions[0][a] - env.actions[1][a]).powi(2))
+        .sum::<f64>();
     r[T::JointVelL2 as usize] = -s.qd.iter().map(|v| v * v).sum::<f64>();
     let ranges = joint_ranges_rad();
     r[T::JointLimits as usize] = -(0..NUM_JOINTS)
         .map(|j| {
             let reference = c.joint_limits_around_reference.then_some(rjp[j]);
-            soft_limit_excess_around(q_true[j], ranges[j][0], ranges[j][1], c.joint_limits.threshold, reference)
+            soft_limit_excess_around(
+                q_true[j],
+                ranges[j][0],
+                ranges[j][1],
+                c.joint_limits.threshold,
+                reference,
+            )
         })
         .sum::<f64>();
     r[T::TorqueLimits as usize] = -(0..NUM_JOINTS)
@@ -292,7 +382,11 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
     r[T::Survival as usize] = 1.0;
 
     let w: [f64; NUM_TERMS] = RewardTerm::ALL.map(|t| t.weight(c));
-    let k = if c.scale_by_dt { 1.0 / crate::spec::CONTROL_HZ } else { 1.0 };
+    let k = if c.scale_by_dt {
+        1.0 / crate::spec::CONTROL_HZ
+    } else {
+        1.0
+    };
     std::array::from_fn(|i| k * w[i] * r[i])
 }
 
@@ -338,6 +432,9 @@ mod tests {
         assert_eq!(around(2.9, 2.95), 0.0);
         assert!((around(3.0, 2.0) - 0.2).abs() < 1e-12);
         assert!((around(-1.0, -0.9) - 0.1).abs() < 1e-12);
-        assert_eq!(soft_limit_excess_around(3.0, -1.0, 3.0, 0.9, None), soft_limit_excess(3.0, -1.0, 3.0, 0.9));
+        assert_eq!(
+            soft_limit_excess_around(3.0, -1.0, 3.0, 0.9, None),
+            soft_limit_excess(3.0, -1.0, 3.0, 0.9)
+        );
     }
 }

@@ -4,12 +4,12 @@ use crate::config::TaskConfig;
 use crate::obs::ObsLayout;
 use crate::randomize::DrTargets;
 use crate::EnvError;
+use haic_core::contract::{ActionMapping, ReferenceLayout, ReferenceObject, TaskDescription};
 use haic_core::motion::MotionClip;
 use haic_core::robot::{tracked_body_index, NUM_ACTIONS, NUM_TRACKED_BODIES};
 use haic_sim::clip::ClipScene;
-use haic_core::contract::{ActionMapping, ReferenceLayout, ReferenceObject, TaskDescription};
-use haic_sim::pd::ActionMap;
 use haic_sim::object_asset::{ObjectSource, HULL_DEFAULT_FRICTION, HULL_DEFAULT_MASS_KG};
+use haic_sim::pd::ActionMap;
 use haic_sim::scene::Asset;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -45,7 +45,12 @@ pub struct TaskObject {
 impl TaskObject {
     /// The object as the reference observation sees it (the contract's plain data).
     pub fn reference(&self) -> ReferenceObject {
-        ReferenceObject { index: self.index, contact_col: self.contact_col, eef_tracked: self.eef_tracked, eef_cols: self.eef_cols }
+        ReferenceObject {
+            index: self.index,
+            contact_col: self.contact_col,
+            eef_tracked: self.eef_tracked,
+            eef_cols: self.eef_cols,
+        }
     }
 }
 
@@ -91,9 +96,20 @@ pub struct TaskSpec {
 /// points (`mass_kg`, `friction`, defaults 2.0 kg and 0.8). A clip object with neither a shipped
 /// asset nor an entry becomes a hull with the defaults when the clip has `object_points`, and is
 /// an error naming it when it does not.
-pub fn object_sources(task: &str, cfg: &TaskConfig, clip: &MotionClip) -> Result<(BTreeMap<String, ObjectSource>, Vec<String>), EnvError> {
-    let invalid = |field: String, expected: &str, found: String| EnvError::Invalid { task: task.into(), field, expected: expected.into(), found };
-    let has_points = clip.object_points().is_some_and(|p| p.num_objects == clip.object_body_names().len());
+pub fn object_sources(
+    task: &str,
+    cfg: &TaskConfig,
+    clip: &MotionClip,
+) -> Result<(BTreeMap<String, ObjectSource>, Vec<String>), EnvError> {
+    let invalid = |field: String, expected: &str, found: String| EnvError::Invalid {
+        task: task.into(),
+        field,
+        expected: expected.into(),
+        found,
+    };
+    let has_points = clip
+        .object_points()
+        .is_some_and(|p| p.num_objects == clip.object_body_names().len());
     let mut out = BTreeMap::new();
     let mut notes = Vec::new();
     for (name, o) in &cfg.objects {
@@ -109,12 +125,23 @@ pub fn object_sources(task: &str, cfg: &TaskConfig, clip: &MotionClip) -> Result
             }
             out.insert(name.clone(), ObjectSource::Mjcf(PathBuf::from(file)));
         } else {
-            let (mass_kg, friction) = (o.mass_kg.unwrap_or(HULL_DEFAULT_MASS_KG), o.friction.unwrap_or(HULL_DEFAULT_FRICTION));
+            let (mass_kg, friction) = (
+                o.mass_kg.unwrap_or(HULL_DEFAULT_MASS_KG),
+                o.friction.unwrap_or(HULL_DEFAULT_FRICTION),
+            );
             if !(mass_kg.is_finite() && mass_kg > 0.0) {
-                return Err(invalid(format!("objects.{name}.mass_kg"), "a mass in kg > 0", mass_kg.to_string()));
+                return Err(invalid(
+                    format!("objects.{name}.mass_kg"),
+                    "a mass in kg > 0",
+                    mass_kg.to_string(),
+                ));
             }
             if !(friction.is_finite() && friction >= 0.0) {
-                return Err(invalid(format!("objects.{name}.friction"), "a sliding friction coefficient ≥ 0", friction.to_string()));
+                return Err(invalid(
+                    format!("objects.{name}.friction"),
+                    "a sliding friction coefficient ≥ 0",
+                    friction.to_string(),
+                ));
             }
             out.insert(name.clone(), ObjectSource::Hull { mass_kg, friction });
         }
@@ -130,7 +157,13 @@ pub fn object_sources(task: &str, cfg: &TaskConfig, clip: &MotionClip) -> Result
                 "no entry".into(),
             ));
         }
-        out.insert(name.clone(), ObjectSource::Hull { mass_kg: HULL_DEFAULT_MASS_KG, friction: HULL_DEFAULT_FRICTION });
+        out.insert(
+            name.clone(),
+            ObjectSource::Hull {
+                mass_kg: HULL_DEFAULT_MASS_KG,
+                friction: HULL_DEFAULT_FRICTION,
+            },
+        );
     }
     for (name, src) in &out {
         if let ObjectSource::Hull { mass_kg, friction } = src {
@@ -153,16 +186,25 @@ pub fn default_data_root() -> PathBuf {
 
 /// Resolves a task's clip: the embedded default, or a folder under `data_root`.
 pub fn load_clip(task: &str, clip: &str, data_root: &Path) -> Result<MotionClip, EnvError> {
-    let err = |m: String| EnvError::Clip { task: task.into(), clip: clip.into(), message: m };
+    let err = |m: String| EnvError::Clip {
+        task: task.into(),
+        clip: clip.into(),
+        message: m,
+    };
     if clip == "embedded:default" {
         return haic_sim::default_clip::generate().map_err(|e| err(e.to_string()));
     }
     let dir = data_root.join(clip);
     if !dir.exists() {
-        return Err(err(format!("folder {} does not exist (set --data or HAIC_DATA)", dir.display())));
+        return Err(err(format!(
+            "folder {} does not exist (set --data or HAIC_DATA)",
+            dir.display()
+        )));
     }
     // A clip at another frame rate is resampled to the control rate (50 fps clips untouched).
-    MotionClip::load(&dir).and_then(MotionClip::at_control_rate).map_err(|e| err(e.to_string()))
+    MotionClip::load(&dir)
+        .and_then(MotionClip::at_control_rate)
+        .map_err(|e| err(e.to_string()))
 }
 
 impl TaskSpec {
@@ -174,10 +216,26 @@ impl TaskSpec {
             expected: expected.into(),
             found,
         };
-        let clip = clip.at_control_rate().map_err(|e| EnvError::Clip { task: name.into(), clip: cfg.clip.clone(), message: e.to_string() })?;
+        let clip = clip.at_control_rate().map_err(|e| EnvError::Clip {
+            task: name.into(),
+            clip: cfg.clip.clone(),
+            message: e.to_string(),
+        })?;
         let clip = match cfg.episode.clip_frames {
-            Some([a, b]) if a + 2 <= b && b <= clip.num_frames() => clip.slice(a..b).map_err(|e| EnvError::Clip { task: name.into(), clip: cfg.clip.clone(), message: e.to_string() })?,
-            Some([a, b]) => return Err(invalid("episode.clip_frames", &format!("[start, end) with start + 2 ≤ end ≤ {}", clip.num_frames()), format!("[{a}, {b}]"))),
+            Some([a, b]) if a + 2 <= b && b <= clip.num_frames() => {
+                clip.slice(a..b).map_err(|e| EnvError::Clip {
+                    task: name.into(),
+                    clip: cfg.clip.clone(),
+                    message: e.to_string(),
+                })?
+            }
+            Some([a, b]) => {
+                return Err(invalid(
+                    "episode.clip_frames",
+                    &format!("[start, end) with start + 2 ≤ end ≤ {}", clip.num_frames()),
+                    format!("[{a}, {b}]"),
+                ))
+            }
             None => clip,
         };
         let (sources, mut notes) = object_sources(name, &cfg, &clip)?;
@@ -187,13 +245,21 @@ impl TaskSpec {
         for n in &notes {
             eprintln!("note: task `{name}`: {n}");
         }
-        let scene = ClipScene::with_objects(&format!("haic_{name}"), &clip, &sources).map_err(|e| EnvError::Clip {
-            task: name.into(),
-            clip: cfg.clip.clone(),
-            message: e.to_string(),
-        })?;
+        let scene =
+            ClipScene::with_objects(&format!("haic_{name}"), &clip, &sources).map_err(|e| {
+                EnvError::Clip {
+                    task: name.into(),
+                    clip: cfg.clip.clone(),
+                    message: e.to_string(),
+                }
+            })?;
         let clip = if cfg.episode.fit_arms {
-            let (fitted, rep) = haic_sim::clip_fit::fit_arms(&scene, &clip).map_err(|e| EnvError::Clip { task: name.into(), clip: cfg.clip.clone(), message: e.to_string() })?;
+            let (fitted, rep) =
+                haic_sim::clip_fit::fit_arms(&scene, &clip).map_err(|e| EnvError::Clip {
+                    task: name.into(),
+                    clip: cfg.clip.clone(),
+                    message: e.to_string(),
+                })?;
             eprintln!(
                 "note: task `{name}`: arms fitted to the clip's wrists: error {:.1} mm mean / {:.1} max → {:.1} / {:.1}, joints moved ≤ {:.3} rad",
                 rep.before_mean_m * 1e3, rep.before_max_m * 1e3, rep.after_mean_m * 1e3, rep.after_max_m * 1e3, rep.max_change_rad
@@ -205,7 +271,9 @@ impl TaskSpec {
         let r = &scene.scene.robot;
         let mut keypoints = Vec::new();
         for k in &cfg.observation.keypoints {
-            keypoints.push(tracked_body_index(k).ok_or_else(|| invalid("observation.keypoints", "tracked G1 body names", k.clone()))?);
+            keypoints.push(tracked_body_index(k).ok_or_else(|| {
+                invalid("observation.keypoints", "tracked G1 body names", k.clone())
+            })?);
         }
         let upper: Vec<usize> = (13..NUM_TRACKED_BODIES).collect();
         let lower: Vec<usize> = (1..13).collect();
@@ -228,28 +296,55 @@ impl TaskSpec {
                 eef_tracked,
                 eef_cols: if board { [0, 1] } else { [4, 7] },
                 eef_geoms: if board { r.foot_geoms } else { r.hand_geoms },
-                eef_extra_geoms: if board || !cfg.sim.wrist_contacts { [None; 2] } else { r.wrist_geoms.map(Some) },
+                eef_extra_geoms: if board || !cfg.sim.wrist_contacts {
+                    [None; 2]
+                } else {
+                    r.wrist_geoms.map(Some)
+                },
             });
         }
-        let mapping = ActionMapping::parse(&cfg.sim.action_mapping)
-            .ok_or_else(|| invalid("sim.action_mapping", "`default_offset` or `residual`", cfg.sim.action_mapping.clone()))?;
-        let mut action_map = ActionMap { mapping, ..ActionMap::default() };
+        let mapping = ActionMapping::parse(&cfg.sim.action_mapping).ok_or_else(|| {
+            invalid(
+                "sim.action_mapping",
+                "`default_offset` or `residual`",
+                cfg.sim.action_mapping.clone(),
+            )
+        })?;
+        let mut action_map = ActionMap {
+            mapping,
+            ..ActionMap::default()
+        };
         match &cfg.sim.action_scale {
             toml::Value::String(s) if s == "beyondmimic" => {}
             toml::Value::Float(x) => action_map.scale = [*x; NUM_ACTIONS],
             toml::Value::Integer(x) => action_map.scale = [*x as f64; NUM_ACTIONS],
-            other => return Err(invalid("sim.action_scale", "`beyondmimic` or a number", format!("{other:?}"))),
+            other => {
+                return Err(invalid(
+                    "sim.action_scale",
+                    "`beyondmimic` or a number",
+                    format!("{other:?}"),
+                ))
+            }
         }
-        let dr = DrTargets::new(&scene.scene.model, &scene).map_err(|e| EnvError::Randomize(e.to_string()))?;
+        let dr = DrTargets::new(&scene.scene.model, &scene)
+            .map_err(|e| EnvError::Randomize(e.to_string()))?;
         let has_terrain = objects.iter().any(|o| !o.asset.is_dynamic());
-        let dynamic_geoms: Vec<usize> =
-            scene.objects.iter().filter(|o| o.asset.is_dynamic()).flat_map(|o| o.geoms.iter().copied()).collect();
+        let dynamic_geoms: Vec<usize> = scene
+            .objects
+            .iter()
+            .filter(|o| o.asset.is_dynamic())
+            .flat_map(|o| o.geoms.iter().copied())
+            .collect();
 
         let layout = ObsLayout::new(&cfg, objects.len(), keypoints.len(), dr.num_privileged());
         let robot_weight_n = {
             let m = &scene.scene.model;
             let pelvis = r.pelvis;
-            (0..m.ffi().nbody as usize).filter(|&b| m.body_rootid()[b] as usize == pelvis).map(|b| m.body_mass()[b]).sum::<f64>() * 9.81
+            (0..m.ffi().nbody as usize)
+                .filter(|&b| m.body_rootid()[b] as usize == pelvis)
+                .map(|b| m.body_mass()[b])
+                .sum::<f64>()
+                * 9.81
         };
         Ok(Self {
             name: name.into(),
@@ -273,7 +368,10 @@ impl TaskSpec {
     /// A shipped task by name, its clip looked up under `data_root`.
     pub fn builtin(name: &str, data_root: &Path) -> Result<Self, EnvError> {
         let cfg = crate::config::load_task(name)?;
-        let task = Path::new(name).file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| name.into());
+        let task = Path::new(name)
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| name.into());
         let clip = load_clip(&task, &cfg.clip, data_root)?;
         Self::new(&task, cfg, clip)
     }
@@ -299,7 +397,13 @@ impl TaskSpec {
     /// both build their artifacts from this).
     pub fn task_description(&self) -> TaskDescription {
         let o = &self.cfg.observation;
-        let mut d = TaskDescription::with_robot_defaults(&self.name, &self.cfg.clip, o.joint_pos_history.clone(), o.prev_actions, self.reference_layout());
+        let mut d = TaskDescription::with_robot_defaults(
+            &self.name,
+            &self.cfg.clip,
+            o.joint_pos_history.clone(),
+            o.prev_actions,
+            self.reference_layout(),
+        );
         d.action_mapping = self.action_map.mapping;
         d.action_scale = self.action_map.scale;
         d

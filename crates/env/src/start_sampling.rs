@@ -38,7 +38,11 @@ pub struct StartSamplingConfig {
 
 impl Default for StartSamplingConfig {
     fn default() -> Self {
-        Self { bin_frames: 50, alpha: 0.1, uniform_ratio: 0.3 }
+        Self {
+            bin_frames: 50,
+            alpha: 0.1,
+            uniform_ratio: 0.3,
+        }
     }
 }
 
@@ -62,7 +66,14 @@ impl StartSampler {
     /// A sampler over start frames `[0, frames)`.
     pub fn new(cfg: StartSamplingConfig, frames: usize) -> Self {
         let b = frames.max(1).div_ceil(cfg.bin_frames.max(1));
-        Self { cfg, frames: frames.max(1), fail_ema: vec![0.0; b], exposure_ema: vec![0.0; b], pending: vec![0.0; b], pending_steps: vec![0.0; b] }
+        Self {
+            cfg,
+            frames: frames.max(1),
+            fail_ema: vec![0.0; b],
+            exposure_ema: vec![0.0; b],
+            pending: vec![0.0; b],
+            pending_steps: vec![0.0; b],
+        }
     }
 
     /// Number of bins.
@@ -87,7 +98,11 @@ impl StartSampler {
         let (mut f, end) = (start_frame, start_frame + length);
         while f < end {
             let b = self.bin_of(f);
-            let next = if b + 1 == self.bins() { end } else { ((b + 1) * bf).min(end) };
+            let next = if b + 1 == self.bins() {
+                end
+            } else {
+                ((b + 1) * bf).min(end)
+            };
             self.pending_steps[b] += (next - f) as f64;
             f = next;
         }
@@ -112,7 +127,11 @@ impl StartSampler {
 
     /// Failure hazard per bin `[B]`: failures per step spent there (0 where never visited).
     pub fn hazards(&self) -> Vec<f64> {
-        self.fail_ema.iter().zip(&self.exposure_ema).map(|(f, e)| if *e > 0.0 { f / e } else { 0.0 }).collect()
+        self.fail_ema
+            .iter()
+            .zip(&self.exposure_ema)
+            .map(|(f, e)| if *e > 0.0 { f / e } else { 0.0 })
+            .collect()
     }
 
     /// Probability of each bin `[B]` (sums to 1).
@@ -139,7 +158,10 @@ impl StartSampler {
 
     /// The most likely bin and its probability.
     pub fn top1(&self) -> (usize, f64) {
-        self.probabilities().into_iter().enumerate().fold((0, 0.0), |a, (i, p)| if p > a.1 { (i, p) } else { a })
+        self.probabilities()
+            .into_iter()
+            .enumerate()
+            .fold((0, 0.0), |a, (i, p)| if p > a.1 { (i, p) } else { a })
     }
 
     /// The EMAs, failures then exposure per bin `[2B]` (checkpointed with the run).
@@ -167,7 +189,11 @@ impl StartSampler {
                 acc
             })
             .collect();
-        StartDistribution { cdf, bin_frames: self.bin_frames(), frames: self.frames }
+        StartDistribution {
+            cdf,
+            bin_frames: self.bin_frames(),
+            frames: self.frames,
+        }
     }
 }
 
@@ -185,7 +211,11 @@ impl StartDistribution {
     pub fn sample(&self, u_bin: f64, u_frame: f64) -> usize {
         let total = *self.cdf.last().unwrap_or(&1.0);
         let x = u_bin * total;
-        let b = self.cdf.iter().position(|&c| x < c).unwrap_or(self.cdf.len().saturating_sub(1));
+        let b = self
+            .cdf
+            .iter()
+            .position(|&c| x < c)
+            .unwrap_or(self.cdf.len().saturating_sub(1));
         let lo = b * self.bin_frames;
         let hi = ((b + 1) * self.bin_frames).min(self.frames).max(lo + 1);
         (lo + ((u_frame * (hi - lo) as f64) as usize).min(hi - lo - 1)).min(self.frames - 1)
@@ -199,7 +229,14 @@ mod tests {
     #[test]
     fn uniform_until_a_failure_then_weighted_by_the_failure_hazard() {
         // 250 start frames → 5 bins of 50.
-        let mut s = StartSampler::new(StartSamplingConfig { bin_frames: 50, alpha: 0.5, uniform_ratio: 0.1 }, 250);
+        let mut s = StartSampler::new(
+            StartSamplingConfig {
+                bin_frames: 50,
+                alpha: 0.5,
+                uniform_ratio: 0.1,
+            },
+            250,
+        );
         assert_eq!(s.bins(), 5);
         assert_eq!(s.probabilities(), vec![0.2; 5]);
         assert!((s.normalized_entropy() - 1.0).abs() < 1e-12);
@@ -210,7 +247,10 @@ mod tests {
         s.update();
         // Hazards: only bin 2 failed: p2 = 0.9 + 0.1/5 = 0.92, others 0.02.
         let p = s.probabilities();
-        assert!((p[2] - 0.92).abs() < 1e-12 && (p[0] - 0.02).abs() < 1e-12, "{p:?}");
+        assert!(
+            (p[2] - 0.92).abs() < 1e-12 && (p[0] - 0.02).abs() < 1e-12,
+            "{p:?}"
+        );
         assert_eq!(s.top1().0, 2);
         assert!(s.normalized_entropy() < 0.5);
         // Exposure EMA (α 0.5) after the first update: bin 2 = 0.5·(10 + 50) = 30, bin 4 = 50.
@@ -219,7 +259,10 @@ mod tests {
         s.record(200, 10, true);
         s.update();
         let p = s.probabilities();
-        assert!((p[4] - p[2]).abs() < 1e-12 && (p[4] - (0.45 + 0.02)).abs() < 1e-12, "{p:?}");
+        assert!(
+            (p[4] - p[2]).abs() < 1e-12 && (p[4] - (0.45 + 0.02)).abs() < 1e-12,
+            "{p:?}"
+        );
         assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
         // The hazard does not grow with how often a bin is sampled: ten times the episodes with the
         // same failure rate leave the distribution unchanged.

@@ -10,7 +10,7 @@
 //! `max_steps` (bootstrap the value there). Each env has its own RNG seeded from
 //! `(seed, env index)`, so results do not depend on the thread count.
 
-use crate::env::{EpisodeInfo, Env};
+use crate::env::{Env, EpisodeInfo};
 use crate::spec::TaskSpec;
 use crate::EnvError;
 use haic_core::robot::NUM_ACTIONS;
@@ -44,14 +44,36 @@ fn mix(seed: u64, i: u64) -> u64 {
 
 impl VecEnv {
     /// `num_envs` environments of `spec`, reset, stepped on `threads` threads (0 = all cores).
-    pub fn new(spec: Arc<TaskSpec>, num_envs: usize, seed: u64, threads: usize) -> Result<Self, EnvError> {
+    pub fn new(
+        spec: Arc<TaskSpec>,
+        num_envs: usize,
+        seed: u64,
+        threads: usize,
+    ) -> Result<Self, EnvError> {
         if num_envs == 0 {
-            return Err(EnvError::Invalid { task: spec.name.clone(), field: "num_envs".into(), expected: "≥ 1".into(), found: "0".into() });
+            return Err(EnvError::Invalid {
+                task: spec.name.clone(),
+                field: "num_envs".into(),
+                expected: "≥ 1".into(),
+                found: "0".into(),
+            });
         }
-        let threads = if threads == 0 { std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1) } else { threads };
-        let (p, q, w) = (spec.layout.policy.dim(), spec.layout.privileged.dim(), spec.layout.world_model.dim());
+        let threads = if threads == 0 {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        } else {
+            threads
+        };
+        let (p, q, w) = (
+            spec.layout.policy.dim(),
+            spec.layout.privileged.dim(),
+            spec.layout.world_model.dim(),
+        );
         let mut v = Self {
-            envs: (0..num_envs).map(|i| Env::new(spec.clone(), mix(seed, i as u64))).collect(),
+            envs: (0..num_envs)
+                .map(|i| Env::new(spec.clone(), mix(seed, i as u64)))
+                .collect(),
             spec,
             threads,
             policy: vec![0.0; num_envs * p],
@@ -78,7 +100,11 @@ impl VecEnv {
     }
     /// Sizes of the policy, privileged and world-model groups.
     pub fn dims(&self) -> (usize, usize, usize) {
-        (self.spec.layout.policy.dim(), self.spec.layout.privileged.dim(), self.spec.layout.world_model.dim())
+        (
+            self.spec.layout.policy.dim(),
+            self.spec.layout.privileged.dim(),
+            self.spec.layout.world_model.dim(),
+        )
     }
     /// The environments, read-only (rendering).
     pub fn envs(&self) -> &[Env] {
@@ -93,7 +119,12 @@ impl VecEnv {
     pub fn reset_all(&mut self, start: Option<usize>) {
         let (p, q, w) = self.dims();
         for (i, e) in self.envs.iter_mut().enumerate() {
-            e.reset(start, &mut self.policy[i * p..(i + 1) * p], &mut self.privileged[i * q..(i + 1) * q], &mut self.world_model[i * w..(i + 1) * w]);
+            e.reset(
+                start,
+                &mut self.policy[i * p..(i + 1) * p],
+                &mut self.privileged[i * q..(i + 1) * q],
+                &mut self.world_model[i * w..(i + 1) * w],
+            );
         }
         self.refresh_ref_actions();
     }
@@ -118,7 +149,11 @@ impl VecEnv {
     }
 
     fn refresh_ref_actions(&mut self) {
-        for (e, r) in self.envs.iter().zip(self.ref_actions.chunks_mut(NUM_ACTIONS)) {
+        for (e, r) in self
+            .envs
+            .iter()
+            .zip(self.ref_actions.chunks_mut(NUM_ACTIONS))
+        {
             e.reference_action(r);
         }
     }
@@ -140,10 +175,22 @@ impl VecEnv {
     pub fn step(&mut self, actions: &[f32]) -> Result<(), EnvError> {
         let n = self.envs.len();
         if actions.len() != n * NUM_ACTIONS {
-            return Err(EnvError::Size { what: "actions [num_envs, 23]", expected: n * NUM_ACTIONS, found: actions.len() });
+            return Err(EnvError::Size {
+                what: "actions [num_envs, 23]",
+                expected: n * NUM_ACTIONS,
+                found: actions.len(),
+            });
         }
         let (p, q, w) = self.dims();
-        let work = |envs: &mut [Env], act: &[f32], pol: &mut [f32], prv: &mut [f32], wm: &mut [f32], rew: &mut [f32], term: &mut [u8], to: &mut [u8], fin: &mut [Option<EpisodeInfo>]| {
+        let work = |envs: &mut [Env],
+                    act: &[f32],
+                    pol: &mut [f32],
+                    prv: &mut [f32],
+                    wm: &mut [f32],
+                    rew: &mut [f32],
+                    term: &mut [u8],
+                    to: &mut [u8],
+                    fin: &mut [Option<EpisodeInfo>]| {
             for (k, e) in envs.iter_mut().enumerate() {
                 let (r, t, o, info) = e.step(
                     &act[k * NUM_ACTIONS..(k + 1) * NUM_ACTIONS],
@@ -158,7 +205,17 @@ impl VecEnv {
             }
         };
         if self.threads <= 1 || n == 1 {
-            work(&mut self.envs, actions, &mut self.policy, &mut self.privileged, &mut self.world_model, &mut self.rewards, &mut self.terminated, &mut self.time_outs, &mut self.finished);
+            work(
+                &mut self.envs,
+                actions,
+                &mut self.policy,
+                &mut self.privileged,
+                &mut self.world_model,
+                &mut self.rewards,
+                &mut self.terminated,
+                &mut self.time_outs,
+                &mut self.finished,
+            );
         } else {
             // Small chunks handed out on demand: envs whose robots lie on the ground cost two to
             // three times more than standing ones, so fixed halves would leave a core idle.
@@ -170,7 +227,11 @@ impl VecEnv {
                 .zip(self.policy.chunks_mut(per * p))
                 .zip(self.privileged.chunks_mut(per * q))
                 // A task without objects has no world-model target: empty rows, not a short zip.
-                .zip(self.world_model.chunks_mut((per * w).max(1)).chain(std::iter::repeat_with(|| -> &mut [f32] { &mut [] })))
+                .zip(
+                    self.world_model
+                        .chunks_mut((per * w).max(1))
+                        .chain(std::iter::repeat_with(|| -> &mut [f32] { &mut [] })),
+                )
                 .zip(self.rewards.chunks_mut(per))
                 .zip(self.terminated.chunks_mut(per))
                 .zip(self.time_outs.chunks_mut(per))
@@ -180,8 +241,15 @@ impl VecEnv {
             std::thread::scope(|s| {
                 for _ in 0..self.threads {
                     s.spawn(|| loop {
-                        let next = queue.lock().expect("no worker panics while holding the queue").next();
-                        let Some(((((((((envs, act), pol), prv), wm), rew), term), to), fin)) = next else { break };
+                        let next = queue
+                            .lock()
+                            .expect("no worker panics while holding the queue")
+                            .next();
+                        let Some(((((((((envs, act), pol), prv), wm), rew), term), to), fin)) =
+                            next
+                        else {
+                            break;
+                        };
                         work(envs, act, pol, prv, wm, rew, term, to, fin);
                     });
                 }

@@ -24,7 +24,9 @@ fn push_cart(fit: bool, wrists: bool) -> Option<TaskSpec> {
 /// wrists from the measured 4–6 cm to under a millimetre of the clip's; body targets stay.
 #[test]
 fn fitted_arms_put_our_wrists_where_the_clip_stores_them() {
-    let (Some(a), Some(b)) = (push_cart(false, false), push_cart(true, false)) else { return };
+    let (Some(a), Some(b)) = (push_cart(false, false), push_cart(true, false)) else {
+        return;
+    };
     let (ca, cb) = (a.clip.parts(), b.clip.parts());
     assert_eq!(ca.body_pos_w, cb.body_pos_w);
     assert_eq!(ca.body_quat_w, cb.body_quat_w);
@@ -44,7 +46,10 @@ fn fitted_arms_put_our_wrists_where_the_clip_stores_them() {
     }
     assert!(moved > 0.05, "the arms moved: {moved} rad");
     let (_, rep) = haic_sim::clip_fit::fit_arms(&a.scene, &a.clip).unwrap();
-    assert!(rep.before_mean_m > 0.03 && rep.before_max_m < 0.08, "{rep:?}");
+    assert!(
+        rep.before_mean_m > 0.03 && rep.before_max_m < 0.08,
+        "{rep:?}"
+    );
     assert!(rep.after_mean_m < 1e-3 && rep.after_max_m < 2e-3, "{rep:?}");
 }
 

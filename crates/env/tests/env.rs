@@ -8,7 +8,9 @@ use std::sync::Arc;
 fn actions(n: usize, step: u64, seed: u64) -> Vec<f32> {
     (0..n * 23)
         .map(|i| {
-            let mut z = seed ^ step.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (i as u64).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            let mut z = seed
+                ^ step.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                ^ (i as u64).wrapping_mul(0xBF58_476D_1CE4_E5B9);
             z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
             z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
             z ^= z >> 31;
@@ -17,7 +19,13 @@ fn actions(n: usize, step: u64, seed: u64) -> Vec<f32> {
         .collect()
 }
 
-fn run(spec: &Arc<TaskSpec>, n: usize, steps: u64, seed: u64, threads: usize) -> (Vec<f32>, Vec<f32>, usize) {
+fn run(
+    spec: &Arc<TaskSpec>,
+    n: usize,
+    steps: u64,
+    seed: u64,
+    threads: usize,
+) -> (Vec<f32>, Vec<f32>, usize) {
     let mut v = VecEnv::new(spec.clone(), n, seed, threads).unwrap();
     let mut hash = Vec::new();
     let mut episodes = 0;
@@ -34,10 +42,19 @@ fn a_seed_fixes_the_run_bit_for_bit_whatever_the_thread_count() {
     let spec = Arc::new(TaskSpec::builtin("default", &default_data_root()).unwrap());
     let (a, ra, ea) = run(&spec, 4, 200, 7, 1);
     let (b, rb, eb) = run(&spec, 4, 200, 7, 2);
-    assert!(ea > 0, "random actions should end some episodes in 200 steps");
+    assert!(
+        ea > 0,
+        "random actions should end some episodes in 200 steps"
+    );
     assert_eq!(ea, eb);
-    assert_eq!(a.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), b.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
-    assert_eq!(ra.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), rb.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    assert_eq!(
+        a.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        b.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+    );
+    assert_eq!(
+        ra.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        rb.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+    );
     let (c, _, _) = run(&spec, 4, 200, 8, 2);
     assert_ne!(a, c, "another seed gives another run");
 }
@@ -71,7 +88,10 @@ fn zero_actions_on_the_default_task_survive_a_moment_and_random_ones_fall() {
         lens.extend(v.drain_episodes().into_iter().map(|e| e.length));
     }
     let first = lens.first().copied().unwrap_or(400);
-    assert!(first >= 10, "an episode from the default pose lasted only {first} steps");
+    assert!(
+        first >= 10,
+        "an episode from the default pose lasted only {first} steps"
+    );
 }
 
 #[test]
@@ -82,13 +102,19 @@ fn every_shared_task_builds_and_steps() {
         return;
     }
     for name in haic_env::config::task_names() {
-        let spec = Arc::new(TaskSpec::builtin(name, &root).unwrap_or_else(|e| panic!("{name}: {e}")));
+        let spec =
+            Arc::new(TaskSpec::builtin(name, &root).unwrap_or_else(|e| panic!("{name}: {e}")));
         let mut v = VecEnv::new(spec.clone(), 2, 0, 1).unwrap();
         for s in 0..20 {
             v.step(&actions(2, s, 1)).unwrap();
         }
         assert!(v.policy.iter().all(|x| x.is_finite()), "{name}");
-        eprintln!("{name}: policy {} privileged {} world_model {}", v.dims().0, v.dims().1, v.dims().2);
+        eprintln!(
+            "{name}: policy {} privileged {} world_model {}",
+            v.dims().0,
+            v.dims().1,
+            v.dims().2
+        );
     }
 }
 
@@ -101,13 +127,25 @@ fn a_clip_whose_names_do_not_match_the_scene_is_refused() {
     // With the clip's points an unknown rigid object becomes their convex hull, and says so …
     let hull = haic_core::motion::MotionClip::from_parts(parts.clone()).unwrap();
     let spec = TaskSpec::new("default", cfg.clone(), hull).unwrap();
-    assert!(spec.notes.iter().any(|n| n.contains("anvil") && n.contains("convex hull")), "{:?}", spec.notes);
+    assert!(
+        spec.notes
+            .iter()
+            .any(|n| n.contains("anvil") && n.contains("convex hull")),
+        "{:?}",
+        spec.notes
+    );
     assert_eq!(spec.scene.objects[0].asset, haic_sim::scene::Asset::Custom);
     // … without them it is refused, naming it.
     parts.object_points = None;
     let odd = haic_core::motion::MotionClip::from_parts(parts).unwrap();
-    let err = TaskSpec::new("default", cfg.clone(), odd).err().expect("refused").to_string();
-    assert!(err.contains("anvil") && err.contains("default") && err.contains("mjcf"), "{err}");
+    let err = TaskSpec::new("default", cfg.clone(), odd)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        err.contains("anvil") && err.contains("default") && err.contains("mjcf"),
+        "{err}"
+    );
     // A robot joint renamed is refused by the clip's own validation.
     let mut parts = clip.parts().clone();
     parts.joint_names[3] = "left_knee".into();
@@ -131,7 +169,10 @@ fn an_episode_that_reaches_the_clip_end_is_a_success_and_a_time_out() {
     }
     let first = &infos[0];
     assert_eq!(first.length, 5);
-    assert!(first.reached_end && first.success && !first.terminated, "{first:?}");
+    assert!(
+        first.reached_end && first.success && !first.terminated,
+        "{first:?}"
+    );
 }
 
 /// The gravity compensation of `Env::gravity_action` is what holds the upper body: from the
@@ -158,12 +199,19 @@ fn gravity_actions_hold_the_upper_body_nearer_its_reference() {
             let (q, _, _, _) = v.envs()[0].raw_robot_state();
             let f = v.envs()[0].frame();
             let r = spec.clip.joint_pos(f);
-            err = ACTION_JOINTS.iter().filter(|&&j| j >= UPPER_BODY_FIRST_JOINT).map(|&j| (q[j] - r[j]).abs()).sum::<f64>();
+            err = ACTION_JOINTS
+                .iter()
+                .filter(|&&j| j >= UPPER_BODY_FIRST_JOINT)
+                .map(|&j| (q[j] - r[j]).abs())
+                .sum::<f64>();
         }
         err
     };
     let (without, with) = (upper_err(false), upper_err(true));
-    assert!(with < 0.7 * without, "upper-body joint error: {with} with, {without} without");
+    assert!(
+        with < 0.7 * without,
+        "upper-body joint error: {with} with, {without} without"
+    );
     // Hand-worked at the reset state: bias / kp / scale on one arm joint, 0 on a leg joint.
     let mut v = haic_env::VecEnv::new(spec.clone(), 1, 1, 1).unwrap();
     v.reset_all(Some(10));
@@ -173,7 +221,11 @@ fn gravity_actions_hold_the_upper_body_nearer_its_reference() {
     let a = ACTION_JOINTS.iter().position(|&j| j == 15).unwrap();
     let dof = spec.scene.scene.robot.joint_qvel[15];
     let want = e.mj_data().qfrc_bias()[dof] / PD_GAINS[15].kp / spec.action_map.scale[a];
-    assert!((g[a] as f64 - want).abs() < 1e-5 && want.abs() > 1e-3, "{} vs {want}", g[a]);
+    assert!(
+        (g[a] as f64 - want).abs() < 1e-5 && want.abs() > 1e-3,
+        "{} vs {want}",
+        g[a]
+    );
     assert_eq!(g[0], 0.0);
 }
 
@@ -204,7 +256,10 @@ fn grip_actions_press_the_labelled_hands_toward_the_object() {
     // Shoulder roll closes the arms: left negative, right positive, equal magnitude (mirror).
     let (lr, rr) = (g[idx(16)], g[idx(23)]);
     assert!(lr < -0.05 && rr > 0.05, "shoulder rolls {lr} {rr}");
-    assert!((lr + rr).abs() < 1e-3 * lr.abs().max(1.0), "mirror: {lr} vs {rr}");
+    assert!(
+        (lr + rr).abs() < 1e-3 * lr.abs().max(1.0),
+        "mirror: {lr} vs {rr}"
+    );
     let mut g2 = vec![0f32; NUM_ACTIONS];
     v.envs()[0].grip_action(20.0, &mut g2);
     for (a, b) in g.iter().zip(&g2) {
@@ -218,7 +273,13 @@ fn grip_actions_press_the_labelled_hands_toward_the_object() {
         let mut mean = [0.0; 2];
         for _ in 0..10 {
             let mut a = v.ref_actions.clone();
-            v.add_feedforward(haic_env::Feedforward { grip_n, ..haic_env::Feedforward::NONE }, &mut a);
+            v.add_feedforward(
+                haic_env::Feedforward {
+                    grip_n,
+                    ..haic_env::Feedforward::NONE
+                },
+                &mut a,
+            );
             v.step(&a).unwrap();
             let f = v.envs()[0].end_effector_forces()[0];
             for k in 0..2 {
@@ -229,7 +290,12 @@ fn grip_actions_press_the_labelled_hands_toward_the_object() {
     };
     let (without, with) = (pressed(0.0), pressed(10.0));
     for k in 0..2 {
-        assert!(with[k] > without[k] + 5.0, "hand {k}: {} N with 10 N grip, {} N without", with[k], without[k]);
+        assert!(
+            with[k] > without[k] + 5.0,
+            "hand {k}: {} N with 10 N grip, {} N without",
+            with[k],
+            without[k]
+        );
     }
 }
 
@@ -250,8 +316,14 @@ fn pregrasp_actions_open_the_arms_just_before_the_labelled_grasp() {
         v.envs()[0].pregrasp_action(10.0, 15, &mut g);
         if open {
             let (lr, rr) = (g[idx(16)], g[idx(23)]);
-            assert!(lr > 0.02 && rr < -0.02, "frame {start}: shoulder rolls {lr} {rr}");
-            assert!((lr + rr).abs() < 1e-3 * lr.abs().max(1.0), "mirror: {lr} vs {rr}");
+            assert!(
+                lr > 0.02 && rr < -0.02,
+                "frame {start}: shoulder rolls {lr} {rr}"
+            );
+            assert!(
+                (lr + rr).abs() < 1e-3 * lr.abs().max(1.0),
+                "mirror: {lr} vs {rr}"
+            );
             assert!(g[..12].iter().all(|&x| x == 0.0), "legs: {g:?}");
         } else {
             assert!(g.iter().all(|&x| x == 0.0), "frame {start}: {g:?}");
@@ -262,17 +334,36 @@ fn pregrasp_actions_open_the_arms_just_before_the_labelled_grasp() {
     let mut want = vec![0f32; NUM_ACTIONS];
     v.envs()[0].pregrasp_action(10.0, 15, &mut want);
     let mut got = vec![0f32; NUM_ACTIONS];
-    let ff = haic_env::Feedforward { grip_n: 10.0, pregrasp_s: 0.3, ..haic_env::Feedforward::NONE };
+    let ff = haic_env::Feedforward {
+        grip_n: 10.0,
+        pregrasp_s: 0.3,
+        ..haic_env::Feedforward::NONE
+    };
     assert_eq!(ff.pregrasp_frames(), 15);
     v.add_feedforward(ff, &mut got);
     let mut grip = vec![0f32; NUM_ACTIONS];
     v.envs()[0].grip_action(10.0, &mut grip);
     for a in 0..NUM_ACTIONS {
-        assert!((got[a] - want[a] - grip[a]).abs() < 1e-6, "action {a}: {} vs {} + {}", got[a], want[a], grip[a]);
+        assert!(
+            (got[a] - want[a] - grip[a]).abs() < 1e-6,
+            "action {a}: {} vs {} + {}",
+            got[a],
+            want[a],
+            grip[a]
+        );
     }
     let mut none = vec![0f32; NUM_ACTIONS];
-    v.add_feedforward(haic_env::Feedforward { pregrasp_s: 0.3, ..haic_env::Feedforward::NONE }, &mut none);
-    assert!(none.iter().all(|&x| x == 0.0), "no grip force, no opening: {none:?}");
+    v.add_feedforward(
+        haic_env::Feedforward {
+            pregrasp_s: 0.3,
+            ..haic_env::Feedforward::NONE
+        },
+        &mut none,
+    );
+    assert!(
+        none.iter().all(|&x| x == 0.0),
+        "no grip force, no opening: {none:?}"
+    );
 }
 
 /// The joint-limit penalty around the reference (`[rewards] joint_limits_around_reference`): the
@@ -289,11 +380,20 @@ fn the_joint_limit_penalty_does_not_fight_the_reference() {
         let q = spec.clip.joint_pos(t);
         let thr = spec.cfg.rewards.joint_limits.threshold;
         (0..NUM_JOINTS)
-            .map(|j| if around { soft_limit_excess_around(q[j], ranges[j][0], ranges[j][1], thr, Some(q[j])) } else { soft_limit_excess(q[j], ranges[j][0], ranges[j][1], thr) })
+            .map(|j| {
+                if around {
+                    soft_limit_excess_around(q[j], ranges[j][0], ranges[j][1], thr, Some(q[j]))
+                } else {
+                    soft_limit_excess(q[j], ranges[j][0], ranges[j][1], thr)
+                }
+            })
             .sum()
     };
     let default = haic_env::TaskSpec::builtin("default", &root).unwrap();
-    assert!(default.cfg.rewards.joint_limits_around_reference, "base.toml turns it on");
+    assert!(
+        default.cfg.rewards.joint_limits_around_reference,
+        "base.toml turns it on"
+    );
     assert!((0..default.frames()).all(|t| penalty(&default, t, false) == 0.0));
     if !root.join("haic-motions/box_1/motion.npz").exists() {
         eprintln!("skipped the box_1 half: no ../shared/data");
@@ -301,7 +401,10 @@ fn the_joint_limit_penalty_does_not_fight_the_reference() {
     }
     let box1 = haic_env::TaskSpec::builtin("box_1", &root).unwrap();
     let hdmi: f64 = (80..=100).map(|t| penalty(&box1, t, false)).sum();
-    assert!(hdmi > 0.05, "HDMI's rule penalizes box_1's own squat: {hdmi} rad");
+    assert!(
+        hdmi > 0.05,
+        "HDMI's rule penalizes box_1's own squat: {hdmi} rad"
+    );
     assert!((80..=100).all(|t| penalty(&box1, t, true) == 0.0));
     // Through the env: posed on the clip at frame 90 with the reference action, the step's
     // joint-limit term charges only the part beyond the reference (the robot sags a few
@@ -318,11 +421,22 @@ fn the_joint_limit_penalty_does_not_fight_the_reference() {
     v.step(&a).unwrap();
     let (q, _, _, _) = v.envs()[0].raw_robot_state();
     let r = spec.clip.joint_pos(v.envs()[0].frame());
-    let widened: f64 = (0..NUM_JOINTS).map(|j| soft_limit_excess_around(q[j], ranges[j][0], ranges[j][1], thr, Some(r[j]))).sum();
-    let old: f64 = (0..NUM_JOINTS).map(|j| soft_limit_excess(q[j], ranges[j][0], ranges[j][1], thr)).sum();
+    let widened: f64 = (0..NUM_JOINTS)
+        .map(|j| soft_limit_excess_around(q[j], ranges[j][0], ranges[j][1], thr, Some(r[j])))
+        .sum();
+    let old: f64 = (0..NUM_JOINTS)
+        .map(|j| soft_limit_excess(q[j], ranges[j][0], ranges[j][1], thr))
+        .sum();
     let got = v.last_terms(0)[20];
-    assert!((got + w * widened).abs() < 1e-9, "the env's term {got} is the widened rule's {}", -w * widened);
-    assert!(old > widened + 0.01, "HDMI's rule {old} rad vs widened {widened} rad");
+    assert!(
+        (got + w * widened).abs() < 1e-9,
+        "the env's term {got} is the widened rule's {}",
+        -w * widened
+    );
+    assert!(
+        old > widened + 0.01,
+        "HDMI's rule {old} rad vs widened {widened} rad"
+    );
 }
 
 /// The default task under nominal physics (no randomization, pushes or noise).
@@ -356,7 +470,10 @@ fn reset_moves_the_arms_out_of_a_held_box() {
     };
     let (on, off) = pair("default");
     for f in [0, 100, 150, 200] {
-        let (mut a, mut b) = (VecEnv::new(on.clone(), 1, 3, 1).unwrap(), VecEnv::new(off.clone(), 1, 3, 1).unwrap());
+        let (mut a, mut b) = (
+            VecEnv::new(on.clone(), 1, 3, 1).unwrap(),
+            VecEnv::new(off.clone(), 1, 3, 1).unwrap(),
+        );
         a.reset_all(Some(f));
         b.reset_all(Some(f));
         assert_eq!(a.policy, b.policy, "default frame {f}");
@@ -368,26 +485,43 @@ fn reset_moves_the_arms_out_of_a_held_box() {
     }
     let (on, off) = pair("box_1");
     for f in [100, 115, 140] {
-        let (mut a, mut b) = (VecEnv::new(on.clone(), 1, 3, 1).unwrap(), VecEnv::new(off.clone(), 1, 3, 1).unwrap());
+        let (mut a, mut b) = (
+            VecEnv::new(on.clone(), 1, 3, 1).unwrap(),
+            VecEnv::new(off.clone(), 1, 3, 1).unwrap(),
+        );
         a.reset_all(Some(f));
         b.reset_all(Some(f));
         let (ea, eb) = (&a.envs()[0], &b.envs()[0]);
         let before = eb.arm_object_penetration();
         let after = ea.arm_object_penetration();
-        assert!(before[0].max(before[1]) > 0.03, "frame {f}: the clip overlaps the box: {before:?}");
-        assert!(after.iter().all(|&d| d <= DEPENETRATION_TOLERANCE_M + 1e-4), "frame {f}: {after:?}");
+        assert!(
+            before[0].max(before[1]) > 0.03,
+            "frame {f}: the clip overlaps the box: {before:?}"
+        );
+        assert!(
+            after.iter().all(|&d| d <= DEPENETRATION_TOLERANCE_M + 1e-4),
+            "frame {f}: {after:?}"
+        );
         let (qa, qda, _, _) = ea.raw_robot_state();
         let (qb, qdb, _, _) = eb.raw_robot_state();
         assert_eq!(qda, qdb, "velocities are the clip's");
         let arm: Vec<usize> = ARM_JOINTS.iter().flatten().copied().collect();
         for j in 0..qa.len() {
             if arm.contains(&j) {
-                assert!((qa[j] - qb[j]).abs() < 0.5, "frame {f} joint {j}: {} → {}", qb[j], qa[j]);
+                assert!(
+                    (qa[j] - qb[j]).abs() < 0.5,
+                    "frame {f} joint {j}: {} → {}",
+                    qb[j],
+                    qa[j]
+                );
             } else {
                 assert_eq!(qa[j], qb[j], "frame {f}: joint {j} is not an arm joint");
             }
         }
-        assert!(arm.iter().any(|&j| qa[j] != qb[j]), "frame {f}: the arms moved");
+        assert!(
+            arm.iter().any(|&j| qa[j] != qb[j]),
+            "frame {f}: the arms moved"
+        );
         // The box keeps the clip's pose; each hand ends beside its side face (|y| in the box's
         // frame beyond the half width 0.18 m, at the face: within a capsule radius + 2 cm).
         let (da, db) = (ea.mj_data(), eb.mj_data());
@@ -396,9 +530,16 @@ fn reset_moves_the_arms_out_of_a_held_box() {
         assert_eq!(da.xquat()[bb], db.xquat()[bb]);
         let q = da.xquat()[bb];
         for (side, &g) in on.scene.scene.robot.hand_geoms.iter().enumerate() {
-            let p = haic_core::math::quat_rotate_inv(q, haic_core::math::sub(da.geom_xpos()[g], da.xpos()[bb]));
+            let p = haic_core::math::quat_rotate_inv(
+                q,
+                haic_core::math::sub(da.geom_xpos()[g], da.xpos()[bb]),
+            );
             let y = if side == 0 { p[1] } else { -p[1] };
-            assert!(y > 0.18 && y < 0.18 + 0.036 + 0.02, "frame {f} hand {side}: y {:.3} m in the box frame", p[1]);
+            assert!(
+                y > 0.18 && y < 0.18 + 0.036 + 0.02,
+                "frame {f} hand {side}: y {:.3} m in the box frame",
+                p[1]
+            );
         }
     }
 }
@@ -412,7 +553,14 @@ fn reset_moves_the_arms_out_of_a_held_box() {
 fn losing_a_labelled_contact_ends_the_episode() {
     let root = default_data_root();
     let b = haic_env::config::builtin_task("box_1").unwrap();
-    assert_eq!((b.terminations.contact_lost_distance, b.terminations.contact_lost_force_n), (0.2, 1.0), "base.toml: the authors' values");
+    assert_eq!(
+        (
+            b.terminations.contact_lost_distance,
+            b.terminations.contact_lost_force_n
+        ),
+        (0.2, 1.0),
+        "base.toml: the authors' values"
+    );
     if !root.join("haic-motions/box_1/motion.npz").exists() {
         eprintln!("skipped: no ../shared/data");
         return;
@@ -425,7 +573,10 @@ fn losing_a_labelled_contact_ends_the_episode() {
         let spec = Arc::new(spec);
         let mut v = VecEnv::new(spec.clone(), 1, 5, 1).unwrap();
         v.reset_all(Some(100));
-        assert!(!v.envs()[0].contact_lost(0.2, 0.0), "the reset hands are within 0.2 m of their targets");
+        assert!(
+            !v.envs()[0].contact_lost(0.2, 0.0),
+            "the reset hands are within 0.2 m of their targets"
+        );
         for step in 1..=60 {
             let a = v.ref_actions.clone();
             v.step(&a).unwrap();
@@ -436,10 +587,20 @@ fn losing_a_labelled_contact_ends_the_episode() {
         }
         (60, None)
     };
-    let min_steps = TaskSpec::builtin("box_1", &root).unwrap().cfg.terminations.min_steps;
-    assert_eq!(run(0.2, 1e9), (min_steps, Some(haic_env::Termination::ContactLost)));
+    let min_steps = TaskSpec::builtin("box_1", &root)
+        .unwrap()
+        .cfg
+        .terminations
+        .min_steps;
+    assert_eq!(
+        run(0.2, 1e9),
+        (min_steps, Some(haic_env::Termination::ContactLost))
+    );
     let (steps, why) = run(0.0, 1e9);
-    assert!(steps > min_steps && why != Some(haic_env::Termination::ContactLost), "{steps} {why:?}");
+    assert!(
+        steps > min_steps && why != Some(haic_env::Termination::ContactLost),
+        "{steps} {why:?}"
+    );
 }
 
 /// The object terminations switch off at 0 (the authors' cart and skateboard tasks): standing
@@ -467,9 +628,19 @@ fn object_terminations_are_off_at_zero() {
         panic!("no episode ended in 400 steps");
     };
     let on = episode(false);
-    assert_eq!(on.termination, Some(haic_env::Termination::ObjectPos), "{on:?}");
+    assert_eq!(
+        on.termination,
+        Some(haic_env::Termination::ObjectPos),
+        "{on:?}"
+    );
     let off = episode(true);
-    assert!(!matches!(off.termination, Some(haic_env::Termination::ObjectPos | haic_env::Termination::ObjectOri)), "{off:?}");
+    assert!(
+        !matches!(
+            off.termination,
+            Some(haic_env::Termination::ObjectPos | haic_env::Termination::ObjectOri)
+        ),
+        "{off:?}"
+    );
     assert!(off.length > on.length, "{} vs {}", off.length, on.length);
 }
 
@@ -482,14 +653,23 @@ fn the_privileged_object_points_are_the_clip_points_at_the_true_pose() {
     let root = default_data_root();
     let mut spec = TaskSpec::builtin("default", &root).unwrap();
     let plain = spec.layout.privileged.clone();
-    assert!(plain.terms.iter().all(|t| !t.name.starts_with("object_points")));
+    assert!(plain
+        .terms
+        .iter()
+        .all(|t| !t.name.starts_with("object_points")));
     spec.cfg.make_nominal();
     spec.cfg.observation.privileged_object_points = true;
-    let spec = Arc::new(TaskSpec::new(&spec.name.clone(), spec.cfg.clone(), (*spec.clip).clone()).unwrap());
+    let spec = Arc::new(
+        TaskSpec::new(&spec.name.clone(), spec.cfg.clone(), (*spec.clip).clone()).unwrap(),
+    );
     let lay = &spec.layout.privileged;
     assert_eq!(lay.dim(), plain.dim() + spec.objects.len() * 3 * 128);
     let offset = |name: &str| {
-        let k = lay.terms.iter().position(|t| t.name == name).unwrap_or_else(|| panic!("no term {name}"));
+        let k = lay
+            .terms
+            .iter()
+            .position(|t| t.name == name)
+            .unwrap_or_else(|| panic!("no term {name}"));
         lay.terms[..k].iter().map(|t| t.size).sum::<usize>()
     };
     let mut v = VecEnv::new(spec.clone(), 1, 5, 1).unwrap();
@@ -499,16 +679,28 @@ fn the_privileged_object_points_are_the_clip_points_at_the_true_pose() {
         v.step(&zero).unwrap();
     }
     let row = &v.privileged;
-    let pts = spec.clip.object_points().expect("the default clip has object points");
+    let pts = spec
+        .clip
+        .object_points()
+        .expect("the default clip has object points");
     for (i, ob) in spec.objects.iter().enumerate() {
         let st = &row[offset(&format!("object_state_{i}"))..][..21];
         let got = &row[offset(&format!("object_points_{i}"))..][..3 * 128];
         let (c0, c1) = ([st[3], st[4], st[5]], [st[6], st[7], st[8]]);
-        let c2 = [c0[1] * c1[2] - c0[2] * c1[1], c0[2] * c1[0] - c0[0] * c1[2], c0[0] * c1[1] - c0[1] * c1[0]];
+        let c2 = [
+            c0[1] * c1[2] - c0[2] * c1[1],
+            c0[2] * c1[0] - c0[0] * c1[2],
+            c0[0] * c1[1] - c0[1] * c1[0],
+        ];
         for (k, q) in pts.object(ob.index).iter().enumerate() {
             for a in 0..3 {
-                let want = c0[a] as f64 * q[0] + c1[a] as f64 * q[1] + c2[a] as f64 * q[2] + st[a] as f64;
-                assert!((got[3 * k + a] as f64 - want).abs() < 1e-4, "object {i} point {k} axis {a}: {} vs {want}", got[3 * k + a]);
+                let want =
+                    c0[a] as f64 * q[0] + c1[a] as f64 * q[1] + c2[a] as f64 * q[2] + st[a] as f64;
+                assert!(
+                    (got[3 * k + a] as f64 - want).abs() < 1e-4,
+                    "object {i} point {k} axis {a}: {} vs {want}",
+                    got[3 * k + a]
+                );
             }
         }
     }

@@ -18,7 +18,9 @@ fn mjb(model: &MjModel) -> Vec<u8> {
 }
 
 fn body(model: &MjModel, name: &str) -> usize {
-    model.name_to_id(MjtObjBase::mjOBJ_BODY, name).unwrap_or_else(|| panic!("body {name}"))
+    model
+        .name_to_id(MjtObjBase::mjOBJ_BODY, name)
+        .unwrap_or_else(|| panic!("body {name}"))
 }
 
 /// A task's default scene and its targets (objects in the task registry's order).
@@ -55,7 +57,10 @@ fn bits(p: &DynParams) -> Vec<u64> {
 }
 
 fn idx(t: &DrTargets, name: &str) -> usize {
-    t.privileged_names().iter().position(|n| n == name).unwrap_or_else(|| panic!("no privileged entry {name}: {:?}", t.privileged_names()))
+    t.privileged_names()
+        .iter()
+        .position(|n| n == name)
+        .unwrap_or_else(|| panic!("no privileged entry {name}: {:?}", t.privileged_names()))
 }
 
 #[test]
@@ -86,17 +91,45 @@ fn none_leaves_the_model_bit_identical_and_params_nominal() {
         // Straight from a clone, and after a full randomization (restoration).
         for pre in [false, true] {
             if pre {
-                randomize(&mut m, base, &t, &DrConfig::default(), &mut StdRng::seed_from_u64(7));
-                assert_ne!(mjb(&m), base_img, "{name}: the default config changed nothing");
+                randomize(
+                    &mut m,
+                    base,
+                    &t,
+                    &DrConfig::default(),
+                    &mut StdRng::seed_from_u64(7),
+                );
+                assert_ne!(
+                    mjb(&m),
+                    base_img,
+                    "{name}: the default config changed nothing"
+                );
             }
-            let p = randomize(&mut m, base, &t, &DrConfig::none(), &mut StdRng::seed_from_u64(1));
-            assert!(mjb(&m) == base_img, "{name} (pre-randomized: {pre}): model differs from base");
+            let p = randomize(
+                &mut m,
+                base,
+                &t,
+                &DrConfig::none(),
+                &mut StdRng::seed_from_u64(1),
+            );
+            assert!(
+                mjb(&m) == base_img,
+                "{name} (pre-randomized: {pre}): model differs from base"
+            );
             let nominal = DynParams::nominal(&t);
             assert_eq!(bits(&p), bits(&nominal), "{name}: {p:?}\nvs\n{nominal:?}");
         }
         // The master switch off behaves as none().
-        randomize(&mut m, base, &t, &DrConfig::default(), &mut StdRng::seed_from_u64(8));
-        let off = DrConfig { enabled: false, ..DrConfig::default() };
+        randomize(
+            &mut m,
+            base,
+            &t,
+            &DrConfig::default(),
+            &mut StdRng::seed_from_u64(8),
+        );
+        let off = DrConfig {
+            enabled: false,
+            ..DrConfig::default()
+        };
         randomize(&mut m, base, &t, &off, &mut StdRng::seed_from_u64(8));
         assert!(mjb(&m) == base_img, "{name}: enabled = false left changes");
     }
@@ -115,7 +148,10 @@ fn randomizing_again_derives_from_the_base_not_the_last_sample() {
         let p_again = randomize(&mut m, base, &t, &cfg, &mut StdRng::seed_from_u64(9));
         let mut fresh = base.clone();
         let p_fresh = randomize(&mut fresh, base, &t, &cfg, &mut StdRng::seed_from_u64(9));
-        assert!(mjb(&m) == mjb(&fresh), "{name}: compounding across episodes");
+        assert!(
+            mjb(&m) == mjb(&fresh),
+            "{name}: compounding across episodes"
+        );
         assert_eq!(bits(&p_again), bits(&p_fresh));
     }
 }
@@ -165,7 +201,17 @@ fn every_parameter_stays_in_its_range_over_200_samples() {
             assert!((total - p.robot_mass_kg).abs() < 1e-9);
             for (k, &g) in t.foot_geoms.iter().enumerate() {
                 let mu = m.geom_friction()[g][0];
-                assert_eq!(mu, p.privileged_raw[idx(&t, if k == 0 { "robot/left_foot/friction" } else { "robot/right_foot/friction" })]);
+                assert_eq!(
+                    mu,
+                    p.privileged_raw[idx(
+                        &t,
+                        if k == 0 {
+                            "robot/left_foot/friction"
+                        } else {
+                            "robot/right_foot/friction"
+                        }
+                    )]
+                );
             }
             for (k, o) in t.objects.iter().enumerate() {
                 if !o.asset.is_dynamic() {
@@ -174,21 +220,36 @@ fn every_parameter_stays_in_its_range_over_200_samples() {
                 let e = p.privileged_raw[idx(&t, &format!("{}/restitution", o.name))];
                 let g = o.contact_geoms[0];
                 let z = m.geom_solref()[g][1];
-                let want = restitution_to_dampratio(e).map_or(base.geom_solref()[g][1], |z| z * m.geom_solimp()[g][1].sqrt());
+                let want = restitution_to_dampratio(e).map_or(base.geom_solref()[g][1], |z| {
+                    z * m.geom_solimp()[g][1].sqrt()
+                });
                 assert!((z - want).abs() < 1e-12, "{}: solref {z} vs {want}", o.name);
                 assert!((0.4..=1.0).contains(&z), "{}: damping ratio {z}", o.name);
-                assert_eq!(p.object_scale[k], p.privileged_raw[idx(&t, &format!("{}/scale", o.name))]);
+                assert_eq!(
+                    p.object_scale[k],
+                    p.privileged_raw[idx(&t, &format!("{}/scale", o.name))]
+                );
             }
         }
         let within = |r: [f64; 2], seen: [f64; 2], what: &str| {
             let w = r[1] - r[0];
-            assert!(seen[0] >= r[0] && seen[1] <= r[1], "{name} {what}: seen {seen:?} outside {r:?}");
-            assert!(seen[0] < r[0] + 0.1 * w && seen[1] > r[1] - 0.1 * w, "{name} {what}: seen {seen:?} does not span {r:?}");
+            assert!(
+                seen[0] >= r[0] && seen[1] <= r[1],
+                "{name} {what}: seen {seen:?} outside {r:?}"
+            );
+            assert!(
+                seen[0] < r[0] + 0.1 * w && seen[1] > r[1] - 0.1 * w,
+                "{name} {what}: seen {seen:?} does not span {r:?}"
+            );
         };
         within(cfg.kp_scale, kp, "kp");
         within(cfg.kd_scale, kd, "kd");
         within(cfg.joint_pos_offset_rad, off, "joint offset");
-        within([cfg.action_delay_ms[0] * 1e-3, cfg.action_delay_ms[1] * 1e-3], delay, "delay");
+        within(
+            [cfg.action_delay_ms[0] * 1e-3, cfg.action_delay_ms[1] * 1e-3],
+            delay,
+            "delay",
+        );
         for (k, nm) in t.privileged_names().iter().enumerate() {
             let r = if nm.ends_with("/mass_scale") {
                 cfg.robot_mass_scale
@@ -258,7 +319,9 @@ fn a_scaled_box_has_scaled_geometry_and_a_mass_in_range() {
     let (scene, t) = task("box_1");
     let base: &MjModel = &scene.model;
     let b = body(base, "mybox");
-    let g = base.name_to_id(MjtObjBase::mjOBJ_GEOM, "mybox_geom").unwrap();
+    let g = base
+        .name_to_id(MjtObjBase::mjOBJ_GEOM, "mybox_geom")
+        .unwrap();
     let mut m = base.clone();
     let mut rng = StdRng::seed_from_u64(5);
     for _ in 0..50 {
@@ -302,7 +365,11 @@ fn cart_and_skateboard_wheels_joints_and_masses_are_in_range() {
         let mut rng = StdRng::seed_from_u64(11);
         for _ in 0..200 {
             randomize(&mut m, base, &t, &cfg, &mut rng);
-            let (body_r, wheel_r) = if cart { (cfg.cart_body_mass_kg, cfg.cart_wheel_mass_kg) } else { (cfg.skateboard_body_mass_kg, cfg.skateboard_wheel_mass_kg) };
+            let (body_r, wheel_r) = if cart {
+                (cfg.cart_body_mass_kg, cfg.cart_wheel_mass_kg)
+            } else {
+                (cfg.skateboard_body_mass_kg, cfg.skateboard_wheel_mass_kg)
+            };
             let mb = m.body_mass()[o.root];
             assert!(mb >= body_r[0] && mb <= body_r[1], "{name}: body {mb}");
             for &b in &o.wheel_bodies {
@@ -312,11 +379,21 @@ fn cart_and_skateboard_wheels_joints_and_masses_are_in_range() {
             for &d in &o.wheel_dofs {
                 if cart {
                     let (f, dm) = (m.dof_frictionloss()[d], m.dof_damping()[d]);
-                    assert!((0.01..=0.1).contains(&f) && (0.01..=0.1).contains(&dm), "{f} {dm}");
+                    assert!(
+                        (0.01..=0.1).contains(&f) && (0.01..=0.1).contains(&dm),
+                        "{f} {dm}"
+                    );
                 } else {
                     let (a, dm) = (m.dof_armature()[d], m.dof_damping()[d]);
-                    assert!((0.0..=1e-4).contains(&a) && (0.0..=1e-3).contains(&dm), "{a} {dm}");
-                    assert_eq!(m.dof_frictionloss()[d], base.dof_frictionloss()[d], "skateboard frictionloss is not randomized");
+                    assert!(
+                        (0.0..=1e-4).contains(&a) && (0.0..=1e-3).contains(&dm),
+                        "{a} {dm}"
+                    );
+                    assert_eq!(
+                        m.dof_frictionloss()[d],
+                        base.dof_frictionloss()[d],
+                        "skateboard frictionloss is not randomized"
+                    );
                 }
             }
             // Subtree mass is re-derived.
@@ -351,7 +428,10 @@ fn scaled_wheeled_objects_still_stand_on_their_wheels() {
             let s = p.object_scale[0];
             let z = settle_z(&m, o.root, 100);
             eprintln!("{name}: scale {s:.3}: settled frame z {z:.4} m (base {z0:.4})");
-            assert!((z - z0).abs() < 0.004, "{name}: scale {s}: frame z {z} vs base {z0}");
+            assert!(
+                (z - z0).abs() < 0.004,
+                "{name}: scale {s}: frame z {z} vs base {z0}"
+            );
         }
     }
 }
@@ -370,17 +450,32 @@ fn default_clip_scene_steps_100_steps_without_nan_after_randomization() {
         for _ in 0..100 {
             d.step();
         }
-        assert!(d.qpos().iter().all(|x| x.is_finite()), "sample {k}: NaN in qpos");
-        assert!(d.qvel().iter().all(|x| x.is_finite()), "sample {k}: NaN in qvel");
+        assert!(
+            d.qpos().iter().all(|x| x.is_finite()),
+            "sample {k}: NaN in qpos"
+        );
+        assert!(
+            d.qvel().iter().all(|x| x.is_finite()),
+            "sample {k}: NaN in qvel"
+        );
     }
 }
 
 /// Moves `name`'s free joint to `pos` with velocity `vel` (world), runs `steps` and returns the
 /// trajectory of its frame height and x.
-fn run_free(model: &MjModel, name: &str, pos: [f64; 3], vel: [f64; 3], steps: usize) -> Vec<[f64; 3]> {
+fn run_free(
+    model: &MjModel,
+    name: &str,
+    pos: [f64; 3],
+    vel: [f64; 3],
+    steps: usize,
+) -> Vec<[f64; 3]> {
     let b = body(model, name);
     let j = model.body_jntadr()[b] as usize;
-    let (qa, va) = (model.jnt_qposadr()[j] as usize, model.jnt_dofadr()[j] as usize);
+    let (qa, va) = (
+        model.jnt_qposadr()[j] as usize,
+        model.jnt_dofadr()[j] as usize,
+    );
     let mut d = MjData::new(model);
     d.qpos_mut()[qa..qa + 3].copy_from_slice(&pos);
     d.qpos_mut()[qa + 3..qa + 7].copy_from_slice(&[1.0, 0.0, 0.0, 0.0]);
@@ -401,8 +496,14 @@ fn object_friction_takes_effect_below_the_floors_coefficient() {
     let (scene, t) = task("box_1");
     let base: &MjModel = &scene.model;
     let slide = |mu: f64| {
-        let cfg = DrConfig { object_dynamic_friction: [mu, mu], ..DrConfig::none() };
-        let cfg = DrConfig { object_friction_enabled: true, ..cfg };
+        let cfg = DrConfig {
+            object_dynamic_friction: [mu, mu],
+            ..DrConfig::none()
+        };
+        let cfg = DrConfig {
+            object_friction_enabled: true,
+            ..cfg
+        };
         let mut m = base.clone();
         randomize(&mut m, base, &t, &cfg, &mut StdRng::seed_from_u64(0));
         let tr = run_free(&m, "mybox", [5.0, 5.0, 0.175], [1.0, 0.0, 0.0], 300);
@@ -410,7 +511,11 @@ fn object_friction_takes_effect_below_the_floors_coefficient() {
     };
     let (lo, hi) = (slide(0.3), slide(0.8));
     let ideal = |mu: f64| 1.0 / (2.0 * mu * 9.81);
-    eprintln!("box slide from 1 m/s: μ 0.3: {lo:.3} m (ideal {:.3}); μ 0.8: {hi:.3} m (ideal {:.3})", ideal(0.3), ideal(0.8));
+    eprintln!(
+        "box slide from 1 m/s: μ 0.3: {lo:.3} m (ideal {:.3}); μ 0.8: {hi:.3} m (ideal {:.3})",
+        ideal(0.3),
+        ideal(0.8)
+    );
     assert!((lo - ideal(0.3)).abs() < 0.25 * ideal(0.3), "{lo}");
     assert!((hi - ideal(0.8)).abs() < 0.25 * ideal(0.8), "{hi}");
 }
@@ -420,14 +525,23 @@ fn restitution_makes_a_dropped_box_rebound() {
     let (scene, t) = task("box_1");
     let base: &MjModel = &scene.model;
     let rebound = |e: f64| {
-        let cfg = DrConfig { object_restitution_enabled: true, object_restitution: [e, e], ..DrConfig::none() };
+        let cfg = DrConfig {
+            object_restitution_enabled: true,
+            object_restitution: [e, e],
+            ..DrConfig::none()
+        };
         let mut m = base.clone();
         randomize(&mut m, base, &t, &cfg, &mut StdRng::seed_from_u64(0));
         let h0 = 0.3;
         let tr = run_free(&m, "mybox", [5.0, 5.0, 0.175 + h0], [0.0; 3], 300);
         // Highest point after the first impact (first time the height stops falling).
-        let first_min = (1..tr.len()).find(|&k| tr[k][2] > tr[k - 1][2]).unwrap_or(tr.len() - 1);
-        let peak = tr[first_min..].iter().map(|p| p[2]).fold(f64::NEG_INFINITY, f64::max);
+        let first_min = (1..tr.len())
+            .find(|&k| tr[k][2] > tr[k - 1][2])
+            .unwrap_or(tr.len() - 1);
+        let peak = tr[first_min..]
+            .iter()
+            .map(|p| p[2])
+            .fold(f64::NEG_INFINITY, f64::max);
         let rest = tr.last().unwrap()[2];
         (peak - rest) / h0
     };
@@ -442,7 +556,13 @@ fn feet_outrank_objects_and_objects_outrank_the_rest_in_priority() {
     let (scene, t) = task("box_1");
     let base: &MjModel = &scene.model;
     let mut m = base.clone();
-    randomize(&mut m, base, &t, &DrConfig::default(), &mut StdRng::seed_from_u64(0));
+    randomize(
+        &mut m,
+        base,
+        &t,
+        &DrConfig::default(),
+        &mut StdRng::seed_from_u64(0),
+    );
     let floor = m.name_to_id(MjtObjBase::mjOBJ_GEOM, "floor").unwrap();
     let bx = t.objects[0].contact_geoms[0];
     let pf = m.geom_priority()[t.foot_geoms[0]];
@@ -453,7 +573,8 @@ fn feet_outrank_objects_and_objects_outrank_the_rest_in_priority() {
 
 #[test]
 fn config_reads_from_toml_with_defaults_and_rejects_unknown_fields() {
-    let c: DrConfig = toml::from_str("box_mass_kg = [1.5, 1.5]\nfoot_friction_enabled = false").unwrap();
+    let c: DrConfig =
+        toml::from_str("box_mass_kg = [1.5, 1.5]\nfoot_friction_enabled = false").unwrap();
     assert_eq!(c.box_mass_kg, [1.5, 1.5]);
     assert!(!c.foot_friction_enabled);
     assert_eq!(c.cart_scale, DrConfig::default().cart_scale);
@@ -465,11 +586,17 @@ fn delay_quantizes_to_substeps_and_control_steps() {
     let (scene, t) = task("default");
     let base: &MjModel = &scene.model;
     let mut m = base.clone();
-    let cfg = DrConfig { action_delay_ms: [40.0, 40.0], ..DrConfig::none() };
+    let cfg = DrConfig {
+        action_delay_ms: [40.0, 40.0],
+        ..DrConfig::none()
+    };
     let p = randomize(&mut m, base, &t, &cfg, &mut StdRng::seed_from_u64(0));
     assert_eq!(p.action_delay_steps(0.005), 8);
     assert_eq!(p.action_delay_steps(0.02), 2);
-    let cfg = DrConfig { action_delay_ms: [120.0, 120.0], ..DrConfig::none() };
+    let cfg = DrConfig {
+        action_delay_ms: [120.0, 120.0],
+        ..DrConfig::none()
+    };
     let p = randomize(&mut m, base, &t, &cfg, &mut StdRng::seed_from_u64(0));
     assert_eq!(p.action_delay_steps(0.005), 24);
 }
@@ -492,10 +619,20 @@ fn randomize_cost_is_small() {
 
 #[test]
 fn scaled_terrain_keeps_its_base_on_the_ground() {
-    for (name, geoms) in [("default", &["platform_top"][..]), ("box_stairslope", &["platform", "step1", "step2", "step3", "slope_plane"][..])] {
+    for (name, geoms) in [
+        ("default", &["platform_top"][..]),
+        (
+            "box_stairslope",
+            &["platform", "step1", "step2", "step3", "slope_plane"][..],
+        ),
+    ] {
         let (scene, t) = task(name);
         let base: &MjModel = &scene.model;
-        let k = t.objects.iter().position(|o| !o.asset.is_dynamic()).unwrap();
+        let k = t
+            .objects
+            .iter()
+            .position(|o| !o.asset.is_dynamic())
+            .unwrap();
         let lowest_top = |m: &MjModel, g: usize| {
             let mut d = MjData::new(m);
             d.forward();
@@ -523,7 +660,10 @@ fn scaled_terrain_keeps_its_base_on_the_ground() {
                 let (lo0, hi0) = lowest_top(base, g);
                 let (lo, hi) = lowest_top(&m, g);
                 // Geoms that reach the ground keep reaching it; heights scale by s.
-                assert!((lo - (lo0 * s)).abs() < 1e-9 && (hi - hi0 * s).abs() < 1e-9, "{name}/{gn}: s {s}: [{lo}, {hi}] vs base [{lo0}, {hi0}]");
+                assert!(
+                    (lo - (lo0 * s)).abs() < 1e-9 && (hi - hi0 * s).abs() < 1e-9,
+                    "{name}/{gn}: s {s}: [{lo}, {hi}] vs base [{lo0}, {hi0}]"
+                );
                 if lo0.abs() < 1e-9 {
                     assert!(lo.abs() < 1e-9, "{name}/{gn}: base lifted to {lo}");
                 }
@@ -538,11 +678,22 @@ fn a_custom_objects_mass_scale_and_surface_are_randomized_and_reported() {
     let mut parts = haic_sim::default_clip::generate().unwrap().into_parts();
     parts.body_names[haic_core::robot::NUM_TRACKED_BODIES] = "breadbox".into();
     let clip = haic_core::motion::MotionClip::from_parts(parts).unwrap();
-    let src = [("breadbox".to_string(), haic_sim::object_asset::ObjectSource::Hull { mass_kg: 2.0, friction: 0.8 })].into();
+    let src = [(
+        "breadbox".to_string(),
+        haic_sim::object_asset::ObjectSource::Hull {
+            mass_kg: 2.0,
+            friction: 0.8,
+        },
+    )]
+    .into();
     let cs = ClipScene::with_objects("hull", &clip, &src).unwrap();
     let t = DrTargets::new(&cs.scene.model, &cs).unwrap();
     let base = &cs.scene.model;
-    let (fr, re, ms) = (idx(&t, "breadbox/friction"), idx(&t, "breadbox/restitution"), idx(&t, "breadbox/mass_scale"));
+    let (fr, re, ms) = (
+        idx(&t, "breadbox/friction"),
+        idx(&t, "breadbox/restitution"),
+        idx(&t, "breadbox/mass_scale"),
+    );
     assert_eq!((re, ms), (fr + 1, fr + 2), "{:?}", t.privileged_names());
     let b = cs.objects[0].body;
     let g = cs.objects[0].geoms[0];
@@ -553,15 +704,32 @@ fn a_custom_objects_mass_scale_and_surface_are_randomized_and_reported() {
         let p = randomize(&mut model, base, &t, &cfg, &mut StdRng::seed_from_u64(seed));
         let k = p.privileged_raw[ms];
         assert!((0.9..=1.1).contains(&k), "{k}");
-        assert!((model.body_mass()[b] - 2.0 * k).abs() < 1e-9, "mass {} for scale {k}", model.body_mass()[b]);
+        assert!(
+            (model.body_mass()[b] - 2.0 * k).abs() < 1e-9,
+            "mass {} for scale {k}",
+            model.body_mass()[b]
+        );
         let mu = model.geom_friction()[g][0];
-        assert!((0.3..=0.8).contains(&mu) && p.privileged_raw[fr] == mu, "{mu}");
+        assert!(
+            (0.3..=0.8).contains(&mu) && p.privileged_raw[fr] == mu,
+            "{mu}"
+        );
         assert_eq!(p.object_scale[0], 1.0, "custom objects keep their size");
         masses.push(model.body_mass()[b]);
     }
-    assert!(masses.iter().cloned().fold(0.0, f64::max) - masses.iter().cloned().fold(9.0, f64::min) > 0.1, "{masses:?}");
+    assert!(
+        masses.iter().cloned().fold(0.0, f64::max) - masses.iter().cloned().fold(9.0, f64::min)
+            > 0.1,
+        "{masses:?}"
+    );
     // Off: the compiled values and the nominal privileged entries.
-    let p = randomize(&mut model, base, &t, &DrConfig::none(), &mut StdRng::seed_from_u64(1));
+    let p = randomize(
+        &mut model,
+        base,
+        &t,
+        &DrConfig::none(),
+        &mut StdRng::seed_from_u64(1),
+    );
     assert_eq!(model.body_mass()[b], 2.0);
     assert_eq!((p.privileged_raw[fr], p.privileged_raw[ms]), (0.8, 1.0));
 }

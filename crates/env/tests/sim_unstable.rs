@@ -31,7 +31,10 @@ fn episodes(spec: Arc<TaskSpec>, steps: usize) -> Vec<haic_env::EpisodeInfo> {
 #[test]
 fn an_unstable_substep_terminates_the_episode_and_is_flagged() {
     let eps = episodes(spec_with_push(1e11), 30);
-    assert!(!eps.is_empty(), "the first push (after 0.1 s) ends an episode in each env");
+    assert!(
+        !eps.is_empty(),
+        "the first push (after 0.1 s) ends an episode in each env"
+    );
     for e in &eps {
         assert!(e.sim_unstable && e.terminated && !e.success, "{e:?}");
         assert_eq!(e.termination, Some(haic_env::Termination::SimUnstable));

@@ -14,7 +14,11 @@ fn spec() -> Arc<TaskSpec> {
 }
 
 fn bufs(s: &TaskSpec) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
-    (vec![0.0; s.layout.policy.dim()], vec![0.0; s.layout.privileged.dim()], vec![0.0; s.layout.world_model.dim()])
+    (
+        vec![0.0; s.layout.policy.dim()],
+        vec![0.0; s.layout.privileged.dim()],
+        vec![0.0; s.layout.world_model.dim()],
+    )
 }
 
 #[test]
@@ -32,7 +36,11 @@ fn an_external_state_gives_the_observation_env_step_gives() {
         let d = a.mj_data();
         let (qpos, qvel) = (d.qpos().to_vec(), d.qvel().to_vec());
         let (_, tb, ob, eb) = b.step_external(&action, &qpos, &qvel, &mut p2, &mut q2, &mut w2);
-        assert_eq!((ta, oa, ea.is_some()), (tb, ob, eb.is_some()), "step {step}");
+        assert_eq!(
+            (ta, oa, ea.is_some()),
+            (tb, ob, eb.is_some()),
+            "step {step}"
+        );
         assert_eq!(a.frame(), b.frame());
         assert_eq!(p, p2, "policy observation at step {step}");
         assert_eq!(a.raw_robot_state(), b.raw_robot_state());
@@ -49,7 +57,8 @@ fn a_fallen_external_state_ends_the_episode_as_a_fall() {
     let qvel = e.mj_data().qvel().to_vec();
     let root = s.scene.scene.robot.root_qpos;
     qpos[root + 2] = 0.1; // pelvis 10 cm above the floor
-    let (_, terminated, _, info) = e.step_external(&[0.0; 23], &qpos, &qvel, &mut p, &mut q, &mut w);
+    let (_, terminated, _, info) =
+        e.step_external(&[0.0; 23], &qpos, &qvel, &mut p, &mut q, &mut w);
     assert!(terminated);
     let info = info.expect("the episode ended");
     assert_eq!(info.termination, Some(Termination::Fall));

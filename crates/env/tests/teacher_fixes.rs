@@ -4,9 +4,9 @@
 use haic_core::math::Quat;
 use haic_core::robot::{ACTION_JOINTS, DEFAULT_JOINT_POS, NUM_ACTIONS};
 use haic_env::config::builtin_task;
-use haic_env::terminations::fell;
 use haic_env::reward::{contact_reward, exp_kernel, mean_abs};
 use haic_env::spec::default_data_root;
+use haic_env::terminations::fell;
 use haic_env::{TaskSpec, VecEnv};
 use std::sync::Arc;
 
@@ -20,7 +20,10 @@ fn tracking_kernels_are_steep_at_the_errors_the_paper_reports() {
     // A 6 cm error on every lower-body body: HDMI's kernel exp(−mean‖e‖/σ), σ 0.3 → 0.82.
     let body = exp_kernel(mean_abs([0.06f64; 12].into_iter()), c.lower_body_pos.sigma);
     assert!((body - (-0.2f64).exp()).abs() < 1e-12, "{body}");
-    assert!(body < 0.85, "a 6 cm body error must not be nearly fully paid: {body}");
+    assert!(
+        body < 0.85,
+        "a 6 cm body error must not be nearly fully paid: {body}"
+    );
     // The old form exp(−mean(e²)/0.5) paid 0.993 for it.
     assert!(exp_kernel(0.06 * 0.06, 0.5) > 0.99);
     // 0.1 rad on every commanded joint: exp(−0.1/0.25) = 0.67.
@@ -31,14 +34,24 @@ fn tracking_kernels_are_steep_at_the_errors_the_paper_reports() {
     assert!(c.scale_by_dt, "rewards are scaled by dt by default");
     // The force factor of Eq. 8 is no longer nearly inert: no force earns ≤ 0.15.
     let k = c.contact;
-    let no_force = haic_env::reward::contact_pair(0.0, 0.0, k.tolerance, k.sigma, k.force_threshold, k.force_sigma);
+    let no_force = haic_env::reward::contact_pair(
+        0.0,
+        0.0,
+        k.tolerance,
+        k.sigma,
+        k.force_threshold,
+        k.force_sigma,
+    );
     assert!(no_force < 0.15, "{no_force}");
 }
 
 #[test]
 fn the_contact_reward_averages_over_active_objects_only() {
     // Object 1 fully in contact (1, 1); object 2 not active at this frame: Eq. 6 gives 1, not 0.5.
-    assert_eq!(contact_reward(&[[(1.0, 1.0), (1.0, 1.0)], [(0.0, 0.3), (0.0, 0.9)]]), 1.0);
+    assert_eq!(
+        contact_reward(&[[(1.0, 1.0), (1.0, 1.0)], [(0.0, 0.3), (0.0, 0.9)]]),
+        1.0
+    );
     // One hand active on one object: (0.8 + 0)/2.
     assert!((contact_reward(&[[(0.0, 1.0), (1.0, 0.8)]]) - 0.4).abs() < 1e-12);
     assert_eq!(contact_reward(&[[(0.0, 1.0), (0.0, 1.0)]]), 0.0);
@@ -51,9 +64,16 @@ fn a_step_reward_is_scaled_by_dt() {
     let a = v.ref_actions.clone();
     v.step(&a).unwrap();
     // survival has weight 1: dt · 1 · 1 = 0.02.
-    let survival = v.last_terms(0)[haic_env::reward::TERMS.iter().position(|t| *t == "survival").unwrap()];
+    let survival = v.last_terms(0)[haic_env::reward::TERMS
+        .iter()
+        .position(|t| *t == "survival")
+        .unwrap()];
     assert!((survival - 0.02).abs() < 1e-12, "{survival}");
-    assert!(v.rewards[0] < 1.0, "a dt-scaled step reward is O(0.1): {}", v.rewards[0]);
+    assert!(
+        v.rewards[0] < 1.0,
+        "a dt-scaled step reward is O(0.1): {}",
+        v.rewards[0]
+    );
 }
 
 #[test]
@@ -84,7 +104,11 @@ fn the_reference_action_puts_the_targets_on_the_clip() {
     let next = spec.clip.joint_pos(1);
     for (a, &j) in ACTION_JOINTS.iter().enumerate() {
         let want = (next[j] - DEFAULT_JOINT_POS[j]) / scale[a];
-        assert!((v.ref_actions[a] as f64 - want).abs() < 1e-5, "action {a}: {} vs {want}", v.ref_actions[a]);
+        assert!(
+            (v.ref_actions[a] as f64 - want).abs() < 1e-5,
+            "action {a}: {} vs {want}",
+            v.ref_actions[a]
+        );
     }
     assert_eq!(v.ref_actions.len(), NUM_ACTIONS);
 }
@@ -99,22 +123,35 @@ fn reference_targets_track_the_clip_better_than_standing_still() {
     cfg.make_nominal();
     let clip = haic_env::spec::load_clip("default", &cfg.clip, &default_data_root()).unwrap();
     let spec = Arc::new(TaskSpec::new("default", cfg, clip).unwrap());
-    let k = haic_env::reward::TERMS.iter().position(|t| *t == "joint_pos").unwrap();
+    let k = haic_env::reward::TERMS
+        .iter()
+        .position(|t| *t == "joint_pos")
+        .unwrap();
     let run = |residual: bool| {
         let mut v = VecEnv::new(spec.clone(), 1, 5, 1).unwrap();
         v.reset_all(Some(0));
         let zero = vec![0.0f32; NUM_ACTIONS];
         let mut sum = 0.0;
         for _ in 0..140 {
-            let a = if residual { v.ref_actions.clone() } else { zero.clone() };
+            let a = if residual {
+                v.ref_actions.clone()
+            } else {
+                zero.clone()
+            };
             v.step(&a).unwrap();
             sum += v.last_terms(0)[k];
-            assert!(v.drain_episodes().is_empty(), "no episode ends in the first 140 steps");
+            assert!(
+                v.drain_episodes().is_empty(),
+                "no episode ends in the first 140 steps"
+            );
         }
         sum
     };
     let (zero, reference) = (run(false), run(true));
-    assert!(reference > 1.05 * zero, "joint reward: reference targets {reference}, zero actions {zero}");
+    assert!(
+        reference > 1.05 * zero,
+        "joint reward: reference targets {reference}, zero actions {zero}"
+    );
 }
 
 #[test]
@@ -130,7 +167,11 @@ fn nominal_physics_makes_every_episode_from_frame_0_the_same() {
     for _ in 0..30 {
         let a: Vec<f32> = v.ref_actions.clone();
         v.step(&a).unwrap();
-        assert_eq!(v.policy[..p], v.policy[p..], "two envs with other seeds see the same observation");
+        assert_eq!(
+            v.policy[..p],
+            v.policy[p..],
+            "two envs with other seeds see the same observation"
+        );
         assert_eq!(v.rewards[0].to_bits(), v.rewards[1].to_bits());
     }
 }
@@ -153,8 +194,15 @@ fn evaluation_records_the_commanded_joints_only() {
     }
     let rec = rec.expect("an episode ended");
     let s = haic_core::metrics::MetricSummary::from_episodes(std::slice::from_ref(&rec));
-    assert!(s.stats.iter().any(|m| m.name == "E_mpjpe" && m.mean.is_finite()));
-    assert_eq!(rec.actual()[0].joint_pos.len(), 23, "wrists are not tracked");
+    assert!(s
+        .stats
+        .iter()
+        .any(|m| m.name == "E_mpjpe" && m.mean.is_finite()));
+    assert_eq!(
+        rec.actual()[0].joint_pos.len(),
+        23,
+        "wrists are not tracked"
+    );
     assert_eq!(rec.reference()[0].joint_pos.len(), 23);
 }
 
@@ -169,11 +217,20 @@ fn riding_the_skateboard_is_not_penalized_as_ground_contact() {
     cfg.make_nominal();
     let clip = haic_env::spec::load_clip("board6", &cfg.clip, &root).unwrap();
     let spec = Arc::new(TaskSpec::new("board6", cfg, clip).unwrap());
-    let term = |n: &str| haic_env::reward::TERMS.iter().position(|t| *t == n).unwrap();
+    let term = |n: &str| {
+        haic_env::reward::TERMS
+            .iter()
+            .position(|t| *t == n)
+            .unwrap()
+    };
     // Frames where the clip rides with both feet on the board (feet_contact labels 0, 0).
     let mut pressed = 0;
     for f in [300, 400, 480] {
-        assert_eq!(spec.clip.feet_contact(f + 1), Some(&[0.0, 0.0][..]), "frame {f}");
+        assert_eq!(
+            spec.clip.feet_contact(f + 1),
+            Some(&[0.0, 0.0][..]),
+            "frame {f}"
+        );
         let mut v = VecEnv::new(spec.clone(), 1, 5, 1).unwrap();
         v.reset_all(Some(f));
         let a = v.ref_actions.clone();
@@ -181,14 +238,25 @@ fn riding_the_skateboard_is_not_penalized_as_ground_contact() {
         let t = v.last_terms(0);
         // Feet on the board are not grounded: the contact labels match (full 0.5 · dt) and no slip
         // is charged for gliding at the board's speed.
-        assert!((t[term("feet_contact_match")] - 0.5 * 0.02).abs() < 1e-9, "frame {f}: {}", t[term("feet_contact_match")]);
+        assert!(
+            (t[term("feet_contact_match")] - 0.5 * 0.02).abs() < 1e-9,
+            "frame {f}: {}",
+            t[term("feet_contact_match")]
+        );
         assert_eq!(t[term("feet_slip")], 0.0, "frame {f}");
         // The feet press on the board (the board's end effectors are the feet).
-        let board = spec.objects.iter().position(|o| o.asset == haic_sim::scene::Asset::Skateboard).unwrap();
+        let board = spec
+            .objects
+            .iter()
+            .position(|o| o.asset == haic_sim::scene::Asset::Skateboard)
+            .unwrap();
         let on_board: f64 = v.envs_mut()[0].end_effector_forces()[board].iter().sum();
         eprintln!("frame {f}: {on_board:.1} N on the board");
         pressed += (on_board > 10.0) as usize;
     }
     // The clip's feet hover a little above the deck at some frames; most frames press on it.
-    assert!(pressed >= 2, "feet pressed on the board at {pressed} of 3 frames");
+    assert!(
+        pressed >= 2,
+        "feet pressed on the board at {pressed} of 3 frames"
+    );
 }

@@ -96,7 +96,13 @@ fn row(venv: &VecEnv, step: usize) -> TraceRow {
             label: mask.map(|m| (m > 0.5) as u8),
         });
     }
-    TraceRow { step, frame: t, pelvis_z_m: xpos[r.tracked_body[0]][2], ref_pelvis_z_m: rp[0][2], objects }
+    TraceRow {
+        step,
+        frame: t,
+        pelvis_z_m: xpos[r.tracked_body[0]][2],
+        ref_pelvis_z_m: rp[0][2],
+        objects,
+    }
 }
 
 /// Runs `policy` for one deterministic episode of `spec` from clip frame `start` (seed `seed`)
@@ -104,7 +110,12 @@ fn row(venv: &VecEnv, step: usize) -> TraceRow {
 ///
 /// # Errors
 /// Environment or policy failures.
-pub fn trace_episode(policy: &mut dyn EvalPolicy, spec: &Arc<TaskSpec>, seed: u64, start: usize) -> Result<Vec<TraceRow>, EvalError> {
+pub fn trace_episode(
+    policy: &mut dyn EvalPolicy,
+    spec: &Arc<TaskSpec>,
+    seed: u64,
+    start: usize,
+) -> Result<Vec<TraceRow>, EvalError> {
     let mut rows = Vec::new();
     let mut failure = None;
     let mut act = |v: &VecEnv, s: &BatchStep<'_>, out: &mut [f32]| {
@@ -128,11 +139,20 @@ pub fn trace_episode(policy: &mut dyn EvalPolicy, spec: &Arc<TaskSpec>, seed: u6
 ///
 /// # Errors
 /// Checkpoint, task or environment problems.
-pub fn trace_checkpoint(checkpoint: &Path, opts: &haic_learn::EvalOptions) -> Result<Vec<TraceRow>, EvalError> {
-    let (lc, mut spec) = haic_learn::eval::open_for_task(checkpoint, opts.task.as_deref(), &opts.data_root)?;
+pub fn trace_checkpoint(
+    checkpoint: &Path,
+    opts: &haic_learn::EvalOptions,
+) -> Result<Vec<TraceRow>, EvalError> {
+    let (lc, mut spec) =
+        haic_learn::eval::open_for_task(checkpoint, opts.task.as_deref(), &opts.data_root)?;
     let mut policy = haic_learn::load_policy(&lc, opts.actor, 1)?;
     opts.physics.apply(&mut spec.cfg);
-    trace_episode(policy.as_mut(), &Arc::new(spec), opts.seed, opts.start_frame)
+    trace_episode(
+        policy.as_mut(),
+        &Arc::new(spec),
+        opts.seed,
+        opts.start_frame,
+    )
 }
 
 /// The CSV text of `rows` (header and column order in the module docs).
@@ -153,7 +173,12 @@ pub fn trace_csv(rows: &[TraceRow]) -> String {
     }
     s.push('\n');
     for r in rows {
-        write!(s, "{},{},{:.4},{:.4}", r.step, r.frame, r.pelvis_z_m, r.ref_pelvis_z_m).unwrap();
+        write!(
+            s,
+            "{},{},{:.4},{:.4}",
+            r.step, r.frame, r.pelvis_z_m, r.ref_pelvis_z_m
+        )
+        .unwrap();
         for o in &r.objects {
             write!(s, ",{:.4},{:.4},{:.4}", o.pos_err_m, o.z_m, o.ref_z_m).unwrap();
             for k in 0..2 {
@@ -177,7 +202,10 @@ pub fn trace_csv(rows: &[TraceRow]) -> String {
 /// An empty trace; [`EvalError::Io`] when the file cannot be written.
 pub fn write_trace_csv(path: &Path, rows: &[TraceRow]) -> Result<(), EvalError> {
     if rows.is_empty() {
-        return Err(EvalError::invalid(path.display().to_string(), "the trace has no steps"));
+        return Err(EvalError::invalid(
+            path.display().to_string(),
+            "the trace has no steps",
+        ));
     }
     haic_learn::checkpoint::write_atomic(path, trace_csv(rows).as_bytes())?;
     Ok(())
@@ -191,12 +219,20 @@ pub fn contact_summary(rows: &[TraceRow]) -> Vec<[(usize, usize, f64); 2]> {
     (0..n_obj)
         .map(|k| {
             [0, 1].map(|e| {
-                let labelled: Vec<&ObjectTrace> = rows.iter().map(|r| &r.objects[k]).filter(|o| o.label[e] == 1).collect();
+                let labelled: Vec<&ObjectTrace> = rows
+                    .iter()
+                    .map(|r| &r.objects[k])
+                    .filter(|o| o.label[e] == 1)
+                    .collect();
                 let touching = labelled.iter().filter(|o| o.force_n[e] > 1.0).count();
                 let miss = if labelled.is_empty() {
                     0.0
                 } else {
-                    labelled.iter().map(|o| norm(sub(o.local_m[e], o.ref_local_m[e]))).sum::<f64>() / labelled.len() as f64
+                    labelled
+                        .iter()
+                        .map(|o| norm(sub(o.local_m[e], o.ref_local_m[e])))
+                        .sum::<f64>()
+                        / labelled.len() as f64
                 };
                 (labelled.len(), touching, miss)
             })
@@ -219,13 +255,22 @@ mod tests {
             force_n: [12.0, 0.5],
             label: [1, 1],
         };
-        let rows = vec![TraceRow { step: 0, frame: 5, pelvis_z_m: 0.7, ref_pelvis_z_m: 0.75, objects: vec![o] }];
+        let rows = vec![TraceRow {
+            step: 0,
+            frame: 5,
+            pelvis_z_m: 0.7,
+            ref_pelvis_z_m: 0.75,
+            objects: vec![o],
+        }];
         let csv = trace_csv(&rows);
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(lines.len(), 2);
         let (h, v) = (lines[0].split(',').count(), lines[1].split(',').count());
         assert_eq!((h, v), (4 + 3 + 2 * 8, 4 + 3 + 2 * 8));
-        assert!(lines[0].contains("obj0_right_force_n") && lines[1].starts_with("0,5,0.7000,0.7500,0.1000"));
+        assert!(
+            lines[0].contains("obj0_right_force_n")
+                && lines[1].starts_with("0,5,0.7000,0.7500,0.1000")
+        );
         // Labelled on both sides, touching on the left only; the miss is 5 cm on both.
         let s = contact_summary(&rows);
         assert_eq!((s[0][0].0, s[0][0].1, s[0][1].1), (1, 1, 0));

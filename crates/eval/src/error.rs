@@ -65,9 +65,15 @@ pub enum EvalError {
 
 impl EvalError {
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        EvalError::Io { path: path.into(), source }
+        EvalError::Io {
+            path: path.into(),
+            source,
+        }
     }
     pub(crate) fn invalid(what: impl Into<String>, message: impl Into<String>) -> Self {
-        EvalError::Invalid { what: what.into(), message: message.into() }
+        EvalError::Invalid {
+            what: what.into(),
+            message: message.into(),
+        }
     }
 }

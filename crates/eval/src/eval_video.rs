@@ -33,7 +33,13 @@ pub struct VideoOptions {
 impl VideoOptions {
     /// Four episodes, MP4 at 25 fps, the default image.
     pub fn new(dir: &Path) -> Self {
-        VideoOptions { dir: dir.to_path_buf(), episodes: 4, format: "mp4".into(), fps: 25.0, settings: RenderSettings::default() }
+        VideoOptions {
+            dir: dir.to_path_buf(),
+            episodes: 4,
+            format: "mp4".into(),
+            fps: 25.0,
+            settings: RenderSettings::default(),
+        }
     }
 }
 
@@ -59,13 +65,18 @@ struct Filming {
 ///
 /// # Errors
 /// Checkpoint, task, GL or encoder problems.
-pub fn film_episodes(checkpoint: &Path, opts: &EvalOptions, v: &VideoOptions) -> Result<Vec<EpisodeVideo>, EvalError> {
+pub fn film_episodes(
+    checkpoint: &Path,
+    opts: &EvalOptions,
+    v: &VideoOptions,
+) -> Result<Vec<EpisodeVideo>, EvalError> {
     let n = v.episodes.min(opts.episodes);
     if n == 0 {
         return Ok(Vec::new());
     }
     let stride = frame_stride(v.fps)?;
-    let (lc, mut spec) = haic_learn::eval::open_for_task(checkpoint, opts.task.as_deref(), &opts.data_root)?;
+    let (lc, mut spec) =
+        haic_learn::eval::open_for_task(checkpoint, opts.task.as_deref(), &opts.data_root)?;
     let threads = haic_learn::threads::resolve_threads(opts.threads);
     // The same policy `haic_learn::evaluate` runs for these options.
     let mut policy = haic_learn::load_policy(&lc, opts.actor, threads)?;
@@ -79,7 +90,17 @@ pub fn film_episodes(checkpoint: &Path, opts: &EvalOptions, v: &VideoOptions) ->
     let mut error: Option<EvalError> = None;
     let mut act = |venv: &VecEnv, at: &BatchStep<'_>, out: &mut [f32]| {
         if error.is_none() {
-            if let Err(e) = film_step(venv, at.step == 0, &mut renderer, &mut films, &mut first, &mut done, n, stride, v) {
+            if let Err(e) = film_step(
+                venv,
+                at.step == 0,
+                &mut renderer,
+                &mut films,
+                &mut first,
+                &mut done,
+                n,
+                stride,
+                v,
+            ) {
                 error = Some(e);
             }
         }
@@ -87,14 +108,26 @@ pub fn film_episodes(checkpoint: &Path, opts: &EvalOptions, v: &VideoOptions) ->
             error.get_or_insert(e.into());
         }
     };
-    let (infos, _) = run_episodes_with(&mut act, &spec, n, opts.parallel, opts.seed, threads, opts.start_frame)?;
+    let (infos, _) = run_episodes_with(
+        &mut act,
+        &spec,
+        n,
+        opts.parallel,
+        opts.seed,
+        threads,
+        opts.start_frame,
+    )?;
     if let Some(e) = error {
         return Err(e);
     }
     // The last batch's episodes end inside the runner's loop, after the final call of `act`.
     for (k, f) in films.drain(..).enumerate() {
         if let Some(w) = f.writer {
-            done.push(EpisodeVideo { episode: first + k, length: f.steps, video: w.finish()? });
+            done.push(EpisodeVideo {
+                episode: first + k,
+                length: f.steps,
+                video: w.finish()?,
+            });
         }
     }
     done.sort_by_key(|e| e.episode);
@@ -124,7 +157,11 @@ fn film_step(
         let prev = films.len();
         for (k, f) in films.drain(..).enumerate() {
             if let Some(w) = f.writer {
-                done.push(EpisodeVideo { episode: *first + k, length: f.steps, video: w.finish()? });
+                done.push(EpisodeVideo {
+                    episode: *first + k,
+                    length: f.steps,
+                    video: w.finish()?,
+                });
             }
         }
         *first += prev;
@@ -135,11 +172,20 @@ fn film_step(
             let idx = *first + k;
             let writer = if idx < n {
                 let path = v.dir.join(format!("episode_{idx}.{}", v.format));
-                Some(VideoWriter::create(&path, v.settings.width, v.settings.height, v.fps)?)
+                Some(VideoWriter::create(
+                    &path,
+                    v.settings.width,
+                    v.settings.height,
+                    v.fps,
+                )?)
             } else {
                 None
             };
-            films.push(Filming { view: EpisodeView::new(e, &v.settings), writer, steps: 0 });
+            films.push(Filming {
+                view: EpisodeView::new(e, &v.settings),
+                writer,
+                steps: 0,
+            });
         }
     }
     let r = renderer.as_mut().expect("made above");
@@ -148,7 +194,11 @@ fn film_step(
         if f.steps > 0 && (venv.terminated[k] != 0 || venv.time_outs[k] != 0) {
             // This env's episode ended at the last step (it has reset since): close its video.
             let w = f.writer.take().expect("checked");
-            done.push(EpisodeVideo { episode: *first + k, length: f.steps, video: w.finish()? });
+            done.push(EpisodeVideo {
+                episode: *first + k,
+                length: f.steps,
+                video: w.finish()?,
+            });
             continue;
         }
         if f.steps % stride == 0 {
@@ -163,7 +213,11 @@ fn film_step(
 ///
 /// # Errors
 /// As [`haic_learn::evaluate`] and [`film_episodes`].
-pub fn evaluate_with_video(checkpoint: &Path, opts: &EvalOptions, v: &VideoOptions) -> Result<(EvalReport, Vec<EpisodeVideo>), EvalError> {
+pub fn evaluate_with_video(
+    checkpoint: &Path,
+    opts: &EvalOptions,
+    v: &VideoOptions,
+) -> Result<(EvalReport, Vec<EpisodeVideo>), EvalError> {
     let report = haic_learn::evaluate(checkpoint, opts)?;
     let videos = film_episodes(checkpoint, opts, v)?;
     Ok((report, videos))

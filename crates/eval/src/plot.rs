@@ -6,7 +6,14 @@ use haic_learn::plot::Canvas;
 const TEXT: [u8; 3] = [20, 20, 20];
 
 /// Series colours, in order (matplotlib's first six).
-pub const COLOURS: [[u8; 3]; 6] = [[31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40], [148, 103, 189], [140, 86, 75]];
+pub const COLOURS: [[u8; 3]; 6] = [
+    [31, 119, 180],
+    [255, 127, 14],
+    [44, 160, 44],
+    [214, 39, 40],
+    [148, 103, 189],
+    [140, 86, 75],
+];
 
 /// One series: a name and its points (NaN values are gaps).
 pub struct Series<'a> {
@@ -26,12 +33,30 @@ pub fn panel(
     series: &[Series],
     y_range: Option<(f64, f64)>,
 ) -> Vec<Vec<(i64, i64)>> {
-    let (l, r, t, b) = (x0 as i64 + 58, (x0 + w) as i64 - 12, y0 as i64 + 18, (y0 + h) as i64 - 22);
-    c.text(x0 as i64 + (w as i64 - 6 * title.len() as i64) / 2, y0 as i64 + 5, title, TEXT);
+    let (l, r, t, b) = (
+        x0 as i64 + 58,
+        (x0 + w) as i64 - 12,
+        y0 as i64 + 18,
+        (y0 + h) as i64 - 22,
+    );
+    c.text(
+        x0 as i64 + (w as i64 - 6 * title.len() as i64) / 2,
+        y0 as i64 + 5,
+        title,
+        TEXT,
+    );
     let fin = |p: &&(f64, f64)| p.0.is_finite() && p.1.is_finite();
-    let all: Vec<(f64, f64)> = series.iter().flat_map(|s| s.points.iter().filter(fin).copied()).collect();
+    let all: Vec<(f64, f64)> = series
+        .iter()
+        .flat_map(|s| s.points.iter().filter(fin).copied())
+        .collect();
     let (mut xmin, mut xmax, mut ymin, mut ymax) = all.iter().fold(
-        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY),
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
         |(a, b, c, d), p| (a.min(p.0), b.max(p.0), c.min(p.1), d.max(p.1)),
     );
     if all.is_empty() {
@@ -98,15 +123,25 @@ mod tests {
     fn each_series_is_drawn_in_its_colour_at_its_points() {
         let mut c = Canvas::new(320, 240, [255, 255, 255]);
         let s = [
-            Series { name: "a", points: vec![(1.0, 0.0), (2.0, 1.0), (3.0, f64::NAN)] },
-            Series { name: "b", points: vec![(1.0, 1.0), (3.0, 0.5)] },
+            Series {
+                name: "a",
+                points: vec![(1.0, 0.0), (2.0, 1.0), (3.0, f64::NAN)],
+            },
+            Series {
+                name: "b",
+                points: vec![(1.0, 1.0), (3.0, 0.5)],
+            },
         ];
         let pix = panel(&mut c, (0, 0, 320, 240), "t", &s, None);
         assert_eq!(pix[0].len(), 2);
         assert_eq!(pix[1].len(), 2);
         for (k, ps) in pix.iter().enumerate() {
             for &(x, y) in ps {
-                assert_eq!(c.get(x as usize, y as usize), COLOURS[k], "series {k} at {x},{y}");
+                assert_eq!(
+                    c.get(x as usize, y as usize),
+                    COLOURS[k],
+                    "series {k} at {x},{y}"
+                );
             }
         }
         // Shared axes: b's first point (y = 1) sits level with a's second (y = 1), at a's x = 1.

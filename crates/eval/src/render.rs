@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use haic_env::Env;
-use haic_sim::mujoco_rs::mujoco_c::{mjv_addGeoms, mjtCatBit, mjtObj};
+use haic_sim::mujoco_rs::mujoco_c::{mjtCatBit, mjtObj, mjv_addGeoms};
 use haic_sim::mujoco_rs::prelude::*;
 use haic_sim::mujoco_rs::renderer::{MjRenderer, RendererError};
 
@@ -95,7 +95,10 @@ pub struct Layers {
 
 impl Layers {
     /// Robot and ghost.
-    pub const ALL: Layers = Layers { robot: true, ghost: true };
+    pub const ALL: Layers = Layers {
+        robot: true,
+        ghost: true,
+    };
 }
 
 /// The renderer's copy of one env's episode: the model and state it draws, and the ghost.
@@ -109,7 +112,11 @@ impl EpisodeView {
     /// A view of `env`'s current model (call after the reset that starts the episode).
     pub fn new(env: &Env, settings: &RenderSettings) -> Self {
         let model = Arc::new(cheap_model(env.mj_data().model(), settings));
-        EpisodeView { data: MjData::new(model.clone()), ghost: MjData::new(model), lookat0: None }
+        EpisodeView {
+            data: MjData::new(model.clone()),
+            ghost: MjData::new(model),
+            lookat0: None,
+        }
     }
 
     /// Copies `env`'s state into the view and poses the ghost at the clip's current frame.
@@ -127,7 +134,12 @@ impl EpisodeView {
         let (p, r) = (clip.body_pos_w(t)[0], clip.body_quat_w(t)[0]);
         q[robot.root_qpos..robot.root_qpos + 3].copy_from_slice(&p);
         q[robot.root_qpos + 3..robot.root_qpos + 7].copy_from_slice(&r);
-        for (j, &v) in clip.joint_pos(t).iter().take(haic_core::robot::NUM_JOINTS).enumerate() {
+        for (j, &v) in clip
+            .joint_pos(t)
+            .iter()
+            .take(haic_core::robot::NUM_JOINTS)
+            .enumerate()
+        {
             q[robot.joint_qpos[j]] = v;
         }
         self.ghost.kinematics();
@@ -158,7 +170,9 @@ pub struct FrameRenderer {
 
 fn gl_error(e: RendererError) -> EvalError {
     match e {
-        RendererError::GlutinError(g) => EvalError::NoGl { detail: g.to_string() },
+        RendererError::GlutinError(g) => EvalError::NoGl {
+            detail: g.to_string(),
+        },
         other => EvalError::Render(other.to_string()),
     }
 }
@@ -175,7 +189,10 @@ impl FrameRenderer {
         let (ow, oh) = (g.offwidth as usize, g.offheight as usize);
         let (w, h) = (settings.width, settings.height);
         if w == 0 || h == 0 || w % 2 == 1 || h % 2 == 1 || w > ow || h > oh {
-            return Err(EvalError::invalid("image size", format!("expected even sizes up to {ow}×{oh}, found {w}×{h}")));
+            return Err(EvalError::invalid(
+                "image size",
+                format!("expected even sizes up to {ow}×{oh}, found {w}×{h}"),
+            ));
         }
         let r = MjRenderer::builder()
             .width(w as u32)
@@ -188,7 +205,12 @@ impl FrameRenderer {
         for &g in &robot.robot_geoms {
             robot_geom[g] = true;
         }
-        Ok(FrameRenderer { r, settings, robot_geom, pelvis: robot.pelvis })
+        Ok(FrameRenderer {
+            r,
+            settings,
+            robot_geom,
+            pelvis: robot.pelvis,
+        })
     }
 
     /// The settings.
@@ -201,7 +223,12 @@ impl FrameRenderer {
     ///
     /// # Errors
     /// MuJoCo's renderer failing.
-    pub fn render(&mut self, view: &mut EpisodeView, env: &Env, layers: Layers) -> Result<&[u8], EvalError> {
+    pub fn render(
+        &mut self,
+        view: &mut EpisodeView,
+        env: &Env,
+        layers: Layers,
+    ) -> Result<&[u8], EvalError> {
         view.sync(env);
         let pelvis = view.pelvis(self.pelvis);
         let lookat = match self.settings.camera {
@@ -241,7 +268,8 @@ impl FrameRenderer {
                 for i in 0..geoms.len() {
                     let g = &geoms[i];
                     let robot = g.objtype == mjtObj::mjOBJ_GEOM as i32
-                        && usize::try_from(g.objid).is_ok_and(|id| self.robot_geom.get(id).copied().unwrap_or(false));
+                        && usize::try_from(g.objid)
+                            .is_ok_and(|id| self.robot_geom.get(id).copied().unwrap_or(false));
                     if robot {
                         let mut g = g.clone();
                         g.rgba = [0.25, 0.85, 0.35, self.settings.ghost_alpha];
@@ -256,7 +284,9 @@ impl FrameRenderer {
             }
         }
         self.r.render().map_err(gl_error)?;
-        self.r.rgb_flat().ok_or_else(|| EvalError::Render("no RGB buffer".into()))
+        self.r
+            .rgb_flat()
+            .ok_or_else(|| EvalError::Render("no RGB buffer".into()))
     }
 
     /// The pixel `(column, row)` at which the world point `p` appears in the last frame, if in
@@ -265,15 +295,27 @@ impl FrameRenderer {
         let c = &self.r.scene().ffi().camera[0];
         let f = c.forward.map(f64::from);
         let u = c.up.map(f64::from);
-        let right = [f[1] * u[2] - f[2] * u[1], f[2] * u[0] - f[0] * u[2], f[0] * u[1] - f[1] * u[0]];
-        let d = [p[0] - c.pos[0] as f64, p[1] - c.pos[1] as f64, p[2] - c.pos[2] as f64];
+        let right = [
+            f[1] * u[2] - f[2] * u[1],
+            f[2] * u[0] - f[0] * u[2],
+            f[0] * u[1] - f[1] * u[0],
+        ];
+        let d = [
+            p[0] - c.pos[0] as f64,
+            p[1] - c.pos[1] as f64,
+            p[2] - c.pos[2] as f64,
+        ];
         let dot = |a: [f64; 3]| a[0] * d[0] + a[1] * d[1] + a[2] * d[2];
         let (xc, yc, zc) = (dot(right), dot(u), dot(f));
         if zc <= 0.0 {
             return None;
         }
         let (w, h) = (self.settings.width as f64, self.settings.height as f64);
-        let (near, top, bottom) = (c.frustum_near as f64, c.frustum_top as f64, c.frustum_bottom as f64);
+        let (near, top, bottom) = (
+            c.frustum_near as f64,
+            c.frustum_top as f64,
+            c.frustum_bottom as f64,
+        );
         let half_w = 0.5 * w / h * (top - bottom);
         let (xn, yn) = (near * xc / zc, near * yc / zc);
         let col = (xn - (c.frustum_center as f64 - half_w)) / (2.0 * half_w) * w;
@@ -329,7 +371,10 @@ pub fn frame_stride(fps: f64) -> Result<usize, EvalError> {
     let hz = haic_env::spec::CONTROL_HZ;
     let k = (hz / fps).round();
     if fps.is_nan() || fps <= 0.0 || k < 1.0 || (hz / k - fps).abs() > 1e-9 {
-        return Err(EvalError::invalid("fps", format!("expected a divisor of the {hz} Hz control rate (50, 25, 10, …), found {fps}")));
+        return Err(EvalError::invalid(
+            "fps",
+            format!("expected a divisor of the {hz} Hz control rate (50, 25, 10, …), found {fps}"),
+        ));
     }
     Ok(k as usize)
 }
@@ -341,10 +386,14 @@ pub fn frame_stride(fps: f64) -> Result<usize, EvalError> {
 /// Checkpoint, task, GL or encoder problems.
 pub fn render_rollout(req: &RenderRequest) -> Result<RenderSummary, EvalError> {
     if !(req.seconds.is_finite() && req.seconds > 0.0) {
-        return Err(EvalError::invalid("seconds", format!("expected > 0, found {}", req.seconds)));
+        return Err(EvalError::invalid(
+            "seconds",
+            format!("expected > 0, found {}", req.seconds),
+        ));
     }
     let stride = frame_stride(req.fps)?;
-    let (lc, mut spec) = haic_learn::eval::open_for_task(&req.checkpoint, req.task.as_deref(), &req.data_root)?;
+    let (lc, mut spec) =
+        haic_learn::eval::open_for_task(&req.checkpoint, req.task.as_deref(), &req.data_root)?;
     // The student of a stage-1/2 checkpoint, else its teacher.
     let mut policy = haic_learn::load_policy(&lc, haic_learn::EvalActor::Auto, 1)?;
     if let Some((axis, v)) = req.perturbation {
@@ -356,11 +405,20 @@ pub fn render_rollout(req: &RenderRequest) -> Result<RenderSummary, EvalError> {
     venv.reset_all(Some(0));
     let mut fr = FrameRenderer::new(&venv.envs()[0], req.settings.clone())?;
     let mut view = EpisodeView::new(&venv.envs()[0], &req.settings);
-    let mut video = crate::video::VideoWriter::create(&req.out, req.settings.width, req.settings.height, req.fps)?;
+    let mut video = crate::video::VideoWriter::create(
+        &req.out,
+        req.settings.width,
+        req.settings.height,
+        req.fps,
+    )?;
     let max_steps = (req.seconds * haic_env::spec::CONTROL_HZ).round() as usize;
     let mut actions = vec![0f32; haic_core::robot::NUM_ACTIONS];
     let (mut steps, mut ended, mut render_s, mut frames) = (0, None, 0.0, 0usize);
-    let mut frame = |fr: &mut FrameRenderer, view: &mut EpisodeView, env: &Env, video: &mut crate::video::VideoWriter| -> Result<(), EvalError> {
+    let mut frame = |fr: &mut FrameRenderer,
+                     view: &mut EpisodeView,
+                     env: &Env,
+                     video: &mut crate::video::VideoWriter|
+     -> Result<(), EvalError> {
         let t = std::time::Instant::now();
         let rgb = fr.render(view, env, Layers::ALL)?;
         render_s += t.elapsed().as_secs_f64();
@@ -375,7 +433,11 @@ pub fn render_rollout(req: &RenderRequest) -> Result<RenderSummary, EvalError> {
         if venv.terminated[0] != 0 || venv.time_outs[0] != 0 {
             // The env has already reset: the episode's last state is not drawn.
             let info = venv.drain_episodes().into_iter().next();
-            ended = Some(info.and_then(|i| i.termination).map_or("time_out", |t| t.as_str()).to_string());
+            ended = Some(
+                info.and_then(|i| i.termination)
+                    .map_or("time_out", |t| t.as_str())
+                    .to_string(),
+            );
             break;
         }
         if steps % stride == 0 {
@@ -383,12 +445,20 @@ pub fn render_rollout(req: &RenderRequest) -> Result<RenderSummary, EvalError> {
         }
     }
     let video = video.finish()?;
-    Ok(RenderSummary { render_ms_per_frame: 1e3 * render_s / frames.max(1) as f64, video, steps, ended })
+    Ok(RenderSummary {
+        render_ms_per_frame: 1e3 * render_s / frames.max(1) as f64,
+        video,
+        steps,
+        ended,
+    })
 }
 
 /// `path` with `_<i>` before its extension (`rollout.mp4` → `rollout_3.mp4`).
 pub fn numbered(path: &Path, i: usize) -> PathBuf {
-    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("episode");
+    let stem = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("episode");
     let ext = path.extension().and_then(|s| s.to_str()).unwrap_or("mp4");
     path.with_file_name(format!("{stem}_{i}.{ext}"))
 }

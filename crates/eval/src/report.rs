@@ -39,9 +39,9 @@ use std::path::{Path, PathBuf};
 use haic_core::metrics::METRICS;
 use haic_learn::checkpoint::{latest_checkpoint, write_atomic};
 use haic_learn::eval::{EvalOptions, EvalReport, Physics};
-use haic_learn::world_model::{MeanStd, ObjectErrors};
 use haic_learn::eval_json::{check_schema, parse_eval_json};
 use haic_learn::plot::{Canvas, History};
+use haic_learn::world_model::{MeanStd, ObjectErrors};
 
 use crate::plot::{panel, Series};
 use crate::EvalError;
@@ -49,9 +49,18 @@ use crate::EvalError;
 /// The `log.csv` columns drawn as `curves_<column>.png`, with their titles.
 pub const CURVE_COLUMNS: [(&str, &str); 5] = [
     ("mean_reward", "mean reward per step (dt-scaled)"),
-    ("mean_episode_length", "mean training episode length (steps)"),
-    ("eval_episode_length", "periodic frame-0 evaluation: mean episode length (steps)"),
-    ("eval_mpbpe_mm", "periodic frame-0 evaluation: mean E_mpbpe (mm)"),
+    (
+        "mean_episode_length",
+        "mean training episode length (steps)",
+    ),
+    (
+        "eval_episode_length",
+        "periodic frame-0 evaluation: mean episode length (steps)",
+    ),
+    (
+        "eval_mpbpe_mm",
+        "periodic frame-0 evaluation: mean E_mpbpe (mm)",
+    ),
     ("success_rate", "training success rate"),
 ];
 
@@ -60,7 +69,14 @@ pub const TABLE_METRICS: [&str; 5] = ["E_mpbpe", "E_mpboe", "E_mpjpe", "E_mpope"
 
 /// The metrics of `contact_thresholds.md`: the paper's threshold table's columns (those of
 /// [`TABLE_METRICS`] with E_g-mpbpe, which that table adds), in its order.
-pub const THRESHOLD_METRICS: [&str; 6] = ["E_mpbpe", "E_g-mpbpe", "E_mpboe", "E_mpjpe", "E_mpope", "E_mpooe"];
+pub const THRESHOLD_METRICS: [&str; 6] = [
+    "E_mpbpe",
+    "E_g-mpbpe",
+    "E_mpboe",
+    "E_mpjpe",
+    "E_mpope",
+    "E_mpooe",
+];
 
 /// The contact reward's thresholds of a run (paper Eq. 7–8), from its `config.toml`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -167,7 +183,10 @@ pub struct Run {
 }
 
 fn run_error(path: impl Into<PathBuf>, message: impl Into<String>) -> EvalError {
-    EvalError::Run { path: path.into(), message: message.into() }
+    EvalError::Run {
+        path: path.into(),
+        message: message.into(),
+    }
 }
 
 impl Run {
@@ -188,8 +207,12 @@ impl Run {
             return Err(run_error(&cfg_path, format!("missing: expected {WHAT}")));
         }
         let text = std::fs::read_to_string(&cfg_path).map_err(|e| EvalError::io(&cfg_path, e))?;
-        let cfg: toml::Table =
-            text.parse().map_err(|e| run_error(&cfg_path, format!("expected the TOML `haic train` writes: {e}")))?;
+        let cfg: toml::Table = text.parse().map_err(|e| {
+            run_error(
+                &cfg_path,
+                format!("expected the TOML `haic train` writes: {e}"),
+            )
+        })?;
         let task = cfg
             .get("task")
             .and_then(|v| v.as_str())
@@ -202,7 +225,11 @@ impl Run {
         } else {
             Stage::Teacher
         };
-        let int = |k: &str| cfg.get(k).and_then(|v| v.as_integer()).and_then(|v| u64::try_from(v).ok());
+        let int = |k: &str| {
+            cfg.get(k)
+                .and_then(|v| v.as_integer())
+                .and_then(|v| u64::try_from(v).ok())
+        };
         let contract = cfg.get("contract").and_then(|c| c.as_table());
         let (contact, task_key) = match cfg.get("task_config") {
             None => (None, None),
@@ -225,7 +252,10 @@ impl Run {
                 .as_deref()
                 .unwrap_or(dir)
                 .file_name()
-                .map_or_else(|| dir.display().to_string(), |s| s.to_string_lossy().into_owned()),
+                .map_or_else(
+                    || dir.display().to_string(),
+                    |s| s.to_string_lossy().into_owned(),
+                ),
             task,
             stage,
             // The world-model variant of a student run (`[stage1.world_model] variant`, or
@@ -237,10 +267,18 @@ impl Run {
                 .map(str::to_string),
             seed: int("seed"),
             num_envs: int("num_envs"),
-            residual: contract.and_then(|c| c.get("residual_actions")).and_then(|v| v.as_bool()),
-            actor_input: contract.and_then(|c| c.get("actor_input")).and_then(|v| v.as_array()).map(|a| {
-                a.iter().filter_map(|g| g.as_str()).collect::<Vec<_>>().join("+")
-            }),
+            residual: contract
+                .and_then(|c| c.get("residual_actions"))
+                .and_then(|v| v.as_bool()),
+            actor_input: contract
+                .and_then(|c| c.get("actor_input"))
+                .and_then(|v| v.as_array())
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|g| g.as_str())
+                        .collect::<Vec<_>>()
+                        .join("+")
+                }),
             contact,
             task_key,
             log,
@@ -250,7 +288,9 @@ impl Run {
 
     /// The method of the tables: the config's `variant`, else the stage (`teacher`, …).
     pub fn method(&self) -> String {
-        self.variant.clone().unwrap_or_else(|| self.stage.as_str().to_string())
+        self.variant
+            .clone()
+            .unwrap_or_else(|| self.stage.as_str().to_string())
     }
 
     /// The variant of the ablation table: the config's `variant`, else the folder name.
@@ -259,7 +299,10 @@ impl Run {
     }
 
     fn last(&self, column: &str) -> f64 {
-        self.log.column(column).and_then(|c| c.last().copied()).unwrap_or(f64::NAN)
+        self.log
+            .column(column)
+            .and_then(|c| c.last().copied())
+            .unwrap_or(f64::NAN)
     }
 
     /// Env steps of training so far (`log.csv`'s last row; NaN without rows).
@@ -275,7 +318,10 @@ impl Run {
 
 /// The contact thresholds of a `config.toml`'s `task_config`, and that table without them (nor
 /// `extends` and `description`).
-fn contact_thresholds_of(tc: &toml::Value, cfg_path: &Path) -> Result<(ContactThresholds, toml::Table), EvalError> {
+fn contact_thresholds_of(
+    tc: &toml::Value,
+    cfg_path: &Path,
+) -> Result<(ContactThresholds, toml::Table), EvalError> {
     const FIELD: &str = "task_config.rewards.contact";
     let Some(tc) = tc.as_table() else {
         return Err(run_error(cfg_path, format!("field `task_config`: expected a table (the run's resolved task configuration), found a {}", tc.type_str())));
@@ -283,25 +329,51 @@ fn contact_thresholds_of(tc: &toml::Value, cfg_path: &Path) -> Result<(ContactTh
     let contact = tc.get("rewards").and_then(|r| r.get("contact"));
     let number = |name: &str, what: &str| -> Result<f64, EvalError> {
         let expected = format!("expected a finite number ≥ 0 ({what}, paper Eq. 7–8)");
-        let v = contact
-            .and_then(|c| c.get(name))
-            .ok_or_else(|| run_error(cfg_path, format!("field `{FIELD}.{name}`: missing; {expected}")))?;
+        let v = contact.and_then(|c| c.get(name)).ok_or_else(|| {
+            run_error(
+                cfg_path,
+                format!("field `{FIELD}.{name}`: missing; {expected}"),
+            )
+        })?;
         let x = match v {
             toml::Value::Float(x) => *x,
             toml::Value::Integer(i) => *i as f64,
-            toml::Value::String(t) => return Err(run_error(cfg_path, format!("field `{FIELD}.{name}`: {expected}, found the string {t:?}"))),
-            other => return Err(run_error(cfg_path, format!("field `{FIELD}.{name}`: {expected}, found a {}", other.type_str()))),
+            toml::Value::String(t) => {
+                return Err(run_error(
+                    cfg_path,
+                    format!("field `{FIELD}.{name}`: {expected}, found the string {t:?}"),
+                ))
+            }
+            other => {
+                return Err(run_error(
+                    cfg_path,
+                    format!(
+                        "field `{FIELD}.{name}`: {expected}, found a {}",
+                        other.type_str()
+                    ),
+                ))
+            }
         };
         if !(x.is_finite() && x >= 0.0) {
-            return Err(run_error(cfg_path, format!("field `{FIELD}.{name}`: {expected}, found {x}")));
+            return Err(run_error(
+                cfg_path,
+                format!("field `{FIELD}.{name}`: {expected}, found {x}"),
+            ));
         }
         Ok(x)
     };
-    let c = ContactThresholds { tolerance: number("tolerance", "ε_tol in m")?, force_threshold: number("force_threshold", "F_thr in N")? };
+    let c = ContactThresholds {
+        tolerance: number("tolerance", "ε_tol in m")?,
+        force_threshold: number("force_threshold", "F_thr in N")?,
+    };
     let mut key = tc.clone();
     key.remove("extends");
     key.remove("description");
-    if let Some(ct) = key.get_mut("rewards").and_then(|r| r.get_mut("contact")).and_then(|c| c.as_table_mut()) {
+    if let Some(ct) = key
+        .get_mut("rewards")
+        .and_then(|r| r.get_mut("contact"))
+        .and_then(|c| c.as_table_mut())
+    {
         ct.remove("tolerance");
         ct.remove("force_threshold");
     }
@@ -332,11 +404,28 @@ fn read_log(path: &Path) -> Result<History, EvalError> {
         if fields.len() != h.columns.len() {
             return Err(run_error(
                 path,
-                format!("line {}: expected {} fields like the header, found {}", k + 2, h.columns.len(), fields.len()),
+                format!(
+                    "line {}: expected {} fields like the header, found {}",
+                    k + 2,
+                    h.columns.len(),
+                    fields.len()
+                ),
             ));
         }
-        if let Some((i, f)) = fields.iter().enumerate().find(|(_, f)| !f.trim().is_empty() && f.trim().parse::<f64>().is_err()) {
-            return Err(run_error(path, format!("line {}, column `{}`: expected a number or nothing, found `{}`", k + 2, h.columns[i], truncate(f, 40))));
+        if let Some((i, f)) = fields
+            .iter()
+            .enumerate()
+            .find(|(_, f)| !f.trim().is_empty() && f.trim().parse::<f64>().is_err())
+        {
+            return Err(run_error(
+                path,
+                format!(
+                    "line {}, column `{}`: expected a number or nothing, found `{}`",
+                    k + 2,
+                    h.columns[i],
+                    truncate(f, 40)
+                ),
+            ));
         }
         h.push_csv_row(line);
     }
@@ -390,46 +479,100 @@ pub struct Report {
 
 /// The cache file of a run's evaluation under `o` for checkpoint `ckpt`.
 pub fn cache_path(run_dir: &Path, ckpt: &Path, o: &ReportOptions) -> PathBuf {
-    let stem = ckpt.file_stem().map_or_else(|| "ckpt".into(), |s| s.to_string_lossy().into_owned());
+    let stem = ckpt
+        .file_stem()
+        .map_or_else(|| "ckpt".into(), |s| s.to_string_lossy().into_owned());
     let task = o.task.as_deref().map_or(String::new(), |t| {
-        let t = Path::new(t).file_stem().map_or_else(|| t.to_string(), |s| s.to_string_lossy().into_owned());
-        format!("_{}", t.replace(|c: char| !c.is_ascii_alphanumeric() && c != '-', "_"))
+        let t = Path::new(t)
+            .file_stem()
+            .map_or_else(|| t.to_string(), |s| s.to_string_lossy().into_owned());
+        format!(
+            "_{}",
+            t.replace(|c: char| !c.is_ascii_alphanumeric() && c != '-', "_")
+        )
     });
-    let seed = if o.seed == 0 { String::new() } else { format!("_seed{}", o.seed) };
-    run_dir.join("eval").join(format!("{stem}{task}_{}_{}{seed}.json", o.physics.as_str(), o.episodes))
+    let seed = if o.seed == 0 {
+        String::new()
+    } else {
+        format!("_seed{}", o.seed)
+    };
+    run_dir.join("eval").join(format!(
+        "{stem}{task}_{}_{}{seed}.json",
+        o.physics.as_str(),
+        o.episodes
+    ))
 }
 
 /// Reads a cache file if it holds the evaluation asked for; `Err(reason)` when it does not.
-fn read_cache(path: &Path, iteration: u64, ckpt: &Path, o: &ReportOptions) -> Result<EvalReport, String> {
+fn read_cache(
+    path: &Path,
+    iteration: u64,
+    ckpt: &Path,
+    o: &ReportOptions,
+) -> Result<EvalReport, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("unreadable: {e}"))?;
     let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("not JSON: {e}"))?;
     check_schema(&v)?;
     let r = parse_eval_json(&text)?;
     let same_file = r.checkpoint.file_name() == ckpt.file_name();
     if !same_file || r.iteration != iteration {
-        return Err(format!("it holds {} (iteration {}), not {}", r.checkpoint.display(), r.iteration, ckpt.display()));
+        return Err(format!(
+            "it holds {} (iteration {}), not {}",
+            r.checkpoint.display(),
+            r.iteration,
+            ckpt.display()
+        ));
     }
     if r.physics != o.physics || r.episodes != o.episodes {
-        return Err(format!("it holds {} episodes under {} physics", r.episodes, r.physics.as_str()));
+        return Err(format!(
+            "it holds {} episodes under {} physics",
+            r.episodes,
+            r.physics.as_str()
+        ));
     }
     if r.start_frame != 0 {
-        return Err(format!("its episodes start at frame {}, not 0", r.start_frame));
+        return Err(format!(
+            "its episodes start at frame {}, not 0",
+            r.start_frame
+        ));
     }
     Ok(r)
 }
 
 fn evaluate_run(run: Run, o: &ReportOptions) -> Result<RunResult, EvalError> {
-    let skipped = |run: Run, why: String| RunResult { run, eval: None, source: Source::Skipped(why), cache: None, note: None };
+    let skipped = |run: Run, why: String| RunResult {
+        run,
+        eval: None,
+        source: Source::Skipped(why),
+        cache: None,
+        note: None,
+    };
     let Some((iteration, ckpt)) = run.checkpoint.clone() else {
-        let why = format!("no checkpoint yet in {}", run.dir.join("checkpoints").display());
+        let why = format!(
+            "no checkpoint yet in {}",
+            run.dir.join("checkpoints").display()
+        );
         return Ok(skipped(run, why));
     };
     let cache = cache_path(&run.dir, &ckpt, o);
     let mut note = None;
     if cache.is_file() {
         match read_cache(&cache, iteration, &ckpt, o) {
-            Ok(r) => return Ok(RunResult { run, eval: Some(r), source: Source::Cached, cache: Some(cache), note: None }),
-            Err(why) => note = Some(format!("{} not used ({why}); evaluated again", cache.display())),
+            Ok(r) => {
+                return Ok(RunResult {
+                    run,
+                    eval: Some(r),
+                    source: Source::Cached,
+                    cache: Some(cache),
+                    note: None,
+                })
+            }
+            Err(why) => {
+                note = Some(format!(
+                    "{} not used ({why}); evaluated again",
+                    cache.display()
+                ))
+            }
         }
     }
     let eo = EvalOptions {
@@ -441,18 +584,33 @@ fn evaluate_run(run: Run, o: &ReportOptions) -> Result<RunResult, EvalError> {
         parallel: o.parallel.max(1).min(o.episodes),
         physics: o.physics,
         // A stage-1/2 run is judged by its student (through the EMA world model).
-        actor: if run.stage == Stage::Teacher { haic_learn::EvalActor::Teacher } else { haic_learn::EvalActor::Student },
+        actor: if run.stage == Stage::Teacher {
+            haic_learn::EvalActor::Teacher
+        } else {
+            haic_learn::EvalActor::Student
+        },
         start_frame: 0,
     };
     let r = match haic_learn::evaluate(&ckpt, &eo) {
         Ok(r) => r,
-        Err(e) => return Ok(RunResult { note, ..skipped(run, format!("evaluation failed: {e}")) }),
+        Err(e) => {
+            return Ok(RunResult {
+                note,
+                ..skipped(run, format!("evaluation failed: {e}"))
+            })
+        }
     };
     let dir = run.dir.join("eval");
     std::fs::create_dir_all(&dir).map_err(|e| EvalError::io(&dir, e))?;
     let text = serde_json::to_string_pretty(&r.to_json()).expect("a JSON value serializes");
     write_atomic(&cache, format!("{text}\n").as_bytes())?;
-    Ok(RunResult { run, eval: Some(r), source: Source::Evaluated, cache: Some(cache), note })
+    Ok(RunResult {
+        run,
+        eval: Some(r),
+        source: Source::Evaluated,
+        cache: Some(cache),
+        note,
+    })
 }
 
 /// Evaluates (or reads the cached evaluation of) every run and writes the tables and curves.
@@ -462,11 +620,21 @@ fn evaluate_run(run: Run, o: &ReportOptions) -> Result<RunResult, EvalError> {
 /// cannot be evaluated is not an error: it is listed with the reason ([`Source::Skipped`]).
 pub fn report(o: &ReportOptions) -> Result<Report, EvalError> {
     if o.runs.is_empty() || o.episodes == 0 {
-        return Err(EvalError::invalid("report", "give at least one run folder and one episode"));
+        return Err(EvalError::invalid(
+            "report",
+            "give at least one run folder and one episode",
+        ));
     }
     // Read every run first: a bad folder stops the report before any evaluation.
-    let runs = o.runs.iter().map(|d| Run::open(d)).collect::<Result<Vec<_>, _>>()?;
-    let results = runs.into_iter().map(|r| evaluate_run(r, o)).collect::<Result<Vec<_>, _>>()?;
+    let runs = o
+        .runs
+        .iter()
+        .map(|d| Run::open(d))
+        .collect::<Result<Vec<_>, _>>()?;
+    let results = runs
+        .into_iter()
+        .map(|r| evaluate_run(r, o))
+        .collect::<Result<Vec<_>, _>>()?;
     std::fs::create_dir_all(&o.out).map_err(|e| EvalError::io(&o.out, e))?;
     let mut files = Vec::new();
     let mut write = |name: &str, bytes: &[u8]| -> Result<(), EvalError> {
@@ -476,7 +644,10 @@ pub fn report(o: &ReportOptions) -> Result<Report, EvalError> {
         Ok(())
     };
     let rows = table_rows(&results);
-    write("results.md", results_markdown(&rows, &results, o).as_bytes())?;
+    write(
+        "results.md",
+        results_markdown(&rows, &results, o).as_bytes(),
+    )?;
     write("results.csv", results_csv(&rows, &results, o).as_bytes())?;
     if let Some((md, csv)) = ablation(&rows, o) {
         write("ablation.md", md.as_bytes())?;
@@ -497,7 +668,11 @@ pub fn report(o: &ReportOptions) -> Result<Report, EvalError> {
                     removed.push(name);
                 }
             }
-            let removed = if removed.is_empty() { String::new() } else { format!(" (an earlier report's {} removed)", removed.join(", ")) };
+            let removed = if removed.is_empty() {
+                String::new()
+            } else {
+                format!(" (an earlier report's {} removed)", removed.join(", "))
+            };
             notes.push(format!("contact_thresholds.md not written: {why}{removed}"));
         }
     }
@@ -506,7 +681,11 @@ pub fn report(o: &ReportOptions) -> Result<Report, EvalError> {
             write(&format!("curves_{column}.png"), &png)?;
         }
     }
-    Ok(Report { runs: results, files, notes })
+    Ok(Report {
+        runs: results,
+        files,
+        notes,
+    })
 }
 
 /// The evaluated runs, grouped by task in order of first appearance, then in the order given.
@@ -521,7 +700,11 @@ fn table_rows(results: &[RunResult]) -> Vec<(&RunResult, &EvalReport)> {
     }
     let mut rows = Vec::new();
     for t in tasks {
-        rows.extend(results.iter().filter_map(|r| r.eval.as_ref().filter(|e| e.task == t).map(|e| (r, e))));
+        rows.extend(
+            results
+                .iter()
+                .filter_map(|r| r.eval.as_ref().filter(|e| e.task == t).map(|e| (r, e))),
+        );
     }
     rows
 }
@@ -531,7 +714,11 @@ use haic_learn::eval::sig;
 fn pm(e: &EvalReport, name: &str) -> String {
     e.metrics.get(name).map_or("--".into(), |s| {
         if s.mean.is_finite() {
-            format!("{} ± {}", sig(s.mean, 4), haic_learn::eval::sig_std(s.mean, s.std))
+            format!(
+                "{} ± {}",
+                sig(s.mean, 4),
+                haic_learn::eval::sig_std(s.mean, s.std)
+            )
         } else {
             "--".into()
         }
@@ -572,22 +759,48 @@ fn skipped_markdown(results: &[RunResult]) -> String {
     let mut s = String::new();
     let skipped: Vec<(&RunResult, &str)> = results
         .iter()
-        .filter_map(|r| if let Source::Skipped(w) = &r.source { Some((r, w.as_str())) } else { None })
+        .filter_map(|r| {
+            if let Source::Skipped(w) = &r.source {
+                Some((r, w.as_str()))
+            } else {
+                None
+            }
+        })
         .collect();
     if !skipped.is_empty() {
         s.push_str("\nNot evaluated:\n\n| run | task | stage | reason |\n|---|---|---|---|\n");
         for (r, why) in skipped {
-            let _ = writeln!(s, "| {} | {} | {} | {} |", r.run.name, r.run.task, r.run.stage.as_str(), why.replace('|', "\\|"));
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} |",
+                r.run.name,
+                r.run.task,
+                r.run.stage.as_str(),
+                why.replace('|', "\\|")
+            );
         }
     }
     s
 }
 
-fn results_markdown(rows: &[(&RunResult, &EvalReport)], results: &[RunResult], o: &ReportOptions) -> String {
+fn results_markdown(
+    rows: &[(&RunResult, &EvalReport)],
+    results: &[RunResult],
+    o: &ReportOptions,
+) -> String {
     let mut s = String::from("# Simulation results\n\n");
     s.push_str(&protocol(o));
     s.push('\n');
-    let mut h = vec!["task".to_string(), "method".into(), "run".into(), "iteration".into(), "env steps".into(), "wall (min)".into(), "train seed".into(), "SR".into()];
+    let mut h = vec![
+        "task".to_string(),
+        "method".into(),
+        "run".into(),
+        "iteration".into(),
+        "env steps".into(),
+        "wall (min)".into(),
+        "train seed".into(),
+        "SR".into(),
+    ];
     h.extend(TABLE_METRICS.iter().map(|m| format!("{m} ({})", unit(m))));
     let _ = writeln!(s, "| {} |\n|{}", h.join(" | "), "---|".repeat(h.len()));
     for (r, e) in rows {
@@ -615,7 +828,14 @@ fn results_markdown(rows: &[(&RunResult, &EvalReport)], results: &[RunResult], o
 /// Writes one CSV row of a table: the cells in `head`, then the run's evaluated iteration,
 /// env steps, wall minutes, seed, success rate and mean episode length, then `mean, std` of each
 /// of `metrics` (empty cells where absent), then the cells in `tail`.
-fn write_csv_row(csv: &mut String, mut row: Vec<String>, r: &RunResult, e: &EvalReport, metrics: &[&str], tail: Vec<String>) {
+fn write_csv_row(
+    csv: &mut String,
+    mut row: Vec<String>,
+    r: &RunResult,
+    e: &EvalReport,
+    metrics: &[&str],
+    tail: Vec<String>,
+) {
     row.extend([
         e.iteration.to_string(),
         num(r.run.env_steps()),
@@ -630,7 +850,14 @@ fn write_csv_row(csv: &mut String, mut row: Vec<String>, r: &RunResult, e: &Eval
         row.push(st.map_or(String::new(), |x| num(x.std)));
     }
     row.extend(tail);
-    let _ = writeln!(csv, "{}", row.iter().map(|x| csv_field(x)).collect::<Vec<_>>().join(","));
+    let _ = writeln!(
+        csv,
+        "{}",
+        row.iter()
+            .map(|x| csv_field(x))
+            .collect::<Vec<_>>()
+            .join(",")
+    );
 }
 
 fn csv_field(s: &str) -> String {
@@ -651,13 +878,36 @@ fn num(v: f64) -> String {
 
 /// A unit as a column-name suffix: `mm`, `mrad`, `mm_per_frame`, `mm_per_frame2`, `mrad_per_frame`.
 fn unit_slug(u: &str) -> String {
-    u.replace("1e-3 rad", "mrad").replace("/frame^2", "_per_frame2").replace("/frame", "_per_frame")
+    u.replace("1e-3 rad", "mrad")
+        .replace("/frame^2", "_per_frame2")
+        .replace("/frame", "_per_frame")
 }
 
-fn results_csv(rows: &[(&RunResult, &EvalReport)], results: &[RunResult], o: &ReportOptions) -> String {
+fn results_csv(
+    rows: &[(&RunResult, &EvalReport)],
+    results: &[RunResult],
+    o: &ReportOptions,
+) -> String {
     let mut h: Vec<String> = [
-        "task", "method", "run", "stage", "variant", "status", "checkpoint", "iteration", "env_steps", "wall_minutes", "train_seed",
-        "num_envs", "physics", "episodes", "eval_seed", "success_rate", "glide_rate", "mean_episode_length", "mean_return",
+        "task",
+        "method",
+        "run",
+        "stage",
+        "variant",
+        "status",
+        "checkpoint",
+        "iteration",
+        "env_steps",
+        "wall_minutes",
+        "train_seed",
+        "num_envs",
+        "physics",
+        "episodes",
+        "eval_seed",
+        "success_rate",
+        "glide_rate",
+        "mean_episode_length",
+        "mean_return",
     ]
     .map(String::from)
     .to_vec();
@@ -679,7 +929,11 @@ fn results_csv(rows: &[(&RunResult, &EvalReport)], results: &[RunResult], o: &Re
         ]
     };
     for (r, e) in rows {
-        let status = if r.source == Source::Cached { "cached" } else { "evaluated" };
+        let status = if r.source == Source::Cached {
+            "cached"
+        } else {
+            "evaluated"
+        };
         let mut c = common(r, status);
         c[0] = e.task.clone();
         c.extend([
@@ -703,18 +957,45 @@ fn results_csv(rows: &[(&RunResult, &EvalReport)], results: &[RunResult], o: &Re
             c.push(st.map_or(String::new(), |x| num(x.std)));
         }
         c.push(r.note.clone().unwrap_or_default());
-        let _ = writeln!(s, "{}", c.iter().map(|f| csv_field(f)).collect::<Vec<_>>().join(","));
+        let _ = writeln!(
+            s,
+            "{}",
+            c.iter().map(|f| csv_field(f)).collect::<Vec<_>>().join(",")
+        );
     }
     for r in results {
         if let Source::Skipped(why) = &r.source {
             let mut c = common(r, "skipped");
-            c.push(r.run.checkpoint.as_ref().map_or(String::new(), |c| c.1.display().to_string()));
-            c.push(r.run.checkpoint.as_ref().map_or(String::new(), |c| c.0.to_string()));
-            c.extend([num(r.run.env_steps()), num(r.run.wall_minutes()), opt_u64(r.run.seed).replace("--", ""), opt_u64(r.run.num_envs).replace("--", "")]);
-            c.extend([o.physics.as_str().to_string(), o.episodes.to_string(), o.seed.to_string()]);
+            c.push(
+                r.run
+                    .checkpoint
+                    .as_ref()
+                    .map_or(String::new(), |c| c.1.display().to_string()),
+            );
+            c.push(
+                r.run
+                    .checkpoint
+                    .as_ref()
+                    .map_or(String::new(), |c| c.0.to_string()),
+            );
+            c.extend([
+                num(r.run.env_steps()),
+                num(r.run.wall_minutes()),
+                opt_u64(r.run.seed).replace("--", ""),
+                opt_u64(r.run.num_envs).replace("--", ""),
+            ]);
+            c.extend([
+                o.physics.as_str().to_string(),
+                o.episodes.to_string(),
+                o.seed.to_string(),
+            ]);
             c.resize(h.len() - 1, String::new());
             c.push(why.clone());
-            let _ = writeln!(s, "{}", c.iter().map(|f| csv_field(f)).collect::<Vec<_>>().join(","));
+            let _ = writeln!(
+                s,
+                "{}",
+                c.iter().map(|f| csv_field(f)).collect::<Vec<_>>().join(",")
+            );
         }
     }
     s
@@ -729,7 +1010,9 @@ const WM_COLUMNS: [WmColumn; 6] = [
     ("lin_vel_mps", "ŝ lin vel (m/s)", |w| w.lin_vel_mps),
     ("ang_vel_radps", "ŝ ang vel (rad/s)", |w| w.ang_vel_radps),
     ("lin_acc_mps2", "ŝ lin acc (m/s²)", |w| w.lin_acc_mps2),
-    ("ang_acc_radps2", "ŝ ang acc (rad/s²)", |w| w.ang_acc_radps2),
+    ("ang_acc_radps2", "ŝ ang acc (rad/s²)", |w| {
+        w.ang_acc_radps2
+    }),
 ];
 
 /// The CSV cells of [`WM_COLUMNS`] (`mean, std` each; empty for a teacher).
@@ -752,7 +1035,11 @@ fn ablation(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> Option<(St
         }
     }
     tasks.retain(|t| {
-        let mut v: Vec<String> = rows.iter().filter(|(_, e)| e.task == *t).map(|(r, _)| r.run.variant_label()).collect();
+        let mut v: Vec<String> = rows
+            .iter()
+            .filter(|(_, e)| e.task == *t)
+            .map(|(r, _)| r.run.variant_label())
+            .collect();
         v.sort();
         v.dedup();
         v.len() > 1
@@ -777,7 +1064,18 @@ fn ablation(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> Option<(St
     csv.push('\n');
     for t in tasks {
         let _ = writeln!(md, "\n## `{t}`\n");
-        let mut h = vec!["variant".to_string(), "run".into(), "stage".into(), "residual".into(), "actor input".into(), "iteration".into(), "env steps".into(), "wall (min)".into(), "SR".into(), "length (steps)".into()];
+        let mut h = vec![
+            "variant".to_string(),
+            "run".into(),
+            "stage".into(),
+            "residual".into(),
+            "actor input".into(),
+            "iteration".into(),
+            "env steps".into(),
+            "wall (min)".into(),
+            "SR".into(),
+            "length (steps)".into(),
+        ];
         h.extend(TABLE_METRICS.iter().map(|m| format!("{m} ({})", unit(m))));
         h.extend(WM_COLUMNS.iter().map(|(_, head, _)| head.to_string()));
         let _ = writeln!(md, "| {} |\n|{}", h.join(" | "), "---|".repeat(h.len()));
@@ -799,7 +1097,11 @@ fn ablation(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> Option<(St
             c.extend(WM_COLUMNS.iter().map(|(_, _, get)| {
                 e.world_model.as_ref().map_or("--".into(), |w| {
                     let m = get(w);
-                    format!("{} ± {}", sig(m.mean, 3), haic_learn::eval::sig_std(m.mean, m.std))
+                    format!(
+                        "{} ± {}",
+                        sig(m.mean, 3),
+                        haic_learn::eval::sig_std(m.mean, m.std)
+                    )
                 })
             }));
             let _ = writeln!(md, "| {} |", c.join(" | "));
@@ -823,13 +1125,20 @@ type ThresholdRow<'a> = (&'a RunResult, &'a EvalReport, ContactThresholds);
 /// The groups of the threshold table: runs of one method and one task key (see [`Run::task_key`])
 /// with at least two different thresholds, in order of first appearance; each group's rows
 /// ordered like the paper (ε_tol descending, then F_thr ascending, then as given).
-fn threshold_groups<'a>(rows: &[(&'a RunResult, &'a EvalReport)]) -> Result<Vec<Vec<ThresholdRow<'a>>>, String> {
+fn threshold_groups<'a>(
+    rows: &[(&'a RunResult, &'a EvalReport)],
+) -> Result<Vec<Vec<ThresholdRow<'a>>>, String> {
     type Row<'a> = ThresholdRow<'a>;
     let mut groups: Vec<(String, &toml::Table, Vec<Row<'a>>)> = Vec::new();
     for (r, e) in rows {
-        let (Some(c), Some(key)) = (r.run.contact, r.run.task_key.as_ref()) else { continue };
+        let (Some(c), Some(key)) = (r.run.contact, r.run.task_key.as_ref()) else {
+            continue;
+        };
         let method = r.run.method();
-        match groups.iter_mut().find(|(m, k, _)| *m == method && *k == key) {
+        match groups
+            .iter_mut()
+            .find(|(m, k, _)| *m == method && *k == key)
+        {
             Some(g) => g.2.push((r, e, c)),
             None => groups.push((method, key, vec![(r, e, c)])),
         }
@@ -843,14 +1152,19 @@ fn threshold_groups<'a>(rows: &[(&'a RunResult, &'a EvalReport)]) -> Result<Vec<
     }
     let mut out = Vec::new();
     for (_, _, mut g) in groups {
-        let mut pairs: Vec<(f64, f64)> = g.iter().map(|x| (x.2.tolerance, x.2.force_threshold)).collect();
+        let mut pairs: Vec<(f64, f64)> = g
+            .iter()
+            .map(|x| (x.2.tolerance, x.2.force_threshold))
+            .collect();
         pairs.sort_by(|a, b| a.partial_cmp(b).expect("thresholds are finite"));
         pairs.dedup();
         if pairs.len() < 2 {
             continue;
         }
         g.sort_by(|a, b| {
-            b.2.tolerance.total_cmp(&a.2.tolerance).then(a.2.force_threshold.total_cmp(&b.2.force_threshold))
+            b.2.tolerance
+                .total_cmp(&a.2.tolerance)
+                .then(a.2.force_threshold.total_cmp(&b.2.force_threshold))
         });
         out.push(g);
     }
@@ -864,7 +1178,10 @@ fn threshold_groups<'a>(rows: &[(&'a RunResult, &'a EvalReport)]) -> Result<Vec<
 
 /// `contact_thresholds.{md,csv}`: the paper's threshold table per group of [`threshold_groups`];
 /// `Err(why)` when there is no group.
-fn contact_thresholds(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> Result<(String, String), String> {
+fn contact_thresholds(
+    rows: &[(&RunResult, &EvalReport)],
+    o: &ReportOptions,
+) -> Result<(String, String), String> {
     let groups = threshold_groups(rows)?;
     let mut md = String::from("# Contact reward thresholds\n\n");
     md.push_str(&protocol(o));
@@ -888,14 +1205,41 @@ fn contact_thresholds(rows: &[(&RunResult, &EvalReport)], o: &ReportOptions) -> 
                 tasks.push(&r.run.task);
             }
         }
-        let tasks = tasks.iter().map(|t| format!("`{t}`")).collect::<Vec<_>>().join(", ");
-        let _ = writeln!(md, "\n## {}. {tasks}, method `{}`\n", k + 1, g[0].0.run.method());
+        let tasks = tasks
+            .iter()
+            .map(|t| format!("`{t}`"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let _ = writeln!(
+            md,
+            "\n## {}. {tasks}, method `{}`\n",
+            k + 1,
+            g[0].0.run.method()
+        );
         let mut h = vec!["ε_tol (m)".to_string(), "F_thr (N)".into(), "SR".into()];
-        h.extend(THRESHOLD_METRICS.iter().map(|m| format!("{m} ({})", unit(m))));
-        h.extend(["task", "run", "iteration", "env steps", "wall (min)", "train seed"].map(String::from));
+        h.extend(
+            THRESHOLD_METRICS
+                .iter()
+                .map(|m| format!("{m} ({})", unit(m))),
+        );
+        h.extend(
+            [
+                "task",
+                "run",
+                "iteration",
+                "env steps",
+                "wall (min)",
+                "train seed",
+            ]
+            .map(String::from),
+        );
         let _ = writeln!(md, "| {} |\n|{}", h.join(" | "), "---|".repeat(h.len()));
         for (r, e, c) in g {
-            let mut cells = vec![c.tolerance.to_string(), c.force_threshold.to_string(), format!("{:.0}%", 100.0 * e.success_rate)];
+            let mut cells = vec![
+                c.tolerance.to_string(),
+                c.force_threshold.to_string(),
+                format!("{:.0}%", 100.0 * e.success_rate),
+            ];
             cells.extend(THRESHOLD_METRICS.iter().map(|m| pm(e, m)));
             cells.extend([
                 r.run.task.clone(),
@@ -927,8 +1271,16 @@ fn curves(results: &[RunResult], column: &str, title: &str) -> Option<Vec<u8>> {
         .iter()
         .filter_map(|r| {
             let (x, y) = (r.run.log.column("env_steps")?, r.run.log.column(column)?);
-            let points: Vec<(f64, f64)> = x.iter().zip(y).map(|(&a, &b)| (a, b)).filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
-            (!points.is_empty()).then_some(Series { name: &r.run.name, points })
+            let points: Vec<(f64, f64)> = x
+                .iter()
+                .zip(y)
+                .map(|(&a, &b)| (a, b))
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect();
+            (!points.is_empty()).then_some(Series {
+                name: &r.run.name,
+                points,
+            })
         })
         .collect();
     if series.is_empty() {
@@ -937,7 +1289,13 @@ fn curves(results: &[RunResult], column: &str, title: &str) -> Option<Vec<u8>> {
     let (w, h) = (720usize, 420usize);
     let mut c = Canvas::new(w, h, [255, 255, 255]);
     let range = (column == "success_rate").then_some((0.0, 1.0));
-    panel(&mut c, (0, 0, w, h), &format!("{title} vs env steps"), &series, range);
+    panel(
+        &mut c,
+        (0, 0, w, h),
+        &format!("{title} vs env steps"),
+        &series,
+        range,
+    );
     Some(c.to_png())
 }
 
@@ -961,10 +1319,16 @@ mod tests {
         let mut o = ReportOptions::new(vec![], "out");
         o.episodes = 3;
         let ck = Path::new("r/checkpoints/ckpt_000002.bin");
-        assert_eq!(cache_path(Path::new("r"), ck, &o), Path::new("r/eval/ckpt_000002_randomized_3.json"));
+        assert_eq!(
+            cache_path(Path::new("r"), ck, &o),
+            Path::new("r/eval/ckpt_000002_randomized_3.json")
+        );
         o.task = Some("configs/box_1 segment.toml".into());
         o.seed = 4;
         o.physics = Physics::Nominal;
-        assert_eq!(cache_path(Path::new("r"), ck, &o), Path::new("r/eval/ckpt_000002_box_1_segment_nominal_3_seed4.json"));
+        assert_eq!(
+            cache_path(Path::new("r"), ck, &o),
+            Path::new("r/eval/ckpt_000002_box_1_segment_nominal_3_seed4.json")
+        );
     }
 }

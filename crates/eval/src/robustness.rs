@@ -54,13 +54,25 @@ impl Axis {
     /// # Errors
     /// An unknown name (the message lists the known ones).
     pub fn parse(s: &str) -> Result<Self, EvalError> {
-        AXES.iter().find(|(n, _)| *n == s).map(|(_, a)| *a).ok_or_else(|| {
-            EvalError::invalid("axis", format!("expected one of {}, found `{s}`", AXES.map(|a| a.0).join(", ")))
-        })
+        AXES.iter()
+            .find(|(n, _)| *n == s)
+            .map(|(_, a)| *a)
+            .ok_or_else(|| {
+                EvalError::invalid(
+                    "axis",
+                    format!(
+                        "expected one of {}, found `{s}`",
+                        AXES.map(|a| a.0).join(", ")
+                    ),
+                )
+            })
     }
     /// The name.
     pub fn as_str(self) -> &'static str {
-        AXES.iter().find(|(_, a)| *a == self).map(|(n, _)| *n).expect("every axis is listed")
+        AXES.iter()
+            .find(|(_, a)| *a == self)
+            .map(|(n, _)| *n)
+            .expect("every axis is listed")
     }
     /// The unit of its values.
     pub fn unit(self) -> &'static str {
@@ -85,9 +97,20 @@ impl Axis {
         self.apply(v, &mut cfg)?;
         let mut clip = (*base.clip).clone();
         if self == Axis::TerrainYaw {
-            let terrain: Vec<usize> = base.objects.iter().filter(|o| !o.asset.is_dynamic()).map(|o| NUM_TRACKED_BODIES + o.index).collect();
+            let terrain: Vec<usize> = base
+                .objects
+                .iter()
+                .filter(|o| !o.asset.is_dynamic())
+                .map(|o| NUM_TRACKED_BODIES + o.index)
+                .collect();
             if terrain.is_empty() {
-                return Err(EvalError::invalid("terrain_yaw", format!("task `{}` has no terrain (slope, stair or platform)", base.name)));
+                return Err(EvalError::invalid(
+                    "terrain_yaw",
+                    format!(
+                        "task `{}` has no terrain (slope, stair or platform)",
+                        base.name
+                    ),
+                ));
             }
             let turn = quat_from_axis_angle([0.0, 0.0, 1.0], v.to_radians());
             let mut parts = clip.into_parts();
@@ -98,7 +121,8 @@ impl Axis {
                     *q = quat_normalize(quat_mul(turn, *q));
                 }
             }
-            clip = MotionClip::from_parts(parts).map_err(|e| EvalError::invalid("terrain_yaw", e.to_string()))?;
+            clip = MotionClip::from_parts(parts)
+                .map_err(|e| EvalError::invalid("terrain_yaw", e.to_string()))?;
         }
         Ok(TaskSpec::new(&base.name, cfg, clip)?)
     }
@@ -115,10 +139,16 @@ impl Axis {
             _ => 0.0,
         };
         if self == Axis::TerrainYaw && v > 180.0 {
-            return Err(EvalError::invalid(self.as_str(), format!("expected degrees in [-180, 180], found {v}")));
+            return Err(EvalError::invalid(
+                self.as_str(),
+                format!("expected degrees in [-180, 180], found {v}"),
+            ));
         }
         if !(v.is_finite() && v >= min) {
-            return Err(EvalError::invalid(self.as_str(), format!("expected a finite value ≥ {min}, found {v}")));
+            return Err(EvalError::invalid(
+                self.as_str(),
+                format!("expected a finite value ≥ {min}, found {v}"),
+            ));
         }
         // Everything but the axis at `haic eval`'s nominal: the middle of its training range.
         cfg.make_mid_range();
@@ -205,14 +235,21 @@ fn label(p: &Path) -> String {
         name(p)
     } else {
         // runs/NAME/checkpoints/ckpt_X.bin → NAME/ckpt_X
-        let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        p.parent().and_then(Path::parent).and_then(name).map(|r| format!("{r}/{stem}"))
+        let stem = p
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        p.parent()
+            .and_then(Path::parent)
+            .and_then(name)
+            .map(|r| format!("{r}/{stem}"))
     }
     .unwrap_or_else(|| p.display().to_string())
 }
 
 fn stat(m: &MetricSummary, name: &str) -> (f64, f64) {
-    m.get(name).map_or((f64::NAN, f64::NAN), |s| (s.mean, s.std))
+    m.get(name)
+        .map_or((f64::NAN, f64::NAN), |s| (s.mean, s.std))
 }
 
 /// Runs the sweep and writes `robustness.csv` and `robustness.png` into `o.out`.
@@ -221,7 +258,10 @@ fn stat(m: &MetricSummary, name: &str) -> (f64, f64) {
 /// Checkpoint, task or I/O problems; no checkpoint or no value.
 pub fn sweep(o: &SweepOptions) -> Result<Vec<SweepRow>, EvalError> {
     if o.checkpoints.is_empty() || o.values.is_empty() || o.episodes == 0 {
-        return Err(EvalError::invalid("sweep", "give at least one checkpoint, one value and one episode"));
+        return Err(EvalError::invalid(
+            "sweep",
+            "give at least one checkpoint, one value and one episode",
+        ));
     }
     let threads = haic_learn::threads::resolve_threads(o.threads);
     let mut rows = Vec::new();
@@ -232,14 +272,25 @@ pub fn sweep(o: &SweepOptions) -> Result<Vec<SweepRow>, EvalError> {
         let skate = haic_learn::task_rules::is_skateboard(&base);
         for &v in &o.values {
             let spec = Arc::new(o.axis.spec(v, &base)?);
-            let (infos, records) = run_episodes(policy.as_mut(), &spec, o.episodes, o.parallel, o.seed, threads)?;
+            let (infos, records) = run_episodes(
+                policy.as_mut(),
+                &spec,
+                o.episodes,
+                o.parallel,
+                o.seed,
+                threads,
+            )?;
             let m = MetricSummary::from_episodes(&records);
             let n = infos.len() as f64;
             rows.push(SweepRow {
                 checkpoint: label(ck),
                 value: v,
                 episodes: infos.len(),
-                success_rate: infos.iter().filter(|e| haic_learn::task_rules::episode_success(e, skate)).count() as f64 / n,
+                success_rate: infos
+                    .iter()
+                    .filter(|e| haic_learn::task_rules::episode_success(e, skate))
+                    .count() as f64
+                    / n,
                 mpbpe_mm: stat(&m, "E_mpbpe"),
                 mpope_mm: stat(&m, "E_mpope"),
                 mean_length: infos.iter().map(|e| e.length as f64).sum::<f64>() / n,
@@ -256,7 +307,13 @@ pub fn sweep(o: &SweepOptions) -> Result<Vec<SweepRow>, EvalError> {
 
 /// The CSV of a sweep (header line, then one row per checkpoint and value; NaN → empty cell).
 pub fn to_csv(axis: Axis, rows: &[SweepRow]) -> String {
-    let f = |v: f64| if v.is_finite() { format!("{v:.6}") } else { String::new() };
+    let f = |v: f64| {
+        if v.is_finite() {
+            format!("{v:.6}")
+        } else {
+            String::new()
+        }
+    };
     let mut s = String::from("checkpoint,axis,value,episodes,success_rate,E_mpbpe_mm,E_mpbpe_std_mm,E_mpope_mm,E_mpope_std_mm,mean_episode_length\n");
     for r in rows {
         let _ = writeln!(
@@ -299,11 +356,21 @@ pub fn plot(axis: Axis, rows: &[SweepRow]) -> Vec<u8> {
             .iter()
             .map(|n| crate::plot::Series {
                 name: n,
-                points: rows.iter().filter(|r| r.checkpoint == *n).map(|r| (r.value, f(r))).collect(),
+                points: rows
+                    .iter()
+                    .filter(|r| r.checkpoint == *n)
+                    .map(|r| (r.value, f(r)))
+                    .collect(),
             })
             .collect();
         let title = format!("{t} vs {} ({})", axis.as_str(), axis.unit());
-        crate::plot::panel(&mut c, (j * pw, 0, pw, ph), &title, &series, (j == 0).then_some((0.0, 1.0)));
+        crate::plot::panel(
+            &mut c,
+            (j * pw, 0, pw, ph),
+            &title,
+            &series,
+            (j == 0).then_some((0.0, 1.0)),
+        );
     }
     c.to_png()
 }

@@ -38,9 +38,10 @@ use haic_bridge::{SimBridge, SimConfig};
 use haic_core::metrics::EpisodeRecord;
 use haic_core::robot::NUM_ACTIONS;
 use haic_deploy::{
-    loopback, run_deploy, Controller, Fsm, Input, ManualClock, Mode, PolicyArtifact, PolicyRuntime, RobotState, RobotTransport, RunConfig,
+    loopback, run_deploy, Controller, Fsm, Input, ManualClock, Mode, PolicyArtifact, PolicyRuntime,
+    RobotState, RobotTransport, RunConfig,
 };
-use haic_env::{EpisodeInfo, Env, TaskSpec};
+use haic_env::{Env, EpisodeInfo, TaskSpec};
 use haic_learn::eval::{run_episodes_with, EvalReport, Physics};
 
 use crate::EvalError;
@@ -68,7 +69,15 @@ pub struct Sim2SimOptions {
 
 impl Default for Sim2SimOptions {
     fn default() -> Self {
-        Self { task: None, data_root: haic_env::spec::default_data_root(), episodes: 1, seed: 0, physics: Physics::Nominal, max_steps: None, checkpoint: None }
+        Self {
+            task: None,
+            data_root: haic_env::spec::default_data_root(),
+            episodes: 1,
+            seed: 0,
+            physics: Physics::Nominal,
+            max_steps: None,
+            checkpoint: None,
+        }
     }
 }
 
@@ -91,11 +100,21 @@ impl Sim2SimReport {
     /// `{sim2sim: <eval JSON>, training_sim: <eval JSON>, gap: {success_rate, E_…: sim2sim − training}, fsm_damped, physics_steps}`.
     pub fn to_json(&self) -> serde_json::Value {
         let mut gap = serde_json::Map::new();
-        gap.insert("success_rate".into(), serde_json::json!(self.sim2sim.success_rate - self.training_sim.success_rate));
+        gap.insert(
+            "success_rate".into(),
+            serde_json::json!(self.sim2sim.success_rate - self.training_sim.success_rate),
+        );
         for s in &self.sim2sim.metrics.stats {
             if let Some(t) = self.training_sim.metrics.get(s.name) {
                 let d = s.mean - t.mean;
-                gap.insert(s.name.replace('-', "_"), if d.is_finite() { serde_json::json!(d) } else { serde_json::Value::Null });
+                gap.insert(
+                    s.name.replace('-', "_"),
+                    if d.is_finite() {
+                        serde_json::json!(d)
+                    } else {
+                        serde_json::Value::Null
+                    },
+                );
             }
         }
         serde_json::json!({
@@ -126,7 +145,11 @@ fn resolve(artifact: &PolicyArtifact, opts: &Sim2SimOptions) -> Result<Arc<TaskS
     if spec.frames() != artifact.contract.reference.frames {
         return Err(EvalError::invalid(
             "policy",
-            format!("the artifact's reference has {} frames, task `{own}`'s clip {}", artifact.contract.reference.frames, spec.frames()),
+            format!(
+                "the artifact's reference has {} frames, task `{own}`'s clip {}",
+                artifact.contract.reference.frames,
+                spec.frames()
+            ),
         ));
     }
     // The same physics as `haic eval` under that name (its `checkpoint_eval` row runs it).
@@ -139,7 +162,14 @@ fn resolve(artifact: &PolicyArtifact, opts: &Sim2SimOptions) -> Result<Arc<TaskS
 
 /// The row of `artifact`'s episodes, naming the policy that acted (an exported student carries
 /// its world model).
-fn report(artifact: &PolicyArtifact, spec: &TaskSpec, path: &Path, physics: Physics, infos: &[EpisodeInfo], records: &[EpisodeRecord]) -> EvalReport {
+fn report(
+    artifact: &PolicyArtifact,
+    spec: &TaskSpec,
+    path: &Path,
+    physics: Physics,
+    infos: &[EpisodeInfo],
+    records: &[EpisodeRecord],
+) -> EvalReport {
     let mut r = EvalReport::from_episodes(spec, path.to_path_buf(), 0, physics, infos, records);
     if artifact.contract.student.is_some() {
         r.actor = "student".into();
@@ -154,14 +184,17 @@ fn report(artifact: &PolicyArtifact, spec: &TaskSpec, path: &Path, physics: Phys
 /// A task other than the artifact's, an artifact that does not load or fit, env or bridge
 /// failures (a MuJoCo instability in the bridge among them).
 pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, EvalError> {
-    let artifact = PolicyArtifact::load(path).map_err(|e| EvalError::invalid("policy", e.to_string()))?;
+    let artifact =
+        PolicyArtifact::load(path).map_err(|e| EvalError::invalid("policy", e.to_string()))?;
     let spec = resolve(&artifact, opts)?;
-    let mut rt = PolicyRuntime::new(&artifact).map_err(|e| EvalError::invalid("policy", e.to_string()))?;
+    let mut rt =
+        PolicyRuntime::new(&artifact).map_err(|e| EvalError::invalid("policy", e.to_string()))?;
 
     let (mut infos, mut records) = (Vec::new(), Vec::new());
     let (mut fsm_damped, mut physics_steps) = (0, 0);
     for ep in 0..opts.episodes {
-        let (info, rec, damped, steps) = episode(&spec, &mut rt, &artifact, opts.seed.wrapping_add(ep as u64))?;
+        let (info, rec, damped, steps) =
+            episode(&spec, &mut rt, &artifact, opts.seed.wrapping_add(ep as u64))?;
         infos.push(info);
         records.push(rec);
         fsm_damped += damped as usize;
@@ -178,7 +211,15 @@ pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, Eval
                 r.reset(0);
             }
             let (q, dq, imu_quat, gyro) = env.raw_robot_state();
-            r.tick(&RobotState { q, dq, imu_quat, gyro }, env.frame());
+            r.tick(
+                &RobotState {
+                    q,
+                    dq,
+                    imu_quat,
+                    gyro,
+                },
+                env.frame(),
+            );
             out[i * NUM_ACTIONS..(i + 1) * NUM_ACTIONS].copy_from_slice(r.action());
         }
     };
@@ -201,18 +242,41 @@ pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, Eval
             Some(haic_learn::evaluate(c, &eo)?)
         }
     };
-    Ok(Sim2SimReport { sim2sim, training_sim, checkpoint_eval, fsm_damped, physics_steps })
+    Ok(Sim2SimReport {
+        sim2sim,
+        training_sim,
+        checkpoint_eval,
+        fsm_damped,
+        physics_steps,
+    })
 }
 
-fn episode(spec: &Arc<TaskSpec>, rt: &mut PolicyRuntime, artifact: &PolicyArtifact, seed: u64) -> Result<(EpisodeInfo, EpisodeRecord, bool, u64), EvalError> {
+fn episode(
+    spec: &Arc<TaskSpec>,
+    rt: &mut PolicyRuntime,
+    artifact: &PolicyArtifact,
+    seed: u64,
+) -> Result<(EpisodeInfo, EpisodeRecord, bool, u64), EvalError> {
     let lay = &spec.layout;
-    let (mut pol, mut prv, mut wm) = (vec![0f32; lay.policy.dim()], vec![0f32; lay.privileged.dim()], vec![0f32; lay.world_model.dim()]);
+    let (mut pol, mut prv, mut wm) = (
+        vec![0f32; lay.policy.dim()],
+        vec![0f32; lay.privileged.dim()],
+        vec![0f32; lay.world_model.dim()],
+    );
     let mut env = Env::new(spec.clone(), seed);
     env.set_recording(true);
     env.reset(Some(0), &mut pol, &mut prv, &mut wm);
-    let cfg = SimConfig { gantry: None, ..SimConfig::default() };
-    let mut bridge = SimBridge::on_model(&spec.name, env.mj_data().model(), &spec.scene.scene.robot, &cfg)
-        .map_err(|e| EvalError::invalid("sim bridge", e.to_string()))?;
+    let cfg = SimConfig {
+        gantry: None,
+        ..SimConfig::default()
+    };
+    let mut bridge = SimBridge::on_model(
+        &spec.name,
+        env.mj_data().model(),
+        &spec.scene.scene.robot,
+        &cfg,
+    )
+    .map_err(|e| EvalError::invalid("sim bridge", e.to_string()))?;
     bridge.set_state(env.mj_data().qpos(), env.mj_data().qvel());
 
     let (link, mut robot) = loopback();
@@ -231,7 +295,9 @@ fn episode(spec: &Arc<TaskSpec>, rt: &mut PolicyRuntime, artifact: &PolicyArtifa
         realtime: false,
         ..RunConfig::default()
     };
-    robot.publish_state(bridge.state()).map_err(|e| EvalError::invalid("loopback", e.to_string()))?;
+    robot
+        .publish_state(bridge.state())
+        .map_err(|e| EvalError::invalid("loopback", e.to_string()))?;
 
     rt.reset(0);
     let action = Cell::new([0f32; NUM_ACTIONS]);
@@ -272,9 +338,18 @@ fn episode(spec: &Arc<TaskSpec>, rt: &mut PolicyRuntime, artifact: &PolicyArtifa
                 ticks += 1;
                 if ticks.is_multiple_of(decimation) {
                     let d = &bridge.sim.data;
-                    let (_, _, _, done) = env.step_external(&action.get(), d.qpos(), d.qvel(), &mut pol, &mut prv, &mut wm);
+                    let (_, _, _, done) = env.step_external(
+                        &action.get(),
+                        d.qpos(),
+                        d.qvel(),
+                        &mut pol,
+                        &mut prv,
+                        &mut wm,
+                    );
                     if let Some(i) = done {
-                        let rec = env.take_record().unwrap_or_else(|| EpisodeRecord::new(1.0 / haic_env::spec::CONTROL_HZ));
+                        let rec = env.take_record().unwrap_or_else(|| {
+                            EpisodeRecord::new(1.0 / haic_env::spec::CONTROL_HZ)
+                        });
                         ended = Some((i, rec));
                         stop.store(true, Ordering::Relaxed);
                     }
@@ -290,7 +365,13 @@ fn episode(spec: &Arc<TaskSpec>, rt: &mut PolicyRuntime, artifact: &PolicyArtifa
         return Err(e);
     }
     let (info, rec) = ended.ok_or_else(|| {
-        EvalError::invalid("sim2sim", format!("the episode did not end within {} deploy ticks (final mode {:?})", stats.ticks, stats.final_mode))
+        EvalError::invalid(
+            "sim2sim",
+            format!(
+                "the episode did not end within {} deploy ticks (final mode {:?})",
+                stats.ticks, stats.final_mode
+            ),
+        )
     })?;
     Ok((info, rec, damped, bridge.stats().physics_steps))
 }

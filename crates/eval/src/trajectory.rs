@@ -19,11 +19,26 @@ const H: usize = 320;
 pub fn trajectory_png(traj: &ObjectTrajectory) -> Vec<u8> {
     let mut c = Canvas::new(W, H, [255, 255, 255]);
     for (axis, name) in ["x", "y", "z"].iter().enumerate() {
-        let pts = |v: &[[f64; 3]]| traj.t_s.iter().zip(v).map(|(&t, p)| (t, p[axis])).collect::<Vec<_>>();
+        let pts = |v: &[[f64; 3]]| {
+            traj.t_s
+                .iter()
+                .zip(v)
+                .map(|(&t, p)| (t, p[axis]))
+                .collect::<Vec<_>>()
+        };
         let series = [
-            Series { name: "reference", points: pts(&traj.reference) },
-            Series { name: "simulated", points: pts(&traj.simulated) },
-            Series { name: "predicted", points: pts(&traj.predicted) },
+            Series {
+                name: "reference",
+                points: pts(&traj.reference),
+            },
+            Series {
+                name: "simulated",
+                points: pts(&traj.simulated),
+            },
+            Series {
+                name: "predicted",
+                points: pts(&traj.predicted),
+            },
         ];
         let title = format!("{} {name} (m, world) vs time (s)", traj.object);
         panel(&mut c, (axis * W / 3, 0, W / 3, H), &title, &series, None);
@@ -37,7 +52,10 @@ pub fn trajectory_png(traj: &ObjectTrajectory) -> Vec<u8> {
 /// An empty trajectory; [`EvalError::Io`] when the file cannot be written.
 pub fn write_trajectory_png(path: &Path, traj: &ObjectTrajectory) -> Result<(), EvalError> {
     if traj.t_s.is_empty() {
-        return Err(EvalError::invalid(path.display().to_string(), "the trajectory has no steps"));
+        return Err(EvalError::invalid(
+            path.display().to_string(),
+            "the trajectory has no steps",
+        ));
     }
     haic_learn::checkpoint::write_atomic(path, &trajectory_png(traj))?;
     Ok(())

@@ -47,7 +47,10 @@ pub struct VideoInfo {
 }
 
 enum Sink {
-    Ffmpeg { child: Child, stdin: Option<std::process::ChildStdin> },
+    Ffmpeg {
+        child: Child,
+        stdin: Option<std::process::ChildStdin>,
+    },
     Gif(gif::Encoder<BufWriter<File>>),
 }
 
@@ -91,44 +94,127 @@ impl VideoWriter {
     ///
     /// # Errors
     /// As [`VideoWriter::create`].
-    pub fn create_with(path: &Path, width: usize, height: usize, fps: f64, ffmpeg: &Path) -> Result<Self, EvalError> {
-        if width == 0 || height == 0 || width % 2 == 1 || height % 2 == 1 || width > 4096 || height > 4096 {
-            return Err(EvalError::invalid("video size", format!("expected even sizes in 2..=4096, found {width}×{height}")));
+    pub fn create_with(
+        path: &Path,
+        width: usize,
+        height: usize,
+        fps: f64,
+        ffmpeg: &Path,
+    ) -> Result<Self, EvalError> {
+        if width == 0
+            || height == 0
+            || width % 2 == 1
+            || height % 2 == 1
+            || width > 4096
+            || height > 4096
+        {
+            return Err(EvalError::invalid(
+                "video size",
+                format!("expected even sizes in 2..=4096, found {width}×{height}"),
+            ));
         }
         if !(fps.is_finite() && fps > 0.0) {
-            return Err(EvalError::invalid("fps", format!("expected > 0, found {fps}")));
+            return Err(EvalError::invalid(
+                "fps",
+                format!("expected > 0, found {fps}"),
+            ));
         }
-        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
         let codec: &[&str] = match ext.as_str() {
-            "mp4" => &["-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "23", "-movflags", "+faststart"],
-            "webm" => &["-c:v", "libvpx-vp9", "-pix_fmt", "yuv420p", "-b:v", "0", "-crf", "35"],
+            "mp4" => &[
+                "-c:v",
+                "libx264",
+                "-pix_fmt",
+                "yuv420p",
+                "-crf",
+                "23",
+                "-movflags",
+                "+faststart",
+            ],
+            "webm" => &[
+                "-c:v",
+                "libvpx-vp9",
+                "-pix_fmt",
+                "yuv420p",
+                "-b:v",
+                "0",
+                "-crf",
+                "35",
+            ],
             "gif" => &[],
-            _ => return Err(EvalError::invalid("video file", format!("expected .mp4, .webm or .gif, found {}", path.display()))),
+            _ => {
+                return Err(EvalError::invalid(
+                    "video file",
+                    format!("expected .mp4, .webm or .gif, found {}", path.display()),
+                ))
+            }
         };
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| EvalError::io(dir, e))?;
         }
-        let info = |path: PathBuf, encoder| VideoInfo { path, encoder, frames: 0, width, height, fps };
+        let info = |path: PathBuf, encoder| VideoInfo {
+            path,
+            encoder,
+            frames: 0,
+            width,
+            height,
+            fps,
+        };
         if ext != "gif" && runs(ffmpeg) {
             let mut child = Command::new(ffmpeg)
-                .args(["-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24"])
-                .args(["-s", &format!("{width}x{height}"), "-r", &format!("{fps}"), "-i", "-"])
+                .args([
+                    "-y",
+                    "-loglevel",
+                    "error",
+                    "-f",
+                    "rawvideo",
+                    "-pix_fmt",
+                    "rgb24",
+                ])
+                .args([
+                    "-s",
+                    &format!("{width}x{height}"),
+                    "-r",
+                    &format!("{fps}"),
+                    "-i",
+                    "-",
+                ])
                 .args(codec)
                 .arg(path)
                 .stdin(Stdio::piped())
                 .stdout(Stdio::null())
                 .stderr(Stdio::piped())
                 .spawn()
-                .map_err(|e| EvalError::Encoder { encoder: "ffmpeg", message: e.to_string() })?;
+                .map_err(|e| EvalError::Encoder {
+                    encoder: "ffmpeg",
+                    message: e.to_string(),
+                })?;
             let stdin = child.stdin.take();
-            return Ok(Self { sink: Sink::Ffmpeg { child, stdin }, info: info(path.to_path_buf(), Encoder::Ffmpeg) });
+            return Ok(Self {
+                sink: Sink::Ffmpeg { child, stdin },
+                info: info(path.to_path_buf(), Encoder::Ffmpeg),
+            });
         }
         let gif_path = path.with_extension("gif");
         let file = File::create(&gif_path).map_err(|e| EvalError::io(&gif_path, e))?;
         let mut enc = gif::Encoder::new(BufWriter::new(file), width as u16, height as u16, &[])
-            .map_err(|e| EvalError::Encoder { encoder: "gif", message: e.to_string() })?;
-        enc.set_repeat(gif::Repeat::Infinite).map_err(|e| EvalError::Encoder { encoder: "gif", message: e.to_string() })?;
-        Ok(Self { sink: Sink::Gif(enc), info: info(gif_path, Encoder::Gif) })
+            .map_err(|e| EvalError::Encoder {
+                encoder: "gif",
+                message: e.to_string(),
+            })?;
+        enc.set_repeat(gif::Repeat::Infinite)
+            .map_err(|e| EvalError::Encoder {
+                encoder: "gif",
+                message: e.to_string(),
+            })?;
+        Ok(Self {
+            sink: Sink::Gif(enc),
+            info: info(gif_path, Encoder::Gif),
+        })
     }
 
     /// What is being written.
@@ -143,17 +229,33 @@ impl VideoWriter {
     pub fn push(&mut self, rgb: &[u8]) -> Result<(), EvalError> {
         let (w, h) = (self.info.width, self.info.height);
         if rgb.len() != w * h * 3 {
-            return Err(EvalError::invalid("video frame", format!("expected {w}×{h}×3 = {} bytes, found {}", w * h * 3, rgb.len())));
+            return Err(EvalError::invalid(
+                "video frame",
+                format!(
+                    "expected {w}×{h}×3 = {} bytes, found {}",
+                    w * h * 3,
+                    rgb.len()
+                ),
+            ));
         }
         match &mut self.sink {
             Sink::Ffmpeg { stdin, .. } => {
-                let s = stdin.as_mut().ok_or_else(|| EvalError::Encoder { encoder: "ffmpeg", message: "stdin closed".into() })?;
-                s.write_all(rgb).map_err(|e| EvalError::Encoder { encoder: "ffmpeg", message: format!("writing a frame: {e}") })?;
+                let s = stdin.as_mut().ok_or_else(|| EvalError::Encoder {
+                    encoder: "ffmpeg",
+                    message: "stdin closed".into(),
+                })?;
+                s.write_all(rgb).map_err(|e| EvalError::Encoder {
+                    encoder: "ffmpeg",
+                    message: format!("writing a frame: {e}"),
+                })?;
             }
             Sink::Gif(enc) => {
                 let mut f = gif::Frame::from_rgb_speed(w as u16, h as u16, rgb, 10);
                 f.delay = (100.0 / self.info.fps).round().max(1.0) as u16;
-                enc.write_frame(&f).map_err(|e| EvalError::Encoder { encoder: "gif", message: e.to_string() })?;
+                enc.write_frame(&f).map_err(|e| EvalError::Encoder {
+                    encoder: "gif",
+                    message: e.to_string(),
+                })?;
             }
         }
         self.info.frames += 1;
@@ -168,18 +270,28 @@ impl VideoWriter {
         match self.sink {
             Sink::Ffmpeg { child, stdin } => {
                 drop(stdin);
-                let out = child.wait_with_output().map_err(|e| EvalError::Encoder { encoder: "ffmpeg", message: e.to_string() })?;
+                let out = child.wait_with_output().map_err(|e| EvalError::Encoder {
+                    encoder: "ffmpeg",
+                    message: e.to_string(),
+                })?;
                 if !out.status.success() {
                     return Err(EvalError::Encoder {
                         encoder: "ffmpeg",
-                        message: format!("{}: {}", out.status, String::from_utf8_lossy(&out.stderr).trim()),
+                        message: format!(
+                            "{}: {}",
+                            out.status,
+                            String::from_utf8_lossy(&out.stderr).trim()
+                        ),
                     });
                 }
             }
             Sink::Gif(enc) => {
                 enc.into_inner()
                     .and_then(|mut w| w.flush().map_err(Into::into))
-                    .map_err(|e| EvalError::Encoder { encoder: "gif", message: e.to_string() })?;
+                    .map_err(|e| EvalError::Encoder {
+                        encoder: "gif",
+                        message: e.to_string(),
+                    })?;
             }
         }
         Ok(self.info)
@@ -194,10 +306,22 @@ pub fn gif_frames(path: &Path) -> Result<(usize, usize, usize), EvalError> {
     let file = File::open(path).map_err(|e| EvalError::io(path, e))?;
     let mut opts = gif::DecodeOptions::new();
     opts.set_color_output(gif::ColorOutput::RGBA);
-    let mut dec = opts.read_info(std::io::BufReader::new(file)).map_err(|e| EvalError::Encoder { encoder: "gif", message: e.to_string() })?;
+    let mut dec =
+        opts.read_info(std::io::BufReader::new(file))
+            .map_err(|e| EvalError::Encoder {
+                encoder: "gif",
+                message: e.to_string(),
+            })?;
     let (w, h) = (dec.width() as usize, dec.height() as usize);
     let mut n = 0;
-    while dec.read_next_frame().map_err(|e| EvalError::Encoder { encoder: "gif", message: e.to_string() })?.is_some() {
+    while dec
+        .read_next_frame()
+        .map_err(|e| EvalError::Encoder {
+            encoder: "gif",
+            message: e.to_string(),
+        })?
+        .is_some()
+    {
         n += 1;
     }
     Ok((n, w, h))
@@ -214,7 +338,9 @@ mod tests {
     }
 
     fn frame(w: usize, h: usize, k: usize) -> Vec<u8> {
-        (0..w * h).flat_map(|i| [((i + k * 7) % 251) as u8, (k * 40 % 256) as u8, 128]).collect()
+        (0..w * h)
+            .flat_map(|i| [((i + k * 7) % 251) as u8, (k * 40 % 256) as u8, 128])
+            .collect()
     }
 
     #[test]
@@ -237,7 +363,14 @@ mod tests {
     fn an_mp4_without_ffmpeg_becomes_a_gif_named_so() {
         let d = tmp("noff");
         // A program that does not exist stands for a machine without ffmpeg.
-        let mut v = VideoWriter::create_with(&d.join("r.mp4"), 16, 16, 10.0, Path::new("/nonexistent/ffmpeg")).unwrap();
+        let mut v = VideoWriter::create_with(
+            &d.join("r.mp4"),
+            16,
+            16,
+            10.0,
+            Path::new("/nonexistent/ffmpeg"),
+        )
+        .unwrap();
         v.push(&frame(16, 16, 0)).unwrap();
         let info = v.finish().unwrap();
         assert_eq!(info.encoder, Encoder::Gif);

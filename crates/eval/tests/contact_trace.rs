@@ -22,26 +22,51 @@ impl EvalPolicy for Zero {
 
 #[test]
 fn a_trace_starts_on_the_reference_and_follows_the_clips_labels() {
-    let mut spec = haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
+    let mut spec =
+        haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
     spec.cfg.make_nominal();
     let spec = Arc::new(spec);
     let rows = haic_eval::contact_trace::trace_episode(&mut Zero, &spec, 0, 0).unwrap();
-    let (infos, _) = haic_learn::eval::run_episodes_with(&mut |_: &VecEnv, _: &haic_learn::eval::BatchStep<'_>, out: &mut [f32]| out.fill(0.0), &spec, 1, 1, 0, 1, 0).unwrap();
+    let (infos, _) = haic_learn::eval::run_episodes_with(
+        &mut |_: &VecEnv, _: &haic_learn::eval::BatchStep<'_>, out: &mut [f32]| out.fill(0.0),
+        &spec,
+        1,
+        1,
+        0,
+        1,
+        0,
+    )
+    .unwrap();
     assert_eq!(rows.len(), infos[0].length, "one row per step");
-    assert!(rows.iter().enumerate().all(|(k, r)| r.step == k && r.frame == k), "frames advance by one");
+    assert!(
+        rows.iter()
+            .enumerate()
+            .all(|(k, r)| r.step == k && r.frame == k),
+        "frames advance by one"
+    );
     let first = &rows[0].objects[0];
     for e in 0..2 {
         for a in 0..3 {
-            assert!((first.local_m[e][a] - first.ref_local_m[e][a]).abs() < 0.02, "reset on the reference: {first:?}");
+            assert!(
+                (first.local_m[e][a] - first.ref_local_m[e][a]).abs() < 0.02,
+                "reset on the reference: {first:?}"
+            );
         }
     }
     assert!((rows[0].pelvis_z_m - rows[0].ref_pelvis_z_m).abs() < 0.02);
     let grasp = haic_sim::default_clip::GRASP_FRAME;
-    assert!(rows.len() > grasp + 5, "zero actions stand past the grasp ({} steps)", rows.len());
+    assert!(
+        rows.len() > grasp + 5,
+        "zero actions stand past the grasp ({} steps)",
+        rows.len()
+    );
     assert!(rows[..grasp].iter().all(|r| r.objects[0].label == [0, 0]));
     assert!(rows[grasp..].iter().all(|r| r.objects[0].label == [1, 1]));
     // Standing still, the hands never reach the box on its platform: labelled, never touching.
     let s = haic_eval::contact_trace::contact_summary(&rows);
     assert_eq!(s[0][0].0, rows.len() - grasp);
-    assert!(s[0][0].2 > 0.05 && s[0][1].2 > 0.05, "far from the clip's grasp: {s:?}");
+    assert!(
+        s[0][0].2 > 0.05 && s[0][1].2 > 0.05,
+        "far from the clip's grasp: {s:?}"
+    );
 }

@@ -7,10 +7,12 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::{Arc, Mutex};
 
-use haic_eval::render::{render_rollout, EpisodeView, FrameRenderer, Layers, RenderRequest, RenderSettings};
+use haic_env::{TaskSpec, VecEnv};
+use haic_eval::render::{
+    render_rollout, EpisodeView, FrameRenderer, Layers, RenderRequest, RenderSettings,
+};
 use haic_eval::video::{ffmpeg_available, gif_frames, Encoder};
 use haic_eval::EvalError;
-use haic_env::{TaskSpec, VecEnv};
 
 /// One GL context at a time (MuJoCo's renderer binds it to the calling thread).
 static GL: Mutex<()> = Mutex::new(());
@@ -38,12 +40,21 @@ fn skip(e: &EvalError) -> bool {
 fn probe(path: &Path) -> (usize, usize, usize) {
     let out = Command::new("ffprobe")
         .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
-        .args(["-show_entries", "stream=nb_read_frames,width,height", "-of", "csv=p=0"])
+        .args([
+            "-show_entries",
+            "stream=nb_read_frames,width,height",
+            "-of",
+            "csv=p=0",
+        ])
         .arg(path)
         .output()
         .expect("ffprobe runs where ffmpeg does");
     let s = String::from_utf8_lossy(&out.stdout);
-    let v: Vec<usize> = s.trim().split(',').map(|x| x.trim().parse().unwrap()).collect();
+    let v: Vec<usize> = s
+        .trim()
+        .split(',')
+        .map(|x| x.trim().parse().unwrap())
+        .collect();
     (v[2], v[0], v[1])
 }
 
@@ -54,7 +65,10 @@ fn a_short_rollout_decodes_to_the_frames_and_size_written_and_leaves_the_run_unt
     let ckpt = untrained_checkpoint(&d.join("run"));
     let before = std::fs::read(&ckpt).unwrap();
     let listing = |dir: &Path| {
-        let mut v: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+        let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
         v.sort();
         v
     };
@@ -77,14 +91,22 @@ fn a_short_rollout_decodes_to_the_frames_and_size_written_and_leaves_the_run_unt
             fps: 25.0,
             out: d.join(format!("rollout.{fmt}")),
             seed: 0,
-            settings: RenderSettings { width: 160, height: 120, ..Default::default() },
+            settings: RenderSettings {
+                width: 160,
+                height: 120,
+                ..Default::default()
+            },
         };
         let s = match render_rollout(&req) {
             Err(e) if skip(&e) => return,
             r => r.unwrap(),
         };
         // A frame at the reset and every 2nd control step; an ending step is not drawn.
-        let drawn = if s.ended.is_some() { s.steps - 1 } else { s.steps };
+        let drawn = if s.ended.is_some() {
+            s.steps - 1
+        } else {
+            s.steps
+        };
         assert_eq!(s.video.frames, 1 + drawn / 2, "{s:?}");
         assert!(s.video.frames >= 2, "{s:?}");
         let (n, w, h) = match s.video.encoder {
@@ -93,7 +115,12 @@ fn a_short_rollout_decodes_to_the_frames_and_size_written_and_leaves_the_run_unt
         };
         assert_eq!((n, w, h), (s.video.frames, 160, 120), "{fmt}: {s:?}");
         assert_eq!(s.video.path, req.out);
-        eprintln!("{fmt}: {} frames, {:.1} ms per frame, encoder {}", n, s.render_ms_per_frame, s.video.encoder.as_str());
+        eprintln!(
+            "{fmt}: {} frames, {:.1} ms per frame, encoder {}",
+            n,
+            s.render_ms_per_frame,
+            s.video.encoder.as_str()
+        );
     }
     // A perturbation shows: the first frame with a box 1.6 × its size differs from the nominal
     // one, and the nominal first frame is the same in a second render (deterministic).
@@ -108,14 +135,26 @@ fn a_short_rollout_decodes_to_the_frames_and_size_written_and_leaves_the_run_unt
             fps: 25.0,
             out: d.join(name),
             seed: 0,
-            settings: RenderSettings { width: 96, height: 72, ..Default::default() },
+            settings: RenderSettings {
+                width: 96,
+                height: 72,
+                ..Default::default()
+            },
         };
         let s = render_rollout(&req).unwrap();
         first_gif_frame(&s.video.path)
     };
-    let (a, b, big) = (first(None, "a.gif"), first(None, "b.gif"), first(Some(1.6), "big.gif"));
+    let (a, b, big) = (
+        first(None, "a.gif"),
+        first(None, "b.gif"),
+        first(Some(1.6), "big.gif"),
+    );
     assert_eq!(a, b);
-    let changed = a.chunks(4).zip(big.chunks(4)).filter(|(x, y)| x != y).count();
+    let changed = a
+        .chunks(4)
+        .zip(big.chunks(4))
+        .filter(|(x, y)| x != y)
+        .count();
     assert!(changed > 50, "{changed} pixels changed by the bigger box");
     // Rendering reads the checkpoint and writes nothing into the run.
     assert_eq!(std::fs::read(&ckpt).unwrap(), before);
@@ -140,7 +179,9 @@ fn differing(a: &[u8], base: &[u8], w: usize, h: usize, (c, r): (f64, f64), rad:
                 continue;
             }
             let i = 3 * (y as usize * w + x as usize);
-            let d: i32 = (0..3).map(|k| (a[i + k] as i32 - base[i + k] as i32).abs()).sum();
+            let d: i32 = (0..3)
+                .map(|k| (a[i + k] as i32 - base[i + k] as i32).abs())
+                .sum();
             n += usize::from(d > 40);
         }
     }
@@ -155,7 +196,11 @@ fn the_robot_and_the_ghost_are_both_drawn_where_the_pelvis_projects() {
     let mut venv = VecEnv::new(Arc::new(spec), 1, 0, 1).unwrap();
     venv.reset_all(Some(0));
     let (w, h) = (160, 120);
-    let settings = RenderSettings { width: w, height: h, ..Default::default() };
+    let settings = RenderSettings {
+        width: w,
+        height: h,
+        ..Default::default()
+    };
     let mut fr = match FrameRenderer::new(&venv.envs()[0], settings.clone()) {
         Err(e) if skip(&e) => return,
         r => r.unwrap(),
@@ -163,17 +208,31 @@ fn the_robot_and_the_ghost_are_both_drawn_where_the_pelvis_projects() {
     let env = &venv.envs()[0];
     let mut view = EpisodeView::new(env, &settings);
     let mut shot = |l: Layers| fr.render(&mut view, env, l).unwrap().to_vec();
-    let empty = shot(Layers { robot: false, ghost: false });
-    let robot = shot(Layers { robot: true, ghost: false });
-    let ghost = shot(Layers { robot: false, ghost: true });
+    let empty = shot(Layers {
+        robot: false,
+        ghost: false,
+    });
+    let robot = shot(Layers {
+        robot: true,
+        ghost: false,
+    });
+    let ghost = shot(Layers {
+        robot: false,
+        ghost: true,
+    });
     let both = shot(Layers::ALL);
     let pelvis = {
         let d = env.mj_data();
         let p = d.xpos()[env.spec().scene.scene.robot.pelvis];
         [p[0], p[1], p[2]]
     };
-    let px = fr.project(pelvis).expect("the pelvis is in front of the camera");
-    assert!(px.0 > 0.0 && px.0 < w as f64 && px.1 > 0.0 && px.1 < h as f64, "{px:?}");
+    let px = fr
+        .project(pelvis)
+        .expect("the pelvis is in front of the camera");
+    assert!(
+        px.0 > 0.0 && px.0 < w as f64 && px.1 > 0.0 && px.1 < h as f64,
+        "{px:?}"
+    );
     let win = 10;
     let area = (2 * win + 1) * (2 * win + 1);
     let r = differing(&robot, &empty, w, h, px, win as i64);
@@ -182,7 +241,11 @@ fn the_robot_and_the_ghost_are_both_drawn_where_the_pelvis_projects() {
     assert!(g > area / 8, "ghost pixels at the pelvis: {g} of {area}");
     // The ghost is translucent green: where it covers the pelvis, green leads red.
     let i = 3 * (px.1 as usize * w + px.0 as usize);
-    assert!(ghost[i + 1] > ghost[i], "ghost pixel {:?}", &ghost[i..i + 3]);
+    assert!(
+        ghost[i + 1] > ghost[i],
+        "ghost pixel {:?}",
+        &ghost[i..i + 3]
+    );
     // Far from the robot (a corner) the empty scene, robot and ghost agree.
     assert_eq!(differing(&both, &empty, w, h, (3.0, 3.0), 3), 0);
     assert_ne!(robot, both, "the ghost changes the full frame");

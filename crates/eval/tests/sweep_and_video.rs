@@ -4,12 +4,12 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use haic_env::{Env, TaskSpec};
 use haic_eval::eval_video::{film_episodes, VideoOptions};
 use haic_eval::render::RenderSettings;
 use haic_eval::robustness::{sweep, Axis, SweepOptions};
 use haic_eval::video::{gif_frames, Encoder};
 use haic_eval::EvalError;
-use haic_env::{Env, TaskSpec};
 use haic_sim::mujoco_rs::prelude::*;
 
 fn tmp(name: &str) -> PathBuf {
@@ -39,7 +39,11 @@ fn the_videos_of_an_evaluation_are_its_own_episodes() {
     let v = VideoOptions {
         episodes: 3,
         format: "gif".into(),
-        settings: RenderSettings { width: 80, height: 60, ..Default::default() },
+        settings: RenderSettings {
+            width: 80,
+            height: 60,
+            ..Default::default()
+        },
         ..VideoOptions::new(&d.join("videos"))
     };
     let films = match film_episodes(&ck, &opts, &v) {
@@ -52,13 +56,25 @@ fn the_videos_of_an_evaluation_are_its_own_episodes() {
         // The same episode as the report's: same length under randomized physics.
         assert_eq!(f.length, report.per_episode[i].0, "episode {i}");
         assert_eq!(f.video.encoder, Encoder::Gif);
-        assert_eq!(f.video.path, d.join("videos").join(format!("episode_{i}.gif")));
+        assert_eq!(
+            f.video.path,
+            d.join("videos").join(format!("episode_{i}.gif"))
+        );
         // A frame at the reset and every 2nd step before the ending step.
         assert_eq!(f.video.frames, 1 + (f.length - 1) / 2, "{f:?}");
         assert_eq!(gif_frames(&f.video.path).unwrap(), (f.video.frames, 80, 60));
     }
     // Filming fewer episodes than a batch holds gives the same first episode.
-    let one = film_episodes(&ck, &opts, &VideoOptions { episodes: 1, dir: d.join("one"), ..v.clone() }).unwrap();
+    let one = film_episodes(
+        &ck,
+        &opts,
+        &VideoOptions {
+            episodes: 1,
+            dir: d.join("one"),
+            ..v.clone()
+        },
+    )
+    .unwrap();
     assert_eq!(one.len(), 1);
     assert_eq!(one[0].length, report.per_episode[0].0);
     assert_eq!(one[0].video.frames, films[0].video.frames);
@@ -81,11 +97,26 @@ fn an_axis_changes_its_one_parameter_and_nothing_else() {
     // The env's box weighs 3 kg after the reset (outside the training range 1–2 kg).
     let spec = Arc::new(TaskSpec::new(&base.name, cfg, (*base.clip).clone()).unwrap());
     let mut env = Env::new(spec.clone(), 1);
-    let (p, q, w) = (spec.layout.policy.dim(), spec.layout.privileged.dim(), spec.layout.world_model.dim());
-    env.reset(Some(0), &mut vec![0.0; p], &mut vec![0.0; q], &mut vec![0.0; w]);
+    let (p, q, w) = (
+        spec.layout.policy.dim(),
+        spec.layout.privileged.dim(),
+        spec.layout.world_model.dim(),
+    );
+    env.reset(
+        Some(0),
+        &mut vec![0.0; p],
+        &mut vec![0.0; q],
+        &mut vec![0.0; w],
+    );
     let m = env.mj_data().model();
-    let b = m.name_to_id(MjtObjBase::mjOBJ_BODY, "mybox").expect("the default task has a box");
-    assert!((m.body_mass()[b] - 3.0).abs() < 1e-9, "{}", m.body_mass()[b]);
+    let b = m
+        .name_to_id(MjtObjBase::mjOBJ_BODY, "mybox")
+        .expect("the default task has a box");
+    assert!(
+        (m.body_mass()[b] - 3.0).abs() < 1e-9,
+        "{}",
+        m.body_mass()[b]
+    );
     let mut cfg = base.cfg.clone();
     Axis::PushForce.apply(0.3, &mut cfg).unwrap();
     assert!(cfg.events.push && cfg.events.randomize);
@@ -95,18 +126,27 @@ fn an_axis_changes_its_one_parameter_and_nothing_else() {
     // terrain_yaw turns the platform of the default task by the value, about the vertical.
     let body_quat = |spec: &TaskSpec| {
         let m: &MjModel = &spec.scene.scene.model;
-        let g = ["platform", "platform_top"].iter().find_map(|n| m.name_to_id(MjtObjBase::mjOBJ_GEOM, n)).expect("a platform geom");
+        let g = ["platform", "platform_top"]
+            .iter()
+            .find_map(|n| m.name_to_id(MjtObjBase::mjOBJ_GEOM, n))
+            .expect("a platform geom");
         let b = m.geom_bodyid()[g] as usize;
         (m.body_quat()[b], m.body_pos()[b])
     };
     let turned = Axis::TerrainYaw.spec(30.0, &base).unwrap();
     let ((q0, p0), (q1, p1)) = (body_quat(&base), body_quat(&turned));
     let dot: f64 = (0..4).map(|k| q0[k] * q1[k]).sum();
-    assert!((dot.abs() - 15f64.to_radians().cos()).abs() < 1e-9, "{q0:?} {q1:?}");
+    assert!(
+        (dot.abs() - 15f64.to_radians().cos()).abs() < 1e-9,
+        "{q0:?} {q1:?}"
+    );
     assert_eq!(p0, p1);
     assert!(turned.cfg.events.randomize && !turned.cfg.events.push);
     assert_eq!(turned.cfg.randomization, mid);
-    assert!(Axis::parse("gravity").unwrap_err().to_string().contains("object_scale"));
+    assert!(Axis::parse("gravity")
+        .unwrap_err()
+        .to_string()
+        .contains("object_scale"));
 }
 
 #[test]
@@ -128,7 +168,9 @@ fn a_sweep_writes_one_row_per_value_and_the_perturbation_reaches_the_physics() {
     let rows = sweep(&o).unwrap();
     assert_eq!(rows.len(), 2);
     assert_eq!((rows[0].value, rows[1].value), (0.0, 200.0));
-    assert!(rows.iter().all(|r| r.mpbpe_mm.0.is_finite() && r.episodes == 1));
+    assert!(rows
+        .iter()
+        .all(|r| r.mpbpe_mm.0.is_finite() && r.episodes == 1));
     // A 200 ms delay changes the rollout (nominal physics is deterministic otherwise).
     assert_ne!(rows[0].mpbpe_mm.0, rows[1].mpbpe_mm.0);
     let csv = std::fs::read_to_string(d.join("out/robustness.csv")).unwrap();
@@ -163,7 +205,14 @@ fn students_are_swept_and_filmed_like_teachers() {
         task: None,
         data_root: haic_env::spec::default_data_root(),
         axis: Axis::ObjectMass,
-        values: vec![haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap().cfg.randomization.middle().box_mass_kg[0]],
+        values: vec![
+            haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root())
+                .unwrap()
+                .cfg
+                .randomization
+                .middle()
+                .box_mass_kg[0],
+        ],
         episodes: 1,
         parallel: 1,
         seed: 0,
@@ -171,17 +220,51 @@ fn students_are_swept_and_filmed_like_teachers() {
         out: d.join("out"),
     };
     let rows = sweep(&o).unwrap();
-    let opts = haic_learn::EvalOptions { episodes: 1, parallel: 1, threads: 1, physics: haic_learn::Physics::Nominal, ..Default::default() };
+    let opts = haic_learn::EvalOptions {
+        episodes: 1,
+        parallel: 1,
+        threads: 1,
+        physics: haic_learn::Physics::Nominal,
+        ..Default::default()
+    };
     let student = haic_learn::evaluate(&ck, &opts).unwrap();
     assert_eq!(student.actor, "student");
     // The sweep's value is the nominal (middle) box mass: its one row is the student's nominal
     // evaluation.
-    assert_eq!(rows[0].mpbpe_mm.0.to_bits(), student.metrics.stats[0].mean.to_bits(), "{:?} vs {}", rows[0].mpbpe_mm, student.metrics.stats[0].mean);
-    let teacher = haic_learn::evaluate(&ck, &haic_learn::EvalOptions { actor: haic_learn::EvalActor::Teacher, ..opts.clone() }).unwrap();
-    assert_ne!(teacher.metrics.stats[0].mean.to_bits(), student.metrics.stats[0].mean.to_bits());
-    let v = VideoOptions { episodes: 1, format: "gif".into(), settings: RenderSettings { width: 64, height: 48, ..RenderSettings::default() }, ..VideoOptions::new(&d.join("videos")) };
+    assert_eq!(
+        rows[0].mpbpe_mm.0.to_bits(),
+        student.metrics.stats[0].mean.to_bits(),
+        "{:?} vs {}",
+        rows[0].mpbpe_mm,
+        student.metrics.stats[0].mean
+    );
+    let teacher = haic_learn::evaluate(
+        &ck,
+        &haic_learn::EvalOptions {
+            actor: haic_learn::EvalActor::Teacher,
+            ..opts.clone()
+        },
+    )
+    .unwrap();
+    assert_ne!(
+        teacher.metrics.stats[0].mean.to_bits(),
+        student.metrics.stats[0].mean.to_bits()
+    );
+    let v = VideoOptions {
+        episodes: 1,
+        format: "gif".into(),
+        settings: RenderSettings {
+            width: 64,
+            height: 48,
+            ..RenderSettings::default()
+        },
+        ..VideoOptions::new(&d.join("videos"))
+    };
     match film_episodes(&ck, &opts, &v) {
-        Ok(films) => assert_eq!(films[0].length, student.per_episode[0].0, "the filmed episode is the evaluated one"),
+        Ok(films) => assert_eq!(
+            films[0].length, student.per_episode[0].0,
+            "the filmed episode is the evaluated one"
+        ),
         Err(EvalError::NoGl { .. }) => eprintln!("skipped the film: no EGL"),
         Err(e) => panic!("{e}"),
     }

@@ -67,12 +67,22 @@ pub enum BenchWhat {
     },
 }
 
-fn bench_env(task: &str, envs: usize, seconds: f64, data: Option<std::path::PathBuf>, json: bool) -> Result<()> {
+fn bench_env(
+    task: &str,
+    envs: usize,
+    seconds: f64,
+    data: Option<std::path::PathBuf>,
+    json: bool,
+) -> Result<()> {
     use haic_env::{TaskSpec, VecEnv};
     use std::time::Instant;
     let root = data.unwrap_or_else(haic_env::spec::default_data_root);
-    let spec = std::sync::Arc::new(TaskSpec::builtin(task, &root).with_context(|| format!("task `{task}`"))?);
-    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let spec = std::sync::Arc::new(
+        TaskSpec::builtin(task, &root).with_context(|| format!("task `{task}`"))?,
+    );
+    let threads = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
     let measure = |threads: usize, timing: bool| -> Result<(f64, Option<(f64, f64)>)> {
         let mut v = VecEnv::new(spec.clone(), envs, 0, threads)?;
         let mut act = vec![0.0f32; envs * 23];
@@ -90,7 +100,10 @@ fn bench_env(task: &str, envs: usize, seconds: f64, data: Option<std::path::Path
             s += 1;
         }
         let rate = steps as f64 / start.elapsed().as_secs_f64();
-        Ok((rate, v.timing().map(|(p, t)| (p.as_secs_f64(), t.as_secs_f64()))))
+        Ok((
+            rate,
+            v.timing().map(|(p, t)| (p.as_secs_f64(), t.as_secs_f64())),
+        ))
     };
     let (one, timing) = measure(1, true)?;
     let (all, _) = measure(threads, false)?;
@@ -108,32 +121,67 @@ fn bench_env(task: &str, envs: usize, seconds: f64, data: Option<std::path::Path
     } else {
         println!("task {task}, {envs} envs (random actions)");
         println!("one core            {one:.0} env steps/s");
-        println!("{threads} threads           {all:.0} env steps/s ({:.2}× one core)", all / one);
-        println!("cost ratio vs raw   {:.3} (env step time / its 4 mj_step calls)", total / phys);
+        println!(
+            "{threads} threads           {all:.0} env steps/s ({:.2}× one core)",
+            all / one
+        );
+        println!(
+            "cost ratio vs raw   {:.3} (env step time / its 4 mj_step calls)",
+            total / phys
+        );
     }
     Ok(())
 }
 
 /// `haic bench train --threads 1,2,…`: one [`haic_learn::bench::bench_train`] per thread count,
 /// each part's scaling against the first.
-fn bench_train_scaling(c: &haic_learn::bench::TrainBenchConfig, list: &[usize], json: bool) -> Result<()> {
+fn bench_train_scaling(
+    c: &haic_learn::bench::TrainBenchConfig,
+    list: &[usize],
+    json: bool,
+) -> Result<()> {
     let mut runs = Vec::new();
     for &t in list {
-        let r = haic_learn::bench::bench_train(&haic_learn::bench::TrainBenchConfig { threads: t, ..c.clone() }).with_context(|| format!("bench train, {t} threads"))?;
+        let r = haic_learn::bench::bench_train(&haic_learn::bench::TrainBenchConfig {
+            threads: t,
+            ..c.clone()
+        })
+        .with_context(|| format!("bench train, {t} threads"))?;
         if !json {
-            eprintln!("{} threads: {:.0} env steps/s training, {:.0} envs alone", r.threads, r.train_env_steps_per_s, r.sim_env_steps_per_s);
+            eprintln!(
+                "{} threads: {:.0} env steps/s training, {:.0} envs alone",
+                r.threads, r.train_env_steps_per_s, r.sim_env_steps_per_s
+            );
         }
         runs.push(r);
     }
-    let scaling: Vec<_> = runs.iter().map(|r| haic_learn::bench::train_scaling(&runs[0], r)).collect();
+    let scaling: Vec<_> = runs
+        .iter()
+        .map(|r| haic_learn::bench::train_scaling(&runs[0], r))
+        .collect();
     if json {
-        println!("{}", serde_json::json!({ "runs": runs, "scaling": scaling, "baseline_threads": runs[0].threads, "machine_threads": std::thread::available_parallelism().map_or(1, |n| n.get()) }));
+        println!(
+            "{}",
+            serde_json::json!({ "runs": runs, "scaling": scaling, "baseline_threads": runs[0].threads, "machine_threads": std::thread::available_parallelism().map_or(1, |n| n.get()) })
+        );
     } else {
-        println!("task {} · {} envs · {} iterations · scaling against {} thread(s)", runs[0].task, c.num_envs, runs[0].iterations, runs[0].threads);
+        println!(
+            "task {} · {} envs · {} iterations · scaling against {} thread(s)",
+            runs[0].task, c.num_envs, runs[0].iterations, runs[0].threads
+        );
         println!("| threads | train env steps/s | train × | sim × | inference × | update × | envs alone × |");
         println!("|---|---|---|---|---|---|---|");
         for (r, s) in runs.iter().zip(&scaling) {
-            println!("| {} | {:.0} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |", r.threads, r.train_env_steps_per_s, s.train, s.sim, s.inference, s.update, s.sim_only);
+            println!(
+                "| {} | {:.0} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
+                r.threads,
+                r.train_env_steps_per_s,
+                s.train,
+                s.sim,
+                s.inference,
+                s.update,
+                s.sim_only
+            );
         }
     }
     Ok(())
@@ -141,10 +189,25 @@ fn bench_train_scaling(c: &haic_learn::bench::TrainBenchConfig, list: &[usize], 
 
 pub fn run(what: BenchWhat) -> Result<()> {
     match what {
-        BenchWhat::Env { task, envs, seconds, data, json } => bench_env(&task, envs, seconds, data, json),
+        BenchWhat::Env {
+            task,
+            envs,
+            seconds,
+            data,
+            json,
+        } => bench_env(&task, envs, seconds, data, json),
         BenchWhat::Deploy(a) => crate::cmd_deploy::run_bench_deploy(a),
         BenchWhat::Learn(a) => crate::cmd_train::run_bench_learn(a),
-        BenchWhat::Train { task, envs, iterations, mini_batches, threads, data, priv_encoder, json } => {
+        BenchWhat::Train {
+            task,
+            envs,
+            iterations,
+            mini_batches,
+            threads,
+            data,
+            priv_encoder,
+            json,
+        } => {
             let list: Vec<usize> = threads
                 .split(',')
                 .map(|t| t.trim().parse::<usize>().with_context(|| format!("--threads {threads}: expected a thread count or a comma list such as 1,2,4")))
@@ -166,9 +229,20 @@ pub fn run(what: BenchWhat) -> Result<()> {
                 println!("{}", serde_json::to_string(&r)?);
             } else {
                 println!("task {} · {} envs · {} iterations · {} threads · actor input {} · privileged encoder {}", r.task, r.num_envs, r.iterations, r.threads, r.actor_in, if r.priv_encoder { "on" } else { "off" });
-                println!("training        {:>8.0} env steps/s", r.train_env_steps_per_s);
-                println!("envs alone      {:>8.0} env steps/s   (ratio {:.2})", r.sim_env_steps_per_s, r.ratio);
-                println!("iteration time  sim {:.0} %, inference {:.0} %, update {:.0} %", 100.0 * r.sim_share, 100.0 * r.inference_share, 100.0 * r.update_share);
+                println!(
+                    "training        {:>8.0} env steps/s",
+                    r.train_env_steps_per_s
+                );
+                println!(
+                    "envs alone      {:>8.0} env steps/s   (ratio {:.2})",
+                    r.sim_env_steps_per_s, r.ratio
+                );
+                println!(
+                    "iteration time  sim {:.0} %, inference {:.0} %, update {:.0} %",
+                    100.0 * r.sim_share,
+                    100.0 * r.inference_share,
+                    100.0 * r.update_share
+                );
                 println!(
                     "learner         inference {:.1} GFLOP at {:.0} GFLOP/s, update {:.1} GFLOP at {:.0} GFLOP/s per iteration; gemm peak {:.0} GFLOP/s",
                     r.inference_gflop_per_iteration, r.inference_gflop_per_s, r.update_gflop_per_iteration, r.update_gflop_per_s, r.gemm_peak_gflop_per_s
@@ -177,11 +251,18 @@ pub fn run(what: BenchWhat) -> Result<()> {
             }
             Ok(())
         }
-        BenchWhat::Sim { task, seconds, json } => {
+        BenchWhat::Sim {
+            task,
+            seconds,
+            json,
+        } => {
             let scene = match task.as_deref() {
                 None | Some("g1") => Scene::g1_flat()?,
                 Some(t) => haic_sim::scene::task_scene_default(t).with_context(|| {
-                    let known: Vec<&str> = haic_sim::scene::TASK_OBJECTS.iter().map(|(t, _)| *t).collect();
+                    let known: Vec<&str> = haic_sim::scene::TASK_OBJECTS
+                        .iter()
+                        .map(|(t, _)| *t)
+                        .collect();
                     format!("scene for task `{t}` (known: g1, {})", known.join(", "))
                 })?,
             };
@@ -203,8 +284,14 @@ pub fn run(what: BenchWhat) -> Result<()> {
             } else {
                 println!("scene                {}", scene.name);
                 println!("raw mj_step/s        {:.0}", b.raw_steps_per_s);
-                println!("control steps/s      {:.0}  (4 substeps + PD each)", b.control_steps_per_s);
-                println!("cost ratio           {:.3}  (control step / 4 raw steps)", b.cost_ratio);
+                println!(
+                    "control steps/s      {:.0}  (4 substeps + PD each)",
+                    b.control_steps_per_s
+                );
+                println!(
+                    "cost ratio           {:.3}  (control step / 4 raw steps)",
+                    b.cost_ratio
+                );
                 println!("mean contacts        {:.1}", b.mean_contacts);
             }
             Ok(())

@@ -119,7 +119,9 @@ pub struct BenchDeployArgs {
 }
 
 fn load_task(task: &str, data: Option<&Path>) -> Result<TaskSpec> {
-    let root = data.map(Path::to_path_buf).unwrap_or_else(haic_env::spec::default_data_root);
+    let root = data
+        .map(Path::to_path_buf)
+        .unwrap_or_else(haic_env::spec::default_data_root);
     TaskSpec::builtin(task, &root).with_context(|| format!("task `{task}`"))
 }
 
@@ -132,23 +134,45 @@ pub fn resolve_checkpoint(path: &Path) -> Result<PathBuf> {
     if !path.is_dir() {
         bail!("{}: no such file or folder", path.display());
     }
-    let dir = if path.join("checkpoints").is_dir() { path.join("checkpoints") } else { path.to_path_buf() };
+    let dir = if path.join("checkpoints").is_dir() {
+        path.join("checkpoints")
+    } else {
+        path.to_path_buf()
+    };
     let mut best: Option<((Option<u64>, std::time::SystemTime), PathBuf)> = None;
     for e in std::fs::read_dir(&dir).with_context(|| dir.display().to_string())? {
         let p = e?.path();
-        if !p.is_file() || p.extension().is_some_and(|x| x == "tmp" || x == "json" || x == "toml" || x == "csv") {
+        if !p.is_file()
+            || p.extension()
+                .is_some_and(|x| x == "tmp" || x == "json" || x == "toml" || x == "csv")
+        {
             continue;
         }
-        let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        let digits: String = stem.chars().rev().skip_while(|c| !c.is_ascii_digit()).take_while(|c| c.is_ascii_digit()).collect::<Vec<_>>().into_iter().rev().collect();
+        let stem = p
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let digits: String = stem
+            .chars()
+            .rev()
+            .skip_while(|c| !c.is_ascii_digit())
+            .take_while(|c| c.is_ascii_digit())
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .collect();
         let num = digits.parse::<u64>().ok();
-        let mtime = p.metadata().and_then(|m| m.modified()).unwrap_or(std::time::UNIX_EPOCH);
+        let mtime = p
+            .metadata()
+            .and_then(|m| m.modified())
+            .unwrap_or(std::time::UNIX_EPOCH);
         let key = (num, mtime);
         if best.as_ref().is_none_or(|(k, _)| key > *k) {
             best = Some((key, p));
         }
     }
-    best.map(|(_, p)| p).ok_or_else(|| anyhow!("no checkpoint found in {}", dir.display()))
+    best.map(|(_, p)| p)
+        .ok_or_else(|| anyhow!("no checkpoint found in {}", dir.display()))
 }
 
 /// The `meta.json` document haic-learn stores inside its checkpoints (`meta.json` u64 words +
@@ -157,23 +181,42 @@ pub fn checkpoint_meta(c: &Checkpoint, file: &str) -> Result<Option<serde_json::
     if c.get("meta.json").is_none() {
         return Ok(None);
     }
-    let n = c.get_u64("meta.json_len", &[1]).with_context(|| file.to_string())?[0] as usize;
-    let words = c.get_u64("meta.json", &[n.div_ceil(8)]).with_context(|| file.to_string())?;
+    let n = c
+        .get_u64("meta.json_len", &[1])
+        .with_context(|| file.to_string())?[0] as usize;
+    let words = c
+        .get_u64("meta.json", &[n.div_ceil(8)])
+        .with_context(|| file.to_string())?;
     let mut bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
     bytes.truncate(n);
-    Ok(Some(serde_json::from_slice(&bytes).with_context(|| format!("{file}: tensor `meta.json`"))?))
+    Ok(Some(
+        serde_json::from_slice(&bytes).with_context(|| format!("{file}: tensor `meta.json`"))?,
+    ))
 }
 
 /// The task of a checkpoint: `task` (a shipped task or a TOML file) when given, else the fully
 /// resolved `task_config` that haic-learn recorded in the checkpoint's `meta.json`.
-pub fn checkpoint_task(meta: Option<&serde_json::Value>, task: Option<&str>, data: Option<&Path>, file: &str) -> Result<TaskSpec> {
+pub fn checkpoint_task(
+    meta: Option<&serde_json::Value>,
+    task: Option<&str>,
+    data: Option<&Path>,
+    file: &str,
+) -> Result<TaskSpec> {
     if let Some(t) = task {
         return load_task(t, data);
     }
-    let Some(m) = meta else { bail!("{file}: no task recorded in the checkpoint (no `meta.json`); pass --task") };
-    let name = m["contract"]["task"].as_str().ok_or_else(|| anyhow!("{file}: meta.json: no `contract.task`"))?.to_string();
-    let cfg: haic_env::TaskConfig = serde_json::from_value(m["task_config"].clone()).with_context(|| format!("{file}: meta.json: `task_config`"))?;
-    let root = data.map(Path::to_path_buf).unwrap_or_else(haic_env::spec::default_data_root);
+    let Some(m) = meta else {
+        bail!("{file}: no task recorded in the checkpoint (no `meta.json`); pass --task")
+    };
+    let name = m["contract"]["task"]
+        .as_str()
+        .ok_or_else(|| anyhow!("{file}: meta.json: no `contract.task`"))?
+        .to_string();
+    let cfg: haic_env::TaskConfig = serde_json::from_value(m["task_config"].clone())
+        .with_context(|| format!("{file}: meta.json: `task_config`"))?;
+    let root = data
+        .map(Path::to_path_buf)
+        .unwrap_or_else(haic_env::spec::default_data_root);
     let clip = haic_env::spec::load_clip(&name, &cfg.clip, &root)?;
     TaskSpec::new(&name, cfg, clip).with_context(|| format!("{file}: the recorded task `{name}`"))
 }
@@ -182,40 +225,63 @@ pub fn checkpoint_task(meta: Option<&serde_json::Value>, task: Option<&str>, dat
 /// checkpoint gives its actor (`{prefix}.actor`) and normalizer (`{prefix}.norm_actor`, used when
 /// `{prefix}.normalize` is 1) with the reference table of its task (see [`checkpoint_task`]).
 /// Refused: an actor that reads more than the `policy` group (a teacher).
-pub fn artifact_from_checkpoint(ckpt_path: &Path, prefix: &str, task: Option<&str>, data: Option<&Path>) -> Result<PolicyArtifact> {
+pub fn artifact_from_checkpoint(
+    ckpt_path: &Path,
+    prefix: &str,
+    task: Option<&str>,
+    data: Option<&Path>,
+) -> Result<PolicyArtifact> {
     let file = ckpt_path.display().to_string();
     let c = Checkpoint::load_file(ckpt_path).with_context(|| file.clone())?;
     if c.get("contract.json").is_some() {
         return Ok(PolicyArtifact::from_checkpoint(&c, &file)?);
     }
     let meta = checkpoint_meta(&c, &file)?;
-    if let Some(inputs) = meta.as_ref().and_then(|m| m["contract"]["actor_input"].as_array()) {
+    if let Some(inputs) = meta
+        .as_ref()
+        .and_then(|m| m["contract"]["actor_input"].as_array())
+    {
         let inputs: Vec<&str> = inputs.iter().filter_map(|v| v.as_str()).collect();
         if inputs != ["policy"] {
             bail!("{file}: the actor reads {inputs:?} (a teacher); only an actor of the `policy` group alone (a student) can be deployed");
         }
     }
     let spec = checkpoint_task(meta.as_ref(), task, data, &file)?;
-    let actor = Mlp::from_checkpoint(&c, &format!("{prefix}.actor")).with_context(|| format!("{file}: actor `{prefix}.actor`"))?;
+    let actor = Mlp::from_checkpoint(&c, &format!("{prefix}.actor"))
+        .with_context(|| format!("{file}: actor `{prefix}.actor`"))?;
     let dim = spec.layout.policy.dim();
     if actor.in_dim() != dim {
         let priv_dim = dim + spec.layout.privileged.dim();
-        let hint = if actor.in_dim() == priv_dim { " (it reads policy ++ privileged: a teacher; export needs a policy-only actor)" } else { "" };
+        let hint = if actor.in_dim() == priv_dim {
+            " (it reads policy ++ privileged: a teacher; export needs a policy-only actor)"
+        } else {
+            ""
+        };
         bail!("{file}: `{prefix}.actor` reads {} features, task `{}`'s policy observation has {dim}{hint}", actor.in_dim(), spec.name);
     }
     let normalize = match c.get(&format!("{prefix}.normalize")) {
-        Some(_) => c.get_u64(&format!("{prefix}.normalize"), &[1]).with_context(|| file.clone())?[0] != 0,
+        Some(_) => {
+            c.get_u64(&format!("{prefix}.normalize"), &[1])
+                .with_context(|| file.clone())?[0]
+                != 0
+        }
         None => c.get(&format!("{prefix}.norm_actor.mean")).is_some(),
     };
     let norm = if normalize {
         let mut n = RunningNorm::new(dim);
-        n.load(&c, &format!("{prefix}.norm_actor")).with_context(|| format!("{file}: normalizer `{prefix}.norm_actor`"))?;
+        n.load(&c, &format!("{prefix}.norm_actor"))
+            .with_context(|| format!("{file}: normalizer `{prefix}.norm_actor`"))?;
         Some(n)
     } else {
         None
     };
     let desc = spec.task_description();
-    Ok(PolicyArtifact::build(&desc, &spec.clip, &actor, norm.as_ref())?)
+    Ok(PolicyArtifact::build(
+        &desc,
+        &spec.clip,
+        &actor,
+        norm.as_ref(),
+    )?)
 }
 
 /// The actor-input groups a haic-learn checkpoint records (`["policy", "privileged"]` for a
@@ -227,7 +293,14 @@ fn actor_inputs(ckpt: &Path) -> Result<Option<Vec<String>>> {
         return Ok(None);
     }
     let meta = checkpoint_meta(&c, &file)?;
-    Ok(meta.as_ref().and_then(|m| m["contract"]["actor_input"].as_array()).map(|a| a.iter().filter_map(|v| v.as_str().map(String::from)).collect()))
+    Ok(meta
+        .as_ref()
+        .and_then(|m| m["contract"]["actor_input"].as_array())
+        .map(|a| {
+            a.iter()
+                .filter_map(|v| v.as_str().map(String::from))
+                .collect()
+        }))
 }
 
 /// Whether a training checkpoint's contract says its actions are residual around the reference.
@@ -238,7 +311,10 @@ fn residual_actions(ckpt: &Path) -> Result<bool> {
         return Ok(false);
     }
     let meta = checkpoint_meta(&c, &file)?;
-    Ok(meta.as_ref().and_then(|m| m["contract"]["residual_actions"].as_bool()).unwrap_or(false))
+    Ok(meta
+        .as_ref()
+        .and_then(|m| m["contract"]["residual_actions"].as_bool())
+        .unwrap_or(false))
 }
 
 /// Whether a training checkpoint is a stage-1 or stage-2 one (it holds a student).
@@ -252,15 +328,27 @@ fn is_student_checkpoint(ckpt: &Path) -> Result<bool> {
 /// The deployable artifact of a stage-1/2 checkpoint's student: its actor, the `policy`
 /// normalizer it reads through, and its world model (the EMA adapters that act, the clouds), as
 /// `haic_learn::StudentPolicy` runs it.
-pub fn student_artifact(ckpt: &Path, task: Option<&str>, data: Option<&Path>) -> Result<PolicyArtifact> {
+pub fn student_artifact(
+    ckpt: &Path,
+    task: Option<&str>,
+    data: Option<&Path>,
+) -> Result<PolicyArtifact> {
     use haic_deploy::student::{StudentNet, StudentSpec};
     let file = ckpt.display().to_string();
     let lc = haic_learn::LoadedCheckpoint::open(ckpt).with_context(|| file.clone())?;
     let sp = haic_learn::StudentPolicy::from_checkpoint(&lc, 1).with_context(|| file.clone())?;
-    let root = data.map(Path::to_path_buf).unwrap_or_else(haic_env::spec::default_data_root);
-    let spec = haic_learn::eval::task_for(&lc, task, &root).with_context(|| format!("{file}: its task"))?;
+    let root = data
+        .map(Path::to_path_buf)
+        .unwrap_or_else(haic_env::spec::default_data_root);
+    let spec = haic_learn::eval::task_for(&lc, task, &root)
+        .with_context(|| format!("{file}: its task"))?;
     if spec.layout.policy.dim() != sp.policy_dim() {
-        bail!("{file}: the student reads a `policy` observation of {} numbers, task `{}` has {}", sp.policy_dim(), spec.name, spec.layout.policy.dim());
+        bail!(
+            "{file}: the student reads a `policy` observation of {} numbers, task `{}` has {}",
+            sp.policy_dim(),
+            spec.name,
+            spec.layout.policy.dim()
+        );
     }
     let wm = &sp.world_model;
     let (cfg, v) = (wm.config(), wm.config().variant);
@@ -284,7 +372,13 @@ pub fn student_artifact(ckpt: &Path, task: Option<&str>, data: Option<&Path>) ->
     };
     let norm = sp.normalize.then(|| sp.policy_norm.clone());
     let desc = spec.task_description();
-    Ok(PolicyArtifact::build_student(&desc, &spec.clip, &sp.actor, norm.as_ref(), net)?)
+    Ok(PolicyArtifact::build_student(
+        &desc,
+        &spec.clip,
+        &sp.actor,
+        norm.as_ref(),
+        net,
+    )?)
 }
 
 /// `haic export` of a student: the runtime artifact and the one-graph ONNX model.
@@ -297,8 +391,23 @@ fn export_student(args: &ExportArgs, ckpt: &Path) -> Result<()> {
     a.save(&haic)?;
     let json = haic_deploy::onnx::export_onnx(&a, &args.out, Some(&haic))?;
     let st = a.contract.student.as_ref().expect("a student artifact");
-    println!("exported the student of {} (task `{}`, clip `{}`, {} frames, variant `{}`)", ckpt.display(), a.contract.task, a.contract.reference.clip, a.contract.reference.frames, st.variant);
-    let proj = if st.points { format!("projection of {} objects ({})", st.num_objects, st.rotation.as_str()) } else { format!("{} state entries per object, no points", st.state_entries) };
+    println!(
+        "exported the student of {} (task `{}`, clip `{}`, {} frames, variant `{}`)",
+        ckpt.display(),
+        a.contract.task,
+        a.contract.reference.clip,
+        a.contract.reference.frames,
+        st.variant
+    );
+    let proj = if st.points {
+        format!(
+            "projection of {} objects ({})",
+            st.num_objects,
+            st.rotation.as_str()
+        )
+    } else {
+        format!("{} state entries per object, no points", st.state_entries)
+    };
     println!(
         "  policy obs {} → object adapter {:?} → {proj} → privilege adapter {:?} → actor {:?} → 23 actions",
         a.policy_dim(),
@@ -306,7 +415,12 @@ fn export_student(args: &ExportArgs, ckpt: &Path) -> Result<()> {
         st.privilege_sizes,
         a.actor.sizes()
     );
-    println!("  {}\n  {}\n  {}", args.out.display(), json.display(), haic.display());
+    println!(
+        "  {}\n  {}\n  {}",
+        args.out.display(),
+        json.display(),
+        haic.display()
+    );
     Ok(())
 }
 
@@ -319,15 +433,24 @@ fn export_teacher(args: &ExportArgs, ckpt: &Path) -> Result<()> {
     let file = ckpt.display().to_string();
     let c = Checkpoint::load_file(ckpt).with_context(|| file.clone())?;
     let meta = checkpoint_meta(&c, &file)?;
-    let spec = checkpoint_task(meta.as_ref(), args.task.as_deref(), args.data.as_deref(), &file)?;
+    let spec = checkpoint_task(
+        meta.as_ref(),
+        args.task.as_deref(),
+        args.data.as_deref(),
+        &file,
+    )?;
     let p = &args.prefix;
-    let actor = Mlp::from_checkpoint(&c, &format!("{p}.actor")).with_context(|| format!("{file}: actor `{p}.actor`"))?;
+    let actor = Mlp::from_checkpoint(&c, &format!("{p}.actor"))
+        .with_context(|| format!("{file}: actor `{p}.actor`"))?;
     let (pd, qd) = (spec.layout.policy.dim(), spec.layout.privileged.dim());
     let dim = pd + qd;
     let ep = format!("{p}.priv_encoder");
     let encoder = if c.get(&format!("{ep}.sizes")).is_some() {
-        let enc = Mlp::from_checkpoint(&c, &ep).with_context(|| format!("{file}: privileged encoder `{ep}`"))?;
-        let split = c.get_u64(&format!("{ep}.split"), &[1]).with_context(|| file.clone())?[0] as usize;
+        let enc = Mlp::from_checkpoint(&c, &ep)
+            .with_context(|| format!("{file}: privileged encoder `{ep}`"))?;
+        let split = c
+            .get_u64(&format!("{ep}.split"), &[1])
+            .with_context(|| file.clone())?[0] as usize;
         if split != pd || enc.in_dim() != qd || actor.in_dim() != pd + enc.out_dim() {
             bail!(
                 "{file}: the privileged encoder reads {} features after the first {split} and the actor {} features; task `{}` has policy {pd} and privileged {qd}",
@@ -339,20 +462,33 @@ fn export_teacher(args: &ExportArgs, ckpt: &Path) -> Result<()> {
         Some(enc)
     } else {
         if actor.in_dim() != dim {
-            bail!("{file}: `{p}.actor` reads {} features, task `{}`'s policy ++ privileged has {dim}", actor.in_dim(), spec.name);
+            bail!(
+                "{file}: `{p}.actor` reads {} features, task `{}`'s policy ++ privileged has {dim}",
+                actor.in_dim(),
+                spec.name
+            );
         }
         None
     };
-    let normalize = c.get(&format!("{p}.normalize")).is_some() && c.get_u64(&format!("{p}.normalize"), &[1]).with_context(|| file.clone())?[0] != 0;
+    let normalize = c.get(&format!("{p}.normalize")).is_some()
+        && c.get_u64(&format!("{p}.normalize"), &[1])
+            .with_context(|| file.clone())?[0]
+            != 0;
     let norm = if normalize {
         let mut n = RunningNorm::new(dim);
-        n.load(&c, &format!("{p}.norm_actor")).with_context(|| format!("{file}: normalizer `{p}.norm_actor`"))?;
+        n.load(&c, &format!("{p}.norm_actor"))
+            .with_context(|| format!("{file}: normalizer `{p}.norm_actor`"))?;
         Some(n)
     } else {
         None
     };
-    let contract = meta.as_ref().map(|m| m["contract"].clone()).unwrap_or(serde_json::Value::Null);
-    let mut outputs = vec![serde_json::json!({"name": haic_deploy::onnx::OUTPUT_NAME, "shape": [1, actor.out_dim()]})];
+    let contract = meta
+        .as_ref()
+        .map(|m| m["contract"].clone())
+        .unwrap_or(serde_json::Value::Null);
+    let mut outputs = vec![
+        serde_json::json!({"name": haic_deploy::onnx::OUTPUT_NAME, "shape": [1, actor.out_dim()]}),
+    ];
     if let Some(e) = &encoder {
         outputs.push(serde_json::json!({"name": haic_deploy::onnx::PRIV_FEATURE_NAME, "shape": [1, e.out_dim()]}));
     }
@@ -422,7 +558,12 @@ pub fn run_export(args: ExportArgs) -> Result<()> {
             ckpt.display()
         );
     }
-    let a = artifact_from_checkpoint(&ckpt, &args.prefix, args.task.as_deref(), args.data.as_deref())?;
+    let a = artifact_from_checkpoint(
+        &ckpt,
+        &args.prefix,
+        args.task.as_deref(),
+        args.data.as_deref(),
+    )?;
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
     }
@@ -430,16 +571,33 @@ pub fn run_export(args: ExportArgs) -> Result<()> {
     a.save(&haic)?;
     let json = haic_deploy::onnx::export_onnx(&a, &args.out, Some(&haic))?;
     let sizes = a.actor.sizes();
-    println!("exported {} (task `{}`, clip `{}`, {} frames)", ckpt.display(), a.contract.task, a.contract.reference.clip, a.contract.reference.frames);
-    println!("  policy obs {} → actor {:?} → 23 actions; normalizer {}", a.policy_dim(), sizes, if a.norm.is_some() { "on" } else { "off" });
-    println!("  {}\n  {}\n  {}", args.out.display(), json.display(), haic.display());
+    println!(
+        "exported {} (task `{}`, clip `{}`, {} frames)",
+        ckpt.display(),
+        a.contract.task,
+        a.contract.reference.clip,
+        a.contract.reference.frames
+    );
+    println!(
+        "  policy obs {} → actor {:?} → 23 actions; normalizer {}",
+        a.policy_dim(),
+        sizes,
+        if a.norm.is_some() { "on" } else { "off" }
+    );
+    println!(
+        "  {}\n  {}\n  {}",
+        args.out.display(),
+        json.display(),
+        haic.display()
+    );
     Ok(())
 }
 
 fn stop_on_ctrl_c() -> Result<Arc<AtomicBool>> {
     let stop = Arc::new(AtomicBool::new(false));
     let s = stop.clone();
-    ctrlc::set_handler(move || s.store(true, Ordering::Relaxed)).context("installing the Ctrl-C handler")?;
+    ctrlc::set_handler(move || s.store(true, Ordering::Relaxed))
+        .context("installing the Ctrl-C handler")?;
     Ok(stop)
 }
 
@@ -448,24 +606,43 @@ pub fn run_sim_bridge(args: SimBridgeArgs) -> Result<()> {
     use haic_bridge::{run_bridge_monitored, BridgeConfig, BridgeMonitor, GantryConfig, SimConfig};
     use haic_deploy::{DdsConfig, NetworkSelect};
     let dds = match &args.interface {
-        Some(i) => DdsConfig { domain_id: args.domain, network: NetworkSelect::Interface(i.clone()), ..DdsConfig::default() },
+        Some(i) => DdsConfig {
+            domain_id: args.domain,
+            network: NetworkSelect::Interface(i.clone()),
+            ..DdsConfig::default()
+        },
         None => DdsConfig::loopback(args.domain),
     };
     let cfg = BridgeConfig {
-        sim: SimConfig { task: args.task.clone(), gantry: args.gantry.then(GantryConfig::default), ..SimConfig::default() },
+        sim: SimConfig {
+            task: args.task.clone(),
+            gantry: args.gantry.then(GantryConfig::default),
+            ..SimConfig::default()
+        },
         dds,
         ..BridgeConfig::default()
     };
-    let cfg = BridgeConfig { max_steps: args.seconds.map(|s| (s / cfg.sim.period_s()).round().max(1.0) as u64), ..cfg };
+    let cfg = BridgeConfig {
+        max_steps: args
+            .seconds
+            .map(|s| (s / cfg.sim.period_s()).round().max(1.0) as u64),
+        ..cfg
+    };
     let stop = stop_on_ctrl_c()?;
     let monitor = Arc::new(BridgeMonitor::default());
     let done = Arc::new(AtomicBool::new(false));
     eprintln!(
         "sim-bridge: {} {}, DDS domain {}, {}; Ctrl-C to stop",
         args.task.as_deref().unwrap_or("G1 on flat ground"),
-        if args.gantry { "on the gantry" } else { "standing free" },
+        if args.gantry {
+            "on the gantry"
+        } else {
+            "standing free"
+        },
         args.domain,
-        args.interface.as_deref().map_or("loopback".to_string(), |i| format!("interface {i}"))
+        args.interface
+            .as_deref()
+            .map_or("loopback".to_string(), |i| format!("interface {i}"))
     );
     let printer = {
         let (m, d) = (monitor.clone(), done.clone());
@@ -526,13 +703,18 @@ pub fn run_deploy(args: DeployArgs) -> Result<()> {
     fsm.move_duration = std::time::Duration::from_secs_f64(args.move_seconds);
     let dds = DdsConfig {
         domain_id: args.domain,
-        network: args.interface.clone().map_or(NetworkSelect::All, NetworkSelect::Interface),
+        network: args
+            .interface
+            .clone()
+            .map_or(NetworkSelect::All, NetworkSelect::Interface),
         ..DdsConfig::default()
     };
     let mut run = RunConfig::default();
     let control_hz = 1.0 / run.control_period.as_secs_f64();
     run.policy_decimation = (control_hz / a.contract.control_hz).round().max(1.0) as u32;
-    let deadline = args.seconds.map(|s| std::time::Duration::from_secs_f64(s.max(0.0)));
+    let deadline = args
+        .seconds
+        .map(|s| std::time::Duration::from_secs_f64(s.max(0.0)));
 
     let stop = stop_on_ctrl_c()?;
     let (tx, rx) = std::sync::mpsc::channel::<char>();
@@ -545,7 +727,9 @@ pub fn run_deploy(args: DeployArgs) -> Result<()> {
                 match std::io::stdin().read_line(&mut line) {
                     Ok(0) | Err(_) => break,
                     Ok(_) => {
-                        let Some(c) = line.trim().chars().next() else { continue };
+                        let Some(c) = line.trim().chars().next() else {
+                            continue;
+                        };
                         if c.eq_ignore_ascii_case(&'q') {
                             stop.store(true, Ordering::Relaxed);
                             break;
@@ -589,7 +773,9 @@ pub fn run_deploy(args: DeployArgs) -> Result<()> {
             }
             rt.tick_low_state(state, targets);
             if rt.frame() + 1 >= frames && !end_told.replace(true) {
-                eprintln!("deploy: reached the clip's last frame; holding its reference (press s or d)");
+                eprintln!(
+                    "deploy: reached the clip's last frame; holding its reference (press s or d)"
+                );
             }
             true
         },
@@ -598,7 +784,10 @@ pub fn run_deploy(args: DeployArgs) -> Result<()> {
                 entering.set(true);
             }
             if info.have_state && !state_told.replace(true) {
-                eprintln!("deploy: first valid LowState (mode_machine {}); publishing rt/lowcmd", info.state.mode_machine);
+                eprintln!(
+                    "deploy: first valid LowState (mode_machine {}); publishing rt/lowcmd",
+                    info.state.mode_machine
+                );
             }
             if last_mode.get() != Some(info.mode) {
                 last_mode.set(Some(info.mode));
@@ -628,13 +817,20 @@ pub fn run_deploy(args: DeployArgs) -> Result<()> {
     );
     if let Some(r) = stats.stop {
         if r.damping_cmds == 0 {
-            println!("deploy: stop: nothing had been published, so no Damping was sent; {}", r.delivery);
+            println!(
+                "deploy: stop: nothing had been published, so no Damping was sent; {}",
+                r.delivery
+            );
         } else {
             println!(
                 "deploy: stop: {} Damping commands over {:.0} ms, {}; {}",
                 r.damping_cmds,
                 r.elapsed.as_secs_f64() * 1e3,
-                if r.confirmed { "delivery acknowledged" } else { "delivery not acknowledged (sent for the whole window)" },
+                if r.confirmed {
+                    "delivery acknowledged"
+                } else {
+                    "delivery not acknowledged (sent for the whole window)"
+                },
                 r.delivery
             );
         }
@@ -655,7 +851,12 @@ pub fn random_artifact(spec: &TaskSpec, seed: u64) -> Result<PolicyArtifact> {
     let mut batch = vec![0f32; 16 * dim];
     rng.fill_normal(&mut batch);
     norm.update(&batch);
-    Ok(PolicyArtifact::build(&spec.task_description(), &spec.clip, &actor, Some(&norm))?)
+    Ok(PolicyArtifact::build(
+        &spec.task_description(),
+        &spec.clip,
+        &actor,
+        Some(&norm),
+    )?)
 }
 
 /// Times runtime ticks; see [`run_bench_deploy`].
@@ -689,7 +890,12 @@ pub fn run_bench_deploy(args: BenchDeployArgs) -> Result<()> {
     if args.json {
         println!("{v}");
     } else {
-        println!("runtime tick, batch 1, one thread ({} obs → actor {:?}, {} ticks)", a.policy_dim(), a.actor.sizes(), l.iters);
+        println!(
+            "runtime tick, batch 1, one thread ({} obs → actor {:?}, {} ticks)",
+            a.policy_dim(),
+            a.actor.sizes(),
+            l.iters
+        );
         println!("p50   {:8.2} µs", l.p50_us);
         println!("p99   {:8.2} µs", l.p99_us);
         println!("mean  {:8.2} µs", l.mean_us);

@@ -53,12 +53,20 @@ pub struct RenderArgs {
 }
 
 pub fn physics(s: &str) -> Result<haic_learn::Physics> {
-    haic_learn::Physics::parse(s).with_context(|| format!("--physics {s}: expected `nominal` or `randomized`"))
+    haic_learn::Physics::parse(s)
+        .with_context(|| format!("--physics {s}: expected `nominal` or `randomized`"))
 }
 
 pub fn settings(width: usize, height: usize, camera: &str, ghost: bool) -> Result<RenderSettings> {
-    let camera = CameraMode::parse(camera).with_context(|| format!("--camera {camera}: expected `track` or `fixed`"))?;
-    Ok(RenderSettings { width, height, camera, ghost, ..Default::default() })
+    let camera = CameraMode::parse(camera)
+        .with_context(|| format!("--camera {camera}: expected `track` or `fixed`"))?;
+    Ok(RenderSettings {
+        width,
+        height,
+        camera,
+        ghost,
+        ..Default::default()
+    })
 }
 
 pub fn run_render(a: RenderArgs) -> Result<()> {
@@ -77,7 +85,8 @@ pub fn run_render(a: RenderArgs) -> Result<()> {
         seed: a.seed,
         settings: settings(a.width, a.height, &a.camera, !a.no_ghost)?,
     };
-    let s = render_rollout(&req).with_context(|| format!("rendering {}", a.checkpoint.display()))?;
+    let s =
+        render_rollout(&req).with_context(|| format!("rendering {}", a.checkpoint.display()))?;
     let v = &s.video;
     println!(
         "{}: {} frames {}×{} at {} fps ({} control steps), encoder {}, {:.1} ms per rendered frame{}",
@@ -92,7 +101,10 @@ pub fn run_render(a: RenderArgs) -> Result<()> {
         s.ended.map(|e| format!(", episode ended: {e}")).unwrap_or_default()
     );
     if v.path != req.out {
-        println!("(no ffmpeg on PATH: wrote a GIF instead of {}; install ffmpeg for MP4)", req.out.display());
+        println!(
+            "(no ffmpeg on PATH: wrote a GIF instead of {}; install ffmpeg for MP4)",
+            req.out.display()
+        );
     }
     Ok(())
 }
@@ -152,18 +164,34 @@ pub fn run_robustness(a: RobustnessArgs) -> Result<()> {
             r.mean_length
         );
     }
-    println!("wrote {} and {}", a.out.join("robustness.csv").display(), a.out.join("robustness.png").display());
+    println!(
+        "wrote {} and {}",
+        a.out.join("robustness.csv").display(),
+        a.out.join("robustness.png").display()
+    );
     Ok(())
 }
 
 /// `haic eval --video DIR`: films the first episodes of the evaluation just reported.
 /// With `json` the lines go to stderr (stdout holds the JSON).
-pub fn film(checkpoint: &std::path::Path, o: &haic_learn::EvalOptions, dir: &std::path::Path, episodes: usize, format: &str, json: bool) -> Result<()> {
+pub fn film(
+    checkpoint: &std::path::Path,
+    o: &haic_learn::EvalOptions,
+    dir: &std::path::Path,
+    episodes: usize,
+    format: &str,
+    json: bool,
+) -> Result<()> {
     if !["mp4", "webm", "gif"].contains(&format) {
         bail!("--video-format {format}: expected mp4, webm or gif");
     }
-    let v = haic_eval::eval_video::VideoOptions { episodes, format: format.into(), ..haic_eval::eval_video::VideoOptions::new(dir) };
-    let films = haic_eval::eval_video::film_episodes(checkpoint, o, &v).context("filming the evaluation")?;
+    let v = haic_eval::eval_video::VideoOptions {
+        episodes,
+        format: format.into(),
+        ..haic_eval::eval_video::VideoOptions::new(dir)
+    };
+    let films = haic_eval::eval_video::film_episodes(checkpoint, o, &v)
+        .context("filming the evaluation")?;
     for f in &films {
         let line = format!(
             "episode {}: {} ({} frames, {} steps, encoder {})",
@@ -229,8 +257,15 @@ pub fn run_sim2sim(a: Sim2SimArgs) -> Result<()> {
     if let Some(c) = &r.checkpoint_eval {
         println!("{}", c.markdown_row("haic eval (checkpoint)"));
     }
-    println!("{}", r.training_sim.markdown_row("training sim (5 ms, env PD)"));
-    println!("{}", r.sim2sim.markdown_row("sim2sim (bridge 0.25 ms, deploy stack)"));
+    println!(
+        "{}",
+        r.training_sim.markdown_row("training sim (5 ms, env PD)")
+    );
+    println!(
+        "{}",
+        r.sim2sim
+            .markdown_row("sim2sim (bridge 0.25 ms, deploy stack)")
+    );
     println!(
         "success {:.0}% vs {:.0}%, mean length {:.1} vs {:.1} steps (sim2sim vs training sim); FSM damped in {} of {} episodes; {} bridge physics steps",
         100.0 * r.sim2sim.success_rate,

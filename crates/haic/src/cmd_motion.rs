@@ -71,7 +71,8 @@ pub fn run(what: MotionWhat) -> Result<bool> {
     match what {
         MotionWhat::Check { clip, data, json } => {
             let arg = clip.to_string_lossy().to_string();
-            let is_task = haic_env::config::is_task_file(&arg) || (!clip.exists() && haic_env::config::task_names().any(|t| t == arg));
+            let is_task = haic_env::config::is_task_file(&arg)
+                || (!clip.exists() && haic_env::config::task_names().any(|t| t == arg));
             let name = if is_task {
                 clip.file_stem()
             } else {
@@ -88,7 +89,9 @@ pub fn run(what: MotionWhat) -> Result<bool> {
                 let root = data.unwrap_or_else(haic_env::spec::default_data_root);
                 let m = haic_env::spec::load_clip(&name, &cfg.clip, &root)?;
                 let m = match cfg.episode.clip_frames {
-                    Some([a, b]) => m.slice(a..b).with_context(|| format!("task {arg}: episode.clip_frames [{a}, {b}]"))?,
+                    Some([a, b]) => m
+                        .slice(a..b)
+                        .with_context(|| format!("task {arg}: episode.clip_frames [{a}, {b}]"))?,
                     None => m,
                 };
                 let (s, notes) = haic_env::spec::object_sources(&name, &cfg, &m)?;
@@ -101,9 +104,11 @@ pub fn run(what: MotionWhat) -> Result<bool> {
                 MotionClip::load(&clip)?
             };
             // Checked as a task plays it: at the control rate (a task's clip is resampled already).
-            let (source_fps, source_frames) = m.resampled_from().unwrap_or((m.fps(), m.num_frames()));
+            let (source_fps, source_frames) =
+                m.resampled_from().unwrap_or((m.fps(), m.num_frames()));
             let m = m.at_control_rate()?;
-            let cs = ClipScene::with_objects(&format!("haic_{name}"), &m, &sources).with_context(|| format!("scene for {}", clip.display()))?;
+            let cs = ClipScene::with_objects(&format!("haic_{name}"), &m, &sources)
+                .with_context(|| format!("scene for {}", clip.display()))?;
             let c = check_clip(&cs, &m, &CheckConfig::default());
             let mut v = check_json(&name, &c);
             v["fps"] = json!(m.fps());
@@ -120,8 +125,14 @@ pub fn run(what: MotionWhat) -> Result<bool> {
         MotionWhat::Import(a) => crate::cmd_motion_import::run(a).map(|()| true),
         MotionWhat::WriteDefault { out } => {
             let clip = haic_sim::default_clip::generate()?;
-            clip.save(&out).with_context(|| format!("writing {}", out.display()))?;
-            println!("wrote {} ({} frames at {} fps)", out.display(), clip.num_frames(), clip.fps());
+            clip.save(&out)
+                .with_context(|| format!("writing {}", out.display()))?;
+            println!(
+                "wrote {} ({} frames at {} fps)",
+                out.display(),
+                clip.num_frames(),
+                clip.fps()
+            );
             Ok(true)
         }
     }

@@ -40,12 +40,20 @@ pub fn run(a: ImportArgs) -> Result<()> {
         anyhow::bail!("--fps {}: expected a finite frame rate > 0", a.fps);
     }
     if a.out.join(haic_core::motion::MOTION_NPZ).exists() && !a.force {
-        anyhow::bail!("--out {} holds a clip already (pass --force to replace it)", a.out.display());
+        anyhow::bail!(
+            "--out {} holds a clip already (pass --force to replace it)",
+            a.out.display()
+        );
     }
-    let name = a.input.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = a
+        .input
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let clip = match a.from {
         ImportFormat::Lafan1Csv => {
-            let text = std::fs::read_to_string(&a.input).with_context(|| format!("reading {}", a.input.display()))?;
+            let text = std::fs::read_to_string(&a.input)
+                .with_context(|| format!("reading {}", a.input.display()))?;
             let frames = haic_core::lafan1_csv::parse(&a.input, &text)?;
             haic_sim::motion_import::clip_from_robot_frames(&frames, a.fps)?
         }
@@ -54,13 +62,27 @@ pub fn run(a: ImportArgs) -> Result<()> {
     parts.extra_meta.insert("imported_from".into(), json!({"format": a.from.to_possible_value().map(|v| v.get_name().to_string()), "file": name}));
     let clip = haic_core::MotionClip::from_parts(parts)?;
     // The rate must resample to 2 … 10⁷ frames at 50 fps: refuse now rather than at the task.
-    clip.clone().at_control_rate().with_context(|| format!("{}: --fps {}", a.input.display(), a.fps))?;
-    clip.save(&a.out).with_context(|| format!("writing {}", a.out.display()))?;
+    clip.clone()
+        .at_control_rate()
+        .with_context(|| format!("{}: --fps {}", a.input.display(), a.fps))?;
+    clip.save(&a.out)
+        .with_context(|| format!("writing {}", a.out.display()))?;
     let rate = if (a.fps - CONTROL_FPS).abs() > haic_core::resample::SAME_RATE_TOLERANCE {
-        format!("; a task resamples it to 50 fps: {} frames", resampled_frame_count(clip.num_frames(), a.fps, CONTROL_FPS))
+        format!(
+            "; a task resamples it to 50 fps: {} frames",
+            resampled_frame_count(clip.num_frames(), a.fps, CONTROL_FPS)
+        )
     } else {
         String::new()
     };
-    println!("wrote {} ({} frames at {} fps, {} bodies, {} joints, from {}){rate}", a.out.display(), clip.num_frames(), clip.fps(), clip.num_bodies(), clip.num_joints(), a.input.display());
+    println!(
+        "wrote {} ({} frames at {} fps, {} bodies, {} joints, from {}){rate}",
+        a.out.display(),
+        clip.num_frames(),
+        clip.fps(),
+        clip.num_bodies(),
+        clip.num_joints(),
+        a.input.display()
+    );
     Ok(())
 }

@@ -46,7 +46,10 @@ pub fn run_report(a: ReportArgs) -> Result<()> {
     }
     let r = report(&o).context("haic report")?;
     for x in &r.runs {
-        let cache = x.cache.as_ref().map_or(String::new(), |c| c.display().to_string());
+        let cache = x
+            .cache
+            .as_ref()
+            .map_or(String::new(), |c| c.display().to_string());
         match &x.source {
             Source::Cached => println!("{}: cached {cache}", x.run.name),
             Source::Evaluated => println!("{}: evaluated, wrote {cache}", x.run.name),
@@ -57,7 +60,10 @@ pub fn run_report(a: ReportArgs) -> Result<()> {
         }
     }
     let md = a.out.join("results.md");
-    print!("\n{}", std::fs::read_to_string(&md).with_context(|| format!("reading back {}", md.display()))?);
+    print!(
+        "\n{}",
+        std::fs::read_to_string(&md).with_context(|| format!("reading back {}", md.display()))?
+    );
     println!();
     for n in &r.notes {
         println!("{n}");

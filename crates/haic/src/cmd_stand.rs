@@ -38,7 +38,8 @@ pub fn run(seconds: f64, out: &Path, json: bool) -> Result<()> {
     let path = out.join("stand.csv");
     let tmp = out.join(".stand.csv.tmp");
     {
-        let mut f = std::fs::File::create(&tmp).with_context(|| format!("writing {}", tmp.display()))?;
+        let mut f =
+            std::fs::File::create(&tmp).with_context(|| format!("writing {}", tmp.display()))?;
         f.write_all(csv.as_bytes())?;
         f.sync_all()?;
     }
@@ -57,7 +58,10 @@ pub fn run(seconds: f64, out: &Path, json: bool) -> Result<()> {
         println!("{v}");
     } else {
         println!("G1 holding the default pose under the paper's PD gains (flat ground, no policy)");
-        println!("{:>7} {:>10} {:>10} {:>10}", "t [s]", "pelvis [m]", "L foot [N]", "R foot [N]");
+        println!(
+            "{:>7} {:>10} {:>10} {:>10}",
+            "t [s]", "pelvis [m]", "L foot [N]", "R foot [N]"
+        );
         println!("{:>7.2} {:>10.3} {:>10} {:>10}", 0.0, z0, "-", "-");
         for (t, h, f) in rows {
             println!("{t:>7.2} {h:>10.3} {:>10.1} {:>10.1}", f[0], f[1]);
@@ -67,7 +71,10 @@ pub fn run(seconds: f64, out: &Path, json: bool) -> Result<()> {
             Some(t) => println!("pelvis below 0.5 m (fallen) at t = {t:.2} s"),
             None => println!("pelvis stayed above 0.5 m for the whole {seconds} s"),
         }
-        println!("{steps} control steps in {wall:.3} s wall = {:.0} control steps/s (one core)", steps as f64 / wall);
+        println!(
+            "{steps} control steps in {wall:.3} s wall = {:.0} control steps/s (one core)",
+            steps as f64 / wall
+        );
         println!("per-step log: {}", path.display());
     }
     Ok(())

@@ -77,7 +77,11 @@ fn relative_to(to: &Path, from: &Path) -> Option<String> {
     }
     let mut parts: Vec<String> = vec![".".into()];
     parts.extend(std::iter::repeat_n("..".to_string(), b.len() - common));
-    parts.extend(a[common..].iter().map(|c| c.as_os_str().to_string_lossy().into_owned()));
+    parts.extend(
+        a[common..]
+            .iter()
+            .map(|c| c.as_os_str().to_string_lossy().into_owned()),
+    );
     if parts.len() > 1 && parts[1] == ".." {
         parts.remove(0);
     }
@@ -85,16 +89,27 @@ fn relative_to(to: &Path, from: &Path) -> Option<String> {
 }
 
 /// `haic task new`: the text of the task file and a summary line; fails if the task does not build.
-fn new_task(clip_dir: &Path, out: &Path, description: Option<String>, object_args: &[String]) -> Result<(String, String)> {
-    let clip_abs = std::fs::canonicalize(clip_dir).with_context(|| format!("clip folder {}", clip_dir.display()))?;
+fn new_task(
+    clip_dir: &Path,
+    out: &Path,
+    description: Option<String>,
+    object_args: &[String],
+) -> Result<(String, String)> {
+    let clip_abs = std::fs::canonicalize(clip_dir)
+        .with_context(|| format!("clip folder {}", clip_dir.display()))?;
     let clip = haic_core::MotionClip::load(&clip_abs)?;
     let out_dir = match out.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let out_dir = std::fs::canonicalize(&out_dir).with_context(|| format!("folder of --out {}", out.display()))?;
-    let clip_field = relative_to(&clip_abs, &out_dir).unwrap_or_else(|| clip_abs.display().to_string());
-    let clip_name = clip_abs.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "clip".into());
+    let out_dir = std::fs::canonicalize(&out_dir)
+        .with_context(|| format!("folder of --out {}", out.display()))?;
+    let clip_field =
+        relative_to(&clip_abs, &out_dir).unwrap_or_else(|| clip_abs.display().to_string());
+    let clip_name = clip_abs
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "clip".into());
     let description = description.unwrap_or_else(|| format!("{clip_name} (made by haic task new)"));
     let clip_objects = clip.object_body_names();
     let mut mjcf: Vec<(String, String)> = Vec::new();
@@ -106,23 +121,36 @@ fn new_task(clip_dir: &Path, out: &Path, description: Option<String>, object_arg
         if !clip_objects.iter().any(|o| o == name) {
             anyhow::bail!(
                 "--object {arg}: `{name}` is not an object of the clip (its objects: {})",
-                if clip_objects.is_empty() { "none".to_string() } else { clip_objects.join(", ") }
+                if clip_objects.is_empty() {
+                    "none".to_string()
+                } else {
+                    clip_objects.join(", ")
+                }
             );
         }
         if mjcf.iter().any(|(n, _)| n == name) {
             anyhow::bail!("--object {arg}: `{name}` is given twice");
         }
-        let abs = std::fs::canonicalize(file).with_context(|| format!("--object {arg}: MJCF file {file}"))?;
-        mjcf.push((name.to_string(), relative_to(&abs, &out_dir).unwrap_or_else(|| abs.display().to_string())));
+        let abs = std::fs::canonicalize(file)
+            .with_context(|| format!("--object {arg}: MJCF file {file}"))?;
+        mjcf.push((
+            name.to_string(),
+            relative_to(&abs, &out_dir).unwrap_or_else(|| abs.display().to_string()),
+        ));
     }
-    let has_points = clip.object_points().is_some_and(|p| p.num_objects == clip_objects.len());
+    let has_points = clip
+        .object_points()
+        .is_some_and(|p| p.num_objects == clip_objects.len());
     let mut objects = Vec::new();
     let mut tables = String::new();
     for name in clip_objects {
         if let Some((_, file)) = mjcf.iter().find(|(n, _)| n == name) {
             objects.push(format!("{name} → MJCF {file}"));
             tables.push_str(&format!("\n# `{name}`: the one top-level body of this MJCF file (path relative to this file).\n"));
-            tables.push_str(&format!("[objects.{name}]\nmjcf = {}\n", serde_json::to_string(file)?));
+            tables.push_str(&format!(
+                "[objects.{name}]\nmjcf = {}\n",
+                serde_json::to_string(file)?
+            ));
         } else if let Some(asset) = haic_sim::scene::Asset::from_body_name(name) {
             objects.push(format!("{name} → {asset:?}"));
         } else if has_points {
@@ -144,13 +172,22 @@ fn new_task(clip_dir: &Path, out: &Path, description: Option<String>, object_arg
     }
     let joints = clip.object_joint_names();
     // A clip at another rate is resampled to the control rate when the task loads it.
-    let resampled = ((clip.fps() - haic_core::resample::CONTROL_FPS).abs() > haic_core::resample::SAME_RATE_TOLERANCE).then(|| {
-        let n = haic_core::resample::resampled_frame_count(clip.num_frames(), clip.fps(), haic_core::resample::CONTROL_FPS);
-        format!(", resampled to 50 fps at load: {n} frames")
-    });
+    let resampled = ((clip.fps() - haic_core::resample::CONTROL_FPS).abs()
+        > haic_core::resample::SAME_RATE_TOLERANCE)
+        .then(|| {
+            let n = haic_core::resample::resampled_frame_count(
+                clip.num_frames(),
+                clip.fps(),
+                haic_core::resample::CONTROL_FPS,
+            );
+            format!(", resampled to 50 fps at load: {n} frames")
+        });
     let mut text = String::new();
-    text.push_str(&format!("# Made by `haic task new --clip {}`.
-", clip_dir.display()));
+    text.push_str(&format!(
+        "# Made by `haic task new --clip {}`.
+",
+        clip_dir.display()
+    ));
     text.push_str(&format!(
         "# Clip {}: {} frames at {} fps{} ({:.2} s), {} bodies, {} joints.
 ",
@@ -173,14 +210,21 @@ fn new_task(clip_dir: &Path, out: &Path, description: Option<String>, object_arg
     text.push_str("extends = \"base\"\n");
     // A JSON string is a valid TOML basic string (same escapes).
     text.push_str(&format!("clip = {}\n", serde_json::to_string(&clip_field)?));
-    text.push_str(&format!("description = {}\n", serde_json::to_string(&description)?));
+    text.push_str(&format!(
+        "description = {}\n",
+        serde_json::to_string(&description)?
+    ));
     text.push_str(&tables);
     // Build the task exactly as `haic task check` will: parse, resolve the paths, make the scene.
     let origin = out.display().to_string();
     let cfg = haic_env::config::from_toml_in(&origin, &text, Some(out_dir.as_path()))?;
-    let task = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "task".into());
+    let task = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "task".into());
     let loaded = haic_env::spec::load_clip(&task, &cfg.clip, &default_data_root())?;
-    TaskSpec::new(&task, cfg, loaded).with_context(|| format!("building task `{task}` from {}", clip_abs.display()))?;
+    TaskSpec::new(&task, cfg, loaded)
+        .with_context(|| format!("building task `{task}` from {}", clip_abs.display()))?;
     let rate = match &resampled {
         Some(note) => format!("{} frames at {} fps{note}", clip.num_frames(), clip.fps()),
         None => format!("{} frames", clip.num_frames()),
@@ -188,7 +232,11 @@ fn new_task(clip_dir: &Path, out: &Path, description: Option<String>, object_arg
     let summary = format!(
         "wrote {}: clip {clip_field} ({rate}), objects {}",
         out.display(),
-        if objects.is_empty() { "none".to_string() } else { objects.join(", ") }
+        if objects.is_empty() {
+            "none".to_string()
+        } else {
+            objects.join(", ")
+        }
     );
     Ok((text, summary))
 }
@@ -196,12 +244,21 @@ fn new_task(clip_dir: &Path, out: &Path, description: Option<String>, object_arg
 /// Uniform actions in [−1, 1] from a counter-based generator (SplitMix64).
 pub fn run(what: TaskWhat) -> Result<()> {
     match what {
-        TaskWhat::New { clip, out, description, force, objects } => {
+        TaskWhat::New {
+            clip,
+            out,
+            description,
+            force,
+            objects,
+        } => {
             if !haic_env::config::is_task_file(&out.to_string_lossy()) {
                 anyhow::bail!("--out {}: expected a file name ending in .toml (train, eval, render and motion check take such a path in place of a task name)", out.display());
             }
             if out.exists() && !force {
-                anyhow::bail!("--out {} exists (pass --force to replace it)", out.display());
+                anyhow::bail!(
+                    "--out {} exists (pass --force to replace it)",
+                    out.display()
+                );
             }
             let (text, summary) = new_task(&clip, &out, description, &objects)?;
             haic_core::fs::write_atomic(&out, text.as_bytes())?;
@@ -213,7 +270,8 @@ pub fn run(what: TaskWhat) -> Result<()> {
             let mut rows = Vec::new();
             for name in haic_env::config::task_names() {
                 let cfg = haic_env::builtin_task(name)?;
-                let present = cfg.clip == "embedded:default" || root.join(&cfg.clip).join("motion.npz").exists();
+                let present = cfg.clip == "embedded:default"
+                    || root.join(&cfg.clip).join("motion.npz").exists();
                 rows.push(json!({"task": name, "clip": cfg.clip, "clip_present": present, "description": cfg.description}));
             }
             if json {
@@ -221,14 +279,36 @@ pub fn run(what: TaskWhat) -> Result<()> {
             } else {
                 println!("{:<16} {:<30} {:<8} description", "task", "clip", "present");
                 for r in rows {
-                    println!("{:<16} {:<30} {:<8} {}", r["task"].as_str().unwrap(), r["clip"].as_str().unwrap(), if r["clip_present"].as_bool() == Some(true) { "yes" } else { "no" }, r["description"].as_str().unwrap());
+                    println!(
+                        "{:<16} {:<30} {:<8} {}",
+                        r["task"].as_str().unwrap(),
+                        r["clip"].as_str().unwrap(),
+                        if r["clip_present"].as_bool() == Some(true) {
+                            "yes"
+                        } else {
+                            "no"
+                        },
+                        r["description"].as_str().unwrap()
+                    );
                 }
             }
             Ok(())
         }
-        TaskWhat::Check { task, steps, envs, seed, data, actions, threads, json } => {
+        TaskWhat::Check {
+            task,
+            steps,
+            envs,
+            seed,
+            data,
+            actions,
+            threads,
+            json,
+        } => {
             let root = data.unwrap_or_else(default_data_root);
-            let spec = Arc::new(TaskSpec::builtin(&task, &root).with_context(|| format!("building task `{task}`"))?);
+            let spec = Arc::new(
+                TaskSpec::builtin(&task, &root)
+                    .with_context(|| format!("building task `{task}`"))?,
+            );
             let random = match actions.as_str() {
                 "random" => true,
                 "zero" => false,
@@ -268,8 +348,16 @@ pub fn run(what: TaskWhat) -> Result<()> {
                 .iter()
                 .map(|g| json!({"group": g.name, "dim": g.dim(), "terms": g.terms.iter().map(|t| json!({"name": t.name, "size": t.size})).collect::<Vec<_>>()}))
                 .collect();
-            let terms: serde_json::Map<String, serde_json::Value> = TERMS.iter().zip(&term_sums).map(|(t, s)| (t.to_string(), json!(s / n))).collect();
-            let mean_len = if lens.is_empty() { f64::NAN } else { lens.iter().sum::<usize>() as f64 / lens.len() as f64 };
+            let terms: serde_json::Map<String, serde_json::Value> = TERMS
+                .iter()
+                .zip(&term_sums)
+                .map(|(t, s)| (t.to_string(), json!(s / n)))
+                .collect();
+            let mean_len = if lens.is_empty() {
+                f64::NAN
+            } else {
+                lens.iter().sum::<usize>() as f64 / lens.len() as f64
+            };
             let v = json!({
                 "task": task, "clip_frames": spec.frames(), "envs": envs, "steps": steps,
                 "observation_groups": groups, "reward_term_means": terms,
@@ -282,7 +370,16 @@ pub fn run(what: TaskWhat) -> Result<()> {
             } else {
                 println!("task {task}: clip {} frames, {envs} envs × {steps} {actions}-action steps (seed {seed}; observations FNV-1a {:016x})", spec.frames(), fp.finish());
                 for g in [&layout.policy, &layout.privileged, &layout.world_model] {
-                    println!("  {:<12} {:>5}  {}", g.name, g.dim(), g.terms.iter().map(|t| format!("{}:{}", t.name, t.size)).collect::<Vec<_>>().join(" "));
+                    println!(
+                        "  {:<12} {:>5}  {}",
+                        g.name,
+                        g.dim(),
+                        g.terms
+                            .iter()
+                            .map(|t| format!("{}:{}", t.name, t.size))
+                            .collect::<Vec<_>>()
+                            .join(" ")
+                    );
                 }
                 println!("  reward term means (weighted, per step):");
                 for (t, s) in TERMS.iter().zip(&term_sums) {

@@ -193,7 +193,11 @@ impl Bar {
         let width = 24;
         let fill = (frac * width as f64).round() as usize;
         let s1 = l.stage1.map_or(String::new(), |s| {
-            let d = if s.distill_action_mse.is_finite() { format!(" | distill {:.4}", s.distill_action_mse) } else { String::new() };
+            let d = if s.distill_action_mse.is_finite() {
+                format!(" | distill {:.4}", s.distill_action_mse)
+            } else {
+                String::new()
+            };
             format!(" | wm {:.3}{d}", s.wm_total_loss)
         });
         if l.eval_episode_length.is_finite() {
@@ -204,7 +208,17 @@ impl Bar {
         }
         // The frame-0 episode's length, `*` when it reached the clip's end.
         // The periodic evaluation's mean length, and its success rate when any episode succeeded.
-        let mark = |e: [f64; 2]| format!("{:.0}{}", e[1], if e[0] > 0.0 { format!(" ({:.0} % succeed)", 100.0 * e[0]) } else { String::new() });
+        let mark = |e: [f64; 2]| {
+            format!(
+                "{:.0}{}",
+                e[1],
+                if e[0] > 0.0 {
+                    format!(" ({:.0} % succeed)", 100.0 * e[0])
+                } else {
+                    String::new()
+                }
+            )
+        };
         let ev = match (self.eval, self.student_eval) {
             (Some(t), Some(st)) => format!(" | frame 0: teacher {} student {}", mark(t), mark(st)),
             (Some(t), None) => format!(" | frame 0: {}", mark(t)),
@@ -260,21 +274,41 @@ pub fn given_flags(m: &clap::ArgMatches) -> Vec<String> {
 }
 
 /// Flags a resume accepts whatever the run says.
-const RESUME_FREE: [&str; 6] = ["resume", "iterations", "minutes", "threads", "data", "overrides"];
+const RESUME_FREE: [&str; 6] = [
+    "resume",
+    "iterations",
+    "minutes",
+    "threads",
+    "data",
+    "overrides",
+];
 
 /// `--resume`: every flag given besides [`RESUME_FREE`] must agree with the run; the first that
 /// does not is refused, naming the run's value and the way to change it.
-fn check_resume_flags(dir: &std::path::Path, given: &[String], cfg: &TrainConfig, stage: &str) -> Result<()> {
-    let asked: Vec<&String> = given.iter().filter(|g| !RESUME_FREE.contains(&g.as_str())).collect();
+fn check_resume_flags(
+    dir: &std::path::Path,
+    given: &[String],
+    cfg: &TrainConfig,
+    stage: &str,
+) -> Result<()> {
+    let asked: Vec<&String> = given
+        .iter()
+        .filter(|g| !RESUME_FREE.contains(&g.as_str()))
+        .collect();
     if asked.is_empty() {
         return Ok(());
     }
-    let lc = haic_learn::LoadedCheckpoint::open(dir).with_context(|| format!("reading the run to resume, {}", dir.display()))?;
+    let lc = haic_learn::LoadedCheckpoint::open(dir)
+        .with_context(|| format!("reading the run to resume, {}", dir.display()))?;
     let run = haic_learn::run_settings::RunValues::of_run(&lc.meta);
     let line = haic_learn::run_settings::RunValues::of_config(cfg, stage);
     for id in asked {
         let flag = format!("--{}", id.replace('_', "-"));
-        let key = if id == "variant" && cfg.actor_policy_only && stage == "teacher" { "actor_obs" } else { id.as_str() };
+        let key = if id == "variant" && cfg.actor_policy_only && stage == "teacher" {
+            "actor_obs"
+        } else {
+            id.as_str()
+        };
         if matches!(key, "out" | "teacher" | "from") {
             bail!("{flag} with --resume: a resume continues the run in {} (its folder and its start are the run's)", dir.display());
         }
@@ -283,16 +317,30 @@ fn check_resume_flags(dir: &std::path::Path, given: &[String], cfg: &TrainConfig
             // A checkpoint written before the run's settings were saved: the flag's value is
             // used (with --override env_state=fresh, which such a checkpoint needs).
             None if lc.meta.run.is_none() => {}
-            None => bail!("{flag} {want}: the run in {} has no such setting (a {} run)", dir.display(), run.get("stage").unwrap_or("teacher")),
+            None => bail!(
+                "{flag} {want}: the run in {} has no such setting (a {} run)",
+                dir.display(),
+                run.get("stage").unwrap_or("teacher")
+            ),
             Some(have) => {
-                let same = have == want || (key == "task" && std::path::Path::new(want).file_stem().is_some_and(|s| s == have));
+                let same = have == want
+                    || (key == "task"
+                        && std::path::Path::new(want)
+                            .file_stem()
+                            .is_some_and(|s| s == have));
                 if !same {
                     let hint = if haic_learn::run_settings::OVERRIDABLE.contains(&key) {
-                        format!("to change it from the next iteration on, give --override {key}={want}")
+                        format!(
+                            "to change it from the next iteration on, give --override {key}={want}"
+                        )
                     } else {
                         "it is fixed for the run's life: start a new run to change it".to_string()
                     };
-                    let what = if key == "priv_encoder" { " (the privileged encoder of the run's actor)" } else { "" };
+                    let what = if key == "priv_encoder" {
+                        " (the privileged encoder of the run's actor)"
+                    } else {
+                        ""
+                    };
                     bail!("{flag} {want}: the run in {} has {key} = {have}{what}; a resume takes every setting from its run ({hint})", dir.display());
                 }
             }
@@ -320,7 +368,14 @@ pub fn run_train(a: TrainArgs, given: &[String]) -> Result<()> {
     if a.iterations.is_none() && a.minutes.is_none() && a.resume.is_none() {
         bail!("give --iterations K or --minutes M");
     }
-    let out = a.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}_{}_s{}", a.task.trim_end_matches(".toml"), a.stage, a.seed)));
+    let out = a.out.clone().unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "runs/{}_{}_s{}",
+            a.task.trim_end_matches(".toml"),
+            a.stage,
+            a.seed
+        ))
+    });
     let mut cfg = TrainConfig::new(a.task.clone(), out);
     if let Some(d) = a.data {
         cfg.data_root = d;
@@ -360,11 +415,18 @@ pub fn run_train(a: TrainArgs, given: &[String]) -> Result<()> {
     }
     cfg.grip_ff_n = off_or_non_negative("--grip-ff", &a.grip_ff, "a force in N ≥ 0 (e.g. 10)")?;
     if cfg.grip_ff_n != 0.0 && !cfg.residual_actions {
-        bail!("--grip-ff {} adds to the residual teacher's reference action: it needs --residual on", a.grip_ff);
+        bail!(
+            "--grip-ff {} adds to the residual teacher's reference action: it needs --residual on",
+            a.grip_ff
+        );
     }
-    cfg.pregrasp_s = off_or_non_negative("--pregrasp", &a.pregrasp, "a window in s ≥ 0 (e.g. 0.3)")?;
+    cfg.pregrasp_s =
+        off_or_non_negative("--pregrasp", &a.pregrasp, "a window in s ≥ 0 (e.g. 0.3)")?;
     if cfg.pregrasp_s > 0.0 && cfg.grip_ff_n == 0.0 {
-        bail!("--pregrasp {} opens the hands with the grip's force: it needs --grip-ff N", a.pregrasp);
+        bail!(
+            "--pregrasp {} opens the hands with the grip's force: it needs --grip-ff N",
+            a.pregrasp
+        );
     }
     cfg.start_sampling = match a.start_sampling.as_str() {
         "adaptive" => Some(haic_env::StartSamplingConfig::default()),
@@ -379,16 +441,24 @@ pub fn run_train(a: TrainArgs, given: &[String]) -> Result<()> {
     cfg.ppo.init_noise_std = a.init_std;
     cfg.ppo.ignore_steps_upto = match a.step_mask.as_str() {
         "off" => None,
-        k => Some(k.parse().map_err(|_| anyhow::anyhow!("--step-mask {k}: expected a step count (0, 1, 2, …) or `off`"))?),
+        k => Some(k.parse().map_err(|_| {
+            anyhow::anyhow!("--step-mask {k}: expected a step count (0, 1, 2, …) or `off`")
+        })?),
     };
-    let enc = a.priv_encoder.as_deref().map(|v| on_off("--priv-encoder", v)).transpose()?;
+    let enc = a
+        .priv_encoder
+        .as_deref()
+        .map(|v| on_off("--priv-encoder", v))
+        .transpose()?;
     if enc == Some(true) && cfg.actor_policy_only {
         bail!("--priv-encoder on needs the privileged group in the actor input; it does not go with --actor-obs policy");
     }
     if distill && enc == Some(false) {
         bail!("--stage distill regresses the teacher's priv_feature: it needs --priv-encoder on");
     }
-    cfg.ppo.priv_encoder = enc.unwrap_or(distill).then(haic_learn::EncoderConfig::default);
+    cfg.ppo.priv_encoder = enc
+        .unwrap_or(distill)
+        .then(haic_learn::EncoderConfig::default);
     if distill {
         let loss = match a.distill_loss.as_str() {
             "mse" => haic_learn::DistillLoss::Mse,
@@ -409,7 +479,11 @@ pub fn run_train(a: TrainArgs, given: &[String]) -> Result<()> {
         cfg.finetune_from = a.from.clone();
     }
     cfg.resume_priv_encoder = if cfg.resume.is_some() { enc } else { None };
-    cfg.overrides = a.overrides.iter().map(|o| haic_learn::run_settings::parse_override(o)).collect::<Result<_, _>>()?;
+    cfg.overrides = a
+        .overrides
+        .iter()
+        .map(|o| haic_learn::run_settings::parse_override(o))
+        .collect::<Result<_, _>>()?;
     cfg.keep_checkpoints = Some(a.keep_checkpoints.max(1));
     if let Some(dir) = &cfg.resume {
         check_resume_flags(dir, given, &cfg, &a.stage)?;
@@ -418,29 +492,60 @@ pub fn run_train(a: TrainArgs, given: &[String]) -> Result<()> {
     // `haic sweep exec`) end the run after the current iteration, with a checkpoint, exit 0. A
     // second SIGINT or SIGTERM ends the process at once (130 / 143).
     let cancel = Arc::new(AtomicBool::new(false));
-    for (sig, code) in [(signal_hook::consts::SIGINT, 130), (signal_hook::consts::SIGTERM, 143)] {
-        signal_hook::flag::register_conditional_shutdown(sig, code, cancel.clone()).context("installing the signal handlers")?;
+    for (sig, code) in [
+        (signal_hook::consts::SIGINT, 130),
+        (signal_hook::consts::SIGTERM, 143),
+    ] {
+        signal_hook::flag::register_conditional_shutdown(sig, code, cancel.clone())
+            .context("installing the signal handlers")?;
     }
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM, signal_hook::consts::SIGUSR1] {
-        signal_hook::flag::register(sig, cancel.clone()).context("installing the signal handlers")?;
+    for sig in [
+        signal_hook::consts::SIGINT,
+        signal_hook::consts::SIGTERM,
+        signal_hook::consts::SIGUSR1,
+    ] {
+        signal_hook::flag::register(sig, cancel.clone())
+            .context("installing the signal handlers")?;
     }
     cfg.cancel = Some(cancel);
-    let mut bar = Bar { start: Instant::now(), first_it: None, target_it: a.iterations, minutes: a.minutes, tty: std::io::stderr().is_terminal(), eval: None, student_eval: None, distill };
+    let mut bar = Bar {
+        start: Instant::now(),
+        first_it: None,
+        target_it: a.iterations,
+        minutes: a.minutes,
+        tty: std::io::stderr().is_terminal(),
+        eval: None,
+        student_eval: None,
+        distill,
+    };
     let s = train(cfg, &mut |l| bar.draw(l)).context("training")?;
     if bar.tty {
         eprintln!();
     }
     println!("run folder      {}", s.run_dir.display());
-    println!("iterations      {} ({} this run), {} env steps", s.iterations, s.iterations_this_run, s.env_steps);
+    println!(
+        "iterations      {} ({} this run), {} env steps",
+        s.iterations, s.iterations_this_run, s.env_steps
+    );
     println!(
         "wall            {:.1} s: {:.0} env steps/s; simulation {:.1} s, inference {:.1} s, learning {:.1} s",
         s.wall_s, s.steps_per_s, s.sim_s, s.infer_s, s.learn_s
     );
     if let Some(l) = &s.last {
-        println!("last iteration  reward/step {:.3}, episode length {:.1}, success {:.2}", l.mean_reward, l.mean_episode_length, l.success_rate);
+        println!(
+            "last iteration  reward/step {:.3}, episode length {:.1}, success {:.2}",
+            l.mean_reward, l.mean_episode_length, l.success_rate
+        );
     }
     if let Some(s1) = s.last.as_ref().and_then(|l| l.stage1) {
-        let dist = if s1.distill_action_mse.is_finite() { format!("; distillation: action-mean MSE {:.4}", s1.distill_action_mse) } else { String::new() };
+        let dist = if s1.distill_action_mse.is_finite() {
+            format!(
+                "; distillation: action-mean MSE {:.4}",
+                s1.distill_action_mse
+            )
+        } else {
+            String::new()
+        };
         println!(
             "world model     object MSE {:.4}, latent MSE {:.4}, position error {:.3} m{dist}",
             s1.wm_object_loss, s1.wm_privilege_loss, s1.wm_pos_m
@@ -515,9 +620,27 @@ pub struct EvalArgs {
 }
 
 pub fn run_eval(a: EvalArgs) -> Result<()> {
-    let physics = haic_learn::Physics::parse(&a.physics).with_context(|| format!("--physics {}: expected `nominal` or `randomized`", a.physics))?;
-    let actor = haic_learn::EvalActor::parse(&a.actor).with_context(|| format!("--actor {}: expected `auto`, `teacher` or `student`", a.actor))?;
-    let mut o = haic_learn::eval::EvalOptions { task: a.task, episodes: a.episodes, seed: a.seed, physics, actor, start_frame: a.start_frame, ..Default::default() };
+    let physics = haic_learn::Physics::parse(&a.physics).with_context(|| {
+        format!(
+            "--physics {}: expected `nominal` or `randomized`",
+            a.physics
+        )
+    })?;
+    let actor = haic_learn::EvalActor::parse(&a.actor).with_context(|| {
+        format!(
+            "--actor {}: expected `auto`, `teacher` or `student`",
+            a.actor
+        )
+    })?;
+    let mut o = haic_learn::eval::EvalOptions {
+        task: a.task,
+        episodes: a.episodes,
+        seed: a.seed,
+        physics,
+        actor,
+        start_frame: a.start_frame,
+        ..Default::default()
+    };
     if let Some(d) = a.data {
         o.data_root = d;
     }
@@ -525,9 +648,11 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
         (Some(b), _) => {
             let base = haic_learn::eval::Baseline::parse(b).with_context(|| format!("--baseline {b}: expected `zero`, `reference`, `reference_gravity` or `reference_grip`"))?;
             let task = o.task.clone().unwrap_or_default();
-            haic_learn::eval::evaluate_baseline(&task, base, &o).with_context(|| format!("evaluating baseline {b} on {task}"))?
+            haic_learn::eval::evaluate_baseline(&task, base, &o)
+                .with_context(|| format!("evaluating baseline {b} on {task}"))?
         }
-        (None, Some(c)) => haic_learn::eval::evaluate(c, &o).with_context(|| format!("evaluating {}", c.display()))?,
+        (None, Some(c)) => haic_learn::eval::evaluate(c, &o)
+            .with_context(|| format!("evaluating {}", c.display()))?,
         (None, None) => bail!("give --checkpoint or --baseline"),
     };
     if a.json {
@@ -543,9 +668,19 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
             r.iteration
         );
         println!("{}", r.markdown_header());
-        let method = if a.baseline.is_some() { r.checkpoint.display().to_string() } else { r.actor.clone() };
-        println!("{}", r.markdown_row(&format!("{method} ({})", r.physics.as_str())));
-        println!("mean episode length {:.1} steps, mean return {:.2}", r.mean_episode_length, r.mean_return);
+        let method = if a.baseline.is_some() {
+            r.checkpoint.display().to_string()
+        } else {
+            r.actor.clone()
+        };
+        println!(
+            "{}",
+            r.markdown_row(&format!("{method} ({})", r.physics.as_str()))
+        );
+        println!(
+            "mean episode length {:.1} steps, mean return {:.2}",
+            r.mean_episode_length, r.mean_return
+        );
         let endings: Vec<String> = r.endings.iter().map(|(k, v)| format!("{k} {v}")).collect();
         println!("endings: {}", endings.join(", "));
         if let Some(e) = &r.world_model {
@@ -566,19 +701,33 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
         }
     }
     if let Some(png) = &a.trajectory {
-        let Some(t) = &r.trajectory else { bail!("--trajectory: only a student's evaluation has an object estimate (this one ran the {})", r.actor) };
+        let Some(t) = &r.trajectory else {
+            bail!("--trajectory: only a student's evaluation has an object estimate (this one ran the {})", r.actor)
+        };
         haic_eval::trajectory::write_trajectory_png(png, t)?;
         if !a.json {
             println!("trajectory      {}", png.display());
         }
     }
     if let Some(csv) = &a.trace {
-        let Some(c) = &a.checkpoint else { bail!("--trace follows a checkpoint's episode; it does not take --baseline") };
-        let rows = haic_eval::contact_trace::trace_checkpoint(c, &o).context("tracing the first episode")?;
+        let Some(c) = &a.checkpoint else {
+            bail!("--trace follows a checkpoint's episode; it does not take --baseline")
+        };
+        let rows = haic_eval::contact_trace::trace_checkpoint(c, &o)
+            .context("tracing the first episode")?;
         haic_eval::contact_trace::write_trace_csv(csv, &rows)?;
-        let mut lines = vec![format!("trace           {} ({} steps)", csv.display(), rows.len())];
-        for (k, sides) in haic_eval::contact_trace::contact_summary(&rows).iter().enumerate() {
-            for (side, (labelled, touching, miss)) in haic_eval::contact_trace::SIDES.iter().zip(sides) {
+        let mut lines = vec![format!(
+            "trace           {} ({} steps)",
+            csv.display(),
+            rows.len()
+        )];
+        for (k, sides) in haic_eval::contact_trace::contact_summary(&rows)
+            .iter()
+            .enumerate()
+        {
+            for (side, (labelled, touching, miss)) in
+                haic_eval::contact_trace::SIDES.iter().zip(sides)
+            {
                 lines.push(format!("  object {k} {side}: labelled in contact {labelled} steps, touching (> 1 N) {touching} of them, {:.0} mm from the clip's contact position (object frame)", miss * 1000.0));
             }
         }
@@ -591,7 +740,9 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
         }
     }
     if let Some(dir) = &a.video {
-        let Some(c) = &a.checkpoint else { bail!("--video films a checkpoint's episodes; it does not take --baseline") };
+        let Some(c) = &a.checkpoint else {
+            bail!("--video films a checkpoint's episodes; it does not take --baseline")
+        };
         crate::cmd_eval::film(c, &o, dir, a.video_episodes, &a.video_format, a.json)?;
     }
     Ok(())
@@ -620,7 +771,14 @@ pub struct BenchLearnArgs {
 }
 
 pub fn run_bench_learn(a: BenchLearnArgs) -> Result<()> {
-    let mut c = haic_learn::bench::LearnBenchConfig { actor_in: a.actor_in, critic_in: a.critic_in, batch: a.batch, iters: a.iters, threads: a.threads, ..Default::default() };
+    let mut c = haic_learn::bench::LearnBenchConfig {
+        actor_in: a.actor_in,
+        critic_in: a.critic_in,
+        batch: a.batch,
+        iters: a.iters,
+        threads: a.threads,
+        ..Default::default()
+    };
     if let Some(t) = &a.task {
         let spec = haic_env::TaskSpec::builtin(t, &haic_env::spec::default_data_root())?;
         let d = spec.layout.policy.dim() + spec.layout.privileged.dim();

@@ -16,7 +16,11 @@ mod cmd_task;
 mod cmd_train;
 
 #[derive(Parser)]
-#[command(name = "haic", version, about = "HAIC: dynamics-aware whole-body control of a Unitree G1 (MuJoCo, PPO, deploy)")]
+#[command(
+    name = "haic",
+    version,
+    about = "HAIC: dynamics-aware whole-body control of a Unitree G1 (MuJoCo, PPO, deploy)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -82,11 +86,16 @@ fn main() -> Result<()> {
     let matches = Cli::command().get_matches();
     let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     match cli.command {
-        Command::Stand { seconds, out, json } => cmd_stand::run(seconds, &out, json).context("haic stand"),
+        Command::Stand { seconds, out, json } => {
+            cmd_stand::run(seconds, &out, json).context("haic stand")
+        }
         Command::Bench { what } => cmd_bench::run(what),
         Command::Task { what } => cmd_task::run(what),
         Command::Train(a) => {
-            let given = matches.subcommand_matches("train").map(cmd_train::given_flags).unwrap_or_default();
+            let given = matches
+                .subcommand_matches("train")
+                .map(cmd_train::given_flags)
+                .unwrap_or_default();
             cmd_train::run_train(*a, &given)
         }
         Command::Eval(a) => cmd_train::run_eval(a),

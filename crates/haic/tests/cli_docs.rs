@@ -50,7 +50,9 @@ fn subcommands(help_text: &str) -> Vec<String> {
             break;
         }
         // An entry is indented by two spaces; a description wrapped onto the next line by more.
-        let Some(rest) = line.strip_prefix("  ") else { continue };
+        let Some(rest) = line.strip_prefix("  ") else {
+            continue;
+        };
         if rest.starts_with(' ') {
             continue;
         }
@@ -71,7 +73,11 @@ fn sections(path: &[String], out: &mut String, toc: &mut Vec<(usize, String)>) {
         args.extend(path.iter().map(String::as_str));
         help(&args)
     };
-    let title = if path.is_empty() { "haic".to_string() } else { format!("haic {}", path.join(" ")) };
+    let title = if path.is_empty() {
+        "haic".to_string()
+    } else {
+        format!("haic {}", path.join(" "))
+    };
     let level = path.len().min(3);
     out.push_str(&format!("{} `{title}`\n\n", "#".repeat(level + 2)));
     out.push_str("```text\n");
@@ -116,7 +122,11 @@ fn generate() -> String {
          [tasks](tasks.md), [clips](clips.md), [performance](performance.md), [robot](robot.md).\n\n",
     );
     for (depth, title) in &toc {
-        doc.push_str(&format!("{}- [`{title}`](#{})\n", "  ".repeat(*depth), anchor(title)));
+        doc.push_str(&format!(
+            "{}- [`{title}`](#{})\n",
+            "  ".repeat(*depth),
+            anchor(title)
+        ));
     }
     doc.push('\n');
     doc.push_str(&body);
@@ -129,8 +139,13 @@ fn generate() -> String {
 #[test]
 fn docs_cli_md_is_the_cli_help() {
     let doc = generate();
-    assert!(doc.contains("### `haic train`") && doc.contains("### `haic motion check`"), "{doc}");
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(DOC);
+    assert!(
+        doc.contains("### `haic train`") && doc.contains("### `haic motion check`"),
+        "{doc}"
+    );
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(DOC);
     if std::env::var_os("HAIC_WRITE_DOCS").is_some() {
         std::fs::write(&path, &doc).expect("write docs/cli.md");
         eprintln!("wrote {}", path.display());
@@ -159,5 +174,8 @@ fn subcommands_are_read_from_the_commands_section() {
                 (wrapped)\n  write-default  Write it\n  help           Print this message\n\nOptions:\n  \
                 -h, --help  Print help";
     assert_eq!(subcommands(text), ["check", "write-default"]);
-    assert_eq!(anchor("haic motion write-default"), "haic-motion-write-default");
+    assert_eq!(
+        anchor("haic motion write-default"),
+        "haic-motion-write-default"
+    );
 }

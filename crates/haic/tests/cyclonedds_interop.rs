@@ -34,11 +34,19 @@ fn root() -> PathBuf {
 /// Builds `hg_peer`, or says why it cannot be built (the test then skips).
 fn peer() -> Result<PathBuf, String> {
     let out = root().join("target/cyclonedds-peer");
-    let r = Command::new("bash").arg(root().join("scripts/build-cyclonedds-peer.sh")).arg(&out).output().map_err(|e| format!("bash: {e}"))?;
+    let r = Command::new("bash")
+        .arg(root().join("scripts/build-cyclonedds-peer.sh"))
+        .arg(&out)
+        .output()
+        .map_err(|e| format!("bash: {e}"))?;
     match r.status.code() {
         Some(0) => Ok(out.join("hg_peer")),
         Some(3) => Err(String::from_utf8_lossy(&r.stderr).trim().to_string()),
-        _ => panic!("building hg_peer failed:\n{}\n{}", String::from_utf8_lossy(&r.stdout), String::from_utf8_lossy(&r.stderr)),
+        _ => panic!(
+            "building hg_peer failed:\n{}\n{}",
+            String::from_utf8_lossy(&r.stdout),
+            String::from_utf8_lossy(&r.stderr)
+        ),
     }
 }
 
@@ -66,7 +74,10 @@ impl Proc {
         let (tx, lines) = channel();
         let out = child.stdout.take().unwrap();
         let err = child.stderr.take().unwrap();
-        for r in [Box::new(out) as Box<dyn std::io::Read + Send>, Box::new(err)] {
+        for r in [
+            Box::new(out) as Box<dyn std::io::Read + Send>,
+            Box::new(err),
+        ] {
             let tx = tx.clone();
             std::thread::spawn(move || {
                 for l in BufReader::new(r).lines().map_while(Result::ok) {
@@ -77,12 +88,20 @@ impl Proc {
             });
         }
         let stdin = child.stdin.take();
-        Proc { name, child, stdin, lines, seen: Vec::new() }
+        Proc {
+            name,
+            child,
+            stdin,
+            lines,
+            seen: Vec::new(),
+        }
     }
 
     fn send(&mut self, line: &str) {
         let s = self.stdin.as_mut().expect("stdin open");
-        writeln!(s, "{line}").and_then(|_| s.flush()).unwrap_or_else(|e| panic!("{}: writing `{line}`: {e}", self.name));
+        writeln!(s, "{line}")
+            .and_then(|_| s.flush())
+            .unwrap_or_else(|e| panic!("{}: writing `{line}`: {e}", self.name));
     }
 
     /// The next output line containing `pat` (lines before it are kept in `seen`).
@@ -102,7 +121,11 @@ impl Proc {
                         return l;
                     }
                 }
-                Err(_) => panic!("{}: no line with any of {pats:?} within {WAIT:?}; output so far:\n{}", self.name, self.seen.join("\n")),
+                Err(_) => panic!(
+                    "{}: no line with any of {pats:?} within {WAIT:?}; output so far:\n{}",
+                    self.name,
+                    self.seen.join("\n")
+                ),
             }
         }
     }
@@ -115,7 +138,12 @@ impl Proc {
             if let Some(s) = self.child.try_wait().unwrap() {
                 break s;
             }
-            assert!(t0.elapsed() < WAIT, "{}: did not exit within {WAIT:?}:\n{}", self.name, self.seen.join("\n"));
+            assert!(
+                t0.elapsed() < WAIT,
+                "{}: did not exit within {WAIT:?}:\n{}",
+                self.name,
+                self.seen.join("\n")
+            );
             std::thread::sleep(Duration::from_millis(10));
         };
         while let Ok(l) = self.lines.recv_timeout(Duration::from_secs(2)) {
@@ -134,10 +162,14 @@ impl Drop for Proc {
 
 /// `key=value` fields of a line such as `REPORT cmds=3 last=damping`.
 fn field<'a>(line: &'a str, key: &str) -> &'a str {
-    line.split_whitespace().find_map(|w| w.strip_prefix(key).and_then(|r| r.strip_prefix('='))).unwrap_or_else(|| panic!("no `{key}=` in `{line}`"))
+    line.split_whitespace()
+        .find_map(|w| w.strip_prefix(key).and_then(|r| r.strip_prefix('=')))
+        .unwrap_or_else(|| panic!("no `{key}=` in `{line}`"))
 }
 fn num(line: &str, key: &str) -> f64 {
-    field(line, key).parse().unwrap_or_else(|e| panic!("`{key}` in `{line}`: {e}"))
+    field(line, key)
+        .parse()
+        .unwrap_or_else(|e| panic!("`{key}` in `{line}`: {e}"))
 }
 
 fn domain(offset: u32) -> String {
@@ -156,8 +188,12 @@ fn deploy_against_a_cyclonedds_robot() {
     let dir = std::env::temp_dir().join(format!("haic-cyclone-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let policy = dir.join("policy.haic");
-    let spec = haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
-    cmd_deploy::random_artifact(&spec, 1).unwrap().save(&policy).unwrap();
+    let spec =
+        haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
+    cmd_deploy::random_artifact(&spec, 1)
+        .unwrap()
+        .save(&policy)
+        .unwrap();
     let d = domain(0);
     let mut robot = Proc::spawn("hg_peer robot", Command::new(&peer).args(["robot", &d]));
     robot.wait_for("READY");
@@ -211,7 +247,10 @@ fn deploy_against_a_cyclonedds_robot() {
             dep.wait_for("mode Damping");
             eprintln!("stale state → Damping after {stale:.1} ms; bad-CRC states → Damping after {bad:.1} ms");
             for (what, ms) in [("stale", stale), ("bad CRC", bad)] {
-                assert!((100.0..250.0).contains(&ms), "{what}: Damping {ms} ms after the last valid state (timeout 100 ms)");
+                assert!(
+                    (100.0..250.0).contains(&ms),
+                    "{what}: Damping {ms} ms after the last valid state (timeout 100 ms)"
+                );
             }
             dep.send("r");
             dep.wait_for("mode ZeroTorque");
@@ -221,21 +260,49 @@ fn deploy_against_a_cyclonedds_robot() {
         if k % 2 == 0 {
             dep.send("q");
         } else {
-            let st = Command::new("kill").args(["-INT", &dep.child.id().to_string()]).status().unwrap();
+            let st = Command::new("kill")
+                .args(["-INT", &dep.child.id().to_string()])
+                .status()
+                .unwrap();
             assert!(st.success());
         }
         let (status, out) = dep.finish();
-        assert!(status.success(), "quit {k}: haic deploy failed:\n{}", out.join("\n"));
-        let stop = out.iter().find(|l| l.contains("deploy: stop:")).cloned().unwrap_or_default();
+        assert!(
+            status.success(),
+            "quit {k}: haic deploy failed:\n{}",
+            out.join("\n")
+        );
+        let stop = out
+            .iter()
+            .find(|l| l.contains("deploy: stop:"))
+            .cloned()
+            .unwrap_or_default();
         std::thread::sleep(Duration::from_millis(100));
         robot.send("report");
         let rep = robot.wait_for("REPORT");
-        eprintln!("quit {k:2} ({}): {rep} | {stop}", if k % 2 == 0 { "q" } else { "SIGINT" });
-        assert_eq!(field(&rep, "last"), "damping", "quit {k}: the robot's last command: {rep}");
+        eprintln!(
+            "quit {k:2} ({}): {rep} | {stop}",
+            if k % 2 == 0 { "q" } else { "SIGINT" }
+        );
+        assert_eq!(
+            field(&rep, "last"),
+            "damping",
+            "quit {k}: the robot's last command: {rep}"
+        );
         assert_eq!(num(&rep, "bad_crc"), 0.0, "quit {k}: {rep}");
-        assert_eq!(num(&rep, "bad_mm"), 0.0, "quit {k}: no command without the robot's mode_machine: {rep}");
-        assert!(num(&rep, "hold") > 10.0, "quit {k}: held with gains on before the quit: {rep}");
-        assert!(num(&rep, "damping") >= 20.0, "quit {k}: a stream of Damping: {rep}");
+        assert_eq!(
+            num(&rep, "bad_mm"),
+            0.0,
+            "quit {k}: no command without the robot's mode_machine: {rep}"
+        );
+        assert!(
+            num(&rep, "hold") > 10.0,
+            "quit {k}: held with gains on before the quit: {rep}"
+        );
+        assert!(
+            num(&rep, "damping") >= 20.0,
+            "quit {k}: a stream of Damping: {rep}"
+        );
         assert!(stop.contains("Damping commands over"), "quit {k}: {stop}");
     }
     robot.send("exit");
@@ -249,40 +316,82 @@ fn sim_bridge_against_a_cyclonedds_controller() {
     let peer = match peer() {
         Ok(p) => p,
         Err(why) => {
-            println!("SKIPPED sim_bridge_against_a_cyclonedds_controller: CycloneDDS unavailable: {why}");
+            println!(
+                "SKIPPED sim_bridge_against_a_cyclonedds_controller: CycloneDDS unavailable: {why}"
+            );
             return;
         }
     };
     let d = domain(1);
     let mut bridge = Proc::spawn(
         "haic sim-bridge",
-        Command::new(env!("CARGO_BIN_EXE_haic")).args(["sim-bridge", "--gantry", "--seconds", "6", "--domain", &d, "--interface", "lo"]),
+        Command::new(env!("CARGO_BIN_EXE_haic")).args([
+            "sim-bridge",
+            "--gantry",
+            "--seconds",
+            "6",
+            "--domain",
+            &d,
+            "--interface",
+            "lo",
+        ]),
     );
     bridge.wait_for("sim-bridge: G1");
-    let ctl = Proc::spawn("hg_peer controller", Command::new(&peer).args(["controller", &d, "4"]));
+    let ctl = Proc::spawn(
+        "hg_peer controller",
+        Command::new(&peer).args(["controller", &d, "4"]),
+    );
     let (status, out) = ctl.finish();
     assert!(status.success(), "{}", out.join("\n"));
-    let c = out.iter().find(|l| l.starts_with("CONTROLLER")).cloned().unwrap_or_else(|| panic!("{}", out.join("\n")));
+    let c = out
+        .iter()
+        .find(|l| l.starts_with("CONTROLLER"))
+        .cloned()
+        .unwrap_or_else(|| panic!("{}", out.join("\n")));
     let (bstatus, bout) = bridge.finish();
     assert!(bstatus.success(), "{}", bout.join("\n"));
-    let summary = bout.iter().find(|l| l.starts_with("sim-bridge:") && l.contains("commands accepted")).cloned().unwrap_or_default();
+    let summary = bout
+        .iter()
+        .find(|l| l.starts_with("sim-bridge:") && l.contains("commands accepted"))
+        .cloned()
+        .unwrap_or_default();
     eprintln!("{c}\n{summary}");
     let states = num(&c, "states");
     assert!(states > 500.0, "states received: {c}");
-    assert_eq!(num(&c, "crc_ok"), states, "every LowState CRC-valid by the SDK's algorithm: {c}");
+    assert_eq!(
+        num(&c, "crc_ok"),
+        states,
+        "every LowState CRC-valid by the SDK's algorithm: {c}"
+    );
     assert_eq!(num(&c, "mm5"), states, "mode_machine 5: {c}");
     // Every state is a new one: the bridge's tick (its simulated time in ms) strictly increases
     // over the states the controller took, and simulated time advanced while it listened.
     // The received rate (`rate_hz`) is printed, not asserted: it is a real-time figure of this
     // machine's load (and bounded by the controller's own 2 ms loop over a KEEP_LAST 1 reader);
     // a test that failed on a slow minute (224 Hz once against a 250 Hz bound) tested the VM.
-    assert_eq!(num(&c, "tick_back"), 0.0, "a state with a tick not after the previous one: {c}");
-    assert!(num(&c, "tick_span_ms") > 0.0, "simulated time did not advance: {c}");
+    assert_eq!(
+        num(&c, "tick_back"),
+        0.0,
+        "a state with a tick not after the previous one: {c}"
+    );
+    assert!(
+        num(&c, "tick_span_ms") > 0.0,
+        "simulated time did not advance: {c}"
+    );
     // "sim-bridge: S steps (P physics), A commands accepted (B bad CRC, 0 bad mode_pr), …"
-    let words: Vec<&str> = summary.split(|ch: char| !ch.is_ascii_digit()).filter(|w| !w.is_empty()).collect();
+    let words: Vec<&str> = summary
+        .split(|ch: char| !ch.is_ascii_digit())
+        .filter(|w| !w.is_empty())
+        .collect();
     let (accepted, bad_crc): (f64, f64) = (words[2].parse().unwrap(), words[3].parse().unwrap());
     let (valid, bad) = (num(&c, "sent_valid"), num(&c, "sent_bad"));
-    assert!(accepted > 0.5 * valid && accepted <= valid, "bridge accepted {accepted} of {valid} valid commands: {summary}");
-    assert!(bad_crc > 0.5 * bad && bad_crc <= bad, "bridge rejected {bad_crc} of {bad} bad-CRC commands: {summary}");
+    assert!(
+        accepted > 0.5 * valid && accepted <= valid,
+        "bridge accepted {accepted} of {valid} valid commands: {summary}"
+    );
+    assert!(
+        bad_crc > 0.5 * bad && bad_crc <= bad,
+        "bridge rejected {bad_crc} of {bad} bad-CRC commands: {summary}"
+    );
     assert!(summary.contains(" 0 MuJoCo instabilities"), "{summary}");
 }

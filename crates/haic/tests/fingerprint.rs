@@ -20,10 +20,27 @@ use std::path::Path;
 use std::process::Command;
 
 /// What each recorded number covers, in order.
-const PARTS: [&str; 6] = ["teacher", "stage 1", "stage 2", "export + sim2sim", "onnx bytes", "push_cart teacher"];
+const PARTS: [&str; 6] = [
+    "teacher",
+    "stage 1",
+    "stage 2",
+    "export + sim2sim",
+    "onnx bytes",
+    "push_cart teacher",
+];
 
 /// Recorded fingerprints `(simd level, one per PARTS)`.
-const RECORDED: &[(&str, [u64; 6])] = &[("Avx2", [0xa03d3a0d30054b33, 0x369280ae663363ea, 0xe71f47d48ff46e78, 0xa6b8ea138381731b, 0x880aa5477cc1db7b, 0xdb60e6c1476b0932])];
+const RECORDED: &[(&str, [u64; 6])] = &[(
+    "Avx2",
+    [
+        0xa03d3a0d30054b33,
+        0x369280ae663363ea,
+        0xe71f47d48ff46e78,
+        0xa6b8ea138381731b,
+        0x880aa5477cc1db7b,
+        0xdb60e6c1476b0932,
+    ],
+)];
 
 fn haic() -> Command {
     Command::new(env!("CARGO_BIN_EXE_haic"))
@@ -42,7 +59,12 @@ impl Fnv {
 
 fn run(args: &[&str]) -> Vec<u8> {
     let o = haic().args(args).output().expect("haic runs");
-    assert!(o.status.success(), "haic {}: {}", args.join(" "), String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "haic {}: {}",
+        args.join(" "),
+        String::from_utf8_lossy(&o.stderr)
+    );
     o.stdout
 }
 
@@ -82,10 +104,31 @@ fn stage_fingerprint(dir: &Path) -> u64 {
             }
         }
     }
-    let o = haic().args(["eval", "--episodes", "3", "--seed", "5", "--json", "--checkpoint"]).arg(dir).output().unwrap();
+    let o = haic()
+        .args([
+            "eval",
+            "--episodes",
+            "3",
+            "--seed",
+            "5",
+            "--json",
+            "--checkpoint",
+        ])
+        .arg(dir)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    for key in ["success_rate", "mean_episode_length", "mean_return", "metrics", "endings", "per_episode", "world_model", "world_model_objects"] {
+    for key in [
+        "success_rate",
+        "mean_episode_length",
+        "mean_return",
+        "metrics",
+        "endings",
+        "per_episode",
+        "world_model",
+        "world_model_objects",
+    ] {
         // serde_json prints a map's keys in a fixed order and floats by the shortest
         // representation that reads back to the same bits.
         h.text(key);
@@ -104,39 +147,121 @@ fn stage_fingerprint(dir: &Path) -> u64 {
 /// or `HAIC_DATA`; else 0).
 fn pipeline(root: &Path) -> [u64; 6] {
     let _ = std::fs::remove_dir_all(root);
-    let (t, s1, s2) = (root.join("teacher"), root.join("stage1"), root.join("stage2"));
+    let (t, s1, s2) = (
+        root.join("teacher"),
+        root.join("stage1"),
+        root.join("stage2"),
+    );
     let p = |d: &Path| d.to_str().unwrap().to_string();
-    let common = ["--task", "default", "--envs", "4", "--threads", "1", "--mini-batches", "2", "--seed", "11", "--eval-every", "2", "--eval-episodes", "2"];
-    let mut a = vec!["train", "--stage", "teacher", "--priv-encoder", "on", "--iterations", "4"];
+    let common = [
+        "--task",
+        "default",
+        "--envs",
+        "4",
+        "--threads",
+        "1",
+        "--mini-batches",
+        "2",
+        "--seed",
+        "11",
+        "--eval-every",
+        "2",
+        "--eval-episodes",
+        "2",
+    ];
+    let mut a = vec![
+        "train",
+        "--stage",
+        "teacher",
+        "--priv-encoder",
+        "on",
+        "--iterations",
+        "4",
+    ];
     a.extend(common);
     let tp = p(&t);
     a.extend(["--out", &tp]);
     run(&a);
-    let mut a = vec!["train", "--stage", "distill", "--iterations", "7", "--teacher", &tp];
+    let mut a = vec![
+        "train",
+        "--stage",
+        "distill",
+        "--iterations",
+        "7",
+        "--teacher",
+        &tp,
+    ];
     a.extend(common);
     let s1p = p(&s1);
     a.extend(["--out", &s1p]);
     run(&a);
-    let mut a = vec!["train", "--stage", "finetune", "--iterations", "9", "--from", &s1p];
+    let mut a = vec![
+        "train",
+        "--stage",
+        "finetune",
+        "--iterations",
+        "9",
+        "--from",
+        &s1p,
+    ];
     a.extend(common);
     let s2p = p(&s2);
     a.extend(["--out", &s2p]);
     run(&a);
     let e = root.join("export");
-    run(&["export", "--checkpoint", &s2p, "--out", &p(&e.join("student.onnx"))]);
+    run(&[
+        "export",
+        "--checkpoint",
+        &s2p,
+        "--out",
+        &p(&e.join("student.onnx")),
+    ]);
     let mut h = Fnv(0xcbf2_9ce4_8422_2325);
-    for f in ["student.haic", "student.json", "student.reference.npy", "student.reference_static.npy"] {
+    for f in [
+        "student.haic",
+        "student.json",
+        "student.reference.npy",
+        "student.reference_static.npy",
+    ] {
         h.text(f);
-        h.text(&format!("{:016x}", fnv_bytes(&std::fs::read(e.join(f)).unwrap())));
+        h.text(&format!(
+            "{:016x}",
+            fnv_bytes(&std::fs::read(e.join(f)).unwrap())
+        ));
     }
-    let out = run(&["sim2sim", "--policy", &p(&e.join("student.haic")), "--task", "default", "--episodes", "2", "--max-steps", "60", "--json"]);
+    let out = run(&[
+        "sim2sim",
+        "--policy",
+        &p(&e.join("student.haic")),
+        "--task",
+        "default",
+        "--episodes",
+        "2",
+        "--max-steps",
+        "60",
+        "--json",
+    ]);
     let mut v: serde_json::Value = serde_json::from_slice(&out).unwrap();
     without_paths(&mut v);
     h.text(&v.to_string());
     let onnx = fnv_bytes(&std::fs::read(e.join("student.onnx")).unwrap());
-    let cart = if haic_env::spec::default_data_root().join("haic-motions").is_dir() {
+    let cart = if haic_env::spec::default_data_root()
+        .join("haic-motions")
+        .is_dir()
+    {
         let c = root.join("push_cart");
-        let mut a = vec!["train", "--task", "push_cart", "--grip-ff", "10", "--priv-encoder", "on", "--iterations", "2", "--out"];
+        let mut a = vec![
+            "train",
+            "--task",
+            "push_cart",
+            "--grip-ff",
+            "10",
+            "--priv-encoder",
+            "on",
+            "--iterations",
+            "2",
+            "--out",
+        ];
         let cp = p(&c);
         a.push(&cp);
         a.extend(&common[2..]);
@@ -145,7 +270,14 @@ fn pipeline(root: &Path) -> [u64; 6] {
     } else {
         0
     };
-    let f = [stage_fingerprint(&t), stage_fingerprint(&s1), stage_fingerprint(&s2), h.0, onnx, cart];
+    let f = [
+        stage_fingerprint(&t),
+        stage_fingerprint(&s1),
+        stage_fingerprint(&s2),
+        h.0,
+        onnx,
+        cart,
+    ];
     std::fs::remove_dir_all(root).ok();
     f
 }

@@ -13,7 +13,10 @@ fn haic() -> Command {
 }
 
 fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("haic_motion_import_cli_{tag}_{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!(
+        "haic_motion_import_cli_{tag}_{}",
+        std::process::id()
+    ));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
@@ -32,13 +35,20 @@ fn run_ok(cmd: &mut Command) -> Output {
 
 fn json_of(out: &Output) -> serde_json::Value {
     let text = String::from_utf8_lossy(&out.stdout);
-    let line = text.lines().rev().find(|l| l.starts_with('{')).expect("a JSON line");
+    let line = text
+        .lines()
+        .rev()
+        .find(|l| l.starts_with('{'))
+        .expect("a JSON line");
     serde_json::from_str(line).unwrap()
 }
 
 /// The default clip sampled at `fps`, as a LAFAN1 CSV.
 fn write_csv(path: &Path, fps: f64) {
-    let clip = haic_sim::default_clip::generate().unwrap().resample(fps).unwrap();
+    let clip = haic_sim::default_clip::generate()
+        .unwrap()
+        .resample(fps)
+        .unwrap();
     let mut text = String::new();
     for t in 0..clip.num_frames() {
         let f = RobotFrame {
@@ -59,17 +69,39 @@ fn csvs_at_30_and_120_fps_become_tasks_that_train_and_evaluate() {
         let csv = dir.join(format!("walk_{fps}.csv"));
         write_csv(&csv, fps as f64);
         let clip = dir.join(format!("clip_{fps}"));
-        let out = run_ok(haic().args(["motion", "import", "--from", "lafan1-csv"]).arg(&csv).arg("--out").arg(&clip).args(["--fps", &fps.to_string()]));
+        let out = run_ok(
+            haic()
+                .args(["motion", "import", "--from", "lafan1-csv"])
+                .arg(&csv)
+                .arg("--out")
+                .arg(&clip)
+                .args(["--fps", &fps.to_string()]),
+        );
         let text = String::from_utf8_lossy(&out.stdout);
-        assert!(text.contains(&format!("{source_frames} frames at {fps} fps")) && text.contains("299 frames"), "{text}");
-        let meta: serde_json::Value = serde_json::from_slice(&std::fs::read(clip.join("meta.json")).unwrap()).unwrap();
+        assert!(
+            text.contains(&format!("{source_frames} frames at {fps} fps"))
+                && text.contains("299 frames"),
+            "{text}"
+        );
+        let meta: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(clip.join("meta.json")).unwrap()).unwrap();
         assert_eq!(meta["fps"], fps as f64);
         assert_eq!(meta["imported_from"]["format"], "lafan1-csv");
         // An existing clip is kept unless --force.
-        let again = haic().args(["motion", "import", "--from", "lafan1-csv"]).arg(&csv).arg("--out").arg(&clip).output().unwrap();
-        assert!(!again.status.success() && String::from_utf8_lossy(&again.stderr).contains("--force"));
+        let again = haic()
+            .args(["motion", "import", "--from", "lafan1-csv"])
+            .arg(&csv)
+            .arg("--out")
+            .arg(&clip)
+            .output()
+            .unwrap();
+        assert!(
+            !again.status.success() && String::from_utf8_lossy(&again.stderr).contains("--force")
+        );
 
-        let check = json_of(&run_ok(haic().args(["motion", "check"]).arg(&clip).arg("--json")));
+        let check = json_of(&run_ok(
+            haic().args(["motion", "check"]).arg(&clip).arg("--json"),
+        ));
         assert_eq!(check["fps"], 50.0, "{check}");
         assert_eq!(check["source_fps"], fps as f64, "{check}");
         assert_eq!(check["source_frames"], source_frames, "{check}");
@@ -78,20 +110,51 @@ fn csvs_at_30_and_120_fps_become_tasks_that_train_and_evaluate() {
         assert_eq!(check["passed"], true, "{check}");
 
         let task = dir.join(format!("walk_{fps}.toml"));
-        let out = run_ok(haic().args(["task", "new", "--clip"]).arg(&clip).arg("--out").arg(&task));
+        let out = run_ok(
+            haic()
+                .args(["task", "new", "--clip"])
+                .arg(&clip)
+                .arg("--out")
+                .arg(&task),
+        );
         let summary = String::from_utf8_lossy(&out.stdout);
-        assert!(summary.contains("resampled to 50 fps") && summary.contains("objects none"), "{summary}");
+        assert!(
+            summary.contains("resampled to 50 fps") && summary.contains("objects none"),
+            "{summary}"
+        );
         let run = dir.join(format!("run_{fps}"));
         let out = run_ok(
             haic()
                 .args(["train", "--task"])
                 .arg(&task)
-                .args(["--envs", "2", "--threads", "1", "--iterations", "1", "--mini-batches", "1", "--eval-every", "0", "--out"])
+                .args([
+                    "--envs",
+                    "2",
+                    "--threads",
+                    "1",
+                    "--iterations",
+                    "1",
+                    "--mini-batches",
+                    "1",
+                    "--eval-every",
+                    "0",
+                    "--out",
+                ])
                 .arg(&run),
         );
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.contains(&format!("clip resampled from {fps} fps ({source_frames} frames) to 50 fps (299 frames)")), "{err}");
-        run_ok(haic().args(["eval", "--checkpoint"]).arg(&run).args(["--episodes", "1"]));
+        assert!(
+            err.contains(&format!(
+                "clip resampled from {fps} fps ({source_frames} frames) to 50 fps (299 frames)"
+            )),
+            "{err}"
+        );
+        run_ok(
+            haic()
+                .args(["eval", "--checkpoint"])
+                .arg(&run)
+                .args(["--episodes", "1"]),
+        );
     }
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -113,30 +176,69 @@ fn bad_csvs_and_rates_are_refused_naming_file_line_and_field() {
     let import = |name: &str, body: &str, extra: &[&str]| {
         let f = dir.join(name);
         std::fs::write(&f, body).unwrap();
-        let out = haic().args(["motion", "import", "--from", "lafan1-csv"]).arg(&f).arg("--out").arg(dir.join("out")).args(extra).output().unwrap();
+        let out = haic()
+            .args(["motion", "import", "--from", "lafan1-csv"])
+            .arg(&f)
+            .arg("--out")
+            .arg(dir.join("out"))
+            .args(extra)
+            .output()
+            .unwrap();
         assert!(!out.status.success(), "{name} was accepted");
         String::from_utf8_lossy(&out.stderr).into_owned()
     };
     let mut cols = lines.clone();
     cols[4].push_str(",0.5");
     let e = import("cols.csv", &cols.join("\n"), &[]);
-    assert!(e.contains("cols.csv") && e.contains("line 5, columns") && e.contains("37 columns"), "{e}");
+    assert!(
+        e.contains("cols.csv") && e.contains("line 5, columns") && e.contains("37 columns"),
+        "{e}"
+    );
     let e = import("num.csv", &with_cell(6, 10, "1.2.3"), &[]);
-    assert!(e.contains("num.csv") && e.contains("line 7, column 11 (left_knee_joint)") && e.contains("`1.2.3`"), "{e}");
+    assert!(
+        e.contains("num.csv")
+            && e.contains("line 7, column 11 (left_knee_joint)")
+            && e.contains("`1.2.3`"),
+        "{e}"
+    );
     let e = import("quat.csv", &with_cell(6, 6, "2.0"), &[]);
-    assert!(e.contains("quat.csv") && e.contains("line 7, columns 4-7") && e.contains("unit quaternion"), "{e}");
+    assert!(
+        e.contains("quat.csv")
+            && e.contains("line 7, columns 4-7")
+            && e.contains("unit quaternion"),
+        "{e}"
+    );
     // A rate at which 180 frames last less than one control step.
     let e = import("fast.csv", &text, &["--fps", "1e6"]);
-    assert!(e.contains("field `fps`") && e.contains("(0.000895, 8950]"), "{e}");
+    assert!(
+        e.contains("field `fps`") && e.contains("(0.000895, 8950]"),
+        "{e}"
+    );
     // `motion check` refuses such a clip folder the same way.
     let clip = dir.join("clip");
-    run_ok(haic().args(["motion", "import", "--from", "lafan1-csv"]).arg(&csv).arg("--out").arg(&clip));
+    run_ok(
+        haic()
+            .args(["motion", "import", "--from", "lafan1-csv"])
+            .arg(&csv)
+            .arg("--out")
+            .arg(&clip),
+    );
     let meta = clip.join("meta.json");
     let mut m: serde_json::Value = serde_json::from_slice(&std::fs::read(&meta).unwrap()).unwrap();
     m["fps"] = serde_json::json!(1e5);
     std::fs::write(&meta, m.to_string()).unwrap();
-    let out = haic().args(["motion", "check"]).arg(&clip).output().unwrap();
+    let out = haic()
+        .args(["motion", "check"])
+        .arg(&clip)
+        .output()
+        .unwrap();
     let e = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && e.contains("meta.json") && e.contains("field `fps`") && e.contains("(0.000895, 8950]"), "{e}");
+    assert!(
+        !out.status.success()
+            && e.contains("meta.json")
+            && e.contains("field `fps`")
+            && e.contains("(0.000895, 8950]"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -30,10 +30,30 @@ fn num(v: &Value, key: &str, file: &Path) -> f64 {
 /// The cells a row shows for one evaluation: iteration, SR, mean length, endings, E_mpbpe and
 /// E_mpope (mean ± std, mm), in the README's column order.
 fn cells_of(json: &Value, file: &Path) -> Vec<String> {
-    assert_eq!(json["schema"], "haic.eval/2", "{}: not the table protocol's schema", file.display());
-    assert_eq!(json["physics"], "randomized", "{}: the table protocol is randomized", file.display());
-    assert_eq!(json["episodes"], 64, "{}: the table protocol runs 64 episodes", file.display());
-    assert_eq!(json["start_frame"], 0, "{}: episodes start at frame 0", file.display());
+    assert_eq!(
+        json["schema"],
+        "haic.eval/2",
+        "{}: not the table protocol's schema",
+        file.display()
+    );
+    assert_eq!(
+        json["physics"],
+        "randomized",
+        "{}: the table protocol is randomized",
+        file.display()
+    );
+    assert_eq!(
+        json["episodes"],
+        64,
+        "{}: the table protocol runs 64 episodes",
+        file.display()
+    );
+    assert_eq!(
+        json["start_frame"],
+        0,
+        "{}: episodes start at frame 0",
+        file.display()
+    );
     let iteration = json["iteration"].as_u64().expect("iteration");
     let mut endings: Vec<(String, u64)> = json["endings"]
         .as_object()
@@ -49,7 +69,11 @@ fn cells_of(json: &Value, file: &Path) -> Vec<String> {
         format!("{:.1} ± {:.1}", num(m, "mean", file), num(m, "std", file))
     };
     vec![
-        if iteration == 0 { "–".to_string() } else { iteration.to_string() },
+        if iteration == 0 {
+            "–".to_string()
+        } else {
+            iteration.to_string()
+        },
         format!("{:.0} %", 100.0 * num(json, "success_rate", file)),
         format!("{:.1}", num(json, "mean_episode_length", file)),
         endings.join(", "),
@@ -62,9 +86,14 @@ fn cells_of(json: &Value, file: &Path) -> Vec<String> {
 fn the_readme_results_table_is_its_json_files() {
     let readme_path = root().join("README.md");
     let readme = std::fs::read_to_string(&readme_path).expect("README.md");
-    let begin = readme.find(BEGIN).expect("README.md has a results table marker");
+    let begin = readme
+        .find(BEGIN)
+        .expect("README.md has a results table marker");
     let body_start = begin + readme[begin..].find('\n').expect("marker line") + 1;
-    let body_end = body_start + readme[body_start..].find(END).expect("the table's end marker");
+    let body_end = body_start
+        + readme[body_start..]
+            .find(END)
+            .expect("the table's end marker");
     let mut rows = 0;
     let mut out = Vec::new();
     let mut mismatches = Vec::new();
@@ -85,11 +114,22 @@ fn the_readme_results_table_is_its_json_files() {
         let want = cells_of(&json, &file);
         let have: Vec<String> = cells[2..8].iter().map(|c| c.trim().to_string()).collect();
         if have != want {
-            mismatches.push(format!("{}\n  README: {have:?}\n  {target}: {want:?}", cells[1].trim()));
+            mismatches.push(format!(
+                "{}\n  README: {have:?}\n  {target}: {want:?}",
+                cells[1].trim()
+            ));
         }
-        out.push(format!("| {} | {} | {} |", cells[1].trim(), want.join(" | "), cells[8].trim()));
+        out.push(format!(
+            "| {} | {} | {} |",
+            cells[1].trim(),
+            want.join(" | "),
+            cells[8].trim()
+        ));
     }
-    assert!(rows >= 4, "the results table has {rows} rows naming a JSON file");
+    assert!(
+        rows >= 4,
+        "the results table has {rows} rows naming a JSON file"
+    );
     if mismatches.is_empty() {
         return;
     }
@@ -98,7 +138,10 @@ fn the_readme_results_table_is_its_json_files() {
         table.push('\n');
         let new = format!("{}{}{}", &readme[..body_start], table, &readme[body_end..]);
         std::fs::write(&readme_path, new).expect("write README.md");
-        eprintln!("rewrote {} row(s) of README.md's results table", mismatches.len());
+        eprintln!(
+            "rewrote {} row(s) of README.md's results table",
+            mismatches.len()
+        );
         return;
     }
     panic!(

@@ -14,7 +14,11 @@ fn haic(args: &[&str], env: &[(&str, &str)]) -> Output {
 }
 
 fn text(o: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
 }
 
 fn run_dir() -> PathBuf {
@@ -27,7 +31,22 @@ fn run_dir() -> PathBuf {
 fn train(d: &Path) -> String {
     let run = d.join("run");
     let r = run.to_str().unwrap();
-    let o = haic(&["train", "--task", "default", "--stage", "teacher", "--envs", "2", "--iterations", "1", "--out", r], &[]);
+    let o = haic(
+        &[
+            "train",
+            "--task",
+            "default",
+            "--stage",
+            "teacher",
+            "--envs",
+            "2",
+            "--iterations",
+            "1",
+            "--out",
+            r,
+        ],
+        &[],
+    );
     assert!(o.status.success(), "{}", text(&o));
     r.to_string()
 }
@@ -40,15 +59,48 @@ fn render_without_a_gl_stack_names_the_packages_and_the_commands_write_their_fil
     let out = out.to_str().unwrap();
     // EGL with no vendor and no drivers stands for a machine without Mesa's EGL stack.
     let o = haic(
-        &["render", "--checkpoint", &run, "--seconds", "0.1", "--width", "64", "--height", "48", "--out", out],
-        &[("__EGL_VENDOR_LIBRARY_DIRS", "/nonexistent"), ("LIBGL_DRIVERS_PATH", "/nonexistent")],
+        &[
+            "render",
+            "--checkpoint",
+            &run,
+            "--seconds",
+            "0.1",
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--out",
+            out,
+        ],
+        &[
+            ("__EGL_VENDOR_LIBRARY_DIRS", "/nonexistent"),
+            ("LIBGL_DRIVERS_PATH", "/nonexistent"),
+        ],
     );
     assert!(!o.status.success());
     let t = text(&o);
-    assert!(t.contains("libegl1 libegl-mesa0 libgl1-mesa-dri") && t.contains("EGL"), "{t}");
+    assert!(
+        t.contains("libegl1 libegl-mesa0 libgl1-mesa-dri") && t.contains("EGL"),
+        "{t}"
+    );
     assert!(!t.contains("MuJoCo Error"), "{t}");
 
-    let o = haic(&["render", "--checkpoint", &run, "--seconds", "0.1", "--width", "64", "--height", "48", "--out", out], &[]);
+    let o = haic(
+        &[
+            "render",
+            "--checkpoint",
+            &run,
+            "--seconds",
+            "0.1",
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--out",
+            out,
+        ],
+        &[],
+    );
     let t = text(&o);
     if t.contains("cannot open an offscreen OpenGL context") {
         eprintln!("render part skipped: {t}");
@@ -57,7 +109,19 @@ fn render_without_a_gl_stack_names_the_packages_and_the_commands_write_their_fil
         assert!(t.contains("encoder gif") && Path::new(out).is_file(), "{t}");
         let vids = d.join("videos");
         let o = haic(
-            &["eval", "--checkpoint", &run, "--episodes", "1", "--video", vids.to_str().unwrap(), "--video-episodes", "1", "--video-format", "gif"],
+            &[
+                "eval",
+                "--checkpoint",
+                &run,
+                "--episodes",
+                "1",
+                "--video",
+                vids.to_str().unwrap(),
+                "--video-episodes",
+                "1",
+                "--video-format",
+                "gif",
+            ],
             &[],
         );
         assert!(o.status.success(), "{}", text(&o));
@@ -66,14 +130,43 @@ fn render_without_a_gl_stack_names_the_packages_and_the_commands_write_their_fil
 
     let rob = d.join("rob");
     let o = haic(
-        &["robustness", "--checkpoint", &run, "--axis", "push_force", "--values", "0,0.5", "--episodes", "1", "--out", rob.to_str().unwrap()],
+        &[
+            "robustness",
+            "--checkpoint",
+            &run,
+            "--axis",
+            "push_force",
+            "--values",
+            "0,0.5",
+            "--episodes",
+            "1",
+            "--out",
+            rob.to_str().unwrap(),
+        ],
         &[],
     );
     assert!(o.status.success(), "{}", text(&o));
     let csv = std::fs::read_to_string(rob.join("robustness.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
     assert!(rob.join("robustness.png").is_file());
-    let o = haic(&["robustness", "--checkpoint", &run, "--axis", "gravity", "--values", "1", "--out", rob.to_str().unwrap()], &[]);
-    assert!(!o.status.success() && text(&o).contains("object_scale"), "{}", text(&o));
+    let o = haic(
+        &[
+            "robustness",
+            "--checkpoint",
+            &run,
+            "--axis",
+            "gravity",
+            "--values",
+            "1",
+            "--out",
+            rob.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(
+        !o.status.success() && text(&o).contains("object_scale"),
+        "{}",
+        text(&o)
+    );
     std::fs::remove_dir_all(d).ok();
 }

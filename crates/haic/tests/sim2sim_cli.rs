@@ -12,14 +12,40 @@ fn haic() -> Command {
 fn export_artifact(dir: &Path) -> PathBuf {
     let run = dir.join("run");
     let st = haic()
-        .args(["train", "--task", "default", "--envs", "4", "--threads", "1", "--iterations", "1", "--mini-batches", "2"])
-        .args(["--actor-obs", "policy", "--residual", "off", "--seed", "5", "--out"])
+        .args([
+            "train",
+            "--task",
+            "default",
+            "--envs",
+            "4",
+            "--threads",
+            "1",
+            "--iterations",
+            "1",
+            "--mini-batches",
+            "2",
+        ])
+        .args([
+            "--actor-obs",
+            "policy",
+            "--residual",
+            "off",
+            "--seed",
+            "5",
+            "--out",
+        ])
         .arg(&run)
         .status()
         .unwrap();
     assert!(st.success(), "train");
     let onnx = dir.join("export/policy.onnx");
-    let st = haic().args(["export", "--checkpoint"]).arg(&run).arg("--out").arg(&onnx).status().unwrap();
+    let st = haic()
+        .args(["export", "--checkpoint"])
+        .arg(&run)
+        .arg("--out")
+        .arg(&onnx)
+        .status()
+        .unwrap();
     assert!(st.success(), "export");
     dir.join("export/policy.haic")
 }
@@ -28,10 +54,22 @@ fn sim2sim_json(policy: &Path) -> serde_json::Value {
     let out = haic()
         .args(["sim2sim", "--policy"])
         .arg(policy)
-        .args(["--task", "default", "--episodes", "1", "--max-steps", "100", "--json"])
+        .args([
+            "--task",
+            "default",
+            "--episodes",
+            "1",
+            "--max-steps",
+            "100",
+            "--json",
+        ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "sim2sim: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "sim2sim: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
@@ -48,9 +86,17 @@ fn sim2sim_runs_an_exported_artifact_repeatably_and_refuses_another_task() {
         let len = r["mean_episode_length"].as_f64().unwrap();
         assert!((1.0..=100.0).contains(&len), "{row}: length {len}");
         assert!(r["mean_return"].as_f64().unwrap().is_finite(), "{row}");
-        let e = r["metrics"]["E_mpbpe"]["mean"].as_f64().expect("E_mpbpe defined");
+        let e = r["metrics"]["E_mpbpe"]["mean"]
+            .as_f64()
+            .expect("E_mpbpe defined");
         assert!(e.is_finite() && e >= 0.0, "{row}: E_mpbpe {e}");
-        assert!(r["metrics"]["E_mpjpe"]["mean"].as_f64().unwrap().is_finite(), "{row}");
+        assert!(
+            r["metrics"]["E_mpjpe"]["mean"]
+                .as_f64()
+                .unwrap()
+                .is_finite(),
+            "{row}"
+        );
     }
     assert!(a["gap"]["E_mpbpe"].as_f64().unwrap().is_finite());
     // 8 physics steps per 2 ms, 10 bridge steps per control step.
@@ -66,23 +112,48 @@ fn sim2sim_runs_an_exported_artifact_repeatably_and_refuses_another_task() {
     let out = haic()
         .args(["sim2sim", "--policy"])
         .arg(&policy)
-        .args(["--task", "default", "--episodes", "1", "--json", "--checkpoint"])
+        .args([
+            "--task",
+            "default",
+            "--episodes",
+            "1",
+            "--json",
+            "--checkpoint",
+        ])
         .arg(dir.join("run"))
         .output()
         .unwrap();
-    assert!(out.status.success(), "sim2sim --checkpoint: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "sim2sim --checkpoint: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let c: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let (ck, tr) = (&c["checkpoint_eval"], &c["training_sim"]);
     assert_eq!(ck["mean_episode_length"], tr["mean_episode_length"]);
     for m in ["E_mpbpe", "E_mpjpe", "E_mpope"] {
-        let (x, y) = (ck["metrics"][m]["mean"].as_f64().unwrap(), tr["metrics"][m]["mean"].as_f64().unwrap());
-        assert!((x - y).abs() <= 1e-4 * x.abs().max(1.0), "{m}: checkpoint {x} vs artifact {y}");
+        let (x, y) = (
+            ck["metrics"][m]["mean"].as_f64().unwrap(),
+            tr["metrics"][m]["mean"].as_f64().unwrap(),
+        );
+        assert!(
+            (x - y).abs() <= 1e-4 * x.abs().max(1.0),
+            "{m}: checkpoint {x} vs artifact {y}"
+        );
     }
 
     // Another task: refused, naming both.
-    let out = haic().args(["sim2sim", "--policy"]).arg(&policy).args(["--task", "box_1", "--episodes", "1"]).output().unwrap();
+    let out = haic()
+        .args(["sim2sim", "--policy"])
+        .arg(&policy)
+        .args(["--task", "box_1", "--episodes", "1"])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("exported for task `default`, not `box_1`"), "{err}");
+    assert!(
+        err.contains("exported for task `default`, not `box_1`"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -22,7 +22,11 @@ fn temp_dir(tag: &str) -> PathBuf {
 }
 
 fn text(o: &Output) -> String {
-    format!("{}\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+    format!(
+        "{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
 }
 
 fn run_ok(cmd: &mut Command) -> Output {
@@ -33,7 +37,13 @@ fn run_ok(cmd: &mut Command) -> Output {
 
 fn json_of(out: &Output) -> serde_json::Value {
     let t = String::from_utf8_lossy(&out.stdout);
-    serde_json::from_str(t.lines().rev().find(|l| l.starts_with('{')).expect("a JSON line")).unwrap()
+    serde_json::from_str(
+        t.lines()
+            .rev()
+            .find(|l| l.starts_with('{'))
+            .expect("a JSON line"),
+    )
+    .unwrap()
 }
 
 /// A door: fixed frame post, leaf on a vertical hinge (the file in MJCF's default degrees).
@@ -50,7 +60,12 @@ const DOOR: &str = r#"<mujoco model="door">
 </mujoco>
 "#;
 
-const CORNERS: [(&str, f64, f64); 4] = [("fl", 0.2, 0.2), ("fr", 0.2, -0.2), ("rl", -0.2, 0.2), ("rr", -0.2, -0.2)];
+const CORNERS: [(&str, f64, f64); 4] = [
+    ("fl", 0.2, 0.2),
+    ("fr", 0.2, -0.2),
+    ("rl", -0.2, 0.2),
+    ("rr", -0.2, -0.2),
+];
 const WHEEL_R: f64 = 0.03;
 
 /// A chair on four casters (swivel + wheel), free root, frame at the ground.
@@ -91,7 +106,11 @@ type Angle = Box<dyn Fn(f64) -> f64>;
 /// The default clip's robot (forward kinematics of our G1) with `objects` (name, position at
 /// time s; orientation fixed) in place of its box and platform, object joints (name, angle at s),
 /// velocities by central differences, no object contact labels.
-fn clip_with(objects: &[(&str, Pose)], joints: &[(String, Angle)], points: Option<ObjectPoints>) -> MotionClip {
+fn clip_with(
+    objects: &[(&str, Pose)],
+    joints: &[(String, Angle)],
+    points: Option<ObjectPoints>,
+) -> MotionClip {
     let p = haic_sim::default_clip::generate().unwrap().into_parts();
     let (t_n, b_old, fps) = (p.num_frames, p.body_names.len(), p.fps);
     let s = |t: usize| t as f64 / fps;
@@ -144,7 +163,11 @@ fn clip_with(objects: &[(&str, Pose)], joints: &[(String, Angle)], points: Optio
 
 /// The door clip: frame at (1.2, −0.45, 0), the hinge opening 0 → 0.6 rad over the 6 s.
 fn door_clip(joint_name: &str) -> MotionClip {
-    clip_with(&[("door", Box::new(|_| [1.2, -0.45, 0.0]))], &[(joint_name.to_string(), Box::new(|s| 0.6 * s / 6.0))], None)
+    clip_with(
+        &[("door", Box::new(|_| [1.2, -0.45, 0.0]))],
+        &[(joint_name.to_string(), Box::new(|s| 0.6 * s / 6.0))],
+        None,
+    )
 }
 
 /// The chair clip: rolled 0.3 m along +x over the 6 s, wheels turning with it, casters straight.
@@ -154,21 +177,41 @@ fn chair_clip() -> MotionClip {
         joints.push((format!("swivel_{c}"), Box::new(|_| 0.0)));
         joints.push((format!("wheel_{c}"), Box::new(|s| 0.05 * s / WHEEL_R)));
     }
-    clip_with(&[("chair", Box::new(|s| [1.3 + 0.05 * s, 0.0, 0.0]))], &joints, None)
+    clip_with(
+        &[("chair", Box::new(|s| [1.3 + 0.05 * s, 0.0, 0.0]))],
+        &joints,
+        None,
+    )
 }
 
 /// `task new` → `task check` → two training iterations, run from another folder than the file's.
 fn check_and_train(dir: &Path, task: &Path) -> (serde_json::Value, PathBuf) {
     let elsewhere = dir.join("cwd");
     std::fs::create_dir_all(&elsewhere).unwrap();
-    let check = json_of(&run_ok(haic().current_dir(&elsewhere).args(["task", "check"]).arg(task).args(["--steps", "20", "--envs", "2", "--json"])));
+    let check = json_of(&run_ok(
+        haic()
+            .current_dir(&elsewhere)
+            .args(["task", "check"])
+            .arg(task)
+            .args(["--steps", "20", "--envs", "2", "--json"]),
+    ));
     let run = dir.join("run");
     run_ok(
         haic()
             .current_dir(&elsewhere)
             .args(["train", "--task"])
             .arg(task)
-            .args(["--envs", "4", "--threads", "1", "--iterations", "2", "--mini-batches", "2", "--out"])
+            .args([
+                "--envs",
+                "4",
+                "--threads",
+                "1",
+                "--iterations",
+                "2",
+                "--mini-batches",
+                "2",
+                "--out",
+            ])
             .arg(&run),
     );
     let log = std::fs::read_to_string(run.join("log.csv")).unwrap();
@@ -177,33 +220,73 @@ fn check_and_train(dir: &Path, task: &Path) -> (serde_json::Value, PathBuf) {
 }
 
 fn group_dim(check: &serde_json::Value, group: &str) -> u64 {
-    check["observation_groups"].as_array().unwrap().iter().find(|g| g["group"] == group).unwrap()["dim"].as_u64().unwrap()
+    check["observation_groups"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|g| g["group"] == group)
+        .unwrap()["dim"]
+        .as_u64()
+        .unwrap()
 }
 
 #[test]
 fn a_door_from_an_mjcf_file_becomes_a_task_that_checks_trains_and_evaluates() {
     let dir = temp_dir("door");
-    door_clip("hinge").save(dir.join("clips/door_open")).unwrap();
+    door_clip("hinge")
+        .save(dir.join("clips/door_open"))
+        .unwrap();
     std::fs::create_dir_all(dir.join("assets")).unwrap();
     std::fs::write(dir.join("assets/door.xml"), DOOR).unwrap();
     std::fs::create_dir_all(dir.join("tasks")).unwrap();
     let task = dir.join("tasks/door.toml");
     let out = run_ok(
-        haic().current_dir(&dir).args(["task", "new", "--clip", "clips/door_open", "--object", "door=assets/door.xml", "--out"]).arg(&task),
+        haic()
+            .current_dir(&dir)
+            .args([
+                "task",
+                "new",
+                "--clip",
+                "clips/door_open",
+                "--object",
+                "door=assets/door.xml",
+                "--out",
+            ])
+            .arg(&task),
     );
-    assert!(text(&out).contains("door → MJCF ../assets/door.xml"), "{}", text(&out));
+    assert!(
+        text(&out).contains("door → MJCF ../assets/door.xml"),
+        "{}",
+        text(&out)
+    );
     let toml = std::fs::read_to_string(&task).unwrap();
-    assert!(toml.contains("[objects.door]\nmjcf = \"../assets/door.xml\""), "{toml}");
+    assert!(
+        toml.contains("[objects.door]\nmjcf = \"../assets/door.xml\""),
+        "{toml}"
+    );
     assert!(toml.contains("object joints: hinge"), "{toml}");
     let (check, run) = check_and_train(&dir, &task);
     // One object: 21 numbers of object state in the world-model group.
     assert_eq!(group_dim(&check, "world_model"), 21, "{check}");
-    let motion = json_of(&haic().args(["motion", "check"]).arg(&task).arg("--json").output().unwrap());
+    let motion = json_of(
+        &haic()
+            .args(["motion", "check"])
+            .arg(&task)
+            .arg("--json")
+            .output()
+            .unwrap(),
+    );
     assert_eq!(motion["frames"], 300, "{motion}");
     // The checkpoint records the file's absolute path: evaluation from anywhere finds it.
     let cwd2 = dir.join("cwd2");
     std::fs::create_dir_all(&cwd2).unwrap();
-    run_ok(haic().current_dir(&cwd2).args(["eval", "--checkpoint"]).arg(&run).args(["--episodes", "1"]));
+    run_ok(
+        haic()
+            .current_dir(&cwd2)
+            .args(["eval", "--checkpoint"])
+            .arg(&run)
+            .args(["--episodes", "1"]),
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -215,7 +298,15 @@ fn a_wheeled_chair_from_an_mjcf_file_becomes_a_task_that_checks_trains_and_rende
     let asset = dir.join("chair.xml");
     std::fs::write(&asset, chair_xml()).unwrap();
     let task = dir.join("chair.toml");
-    run_ok(haic().args(["task", "new", "--clip"]).arg(&clip).arg("--object").arg(format!("chair={}", asset.display())).arg("--out").arg(&task));
+    run_ok(
+        haic()
+            .args(["task", "new", "--clip"])
+            .arg(&clip)
+            .arg("--object")
+            .arg(format!("chair={}", asset.display()))
+            .arg("--out")
+            .arg(&task),
+    );
     let toml = std::fs::read_to_string(&task).unwrap();
     assert!(toml.contains("mjcf = \"./chair.xml\""), "{toml}");
     assert!(toml.contains("wheel_rr"), "{toml}");
@@ -227,7 +318,15 @@ fn a_wheeled_chair_from_an_mjcf_file_becomes_a_task_that_checks_trains_and_rende
     let o = haic()
         .args(["render", "--checkpoint"])
         .arg(&run)
-        .args(["--seconds", "0.1", "--width", "64", "--height", "48", "--out"])
+        .args([
+            "--seconds",
+            "0.1",
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--out",
+        ])
         .arg(dir.join("chair.gif"))
         .output()
         .unwrap();
@@ -248,12 +347,27 @@ fn an_unknown_rigid_object_with_points_becomes_a_convex_hull_task() {
     let clip = dir.join("breadbox_lift");
     MotionClip::from_parts(parts).unwrap().save(&clip).unwrap();
     let task = dir.join("breadbox.toml");
-    let out = run_ok(haic().args(["task", "new", "--clip"]).arg(&clip).arg("--out").arg(&task));
+    let out = run_ok(
+        haic()
+            .args(["task", "new", "--clip"])
+            .arg(&clip)
+            .arg("--out")
+            .arg(&task),
+    );
     let t = text(&out);
-    assert!(t.contains("note:") && t.contains("breadbox") && t.contains("convex hull"), "{t}");
+    assert!(
+        t.contains("note:") && t.contains("breadbox") && t.contains("convex hull"),
+        "{t}"
+    );
     let toml = std::fs::read_to_string(&task).unwrap();
-    assert!(toml.contains("convex hull of the\n# clip's 128 object points"), "{toml}");
-    assert!(toml.contains("[objects.breadbox]\nmass_kg = 2.0\nfriction = 0.8"), "{toml}");
+    assert!(
+        toml.contains("convex hull of the\n# clip's 128 object points"),
+        "{toml}"
+    );
+    assert!(
+        toml.contains("[objects.breadbox]\nmass_kg = 2.0\nfriction = 0.8"),
+        "{toml}"
+    );
     assert!(toml.contains("platform → Platform"), "{toml}");
     let (check, _) = check_and_train(&dir, &task);
     assert_eq!(group_dim(&check, "world_model"), 42, "{check}");
@@ -261,11 +375,22 @@ fn an_unknown_rigid_object_with_points_becomes_a_convex_hull_task() {
     // refused naming the field.
     let heavy = dir.join("heavy.toml");
     std::fs::write(&heavy, toml.replace("mass_kg = 2.0", "mass_kg = 4.5")).unwrap();
-    let o = run_ok(haic().args(["task", "check"]).arg(&heavy).args(["--steps", "2", "--envs", "1"]));
+    let o = run_ok(
+        haic()
+            .args(["task", "check"])
+            .arg(&heavy)
+            .args(["--steps", "2", "--envs", "1"]),
+    );
     assert!(text(&o).contains("4.5 kg"), "{}", text(&o));
     std::fs::write(&heavy, toml.replace("mass_kg = 2.0", "mass_kg = -1.0")).unwrap();
     let o = haic().args(["task", "check"]).arg(&heavy).output().unwrap();
-    assert!(!o.status.success() && text(&o).contains("objects.breadbox.mass_kg") && text(&o).contains("> 0"), "{}", text(&o));
+    assert!(
+        !o.status.success()
+            && text(&o).contains("objects.breadbox.mass_kg")
+            && text(&o).contains("> 0"),
+        "{}",
+        text(&o)
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -278,23 +403,54 @@ fn joints_that_differ_from_the_files_and_objects_without_a_source_are_refused() 
     let asset = dir.join("door.xml");
     std::fs::write(&asset, DOOR).unwrap();
     let task = dir.join("door.toml");
-    let o = haic().args(["task", "new", "--clip"]).arg(&clip).arg("--object").arg(format!("door={}", asset.display())).arg("--out").arg(&task).output().unwrap();
+    let o = haic()
+        .args(["task", "new", "--clip"])
+        .arg(&clip)
+        .arg("--object")
+        .arg(format!("door={}", asset.display()))
+        .arg("--out")
+        .arg(&task)
+        .output()
+        .unwrap();
     let t = text(&o);
     assert!(!o.status.success(), "{t}");
     assert!(t.contains("door_hinge") && t.contains("door: hinge"), "{t}");
     assert!(!task.exists(), "no file for a task that does not build");
     // --object for a name the clip does not have.
-    let o = haic().args(["task", "new", "--clip"]).arg(&clip).arg("--object").arg(format!("ghost={}", asset.display())).arg("--out").arg(&task).output().unwrap();
-    assert!(!o.status.success() && text(&o).contains("`ghost` is not an object of the clip"), "{}", text(&o));
+    let o = haic()
+        .args(["task", "new", "--clip"])
+        .arg(&clip)
+        .arg("--object")
+        .arg(format!("ghost={}", asset.display()))
+        .arg("--out")
+        .arg(&task)
+        .output()
+        .unwrap();
+    assert!(
+        !o.status.success() && text(&o).contains("`ghost` is not an object of the clip"),
+        "{}",
+        text(&o)
+    );
     // An unknown object with neither a file nor points.
     let mut parts = haic_sim::default_clip::generate().unwrap().into_parts();
     parts.body_names[NUM_TRACKED_BODIES] = "wheelchair".into();
     parts.object_points = None;
     let bare = dir.join("wheelchair_clip");
     MotionClip::from_parts(parts).unwrap().save(&bare).unwrap();
-    let o = haic().args(["task", "new", "--clip"]).arg(&bare).arg("--out").arg(&task).output().unwrap();
+    let o = haic()
+        .args(["task", "new", "--clip"])
+        .arg(&bare)
+        .arg("--out")
+        .arg(&task)
+        .output()
+        .unwrap();
     let t = text(&o);
-    assert!(!o.status.success() && t.contains("wheelchair") && t.contains("--object wheelchair=FILE.xml"), "{t}");
+    assert!(
+        !o.status.success()
+            && t.contains("wheelchair")
+            && t.contains("--object wheelchair=FILE.xml"),
+        "{t}"
+    );
     assert!(!task.exists());
     std::fs::remove_dir_all(&dir).ok();
 }

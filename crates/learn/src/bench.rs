@@ -371,9 +371,18 @@ pub fn train_scaling(base: &TrainBenchReport, r: &TrainBenchReport) -> TrainScal
     TrainScaling {
         threads: r.threads,
         train: r.train_env_steps_per_s / base.train_env_steps_per_s,
-        sim: ratio(part(base.sim_share, base.train_env_steps_per_s), part(r.sim_share, r.train_env_steps_per_s)),
-        inference: ratio(part(base.inference_share, base.train_env_steps_per_s), part(r.inference_share, r.train_env_steps_per_s)),
-        update: ratio(part(base.update_share, base.train_env_steps_per_s), part(r.update_share, r.train_env_steps_per_s)),
+        sim: ratio(
+            part(base.sim_share, base.train_env_steps_per_s),
+            part(r.sim_share, r.train_env_steps_per_s),
+        ),
+        inference: ratio(
+            part(base.inference_share, base.train_env_steps_per_s),
+            part(r.inference_share, r.train_env_steps_per_s),
+        ),
+        update: ratio(
+            part(base.update_share, base.train_env_steps_per_s),
+            part(r.update_share, r.train_env_steps_per_s),
+        ),
         sim_only: r.sim_env_steps_per_s / base.sim_env_steps_per_s,
     }
 }
@@ -406,10 +415,21 @@ mod scaling_tests {
         };
         // Twice the throughput; the sim part takes 0.5/2000 s per step (was 0.5/1000): 2×;
         // the update 0.45/2000 (was 0.3/1000): 1.33×.
-        let r = TrainBenchReport { train_env_steps_per_s: 2000.0, sim_env_steps_per_s: 3600.0, sim_share: 0.5, inference_share: 0.05, update_share: 0.45, threads: 2, ..base.clone() };
+        let r = TrainBenchReport {
+            train_env_steps_per_s: 2000.0,
+            sim_env_steps_per_s: 3600.0,
+            sim_share: 0.5,
+            inference_share: 0.05,
+            update_share: 0.45,
+            threads: 2,
+            ..base.clone()
+        };
         let s = train_scaling(&base, &r);
         assert_eq!((s.threads, s.train), (2, 2.0));
-        assert!((s.sim - 2.0).abs() < 1e-12 && (s.update - 0.3 / 0.225).abs() < 1e-12, "{s:?}");
+        assert!(
+            (s.sim - 2.0).abs() < 1e-12 && (s.update - 0.3 / 0.225).abs() < 1e-12,
+            "{s:?}"
+        );
         assert!((s.inference - 8.0).abs() < 1e-12 && (s.sim_only - 1.8).abs() < 1e-12);
     }
 
@@ -428,6 +448,9 @@ mod scaling_tests {
         // forward 2·(15 + 5) = 40, backward 40 + 2·5 = 50. Inference: 80 · 64 + the critic's
         // 40 on the 2 last observations = 5200; update: 3 epochs · 64 rows · (80 + 106) = 35712.
         let (inf, upd) = learner_gflop(&ppo, 2);
-        assert!((inf * 1e9 - 5200.0).abs() < 1e-6 && (upd * 1e9 - 35712.0).abs() < 1e-6, "{inf} {upd}");
+        assert!(
+            (inf * 1e9 - 5200.0).abs() < 1e-6 && (upd * 1e9 - 35712.0).abs() < 1e-6,
+            "{inf} {upd}"
+        );
     }
 }

@@ -46,7 +46,11 @@ pub struct DistillConfig {
 
 impl Default for DistillConfig {
     fn default() -> Self {
-        DistillConfig { loss: DistillLoss::Mse, learning_rate: 3e-4, lambda: 1.0 }
+        DistillConfig {
+            loss: DistillLoss::Mse,
+            learning_rate: 3e-4,
+            lambda: 1.0,
+        }
     }
 }
 
@@ -57,10 +61,16 @@ impl DistillConfig {
     /// [`LearnError::Config`] naming the field.
     pub fn validate(&self) -> Result<(), LearnError> {
         if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
-            return Err(LearnError::Config(format!("distill: `learning_rate` must be > 0, got {}", self.learning_rate)));
+            return Err(LearnError::Config(format!(
+                "distill: `learning_rate` must be > 0, got {}",
+                self.learning_rate
+            )));
         }
         if !(self.lambda.is_finite() && self.lambda >= 0.0) {
-            return Err(LearnError::Config(format!("distill: `lambda` must be finite and >= 0, got {}", self.lambda)));
+            return Err(LearnError::Config(format!(
+                "distill: `lambda` must be finite and >= 0, got {}",
+                self.lambda
+            )));
         }
         Ok(())
     }
@@ -92,10 +102,21 @@ impl Distiller {
     ///
     /// # Errors
     /// [`LearnError::Config`] on an invalid config.
-    pub fn new(cfg: DistillConfig, student: StudentActor, threads: usize) -> Result<Self, LearnError> {
+    pub fn new(
+        cfg: DistillConfig,
+        student: StudentActor,
+        threads: usize,
+    ) -> Result<Self, LearnError> {
         cfg.validate()?;
         let adam = Adam::for_groups(&Self::groups_of(&cfg, &student), cfg.learning_rate);
-        Ok(Distiller { cfg, student, adam, tape: Tape::new(threads), dmean: Vec::new(), updates: 0 })
+        Ok(Distiller {
+            cfg,
+            student,
+            adam,
+            tape: Tape::new(threads),
+            dmean: Vec::new(),
+            updates: 0,
+        })
     }
 
     fn groups_of<'a>(cfg: &DistillConfig, s: &'a StudentActor) -> Vec<&'a Params> {
@@ -119,11 +140,21 @@ impl Distiller {
     /// under KL, where σ is learned).
     pub fn follow_teacher_std(&mut self, teacher_log_std: &[f32]) {
         if self.cfg.loss == DistillLoss::Mse {
-            self.student.dist.log_std.values.copy_from_slice(teacher_log_std);
+            self.student
+                .dist
+                .log_std
+                .values
+                .copy_from_slice(teacher_log_std);
         }
     }
 
-    fn check(&self, x: &[f32], mu_t: &[f32], sigma_t: &[f32], rows: usize) -> Result<(), LearnError> {
+    fn check(
+        &self,
+        x: &[f32],
+        mu_t: &[f32],
+        sigma_t: &[f32],
+        rows: usize,
+    ) -> Result<(), LearnError> {
         let (d, a) = (self.student.in_dim(), self.student.act_dim());
         if rows == 0 || x.len() != rows * d || mu_t.len() != rows * a || sigma_t.len() != a {
             return Err(LearnError::Config(format!(
@@ -134,18 +165,31 @@ impl Distiller {
             )));
         }
         if sigma_t.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-            return Err(LearnError::Config("distill: teacher σ must be positive".into()));
+            return Err(LearnError::Config(
+                "distill: teacher σ must be positive".into(),
+            ));
         }
         Ok(())
     }
 
     /// The loss of a batch and, with `grads`, the student's gradients (zeroed first, λ
     /// applied). `x` `[rows, P + L]`, `mu_t` `[rows, A]`, `sigma_t` `[A]`.
-    fn run(&mut self, x: &[f32], mu_t: &[f32], sigma_t: &[f32], rows: usize, grads: bool) -> DistillStats {
+    fn run(
+        &mut self,
+        x: &[f32],
+        mu_t: &[f32],
+        sigma_t: &[f32],
+        rows: usize,
+        grads: bool,
+    ) -> DistillStats {
         let a = self.student.act_dim();
         let mu_s = self.student.forward(&mut self.tape, x, rows);
         let n = (rows * a) as f64;
-        let sse: f64 = mu_s.iter().zip(mu_t).map(|(&s, &t)| ((s - t) as f64).powi(2)).sum();
+        let sse: f64 = mu_s
+            .iter()
+            .zip(mu_t)
+            .map(|(&s, &t)| ((s - t) as f64).powi(2))
+            .sum();
         let action_mse = sse / n;
         let sigma_s = self.student.dist.std();
         let loss = match self.cfg.loss {
@@ -159,7 +203,13 @@ impl Distiller {
                 let quad: f64 = mu_s
                     .chunks_exact(a)
                     .zip(mu_t.chunks_exact(a))
-                    .map(|(s, t)| (0..a).map(|j| ((s[j] - t[j]) as f64).powi(2) / (2.0 * (sigma_t[j] as f64).powi(2))).sum::<f64>())
+                    .map(|(s, t)| {
+                        (0..a)
+                            .map(|j| {
+                                ((s[j] - t[j]) as f64).powi(2) / (2.0 * (sigma_t[j] as f64).powi(2))
+                            })
+                            .sum::<f64>()
+                    })
                     .sum();
                 per_row + quad / rows as f64
             }
@@ -170,7 +220,9 @@ impl Distiller {
             for (k, (g, (&s, &t))) in self.dmean.iter_mut().zip(mu_s.iter().zip(mu_t)).enumerate() {
                 *g = match self.cfg.loss {
                     DistillLoss::Mse => lam * 2.0 * (s - t) / (rows * a) as f32,
-                    DistillLoss::Kl => lam * (s - t) / (rows as f32 * sigma_t[k % a] * sigma_t[k % a]),
+                    DistillLoss::Kl => {
+                        lam * (s - t) / (rows as f32 * sigma_t[k % a] * sigma_t[k % a])
+                    }
                 };
             }
             self.student.mlp.params.zero_grad();
@@ -189,7 +241,13 @@ impl Distiller {
     ///
     /// # Errors
     /// [`LearnError::Config`] on wrong lengths or a non-positive teacher σ.
-    pub fn evaluate(&mut self, x: &[f32], mu_t: &[f32], sigma_t: &[f32], rows: usize) -> Result<DistillStats, LearnError> {
+    pub fn evaluate(
+        &mut self,
+        x: &[f32],
+        mu_t: &[f32],
+        sigma_t: &[f32],
+        rows: usize,
+    ) -> Result<DistillStats, LearnError> {
         self.check(x, mu_t, sigma_t, rows)?;
         Ok(self.run(x, mu_t, sigma_t, rows, false))
     }
@@ -198,7 +256,13 @@ impl Distiller {
     ///
     /// # Errors
     /// As [`Distiller::evaluate`].
-    pub fn compute_gradients(&mut self, x: &[f32], mu_t: &[f32], sigma_t: &[f32], rows: usize) -> Result<DistillStats, LearnError> {
+    pub fn compute_gradients(
+        &mut self,
+        x: &[f32],
+        mu_t: &[f32],
+        sigma_t: &[f32],
+        rows: usize,
+    ) -> Result<DistillStats, LearnError> {
         self.check(x, mu_t, sigma_t, rows)?;
         Ok(self.run(x, mu_t, sigma_t, rows, true))
     }
@@ -209,20 +273,40 @@ impl Distiller {
     ///
     /// # Errors
     /// As [`Distiller::evaluate`]; [`LearnError::Diverged`] on a non-finite loss or weight.
-    pub fn step(&mut self, x: &[f32], mu_t: &[f32], sigma_t: &[f32], rows: usize) -> Result<DistillStats, LearnError> {
+    pub fn step(
+        &mut self,
+        x: &[f32],
+        mu_t: &[f32],
+        sigma_t: &[f32],
+        rows: usize,
+    ) -> Result<DistillStats, LearnError> {
         let st = self.compute_gradients(x, mu_t, sigma_t, rows)?;
         if !st.loss.is_finite() {
-            return Err(LearnError::Diverged { iteration: self.updates, message: format!("distillation loss {}", st.loss) });
+            return Err(LearnError::Diverged {
+                iteration: self.updates,
+                message: format!("distillation loss {}", st.loss),
+            });
         }
         let cfg = self.cfg.clone();
         let s = &mut self.student;
         match cfg.loss {
             DistillLoss::Mse => self.adam.step(&mut [&mut s.mlp.params]),
-            DistillLoss::Kl => self.adam.step(&mut [&mut s.mlp.params, &mut s.dist.log_std]),
+            DistillLoss::Kl => self
+                .adam
+                .step(&mut [&mut s.mlp.params, &mut s.dist.log_std]),
         }
         self.updates += 1;
-        if s.mlp.params.values.iter().chain(&s.dist.log_std.values).any(|v| !v.is_finite()) {
-            return Err(LearnError::Diverged { iteration: self.updates, message: "non-finite student weight".into() });
+        if s.mlp
+            .params
+            .values
+            .iter()
+            .chain(&s.dist.log_std.values)
+            .any(|v| !v.is_finite())
+        {
+            return Err(LearnError::Diverged {
+                iteration: self.updates,
+                message: "non-finite student weight".into(),
+            });
         }
         Ok(st)
     }
@@ -242,7 +326,12 @@ impl Distiller {
     ///
     /// # Errors
     /// Missing or mis-shaped tensors (an Adam state of the other loss's parameter count).
-    pub fn load(cfg: DistillConfig, ckpt: &Checkpoint, p: &str, threads: usize) -> Result<Self, LearnError> {
+    pub fn load(
+        cfg: DistillConfig,
+        ckpt: &Checkpoint,
+        p: &str,
+        threads: usize,
+    ) -> Result<Self, LearnError> {
         let student = StudentActor::from_checkpoint(ckpt, p)?;
         let mut d = Self::new(cfg, student, threads)?;
         d.adam.load(ckpt, &format!("{p}.adam"))?;
@@ -267,7 +356,15 @@ mod tests {
     fn distiller(loss: DistillLoss, seed: u64) -> Distiller {
         let mut rng = Rng::new(seed);
         let s = StudentActor::new(6, 4, &[16, 12], 5, 0.7, &mut rng).unwrap();
-        Distiller::new(DistillConfig { loss, ..Default::default() }, s, 1).unwrap()
+        Distiller::new(
+            DistillConfig {
+                loss,
+                ..Default::default()
+            },
+            s,
+            1,
+        )
+        .unwrap()
     }
 
     #[test]
@@ -290,16 +387,30 @@ mod tests {
             let idx: Vec<usize> = (0..n).step_by(7).chain((0..5).map(|j| n + j)).collect();
             for &i in &idx {
                 let set = |d: &mut Distiller, v: f32| {
-                    if i < n { d.student.mlp.params.values[i] = v } else { d.student.dist.log_std.values[i - n] = v }
+                    if i < n {
+                        d.student.mlp.params.values[i] = v
+                    } else {
+                        d.student.dist.log_std.values[i - n] = v
+                    }
                 };
-                let v0 = if i < n { d.student.mlp.params.values[i] } else { d.student.dist.log_std.values[i - n] };
+                let v0 = if i < n {
+                    d.student.mlp.params.values[i]
+                } else {
+                    d.student.dist.log_std.values[i - n]
+                };
                 set(&mut d, v0 + h);
                 let lp = d.evaluate(&x, &mu, &sig, rows).unwrap().loss;
                 set(&mut d, v0 - h);
                 let lm = d.evaluate(&x, &mu, &sig, rows).unwrap().loss;
                 set(&mut d, v0);
                 let fd = (lp - lm) / (2.0 * h as f64);
-                let an = if i < n { g_mlp[i] as f64 } else if loss == DistillLoss::Kl { g_std[i - n] as f64 } else { 0.0 };
+                let an = if i < n {
+                    g_mlp[i] as f64
+                } else if loss == DistillLoss::Kl {
+                    g_std[i - n] as f64
+                } else {
+                    0.0
+                };
                 let err = (fd - an).abs() / (1e-2 * scale + fd.abs().max(an.abs()));
                 worst = worst.max(err);
             }
@@ -330,9 +441,15 @@ mod tests {
         let mut back = Distiller::load(DistillConfig::default(), &ck, "student", 1).unwrap();
         assert_eq!(back.student.mlp.params.values, d.student.mlp.params.values);
         assert_eq!(back.updates(), 800);
-        let (a, b) = (back.step(&x, &mu, &sig, 32).unwrap(), d.step(&x, &mu, &sig, 32).unwrap());
+        let (a, b) = (
+            back.step(&x, &mu, &sig, 32).unwrap(),
+            d.step(&x, &mu, &sig, 32).unwrap(),
+        );
         assert_eq!(a, b);
-        assert_eq!(back.student.mlp.params.values, d.student.mlp.params.values, "a restored distiller steps bit for bit as the original");
+        assert_eq!(
+            back.student.mlp.params.values, d.student.mlp.params.values,
+            "a restored distiller steps bit for bit as the original"
+        );
     }
 
     #[test]
@@ -347,10 +464,20 @@ mod tests {
         }
         let after = d.evaluate(&x, &mu, &sig, 16).unwrap().loss;
         assert!(after < before, "KL {before} → {after}");
-        assert!(d.student.dist.std().iter().all(|&s| s < 0.7), "{:?}", d.student.dist.std());
+        assert!(
+            d.student.dist.std().iter().all(|&s| s < 0.7),
+            "{:?}",
+            d.student.dist.std()
+        );
         let c: DistillConfig = toml::from_str("loss = \"kl\"").unwrap();
-        assert_eq!((c.loss, c.learning_rate, c.lambda), (DistillLoss::Kl, 3e-4, 1.0));
-        assert!(toml::from_str::<DistillConfig>("lr = 1.0").unwrap_err().to_string().contains("lr"));
+        assert_eq!(
+            (c.loss, c.learning_rate, c.lambda),
+            (DistillLoss::Kl, 3e-4, 1.0)
+        );
+        assert!(toml::from_str::<DistillConfig>("lr = 1.0")
+            .unwrap_err()
+            .to_string()
+            .contains("lr"));
         let e = d.evaluate(&x, &mu, &[0.0; 5], 16).unwrap_err().to_string();
         assert!(e.contains("σ"), "{e}");
     }

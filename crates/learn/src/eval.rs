@@ -19,11 +19,11 @@ use haic_env::{EpisodeInfo, TaskSpec, VecEnv};
 use serde::{Deserialize, Serialize};
 
 use crate::checkpoint::{LoadedCheckpoint, PolicyContract};
+use crate::policy::EvalActor;
 use crate::student_policy::StudentPolicy;
-use crate::world_model::{object_errors, ObjectErrors};
 use crate::task_rules::{episode_success, is_skateboard};
 use crate::threads::resolve_threads;
-use crate::policy::EvalActor;
+use crate::world_model::{object_errors, ObjectErrors};
 use crate::LearnError;
 
 /// One object's world-model errors in a student's evaluation.
@@ -343,7 +343,11 @@ pub fn task_for(
 ///
 /// # Errors
 /// Checkpoint or task problems; [`LearnError::Contract`] when the task does not fit.
-pub fn open_for_task(checkpoint: &Path, task: Option<&str>, data_root: &Path) -> Result<(LoadedCheckpoint, TaskSpec), LearnError> {
+pub fn open_for_task(
+    checkpoint: &Path,
+    task: Option<&str>,
+    data_root: &Path,
+) -> Result<(LoadedCheckpoint, TaskSpec), LearnError> {
     let lc = LoadedCheckpoint::open(checkpoint)?;
     let spec = task_for(&lc, task, data_root)?;
     check_task_fit(&lc, &spec)?;
@@ -366,10 +370,12 @@ pub fn check_task_fit(lc: &LoadedCheckpoint, spec: &TaskSpec) -> Result<(), Lear
         // The student's network sizes are checked against its world model on loading.
         recorded.actor_sizes = current.actor_sizes.clone();
         recorded.priv_encoder_sizes = current.priv_encoder_sizes.clone();
-        recorded.check_compatible(&current).map_err(|message| LearnError::Contract {
-            path: lc.path.clone(),
-            message: format!("does not fit task `{}`: {message}", current.task),
-        })?;
+        recorded
+            .check_compatible(&current)
+            .map_err(|message| LearnError::Contract {
+                path: lc.path.clone(),
+                message: format!("does not fit task `{}`: {message}", current.task),
+            })?;
     } else {
         lc.check(&PolicyContract::like(&lc.meta.contract, spec, &lc.meta.ppo))?;
     }
@@ -397,8 +403,24 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Lea
     let spec = Arc::new(spec);
     let skate = is_skateboard(&spec);
     let mut act = |v: &VecEnv, _: &BatchStep<'_>, out: &mut [f32]| policy.act_env(v, out);
-    let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads, opts.start_frame)?;
-    Ok(report(&spec, lc.path.clone(), lc.meta.state.iteration, opts.physics, &infos, &records, skate))
+    let (infos, records) = run_episodes_with(
+        &mut act,
+        &spec,
+        opts.episodes,
+        opts.parallel,
+        opts.seed,
+        threads,
+        opts.start_frame,
+    )?;
+    Ok(report(
+        &spec,
+        lc.path.clone(),
+        lc.meta.state.iteration,
+        opts.physics,
+        &infos,
+        &records,
+        skate,
+    ))
 }
 
 /// Refuses a start frame with fewer than two clip frames after it.
@@ -416,7 +438,12 @@ fn check_start_frame(spec: &TaskSpec, start: usize) -> Result<(), LearnError> {
 
 /// [`evaluate`] for the student of a stage-1/2 checkpoint: the same episodes, plus the object
 /// adapter's errors and the first episode's object trajectory.
-fn evaluate_student(lc: &LoadedCheckpoint, mut spec: TaskSpec, opts: &EvalOptions, threads: usize) -> Result<EvalReport, LearnError> {
+fn evaluate_student(
+    lc: &LoadedCheckpoint,
+    mut spec: TaskSpec,
+    opts: &EvalOptions,
+    threads: usize,
+) -> Result<EvalReport, LearnError> {
     let mut policy = StudentPolicy::from_checkpoint(lc, threads)?;
     if spec.layout.policy.dim() != policy.policy_dim() {
         return Err(LearnError::Config(format!(
@@ -433,12 +460,19 @@ fn evaluate_student(lc: &LoadedCheckpoint, mut spec: TaskSpec, opts: &EvalOption
     let n_obj = policy.world_model.num_objects();
     let w = haic_env::obs::OBJECT_STATE_DIM * n_obj;
     // The object the trajectory follows: the first dynamic one (else the first).
-    let traj_obj = spec.objects.iter().position(|o| o.asset.is_dynamic()).unwrap_or(0);
+    let traj_obj = spec
+        .objects
+        .iter()
+        .position(|o| o.asset.is_dynamic())
+        .unwrap_or(0);
     let ob = &spec.objects[traj_obj];
     let obj_body = spec.scene.objects[ob.index].body;
     let clip_body = spec.scene.objects[ob.index].clip_body;
     let pelvis = spec.scene.scene.robot.tracked_body[0];
-    let mut traj = ObjectTrajectory { object: spec.scene.objects[ob.index].name.clone(), ..Default::default() };
+    let mut traj = ObjectTrajectory {
+        object: spec.scene.objects[ob.index].name.clone(),
+        ..Default::default()
+    };
     let (mut pred, mut target) = (Vec::new(), Vec::new());
     let mut failure: Option<LearnError> = None;
     let mut act = |v: &VecEnv, at: &BatchStep<'_>, out: &mut [f32]| {
@@ -461,33 +495,77 @@ fn evaluate_student(lc: &LoadedCheckpoint, mut spec: TaskSpec, opts: &EvalOption
                 let p = &s_hat[haic_env::obs::OBJECT_STATE_DIM * traj_obj..][..3];
                 let local = [p[0] as f64, p[1] as f64, p[2] as f64];
                 traj.t_s.push(at.step as f64 / haic_env::spec::CONTROL_HZ);
-                traj.predicted.push(haic_core::math::frame_to_world(rp, rq, local));
+                traj.predicted
+                    .push(haic_core::math::frame_to_world(rp, rq, local));
                 traj.simulated.push(d.xpos()[obj_body]);
-                traj.reference.push(spec.clip.body_pos_w(e.frame().min(spec.frames() - 1))[clip_body]);
+                traj.reference
+                    .push(spec.clip.body_pos_w(e.frame().min(spec.frames() - 1))[clip_body]);
             }
         }
     };
-    let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads, opts.start_frame)?;
+    let (infos, records) = run_episodes_with(
+        &mut act,
+        &spec,
+        opts.episodes,
+        opts.parallel,
+        opts.seed,
+        threads,
+        opts.start_frame,
+    )?;
     if let Some(e) = failure {
         return Err(e);
     }
     let rows = pred.len() / w.max(1);
-    let mut r = report(&spec, lc.path.clone(), lc.meta.state.iteration, opts.physics, &infos, &records, skate);
+    let mut r = report(
+        &spec,
+        lc.path.clone(),
+        lc.meta.state.iteration,
+        opts.physics,
+        &infos,
+        &records,
+        skate,
+    );
     r.actor = "student".into();
     // Each object's columns on their own, and the dynamic objects' pooled.
     let d = haic_env::obs::OBJECT_STATE_DIM;
-    let gather = |which: &[usize], v: &[f32]| -> Vec<f32> { v.chunks_exact(w).flat_map(|row| which.iter().flat_map(move |&k| row[k * d..(k + 1) * d].iter().copied())).collect() };
+    let gather = |which: &[usize], v: &[f32]| -> Vec<f32> {
+        v.chunks_exact(w)
+            .flat_map(|row| {
+                which
+                    .iter()
+                    .flat_map(move |&k| row[k * d..(k + 1) * d].iter().copied())
+            })
+            .collect()
+    };
     for (k, o) in spec.objects.iter().enumerate().take(n_obj) {
         let e = object_errors(&gather(&[k], &pred), &gather(&[k], &target), rows, 1)?;
-        r.world_model_objects.push(ObjectErrorsOf { object: spec.scene.objects[o.index].name.clone(), dynamic: o.asset.is_dynamic(), errors: e });
+        r.world_model_objects.push(ObjectErrorsOf {
+            object: spec.scene.objects[o.index].name.clone(),
+            dynamic: o.asset.is_dynamic(),
+            errors: e,
+        });
     }
-    let dynamic: Vec<usize> = r.world_model_objects.iter().enumerate().filter(|(_, o)| o.dynamic).map(|(k, _)| k).collect();
-    let pooled = if dynamic.is_empty() { (0..n_obj).collect() } else { dynamic };
-    r.world_model = Some(object_errors(&gather(&pooled, &pred), &gather(&pooled, &target), rows, pooled.len())?);
+    let dynamic: Vec<usize> = r
+        .world_model_objects
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| o.dynamic)
+        .map(|(k, _)| k)
+        .collect();
+    let pooled = if dynamic.is_empty() {
+        (0..n_obj).collect()
+    } else {
+        dynamic
+    };
+    r.world_model = Some(object_errors(
+        &gather(&pooled, &pred),
+        &gather(&pooled, &target),
+        rows,
+        pooled.len(),
+    )?);
     r.trajectory = Some(traj);
     Ok(r)
 }
-
 
 /// A trivial policy to compare trained ones against.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -527,7 +605,11 @@ impl Baseline {
 ///
 /// # Errors
 /// Task problems.
-pub fn evaluate_baseline(task: &str, baseline: Baseline, opts: &EvalOptions) -> Result<EvalReport, LearnError> {
+pub fn evaluate_baseline(
+    task: &str,
+    baseline: Baseline,
+    opts: &EvalOptions,
+) -> Result<EvalReport, LearnError> {
     if opts.episodes == 0 {
         return Err(LearnError::Config("episodes must be ≥ 1".into()));
     }
@@ -541,21 +623,49 @@ pub fn evaluate_baseline(task: &str, baseline: Baseline, opts: &EvalOptions) -> 
         Baseline::Reference => out.copy_from_slice(&v.ref_actions),
         Baseline::ReferenceGravity => {
             out.copy_from_slice(&v.ref_actions);
-            v.add_feedforward(haic_env::Feedforward { gravity: true, ..haic_env::Feedforward::NONE }, out);
+            v.add_feedforward(
+                haic_env::Feedforward {
+                    gravity: true,
+                    ..haic_env::Feedforward::NONE
+                },
+                out,
+            );
         }
         Baseline::ReferenceGrip => {
             out.copy_from_slice(&v.ref_actions);
-            v.add_feedforward(haic_env::Feedforward { grip_n: GRIP_BASELINE_N, ..haic_env::Feedforward::NONE }, out);
+            v.add_feedforward(
+                haic_env::Feedforward {
+                    grip_n: GRIP_BASELINE_N,
+                    ..haic_env::Feedforward::NONE
+                },
+                out,
+            );
         }
     };
-    let (infos, records) = run_episodes_with(&mut act, &spec, opts.episodes, opts.parallel, opts.seed, threads, opts.start_frame)?;
+    let (infos, records) = run_episodes_with(
+        &mut act,
+        &spec,
+        opts.episodes,
+        opts.parallel,
+        opts.seed,
+        threads,
+        opts.start_frame,
+    )?;
     let name = match baseline {
         Baseline::Zero => "baseline:zero",
         Baseline::Reference => "baseline:reference",
         Baseline::ReferenceGravity => "baseline:reference_gravity",
         Baseline::ReferenceGrip => "baseline:reference_grip",
     };
-    Ok(report(&spec, PathBuf::from(name), 0, opts.physics, &infos, &records, skate))
+    Ok(report(
+        &spec,
+        PathBuf::from(name),
+        0,
+        opts.physics,
+        &infos,
+        &records,
+        skate,
+    ))
 }
 
 impl EvalReport {
@@ -569,7 +679,15 @@ impl EvalReport {
         infos: &[EpisodeInfo],
         records: &[EpisodeRecord],
     ) -> EvalReport {
-        report(spec, checkpoint, iteration, physics, infos, records, is_skateboard(spec))
+        report(
+            spec,
+            checkpoint,
+            iteration,
+            physics,
+            infos,
+            records,
+            is_skateboard(spec),
+        )
     }
 }
 
@@ -589,7 +707,9 @@ fn report(
         .collect();
     let mut endings = std::collections::BTreeMap::new();
     for e in infos {
-        *endings.entry(e.termination.map_or("time_out", |t| t.as_str()).to_string()).or_insert(0) += 1;
+        *endings
+            .entry(e.termination.map_or("time_out", |t| t.as_str()).to_string())
+            .or_insert(0) += 1;
     }
     EvalReport {
         schema: EVAL_SCHEMA.to_string(),
@@ -599,7 +719,8 @@ fn report(
         episodes: infos.len(),
         physics,
         success_rate: per_episode.iter().filter(|e| e.3).count() as f64 / n,
-        glide_rate: skate.then(|| infos.iter().filter(|e| e.max_on_board_s > 1.0).count() as f64 / n),
+        glide_rate: skate
+            .then(|| infos.iter().filter(|e| e.max_on_board_s > 1.0).count() as f64 / n),
         mean_episode_length: infos.iter().map(|e| e.length as f64).sum::<f64>() / n,
         mean_return: infos.iter().map(|e| e.ret).sum::<f64>() / n,
         metrics: MetricSummary::from_episodes(records),
@@ -688,7 +809,15 @@ pub fn run_episodes_with(
         let mut got: Vec<Option<(EpisodeInfo, EpisodeRecord)>> = (0..m).map(|_| None).collect();
         let mut step = 0;
         while done.iter().any(|d| !d) {
-            act(&venv, &BatchStep { first_episode: infos.len(), step, done: &done }, &mut actions);
+            act(
+                &venv,
+                &BatchStep {
+                    first_episode: infos.len(),
+                    step,
+                    done: &done,
+                },
+                &mut actions,
+            );
             step += 1;
             venv.step(&actions)?;
             let mut finished = venv.drain_episodes().into_iter();
@@ -697,9 +826,9 @@ pub fn run_episodes_with(
                     let info = finished.next().expect("one episode per done env");
                     if !done[i] {
                         done[i] = true;
-                        let rec = venv.envs_mut()[i]
-                            .take_record()
-                            .unwrap_or_else(|| EpisodeRecord::new(1.0 / haic_env::spec::CONTROL_HZ));
+                        let rec = venv.envs_mut()[i].take_record().unwrap_or_else(|| {
+                            EpisodeRecord::new(1.0 / haic_env::spec::CONTROL_HZ)
+                        });
                         got[i] = Some((info, rec));
                     }
                 }

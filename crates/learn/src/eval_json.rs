@@ -114,7 +114,9 @@ pub fn check_schema(v: &serde_json::Value) -> Result<(), String> {
     match v.get("schema") {
         Some(serde_json::Value::String(s)) if s == EVAL_SCHEMA => Ok(()),
         Some(serde_json::Value::String(s)) => Err(schema_message(Some(s))),
-        Some(other) => Err(format!("field `schema` is {other}: expected \"{EVAL_SCHEMA}\"")),
+        Some(other) => Err(format!(
+            "field `schema` is {other}: expected \"{EVAL_SCHEMA}\""
+        )),
         None => Err(schema_message(None)),
     }
 }
@@ -131,9 +133,14 @@ impl TryFrom<EvalJson> for EvalReport {
             .iter()
             .map(|def| {
                 let key = def.name.replace('-', "_");
-                let m = metrics.remove(&key).ok_or_else(|| format!("field `metrics.{key}` is missing"))?;
+                let m = metrics
+                    .remove(&key)
+                    .ok_or_else(|| format!("field `metrics.{key}` is missing"))?;
                 if m.unit != def.unit {
-                    return Err(format!("field `metrics.{key}.unit` is \"{}\": expected \"{}\"", m.unit, def.unit));
+                    return Err(format!(
+                        "field `metrics.{key}.unit` is \"{}\": expected \"{}\"",
+                        m.unit, def.unit
+                    ));
                 }
                 Ok(MetricStat {
                     name: def.name,
@@ -196,7 +203,10 @@ pub fn parse_eval_json(text: &str) -> Result<EvalReport, String> {
 /// "haic.eval/1"`.
 pub fn read_eval_json(path: &Path) -> Result<EvalReport, LearnError> {
     let text = std::fs::read_to_string(path).map_err(LearnError::io(path))?;
-    parse_eval_json(&text).map_err(|message| LearnError::Format { what: path.display().to_string(), message })
+    parse_eval_json(&text).map_err(|message| LearnError::Format {
+        what: path.display().to_string(),
+        message,
+    })
 }
 
 #[cfg(test)]
@@ -207,7 +217,13 @@ mod tests {
         let mut stats: Vec<MetricStat> = METRICS
             .iter()
             .enumerate()
-            .map(|(i, d)| MetricStat { name: d.name, unit: d.unit, mean: 10.0 + i as f64, std: 0.5 * i as f64, episodes: 2 })
+            .map(|(i, d)| MetricStat {
+                name: d.name,
+                unit: d.unit,
+                mean: 10.0 + i as f64,
+                std: 0.5 * i as f64,
+                episodes: 2,
+            })
             .collect();
         // Object metrics undefined (a task without objects): null in the JSON, NaN back.
         stats[7].mean = f64::NAN;
@@ -226,15 +242,24 @@ mod tests {
             mean_return: 3.25,
             metrics: MetricSummary { stats },
             per_episode: vec![(300, 5.0, false, true), (1, 1.5, true, false)],
-            endings: [("fall".to_string(), 1), ("time_out".to_string(), 1)].into_iter().collect(),
+            endings: [("fall".to_string(), 1), ("time_out".to_string(), 1)]
+                .into_iter()
+                .collect(),
             actor: "student".into(),
             start_frame: 100,
             world_model: Some(crate::world_model::ObjectErrors {
-                pos_m: crate::world_model::MeanStd { mean: 0.125, std: 0.5 },
+                pos_m: crate::world_model::MeanStd {
+                    mean: 0.125,
+                    std: 0.5,
+                },
                 samples: 7,
                 ..Default::default()
             }),
-            world_model_objects: vec![crate::eval::ObjectErrorsOf { object: "mybox".into(), dynamic: true, errors: crate::world_model::ObjectErrors::default() }],
+            world_model_objects: vec![crate::eval::ObjectErrorsOf {
+                object: "mybox".into(),
+                dynamic: true,
+                errors: crate::world_model::ObjectErrors::default(),
+            }],
             trajectory: None,
         }
     }
@@ -250,7 +275,10 @@ mod tests {
         assert_eq!(back.per_episode, r.per_episode);
         assert_eq!(back.endings, r.endings);
         assert_eq!(back.physics, Physics::Randomized);
-        assert_eq!((back.actor.as_str(), back.world_model), ("student", r.world_model));
+        assert_eq!(
+            (back.actor.as_str(), back.world_model),
+            ("student", r.world_model)
+        );
         assert_eq!(back.world_model_objects, r.world_model_objects);
         assert_eq!(back.start_frame, 100);
         assert!(back.metrics.stats[7].mean.is_nan());
@@ -263,9 +291,14 @@ mod tests {
         let mut j = sample().to_json();
         j.as_object_mut().unwrap().remove("schema");
         let e = parse_eval_json(&j.to_string()).unwrap_err();
-        assert!(e.contains("`schema`") && e.contains("missing") && e.contains(EVAL_SCHEMA), "{e}");
+        assert!(
+            e.contains("`schema`") && e.contains("missing") && e.contains(EVAL_SCHEMA),
+            "{e}"
+        );
         // Through serde directly too.
-        let e = serde_json::from_value::<EvalReport>(j.clone()).unwrap_err().to_string();
+        let e = serde_json::from_value::<EvalReport>(j.clone())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`schema`") && e.contains(EVAL_SCHEMA), "{e}");
         j["schema"] = "haic.eval/0".into();
         let e = parse_eval_json(&j.to_string()).unwrap_err();
@@ -274,7 +307,10 @@ mod tests {
         let mut j = sample().to_json();
         j["metrics"]["E_mpjpe"]["unit"] = "rad".into();
         let e = parse_eval_json(&j.to_string()).unwrap_err();
-        assert!(e.contains("metrics.E_mpjpe.unit") && e.contains("1e-3 rad"), "{e}");
+        assert!(
+            e.contains("metrics.E_mpjpe.unit") && e.contains("1e-3 rad"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -286,7 +322,10 @@ mod tests {
         j.as_object_mut().unwrap().remove("schema");
         std::fs::write(&p, j.to_string()).unwrap();
         let e = read_eval_json(&p).unwrap_err().to_string();
-        assert!(e.contains("old.json") && e.contains("`schema`") && e.contains(EVAL_SCHEMA), "{e}");
+        assert!(
+            e.contains("old.json") && e.contains("`schema`") && e.contains(EVAL_SCHEMA),
+            "{e}"
+        );
         std::fs::write(&p, sample().to_json().to_string()).unwrap();
         assert_eq!(read_eval_json(&p).unwrap().iteration, 2);
         std::fs::remove_dir_all(d).ok();

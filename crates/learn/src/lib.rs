@@ -59,23 +59,25 @@ pub mod threads;
 pub mod train;
 pub mod world_model;
 
+pub use algorithms::{LrSchedule, Ppo, PpoConfig, UpdateStats};
 pub use bench::{bench_learn, LearnBench, LearnBenchConfig};
 pub use checkpoint::{CheckpointMeta, LoadedCheckpoint, PolicyContract, CONTRACT_VERSION};
-pub use error::LearnError;
-pub use modules::{ActorCritic, EncoderConfig, StudentActor, TeacherActor};
 pub use distill::{DistillConfig, DistillLoss, Distiller};
+pub use error::LearnError;
+pub use eval::{
+    evaluate, run_episodes, EvalOptions, EvalReport, ObjectTrajectory, Physics, EVAL_SCHEMA,
+};
+pub use eval_json::read_eval_json;
+pub use modules::{ActorCritic, EncoderConfig, StudentActor, TeacherActor};
+pub use policy::{load_policy, EvalActor, EvalPolicy};
+pub use runners::{BestEval, IterLog};
 pub use stage1::{Stage1, Stage1Config, Stage1Log};
 pub use stage2::{Stage2, Stage2Config};
-pub use eval::{evaluate, run_episodes, EvalOptions, EvalReport, ObjectTrajectory, Physics, EVAL_SCHEMA};
-pub use eval_json::read_eval_json;
-pub use student_policy::StudentPolicy;
-pub use policy::{load_policy, EvalActor, EvalPolicy};
-pub use teacher_policy::TeacherPolicy;
-pub use algorithms::{LrSchedule, Ppo, PpoConfig, UpdateStats};
 pub use storage::{AdvantageNorm, Rollout};
-pub use runners::{BestEval, IterLog};
+pub use student_policy::StudentPolicy;
+pub use teacher_policy::TeacherPolicy;
 pub use train::{train, StopReason, TrainConfig, TrainSummary, Trainer};
 pub use world_model::{
-    canonical_points, PrivilegeInput, RotationForm, Weights, WorldModel, WorldModelBatch, WorldModelConfig,
-    WorldModelStats,
+    canonical_points, PrivilegeInput, RotationForm, Weights, WorldModel, WorldModelBatch,
+    WorldModelConfig, WorldModelStats,
 };

@@ -84,7 +84,10 @@ pub const STAGE1_PANELS: [(&str, &str); 6] = [
     ("wm/pos_m", "world model: position error (m)"),
     ("distill/action_mse", "distill: action-mean MSE"),
     ("eval_student/success", "student periodic eval success rate"),
-    ("eval_student/episode_length", "student periodic eval length"),
+    (
+        "eval_student/episode_length",
+        "student periodic eval length",
+    ),
 ];
 
 /// Renders [`PANELS`] (and [`STAGE1_PANELS`] for a stage-1 log) of `hist` against `iteration`
@@ -107,7 +110,11 @@ pub fn write_curves(path: &Path, hist: &History) -> Result<(), LearnError> {
     for (k, (col, title)) in panels.iter().enumerate() {
         let y = hist.column(col).map(|v| v.to_vec()).unwrap_or_default();
         let (xs, ys): (Vec<f64>, Vec<f64>) = if col.starts_with("eval_") {
-            x.iter().zip(&y).filter(|(_, v)| v.is_finite()).map(|(a, b)| (*a, *b)).unzip()
+            x.iter()
+                .zip(&y)
+                .filter(|(_, v)| v.is_finite())
+                .map(|(a, b)| (*a, *b))
+                .unzip()
         } else {
             (x.clone(), y)
         };
@@ -274,7 +281,12 @@ impl Canvas {
     /// `(xmin, xmax, ymin, ymax)`: a light grid and 5 labelled ticks per axis, then the box.
     /// `integral_x`: every x is an integer, so x ticks are printed as integers when the range
     /// spans at least 4.
-    pub fn axes(&mut self, (l, r, t, b): (i64, i64, i64, i64), (xmin, xmax, ymin, ymax): (f64, f64, f64, f64), integral_x: bool) {
+    pub fn axes(
+        &mut self,
+        (l, r, t, b): (i64, i64, i64, i64),
+        (xmin, xmax, ymin, ymax): (f64, f64, f64, f64),
+        integral_x: bool,
+    ) {
         let px = |v: f64| l + ((v - xmin) / (xmax - xmin) * (r - l) as f64).round() as i64;
         let py = |v: f64| b - ((v - ymin) / (ymax - ymin) * (b - t) as f64).round() as i64;
         for k in 0..5 {
@@ -398,7 +410,9 @@ pub fn encode_png(w: usize, h: usize, rgb: &[u8]) -> Vec<u8> {
     // Writing into a Vec fails only on an invalid header (a zero side) or a wrong data length,
     // both excluded above.
     let mut writer = enc.write_header().expect("encode_png: PNG header");
-    writer.write_image_data(rgb).expect("encode_png: PNG image data");
+    writer
+        .write_image_data(rgb)
+        .expect("encode_png: PNG image data");
     writer.finish().expect("encode_png: PNG end");
     out
 }
@@ -409,10 +423,15 @@ mod tests {
 
     /// The 8-bit RGB image of a PNG.
     fn decode(png: &[u8]) -> Canvas {
-        let mut reader = png::Decoder::new(std::io::Cursor::new(png)).read_info().unwrap();
+        let mut reader = png::Decoder::new(std::io::Cursor::new(png))
+            .read_info()
+            .unwrap();
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         let info = reader.next_frame(&mut buf).unwrap();
-        assert_eq!((info.color_type, info.bit_depth), (png::ColorType::Rgb, png::BitDepth::Eight));
+        assert_eq!(
+            (info.color_type, info.bit_depth),
+            (png::ColorType::Rgb, png::BitDepth::Eight)
+        );
         let (w, h) = (info.width as usize, info.height as usize);
         buf.truncate(w * h * 3);
         Canvas { w, h, rgb: buf }

@@ -11,8 +11,8 @@
 use haic_env::VecEnv;
 
 use crate::checkpoint::LoadedCheckpoint;
-use crate::teacher_policy::TeacherPolicy;
 use crate::student_policy::StudentPolicy;
+use crate::teacher_policy::TeacherPolicy;
 use crate::LearnError;
 
 /// Which policy of a checkpoint [`crate::eval::evaluate`] runs.
@@ -99,7 +99,11 @@ pub fn teacher_of(lc: &LoadedCheckpoint, threads: usize) -> Result<TeacherPolicy
 ///
 /// # Errors
 /// A student asked of a teacher checkpoint; missing or mis-shaped tensors.
-pub fn load_policy(lc: &LoadedCheckpoint, actor: EvalActor, threads: usize) -> Result<Box<dyn EvalPolicy>, LearnError> {
+pub fn load_policy(
+    lc: &LoadedCheckpoint,
+    actor: EvalActor,
+    threads: usize,
+) -> Result<Box<dyn EvalPolicy>, LearnError> {
     Ok(if picks_student(lc, actor) {
         Box::new(StudentPolicy::from_checkpoint(lc, threads)?)
     } else {

@@ -57,7 +57,10 @@ impl ResumeState {
     /// # Errors
     /// [`LearnError::Format`] if serialization fails.
     pub fn to_bytes(&self) -> Result<Vec<u8>, LearnError> {
-        postcard::to_stdvec(self).map_err(|e| LearnError::Format { what: "resume state".into(), message: e.to_string() })
+        postcard::to_stdvec(self).map_err(|e| LearnError::Format {
+            what: "resume state".into(),
+            message: e.to_string(),
+        })
     }
 
     /// Parses [`ResumeState::to_bytes`]; `what` names the checkpoint in errors.
@@ -65,11 +68,17 @@ impl ResumeState {
     /// # Errors
     /// [`LearnError::Format`] on malformed bytes or another layout version.
     pub fn from_bytes(bytes: &[u8], what: &str) -> Result<Self, LearnError> {
-        let s: ResumeState = postcard::from_bytes(bytes).map_err(|e| LearnError::Format { what: format!("{what}: resume state"), message: e.to_string() })?;
+        let s: ResumeState = postcard::from_bytes(bytes).map_err(|e| LearnError::Format {
+            what: format!("{what}: resume state"),
+            message: e.to_string(),
+        })?;
         if s.version != RESUME_STATE_VERSION {
             return Err(LearnError::Format {
                 what: format!("{what}: resume state"),
-                message: format!("layout version {}, this build reads {RESUME_STATE_VERSION}", s.version),
+                message: format!(
+                    "layout version {}, this build reads {RESUME_STATE_VERSION}",
+                    s.version
+                ),
             });
         }
         Ok(s)

@@ -72,7 +72,15 @@ pub struct Override {
 }
 
 /// Keys `--override` accepts.
-pub const OVERRIDABLE: [&str; 7] = ["envs", "mini_batches", "checkpoint_every", "keep_checkpoints", "eval_every", "eval_episodes", "env_state"];
+pub const OVERRIDABLE: [&str; 7] = [
+    "envs",
+    "mini_batches",
+    "checkpoint_every",
+    "keep_checkpoints",
+    "eval_every",
+    "eval_episodes",
+    "env_state",
+];
 
 /// Splits `key=value` (hyphens in the key read as underscores) and checks the key.
 ///
@@ -80,7 +88,10 @@ pub const OVERRIDABLE: [&str; 7] = ["envs", "mini_batches", "checkpoint_every", 
 /// [`LearnError::Config`] naming the text and the keys accepted.
 pub fn parse_override(text: &str) -> Result<(String, String), LearnError> {
     let Some((k, v)) = text.split_once('=') else {
-        return Err(LearnError::Config(format!("--override {text}: expected KEY=VALUE with KEY one of {}", OVERRIDABLE.join(", "))));
+        return Err(LearnError::Config(format!(
+            "--override {text}: expected KEY=VALUE with KEY one of {}",
+            OVERRIDABLE.join(", ")
+        )));
     };
     let k = k.trim().replace('-', "_");
     if !OVERRIDABLE.contains(&k.as_str()) {
@@ -130,8 +141,17 @@ impl RunSettings {
     ///
     /// # Errors
     /// [`LearnError::Config`] on a value out of its domain or an unknown key.
-    pub fn apply(&mut self, mini_batches: &mut usize, key: &str, value: &str) -> Result<Override, LearnError> {
-        let rec = |from: String| Override { key: key.to_string(), from, to: value.to_string() };
+    pub fn apply(
+        &mut self,
+        mini_batches: &mut usize,
+        key: &str,
+        value: &str,
+    ) -> Result<Override, LearnError> {
+        let rec = |from: String| Override {
+            key: key.to_string(),
+            from,
+            to: value.to_string(),
+        };
         Ok(match key {
             "envs" => {
                 let from = self.num_envs.to_string();
@@ -149,7 +169,9 @@ impl RunSettings {
                 rec(from)
             }
             "keep_checkpoints" => {
-                let from = self.keep_checkpoints.map_or("all".into(), |k| k.to_string());
+                let from = self
+                    .keep_checkpoints
+                    .map_or("all".into(), |k| k.to_string());
                 self.keep_checkpoints = Some(positive(key, value, false)? as usize);
                 rec(from)
             }
@@ -163,7 +185,12 @@ impl RunSettings {
                 self.eval_episodes = positive(key, value, false)? as usize;
                 rec(from)
             }
-            other => return Err(LearnError::Config(format!("--override {other}: not a setting of the run ({})", OVERRIDABLE.join(", ")))),
+            other => {
+                return Err(LearnError::Config(format!(
+                    "--override {other}: not a setting of the run ({})",
+                    OVERRIDABLE.join(", ")
+                )))
+            }
         })
     }
 }
@@ -189,7 +216,10 @@ fn off_or(x: f64) -> String {
 impl RunValues {
     /// The value of `key`, if the run has one.
     pub fn get(&self, key: &str) -> Option<&str> {
-        self.0.iter().find(|(k, _)| *k == key).map(|(_, v)| v.as_str())
+        self.0
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, v)| v.as_str())
     }
 
     /// A checkpoint's values (`settings`: its [`RunSettings`], absent in checkpoints written
@@ -203,23 +233,43 @@ impl RunValues {
         } else {
             "teacher"
         };
-        let variant = meta.stage2.as_ref().map(|s| s.world_model.variant).or(meta.stage1.as_ref().map(|s| s.world_model.variant));
+        let variant = meta
+            .stage2
+            .as_ref()
+            .map(|s| s.world_model.variant)
+            .or(meta.stage1.as_ref().map(|s| s.world_model.variant));
         let mut v = vec![
             ("task", c.task.clone()),
             ("stage", stage.to_string()),
             ("seed", meta.state.seed.to_string()),
             ("mini_batches", meta.ppo.num_mini_batches.to_string()),
-            ("actor_obs", if c.actor_input == ["policy"] { "policy" } else { "privileged" }.to_string()),
+            (
+                "actor_obs",
+                if c.actor_input == ["policy"] {
+                    "policy"
+                } else {
+                    "privileged"
+                }
+                .to_string(),
+            ),
             ("residual", on_off(c.residual_actions)),
             ("gravity_ff", on_off(c.reference_gravity)),
             ("grip_ff", off_or(c.reference_grip_n)),
             ("pregrasp", off_or(c.reference_pregrasp_s)),
             ("init_std", format!("{}", meta.ppo.init_noise_std)),
-            ("step_mask", meta.ppo.ignore_steps_upto.map_or("off".into(), |k| k.to_string())),
+            (
+                "step_mask",
+                meta.ppo
+                    .ignore_steps_upto
+                    .map_or("off".into(), |k| k.to_string()),
+            ),
             ("priv_encoder", on_off(meta.ppo.priv_encoder.is_some())),
         ];
         if let Some(s1) = &meta.stage1 {
-            v.push(("distill_loss", format!("{:?}", s1.distill.loss).to_lowercase()));
+            v.push((
+                "distill_loss",
+                format!("{:?}", s1.distill.loss).to_lowercase(),
+            ));
         }
         if let Some(w) = variant {
             v.push(("variant", w.as_str().to_string()));
@@ -228,10 +278,21 @@ impl RunValues {
             v.extend([
                 ("envs", r.num_envs.to_string()),
                 ("checkpoint_every", r.checkpoint_every.to_string()),
-                ("keep_checkpoints", r.keep_checkpoints.map_or("all".into(), |k| k.to_string())),
+                (
+                    "keep_checkpoints",
+                    r.keep_checkpoints.map_or("all".into(), |k| k.to_string()),
+                ),
                 ("eval_every", r.eval_every.to_string()),
                 ("eval_episodes", r.eval_episodes.to_string()),
-                ("start_sampling", if r.start_sampling.is_some() { "adaptive" } else { "uniform" }.to_string()),
+                (
+                    "start_sampling",
+                    if r.start_sampling.is_some() {
+                        "adaptive"
+                    } else {
+                        "uniform"
+                    }
+                    .to_string(),
+                ),
             ]);
         }
         RunValues(v)
@@ -244,23 +305,50 @@ impl RunValues {
             ("stage", stage.to_string()),
             ("seed", cfg.seed.to_string()),
             ("mini_batches", cfg.ppo.num_mini_batches.to_string()),
-            ("actor_obs", if cfg.actor_policy_only { "policy" } else { "privileged" }.to_string()),
+            (
+                "actor_obs",
+                if cfg.actor_policy_only {
+                    "policy"
+                } else {
+                    "privileged"
+                }
+                .to_string(),
+            ),
             ("residual", on_off(cfg.residual_actions)),
             ("gravity_ff", on_off(cfg.gravity_ff)),
             ("grip_ff", off_or(cfg.grip_ff_n)),
             ("pregrasp", off_or(cfg.pregrasp_s)),
             ("init_std", format!("{}", cfg.ppo.init_noise_std)),
-            ("step_mask", cfg.ppo.ignore_steps_upto.map_or("off".into(), |k| k.to_string())),
+            (
+                "step_mask",
+                cfg.ppo
+                    .ignore_steps_upto
+                    .map_or("off".into(), |k| k.to_string()),
+            ),
             ("priv_encoder", on_off(cfg.ppo.priv_encoder.is_some())),
             ("envs", cfg.num_envs.to_string()),
             ("checkpoint_every", cfg.checkpoint_every.to_string()),
-            ("keep_checkpoints", cfg.keep_checkpoints.map_or("all".into(), |k| k.to_string())),
+            (
+                "keep_checkpoints",
+                cfg.keep_checkpoints.map_or("all".into(), |k| k.to_string()),
+            ),
             ("eval_every", cfg.eval_every.to_string()),
             ("eval_episodes", cfg.eval_episodes.to_string()),
-            ("start_sampling", if cfg.start_sampling.is_some() { "adaptive" } else { "uniform" }.to_string()),
+            (
+                "start_sampling",
+                if cfg.start_sampling.is_some() {
+                    "adaptive"
+                } else {
+                    "uniform"
+                }
+                .to_string(),
+            ),
         ];
         if let Some(s1) = &cfg.stage1 {
-            v.push(("distill_loss", format!("{:?}", s1.distill.loss).to_lowercase()));
+            v.push((
+                "distill_loss",
+                format!("{:?}", s1.distill.loss).to_lowercase(),
+            ));
             v.push(("variant", s1.world_model.variant.as_str().to_string()));
         }
         RunValues(v)
@@ -272,19 +360,43 @@ mod tests {
     use super::*;
 
     fn settings() -> RunSettings {
-        RunSettings { num_envs: 8, checkpoint_every: 5, keep_checkpoints: Some(3), eval_every: 10, eval_episodes: 4, eval_physics: crate::Physics::Randomized, start_sampling: None, resumes: Vec::new() }
+        RunSettings {
+            num_envs: 8,
+            checkpoint_every: 5,
+            keep_checkpoints: Some(3),
+            eval_every: 10,
+            eval_episodes: 4,
+            eval_physics: crate::Physics::Randomized,
+            start_sampling: None,
+            resumes: Vec::new(),
+        }
     }
 
     #[test]
     fn overrides_parse_apply_and_refuse_what_a_resume_cannot_change() {
-        assert_eq!(parse_override("envs=128").unwrap(), ("envs".into(), "128".into()));
-        assert_eq!(parse_override("checkpoint-every = 50").unwrap(), ("checkpoint_every".into(), "50".into()));
+        assert_eq!(
+            parse_override("envs=128").unwrap(),
+            ("envs".into(), "128".into())
+        );
+        assert_eq!(
+            parse_override("checkpoint-every = 50").unwrap(),
+            ("checkpoint_every".into(), "50".into())
+        );
         let e = parse_override("seed=4").unwrap_err().to_string();
-        assert!(e.contains("seed") && e.contains("cannot be changed") && e.contains("envs"), "{e}");
-        assert!(parse_override("envs").unwrap_err().to_string().contains("KEY=VALUE"));
+        assert!(
+            e.contains("seed") && e.contains("cannot be changed") && e.contains("envs"),
+            "{e}"
+        );
+        assert!(parse_override("envs")
+            .unwrap_err()
+            .to_string()
+            .contains("KEY=VALUE"));
         let (mut s, mut mb) = (settings(), 2usize);
         let o = s.apply(&mut mb, "envs", "128").unwrap();
-        assert_eq!((o.from.as_str(), o.to.as_str(), s.num_envs), ("8", "128", 128));
+        assert_eq!(
+            (o.from.as_str(), o.to.as_str(), s.num_envs),
+            ("8", "128", 128)
+        );
         let o = s.apply(&mut mb, "mini_batches", "4").unwrap();
         assert_eq!((o.from.as_str(), mb), ("2", 4));
         assert_eq!(s.apply(&mut mb, "keep_checkpoints", "2").unwrap().from, "3");
@@ -297,7 +409,8 @@ mod tests {
 
     #[test]
     fn a_run_and_a_command_line_agree_on_the_form_of_their_values() {
-        let spec = haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
+        let spec =
+            haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
         let mut cfg = crate::train::TrainConfig::new("default", "/tmp/x");
         cfg.num_envs = 8;
         cfg.grip_ff_n = 10.0;
@@ -311,17 +424,39 @@ mod tests {
             contract,
             task_config: spec.cfg.clone(),
             ppo: cfg.ppo.clone(),
-            state: crate::checkpoint::TrainState { iteration: 3, env_steps: 0, seed: 0, num_envs: 8, wall_s: 0.0, start_failures: Vec::new() },
+            state: crate::checkpoint::TrainState {
+                iteration: 3,
+                env_steps: 0,
+                seed: 0,
+                num_envs: 8,
+                wall_s: 0.0,
+                start_failures: Vec::new(),
+            },
             writer: String::new(),
             stage1: None,
             stage2: None,
-            run: Some(RunSettings { num_envs: 8, checkpoint_every: 5, keep_checkpoints: Some(3), eval_every: 0, eval_episodes: 4, eval_physics: crate::Physics::Randomized, start_sampling: None, resumes: Vec::new() }),
+            run: Some(RunSettings {
+                num_envs: 8,
+                checkpoint_every: 5,
+                keep_checkpoints: Some(3),
+                eval_every: 0,
+                eval_episodes: 4,
+                eval_physics: crate::Physics::Randomized,
+                start_sampling: None,
+                resumes: Vec::new(),
+            }),
         };
-        let (run, line) = (RunValues::of_run(&meta), RunValues::of_config(&cfg, "teacher"));
+        let (run, line) = (
+            RunValues::of_run(&meta),
+            RunValues::of_config(&cfg, "teacher"),
+        );
         assert_eq!(run, line, "the same settings read the same from both sides");
         assert_eq!(run.get("grip_ff"), Some("10"));
         assert_eq!(run.get("envs"), Some("8"));
         cfg.num_envs = 16;
-        assert_eq!(RunValues::of_config(&cfg, "teacher").get("envs"), Some("16"));
+        assert_eq!(
+            RunValues::of_config(&cfg, "teacher").get("envs"),
+            Some("16")
+        );
     }
 }

@@ -32,11 +32,14 @@ use haic_env::VecEnv;
 use haic_nn::{Checkpoint, Rng};
 use serde::{Deserialize, Serialize};
 
+use crate::algorithms::Ppo;
 use crate::distill::{DistillConfig, Distiller};
 use crate::modules::StudentActor;
-use crate::algorithms::Ppo;
 use crate::storage::{randperm, Rollout};
-use crate::world_model::{history, HistorySpec, PrivilegeInput, ProprioHistory, WorldModel, WorldModelBatch, WorldModelConfig};
+use crate::world_model::{
+    history, HistorySpec, PrivilegeInput, ProprioHistory, WorldModel, WorldModelBatch,
+    WorldModelConfig,
+};
 use crate::LearnError;
 
 /// Stage-1 hyper-parameters; missing fields take the default, unknown ones are refused.
@@ -187,7 +190,10 @@ impl Stage1 {
     /// The per-env state this stage carries across iterations (which env's next observation
     /// starts an episode, the `rma` variant's history rings), for an exact resume.
     pub fn per_env_state(&self) -> crate::resume_state::PerEnvState {
-        crate::resume_state::PerEnvState { env_first: self.env_first.clone(), history: self.history.clone() }
+        crate::resume_state::PerEnvState {
+            env_first: self.env_first.clone(),
+            history: self.history.clone(),
+        }
     }
 
     /// Restores [`Stage1::per_env_state`].
@@ -225,9 +231,24 @@ impl Stage1 {
                 cfg.world_model.latent_dim
             )));
         }
-        let wm = WorldModel::new_with_history(cfg.world_model.clone(), policy_dim, num_objects, points, history, seed ^ 0x57A6_E001, threads)?;
+        let wm = WorldModel::new_with_history(
+            cfg.world_model.clone(),
+            policy_dim,
+            num_objects,
+            points,
+            history,
+            seed ^ 0x57A6_E001,
+            threads,
+        )?;
         let mut rng = Rng::new(seed ^ 0x57A6_E002);
-        let student = StudentActor::new(policy_dim, latent_dim, actor_hidden, NUM_ACTIONS, 1.0, &mut rng)?;
+        let student = StudentActor::new(
+            policy_dim,
+            latent_dim,
+            actor_hidden,
+            NUM_ACTIONS,
+            1.0,
+            &mut rng,
+        )?;
         let mut distiller = Distiller::new(cfg.distill.clone(), student, threads)?;
         distiller.follow_teacher_std(teacher_log_std);
         Ok(Self::from_parts(cfg, wm, distiller))
@@ -261,7 +282,15 @@ impl Stage1 {
     /// the history after pushing this step's normalized actor input `actor_obs` `[N, stride]`
     /// (its first `P` columns the `policy` group). A (re)created `VecEnv` has just reset every
     /// env, so the first call after construction marks every env as first.
-    pub fn record(&mut self, t: usize, steps: usize, venv: &VecEnv, ff: haic_env::Feedforward, actor_obs: &[f32], stride: usize) {
+    pub fn record(
+        &mut self,
+        t: usize,
+        steps: usize,
+        venv: &VecEnv,
+        ff: haic_env::Feedforward,
+        actor_obs: &[f32],
+        stride: usize,
+    ) {
         let n = venv.num_envs();
         let w = self.wm_dim;
         let hd = self.world_model.history_dim();
@@ -274,7 +303,13 @@ impl Stage1 {
         if self.env_first.len() != n {
             self.env_first = vec![1; n];
         }
-        let rows = history::push_into(&mut self.history, self.world_model.history(), actor_obs, stride, &self.env_first);
+        let rows = history::push_into(
+            &mut self.history,
+            self.world_model.history(),
+            actor_obs,
+            stride,
+            &self.env_first,
+        );
         self.history_rows[t * n * hd..(t + 1) * n * hd].copy_from_slice(rows);
         self.targets[t * n * w..(t + 1) * n * w].copy_from_slice(&venv.world_model);
         let refs = &mut self.ref_actions[t * n * NUM_ACTIONS..(t + 1) * n * NUM_ACTIONS];
@@ -288,7 +323,11 @@ impl Stage1 {
     /// After `venv.step`: an env that terminated or timed out was reset, so its next
     /// observation is an episode's first.
     pub fn after_step(&mut self, venv: &VecEnv) {
-        for (f, (&te, &to)) in self.env_first.iter_mut().zip(venv.terminated.iter().zip(&venv.time_outs)) {
+        for (f, (&te, &to)) in self
+            .env_first
+            .iter_mut()
+            .zip(venv.terminated.iter().zip(&venv.time_outs))
+        {
             *f = (te != 0 || to != 0) as u8;
         }
     }
@@ -300,15 +339,25 @@ impl Stage1 {
     /// # Errors
     /// [`LearnError::Config`] if the teacher has no privileged encoder or nothing was
     /// recorded; divergence of either learner.
-    pub fn update(&mut self, ppo: &mut Ppo, rollout: &Rollout, residual: bool, rng: &mut Rng) -> Result<Stage1Log, LearnError> {
+    pub fn update(
+        &mut self,
+        ppo: &mut Ppo,
+        rollout: &Rollout,
+        residual: bool,
+        rng: &mut Rng,
+    ) -> Result<Stage1Log, LearnError> {
         let t0 = std::time::Instant::now();
         let rows = rollout.steps * rollout.num_envs;
         let (p, w, a, da) = (self.policy_dim, self.wm_dim, NUM_ACTIONS, rollout.actor_dim);
         if self.first.len() != rows {
-            return Err(LearnError::Config("stage 1: no rollout was recorded (Stage1::record)".into()));
+            return Err(LearnError::Config(
+                "stage 1: no rollout was recorded (Stage1::record)".into(),
+            ));
         }
         if ppo.ac.actor.latent_dim().is_none() {
-            return Err(LearnError::Config("stage 1 needs a teacher with the privileged encoder (--priv-encoder on)".into()));
+            return Err(LearnError::Config(
+                "stage 1 needs a teacher with the privileged encoder (--priv-encoder on)".into(),
+            ));
         }
         let keep: Vec<usize> = (0..rows).filter(|&r| self.first[r] == 0).collect();
         let sigma_t = ppo.ac.dist.std();
@@ -318,7 +367,8 @@ impl Stage1 {
         let mut acc = [0f64; 13];
         let mut batches = 0usize;
         let hd = self.world_model.history_dim();
-        let (mut obs, mut pol, mut tgt, mut mu, mut x) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut obs, mut pol, mut tgt, mut mu, mut x) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut hist = Vec::new();
         if !keep.is_empty() {
             let nb = self.cfg.mini_batches.min(keep.len());
@@ -347,9 +397,18 @@ impl Stage1 {
                             *m += r;
                         }
                     }
-                    let z = ppo.priv_feature(&obs, b).expect("checked: the teacher has an encoder").to_vec();
+                    let z = ppo
+                        .priv_feature(&obs, b)
+                        .expect("checked: the teacher has an encoder")
+                        .to_vec();
                     let wm = self.world_model.update(
-                        &WorldModelBatch { rows: b, policy: &pol, history: &hist, object_state: &tgt, target_latent: &z },
+                        &WorldModelBatch {
+                            rows: b,
+                            policy: &pol,
+                            history: &hist,
+                            object_state: &tgt,
+                            target_latent: &z,
+                        },
                         PrivilegeInput::TeacherForced,
                     )?;
                     x.resize(b * (p + l), 0.0);
@@ -379,7 +438,13 @@ impl Stage1 {
             }
         }
         self.world_model.ema_step()?;
-        let m = |k: usize| if batches == 0 { f64::NAN } else { acc[k] / batches as f64 };
+        let m = |k: usize| {
+            if batches == 0 {
+                f64::NAN
+            } else {
+                acc[k] / batches as f64
+            }
+        };
         Ok(Stage1Log {
             wm_object_loss: m(0),
             wm_privilege_loss: m(1),
@@ -466,12 +531,19 @@ mod tests {
     }
 
     fn stage1_cfg(out: &Path, iterations: u64) -> TrainConfig {
-        TrainConfig { stage1: Some(Stage1Config::default()), ..teacher_cfg(out, iterations) }
+        TrainConfig {
+            stage1: Some(Stage1Config::default()),
+            ..teacher_cfg(out, iterations)
+        }
     }
 
     /// The `wm.*` and `student.*` tensors of a checkpoint (everything stage 1 adds).
     fn stage1_tensors(ck: &Checkpoint) -> Vec<haic_nn::Tensor> {
-        ck.tensors().iter().filter(|t| t.name.starts_with("wm.") || t.name.starts_with("student.")).cloned().collect()
+        ck.tensors()
+            .iter()
+            .filter(|t| t.name.starts_with("wm.") || t.name.starts_with("student."))
+            .cloned()
+            .collect()
     }
 
     #[test]
@@ -500,7 +572,10 @@ mod tests {
         for line in log.lines().skip(1) {
             let row: Vec<&str> = line.split(',').collect();
             assert_eq!(row.len(), head.len());
-            let k = head.iter().position(|h| *h == "distill/action_mse").unwrap();
+            let k = head
+                .iter()
+                .position(|h| *h == "distill/action_mse")
+                .unwrap();
             assert!(row[k].parse::<f64>().unwrap() > 0.0);
         }
         assert!(d.join("curves.png").is_file());
@@ -512,16 +587,28 @@ mod tests {
         assert_eq!((s1.world_model.updates(), s1.distiller.updates()), (32, 32));
         // At a save the EMA copies equal the online adapters; the student's σ is the teacher's.
         assert_eq!(s1.world_model.ema_object.mlp, s1.world_model.object.mlp);
-        assert_eq!(s1.world_model.ema_privilege.mlp, s1.world_model.privilege.mlp);
+        assert_eq!(
+            s1.world_model.ema_privilege.mlp,
+            s1.world_model.privilege.mlp
+        );
         let ppo = lc.learner(1).unwrap();
-        assert_eq!(s1.distiller.student.dist.log_std.values, ppo.ac.dist.log_std.values);
+        assert_eq!(
+            s1.distiller.student.dist.log_std.values,
+            ppo.ac.dist.log_std.values
+        );
         assert_eq!(s1.distiller.student.hidden(), ppo.ac.actor.hidden());
-        assert_eq!(s1.distiller.student.in_dim(), lc.meta.contract.group("policy").unwrap().dim() + 256);
+        assert_eq!(
+            s1.distiller.student.in_dim(),
+            lc.meta.contract.group("policy").unwrap().dim() + 256
+        );
         // Stage 1 draws from its own random stream and only reads the teacher: the teacher
         // trains bit for bit as in a teacher-only run of the same seed.
         let t = tmp("teacher_only");
         let st = train(teacher_cfg(&t, 2), &mut |_| {}).unwrap();
-        let alone = LoadedCheckpoint::open(&st.checkpoint).unwrap().learner(1).unwrap();
+        let alone = LoadedCheckpoint::open(&st.checkpoint)
+            .unwrap()
+            .learner(1)
+            .unwrap();
         assert_eq!(alone.ac, ppo.ac);
         std::fs::remove_dir_all(t).ok();
         std::fs::remove_dir_all(d).ok();
@@ -532,38 +619,89 @@ mod tests {
         let d = tmp("resume");
         train(stage1_cfg(&d, 2), &mut |_| {}).unwrap();
         let lc = LoadedCheckpoint::open(&d).unwrap();
-        let resumed = Trainer::new(&TrainConfig { resume: Some(d.clone()), ..stage1_cfg(&tmp("unused"), 3) }).unwrap();
+        let resumed = Trainer::new(&TrainConfig {
+            resume: Some(d.clone()),
+            ..stage1_cfg(&tmp("unused"), 3)
+        })
+        .unwrap();
         assert_eq!(resumed.state.iteration, 2);
         let mut ck = Checkpoint::new();
-        resumed.stage1.as_ref().expect("resumed as stage 1").save(&mut ck).unwrap();
+        resumed
+            .stage1
+            .as_ref()
+            .expect("resumed as stage 1")
+            .save(&mut ck)
+            .unwrap();
         let (a, b) = (stage1_tensors(&ck), stage1_tensors(&lc.ckpt));
         assert!(!a.is_empty());
-        assert_eq!(a, b, "world model, EMA, student and both Adams restored bit for bit");
+        assert_eq!(
+            a, b,
+            "world model, EMA, student and both Adams restored bit for bit"
+        );
         assert_eq!(resumed.csv_header(), crate::runners::csv_header_stage1());
         drop(resumed);
-        let s = train(TrainConfig { resume: Some(d.clone()), ..stage1_cfg(&tmp("unused"), 3) }, &mut |_| {}).unwrap();
+        let s = train(
+            TrainConfig {
+                resume: Some(d.clone()),
+                ..stage1_cfg(&tmp("unused"), 3)
+            },
+            &mut |_| {},
+        )
+        .unwrap();
         assert_eq!(s.iterations, 3);
-        let s1 = Stage1::load(Stage1Config::default(), &LoadedCheckpoint::open(&d).unwrap().ckpt, 1).unwrap();
+        let s1 = Stage1::load(
+            Stage1Config::default(),
+            &LoadedCheckpoint::open(&d).unwrap().ckpt,
+            1,
+        )
+        .unwrap();
         assert_eq!(s1.world_model.updates(), 48);
 
         // From a teacher: counters and teacher weights carry over, the learners are new.
         let (t, s) = (tmp("teacher"), tmp("from_teacher"));
         train(teacher_cfg(&t, 1), &mut |_| {}).unwrap();
         let teacher = LoadedCheckpoint::open(&t).unwrap();
-        let tr = Trainer::new(&TrainConfig { teacher: Some(t.clone()), ..stage1_cfg(&s, 2) }).unwrap();
+        let tr = Trainer::new(&TrainConfig {
+            teacher: Some(t.clone()),
+            ..stage1_cfg(&s, 2)
+        })
+        .unwrap();
         assert_eq!((tr.state.iteration, tr.run_dir.clone()), (1, s.clone()));
         assert_eq!(tr.ppo.ac, teacher.learner(1).unwrap().ac);
         assert_eq!(tr.stage1.as_ref().unwrap().world_model.updates(), 0);
         drop(tr);
-        train(TrainConfig { teacher: Some(t.clone()), ..stage1_cfg(&s, 2) }, &mut |_| {}).unwrap();
+        train(
+            TrainConfig {
+                teacher: Some(t.clone()),
+                ..stage1_cfg(&s, 2)
+            },
+            &mut |_| {},
+        )
+        .unwrap();
         let log = std::fs::read_to_string(s.join("log.csv")).unwrap();
-        assert_eq!(log.lines().count(), 2, "one stage-1 iteration after the teacher's one");
+        assert_eq!(
+            log.lines().count(),
+            2,
+            "one stage-1 iteration after the teacher's one"
+        );
         assert!(log.lines().nth(1).unwrap().starts_with("2,"));
         // Refusals: a teacher run resumed as stage 1; a stage-1 run given as a teacher; a
         // teacher without the encoder.
-        let e = Trainer::new(&TrainConfig { resume: Some(t.clone()), ..stage1_cfg(&tmp("unused"), 3) }).err().unwrap().to_string();
+        let e = Trainer::new(&TrainConfig {
+            resume: Some(t.clone()),
+            ..stage1_cfg(&tmp("unused"), 3)
+        })
+        .err()
+        .unwrap()
+        .to_string();
         assert!(e.contains("--teacher"), "{e}");
-        let e = Trainer::new(&TrainConfig { teacher: Some(d.clone()), ..stage1_cfg(&tmp("unused2"), 3) }).err().unwrap().to_string();
+        let e = Trainer::new(&TrainConfig {
+            teacher: Some(d.clone()),
+            ..stage1_cfg(&tmp("unused2"), 3)
+        })
+        .err()
+        .unwrap()
+        .to_string();
         assert!(e.contains("--resume"), "{e}");
         let mut plain = stage1_cfg(&tmp("plain"), 1);
         plain.ppo.priv_encoder = None;

@@ -28,13 +28,15 @@ use haic_env::{EpisodeInfo, VecEnv};
 use haic_nn::{Checkpoint, Rng, RunningNorm};
 use serde::{Deserialize, Serialize};
 
-use crate::modules::TeacherActor;
 use crate::algorithms::{Ppo, PpoConfig};
 use crate::modules::ActorCritic;
+use crate::modules::TeacherActor;
 use crate::rows::concat_rows;
-use crate::storage::{randperm, Rollout};
 use crate::stage1::{Stage1, Stage1Log};
-use crate::world_model::{history, PrivilegeInput, ProprioHistory, Weights, WorldModel, WorldModelBatch, WorldModelConfig};
+use crate::storage::{randperm, Rollout};
+use crate::world_model::{
+    history, PrivilegeInput, ProprioHistory, Weights, WorldModel, WorldModelBatch, WorldModelConfig,
+};
 use crate::LearnError;
 
 /// Stage-2 hyper-parameters; missing fields take the default, unknown ones are refused.
@@ -87,7 +89,9 @@ impl Stage2Config {
     pub fn validate(&self) -> Result<(), LearnError> {
         self.world_model.validate()?;
         if self.mini_batches == 0 {
-            return Err(LearnError::Config("stage 2: `mini_batches` must be ≥ 1".into()));
+            return Err(LearnError::Config(
+                "stage 2: `mini_batches` must be ≥ 1".into(),
+            ));
         }
         if let Some(s) = self.init_std {
             if !(s.is_finite() && s > 0.0) {
@@ -148,7 +152,10 @@ impl Stage2 {
     /// The per-env state this stage carries across iterations (which env's next observation
     /// starts an episode, the `rma` variant's history rings), for an exact resume.
     pub fn per_env_state(&self) -> crate::resume_state::PerEnvState {
-        crate::resume_state::PerEnvState { env_first: self.env_first.clone(), history: self.history.clone() }
+        crate::resume_state::PerEnvState {
+            env_first: self.env_first.clone(),
+            history: self.history.clone(),
+        }
     }
 
     /// Restores [`Stage2::per_env_state`].
@@ -165,7 +172,12 @@ impl Stage2 {
     ///
     /// # Errors
     /// [`LearnError::Config`] on an invalid config.
-    pub fn handover(cfg: Stage2Config, teacher: Ppo, s1: Stage1, threads: usize) -> Result<(Ppo, Self), LearnError> {
+    pub fn handover(
+        cfg: Stage2Config,
+        teacher: Ppo,
+        s1: Stage1,
+        threads: usize,
+    ) -> Result<(Ppo, Self), LearnError> {
         cfg.validate()?;
         let p = s1.world_model.policy_dim();
         let mut student = s1.distiller.student;
@@ -174,7 +186,10 @@ impl Stage2 {
         }
         let lr = teacher.adam.lr;
         let ac = ActorCritic {
-            actor: TeacherActor { mlp: student.mlp, encoder: None },
+            actor: TeacherActor {
+                mlp: student.mlp,
+                encoder: None,
+            },
             critic: teacher.ac.critic.clone(),
             dist: student.dist,
             actor_norm: RunningNorm::new(p + student_latent(&s1.world_model)),
@@ -183,14 +198,28 @@ impl Stage2 {
         };
         // Stage 2 leaves out the first five steps of each episode from PPO (the authors' code: the
         // world model reads a history that is still filling).
-        let ppo_cfg = PpoConfig { priv_encoder: None, actor_output_gain: 1.0, ignore_steps_upto: Some(5), ..teacher.cfg.clone() };
+        let ppo_cfg = PpoConfig {
+            priv_encoder: None,
+            actor_output_gain: 1.0,
+            ignore_steps_upto: Some(5),
+            ..teacher.cfg.clone()
+        };
         let mut ppo = Ppo::from_parts(ppo_cfg, ac, threads);
         ppo.adam.lr = lr;
         let policy_norm = slice_norm(&teacher.ac.actor_norm, p);
-        Ok((ppo, Self::from_parts(cfg, s1.world_model, teacher.ac, policy_norm, threads)))
+        Ok((
+            ppo,
+            Self::from_parts(cfg, s1.world_model, teacher.ac, policy_norm, threads),
+        ))
     }
 
-    fn from_parts(cfg: Stage2Config, world_model: WorldModel, teacher: ActorCritic, policy_norm: RunningNorm, threads: usize) -> Self {
+    fn from_parts(
+        cfg: Stage2Config,
+        world_model: WorldModel,
+        teacher: ActorCritic,
+        policy_norm: RunningNorm,
+        threads: usize,
+    ) -> Self {
         Stage2 {
             cfg,
             world_model,
@@ -218,10 +247,19 @@ impl Stage2 {
     ///
     /// # Errors
     /// Environment failures.
-    pub fn rollout(&mut self, ppo: &mut Ppo, venv: &mut VecEnv, ro: &mut Rollout, rng: &mut Rng) -> Result<RolloutStats, LearnError> {
+    pub fn rollout(
+        &mut self,
+        ppo: &mut Ppo,
+        venv: &mut VecEnv,
+        ro: &mut Rollout,
+        rng: &mut Rng,
+    ) -> Result<RolloutStats, LearnError> {
         let (n, steps) = (venv.num_envs(), ro.steps);
         let (p, q, _) = venv.dims();
-        let (w, l) = (haic_env::obs::OBJECT_STATE_DIM * self.world_model.num_objects(), self.world_model.latent_dim());
+        let (w, l) = (
+            haic_env::obs::OBJECT_STATE_DIM * self.world_model.num_objects(),
+            self.world_model.latent_dim(),
+        );
         let (da, dc) = (p + l, p + q);
         let hd = self.world_model.history_dim();
         if self.first.len() != steps * n {
@@ -240,30 +278,57 @@ impl Stage2 {
         ro.sigma = ppo.ac.dist.std();
         let mut out = RolloutStats::default();
         let (mut raw, mut tnorm) = (vec![0f32; n * dc], vec![0f32; n * dc]);
-        let (mut pn, mut s_hat, mut z_hat) = (vec![0f32; n * p], vec![0f32; n * w], vec![0f32; n * l]);
+        let (mut pn, mut s_hat, mut z_hat) =
+            (vec![0f32; n * p], vec![0f32; n * w], vec![0f32; n * l]);
         let gamma = ppo.cfg.gamma;
         for t in 0..steps {
             let t0 = std::time::Instant::now();
             concat_rows(&venv.policy, p, &venv.privileged, q, &mut raw);
-            ppo.ac.normalize_critic(&raw, false, &mut ro.critic_obs[t * n * dc..(t + 1) * n * dc]);
+            ppo.ac.normalize_critic(
+                &raw,
+                false,
+                &mut ro.critic_obs[t * n * dc..(t + 1) * n * dc],
+            );
             pn.copy_from_slice(&venv.policy);
             if ppo.ac.normalize {
                 self.policy_norm.normalize(&mut pn);
             }
-            let hist = history::push_into(&mut self.history, self.world_model.history(), &pn, p, &self.env_first);
+            let hist = history::push_into(
+                &mut self.history,
+                self.world_model.history(),
+                &pn,
+                p,
+                &self.env_first,
+            );
             self.history_rows[t * n * hd..(t + 1) * n * hd].copy_from_slice(hist);
-            self.world_model.infer(&pn, hist, n, Weights::Ema, &mut s_hat, &mut z_hat)?;
-            concat_rows(&pn, p, &z_hat, l, &mut ro.actor_obs[t * n * da..(t + 1) * n * da]);
+            self.world_model
+                .infer(&pn, hist, n, Weights::Ema, &mut s_hat, &mut z_hat)?;
+            concat_rows(
+                &pn,
+                p,
+                &z_hat,
+                l,
+                &mut ro.actor_obs[t * n * da..(t + 1) * n * da],
+            );
             // The world model's training rows: the teacher's latent is the privilege target.
             self.teacher.normalize_actor(&raw, false, &mut tnorm);
-            let z = self.teacher.actor.priv_feature(&mut self.teacher_tape, &tnorm, n).ok_or_else(|| {
-                LearnError::Config("stage 2: the stage-1 teacher has no privileged encoder".into())
-            })?;
+            let z = self
+                .teacher
+                .actor
+                .priv_feature(&mut self.teacher_tape, &tnorm, n)
+                .ok_or_else(|| {
+                    LearnError::Config(
+                        "stage 2: the stage-1 teacher has no privileged encoder".into(),
+                    )
+                })?;
             self.latents[t * n * l..(t + 1) * n * l].copy_from_slice(z);
             self.policy[t * n * p..(t + 1) * n * p].copy_from_slice(&pn);
             self.targets[t * n * w..(t + 1) * n * w].copy_from_slice(&venv.world_model);
             self.first[t * n..(t + 1) * n].copy_from_slice(&self.env_first);
-            let (ra, r1) = (t * n * NUM_ACTIONS..(t + 1) * n * NUM_ACTIONS, t * n..(t + 1) * n);
+            let (ra, r1) = (
+                t * n * NUM_ACTIONS..(t + 1) * n * NUM_ACTIONS,
+                t * n..(t + 1) * n,
+            );
             ppo.act(
                 &ro.actor_obs[t * n * da..(t + 1) * n * da],
                 &ro.critic_obs[t * n * dc..(t + 1) * n * dc],
@@ -280,7 +345,11 @@ impl Stage2 {
             out.infer_s += (t1 - t0).as_secs_f64();
             out.reward_sum += venv.rewards.iter().map(|&r| r as f64).sum::<f64>();
             ro.store_step(t, &venv.rewards, &venv.terminated, &venv.time_outs, gamma);
-            for (f, (&te, &to)) in self.env_first.iter_mut().zip(venv.terminated.iter().zip(&venv.time_outs)) {
+            for (f, (&te, &to)) in self
+                .env_first
+                .iter_mut()
+                .zip(venv.terminated.iter().zip(&venv.time_outs))
+            {
                 *f = (te != 0 || to != 0) as u8;
             }
             out.episodes.extend(venv.drain_episodes());
@@ -305,14 +374,19 @@ impl Stage2 {
     pub fn update(&mut self, rng: &mut Rng) -> Result<Stage1Log, LearnError> {
         let t0 = std::time::Instant::now();
         let rows = self.first.len();
-        let (p, w, l) = (self.world_model.policy_dim(), haic_env::obs::OBJECT_STATE_DIM * self.world_model.num_objects(), self.world_model.latent_dim());
+        let (p, w, l) = (
+            self.world_model.policy_dim(),
+            haic_env::obs::OBJECT_STATE_DIM * self.world_model.num_objects(),
+            self.world_model.latent_dim(),
+        );
         let hd = self.world_model.history_dim();
         let keep: Vec<usize> = (0..rows).filter(|&r| self.first[r] == 0).collect();
         let mut acc = [0f64; 11];
         let mut batches = 0usize;
         if !keep.is_empty() && self.cfg.epochs > 0 {
             let nb = self.cfg.mini_batches.min(keep.len());
-            let (mut pol, mut tgt, mut lat, mut hist) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            let (mut pol, mut tgt, mut lat, mut hist) =
+                (Vec::new(), Vec::new(), Vec::new(), Vec::new());
             for _ in 0..self.cfg.epochs {
                 let perm = randperm(keep.len(), rng);
                 for chunk in perm.chunks(keep.len().div_ceil(nb)) {
@@ -327,7 +401,13 @@ impl Stage2 {
                         lat.extend_from_slice(&self.latents[r * l..(r + 1) * l]);
                         hist.extend_from_slice(&self.history_rows[r * hd..(r + 1) * hd]);
                     }
-                    let b = WorldModelBatch { rows: chunk.len(), policy: &pol, history: &hist, object_state: &tgt, target_latent: &lat };
+                    let b = WorldModelBatch {
+                        rows: chunk.len(),
+                        policy: &pol,
+                        history: &hist,
+                        object_state: &tgt,
+                        target_latent: &lat,
+                    };
                     let st = self.world_model.update(&b, PrivilegeInput::Predicted)?;
                     let e = &st.errors;
                     let vals = [
@@ -351,7 +431,13 @@ impl Stage2 {
             }
         }
         self.world_model.ema_step()?;
-        let m = |k: usize| if batches == 0 { f64::NAN } else { acc[k] / batches as f64 };
+        let m = |k: usize| {
+            if batches == 0 {
+                f64::NAN
+            } else {
+                acc[k] / batches as f64
+            }
+        };
         Ok(Stage1Log {
             wm_object_loss: m(0),
             wm_privilege_loss: m(1),
@@ -432,7 +518,10 @@ mod tests {
     fn finetune(from: &Path, out: &Path, iterations: u64, epochs: usize) -> TrainConfig {
         TrainConfig {
             finetune_from: Some(from.to_path_buf()),
-            stage2: Some(Stage2Config { epochs, ..Default::default() }),
+            stage2: Some(Stage2Config {
+                epochs,
+                ..Default::default()
+            }),
             ..base(out, iterations)
         }
     }
@@ -444,7 +533,14 @@ mod tests {
     #[test]
     fn handover_keeps_normalizers_and_counters_and_ppo_leaves_the_adapters_alone() {
         let (s1, s2, s2b) = (tmp("s1"), tmp("s2"), tmp("s2b"));
-        train(TrainConfig { stage1: Some(Stage1Config::default()), ..base(&s1, 1) }, &mut |_| {}).unwrap();
+        train(
+            TrainConfig {
+                stage1: Some(Stage1Config::default()),
+                ..base(&s1, 1)
+            },
+            &mut |_| {},
+        )
+        .unwrap();
         let lc = LoadedCheckpoint::open(&s1).unwrap();
         let teacher = lc.learner(1).unwrap();
         let st1 = Stage1::load(lc.meta.stage1.clone().unwrap(), &lc.ckpt, 1).unwrap();
@@ -452,7 +548,10 @@ mod tests {
 
         // The handover: counters, normalizers, critic, student, learning rate.
         let tr = Trainer::new(&finetune(&s1, &s2, 3, 0)).unwrap();
-        assert_eq!((tr.state.iteration, tr.state.env_steps), (lc.meta.state.iteration, lc.meta.state.env_steps));
+        assert_eq!(
+            (tr.state.iteration, tr.state.env_steps),
+            (lc.meta.state.iteration, lc.meta.state.env_steps)
+        );
         let s = tr.stage2.as_ref().unwrap();
         assert_eq!(tr.ppo.ac.critic_norm, teacher.ac.critic_norm);
         assert_eq!(tr.ppo.ac.critic, teacher.ac.critic);
@@ -462,19 +561,48 @@ mod tests {
         assert_eq!(s.policy_norm.var(), &teacher.ac.actor_norm.var()[..p]);
         assert_eq!(tr.ppo.ac.actor.mlp, st1.distiller.student.mlp);
         // σ is reset to the authors' 0.5 (the distilled one is the teacher's).
-        assert!(tr.ppo.ac.dist.std().iter().all(|&s| (s - 0.5).abs() < 1e-6), "{:?}", tr.ppo.ac.dist.std());
-        assert_ne!(st1.distiller.student.dist.log_std.values, tr.ppo.ac.dist.log_std.values);
-        let kept = Trainer::new(&TrainConfig { stage2: Some(Stage2Config { init_std: None, ..Default::default() }), ..finetune(&s1, &tmp("s2_kept"), 3, 0) }).unwrap();
-        assert_eq!(kept.ppo.ac.dist.log_std.values, st1.distiller.student.dist.log_std.values);
+        assert!(
+            tr.ppo.ac.dist.std().iter().all(|&s| (s - 0.5).abs() < 1e-6),
+            "{:?}",
+            tr.ppo.ac.dist.std()
+        );
+        assert_ne!(
+            st1.distiller.student.dist.log_std.values,
+            tr.ppo.ac.dist.log_std.values
+        );
+        let kept = Trainer::new(&TrainConfig {
+            stage2: Some(Stage2Config {
+                init_std: None,
+                ..Default::default()
+            }),
+            ..finetune(&s1, &tmp("s2_kept"), 3, 0)
+        })
+        .unwrap();
+        assert_eq!(
+            kept.ppo.ac.dist.log_std.values,
+            st1.distiller.student.dist.log_std.values
+        );
         drop(kept);
-        let bad = Stage2Config { init_std: Some(0.0), ..Default::default() };
+        let bad = Stage2Config {
+            init_std: Some(0.0),
+            ..Default::default()
+        };
         assert!(bad.validate().unwrap_err().to_string().contains("init_std"));
         assert!(tr.ppo.ac.actor.encoder.is_none());
         assert_eq!(tr.ppo.ac.actor_in(), p + 256);
         assert_eq!(tr.ppo.adam.lr, teacher.adam.lr);
-        assert_eq!(flat(&s.world_model.object.mlp), flat(&st1.world_model.object.mlp));
-        let (obj0, priv0) = (flat(&s.world_model.object.mlp), flat(&s.world_model.privilege.mlp));
-        let (eobj0, epriv0) = (flat(&s.world_model.ema_object.mlp), flat(&s.world_model.ema_privilege.mlp));
+        assert_eq!(
+            flat(&s.world_model.object.mlp),
+            flat(&st1.world_model.object.mlp)
+        );
+        let (obj0, priv0) = (
+            flat(&s.world_model.object.mlp),
+            flat(&s.world_model.privilege.mlp),
+        );
+        let (eobj0, epriv0) = (
+            flat(&s.world_model.ema_object.mlp),
+            flat(&s.world_model.ema_privilege.mlp),
+        );
         assert_eq!(obj0, eobj0, "stage 1 saved its EMA as a hard copy");
         let student0 = flat(&tr.ppo.ac.actor.mlp);
         drop(tr);
@@ -483,8 +611,13 @@ mod tests {
         // (online nor EMA), and the normalizers stay frozen.
         let mut rows = Vec::new();
         let out = train(finetune(&s1, &s2, 3, 0), &mut |r| rows.push(r.clone())).unwrap();
-        assert_eq!(rows.iter().map(|r| r.iteration).collect::<Vec<_>>(), vec![2, 3]);
-        assert!(rows.iter().all(|r| r.value_loss.is_finite() && r.kl.is_finite()));
+        assert_eq!(
+            rows.iter().map(|r| r.iteration).collect::<Vec<_>>(),
+            vec![2, 3]
+        );
+        assert!(rows
+            .iter()
+            .all(|r| r.value_loss.is_finite() && r.kl.is_finite()));
         let lc2 = LoadedCheckpoint::open(&out.checkpoint).unwrap();
         assert!(lc2.meta.stage2.is_some() && lc2.meta.stage1.is_none());
         let st2 = Stage2::load(lc2.meta.stage2.clone().unwrap(), &lc2.ckpt, 1).unwrap();
@@ -493,7 +626,11 @@ mod tests {
         assert_eq!(flat(&st2.world_model.privilege.mlp), priv0);
         assert_eq!(flat(&st2.world_model.ema_object.mlp), eobj0);
         assert_eq!(flat(&st2.world_model.ema_privilege.mlp), epriv0);
-        assert_ne!(flat(&ppo2.ac.actor.mlp), student0, "PPO trained the student");
+        assert_ne!(
+            flat(&ppo2.ac.actor.mlp),
+            student0,
+            "PPO trained the student"
+        );
         assert_eq!(ppo2.ac.critic_norm, teacher.ac.critic_norm, "frozen");
         assert_eq!(st2.policy_norm.mean(), &teacher.ac.actor_norm.mean()[..p]);
 
@@ -507,15 +644,29 @@ mod tests {
         let st3 = Stage2::load(lc3.meta.stage2.clone().unwrap(), &lc3.ckpt, 1).unwrap();
         assert_ne!(flat(&st3.world_model.object.mlp), obj0);
         assert_ne!(flat(&st3.world_model.ema_object.mlp), eobj0);
-        assert_ne!(flat(&st3.world_model.ema_object.mlp), flat(&st3.world_model.object.mlp));
-        assert_eq!(st3.world_model.updates(), 16 + 16, "stage 1's 2 × 8 steps, then one stage-2 iteration's 2 × 8");
+        assert_ne!(
+            flat(&st3.world_model.ema_object.mlp),
+            flat(&st3.world_model.object.mlp)
+        );
+        assert_eq!(
+            st3.world_model.updates(),
+            16 + 16,
+            "stage 1's 2 × 8 steps, then one stage-2 iteration's 2 × 8"
+        );
         let log = std::fs::read_to_string(s2b.join("log.csv")).unwrap();
         assert!(log.lines().next().unwrap().contains("wm/pos_m"));
 
         // Resume of stage 2: learner and world model bit for bit, and it continues.
-        let resumed = Trainer::new(&TrainConfig { resume: Some(s2b.clone()), ..base(&tmp("unused"), 3) }).unwrap();
+        let resumed = Trainer::new(&TrainConfig {
+            resume: Some(s2b.clone()),
+            ..base(&tmp("unused"), 3)
+        })
+        .unwrap();
         assert_eq!(resumed.ppo.ac, ppo_of(&lc3));
-        assert_eq!(resumed.ppo.adam, Ppo::load(lc3.meta.ppo.clone(), &lc3.ckpt, 1).unwrap().adam);
+        assert_eq!(
+            resumed.ppo.adam,
+            Ppo::load(lc3.meta.ppo.clone(), &lc3.ckpt, 1).unwrap().adam
+        );
         let mut ck = Checkpoint::new();
         resumed.stage2.as_ref().unwrap().save(&mut ck).unwrap();
         // Debug text: exact for floats (shortest round trip) and equal for the NaN that marks an
@@ -523,18 +674,39 @@ mod tests {
         let pick = |c: &Checkpoint| -> Vec<String> {
             c.tensors()
                 .iter()
-                .filter(|t| t.name.starts_with("wm.") || t.name.starts_with("teacher.") || t.name.starts_with("s2."))
+                .filter(|t| {
+                    t.name.starts_with("wm.")
+                        || t.name.starts_with("teacher.")
+                        || t.name.starts_with("s2.")
+                })
                 .map(|t| format!("{t:?}"))
                 .collect()
         };
         assert_eq!(pick(&ck), pick(&lc3.ckpt));
         drop(resumed);
-        let s = train(TrainConfig { resume: Some(s2b.clone()), ..base(&tmp("unused"), 3) }, &mut |_| {}).unwrap();
+        let s = train(
+            TrainConfig {
+                resume: Some(s2b.clone()),
+                ..base(&tmp("unused"), 3)
+            },
+            &mut |_| {},
+        )
+        .unwrap();
         assert_eq!(s.iterations, 3);
         // A teacher run cannot be fine-tuned.
-        let e = Trainer::new(&finetune(&out_teacher(), &tmp("unused3"), 2, 2)).err().unwrap().to_string();
+        let e = Trainer::new(&finetune(&out_teacher(), &tmp("unused3"), 2, 2))
+            .err()
+            .unwrap()
+            .to_string();
         assert!(e.contains("stage-1"), "{e}");
-        for d in [s1, s2, s2b, tmp("unused"), tmp("unused3"), tmp("teacher_only")] {
+        for d in [
+            s1,
+            s2,
+            s2b,
+            tmp("unused"),
+            tmp("unused3"),
+            tmp("teacher_only"),
+        ] {
             std::fs::remove_dir_all(d).ok();
         }
     }

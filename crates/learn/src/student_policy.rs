@@ -67,7 +67,8 @@ impl StudentPolicy {
     /// actor whose input is not `P + L` of the world model.
     pub fn from_checkpoint(lc: &LoadedCheckpoint, threads: usize) -> Result<Self, LearnError> {
         let ck = &lc.ckpt;
-        let (actor, policy_norm, normalize, world_model, stage) = if let Some(s2) = &lc.meta.stage2 {
+        let (actor, policy_norm, normalize, world_model, stage) = if let Some(s2) = &lc.meta.stage2
+        {
             let wm = WorldModel::load(s2.world_model.clone(), ck, "wm", threads)?;
             let ac = ActorCritic::from_checkpoint(ck, "ac")?;
             let mut norm = RunningNorm::new(wm.policy_dim());
@@ -85,11 +86,12 @@ impl StudentPolicy {
                 lc.path.display()
             )));
         };
-        Self::from_parts(actor, policy_norm, normalize, world_model, stage, threads)
-            .map_err(|e| match e {
+        Self::from_parts(actor, policy_norm, normalize, world_model, stage, threads).map_err(|e| {
+            match e {
                 LearnError::Config(m) => LearnError::Config(format!("{}: {m}", lc.path.display())),
                 e => e,
-            })
+            }
+        })
     }
 
     /// A student from its parts: the actor `(P + L) → … → 23`, the `policy` normalizer `[P]`,
@@ -99,7 +101,14 @@ impl StudentPolicy {
     /// # Errors
     /// [`LearnError::Config`] when the actor's input is not `P + L` of the world model or the
     /// normalizer is not `[P]`.
-    pub fn from_parts(actor: Mlp, policy_norm: RunningNorm, normalize: bool, world_model: WorldModel, stage: u8, threads: usize) -> Result<Self, LearnError> {
+    pub fn from_parts(
+        actor: Mlp,
+        policy_norm: RunningNorm,
+        normalize: bool,
+        world_model: WorldModel,
+        stage: u8,
+        threads: usize,
+    ) -> Result<Self, LearnError> {
         let want = world_model.policy_dim() + world_model.latent_dim();
         if actor.in_dim() != want || policy_norm.dim() != world_model.policy_dim() {
             return Err(LearnError::Config(format!(
@@ -159,8 +168,21 @@ impl StudentPolicy {
         }
         self.s_hat.resize(n * w, 0.0);
         self.z_hat.resize(n * l, 0.0);
-        let hist = history::push_into(&mut self.history, self.world_model.history(), &self.pn, p, &self.first);
-        self.world_model.infer(&self.pn, hist, n, Weights::Ema, &mut self.s_hat, &mut self.z_hat)?;
+        let hist = history::push_into(
+            &mut self.history,
+            self.world_model.history(),
+            &self.pn,
+            p,
+            &self.first,
+        );
+        self.world_model.infer(
+            &self.pn,
+            hist,
+            n,
+            Weights::Ema,
+            &mut self.s_hat,
+            &mut self.z_hat,
+        )?;
         self.x.resize(n * (p + l), 0.0);
         concat_rows(&self.pn, p, &self.z_hat, l, &mut self.x);
         out.copy_from_slice(self.actor.forward(&mut self.tape, &self.x, n));
@@ -173,7 +195,8 @@ impl StudentPolicy {
     /// As [`StudentPolicy::act`] (a task whose `policy` group is not the student's width).
     pub fn act_env(&mut self, venv: &VecEnv, out: &mut [f32]) -> Result<(), LearnError> {
         self.first.clear();
-        self.first.extend(venv.envs().iter().map(|e| (e.episode_steps() == 0) as u8));
+        self.first
+            .extend(venv.envs().iter().map(|e| (e.episode_steps() == 0) as u8));
         self.act_inner(&venv.policy, venv.num_envs(), out)
     }
 

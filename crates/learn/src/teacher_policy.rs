@@ -44,7 +44,11 @@ impl TeacherPolicy {
     }
 
     /// The deterministic policy of a live learner (a copy of its actor and normalizer).
-    pub fn from_actor_critic(ac: &crate::modules::ActorCritic, residual: bool, threads: usize) -> Self {
+    pub fn from_actor_critic(
+        ac: &crate::modules::ActorCritic,
+        residual: bool,
+        threads: usize,
+    ) -> Self {
         TeacherPolicy {
             actor: ac.actor.clone(),
             norm: ac.actor_norm.clone(),

@@ -24,22 +24,22 @@ use haic_env::{EpisodeInfo, TaskSpec, VecEnv};
 use haic_nn::{splitmix64, Rng};
 use serde::Serialize;
 
+use crate::algorithms::{Ppo, PpoConfig, UpdateStats};
 use crate::checkpoint::{
     get_bytes, list_checkpoints, put_bytes, save_checkpoint_with, to_toml_string, write_atomic,
     CheckpointMeta, LoadedCheckpoint, PolicyContract, TrainState,
 };
-use crate::resume_state::{ResumeState, RESUME_STATE_VERSION};
-use crate::run_settings::{Override, ResumeRecord, RunSettings};
 use crate::plot;
-use crate::algorithms::{Ppo, PpoConfig, UpdateStats};
+use crate::resume_state::{ResumeState, RESUME_STATE_VERSION};
 use crate::rows::concat_rows;
-use crate::storage::Rollout;
-use crate::stage1::{Stage1, Stage1Config, Stage1Log};
-use crate::stage2::{Stage2, Stage2Config};
-use crate::student_policy::StudentPolicy;
+use crate::run_settings::{Override, ResumeRecord, RunSettings};
 use crate::runners::best::keep_best;
 use crate::runners::csv_log::CsvLog;
 use crate::runners::{csv_header, csv_header_stage1, BestEval, IterLog};
+use crate::stage1::{Stage1, Stage1Config, Stage1Log};
+use crate::stage2::{Stage2, Stage2Config};
+use crate::storage::Rollout;
+use crate::student_policy::StudentPolicy;
 use crate::task_rules::{episode_success, is_skateboard};
 use crate::threads::resolve_threads;
 use crate::LearnError;
@@ -274,13 +274,20 @@ impl Trainer {
         }
         let threads = resolve_threads(cfg.threads);
         if cfg.teacher.is_some() && cfg.resume.is_some() {
-            return Err(LearnError::Config("--teacher starts a stage-1 run; --resume continues one: give one of them".into()));
+            return Err(LearnError::Config(
+                "--teacher starts a stage-1 run; --resume continues one: give one of them".into(),
+            ));
         }
         if cfg.teacher.is_some() && cfg.stage1.is_none() {
-            return Err(LearnError::Config("a teacher to start from (--teacher) is only used by stage 1 (--stage distill)".into()));
+            return Err(LearnError::Config(
+                "a teacher to start from (--teacher) is only used by stage 1 (--stage distill)"
+                    .into(),
+            ));
         }
         if cfg.resume.is_none() && !cfg.overrides.is_empty() {
-            return Err(LearnError::Config("--override changes a setting of a resumed run: it goes with --resume".into()));
+            return Err(LearnError::Config(
+                "--override changes a setting of a resumed run: it goes with --resume".into(),
+            ));
         }
         // A resume: the newest checkpoint that reads back whole, and the run's own settings.
         let resumed = match &cfg.resume {
@@ -302,7 +309,9 @@ impl Trainer {
         let from = cfg.resume.as_ref().or(cfg.teacher.as_ref());
         let finetune = match (&cfg.finetune_from, &resumed) {
             (Some(_), Some(_)) => {
-                return Err(LearnError::Config("--from starts a stage-2 run; --resume continues one: give one of them".into()))
+                return Err(LearnError::Config(
+                    "--from starts a stage-2 run; --resume continues one: give one of them".into(),
+                ))
             }
             (Some(dir), None) => Some((LoadedCheckpoint::open(dir)?, true)),
             (None, Some(lc)) => lc.meta.stage2.is_some().then(|| (lc.clone(), false)),
@@ -339,7 +348,11 @@ impl Trainer {
                     let ppo = Ppo::load(meta.ppo.clone(), &lc.ckpt, threads)?;
                     let s2 = Stage2::load(s2cfg, &lc.ckpt, threads)?;
                     let dir = cfg.resume.clone().expect("resuming");
-                    let run_dir = if dir.join("checkpoints").is_dir() { dir } else { run_dir_of(&lc.path) };
+                    let run_dir = if dir.join("checkpoints").is_dir() {
+                        dir
+                    } else {
+                        run_dir_of(&lc.path)
+                    };
                     (ppo, s2, run_dir)
                 };
                 let mut contract = meta.contract.clone();
@@ -385,7 +398,11 @@ impl Trainer {
                 match cfg.resume_priv_encoder {
                     Some(false) => wanted.priv_encoder = None,
                     Some(true) if wanted.priv_encoder.is_none() => {
-                        wanted.priv_encoder = cfg.ppo.priv_encoder.clone().or_else(|| Some(Default::default()))
+                        wanted.priv_encoder = cfg
+                            .ppo
+                            .priv_encoder
+                            .clone()
+                            .or_else(|| Some(Default::default()))
                     }
                     _ => {}
                 }
@@ -441,15 +458,28 @@ impl Trainer {
                     return Err(LearnError::Config("grip_ff_n adds to the residual teacher's reference action: it needs residual_actions".into()));
                 }
                 if !(cfg.grip_ff_n >= 0.0 && cfg.grip_ff_n.is_finite()) {
-                    return Err(LearnError::Config(format!("grip_ff_n = {}: expected a force in N ≥ 0", cfg.grip_ff_n)));
+                    return Err(LearnError::Config(format!(
+                        "grip_ff_n = {}: expected a force in N ≥ 0",
+                        cfg.grip_ff_n
+                    )));
                 }
                 if !(cfg.pregrasp_s >= 0.0 && cfg.pregrasp_s.is_finite()) {
-                    return Err(LearnError::Config(format!("pregrasp_s = {}: expected a window in s ≥ 0", cfg.pregrasp_s)));
+                    return Err(LearnError::Config(format!(
+                        "pregrasp_s = {}: expected a window in s ≥ 0",
+                        cfg.pregrasp_s
+                    )));
                 }
                 if cfg.pregrasp_s > 0.0 && cfg.grip_ff_n == 0.0 {
-                    return Err(LearnError::Config("pregrasp_s opens the hands with the grip's force: it needs grip_ff_n > 0".into()));
+                    return Err(LearnError::Config(
+                        "pregrasp_s opens the hands with the grip's force: it needs grip_ff_n > 0"
+                            .into(),
+                    ));
                 }
-                contract.set_feedforward(haic_env::Feedforward { gravity: cfg.gravity_ff, grip_n: cfg.grip_ff_n, pregrasp_s: cfg.pregrasp_s });
+                contract.set_feedforward(haic_env::Feedforward {
+                    gravity: cfg.gravity_ff,
+                    grip_n: cfg.grip_ff_n,
+                    pregrasp_s: cfg.pregrasp_s,
+                });
                 let state = TrainState {
                     iteration: 0,
                     env_steps: 0,
@@ -497,7 +527,12 @@ impl Trainer {
         // The clip is already cut to the task's segment.
         eval_cfg.episode.clip_frames = None;
         let eval_spec = Arc::new(TaskSpec::new(&spec.name, eval_cfg, (*spec.clip).clone())?);
-        let stage1 = match (loaded_stage1, cfg.stage1.as_ref().filter(|_| cfg.resume.is_none() && !fine)) {
+        let stage1 = match (
+            loaded_stage1,
+            cfg.stage1
+                .as_ref()
+                .filter(|_| cfg.resume.is_none() && !fine),
+        ) {
             (Some(s1), _) => Some(s1),
             (None, Some(s1cfg)) => {
                 let Some(latent) = ppo.ac.actor.latent_dim() else {
@@ -508,7 +543,10 @@ impl Trainer {
                 };
                 let points = crate::world_model::canonical_points(&spec)?;
                 let history = if s1cfg.world_model.variant.history() {
-                    Some(crate::world_model::HistorySpec::from_layout(&spec.layout.policy, s1cfg.world_model.history_steps)?)
+                    Some(crate::world_model::HistorySpec::from_layout(
+                        &spec.layout.policy,
+                        s1cfg.world_model.history_steps,
+                    )?)
                 } else {
                     None
                 };
@@ -530,13 +568,18 @@ impl Trainer {
         let mut stage1 = stage1;
         if exact {
             // Every env, the rollout's step counters and the stage's per-env state as they were.
-            let lc = resumed.as_ref().expect("an exact resume has its checkpoint");
+            let lc = resumed
+                .as_ref()
+                .expect("an exact resume has its checkpoint");
             let rs = read_resume_state(lc)?;
             venv.restore_state(&rs.envs)?;
             if rs.rollout_env_steps.len() != n_envs {
                 return Err(LearnError::Format {
                     what: format!("{}: resume state", lc.path.display()),
-                    message: format!("rollout step counters for {} envs, the run has {n_envs}", rs.rollout_env_steps.len()),
+                    message: format!(
+                        "rollout step counters for {} envs, the run has {n_envs}",
+                        rs.rollout_env_steps.len()
+                    ),
                 });
             }
             rollout.env_steps = rs.rollout_env_steps;
@@ -547,16 +590,40 @@ impl Trainer {
                 (_, _, st) => {
                     return Err(LearnError::Format {
                         what: format!("{}: resume state", lc.path.display()),
-                        message: format!("per-env stage state {}, the run is {}", if st.is_some() { "present" } else { "absent" }, if fine { "stage 2" } else if stage1.is_some() { "stage 1" } else { "a teacher run" }),
+                        message: format!(
+                            "per-env stage state {}, the run is {}",
+                            if st.is_some() { "present" } else { "absent" },
+                            if fine {
+                                "stage 2"
+                            } else if stage1.is_some() {
+                                "stage 1"
+                            } else {
+                                "a teacher run"
+                            }
+                        ),
                     })
                 }
             }
         }
         if let Some(r) = settings.resumes.last().filter(|_| resumed.is_some()) {
-            let what = if r.exact { "every env, rollout counter and stage history as saved" } else { "fresh episodes" };
-            eprintln!("resume: {} at iteration {} with {what}", run_dir.display(), r.at_iteration);
+            let what = if r.exact {
+                "every env, rollout counter and stage history as saved"
+            } else {
+                "fresh episodes"
+            };
+            eprintln!(
+                "resume: {} at iteration {} with {what}",
+                run_dir.display(),
+                r.at_iteration
+            );
             for o in &r.overrides {
-                eprintln!("resume: override {} {} -> {} from iteration {}", o.key, o.from, o.to, r.at_iteration + 1);
+                eprintln!(
+                    "resume: override {} {} -> {} from iteration {}",
+                    o.key,
+                    o.from,
+                    o.to,
+                    r.at_iteration + 1
+                );
             }
         }
         let t = Trainer {
@@ -657,18 +724,25 @@ impl Trainer {
             version: RESUME_STATE_VERSION,
             envs: self.venv.save_state(),
             rollout_env_steps: self.rollout.env_steps.clone(),
-            stage: s1.map(Stage1::per_env_state).or(s2.map(Stage2::per_env_state)),
+            stage: s1
+                .map(Stage1::per_env_state)
+                .or(s2.map(Stage2::per_env_state)),
         }
         .to_bytes()?;
-        save_checkpoint_with(&self.run_dir.join("checkpoints"), &self.ppo, &self.meta(), &|ck| {
-            if let Some(s) = s1 {
-                s.save(ck)?;
-            }
-            if let Some(s) = s2 {
-                s.save(ck)?;
-            }
-            put_bytes(ck, crate::resume_state::TENSOR, &resume)
-        })
+        save_checkpoint_with(
+            &self.run_dir.join("checkpoints"),
+            &self.ppo,
+            &self.meta(),
+            &|ck| {
+                if let Some(s) = s1 {
+                    s.save(ck)?;
+                }
+                if let Some(s) = s2 {
+                    s.save(ck)?;
+                }
+                put_bytes(ck, crate::resume_state::TENSOR, &resume)
+            },
+        )
     }
 
     /// The `log.csv` columns of this run.
@@ -722,7 +796,11 @@ impl Trainer {
                 t * n..(t + 1) * n,
                 t * n * NUM_ACTIONS..(t + 1) * n * NUM_ACTIONS,
             );
-            let actor_raw: &[f32] = if da == p { &self.venv.policy } else { &self.raw };
+            let actor_raw: &[f32] = if da == p {
+                &self.venv.policy
+            } else {
+                &self.raw
+            };
             self.ppo
                 .ac
                 .normalize_actor(actor_raw, true, &mut ro.actor_obs[ro_a.clone()]);
@@ -751,16 +829,29 @@ impl Trainer {
             );
             let sample = &ro.actions[ra];
             let env_act: &[f32] = if self.contract.residual_actions {
-                for ((o, a), r) in self.env_actions.iter_mut().zip(sample).zip(&self.venv.ref_actions) {
+                for ((o, a), r) in self
+                    .env_actions
+                    .iter_mut()
+                    .zip(sample)
+                    .zip(&self.venv.ref_actions)
+                {
                     *o = a + r;
                 }
-                self.venv.add_feedforward(self.contract.feedforward(), &mut self.env_actions);
+                self.venv
+                    .add_feedforward(self.contract.feedforward(), &mut self.env_actions);
                 &self.env_actions
             } else {
                 sample
             };
             if let Some(s1) = self.stage1.as_mut() {
-                s1.record(t, steps, &self.venv, self.contract.feedforward(), &ro.actor_obs[t * n * da..(t + 1) * n * da], da);
+                s1.record(
+                    t,
+                    steps,
+                    &self.venv,
+                    self.contract.feedforward(),
+                    &ro.actor_obs[t * n * da..(t + 1) * n * da],
+                    da,
+                );
             }
             let t1 = Instant::now();
             self.venv.step(env_act)?;
@@ -814,7 +905,12 @@ impl Trainer {
         let stage1 = match self.stage1.as_mut() {
             Some(s1) => {
                 let mut r = iteration_rng(self.state.seed ^ 0x5747_0001_D157_11ED, it);
-                Some(s1.update(&mut self.ppo, &self.rollout, self.contract.residual_actions, &mut r)?)
+                Some(s1.update(
+                    &mut self.ppo,
+                    &self.rollout,
+                    self.contract.residual_actions,
+                    &mut r,
+                )?)
             }
             None => None,
         };
@@ -828,15 +924,24 @@ impl Trainer {
     /// the run's seed: `[success rate, mean length in control steps, mean E_mpbpe in mm]`.
     fn eval_frame0(&self, pol: &mut dyn crate::policy::EvalPolicy) -> Result<[f64; 3], LearnError> {
         let n = self.settings.eval_episodes.max(1);
-        let (infos, records) = crate::eval::run_episodes(pol, &self.eval_spec, n, n, self.state.seed, 1)?;
+        let (infos, records) =
+            crate::eval::run_episodes(pol, &self.eval_spec, n, n, self.state.seed, 1)?;
         let (mut succ, mut len) = (f64::NAN, f64::NAN);
         if !infos.is_empty() {
             let k = infos.len() as f64;
-            succ = infos.iter().filter(|i| episode_success(i, self.skateboard)).count() as f64 / k;
+            succ = infos
+                .iter()
+                .filter(|i| episode_success(i, self.skateboard))
+                .count() as f64
+                / k;
             len = infos.iter().map(|i| i.length as f64).sum::<f64>() / k;
         }
         let m = haic_core::metrics::MetricSummary::from_episodes(&records);
-        let mpbpe = m.stats.iter().find(|s| s.name == "E_mpbpe").map_or(f64::NAN, |s| s.mean);
+        let mpbpe = m
+            .stats
+            .iter()
+            .find(|s| s.name == "E_mpbpe")
+            .map_or(f64::NAN, |s| s.mean);
         Ok([succ, len, mpbpe])
     }
 
@@ -848,14 +953,30 @@ impl Trainer {
     fn student_policy(&self) -> Result<Option<StudentPolicy>, LearnError> {
         let ac = &self.ppo.ac;
         if let Some(s2) = &self.stage2 {
-            let pol = StudentPolicy::from_parts(ac.actor.mlp.clone(), s2.policy_norm.clone(), ac.normalize, s2.world_model.clone(), 2, 1)?;
+            let pol = StudentPolicy::from_parts(
+                ac.actor.mlp.clone(),
+                s2.policy_norm.clone(),
+                ac.normalize,
+                s2.world_model.clone(),
+                2,
+                1,
+            )?;
             return Ok(Some(pol));
         }
-        let Some(s1) = &self.stage1 else { return Ok(None) };
+        let Some(s1) = &self.stage1 else {
+            return Ok(None);
+        };
         let mut wm = s1.world_model.clone();
         wm.hard_copy_ema()?;
         let norm = crate::stage2::slice_norm(&ac.actor_norm, wm.policy_dim());
-        let pol = StudentPolicy::from_parts(s1.distiller.student.mlp.clone(), norm, ac.normalize, wm, 1, 1)?;
+        let pol = StudentPolicy::from_parts(
+            s1.distiller.student.mlp.clone(),
+            norm,
+            ac.normalize,
+            wm,
+            1,
+            1,
+        )?;
         Ok(Some(pol))
     }
 
@@ -877,13 +998,23 @@ impl Trainer {
         let infer_s = rs.infer_s + t0.elapsed().as_secs_f64();
         let t_learn = Instant::now();
         let cfg = &self.ppo.cfg;
-        self.rollout.compute_returns(&last_v, cfg.gamma, cfg.lam, cfg.advantage_norm);
-        let st = self.ppo.update(&self.rollout, &mut rng).map_err(|e| match e {
-            LearnError::Diverged { message, .. } => LearnError::Diverged { iteration: it, message },
-            e => e,
-        })?;
+        self.rollout
+            .compute_returns(&last_v, cfg.gamma, cfg.lam, cfg.advantage_norm);
+        let st = self
+            .ppo
+            .update(&self.rollout, &mut rng)
+            .map_err(|e| match e {
+                LearnError::Diverged { message, .. } => LearnError::Diverged {
+                    iteration: it,
+                    message,
+                },
+                e => e,
+            })?;
         if self.ppo.ac.flat_params().iter().any(|x| !x.is_finite()) {
-            return Err(LearnError::Diverged { iteration: it, message: "non-finite parameters after the update".into() });
+            return Err(LearnError::Diverged {
+                iteration: it,
+                message: "non-finite parameters after the update".into(),
+            });
         }
         let mut r2 = iteration_rng(self.state.seed ^ 0x5747_0002_F1E7_0E5E, it);
         let wm = s2.update(&mut r2)?;
@@ -939,7 +1070,11 @@ impl Trainer {
                 e_student = self.eval_frame0(&mut pol)?;
             }
             if self.stage2.is_none() {
-                let mut pol = crate::teacher_policy::TeacherPolicy::from_actor_critic(&self.ppo.ac, self.contract.residual_actions, 1);
+                let mut pol = crate::teacher_policy::TeacherPolicy::from_actor_critic(
+                    &self.ppo.ac,
+                    self.contract.residual_actions,
+                    1,
+                );
                 pol.feedforward = self.contract.feedforward();
                 [e_succ, e_len, e_mpbpe] = self.eval_frame0(&mut pol)?;
             } else {
@@ -978,7 +1113,9 @@ impl Trainer {
             start_entropy: s_ent,
             start_top1_bin: s_bin,
             start_top1_p: s_p,
-            terminations: std::array::from_fn(|k| mean(&|e| (e.termination == Some(haic_env::Termination::ALL[k])) as u8 as f64)),
+            terminations: std::array::from_fn(|k| {
+                mean(&|e| (e.termination == Some(haic_env::Termination::ALL[k])) as u8 as f64)
+            }),
             terms,
             stage1,
         })
@@ -992,7 +1129,11 @@ impl Trainer {
 /// # Errors
 /// A bad override; a checkpoint that lacks what an exact continuation needs, naming each missing
 /// piece, unless `env_state=fresh` asks for fresh episodes.
-fn resume_settings(lc: &LoadedCheckpoint, cfg: &TrainConfig, threads: usize) -> Result<(RunSettings, bool, Option<usize>), LearnError> {
+fn resume_settings(
+    lc: &LoadedCheckpoint,
+    cfg: &TrainConfig,
+    threads: usize,
+) -> Result<(RunSettings, bool, Option<usize>), LearnError> {
     let mut s = lc.meta.run.clone().unwrap_or_else(|| RunSettings::of(cfg));
     let has_state = lc.ckpt.get(crate::resume_state::TENSOR).is_some();
     let (mut fresh, mut overrides) = (false, Vec::new());
@@ -1003,7 +1144,11 @@ fn resume_settings(lc: &LoadedCheckpoint, cfg: &TrainConfig, threads: usize) -> 
                 return Err(LearnError::Config(format!("--override env_state={v}: expected env_state=fresh (the envs start fresh episodes)")));
             }
             fresh = true;
-            overrides.push(Override { key: k.clone(), from: if has_state { "saved" } else { "not saved" }.into(), to: "fresh".into() });
+            overrides.push(Override {
+                key: k.clone(),
+                from: if has_state { "saved" } else { "not saved" }.into(),
+                to: "fresh".into(),
+            });
             continue;
         }
         let o = s.apply(&mut mb, k, v)?;
@@ -1027,8 +1172,17 @@ fn resume_settings(lc: &LoadedCheckpoint, cfg: &TrainConfig, threads: usize) -> 
             missing.join(", and ")
         )));
     }
-    s.resumes.push(ResumeRecord { at_iteration: lc.meta.state.iteration, threads, exact: !fresh, overrides });
-    Ok((s, !fresh, (mb != lc.meta.ppo.num_mini_batches).then_some(mb)))
+    s.resumes.push(ResumeRecord {
+        at_iteration: lc.meta.state.iteration,
+        threads,
+        exact: !fresh,
+        overrides,
+    });
+    Ok((
+        s,
+        !fresh,
+        (mb != lc.meta.ppo.num_mini_batches).then_some(mb),
+    ))
 }
 
 /// The resume state a checkpoint holds.
@@ -1036,7 +1190,10 @@ fn resume_settings(lc: &LoadedCheckpoint, cfg: &TrainConfig, threads: usize) -> 
 /// # Errors
 /// [`LearnError::Format`] when it is missing or malformed.
 fn read_resume_state(lc: &LoadedCheckpoint) -> Result<ResumeState, LearnError> {
-    ResumeState::from_bytes(&get_bytes(&lc.ckpt, crate::resume_state::TENSOR)?, &lc.path.display().to_string())
+    ResumeState::from_bytes(
+        &get_bytes(&lc.ckpt, crate::resume_state::TENSOR)?,
+        &lc.path.display().to_string(),
+    )
 }
 
 /// A fresh run (or a new stage) must not write into a folder that already holds checkpoints.
@@ -1109,7 +1266,11 @@ pub fn train(
     // save would change.
     let best_dir = tr.run_dir.join("best");
     let keeps_best = tr.stage1.is_none();
-    let mut best = if keeps_best { BestEval::load(&best_dir)? } else { None };
+    let mut best = if keeps_best {
+        BestEval::load(&best_dir)?
+    } else {
+        None
+    };
     let stopped = loop {
         if cfg.iterations.is_some_and(|n| tr.state.iteration >= n) {
             break StopReason::Iterations;

@@ -276,7 +276,9 @@ pub fn gemm_peak_gflop_per_s(threads: usize, seconds: f64) -> f64 {
     };
     std::thread::scope(|s| {
         let hs: Vec<_> = (0..threads.max(1)).map(|_| s.spawn(one)).collect();
-        hs.into_iter().map(|h| h.join().expect("gemm thread panicked")).sum()
+        hs.into_iter()
+            .map(|h| h.join().expect("gemm thread panicked"))
+            .sum()
     })
 }
 
@@ -284,7 +286,13 @@ pub fn gemm_peak_gflop_per_s(threads: usize, seconds: f64) -> f64 {
 /// `gemm`, one thread, interleaved rounds: the median GFLOP/s of each over `reps` calls per round
 /// and `rounds` rounds. How [`crate::kernels`]'s `SMALL_BATCH_ROWS` was chosen (`nn_bench`
 /// example, `--products`).
-pub fn bench_layer_product(rows: usize, n_in: usize, n_out: usize, reps: usize, rounds: usize) -> (f64, f64) {
+pub fn bench_layer_product(
+    rows: usize,
+    n_in: usize,
+    n_out: usize,
+    reps: usize,
+    rounds: usize,
+) -> (f64, f64) {
     let mut rng = Rng::new(7);
     let (mut x, mut w) = (vec![0f32; rows * n_in], vec![0f32; n_out * n_in]);
     rng.fill_normal(&mut x);

@@ -15,8 +15,8 @@
 //! Components write themselves under a name prefix (`Mlp::save(&mut ckpt, "actor")` →
 //! `actor.0.weight`, ...), so one checkpoint can hold a whole training state.
 
-use haic_core::fnv::fnv1a;
 use crate::error::{NnError, Result};
+use haic_core::fnv::fnv1a;
 
 const MAGIC: [u8; 8] = *b"HAIC-NN\n";
 /// Checkpoint format version written and read by this build.
@@ -370,4 +370,3 @@ impl<'a> Reader<'a> {
         ))
     }
 }
-

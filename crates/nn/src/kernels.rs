@@ -224,7 +224,14 @@ pub(crate) const SMALL_BATCH_ROWS: usize = 128;
 /// order (fused multiply-adds lane-wise over `in / 16` chunks, the tail chunk masked, then
 /// `_mm512_reduce_add_ps`), whichever block or edge computes it, so a row's result does not
 /// depend on `rows`.
-pub(crate) fn mm_xwt_small(y: &mut [f32], x: &[f32], w: &[f32], rows: usize, n_in: usize, n_out: usize) {
+pub(crate) fn mm_xwt_small(
+    y: &mut [f32],
+    x: &[f32],
+    w: &[f32],
+    rows: usize,
+    n_in: usize,
+    n_out: usize,
+) {
     assert!(y.len() >= rows * n_out && x.len() >= rows * n_in && w.len() >= n_out * n_in);
     #[cfg(target_arch = "x86_64")]
     if level_u8() == SimdLevel::Avx512 as u8 {
@@ -274,7 +281,12 @@ unsafe fn avx512_dots(y: &mut [f32], x: &[f32], w: &[f32], rows: usize, n_in: us
             let mut acc = [[_mm512_setzero_ps(); 4]; 4];
             let mut c = 0;
             while c < body {
-                let wv = [load(ws[0], c), load(ws[1], c), load(ws[2], c), load(ws[3], c)];
+                let wv = [
+                    load(ws[0], c),
+                    load(ws[1], c),
+                    load(ws[2], c),
+                    load(ws[3], c),
+                ];
                 for i in 0..4 {
                     let xv = load(xs[i], c);
                     for j in 0..4 {
@@ -284,7 +296,12 @@ unsafe fn avx512_dots(y: &mut [f32], x: &[f32], w: &[f32], rows: usize, n_in: us
                 c += L;
             }
             if tail > 0 {
-                let wv = [load_tail(ws[0]), load_tail(ws[1]), load_tail(ws[2]), load_tail(ws[3])];
+                let wv = [
+                    load_tail(ws[0]),
+                    load_tail(ws[1]),
+                    load_tail(ws[2]),
+                    load_tail(ws[3]),
+                ];
                 for i in 0..4 {
                     let xv = load_tail(xs[i]);
                     for j in 0..4 {
@@ -566,14 +583,25 @@ mod tests {
 
     fn filled(n: usize, seed: u32) -> Vec<f32> {
         // Small integers and halves: every product and partial sum below is exact in f32.
-        (0..n as u32).map(|i| ((i.wrapping_mul(2_654_435_761).wrapping_add(seed) >> 7) % 9) as f32 * 0.5 - 2.0).collect()
+        (0..n as u32)
+            .map(|i| {
+                ((i.wrapping_mul(2_654_435_761).wrapping_add(seed) >> 7) % 9) as f32 * 0.5 - 2.0
+            })
+            .collect()
     }
 
     #[test]
     fn small_batch_product_matches_the_hand_count_and_gemm() {
         // 2 × 3 by W 2 × 3: [1 2 3; 4 5 6] · [1 0 -1; 2 1 0]ᵀ = [-2 4; -2 13].
         let mut y = [0f32; 4];
-        mm_xwt_small(&mut y, &[1., 2., 3., 4., 5., 6.], &[1., 0., -1., 2., 1., 0.], 2, 3, 2);
+        mm_xwt_small(
+            &mut y,
+            &[1., 2., 3., 4., 5., 6.],
+            &[1., 0., -1., 2., 1., 0.],
+            2,
+            3,
+            2,
+        );
         assert_eq!(y, [-2., 4., -2., 13.]);
         // Every block/edge combination (rows and outputs around multiples of 4, inputs around
         // multiples of 16): with exact values the two kernels agree to the bit.
@@ -605,7 +633,11 @@ mod tests {
             let mut one = vec![0f32; n_out];
             mm_xwt_small(&mut one, &x[r * n_in..(r + 1) * n_in], &w, 1, n_in, n_out);
             let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&one), bits(&all[r * n_out..(r + 1) * n_out]), "row {r}");
+            assert_eq!(
+                bits(&one),
+                bits(&all[r * n_out..(r + 1) * n_out]),
+                "row {r}"
+            );
         }
         let mut g = vec![0f32; 7 * n_out];
         mm_xwt(&mut g, &x, &w, 7, n_in, n_out);

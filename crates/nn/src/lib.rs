@@ -56,15 +56,15 @@ mod rng;
 
 pub use adam::{clip_grad_norm, grad_norm, Adam};
 pub use bench::{
-    bench_actor_latency, bench_layer_product, bench_update, gemm_peak_gflop_per_s, BenchReport, LatencyReport, ACTOR_HIDDEN, ACTOR_OUT,
-    CRITIC_HIDDEN,
+    bench_actor_latency, bench_layer_product, bench_update, gemm_peak_gflop_per_s, BenchReport,
+    LatencyReport, ACTOR_HIDDEN, ACTOR_OUT, CRITIC_HIDDEN,
 };
 pub use error::{NnError, Result};
 pub use gaussian::{kl_diag_gaussian, kl_diag_gaussian_mean, Gaussian};
-pub use io::{Checkpoint, Tensor, TensorData, FORMAT_VERSION};
 /// The workspace's one atomic, durable write, under the name haic-learn's checkpoint writer calls
 /// (until it calls `haic_core::fs::write_atomic` itself).
 pub use haic_core::fs::write_atomic as write_durable;
+pub use io::{Checkpoint, Tensor, TensorData, FORMAT_VERSION};
 pub use kernels::{cap_simd_level, elu, elu_grad_from_output, simd_level, SimdLevel};
 pub use linear::{Activation, Linear};
 pub use mlp::{FrozenMlp, Mlp, Tape, MIN_ROWS_PER_THREAD};

@@ -110,7 +110,10 @@ impl Mlp {
     /// `2 · rows · Σ in·out` over the layers (bias, activation and elementwise work not
     /// counted).
     pub fn forward_flop(&self, rows: usize) -> f64 {
-        self.layers.iter().map(|l| 2.0 * (rows * l.in_dim * l.out_dim) as f64).sum()
+        self.layers
+            .iter()
+            .map(|l| 2.0 * (rows * l.in_dim * l.out_dim) as f64)
+            .sum()
     }
 
     /// Floating-point operations of the matrix products of a backward pass over `rows` rows

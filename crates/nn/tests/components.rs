@@ -426,7 +426,13 @@ fn matrix_product_flop_counts_match_the_hand_count() {
     // [3, 4, 2] over 5 rows: forward 2·5·(3·4 + 4·2) = 200; backward weight gradients 200,
     // the second layer's input gradient 2·5·4·2 = 80, the first layer's 2·5·3·4 = 120 when
     // all three input columns are asked for, 2·5·1·4 = 40 for one.
-    let mlp = Mlp::new(&[3, 4, 2], Activation::Elu, Activation::Identity, &mut Rng::new(0)).unwrap();
+    let mlp = Mlp::new(
+        &[3, 4, 2],
+        Activation::Elu,
+        Activation::Identity,
+        &mut Rng::new(0),
+    )
+    .unwrap();
     assert_eq!(mlp.forward_flop(5), 200.0);
     assert_eq!(mlp.backward_flop(5, 0), 280.0);
     assert_eq!(mlp.backward_flop(5, 3), 400.0);

@@ -366,12 +366,18 @@ fn partial_input_gradient_is_the_chosen_columns_of_the_full_one() {
         net.forward(&mut tape, &x, batch);
         net.backward_input_cols(&mut tape, &c, cols.clone(), &mut part);
         for (a, b) in net.params.grads.iter().zip(&g_full) {
-            assert!((a - b).abs() <= 1e-6 * (1.0 + b.abs()), "param grad {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 1e-6 * (1.0 + b.abs()),
+                "param grad {a} vs {b}"
+            );
         }
         for r in 0..batch {
             for (k, col) in cols.clone().enumerate() {
                 let (p, f) = (part[r * cols.len() + k], full[r * 11 + col]);
-                assert!((p - f).abs() <= 1e-6 * (1.0 + f.abs()), "row {r} col {col}: {p} vs {f}");
+                assert!(
+                    (p - f).abs() <= 1e-6 * (1.0 + f.abs()),
+                    "row {r} col {col}: {p} vs {f}"
+                );
             }
         }
         if batch > 10 {
@@ -386,7 +392,11 @@ fn partial_input_gradient_is_the_chosen_columns_of_the_full_one() {
                 x[i] = orig - H;
                 let lm = loss(&net, &mut tape, &x, batch, &c);
                 x[i] = orig;
-                close((lp - lm) / (2.0 * H as f64), part[r * cols.len() + k] as f64, &format!("input {i}"));
+                close(
+                    (lp - lm) / (2.0 * H as f64),
+                    part[r * cols.len() + k] as f64,
+                    &format!("input {i}"),
+                );
             }
         }
     }

@@ -64,7 +64,14 @@ impl PyVecEnv {
     /// where the clips live (default: `../shared/data` beside the repository, as the CLI).
     #[new]
     #[pyo3(signature = (task, num_envs, seed = 0, threads = 1, physics = "randomized", data_root = None))]
-    fn new(task: &str, num_envs: usize, seed: u64, threads: usize, physics: &str, data_root: Option<PathBuf>) -> PyResult<Self> {
+    fn new(
+        task: &str,
+        num_envs: usize,
+        seed: u64,
+        threads: usize,
+        physics: &str,
+        data_root: Option<PathBuf>,
+    ) -> PyResult<Self> {
         if num_envs == 0 {
             return Err(value_error("num_envs: expected ≥ 1, found 0"));
         }
@@ -73,13 +80,27 @@ impl PyVecEnv {
         match physics {
             "randomized" => {}
             "nominal" => spec.cfg.make_nominal(),
-            other => return Err(value_error(format!("physics: expected \"randomized\" or \"nominal\", found {other:?}"))),
+            other => {
+                return Err(value_error(format!(
+                    "physics: expected \"randomized\" or \"nominal\", found {other:?}"
+                )))
+            }
         }
         let spec = Arc::new(spec);
-        let threads = if threads == 0 { std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1) } else { threads };
+        let threads = if threads == 0 {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        } else {
+            threads
+        };
         // Built reset (random start frames), as `haic task check` builds it.
         let inner = VecEnv::new(spec.clone(), num_envs, seed, threads).map_err(value_error)?;
-        Ok(PyVecEnv { inner, spec, actions: vec![0.0; num_envs * NUM_ACTIONS] })
+        Ok(PyVecEnv {
+            inner,
+            spec,
+            actions: vec![0.0; num_envs * NUM_ACTIONS],
+        })
     }
 
     /// Number of environments.
@@ -115,7 +136,12 @@ impl PyVecEnv {
     /// Steps taken in each env's current episode, int32 `[num_envs]` (0 right after a reset).
     #[getter]
     fn episode_steps<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i32>> {
-        let v: Vec<i32> = self.inner.envs().iter().map(|e| e.episode_steps() as i32).collect();
+        let v: Vec<i32> = self
+            .inner
+            .envs()
+            .iter()
+            .map(|e| e.episode_steps() as i32)
+            .collect();
         PyArray1::from_vec_bound(py, v)
     }
 
@@ -146,10 +172,17 @@ impl PyVecEnv {
     /// Resets every env (random start frames as in training; `start` = one frame for all) and
     /// returns the observation groups `{policy, privileged, world_model}`, float32 `[N, dim]`.
     #[pyo3(signature = (start = None))]
-    fn reset<'py>(&mut self, py: Python<'py>, start: Option<usize>) -> PyResult<Bound<'py, PyDict>> {
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        start: Option<usize>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         if let Some(f) = start {
             if f >= self.spec.frames() {
-                return Err(value_error(format!("start: expected a clip frame in [0, {}), found {f}", self.spec.frames())));
+                return Err(value_error(format!(
+                    "start: expected a clip frame in [0, {}), found {f}",
+                    self.spec.frames()
+                )));
             }
         }
         py.allow_threads(|| self.inner.reset_all(start));
@@ -169,18 +202,32 @@ impl PyVecEnv {
     /// int32 `[N]` (before the resets of this step: the length of a finished episode) and
     /// `episodes` (a list of dicts, one per episode that ended: length, return, termination,
     /// reached_end, start_frame).
-    fn step<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let n = self.inner.num_envs();
         let Ok(arr) = actions.downcast::<PyArrayDyn<f32>>() else {
-            let dtype = actions.getattr("dtype").map(|d| d.to_string()).unwrap_or_else(|_| actions.get_type().to_string());
+            let dtype = actions
+                .getattr("dtype")
+                .map(|d| d.to_string())
+                .unwrap_or_else(|_| actions.get_type().to_string());
             return Err(value_error(format!("actions: expected a float32 numpy array of shape [{n}, {NUM_ACTIONS}], found {dtype}")));
         };
         if arr.shape() != [n, NUM_ACTIONS] {
-            return Err(value_error(format!("actions: expected shape [{n}, {NUM_ACTIONS}], found {:?}", arr.shape())));
+            return Err(value_error(format!(
+                "actions: expected shape [{n}, {NUM_ACTIONS}], found {:?}",
+                arr.shape()
+            )));
         }
         let ro = arr.readonly();
         // `as_slice` also accepts Fortran-contiguous memory, whose order is not the rows'.
-        let in_place = if arr.is_c_contiguous() { ro.as_slice().ok() } else { None };
+        let in_place = if arr.is_c_contiguous() {
+            ro.as_slice().ok()
+        } else {
+            None
+        };
         let acts: &[f32] = match in_place {
             Some(s) => s,
             None => {
@@ -191,16 +238,41 @@ impl PyVecEnv {
             }
         };
         if let Some(k) = acts.iter().position(|v| !v.is_finite()) {
-            return Err(value_error(format!("actions: expected finite values, found {} at [{}, {}]", acts[k], k / NUM_ACTIONS, k % NUM_ACTIONS)));
+            return Err(value_error(format!(
+                "actions: expected finite values, found {} at [{}, {}]",
+                acts[k],
+                k / NUM_ACTIONS,
+                k % NUM_ACTIONS
+            )));
         }
-        let before: Vec<u32> = self.inner.envs().iter().map(|e| e.episode_steps() as u32 + 1).collect();
+        let before: Vec<u32> = self
+            .inner
+            .envs()
+            .iter()
+            .map(|e| e.episode_steps() as u32 + 1)
+            .collect();
         let inner = &mut self.inner;
-        py.allow_threads(|| inner.step(acts)).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        py.allow_threads(|| inner.step(acts))
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         drop(ro);
         let obs = self.obs_dict(py)?;
         let rewards = PyArray1::from_slice_bound(py, &self.inner.rewards);
-        let term = PyArray1::from_vec_bound(py, self.inner.terminated.iter().map(|&t| t != 0).collect::<Vec<bool>>());
-        let tout = PyArray1::from_vec_bound(py, self.inner.time_outs.iter().map(|&t| t != 0).collect::<Vec<bool>>());
+        let term = PyArray1::from_vec_bound(
+            py,
+            self.inner
+                .terminated
+                .iter()
+                .map(|&t| t != 0)
+                .collect::<Vec<bool>>(),
+        );
+        let tout = PyArray1::from_vec_bound(
+            py,
+            self.inner
+                .time_outs
+                .iter()
+                .map(|&t| t != 0)
+                .collect::<Vec<bool>>(),
+        );
         let k = haic_env::reward::TERMS.len();
         let mut terms = Vec::with_capacity(n * k);
         for i in 0..n {
@@ -208,7 +280,10 @@ impl PyVecEnv {
         }
         let info = PyDict::new_bound(py);
         info.set_item("reward_terms", arr2(py, &terms, n, k))?;
-        info.set_item("episode_steps", PyArray1::from_vec_bound(py, before.iter().map(|&s| s as i32).collect::<Vec<i32>>()))?;
+        info.set_item(
+            "episode_steps",
+            PyArray1::from_vec_bound(py, before.iter().map(|&s| s as i32).collect::<Vec<i32>>()),
+        )?;
         let eps = PyList::empty_bound(py);
         for e in self.inner.drain_episodes() {
             let d = PyDict::new_bound(py);
@@ -220,7 +295,16 @@ impl PyVecEnv {
             eps.append(d)?;
         }
         info.set_item("episodes", eps)?;
-        Ok(pyo3::types::PyTuple::new_bound(py, [obs.into_any(), rewards.into_any(), term.into_any(), tout.into_any(), info.into_any()]))
+        Ok(pyo3::types::PyTuple::new_bound(
+            py,
+            [
+                obs.into_any(),
+                rewards.into_any(),
+                term.into_any(),
+                tout.into_any(),
+                info.into_any(),
+            ],
+        ))
     }
 
     /// Steps the envs `steps` times with zero actions from Rust alone (no Python per step) and
@@ -242,7 +326,11 @@ impl PyVecEnv {
 
     fn __repr__(&self) -> String {
         let (p, q, w) = self.inner.dims();
-        format!("haic.VecEnv(task={:?}, num_envs={}, policy={p}, privileged={q}, world_model={w})", self.spec.name, self.inner.num_envs())
+        format!(
+            "haic.VecEnv(task={:?}, num_envs={}, policy={p}, privileged={q}, world_model={w})",
+            self.spec.name,
+            self.inner.num_envs()
+        )
     }
 }
 
@@ -275,7 +363,12 @@ impl PyFnv1a {
 /// The actions `haic task check --actions random` sends at step `step`: float32
 /// `[num_envs, 23]` in [−1, 1), a seeded hash of (seed, step, index).
 #[pyfunction]
-fn check_actions<'py>(py: Python<'py>, num_envs: usize, step: u64, seed: u64) -> Bound<'py, PyArray2<f32>> {
+fn check_actions<'py>(
+    py: Python<'py>,
+    num_envs: usize,
+    step: u64,
+    seed: u64,
+) -> Bound<'py, PyArray2<f32>> {
     let mut out = vec![0f32; num_envs * NUM_ACTIONS];
     haic_env::fingerprint::check_actions(&mut out, step, seed);
     arr2(py, &out, num_envs, NUM_ACTIONS)
@@ -286,7 +379,13 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyVecEnv>()?;
     m.add_class::<PyFnv1a>()?;
     m.add_function(wrap_pyfunction!(check_actions, m)?)?;
-    m.add("ACTION_JOINT_NAMES", ACTION_JOINTS.iter().map(|&j| JOINT_NAMES[j]).collect::<Vec<&str>>())?;
+    m.add(
+        "ACTION_JOINT_NAMES",
+        ACTION_JOINTS
+            .iter()
+            .map(|&j| JOINT_NAMES[j])
+            .collect::<Vec<&str>>(),
+    )?;
     m.add("JOINT_NAMES", JOINT_NAMES.to_vec())?;
     m.add("NUM_ACTIONS", NUM_ACTIONS)?;
     Ok(())

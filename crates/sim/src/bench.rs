@@ -35,7 +35,9 @@ pub fn bench_sim(scene: &Scene, episode_steps: usize, seconds: f64) -> SimBench 
     let (mut n_ctrl, mut n_raw, mut contacts) = (0u64, 0u64, 0u64);
     while t_ctrl < budget || t_raw < budget {
         sim.reset_default_standing([0.0, 0.0]);
-        let init = sim.data.state(mujoco_rs::mujoco_c::mjtState::mjSTATE_PHYSICS as u32);
+        let init = sim
+            .data
+            .state(mujoco_rs::mujoco_c::mjtState::mjSTATE_PHYSICS as u32);
         let start = Instant::now();
         for s in 0..episode_steps {
             for k in 0..DECIMATION {
@@ -49,12 +51,16 @@ pub fn bench_sim(scene: &Scene, episode_steps: usize, seconds: f64) -> SimBench 
         t_ctrl += start.elapsed();
         n_ctrl += episode_steps as u64;
 
-        sim.data.set_state(&init, mujoco_rs::mujoco_c::mjtState::mjSTATE_PHYSICS as u32).expect("state size");
+        sim.data
+            .set_state(&init, mujoco_rs::mujoco_c::mjtState::mjSTATE_PHYSICS as u32)
+            .expect("state size");
         sim.data.forward();
         let start = Instant::now();
         for i in 0..episode_steps * DECIMATION {
             let off = i * nu;
-            sim.data.ctrl_mut().copy_from_slice(&ctrl_log[off..off + nu]);
+            sim.data
+                .ctrl_mut()
+                .copy_from_slice(&ctrl_log[off..off + nu]);
             sim.data.step();
             contacts += sim.data.ffi().ncon as u64;
         }

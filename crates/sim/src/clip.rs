@@ -7,8 +7,8 @@
 //! frame 0. Then `mj_forward` computes body frames and contacts.
 
 use crate::object_asset::{match_joints, ObjectSource};
-use crate::scene::{build_scene_from, Asset, ObjectBuild, Placement};
 use crate::robot::body_subtree;
+use crate::scene::{build_scene_from, Asset, ObjectBuild, Placement};
 use crate::{Scene, SimError};
 use haic_core::math::{distance, quat_rotate_inv, Vec3};
 use haic_core::motion::MotionClip;
@@ -61,20 +61,38 @@ impl ClipScene {
     /// shipped asset. A name in `custom` that is not a clip object is an error, as is a hull
     /// object whose clip has no `object_points`. The clip's object joints that no shipped asset
     /// has are matched by name to the MJCF objects' joints ([`match_joints`]).
-    pub fn with_objects(name: &str, clip: &MotionClip, custom: &BTreeMap<String, ObjectSource>) -> Result<Self, SimError> {
+    pub fn with_objects(
+        name: &str,
+        clip: &MotionClip,
+        custom: &BTreeMap<String, ObjectSource>,
+    ) -> Result<Self, SimError> {
         let names = clip.object_body_names();
-        let missing = |kind: &'static str, n: &str| SimError::MissingName { model: name.to_string(), kind, name: n.to_string() };
+        let missing = |kind: &'static str, n: &str| SimError::MissingName {
+            model: name.to_string(),
+            kind,
+            name: n.to_string(),
+        };
         if let Some(extra) = custom.keys().find(|k| !names.contains(k)) {
             return Err(SimError::ObjectAsset {
                 object: extra.clone(),
                 file: "the task's [objects] table".into(),
-                message: format!("not an object of the clip (its objects: {})", if names.is_empty() { "none".into() } else { names.join(", ") }),
+                message: format!(
+                    "not an object of the clip (its objects: {})",
+                    if names.is_empty() {
+                        "none".into()
+                    } else {
+                        names.join(", ")
+                    }
+                ),
             });
         }
         let mut builds = Vec::new();
         for (k, n) in names.iter().enumerate() {
             let b = NUM_TRACKED_BODIES + k;
-            let at = Placement { pos_m: clip.body_pos_w(0)[b], quat: clip.body_quat_w(0)[b] };
+            let at = Placement {
+                pos_m: clip.body_pos_w(0)[b],
+                quat: clip.body_quat_w(0)[b],
+            };
             let how = match custom.get(n) {
                 Some(ObjectSource::Mjcf(file)) => ObjectBuild::Mjcf(file.as_path()),
                 Some(ObjectSource::Hull { mass_kg, friction }) => {
@@ -102,25 +120,42 @@ impl ClipScene {
                 ObjectBuild::Shipped(a) => *a,
                 _ => Asset::Custom,
             };
-            let body = model.name_to_id(MjtObjBase::mjOBJ_BODY, n).ok_or_else(|| missing("body", n))?;
+            let body = model
+                .name_to_id(MjtObjBase::mjOBJ_BODY, n)
+                .ok_or_else(|| missing("body", n))?;
             // A free object has a free joint as its root's first joint; terrain and fixed custom
             // roots (a door frame) have none.
             let j = model.body_jntadr()[body];
-            let free = asset.is_dynamic() && j >= 0 && model.jnt_type()[j as usize] == MjtJoint::mjJNT_FREE;
-            let (free_qpos, free_qvel) =
-                if free { (Some(model.jnt_qposadr()[j as usize] as usize), Some(model.jnt_dofadr()[j as usize] as usize)) } else { (None, None) };
+            let free = asset.is_dynamic()
+                && j >= 0
+                && model.jnt_type()[j as usize] == MjtJoint::mjJNT_FREE;
+            let (free_qpos, free_qvel) = if free {
+                (
+                    Some(model.jnt_qposadr()[j as usize] as usize),
+                    Some(model.jnt_dofadr()[j as usize] as usize),
+                )
+            } else {
+                (None, None)
+            };
             let sub = body_subtree(model, body);
             let geoms = (0..model.ffi().ngeom as usize)
-                .filter(|&g| sub.contains(&(model.geom_bodyid()[g] as usize)) && model.geom_contype()[g] != 0)
+                .filter(|&g| {
+                    sub.contains(&(model.geom_bodyid()[g] as usize)) && model.geom_contype()[g] != 0
+                })
                 .collect();
             if matches!(how, ObjectBuild::Mjcf(_)) {
                 let prefix = format!("{n}/");
                 let mut joints = Vec::new();
                 for jj in 0..model.ffi().njnt as usize {
-                    if sub.contains(&(model.jnt_bodyid()[jj] as usize)) && model.jnt_type()[jj] != MjtJoint::mjJNT_FREE {
+                    if sub.contains(&(model.jnt_bodyid()[jj] as usize))
+                        && model.jnt_type()[jj] != MjtJoint::mjJNT_FREE
+                    {
                         let full = model.id_to_name(MjtObjBase::mjOBJ_JOINT, jj).unwrap_or("");
                         // A clip carries one number per object joint: hinges and slides only.
-                        if !matches!(model.jnt_type()[jj], MjtJoint::mjJNT_HINGE | MjtJoint::mjJNT_SLIDE) {
+                        if !matches!(
+                            model.jnt_type()[jj],
+                            MjtJoint::mjJNT_HINGE | MjtJoint::mjJNT_SLIDE
+                        ) {
                             return Err(SimError::ObjectAsset {
                                 object: n.to_string(),
                                 file: match how {
@@ -130,21 +165,46 @@ impl ClipScene {
                                 message: format!("joint `{full}` is a ball joint: a clip gives one value per object joint, so only hinge and slide joints (and a free joint on the root) are supported"),
                             });
                         }
-                        joints.push(full.strip_prefix(&prefix).map(str::to_string).unwrap_or_else(|| format!("(unnamed joint {jj})")));
+                        joints.push(
+                            full.strip_prefix(&prefix)
+                                .map(str::to_string)
+                                .unwrap_or_else(|| format!("(unnamed joint {jj})")),
+                        );
                     }
                 }
                 mjcf_joints.push((n.to_string(), joints));
             }
-            objects.push(SceneObject { name: n.to_string(), asset, clip_body: NUM_TRACKED_BODIES + k, body, free_qpos, free_qvel, geoms });
+            objects.push(SceneObject {
+                name: n.to_string(),
+                asset,
+                clip_body: NUM_TRACKED_BODIES + k,
+                body,
+                free_qpos,
+                free_qvel,
+                geoms,
+            });
         }
         // Clip joints: a shipped asset's by its exact name, the rest matched to the MJCF objects.
         let shipped_joint = |n: &str| {
             model.name_to_id(MjtObjBase::mjOBJ_JOINT, n).filter(|&j| {
-                objects.iter().any(|o| o.asset != Asset::Custom && body_subtree(model, o.body).contains(&(model.jnt_bodyid()[j] as usize)))
+                objects.iter().any(|o| {
+                    o.asset != Asset::Custom
+                        && body_subtree(model, o.body).contains(&(model.jnt_bodyid()[j] as usize))
+                })
             })
         };
-        let mut scene_joint: Vec<Option<String>> = clip.object_joint_names().iter().map(|n| shipped_joint(n).map(|_| n.clone())).collect();
-        let rest: Vec<String> = clip.object_joint_names().iter().zip(&scene_joint).filter(|(_, s)| s.is_none()).map(|(n, _)| n.clone()).collect();
+        let mut scene_joint: Vec<Option<String>> = clip
+            .object_joint_names()
+            .iter()
+            .map(|n| shipped_joint(n).map(|_| n.clone()))
+            .collect();
+        let rest: Vec<String> = clip
+            .object_joint_names()
+            .iter()
+            .zip(&scene_joint)
+            .filter(|(_, s)| s.is_none())
+            .map(|(n, _)| n.clone())
+            .collect();
         if !mjcf_joints.is_empty() {
             let mut matched = match_joints(&rest, &mjcf_joints)?.into_iter();
             for s in scene_joint.iter_mut().filter(|s| s.is_none()) {
@@ -154,18 +214,29 @@ impl ClipScene {
         let (mut extra_joint_qpos, mut extra_joint_dof) = (Vec::new(), Vec::new());
         for (n, s) in clip.object_joint_names().iter().zip(&scene_joint) {
             let full = s.as_deref().ok_or_else(|| missing("joint", n))?;
-            let j = model.name_to_id(MjtObjBase::mjOBJ_JOINT, full).ok_or_else(|| missing("joint", full))?;
+            let j = model
+                .name_to_id(MjtObjBase::mjOBJ_JOINT, full)
+                .ok_or_else(|| missing("joint", full))?;
             extra_joint_qpos.push(model.jnt_qposadr()[j] as usize);
             extra_joint_dof.push(model.jnt_dofadr()[j] as usize);
         }
-        Ok(Self { scene, objects, extra_joint_qpos, extra_joint_dof })
+        Ok(Self {
+            scene,
+            objects,
+            extra_joint_qpos,
+            extra_joint_dof,
+        })
     }
 
     /// The free joints clip frames drive: `(qpos address, qvel address, clip body)` of the robot's
     /// floating base and of each dynamic object.
     fn free_joints(&self) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
         let r = &self.scene.robot;
-        std::iter::once((r.root_qpos, r.root_qvel, 0)).chain(self.objects.iter().filter_map(|o| Some((o.free_qpos?, o.free_qvel?, o.clip_body))))
+        std::iter::once((r.root_qpos, r.root_qvel, 0)).chain(
+            self.objects
+                .iter()
+                .filter_map(|o| Some((o.free_qpos?, o.free_qvel?, o.clip_body))),
+        )
     }
 
     /// Writes clip frame `t`'s positions into `qpos`: robot root and joints, each dynamic
@@ -189,7 +260,12 @@ impl ClipScene {
     /// velocities go from the clip's world frame to MuJoCo's body frame.
     pub fn write_qvel(&self, qvel: &mut [f64], clip: &MotionClip, t: usize) {
         let r = &self.scene.robot;
-        let (quat, lin, ang, jv) = (clip.body_quat_w(t), clip.body_lin_vel_w(t), clip.body_ang_vel_w(t), clip.joint_vel(t));
+        let (quat, lin, ang, jv) = (
+            clip.body_quat_w(t),
+            clip.body_lin_vel_w(t),
+            clip.body_ang_vel_w(t),
+            clip.joint_vel(t),
+        );
         qvel.fill(0.0);
         for (_, v, b) in self.free_joints() {
             qvel[v..v + 3].copy_from_slice(&lin[b]);
@@ -205,7 +281,12 @@ impl ClipScene {
 
     /// Sets robot, objects and object joints to clip frame `t` (zero velocities) and runs
     /// `mj_forward`.
-    pub fn pose<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(&self, data: &mut MjData<M>, clip: &MotionClip, t: usize) {
+    pub fn pose<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
+        &self,
+        data: &mut MjData<M>,
+        clip: &MotionClip,
+        t: usize,
+    ) {
         self.write_qpos(data.qpos_mut(), clip, t);
         data.qvel_mut().fill(0.0);
         data.forward();
@@ -260,7 +341,10 @@ impl Stat {
         if v.is_empty() {
             return Self::default();
         }
-        Self { max: v.iter().cloned().fold(f64::NEG_INFINITY, f64::max), mean: v.iter().sum::<f64>() / v.len() as f64 }
+        Self {
+            max: v.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+            mean: v.iter().sum::<f64>() / v.len() as f64,
+        }
     }
 }
 
@@ -306,7 +390,11 @@ pub fn check_clip(cs: &ClipScene, clip: &MotionClip, cfg: &CheckConfig) -> ClipC
     let mut data = MjData::new(Arc::clone(&model));
     let r = &cs.scene.robot;
     let robot_geoms = &r.robot_geoms;
-    let object_geom = |g: usize| cs.objects.iter().position(|o| o.asset.is_dynamic() && o.geoms.contains(&g));
+    let object_geom = |g: usize| {
+        cs.objects
+            .iter()
+            .position(|o| o.asset.is_dynamic() && o.geoms.contains(&g))
+    };
     let t_n = clip.num_frames();
     let feet_labels = (0..t_n).all(|t| clip.feet_contact(t).is_some());
     let body_labels = (0..t_n).all(|t| clip.body_contact(t).is_some());
@@ -319,7 +407,11 @@ pub fn check_clip(cs: &ClipScene, clip: &MotionClip, cfg: &CheckConfig) -> ClipC
     let col_geoms: Vec<Vec<usize>> = col_bodies
         .iter()
         .map(|&b| {
-            robot_geoms.iter().cloned().filter(|&g| model.geom_bodyid()[g] as usize == b).collect()
+            robot_geoms
+                .iter()
+                .cloned()
+                .filter(|&g| model.geom_bodyid()[g] as usize == b)
+                .collect()
         })
         .collect();
 
@@ -384,13 +476,25 @@ pub fn check_clip(cs: &ClipScene, clip: &MotionClip, cfg: &CheckConfig) -> ClipC
         for k in 0..2 {
             let a = data.xpos()[r.foot_bodies[k]];
             let from: Vec3 = [a[0], a[1], a[2] + 0.5];
-            let (hit, d) = data.ray(&from, &[0.0, 0.0, -1.0], Some(&ground_only), true, None, None);
-            let ground = if hit.is_some() && d >= 0.0 { from[2] - d } else { 0.0 };
+            let (hit, d) = data.ray(
+                &from,
+                &[0.0, 0.0, -1.0],
+                Some(&ground_only),
+                true,
+                None,
+                None,
+            );
+            let ground = if hit.is_some() && d >= 0.0 {
+                from[2] - d
+            } else {
+                0.0
+            };
             let height = a[2] - ground;
             foot_min[k] = foot_min[k].min(height);
             let speed = haic_core::math::norm(vel[if k == 0 { 6 } else { 12 }]);
             let on = height < cfg.foot_height_m && speed < cfg.foot_speed_m_s;
-            let off = height > cfg.foot_height_m * (1.0 + cfg.hysteresis) || speed > cfg.foot_speed_m_s * (1.0 + cfg.hysteresis);
+            let off = height > cfg.foot_height_m * (1.0 + cfg.hysteresis)
+                || speed > cfg.foot_speed_m_s * (1.0 + cfg.hysteresis);
             if on {
                 foot_state[k] = true;
             } else if off {
@@ -419,7 +523,10 @@ pub fn check_clip(cs: &ClipScene, clip: &MotionClip, cfg: &CheckConfig) -> ClipC
         };
         if let Some(lab) = clip.body_contact(t) {
             for (col, geoms) in col_geoms.iter().enumerate() {
-                let d = dynamic.iter().map(|o| near(geoms, o, &mut data)).fold(f64::INFINITY, f64::min);
+                let d = dynamic
+                    .iter()
+                    .map(|o| near(geoms, o, &mut data))
+                    .fold(f64::INFINITY, f64::min);
                 body_total += 1;
                 body_agree += ((d < cfg.proximity_m) == (lab[col] > 0.5)) as usize;
             }
@@ -430,8 +537,15 @@ pub fn check_clip(cs: &ClipScene, clip: &MotionClip, cfg: &CheckConfig) -> ClipC
         let labels = clip.object_contact(t).to_vec();
         let bc = clip.body_contact(t).map(|b| b.to_vec());
         for (k, o) in dynamic.iter().take(n_cols).enumerate() {
-            let (eefs, cols) = if o.asset == Asset::Skateboard { (r.foot_geoms, [0usize, 1]) } else { (r.hand_geoms, [4usize, 7]) };
-            let d: Vec<f64> = eefs.iter().map(|&g| near(&[g], o, &mut data).max(0.0)).collect();
+            let (eefs, cols) = if o.asset == Asset::Skateboard {
+                (r.foot_geoms, [0usize, 1])
+            } else {
+                (r.hand_geoms, [4usize, 7])
+            };
+            let d: Vec<f64> = eefs
+                .iter()
+                .map(|&g| near(&[g], o, &mut data).max(0.0))
+                .collect();
             let touching = d.iter().any(|&x| x < cfg.proximity_m);
             let lab = labels[k] > 0.5;
             obj_total += 1;
@@ -441,13 +555,23 @@ pub fn check_clip(cs: &ClipScene, clip: &MotionClip, cfg: &CheckConfig) -> ClipC
                     Some(b) => (0..2).filter(|&i| b[cols[i]] > 0.5).map(|i| d[i]).collect(),
                     None => Vec::new(),
                 };
-                dist_sum += if marked.is_empty() { d[0].min(d[1]) } else { marked.iter().sum::<f64>() / marked.len() as f64 };
+                dist_sum += if marked.is_empty() {
+                    d[0].min(d[1])
+                } else {
+                    marked.iter().sum::<f64>() / marked.len() as f64
+                };
                 dist_n += 1;
             }
         }
     }
 
-    let frac = |a: usize, n: usize| if n == 0 { None } else { Some(a as f64 / n as f64) };
+    let frac = |a: usize, n: usize| {
+        if n == 0 {
+            None
+        } else {
+            Some(a as f64 / n as f64)
+        }
+    };
     let mut out = ClipCheck {
         frames: t_n,
         penetration: Stat::of(&pen),
@@ -455,14 +579,37 @@ pub fn check_clip(cs: &ClipScene, clip: &MotionClip, cfg: &CheckConfig) -> ClipC
         object_penetration: Stat::of(&open),
         object_ground_penetration: Stat::of(&ogpen),
         foot_height_min_m: foot_min,
-        foot_height_in_contact_mean_m: [0, 1].map(|k| if foot_in_n[k] > 0 { foot_in_sum[k] / foot_in_n[k] as f64 } else { f64::NAN }),
-        foot_contact_agreement: if feet_labels { frac(foot_agree, foot_total) } else { None },
-        body_contact_agreement: if body_labels { frac(body_agree, body_total) } else { None },
+        foot_height_in_contact_mean_m: [0, 1].map(|k| {
+            if foot_in_n[k] > 0 {
+                foot_in_sum[k] / foot_in_n[k] as f64
+            } else {
+                f64::NAN
+            }
+        }),
+        foot_contact_agreement: if feet_labels {
+            frac(foot_agree, foot_total)
+        } else {
+            None
+        },
+        body_contact_agreement: if body_labels {
+            frac(body_agree, body_total)
+        } else {
+            None
+        },
         object_contact_agreement: frac(obj_agree, obj_total),
-        object_contact_hand_distance_m: if dist_n > 0 { Some(dist_sum / dist_n as f64) } else { None },
+        object_contact_hand_distance_m: if dist_n > 0 {
+            Some(dist_sum / dist_n as f64)
+        } else {
+            None
+        },
         fk_position_error: Stat::of(&fk),
         worst_ground_contact: worst.map(|(_, t, a, b)| {
-            let name = |g: usize| model.id_to_name(MjtObjBase::mjOBJ_GEOM, g).unwrap_or("?").to_string();
+            let name = |g: usize| {
+                model
+                    .id_to_name(MjtObjBase::mjOBJ_GEOM, g)
+                    .unwrap_or("?")
+                    .to_string()
+            };
             (t, name(a), name(b))
         }),
         static_body_drift_m: drift,
@@ -476,16 +623,25 @@ pub fn check_clip(cs: &ClipScene, clip: &MotionClip, cfg: &CheckConfig) -> ClipC
     }
     if let Some(a) = out.foot_contact_agreement {
         if a < cfg.min_foot_contact_agreement {
-            out.failures.push(format!("foot-contact agreement {a:.3} < {:.3}", cfg.min_foot_contact_agreement));
+            out.failures.push(format!(
+                "foot-contact agreement {a:.3} < {:.3}",
+                cfg.min_foot_contact_agreement
+            ));
         }
     }
     if let Some(d) = out.object_contact_hand_distance_m {
         if d > cfg.max_contact_distance_m {
-            out.failures.push(format!("end effectors {d:.3} m from the object while contact is labelled (> {:.3} m)", cfg.max_contact_distance_m));
+            out.failures.push(format!(
+                "end effectors {d:.3} m from the object while contact is labelled (> {:.3} m)",
+                cfg.max_contact_distance_m
+            ));
         }
     }
     if out.static_body_drift_m > 1e-3 {
-        out.failures.push(format!("static body moves {:.3} m in the clip", out.static_body_drift_m));
+        out.failures.push(format!(
+            "static body moves {:.3} m in the clip",
+            out.static_body_drift_m
+        ));
     }
     out
 }

@@ -65,7 +65,10 @@ pub fn fit_arms(cs: &ClipScene, clip: &MotionClip) -> Result<(MotionClip, FitRep
         cs.pose(&mut data, clip, t);
         let target = clip.body_pos_w(t);
         for side in 0..2 {
-            let e0 = norm(sub(target[WRIST[side]], data.xpos()[r.tracked_body[WRIST[side]]]));
+            let e0 = norm(sub(
+                target[WRIST[side]],
+                data.xpos()[r.tracked_body[WRIST[side]]],
+            ));
             before += e0;
             bmax = bmax.max(e0);
         }
@@ -95,7 +98,8 @@ pub fn fit_arms(cs: &ClipScene, clip: &MotionClip) -> Result<(MotionClip, FitRep
                 for k in 0..4 {
                     b[k] = jac[k][0] * e[0] + jac[k][1] * e[1] + jac[k][2] * e[2];
                     for l in 0..4 {
-                        a[k][l] = jac[k][0] * jac[l][0] + jac[k][1] * jac[l][1] + jac[k][2] * jac[l][2];
+                        a[k][l] =
+                            jac[k][0] * jac[l][0] + jac[k][1] * jac[l][1] + jac[k][2] * jac[l][2];
                     }
                     a[k][k] += DAMPING;
                 }
@@ -112,7 +116,10 @@ pub fn fit_arms(cs: &ClipScene, clip: &MotionClip) -> Result<(MotionClip, FitRep
         }
         let jp = clip.joint_pos(t);
         for side in 0..2 {
-            let e = norm(sub(target[WRIST[side]], data.xpos()[r.tracked_body[WRIST[side]]]));
+            let e = norm(sub(
+                target[WRIST[side]],
+                data.xpos()[r.tracked_body[WRIST[side]]],
+            ));
             after += e;
             amax = amax.max(e);
             for (k, &(adr, _, _, _)) in joints[side].iter().enumerate() {
@@ -132,12 +139,20 @@ pub fn fit_arms(cs: &ClipScene, clip: &MotionClip) -> Result<(MotionClip, FitRep
                 if a == b {
                     continue;
                 }
-                parts.joint_vel[t * jn + j] = (parts.joint_pos[b * jn + j] - parts.joint_pos[a * jn + j]) / ((b - a) as f64 * dt);
+                parts.joint_vel[t * jn + j] = (parts.joint_pos[b * jn + j]
+                    - parts.joint_pos[a * jn + j])
+                    / ((b - a) as f64 * dt);
             }
         }
     }
     let n = (2 * t_n) as f64;
-    let report = FitReport { before_mean_m: before / n, before_max_m: bmax, after_mean_m: after / n, after_max_m: amax, max_change_rad: dmax };
+    let report = FitReport {
+        before_mean_m: before / n,
+        before_max_m: bmax,
+        after_mean_m: after / n,
+        after_max_m: amax,
+        max_change_rad: dmax,
+    };
     let fitted = MotionClip::from_parts(parts)?;
     Ok((fitted, report))
 }

@@ -22,7 +22,9 @@ use crate::scene::{Asset, Placement, BOX_HALF_M, PLATFORM_SIDE_M, STEP_HEIGHT_M}
 use crate::{Scene, Sim, SimError};
 use haic_core::math::{quat_rotate, quat_rotvec_between, scale, sub, Vec3};
 use haic_core::motion::{FloatDtype, MotionClip, MotionParts, ObjectPoints};
-use haic_core::robot::{DEFAULT_JOINT_POS, JOINT_NAMES, NUM_JOINTS, NUM_TRACKED_BODIES, TRACKED_BODY_NAMES};
+use haic_core::robot::{
+    DEFAULT_JOINT_POS, JOINT_NAMES, NUM_JOINTS, NUM_TRACKED_BODIES, TRACKED_BODY_NAMES,
+};
 use mujoco_rs::prelude::*;
 
 /// Frames per second of the default clip.
@@ -89,8 +91,18 @@ fn grip_mid(sim: &Sim) -> Vec3 {
     for g in sim.scene.robot.hand_geoms {
         let (c, r) = (sim.data.geom_xpos()[g], sim.data.geom_xmat()[g]);
         let half_len = sim.scene.model.geom_size()[g][1];
-        let ends = [-1.0, 1.0].map(|s| [c[0] + s * r[2] * half_len, c[1] + s * r[5] * half_len, c[2] + s * r[8] * half_len]);
-        let e = if ends[0][1].abs() < ends[1][1].abs() { ends[0] } else { ends[1] };
+        let ends = [-1.0, 1.0].map(|s| {
+            [
+                c[0] + s * r[2] * half_len,
+                c[1] + s * r[5] * half_len,
+                c[2] + s * r[8] * half_len,
+            ]
+        });
+        let e = if ends[0][1].abs() < ends[1][1].abs() {
+            ends[0]
+        } else {
+            ends[1]
+        };
         for k in 0..3 {
             mid[k] += 0.5 * e[k];
         }
@@ -125,7 +137,10 @@ fn lerp(a: &Key, b: &Key, s: f64) -> Key {
     for j in 0..NUM_JOINTS {
         q[j] = a.q[j] + s * (b.q[j] - a.q[j]);
     }
-    Key { pitch: a.pitch + s * (b.pitch - a.pitch), q }
+    Key {
+        pitch: a.pitch + s * (b.pitch - a.pitch),
+        q,
+    }
 }
 
 /// How far the two axis ends of capsule `g` differ in |y|, m: 0 when it lies parallel to a side
@@ -189,7 +204,14 @@ pub fn generate() -> Result<MotionClip, SimError> {
     // faces and the hands are the ones that touch, as near parallel to the faces as the roll
     // allows (a forearm inside the box wedged it: 14 mm deep before). Twice, since the waist and
     // the arm move what the other set.
-    let gid = |n: &str| m.name_to_id(MjtObjBase::mjOBJ_GEOM, n).ok_or(SimError::MissingName { model: robot_only.name.clone(), kind: "geom", name: n.into() });
+    let gid = |n: &str| {
+        m.name_to_id(MjtObjBase::mjOBJ_GEOM, n)
+            .ok_or(SimError::MissingName {
+                model: robot_only.name.clone(),
+                kind: "geom",
+                name: n.into(),
+            })
+    };
     let arm_geoms = [
         gid("left_forearm_collision")?,
         gid("right_forearm_collision")?,
@@ -242,12 +264,21 @@ pub fn generate() -> Result<MotionClip, SimError> {
     let reach = reach_key(waist, arm);
     stand(&mut sim, &reach);
     let grasp_mid = grip_mid(&sim);
-    let box_rest = Placement { pos_m: [grasp_mid[0], 0.0, box_z], quat: [1.0, 0.0, 0.0, 0.0] };
+    let box_rest = Placement {
+        pos_m: [grasp_mid[0], 0.0, box_z],
+        quat: [1.0, 0.0, 0.0, 0.0],
+    };
     // The box sits 2 cm from the platform's near edge.
     let platform_x = box_rest.pos_m[0] - BOX_HALF_M[0] - 0.02 + PLATFORM_SIDE_M / 2.0;
-    let platform = Placement { pos_m: [platform_x, 0.0, PLATFORM_TOP_M / 2.0], quat: [1.0, 0.0, 0.0, 0.0] };
+    let platform = Placement {
+        pos_m: [platform_x, 0.0, PLATFORM_TOP_M / 2.0],
+        quat: [1.0, 0.0, 0.0, 0.0],
+    };
 
-    let standing = Key { pitch: 0.0, q: DEFAULT_JOINT_POS };
+    let standing = Key {
+        pitch: 0.0,
+        q: DEFAULT_JOINT_POS,
+    };
     // Carry: standing with slightly bent knees, the arms as they were at the grasp.
     let carry = key(0.0, -0.45, 0.9, 0.0, arm);
 
@@ -276,7 +307,14 @@ pub fn generate() -> Result<MotionClip, SimError> {
             (box_rest.pos_m, box_rest.quat)
         } else {
             let g = grip_mid(&sim);
-            ([box_rest.pos_m[0] + g[0] - grasp_mid[0], box_rest.pos_m[1] + g[1] - grasp_mid[1], box_rest.pos_m[2] + g[2] - grasp_mid[2]], box_rest.quat)
+            (
+                [
+                    box_rest.pos_m[0] + g[0] - grasp_mid[0],
+                    box_rest.pos_m[1] + g[1] - grasp_mid[1],
+                    box_rest.pos_m[2] + g[2] - grasp_mid[2],
+                ],
+                box_rest.quat,
+            )
         };
         body_pos.push(bp);
         body_quat.push(bq);
@@ -286,7 +324,9 @@ pub fn generate() -> Result<MotionClip, SimError> {
     }
 
     let (lin, ang, jvel) = central_differences(&body_pos, &body_quat, &joint_pos, b_n, 1.0 / FPS);
-    let contact: Vec<f64> = (0..FRAMES).map(|t| (t >= GRASP_FRAME) as u8 as f64).collect();
+    let contact: Vec<f64> = (0..FRAMES)
+        .map(|t| (t >= GRASP_FRAME) as u8 as f64)
+        .collect();
     let mut body_contact = vec![0.0; FRAMES * 8];
     for t in GRASP_FRAME..FRAMES {
         body_contact[t * 8 + 4] = 1.0;
@@ -313,7 +353,11 @@ pub fn generate() -> Result<MotionClip, SimError> {
         object_contact: contact,
         body_contact: Some(body_contact),
         feet_contact: Some(vec![1.0; FRAMES * 2]),
-        object_points: Some(ObjectPoints { num_objects: 2, points_per_object: 128, points }),
+        object_points: Some(ObjectPoints {
+            num_objects: 2,
+            points_per_object: 128,
+            points,
+        }),
         extra_meta: Default::default(),
         extra_arrays: Default::default(),
         dtype: FloatDtype::F32,
@@ -326,7 +370,13 @@ pub fn generate() -> Result<MotionClip, SimError> {
 /// angular velocities `ω = R_a · log(q_a* q_b) / h` (world, rad/s), both `[T, b_n]`, and joint
 /// velocities `[T, 29]` (rad/s), from `[T, b_n]` positions and quaternions and `[T, 29]` joints
 /// sampled every `dt_s` seconds.
-pub(crate) fn central_differences(body_pos: &[Vec3], body_quat: &[[f64; 4]], joint_pos: &[f64], b_n: usize, dt_s: f64) -> (Vec<Vec3>, Vec<Vec3>, Vec<f64>) {
+pub(crate) fn central_differences(
+    body_pos: &[Vec3],
+    body_quat: &[[f64; 4]],
+    joint_pos: &[f64],
+    b_n: usize,
+    dt_s: f64,
+) -> (Vec<Vec3>, Vec<Vec3>, Vec<f64>) {
     let t_n = body_pos.len() / b_n;
     let idx = |t: usize| (t.saturating_sub(1), (t + 1).min(t_n.saturating_sub(1)));
     let mut lin = vec![[0.0; 3]; t_n * b_n];
@@ -344,7 +394,8 @@ pub(crate) fn central_differences(body_pos: &[Vec3], body_quat: &[[f64; 4]], joi
             ang[t * b_n + k] = scale(quat_rotate(body_quat[a * b_n + k], w_local), 1.0 / h);
         }
         for j in 0..NUM_JOINTS {
-            jvel[t * NUM_JOINTS + j] = (joint_pos[b * NUM_JOINTS + j] - joint_pos[a * NUM_JOINTS + j]) / h;
+            jvel[t * NUM_JOINTS + j] =
+                (joint_pos[b * NUM_JOINTS + j] - joint_pos[a * NUM_JOINTS + j]) / h;
         }
     }
     (lin, ang, jvel)

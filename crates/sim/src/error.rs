@@ -8,13 +8,25 @@ pub enum SimError {
     Load { model: String, message: String },
     /// A name the scene must contain is missing from the compiled model.
     #[error("model `{model}` has no {kind} named `{name}`")]
-    MissingName { model: String, kind: &'static str, name: String },
+    MissingName {
+        model: String,
+        kind: &'static str,
+        name: String,
+    },
     /// A buffer handed in has the wrong length.
     #[error("{what}: expected length {expected}, found {found}")]
-    Length { what: &'static str, expected: usize, found: usize },
+    Length {
+        what: &'static str,
+        expected: usize,
+        found: usize,
+    },
     /// An object the task brings (an MJCF file or the clip's points) could not be built.
     #[error("object `{object}` from {file}: {message}")]
-    ObjectAsset { object: String, file: String, message: String },
+    ObjectAsset {
+        object: String,
+        file: String,
+        message: String,
+    },
     /// The clip's object joints and the MJCF objects' joints differ (the message lists both).
     #[error("object joints do not match: {message}")]
     JointMismatch { message: String },
@@ -28,5 +40,8 @@ pub enum SimError {
     /// bad position, velocity or acceleration it has reset its data, so the state no longer
     /// continues the previous one. `time_s` is the simulated time the step started at.
     #[error("simulation unstable in the step from t = {time_s} s: {warning}")]
-    Unstable { warning: crate::SimWarning, time_s: f64 },
+    Unstable {
+        warning: crate::SimWarning,
+        time_s: f64,
+    },
 }

@@ -32,7 +32,11 @@ pub fn collider_geom(c: &Collider, attrs: &str) -> String {
             radius_m,
             v3(center_m)
         ),
-        Shape::Capsule { from_m, to_m, radius_m } => format!(
+        Shape::Capsule {
+            from_m,
+            to_m,
+            radius_m,
+        } => format!(
             r#"<geom name="{}" type="capsule" size="{}" fromto="{} {}" {attrs}/>"#,
             c.name,
             radius_m,
@@ -55,8 +59,16 @@ pub const WORLD_GEOM_ATTRS: &str = r#"contype="1" conaffinity="3" condim="3""#;
 
 fn write_body(out: &mut String, b: &BodySpec, depth: usize) {
     let pad = "  ".repeat(depth + 2);
-    let quat = if b.quat == [1.0, 0.0, 0.0, 0.0] { String::new() } else { format!(r#" quat="{}""#, v4(b.quat)) };
-    let pos = if b.parent.is_none() { "0 0 0.8".to_string() } else { v3(b.pos_m) };
+    let quat = if b.quat == [1.0, 0.0, 0.0, 0.0] {
+        String::new()
+    } else {
+        format!(r#" quat="{}""#, v4(b.quat))
+    };
+    let pos = if b.parent.is_none() {
+        "0 0 0.8".to_string()
+    } else {
+        v3(b.pos_m)
+    };
     let _ = writeln!(out, r#"{pad}<body name="{}" pos="{pos}"{quat}>"#, b.name);
     let _ = writeln!(
         out,
@@ -69,10 +81,16 @@ fn write_body(out: &mut String, b: &BodySpec, depth: usize) {
     match b.joint {
         None => {
             let _ = writeln!(out, r#"{pad}  <freejoint name="floating_base_joint"/>"#);
-            let _ = writeln!(out, r#"{pad}  <site name="imu_in_pelvis" pos="0.04525 0 -0.08339" size="0.01"/>"#);
+            let _ = writeln!(
+                out,
+                r#"{pad}  <site name="imu_in_pelvis" pos="0.04525 0 -0.08339" size="0.01"/>"#
+            );
         }
         Some(h) => {
-            let j = JOINT_NAMES.iter().position(|n| *n == h.name).expect("canonical joint");
+            let j = JOINT_NAMES
+                .iter()
+                .position(|n| *n == h.name)
+                .expect("canonical joint");
             let m = JOINT_MOTORS[j];
             let _ = writeln!(
                 out,
@@ -91,11 +109,21 @@ fn write_body(out: &mut String, b: &BodySpec, depth: usize) {
         let _ = writeln!(out, "{pad}  {}", collider_geom(c, ROBOT_GEOM_ATTRS));
     }
     if b.name == "left_wrist_yaw_link" || b.name == "right_wrist_yaw_link" {
-        let side = if b.name.starts_with("left") { "left" } else { "right" };
-        let _ = writeln!(out, r#"{pad}  <site name="{side}_palm" pos="0.08 0 0" size="0.01"/>"#);
+        let side = if b.name.starts_with("left") {
+            "left"
+        } else {
+            "right"
+        };
+        let _ = writeln!(
+            out,
+            r#"{pad}  <site name="{side}_palm" pos="0.08 0 0" size="0.01"/>"#
+        );
     }
     if b.name == "torso_link" {
-        let _ = writeln!(out, r#"{pad}  <site name="imu_in_torso" pos="-0.03959 -0.00224 0.14792" size="0.01"/>"#);
+        let _ = writeln!(
+            out,
+            r#"{pad}  <site name="imu_in_torso" pos="-0.03959 -0.00224 0.14792" size="0.01"/>"#
+        );
     }
     for child in BODIES.iter().filter(|c| c.parent == Some(b.name)) {
         write_body(out, child, depth + 1);
@@ -106,7 +134,10 @@ fn write_body(out: &mut String, b: &BodySpec, depth: usize) {
 /// The robot's `<body>` tree (pelvis and below), indented for a `<worldbody>`.
 pub fn robot_bodies() -> String {
     let mut out = String::new();
-    let root = BODIES.iter().find(|b| b.parent.is_none()).expect("a root body");
+    let root = BODIES
+        .iter()
+        .find(|b| b.parent.is_none())
+        .expect("a root body");
     write_body(&mut out, root, 0);
     out
 }
@@ -116,7 +147,11 @@ pub fn robot_actuators() -> String {
     let mut out = String::new();
     for (j, name) in JOINT_NAMES.iter().enumerate() {
         let e = JOINT_MOTORS[j].effort_limit_nm();
-        let _ = writeln!(out, r#"    <motor name="{name}" joint="{name}" ctrlrange="{} {e}"/>"#, -e);
+        let _ = writeln!(
+            out,
+            r#"    <motor name="{name}" joint="{name}" ctrlrange="{} {e}"/>"#,
+            -e
+        );
     }
     out
 }

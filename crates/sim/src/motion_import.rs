@@ -40,7 +40,8 @@ pub fn clip_from_robot_frames(frames: &[RobotFrame], fps: f64) -> Result<MotionC
         }
         joint_pos.extend_from_slice(&f.joints);
     }
-    let (lin, ang, jvel) = crate::default_clip::central_differences(&body_pos, &body_quat, &joint_pos, b_n, 1.0 / fps);
+    let (lin, ang, jvel) =
+        crate::default_clip::central_differences(&body_pos, &body_quat, &joint_pos, b_n, 1.0 / fps);
     let feet = feet_labels(&body_pos, &lin, t_n, &CheckConfig::default());
     let parts = MotionParts {
         fps,
@@ -71,9 +72,13 @@ fn feet_labels(pos: &[[f64; 3]], vel: &[[f64; 3]], t_n: usize, cfg: &CheckConfig
     let mut state = [false; 2];
     for t in 0..t_n {
         for (k, b) in [6usize, 12].into_iter().enumerate() {
-            let (height, speed) = (pos[t * NUM_TRACKED_BODIES + b][2], norm(vel[t * NUM_TRACKED_BODIES + b]));
+            let (height, speed) = (
+                pos[t * NUM_TRACKED_BODIES + b][2],
+                norm(vel[t * NUM_TRACKED_BODIES + b]),
+            );
             let on = height < cfg.foot_height_m && speed < cfg.foot_speed_m_s;
-            let off = height > cfg.foot_height_m * (1.0 + cfg.hysteresis) || speed > cfg.foot_speed_m_s * (1.0 + cfg.hysteresis);
+            let off = height > cfg.foot_height_m * (1.0 + cfg.hysteresis)
+                || speed > cfg.foot_speed_m_s * (1.0 + cfg.hysteresis);
             if on {
                 state[k] = true;
             } else if off {

@@ -63,28 +63,52 @@ pub enum ObjectSource {
 /// The `<asset>` mesh and the `<worldbody>` body of a hull object (free joint, one mesh geom).
 ///
 /// `points` are in the object's frame, m; the body sits at `at`.
-pub fn hull_xml(name: &str, points: &[Vec3], mass_kg: f64, friction: f64, at: Placement) -> Result<(String, String), SimError> {
-    let bad = |m: String| SimError::ObjectAsset { object: name.to_string(), file: "the clip's object_points".into(), message: m };
-    if name.is_empty() || name.chars().any(|c| matches!(c, '"' | '<' | '>' | '&' | '\'') || c.is_control()) {
+pub fn hull_xml(
+    name: &str,
+    points: &[Vec3],
+    mass_kg: f64,
+    friction: f64,
+    at: Placement,
+) -> Result<(String, String), SimError> {
+    let bad = |m: String| SimError::ObjectAsset {
+        object: name.to_string(),
+        file: "the clip's object_points".into(),
+        message: m,
+    };
+    if name.is_empty()
+        || name
+            .chars()
+            .any(|c| matches!(c, '"' | '<' | '>' | '&' | '\'') || c.is_control())
+    {
         return Err(bad("the name must be non-empty without quotes, `<`, `>`, `&` or control characters (it goes into the scene's MJCF)".into()));
     }
     if points.len() < 4 {
-        return Err(bad(format!("a hull needs at least 4 points, found {}", points.len())));
+        return Err(bad(format!(
+            "a hull needs at least 4 points, found {}",
+            points.len()
+        )));
     }
     if let Some(p) = points.iter().find(|p| p.iter().any(|x| !x.is_finite())) {
         return Err(bad(format!("point {p:?} is not finite")));
     }
     if !(mass_kg.is_finite() && mass_kg > 0.0) {
-        return Err(bad(format!("mass_kg: expected a number > 0, found {mass_kg}")));
+        return Err(bad(format!(
+            "mass_kg: expected a number > 0, found {mass_kg}"
+        )));
     }
     if !(friction.is_finite() && friction >= 0.0) {
-        return Err(bad(format!("friction: expected a number ≥ 0, found {friction}")));
+        return Err(bad(format!(
+            "friction: expected a number ≥ 0, found {friction}"
+        )));
     }
     let mut vertex = String::new();
     for p in points {
         let _ = write!(vertex, "{} {} {} ", p[0], p[1], p[2]);
     }
-    let asset = format!("    <mesh name=\"{name}_hull\" vertex=\"{}\"/>\n", vertex.trim_end());
+    let asset = format!(
+        "    <mesh name=\"{name}_hull\" vertex=\"{}\"/>\n",
+        vertex.trim_end()
+    );
     let (p, q) = (at.pos_m, at.quat);
     let body = format!(
         r#"    <body name="{name}" pos="{} {} {}" quat="{} {} {} {}">
@@ -100,13 +124,27 @@ pub fn hull_xml(name: &str, points: &[Vec3], mass_kg: f64, friction: f64, at: Pl
 /// Attaches the one top-level body of the MJCF file `file` into `spec`'s world at `at`, named
 /// `name` (its descendants prefixed `name/`), with the contact bits of dynamic objects (module
 /// docs).
-pub fn attach_mjcf(spec: &mut MjSpec, name: &str, file: &Path, at: Placement) -> Result<(), SimError> {
-    let err = |m: String| SimError::ObjectAsset { object: name.to_string(), file: file.display().to_string(), message: m };
+pub fn attach_mjcf(
+    spec: &mut MjSpec,
+    name: &str,
+    file: &Path,
+    at: Placement,
+) -> Result<(), SimError> {
+    let err = |m: String| SimError::ObjectAsset {
+        object: name.to_string(),
+        file: file.display().to_string(),
+        message: m,
+    };
     if !file.is_file() {
         return Err(err("the file does not exist".into()));
     }
-    let mut child = MjSpec::from_xml(file).map_err(|e| err(format!("MuJoCo could not parse it: {e}")))?;
-    let roots: Vec<String> = child.world_body().body_iter(false).map(|b| b.name().to_string()).collect();
+    let mut child =
+        MjSpec::from_xml(file).map_err(|e| err(format!("MuJoCo could not parse it: {e}")))?;
+    let roots: Vec<String> = child
+        .world_body()
+        .body_iter(false)
+        .map(|b| b.name().to_string())
+        .collect();
     if roots.len() != 1 {
         return Err(err(format!(
             "expected exactly one top-level <body> in <worldbody> (the object's root), found {} ({})",
@@ -114,16 +152,35 @@ pub fn attach_mjcf(spec: &mut MjSpec, name: &str, file: &Path, at: Placement) ->
             roots.iter().map(|r| if r.is_empty() { "unnamed".to_string() } else { format!("`{r}`") }).collect::<Vec<_>>().join(", ")
         )));
     }
-    let root = child.world_body_mut().body_iter_mut().next().ok_or_else(|| err("no top-level body".into()))?;
+    let root = child
+        .world_body_mut()
+        .body_iter_mut()
+        .next()
+        .ok_or_else(|| err("no top-level body".into()))?;
     // The root takes the clip's name before the prefix is added, then loses the prefix below.
-    root.set_name(name).map_err(|e| err(format!("renaming the root body to `{name}`: {e}")))?;
+    root.set_name(name)
+        .map_err(|e| err(format!("renaming the root body to `{name}`: {e}")))?;
     let prefix = format!("{name}/");
-    let frame = spec.world_body_mut().add_frame().with_pos(at.pos_m).with_quat(at.quat);
-    frame.attach_by_deep_copy(root, &prefix, "").map_err(|e| err(format!("MuJoCo could not attach its root body: {e}")))?;
+    let frame = spec
+        .world_body_mut()
+        .add_frame()
+        .with_pos(at.pos_m)
+        .with_quat(at.quat);
+    frame
+        .attach_by_deep_copy(root, &prefix, "")
+        .map_err(|e| err(format!("MuJoCo could not attach its root body: {e}")))?;
     let attached = format!("{prefix}{name}");
-    let body = spec.body_mut(&attached).ok_or_else(|| err(format!("attached body `{attached}` not found")))?;
-    body.set_name(name).map_err(|e| err(format!("a body named `{name}` already exists in the scene ({e})")))?;
-    let body = spec.body_mut(name).ok_or_else(|| err(format!("body `{name}` not found after attaching")))?;
+    let body = spec
+        .body_mut(&attached)
+        .ok_or_else(|| err(format!("attached body `{attached}` not found")))?;
+    body.set_name(name).map_err(|e| {
+        err(format!(
+            "a body named `{name}` already exists in the scene ({e})"
+        ))
+    })?;
+    let body = spec
+        .body_mut(name)
+        .ok_or_else(|| err(format!("body `{name}` not found after attaching")))?;
     for g in body.geom_iter_mut(true) {
         let collides = g.contype() != 0 || g.conaffinity() != 0;
         g.set_group(2);
@@ -142,7 +199,10 @@ pub fn attach_mjcf(spec: &mut MjSpec, name: &str, file: &Path, at: Placement) ->
 /// per MJCF object, its name and its non-free joint names without the `name/` prefix. Returns,
 /// per clip joint, the scene's joint name (`object/joint`). The two sides must be the same set of
 /// names; otherwise the error lists both.
-pub fn match_joints(clip_joints: &[String], assets: &[(String, Vec<String>)]) -> Result<Vec<String>, SimError> {
+pub fn match_joints(
+    clip_joints: &[String],
+    assets: &[(String, Vec<String>)],
+) -> Result<Vec<String>, SimError> {
     let mut asset_names: Vec<(String, String)> = Vec::new();
     for (obj, joints) in assets {
         for j in joints {
@@ -150,10 +210,23 @@ pub fn match_joints(clip_joints: &[String], assets: &[(String, Vec<String>)]) ->
         }
     }
     let listing = || {
-        let clip = if clip_joints.is_empty() { "none".to_string() } else { clip_joints.join(", ") };
+        let clip = if clip_joints.is_empty() {
+            "none".to_string()
+        } else {
+            clip_joints.join(", ")
+        };
         let asset = assets
             .iter()
-            .map(|(o, j)| format!("{o}: {}", if j.is_empty() { "none".to_string() } else { j.join(", ") }))
+            .map(|(o, j)| {
+                format!(
+                    "{o}: {}",
+                    if j.is_empty() {
+                        "none".to_string()
+                    } else {
+                        j.join(", ")
+                    }
+                )
+            })
             .collect::<Vec<_>>()
             .join("; ");
         format!("the clip's object joints: [{clip}]; the MJCF objects' joints: [{asset}]")
@@ -163,16 +236,32 @@ pub fn match_joints(clip_joints: &[String], assets: &[(String, Vec<String>)]) ->
         let hits: Vec<&(String, String)> = asset_names.iter().filter(|(_, j)| j == c).collect();
         match hits.len() {
             1 => out.push(format!("{}/{}", hits[0].0, hits[0].1)),
-            0 => return Err(SimError::JointMismatch { message: format!("clip joint `{c}` is in no MJCF object: {}", listing()) }),
+            0 => {
+                return Err(SimError::JointMismatch {
+                    message: format!("clip joint `{c}` is in no MJCF object: {}", listing()),
+                })
+            }
             _ => {
                 return Err(SimError::JointMismatch {
-                    message: format!("clip joint `{c}` is in several MJCF objects ({}): {}", hits.iter().map(|h| h.0.as_str()).collect::<Vec<_>>().join(", "), listing()),
+                    message: format!(
+                        "clip joint `{c}` is in several MJCF objects ({}): {}",
+                        hits.iter()
+                            .map(|h| h.0.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        listing()
+                    ),
                 })
             }
         }
     }
     if let Some((o, j)) = asset_names.iter().find(|(_, j)| !clip_joints.contains(j)) {
-        return Err(SimError::JointMismatch { message: format!("joint `{j}` of MJCF object `{o}` is not in the clip: {}", listing()) });
+        return Err(SimError::JointMismatch {
+            message: format!(
+                "joint `{j}` of MJCF object `{o}` is not in the clip: {}",
+                listing()
+            ),
+        });
     }
     Ok(out)
 }

@@ -5,7 +5,9 @@
 //! decimation 4). Gains default to the paper's table ([`haic_core::robot::PD_GAINS`]).
 
 use haic_core::contract::ActionMapping;
-use haic_core::robot::{ACTION_JOINTS, DEFAULT_JOINT_POS, JOINT_MOTORS, NUM_ACTIONS, NUM_JOINTS, PD_GAINS};
+use haic_core::robot::{
+    ACTION_JOINTS, DEFAULT_JOINT_POS, JOINT_MOTORS, NUM_ACTIONS, NUM_JOINTS, PD_GAINS,
+};
 
 /// Per-joint PD parameters of one robot (randomizable per environment).
 #[derive(Debug, Clone, PartialEq)]
@@ -52,7 +54,10 @@ pub struct ActionMap {
 impl Default for ActionMap {
     /// `DefaultOffset` with BeyondMimic's scale 0.25·effort/kp.
     fn default() -> Self {
-        Self { mapping: ActionMapping::DefaultOffset, scale: haic_core::robot::beyondmimic_action_scale() }
+        Self {
+            mapping: ActionMapping::DefaultOffset,
+            scale: haic_core::robot::beyondmimic_action_scale(),
+        }
     }
 }
 
@@ -107,7 +112,10 @@ mod tests {
         assert!((t[22] - (0.5 + m.scale[19])).abs() < 1e-12);
         assert_eq!(t[0], 0.0); // residual on a zero action holds the measured position
         assert_eq!(t[20], DEFAULT_JOINT_POS[20]);
-        assert_eq!(ActionMapping::parse("residual"), Some(ActionMapping::Residual));
+        assert_eq!(
+            ActionMapping::parse("residual"),
+            Some(ActionMapping::Residual)
+        );
         assert_eq!(ActionMapping::parse(m.mapping.as_str()), Some(m.mapping));
     }
 }

@@ -36,18 +36,32 @@ pub struct RobotIndex {
     pub robot_geoms: Vec<usize>,
 }
 
-fn id(model: &MjModel, name: &str, obj: MjtObjBase, kind: &'static str, model_name: &str) -> Result<usize, SimError> {
-    model.name_to_id(obj, name).ok_or_else(|| SimError::MissingName {
-        model: model_name.to_string(),
-        kind,
-        name: name.to_string(),
-    })
+fn id(
+    model: &MjModel,
+    name: &str,
+    obj: MjtObjBase,
+    kind: &'static str,
+    model_name: &str,
+) -> Result<usize, SimError> {
+    model
+        .name_to_id(obj, name)
+        .ok_or_else(|| SimError::MissingName {
+            model: model_name.to_string(),
+            kind,
+            name: name.to_string(),
+        })
 }
 
 impl RobotIndex {
     /// Looks every robot name up in `model`; fails naming the first one that is missing.
     pub fn new(model: &MjModel, model_name: &str) -> Result<Self, SimError> {
-        let root = id(model, "floating_base_joint", MjtObjBase::mjOBJ_JOINT, "joint", model_name)?;
+        let root = id(
+            model,
+            "floating_base_joint",
+            MjtObjBase::mjOBJ_JOINT,
+            "joint",
+            model_name,
+        )?;
         let mut joint_qpos = [0; NUM_JOINTS];
         let mut joint_qvel = [0; NUM_JOINTS];
         let mut actuator = [0; NUM_JOINTS];
@@ -55,7 +69,13 @@ impl RobotIndex {
             let jid = id(model, name, MjtObjBase::mjOBJ_JOINT, "joint", model_name)?;
             joint_qpos[j] = model.jnt_qposadr()[jid] as usize;
             joint_qvel[j] = model.jnt_dofadr()[jid] as usize;
-            actuator[j] = id(model, name, MjtObjBase::mjOBJ_ACTUATOR, "actuator", model_name)?;
+            actuator[j] = id(
+                model,
+                name,
+                MjtObjBase::mjOBJ_ACTUATOR,
+                "actuator",
+                model_name,
+            )?;
         }
         let mut tracked_body = [0; NUM_TRACKED_BODIES];
         for (b, name) in TRACKED_BODY_NAMES.iter().enumerate() {
@@ -105,5 +125,7 @@ pub fn in_subtree(model: &MjModel, body: usize, root: usize) -> bool {
 
 /// The bodies of `model` in the subtree rooted at `root` (itself included), in body order.
 pub fn body_subtree(model: &MjModel, root: usize) -> Vec<usize> {
-    (0..model.ffi().nbody as usize).filter(|&b| in_subtree(model, b, root)).collect()
+    (0..model.ffi().nbody as usize)
+        .filter(|&b| in_subtree(model, b, root))
+        .collect()
 }

@@ -21,7 +21,11 @@ use crate::{Scene, SimError};
 use std::fmt::Write;
 
 /// Our body name → the body name in the HAIC authors' reference scenes.
-pub const REFERENCE_NAME_MAP: [(&str, &str); 3] = [("mybox", "box"), ("cart", "board_deck"), ("skateboard", "board_deck")];
+pub const REFERENCE_NAME_MAP: [(&str, &str); 3] = [
+    ("mybox", "box"),
+    ("cart", "board_deck"),
+    ("skateboard", "board_deck"),
+];
 
 /// Box: 0.36 m (length, along y) × 0.28 m (width, along x) × 0.35 m (height), paper appendix;
 /// axes as in the clips' point clouds (x ±0.14, y ±0.18, z ±0.175). Half extents, m.
@@ -114,7 +118,10 @@ impl Asset {
     /// Names of its extra joints in MJCF order.
     pub fn joint_names(self) -> Vec<String> {
         match self {
-            Self::Cart => CORNERS.iter().flat_map(|c| [format!("{c}_wheel_joint_0"), format!("{c}_wheel_joint_1")]).collect(),
+            Self::Cart => CORNERS
+                .iter()
+                .flat_map(|c| [format!("{c}_wheel_joint_0"), format!("{c}_wheel_joint_1")])
+                .collect(),
             Self::Skateboard => CORNERS.iter().map(|c| format!("{c}_wheel_joint")).collect(),
             _ => Vec::new(),
         }
@@ -132,8 +139,16 @@ pub struct Placement {
 }
 
 fn box_inertia(mass: f64, half: [f64; 3]) -> [f64; 3] {
-    let (x, y, z) = ((2.0 * half[0]).powi(2), (2.0 * half[1]).powi(2), (2.0 * half[2]).powi(2));
-    [mass * (y + z) / 12.0, mass * (x + z) / 12.0, mass * (x + y) / 12.0]
+    let (x, y, z) = (
+        (2.0 * half[0]).powi(2),
+        (2.0 * half[1]).powi(2),
+        (2.0 * half[2]).powi(2),
+    );
+    [
+        mass * (y + z) / 12.0,
+        mass * (x + z) / 12.0,
+        mass * (x + y) / 12.0,
+    ]
 }
 
 fn f3(v: [f64; 3]) -> String {
@@ -143,11 +158,18 @@ fn f3(v: [f64; 3]) -> String {
 /// The MJCF `<body>` of one asset at `at`.
 pub fn asset_body(asset: Asset, at: Placement) -> String {
     let p = f3(at.pos_m);
-    let q = format!("{} {} {} {}", at.quat[0], at.quat[1], at.quat[2], at.quat[3]);
+    let q = format!(
+        "{} {} {} {}",
+        at.quat[0], at.quat[1], at.quat[2], at.quat[3]
+    );
     let mut s = String::new();
     // Dynamic objects' geoms go in group 2, terrain stays in group 0 (rays for foot heights skip 1 and 2).
     let obj_attrs = format!(r#"group="2" {WORLD_GEOM_ATTRS}"#);
-    let a: &str = if asset.is_dynamic() { &obj_attrs } else { WORLD_GEOM_ATTRS };
+    let a: &str = if asset.is_dynamic() {
+        &obj_attrs
+    } else {
+        WORLD_GEOM_ATTRS
+    };
     match asset {
         Asset::Box => {
             let _ = write!(
@@ -180,8 +202,16 @@ pub fn asset_body(asset: Asset, at: Placement) -> String {
             let deck_mass = CART_MASS_KG - 8.0 * 0.25;
             let _ = writeln!(s, r#"    <body name="cart" pos="{p}" quat="{q}">"#);
             let _ = writeln!(s, r#"      <freejoint name="cart_joint"/>"#);
-            let _ = writeln!(s, r#"      <inertial pos="0 0 0.1" mass="{deck_mass}" diaginertia="{}"/>"#, f3(box_inertia(deck_mass, [0.45, 0.3, 0.2])));
-            let _ = writeln!(s, r#"      <geom name="cart_deck" type="box" size="{}" {a} rgba="0.7 0.45 0.45 1"/>"#, f3(CART_DECK_HALF_M));
+            let _ = writeln!(
+                s,
+                r#"      <inertial pos="0 0 0.1" mass="{deck_mass}" diaginertia="{}"/>"#,
+                f3(box_inertia(deck_mass, [0.45, 0.3, 0.2]))
+            );
+            let _ = writeln!(
+                s,
+                r#"      <geom name="cart_deck" type="box" size="{}" {a} rgba="0.7 0.45 0.45 1"/>"#,
+                f3(CART_DECK_HALF_M)
+            );
             // Handle at the +x end (x = 0.40 m, as in the clips' point cloud): two posts rising to a
             // bar whose top is CART_HANDLE_HEIGHT_M above ground.
             let bar_z = CART_HANDLE_HEIGHT_M - CART_FRAME_HEIGHT_M - 0.02;
@@ -191,7 +221,10 @@ pub fn asset_body(asset: Asset, at: Placement) -> String {
                     r#"      <geom name="cart_post_{side}" type="capsule" size="0.018" fromto="0.40 {y} 0.01 0.40 {y} {bar_z}" {a} rgba="0.8 0.4 0.4 1"/>"#
                 );
             }
-            let _ = writeln!(s, r#"      <geom name="cart_handle" type="capsule" size="0.02" fromto="0.40 0.27 {bar_z} 0.40 -0.27 {bar_z}" {a} rgba="0.8 0.4 0.4 1"/>"#);
+            let _ = writeln!(
+                s,
+                r#"      <geom name="cart_handle" type="capsule" size="0.02" fromto="0.40 0.27 {bar_z} 0.40 -0.27 {bar_z}" {a} rgba="0.8 0.4 0.4 1"/>"#
+            );
             for (c, sg) in CORNERS.iter().zip(CORNER_SIGNS) {
                 let _ = write!(
                     s,
@@ -217,8 +250,16 @@ pub fn asset_body(asset: Asset, at: Placement) -> String {
             let axle_below = BOARD_FRAME_HEIGHT_M - BOARD_WHEEL_RADIUS_M;
             let _ = writeln!(s, r#"    <body name="skateboard" pos="{p}" quat="{q}">"#);
             let _ = writeln!(s, r#"      <freejoint name="skateboard_joint"/>"#);
-            let _ = writeln!(s, r#"      <inertial pos="0 0 -0.02" mass="{deck_mass}" diaginertia="{}"/>"#, f3(box_inertia(deck_mass, [0.4, 0.12, 0.03])));
-            let _ = writeln!(s, r#"      <geom name="skateboard_deck" type="box" size="{}" {a} friction="1.2 0.005 0.0001" rgba="0.55 0.75 0.45 1"/>"#, f3(BOARD_DECK_HALF_M));
+            let _ = writeln!(
+                s,
+                r#"      <inertial pos="0 0 -0.02" mass="{deck_mass}" diaginertia="{}"/>"#,
+                f3(box_inertia(deck_mass, [0.4, 0.12, 0.03]))
+            );
+            let _ = writeln!(
+                s,
+                r#"      <geom name="skateboard_deck" type="box" size="{}" {a} friction="1.2 0.005 0.0001" rgba="0.55 0.75 0.45 1"/>"#,
+                f3(BOARD_DECK_HALF_M)
+            );
             for (c, sg) in CORNERS.iter().zip(CORNER_SIGNS) {
                 let _ = write!(
                     s,
@@ -239,7 +280,10 @@ pub fn asset_body(asset: Asset, at: Placement) -> String {
             let half = PLATFORM_SIDE_M / 2.0;
             let fz = 1.5 * STEP_HEIGHT_M;
             let _ = writeln!(s, r#"    <body name="platform" pos="{p}" quat="{q}">"#);
-            let _ = writeln!(s, r#"      <geom name="platform_top" type="box" size="{half} {half} {fz}" {a} rgba="0.8 0.55 0.35 1"/>"#);
+            let _ = writeln!(
+                s,
+                r#"      <geom name="platform_top" type="box" size="{half} {half} {fz}" {a} rgba="0.8 0.55 0.35 1"/>"#
+            );
             let _ = writeln!(s, "    </body>");
         }
         // Built from its source by `build_scene_from` (MJCF attach or hull mesh), not from text here.
@@ -250,7 +294,10 @@ pub fn asset_body(asset: Asset, at: Placement) -> String {
             let half = PLATFORM_SIDE_M / 2.0;
             let fz = top / 2.0; // frame height above ground
             let _ = writeln!(s, r#"    <body name="stairslope" pos="{p}" quat="{q}">"#);
-            let _ = writeln!(s, r#"      <geom name="platform" type="box" size="{half} {half} {fz}" {a} rgba="0.8 0.55 0.35 1"/>"#);
+            let _ = writeln!(
+                s,
+                r#"      <geom name="platform" type="box" size="{half} {half} {fz}" {a} rgba="0.8 0.55 0.35 1"/>"#
+            );
             for k in 0..3 {
                 // Step k (0 = lowest) spans from the platform edge back by (3 − k) treads.
                 let run = (3 - k) as f64 * STEP_TREAD_M;
@@ -304,7 +351,11 @@ pub enum ObjectBuild<'a> {
     /// A shipped asset ([`asset_body`]).
     Shipped(Asset),
     /// The convex hull of `points` (object frame, m), with its mass (kg) and sliding friction.
-    Hull { points: &'a [haic_core::math::Vec3], mass_kg: f64, friction: f64 },
+    Hull {
+        points: &'a [haic_core::math::Vec3],
+        mass_kg: f64,
+        friction: f64,
+    },
     /// The one top-level body of an MJCF file, attached through mjSpec.
     Mjcf(&'a std::path::Path),
 }
@@ -312,13 +363,20 @@ pub enum ObjectBuild<'a> {
 /// Builds a scene whose objects may be shipped assets, hulls or MJCF files:
 /// `(clip body name, how, placement)` per object. With shipped assets only it compiles the same
 /// text as [`build_scene`]; MJCF objects go through mjSpec ([`crate::object_asset`] says why).
-pub fn build_scene_from(name: &str, objects: &[(&str, ObjectBuild, Placement)]) -> Result<Scene, SimError> {
+pub fn build_scene_from(
+    name: &str,
+    objects: &[(&str, ObjectBuild, Placement)],
+) -> Result<Scene, SimError> {
     let mut extras = SceneExtras::default();
     let mut mjcf = Vec::new();
     for (body, how, at) in objects {
         match how {
             ObjectBuild::Shipped(asset) => extras.worldbody.push_str(&asset_body(*asset, *at)),
-            ObjectBuild::Hull { points, mass_kg, friction } => {
+            ObjectBuild::Hull {
+                points,
+                mass_kg,
+                friction,
+            } => {
                 let (a, b) = crate::object_asset::hull_xml(body, points, *mass_kg, *friction, *at)?;
                 extras.assets.push_str(&a);
                 extras.worldbody.push_str(&b);
@@ -330,8 +388,12 @@ pub fn build_scene_from(name: &str, objects: &[(&str, ObjectBuild, Placement)]) 
     if mjcf.is_empty() {
         return Scene::from_xml(name, &xml).map_err(|e| hull_error(e, objects));
     }
-    let load = |m: String| SimError::Load { model: name.to_string(), message: m };
-    let mut spec = mujoco_rs::prelude::MjSpec::from_xml_string(&xml).map_err(|e| load(format!("{e:?}")))?;
+    let load = |m: String| SimError::Load {
+        model: name.to_string(),
+        message: m,
+    };
+    let mut spec =
+        mujoco_rs::prelude::MjSpec::from_xml_string(&xml).map_err(|e| load(format!("{e:?}")))?;
     for (body, file, at) in mjcf {
         crate::object_asset::attach_mjcf(&mut spec, body, file, at)?;
     }
@@ -342,7 +404,11 @@ pub fn build_scene_from(name: &str, objects: &[(&str, ObjectBuild, Placement)]) 
 /// A compile error of a scene with hull objects names them: a flat or degenerate point set is
 /// the usual cause.
 fn hull_error(e: SimError, objects: &[(&str, ObjectBuild, Placement)]) -> SimError {
-    let hulls: Vec<&str> = objects.iter().filter(|o| matches!(o.1, ObjectBuild::Hull { .. })).map(|o| o.0).collect();
+    let hulls: Vec<&str> = objects
+        .iter()
+        .filter(|o| matches!(o.1, ObjectBuild::Hull { .. }))
+        .map(|o| o.0)
+        .collect();
     match e {
         SimError::Load { model, message } if !hulls.is_empty() => SimError::Load {
             model,
@@ -357,13 +423,34 @@ pub fn default_placement(asset: Asset) -> Placement {
     let id = [1.0, 0.0, 0.0, 0.0];
     let yaw180 = [0.0, 0.0, 0.0, 1.0];
     match asset {
-        Asset::Box => Placement { pos_m: [0.5, 0.0, BOX_HALF_M[2]], quat: id },
-        Asset::Cart => Placement { pos_m: [0.7, 0.0, CART_FRAME_HEIGHT_M], quat: yaw180 },
-        Asset::Skateboard => Placement { pos_m: [0.1, -0.3, BOARD_FRAME_HEIGHT_M], quat: id },
-        Asset::StairSlope => Placement { pos_m: [2.0, 0.0, 1.5 * STEP_HEIGHT_M], quat: id },
-        Asset::Platform => Placement { pos_m: [0.65, 0.0, 1.5 * STEP_HEIGHT_M], quat: id },
-        Asset::Suitcase => Placement { pos_m: [0.5, 0.0, 0.275], quat: id },
-        Asset::Custom => Placement { pos_m: [0.5, 0.0, 0.3], quat: id },
+        Asset::Box => Placement {
+            pos_m: [0.5, 0.0, BOX_HALF_M[2]],
+            quat: id,
+        },
+        Asset::Cart => Placement {
+            pos_m: [0.7, 0.0, CART_FRAME_HEIGHT_M],
+            quat: yaw180,
+        },
+        Asset::Skateboard => Placement {
+            pos_m: [0.1, -0.3, BOARD_FRAME_HEIGHT_M],
+            quat: id,
+        },
+        Asset::StairSlope => Placement {
+            pos_m: [2.0, 0.0, 1.5 * STEP_HEIGHT_M],
+            quat: id,
+        },
+        Asset::Platform => Placement {
+            pos_m: [0.65, 0.0, 1.5 * STEP_HEIGHT_M],
+            quat: id,
+        },
+        Asset::Suitcase => Placement {
+            pos_m: [0.5, 0.0, 0.275],
+            quat: id,
+        },
+        Asset::Custom => Placement {
+            pos_m: [0.5, 0.0, 0.3],
+            quat: id,
+        },
     }
 }
 
@@ -385,7 +472,10 @@ pub const TASK_OBJECTS: [(&str, &[&str]); 11] = [
 
 /// The object bodies of a task, or `None` for an unknown task.
 pub fn task_objects(task: &str) -> Option<&'static [&'static str]> {
-    TASK_OBJECTS.iter().find(|(t, _)| *t == task).map(|(_, o)| *o)
+    TASK_OBJECTS
+        .iter()
+        .find(|(t, _)| *t == task)
+        .map(|(_, o)| *o)
 }
 
 /// A task's scene with every object at its [`default_placement`].
@@ -397,7 +487,12 @@ pub fn task_scene_default(task: &str) -> Result<Scene, SimError> {
     })?;
     let placed: Vec<(&str, Placement)> = objs
         .iter()
-        .map(|o| (*o, default_placement(Asset::from_body_name(o).expect("registry names known assets"))))
+        .map(|o| {
+            (
+                *o,
+                default_placement(Asset::from_body_name(o).expect("registry names known assets")),
+            )
+        })
         .collect();
     build_scene(&format!("haic_{task}"), &placed)
 }

@@ -30,13 +30,21 @@ impl Scene {
             message: format!("{e:?}"),
         })?;
         let robot = RobotIndex::new(&model, name)?;
-        Ok(Self { name: name.to_string(), model: Arc::new(model), robot })
+        Ok(Self {
+            name: name.to_string(),
+            model: Arc::new(model),
+            robot,
+        })
     }
 
     /// Wraps an already compiled model (e.g. from an mjSpec with attached objects).
     pub fn from_model(name: &str, model: MjModel) -> Result<Self, SimError> {
         let robot = RobotIndex::new(&model, name)?;
-        Ok(Self { name: name.to_string(), model: Arc::new(model), robot })
+        Ok(Self {
+            name: name.to_string(),
+            model: Arc::new(model),
+            robot,
+        })
     }
 
     /// The G1 alone on flat ground.
@@ -96,7 +104,12 @@ impl Sim {
 
     /// Places the robot: root position (m, world), root quaternion (w first), joints (rad,
     /// canonical order), with zero velocity; then runs forward kinematics.
-    pub fn set_robot_pose(&mut self, root_pos: [f64; 3], root_quat: [f64; 4], joints: &[f64; NUM_JOINTS]) {
+    pub fn set_robot_pose(
+        &mut self,
+        root_pos: [f64; 3],
+        root_quat: [f64; 4],
+        joints: &[f64; NUM_JOINTS],
+    ) {
         let r = self.scene.robot.clone();
         {
             let qpos = self.data.qpos_mut();
@@ -118,7 +131,11 @@ impl Sim {
     /// default pose. Returns the pelvis height used, m.
     pub fn reset_default_standing(&mut self, xy: [f64; 2]) -> f64 {
         self.data.reset();
-        self.set_robot_pose([xy[0], xy[1], 1.0], [1.0, 0.0, 0.0, 0.0], &DEFAULT_JOINT_POS);
+        self.set_robot_pose(
+            [xy[0], xy[1], 1.0],
+            [1.0, 0.0, 0.0, 0.0],
+            &DEFAULT_JOINT_POS,
+        );
         let sole = self.lowest_sole_z();
         let z = 1.0 - sole;
         self.set_robot_pose([xy[0], xy[1], z], [1.0, 0.0, 0.0, 0.0], &DEFAULT_JOINT_POS);
@@ -173,7 +190,8 @@ impl Sim {
                 self.qd[j] = qvel[r.joint_qvel[j]];
             }
         }
-        self.pd.torques(&self.target, &self.q, &self.qd, &mut self.tau);
+        self.pd
+            .torques(&self.target, &self.q, &self.qd, &mut self.tau);
         let act = self.scene.robot.actuator;
         let ctrl = self.data.ctrl_mut();
         for j in 0..NUM_JOINTS {
@@ -200,7 +218,9 @@ impl Sim {
         }
         let r = &self.scene.robot;
         if !self.data.qpos()[r.root_qpos + 2].is_finite() {
-            return Err(SimError::Diverged { time_s: self.data.time() });
+            return Err(SimError::Diverged {
+                time_s: self.data.time(),
+            });
         }
         Ok(())
     }
@@ -258,14 +278,27 @@ impl SimWarning {
 impl std::fmt::Display for SimWarning {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let mut parts = Vec::new();
-        for (n, what) in [(self.bad_qpos, "QPOS"), (self.bad_qvel, "QVEL"), (self.bad_qacc, "QACC"), (self.bad_ctrl, "CTRL")] {
+        for (n, what) in [
+            (self.bad_qpos, "QPOS"),
+            (self.bad_qvel, "QVEL"),
+            (self.bad_qacc, "QACC"),
+            (self.bad_ctrl, "CTRL"),
+        ] {
             if n > 0 {
                 parts.push(format!("{n}× NaN/Inf/huge value in {what}"));
             }
         }
-        write!(f, "MuJoCo: {} (last at index {})", parts.join(", "), self.last_index)?;
+        write!(
+            f,
+            "MuJoCo: {} (last at index {})",
+            parts.join(", "),
+            self.last_index
+        )?;
         if self.reset() {
-            write!(f, "; the simulation was unstable and MuJoCo reset its state")?;
+            write!(
+                f,
+                "; the simulation was unstable and MuJoCo reset its state"
+            )?;
         }
         Ok(())
     }
@@ -276,8 +309,12 @@ impl std::fmt::Display for SimWarning {
 /// after `mj_step`: a reported reset means `data` no longer continues the previous state. Reads
 /// and writes four pairs of integers; allocates nothing.
 pub fn take_instability<M: ModelType>(data: &mut MjData<M>) -> Option<SimWarning> {
-    const KINDS: [MjtWarning; 4] =
-        [MjtWarning::mjWARN_BADQPOS, MjtWarning::mjWARN_BADQVEL, MjtWarning::mjWARN_BADQACC, MjtWarning::mjWARN_BADCTRL];
+    const KINDS: [MjtWarning; 4] = [
+        MjtWarning::mjWARN_BADQPOS,
+        MjtWarning::mjWARN_BADQVEL,
+        MjtWarning::mjWARN_BADQACC,
+        MjtWarning::mjWARN_BADCTRL,
+    ];
     let w = data.warning();
     let n = KINDS.map(|k| w[k as usize].number.max(0) as u32);
     if n.iter().all(|&c| c == 0) {
@@ -285,8 +322,18 @@ pub fn take_instability<M: ModelType>(data: &mut MjData<M>) -> Option<SimWarning
     }
     // The index of the last kind raised, in the order MuJoCo checks them within a step
     // (position, velocity, control, acceleration).
-    let last = [2, 3, 1, 0].iter().map(|&i| KINDS[i]).find(|&k| w[k as usize].number > 0).map_or(-1, |k| w[k as usize].lastinfo);
-    let out = SimWarning { bad_qpos: n[0], bad_qvel: n[1], bad_qacc: n[2], bad_ctrl: n[3], last_index: last };
+    let last = [2, 3, 1, 0]
+        .iter()
+        .map(|&i| KINDS[i])
+        .find(|&k| w[k as usize].number > 0)
+        .map_or(-1, |k| w[k as usize].lastinfo);
+    let out = SimWarning {
+        bad_qpos: n[0],
+        bad_qvel: n[1],
+        bad_qacc: n[2],
+        bad_ctrl: n[3],
+        last_index: last,
+    };
     let w = data.warning_mut();
     for k in KINDS {
         w[k as usize].number = 0;

@@ -5,11 +5,16 @@ use haic_sim::clip::{check_clip, CheckConfig, ClipScene};
 use std::path::PathBuf;
 
 fn shared(rel: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared").join(rel);
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared")
+        .join(rel);
     if p.exists() {
         Some(p)
     } else {
-        eprintln!("SKIP: {} absent (../shared not beside the repository)", p.display());
+        eprintln!(
+            "SKIP: {} absent (../shared not beside the repository)",
+            p.display()
+        );
         None
     }
 }
@@ -27,7 +32,12 @@ fn every_shared_clip_passes_the_kinematic_check() {
             assert!(c.failures.is_empty(), "{}: {:?}", dir.display(), c.failures);
             assert_eq!(c.frames, clip.num_frames());
             // The clips' robot bodies agree with our forward kinematics to a few centimetres.
-            assert!(c.fk_position_error.mean < 0.04, "{}: FK error {:?}", dir.display(), c.fk_position_error);
+            assert!(
+                c.fk_position_error.mean < 0.04,
+                "{}: FK error {:?}",
+                dir.display(),
+                c.fk_position_error
+            );
             n += 1;
         }
     }
@@ -36,7 +46,9 @@ fn every_shared_clip_passes_the_kinematic_check() {
 
 #[test]
 fn a_sunken_robot_and_a_misplaced_object_fail() {
-    let Some(dir) = shared("data/haic-motions/box_1") else { return };
+    let Some(dir) = shared("data/haic-motions/box_1") else {
+        return;
+    };
     let clip = MotionClip::load(&dir).unwrap();
     let cfg = CheckConfig::default();
 
@@ -51,8 +63,16 @@ fn a_sunken_robot_and_a_misplaced_object_fail() {
     let sunk = MotionClip::from_parts(parts).unwrap();
     let cs = ClipScene::new("sunk", &sunk).unwrap();
     let c = check_clip(&cs, &sunk, &cfg);
-    assert!(c.ground_penetration.max > 0.15, "{:?}", c.ground_penetration);
-    assert!(c.failures.iter().any(|f| f.contains("penetration")), "{:?}", c.failures);
+    assert!(
+        c.ground_penetration.max > 0.15,
+        "{:?}",
+        c.ground_penetration
+    );
+    assert!(
+        c.failures.iter().any(|f| f.contains("penetration")),
+        "{:?}",
+        c.failures
+    );
 
     // The box 0.5 m to the side of where the hands are: contact labels no longer fit.
     let mut parts = clip.parts().clone();
@@ -62,18 +82,27 @@ fn a_sunken_robot_and_a_misplaced_object_fail() {
     let moved = MotionClip::from_parts(parts).unwrap();
     let cs = ClipScene::new("moved", &moved).unwrap();
     let c = check_clip(&cs, &moved, &cfg);
-    assert!(c.object_contact_hand_distance_m.unwrap() > 0.2, "{:?}", c.object_contact_hand_distance_m);
+    assert!(
+        c.object_contact_hand_distance_m.unwrap() > 0.2,
+        "{:?}",
+        c.object_contact_hand_distance_m
+    );
     assert!(!c.failures.is_empty());
 }
 
 #[test]
 fn a_clip_with_an_unknown_object_is_refused() {
-    let Some(dir) = shared("data/haic-motions/box_1") else { return };
+    let Some(dir) = shared("data/haic-motions/box_1") else {
+        return;
+    };
     let clip = MotionClip::load(&dir).unwrap();
     let mut parts = clip.parts().clone();
     parts.body_names[28] = "teapot".into();
     let odd = MotionClip::from_parts(parts).unwrap();
-    let err = ClipScene::new("odd", &odd).err().expect("refused").to_string();
+    let err = ClipScene::new("odd", &odd)
+        .err()
+        .expect("refused")
+        .to_string();
     assert!(err.contains("teapot"), "{err}");
 }
 
@@ -87,8 +116,16 @@ fn the_generated_default_clip_checks_clean() {
     assert!(c.failures.is_empty(), "{:?}", c.failures);
     // Built by our own forward kinematics: bodies agree with FK to rounding.
     assert!(c.fk_position_error.max < 1e-9, "{:?}", c.fk_position_error);
-    assert!(c.ground_penetration.max < 1e-3, "{:?}", c.ground_penetration);
-    assert!(c.object_penetration.max < 0.02, "{:?}", c.object_penetration);
+    assert!(
+        c.ground_penetration.max < 1e-3,
+        "{:?}",
+        c.ground_penetration
+    );
+    assert!(
+        c.object_penetration.max < 0.02,
+        "{:?}",
+        c.object_penetration
+    );
     assert_eq!(c.foot_contact_agreement, Some(1.0));
     assert!(c.object_contact_hand_distance_m.unwrap() < 0.01);
     // The box ends up lifted off the platform, carried.
@@ -115,7 +152,11 @@ fn the_default_grasp_touches_the_box_with_the_hands_only_just_above_its_centre()
     let cs = ClipScene::new("default", &clip).unwrap();
     let m = &*cs.scene.model;
     let mut d = MjData::new(Box::new(m.clone()));
-    let the_box = cs.objects.iter().find(|o| o.asset == haic_sim::scene::Asset::Box).unwrap();
+    let the_box = cs
+        .objects
+        .iter()
+        .find(|o| o.asset == haic_sim::scene::Asset::Box)
+        .unwrap();
     let box_geoms = &the_box.geoms;
     let hands = cs.scene.robot.hand_geoms;
     for t in [haic_sim::default_clip::GRASP_FRAME, 200, 299] {
@@ -124,37 +165,62 @@ fn the_default_grasp_touches_the_box_with_the_hands_only_just_above_its_centre()
         let mut touch = vec![];
         for c in d.contact().iter().take(d.ffi().ncon as usize) {
             let (g1, g2) = (c.geom[0] as usize, c.geom[1] as usize);
-            let other = if box_geoms.contains(&g1) { g2 } else if box_geoms.contains(&g2) { g1 } else { continue };
+            let other = if box_geoms.contains(&g1) {
+                g2
+            } else if box_geoms.contains(&g2) {
+                g1
+            } else {
+                continue;
+            };
             if !cs.scene.robot.robot_geoms.contains(&other) {
                 continue;
             }
-            let name = m.id_to_name(MjtObjBase::mjOBJ_GEOM, other).unwrap_or("?").to_string();
+            let name = m
+                .id_to_name(MjtObjBase::mjOBJ_GEOM, other)
+                .unwrap_or("?")
+                .to_string();
             match hands.iter().position(|&h| h == other) {
                 Some(k) => {
                     hand_depth[k] = Some(-c.dist);
                     touch.push(c.pos);
                 }
                 // The forearms sat 14 mm and the wrists 9 mm inside the box before.
-                None => assert!(c.dist > -5e-4, "frame {t}: {name} is {} m inside the box", -c.dist),
+                None => assert!(
+                    c.dist > -5e-4,
+                    "frame {t}: {name} is {} m inside the box",
+                    -c.dist
+                ),
             }
         }
         for (k, depth) in hand_depth.iter().enumerate() {
-            let depth = depth.unwrap_or_else(|| panic!("frame {t}: hand {k} does not touch the box"));
+            let depth =
+                depth.unwrap_or_else(|| panic!("frame {t}: hand {k} does not touch the box"));
             let want = haic_sim::default_clip::GRASP_DEPTH_M;
-            assert!((depth - want).abs() < 1e-3, "frame {t}: hand {k} {depth} m deep, want {want}");
+            assert!(
+                (depth - want).abs() < 1e-3,
+                "frame {t}: hand {k} {depth} m deep, want {want}"
+            );
         }
         // The box's centre is `GRIP_ABOVE_CENTRE_M` below the line between the hands' contacts
         // (the pinched box hangs from it and levels itself; through the centre its pitch was
         // neutral): within 1 cm, and not forward or back of it by more than 1 cm.
         let n = touch.len() as f64;
-        let mid: Vec<f64> = (0..3).map(|k| touch.iter().map(|p| p[k]).sum::<f64>() / n).collect();
+        let mid: Vec<f64> = (0..3)
+            .map(|k| touch.iter().map(|p| p[k]).sum::<f64>() / n)
+            .collect();
         let centre = d.xpos()[the_box.body];
         let above = mid[2] - centre[2];
         let want = haic_sim::default_clip::GRIP_ABOVE_CENTRE_M;
-        assert!((above - want).abs() < 0.01 && (mid[0] - centre[0]).abs() < 0.01, "frame {t}: contacts' midpoint {mid:?}, box centre {centre:?}");
+        assert!(
+            (above - want).abs() < 0.01 && (mid[0] - centre[0]).abs() < 0.01,
+            "frame {t}: contacts' midpoint {mid:?}, box centre {centre:?}"
+        );
         // Level: point contacts cannot turn the box about the line between them (it used to turn
         // 1.1 rad with the torso).
         let q = clip.body_quat_w(t)[28];
-        assert!((q[0].abs() - 1.0).abs() < 1e-9, "frame {t}: box orientation {q:?}");
+        assert!(
+            (q[0].abs() - 1.0).abs() < 1e-9,
+            "frame {t}: box orientation {q:?}"
+        );
     }
 }

@@ -31,7 +31,12 @@ const DOOR: &str = r#"<mujoco model="door">
 /// A chair on four casters (swivel + wheel each), free root at the floor, frame at the ground.
 fn chair() -> String {
     let mut casters = String::new();
-    for (c, x, y) in [("fl", 0.2, 0.2), ("fr", 0.2, -0.2), ("rl", -0.2, 0.2), ("rr", -0.2, -0.2)] {
+    for (c, x, y) in [
+        ("fl", 0.2, 0.2),
+        ("fr", 0.2, -0.2),
+        ("rl", -0.2, 0.2),
+        ("rr", -0.2, -0.2),
+    ] {
         casters.push_str(&format!(
             r#"      <body name="caster_{c}" pos="{x} {y} 0.07">
         <joint name="swivel_{c}" type="hinge" axis="0 0 1"/>
@@ -74,7 +79,11 @@ type Angle = fn(f64) -> f64;
 /// The default clip's robot (forward kinematics of our G1) with `objects` (name, pose at time s)
 /// in place of its box and platform, object joints (name, angle at time s), velocities by
 /// central differences, no contact labels on the objects.
-fn clip_with(objects: &[(&str, Pose)], joints: &[(&str, Angle)], points: Option<ObjectPoints>) -> MotionClip {
+fn clip_with(
+    objects: &[(&str, Pose)],
+    joints: &[(&str, Angle)],
+    points: Option<ObjectPoints>,
+) -> MotionClip {
     let p = haic_sim::default_clip::generate().unwrap().into_parts();
     let (t_n, b_old, fps) = (p.num_frames, p.body_names.len(), p.fps);
     let j_n = NUM_JOINTS + joints.len();
@@ -162,19 +171,34 @@ fn mjcf_sources(dir: &std::path::Path, items: &[(&str, &str)]) -> BTreeMap<Strin
 fn a_door_from_mjcf_is_attached_under_the_clip_name_with_its_hinge_and_object_contact_bits() {
     let dir = temp_dir("door");
     let clip = clip_with(&[("door", door_pose)], &[("hinge", door_angle)], None);
-    let cs = ClipScene::with_objects("door_scene", &clip, &mjcf_sources(&dir, &[("door", DOOR)])).unwrap();
+    let cs = ClipScene::with_objects("door_scene", &clip, &mjcf_sources(&dir, &[("door", DOOR)]))
+        .unwrap();
     let m = &cs.scene.model;
     let o = &cs.objects[0];
     assert_eq!((o.name.as_str(), o.asset), ("door", Asset::Custom));
     assert_eq!(m.id_to_name(MjtObjBase::mjOBJ_BODY, o.body), Some("door"));
-    assert!(o.free_qpos.is_none(), "a door frame without a free joint stays where the clip puts it");
-    let hinge = m.name_to_id(MjtObjBase::mjOBJ_JOINT, "door/hinge").expect("prefixed hinge");
+    assert!(
+        o.free_qpos.is_none(),
+        "a door frame without a free joint stays where the clip puts it"
+    );
+    let hinge = m
+        .name_to_id(MjtObjBase::mjOBJ_JOINT, "door/hinge")
+        .expect("prefixed hinge");
     let range = m.jnt_range()[hinge];
-    assert!(range[0].abs() < 1e-9 && (range[1] - 120f64.to_radians()).abs() < 1e-9, "the file's degrees: {range:?}");
+    assert!(
+        range[0].abs() < 1e-9 && (range[1] - 120f64.to_radians()).abs() < 1e-9,
+        "the file's degrees: {range:?}"
+    );
     assert_eq!(cs.extra_joint_qpos, vec![m.jnt_qposadr()[hinge] as usize]);
     // Colliding geoms: dynamic-object bits; the visual knob stays visual; all in group 2.
-    for (g, collides) in [("door/post", true), ("door/panel", true), ("door/knob", false)] {
-        let id = m.name_to_id(MjtObjBase::mjOBJ_GEOM, g).unwrap_or_else(|| panic!("{g}"));
+    for (g, collides) in [
+        ("door/post", true),
+        ("door/panel", true),
+        ("door/knob", false),
+    ] {
+        let id = m
+            .name_to_id(MjtObjBase::mjOBJ_GEOM, g)
+            .unwrap_or_else(|| panic!("{g}"));
         assert_eq!(m.geom_group()[id], 2, "{g}");
         let bits = (m.geom_contype()[id], m.geom_conaffinity()[id]);
         assert_eq!(bits, if collides { (1, 3) } else { (0, 0) }, "{g}");
@@ -187,24 +211,42 @@ fn a_door_from_mjcf_is_attached_under_the_clip_name_with_its_hinge_and_object_co
     let leaf = m.name_to_id(MjtObjBase::mjOBJ_BODY, "door/leaf").unwrap();
     let q = data.xquat()[leaf];
     let yaw = 2.0 * q[3].atan2(q[0]);
-    assert!((yaw - door_angle(t as f64 / 50.0)).abs() < 1e-6, "leaf yaw {yaw}");
+    assert!(
+        (yaw - door_angle(t as f64 / 50.0)).abs() < 1e-6,
+        "leaf yaw {yaw}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
 fn a_wheeled_chair_follows_its_clip_joints_and_rolls_on_the_floor() {
     let dir = temp_dir("chair");
-    let joints: Vec<(String, Angle)> = ["fl", "fr", "rl", "rr"].iter().flat_map(|c| [(format!("swivel_{c}"), zero as Angle), (format!("wheel_{c}"), wheel_angle as Angle)]).collect();
+    let joints: Vec<(String, Angle)> = ["fl", "fr", "rl", "rr"]
+        .iter()
+        .flat_map(|c| {
+            [
+                (format!("swivel_{c}"), zero as Angle),
+                (format!("wheel_{c}"), wheel_angle as Angle),
+            ]
+        })
+        .collect();
     let jrefs: Vec<(&str, Angle)> = joints.iter().map(|(n, f)| (n.as_str(), *f)).collect();
     let clip = clip_with(&[("chair", chair_pose)], &jrefs, None);
-    let cs = ClipScene::with_objects("chair_scene", &clip, &mjcf_sources(&dir, &[("chair", &chair())])).unwrap();
+    let cs = ClipScene::with_objects(
+        "chair_scene",
+        &clip,
+        &mjcf_sources(&dir, &[("chair", &chair())]),
+    )
+    .unwrap();
     let m = &cs.scene.model;
     let o = &cs.objects[0];
     let free = o.free_qpos.expect("the chair's root has a free joint");
     assert_eq!(cs.extra_joint_qpos.len(), 8);
     let mut data = MjData::new(Arc::clone(m));
     cs.pose(&mut data, &clip, 100);
-    let wheel = m.name_to_id(MjtObjBase::mjOBJ_JOINT, "chair/wheel_rr").unwrap();
+    let wheel = m
+        .name_to_id(MjtObjBase::mjOBJ_JOINT, "chair/wheel_rr")
+        .unwrap();
     assert!((data.qpos()[m.jnt_qposadr()[wheel] as usize] - wheel_angle(2.0)).abs() < 1e-9);
     // At rest on its wheels: starting at frame 0 with zero velocity, half a second of physics
     // keeps the chair on the floor (tyres collide with it) and upright.
@@ -228,7 +270,10 @@ fn a_wheeled_chair_follows_its_clip_joints_and_rolls_on_the_floor() {
     let dw = (data.qpos()[m.jnt_qposadr()[wheel] as usize] - w0).abs();
     assert!(dx > 0.05, "the chair moved {dx} m");
     assert!(dw > 0.5 * dx / 0.03, "wheel turned {dw} rad for {dx} m");
-    assert!((data.qpos()[free + 2] - z0).abs() < 0.01, "still on the floor");
+    assert!(
+        (data.qpos()[free + 2] - z0).abs() < 0.01,
+        "still on the floor"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -236,19 +281,51 @@ fn a_wheeled_chair_follows_its_clip_joints_and_rolls_on_the_floor() {
 fn object_joints_that_differ_from_the_files_are_refused_listing_both_sides() {
     let dir = temp_dir("mismatch");
     let clip = clip_with(&[("door", door_pose)], &[("door_hinge", door_angle)], None);
-    let err = ClipScene::with_objects("m", &clip, &mjcf_sources(&dir, &[("door", DOOR)])).err().expect("refused").to_string();
-    assert!(err.contains("door_hinge") && err.contains("door: hinge"), "{err}");
+    let err = ClipScene::with_objects("m", &clip, &mjcf_sources(&dir, &[("door", DOOR)]))
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        err.contains("door_hinge") && err.contains("door: hinge"),
+        "{err}"
+    );
     // A file with two top-level bodies, or a missing file, is refused naming it.
     let two = DOOR.replace("</worldbody>", "<body name=\"extra\"/></worldbody>");
-    let err = ClipScene::with_objects("m", &clip, &mjcf_sources(&dir, &[("door", &two)])).err().unwrap().to_string();
-    assert!(err.contains("door.xml") && err.contains("exactly one top-level"), "{err}");
+    let err = ClipScene::with_objects("m", &clip, &mjcf_sources(&dir, &[("door", &two)]))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.contains("door.xml") && err.contains("exactly one top-level"),
+        "{err}"
+    );
     // A ball joint cannot follow a clip's one value per joint.
-    let ball = DOOR.replace(r#"type="hinge" axis="0 0 1" range="0 120""#, r#"type="ball""#);
-    let err = ClipScene::with_objects("m", &door_clip_hinge(), &mjcf_sources(&dir, &[("door", &ball)])).err().unwrap().to_string();
-    assert!(err.contains("ball joint") && err.contains("door/hinge"), "{err}");
-    let gone: BTreeMap<String, ObjectSource> = [("door".to_string(), ObjectSource::Mjcf(dir.join("nope.xml")))].into();
-    let err = ClipScene::with_objects("m", &clip, &gone).err().unwrap().to_string();
-    assert!(err.contains("nope.xml") && err.contains("does not exist"), "{err}");
+    let ball = DOOR.replace(
+        r#"type="hinge" axis="0 0 1" range="0 120""#,
+        r#"type="ball""#,
+    );
+    let err = ClipScene::with_objects(
+        "m",
+        &door_clip_hinge(),
+        &mjcf_sources(&dir, &[("door", &ball)]),
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(
+        err.contains("ball joint") && err.contains("door/hinge"),
+        "{err}"
+    );
+    let gone: BTreeMap<String, ObjectSource> =
+        [("door".to_string(), ObjectSource::Mjcf(dir.join("nope.xml")))].into();
+    let err = ClipScene::with_objects("m", &clip, &gone)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.contains("nope.xml") && err.contains("does not exist"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -258,22 +335,47 @@ fn an_object_given_as_points_becomes_their_convex_hull() {
     let mut parts = haic_sim::default_clip::generate().unwrap().into_parts();
     parts.body_names[NUM_TRACKED_BODIES] = "breadbox".into();
     let clip = MotionClip::from_parts(parts).unwrap();
-    assert!(ClipScene::new("strict", &clip).is_err(), "no fallback without a source");
-    let src: BTreeMap<String, ObjectSource> = [("breadbox".to_string(), ObjectSource::Hull { mass_kg: 1.7, friction: 0.6 })].into();
+    assert!(
+        ClipScene::new("strict", &clip).is_err(),
+        "no fallback without a source"
+    );
+    let src: BTreeMap<String, ObjectSource> = [(
+        "breadbox".to_string(),
+        ObjectSource::Hull {
+            mass_kg: 1.7,
+            friction: 0.6,
+        },
+    )]
+    .into();
     let cs = ClipScene::with_objects("hull", &clip, &src).unwrap();
     let m = &cs.scene.model;
     let o = &cs.objects[0];
     assert_eq!(o.asset, Asset::Custom);
     assert!(o.free_qpos.is_some());
-    assert!((m.body_mass()[o.body] - 1.7).abs() < 1e-9, "{}", m.body_mass()[o.body]);
+    assert!(
+        (m.body_mass()[o.body] - 1.7).abs() < 1e-9,
+        "{}",
+        m.body_mass()[o.body]
+    );
     let g = o.geoms[0];
     assert!(matches!(m.geom_type()[g], MjtGeomBase::mjGEOM_MESH));
-    assert_eq!((m.geom_group()[g], m.geom_contype()[g], m.geom_conaffinity()[g]), (2, 1, 3));
+    assert_eq!(
+        (
+            m.geom_group()[g],
+            m.geom_contype()[g],
+            m.geom_conaffinity()[g]
+        ),
+        (2, 1, 3)
+    );
     assert_eq!(m.geom_friction()[g][0], 0.6);
     // The hull spans the points: its bounding half-extents are the box's (0.14, 0.18, 0.175).
     let aabb = m.geom_aabb()[g];
     for (k, h) in haic_sim::scene::BOX_HALF_M.iter().enumerate() {
-        assert!((aabb[3 + k] - h).abs() < 0.01, "half extent {k}: {} vs {h}", aabb[3 + k]);
+        assert!(
+            (aabb[3 + k] - h).abs() < 0.01,
+            "half extent {k}: {} vs {h}",
+            aabb[3 + k]
+        );
     }
     // Flat points make no solid: the compile error names the hull objects.
     let mut flat = clip.parts().clone();
@@ -282,12 +384,24 @@ fn an_object_given_as_points_becomes_their_convex_hull() {
         p[2] = 0.0;
     }
     let flat = MotionClip::from_parts(flat).unwrap();
-    let err = ClipScene::with_objects("flat", &flat, &src).err().expect("refused").to_string();
-    assert!(err.contains("convex-hull objects") && err.contains("breadbox"), "{err}");
+    let err = ClipScene::with_objects("flat", &flat, &src)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        err.contains("convex-hull objects") && err.contains("breadbox"),
+        "{err}"
+    );
     // A hull needs the clip's points.
     let mut parts = clip.into_parts();
     parts.object_points = None;
     let bare = MotionClip::from_parts(parts).unwrap();
-    let err = ClipScene::with_objects("hull", &bare, &src).err().unwrap().to_string();
-    assert!(err.contains("breadbox") && err.contains("object_points"), "{err}");
+    let err = ClipScene::with_objects("hull", &bare, &src)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.contains("breadbox") && err.contains("object_points"),
+        "{err}"
+    );
 }

@@ -6,11 +6,15 @@ use haic_sim::{Scene, Sim};
 use std::path::PathBuf;
 
 fn reference_xml() -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/reference/g1-mjlab/g1.xml");
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/assets/reference/g1-mjlab/g1.xml");
     if p.exists() {
         Some(p)
     } else {
-        eprintln!("SKIP: {} absent (../shared not beside the repository)", p.display());
+        eprintln!(
+            "SKIP: {} absent (../shared not beside the repository)",
+            p.display()
+        );
         None
     }
 }
@@ -33,11 +37,15 @@ fn set_pose<M: haic_sim::mujoco_rs::wrappers::mj_model::traits::ModelType>(
     root: [f64; 7],
     joints: &[f64; NUM_JOINTS],
 ) {
-    let free = model.name_to_id(MjtObjBase::mjOBJ_JOINT, "floating_base_joint").expect("free joint");
+    let free = model
+        .name_to_id(MjtObjBase::mjOBJ_JOINT, "floating_base_joint")
+        .expect("free joint");
     let a = model.jnt_qposadr()[free] as usize;
     data.qpos_mut()[a..a + 7].copy_from_slice(&root);
     for (j, name) in JOINT_NAMES.iter().enumerate() {
-        let jid = model.name_to_id(MjtObjBase::mjOBJ_JOINT, name).unwrap_or_else(|| panic!("joint {name}"));
+        let jid = model
+            .name_to_id(MjtObjBase::mjOBJ_JOINT, name)
+            .unwrap_or_else(|| panic!("joint {name}"));
         let adr = model.jnt_qposadr()[jid] as usize;
         data.qpos_mut()[adr] = joints[j];
     }
@@ -53,13 +61,20 @@ fn ours_matches_the_reference_g1() {
 
     // Total mass within 2 %.
     let (mr, mo) = (reference.totalmass(), m.totalmass());
-    assert!((mr - mo).abs() / mr < 0.02, "total mass: reference {mr} kg, ours {mo} kg");
+    assert!(
+        (mr - mo).abs() / mr < 0.02,
+        "total mass: reference {mr} kg, ours {mo} kg"
+    );
 
     // Every joint range equal.
     for name in JOINT_NAMES {
         let jr = reference.name_to_id(MjtObjBase::mjOBJ_JOINT, name).unwrap();
         let jo = m.name_to_id(MjtObjBase::mjOBJ_JOINT, name).unwrap();
-        assert_eq!(reference.jnt_range()[jr], m.jnt_range()[jo], "range of {name}");
+        assert_eq!(
+            reference.jnt_range()[jr],
+            m.jnt_range()[jo],
+            "range of {name}"
+        );
         assert_eq!(reference.jnt_axis()[jr], m.jnt_axis()[jo], "axis of {name}");
     }
 
@@ -71,9 +86,12 @@ fn ours_matches_the_reference_g1() {
     set_pose(m, &mut d_o, root, &[0.0; NUM_JOINTS]);
     for b in 1..reference.ffi().nbody as usize {
         let name = reference.id_to_name(MjtObjBase::mjOBJ_BODY, b).unwrap();
-        let bo = m.name_to_id(MjtObjBase::mjOBJ_BODY, name).unwrap_or_else(|| panic!("our model lacks body {name}"));
+        let bo = m
+            .name_to_id(MjtObjBase::mjOBJ_BODY, name)
+            .unwrap_or_else(|| panic!("our model lacks body {name}"));
         let (pr, po) = (dr.xpos()[b], d_o.xpos()[bo]);
-        let err = ((pr[0] - po[0]).powi(2) + (pr[1] - po[1]).powi(2) + (pr[2] - po[2]).powi(2)).sqrt();
+        let err =
+            ((pr[0] - po[0]).powi(2) + (pr[1] - po[1]).powi(2) + (pr[2] - po[2]).powi(2)).sqrt();
         assert!(err < 1e-3, "zero pose: body {name} differs by {err} m");
     }
 
@@ -86,17 +104,31 @@ fn ours_matches_the_reference_g1() {
         for j in 0..NUM_JOINTS {
             q[j] = ranges[j][0] + rng.next_f64() * (ranges[j][1] - ranges[j][0]);
         }
-        let mut quat = [rng.next_f64() - 0.5, rng.next_f64() - 0.5, rng.next_f64() - 0.5, rng.next_f64() - 0.5];
+        let mut quat = [
+            rng.next_f64() - 0.5,
+            rng.next_f64() - 0.5,
+            rng.next_f64() - 0.5,
+            rng.next_f64() - 0.5,
+        ];
         let n = quat.iter().map(|x| x * x).sum::<f64>().sqrt();
         quat.iter_mut().for_each(|x| *x /= n);
-        let root = [rng.next_f64(), rng.next_f64(), 0.5 + rng.next_f64(), quat[0], quat[1], quat[2], quat[3]];
+        let root = [
+            rng.next_f64(),
+            rng.next_f64(),
+            0.5 + rng.next_f64(),
+            quat[0],
+            quat[1],
+            quat[2],
+            quat[3],
+        ];
         set_pose(&reference, &mut dr, root, &q);
         set_pose(m, &mut d_o, root, &q);
         for name in TRACKED_BODY_NAMES {
             let br = reference.name_to_id(MjtObjBase::mjOBJ_BODY, name).unwrap();
             let bo = m.name_to_id(MjtObjBase::mjOBJ_BODY, name).unwrap();
             let (pr, po) = (dr.xpos()[br], d_o.xpos()[bo]);
-            let err = ((pr[0] - po[0]).powi(2) + (pr[1] - po[1]).powi(2) + (pr[2] - po[2]).powi(2)).sqrt();
+            let err = ((pr[0] - po[0]).powi(2) + (pr[1] - po[1]).powi(2) + (pr[2] - po[2]).powi(2))
+                .sqrt();
             worst = worst.max(err);
             assert!(err < 0.01, "random pose: body {name} differs by {err} m");
         }
@@ -109,7 +141,10 @@ fn default_pose_stands_on_its_soles_and_a_fall_lands_on_the_floor() {
     let scene = Scene::g1_flat().unwrap();
     let mut sim = Sim::new(&scene);
     let z = sim.reset_default_standing([0.0, 0.0]);
-    assert!((0.70..0.82).contains(&z), "pelvis height in the default pose {z}");
+    assert!(
+        (0.70..0.82).contains(&z),
+        "pelvis height in the default pose {z}"
+    );
     assert!(sim.lowest_sole_z().abs() < 1e-9);
     // The soles carry the weight at the start of PD control.
     for _ in 0..5 {
@@ -117,7 +152,10 @@ fn default_pose_stands_on_its_soles_and_a_fall_lands_on_the_floor() {
     }
     let f = sim.foot_contact_forces();
     let weight = scene.model.totalmass() * 9.81;
-    assert!(f[0] + f[1] > 0.5 * weight, "foot forces {f:?} vs weight {weight}");
+    assert!(
+        f[0] + f[1] > 0.5 * weight,
+        "foot forces {f:?} vs weight {weight}"
+    );
 
     // With zero gains the robot collapses; its colliders keep it above the floor.
     sim.reset_default_standing([0.0, 0.0]);
@@ -136,10 +174,26 @@ fn default_pose_stands_on_its_soles_and_a_fall_lands_on_the_floor() {
 }
 
 /// World-frame axis ends of capsule geom `name`, m.
-fn capsule_ends<M: haic_sim::mujoco_rs::wrappers::mj_model::traits::ModelType>(model: &MjModel, data: &MjData<M>, name: &str) -> [[f64; 3]; 2] {
-    let g = model.name_to_id(MjtObjBase::mjOBJ_GEOM, name).unwrap_or_else(|| panic!("geom {name}"));
-    let (c, r, h) = (data.geom_xpos()[g], data.geom_xmat()[g], model.geom_size()[g][1]);
-    [-1.0, 1.0].map(|s| [c[0] + s * r[2] * h, c[1] + s * r[5] * h, c[2] + s * r[8] * h])
+fn capsule_ends<M: haic_sim::mujoco_rs::wrappers::mj_model::traits::ModelType>(
+    model: &MjModel,
+    data: &MjData<M>,
+    name: &str,
+) -> [[f64; 3]; 2] {
+    let g = model
+        .name_to_id(MjtObjBase::mjOBJ_GEOM, name)
+        .unwrap_or_else(|| panic!("geom {name}"));
+    let (c, r, h) = (
+        data.geom_xpos()[g],
+        data.geom_xmat()[g],
+        model.geom_size()[g][1],
+    );
+    [-1.0, 1.0].map(|s| {
+        [
+            c[0] + s * r[2] * h,
+            c[1] + s * r[5] * h,
+            c[2] + s * r[8] * h,
+        ]
+    })
 }
 
 #[test]
@@ -154,12 +208,23 @@ fn the_hand_colliders_bend_toward_the_palm_as_the_reference_hands_do() {
     set_pose(&reference, &mut dr, root, &joints);
     set_pose(&ours.model, &mut d, root, &joints);
     for name in haic_core::robot::model::HAND_COLLIDERS {
-        let (a, b) = (capsule_ends(&ours.model, &d, name), capsule_ends(&reference, &dr, name));
+        let (a, b) = (
+            capsule_ends(&ours.model, &d, name),
+            capsule_ends(&reference, &dr, name),
+        );
         // Each of our axis ends within 1.5 cm of one of the reference's (the tip bent the other
         // way, toward the back of the hand, was 3.5 cm off).
         for e in a {
-            let dist = b.iter().map(|f| ((e[0] - f[0]).powi(2) + (e[1] - f[1]).powi(2) + (e[2] - f[2]).powi(2)).sqrt()).fold(f64::INFINITY, f64::min);
-            assert!(dist < 0.015, "{name}: axis end {e:?} is {dist} m from the reference's {b:?}");
+            let dist = b
+                .iter()
+                .map(|f| {
+                    ((e[0] - f[0]).powi(2) + (e[1] - f[1]).powi(2) + (e[2] - f[2]).powi(2)).sqrt()
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                dist < 0.015,
+                "{name}: axis end {e:?} is {dist} m from the reference's {b:?}"
+            );
         }
     }
 }

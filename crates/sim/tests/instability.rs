@@ -36,12 +36,22 @@ fn a_huge_force_makes_mujoco_reset_and_it_is_reported_once() {
     sim.data.step();
     let w = take_instability(&mut sim.data).expect("MuJoCo's QACC warning is seen");
     assert!(w.bad_qacc >= 1 && w.reset(), "{w:?}");
-    assert!(w.to_string().contains("QACC") && w.to_string().contains("reset"), "{w}");
+    assert!(
+        w.to_string().contains("QACC") && w.to_string().contains("reset"),
+        "{w}"
+    );
     // The reset itself: time restarted (one step after the reset), pose back at qpos0.
-    assert!(sim.data.time() < 0.01, "time after the reset {}", sim.data.time());
+    assert!(
+        sim.data.time() < 0.01,
+        "time after the reset {}",
+        sim.data.time()
+    );
     let qpos0 = scene.model.qpos0();
     let r = &scene.robot;
-    assert!((sim.data.qpos()[r.root_qpos + 2] - qpos0[r.root_qpos + 2]).abs() < 0.01, "root back at its initial height");
+    assert!(
+        (sim.data.qpos()[r.root_qpos + 2] - qpos0[r.root_qpos + 2]).abs() < 0.01,
+        "root back at its initial height"
+    );
     // Read once: the counters were cleared.
     assert_eq!(take_instability(&mut sim.data), None);
 }
@@ -54,7 +64,10 @@ fn nan_velocity_resets_and_nan_ctrl_is_zeroed_without_reset() {
     sim.data.step();
     let w = take_instability(&mut sim.data).expect("bad qvel is seen");
     assert!(w.bad_qvel >= 1 && w.reset(), "{w:?}");
-    assert!(sim.data.qvel().iter().all(|v| v.is_finite()), "MuJoCo reset the NaN away: a finite check sees nothing");
+    assert!(
+        sim.data.qvel().iter().all(|v| v.is_finite()),
+        "MuJoCo reset the NaN away: a finite check sees nothing"
+    );
 
     sim.reset_default_standing([0.0, 0.0]);
     for _ in 0..5 {
@@ -65,7 +78,10 @@ fn nan_velocity_resets_and_nan_ctrl_is_zeroed_without_reset() {
     sim.data.step();
     let w = take_instability(&mut sim.data).expect("bad ctrl is seen");
     assert!(w.bad_ctrl >= 1 && !w.reset(), "{w:?}");
-    assert!((sim.data.time() - t - scene.model.opt().timestep).abs() < 1e-12, "no reset: time went on");
+    assert!(
+        (sim.data.time() - t - scene.model.opt().timestep).abs() < 1e-12,
+        "no reset: time went on"
+    );
 }
 
 #[test]
@@ -75,7 +91,9 @@ fn control_step_fails_instead_of_carrying_on_from_the_reset_state() {
     sim.control_step().unwrap();
     sim.target[0] = f64::NAN;
     match sim.control_step() {
-        Err(SimError::Unstable { warning, .. }) => assert!(warning.bad_ctrl >= 1 && !warning.reset(), "{warning:?}"),
+        Err(SimError::Unstable { warning, .. }) => {
+            assert!(warning.bad_ctrl >= 1 && !warning.reset(), "{warning:?}")
+        }
         other => panic!("expected SimError::Unstable, got {other:?}"),
     }
     // A blow-up: MuJoCo resets; the error names the time the step started at.
@@ -88,7 +106,10 @@ fn control_step_fails_instead_of_carrying_on_from_the_reset_state() {
     match sim.control_step() {
         Err(SimError::Unstable { warning, time_s }) => {
             assert!(warning.reset(), "{warning:?}");
-            assert!((time_s - t).abs() < 1e-9, "step started at {t}, error says {time_s}");
+            assert!(
+                (time_s - t).abs() < 1e-9,
+                "step started at {t}, error says {time_s}"
+            );
         }
         other => panic!("expected SimError::Unstable, got {other:?}"),
     }

@@ -32,7 +32,10 @@ fn max_errors(a: &MotionClip, b: &MotionClip) -> (f64, f64, f64) {
     for t in 0..b.num_frames() {
         for k in 0..NUM_TRACKED_BODIES {
             p = p.max(distance(a.body_pos_w(t)[k], b.body_pos_w(t)[k]));
-            q = q.max(quat_angle_distance(a.body_quat_w(t)[k], b.body_quat_w(t)[k]));
+            q = q.max(quat_angle_distance(
+                a.body_quat_w(t)[k],
+                b.body_quat_w(t)[k],
+            ));
         }
         for i in 0..NUM_JOINTS {
             j = j.max((a.joint_pos(t)[i] - b.joint_pos(t)[i]).abs());
@@ -62,15 +65,24 @@ fn a_csv_of_the_default_clip_at_50_fps_round_trips() {
     assert_eq!(back.num_frames(), clip.num_frames());
     assert_eq!(back.resampled_from(), None);
     let (p, q, j) = max_errors(&clip, &back);
-    assert!(p < 1e-3 && q < 1e-3 && j < 1e-3, "position {p} m, orientation {q} rad, joints {j} rad");
+    assert!(
+        p < 1e-3 && q < 1e-3 && j < 1e-3,
+        "position {p} m, orientation {q} rad, joints {j} rad"
+    );
     // f4 storage: far below the bounds.
     assert!(p < 1e-5 && j < 1e-5, "position {p} m, joints {j} rad");
     // Velocities: both are central differences of the same positions.
     let mut v = 0.0f64;
     for t in 0..clip.num_frames() {
         for k in 0..NUM_TRACKED_BODIES {
-            v = v.max(distance(clip.body_lin_vel_w(t)[k], back.body_lin_vel_w(t)[k]));
-            v = v.max(distance(clip.body_ang_vel_w(t)[k], back.body_ang_vel_w(t)[k]));
+            v = v.max(distance(
+                clip.body_lin_vel_w(t)[k],
+                back.body_lin_vel_w(t)[k],
+            ));
+            v = v.max(distance(
+                clip.body_ang_vel_w(t)[k],
+                back.body_ang_vel_w(t)[k],
+            ));
         }
     }
     assert!(v < 1e-3, "velocity {v}");
@@ -97,6 +109,9 @@ fn csvs_at_30_and_120_fps_resample_to_the_clip_within_the_interpolation_error() 
         assert_eq!(back.resampled_from(), Some((fps, sampled.num_frames())));
         let (p, q, j) = max_errors(&clip, &back);
         eprintln!("{fps} fps: position {p} m, orientation {q} rad, joints {j} rad");
-        assert!(p < INTERP_POS_M && q < INTERP_ANGLE_RAD && j < INTERP_ANGLE_RAD, "{fps} fps: position {p} m, orientation {q} rad, joints {j} rad");
+        assert!(
+            p < INTERP_POS_M && q < INTERP_ANGLE_RAD && j < INTERP_ANGLE_RAD,
+            "{fps} fps: position {p} m, orientation {q} rad, joints {j} rad"
+        );
     }
 }

@@ -5,7 +5,9 @@ use std::time::Duration;
 
 use haic_bridge::{SimBridge, SimConfig};
 use haic_core::robot::{DEFAULT_JOINT_POS, JOINT_NAMES, NUM_JOINTS};
-use haic_deploy::{loopback, Controller, Fsm, FsmConfig, Input, LowCmd, ManualClock, Mode, RobotTransport};
+use haic_deploy::{
+    loopback, Controller, Fsm, FsmConfig, Input, LowCmd, ManualClock, Mode, RobotTransport,
+};
 
 /// The hoisted robot driven by the real FSM through the loopback, in lockstep: one controller
 /// tick per bridge step (2 ms, 500 Hz), ZeroTorque → MoveToDefault (2 s) → Hold → RunPolicy with the
@@ -15,7 +17,11 @@ pub fn lockstep_pose(settle_s: f64) -> ([f64; NUM_JOINTS], Vec<Mode>) {
     let mut b = SimBridge::new(&SimConfig::default()).unwrap();
     let (transport, mut robot) = loopback();
     let clock = ManualClock::new();
-    let mut ctl = Controller::new(Fsm::new(FsmConfig::default()).unwrap(), transport, clock.clone());
+    let mut ctl = Controller::new(
+        Fsm::new(FsmConfig::default()).unwrap(),
+        transport,
+        clock.clone(),
+    );
     let policy = DEFAULT_JOINT_POS.map(|v| v as f32);
     let mut modes = vec![Mode::ZeroTorque];
     let mut cmd = LowCmd::default();
@@ -56,9 +62,12 @@ pub fn lockstep_pose(settle_s: f64) -> ([f64; NUM_JOINTS], Vec<Mode>) {
 /// gravity torque; hip pitch 0.074 (the hanging bent legs against kp 40.18); shoulder pitch/roll
 /// and elbows 0.05–0.07 (kp 14.25); everything else < 0.02.
 pub fn tolerance_rad(j: usize) -> f64 {
-    if JOINT_NAMES[j] == "waist_pitch_joint" { 0.3 } else { 0.1 }
+    if JOINT_NAMES[j] == "waist_pitch_joint" {
+        0.3
+    } else {
+        0.1
+    }
 }
-
 
 /// |q − default| per joint, rad.
 pub fn errors(q: &[f64; NUM_JOINTS]) -> [f64; NUM_JOINTS] {

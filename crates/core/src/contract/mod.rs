@@ -18,7 +18,9 @@ pub mod task;
 pub mod terms;
 
 pub use action::ActionMapping;
-pub use reference::{contact_mask, write_reference_frame, ReferenceLayout, ReferenceObject, ReferenceSink};
+pub use reference::{
+    contact_mask, write_reference_frame, ReferenceLayout, ReferenceObject, ReferenceSink,
+};
 pub use task::TaskDescription;
 pub use terms::{proprio_terms, reference_terms, ObsTerm, PROPRIO_TERMS};
 

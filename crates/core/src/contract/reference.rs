@@ -39,7 +39,12 @@ pub struct ReferenceLayout {
 impl ReferenceLayout {
     /// The reference terms of the `policy` group for this layout, in order.
     pub fn terms(&self) -> Vec<ObsTerm> {
-        reference_terms(self.future_steps.len(), self.keypoints.len(), self.objects.len(), self.point_cloud)
+        reference_terms(
+            self.future_steps.len(),
+            self.keypoints.len(),
+            self.objects.len(),
+            self.point_cloud,
+        )
     }
 }
 
@@ -48,10 +53,15 @@ impl ReferenceLayout {
 /// object's label alone when the clip has none). The mask of the contact reward (Eq. 6–8), of the
 /// grip feedforward, of `haic eval --trace` and of the reference observation.
 pub fn contact_mask(clip: &MotionClip, ob: &ReferenceObject, t: usize) -> [f64; 2] {
-    let Some(col) = ob.contact_col else { return [0.0; 2] };
+    let Some(col) = ob.contact_col else {
+        return [0.0; 2];
+    };
     let on = clip.object_contact(t)[col] > 0.5;
     match clip.body_contact(t) {
-        Some(b) => [(on && b[ob.eef_cols[0]] > 0.5) as u8 as f64, (on && b[ob.eef_cols[1]] > 0.5) as u8 as f64],
+        Some(b) => [
+            (on && b[ob.eef_cols[0]] > 0.5) as u8 as f64,
+            (on && b[ob.eef_cols[1]] > 0.5) as u8 as f64,
+        ],
         None => [on as u8 as f64; 2],
     }
 }

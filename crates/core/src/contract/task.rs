@@ -5,7 +5,9 @@
 use super::action::ActionMapping;
 use super::reference::ReferenceLayout;
 use super::terms::{proprio_terms, ObsTerm};
-use crate::robot::{beyondmimic_action_scale, DEFAULT_JOINT_POS, NUM_ACTIONS, NUM_JOINTS, PD_GAINS};
+use crate::robot::{
+    beyondmimic_action_scale, DEFAULT_JOINT_POS, NUM_ACTIONS, NUM_JOINTS, PD_GAINS,
+};
 
 /// A task's observation and action configuration, as plain data.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,7 +31,13 @@ pub struct TaskDescription {
 impl TaskDescription {
     /// A task with the G1 defaults of `crate::robot`: default-offset mapping, BeyondMimic
     /// scale, [`DEFAULT_JOINT_POS`], [`PD_GAINS`].
-    pub fn with_robot_defaults(task: &str, clip: &str, joint_pos_history: Vec<usize>, prev_actions: usize, reference: ReferenceLayout) -> Self {
+    pub fn with_robot_defaults(
+        task: &str,
+        clip: &str,
+        joint_pos_history: Vec<usize>,
+        prev_actions: usize,
+        reference: ReferenceLayout,
+    ) -> Self {
         Self {
             task: task.into(),
             clip: clip.into(),

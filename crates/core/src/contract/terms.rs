@@ -15,12 +15,21 @@ pub struct ObsTerm {
 
 impl ObsTerm {
     pub fn new(name: impl Into<String>, size: usize) -> Self {
-        Self { name: name.into(), size }
+        Self {
+            name: name.into(),
+            size,
+        }
     }
 }
 
 /// The names of the robot-side (proprioceptive) terms, in order; the rest of the row is reference.
-pub const PROPRIO_TERMS: [&str; 5] = ["base_ang_vel", "projected_gravity", "joint_pos_history", "joint_vel", "prev_actions"];
+pub const PROPRIO_TERMS: [&str; 5] = [
+    "base_ang_vel",
+    "projected_gravity",
+    "joint_pos_history",
+    "joint_vel",
+    "prev_actions",
+];
 
 /// The proprioceptive terms of the `policy` group with `joint_pos_history` history steps and
 /// `prev_actions` previous actions.
@@ -37,7 +46,12 @@ pub fn proprio_terms(joint_pos_history: usize, prev_actions: usize) -> Vec<ObsTe
 /// The reference terms of the `policy` group for `future_steps` future frames, `keypoints`
 /// keypoints and `objects` clip objects, with or without the canonical point clouds, in order
 /// (what [`super::write_reference_frame`] writes, then the clouds).
-pub fn reference_terms(future_steps: usize, keypoints: usize, objects: usize, point_cloud: bool) -> Vec<ObsTerm> {
+pub fn reference_terms(
+    future_steps: usize,
+    keypoints: usize,
+    objects: usize,
+    point_cloud: bool,
+) -> Vec<ObsTerm> {
     let f = future_steps;
     let mut v = vec![
         ObsTerm::new("ref_phase", 1),
@@ -49,7 +63,10 @@ pub fn reference_terms(future_steps: usize, keypoints: usize, objects: usize, po
     }
     if point_cloud {
         for i in 0..objects {
-            v.push(ObsTerm::new(format!("point_cloud_{i}"), 3 * POINTS_PER_OBJECT));
+            v.push(ObsTerm::new(
+                format!("point_cloud_{i}"),
+                3 * POINTS_PER_OBJECT,
+            ));
         }
     }
     v

@@ -61,7 +61,11 @@ pub(super) fn json_kind(v: &Value) -> String {
     }
 }
 
-pub(super) fn string_list(path: &Path, field: &str, v: Option<Value>) -> Result<Vec<String>, CoreError> {
+pub(super) fn string_list(
+    path: &Path,
+    field: &str,
+    v: Option<Value>,
+) -> Result<Vec<String>, CoreError> {
     let items = match v {
         Some(Value::Array(items)) => items,
         Some(other) => {

@@ -39,7 +39,6 @@ use std::collections::BTreeMap;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-
 use crate::error::CoreError;
 use crate::math::{Quat, Vec3};
 use crate::npy::{self, Dtype, NpyArray, NpzCompression};
@@ -49,9 +48,12 @@ mod meta;
 mod parts;
 mod validate;
 
-pub use parts::{FloatDtype, MotionParts, ObjectPoints, BODY_CONTACT_COLS, FEET_CONTACT_COLS, META_JSON, MOTION_NPZ, OPTIONAL_KEYS, QUAT_NORM_TOLERANCE, REQUIRED_KEYS};
 use meta::*;
 use parts::*;
+pub use parts::{
+    FloatDtype, MotionParts, ObjectPoints, BODY_CONTACT_COLS, FEET_CONTACT_COLS, META_JSON,
+    MOTION_NPZ, OPTIONAL_KEYS, QUAT_NORM_TOLERANCE, REQUIRED_KEYS,
+};
 use validate::*;
 
 /// A validated reference motion clip. See the module documentation for the format.

@@ -78,7 +78,12 @@ pub(super) fn unravel(mut i: usize, inner: &[usize]) -> Vec<usize> {
     idx
 }
 
-pub(super) fn check_finite(npz: &Path, key: &str, values: &[f64], inner: &[usize]) -> Result<(), CoreError> {
+pub(super) fn check_finite(
+    npz: &Path,
+    key: &str,
+    values: &[f64],
+    inner: &[usize],
+) -> Result<(), CoreError> {
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(i) => Err(key_err(
@@ -187,7 +192,11 @@ pub(super) fn check_unit_quats(npz: &Path, p: &MotionParts) -> Result<(), CoreEr
     Ok(())
 }
 
-pub(super) fn check_object_points(npz: &Path, op: &ObjectPoints, n_obj: usize) -> Result<(), CoreError> {
+pub(super) fn check_object_points(
+    npz: &Path,
+    op: &ObjectPoints,
+    n_obj: usize,
+) -> Result<(), CoreError> {
     if op.num_objects != n_obj || op.points_per_object == 0 {
         return Err(key_err(
             npz,

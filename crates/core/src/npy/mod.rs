@@ -49,8 +49,10 @@ mod header;
 #[cfg(test)]
 mod tests;
 
-pub use format::{parse_descr, ByteOrder, Dtype, NpyArray, NpyData, NpyFormatError, MAX_HEADER_DEPTH};
 use format::*;
+pub use format::{
+    parse_descr, ByteOrder, Dtype, NpyArray, NpyData, NpyFormatError, MAX_HEADER_DEPTH,
+};
 use header::parse_header;
 
 // ---------------------------------------------------------------------------------------------

@@ -101,7 +101,10 @@ fn thirty_fps_to_fifty_reads_at_three_fifths_of_a_frame() {
     // 120 fps → 50: 13 frames (0.1 s) → 6 frames, every 2.4 source frames.
     let c = clip(120.0, &[ID; 13]).resample(CONTROL_FPS).unwrap();
     assert_eq!(c.num_frames(), 6);
-    close(&[c.body_pos_w(1)[0][0], c.body_pos_w(5)[0][0]], &[24.0, 120.0]);
+    close(
+        &[c.body_pos_w(1)[0][0], c.body_pos_w(5)[0][0]],
+        &[24.0, 120.0],
+    );
 }
 
 #[test]
@@ -115,16 +118,37 @@ fn fifty_fps_is_untouched() {
 #[test]
 fn rates_outside_the_range_are_refused_naming_fps_and_the_range() {
     // 10 frames at 1000 fps last 9 ms: one frame at 50 fps.
-    let e = clip(1000.0, &[ID; 10]).resample(CONTROL_FPS).unwrap_err().to_string();
-    assert!(e.contains("field `fps`") && e.contains("(0.000045, 450]") && e.contains("1000"), "{e}");
+    let e = clip(1000.0, &[ID; 10])
+        .resample(CONTROL_FPS)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("field `fps`") && e.contains("(0.000045, 450]") && e.contains("1000"),
+        "{e}"
+    );
     // 10 frames at 10⁻⁶ fps: 4.5·10⁸ frames at 50.
-    let e = clip(1e-6, &[ID; 10]).resample(CONTROL_FPS).unwrap_err().to_string();
+    let e = clip(1e-6, &[ID; 10])
+        .resample(CONTROL_FPS)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("field `fps`") && e.contains("10000000"), "{e}");
     // One frame cannot be resampled.
-    let e = clip(30.0, &[ID]).resample(CONTROL_FPS).unwrap_err().to_string();
-    assert!(e.contains("field `fps`") && e.contains("at least 2 frames"), "{e}");
+    let e = clip(30.0, &[ID])
+        .resample(CONTROL_FPS)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("field `fps`") && e.contains("at least 2 frames"),
+        "{e}"
+    );
     // The edge: 450 fps gives exactly 2 frames.
-    assert_eq!(clip(450.0, &[ID; 10]).resample(CONTROL_FPS).unwrap().num_frames(), 2);
+    assert_eq!(
+        clip(450.0, &[ID; 10])
+            .resample(CONTROL_FPS)
+            .unwrap()
+            .num_frames(),
+        2
+    );
     assert_eq!(accepted_fps_range(10, 50.0), (0.000045, 450.0));
 }
 

@@ -51,9 +51,16 @@ pub enum Shape {
     /// Sphere of `radius_m` centred at `center_m` (body frame).
     Sphere { center_m: [f64; 3], radius_m: f64 },
     /// Capsule of `radius_m` around the segment `from_m`–`to_m` (body frame).
-    Capsule { from_m: [f64; 3], to_m: [f64; 3], radius_m: f64 },
+    Capsule {
+        from_m: [f64; 3],
+        to_m: [f64; 3],
+        radius_m: f64,
+    },
     /// Axis-aligned box (body frame) with centre `center_m` and half extents `half_m`.
-    Box { center_m: [f64; 3], half_m: [f64; 3] },
+    Box {
+        center_m: [f64; 3],
+        half_m: [f64; 3],
+    },
 }
 
 /// A named collision primitive attached to a body.
@@ -91,7 +98,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.002741, 0.047791, -0.02606],
         inertia_quat: [0.954862, 0.293964, 0.0302556, 0.030122],
         diag_inertia_kg_m2: [0.00181517, 0.00153422, 0.00116212],
-        joint: Some(Hinge { name: "left_hip_pitch_joint", axis: [0.0, 1.0, 0.0], range_rad: [-2.5307, 2.8798] }),
+        joint: Some(Hinge {
+            name: "left_hip_pitch_joint",
+            axis: [0.0, 1.0, 0.0],
+            range_rad: [-2.5307, 2.8798],
+        }),
     },
     BodySpec {
         name: "left_hip_roll_link",
@@ -102,7 +113,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.029812, -0.001045, -0.087934],
         inertia_quat: [0.977808, -1.97119e-05, 0.205576, -0.0403793],
         diag_inertia_kg_m2: [0.00254986, 0.00241169, 0.00148755],
-        joint: Some(Hinge { name: "left_hip_roll_joint", axis: [1.0, 0.0, 0.0], range_rad: [-0.5236, 2.9671] }),
+        joint: Some(Hinge {
+            name: "left_hip_roll_joint",
+            axis: [1.0, 0.0, 0.0],
+            range_rad: [-0.5236, 2.9671],
+        }),
     },
     BodySpec {
         name: "left_hip_yaw_link",
@@ -113,7 +128,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [-0.057709, -0.010981, -0.15078],
         inertia_quat: [0.600598, 0.15832, 0.223482, 0.751181],
         diag_inertia_kg_m2: [0.00776166, 0.00717575, 0.00160139],
-        joint: Some(Hinge { name: "left_hip_yaw_joint", axis: [0.0, 0.0, 1.0], range_rad: [-2.7576, 2.7576] }),
+        joint: Some(Hinge {
+            name: "left_hip_yaw_joint",
+            axis: [0.0, 0.0, 1.0],
+            range_rad: [-2.7576, 2.7576],
+        }),
     },
     BodySpec {
         name: "left_knee_link",
@@ -124,7 +143,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.005457, 0.003964, -0.12074],
         inertia_quat: [0.923418, -0.0327699, 0.0158246, 0.382067],
         diag_inertia_kg_m2: [0.0113804, 0.0112778, 0.00146458],
-        joint: Some(Hinge { name: "left_knee_joint", axis: [0.0, 1.0, 0.0], range_rad: [-0.087267, 2.8798] }),
+        joint: Some(Hinge {
+            name: "left_knee_joint",
+            axis: [0.0, 1.0, 0.0],
+            range_rad: [-0.087267, 2.8798],
+        }),
     },
     BodySpec {
         name: "left_ankle_pitch_link",
@@ -135,7 +158,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [-0.007269, 0.0, 0.011137],
         inertia_quat: [0.603053, 0.369225, 0.369225, 0.603053],
         diag_inertia_kg_m2: [1.89e-05, 1.40805e-05, 6.9195e-06],
-        joint: Some(Hinge { name: "left_ankle_pitch_joint", axis: [0.0, 1.0, 0.0], range_rad: [-0.87267, 0.5236] }),
+        joint: Some(Hinge {
+            name: "left_ankle_pitch_joint",
+            axis: [0.0, 1.0, 0.0],
+            range_rad: [-0.87267, 0.5236],
+        }),
     },
     BodySpec {
         name: "left_ankle_roll_link",
@@ -146,7 +173,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.026505, 0.0, -0.016425],
         inertia_quat: [-0.000481092, 0.728482, -0.000618967, 0.685065],
         diag_inertia_kg_m2: [0.00167218, 0.0016161, 0.000217621],
-        joint: Some(Hinge { name: "left_ankle_roll_joint", axis: [1.0, 0.0, 0.0], range_rad: [-0.2618, 0.2618] }),
+        joint: Some(Hinge {
+            name: "left_ankle_roll_joint",
+            axis: [1.0, 0.0, 0.0],
+            range_rad: [-0.2618, 0.2618],
+        }),
     },
     BodySpec {
         name: "right_hip_pitch_link",
@@ -157,7 +188,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.002741, -0.047791, -0.02606],
         inertia_quat: [0.954862, -0.293964, 0.0302556, -0.030122],
         diag_inertia_kg_m2: [0.00181517, 0.00153422, 0.00116212],
-        joint: Some(Hinge { name: "right_hip_pitch_joint", axis: [0.0, 1.0, 0.0], range_rad: [-2.5307, 2.8798] }),
+        joint: Some(Hinge {
+            name: "right_hip_pitch_joint",
+            axis: [0.0, 1.0, 0.0],
+            range_rad: [-2.5307, 2.8798],
+        }),
     },
     BodySpec {
         name: "right_hip_roll_link",
@@ -168,7 +203,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.029812, 0.001045, -0.087934],
         inertia_quat: [0.977808, 1.97119e-05, 0.205576, 0.0403793],
         diag_inertia_kg_m2: [0.00254986, 0.00241169, 0.00148755],
-        joint: Some(Hinge { name: "right_hip_roll_joint", axis: [1.0, 0.0, 0.0], range_rad: [-2.9671, 0.5236] }),
+        joint: Some(Hinge {
+            name: "right_hip_roll_joint",
+            axis: [1.0, 0.0, 0.0],
+            range_rad: [-2.9671, 0.5236],
+        }),
     },
     BodySpec {
         name: "right_hip_yaw_link",
@@ -179,7 +218,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [-0.057709, 0.010981, -0.15078],
         inertia_quat: [0.751181, 0.223482, 0.15832, 0.600598],
         diag_inertia_kg_m2: [0.00776166, 0.00717575, 0.00160139],
-        joint: Some(Hinge { name: "right_hip_yaw_joint", axis: [0.0, 0.0, 1.0], range_rad: [-2.7576, 2.7576] }),
+        joint: Some(Hinge {
+            name: "right_hip_yaw_joint",
+            axis: [0.0, 0.0, 1.0],
+            range_rad: [-2.7576, 2.7576],
+        }),
     },
     BodySpec {
         name: "right_knee_link",
@@ -190,7 +233,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.005457, -0.003964, -0.12074],
         inertia_quat: [0.923439, 0.0345276, 0.0116333, -0.382012],
         diag_inertia_kg_m2: [0.011374, 0.0112843, 0.00146452],
-        joint: Some(Hinge { name: "right_knee_joint", axis: [0.0, 1.0, 0.0], range_rad: [-0.087267, 2.8798] }),
+        joint: Some(Hinge {
+            name: "right_knee_joint",
+            axis: [0.0, 1.0, 0.0],
+            range_rad: [-0.087267, 2.8798],
+        }),
     },
     BodySpec {
         name: "right_ankle_pitch_link",
@@ -201,7 +248,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [-0.007269, 0.0, 0.011137],
         inertia_quat: [0.603053, 0.369225, 0.369225, 0.603053],
         diag_inertia_kg_m2: [1.89e-05, 1.40805e-05, 6.9195e-06],
-        joint: Some(Hinge { name: "right_ankle_pitch_joint", axis: [0.0, 1.0, 0.0], range_rad: [-0.87267, 0.5236] }),
+        joint: Some(Hinge {
+            name: "right_ankle_pitch_joint",
+            axis: [0.0, 1.0, 0.0],
+            range_rad: [-0.87267, 0.5236],
+        }),
     },
     BodySpec {
         name: "right_ankle_roll_link",
@@ -212,7 +263,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.026505, 0.0, -0.016425],
         inertia_quat: [0.000481092, 0.728482, 0.000618967, 0.685065],
         diag_inertia_kg_m2: [0.00167218, 0.0016161, 0.000217621],
-        joint: Some(Hinge { name: "right_ankle_roll_joint", axis: [1.0, 0.0, 0.0], range_rad: [-0.2618, 0.2618] }),
+        joint: Some(Hinge {
+            name: "right_ankle_roll_joint",
+            axis: [1.0, 0.0, 0.0],
+            range_rad: [-0.2618, 0.2618],
+        }),
     },
     BodySpec {
         name: "waist_yaw_link",
@@ -223,7 +278,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.003494, 0.000233, 0.018034],
         inertia_quat: [0.289697, 0.591001, -0.337795, 0.672821],
         diag_inertia_kg_m2: [0.000163531, 0.000107714, 0.000102205],
-        joint: Some(Hinge { name: "waist_yaw_joint", axis: [0.0, 0.0, 1.0], range_rad: [-2.618, 2.618] }),
+        joint: Some(Hinge {
+            name: "waist_yaw_joint",
+            axis: [0.0, 0.0, 1.0],
+            range_rad: [-2.618, 2.618],
+        }),
     },
     BodySpec {
         name: "waist_roll_link",
@@ -234,7 +293,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.0, 2.3e-05, 0.0],
         inertia_quat: [0.5, 0.5, -0.5, 0.5],
         diag_inertia_kg_m2: [8.245e-06, 7.079e-06, 6.339e-06],
-        joint: Some(Hinge { name: "waist_roll_joint", axis: [1.0, 0.0, 0.0], range_rad: [-0.52, 0.52] }),
+        joint: Some(Hinge {
+            name: "waist_roll_joint",
+            axis: [1.0, 0.0, 0.0],
+            range_rad: [-0.52, 0.52],
+        }),
     },
     BodySpec {
         name: "torso_link",
@@ -245,7 +308,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.00203158, 0.000339683, 0.184568],
         inertia_quat: [0.999803, -6.03319e-05, 0.0198256, 0.00131986],
         diag_inertia_kg_m2: [0.121847, 0.109825, 0.0273735],
-        joint: Some(Hinge { name: "waist_pitch_joint", axis: [0.0, 1.0, 0.0], range_rad: [-0.52, 0.52] }),
+        joint: Some(Hinge {
+            name: "waist_pitch_joint",
+            axis: [0.0, 1.0, 0.0],
+            range_rad: [-0.52, 0.52],
+        }),
     },
     BodySpec {
         name: "left_shoulder_pitch_link",
@@ -256,7 +323,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.0, 0.035892, -0.011628],
         inertia_quat: [0.654152, 0.0130458, -0.326267, 0.68225],
         diag_inertia_kg_m2: [0.000465864, 0.000432842, 0.000406394],
-        joint: Some(Hinge { name: "left_shoulder_pitch_joint", axis: [0.0, 1.0, 0.0], range_rad: [-3.0892, 2.6704] }),
+        joint: Some(Hinge {
+            name: "left_shoulder_pitch_joint",
+            axis: [0.0, 1.0, 0.0],
+            range_rad: [-3.0892, 2.6704],
+        }),
     },
     BodySpec {
         name: "left_shoulder_roll_link",
@@ -267,7 +338,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [-0.000227, 0.00727, -0.063243],
         inertia_quat: [0.701256, -0.0196223, -0.00710317, 0.712604],
         diag_inertia_kg_m2: [0.000691311, 0.000618011, 0.000388977],
-        joint: Some(Hinge { name: "left_shoulder_roll_joint", axis: [1.0, 0.0, 0.0], range_rad: [-1.5882, 2.2515] }),
+        joint: Some(Hinge {
+            name: "left_shoulder_roll_joint",
+            axis: [1.0, 0.0, 0.0],
+            range_rad: [-1.5882, 2.2515],
+        }),
     },
     BodySpec {
         name: "left_shoulder_yaw_link",
@@ -278,7 +353,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.010773, -0.002949, -0.072009],
         inertia_quat: [0.716879, -0.0964829, -0.0679942, 0.687134],
         diag_inertia_kg_m2: [0.00106187, 0.00103217, 0.000400661],
-        joint: Some(Hinge { name: "left_shoulder_yaw_joint", axis: [0.0, 0.0, 1.0], range_rad: [-2.618, 2.618] }),
+        joint: Some(Hinge {
+            name: "left_shoulder_yaw_joint",
+            axis: [0.0, 0.0, 1.0],
+            range_rad: [-2.618, 2.618],
+        }),
     },
     BodySpec {
         name: "left_elbow_link",
@@ -289,7 +368,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.064956, 0.004454, -0.010062],
         inertia_quat: [0.541765, 0.636132, 0.388821, 0.388129],
         diag_inertia_kg_m2: [0.000443035, 0.000421612, 0.000259353],
-        joint: Some(Hinge { name: "left_elbow_joint", axis: [0.0, 1.0, 0.0], range_rad: [-1.0472, 2.0944] }),
+        joint: Some(Hinge {
+            name: "left_elbow_joint",
+            axis: [0.0, 1.0, 0.0],
+            range_rad: [-1.0472, 2.0944],
+        }),
     },
     BodySpec {
         name: "left_wrist_roll_link",
@@ -300,7 +383,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.0171394, 0.000537591, 4.8864e-07],
         inertia_quat: [0.575338, 0.411667, -0.574906, 0.411094],
         diag_inertia_kg_m2: [5.48211e-05, 4.96646e-05, 3.57798e-05],
-        joint: Some(Hinge { name: "left_wrist_roll_joint", axis: [1.0, 0.0, 0.0], range_rad: [-1.97222, 1.97222] }),
+        joint: Some(Hinge {
+            name: "left_wrist_roll_joint",
+            axis: [1.0, 0.0, 0.0],
+            range_rad: [-1.97222, 1.97222],
+        }),
     },
     BodySpec {
         name: "left_wrist_pitch_link",
@@ -311,7 +398,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.0229999, -0.00111685, -0.00111658],
         inertia_quat: [0.249998, 0.661363, 0.293036, 0.643608],
         diag_inertia_kg_m2: [0.000430353, 0.000429873, 0.000164648],
-        joint: Some(Hinge { name: "left_wrist_pitch_joint", axis: [0.0, 1.0, 0.0], range_rad: [-1.61443, 1.61443] }),
+        joint: Some(Hinge {
+            name: "left_wrist_pitch_joint",
+            axis: [0.0, 1.0, 0.0],
+            range_rad: [-1.61443, 1.61443],
+        }),
     },
     BodySpec {
         name: "left_wrist_yaw_link",
@@ -322,7 +413,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.0708244, 0.000191745, 0.00161742],
         inertia_quat: [0.510571, 0.526295, 0.468078, 0.493188],
         diag_inertia_kg_m2: [0.000646113, 0.000559993, 0.000147566],
-        joint: Some(Hinge { name: "left_wrist_yaw_joint", axis: [0.0, 0.0, 1.0], range_rad: [-1.61443, 1.61443] }),
+        joint: Some(Hinge {
+            name: "left_wrist_yaw_joint",
+            axis: [0.0, 0.0, 1.0],
+            range_rad: [-1.61443, 1.61443],
+        }),
     },
     BodySpec {
         name: "right_shoulder_pitch_link",
@@ -333,7 +428,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.0, -0.035892, -0.011628],
         inertia_quat: [0.68225, -0.326267, 0.0130458, 0.654152],
         diag_inertia_kg_m2: [0.000465864, 0.000432842, 0.000406394],
-        joint: Some(Hinge { name: "right_shoulder_pitch_joint", axis: [0.0, 1.0, 0.0], range_rad: [-3.0892, 2.6704] }),
+        joint: Some(Hinge {
+            name: "right_shoulder_pitch_joint",
+            axis: [0.0, 1.0, 0.0],
+            range_rad: [-3.0892, 2.6704],
+        }),
     },
     BodySpec {
         name: "right_shoulder_roll_link",
@@ -344,7 +443,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [-0.000227, -0.00727, -0.063243],
         inertia_quat: [0.712604, -0.00710317, -0.0196223, 0.701256],
         diag_inertia_kg_m2: [0.000691311, 0.000618011, 0.000388977],
-        joint: Some(Hinge { name: "right_shoulder_roll_joint", axis: [1.0, 0.0, 0.0], range_rad: [-2.2515, 1.5882] }),
+        joint: Some(Hinge {
+            name: "right_shoulder_roll_joint",
+            axis: [1.0, 0.0, 0.0],
+            range_rad: [-2.2515, 1.5882],
+        }),
     },
     BodySpec {
         name: "right_shoulder_yaw_link",
@@ -355,7 +458,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.010773, 0.002949, -0.072009],
         inertia_quat: [0.687134, -0.0679942, -0.0964829, 0.716879],
         diag_inertia_kg_m2: [0.00106187, 0.00103217, 0.000400661],
-        joint: Some(Hinge { name: "right_shoulder_yaw_joint", axis: [0.0, 0.0, 1.0], range_rad: [-2.618, 2.618] }),
+        joint: Some(Hinge {
+            name: "right_shoulder_yaw_joint",
+            axis: [0.0, 0.0, 1.0],
+            range_rad: [-2.618, 2.618],
+        }),
     },
     BodySpec {
         name: "right_elbow_link",
@@ -366,7 +473,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.064956, -0.004454, -0.010062],
         inertia_quat: [0.388129, 0.388821, 0.636132, 0.541765],
         diag_inertia_kg_m2: [0.000443035, 0.000421612, 0.000259353],
-        joint: Some(Hinge { name: "right_elbow_joint", axis: [0.0, 1.0, 0.0], range_rad: [-1.0472, 2.0944] }),
+        joint: Some(Hinge {
+            name: "right_elbow_joint",
+            axis: [0.0, 1.0, 0.0],
+            range_rad: [-1.0472, 2.0944],
+        }),
     },
     BodySpec {
         name: "right_wrist_roll_link",
@@ -377,7 +488,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.0171394, -0.000537591, 4.8864e-07],
         inertia_quat: [0.411667, 0.575338, -0.411094, 0.574906],
         diag_inertia_kg_m2: [5.48211e-05, 4.96646e-05, 3.57798e-05],
-        joint: Some(Hinge { name: "right_wrist_roll_joint", axis: [1.0, 0.0, 0.0], range_rad: [-1.97222, 1.97222] }),
+        joint: Some(Hinge {
+            name: "right_wrist_roll_joint",
+            axis: [1.0, 0.0, 0.0],
+            range_rad: [-1.97222, 1.97222],
+        }),
     },
     BodySpec {
         name: "right_wrist_pitch_link",
@@ -388,7 +503,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.0229999, 0.00111685, -0.00111658],
         inertia_quat: [0.643608, 0.293036, 0.661363, 0.249998],
         diag_inertia_kg_m2: [0.000430353, 0.000429873, 0.000164648],
-        joint: Some(Hinge { name: "right_wrist_pitch_joint", axis: [0.0, 1.0, 0.0], range_rad: [-1.61443, 1.61443] }),
+        joint: Some(Hinge {
+            name: "right_wrist_pitch_joint",
+            axis: [0.0, 1.0, 0.0],
+            range_rad: [-1.61443, 1.61443],
+        }),
     },
     BodySpec {
         name: "right_wrist_yaw_link",
@@ -399,7 +518,11 @@ pub const BODIES: [BodySpec; 30] = [
         com_m: [0.0708244, -0.000191745, 0.00161742],
         inertia_quat: [0.493188, 0.468078, 0.526295, 0.510571],
         diag_inertia_kg_m2: [0.000646113, 0.000559993, 0.000147566],
-        joint: Some(Hinge { name: "right_wrist_yaw_joint", axis: [0.0, 0.0, 1.0], range_rad: [-1.61443, 1.61443] }),
+        joint: Some(Hinge {
+            name: "right_wrist_yaw_joint",
+            axis: [0.0, 0.0, 1.0],
+            range_rad: [-1.61443, 1.61443],
+        }),
     },
 ];
 
@@ -407,13 +530,41 @@ pub const BODIES: [BodySpec; 30] = [
 pub const SOLE_BELOW_ANKLE_ROLL_M: f64 = 0.035;
 
 const fn sphere(name: &'static str, body: &'static str, c: [f64; 3], r: f64) -> Collider {
-    Collider { name, body, shape: Shape::Sphere { center_m: c, radius_m: r } }
+    Collider {
+        name,
+        body,
+        shape: Shape::Sphere {
+            center_m: c,
+            radius_m: r,
+        },
+    }
 }
-const fn capsule(name: &'static str, body: &'static str, a: [f64; 3], b: [f64; 3], r: f64) -> Collider {
-    Collider { name, body, shape: Shape::Capsule { from_m: a, to_m: b, radius_m: r } }
+const fn capsule(
+    name: &'static str,
+    body: &'static str,
+    a: [f64; 3],
+    b: [f64; 3],
+    r: f64,
+) -> Collider {
+    Collider {
+        name,
+        body,
+        shape: Shape::Capsule {
+            from_m: a,
+            to_m: b,
+            radius_m: r,
+        },
+    }
 }
 const fn cuboid(name: &'static str, body: &'static str, c: [f64; 3], h: [f64; 3]) -> Collider {
-    Collider { name, body, shape: Shape::Box { center_m: c, half_m: h } }
+    Collider {
+        name,
+        body,
+        shape: Shape::Box {
+            center_m: c,
+            half_m: h,
+        },
+    }
 }
 
 /// Our collision primitives. Left and right are mirror images in y.
@@ -422,25 +573,131 @@ const fn cuboid(name: &'static str, body: &'static str, c: [f64; 3], h: [f64; 3]
 /// ankle-roll frame (the G1 sole is about 0.21 × 0.075 m); thigh, shin and arm capsules follow the
 /// segment from joint to joint, inset so neighbouring capsules barely overlap at the joints.
 pub const COLLIDERS: [Collider; 19] = [
-    capsule("pelvis_collision", "pelvis", [0.0, -0.055, -0.075], [0.0, 0.055, -0.075], 0.065),
-    capsule("left_thigh_collision", "left_hip_yaw_link", [-0.008, 0.0, -0.035], [-0.062, 0.001, -0.155], 0.055),
-    capsule("right_thigh_collision", "right_hip_yaw_link", [-0.008, 0.0, -0.035], [-0.062, -0.001, -0.155], 0.055),
-    capsule("left_shin_collision", "left_knee_link", [0.008, 0.0, -0.03], [0.008, 0.0, -0.245], 0.045),
-    capsule("right_shin_collision", "right_knee_link", [0.008, 0.0, -0.03], [0.008, 0.0, -0.245], 0.045),
-    cuboid("left_foot_collision", "left_ankle_roll_link", [0.039, 0.0, -0.0225], [0.104, 0.037, 0.0125]),
-    cuboid("right_foot_collision", "right_ankle_roll_link", [0.039, 0.0, -0.0225], [0.104, 0.037, 0.0125]),
-    capsule("torso_collision", "torso_link", [0.005, 0.0, 0.07], [0.005, 0.0, 0.23], 0.095),
+    capsule(
+        "pelvis_collision",
+        "pelvis",
+        [0.0, -0.055, -0.075],
+        [0.0, 0.055, -0.075],
+        0.065,
+    ),
+    capsule(
+        "left_thigh_collision",
+        "left_hip_yaw_link",
+        [-0.008, 0.0, -0.035],
+        [-0.062, 0.001, -0.155],
+        0.055,
+    ),
+    capsule(
+        "right_thigh_collision",
+        "right_hip_yaw_link",
+        [-0.008, 0.0, -0.035],
+        [-0.062, -0.001, -0.155],
+        0.055,
+    ),
+    capsule(
+        "left_shin_collision",
+        "left_knee_link",
+        [0.008, 0.0, -0.03],
+        [0.008, 0.0, -0.245],
+        0.045,
+    ),
+    capsule(
+        "right_shin_collision",
+        "right_knee_link",
+        [0.008, 0.0, -0.03],
+        [0.008, 0.0, -0.245],
+        0.045,
+    ),
+    cuboid(
+        "left_foot_collision",
+        "left_ankle_roll_link",
+        [0.039, 0.0, -0.0225],
+        [0.104, 0.037, 0.0125],
+    ),
+    cuboid(
+        "right_foot_collision",
+        "right_ankle_roll_link",
+        [0.039, 0.0, -0.0225],
+        [0.104, 0.037, 0.0125],
+    ),
+    capsule(
+        "torso_collision",
+        "torso_link",
+        [0.005, 0.0, 0.07],
+        [0.005, 0.0, 0.23],
+        0.095,
+    ),
     sphere("head_collision", "torso_link", [0.005, 0.0, 0.425], 0.065),
-    capsule("left_upper_arm_collision", "left_shoulder_yaw_link", [0.0, 0.0, 0.04], [0.0, 0.0, -0.075], 0.037),
-    capsule("right_upper_arm_collision", "right_shoulder_yaw_link", [0.0, 0.0, 0.04], [0.0, 0.0, -0.075], 0.037),
-    capsule("left_forearm_collision", "left_elbow_link", [0.0, 0.0, -0.01], [0.085, 0.002, -0.01], 0.033),
-    capsule("right_forearm_collision", "right_elbow_link", [0.0, 0.0, -0.01], [0.085, -0.002, -0.01], 0.033),
-    capsule("left_wrist_collision", "left_wrist_pitch_link", [-0.005, 0.0, 0.0], [0.055, 0.0, 0.0], 0.034),
-    capsule("right_wrist_collision", "right_wrist_pitch_link", [-0.005, 0.0, 0.0], [0.055, 0.0, 0.0], 0.034),
-    capsule("left_hand_collision", "left_wrist_yaw_link", [0.065, 0.0, 0.0], [0.145, -0.015, 0.0], 0.036),
-    capsule("right_hand_collision", "right_wrist_yaw_link", [0.065, 0.0, 0.0], [0.145, 0.015, 0.0], 0.036),
-    capsule("left_hip_collision", "left_hip_roll_link", [0.02, 0.0, -0.005], [0.02, 0.0, -0.075], 0.058),
-    capsule("right_hip_collision", "right_hip_roll_link", [0.02, 0.0, -0.005], [0.02, 0.0, -0.075], 0.058),
+    capsule(
+        "left_upper_arm_collision",
+        "left_shoulder_yaw_link",
+        [0.0, 0.0, 0.04],
+        [0.0, 0.0, -0.075],
+        0.037,
+    ),
+    capsule(
+        "right_upper_arm_collision",
+        "right_shoulder_yaw_link",
+        [0.0, 0.0, 0.04],
+        [0.0, 0.0, -0.075],
+        0.037,
+    ),
+    capsule(
+        "left_forearm_collision",
+        "left_elbow_link",
+        [0.0, 0.0, -0.01],
+        [0.085, 0.002, -0.01],
+        0.033,
+    ),
+    capsule(
+        "right_forearm_collision",
+        "right_elbow_link",
+        [0.0, 0.0, -0.01],
+        [0.085, -0.002, -0.01],
+        0.033,
+    ),
+    capsule(
+        "left_wrist_collision",
+        "left_wrist_pitch_link",
+        [-0.005, 0.0, 0.0],
+        [0.055, 0.0, 0.0],
+        0.034,
+    ),
+    capsule(
+        "right_wrist_collision",
+        "right_wrist_pitch_link",
+        [-0.005, 0.0, 0.0],
+        [0.055, 0.0, 0.0],
+        0.034,
+    ),
+    capsule(
+        "left_hand_collision",
+        "left_wrist_yaw_link",
+        [0.065, 0.0, 0.0],
+        [0.145, -0.015, 0.0],
+        0.036,
+    ),
+    capsule(
+        "right_hand_collision",
+        "right_wrist_yaw_link",
+        [0.065, 0.0, 0.0],
+        [0.145, 0.015, 0.0],
+        0.036,
+    ),
+    capsule(
+        "left_hip_collision",
+        "left_hip_roll_link",
+        [0.02, 0.0, -0.005],
+        [0.02, 0.0, -0.075],
+        0.058,
+    ),
+    capsule(
+        "right_hip_collision",
+        "right_hip_roll_link",
+        [0.02, 0.0, -0.005],
+        [0.02, 0.0, -0.075],
+        0.058,
+    ),
 ];
 
 /// Geom names of the end effectors whose contact with objects the contact reward reads.
@@ -483,7 +740,10 @@ mod tests {
 
     #[test]
     fn hinges_come_in_canonical_order_and_parents_precede_children() {
-        let hinges: Vec<&str> = BODIES.iter().filter_map(|b| b.joint.map(|h| h.name)).collect();
+        let hinges: Vec<&str> = BODIES
+            .iter()
+            .filter_map(|b| b.joint.map(|h| h.name))
+            .collect();
         assert_eq!(hinges, JOINT_NAMES.to_vec());
         for (i, b) in BODIES.iter().enumerate() {
             if let Some(p) = b.parent {
@@ -502,7 +762,11 @@ mod tests {
             assert!(body(c.body).is_some(), "{}", c.name);
         }
         // 33.341 kg: Unitree's g1_29dof_rev_1_0 (mjlab g1.xml and the HAIC scene agree).
-        assert!((total_mass_kg() - 33.341).abs() < 0.01, "{}", total_mass_kg());
+        assert!(
+            (total_mass_kg() - 33.341).abs() < 0.01,
+            "{}",
+            total_mass_kg()
+        );
         let r = joint_ranges_rad();
         assert_eq!(r[3], [-0.087267, 2.8798]); // knee
         for [lo, hi] in r {

@@ -158,7 +158,9 @@ impl DrConfig {
     pub fn middle(&self) -> Self {
         fn walk(v: &mut serde_json::Value) {
             match v {
-                serde_json::Value::Array(a) if a.len() == 2 && a.iter().all(|x| x.is_f64() || x.is_i64() || x.is_u64()) => {
+                serde_json::Value::Array(a)
+                    if a.len() == 2 && a.iter().all(|x| x.is_f64() || x.is_i64() || x.is_u64()) =>
+                {
                     let (lo, hi) = (a[0].as_f64().unwrap_or(0.0), a[1].as_f64().unwrap_or(0.0));
                     let m = serde_json::json!(0.5 * (lo + hi));
                     *a = vec![m.clone(), m];
@@ -217,10 +219,19 @@ impl DrConfig {
             ("custom_object_mass_scale", self.custom_object_mass_scale),
             ("skateboard_body_mass_kg", self.skateboard_body_mass_kg),
             ("skateboard_wheel_mass_kg", self.skateboard_wheel_mass_kg),
-            ("cart_wheel_frictionloss_nm", self.cart_wheel_frictionloss_nm),
+            (
+                "cart_wheel_frictionloss_nm",
+                self.cart_wheel_frictionloss_nm,
+            ),
             ("cart_wheel_damping_nms", self.cart_wheel_damping_nms),
-            ("skateboard_wheel_armature_kgm2", self.skateboard_wheel_armature_kgm2),
-            ("skateboard_wheel_damping_nms", self.skateboard_wheel_damping_nms),
+            (
+                "skateboard_wheel_armature_kgm2",
+                self.skateboard_wheel_armature_kgm2,
+            ),
+            (
+                "skateboard_wheel_damping_nms",
+                self.skateboard_wheel_damping_nms,
+            ),
             ("box_scale", self.box_scale),
             ("cart_scale", self.cart_scale),
             ("skateboard_scale", self.skateboard_scale),
@@ -233,21 +244,38 @@ impl DrConfig {
     pub fn validate(&self) -> Result<(), RandomizeError> {
         for (field, [lo, hi]) in self.ranges() {
             if !(lo.is_finite() && hi.is_finite()) {
-                return Err(RandomizeError::Config { field, reason: format!("[{lo}, {hi}] is not finite") });
+                return Err(RandomizeError::Config {
+                    field,
+                    reason: format!("[{lo}, {hi}] is not finite"),
+                });
             }
             if lo > hi {
-                return Err(RandomizeError::Config { field, reason: format!("[{lo}, {hi}]: lower bound above upper") });
+                return Err(RandomizeError::Config {
+                    field,
+                    reason: format!("[{lo}, {hi}]: lower bound above upper"),
+                });
             }
-            let positive = field.ends_with("scale") || field.ends_with("mass_kg") || field == "object_static_ratio";
+            let positive = field.ends_with("scale")
+                || field.ends_with("mass_kg")
+                || field == "object_static_ratio";
             let signed = matches!(field, "robot_com_offset_m" | "joint_pos_offset_rad");
             if positive && lo <= 0.0 {
-                return Err(RandomizeError::Config { field, reason: format!("[{lo}, {hi}] must be > 0") });
+                return Err(RandomizeError::Config {
+                    field,
+                    reason: format!("[{lo}, {hi}] must be > 0"),
+                });
             }
             if !signed && lo < 0.0 {
-                return Err(RandomizeError::Config { field, reason: format!("[{lo}, {hi}] must be >= 0") });
+                return Err(RandomizeError::Config {
+                    field,
+                    reason: format!("[{lo}, {hi}] must be >= 0"),
+                });
             }
             if field == "object_restitution" && hi >= 1.0 {
-                return Err(RandomizeError::Config { field, reason: format!("[{lo}, {hi}] must lie in [0, 1)") });
+                return Err(RandomizeError::Config {
+                    field,
+                    reason: format!("[{lo}, {hi}] must lie in [0, 1)"),
+                });
             }
         }
         Ok(())

@@ -47,19 +47,35 @@ pub(super) fn norm(v: f64, r: [f64; 2], on: bool) -> f32 {
 ///
 /// # Panics
 /// If `model`, `base` and `t` do not have the same numbers of bodies, geoms and dofs.
-pub fn randomize(model: &mut MjModel, base: &MjModel, t: &DrTargets, cfg: &DrConfig, rng: &mut impl Rng) -> DynParams {
+pub fn randomize(
+    model: &mut MjModel,
+    base: &MjModel,
+    t: &DrTargets,
+    cfg: &DrConfig,
+    rng: &mut impl Rng,
+) -> DynParams {
     randomize_held(model, base, t, cfg, rng, &[])
 }
 
 /// [`randomize`], where object `i` with `held[i]` set (in the hands at the start frame) keeps
 /// its nominal scale and rest height; its scale is still drawn, so the random stream is the same.
-pub fn randomize_held(model: &mut MjModel, base: &MjModel, t: &DrTargets, cfg: &DrConfig, rng: &mut impl Rng, held: &[bool]) -> DynParams {
+pub fn randomize_held(
+    model: &mut MjModel,
+    base: &MjModel,
+    t: &DrTargets,
+    cfg: &DrConfig,
+    rng: &mut impl Rng,
+    held: &[bool],
+) -> DynParams {
     for (what, a, b, c) in [
         ("nbody", model.ffi().nbody, base.ffi().nbody, t.nbody),
         ("ngeom", model.ffi().ngeom, base.ffi().ngeom, t.ngeom),
         ("nv", model.ffi().nv, base.ffi().nv, t.nv),
     ] {
-        assert!(a as usize == c && b as usize == c, "randomize: {what} of model {a}, base {b}, targets {c} differ");
+        assert!(
+            a as usize == c && b as usize == c,
+            "randomize: {what} of model {a}, base {b}, targets {c} differ"
+        );
     }
     let none;
     let cfg = if cfg.enabled {
@@ -91,13 +107,31 @@ pub fn randomize_held(model: &mut MjModel, base: &MjModel, t: &DrTargets, cfg: &
 
     set_const(model);
 
-    DynParams { kp_scale, kd_scale, joint_offset, action_delay_s, robot_mass_kg, object_scale, object_rest_lift_m, privileged: pv, privileged_raw: raw }
+    DynParams {
+        kp_scale,
+        kd_scale,
+        joint_offset,
+        action_delay_s,
+        robot_mass_kg,
+        object_scale,
+        object_rest_lift_m,
+        privileged: pv,
+        privileged_raw: raw,
+    }
 }
 
 /// The robot's body parameters (mass scales, CoM offsets, foot friction), written into `model`;
 /// their raw and normalized privileged values appended to `raw` and `pv`. Returns the robot's
 /// mass, kg.
-fn draw_robot_body(model: &mut MjModel, base: &MjModel, t: &DrTargets, cfg: &DrConfig, rng: &mut impl Rng, raw: &mut Vec<f64>, pv: &mut Vec<f32>) -> f64 {
+fn draw_robot_body(
+    model: &mut MjModel,
+    base: &MjModel,
+    t: &DrTargets,
+    cfg: &DrConfig,
+    rng: &mut impl Rng,
+    raw: &mut Vec<f64>,
+    pv: &mut Vec<f32>,
+) -> f64 {
     // ----- robot: mass scales
     let mut robot_mass_kg = 0.0;
     for &b in &t.robot_bodies {
@@ -129,7 +163,13 @@ fn draw_robot_body(model: &mut MjModel, base: &MjModel, t: &DrTargets, cfg: &DrC
         let d = uniform(rng, cfg.foot_dynamic_friction);
         let on = cfg.foot_friction_enabled;
         if on {
-            set_surface(model, &[g], Some(s.min(d)), None, Some(t.base_max_priority + 2));
+            set_surface(
+                model,
+                &[g],
+                Some(s.min(d)),
+                None,
+                Some(t.base_max_priority + 2),
+            );
         }
         let mu = model.geom_friction()[g][0];
         raw.push(mu);
@@ -139,7 +179,10 @@ fn draw_robot_body(model: &mut MjModel, base: &MjModel, t: &DrTargets, cfg: &DrC
 }
 
 /// The env-side actuation parameters: joint offsets, kp and kd scales `[29]`, action delay, s.
-fn draw_actuation(cfg: &DrConfig, rng: &mut impl Rng) -> ([f64; NUM_JOINTS], [f64; NUM_JOINTS], [f64; NUM_JOINTS], f64) {
+fn draw_actuation(
+    cfg: &DrConfig,
+    rng: &mut impl Rng,
+) -> ([f64; NUM_JOINTS], [f64; NUM_JOINTS], [f64; NUM_JOINTS], f64) {
     let mut joint_offset = [0.0; NUM_JOINTS];
     let mut kp_scale = [1.0; NUM_JOINTS];
     let mut kd_scale = [1.0; NUM_JOINTS];
@@ -187,11 +230,17 @@ fn draw_object(
             Some(t.base_max_priority + 1),
         );
     }
-    let mu = o.contact_geoms.first().map_or(0.0, |&g| model.geom_friction()[g][0]);
+    let mu = o
+        .contact_geoms
+        .first()
+        .map_or(0.0, |&g| model.geom_friction()[g][0]);
     let e_applied = if re_on { e } else { 0.0 };
     let surface = |raw: &mut Vec<f64>, pv: &mut Vec<f32>| {
         raw.extend([mu, e_applied]);
-        pv.extend([norm(mu, cfg.object_dynamic_friction, fr_on), norm(e_applied, cfg.object_restitution, re_on)]);
+        pv.extend([
+            norm(mu, cfg.object_dynamic_friction, fr_on),
+            norm(e_applied, cfg.object_restitution, re_on),
+        ]);
     };
     let mass_on = cfg.object_mass_enabled;
     let joints_on = cfg.wheel_joints_enabled;
@@ -209,7 +258,10 @@ fn draw_object(
             }
             let ma = model.body_mass()[o.root];
             raw.extend([ma, scale]);
-            pv.extend([norm(ma, cfg.box_mass_kg, mass_on), norm(scale, cfg.box_scale, true)]);
+            pv.extend([
+                norm(ma, cfg.box_mass_kg, mass_on),
+                norm(scale, cfg.box_scale, true),
+            ]);
         }
         Asset::Suitcase => surface(raw, pv),
         Asset::Custom => {
@@ -230,7 +282,13 @@ fn draw_object(
             surface(raw, pv);
             let cart = o.asset == Asset::Cart;
             let (body_r, wheel_r, j1_r, j2_r, scale_r) = if cart {
-                (cfg.cart_body_mass_kg, cfg.cart_wheel_mass_kg, cfg.cart_wheel_frictionloss_nm, cfg.cart_wheel_damping_nms, cfg.cart_scale)
+                (
+                    cfg.cart_body_mass_kg,
+                    cfg.cart_wheel_mass_kg,
+                    cfg.cart_wheel_frictionloss_nm,
+                    cfg.cart_wheel_damping_nms,
+                    cfg.cart_scale,
+                )
             } else {
                 (
                     cfg.skateboard_body_mass_kg,
@@ -266,7 +324,11 @@ fn draw_object(
                         model.dof_armature_mut()[dof] = v;
                     }
                 }
-                let va = if cart { model.dof_frictionloss()[dof] } else { model.dof_armature()[dof] };
+                let va = if cart {
+                    model.dof_frictionloss()[dof]
+                } else {
+                    model.dof_armature()[dof]
+                };
                 raw.push(va);
                 pv.push(norm(va, j1_r, joints_on));
             }

@@ -18,22 +18,32 @@ pub fn restitution_to_dampratio(e: f64) -> Option<f64> {
 /// Copies every field [`randomize`] may write from `base`.
 pub(super) fn restore(model: &mut MjModel, base: &MjModel) {
     model.body_mass_mut().copy_from_slice(base.body_mass());
-    model.body_inertia_mut().copy_from_slice(base.body_inertia());
+    model
+        .body_inertia_mut()
+        .copy_from_slice(base.body_inertia());
     model.body_ipos_mut().copy_from_slice(base.body_ipos());
     model.body_pos_mut().copy_from_slice(base.body_pos());
     model.geom_size_mut().copy_from_slice(base.geom_size());
     model.geom_pos_mut().copy_from_slice(base.geom_pos());
     model.geom_rbound_mut().copy_from_slice(base.geom_rbound());
     model.geom_aabb_mut().copy_from_slice(base.geom_aabb());
-    model.geom_friction_mut().copy_from_slice(base.geom_friction());
+    model
+        .geom_friction_mut()
+        .copy_from_slice(base.geom_friction());
     model.geom_solref_mut().copy_from_slice(base.geom_solref());
-    model.geom_priority_mut().copy_from_slice(base.geom_priority());
+    model
+        .geom_priority_mut()
+        .copy_from_slice(base.geom_priority());
     model.site_pos_mut().copy_from_slice(base.site_pos());
     model.site_size_mut().copy_from_slice(base.site_size());
     model.jnt_pos_mut().copy_from_slice(base.jnt_pos());
     model.dof_damping_mut().copy_from_slice(base.dof_damping());
-    model.dof_frictionloss_mut().copy_from_slice(base.dof_frictionloss());
-    model.dof_armature_mut().copy_from_slice(base.dof_armature());
+    model
+        .dof_frictionloss_mut()
+        .copy_from_slice(base.dof_frictionloss());
+    model
+        .dof_armature_mut()
+        .copy_from_slice(base.dof_armature());
     model.bvh_aabb_mut().copy_from_slice(base.bvh_aabb());
     *model.stat_mut() = base.stat().clone();
 }
@@ -46,12 +56,20 @@ pub(super) fn scale_object(model: &mut MjModel, o: &ObjectTarget, s: f64) {
     // Maps a point of body b's frame.
     let tf = |b: usize, x: [f64; 3]| -> [f64; 3] {
         if b == root {
-            [p[0] + s * (x[0] - p[0]), p[1] + s * (x[1] - p[1]), p[2] + s * (x[2] - p[2])]
+            [
+                p[0] + s * (x[0] - p[0]),
+                p[1] + s * (x[1] - p[1]),
+                p[2] + s * (x[2] - p[2]),
+            ]
         } else {
             [s * x[0], s * x[1], s * x[2]]
         }
     };
-    let parents: Vec<usize> = o.bodies.iter().map(|&b| model.body_parentid()[b] as usize).collect();
+    let parents: Vec<usize> = o
+        .bodies
+        .iter()
+        .map(|&b| model.body_parentid()[b] as usize)
+        .collect();
     for (k, &b) in o.bodies.iter().enumerate() {
         if b != root {
             let bp = model.body_pos()[b];
@@ -120,7 +138,13 @@ pub(super) fn set_mass(model: &mut MjModel, b: usize, m: f64) {
 }
 
 /// Sets the sliding friction and, for `e > 0`, the restitution of geoms.
-pub(super) fn set_surface(model: &mut MjModel, geoms: &[usize], mu: Option<f64>, e: Option<f64>, priority: Option<i32>) {
+pub(super) fn set_surface(
+    model: &mut MjModel,
+    geoms: &[usize],
+    mu: Option<f64>,
+    e: Option<f64>,
+    priority: Option<i32>,
+) {
     for &g in geoms {
         if let Some(mu) = mu {
             model.geom_friction_mut()[g][0] = mu;

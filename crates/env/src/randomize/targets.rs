@@ -4,7 +4,9 @@
 use haic_sim::clip::ClipScene;
 use haic_sim::mujoco_rs::prelude::*;
 use haic_sim::robot::RobotIndex;
-use haic_sim::scene::{Asset, BOARD_FRAME_HEIGHT_M, BOX_HALF_M, CART_FRAME_HEIGHT_M, STEP_HEIGHT_M};
+use haic_sim::scene::{
+    Asset, BOARD_FRAME_HEIGHT_M, BOX_HALF_M, CART_FRAME_HEIGHT_M, STEP_HEIGHT_M,
+};
 
 use super::RandomizeError;
 
@@ -58,33 +60,49 @@ pub struct DrTargets {
 }
 
 fn body_name(model: &MjModel, b: usize) -> String {
-    model.id_to_name(MjtObjBase::mjOBJ_BODY, b).unwrap_or("?").to_string()
+    model
+        .id_to_name(MjtObjBase::mjOBJ_BODY, b)
+        .unwrap_or("?")
+        .to_string()
 }
 
 fn joint_name(model: &MjModel, j: usize) -> String {
-    model.id_to_name(MjtObjBase::mjOBJ_JOINT, j).unwrap_or("?").to_string()
+    model
+        .id_to_name(MjtObjBase::mjOBJ_JOINT, j)
+        .unwrap_or("?")
+        .to_string()
 }
 
 impl DrTargets {
     /// Finds the targets of `scene` in `model` (the scene's compiled base model, or a clone).
     pub fn new(model: &MjModel, scene: &ClipScene) -> Result<Self, RandomizeError> {
-        let objects: Vec<(Asset, usize)> = scene.objects.iter().map(|o| (o.asset, o.body)).collect();
+        let objects: Vec<(Asset, usize)> =
+            scene.objects.iter().map(|o| (o.asset, o.body)).collect();
         Self::from_objects(model, &scene.scene.robot, &objects)
     }
 
     /// As [`DrTargets::new`], from the robot index and `(asset, root body id)` per object (clip
     /// order) — for scenes built without a clip.
-    pub fn from_objects(model: &MjModel, robot: &RobotIndex, objects: &[(Asset, usize)]) -> Result<Self, RandomizeError> {
+    pub fn from_objects(
+        model: &MjModel,
+        robot: &RobotIndex,
+        objects: &[(Asset, usize)],
+    ) -> Result<Self, RandomizeError> {
         let nbody = model.ffi().nbody as usize;
         let ngeom = model.ffi().ngeom as usize;
         let nv = model.ffi().nv as usize;
         let pelvis = robot.pelvis;
         let rootid = model.body_rootid();
-        let robot_bodies: Vec<usize> = (1..nbody).filter(|&b| rootid[b] as usize == pelvis && model.body_mass()[b] > 0.0).collect();
+        let robot_bodies: Vec<usize> = (1..nbody)
+            .filter(|&b| rootid[b] as usize == pelvis && model.body_mass()[b] > 0.0)
+            .collect();
         let robot_base_mass_kg = robot_bodies.iter().map(|&b| model.body_mass()[b]).sum();
         let torso = model
             .name_to_id(MjtObjBase::mjOBJ_BODY, "torso_link")
-            .ok_or_else(|| RandomizeError::Missing { kind: "body", name: "torso_link".into() })?;
+            .ok_or_else(|| RandomizeError::Missing {
+                kind: "body",
+                name: "torso_link".into(),
+            })?;
         let com_bodies = [pelvis, torso];
         for &b in &com_bodies {
             if model.body_simple()[b] != 0 {
@@ -100,20 +118,29 @@ impl DrTargets {
         for &(asset, root) in objects {
             let bodies = haic_sim::robot::body_subtree(model, root);
             let in_sub = |b: i32| bodies.contains(&(b as usize));
-            let geoms: Vec<usize> = (0..ngeom).filter(|&g| in_sub(model.geom_bodyid()[g])).collect();
+            let geoms: Vec<usize> = (0..ngeom)
+                .filter(|&g| in_sub(model.geom_bodyid()[g]))
+                .collect();
             let contact_geoms: Vec<usize> = geoms
                 .iter()
                 .copied()
                 .filter(|&g| model.geom_contype()[g] != 0 || model.geom_conaffinity()[g] != 0)
                 .collect();
-            let sites: Vec<usize> = (0..model.ffi().nsite as usize).filter(|&s| in_sub(model.site_bodyid()[s])).collect();
+            let sites: Vec<usize> = (0..model.ffi().nsite as usize)
+                .filter(|&s| in_sub(model.site_bodyid()[s]))
+                .collect();
             let name = body_name(model, root);
             let mut wheel_bodies = Vec::new();
             let mut wheel_dofs = Vec::new();
             if matches!(asset, Asset::Cart | Asset::Skateboard) {
-                wheel_bodies = bodies.iter().copied().filter(|&b| body_name(model, b).ends_with("_wheel")).collect();
+                wheel_bodies = bodies
+                    .iter()
+                    .copied()
+                    .filter(|&b| body_name(model, b).ends_with("_wheel"))
+                    .collect();
                 for j in 0..model.ffi().njnt as usize {
-                    if in_sub(model.jnt_bodyid()[j]) && model.jnt_type()[j] == MjtJoint::mjJNT_HINGE {
+                    if in_sub(model.jnt_bodyid()[j]) && model.jnt_type()[j] == MjtJoint::mjJNT_HINGE
+                    {
                         wheel_dofs.push(model.jnt_dofadr()[j] as usize);
                     }
                 }
@@ -130,8 +157,15 @@ impl DrTargets {
             if scaled {
                 for &g in &geoms {
                     let t = model.geom_type()[g];
-                    if matches!(t, MjtGeomBase::mjGEOM_MESH | MjtGeomBase::mjGEOM_HFIELD | MjtGeomBase::mjGEOM_SDF) {
-                        return Err(RandomizeError::Unsupported(format!("`{name}`: geom {g} is a mesh/hfield/sdf and cannot be scaled")));
+                    if matches!(
+                        t,
+                        MjtGeomBase::mjGEOM_MESH
+                            | MjtGeomBase::mjGEOM_HFIELD
+                            | MjtGeomBase::mjGEOM_SDF
+                    ) {
+                        return Err(RandomizeError::Unsupported(format!(
+                            "`{name}`: geom {g} is a mesh/hfield/sdf and cannot be scaled"
+                        )));
                     }
                 }
             }
@@ -146,12 +180,32 @@ impl DrTargets {
             };
             // (Static terrain keeps its CoM, which has no dynamics, so a simple terrain body
             // still scales about the ground.)
-            let (pivot_m, rest_depth_m) = if ground > 0.0 && (!asset.is_dynamic() || model.body_simple()[root] == 0) {
-                ([0.0, 0.0, -ground], 0.0)
-            } else {
-                ([0.0; 3], if asset == Asset::Box { BOX_HALF_M[2] } else { ground })
-            };
-            objs.push(ObjectTarget { name, asset, root, bodies, geoms, contact_geoms, sites, wheel_bodies, wheel_dofs, pivot_m, rest_depth_m });
+            let (pivot_m, rest_depth_m) =
+                if ground > 0.0 && (!asset.is_dynamic() || model.body_simple()[root] == 0) {
+                    ([0.0, 0.0, -ground], 0.0)
+                } else {
+                    (
+                        [0.0; 3],
+                        if asset == Asset::Box {
+                            BOX_HALF_M[2]
+                        } else {
+                            ground
+                        },
+                    )
+                };
+            objs.push(ObjectTarget {
+                name,
+                asset,
+                root,
+                bodies,
+                geoms,
+                contact_geoms,
+                sites,
+                wheel_bodies,
+                wheel_dofs,
+                pivot_m,
+                rest_depth_m,
+            });
         }
 
         let mut t = Self {
@@ -200,16 +254,35 @@ impl DrTargets {
             let dofj = |d: usize| joint_name(model, model.dof_jntid()[d] as usize);
             match o.asset {
                 Asset::Box => {
-                    n.extend([format!("{on}/friction"), format!("{on}/restitution"), format!("{on}/mass_kg"), format!("{on}/scale")]);
+                    n.extend([
+                        format!("{on}/friction"),
+                        format!("{on}/restitution"),
+                        format!("{on}/mass_kg"),
+                        format!("{on}/scale"),
+                    ]);
                 }
-                Asset::Suitcase => n.extend([format!("{on}/friction"), format!("{on}/restitution")]),
-                Asset::Custom => n.extend([format!("{on}/friction"), format!("{on}/restitution"), format!("{on}/mass_scale")]),
+                Asset::Suitcase => {
+                    n.extend([format!("{on}/friction"), format!("{on}/restitution")])
+                }
+                Asset::Custom => n.extend([
+                    format!("{on}/friction"),
+                    format!("{on}/restitution"),
+                    format!("{on}/mass_scale"),
+                ]),
                 Asset::Cart | Asset::Skateboard => {
-                    n.extend([format!("{on}/friction"), format!("{on}/restitution"), format!("{on}/body_mass_kg")]);
+                    n.extend([
+                        format!("{on}/friction"),
+                        format!("{on}/restitution"),
+                        format!("{on}/body_mass_kg"),
+                    ]);
                     for &b in &o.wheel_bodies {
                         n.push(format!("{on}/{}/mass_kg", body_name(model, b)));
                     }
-                    let (p1, p2) = if o.asset == Asset::Cart { ("frictionloss_nm", "damping_nms") } else { ("armature_kgm2", "damping_nms") };
+                    let (p1, p2) = if o.asset == Asset::Cart {
+                        ("frictionloss_nm", "damping_nms")
+                    } else {
+                        ("armature_kgm2", "damping_nms")
+                    };
                     for p in [p1, p2] {
                         for &d in &o.wheel_dofs {
                             n.push(format!("{on}/{}/{p}", dofj(d)));
@@ -230,7 +303,10 @@ impl DrTargets {
         v.extend([0.0; 6]);
         v.extend(self.foot_geoms.map(|g| model.geom_friction()[g][0]));
         for o in &self.objects {
-            let mu = o.contact_geoms.first().map_or(0.0, |&g| model.geom_friction()[g][0]);
+            let mu = o
+                .contact_geoms
+                .first()
+                .map_or(0.0, |&g| model.geom_friction()[g][0]);
             match o.asset {
                 Asset::Box => v.extend([mu, 0.0, model.body_mass()[o.root], 1.0]),
                 Asset::Suitcase => v.extend([mu, 0.0]),

@@ -13,8 +13,14 @@ fn the_middle_of_every_range_is_what_a_draw_from_it_gives() {
     let m = d.middle();
     assert_eq!(m.action_delay_ms, [80.0, 80.0]);
     assert_eq!(m.kp_scale, [0.5 * (d.kp_scale[0] + d.kp_scale[1]); 2]);
-    assert_eq!(m.box_mass_kg, [0.5 * (d.box_mass_kg[0] + d.box_mass_kg[1]); 2]);
-    assert_eq!((m.enabled, m.object_mass_enabled, m.foot_friction_enabled), (d.enabled, d.object_mass_enabled, d.foot_friction_enabled));
+    assert_eq!(
+        m.box_mass_kg,
+        [0.5 * (d.box_mass_kg[0] + d.box_mass_kg[1]); 2]
+    );
+    assert_eq!(
+        (m.enabled, m.object_mass_enabled, m.foot_friction_enabled),
+        (d.enabled, d.object_mass_enabled, d.foot_friction_enabled)
+    );
     let v = serde_json::to_value(&m).unwrap();
     for (k, x) in v.as_object().unwrap() {
         if let Some(a) = x.as_array() {
@@ -46,15 +52,34 @@ fn restitution_mapping_is_monotone_and_inverts() {
 fn config_defaults_validate_and_bad_ranges_fail() {
     DrConfig::default().validate().unwrap();
     DrConfig::none().validate().unwrap();
-    let bad = DrConfig { box_mass_kg: [2.0, 1.0], ..DrConfig::default() };
-    assert!(bad.validate().unwrap_err().to_string().contains("box_mass_kg"));
-    let bad = DrConfig { object_restitution: [0.0, 1.0], ..DrConfig::default() };
+    let bad = DrConfig {
+        box_mass_kg: [2.0, 1.0],
+        ..DrConfig::default()
+    };
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("box_mass_kg"));
+    let bad = DrConfig {
+        object_restitution: [0.0, 1.0],
+        ..DrConfig::default()
+    };
     assert!(bad.validate().is_err());
-    let bad = DrConfig { cart_scale: [0.0, 1.0], ..DrConfig::default() };
+    let bad = DrConfig {
+        cart_scale: [0.0, 1.0],
+        ..DrConfig::default()
+    };
     assert!(bad.validate().is_err());
-    let bad = DrConfig { cart_wheel_damping_nms: [-0.1, 1.0], ..DrConfig::default() };
+    let bad = DrConfig {
+        cart_wheel_damping_nms: [-0.1, 1.0],
+        ..DrConfig::default()
+    };
     assert!(bad.validate().is_err());
-    let ok = DrConfig { robot_com_offset_m: [-0.05, 0.0], ..DrConfig::default() };
+    let ok = DrConfig {
+        robot_com_offset_m: [-0.05, 0.0],
+        ..DrConfig::default()
+    };
     ok.validate().unwrap();
 }
 

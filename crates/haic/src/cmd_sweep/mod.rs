@@ -82,8 +82,14 @@ enum SweepWhat {
 pub fn run(a: SweepArgs) -> Result<()> {
     match a.what {
         Some(SweepWhat::Status { dir, json }) => status(&dir, json),
-        Some(SweepWhat::Exec { dir, run, stage, index }) => {
-            let dir = std::fs::canonicalize(&dir).with_context(|| format!("sweep folder {}", dir.display()))?;
+        Some(SweepWhat::Exec {
+            dir,
+            run,
+            stage,
+            index,
+        }) => {
+            let dir = std::fs::canonicalize(&dir)
+                .with_context(|| format!("sweep folder {}", dir.display()))?;
             let code = exec::exec(&dir, run.as_deref(), stage.as_deref(), index)?;
             if code != 0 {
                 std::process::exit(code);
@@ -92,12 +98,24 @@ pub fn run(a: SweepArgs) -> Result<()> {
         }
         None => {
             let s = a.submit;
-            submit(&s.plan.expect("required"), &s.out.expect("required"), &s.backend, s.dry_run, s.parallel)
+            submit(
+                &s.plan.expect("required"),
+                &s.out.expect("required"),
+                &s.backend,
+                s.dry_run,
+                s.parallel,
+            )
         }
     }
 }
 
-fn submit(plan_path: &Path, out: &Path, backend: &str, dry_run: bool, parallel: usize) -> Result<()> {
+fn submit(
+    plan_path: &Path,
+    out: &Path,
+    backend: &str,
+    dry_run: bool,
+    parallel: usize,
+) -> Result<()> {
     if backend != "slurm" && backend != "local" {
         bail!("--backend {backend}: expected `slurm` or `local`");
     }
@@ -105,7 +123,12 @@ fn submit(plan_path: &Path, out: &Path, backend: &str, dry_run: bool, parallel: 
         bail!("--parallel 0: expected at least 1");
     }
     let lp = plan::load(plan_path)?;
-    println!("plan {}: {} runs ({} per stage)", plan_path.display(), lp.runs.len(), lp.runs.len() / lp.plan.stages.len());
+    println!(
+        "plan {}: {} runs ({} per stage)",
+        plan_path.display(),
+        lp.runs.len(),
+        lp.runs.len() / lp.plan.stages.len()
+    );
     if backend == "slurm" && !dry_run {
         for tool in ["sbatch", "squeue", "scontrol"] {
             if which(tool).is_none() {
@@ -116,7 +139,12 @@ fn submit(plan_path: &Path, out: &Path, backend: &str, dry_run: bool, parallel: 
     if !dry_run {
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     }
-    let dir = if out.exists() { std::fs::canonicalize(out) } else { std::path::absolute(out) }.with_context(|| format!("sweep folder {}", out.display()))?;
+    let dir = if out.exists() {
+        std::fs::canonicalize(out)
+    } else {
+        std::path::absolute(out)
+    }
+    .with_context(|| format!("sweep folder {}", out.display()))?;
     let haic = std::env::current_exe().context("locating the haic binary")?;
     let mut rec = match state::load_record(&dir) {
         Ok(old) => merge(old, &lp, &haic)?,
@@ -132,7 +160,14 @@ fn submit(plan_path: &Path, out: &Path, backend: &str, dry_run: bool, parallel: 
     if dry_run {
         for r in &rec.runs {
             let st = state::load_state(&dir, &r.name)?;
-            println!("{:<48} {:<10} after {}", r.name, st.phase.map(|p| format!("{p:?}").to_lowercase()).unwrap_or_else(|| "new".into()), r.after.as_deref().or(r.teacher.as_deref()).unwrap_or("-"));
+            println!(
+                "{:<48} {:<10} after {}",
+                r.name,
+                st.phase
+                    .map(|p| format!("{p:?}").to_lowercase())
+                    .unwrap_or_else(|| "new".into()),
+                r.after.as_deref().or(r.teacher.as_deref()).unwrap_or("-")
+            );
         }
         if backend == "slurm" {
             slurm::submit(&dir, &mut rec, &lp.plan.stages, &lp.plan.slurm, true)?;
@@ -140,11 +175,18 @@ fn submit(plan_path: &Path, out: &Path, backend: &str, dry_run: bool, parallel: 
         println!("dry run: nothing written or submitted");
         return Ok(());
     }
-    state::write_atomic(&dir.join("plan.toml"), &std::fs::read(plan_path).with_context(|| format!("reading {}", plan_path.display()))?)?;
+    state::write_atomic(
+        &dir.join("plan.toml"),
+        &std::fs::read(plan_path).with_context(|| format!("reading {}", plan_path.display()))?,
+    )?;
     state::save_record(&dir, &rec)?;
     if backend == "slurm" {
         slurm::submit(&dir, &mut rec, &lp.plan.stages, &lp.plan.slurm, false)?;
-        println!("sweep folder {}; `haic sweep status {}` shows progress", dir.display(), dir.display());
+        println!(
+            "sweep folder {}; `haic sweep status {}` shows progress",
+            dir.display(),
+            dir.display()
+        );
         Ok(())
     } else {
         local(&dir, &rec, parallel)
@@ -171,7 +213,11 @@ fn merge(mut old: SweepRecord, lp: &plan::LoadedPlan, haic: &Path) -> Result<Swe
 }
 
 fn which(tool: &str) -> Option<PathBuf> {
-    std::env::var_os("PATH").and_then(|p| std::env::split_paths(&p).map(|d| d.join(tool)).find(|f| f.is_file()))
+    std::env::var_os("PATH").and_then(|p| {
+        std::env::split_paths(&p)
+            .map(|d| d.join(tool))
+            .find(|f| f.is_file())
+    })
 }
 
 /// The local backend: every run not done yet, `parallel` at a time, each after the run it starts
@@ -189,7 +235,11 @@ fn local(dir: &Path, rec: &SweepRecord, parallel: usize) -> Result<()> {
             todo.push(r);
         }
     }
-    println!("local: {} of {} runs to do, {parallel} at a time", todo.len(), rec.runs.len());
+    println!(
+        "local: {} of {} runs to do, {parallel} at a time",
+        todo.len(),
+        rec.runs.len()
+    );
     let mut running: BTreeMap<String, Child> = BTreeMap::new();
     let mut finished: BTreeMap<String, bool> = BTreeMap::new();
     let mut stopped_sent = false;
@@ -205,7 +255,10 @@ fn local(dir: &Path, rec: &SweepRecord, parallel: usize) -> Result<()> {
         if stop.load(Ordering::SeqCst) {
             if !stopped_sent {
                 for c in running.values() {
-                    let _ = nix::sys::signal::kill(nix::unistd::Pid::from_raw(c.id() as i32), nix::sys::signal::Signal::SIGTERM);
+                    let _ = nix::sys::signal::kill(
+                        nix::unistd::Pid::from_raw(c.id() as i32),
+                        nix::sys::signal::Signal::SIGTERM,
+                    );
                 }
                 stopped_sent = true;
             }
@@ -221,13 +274,27 @@ fn local(dir: &Path, rec: &SweepRecord, parallel: usize) -> Result<()> {
                     None => true,
                     Some(p) => phase(p)? == Some(Phase::Done),
                 };
-                let blocked = r.after.as_ref().is_some_and(|p| finished.get(p) == Some(&false));
+                let blocked = r
+                    .after
+                    .as_ref()
+                    .is_some_and(|p| finished.get(p) == Some(&false));
                 if blocked {
-                    println!("{}: not started: {} did not finish", r.name, r.after.as_deref().unwrap_or(""));
+                    println!(
+                        "{}: not started: {} did not finish",
+                        r.name,
+                        r.after.as_deref().unwrap_or("")
+                    );
                     finished.insert(r.name.clone(), false);
                     todo.remove(i);
                 } else if ready {
-                    let c = Command::new(&exe).arg("sweep").arg("exec").arg(dir).arg("--run").arg(&r.name).spawn().with_context(|| format!("starting {}", exe.display()))?;
+                    let c = Command::new(&exe)
+                        .arg("sweep")
+                        .arg("exec")
+                        .arg(dir)
+                        .arg("--run")
+                        .arg(&r.name)
+                        .spawn()
+                        .with_context(|| format!("starting {}", exe.display()))?;
                     println!("{}: started", r.name);
                     running.insert(r.name.clone(), c);
                     todo.remove(i);
@@ -241,7 +308,11 @@ fn local(dir: &Path, rec: &SweepRecord, parallel: usize) -> Result<()> {
         }
         std::thread::sleep(Duration::from_millis(200));
     }
-    let failed: Vec<&String> = finished.iter().filter(|(_, ok)| !**ok).map(|(n, _)| n).collect();
+    let failed: Vec<&String> = finished
+        .iter()
+        .filter(|(_, ok)| !**ok)
+        .map(|(n, _)| n)
+        .collect();
     if failed.is_empty() {
         println!("local: every run is done");
         Ok(())
@@ -267,8 +338,14 @@ fn pid_alive(pid: u32) -> bool {
 fn status(dir: &Path, json: bool) -> Result<()> {
     let rec = state::load_record(dir)?;
     let uses_slurm = !rec.submissions.is_empty();
-    let q = if uses_slurm { slurm::queue().ok() } else { None };
-    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").map(|s| s.trim().to_string()).unwrap_or_default();
+    let q = if uses_slurm {
+        slurm::queue().ok()
+    } else {
+        None
+    };
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|s| s.trim().to_string())
+        .unwrap_or_default();
     let mut rows = Vec::new();
     for r in &rec.runs {
         let st = state::load_state(dir, &r.name)?;
@@ -295,21 +372,50 @@ fn status(dir: &Path, json: bool) -> Result<()> {
             }
         };
         let prog = state::log_progress(&state::run_dir(dir, &r.name));
-        rows.push(Row { name: r.name.clone(), state, iteration: prog.map(|p| p.0), env_steps: prog.map(|p| p.1), attempts: st.attempts.len(), detail });
+        rows.push(Row {
+            name: r.name.clone(),
+            state,
+            iteration: prog.map(|p| p.0),
+            env_steps: prog.map(|p| p.1),
+            attempts: st.attempts.len(),
+            detail,
+        });
     }
     if json {
         for r in &rows {
-            println!("{}", serde_json::json!({"run": r.name, "state": r.state, "iteration": r.iteration, "env_steps": r.env_steps, "attempts": r.attempts, "detail": r.detail}));
+            println!(
+                "{}",
+                serde_json::json!({"run": r.name, "state": r.state, "iteration": r.iteration, "env_steps": r.env_steps, "attempts": r.attempts, "detail": r.detail})
+            );
         }
         return Ok(());
     }
     let w = rows.iter().map(|r| r.name.len()).max().unwrap_or(3).max(3);
-    println!("{:<w$}  {:<9}  {:>9}  {:>10}  {:>8}  detail", "run", "state", "iteration", "env steps", "attempts");
+    println!(
+        "{:<w$}  {:<9}  {:>9}  {:>10}  {:>8}  detail",
+        "run", "state", "iteration", "env steps", "attempts"
+    );
     for r in &rows {
         let f = |v: Option<u64>| v.map(|x| x.to_string()).unwrap_or_else(|| "-".into());
-        println!("{:<w$}  {:<9}  {:>9}  {:>10}  {:>8}  {}", r.name, r.state, f(r.iteration), f(r.env_steps), r.attempts, r.detail);
+        println!(
+            "{:<w$}  {:<9}  {:>9}  {:>10}  {:>8}  {}",
+            r.name,
+            r.state,
+            f(r.iteration),
+            f(r.env_steps),
+            r.attempts,
+            r.detail
+        );
     }
     let count = |s: &str| rows.iter().filter(|r| r.state == s).count();
-    println!("{} runs: {} done, {} running, {} pending, {} failed, {} preempted", rows.len(), count("done"), count("running"), count("pending"), count("failed"), count("preempted"));
+    println!(
+        "{} runs: {} done, {} running, {} pending, {} failed, {} preempted",
+        rows.len(),
+        count("done"),
+        count("running"),
+        count("pending"),
+        count("failed"),
+        count("preempted")
+    );
     Ok(())
 }

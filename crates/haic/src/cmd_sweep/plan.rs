@@ -150,7 +150,25 @@ impl TrainOverrides {
         macro_rules! pick {
             ($($f:ident),*) => { TrainOverrides { $($f: over.$f.clone().or_else(|| self.$f.clone())),* } };
         }
-        pick!(envs, iterations, minutes, mini_batches, checkpoint_every, keep_checkpoints, threads, eval_every, init_std, actor_obs, residual, start_sampling, priv_encoder, distill_loss, gravity_ff, grip_ff, step_mask)
+        pick!(
+            envs,
+            iterations,
+            minutes,
+            mini_batches,
+            checkpoint_every,
+            keep_checkpoints,
+            threads,
+            eval_every,
+            init_std,
+            actor_obs,
+            residual,
+            start_sampling,
+            priv_encoder,
+            distill_loss,
+            gravity_ff,
+            grip_ff,
+            step_mask
+        )
     }
 }
 
@@ -255,7 +273,12 @@ fn err_field(file: &Path, field: &str, got: &str, expected: &str) -> anyhow::Err
 fn one_of(file: &Path, field: &str, v: &Option<String>, allowed: &[&str]) -> Result<()> {
     if let Some(v) = v {
         if !allowed.contains(&v.as_str()) {
-            return Err(err_field(file, field, &format!("{v:?}"), &format!("one of {}", allowed.join(", "))));
+            return Err(err_field(
+                file,
+                field,
+                &format!("{v:?}"),
+                &format!("one of {}", allowed.join(", ")),
+            ));
         }
     }
     Ok(())
@@ -271,7 +294,12 @@ fn check_overrides(file: &Path, table: &str, o: &TrainOverrides) -> Result<()> {
     }
     if let Some(m) = o.minutes {
         if !(m.is_finite() && m > 0.0) {
-            return Err(err_field(file, &f("minutes"), &m.to_string(), "a positive number of minutes"));
+            return Err(err_field(
+                file,
+                &f("minutes"),
+                &m.to_string(),
+                "a positive number of minutes",
+            ));
         }
     }
     if o.mini_batches == Some(0) {
@@ -282,23 +310,48 @@ fn check_overrides(file: &Path, table: &str, o: &TrainOverrides) -> Result<()> {
     }
     if let Some(s) = o.init_std {
         if !(s.is_finite() && s > 0.0) {
-            return Err(err_field(file, &f("init_std"), &s.to_string(), "a positive σ in action units"));
+            return Err(err_field(
+                file,
+                &f("init_std"),
+                &s.to_string(),
+                "a positive σ in action units",
+            ));
         }
     }
-    one_of(file, &f("actor_obs"), &o.actor_obs, &["privileged", "policy"])?;
+    one_of(
+        file,
+        &f("actor_obs"),
+        &o.actor_obs,
+        &["privileged", "policy"],
+    )?;
     one_of(file, &f("residual"), &o.residual, &["auto", "on", "off"])?;
-    one_of(file, &f("start_sampling"), &o.start_sampling, &["adaptive", "uniform"])?;
+    one_of(
+        file,
+        &f("start_sampling"),
+        &o.start_sampling,
+        &["adaptive", "uniform"],
+    )?;
     one_of(file, &f("priv_encoder"), &o.priv_encoder, &["on", "off"])?;
     one_of(file, &f("distill_loss"), &o.distill_loss, &["mse", "kl"])?;
     one_of(file, &f("gravity_ff"), &o.gravity_ff, &["on", "off"])?;
     if let Some(n) = o.grip_ff {
         if !(n.is_finite() && n >= 0.0) {
-            return Err(err_field(file, &f("grip_ff"), &n.to_string(), "a force in N ≥ 0 (0 = off)"));
+            return Err(err_field(
+                file,
+                &f("grip_ff"),
+                &n.to_string(),
+                "a force in N ≥ 0 (0 = off)",
+            ));
         }
     }
     if let Some(m) = &o.step_mask {
         if m != "off" && m.parse::<u32>().is_err() {
-            return Err(err_field(file, &f("step_mask"), &format!("{m:?}"), "\"off\" or a step count ≥ 0 as a string, e.g. \"1\""));
+            return Err(err_field(
+                file,
+                &f("step_mask"),
+                &format!("{m:?}"),
+                "\"off\" or a step count ≥ 0 as a string, e.g. \"1\"",
+            ));
         }
     }
     Ok(())
@@ -306,20 +359,41 @@ fn check_overrides(file: &Path, table: &str, o: &TrainOverrides) -> Result<()> {
 
 /// The run folder name of a task: its name, or a task file's stem.
 fn task_label(task: &str) -> String {
-    Path::new(task).file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| task.to_string())
+    Path::new(task)
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| task.to_string())
 }
 
 /// Reads, checks and expands a plan. Every error names the file, the field and what was expected;
 /// nothing is written or submitted before this succeeds.
 pub fn load(path: &Path) -> Result<LoadedPlan> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading the sweep plan {}", path.display()))?;
-    let plan: Plan = toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().trim_end()))?;
-    let base = path.parent().map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p }).unwrap_or(Path::new("."));
-    let base = std::fs::canonicalize(base).with_context(|| format!("the folder of {}", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading the sweep plan {}", path.display()))?;
+    let plan: Plan = toml::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().trim_end()))?;
+    let base = path
+        .parent()
+        .map(|p| {
+            if p.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                p
+            }
+        })
+        .unwrap_or(Path::new("."));
+    let base =
+        std::fs::canonicalize(base).with_context(|| format!("the folder of {}", path.display()))?;
     let file = path;
 
     if plan.tasks.is_empty() {
-        bail!("{}: tasks = []: expected at least one task name ({}) or task .toml file", file.display(), haic_env::config::task_names().collect::<Vec<_>>().join(", "));
+        bail!(
+            "{}: tasks = []: expected at least one task name ({}) or task .toml file",
+            file.display(),
+            haic_env::config::task_names()
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
     }
     if plan.seeds.is_empty() {
         bail!("{}: seeds = []: expected at least one seed", file.display());
@@ -327,16 +401,35 @@ pub fn load(path: &Path) -> Result<LoadedPlan> {
     let mut seen = std::collections::BTreeSet::new();
     for (i, s) in plan.seeds.iter().enumerate() {
         if !seen.insert(*s) {
-            return Err(err_field(file, &format!("seeds[{i}]"), &s.to_string(), "each seed once"));
+            return Err(err_field(
+                file,
+                &format!("seeds[{i}]"),
+                &s.to_string(),
+                "each seed once",
+            ));
         }
     }
     for (i, s) in plan.stages.iter().enumerate() {
         if !STAGES.contains(&s.as_str()) {
-            return Err(err_field(file, &format!("stages[{i}]"), &format!("{s:?}"), "one of teacher, distill, finetune"));
+            return Err(err_field(
+                file,
+                &format!("stages[{i}]"),
+                &format!("{s:?}"),
+                "one of teacher, distill, finetune",
+            ));
         }
     }
-    let chains: [&[&str]; 5] = [&["teacher"], &["distill"], &["teacher", "distill"], &["distill", "finetune"], &["teacher", "distill", "finetune"]];
-    if !chains.iter().any(|c| c.iter().copied().eq(plan.stages.iter().map(String::as_str))) {
+    let chains: [&[&str]; 5] = [
+        &["teacher"],
+        &["distill"],
+        &["teacher", "distill"],
+        &["distill", "finetune"],
+        &["teacher", "distill", "finetune"],
+    ];
+    if !chains
+        .iter()
+        .any(|c| c.iter().copied().eq(plan.stages.iter().map(String::as_str)))
+    {
         bail!(
             "{}: stages = {:?}: expected a chain in order: [\"teacher\"], [\"distill\"], [\"teacher\", \"distill\"], [\"distill\", \"finetune\"] or [\"teacher\", \"distill\", \"finetune\"] (finetune starts from a distill run)",
             file.display(),
@@ -351,21 +444,48 @@ pub fn load(path: &Path) -> Result<LoadedPlan> {
             if plan.stages[0] != "distill" {
                 return Err(err_field(file, "teacher", &shown, &format!("no teacher key when the chain trains its own teacher: the stages must start with \"distill\" (stages = {:?})", plan.stages)));
             }
-            let path = if t.is_absolute() { t.clone() } else { base.join(t) };
-            let lc = haic_learn::LoadedCheckpoint::open(&path)
-                .map_err(|e| err_field(file, "teacher", &shown, &format!("a teacher run folder, checkpoints folder or .bin checkpoint ({e})")))?;
+            let path = if t.is_absolute() {
+                t.clone()
+            } else {
+                base.join(t)
+            };
+            let lc = haic_learn::LoadedCheckpoint::open(&path).map_err(|e| {
+                err_field(
+                    file,
+                    "teacher",
+                    &shown,
+                    &format!("a teacher run folder, checkpoints folder or .bin checkpoint ({e})"),
+                )
+            })?;
             if lc.meta.ppo.priv_encoder.is_none() {
                 return Err(err_field(file, "teacher", &shown, &format!("a teacher with the privileged encoder (trained with --priv-encoder on); {} has none", lc.path.display())));
             }
             if lc.meta.stage1.is_some() || lc.meta.stage2.is_some() {
-                return Err(err_field(file, "teacher", &shown, &format!("a teacher run; {} is a stage-1 or stage-2 run", lc.path.display())));
+                return Err(err_field(
+                    file,
+                    "teacher",
+                    &shown,
+                    &format!(
+                        "a teacher run; {} is a stage-1 or stage-2 run",
+                        lc.path.display()
+                    ),
+                ));
             }
             Some((path.display().to_string(), lc.meta.state.iteration))
         }
     };
-    let variants = plan.variants.clone().unwrap_or_else(|| vec![if has_distill { "haic".into() } else { "teacher".into() }]);
+    let variants = plan.variants.clone().unwrap_or_else(|| {
+        vec![if has_distill {
+            "haic".into()
+        } else {
+            "teacher".into()
+        }]
+    });
     if variants.is_empty() {
-        bail!("{}: variants = []: expected at least one variant (or leave it out)", file.display());
+        bail!(
+            "{}: variants = []: expected at least one variant (or leave it out)",
+            file.display()
+        );
     }
     for (i, v) in variants.iter().enumerate() {
         let field = format!("variants[{i}]");
@@ -378,58 +498,117 @@ pub fn load(path: &Path) -> Result<LoadedPlan> {
                 return Err(err_field(file, &field, &format!("{v:?}"), "the baselines `teacher` and `hdmi_star` are a teacher stage alone (stages = [\"teacher\"])"));
             }
         } else {
-            return Err(err_field(file, &field, &format!("{v:?}"), "one of proprio, vec_pose, vec_dyn, geo_pose, haic, rma, teacher, hdmi_star"));
+            return Err(err_field(
+                file,
+                &field,
+                &format!("{v:?}"),
+                "one of proprio, vec_pose, vec_dyn, geo_pose, haic, rma, teacher, hdmi_star",
+            ));
         }
         if variants[..i].contains(v) {
-            return Err(err_field(file, &field, &format!("{v:?}"), "each variant once"));
+            return Err(err_field(
+                file,
+                &field,
+                &format!("{v:?}"),
+                "each variant once",
+            ));
         }
     }
     check_overrides(file, "train", &plan.train)?;
-    for (name, o) in [("teacher", &plan.stage.teacher), ("distill", &plan.stage.distill), ("finetune", &plan.stage.finetune)] {
+    for (name, o) in [
+        ("teacher", &plan.stage.teacher),
+        ("distill", &plan.stage.distill),
+        ("finetune", &plan.stage.finetune),
+    ] {
         if let Some(o) = o {
             if !plan.stages.iter().any(|s| s == name) {
-                bail!("{}: [stage.{name}]: this plan has no {name} stage (stages = {:?})", file.display(), plan.stages);
+                bail!(
+                    "{}: [stage.{name}]: this plan has no {name} stage (stages = {:?})",
+                    file.display(),
+                    plan.stages
+                );
             }
             check_overrides(file, &format!("stage.{name}"), o)?;
         }
     }
     let sl = &plan.slurm;
     if sl.time_minutes == 0 {
-        return Err(err_field(file, "slurm.time_minutes", "0", "at least 1 minute"));
+        return Err(err_field(
+            file,
+            "slurm.time_minutes",
+            "0",
+            "at least 1 minute",
+        ));
     }
     if sl.cpus_per_task == 0 {
         return Err(err_field(file, "slurm.cpus_per_task", "0", "at least 1"));
     }
     if sl.signal_seconds == 0 || sl.signal_seconds > 65535 {
-        return Err(err_field(file, "slurm.signal_seconds", &sl.signal_seconds.to_string(), "1 to 65535 seconds"));
+        return Err(err_field(
+            file,
+            "slurm.signal_seconds",
+            &sl.signal_seconds.to_string(),
+            "1 to 65535 seconds",
+        ));
     }
     if u64::from(sl.signal_seconds) >= sl.time_minutes * 60 {
-        return Err(err_field(file, "slurm.signal_seconds", &sl.signal_seconds.to_string(), &format!("less than the time limit ({} s)", sl.time_minutes * 60)));
+        return Err(err_field(
+            file,
+            "slurm.signal_seconds",
+            &sl.signal_seconds.to_string(),
+            &format!("less than the time limit ({} s)", sl.time_minutes * 60),
+        ));
     }
     if sl.max_running == Some(0) {
         return Err(err_field(file, "slurm.max_running", "0", "at least 1"));
     }
     for (i, e) in sl.extra.iter().enumerate() {
         if !e.starts_with("--") || e.contains('\n') {
-            return Err(err_field(file, &format!("slurm.extra[{i}]"), &format!("{e:?}"), "one sbatch option on one line starting with `--`"));
+            return Err(err_field(
+                file,
+                &format!("slurm.extra[{i}]"),
+                &format!("{e:?}"),
+                "one sbatch option on one line starting with `--`",
+            ));
         }
     }
-    for (k, v) in [("slurm.partition", &sl.partition), ("slurm.account", &sl.account), ("slurm.qos", &sl.qos)] {
+    for (k, v) in [
+        ("slurm.partition", &sl.partition),
+        ("slurm.account", &sl.account),
+        ("slurm.qos", &sl.qos),
+    ] {
         if let Some(v) = v {
             if v.is_empty() || v.chars().any(|c| c.is_whitespace()) {
-                return Err(err_field(file, k, &format!("{v:?}"), "a name without spaces"));
+                return Err(err_field(
+                    file,
+                    k,
+                    &format!("{v:?}"),
+                    "a name without spaces",
+                ));
             }
         }
     }
 
     // Tasks: each one built as `haic train` would build it (clip included).
-    let data = plan.data.as_ref().map(|d| if d.is_absolute() { d.clone() } else { base.join(d) });
-    let data_root = data.clone().unwrap_or_else(haic_env::spec::default_data_root);
+    let data = plan.data.as_ref().map(|d| {
+        if d.is_absolute() {
+            d.clone()
+        } else {
+            base.join(d)
+        }
+    });
+    let data_root = data
+        .clone()
+        .unwrap_or_else(haic_env::spec::default_data_root);
     let mut tasks = Vec::new();
     for (i, t) in plan.tasks.iter().enumerate() {
         let task = if haic_env::config::is_task_file(t) {
             let p = Path::new(t);
-            let p = if p.is_absolute() { p.to_path_buf() } else { base.join(p) };
+            let p = if p.is_absolute() {
+                p.to_path_buf()
+            } else {
+                base.join(p)
+            };
             p.display().to_string()
         } else {
             t.clone()
@@ -438,12 +617,19 @@ pub fn load(path: &Path) -> Result<LoadedPlan> {
             anyhow::anyhow!(
                 "{}: tasks[{i}] = {t:?}: {e}; expected a shipped task ({}) or a task .toml file",
                 file.display(),
-                haic_env::config::task_names().collect::<Vec<_>>().join(", ")
+                haic_env::config::task_names()
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )
         })?;
         let label = task_label(&task);
         if tasks.iter().any(|(l, _): &(String, String)| *l == label) {
-            return Err(err_field(file, &format!("tasks[{i}]"), &format!("{t:?}"), &format!("tasks with distinct names (another task is also called `{label}`)")));
+            return Err(err_field(
+                file,
+                &format!("tasks[{i}]"),
+                &format!("{t:?}"),
+                &format!("tasks with distinct names (another task is also called `{label}`)"),
+            ));
         }
         tasks.push((label, task));
     }
@@ -477,7 +663,9 @@ pub fn load(path: &Path) -> Result<LoadedPlan> {
                     let mut o = o;
                     if stage == "teacher" && has_distill {
                         // Stage 1 regresses the teacher's privileged feature.
-                        if o.priv_encoder.as_deref() == Some("off") || o.actor_obs.as_deref() == Some("policy") {
+                        if o.priv_encoder.as_deref() == Some("off")
+                            || o.actor_obs.as_deref() == Some("policy")
+                        {
                             bail!("{}: the teacher stage before distill has priv_encoder = \"off\" or actor_obs = \"policy\": expected the privileged encoder on (stage 1 regresses the teacher's privileged feature)", file.display());
                         }
                         o.priv_encoder = Some("on".into());
@@ -492,8 +680,14 @@ pub fn load(path: &Path) -> Result<LoadedPlan> {
                     };
                     push("--envs", o.envs.map(|x| x.to_string()));
                     push("--mini-batches", o.mini_batches.map(|x| x.to_string()));
-                    push("--checkpoint-every", o.checkpoint_every.map(|x| x.to_string()));
-                    push("--keep-checkpoints", o.keep_checkpoints.map(|x| x.to_string()));
+                    push(
+                        "--checkpoint-every",
+                        o.checkpoint_every.map(|x| x.to_string()),
+                    );
+                    push(
+                        "--keep-checkpoints",
+                        o.keep_checkpoints.map(|x| x.to_string()),
+                    );
                     push("--eval-every", o.eval_every.map(|x| x.to_string()));
                     push("--init-std", o.init_std.map(|x| x.to_string()));
                     push("--actor-obs", o.actor_obs.clone());
@@ -502,12 +696,22 @@ pub fn load(path: &Path) -> Result<LoadedPlan> {
                     push("--priv-encoder", o.priv_encoder.clone());
                     push("--distill-loss", o.distill_loss.clone());
                     push("--gravity-ff", o.gravity_ff.clone());
-                    push("--grip-ff", o.grip_ff.map(|n| if n == 0.0 { "off".to_string() } else { n.to_string() }));
+                    push(
+                        "--grip-ff",
+                        o.grip_ff.map(|n| {
+                            if n == 0.0 {
+                                "off".to_string()
+                            } else {
+                                n.to_string()
+                            }
+                        }),
+                    );
                     push("--step-mask", o.step_mask.clone());
                     push("--data", data.as_ref().map(|d| d.display().to_string()));
                     flags.push("--seed".into());
                     flags.push(seed.to_string());
-                    if (stage == "distill" && WM_VARIANTS.contains(&v.as_str())) || v == "hdmi_star" {
+                    if (stage == "distill" && WM_VARIANTS.contains(&v.as_str())) || v == "hdmi_star"
+                    {
                         flags.push("--variant".into());
                         flags.push(v.clone());
                     }
@@ -520,8 +724,16 @@ pub fn load(path: &Path) -> Result<LoadedPlan> {
                         seed,
                         index,
                         after: prev.clone(),
-                        teacher: if prev.is_none() { shared_teacher.as_ref().map(|t| t.0.clone()) } else { None },
-                        teacher_iteration: if prev.is_none() { shared_teacher.as_ref().map(|t| t.1) } else { None },
+                        teacher: if prev.is_none() {
+                            shared_teacher.as_ref().map(|t| t.0.clone())
+                        } else {
+                            None
+                        },
+                        teacher_iteration: if prev.is_none() {
+                            shared_teacher.as_ref().map(|t| t.1)
+                        } else {
+                            None
+                        },
                         iterations: o.iterations,
                         minutes: o.minutes,
                         threads: o.threads,
@@ -534,5 +746,9 @@ pub fn load(path: &Path) -> Result<LoadedPlan> {
             }
         }
     }
-    Ok(LoadedPlan { path: path.to_path_buf(), plan, runs })
+    Ok(LoadedPlan {
+        path: path.to_path_buf(),
+        plan,
+        runs,
+    })
 }

@@ -88,13 +88,19 @@ pub struct Attempt {
 }
 
 pub fn now_unix() -> u64 {
-    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0)
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0)
 }
 
 /// Writes `bytes` to `path` with [`haic_core::fs::write_atomic`] (temporary file, fsync, rename,
 /// folder fsync), creating the folder first.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     haic_core::fs::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))
 }
@@ -114,29 +120,48 @@ pub fn log_path(dir: &Path, name: &str) -> PathBuf {
 
 pub fn load_record(dir: &Path) -> Result<SweepRecord> {
     let p = sweep_json(dir);
-    let text = std::fs::read_to_string(&p).with_context(|| format!("reading {} (is {} a sweep folder?)", p.display(), dir.display()))?;
-    let r: SweepRecord = serde_json::from_str(&text).with_context(|| format!("{}: not a sweep record", p.display()))?;
+    let text = std::fs::read_to_string(&p).with_context(|| {
+        format!(
+            "reading {} (is {} a sweep folder?)",
+            p.display(),
+            dir.display()
+        )
+    })?;
+    let r: SweepRecord = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a sweep record", p.display()))?;
     if r.schema != SCHEMA {
-        anyhow::bail!("{}: schema {:?}: expected {SCHEMA:?}", p.display(), r.schema);
+        anyhow::bail!(
+            "{}: schema {:?}: expected {SCHEMA:?}",
+            p.display(),
+            r.schema
+        );
     }
     Ok(r)
 }
 
 pub fn save_record(dir: &Path, r: &SweepRecord) -> Result<()> {
-    write_atomic(&sweep_json(dir), serde_json::to_string_pretty(r)?.as_bytes())
+    write_atomic(
+        &sweep_json(dir),
+        serde_json::to_string_pretty(r)?.as_bytes(),
+    )
 }
 
 pub fn load_state(dir: &Path, name: &str) -> Result<RunState> {
     let p = state_path(dir, name);
     match std::fs::read_to_string(&p) {
-        Ok(t) => serde_json::from_str(&t).with_context(|| format!("{}: not a run state", p.display())),
+        Ok(t) => {
+            serde_json::from_str(&t).with_context(|| format!("{}: not a run state", p.display()))
+        }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(RunState::default()),
         Err(e) => Err(e).with_context(|| format!("reading {}", p.display())),
     }
 }
 
 pub fn save_state(dir: &Path, name: &str, s: &RunState) -> Result<()> {
-    write_atomic(&state_path(dir, name), serde_json::to_string_pretty(s)?.as_bytes())
+    write_atomic(
+        &state_path(dir, name),
+        serde_json::to_string_pretty(s)?.as_bytes(),
+    )
 }
 
 /// The newest checkpoint iteration in a run folder.
@@ -144,7 +169,14 @@ pub fn latest_checkpoint(run: &Path) -> Option<u64> {
     std::fs::read_dir(run.join("checkpoints"))
         .ok()?
         .filter_map(|e| e.ok())
-        .filter_map(|e| e.file_name().to_string_lossy().strip_prefix("ckpt_")?.strip_suffix(".bin")?.parse().ok())
+        .filter_map(|e| {
+            e.file_name()
+                .to_string_lossy()
+                .strip_prefix("ckpt_")?
+                .strip_suffix(".bin")?
+                .parse()
+                .ok()
+        })
         .max()
 }
 

@@ -55,7 +55,6 @@
 //! * value: `dL/dV_b = c_V·2(V_b−R_b)/B` where the unclipped square is the max, else
 //!   `c_V·2(V_clip,b−R_b)/B` if `|V_b−V_old,b| ≤ ε` (0 outside: the clip is flat); ties split.
 
-
 use haic_nn::{clip_grad_norm, kl_diag_gaussian, Adam, Checkpoint, Gaussian, Mlp, Rng, Tape};
 
 use super::ppo_config::{adaptive_lr, PpoConfig};
@@ -127,7 +126,11 @@ fn gather(src: &[f32], width: usize, idx: &[usize], dst: &mut Vec<f32>) {
 
 /// `(actor(), critic())`: with `split`, the critic's part on a scoped thread while the actor's
 /// runs on this one ([`Ppo::from_parts`]); otherwise one after the other, actor first.
-fn side_by_side<A, C: Send>(split: bool, actor: impl FnOnce() -> A, critic: impl FnOnce() -> C + Send) -> (A, C) {
+fn side_by_side<A, C: Send>(
+    split: bool,
+    actor: impl FnOnce() -> A,
+    critic: impl FnOnce() -> C + Send,
+) -> (A, C) {
     if !split {
         let a = actor();
         return (a, critic());
@@ -175,7 +178,8 @@ fn actor_loss(
     let mut kl = 0f64;
     for r in 0..b {
         let row = r * act..(r + 1) * act;
-        kl += w(r) * kl_diag_gaussian(&mb.old_mu[row.clone()], mb.old_sigma, &mean[row], &sigma) as f64;
+        kl += w(r)
+            * kl_diag_gaussian(&mb.old_mu[row.clone()], mb.old_sigma, &mean[row], &sigma) as f64;
     }
     kl *= inv_b;
     let mut logp = vec![0f32; b];
@@ -224,7 +228,12 @@ fn actor_loss(
         dist.entropy_backward(-ce);
         actor.backward(tape, &dmean);
     }
-    ActorLoss { surrogate: surr, entropy, kl, clip_fraction: clipped * inv_b }
+    ActorLoss {
+        surrogate: surr,
+        entropy,
+        kl,
+        clip_fraction: clipped * inv_b,
+    }
 }
 
 /// The critic's part of [`Ppo::minibatch_loss`]: forward and the (clipped) value loss; with
@@ -244,7 +253,11 @@ fn critic_loss(
     let mut dv = vec![0f32; b];
     let mut vloss = 0f64;
     for i in 0..b {
-        let (v, r, vo) = (value[i] as f64, mb.returns[i] as f64, mb.old_values[i] as f64);
+        let (v, r, vo) = (
+            value[i] as f64,
+            mb.returns[i] as f64,
+            mb.old_values[i] as f64,
+        );
         let l1 = (v - r) * (v - r);
         let g1 = 2.0 * (v - r);
         let (l, g) = if cfg.clipped_value_loss {
@@ -252,7 +265,11 @@ fn critic_loss(
             let e = eps as f64;
             let vc = vo + d.clamp(-e, e);
             let l2 = (vc - r) * (vc - r);
-            let g2 = if (-e..=e).contains(&d) { 2.0 * (vc - r) } else { 0.0 };
+            let g2 = if (-e..=e).contains(&d) {
+                2.0 * (vc - r)
+            } else {
+                0.0
+            };
             if l1 > l2 {
                 (l1, g1)
             } else if l1 < l2 {
@@ -327,7 +344,14 @@ impl Ppo {
     ) -> Result<Self, LearnError> {
         cfg.validate()?;
         let mut rng = Rng::new(seed);
-        let ac = ActorCritic::new_split(&cfg.actor_critic(), actor_in, priv_from, critic_in, act_dim, &mut rng)?;
+        let ac = ActorCritic::new_split(
+            &cfg.actor_critic(),
+            actor_in,
+            priv_from,
+            critic_in,
+            act_dim,
+            &mut rng,
+        )?;
         Ok(Self::from_parts(cfg, ac, threads))
     }
 
@@ -342,7 +366,11 @@ impl Ppo {
         // idle core at batch-64 inference (which is below the row-split threshold). With one
         // thread per network the results are those of `threads = 1`, bit for bit.
         let split_networks = threads >= 2;
-        let (ta, tc) = if split_networks { (threads.div_ceil(2), threads / 2) } else { (1, 1) };
+        let (ta, tc) = if split_networks {
+            (threads.div_ceil(2), threads / 2)
+        } else {
+            (1, 1)
+        };
         Ppo {
             cfg,
             ac,
@@ -370,7 +398,12 @@ impl Ppo {
         log_probs: &mut [f32],
         values: &mut [f32],
     ) {
-        let ActorCritic { actor, critic, dist, .. } = &self.ac;
+        let ActorCritic {
+            actor,
+            critic,
+            dist,
+            ..
+        } = &self.ac;
         let (tape_a, tape_c) = (&mut self.act_tape_a, &mut self.act_tape_c);
         side_by_side(
             self.split_networks,
@@ -392,7 +425,9 @@ impl Ppo {
     /// encoder's output, what the student's privilege adapter regresses); `None` without an
     /// encoder.
     pub fn priv_feature(&mut self, actor_obs: &[f32], n: usize) -> Option<&[f32]> {
-        self.ac.actor.priv_feature(&mut self.act_tape_a, actor_obs, n)
+        self.ac
+            .actor
+            .priv_feature(&mut self.act_tape_a, actor_obs, n)
     }
 
     /// `V` `[n]` of normalized critic inputs `[n, critic_in]`.
@@ -411,7 +446,12 @@ impl Ppo {
         let w_sum: f64 = (0..b).map(|i| row_weight(mb, i)).sum();
         let inv_b = if w_sum > 0.0 { 1.0 / w_sum } else { 0.0 };
         let cfg = &self.cfg;
-        let ActorCritic { actor, critic, dist, .. } = &mut self.ac;
+        let ActorCritic {
+            actor,
+            critic,
+            dist,
+            ..
+        } = &mut self.ac;
         let (tape_a, tape_c) = (&mut self.tape_a, &mut self.tape_c);
         let (a, vloss) = side_by_side(
             self.split_networks,

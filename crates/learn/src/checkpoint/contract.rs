@@ -142,7 +142,11 @@ impl PolicyContract {
 
     /// The feedforward terms the action base carries besides the reference (residual teachers).
     pub fn feedforward(&self) -> haic_env::Feedforward {
-        haic_env::Feedforward { gravity: self.reference_gravity, grip_n: self.reference_grip_n, pregrasp_s: self.reference_pregrasp_s }
+        haic_env::Feedforward {
+            gravity: self.reference_gravity,
+            grip_n: self.reference_grip_n,
+            pregrasp_s: self.reference_pregrasp_s,
+        }
     }
 
     /// Records `ff` as the action base's feedforward terms (the inverse of
@@ -175,7 +179,11 @@ impl PolicyContract {
                 group(&l.privileged),
                 group(&l.world_model),
             ],
-            actor_input: if actor_policy_only { vec!["policy".into()] } else { vec!["policy".into(), "privileged".into()] },
+            actor_input: if actor_policy_only {
+                vec!["policy".into()]
+            } else {
+                vec!["policy".into(), "privileged".into()]
+            },
             critic_input: vec!["policy".into(), "privileged".into()],
             joint_names: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
             action_joints: ACTION_JOINTS.to_vec(),
@@ -443,16 +451,28 @@ mod tests {
         assert_eq!(plain.actor_sizes[0], p + q);
         assert!(enc.check_compatible(&enc).is_ok());
         let e = enc.check_compatible(&plain).unwrap_err();
-        assert!(e.contains("privileged encoder") && e.contains("asks for none"), "{e}");
+        assert!(
+            e.contains("privileged encoder") && e.contains("asks for none"),
+            "{e}"
+        );
         let e = plain.check_compatible(&enc).unwrap_err();
-        assert!(e.contains("has none") && e.contains(&format!("[{q}, 256, 256]")), "{e}");
+        assert!(
+            e.contains("has none") && e.contains(&format!("[{q}, 256, 256]")),
+            "{e}"
+        );
         let mut other = enc.clone();
         other.priv_encoder_sizes = Some(vec![q, 128, 64]);
         assert!(enc.check_compatible(&other).unwrap_err().contains("sizes"));
         // A deployable actor never has one.
-        assert_eq!(PolicyContract::deployable(&spec, &cfg).priv_encoder_sizes, None);
+        assert_eq!(
+            PolicyContract::deployable(&spec, &cfg).priv_encoder_sizes,
+            None
+        );
         let mut v = serde_json::to_value(&plain).unwrap();
-        assert!(v.get("priv_encoder_sizes").is_none(), "absent when none: old readers see no change");
+        assert!(
+            v.get("priv_encoder_sizes").is_none(),
+            "absent when none: old readers see no change"
+        );
         v.as_object_mut().unwrap().remove("priv_encoder_sizes");
         let old: PolicyContract = serde_json::from_value(v).unwrap();
         assert_eq!(old, plain);

@@ -24,7 +24,6 @@
 //! timings. Files are written atomically and durably (`haic_nn::write_durable`), and opening a
 //! run folder takes the newest checkpoint that reads back whole ([`LoadedCheckpoint::skipped`]).
 
-
 use std::path::{Path, PathBuf};
 
 use haic_env::TaskConfig;
@@ -200,7 +199,11 @@ impl LoadedCheckpoint {
         if !path.is_dir() {
             return Self::open_file(path);
         }
-        let dir = if path.join("checkpoints").is_dir() { path.join("checkpoints") } else { path.to_path_buf() };
+        let dir = if path.join("checkpoints").is_dir() {
+            path.join("checkpoints")
+        } else {
+            path.to_path_buf()
+        };
         // The newest checkpoint that reads back whole; newer ones that do not are skipped, named.
         let all = list_checkpoints(&dir)?;
         let mut skipped = Vec::new();
@@ -215,7 +218,10 @@ impl LoadedCheckpoint {
         }
         match skipped.pop() {
             None => Err(LearnError::NoCheckpoint(dir)),
-            Some(last) => Err(LearnError::Format { what: dir.display().to_string(), message: format!("no checkpoint reads back whole ({last})") }),
+            Some(last) => Err(LearnError::Format {
+                what: dir.display().to_string(),
+                message: format!("no checkpoint reads back whole ({last})"),
+            }),
         }
     }
 

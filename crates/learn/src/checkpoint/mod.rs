@@ -10,8 +10,8 @@ pub mod contract;
 pub mod format;
 
 pub use contract::{GroupContract, PolicyContract, TermContract, CONTRACT_VERSION};
-pub(crate) use format::{get_bytes, put_bytes};
 pub use format::{
-    checkpoint_path, latest_checkpoint, list_checkpoints, save_checkpoint, save_checkpoint_with, to_toml_string,
-    write_atomic, CheckpointMeta, LoadedCheckpoint, TrainState,
+    checkpoint_path, latest_checkpoint, list_checkpoints, save_checkpoint, save_checkpoint_with,
+    to_toml_string, write_atomic, CheckpointMeta, LoadedCheckpoint, TrainState,
 };
+pub(crate) use format::{get_bytes, put_bytes};

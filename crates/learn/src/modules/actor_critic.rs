@@ -115,7 +115,11 @@ impl ActorCritic {
     /// encoder when there is one (appended, so the first three keep the order of checkpoints
     /// written before encoders existed). Gradient clipping and Adam run over all of them.
     pub fn groups(&self) -> Vec<&Params> {
-        let mut g = vec![&self.actor.mlp.params, &self.dist.log_std, &self.critic.params];
+        let mut g = vec![
+            &self.actor.mlp.params,
+            &self.dist.log_std,
+            &self.critic.params,
+        ];
         if let Some(e) = &self.actor.encoder {
             g.push(&e.mlp.params);
         }

@@ -44,17 +44,29 @@ impl StudentActor {
         init_std: f32,
         rng: &mut Rng,
     ) -> Result<Self, LearnError> {
-        if policy_dim == 0 || latent_dim == 0 || act_dim == 0 || hidden.is_empty() || hidden.contains(&0) {
+        if policy_dim == 0
+            || latent_dim == 0
+            || act_dim == 0
+            || hidden.is_empty()
+            || hidden.contains(&0)
+        {
             return Err(LearnError::Config(format!(
                 "student actor: policy {policy_dim}, latent {latent_dim}, hidden {hidden:?}, actions {act_dim} must be positive"
             )));
         }
         if !(init_std.is_finite() && init_std > 0.0) {
-            return Err(LearnError::Config(format!("student actor: σ {init_std} must be > 0")));
+            return Err(LearnError::Config(format!(
+                "student actor: σ {init_std} must be > 0"
+            )));
         }
         let sizes = [&[policy_dim + latent_dim][..], hidden, &[act_dim][..]].concat();
         let mlp = Mlp::new(&sizes, Activation::Elu, Activation::Identity, rng)?;
-        Ok(StudentActor { mlp, dist: Gaussian::new(act_dim, init_std), policy_dim, latent_dim })
+        Ok(StudentActor {
+            mlp,
+            dist: Gaussian::new(act_dim, init_std),
+            policy_dim,
+            latent_dim,
+        })
     }
 
     /// Policy features `P`.
@@ -124,7 +136,11 @@ impl StudentActor {
     pub fn save(&self, ckpt: &mut Checkpoint, p: &str) -> Result<(), LearnError> {
         self.mlp.save(ckpt, &format!("{p}.actor"))?;
         self.dist.save(ckpt, p)?;
-        ckpt.put_u64(&format!("{p}.dims"), &[2], &[self.policy_dim as u64, self.latent_dim as u64])?;
+        ckpt.put_u64(
+            &format!("{p}.dims"),
+            &[2],
+            &[self.policy_dim as u64, self.latent_dim as u64],
+        )?;
         Ok(())
     }
 
@@ -146,11 +162,18 @@ impl StudentActor {
         let acts: Vec<Activation> = mlp.layers().iter().map(|l| l.activation).collect();
         let (last, hidden) = acts.split_last().expect("an MLP has layers");
         if *last != Activation::Identity || hidden.iter().any(|&a| a != Activation::Elu) {
-            return Err(LearnError::Config(format!("`{p}.actor`: activations {acts:?}, expected ELU hidden, identity output")));
+            return Err(LearnError::Config(format!(
+                "`{p}.actor`: activations {acts:?}, expected ELU hidden, identity output"
+            )));
         }
         let mut dist = Gaussian::new(mlp.out_dim(), 1.0);
         dist.load(ckpt, p)?;
-        Ok(StudentActor { mlp, dist, policy_dim, latent_dim })
+        Ok(StudentActor {
+            mlp,
+            dist,
+            policy_dim,
+            latent_dim,
+        })
     }
 }
 
@@ -163,7 +186,10 @@ mod tests {
         let mut rng = Rng::new(3);
         let s = StudentActor::new(5, 4, &[16, 8], 23, 0.5, &mut rng).unwrap();
         assert_eq!((s.in_dim(), s.act_dim(), s.hidden()), (9, 23, vec![16, 8]));
-        let (pol, lat) = ([1f32, 2., 3., 4., 5., 6., 7., 8., 9., 10.], [-1f32, -2., -3., -4., -5., -6., -7., -8.]);
+        let (pol, lat) = (
+            [1f32, 2., 3., 4., 5., 6., 7., 8., 9., 10.],
+            [-1f32, -2., -3., -4., -5., -6., -7., -8.],
+        );
         let mut x = vec![0f32; 18];
         s.assemble_input(&pol, &lat, 2, &mut x);
         assert_eq!(&x[..9], &[1., 2., 3., 4., 5., -1., -2., -3., -4.]);

@@ -42,7 +42,9 @@ impl BestEval {
             return Ok(None);
         }
         let text = std::fs::read_to_string(&p).map_err(LearnError::io(&p))?;
-        serde_json::from_str(&text).map(Some).map_err(|e| LearnError::Config(format!("{}: {e}", p.display())))
+        serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|e| LearnError::Config(format!("{}: {e}", p.display())))
     }
 }
 
@@ -54,7 +56,10 @@ pub(crate) fn keep_best(ckpt: &Path, best_dir: &Path, rec: &BestEval) -> Result<
     for ext in ["bin", "json"] {
         let src = ckpt.with_extension(ext);
         let bytes = std::fs::read(&src).map_err(LearnError::io(&src))?;
-        write_atomic(&best_dir.join(src.file_name().expect("a checkpoint file name")), &bytes)?;
+        write_atomic(
+            &best_dir.join(src.file_name().expect("a checkpoint file name")),
+            &bytes,
+        )?;
     }
     let json = serde_json::to_string_pretty(rec).map_err(|e| LearnError::Config(e.to_string()))?;
     write_atomic(&best_dir.join("record.json"), json.as_bytes())?;
@@ -73,7 +78,13 @@ mod tests {
 
     #[test]
     fn the_best_evaluation_is_success_then_length_then_body_error() {
-        let b = |s: f64, l: f64, e: f64| BestEval { iteration: 0, env_steps: 0, eval_success: s, eval_episode_length: l, eval_mpbpe_mm: e };
+        let b = |s: f64, l: f64, e: f64| BestEval {
+            iteration: 0,
+            env_steps: 0,
+            eval_success: s,
+            eval_episode_length: l,
+            eval_mpbpe_mm: e,
+        };
         assert!(b(1.0, 299.0, 120.0).beats(&b(0.0, 300.0, 30.0)));
         assert!(b(0.0, 250.0, 90.0).beats(&b(0.0, 246.0, 30.0)));
         assert!(b(0.0, 246.0, 30.0).beats(&b(0.0, 246.0, 36.0)));

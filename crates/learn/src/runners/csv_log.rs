@@ -97,11 +97,22 @@ pub fn csv_header_stage1() -> Vec<String> {
 
 /// The student's periodic evaluation in a stage-1/2 `log.csv`, after the stage-1 columns
 /// ([`IterLog::eval_student`]).
-pub const STUDENT_EVAL_COLUMNS: [&str; 3] = ["eval_student/success", "eval_student/episode_length", "eval_student/mpbpe_mm"];
+pub const STUDENT_EVAL_COLUMNS: [&str; 3] = [
+    "eval_student/success",
+    "eval_student/episode_length",
+    "eval_student/mpbpe_mm",
+];
 
 /// The `log.csv` columns that measure the machine rather than the run (seconds and rates): a
 /// resumed run's log equals the uninterrupted run's in every other column.
-pub const TIMING_COLUMNS: [&str; 6] = ["steps_per_s", "sim_s", "infer_s", "learn_s", "wall_s", "stage1/seconds"];
+pub const TIMING_COLUMNS: [&str; 6] = [
+    "steps_per_s",
+    "sim_s",
+    "infer_s",
+    "learn_s",
+    "wall_s",
+    "stage1/seconds",
+];
 
 /// Column names of a teacher run's `log.csv`.
 pub fn csv_header() -> Vec<String> {
@@ -136,7 +147,11 @@ pub fn csv_header() -> Vec<String> {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    h.extend(haic_env::Termination::ALL.iter().map(|t| format!("term/{}", t.as_str())));
+    h.extend(
+        haic_env::Termination::ALL
+            .iter()
+            .map(|t| format!("term/{}", t.as_str())),
+    );
     h.extend(TERMS.iter().map(|t| format!("rew/{t}")));
     h
 }
@@ -221,7 +236,11 @@ impl CsvLog {
     /// Opens `path`; when resuming at `keep_upto`, keeps the header and the rows of iterations
     /// ≤ `keep_upto` (rows a killed run logged after its last checkpoint are dropped) and
     /// returns them parsed for the curves.
-    pub(crate) fn open(path: &Path, columns: Vec<String>, keep_upto: Option<u64>) -> Result<(Self, plot::History), LearnError> {
+    pub(crate) fn open(
+        path: &Path,
+        columns: Vec<String>,
+        keep_upto: Option<u64>,
+    ) -> Result<(Self, plot::History), LearnError> {
         let header = columns.join(",");
         let mut hist = plot::History::new(columns);
         let mut text = format!("{header}\n");
@@ -233,7 +252,12 @@ impl CsvLog {
             let old_cols: Vec<&str> = old_header.split(',').collect();
             let remap: Option<Vec<Option<usize>>> = (old_header != header.as_str()
                 && old_cols.iter().all(|c| hist.columns.iter().any(|n| n == c)))
-            .then(|| hist.columns.iter().map(|n| old_cols.iter().position(|c| c == n)).collect());
+            .then(|| {
+                hist.columns
+                    .iter()
+                    .map(|n| old_cols.iter().position(|c| c == n))
+                    .collect()
+            });
             if old_header == header.as_str() || remap.is_some() {
                 for l in lines {
                     let it = l.split(',').next().and_then(|s| s.parse::<u64>().ok());
@@ -242,7 +266,10 @@ impl CsvLog {
                             None => l.to_string(),
                             Some(m) => {
                                 let f: Vec<&str> = l.split(',').collect();
-                                m.iter().map(|k| k.and_then(|k| f.get(k).copied()).unwrap_or("")).collect::<Vec<_>>().join(",")
+                                m.iter()
+                                    .map(|k| k.and_then(|k| f.get(k).copied()).unwrap_or(""))
+                                    .collect::<Vec<_>>()
+                                    .join(",")
                             }
                         };
                         text.push_str(&row);
@@ -299,9 +326,13 @@ mod tests {
         let path = d.join("log.csv");
         std::fs::write(&path, "iteration,a,c\n1,10,30\n2,11,31\n3,12,32\n").unwrap();
         let cols = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
-        let (log, hist) = CsvLog::open(&path, cols(&["iteration", "a", "b", "c"]), Some(2)).unwrap();
+        let (log, hist) =
+            CsvLog::open(&path, cols(&["iteration", "a", "b", "c"]), Some(2)).unwrap();
         drop(log);
-        assert_eq!(std::fs::read_to_string(&path).unwrap(), "iteration,a,b,c\n1,10,,30\n2,11,,31\n");
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            "iteration,a,b,c\n1,10,,30\n2,11,,31\n"
+        );
         assert_eq!(hist.values[3], vec![30.0, 31.0]);
         assert!(hist.values[2].iter().all(|v| v.is_nan()));
         // A column that the new header lacks: nothing is dropped, the old file goes aside.
@@ -309,9 +340,16 @@ mod tests {
         let (log, _) = CsvLog::open(&path, cols(&["iteration", "a"]), Some(2)).unwrap();
         drop(log);
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "iteration,a\n");
-        let aside: Vec<_> = std::fs::read_dir(&d).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().starts_with("log.1")).collect();
+        let aside: Vec<_> = std::fs::read_dir(&d)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().starts_with("log.1"))
+            .collect();
         assert_eq!(aside.len(), 1);
-        assert_eq!(std::fs::read_to_string(aside[0].path()).unwrap(), "iteration,a,z\n1,10,5\n");
+        assert_eq!(
+            std::fs::read_to_string(aside[0].path()).unwrap(),
+            "iteration,a,z\n1,10,5\n"
+        );
         std::fs::remove_dir_all(&d).ok();
     }
 }

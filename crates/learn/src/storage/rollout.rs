@@ -18,7 +18,6 @@ pub enum AdvantageNorm {
     Off,
 }
 
-
 /// Generalized advantage estimation over a `[T, N]` (step-major) rollout.
 ///
 /// `rewards`, `dones` (1.0 = the episode ended at this step: terminated or timed out),
@@ -207,7 +206,11 @@ impl Rollout {
             let done = terminated[i] != 0 || to;
             self.dones[k] = done as u8 as f32;
             self.episode_steps[k] = self.env_steps[i];
-            self.env_steps[i] = if done { 0 } else { self.env_steps[i].saturating_add(1) };
+            self.env_steps[i] = if done {
+                0
+            } else {
+                self.env_steps[i].saturating_add(1)
+            };
         }
     }
 

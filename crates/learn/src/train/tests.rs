@@ -36,17 +36,46 @@ fn untimed_rows(dir: &Path) -> Vec<Vec<String>> {
     let text = std::fs::read_to_string(dir.join("log.csv")).unwrap();
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    lines.map(|l| l.split(',').zip(&head).filter(|(_, h)| !TIMING_COLUMNS.contains(h)).map(|(f, _)| f.to_string()).collect()).collect()
+    lines
+        .map(|l| {
+            l.split(',')
+                .zip(&head)
+                .filter(|(_, h)| !TIMING_COLUMNS.contains(h))
+                .map(|(f, _)| f.to_string())
+                .collect()
+        })
+        .collect()
 }
 
 /// Runs `make(dir, n)` uninterrupted, and again stopped after `cut + 1` iterations with its
 /// checkpoint `cut + 1` removed (a kill between checkpoints), then resumed to `n` with
 /// `resume_threads` and nothing else of the config: the two logs agree in every column but
 /// the timings, row by row.
-fn assert_resume_is_exact(name: &str, make: &dyn Fn(&Path, u64) -> TrainConfig, start: u64, cut: u64, n: u64, resume_threads: usize) {
+fn assert_resume_is_exact(
+    name: &str,
+    make: &dyn Fn(&Path, u64) -> TrainConfig,
+    start: u64,
+    cut: u64,
+    n: u64,
+    resume_threads: usize,
+) {
     let (a, b) = (tmp(&format!("{name}_whole")), tmp(&format!("{name}_cut")));
-    train(TrainConfig { checkpoint_every: cut, ..make(&a, n) }, &mut |_| {}).unwrap();
-    train(TrainConfig { checkpoint_every: cut, ..make(&b, cut + 1) }, &mut |_| {}).unwrap();
+    train(
+        TrainConfig {
+            checkpoint_every: cut,
+            ..make(&a, n)
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    train(
+        TrainConfig {
+            checkpoint_every: cut,
+            ..make(&b, cut + 1)
+        },
+        &mut |_| {},
+    )
+    .unwrap();
     std::fs::remove_file(b.join(format!("checkpoints/ckpt_{:06}.bin", cut + 1))).unwrap();
     // Only the budget and the threads: every other field is a default the run must ignore.
     let mut again = TrainConfig::new("default", tmp("unused_out"));
@@ -58,12 +87,28 @@ fn assert_resume_is_exact(name: &str, make: &dyn Fn(&Path, u64) -> TrainConfig, 
     let (ra, rb) = (untimed_rows(&a), untimed_rows(&b));
     assert_eq!(ra.len() as u64, n - start);
     for (k, (x, y)) in ra.iter().zip(&rb).enumerate() {
-        assert_eq!(x, y, "{name}: row {} differs after a resume at {cut}", k + 1);
+        assert_eq!(
+            x,
+            y,
+            "{name}: row {} differs after a resume at {cut}",
+            k + 1
+        );
     }
     assert_eq!(ra.len(), rb.len());
     let lc = LoadedCheckpoint::open(&b).unwrap();
-    let r = lc.meta.run.as_ref().unwrap().resumes.last().unwrap().clone();
-    assert_eq!((r.at_iteration, r.exact, r.threads), (cut, true, resume_threads));
+    let r = lc
+        .meta
+        .run
+        .as_ref()
+        .unwrap()
+        .resumes
+        .last()
+        .unwrap()
+        .clone();
+    assert_eq!(
+        (r.at_iteration, r.exact, r.threads),
+        (cut, true, resume_threads)
+    );
     for d in [a, b] {
         std::fs::remove_dir_all(d).ok();
     }
@@ -90,7 +135,11 @@ fn a_resumed_teacher_gives_the_log_of_the_run_never_stopped() {
 fn resumed_stage_1_and_stage_2_runs_give_the_logs_of_the_runs_never_stopped() {
     let s1 = |variant: crate::world_model::Variant| {
         move |d: &Path, n: u64| {
-            let mut c = TrainConfig { residual_actions: true, eval_every: 2, ..cfg(d, n) };
+            let mut c = TrainConfig {
+                residual_actions: true,
+                eval_every: 2,
+                ..cfg(d, n)
+            };
             c.ppo.priv_encoder = Some(crate::modules::EncoderConfig::default());
             let mut st = Stage1Config::default();
             st.world_model.variant = variant;
@@ -98,11 +147,32 @@ fn resumed_stage_1_and_stage_2_runs_give_the_logs_of_the_runs_never_stopped() {
             c
         }
     };
-    assert_resume_is_exact("exact_s1", &s1(crate::world_model::Variant::Haic), 0, 2, 4, 2);
-    assert_resume_is_exact("exact_s1_rma", &s1(crate::world_model::Variant::Rma), 0, 2, 4, 1);
+    assert_resume_is_exact(
+        "exact_s1",
+        &s1(crate::world_model::Variant::Haic),
+        0,
+        2,
+        4,
+        2,
+    );
+    assert_resume_is_exact(
+        "exact_s1_rma",
+        &s1(crate::world_model::Variant::Rma),
+        0,
+        2,
+        4,
+        1,
+    );
     let from = tmp("exact_s2_from");
     train(s1(crate::world_model::Variant::Haic)(&from, 1), &mut |_| {}).unwrap();
-    let s2 = |d: &Path, n: u64| TrainConfig { finetune_from: Some(from.clone()), ..TrainConfig { residual_actions: true, eval_every: 2, ..cfg(d, n) } };
+    let s2 = |d: &Path, n: u64| TrainConfig {
+        finetune_from: Some(from.clone()),
+        ..TrainConfig {
+            residual_actions: true,
+            eval_every: 2,
+            ..cfg(d, n)
+        }
+    };
     assert_resume_is_exact("exact_s2", &s2, 1, 3, 5, 2);
     std::fs::remove_dir_all(from).ok();
 }
@@ -129,20 +199,40 @@ fn an_older_checkpoint_is_refused_naming_what_it_lacks_or_continued_fresh_on_req
     let mut again = cfg(&tmp("unused_legacy"), 3);
     again.resume = Some(d.clone());
     let e = Trainer::new(&again).err().unwrap().to_string();
-    assert!(e.contains("run's settings") && e.contains("environments' state") && e.contains("--override env_state=fresh"), "{e}");
+    assert!(
+        e.contains("run's settings")
+            && e.contains("environments' state")
+            && e.contains("--override env_state=fresh"),
+        "{e}"
+    );
     again.overrides = vec![("env_state".into(), "fresh".into())];
     let s = train(again.clone(), &mut |_| {}).unwrap();
     assert_eq!(s.iterations, 3);
-    let r = LoadedCheckpoint::open(&d).unwrap().meta.run.unwrap().resumes;
+    let r = LoadedCheckpoint::open(&d)
+        .unwrap()
+        .meta
+        .run
+        .unwrap()
+        .resumes;
     assert_eq!((r.len(), r[0].at_iteration, r[0].exact), (1, 2, false));
-    assert_eq!((r[0].overrides[0].key.as_str(), r[0].overrides[0].to.as_str()), ("env_state", "fresh"));
+    assert_eq!(
+        (
+            r[0].overrides[0].key.as_str(),
+            r[0].overrides[0].to.as_str()
+        ),
+        ("env_state", "fresh")
+    );
     again.overrides = vec![("envs".into(), "none".into())];
     again.iterations = Some(4);
     let e = Trainer::new(&again).err().unwrap().to_string();
     assert!(e.contains("envs=none") && e.contains("whole number"), "{e}");
     let mut fresh = cfg(&tmp("unused_fresh"), 1);
     fresh.overrides = vec![("envs".into(), "8".into())];
-    assert!(Trainer::new(&fresh).err().unwrap().to_string().contains("goes with --resume"));
+    assert!(Trainer::new(&fresh)
+        .err()
+        .unwrap()
+        .to_string()
+        .contains("goes with --resume"));
     std::fs::remove_dir_all(d).ok();
 }
 
@@ -151,18 +241,33 @@ fn an_older_checkpoint_is_refused_naming_what_it_lacks_or_continued_fresh_on_req
 #[test]
 fn a_truncated_newest_checkpoint_is_skipped_with_its_name() {
     let d = tmp("truncated");
-    train(TrainConfig { checkpoint_every: 1, ..cfg(&d, 3) }, &mut |_| {}).unwrap();
+    train(
+        TrainConfig {
+            checkpoint_every: 1,
+            ..cfg(&d, 3)
+        },
+        &mut |_| {},
+    )
+    .unwrap();
     let newest = d.join("checkpoints/ckpt_000003.bin");
     let bytes = std::fs::read(&newest).unwrap();
     std::fs::write(&newest, &bytes[..bytes.len() / 2]).unwrap();
     let lc = LoadedCheckpoint::open(&d).unwrap();
     assert_eq!(lc.meta.state.iteration, 2);
-    assert!(lc.skipped.len() == 1 && lc.skipped[0].contains("ckpt_000003.bin"), "{:?}", lc.skipped);
+    assert!(
+        lc.skipped.len() == 1 && lc.skipped[0].contains("ckpt_000003.bin"),
+        "{:?}",
+        lc.skipped
+    );
     let mut again = TrainConfig::new("default", tmp("unused_trunc"));
     again.resume = Some(d.clone());
     again.iterations = Some(4);
     assert_eq!(train(again, &mut |_| {}).unwrap().iterations, 4);
-    let left: Vec<_> = std::fs::read_dir(d.join("checkpoints")).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().ends_with(".tmp")).collect();
+    let left: Vec<_> = std::fs::read_dir(d.join("checkpoints"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
     assert!(left.is_empty());
     std::fs::remove_dir_all(d).ok();
 }
@@ -233,7 +338,11 @@ fn same_seed_gives_bit_identical_parameters_after_two_iterations() {
 #[test]
 fn a_gravity_compensated_teacher_adds_the_bias_offsets_to_its_reference() {
     let d = tmp("gravity");
-    let c = TrainConfig { residual_actions: true, gravity_ff: true, ..cfg(&d, 1) };
+    let c = TrainConfig {
+        residual_actions: true,
+        gravity_ff: true,
+        ..cfg(&d, 1)
+    };
     let tr = Trainer::new(&c).unwrap();
     assert!(tr.contract.reference_gravity);
     let mut pol = crate::teacher_policy::TeacherPolicy::from_actor_critic(&tr.ppo.ac, true, 1);
@@ -248,16 +357,31 @@ fn a_gravity_compensated_teacher_adds_the_bias_offsets_to_its_reference() {
         assert!((w - p - g).abs() < 1e-6, "{w} = {p} + {g}?");
     }
     // The legs get none, the arms some.
-    assert!(g.chunks(NUM_ACTIONS).all(|e| e[..12].iter().all(|&x| x == 0.0)));
+    assert!(g
+        .chunks(NUM_ACTIONS)
+        .all(|e| e[..12].iter().all(|&x| x == 0.0)));
     assert!(g.iter().any(|&x| x.abs() > 0.05), "{g:?}");
     drop(tr);
     let s = train(c, &mut |_| {}).unwrap();
     let lc = LoadedCheckpoint::open(&s.checkpoint).unwrap();
     assert!(lc.meta.contract.reference_gravity);
-    assert!(crate::teacher_policy::TeacherPolicy::from_checkpoint(&lc, 1).unwrap().feedforward.gravity);
+    assert!(
+        crate::teacher_policy::TeacherPolicy::from_checkpoint(&lc, 1)
+            .unwrap()
+            .feedforward
+            .gravity
+    );
     std::fs::remove_dir_all(&d).ok();
-    let e = TrainConfig { residual_actions: false, gravity_ff: true, ..cfg(&tmp("gravity_no_res"), 1) };
-    assert!(Trainer::new(&e).err().unwrap().to_string().contains("residual"));
+    let e = TrainConfig {
+        residual_actions: false,
+        gravity_ff: true,
+        ..cfg(&tmp("gravity_no_res"), 1)
+    };
+    assert!(Trainer::new(&e)
+        .err()
+        .unwrap()
+        .to_string()
+        .contains("residual"));
 }
 
 /// `grip_ff_n` and `pregrasp_s`: recorded in the contract and read back with the checkpoint's
@@ -266,24 +390,66 @@ fn a_gravity_compensated_teacher_adds_the_bias_offsets_to_its_reference() {
 #[test]
 fn a_grip_teacher_records_its_force_in_the_contract() {
     let d = tmp("grip");
-    let c = TrainConfig { residual_actions: true, grip_ff_n: 10.0, pregrasp_s: 0.3, ..cfg(&d, 1) };
+    let c = TrainConfig {
+        residual_actions: true,
+        grip_ff_n: 10.0,
+        pregrasp_s: 0.3,
+        ..cfg(&d, 1)
+    };
     let s = train(c, &mut |_| {}).unwrap();
     let lc = LoadedCheckpoint::open(&s.checkpoint).unwrap();
-    assert_eq!((lc.meta.contract.reference_grip_n, lc.meta.contract.reference_pregrasp_s), (10.0, 0.3));
+    assert_eq!(
+        (
+            lc.meta.contract.reference_grip_n,
+            lc.meta.contract.reference_pregrasp_s
+        ),
+        (10.0, 0.3)
+    );
     let pol = crate::teacher_policy::TeacherPolicy::from_checkpoint(&lc, 1).unwrap();
-    assert_eq!(pol.feedforward, haic_env::Feedforward { grip_n: 10.0, pregrasp_s: 0.3, ..haic_env::Feedforward::NONE });
+    assert_eq!(
+        pol.feedforward,
+        haic_env::Feedforward {
+            grip_n: 10.0,
+            pregrasp_s: 0.3,
+            ..haic_env::Feedforward::NONE
+        }
+    );
     let mut json: serde_json::Value = serde_json::to_value(&lc.meta.contract).unwrap();
     json.as_object_mut().unwrap().remove("reference_grip_n");
     json.as_object_mut().unwrap().remove("reference_pregrasp_s");
     let old: PolicyContract = serde_json::from_value(json).unwrap();
     assert_eq!((old.reference_grip_n, old.reference_pregrasp_s), (0.0, 0.0));
     std::fs::remove_dir_all(&d).ok();
-    let e = TrainConfig { residual_actions: false, grip_ff_n: 10.0, ..cfg(&tmp("grip_no_res"), 1) };
-    assert!(Trainer::new(&e).err().unwrap().to_string().contains("residual"));
-    let n = TrainConfig { residual_actions: true, grip_ff_n: -1.0, ..cfg(&tmp("grip_neg"), 1) };
-    assert!(Trainer::new(&n).err().unwrap().to_string().contains("grip_ff_n"));
-    let p = TrainConfig { residual_actions: true, pregrasp_s: 0.3, ..cfg(&tmp("pregrasp_no_grip"), 1) };
-    assert!(Trainer::new(&p).err().unwrap().to_string().contains("needs grip_ff_n"));
+    let e = TrainConfig {
+        residual_actions: false,
+        grip_ff_n: 10.0,
+        ..cfg(&tmp("grip_no_res"), 1)
+    };
+    assert!(Trainer::new(&e)
+        .err()
+        .unwrap()
+        .to_string()
+        .contains("residual"));
+    let n = TrainConfig {
+        residual_actions: true,
+        grip_ff_n: -1.0,
+        ..cfg(&tmp("grip_neg"), 1)
+    };
+    assert!(Trainer::new(&n)
+        .err()
+        .unwrap()
+        .to_string()
+        .contains("grip_ff_n"));
+    let p = TrainConfig {
+        residual_actions: true,
+        pregrasp_s: 0.3,
+        ..cfg(&tmp("pregrasp_no_grip"), 1)
+    };
+    assert!(Trainer::new(&p)
+        .err()
+        .unwrap()
+        .to_string()
+        .contains("needs grip_ff_n"));
 }
 
 #[test]
@@ -300,35 +466,67 @@ fn a_residual_teacher_starts_on_the_reference_and_logs_its_nominal_evaluation() 
     assert!((tr.ppo.cfg.actor_output_gain - 0.01).abs() < 1e-9);
     // The periodic evaluation runs the table protocol (the training randomization, pushes,
     // noise), 4 episodes; asked for, the nominal diagnostic at the middle of every range.
-    assert_eq!((tr.settings.eval_episodes, tr.settings.eval_physics), (4, crate::Physics::Randomized));
+    assert_eq!(
+        (tr.settings.eval_episodes, tr.settings.eval_physics),
+        (4, crate::Physics::Randomized)
+    );
     assert_eq!(tr.eval_spec.cfg.events, tr.spec().cfg.events);
     assert_eq!(tr.eval_spec.cfg.randomization, tr.spec().cfg.randomization);
-    let nominal = Trainer::new(&TrainConfig { eval_physics: crate::Physics::Nominal, ..cfg(&tmp("residual_nominal"), 1) }).unwrap();
-    assert!(!nominal.eval_spec.cfg.events.push && nominal.eval_spec.cfg.randomization.action_delay_ms == [80.0, 80.0]);
+    let nominal = Trainer::new(&TrainConfig {
+        eval_physics: crate::Physics::Nominal,
+        ..cfg(&tmp("residual_nominal"), 1)
+    })
+    .unwrap();
+    assert!(
+        !nominal.eval_spec.cfg.events.push
+            && nominal.eval_spec.cfg.randomization.action_delay_ms == [80.0, 80.0]
+    );
     drop(nominal);
     // Untrained: the deterministic action is the reference action within a few hundredths.
     let mut pol = crate::teacher_policy::TeacherPolicy::from_actor_critic(&tr.ppo.ac, true, 1);
     let mut a = vec![0f32; 4 * NUM_ACTIONS];
     pol.act_env(&tr.venv, &mut a);
-    let worst = a.iter().zip(&tr.venv.ref_actions).map(|(x, r)| (x - r).abs()).fold(0f32, f32::max);
+    let worst = a
+        .iter()
+        .zip(&tr.venv.ref_actions)
+        .map(|(x, r)| (x - r).abs())
+        .fold(0f32, f32::max);
     assert!(worst < 0.1, "{worst}");
-    assert!(tr.venv.ref_actions.iter().any(|r| r.abs() > 0.1), "the reference is not the default pose");
+    assert!(
+        tr.venv.ref_actions.iter().any(|r| r.abs() > 0.1),
+        "the reference is not the default pose"
+    );
     drop(tr);
     let mut rows = Vec::new();
     let s = train(c, &mut |r| rows.push(r.clone())).unwrap();
     let r = &rows[0];
-    assert!((0.0..=1.0).contains(&r.eval_success), "a success rate: {}", r.eval_success);
-    assert!(r.eval_episode_length >= 1.0 && r.eval_mpbpe_mm.is_finite(), "{r:?}");
+    assert!(
+        (0.0..=1.0).contains(&r.eval_success),
+        "a success rate: {}",
+        r.eval_success
+    );
+    assert!(
+        r.eval_episode_length >= 1.0 && r.eval_mpbpe_mm.is_finite(),
+        "{r:?}"
+    );
     assert!(r.start_entropy > 0.0 && r.start_entropy <= 1.0 + 1e-9);
     let log = std::fs::read_to_string(d.join("log.csv")).unwrap();
     let head: Vec<&str> = log.lines().next().unwrap().split(',').collect();
     let row: Vec<&str> = log.lines().nth(1).unwrap().split(',').collect();
-    let k = head.iter().position(|h| *h == "eval_episode_length").unwrap();
+    let k = head
+        .iter()
+        .position(|h| *h == "eval_episode_length")
+        .unwrap();
     assert!(!row[k].is_empty());
     assert!(head.contains(&"term/fall") && head.contains(&"term/object_pos"));
     // The best periodic evaluation is kept in `best/`, with its record.
-    let best = BestEval::load(&d.join("best")).unwrap().expect("a best record");
-    assert_eq!((best.iteration, best.eval_episode_length), (1, r.eval_episode_length));
+    let best = BestEval::load(&d.join("best"))
+        .unwrap()
+        .expect("a best record");
+    assert_eq!(
+        (best.iteration, best.eval_episode_length),
+        (1, r.eval_episode_length)
+    );
     let kept = list_checkpoints(&d.join("best")).unwrap();
     assert_eq!(kept.len(), 1);
     assert!(LoadedCheckpoint::open(&kept[0].1).is_ok());
@@ -461,28 +659,66 @@ fn an_encoded_teacher_is_deterministic_resumes_bit_exactly_and_refuses_a_mismatc
     assert_ne!(learner.ac.groups()[3].values, init.ac.groups()[3].values);
     assert_eq!(learner.ac.groups()[3].len(), init.ac.groups()[3].len());
     // Resume: the learner equals the checkpoint bit for bit and continues.
-    let resumed = Trainer::new(&TrainConfig { resume: Some(a.clone()), ..cfg(&tmp("unused"), 3) }).unwrap();
+    let resumed = Trainer::new(&TrainConfig {
+        resume: Some(a.clone()),
+        ..cfg(&tmp("unused"), 3)
+    })
+    .unwrap();
     assert_eq!(resumed.ppo.ac, learner.ac);
     assert_eq!(resumed.ppo.adam, learner.adam);
     drop(resumed);
-    let s3 = train(TrainConfig { resume: Some(a.clone()), ..cfg(&tmp("unused"), 3) }, &mut |_| {}).unwrap();
+    let s3 = train(
+        TrainConfig {
+            resume: Some(a.clone()),
+            ..cfg(&tmp("unused"), 3)
+        },
+        &mut |_| {},
+    )
+    .unwrap();
     assert_eq!(s3.iterations, 3);
     // Asking for a plain actor on an encoded checkpoint is refused, and vice versa.
-    let no = TrainConfig { resume: Some(a.clone()), resume_priv_encoder: Some(false), ..cfg(&tmp("unused"), 4) };
+    let no = TrainConfig {
+        resume: Some(a.clone()),
+        resume_priv_encoder: Some(false),
+        ..cfg(&tmp("unused"), 4)
+    };
     let e = Trainer::new(&no).err().unwrap().to_string();
-    assert!(e.contains("privileged encoder") && e.contains("asks for none"), "{e}");
+    assert!(
+        e.contains("privileged encoder") && e.contains("asks for none"),
+        "{e}"
+    );
     let plain = tmp("enc_plain");
     train(cfg(&plain, 1), &mut |_| {}).unwrap();
-    let yes = TrainConfig { resume: Some(plain.clone()), resume_priv_encoder: Some(true), ..cfg(&tmp("unused"), 2) };
+    let yes = TrainConfig {
+        resume: Some(plain.clone()),
+        resume_priv_encoder: Some(true),
+        ..cfg(&tmp("unused"), 2)
+    };
     let e = Trainer::new(&yes).err().unwrap().to_string();
-    assert!(e.contains("privileged encoder") && e.contains("has none"), "{e}");
-    assert!(Trainer::new(&TrainConfig { resume_priv_encoder: Some(false), ..yes }).is_ok());
+    assert!(
+        e.contains("privileged encoder") && e.contains("has none"),
+        "{e}"
+    );
+    assert!(Trainer::new(&TrainConfig {
+        resume_priv_encoder: Some(false),
+        ..yes
+    })
+    .is_ok());
     // A policy-only actor cannot have the encoder.
     let mut po = enc(&tmp("enc_po"), 1);
     po.actor_policy_only = true;
-    assert!(Trainer::new(&po).err().unwrap().to_string().contains("privileged"));
+    assert!(Trainer::new(&po)
+        .err()
+        .unwrap()
+        .to_string()
+        .contains("privileged"));
     // Evaluation runs the encoded actor; its latent is [n, 256].
-    let opts = crate::eval::EvalOptions { episodes: 1, parallel: 1, threads: 1, ..Default::default() };
+    let opts = crate::eval::EvalOptions {
+        episodes: 1,
+        parallel: 1,
+        threads: 1,
+        ..Default::default()
+    };
     let rep = crate::eval::evaluate(&a, &opts).unwrap();
     assert_eq!((rep.episodes, rep.iteration), (1, 3));
     let lc = LoadedCheckpoint::open(&a).unwrap();
@@ -493,11 +729,20 @@ fn an_encoded_teacher_is_deterministic_resumes_bit_exactly_and_refuses_a_mismatc
     // Tensors that disagree with the recorded contract are refused.
     let mut bad = lc.clone();
     bad.meta.contract.priv_encoder_sizes = None;
-    let e = crate::teacher_policy::TeacherPolicy::from_checkpoint(&bad, 1).err().unwrap().to_string();
-    assert!(e.contains("privileged encoder") && e.contains("contract records none"), "{e}");
+    let e = crate::teacher_policy::TeacherPolicy::from_checkpoint(&bad, 1)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("privileged encoder") && e.contains("contract records none"),
+        "{e}"
+    );
     let mut bad = lc.clone();
     bad.meta.contract.actor_sizes[1] = 64;
-    let e = crate::teacher_policy::TeacherPolicy::from_checkpoint(&bad, 1).err().unwrap().to_string();
+    let e = crate::teacher_policy::TeacherPolicy::from_checkpoint(&bad, 1)
+        .err()
+        .unwrap()
+        .to_string();
     assert!(e.contains("actor MLP"), "{e}");
     for d in [a, b, plain, tmp("unused")] {
         std::fs::remove_dir_all(d).ok();

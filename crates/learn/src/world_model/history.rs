@@ -41,7 +41,9 @@ impl HistorySpec {
     /// terms (or with one shorter than a frame needs).
     pub fn from_layout(policy: &ObsGroup, steps: usize) -> Result<Self, LearnError> {
         if steps == 0 {
-            return Err(LearnError::Config("world_model.history_steps must be ≥ 1 for the rma variant".into()));
+            return Err(LearnError::Config(
+                "world_model.history_steps must be ≥ 1 for the rma variant".into(),
+            ));
         }
         let want: [(&str, usize); 5] = [
             ("base_ang_vel", 3),
@@ -105,10 +107,19 @@ impl HistorySpec {
     /// [`LearnError::Config`] on an even length, zero steps or an empty segment list.
     pub fn from_u64(v: &[u64]) -> Result<Self, LearnError> {
         if v.len() < 3 || v.len().is_multiple_of(2) || v[0] == 0 {
-            return Err(LearnError::Config(format!("rma history spec: {} numbers {v:?}, expected [steps ≥ 1, start, len, …]", v.len())));
+            return Err(LearnError::Config(format!(
+                "rma history spec: {} numbers {v:?}, expected [steps ≥ 1, start, len, …]",
+                v.len()
+            )));
         }
-        let segments = v[1..].chunks(2).map(|c| (c[0] as usize, c[1] as usize)).collect();
-        Ok(HistorySpec { steps: v[0] as usize, segments })
+        let segments = v[1..]
+            .chunks(2)
+            .map(|c| (c[0] as usize, c[1] as usize))
+            .collect();
+        Ok(HistorySpec {
+            steps: v[0] as usize,
+            segments,
+        })
     }
 }
 
@@ -128,7 +139,12 @@ impl ProprioHistory {
     /// Empty histories for `num_envs` envs.
     pub fn new(spec: HistorySpec, num_envs: usize) -> Self {
         let d = spec.dim();
-        ProprioHistory { spec, num_envs, buf: vec![0.0; num_envs * d], primed: vec![false; num_envs] }
+        ProprioHistory {
+            spec,
+            num_envs,
+            buf: vec![0.0; num_envs * d],
+            primed: vec![false; num_envs],
+        }
     }
 
     /// The spec.
@@ -150,7 +166,11 @@ impl ProprioHistory {
     /// On lengths that disagree with `n`, `stride` or the spec.
     pub fn push(&mut self, policy: &[f32], stride: usize, first: &[u8]) {
         let (n, f, h) = (self.num_envs, self.spec.frame_dim(), self.spec.steps);
-        assert!(stride >= self.spec.min_policy_dim(), "history: rows of {stride} numbers, the frame needs {}", self.spec.min_policy_dim());
+        assert!(
+            stride >= self.spec.min_policy_dim(),
+            "history: rows of {stride} numbers, the frame needs {}",
+            self.spec.min_policy_dim()
+        );
         assert_eq!(policy.len(), n * stride, "history: policy rows");
         assert_eq!(first.len(), n, "history: first flags");
         for e in 0..n {
@@ -178,9 +198,18 @@ impl ProprioHistory {
 /// first.len()` envs when there is none or it has another env count) and returns its rows
 /// `[n, H·F]`; returns `&[]` and leaves `slot` alone when `spec` is `None` (a variant without a
 /// history). The one entry point of the rollouts and the student's policy.
-pub fn push_into<'a>(slot: &'a mut Option<ProprioHistory>, spec: Option<&HistorySpec>, policy: &[f32], stride: usize, first: &[u8]) -> &'a [f32] {
+pub fn push_into<'a>(
+    slot: &'a mut Option<ProprioHistory>,
+    spec: Option<&HistorySpec>,
+    policy: &[f32],
+    stride: usize,
+    first: &[u8],
+) -> &'a [f32] {
     let Some(spec) = spec else { return &[] };
-    if slot.as_ref().is_none_or(|h| h.num_envs() != first.len() || h.spec() != spec) {
+    if slot
+        .as_ref()
+        .is_none_or(|h| h.num_envs() != first.len() || h.spec() != spec)
+    {
         *slot = Some(ProprioHistory::new(spec.clone(), first.len()));
     }
     let h = slot.as_mut().expect("just built");
@@ -202,7 +231,10 @@ mod tests {
     use haic_env::obs::ObsTerm;
 
     fn group() -> ObsGroup {
-        let t = |name: &str, size| ObsTerm { name: name.into(), size };
+        let t = |name: &str, size| ObsTerm {
+            name: name.into(),
+            size,
+        };
         ObsGroup {
             name: "policy",
             terms: vec![
@@ -220,7 +252,10 @@ mod tests {
     fn the_frame_takes_the_first_block_of_each_proprioceptive_term() {
         let s = HistorySpec::from_layout(&group(), 4).unwrap();
         // Offsets by hand: 0, 3, 6, 6 + 58 = 64, 64 + 29 = 93.
-        assert_eq!(s.segments, vec![(0, 3), (3, 3), (6, 29), (64, 29), (93, 23)]);
+        assert_eq!(
+            s.segments,
+            vec![(0, 3), (3, 3), (6, 29), (64, 29), (93, 23)]
+        );
         assert_eq!(s.frame_dim(), FRAME_DIM);
         assert_eq!(FRAME_DIM, 87);
         assert_eq!(s.dim(), 4 * 87);
@@ -235,27 +270,52 @@ mod tests {
     #[test]
     fn frames_shift_back_and_an_episode_start_fills_every_slot() {
         // A 3-column "policy" row, a frame of columns 0 and 2, three slots, two envs.
-        let spec = HistorySpec { steps: 3, segments: vec![(0, 1), (2, 1)] };
+        let spec = HistorySpec {
+            steps: 3,
+            segments: vec![(0, 1), (2, 1)],
+        };
         let mut h = ProprioHistory::new(spec, 2);
         let row = |a: f32, b: f32| [a, 9.0, a + 0.5, b, 9.0, b + 0.5];
         h.push(&row(1.0, 10.0), 3, &[0, 0]); // unprimed: fills
-        assert_eq!(h.rows(), &[1.0, 1.5, 1.0, 1.5, 1.0, 1.5, 10.0, 10.5, 10.0, 10.5, 10.0, 10.5]);
+        assert_eq!(
+            h.rows(),
+            &[1.0, 1.5, 1.0, 1.5, 1.0, 1.5, 10.0, 10.5, 10.0, 10.5, 10.0, 10.5]
+        );
         h.push(&row(2.0, 20.0), 3, &[0, 0]);
         h.push(&row(3.0, 30.0), 3, &[0, 1]); // env 1 starts an episode
-        assert_eq!(h.rows(), &[3.0, 3.5, 2.0, 2.5, 1.0, 1.5, 30.0, 30.5, 30.0, 30.5, 30.0, 30.5]);
+        assert_eq!(
+            h.rows(),
+            &[3.0, 3.5, 2.0, 2.5, 1.0, 1.5, 30.0, 30.5, 30.0, 30.5, 30.0, 30.5]
+        );
         h.push(&row(4.0, 40.0), 3, &[0, 0]); // the oldest frame of env 0 is dropped
-        assert_eq!(h.rows(), &[4.0, 4.5, 3.0, 3.5, 2.0, 2.5, 40.0, 40.5, 30.0, 30.5, 30.0, 30.5]);
+        assert_eq!(
+            h.rows(),
+            &[4.0, 4.5, 3.0, 3.5, 2.0, 2.5, 40.0, 40.5, 30.0, 30.5, 30.0, 30.5]
+        );
     }
 
     #[test]
     fn push_into_builds_the_ring_once_and_is_a_no_op_without_a_spec() {
-        let spec = HistorySpec { steps: 2, segments: vec![(1, 1)] };
+        let spec = HistorySpec {
+            steps: 2,
+            segments: vec![(1, 1)],
+        };
         let mut slot = None;
         assert!(push_into(&mut slot, None, &[1.0, 2.0], 2, &[0]).is_empty());
         assert!(slot.is_none());
-        assert_eq!(push_into(&mut slot, Some(&spec), &[1.0, 2.0], 2, &[0]), &[2.0, 2.0]);
-        assert_eq!(push_into(&mut slot, Some(&spec), &[1.0, 3.0], 2, &[0]), &[3.0, 2.0], "kept, not rebuilt");
+        assert_eq!(
+            push_into(&mut slot, Some(&spec), &[1.0, 2.0], 2, &[0]),
+            &[2.0, 2.0]
+        );
+        assert_eq!(
+            push_into(&mut slot, Some(&spec), &[1.0, 3.0], 2, &[0]),
+            &[3.0, 2.0],
+            "kept, not rebuilt"
+        );
         // Another env count rebuilds it.
-        assert_eq!(push_into(&mut slot, Some(&spec), &[0.0, 5.0, 0.0, 6.0], 2, &[0, 0]), &[5.0, 5.0, 6.0, 6.0]);
+        assert_eq!(
+            push_into(&mut slot, Some(&spec), &[0.0, 5.0, 0.0, 6.0], 2, &[0, 0]),
+            &[5.0, 5.0, 6.0, 6.0]
+        );
     }
 }

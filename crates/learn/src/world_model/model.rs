@@ -612,8 +612,10 @@ impl WorldModel {
             None => None,
         };
         let hd = history.as_ref().map_or(0, |h| h.dim());
-        let privilege = PrivilegeAdapter::from_mlp(mlp("privilege")?, policy_dim, o, cfg.variant, hd)?;
-        let ema_privilege = PrivilegeAdapter::from_mlp(mlp("ema_privilege")?, policy_dim, o, cfg.variant, hd)?;
+        let privilege =
+            PrivilegeAdapter::from_mlp(mlp("privilege")?, policy_dim, o, cfg.variant, hd)?;
+        let ema_privilege =
+            PrivilegeAdapter::from_mlp(mlp("ema_privilege")?, policy_dim, o, cfg.variant, hd)?;
         let differs = |what: &str, stored: String, want: String| {
             Err(LearnError::Config(format!(
                 "world-model checkpoint `{p}`: {what} {stored}, config says {want}"

@@ -38,8 +38,16 @@ impl PrivilegeAdapter {
     /// Input width for a policy group of `policy_dim`, a history of `history_dim` numbers (0
     /// unless the variant reads one), `num_objects` objects and `variant` (which state entries
     /// and whether the points go in).
-    pub fn input_dim(policy_dim: usize, num_objects: usize, variant: Variant, history_dim: usize) -> usize {
-        policy_dim + history_dim + (variant.state_entries() + if variant.points() { PROJECTED_DIM } else { 0 }) * num_objects
+    pub fn input_dim(
+        policy_dim: usize,
+        num_objects: usize,
+        variant: Variant,
+        history_dim: usize,
+    ) -> usize {
+        policy_dim
+            + history_dim
+            + (variant.state_entries() + if variant.points() { PROJECTED_DIM } else { 0 })
+                * num_objects
     }
 
     fn check_history(variant: Variant, history_dim: usize) -> Result<(), LearnError> {
@@ -73,7 +81,12 @@ impl PrivilegeAdapter {
         }
         Self::check_history(variant, history_dim)?;
         let sizes = [
-            &[Self::input_dim(policy_dim, num_objects, variant, history_dim)][..],
+            &[Self::input_dim(
+                policy_dim,
+                num_objects,
+                variant,
+                history_dim,
+            )][..],
             hidden,
             &[latent_dim][..],
         ]
@@ -92,7 +105,13 @@ impl PrivilegeAdapter {
     ///
     /// # Errors
     /// [`LearnError::Config`] if the input is not [`PrivilegeAdapter::input_dim`] wide.
-    pub fn from_mlp(mlp: Mlp, policy_dim: usize, num_objects: usize, variant: Variant, history_dim: usize) -> Result<Self, LearnError> {
+    pub fn from_mlp(
+        mlp: Mlp,
+        policy_dim: usize,
+        num_objects: usize,
+        variant: Variant,
+        history_dim: usize,
+    ) -> Result<Self, LearnError> {
         Self::check_history(variant, history_dim)?;
         let want = Self::input_dim(policy_dim, num_objects, variant, history_dim);
         if num_objects == 0 || mlp.in_dim() != want {
@@ -166,13 +185,37 @@ impl PrivilegeAdapter {
         out: &mut [f32],
     ) {
         let (dp, ds, dq) = self.full_widths();
-        let (k, w, q) = (self.variant.state_entries(), self.in_dim(), self.points_width());
+        let (k, w, q) = (
+            self.variant.state_entries(),
+            self.in_dim(),
+            self.points_width(),
+        );
         let dh = self.history_dim;
-        assert_eq!(policy.len(), rows * dp, "assemble_input: policy must be [rows, {dp}]");
-        assert_eq!(history.len(), rows * dh, "assemble_input: history must be [rows, {dh}]");
-        assert_eq!(state.len(), rows * ds, "assemble_input: state must be [rows, {ds}]");
-        assert_eq!(projected.len(), rows * dq, "assemble_input: projected must be [rows, {dq}]");
-        assert_eq!(out.len(), rows * w, "assemble_input: out must be [rows, in_dim]");
+        assert_eq!(
+            policy.len(),
+            rows * dp,
+            "assemble_input: policy must be [rows, {dp}]"
+        );
+        assert_eq!(
+            history.len(),
+            rows * dh,
+            "assemble_input: history must be [rows, {dh}]"
+        );
+        assert_eq!(
+            state.len(),
+            rows * ds,
+            "assemble_input: state must be [rows, {ds}]"
+        );
+        assert_eq!(
+            projected.len(),
+            rows * dq,
+            "assemble_input: projected must be [rows, {dq}]"
+        );
+        assert_eq!(
+            out.len(),
+            rows * w,
+            "assemble_input: out must be [rows, in_dim]"
+        );
         let front = dp + dh;
         for (r, o) in out.chunks_exact_mut(w).enumerate() {
             o[..dp].copy_from_slice(&policy[r * dp..(r + 1) * dp]);
@@ -217,17 +260,39 @@ impl PrivilegeAdapter {
         dprojected: &mut [f32],
     ) {
         let (dp, ds, dq) = self.full_widths();
-        let (k, w, q) = (self.variant.state_entries(), self.in_dim(), self.points_width());
-        assert_eq!(dinput.len(), rows * w, "split_input_grad: dinput must be [rows, in_dim]");
-        assert_eq!(dstate.len(), rows * ds, "split_input_grad: dstate must be [rows, {ds}]");
-        assert_eq!(dprojected.len(), rows * dq, "split_input_grad: dprojected must be [rows, {dq}]");
+        let (k, w, q) = (
+            self.variant.state_entries(),
+            self.in_dim(),
+            self.points_width(),
+        );
+        assert_eq!(
+            dinput.len(),
+            rows * w,
+            "split_input_grad: dinput must be [rows, in_dim]"
+        );
+        assert_eq!(
+            dstate.len(),
+            rows * ds,
+            "split_input_grad: dstate must be [rows, {ds}]"
+        );
+        assert_eq!(
+            dprojected.len(),
+            rows * dq,
+            "split_input_grad: dprojected must be [rows, {dq}]"
+        );
         if q == 0 {
             dprojected.fill(0.0);
         }
         let front = dp + self.history_dim;
         for (r, g) in dinput.chunks_exact(w).enumerate() {
-            for (j, obj) in dstate[r * ds..(r + 1) * ds].chunks_exact_mut(OBJECT_STATE_DIM).enumerate() {
-                for (d, x) in obj[..k].iter_mut().zip(&g[front + j * k..front + (j + 1) * k]) {
+            for (j, obj) in dstate[r * ds..(r + 1) * ds]
+                .chunks_exact_mut(OBJECT_STATE_DIM)
+                .enumerate()
+            {
+                for (d, x) in obj[..k]
+                    .iter_mut()
+                    .zip(&g[front + j * k..front + (j + 1) * k])
+                {
                     *d += x;
                 }
             }
@@ -237,7 +302,11 @@ impl PrivilegeAdapter {
 
     /// (policy, state, projected) widths of the full inputs it is given.
     fn full_widths(&self) -> (usize, usize, usize) {
-        (self.policy_dim, OBJECT_STATE_DIM * self.num_objects, PROJECTED_DIM * self.num_objects)
+        (
+            self.policy_dim,
+            OBJECT_STATE_DIM * self.num_objects,
+            PROJECTED_DIM * self.num_objects,
+        )
     }
 
     /// Point columns it reads: `384·O` or 0.
@@ -292,7 +361,12 @@ mod tests {
         // Two objects: state entries 100 + index, points 1000 + index.
         let state: Vec<f32> = (0..rows * 42).map(|i| 100.0 + i as f32).collect();
         let proj: Vec<f32> = (0..rows * 768).map(|i| 1000.0 + i as f32).collect();
-        for (v, width) in [(Variant::Proprio, 2), (Variant::VecPose, 2 + 18), (Variant::VecDyn, 2 + 42), (Variant::GeoPose, 2 + 18 + 768)] {
+        for (v, width) in [
+            (Variant::Proprio, 2),
+            (Variant::VecPose, 2 + 18),
+            (Variant::VecDyn, 2 + 42),
+            (Variant::GeoPose, 2 + 18 + 768),
+        ] {
             let a = PrivilegeAdapter::new(2, 2, v, 0, &[4], 3, &mut rng).unwrap();
             assert_eq!(a.in_dim(), width, "{v:?}");
             let mut input = vec![0.0; rows * width];
@@ -317,11 +391,23 @@ mod tests {
                 for o in 0..2 {
                     for e in 0..21 {
                         let i = r * 42 + o * 21 + e;
-                        assert_eq!(ds[i], if e < k { state[i] } else { 0.0 }, "{v:?} {r} {o} {e}");
+                        assert_eq!(
+                            ds[i],
+                            if e < k { state[i] } else { 0.0 },
+                            "{v:?} {r} {o} {e}"
+                        );
                     }
                 }
             }
-            assert_eq!(dq, if v.points() { proj.clone() } else { vec![0.0; rows * 768] }, "{v:?}");
+            assert_eq!(
+                dq,
+                if v.points() {
+                    proj.clone()
+                } else {
+                    vec![0.0; rows * 768]
+                },
+                "{v:?}"
+            );
         }
     }
 
@@ -340,7 +426,10 @@ mod tests {
         assert_eq!(&input[7..], &[2.0, 3.0, 55.0, 56.0, 57.0, 58.0, 59.0]);
         let (mut ds, mut dq) = (vec![0.0; rows * 42], vec![7.0; rows * 768]);
         a.split_input_grad(&input, rows, &mut ds, &mut dq);
-        assert!(ds.iter().chain(&dq).all(|&x| x == 0.0), "no gradient reaches an object estimate");
+        assert!(
+            ds.iter().chain(&dq).all(|&x| x == 0.0),
+            "no gradient reaches an object estimate"
+        );
         // A history is rma's alone, and rma needs one.
         assert!(PrivilegeAdapter::new(2, 2, Variant::Rma, 0, &[4], 3, &mut rng).is_err());
         assert!(PrivilegeAdapter::new(2, 2, Variant::Proprio, 5, &[4], 3, &mut rng).is_err());

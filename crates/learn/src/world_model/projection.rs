@@ -123,7 +123,12 @@ pub fn project(
         for o in 0..num_objects {
             let src = &points[o * PROJECTED_DIM..(o + 1) * PROJECTED_DIM];
             let dst = &mut out[r * pd + o * PROJECTED_DIM..r * pd + (o + 1) * PROJECTED_DIM];
-            project_object(&s[o * OBJECT_STATE_DIM..(o + 1) * OBJECT_STATE_DIM], src, form, dst);
+            project_object(
+                &s[o * OBJECT_STATE_DIM..(o + 1) * OBJECT_STATE_DIM],
+                src,
+                form,
+                dst,
+            );
         }
     }
 }

@@ -436,24 +436,62 @@ fn canonical_points_follow_the_task_objects() {
 fn every_variant_passes_the_finite_difference_check_and_only_haic_reads_everything() {
     let data = Synthetic::new(11, 4, 5, 2, 6);
     for v in Variant::ALL {
-        let cfg = WorldModelConfig { variant: v, lambda_obj: 0.5, ..small_cfg() };
+        let cfg = WorldModelConfig {
+            variant: v,
+            lambda_obj: 0.5,
+            ..small_cfg()
+        };
         let mut wm = WorldModel::new(cfg, 5, 2, data.points.clone(), 9, 1).unwrap();
-        assert_eq!(wm.privilege.in_dim(), PrivilegeAdapter::input_dim(5, 2, v, 0), "{v:?}");
+        assert_eq!(
+            wm.privilege.in_dim(),
+            PrivilegeAdapter::input_dim(5, 2, v, 0),
+            "{v:?}"
+        );
         check_fd(&mut wm, &data, PrivilegeInput::Predicted, true);
         check_fd(&mut wm, &data, PrivilegeInput::Predicted, false);
         // With λ_obj = 0 the object adapter learns only through what the privilege adapter
         // reads: nothing for `proprio`.
-        let cfg = WorldModelConfig { variant: v, lambda_obj: 0.0, ..small_cfg() };
+        let cfg = WorldModelConfig {
+            variant: v,
+            lambda_obj: 0.0,
+            ..small_cfg()
+        };
         let mut wm = WorldModel::new(cfg, 5, 2, data.points.clone(), 9, 1).unwrap();
         let max = check_fd(&mut wm, &data, PrivilegeInput::Predicted, true);
-        assert_eq!(max == 0.0, v == Variant::Proprio, "{v:?}: object-adapter gradient max {max}");
+        assert_eq!(
+            max == 0.0,
+            v == Variant::Proprio,
+            "{v:?}: object-adapter gradient max {max}"
+        );
         // A checkpoint of one variant does not load as another.
         let mut ck = Checkpoint::new();
         wm.save(&mut ck, "wm").unwrap();
-        let back = WorldModel::load(WorldModelConfig { variant: v, ..small_cfg() }, &ck, "wm", 1).unwrap();
+        let back = WorldModel::load(
+            WorldModelConfig {
+                variant: v,
+                ..small_cfg()
+            },
+            &ck,
+            "wm",
+            1,
+        )
+        .unwrap();
         assert_eq!(back.privilege.variant(), v);
-        let other = if v == Variant::Haic { Variant::Proprio } else { Variant::Haic };
-        assert!(WorldModel::load(WorldModelConfig { variant: other, ..small_cfg() }, &ck, "wm", 1).is_err());
+        let other = if v == Variant::Haic {
+            Variant::Proprio
+        } else {
+            Variant::Haic
+        };
+        assert!(WorldModel::load(
+            WorldModelConfig {
+                variant: other,
+                ..small_cfg()
+            },
+            &ck,
+            "wm",
+            1
+        )
+        .is_err());
     }
 }
 
@@ -461,14 +499,48 @@ fn every_variant_passes_the_finite_difference_check_and_only_haic_reads_everythi
 fn rma_learns_its_latent_from_the_history_without_touching_the_object_adapter() {
     let mut data = Synthetic::new(13, 4, 5, 2, 6);
     // Two frames of policy columns 0–1 and 3–4: 8 history numbers per row.
-    let spec = HistorySpec { steps: 2, segments: vec![(0, 2), (3, 2)] };
+    let spec = HistorySpec {
+        steps: 2,
+        segments: vec![(0, 2), (3, 2)],
+    };
     let mut rng = Rng::new(3);
-    data.history = (0..data.rows * spec.dim()).map(|_| rng.uniform_range(-1.0, 1.0)).collect();
-    let cfg = WorldModelConfig { variant: Variant::Rma, lambda_obj: 0.0, history_steps: 2, ..small_cfg() };
-    assert!(WorldModel::new(cfg.clone(), 5, 2, data.points.clone(), 9, 1).is_err(), "rma needs a history");
-    let other = WorldModelConfig { history_steps: 2, ..small_cfg() };
-    assert!(WorldModel::new_with_history(other, 5, 2, data.points.clone(), Some(spec.clone()), 9, 1).is_err());
-    let mut wm = WorldModel::new_with_history(cfg.clone(), 5, 2, data.points.clone(), Some(spec.clone()), 9, 1).unwrap();
+    data.history = (0..data.rows * spec.dim())
+        .map(|_| rng.uniform_range(-1.0, 1.0))
+        .collect();
+    let cfg = WorldModelConfig {
+        variant: Variant::Rma,
+        lambda_obj: 0.0,
+        history_steps: 2,
+        ..small_cfg()
+    };
+    assert!(
+        WorldModel::new(cfg.clone(), 5, 2, data.points.clone(), 9, 1).is_err(),
+        "rma needs a history"
+    );
+    let other = WorldModelConfig {
+        history_steps: 2,
+        ..small_cfg()
+    };
+    assert!(WorldModel::new_with_history(
+        other,
+        5,
+        2,
+        data.points.clone(),
+        Some(spec.clone()),
+        9,
+        1
+    )
+    .is_err());
+    let mut wm = WorldModel::new_with_history(
+        cfg.clone(),
+        5,
+        2,
+        data.points.clone(),
+        Some(spec.clone()),
+        9,
+        1,
+    )
+    .unwrap();
     assert_eq!((wm.history_dim(), wm.privilege.in_dim()), (8, 5 + 8));
     check_fd(&mut wm, &data, PrivilegeInput::Predicted, false);
     let max = check_fd(&mut wm, &data, PrivilegeInput::Predicted, true);
@@ -476,17 +548,31 @@ fn rma_learns_its_latent_from_the_history_without_touching_the_object_adapter() 
     // The latent depends on the history: change one history number, ẑ changes.
     let n = data.rows;
     let (mut s, mut z0, mut z1) = (vec![0.0; n * 42], vec![0.0; n * 6], vec![0.0; n * 6]);
-    wm.infer(&data.policy, &data.history, n, Weights::Online, &mut s, &mut z0).unwrap();
+    wm.infer(
+        &data.policy,
+        &data.history,
+        n,
+        Weights::Online,
+        &mut s,
+        &mut z0,
+    )
+    .unwrap();
     let mut h = data.history.clone();
     h[3] += 0.5;
-    wm.infer(&data.policy, &h, n, Weights::Online, &mut s, &mut z1).unwrap();
+    wm.infer(&data.policy, &h, n, Weights::Online, &mut s, &mut z1)
+        .unwrap();
     assert_ne!(z0[..6], z1[..6]);
     assert_eq!(z0[6..], z1[6..], "row 1's history is unchanged");
-    assert!(wm.infer(&data.policy, &[], n, Weights::Online, &mut s, &mut z1).is_err());
+    assert!(wm
+        .infer(&data.policy, &[], n, Weights::Online, &mut s, &mut z1)
+        .is_err());
     // The history layout travels with the checkpoint.
     let mut ck = Checkpoint::new();
     wm.save(&mut ck, "wm").unwrap();
     let back = WorldModel::load(cfg, &ck, "wm", 1).unwrap();
     assert_eq!(back.history(), Some(&spec));
-    assert_eq!(back.privilege.mlp.params.values, wm.privilege.mlp.params.values);
+    assert_eq!(
+        back.privilege.mlp.params.values,
+        wm.privilege.mlp.params.values
+    );
 }

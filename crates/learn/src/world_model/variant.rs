@@ -51,10 +51,22 @@ pub enum Variant {
 
 impl Variant {
     /// The paper's ablation variants, in its table order.
-    pub const ALL: [Variant; 5] = [Variant::Proprio, Variant::VecPose, Variant::VecDyn, Variant::GeoPose, Variant::Haic];
+    pub const ALL: [Variant; 5] = [
+        Variant::Proprio,
+        Variant::VecPose,
+        Variant::VecDyn,
+        Variant::GeoPose,
+        Variant::Haic,
+    ];
     /// Every variant: the ablation, then the `rma` baseline.
-    pub const WITH_BASELINES: [Variant; 6] =
-        [Variant::Proprio, Variant::VecPose, Variant::VecDyn, Variant::GeoPose, Variant::Haic, Variant::Rma];
+    pub const WITH_BASELINES: [Variant; 6] = [
+        Variant::Proprio,
+        Variant::VecPose,
+        Variant::VecDyn,
+        Variant::GeoPose,
+        Variant::Haic,
+        Variant::Rma,
+    ];
 
     /// The config / CLI name.
     pub fn as_str(self) -> &'static str {
@@ -103,11 +115,24 @@ mod tests {
         for v in Variant::WITH_BASELINES {
             assert_eq!(Variant::parse(v.as_str()), Some(v));
         }
-        assert_eq!(Variant::parse("hdmi_star"), None, "a teacher baseline, not a world-model variant");
+        assert_eq!(
+            Variant::parse("hdmi_star"),
+            None,
+            "a teacher baseline, not a world-model variant"
+        );
         assert!(Variant::Rma.history() && Variant::ALL.iter().all(|v| !v.history()));
-        assert_eq!((Variant::Rma.state_entries(), Variant::Rma.points()), (0, false));
-        let t: Vec<(usize, bool)> = Variant::ALL.iter().map(|v| (v.state_entries(), v.points())).collect();
-        assert_eq!(t, vec![(0, false), (9, false), (21, false), (9, true), (21, true)]);
+        assert_eq!(
+            (Variant::Rma.state_entries(), Variant::Rma.points()),
+            (0, false)
+        );
+        let t: Vec<(usize, bool)> = Variant::ALL
+            .iter()
+            .map(|v| (v.state_entries(), v.points()))
+            .collect();
+        assert_eq!(
+            t,
+            vec![(0, false), (9, false), (21, false), (9, true), (21, true)]
+        );
         assert_eq!(Variant::default(), Variant::Haic);
     }
 }

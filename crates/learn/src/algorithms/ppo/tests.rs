@@ -126,7 +126,11 @@ impl Batch {
 
     /// The rows `keep` as a batch of their own (no weights).
     fn rows(&self, keep: &[usize], ai: usize, ci: usize, act: usize) -> Batch {
-        let pick = |v: &[f32], w: usize| keep.iter().flat_map(|&r| v[r * w..(r + 1) * w].to_vec()).collect::<Vec<f32>>();
+        let pick = |v: &[f32], w: usize| {
+            keep.iter()
+                .flat_map(|&r| v[r * w..(r + 1) * w].to_vec())
+                .collect::<Vec<f32>>()
+        };
         Batch {
             b: keep.len(),
             ao: pick(&self.ao, ai),
@@ -271,23 +275,53 @@ fn check_loss_gradient_with(ppo: &mut Ppo, weights: Option<Vec<f32>>) -> usize {
 /// agrees with central differences.
 #[test]
 fn rows_left_out_by_their_episode_step_are_out_of_every_loss_term() {
-    let cfg = PpoConfig { advantage_norm: AdvantageNorm::Batch, ..tiny_cfg() };
+    let cfg = PpoConfig {
+        advantage_norm: AdvantageNorm::Batch,
+        ..tiny_cfg()
+    };
     let mut ppo = Ppo::new(cfg, 3, 4, 2, 11, 1).unwrap();
     let (ai, ci, act) = (ppo.ac.actor_in(), ppo.ac.critic_in(), ppo.ac.act_dim());
     let mut full = synthetic(&mut ppo, 16, 5);
-    let w: Vec<f32> = (0..16).map(|i| if i % 3 == 0 { 0.0 } else { 1.0 }).collect();
+    let w: Vec<f32> = (0..16)
+        .map(|i| if i % 3 == 0 { 0.0 } else { 1.0 })
+        .collect();
     let keep: Vec<usize> = (0..16).filter(|&i| w[i] == 1.0).collect();
     full.weights = Some(w.clone());
     let sub = full.rows(&keep, ai, ci, act);
     let a = ppo.minibatch_loss(&full.mb(), true);
-    let ga: Vec<f32> = ppo.ac.groups().iter().flat_map(|g| g.grads.clone()).collect();
+    let ga: Vec<f32> = ppo
+        .ac
+        .groups()
+        .iter()
+        .flat_map(|g| g.grads.clone())
+        .collect();
     let b = ppo.minibatch_loss(&sub.mb(), true);
-    let gb: Vec<f32> = ppo.ac.groups().iter().flat_map(|g| g.grads.clone()).collect();
-    for (x, y, what) in [(a.surrogate, b.surrogate, "surrogate"), (a.value, b.value, "value"), (a.kl, b.kl, "kl"), (a.clip_fraction, b.clip_fraction, "clip"), (a.total, b.total, "total")] {
-        assert!((x - y).abs() <= 1e-9 * (1.0 + y.abs()), "{what}: weighted {x} vs kept rows {y}");
+    let gb: Vec<f32> = ppo
+        .ac
+        .groups()
+        .iter()
+        .flat_map(|g| g.grads.clone())
+        .collect();
+    for (x, y, what) in [
+        (a.surrogate, b.surrogate, "surrogate"),
+        (a.value, b.value, "value"),
+        (a.kl, b.kl, "kl"),
+        (a.clip_fraction, b.clip_fraction, "clip"),
+        (a.total, b.total, "total"),
+    ] {
+        assert!(
+            (x - y).abs() <= 1e-9 * (1.0 + y.abs()),
+            "{what}: weighted {x} vs kept rows {y}"
+        );
     }
-    let unweighted = { full.weights = None; ppo.minibatch_loss(&full.mb(), false) };
-    assert!((unweighted.total - a.total).abs() > 1e-4, "the left-out rows change the loss when counted");
+    let unweighted = {
+        full.weights = None;
+        ppo.minibatch_loss(&full.mb(), false)
+    };
+    assert!(
+        (unweighted.total - a.total).abs() > 1e-4,
+        "the left-out rows change the loss when counted"
+    );
     for (x, y) in ga.iter().zip(&gb) {
         assert!((x - y).abs() <= 1e-6 * (1.0 + y.abs()), "{x} vs {y}");
     }
@@ -295,8 +329,14 @@ fn rows_left_out_by_their_episode_step_are_out_of_every_loss_term() {
     // Nothing weighted: only the (state-independent) entropy term is left.
     full.weights = Some(vec![0.0; 16]);
     let z = ppo.minibatch_loss(&full.mb(), true);
-    assert_eq!((z.surrogate, z.value, z.kl, z.clip_fraction), (0.0, 0.0, 0.0, 0.0));
-    assert!((z.total + ppo.cfg.entropy_coef as f64 * z.entropy).abs() < 1e-12, "{z:?}");
+    assert_eq!(
+        (z.surrogate, z.value, z.kl, z.clip_fraction),
+        (0.0, 0.0, 0.0, 0.0)
+    );
+    assert!(
+        (z.total + ppo.cfg.entropy_coef as f64 * z.entropy).abs() < 1e-12,
+        "{z:?}"
+    );
 }
 
 /// Each row's episode step count follows the done flags across rollouts, and the weights
@@ -340,7 +380,14 @@ fn loss_gradient_matches_finite_differences_through_the_privileged_encoder() {
     assert_eq!(enc_len, 4 * 4 + 4 + 3 * 4 + 3);
     let checked = check_loss_gradient(&mut ppo);
     assert_eq!(checked, ppo.ac.flat_params().len());
-    assert!(ppo.ac.groups()[3].grads.iter().filter(|&&g| g != 0.0).count() > enc_len / 2);
+    assert!(
+        ppo.ac.groups()[3]
+            .grads
+            .iter()
+            .filter(|&&g| g != 0.0)
+            .count()
+            > enc_len / 2
+    );
 }
 
 /// Global gradient-norm clipping measures and scales the encoder's gradients with the
@@ -355,7 +402,10 @@ fn clipping_and_adam_cover_the_privileged_encoder() {
     let all = haic_nn::grad_norm(&ppo.ac.groups());
     let without = haic_nn::grad_norm(&ppo.ac.groups()[..3]);
     let enc = haic_nn::grad_norm(&ppo.ac.groups()[3..]);
-    assert!(enc > 1e-4 && all > without * (1.0 + 1e-6), "{all} {without} {enc}");
+    assert!(
+        enc > 1e-4 && all > without * (1.0 + 1e-6),
+        "{all} {without} {enc}"
+    );
     let before = ppo.ac.groups()[3].values.clone();
     ppo.cfg.max_grad_norm = 0.01 * all;
     let reported = ppo.step(0.01);
@@ -521,7 +571,10 @@ fn rollout_and_update_bits(encoder: bool, threads: usize) -> (Vec<u32>, Adam) {
         critic_hidden: vec![20],
         num_mini_batches: 2,
         ignore_steps_upto: None,
-        priv_encoder: encoder.then(|| EncoderConfig { hidden: vec![8], latent: 4 }),
+        priv_encoder: encoder.then(|| EncoderConfig {
+            hidden: vec![8],
+            latent: 4,
+        }),
         ..PpoConfig::default()
     };
     let (ai, ci, act) = (9, 11, 3);
@@ -534,8 +587,25 @@ fn rollout_and_update_bits(encoder: bool, threads: usize) -> (Vec<u32>, Adam) {
     rng.fill_normal(&mut ro.critic_obs);
     ro.sigma = ppo.ac.dist.std();
     {
-        let Rollout { actor_obs, critic_obs, actions, mu, log_probs, values, .. } = &mut ro;
-        ppo.act(actor_obs, critic_obs, t * n, &mut rng, actions, mu, log_probs, values);
+        let Rollout {
+            actor_obs,
+            critic_obs,
+            actions,
+            mu,
+            log_probs,
+            values,
+            ..
+        } = &mut ro;
+        ppo.act(
+            actor_obs,
+            critic_obs,
+            t * n,
+            &mut rng,
+            actions,
+            mu,
+            log_probs,
+            values,
+        );
     }
     rng.fill_normal(&mut ro.rewards);
     ro.compute_returns(&vec![0.1; n], 0.99, 0.95, AdvantageNorm::Batch);
@@ -556,7 +626,12 @@ fn actor_and_critic_side_by_side_give_the_bits_of_one_thread() {
         assert_eq!(adam_one, adam_two, "encoder {encoder}: Adam's moments");
         assert_eq!(one.len(), two.len());
         let differ = one.iter().zip(&two).filter(|(a, b)| a != b).count();
-        assert_eq!(differ, 0, "encoder {encoder}: {differ} of {} values differ", one.len());
+        assert_eq!(
+            differ,
+            0,
+            "encoder {encoder}: {differ} of {} values differ",
+            one.len()
+        );
     }
 }
 
@@ -597,7 +672,10 @@ fn loading_refuses_an_encoder_mismatch() {
     let mut ck = Checkpoint::new();
     enc.save(&mut ck).unwrap();
     let e = Ppo::load(tiny_cfg(), &ck, 1).unwrap_err().to_string();
-    assert!(e.contains("privileged encoder") && e.contains("latent: 3") && e.contains("None"), "{e}");
+    assert!(
+        e.contains("privileged encoder") && e.contains("latent: 3") && e.contains("None"),
+        "{e}"
+    );
     let other = PpoConfig {
         priv_encoder: Some(EncoderConfig {
             hidden: vec![4],
@@ -612,7 +690,9 @@ fn loading_refuses_an_encoder_mismatch() {
     assert!(Ppo::load(enc.cfg.clone(), &ck, 1).is_err());
     assert!(Ppo::load(tiny_cfg(), &ck, 1).is_ok());
     // An encoder needs privileged features.
-    let e = Ppo::new(enc.cfg.clone(), 7, 7, 2, 1, 1).unwrap_err().to_string();
+    let e = Ppo::new(enc.cfg.clone(), 7, 7, 2, 1, 1)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("priv_encoder"), "{e}");
 }
 
@@ -628,7 +708,13 @@ fn an_old_config_has_no_encoder() {
         ..PpoConfig::default()
     };
     let back: PpoConfig = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
-    assert_eq!(back.priv_encoder.unwrap(), EncoderConfig { hidden: vec![256], latent: 256 });
+    assert_eq!(
+        back.priv_encoder.unwrap(),
+        EncoderConfig {
+            hidden: vec![256],
+            latent: 256
+        }
+    );
 }
 
 #[test]
