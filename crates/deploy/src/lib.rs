@@ -23,7 +23,8 @@
 //!   targets, allocation-free per tick.
 //! * [`student`] — a student's world model on the robot (object adapter → projection → privilege
 //!   adapter → the latent its actor reads).
-//! * [`onnx`] — the same policy as a standard ONNX model plus `policy.json`.
+//! * [`onnx`] — the same policy as a standard ONNX model plus `policy.json`;
+//!   [`onnx_metadata`] — its contract as the model's `metadata_props` (mjlab-style flat keys).
 //!
 //! Motor slots `0..29` of every message are the joints in the canonical order
 //! [`haic_core::robot::JOINT_NAMES`]. The tick path ([`Fsm::tick`], [`Controller::step`] over the
@@ -41,6 +42,7 @@ pub mod fsm;
 pub mod hg;
 pub mod limits;
 pub mod onnx;
+pub mod onnx_metadata;
 pub mod remote;
 pub mod runner;
 pub mod runtime;

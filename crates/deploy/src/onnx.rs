@@ -29,7 +29,9 @@
 //! regresses).
 //!
 //! The model's `metadata_props` carry the contract JSON under `haic_contract` (without the
-//! reference table); [`export_onnx`] also writes it as `policy.json` beside the model.
+//! reference table) and its gains, joint order, action scale, observation layout and rates as
+//! flat mjlab-style keys ([`crate::onnx_metadata`]); [`export_onnx`] also writes it as
+//! `policy.json` beside the model.
 //!
 //! Field numbers are those of `onnx/onnx.proto` (ModelProto: ir_version 1, producer_name 2,
 //! producer_version 3, doc_string 6, graph 7, opset_import 8, metadata_props 14; GraphProto:
@@ -198,11 +200,11 @@ pub fn policy_onnx_bytes(a: &PolicyArtifact) -> Vec<u8> {
         .as_ref()
         .zip(a.contract.normalizer.as_ref())
         .map(|(n, spec)| (n, spec.eps, spec.clip));
-    let contract = serde_json::to_string(&a.contract).expect("the contract serializes");
+    let metadata = crate::onnx_metadata::metadata_props(&a.contract);
     if let Some(st) = &a.student {
-        return student_onnx_bytes(&a.actor, st, norm, &contract);
+        return student_onnx_bytes(&a.actor, st, norm, &metadata);
     }
-    mlp_onnx_bytes(&a.actor, norm, "HAIC deployable policy: normalized `policy` observation -> mean action (23 joints, haic_core::robot::ACTION_JOINTS order)", &contract)
+    mlp_onnx_bytes(&a.actor, norm, "HAIC deployable policy: normalized `policy` observation -> mean action (23 joints, haic_core::robot::ACTION_JOINTS order)", &metadata)
 }
 
 /// An input normalizer for the graph: running statistics, the eps added to the std, the clip.
@@ -497,7 +499,13 @@ impl Graph {
     }
 
     /// The model: this graph with input `obs [1, in_dim]` and the `outputs` `(name, width)`.
-    fn model(self, doc: &str, in_dim: usize, outputs: &[(&str, usize)], contract: &str) -> Vec<u8> {
+    fn model(
+        self,
+        doc: &str,
+        in_dim: usize,
+        outputs: &[(&str, usize)],
+        metadata: &[(String, String)],
+    ) -> Vec<u8> {
         let mut g = Msg::default();
         for n in self.nodes {
             g.msg(1, n);
@@ -524,28 +532,30 @@ impl Graph {
         opset.str(1, "");
         opset.int(2, OPSET);
         m.msg(8, opset);
-        let mut meta = Msg::default();
-        meta.str(1, "haic_contract");
-        meta.str(2, contract);
-        m.msg(14, meta);
+        for (key, value) in metadata {
+            let mut meta = Msg::default();
+            meta.str(1, key);
+            meta.str(2, value);
+            m.msg(14, meta);
+        }
         m.0
     }
 }
 
 /// The ONNX model bytes of any actor MLP with an optional input normalizer `(stats, eps, clip)`
-/// ((x − mean)/(std + eps), clipped): `obs [1, in] → actions [1, out]`. `contract` is stored in
-/// the model's metadata under `haic_contract`.
+/// ((x − mean)/(std + eps), clipped): `obs [1, in] → actions [1, out]`. `metadata` is stored as
+/// the model's metadata (`metadata_props`, in order; [`crate::onnx_metadata`] builds a policy's).
 pub fn mlp_onnx_bytes(
     actor: &haic_nn::Mlp,
     norm: Option<OnnxNorm<'_>>,
     doc: &str,
-    contract: &str,
+    metadata: &[(String, String)],
 ) -> Vec<u8> {
     let dim = actor.in_dim();
     let mut g = Graph::default();
     let x = g.normalizer(INPUT_NAME, dim, norm);
     g.mlp(actor, "actor", "", &x, OUTPUT_NAME);
-    g.model(doc, dim, &[(OUTPUT_NAME, actor.out_dim())], contract)
+    g.model(doc, dim, &[(OUTPUT_NAME, actor.out_dim())], metadata)
 }
 
 /// The ONNX model bytes of an actor behind a privileged encoder (see the module docs):
@@ -563,7 +573,7 @@ pub fn encoded_mlp_onnx_bytes(
     split: usize,
     norm: Option<OnnxNorm<'_>>,
     doc: &str,
-    contract: &str,
+    metadata: &[(String, String)],
 ) -> Vec<u8> {
     let (q, l) = (encoder.in_dim(), encoder.out_dim());
     let dim = split + q;
@@ -602,7 +612,7 @@ pub fn encoded_mlp_onnx_bytes(
         doc,
         dim,
         &[(OUTPUT_NAME, actor.out_dim()), (PRIV_FEATURE_NAME, l)],
-        contract,
+        metadata,
     )
 }
 
@@ -628,7 +638,7 @@ pub fn student_onnx_bytes(
     actor: &haic_nn::Mlp,
     st: &crate::student::StudentNet,
     norm: Option<OnnxNorm<'_>>,
-    contract: &str,
+    metadata: &[(String, String)],
 ) -> Vec<u8> {
     let spec = &st.spec;
     let p = st.object.in_dim();
@@ -708,7 +718,7 @@ pub fn student_onnx_bytes(
             (OUTPUT_NAME, actor.out_dim()),
             (OBJECT_STATE_NAME, st.object.out_dim()),
         ],
-        contract,
+        metadata,
     )
 }
 

@@ -157,7 +157,7 @@ fn encoded_teacher_onnx_matches_haic_nn() {
         norm.update(&batch);
         for with_norm in [true, false] {
             let n = with_norm.then_some((&norm, norm.eps(), clip));
-            let bytes = encoded_mlp_onnx_bytes(&actor, &encoder, p, n, "test", "{}");
+            let bytes = encoded_mlp_onnx_bytes(&actor, &encoder, p, n, "test", &[]);
             let model = tract_onnx::onnx()
                 .model_for_read(&mut &bytes[..])
                 .expect("tract reads the model")
@@ -211,4 +211,78 @@ fn encoded_teacher_onnx_matches_haic_nn() {
             }
         }
     }
+}
+
+/// The contract travels in the model itself (issue 28): tract's metadata API reads back the whole
+/// contract under `haic_contract` and the flat mjlab-style keys (gains, default pose, joint order,
+/// action scale, observation layout, rate), each equal to the artifact's values bit for bit, so a
+/// deploy stack of another project can run the ONNX file without `policy.json` or our code.
+#[test]
+fn onnx_metadata_carries_the_contract() {
+    let a = fixture::artifact(&[16]);
+    let bytes = policy_onnx_bytes(&a);
+    let model = tract_onnx::onnx()
+        .model_for_read(&mut &bytes[..])
+        .expect("tract reads the model");
+    let prop = |key: &str| -> String {
+        model
+            .properties
+            .get(&format!("onnx.metadata_props.{key}"))
+            .unwrap_or_else(|| panic!("metadata `{key}` missing"))
+            .to_plain_array_view::<String>()
+            .expect("a string tensor")
+            .iter()
+            .next()
+            .expect("a scalar")
+            .clone()
+    };
+    let floats = |key: &str| -> Vec<f64> {
+        prop(key)
+            .split(',')
+            .map(|v| v.parse::<f64>().expect("a number"))
+            .collect()
+    };
+    let c = &a.contract;
+    let whole: haic_deploy::PolicyContract =
+        serde_json::from_str(&prop(haic_deploy::onnx_metadata::CONTRACT_KEY)).unwrap();
+    assert_eq!(&whole, c);
+    let names: Vec<String> = prop("joint_names").split(',').map(String::from).collect();
+    assert_eq!(names, haic_core::robot::JOINT_NAMES);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&floats("joint_stiffness")), bits(&c.kp));
+    assert_eq!(bits(&floats("joint_damping")), bits(&c.kd));
+    assert_eq!(
+        bits(&floats("default_joint_pos")),
+        bits(&c.default_joint_pos)
+    );
+    assert_eq!(bits(&floats("action_scale")), bits(&c.action_scale));
+    assert_eq!(c.action_scale.len(), 23);
+    let action_names: Vec<String> = prop("action_joint_names")
+        .split(',')
+        .map(String::from)
+        .collect();
+    let want: Vec<String> = haic_core::robot::ACTION_JOINTS
+        .iter()
+        .map(|&j| haic_core::robot::JOINT_NAMES[j].to_string())
+        .collect();
+    assert_eq!(action_names, want);
+    assert_eq!(prop("control_hz").parse::<f64>().unwrap(), 50.0);
+    assert_eq!(prop("action_mapping"), "default_offset");
+    let obs: Vec<String> = prop("observation_names")
+        .split(',')
+        .map(String::from)
+        .collect();
+    let dims: Vec<usize> = prop("observation_dims")
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(obs[0], "base_ang_vel");
+    assert_eq!(obs.len(), c.observation.terms.len());
+    assert_eq!(dims.iter().sum::<usize>(), a.policy_dim());
+    assert_eq!(
+        prop("observation_dim").parse::<usize>().unwrap(),
+        a.policy_dim()
+    );
+    assert_eq!(prop("normalizer_in_graph"), "true");
+    assert_eq!(prop("task"), c.task);
 }

@@ -504,16 +504,20 @@ fn export_teacher(args: &ExportArgs, ckpt: &Path) -> Result<()> {
         "contract": contract,
     });
     let norm_spec = norm.as_ref().map(|n| (n, n.eps(), n.clip()));
-    let contract_text = side["contract"].to_string();
+    // The teacher has no deployable contract: its checkpoint's contract JSON is the metadata.
+    let metadata = [(
+        haic_deploy::onnx_metadata::CONTRACT_KEY.to_owned(),
+        side["contract"].to_string(),
+    )];
     let bytes = match &encoder {
-        None => haic_deploy::onnx::mlp_onnx_bytes(&actor, norm_spec, "HAIC privileged teacher actor: normalized `policy ++ privileged` observation -> mean action (23 joints)", &contract_text),
+        None => haic_deploy::onnx::mlp_onnx_bytes(&actor, norm_spec, "HAIC privileged teacher actor: normalized `policy ++ privileged` observation -> mean action (23 joints)", &metadata),
         Some(e) => haic_deploy::onnx::encoded_mlp_onnx_bytes(
             &actor,
             e,
             pd,
             norm_spec,
             "HAIC privileged teacher actor: normalized `policy ++ privileged` observation; `privileged` -> privileged encoder -> priv_feature; `policy ++ priv_feature` -> mean action (23 joints)",
-            &contract_text,
+            &metadata,
         ),
     };
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {

@@ -37,7 +37,7 @@ const RECORDED: &[(&str, [u64; 6])] = &[(
         0x369280ae663363ea,
         0xe71f47d48ff46e78,
         0xa6b8ea138381731b,
-        0x880aa5477cc1db7b,
+        0x65fa1aabbdfe54c7, // re-recorded: the contract as mjlab-style metadata_props (issue 28)
         0xdb60e6c1476b0932,
     ],
 )];
