@@ -5,7 +5,14 @@
 //! `21·O` numbers alike — positions in m, velocities in m/s, accelerations in m/s² — with no
 //! per-term weights or target normalization (the code has neither; the paper writes `‖ŝ − s‖²`).
 //! The paper and the code both set λ_obj = λ_priv = 1 ([`super::WorldModelConfig`]).
+//!
+//! **What the object term covers** depends on the variant ([`super::Variant::object_loss_entries`]):
+//! the ablation's Vec-Pose and Geo-Pose predict position and rotation only (paper §Ablation: "only
+//! predict the object's position and rotation"), so their object MSE is the element mean over the
+//! first 9 numbers of each object's 21 ([`block_mse`]) and the other 12 get no gradient; HAIC and
+//! Vec-Dyn (and Proprio / RMA, whose adapter's estimate is only reported) fit all 21.
 
+use haic_core::contract::OBJECT_STATE_DIM;
 use serde::Serialize;
 
 /// The loss terms of one batch.
@@ -59,16 +66,93 @@ pub fn mse_backward(pred: &[f32], target: &[f32], weight: f32, grad: &mut [f32])
     }
 }
 
-/// The weighted sum of both terms.
+/// [`mse`] over the first `entries` numbers of every `block`-wide block of the vectors (each
+/// object's `[21]` state: `block` = 21, `entries` = 9 keeps position and 6D rotation): the
+/// element mean over the kept numbers, accumulated in f64. `entries == block` is exactly [`mse`].
+///
+/// # Panics
+/// If the lengths differ, `block` is 0 or does not divide them, or `entries > block`.
+pub fn block_mse(pred: &[f32], target: &[f32], block: usize, entries: usize) -> f64 {
+    if entries == block {
+        return mse(pred, target);
+    }
+    check_blocks(pred.len(), target.len(), block, entries);
+    let kept = pred.len() / block * entries;
+    if kept == 0 {
+        return 0.0;
+    }
+    let s: f64 = pred
+        .chunks_exact(block)
+        .zip(target.chunks_exact(block))
+        .flat_map(|(p, t)| p[..entries].iter().zip(&t[..entries]))
+        .map(|(&p, &t)| (p as f64 - t as f64).powi(2))
+        .sum();
+    s / kept as f64
+}
+
+/// Overwrites `grad` with `∂(weight·block_mse(pred, target, block, entries))/∂pred`: `weight·2(pred
+/// − target)/N_kept` on the kept numbers, 0 on the others. `entries == block` is exactly
+/// [`mse_backward`].
+///
+/// # Panics
+/// As [`block_mse`], or if `grad`'s length differs.
+pub fn block_mse_backward(
+    pred: &[f32],
+    target: &[f32],
+    block: usize,
+    entries: usize,
+    weight: f32,
+    grad: &mut [f32],
+) {
+    if entries == block {
+        return mse_backward(pred, target, weight, grad);
+    }
+    check_blocks(pred.len(), target.len(), block, entries);
+    assert_eq!(
+        grad.len(),
+        pred.len(),
+        "block_mse_backward: gradient length"
+    );
+    let kept = pred.len() / block * entries;
+    grad.fill(0.0);
+    if kept == 0 {
+        return;
+    }
+    let k = 2.0 * weight / kept as f32;
+    for ((g, p), t) in grad
+        .chunks_exact_mut(block)
+        .zip(pred.chunks_exact(block))
+        .zip(target.chunks_exact(block))
+    {
+        for ((g, &p), &t) in g[..entries]
+            .iter_mut()
+            .zip(&p[..entries])
+            .zip(&t[..entries])
+        {
+            *g = k * (p - t);
+        }
+    }
+}
+
+fn check_blocks(pred: usize, target: usize, block: usize, entries: usize) {
+    assert!(
+        pred == target && block > 0 && pred.is_multiple_of(block) && entries <= block,
+        "block_mse: lengths {pred} / {target}, block {block}, entries {entries}"
+    );
+}
+
+/// The weighted sum of both terms; the object term over the first `object_entries` of each
+/// object's [`OBJECT_STATE_DIM`] numbers ([`block_mse`]).
 pub fn world_model_loss(
     lambda_obj: f32,
     lambda_priv: f32,
+    object_entries: usize,
     state_pred: &[f32],
     state_target: &[f32],
     latent_pred: &[f32],
     latent_target: &[f32],
 ) -> WorldModelLoss {
-    let object = mse(state_pred, state_target);
+    let object = block_mse(state_pred, state_target, OBJECT_STATE_DIM, object_entries);
     let privilege = mse(latent_pred, latent_target);
     WorldModelLoss {
         object,
@@ -83,11 +167,19 @@ mod tests {
 
     #[test]
     fn mse_is_the_element_mean_and_lambdas_weight_the_terms() {
-        // (1² + 2² + 0 + 3²)/4 = 3.5; latent (0.5²)/1.
-        let l = world_model_loss(2.0, 0.5, &[1.0, 2.0, 0.0, 3.0], &[0.0; 4], &[1.5], &[1.0]);
-        assert_eq!(l.object, 3.5);
+        // Every entry kept: the element mean; latent (0.5²)/1.
+        let l = world_model_loss(2.0, 0.5, 21, &[1.0; 21], &[0.0; 21], &[1.5], &[1.0]);
+        assert_eq!(l.object, 1.0);
+        assert_eq!(l.total, 2.0 + 0.5 * 0.25);
+        // Pose only (9 of 21 kept): the 12 dropped entries' errors of 100 count for nothing.
+        let mut pred = [3.0f32; 21];
+        pred[9..].fill(100.0);
+        let l = world_model_loss(2.0, 0.5, 9, &pred, &[0.0; 21], &[1.5], &[1.0]);
+        assert_eq!(l.object, 9.0);
         assert_eq!(l.privilege, 0.25);
-        assert_eq!(l.total, 2.0 * 3.5 + 0.5 * 0.25);
+        assert_eq!(l.total, 2.0 * 9.0 + 0.5 * 0.25);
+        // (1² + 2² + 0 + 3²)/4 = 3.5.
+        assert_eq!(mse(&[1.0, 2.0, 0.0, 3.0], &[0.0; 4]), 3.5);
         assert_eq!(mse(&[], &[]), 0.0);
     }
 
@@ -111,5 +203,47 @@ mod tests {
             );
         }
         assert_eq!(g[4], 0.0, "no error, no gradient");
+    }
+
+    #[test]
+    fn block_mse_keeps_the_leading_entries_of_each_block() {
+        // Two blocks of 3, the first 2 kept: errors (1, 2 | 4, 0) → (1 + 4 + 16 + 0)/4 = 5.25;
+        // the third entry of each block (9 and −7) counts for nothing.
+        let pred = [1.0f32, 2.0, 9.0, 4.0, 0.5, -7.0];
+        let target = [0.0f32, 0.0, 0.0, 0.0, 0.5, 0.0];
+        assert_eq!(block_mse(&pred, &target, 3, 2), 5.25);
+        assert_eq!(block_mse(&pred, &target, 3, 3), mse(&pred, &target));
+        assert_eq!(block_mse(&pred, &target, 3, 0), 0.0);
+        let mut g = [1.0f32; 6];
+        block_mse_backward(&pred, &target, 3, 2, 1.0, &mut g);
+        // 2(p − t)/4 on the kept entries.
+        assert_eq!(g, [0.5, 1.0, 0.0, 2.0, 0.0, 0.0]);
+        let (mut full, mut same) = ([0.0f32; 6], [0.0f32; 6]);
+        block_mse_backward(&pred, &target, 3, 3, 0.7, &mut full);
+        mse_backward(&pred, &target, 0.7, &mut same);
+        assert_eq!(full, same, "all entries kept: the plain MSE, bit for bit");
+    }
+
+    #[test]
+    fn block_mse_gradient_matches_finite_differences() {
+        let pred = [0.3f32, -1.2, 2.5, 0.0, 0.7, 1.1, -0.4, 0.9];
+        let target = [0.1f32, 0.4, 2.0, -0.3, 0.2, 0.0, 0.5, -1.0];
+        let w = 1.3f32;
+        let mut g = [0.0f32; 8];
+        block_mse_backward(&pred, &target, 4, 3, w, &mut g);
+        for k in 0..8 {
+            let h = 1e-3f32;
+            let (mut p, mut m) = (pred, pred);
+            p[k] += h;
+            m[k] -= h;
+            let fd = w as f64 * (block_mse(&p, &target, 4, 3) - block_mse(&m, &target, 4, 3))
+                / (2.0 * h as f64);
+            assert!(
+                (fd - g[k] as f64).abs() < 1e-4,
+                "entry {k}: fd {fd} vs {}",
+                g[k]
+            );
+        }
+        assert_eq!((g[3], g[7]), (0.0, 0.0), "dropped entries get no gradient");
     }
 }

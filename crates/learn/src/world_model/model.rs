@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::config::WorldModelConfig;
 use super::ema::{ema_update, hard_copy};
 use super::history::HistorySpec;
-use super::loss::{mse_backward, world_model_loss, WorldModelLoss};
+use super::loss::{block_mse_backward, mse_backward, world_model_loss, WorldModelLoss};
 use super::object_adapter::{object_errors, ObjectAdapter, ObjectErrors};
 use super::privilege_adapter::PrivilegeAdapter;
 use super::projection::{project, project_backward, PROJECTED_DIM};
@@ -356,6 +356,7 @@ impl WorldModel {
         world_model_loss(
             self.cfg.lambda_obj,
             self.cfg.lambda_priv,
+            self.cfg.variant.object_loss_entries(),
             &c.s_hat,
             b.object_state,
             &c.z_hat,
@@ -404,7 +405,14 @@ impl WorldModel {
         let dl = sized(&mut c.d_latent, c.z_hat.len());
         mse_backward(&c.z_hat, b.target_latent, self.cfg.lambda_priv, dl);
         let ds = sized(&mut c.d_state, c.s_hat.len());
-        mse_backward(&c.s_hat, b.object_state, self.cfg.lambda_obj, ds);
+        block_mse_backward(
+            &c.s_hat,
+            b.object_state,
+            OBJECT_STATE_DIM,
+            self.cfg.variant.object_loss_entries(),
+            self.cfg.lambda_obj,
+            ds,
+        );
         match input {
             PrivilegeInput::TeacherForced => {
                 self.privilege.backward(&mut c.tape_priv, &c.d_latent, None)

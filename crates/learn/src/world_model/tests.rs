@@ -576,3 +576,53 @@ fn rma_learns_its_latent_from_the_history_without_touching_the_object_adapter() 
         wm.privilege.mlp.params.values
     );
 }
+
+/// Vec-Pose and Geo-Pose predict position and rotation only (paper §Ablation): their loss and
+/// both adapters' gradients do not change when the velocity and acceleration targets do, and
+/// their object loss is the MSE over the 9 pose entries of each object; HAIC's loss moves with
+/// every entry.
+#[test]
+fn pose_variants_fit_position_and_rotation_only() {
+    let data = Synthetic::new(13, 4, 5, 2, 6);
+    let mut moved = Synthetic::new(13, 4, 5, 2, 6);
+    for (i, s) in moved.state.iter_mut().enumerate() {
+        if i % OBJECT_STATE_DIM >= 9 {
+            *s += 3.0;
+        }
+    }
+    for v in [Variant::VecPose, Variant::GeoPose, Variant::Haic] {
+        let cfg = WorldModelConfig {
+            variant: v,
+            ..small_cfg()
+        };
+        let mut wm = WorldModel::new(cfg, 5, 2, data.points.clone(), 9, 1).unwrap();
+        let mut run = |d: &Synthetic| {
+            let st = wm
+                .compute_gradients(&d.batch(), PrivilegeInput::Predicted)
+                .unwrap();
+            (
+                st.loss,
+                wm.object.mlp.params.grads.clone(),
+                wm.privilege.mlp.params.grads.clone(),
+            )
+        };
+        let (a, b) = (run(&data), run(&moved));
+        if v == Variant::Haic {
+            assert!(b.0.object > a.0.object + 1.0, "{v:?}: {a:?} vs {b:?}");
+            continue;
+        }
+        assert_eq!(a.0, b.0, "{v:?}: the loss reads the velocity targets");
+        assert_eq!(a.1, b.1, "{v:?}: object-adapter gradient");
+        assert_eq!(a.2, b.2, "{v:?}: privilege-adapter gradient");
+        let mut s_hat = vec![0.0f32; data.state.len()];
+        let mut z = vec![0.0f32; data.latent.len()];
+        wm.infer(&data.policy, &[], 4, Weights::Online, &mut s_hat, &mut z)
+            .unwrap();
+        let want = super::loss::block_mse(&s_hat, &data.state, OBJECT_STATE_DIM, 9);
+        assert!(
+            (a.0.object - want).abs() < 1e-9,
+            "{v:?}: {} vs {want}",
+            a.0.object
+        );
+    }
+}

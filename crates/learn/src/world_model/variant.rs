@@ -95,6 +95,18 @@ impl Variant {
         }
     }
 
+    /// Leading entries of each object's 21-number state the object adapter is trained on
+    /// ([`super::loss::block_mse`]): 9 (position and 6D rotation) for Vec-Pose and Geo-Pose, which
+    /// "only predict the object's position and rotation" (paper §Ablation); 21 for the others
+    /// (HAIC and Vec-Dyn read all of it; Proprio and RMA read none and their estimate is only
+    /// reported).
+    pub fn object_loss_entries(self) -> usize {
+        match self {
+            Variant::VecPose | Variant::GeoPose => ROT6.end,
+            _ => haic_env::obs::OBJECT_STATE_DIM,
+        }
+    }
+
     /// Whether the privilege adapter reads the projected points.
     pub fn points(self) -> bool {
         matches!(self, Variant::GeoPose | Variant::Haic)
