@@ -2,8 +2,8 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use haic_learn::train::{train, TrainConfig};
 use haic_learn::IterLog;
+use haic_learn::{train, TrainConfig};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;

@@ -261,7 +261,7 @@ pub struct TrainBenchReport {
 pub fn bench_train(c: &TrainBenchConfig) -> Result<TrainBenchReport, crate::LearnError> {
     let dir = std::env::temp_dir().join(format!("haic_bench_train_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let mut cfg = crate::train::TrainConfig::new(c.task.clone(), &dir);
+    let mut cfg = crate::runners::config::TrainConfig::new(c.task.clone(), &dir);
     cfg.data_root = c.data_root.clone();
     cfg.num_envs = c.num_envs;
     cfg.threads = c.threads;
@@ -269,7 +269,7 @@ pub fn bench_train(c: &TrainBenchConfig) -> Result<TrainBenchReport, crate::Lear
     cfg.ppo.priv_encoder = c.priv_encoder.then(Default::default);
     cfg.residual_actions = true;
     cfg.start_sampling = Some(haic_env::StartSamplingConfig::default());
-    let mut tr = crate::train::Trainer::new(&cfg)?;
+    let mut tr = crate::runners::teacher::Trainer::new(&cfg)?;
     tr.iteration()?; // warm-up
     let (mut sim, mut inf, mut learn, mut wall) = (0.0, 0.0, 0.0, 0.0);
     for _ in 0..c.iterations.max(1) {

@@ -9,10 +9,12 @@
 //!   adaptive-KL schedule); hand-derived gradients back-propagated through `haic-nn` MLPs.
 //! * [`storage`] — the rollout buffer, GAE and the mini-batch view.
 //! * [`rows`] — row-major `[rows, features]` helpers ([`rows::concat_rows`]).
-//! * [`mod@train`] — the teacher training loop over a `haic_env::VecEnv` ([`train()`]): rollouts,
-//!   updates, `log.csv`, checkpoints, `curves.png`, resume.
-//! * [`runners`] — a run's folder besides checkpoints: `log.csv` ([`runners::csv_log`]) and the
-//!   best evaluation ([`runners::best`]).
+//! * [`runners`] — the runners and their run folder: the teacher training loop over a
+//!   `haic_env::VecEnv` ([`train()`], [`runners::teacher`]): rollouts, updates, `log.csv`
+//!   ([`runners::csv_log`]), checkpoints, `curves.png`, resume, the best evaluation
+//!   ([`runners::best`]); stage 1 (Eq. 4, [`runners::stage1`]: world model and student trained
+//!   next to the teacher) and stage 2 (Eq. 5, [`runners::stage2`]: the student under PPO through
+//!   the EMA world model).
 //! * [`task_rules`] — episode success and the skateboard rule, for training and evaluation.
 //! * [`threads`] — thread sizing ([`threads::resolve_threads`]).
 //! * [`checkpoint`] — checkpoint files and the versioned [`PolicyContract`].
@@ -25,8 +27,6 @@
 //! * [`eval_json`] — the versioned JSON of an [`EvalReport`] ([`EVAL_SCHEMA`], [`read_eval_json`]).
 //! * [`mod@bench`] — PPO update throughput and actor latency ([`bench_learn`]).
 //! * [`distill`] — the student's distillation from the teacher (MSE on action means, or KL).
-//! * [`stage1`] — stage 1 (Eq. 4): world model and student trained next to the teacher.
-//! * [`stage2`] — stage 2 (Eq. 5): the student under PPO through the EMA world model.
 //! * [`world_model`] — the dynamics-aware world model (Eq. 1–3): object adapter, geometric
 //!   projection, privilege adapter, loss, EMA copies ([`WorldModel`]).
 //!
@@ -49,14 +49,11 @@ pub mod resume_state;
 pub mod rows;
 pub mod run_settings;
 pub mod runners;
-pub mod stage1;
-pub mod stage2;
 pub mod storage;
 pub mod student_policy;
 pub mod task_rules;
 pub mod teacher_policy;
 pub mod threads;
-pub mod train;
 pub mod world_model;
 
 pub use algorithms::{LrSchedule, Ppo, PpoConfig, UpdateStats};
@@ -70,13 +67,14 @@ pub use eval::{
 pub use eval_json::read_eval_json;
 pub use modules::{ActorCritic, EncoderConfig, StudentActor, TeacherActor};
 pub use policy::{load_policy, EvalActor, EvalPolicy};
+pub use runners::config::TrainConfig;
+pub use runners::stage1::{Stage1, Stage1Config, Stage1Log};
+pub use runners::stage2::{Stage2, Stage2Config};
+pub use runners::teacher::{train, StopReason, TrainSummary, Trainer};
 pub use runners::{BestEval, IterLog};
-pub use stage1::{Stage1, Stage1Config, Stage1Log};
-pub use stage2::{Stage2, Stage2Config};
 pub use storage::{AdvantageNorm, Rollout};
 pub use student_policy::StudentPolicy;
 pub use teacher_policy::TeacherPolicy;
-pub use train::{train, StopReason, TrainConfig, TrainSummary, Trainer};
 pub use world_model::{
     canonical_points, PrivilegeInput, RotationForm, Weights, WorldModel, WorldModelBatch,
     WorldModelConfig, WorldModelStats,

@@ -123,7 +123,7 @@ fn positive(key: &str, v: &str, allow_zero: bool) -> Result<u64, LearnError> {
 
 impl RunSettings {
     /// A fresh run's settings, from its configuration.
-    pub fn of(cfg: &crate::train::TrainConfig) -> Self {
+    pub fn of(cfg: &crate::runners::config::TrainConfig) -> Self {
         RunSettings {
             num_envs: cfg.num_envs,
             checkpoint_every: cfg.checkpoint_every,
@@ -299,7 +299,7 @@ impl RunValues {
     }
 
     /// The values a command line asks for (`stage` as given to `haic train --stage`).
-    pub fn of_config(cfg: &crate::train::TrainConfig, stage: &str) -> Self {
+    pub fn of_config(cfg: &crate::runners::config::TrainConfig, stage: &str) -> Self {
         let mut v = vec![
             ("task", cfg.task.clone()),
             ("stage", stage.to_string()),
@@ -411,7 +411,7 @@ mod tests {
     fn a_run_and_a_command_line_agree_on_the_form_of_their_values() {
         let spec =
             haic_env::TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
-        let mut cfg = crate::train::TrainConfig::new("default", "/tmp/x");
+        let mut cfg = crate::runners::config::TrainConfig::new("default", "/tmp/x");
         cfg.num_envs = 8;
         cfg.grip_ff_n = 10.0;
         cfg.residual_actions = true;

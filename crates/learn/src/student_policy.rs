@@ -6,7 +6,7 @@
 //! p̃ ++ ẑ ─► student actor ─► action mean [n, 23] (no residual: the whole action)
 //! ```
 //!
-//! The same chain as a stage-2 rollout ([`crate::stage2::Stage2::rollout`]) without sampling.
+//! The same chain as a stage-2 rollout ([`crate::runners::stage2::Stage2::rollout`]) without sampling.
 //! From a checkpoint of either stage:
 //!
 //! | stage | actor | policy normalizer | world model |
@@ -78,7 +78,7 @@ impl StudentPolicy {
             let wm = WorldModel::load(s1.world_model.clone(), ck, "wm", threads)?;
             let student = crate::modules::StudentActor::from_checkpoint(ck, "student")?;
             let teacher = ActorCritic::from_checkpoint(ck, "ac")?;
-            let norm = crate::stage2::slice_norm(&teacher.actor_norm, wm.policy_dim());
+            let norm = crate::runners::stage2::slice_norm(&teacher.actor_norm, wm.policy_dim());
             (student.mlp, norm, teacher.normalize, wm, 1)
         } else {
             return Err(LearnError::Config(format!(

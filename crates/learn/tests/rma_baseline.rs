@@ -4,11 +4,11 @@
 
 use std::path::{Path, PathBuf};
 
-use haic_learn::train::{train, TrainConfig};
 use haic_learn::world_model::{history::FRAME_DIM, Variant, WorldModelConfig};
 use haic_learn::{
     evaluate, EvalActor, EvalOptions, LoadedCheckpoint, Stage1Config, Stage2Config, StudentPolicy,
 };
+use haic_learn::{train, TrainConfig};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("haic_rma_{name}_{}", std::process::id()));

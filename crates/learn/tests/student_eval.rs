@@ -5,10 +5,10 @@
 
 use std::path::{Path, PathBuf};
 
-use haic_learn::train::{train, TrainConfig};
 use haic_learn::{
     evaluate, EvalActor, EvalOptions, LoadedCheckpoint, Stage1Config, Stage2Config, StudentPolicy,
 };
+use haic_learn::{train, TrainConfig};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("haic_student_eval_{name}_{}", std::process::id()));

@@ -3,7 +3,7 @@
 //! (Table "Hyperparameters related to PPO and Network Architecture").
 //!
 //! Everything here is independent of the environment: a [`Rollout`] is filled by the caller
-//! (see [`mod@crate::train`]) with *normalized* observations, actions, log-probabilities, values,
+//! (see [`crate::runners::teacher`]) with *normalized* observations, actions, log-probabilities, values,
 //! rewards and dones; [`Rollout::compute_returns`] runs GAE; [`Ppo::update`] runs the epochs of
 //! clipped-surrogate updates. Gradients are derived by hand and back-propagated through
 //! `haic-nn`'s MLPs (no autodiff).

@@ -67,15 +67,15 @@ pub struct CheckpointMeta {
     /// Crate version that wrote it.
     pub writer: String,
     /// Stage 1 (world model and student distilled next to the teacher): its configuration;
-    /// the checkpoint then also holds `wm.*` and `student.*` ([`crate::stage1::Stage1::save`]).
+    /// the checkpoint then also holds `wm.*` and `student.*` ([`crate::runners::stage1::Stage1::save`]).
     /// Absent for a teacher-only run (older checkpoints load unchanged).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub stage1: Option<crate::stage1::Stage1Config>,
+    pub stage1: Option<crate::runners::stage1::Stage1Config>,
     /// Stage 2 (the student under PPO through the EMA world model): its configuration; the
     /// checkpoint's `ac.*` is then the student, with `wm.*`, `teacher.*` and `s2.policy_norm.*`
-    /// ([`crate::stage2::Stage2::save`]).
+    /// ([`crate::runners::stage2::Stage2::save`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub stage2: Option<crate::stage2::Stage2Config>,
+    pub stage2: Option<crate::runners::stage2::Stage2Config>,
     /// The run's own settings (envs, cadences, start sampling, its resumes): what a resume
     /// continues with ([`crate::run_settings`]). Absent in checkpoints written before resumes
     /// kept them.

@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use crate::checkpoint::write_atomic;
 use crate::plot;
-use crate::stage1::Stage1Log;
+use crate::runners::stage1::Stage1Log;
 use crate::LearnError;
 
 /// One iteration's log row (also a `log.csv` row).
@@ -82,15 +82,19 @@ pub struct IterLog {
     /// Per-episode mean of each weighted reward term, [`TERMS`] order (NaN if none finished).
     pub terms: [f64; NUM_TERMS],
     /// Stage 1's losses and world-model errors (`None` for a teacher-only run); columns
-    /// [`crate::stage1::CSV_COLUMNS`] after the reward terms.
+    /// [`crate::runners::stage1::CSV_COLUMNS`] after the reward terms.
     pub stage1: Option<Stage1Log>,
 }
 
 /// Column names of a stage-1 run's `log.csv`: [`csv_header`] then
-/// [`crate::stage1::CSV_COLUMNS`].
+/// [`crate::runners::stage1::CSV_COLUMNS`].
 pub fn csv_header_stage1() -> Vec<String> {
     let mut h = csv_header();
-    h.extend(crate::stage1::CSV_COLUMNS.iter().map(|s| s.to_string()));
+    h.extend(
+        crate::runners::stage1::CSV_COLUMNS
+            .iter()
+            .map(|s| s.to_string()),
+    );
     h.extend(STUDENT_EVAL_COLUMNS.iter().map(|s| s.to_string()));
     h
 }

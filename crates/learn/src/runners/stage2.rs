@@ -32,7 +32,7 @@ use crate::algorithms::{Ppo, PpoConfig};
 use crate::modules::ActorCritic;
 use crate::modules::TeacherActor;
 use crate::rows::concat_rows;
-use crate::stage1::{Stage1, Stage1Log};
+use crate::runners::stage1::{Stage1, Stage1Log};
 use crate::storage::{randperm, Rollout};
 use crate::world_model::{
     history, PrivilegeInput, ProprioHistory, Weights, WorldModel, WorldModelBatch, WorldModelConfig,
@@ -492,8 +492,9 @@ mod tests {
 
     use super::*;
     use crate::checkpoint::LoadedCheckpoint;
-    use crate::stage1::Stage1Config;
-    use crate::train::{train, TrainConfig, Trainer};
+    use crate::runners::config::TrainConfig;
+    use crate::runners::stage1::Stage1Config;
+    use crate::runners::teacher::{train, Trainer};
 
     fn tmp(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("haic_stage2_{name}_{}", std::process::id()));

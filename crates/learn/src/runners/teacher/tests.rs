@@ -2,8 +2,12 @@
 //! gravity-compensated teachers, the encoded teacher, the best evaluation's copy.
 
 use super::*;
+use crate::algorithms::PpoConfig;
+use crate::checkpoint::list_checkpoints;
 use crate::checkpoint::{latest_checkpoint, LoadedCheckpoint};
+use crate::runners::stage1::Stage1Config;
 use crate::runners::TIMING_COLUMNS;
+use std::path::Path;
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("haic_learn_{name}_{}", std::process::id()));

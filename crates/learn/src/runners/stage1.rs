@@ -1,7 +1,7 @@
 //! Stage 1 (paper Eq. 4): the world model and the student learn next to the teacher.
 //!
 //! Per PPO iteration (the authors' `ppo_haic_train`), after the teacher's rollout and its PPO
-//! update (unchanged, [`crate::train::Trainer::iteration`]):
+//! update (unchanged, [`crate::runners::teacher::Trainer::iteration`]):
 //!
 //! 1. Rows of the rollout `[T·N]` whose observation is the first of an episode are dropped
 //!    (their object accelerations are zero, no finite difference exists yet; the authors mask
@@ -508,7 +508,8 @@ mod tests {
 
     use super::*;
     use crate::checkpoint::LoadedCheckpoint;
-    use crate::train::{train, TrainConfig, Trainer};
+    use crate::runners::config::TrainConfig;
+    use crate::runners::teacher::{train, Trainer};
 
     fn tmp(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("haic_stage1_{name}_{}", std::process::id()));

@@ -1,0 +1,507 @@
+//! Setting up a [`Trainer`]: a fresh run, a resume (the run's own settings, `--override`, the
+//! saved env and rollout state), a stage-1 run from a teacher, a stage-2 run from stage 1.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use haic_core::robot::NUM_ACTIONS;
+use haic_env::spec::load_clip;
+use haic_env::{TaskSpec, VecEnv};
+
+use crate::algorithms::Ppo;
+use crate::checkpoint::{
+    get_bytes, list_checkpoints, LoadedCheckpoint, PolicyContract, TrainState,
+};
+use crate::resume_state::ResumeState;
+use crate::run_settings::{Override, ResumeRecord, RunSettings};
+use crate::runners::config::TrainConfig;
+use crate::runners::stage1::Stage1;
+use crate::runners::stage2::Stage2;
+use crate::storage::Rollout;
+use crate::task_rules::is_skateboard;
+use crate::threads::resolve_threads;
+use crate::LearnError;
+
+use super::{env_seed, Trainer};
+
+impl Trainer {
+    /// Builds the task, the learner and the environments (fresh or from `cfg.resume`), writes
+    /// `config.toml`. Returns the trainer and, when resuming, the checkpoint's iteration.
+    ///
+    /// # Errors
+    /// Task or checkpoint problems; a fresh run into a folder that already holds checkpoints.
+    pub fn new(cfg: &TrainConfig) -> Result<Self, LearnError> {
+        if cfg.num_envs == 0 {
+            return Err(LearnError::Config("num_envs must be ≥ 1".into()));
+        }
+        let threads = resolve_threads(cfg.threads);
+        if cfg.teacher.is_some() && cfg.resume.is_some() {
+            return Err(LearnError::Config(
+                "--teacher starts a stage-1 run; --resume continues one: give one of them".into(),
+            ));
+        }
+        if cfg.teacher.is_some() && cfg.stage1.is_none() {
+            return Err(LearnError::Config(
+                "a teacher to start from (--teacher) is only used by stage 1 (--stage distill)"
+                    .into(),
+            ));
+        }
+        if cfg.resume.is_none() && !cfg.overrides.is_empty() {
+            return Err(LearnError::Config(
+                "--override changes a setting of a resumed run: it goes with --resume".into(),
+            ));
+        }
+        // A resume: the newest checkpoint that reads back whole, and the run's own settings.
+        let resumed = match &cfg.resume {
+            Some(dir) => {
+                let lc = LoadedCheckpoint::open(dir)?;
+                for s in &lc.skipped {
+                    eprintln!("resume: {s}");
+                }
+                Some(lc)
+            }
+            None => None,
+        };
+        let (settings, exact, mini_batches) = match &resumed {
+            Some(lc) => resume_settings(lc, cfg, threads)?,
+            None => (RunSettings::of(cfg), false, None),
+        };
+        let mut loaded_stage1: Option<Stage1> = None;
+        let mut stage2: Option<Stage2> = None;
+        let from = cfg.resume.as_ref().or(cfg.teacher.as_ref());
+        let finetune = match (&cfg.finetune_from, &resumed) {
+            (Some(_), Some(_)) => {
+                return Err(LearnError::Config(
+                    "--from starts a stage-2 run; --resume continues one: give one of them".into(),
+                ))
+            }
+            (Some(dir), None) => Some((LoadedCheckpoint::open(dir)?, true)),
+            (None, Some(lc)) => lc.meta.stage2.is_some().then(|| (lc.clone(), false)),
+            (None, None) => None,
+        };
+        let (spec, ppo, state, run_dir, contract) = match (finetune, from) {
+            (Some((lc, handover)), _) => {
+                let meta = &lc.meta;
+                let task = meta.contract.task.clone();
+                let clip = load_clip(&task, &meta.task_config.clip, &cfg.data_root)?;
+                let spec = TaskSpec::new(&task, meta.task_config.clone(), clip)?;
+                let mut state = meta.state.clone();
+                state.num_envs = settings.num_envs;
+                let (ppo, s2, run_dir) = if handover {
+                    let Some(s1cfg) = meta.stage1.clone() else {
+                        return Err(LearnError::Config(format!(
+                            "{}: stage 2 starts from a stage-1 run (--stage distill), this checkpoint has no world model or student",
+                            lc.path.display()
+                        )));
+                    };
+                    ensure_no_checkpoints(&cfg.out_dir)?;
+                    let teacher = lc.learner(threads)?;
+                    let s1 = Stage1::load(s1cfg.clone(), &lc.ckpt, threads)?;
+                    let mut s2cfg = cfg.stage2.clone().unwrap_or_default();
+                    // The world model continues stage 1's (its variant, sizes and history): its
+                    // config is recorded as it is, whatever a given Stage2Config said.
+                    s2cfg.world_model = s1cfg.world_model.clone();
+                    s2cfg.teacher_residual_actions = meta.contract.residual_actions;
+                    s2cfg.teacher_feedforward = meta.contract.feedforward();
+                    let (ppo, s2) = Stage2::handover(s2cfg, teacher, s1, threads)?;
+                    (ppo, s2, cfg.out_dir.clone())
+                } else {
+                    let s2cfg = meta.stage2.clone().expect("checked: a stage-2 checkpoint");
+                    let ppo = Ppo::load(meta.ppo.clone(), &lc.ckpt, threads)?;
+                    let s2 = Stage2::load(s2cfg, &lc.ckpt, threads)?;
+                    let dir = cfg.resume.clone().expect("resuming");
+                    let run_dir = if dir.join("checkpoints").is_dir() {
+                        dir
+                    } else {
+                        run_dir_of(&lc.path)
+                    };
+                    (ppo, s2, run_dir)
+                };
+                let mut contract = meta.contract.clone();
+                contract.actor_input = vec!["policy".into(), "world_model_latent".into()];
+                contract.actor_sizes = ppo.ac.actor.mlp.sizes();
+                contract.priv_encoder_sizes = None;
+                contract.residual_actions = false;
+                // The student acts without the teacher's feedforward (recorded in stage 2's
+                // config for the frozen teacher).
+                contract.set_feedforward(haic_env::Feedforward::NONE);
+                stage2 = Some(s2);
+                (spec, ppo, state, run_dir, contract)
+            }
+            (None, Some(dir)) => {
+                let lc = match &resumed {
+                    Some(r) => r.clone(),
+                    None => LoadedCheckpoint::open(dir)?,
+                };
+                if cfg.teacher.is_none() {
+                    match (&lc.meta.stage1, &cfg.stage1) {
+                        (Some(s1), _) => loaded_stage1 = Some(Stage1::load(s1.clone(), &lc.ckpt, threads)?),
+                        (None, Some(_)) => {
+                            return Err(LearnError::Config(format!(
+                                "{} is a teacher run; start stage 1 from it with --teacher {} (and a new --out)",
+                                dir.display(),
+                                dir.display()
+                            )))
+                        }
+                        (None, None) => {}
+                    }
+                } else if lc.meta.stage1.is_some() {
+                    return Err(LearnError::Config(format!(
+                        "{} is already a stage-1 run; continue it with --resume",
+                        dir.display()
+                    )));
+                }
+                let meta = &lc.meta;
+                let task = meta.contract.task.clone();
+                let clip = load_clip(&task, &meta.task_config.clip, &cfg.data_root)?;
+                let spec = TaskSpec::new(&task, meta.task_config.clone(), clip)?;
+                // The run's wish for the encoder (if stated) against the checkpoint's.
+                let mut wanted = meta.ppo.clone();
+                match cfg.resume_priv_encoder {
+                    Some(false) => wanted.priv_encoder = None,
+                    Some(true) if wanted.priv_encoder.is_none() => {
+                        wanted.priv_encoder = cfg
+                            .ppo
+                            .priv_encoder
+                            .clone()
+                            .or_else(|| Some(Default::default()))
+                    }
+                    _ => {}
+                }
+                let contract = PolicyContract::like(&meta.contract, &spec, &wanted);
+                lc.check(&contract)?;
+                let ppo = lc.learner(threads)?;
+                let mut state = meta.state.clone();
+                state.num_envs = settings.num_envs;
+                let run_dir = if cfg.teacher.is_some() {
+                    ensure_no_checkpoints(&cfg.out_dir)?;
+                    cfg.out_dir.clone()
+                } else if dir.join("checkpoints").is_dir() {
+                    dir.clone()
+                } else {
+                    run_dir_of(&lc.path)
+                };
+                (spec, ppo, state, run_dir, contract)
+            }
+            (None, None) => {
+                ensure_no_checkpoints(&cfg.out_dir)?;
+                let spec = TaskSpec::builtin(&cfg.task, &cfg.data_root)?;
+                let (p, q) = (spec.layout.policy.dim(), spec.layout.privileged.dim());
+                let mut ppo_cfg = cfg.ppo.clone();
+                if cfg.residual_actions && ppo_cfg.actor_output_gain == 1.0 {
+                    ppo_cfg.actor_output_gain = 0.01;
+                }
+                if cfg.actor_policy_only && ppo_cfg.priv_encoder.is_some() {
+                    return Err(LearnError::Config(
+                        "the privileged encoder reads the `privileged` group, which a policy-only actor does not see"
+                            .into(),
+                    ));
+                }
+                // The actor input is `policy ++ privileged`: the encoder reads it from `p` on.
+                let ppo = Ppo::new_split(
+                    ppo_cfg,
+                    if cfg.actor_policy_only { p } else { p + q },
+                    p,
+                    p + q,
+                    NUM_ACTIONS,
+                    cfg.seed,
+                    threads,
+                )?;
+                let mut contract = if cfg.actor_policy_only {
+                    PolicyContract::deployable(&spec, &cfg.ppo)
+                } else {
+                    PolicyContract::teacher(&spec, &cfg.ppo)
+                };
+                contract.residual_actions = cfg.residual_actions;
+                if cfg.gravity_ff && !cfg.residual_actions {
+                    return Err(LearnError::Config("gravity_ff adds to the residual teacher's reference action: it needs residual_actions".into()));
+                }
+                if cfg.grip_ff_n != 0.0 && !cfg.residual_actions {
+                    return Err(LearnError::Config("grip_ff_n adds to the residual teacher's reference action: it needs residual_actions".into()));
+                }
+                if !(cfg.grip_ff_n >= 0.0 && cfg.grip_ff_n.is_finite()) {
+                    return Err(LearnError::Config(format!(
+                        "grip_ff_n = {}: expected a force in N ≥ 0",
+                        cfg.grip_ff_n
+                    )));
+                }
+                if !(cfg.pregrasp_s >= 0.0 && cfg.pregrasp_s.is_finite()) {
+                    return Err(LearnError::Config(format!(
+                        "pregrasp_s = {}: expected a window in s ≥ 0",
+                        cfg.pregrasp_s
+                    )));
+                }
+                if cfg.pregrasp_s > 0.0 && cfg.grip_ff_n == 0.0 {
+                    return Err(LearnError::Config(
+                        "pregrasp_s opens the hands with the grip's force: it needs grip_ff_n > 0"
+                            .into(),
+                    ));
+                }
+                contract.set_feedforward(haic_env::Feedforward {
+                    gravity: cfg.gravity_ff,
+                    grip_n: cfg.grip_ff_n,
+                    pregrasp_s: cfg.pregrasp_s,
+                });
+                let state = TrainState {
+                    iteration: 0,
+                    env_steps: 0,
+                    seed: cfg.seed,
+                    num_envs: settings.num_envs,
+                    wall_s: 0.0,
+                    start_failures: Vec::new(),
+                };
+                (spec, ppo, state, cfg.out_dir.clone(), contract)
+            }
+        };
+        let fine = stage2.is_some();
+        std::fs::create_dir_all(run_dir.join("checkpoints")).map_err(LearnError::io(&run_dir))?;
+        let spec = Arc::new(spec);
+        let skateboard = is_skateboard(&spec);
+        let mut ppo = ppo;
+        if let Some(mb) = mini_batches {
+            ppo.cfg.num_mini_batches = mb;
+        }
+        let n_envs = settings.num_envs;
+        let venv = VecEnv::new(
+            spec.clone(),
+            n_envs,
+            env_seed(state.seed, state.iteration),
+            threads,
+        )?;
+        let (p, q, _) = venv.dims();
+        let mut rollout = Rollout::new(
+            ppo.cfg.steps_per_env,
+            n_envs,
+            ppo.ac.actor_in(),
+            p + q,
+            NUM_ACTIONS,
+        );
+        rollout.set_shared_obs(ppo.ac.actor_norm == ppo.ac.critic_norm);
+        let mut venv = venv;
+        let sampler = settings.start_sampling.map(|sc| {
+            let mut s = haic_env::StartSampler::new(sc, venv.start_frames());
+            s.set_state(&state.start_failures);
+            venv.set_start_distribution(Some(s.distribution()));
+            s
+        });
+        let mut eval_cfg = spec.cfg.clone();
+        settings.eval_physics.apply(&mut eval_cfg);
+        // The clip is already cut to the task's segment.
+        eval_cfg.episode.clip_frames = None;
+        let eval_spec = Arc::new(TaskSpec::new(&spec.name, eval_cfg, (*spec.clip).clone())?);
+        let stage1 = match (
+            loaded_stage1,
+            cfg.stage1
+                .as_ref()
+                .filter(|_| cfg.resume.is_none() && !fine),
+        ) {
+            (Some(s1), _) => Some(s1),
+            (None, Some(s1cfg)) => {
+                let Some(latent) = ppo.ac.actor.latent_dim() else {
+                    return Err(LearnError::Config(
+                        "stage 1 regresses the teacher's priv_feature: the teacher needs the privileged encoder (--priv-encoder on)"
+                            .into(),
+                    ));
+                };
+                let points = crate::world_model::canonical_points(&spec)?;
+                let history = if s1cfg.world_model.variant.history() {
+                    Some(crate::world_model::HistorySpec::from_layout(
+                        &spec.layout.policy,
+                        s1cfg.world_model.history_steps,
+                    )?)
+                } else {
+                    None
+                };
+                Some(Stage1::new(
+                    s1cfg.clone(),
+                    p,
+                    spec.objects.len(),
+                    points,
+                    history,
+                    latent,
+                    &ppo.ac.actor.hidden(),
+                    &ppo.ac.dist.log_std.values,
+                    state.seed,
+                    threads,
+                )?)
+            }
+            (None, None) => None,
+        };
+        let mut stage1 = stage1;
+        if exact {
+            // Every env, the rollout's step counters and the stage's per-env state as they were.
+            let lc = resumed
+                .as_ref()
+                .expect("an exact resume has its checkpoint");
+            let rs = read_resume_state(lc)?;
+            venv.restore_state(&rs.envs)?;
+            if rs.rollout_env_steps.len() != n_envs {
+                return Err(LearnError::Format {
+                    what: format!("{}: resume state", lc.path.display()),
+                    message: format!(
+                        "rollout step counters for {} envs, the run has {n_envs}",
+                        rs.rollout_env_steps.len()
+                    ),
+                });
+            }
+            rollout.env_steps = rs.rollout_env_steps;
+            match (stage1.as_mut(), stage2.as_mut(), rs.stage) {
+                (Some(s1), None, Some(st)) => s1.set_per_env_state(st),
+                (None, Some(s2), Some(st)) => s2.set_per_env_state(st),
+                (None, None, None) => {}
+                (_, _, st) => {
+                    return Err(LearnError::Format {
+                        what: format!("{}: resume state", lc.path.display()),
+                        message: format!(
+                            "per-env stage state {}, the run is {}",
+                            if st.is_some() { "present" } else { "absent" },
+                            if fine {
+                                "stage 2"
+                            } else if stage1.is_some() {
+                                "stage 1"
+                            } else {
+                                "a teacher run"
+                            }
+                        ),
+                    })
+                }
+            }
+        }
+        if let Some(r) = settings.resumes.last().filter(|_| resumed.is_some()) {
+            let what = if r.exact {
+                "every env, rollout counter and stage history as saved"
+            } else {
+                "fresh episodes"
+            };
+            eprintln!(
+                "resume: {} at iteration {} with {what}",
+                run_dir.display(),
+                r.at_iteration
+            );
+            for o in &r.overrides {
+                eprintln!(
+                    "resume: override {} {} -> {} from iteration {}",
+                    o.key,
+                    o.from,
+                    o.to,
+                    r.at_iteration + 1
+                );
+            }
+        }
+        let t = Trainer {
+            ppo,
+            venv,
+            state,
+            run_dir,
+            contract,
+            rollout,
+            raw: vec![0.0; n_envs * (p + q)],
+            env_actions: vec![0.0; n_envs * NUM_ACTIONS],
+            skateboard,
+            sampler,
+            eval_spec,
+            settings,
+            stage1,
+            stage2,
+        };
+        t.write_config(cfg)?;
+        Ok(t)
+    }
+}
+
+/// A resumed run's settings: the checkpoint's own ([`RunSettings`]; for a checkpoint written
+/// before them, `cfg`'s), `cfg.overrides` applied and this resume recorded. Returns them, whether
+/// the envs continue from their saved state, and the mini-batch count when overridden.
+///
+/// # Errors
+/// A bad override; a checkpoint that lacks what an exact continuation needs, naming each missing
+/// piece, unless `env_state=fresh` asks for fresh episodes.
+fn resume_settings(
+    lc: &LoadedCheckpoint,
+    cfg: &TrainConfig,
+    threads: usize,
+) -> Result<(RunSettings, bool, Option<usize>), LearnError> {
+    let mut s = lc.meta.run.clone().unwrap_or_else(|| RunSettings::of(cfg));
+    let has_state = lc.ckpt.get(crate::resume_state::TENSOR).is_some();
+    let (mut fresh, mut overrides) = (false, Vec::new());
+    let mut mb = lc.meta.ppo.num_mini_batches;
+    for (k, v) in &cfg.overrides {
+        if k == "env_state" {
+            if v != "fresh" {
+                return Err(LearnError::Config(format!("--override env_state={v}: expected env_state=fresh (the envs start fresh episodes)")));
+            }
+            fresh = true;
+            overrides.push(Override {
+                key: k.clone(),
+                from: if has_state { "saved" } else { "not saved" }.into(),
+                to: "fresh".into(),
+            });
+            continue;
+        }
+        let o = s.apply(&mut mb, k, v)?;
+        if k == "envs" && o.from != o.to {
+            // The saved episodes cannot be split among or extended to another number of envs.
+            fresh = true;
+        }
+        overrides.push(o);
+    }
+    let mut missing = Vec::new();
+    if lc.meta.run.is_none() {
+        missing.push("the run's settings (envs, checkpoint_every, keep_checkpoints, eval_every, start sampling)");
+    }
+    if !has_state {
+        missing.push("the environments' state (MuJoCo, random streams, episode bookkeeping), the rollout's step counters and the stage's per-env state");
+    }
+    if !missing.is_empty() && !fresh {
+        return Err(LearnError::Config(format!(
+            "{} was written before checkpoints held what an exact resume needs; it lacks {}. Continue it with fresh episodes (and the flags given now, or their defaults, for the settings it lacks) with --override env_state=fresh",
+            lc.path.display(),
+            missing.join(", and ")
+        )));
+    }
+    s.resumes.push(ResumeRecord {
+        at_iteration: lc.meta.state.iteration,
+        threads,
+        exact: !fresh,
+        overrides,
+    });
+    Ok((
+        s,
+        !fresh,
+        (mb != lc.meta.ppo.num_mini_batches).then_some(mb),
+    ))
+}
+
+/// The resume state a checkpoint holds.
+///
+/// # Errors
+/// [`LearnError::Format`] when it is missing or malformed.
+fn read_resume_state(lc: &LoadedCheckpoint) -> Result<ResumeState, LearnError> {
+    ResumeState::from_bytes(
+        &get_bytes(&lc.ckpt, crate::resume_state::TENSOR)?,
+        &lc.path.display().to_string(),
+    )
+}
+
+/// A fresh run (or a new stage) must not write into a folder that already holds checkpoints.
+fn ensure_no_checkpoints(out_dir: &Path) -> Result<(), LearnError> {
+    let ck = out_dir.join("checkpoints");
+    if !list_checkpoints(&ck)?.is_empty() {
+        return Err(LearnError::Config(format!(
+            "{} already holds checkpoints; resume it (--resume {}) or choose another output folder",
+            ck.display(),
+            out_dir.display()
+        )));
+    }
+    Ok(())
+}
+
+/// `<run>` for `<run>/checkpoints/ckpt_x.bin` (or the file's folder).
+fn run_dir_of(ckpt: &Path) -> PathBuf {
+    let dir = ckpt.parent().unwrap_or(Path::new("."));
+    if dir.file_name().is_some_and(|n| n == "checkpoints") {
+        dir.parent().unwrap_or(Path::new(".")).to_path_buf()
+    } else {
+        dir.to_path_buf()
+    }
+}
