@@ -19,6 +19,8 @@
 //! * [`clock`], [`controller`] — the injected clock and the loop that ties it all together.
 //! * [`artifact`] — the deployable policy file (`policy.haic`): actor, normalizer, observation
 //!   contract, per-frame reference table.
+//! * [`policy_contract`] — the artifact's contract ([`PolicyContract`]: observation, history,
+//!   joints, actions, network, normalizer, reference), also written as `policy.json`.
 //! * [`runtime`] — [`PolicyRuntime`]: raw robot state → `policy` observation → actor → joint
 //!   targets, allocation-free per tick.
 //! * [`student`] — a student's world model on the robot (object adapter → projection → privilege
@@ -41,18 +43,20 @@ pub mod fsm;
 pub mod hg;
 pub mod limits;
 pub mod onnx;
+pub mod policy_contract;
 pub mod remote;
 pub mod runner;
 pub mod runtime;
 pub mod student;
 pub mod transport;
 
-pub use artifact::{ArtifactError, PolicyArtifact, PolicyContract};
+pub use artifact::{ArtifactError, PolicyArtifact};
 pub use clock::{Clock, ManualClock, MonotonicClock, Pacer};
 pub use controller::Controller;
 pub use error::DeployError;
 pub use fsm::{DampReason, Fsm, FsmConfig, Input, Interpolation, Mode, Refusal};
 pub use hg::{ImuState, LowCmd, LowState, MotorCmd, MotorState, NUM_MOTORS};
+pub use policy_contract::PolicyContract;
 pub use remote::{ButtonEdges, Buttons, EdgeDetector, RemoteState};
 #[cfg(feature = "dds")]
 pub use runner::run_deploy_dds;

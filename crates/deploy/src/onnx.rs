@@ -45,7 +45,8 @@ use haic_core::contract::{OBJECT_STATE_DIM, POINTS_PER_OBJECT, PROJECTED_DIM};
 use haic_nn::Activation;
 use serde::Serialize;
 
-use crate::artifact::{ArtifactError, PolicyArtifact, PolicyContract};
+use crate::artifact::{ArtifactError, PolicyArtifact};
+use crate::policy_contract::PolicyContract;
 
 /// ONNX IR version written (7 = ONNX 1.6+, read by every current runtime).
 pub const IR_VERSION: i64 = 7;

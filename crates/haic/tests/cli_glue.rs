@@ -8,6 +8,7 @@
 mod cmd_deploy;
 
 use clap::{Parser, Subcommand};
+use cmd_deploy::checkpoint::resolve_checkpoint;
 use cmd_deploy::*;
 use haic_deploy::{PolicyArtifact, PolicyRuntime, RobotState};
 use haic_nn::{Activation, Checkpoint, Mlp, Rng, RunningNorm};
