@@ -9,7 +9,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use haic_env::VecEnv;
-use haic_learn::eval::{run_episodes_with, BatchStep, EvalOptions, EvalReport};
+use haic_learn::eval::{run_episodes_with, BatchStep, EvalOptions};
+use haic_learn::EvalReport;
 
 use crate::render::{frame_stride, EpisodeView, FrameRenderer, Layers, RenderSettings};
 use crate::video::{VideoInfo, VideoWriter};

@@ -42,7 +42,8 @@ use haic_deploy::{
     RobotState, RobotTransport, RunConfig,
 };
 use haic_env::{Env, EpisodeInfo, TaskSpec};
-use haic_learn::eval::{run_episodes_with, EvalReport, Physics};
+use haic_learn::eval::run_episodes_with;
+use haic_learn::{EvalReport, Physics};
 
 use crate::EvalError;
 

@@ -300,8 +300,8 @@ fn check_resume_flags(
     }
     let lc = haic_learn::LoadedCheckpoint::open(dir)
         .with_context(|| format!("reading the run to resume, {}", dir.display()))?;
-    let run = haic_learn::run_settings::RunValues::of_run(&lc.meta);
-    let line = haic_learn::run_settings::RunValues::of_config(cfg, stage);
+    let run = haic_learn::run_values::RunValues::of_run(&lc.meta);
+    let line = haic_learn::run_values::RunValues::of_config(cfg, stage);
     for id in asked {
         let flag = format!("--{}", id.replace('_', "-"));
         let key = if id == "variant" && cfg.actor_policy_only && stage == "teacher" {

@@ -1,5 +1,7 @@
-//! The evaluation JSON: what [`EvalReport::to_json`] writes (`haic eval --json`, the cache of
-//! `haic report`) and what `EvalReport`'s `Deserialize` and [`read_eval_json`] read back.
+//! An evaluation's result ([`EvalReport`], under a [`Physics`] protocol) and its JSON: what
+//! [`EvalReport::to_json`] writes (`haic eval --json`, the cache of `haic report`) and what
+//! `EvalReport`'s `Deserialize` and [`read_eval_json`] read back. The episodes that fill it are
+//! run by [`crate::eval`].
 //!
 //! Schema `haic.eval/2` ([`EVAL_SCHEMA`]), one JSON object:
 //!
@@ -40,10 +42,192 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use haic_core::metrics::{MetricStat, MetricSummary, METRICS};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
-use crate::eval::{EvalReport, Physics, EVAL_SCHEMA};
+use crate::world_model::ObjectErrors;
+
 use crate::LearnError;
+
+/// One object's world-model errors in a student's evaluation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObjectErrorsOf {
+    /// The clip object's name.
+    pub object: String,
+    /// Whether it moves (box, cart, skateboard) or is terrain (platform, stair, slope).
+    pub dynamic: bool,
+    /// Its errors ([`ObjectErrors`], samples = steps).
+    pub errors: ObjectErrors,
+}
+
+/// Which physics an evaluation runs under.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Physics {
+    /// A diagnostic: no pushes or observation noise, and every randomized parameter at the middle
+    /// of its training range, the action delay included ([`haic_env::TaskConfig::make_mid_range`]).
+    Nominal,
+    /// The tables' protocol (the authors' evaluation): the task's training randomization
+    /// (delay, gains, masses, friction, object properties), pushes and observation noise.
+    Randomized,
+}
+
+impl Physics {
+    /// `nominal` / `randomized`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Physics::Nominal => "nominal",
+            Physics::Randomized => "randomized",
+        }
+    }
+    /// What the name stands for, as the JSON's `physics_detail` and the report state it.
+    pub fn detail(self) -> &'static str {
+        match self {
+            Physics::Nominal => "diagnostic: every randomized parameter at the middle of its training range (action delay included), no pushes, no observation noise",
+            Physics::Randomized => "the table protocol: the training randomization, pushes and observation noise",
+        }
+    }
+
+    /// Puts `cfg` under this physics (the one place every evaluation, film and trace of a
+    /// checkpoint does so).
+    pub fn apply(self, cfg: &mut haic_env::TaskConfig) {
+        if self == Physics::Nominal {
+            cfg.make_mid_range();
+        }
+    }
+
+    /// Parses [`Physics::as_str`].
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "nominal" => Some(Physics::Nominal),
+            "randomized" => Some(Physics::Randomized),
+            _ => None,
+        }
+    }
+}
+
+/// One metric across episodes.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MetricEntry {
+    /// Mean (NaN → JSON null when undefined on every episode).
+    pub mean: f64,
+    /// Population std.
+    pub std: f64,
+    /// Unit.
+    pub unit: String,
+    /// Episodes on which it was defined.
+    pub episodes: usize,
+}
+
+/// The version of the JSON that [`EvalReport::to_json`] writes and its `Deserialize` reads
+/// (the `schema` field). Every field, its unit and meaning: this module's table and
+/// `docs/eval-json.md`. A change of an existing field's meaning or unit bumps the number.
+pub const EVAL_SCHEMA: &str = "haic.eval/2";
+
+/// The result of [`crate::eval::evaluate`]. Deserializes from its [`EvalReport::to_json`] (checked against
+/// [`EVAL_SCHEMA`], see this module's table).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(try_from = "EvalJson")]
+pub struct EvalReport {
+    /// The JSON schema version, [`EVAL_SCHEMA`].
+    pub schema: String,
+    /// Task evaluated.
+    pub task: String,
+    /// Checkpoint file.
+    pub checkpoint: PathBuf,
+    /// Its training iteration.
+    pub iteration: u64,
+    /// Episodes run.
+    pub episodes: usize,
+    /// The physics protocol.
+    pub physics: Physics,
+    /// Fraction of successful episodes.
+    pub success_rate: f64,
+    /// Skateboard only: fraction that glided > 1 s.
+    pub glide_rate: Option<f64>,
+    /// Mean episode length, control steps.
+    pub mean_episode_length: f64,
+    /// Mean episode return.
+    pub mean_return: f64,
+    /// The paper's metrics, mean ± std over episodes.
+    pub metrics: MetricSummary,
+    /// Per episode: (length, return, terminated, success).
+    pub per_episode: Vec<(usize, f64, bool, bool)>,
+    /// Episodes ended by each termination rule (`haic_env::Termination::as_str`), time-outs
+    /// under `time_out`.
+    pub endings: std::collections::BTreeMap<String, usize>,
+    /// The policy that acted: `teacher` or `student`.
+    pub actor: String,
+    /// The clip frame every episode started at (0 = the tables' protocol).
+    pub start_frame: usize,
+    /// A student only: the object adapter's errors against the simulator's object state over
+    /// every step of every episode but each episode's first (no acceleration yet), pooled over
+    /// the task's dynamic objects only (a static platform, stair or slope is never pooled with
+    /// them; over every object when the task has none).
+    pub world_model: Option<ObjectErrors>,
+    /// A student only: the same errors of each clip object on its own, in clip order.
+    pub world_model_objects: Vec<ObjectErrorsOf>,
+    /// A student only: the first episode's object trajectory (reference, simulated, predicted).
+    pub trajectory: Option<ObjectTrajectory>,
+}
+
+/// One episode's object trajectory in the world frame (the paper's analysis figure): the clip's
+/// reference, the simulated object, and the student's estimate `p̂` (predicted in the robot's
+/// root frame, moved to the world by the simulated root pose). Positions in m, `[steps][3]`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ObjectTrajectory {
+    /// The object's clip body name.
+    pub object: String,
+    /// Time since the episode's start, s `[steps]`.
+    pub t_s: Vec<f64>,
+    /// Reference position (clip), m.
+    pub reference: Vec<[f64; 3]>,
+    /// Simulated position (MuJoCo), m.
+    pub simulated: Vec<[f64; 3]>,
+    /// Predicted position (object adapter), m.
+    pub predicted: Vec<[f64; 3]>,
+}
+
+impl EvalReport {
+    /// `{schema, task, checkpoint, iteration, episodes, physics, success_rate, glide_rate,
+    /// mean_episode_length, mean_return, endings, metrics: {E_mpbpe: {mean, std, unit, episodes},
+    /// E_g_mpbpe: …, …}, per_episode}` (NaN → null; this module's table).
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut m = serde_json::Map::new();
+        for s in &self.metrics.stats {
+            let e = MetricEntry {
+                mean: s.mean,
+                std: s.std,
+                unit: s.unit.to_string(),
+                episodes: s.episodes,
+            };
+            // JSON keys are identifiers: `E_g-mpbpe` is written `E_g_mpbpe`.
+            m.insert(
+                s.name.replace('-', "_"),
+                serde_json::to_value(e).unwrap_or(serde_json::Value::Null),
+            );
+        }
+        serde_json::json!({
+            "schema": self.schema,
+            "task": self.task,
+            "checkpoint": self.checkpoint.display().to_string(),
+            "iteration": self.iteration,
+            "episodes": self.episodes,
+            "physics": self.physics.as_str(),
+            "physics_detail": self.physics.detail(),
+            "success_rate": self.success_rate,
+            "glide_rate": self.glide_rate,
+            "mean_episode_length": self.mean_episode_length,
+            "mean_return": self.mean_return,
+            "endings": self.endings,
+            "metrics": m,
+            "per_episode": per_episode_json(&self.per_episode),
+            "actor": self.actor,
+            "start_frame": self.start_frame,
+            "world_model": self.world_model,
+            "world_model_objects": self.world_model_objects,
+        })
+    }
+}
 
 /// The JSON object as read, before its checks ([`EvalReport`]'s `Deserialize` goes through it).
 #[derive(Deserialize)]
@@ -68,7 +252,7 @@ pub(crate) struct EvalJson {
     #[serde(default)]
     world_model: Option<crate::world_model::ObjectErrors>,
     #[serde(default)]
-    world_model_objects: Vec<crate::eval::ObjectErrorsOf>,
+    world_model_objects: Vec<ObjectErrorsOf>,
 }
 
 #[derive(Deserialize)]
@@ -255,7 +439,7 @@ mod tests {
                 samples: 7,
                 ..Default::default()
             }),
-            world_model_objects: vec![crate::eval::ObjectErrorsOf {
+            world_model_objects: vec![ObjectErrorsOf {
                 object: "mybox".into(),
                 dynamic: true,
                 errors: crate::world_model::ObjectErrors::default(),

@@ -21,10 +21,13 @@
 //! * [`resume_state`] — what a run carries across iterations besides its networks (envs,
 //!   rollout counters, stage histories), saved for an exact resume.
 //! * [`run_settings`] — a run's settings that a resume keeps, `--override`, resume records.
+//! * [`run_values`] — a run's settings under the CLI's flag names, from a checkpoint or a command
+//!   line ([`run_values::RunValues`]).
 //! * [`plot`] — a dependency-free PNG line plotter.
 //! * [`teacher_policy`] — a teacher's deterministic policy ([`TeacherPolicy`]).
 //! * [`eval`] — deterministic evaluation with the paper's metrics ([`evaluate`]).
-//! * [`eval_json`] — the versioned JSON of an [`EvalReport`] ([`EVAL_SCHEMA`], [`read_eval_json`]).
+//! * [`eval_json`] — an evaluation's result ([`EvalReport`], [`Physics`]) and its versioned JSON
+//!   ([`EVAL_SCHEMA`], [`read_eval_json`]).
 //! * [`mod@bench`] — PPO update throughput and actor latency ([`bench_learn`]).
 //! * [`distill`] — the student's distillation from the teacher (MSE on action means, or KL).
 //! * [`world_model`] — the dynamics-aware world model (Eq. 1–3): object adapter, geometric
@@ -48,6 +51,7 @@ pub mod policy;
 pub mod resume_state;
 pub mod rows;
 pub mod run_settings;
+pub mod run_values;
 pub mod runners;
 pub mod storage;
 pub mod student_policy;
@@ -61,10 +65,8 @@ pub use bench::{bench_learn, LearnBench, LearnBenchConfig};
 pub use checkpoint::{CheckpointMeta, LoadedCheckpoint, PolicyContract, CONTRACT_VERSION};
 pub use distill::{DistillConfig, DistillLoss, Distiller};
 pub use error::LearnError;
-pub use eval::{
-    evaluate, run_episodes, EvalOptions, EvalReport, ObjectTrajectory, Physics, EVAL_SCHEMA,
-};
-pub use eval_json::read_eval_json;
+pub use eval::{evaluate, run_episodes, EvalOptions};
+pub use eval_json::{read_eval_json, EvalReport, ObjectTrajectory, Physics, EVAL_SCHEMA};
 pub use modules::{ActorCritic, EncoderConfig, StudentActor, TeacherActor};
 pub use policy::{load_policy, EvalActor, EvalPolicy};
 pub use runners::config::TrainConfig;

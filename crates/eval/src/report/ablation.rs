@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use haic_learn::eval::EvalReport;
+use haic_learn::EvalReport;
 
 use haic_learn::eval::sig;
 use haic_learn::world_model::{MeanStd, ObjectErrors};

@@ -5,8 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use haic_learn::checkpoint::write_atomic;
-use haic_learn::eval::{EvalOptions, EvalReport};
+use haic_learn::eval::EvalOptions;
 use haic_learn::eval_json::{check_schema, parse_eval_json};
+use haic_learn::EvalReport;
 
 use super::options::ReportOptions;
 use super::run::{Run, Stage};
@@ -177,7 +178,7 @@ pub(super) fn evaluate_run(run: Run, o: &ReportOptions) -> Result<RunResult, Eva
 #[cfg(test)]
 mod tests {
     use super::*;
-    use haic_learn::eval::Physics;
+    use haic_learn::Physics;
 
     #[test]
     fn cache_names_carry_the_protocol() {

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use haic_learn::eval::Physics;
+use haic_learn::Physics;
 
 /// Settings of [`report()`](crate::report::report).
 #[derive(Clone, Debug)]

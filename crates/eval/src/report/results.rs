@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 
 use haic_core::metrics::METRICS;
-use haic_learn::eval::EvalReport;
+use haic_learn::EvalReport;
 
 use super::cache::{RunResult, Source};
 use super::options::ReportOptions;

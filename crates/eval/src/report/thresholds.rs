@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use haic_learn::eval::EvalReport;
+use haic_learn::EvalReport;
 
 use super::cache::RunResult;
 use super::options::ReportOptions;

@@ -329,6 +329,21 @@ pub fn list_checkpoints(dir: &Path) -> Result<Vec<(u64, PathBuf)>, LearnError> {
     Ok(out)
 }
 
+/// Keeps only the newest `keep` checkpoints (at least one) of `ckpt_dir`, removing the older
+/// `.bin` files and their `.json` twins; `None` keeps all.
+pub(crate) fn prune(ckpt_dir: &Path, keep: Option<usize>) -> Result<(), LearnError> {
+    if let Some(k) = keep {
+        let all = list_checkpoints(ckpt_dir)?;
+        if all.len() > k.max(1) {
+            for (_, p) in &all[..all.len() - k.max(1)] {
+                let _ = std::fs::remove_file(p);
+                let _ = std::fs::remove_file(p.with_extension("json"));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Serializes any `Serialize` value as TOML text with the `toml` crate (tables as `[a.b]`
 /// headers after their parent's values; `None` fields are left out since TOML has no null).
 /// Used for the run folder's `config.toml`.

@@ -14,4 +14,4 @@ pub use format::{
     checkpoint_path, latest_checkpoint, list_checkpoints, save_checkpoint, save_checkpoint_with,
     to_toml_string, write_atomic, CheckpointMeta, LoadedCheckpoint, TrainState,
 };
-pub(crate) use format::{get_bytes, put_bytes};
+pub(crate) use format::{get_bytes, prune, put_bytes};

@@ -24,7 +24,7 @@ use haic_nn::{splitmix64, Rng};
 use serde::Serialize;
 
 use crate::algorithms::{Ppo, UpdateStats};
-use crate::checkpoint::{PolicyContract, TrainState};
+use crate::checkpoint::{prune, PolicyContract, TrainState};
 use crate::plot;
 use crate::rows::concat_rows;
 use crate::run_settings::RunSettings;
@@ -42,7 +42,6 @@ use crate::LearnError;
 
 mod save;
 mod setup;
-use save::prune;
 
 /// Why training stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

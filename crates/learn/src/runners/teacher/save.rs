@@ -1,14 +1,13 @@
 //! What a [`Trainer`] writes into its run folder besides `log.csv`: `config.toml` (the resolved
-//! configuration), the checkpoints (with their metadata and resume state) and their pruning.
+//! configuration) and the checkpoints (with their metadata and resume state).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use serde::Serialize;
 
 use crate::algorithms::PpoConfig;
 use crate::checkpoint::{
-    list_checkpoints, put_bytes, save_checkpoint_with, to_toml_string, write_atomic,
-    CheckpointMeta, PolicyContract,
+    put_bytes, save_checkpoint_with, to_toml_string, write_atomic, CheckpointMeta, PolicyContract,
 };
 use crate::resume_state::{ResumeState, RESUME_STATE_VERSION};
 use crate::run_settings::RunSettings;
@@ -114,17 +113,4 @@ impl Trainer {
             },
         )
     }
-}
-
-pub(super) fn prune(ckpt_dir: &Path, keep: Option<usize>) -> Result<(), LearnError> {
-    if let Some(k) = keep {
-        let all = list_checkpoints(ckpt_dir)?;
-        if all.len() > k.max(1) {
-            for (_, p) in &all[..all.len() - k.max(1)] {
-                let _ = std::fs::remove_file(p);
-                let _ = std::fs::remove_file(p.with_extension("json"));
-            }
-        }
-    }
-    Ok(())
 }
