@@ -282,7 +282,7 @@ impl Env {
 
     /// Records every step of the coming episodes for the metrics (evaluation).
     pub fn set_recording(&mut self, on: bool) {
-        self.recorder = on.then(|| EpisodeRecord::new(1.0 / crate::spec::CONTROL_HZ));
+        self.recorder = on.then(|| EpisodeRecord::new(1.0 / haic_core::contract::CONTROL_HZ));
     }
 
     /// The record of the last finished episode, if recording.
@@ -387,7 +387,7 @@ impl Env {
             let s = self.rng.gen_range(
                 e.push_min_interval_s..=e.push_max_interval_s.max(e.push_min_interval_s),
             );
-            self.steps + (s * crate::spec::CONTROL_HZ).round() as usize
+            self.steps + (s * haic_core::contract::CONTROL_HZ).round() as usize
         } else {
             usize::MAX
         };
@@ -465,7 +465,7 @@ impl Env {
         ];
         s.gravity_local = quat_rotate_inv(s.body_quat[0], [0.0, 0.0, -1.0]);
         s.yaw = quat_yaw_only(s.body_quat[0]);
-        let dt = 1.0 / crate::spec::CONTROL_HZ;
+        let dt = 1.0 / haic_core::contract::CONTROL_HZ;
         for (i, o) in spec.scene.objects.iter().enumerate() {
             s.obj_pos[i] = self.data.xpos()[o.body];
             s.obj_quat[i] = self.data.xquat()[o.body];
@@ -640,7 +640,7 @@ impl Env {
         self.hist_w[self.hist_head] = self.snap.root_ang_local;
         self.hist_g[self.hist_head] = self.snap.gravity_local;
         // Feet air time.
-        let dt = 1.0 / crate::spec::CONTROL_HZ;
+        let dt = 1.0 / haic_core::contract::CONTROL_HZ;
         for k in 0..2 {
             self.first_contact[k] = self.snap.foot_contact[k] && self.air_time[k] > 0.0;
             if self.snap.foot_contact[k] {

@@ -56,7 +56,9 @@ impl Feedforward {
 
     /// The pre-grasp window in clip frames (50 Hz control steps), rounded.
     pub fn pregrasp_frames(&self) -> usize {
-        (self.pregrasp_s * crate::spec::CONTROL_HZ).round().max(0.0) as usize
+        (self.pregrasp_s * haic_core::contract::CONTROL_HZ)
+            .round()
+            .max(0.0) as usize
     }
 
     /// Whether any term is on.

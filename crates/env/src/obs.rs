@@ -28,7 +28,7 @@ use serde::Serialize;
 
 // The contract's numbers and term type, defined once in `haic_core::contract` (re-exported here
 // for the crates that name them through haic-env).
-pub use haic_core::contract::{ObsTerm, OBJECT_STATE_DIM, POINTS_PER_OBJECT};
+use haic_core::contract::{ObsTerm, OBJECT_STATE_DIM, POINTS_PER_OBJECT};
 
 /// A group: ordered terms.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]

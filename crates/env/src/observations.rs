@@ -4,7 +4,9 @@
 //! the fixed order the values are written.
 
 use crate::env::{Env, Snapshot};
-use crate::obs::{Writer, POINTS_PER_OBJECT};
+use haic_core::contract::POINTS_PER_OBJECT;
+
+use crate::obs::Writer;
 use haic_core::contract::{write_reference_frame, ReferenceSink, HISTORY_RING};
 use haic_core::math::{
     add, quat_conj, quat_mul, quat_rotate, quat_rotate_inv, quat_rotvec_between, quat_to_matrix,

@@ -383,7 +383,7 @@ pub(crate) fn compute(env: &Env) -> [f64; NUM_TERMS] {
 
     let w: [f64; NUM_TERMS] = RewardTerm::ALL.map(|t| t.weight(c));
     let k = if c.scale_by_dt {
-        1.0 / crate::spec::CONTROL_HZ
+        1.0 / haic_core::contract::CONTROL_HZ
     } else {
         1.0
     };

@@ -17,7 +17,7 @@ use std::sync::Arc;
 
 /// Control rate of every task, Hz (the clips must be at this frame rate); defined once in
 /// `haic_core::contract` (re-exported here for the crates that name it through haic-env).
-pub use haic_core::contract::CONTROL_HZ;
+use haic_core::contract::CONTROL_HZ;
 
 /// One clip object as the task sees it.
 #[derive(Debug, Clone)]

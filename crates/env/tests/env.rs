@@ -413,7 +413,7 @@ fn the_joint_limit_penalty_does_not_fight_the_reference() {
     let mut spec = haic_env::TaskSpec::builtin("box_1", &root).unwrap();
     spec.cfg.make_nominal();
     let thr = spec.cfg.rewards.joint_limits.threshold;
-    let w = spec.cfg.rewards.joint_limits.weight / haic_env::spec::CONTROL_HZ;
+    let w = spec.cfg.rewards.joint_limits.weight / haic_core::contract::CONTROL_HZ;
     let spec = std::sync::Arc::new(spec);
     let mut v = haic_env::VecEnv::new(spec.clone(), 1, 1, 1).unwrap();
     v.reset_all(Some(90));

@@ -9,7 +9,8 @@
 
 use std::sync::Arc;
 
-use haic_env::spec::{default_data_root, CONTROL_HZ};
+use haic_core::contract::CONTROL_HZ;
+use haic_env::spec::default_data_root;
 use haic_env::{Env, TaskSpec};
 
 /// `Rᵀ(q) v` for a unit quaternion `[w, x, y, z]`, written out from the rotation matrix.

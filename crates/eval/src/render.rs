@@ -368,7 +368,7 @@ pub struct RenderRequest {
 /// # Errors
 /// `fps` that does not divide the control rate.
 pub fn frame_stride(fps: f64) -> Result<usize, EvalError> {
-    let hz = haic_env::spec::CONTROL_HZ;
+    let hz = haic_core::contract::CONTROL_HZ;
     let k = (hz / fps).round();
     if fps.is_nan() || fps <= 0.0 || k < 1.0 || (hz / k - fps).abs() > 1e-9 {
         return Err(EvalError::invalid(
@@ -411,7 +411,7 @@ pub fn render_rollout(req: &RenderRequest) -> Result<RenderSummary, EvalError> {
         req.settings.height,
         req.fps,
     )?;
-    let max_steps = (req.seconds * haic_env::spec::CONTROL_HZ).round() as usize;
+    let max_steps = (req.seconds * haic_core::contract::CONTROL_HZ).round() as usize;
     let mut actions = vec![0f32; haic_core::robot::NUM_ACTIONS];
     let (mut steps, mut ended, mut render_s, mut frames) = (0, None, 0.0, 0usize);
     let mut frame = |fr: &mut FrameRenderer,

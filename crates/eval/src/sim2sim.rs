@@ -349,7 +349,7 @@ fn episode(
                     );
                     if let Some(i) = done {
                         let rec = env.take_record().unwrap_or_else(|| {
-                            EpisodeRecord::new(1.0 / haic_env::spec::CONTROL_HZ)
+                            EpisodeRecord::new(1.0 / haic_core::contract::CONTROL_HZ)
                         });
                         ended = Some((i, rec));
                         stop.store(true, Ordering::Relaxed);

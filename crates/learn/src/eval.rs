@@ -281,7 +281,7 @@ fn evaluate_student(
     let spec = Arc::new(spec);
     let skate = is_skateboard(&spec);
     let n_obj = policy.world_model.num_objects();
-    let w = haic_env::obs::OBJECT_STATE_DIM * n_obj;
+    let w = haic_core::contract::OBJECT_STATE_DIM * n_obj;
     // The object the trajectory follows: the first dynamic one (else the first).
     let traj_obj = spec
         .objects
@@ -315,9 +315,10 @@ fn evaluate_student(
                 let e = &v.envs()[0];
                 let d = e.mj_data();
                 let (rp, rq) = (d.xpos()[pelvis], d.xquat()[pelvis]);
-                let p = &s_hat[haic_env::obs::OBJECT_STATE_DIM * traj_obj..][..3];
+                let p = &s_hat[haic_core::contract::OBJECT_STATE_DIM * traj_obj..][..3];
                 let local = [p[0] as f64, p[1] as f64, p[2] as f64];
-                traj.t_s.push(at.step as f64 / haic_env::spec::CONTROL_HZ);
+                traj.t_s
+                    .push(at.step as f64 / haic_core::contract::CONTROL_HZ);
                 traj.predicted
                     .push(haic_core::math::frame_to_world(rp, rq, local));
                 traj.simulated.push(d.xpos()[obj_body]);
@@ -350,7 +351,7 @@ fn evaluate_student(
     );
     r.actor = "student".into();
     // Each object's columns on their own, and the dynamic objects' pooled.
-    let d = haic_env::obs::OBJECT_STATE_DIM;
+    let d = haic_core::contract::OBJECT_STATE_DIM;
     let gather = |which: &[usize], v: &[f32]| -> Vec<f32> {
         v.chunks_exact(w)
             .flat_map(|row| {
@@ -650,7 +651,7 @@ pub fn run_episodes_with(
                     if !done[i] {
                         done[i] = true;
                         let rec = venv.envs_mut()[i].take_record().unwrap_or_else(|| {
-                            EpisodeRecord::new(1.0 / haic_env::spec::CONTROL_HZ)
+                            EpisodeRecord::new(1.0 / haic_core::contract::CONTROL_HZ)
                         });
                         got[i] = Some((info, rec));
                     }

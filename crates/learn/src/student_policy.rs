@@ -152,7 +152,7 @@ impl StudentPolicy {
 
     fn act_inner(&mut self, policy: &[f32], n: usize, out: &mut [f32]) -> Result<(), LearnError> {
         let (p, l) = (self.policy_dim(), self.world_model.latent_dim());
-        let w = haic_env::obs::OBJECT_STATE_DIM * self.world_model.num_objects();
+        let w = haic_core::contract::OBJECT_STATE_DIM * self.world_model.num_objects();
         if policy.len() != n * p || out.len() != n * self.actor.out_dim() {
             return Err(LearnError::Config(format!(
                 "student: {} policy numbers and {} action slots for {n} rows of {p} / {}",

@@ -63,7 +63,6 @@ pub use error::{NnError, Result};
 pub use gaussian::{kl_diag_gaussian, kl_diag_gaussian_mean, Gaussian};
 /// The workspace's one atomic, durable write, under the name haic-learn's checkpoint writer calls
 /// (until it calls `haic_core::fs::write_atomic` itself).
-pub use haic_core::fs::write_atomic as write_durable;
 pub use io::{Checkpoint, Tensor, TensorData, FORMAT_VERSION};
 pub use kernels::{cap_simd_level, elu, elu_grad_from_output, simd_level, SimdLevel};
 pub use linear::{Activation, Linear};

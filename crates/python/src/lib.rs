@@ -130,7 +130,7 @@ impl PyVecEnv {
     /// Control period, s (50 Hz).
     #[getter]
     fn dt(&self) -> f64 {
-        1.0 / haic_env::spec::CONTROL_HZ
+        1.0 / haic_core::contract::CONTROL_HZ
     }
 
     /// Steps taken in each env's current episode, int32 `[num_envs]` (0 right after a reset).

@@ -192,7 +192,7 @@ impl PolicyContract {
             default_joint_pos: DEFAULT_JOINT_POS.to_vec(),
             kp: PD_GAINS.iter().map(|g| g.kp).collect(),
             kd: PD_GAINS.iter().map(|g| g.kd).collect(),
-            control_hz: haic_env::spec::CONTROL_HZ,
+            control_hz: haic_core::contract::CONTROL_HZ,
             actor_sizes: sizes(da, &cfg.actor_hidden, ACTION_JOINTS.len()),
             priv_encoder_sizes: encoder,
             critic_sizes: sizes(d, &cfg.critic_hidden, 1),

@@ -21,7 +21,7 @@
 //! `resume.state_len` (bytes packed like `meta.json`), every env between two steps, the rollout's
 //! per-env step counters and stage 1's or 2's per-env state ([`crate::resume_state`]). A resumed
 //! run therefore writes the log of the run that was never stopped, bit for bit but for the
-//! timings. Files are written atomically and durably (`haic_nn::write_durable`), and opening a
+//! timings. Files are written atomically and durably (`haic_core::fs::write_atomic`), and opening a
 //! run folder takes the newest checkpoint that reads back whole ([`LoadedCheckpoint::skipped`]).
 
 use std::path::{Path, PathBuf};
@@ -83,13 +83,13 @@ pub struct CheckpointMeta {
     pub run: Option<crate::run_settings::RunSettings>,
 }
 
-/// Writes `bytes` to `path` atomically and durably ([`haic_nn::write_durable`]: a temporary
+/// Writes `bytes` to `path` atomically and durably ([`haic_core::fs::write_atomic`]: a temporary
 /// file beside it, synced, renamed over `path`, and the folder synced).
 ///
 /// # Errors
 /// [`LearnError::Io`].
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), LearnError> {
-    haic_nn::write_durable(path, bytes).map_err(LearnError::io(path))
+    haic_core::fs::write_atomic(path, bytes).map_err(LearnError::io(path))
 }
 
 /// Puts `bytes` into `ck` as `name` (u64 `[⌈len/8⌉]`, 8 bytes a word, little-endian) and

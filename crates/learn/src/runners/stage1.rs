@@ -256,7 +256,7 @@ impl Stage1 {
 
     fn from_parts(cfg: Stage1Config, world_model: WorldModel, distiller: Distiller) -> Self {
         let policy_dim = world_model.policy_dim();
-        let wm_dim = haic_env::obs::OBJECT_STATE_DIM * world_model.num_objects();
+        let wm_dim = haic_core::contract::OBJECT_STATE_DIM * world_model.num_objects();
         Stage1 {
             cfg,
             world_model,

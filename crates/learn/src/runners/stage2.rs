@@ -257,7 +257,7 @@ impl Stage2 {
         let (n, steps) = (venv.num_envs(), ro.steps);
         let (p, q, _) = venv.dims();
         let (w, l) = (
-            haic_env::obs::OBJECT_STATE_DIM * self.world_model.num_objects(),
+            haic_core::contract::OBJECT_STATE_DIM * self.world_model.num_objects(),
             self.world_model.latent_dim(),
         );
         let (da, dc) = (p + l, p + q);
@@ -376,7 +376,7 @@ impl Stage2 {
         let rows = self.first.len();
         let (p, w, l) = (
             self.world_model.policy_dim(),
-            haic_env::obs::OBJECT_STATE_DIM * self.world_model.num_objects(),
+            haic_core::contract::OBJECT_STATE_DIM * self.world_model.num_objects(),
             self.world_model.latent_dim(),
         );
         let hd = self.world_model.history_dim();

@@ -228,7 +228,7 @@ fn write_frame(segments: &[(usize, usize)], row: &[f32], out: &mut [f32]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use haic_env::obs::ObsTerm;
+    use haic_core::contract::ObsTerm;
 
     fn group() -> ObsGroup {
         let t = |name: &str, size| ObsTerm {

@@ -68,10 +68,10 @@ pub use loss::WorldModelLoss;
 pub use model::{PrivilegeInput, Weights, WorldModel, WorldModelBatch, WorldModelStats};
 pub use object_adapter::{object_errors, MeanStd, ObjectAdapter, ObjectErrors};
 pub use privilege_adapter::PrivilegeAdapter;
-pub use projection::{RotationForm, PROJECTED_DIM};
+pub use projection::RotationForm;
 pub use variant::Variant;
 
-use haic_env::obs::POINTS_PER_OBJECT;
+use haic_core::contract::POINTS_PER_OBJECT;
 use haic_env::TaskSpec;
 
 use crate::LearnError;

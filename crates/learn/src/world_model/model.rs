@@ -1,7 +1,7 @@
 //! [`WorldModel`]: the object adapter, the projection and the privilege adapter tied together,
 //! with their optimizers, their EMA copies and their checkpoint.
 
-use haic_env::obs::OBJECT_STATE_DIM;
+use haic_core::contract::{OBJECT_STATE_DIM, PROJECTED_DIM};
 use haic_nn::{clip_grad_norm, grad_norm, Activation, Adam, Checkpoint, Mlp, Rng, Tape};
 use serde::{Deserialize, Serialize};
 
@@ -11,7 +11,7 @@ use super::history::HistorySpec;
 use super::loss::{mse_backward, world_model_loss, WorldModelLoss};
 use super::object_adapter::{object_errors, ObjectAdapter, ObjectErrors};
 use super::privilege_adapter::PrivilegeAdapter;
-use super::projection::{project, project_backward, PROJECTED_DIM};
+use super::projection::{project, project_backward};
 use crate::LearnError;
 
 /// Which object state feeds the privilege adapter during a world-model update.

@@ -30,7 +30,7 @@
 
 use std::ops::Range;
 
-use haic_env::obs::OBJECT_STATE_DIM;
+use haic_core::contract::OBJECT_STATE_DIM;
 use haic_nn::{Activation, Mlp, Rng, Tape};
 use serde::{Deserialize, Serialize};
 

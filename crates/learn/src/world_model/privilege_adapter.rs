@@ -16,10 +16,9 @@
 //! the projection ([`PrivilegeAdapter::split_input_grad`] separates the two), as in the
 //! authors' code.
 
-use haic_env::obs::OBJECT_STATE_DIM;
+use haic_core::contract::{OBJECT_STATE_DIM, PROJECTED_DIM};
 use haic_nn::{Activation, Mlp, Rng, Tape};
 
-use super::projection::PROJECTED_DIM;
 use super::variant::Variant;
 use crate::LearnError;
 

@@ -36,12 +36,9 @@
 //! `u₂ = a₂ − (b₁·a₂) b₁` (`∂/∂a₂ = g_u − (g_u·b₁) b₁`, `∂/∂b₁ −= (b₁·a₂) g_u + (g_u·b₁) a₂`).
 //! Checked against central finite differences in the tests.
 
+use haic_core::contract::{OBJECT_STATE_DIM, PROJECTED_DIM};
 use haic_core::rot6::{axpy, cross, dot, gram_schmidt, project_object, Vec3};
 pub use haic_core::rot6::{rotation_columns, RotationForm};
-use haic_env::obs::{OBJECT_STATE_DIM, POINTS_PER_OBJECT};
-
-/// Floats per projected object: 128 points × xyz.
-pub const PROJECTED_DIM: usize = 3 * POINTS_PER_OBJECT;
 
 /// `∂L/∂a` `[6]` from `∂L/∂[b₁, b₂, b₃]` (the gradient of each column of `R̂`).
 pub fn rotation_columns_backward(a: &[f64; 6], form: RotationForm, g: &[Vec3; 3]) -> [f64; 6] {

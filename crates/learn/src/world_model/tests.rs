@@ -1,8 +1,8 @@
 //! Tests of the whole chain: finite differences through object adapter → projection →
 //! privilege adapter → loss, training on a fixed batch, EMA in the model, checkpoints.
 
+use haic_core::contract::{OBJECT_STATE_DIM, PROJECTED_DIM};
 use haic_core::math::{quat_from_rotvec, quat_to_matrix};
-use haic_env::obs::OBJECT_STATE_DIM;
 use haic_nn::{grad_norm, Checkpoint, Rng};
 
 use super::*;

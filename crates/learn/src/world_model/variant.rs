@@ -91,7 +91,7 @@ impl Variant {
         match self {
             Variant::Proprio | Variant::Rma => 0,
             Variant::VecPose | Variant::GeoPose => ROT6.end,
-            Variant::VecDyn | Variant::Haic => haic_env::obs::OBJECT_STATE_DIM,
+            Variant::VecDyn | Variant::Haic => haic_core::contract::OBJECT_STATE_DIM,
         }
     }
 
