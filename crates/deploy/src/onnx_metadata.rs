@@ -16,7 +16,7 @@
 //! ([`haic_core::robot::ACTION_JOINTS`]) — unlike mjlab, where every joint is an action joint.
 //! `observation_names` / `observation_dims` list the `policy` group's terms in input order.
 
-use crate::artifact::PolicyContract;
+use crate::policy_contract::PolicyContract;
 
 /// The key of the whole contract as JSON.
 pub const CONTRACT_KEY: &str = "haic_contract";

@@ -6,7 +6,7 @@
 //! p̃ ++ ẑ ─► student actor ─► action mean [n, 23] (no residual: the whole action)
 //! ```
 //!
-//! The same chain as a stage-2 rollout ([`crate::stage2::Stage2::rollout`]) without sampling.
+//! The same chain as a stage-2 rollout ([`crate::runners::stage2::Stage2::rollout`]) without sampling.
 //! From a checkpoint of either stage:
 //!
 //! | stage | actor | policy normalizer | world model |
@@ -78,7 +78,7 @@ impl StudentPolicy {
             let wm = WorldModel::load(s1.world_model.clone(), ck, "wm", threads)?;
             let student = crate::modules::StudentActor::from_checkpoint(ck, "student")?;
             let teacher = ActorCritic::from_checkpoint(ck, "ac")?;
-            let norm = crate::stage2::slice_norm(&teacher.actor_norm, wm.policy_dim());
+            let norm = crate::runners::stage2::slice_norm(&teacher.actor_norm, wm.policy_dim());
             (student.mlp, norm, teacher.normalize, wm, 1)
         } else {
             return Err(LearnError::Config(format!(
@@ -152,7 +152,7 @@ impl StudentPolicy {
 
     fn act_inner(&mut self, policy: &[f32], n: usize, out: &mut [f32]) -> Result<(), LearnError> {
         let (p, l) = (self.policy_dim(), self.world_model.latent_dim());
-        let w = haic_env::obs::OBJECT_STATE_DIM * self.world_model.num_objects();
+        let w = haic_core::contract::OBJECT_STATE_DIM * self.world_model.num_objects();
         if policy.len() != n * p || out.len() != n * self.actor.out_dim() {
             return Err(LearnError::Config(format!(
                 "student: {} policy numbers and {} action slots for {n} rows of {p} / {}",

@@ -21,7 +21,7 @@
 //! `resume.state_len` (bytes packed like `meta.json`), every env between two steps, the rollout's
 //! per-env step counters and stage 1's or 2's per-env state ([`crate::resume_state`]). A resumed
 //! run therefore writes the log of the run that was never stopped, bit for bit but for the
-//! timings. Files are written atomically and durably (`haic_nn::write_durable`), and opening a
+//! timings. Files are written atomically and durably (`haic_core::fs::write_atomic`), and opening a
 //! run folder takes the newest checkpoint that reads back whole ([`LoadedCheckpoint::skipped`]).
 
 use std::path::{Path, PathBuf};
@@ -67,15 +67,15 @@ pub struct CheckpointMeta {
     /// Crate version that wrote it.
     pub writer: String,
     /// Stage 1 (world model and student distilled next to the teacher): its configuration;
-    /// the checkpoint then also holds `wm.*` and `student.*` ([`crate::stage1::Stage1::save`]).
+    /// the checkpoint then also holds `wm.*` and `student.*` ([`crate::runners::stage1::Stage1::save`]).
     /// Absent for a teacher-only run (older checkpoints load unchanged).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub stage1: Option<crate::stage1::Stage1Config>,
+    pub stage1: Option<crate::runners::stage1::Stage1Config>,
     /// Stage 2 (the student under PPO through the EMA world model): its configuration; the
     /// checkpoint's `ac.*` is then the student, with `wm.*`, `teacher.*` and `s2.policy_norm.*`
-    /// ([`crate::stage2::Stage2::save`]).
+    /// ([`crate::runners::stage2::Stage2::save`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub stage2: Option<crate::stage2::Stage2Config>,
+    pub stage2: Option<crate::runners::stage2::Stage2Config>,
     /// The run's own settings (envs, cadences, start sampling, its resumes): what a resume
     /// continues with ([`crate::run_settings`]). Absent in checkpoints written before resumes
     /// kept them.
@@ -83,13 +83,13 @@ pub struct CheckpointMeta {
     pub run: Option<crate::run_settings::RunSettings>,
 }
 
-/// Writes `bytes` to `path` atomically and durably ([`haic_nn::write_durable`]: a temporary
+/// Writes `bytes` to `path` atomically and durably ([`haic_core::fs::write_atomic`]: a temporary
 /// file beside it, synced, renamed over `path`, and the folder synced).
 ///
 /// # Errors
 /// [`LearnError::Io`].
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), LearnError> {
-    haic_nn::write_durable(path, bytes).map_err(LearnError::io(path))
+    haic_core::fs::write_atomic(path, bytes).map_err(LearnError::io(path))
 }
 
 /// Puts `bytes` into `ck` as `name` (u64 `[⌈len/8⌉]`, 8 bytes a word, little-endian) and
@@ -327,6 +327,21 @@ pub fn list_checkpoints(dir: &Path) -> Result<Vec<(u64, PathBuf)>, LearnError> {
     }
     out.sort();
     Ok(out)
+}
+
+/// Keeps only the newest `keep` checkpoints (at least one) of `ckpt_dir`, removing the older
+/// `.bin` files and their `.json` twins; `None` keeps all.
+pub(crate) fn prune(ckpt_dir: &Path, keep: Option<usize>) -> Result<(), LearnError> {
+    if let Some(k) = keep {
+        let all = list_checkpoints(ckpt_dir)?;
+        if all.len() > k.max(1) {
+            for (_, p) in &all[..all.len() - k.max(1)] {
+                let _ = std::fs::remove_file(p);
+                let _ = std::fs::remove_file(p.with_extension("json"));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Serializes any `Serialize` value as TOML text with the `toml` crate (tables as `[a.b]`

@@ -91,7 +91,7 @@ impl Variant {
         match self {
             Variant::Proprio | Variant::Rma => 0,
             Variant::VecPose | Variant::GeoPose => ROT6.end,
-            Variant::VecDyn | Variant::Haic => haic_env::obs::OBJECT_STATE_DIM,
+            Variant::VecDyn | Variant::Haic => haic_core::contract::OBJECT_STATE_DIM,
         }
     }
 
@@ -103,7 +103,7 @@ impl Variant {
     pub fn object_loss_entries(self) -> usize {
         match self {
             Variant::VecPose | Variant::GeoPose => ROT6.end,
-            _ => haic_env::obs::OBJECT_STATE_DIM,
+            _ => haic_core::contract::OBJECT_STATE_DIM,
         }
     }
 
