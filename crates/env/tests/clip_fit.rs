@@ -6,18 +6,41 @@ use haic_env::{TaskSpec, VecEnv};
 use std::sync::Arc;
 
 fn push_cart(fit: bool, wrists: bool) -> Option<TaskSpec> {
+    task("push_cart", fit, wrists)
+}
+
+fn task(name: &str, fit: bool, wrists: bool) -> Option<TaskSpec> {
     let root = default_data_root();
-    if !root.join("haic-motions/push_cart/motion.npz").exists() {
+    if !root
+        .join(format!("haic-motions/{name}/motion.npz"))
+        .exists()
+    {
         eprintln!("skipped: no ../shared/data");
         return None;
     }
-    let mut cfg = haic_env::config::load_task("push_cart").unwrap();
+    let mut cfg = haic_env::config::load_task(name).unwrap();
     cfg.episode.fit_arms = fit;
     cfg.sim.wrist_contacts = wrists;
-    let clip = load_clip("push_cart", &cfg.clip, &root).unwrap();
-    let mut spec = TaskSpec::new("push_cart", cfg, clip).unwrap();
+    let clip = load_clip(name, &cfg.clip, &root).unwrap();
+    let mut spec = TaskSpec::new(name, cfg, clip).unwrap();
     spec.cfg.make_nominal();
     Some(spec)
+}
+
+/// pull_cart's clip has frames where the fit started from the previous frame's offset does not
+/// converge (it took the wrists from 44.5 mm mean / 82.8 max to 141.7 / 528.5 before the retry
+/// and the guard): fitted again from the clip's joints where it does not converge, and never
+/// farther than the clip's own joints put a wrist, its mean error falls below 2 mm and no frame
+/// gets worse.
+#[test]
+fn the_fit_never_moves_a_wrist_away_from_the_clip() {
+    let Some(spec) = task("pull_cart", false, false) else {
+        return;
+    };
+    let (_, rep) = haic_sim::clip_fit::fit_arms(&spec.scene, &spec.clip).unwrap();
+    assert!(rep.before_mean_m > 0.03, "{rep:?}");
+    assert!(rep.after_mean_m < 2e-3, "{rep:?}");
+    assert!(rep.after_max_m <= rep.before_max_m, "{rep:?}");
 }
 
 /// The fit moves only the eight commanded arm joints (and their velocities), and brings our

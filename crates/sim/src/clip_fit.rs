@@ -9,7 +9,9 @@
 //!
 //! What: per frame, the four commanded joints of each arm (shoulder pitch, roll, yaw, elbow) are
 //! moved by damped least squares until our forward kinematics puts the wrist-yaw link where the
-//! clip stores it (world frame), starting from the previous frame's solution's offset; the joint
+//! clip stores it (world frame), starting from the previous frame's solution's offset (again from
+//! the clip's joints where that does not converge, and the clip's joints kept where no fit is
+//! closer than they are, so the fit never moves a wrist away from the clip's); the joint
 //! velocities of those joints are then central differences of the fitted positions (one-sided at
 //! the ends). Everything else of the clip — body positions, orientations, objects, labels — stays.
 
@@ -31,6 +33,9 @@ const TOL_M: f64 = 5e-4;
 const MAX_ITERS: usize = 40;
 const DAMPING: f64 = 1e-4;
 const MAX_STEP_RAD: f64 = 0.1;
+/// A frame whose fit from the previous frame's offset ends farther than this is fitted again from
+/// the clip's joints, m.
+const RETRY_M: f64 = 1e-3;
 
 /// What a fit did: the wrist error before and after, m (mean and max over frames and sides), and
 /// the largest joint change, rad.
@@ -50,7 +55,7 @@ pub fn fit_arms(cs: &ClipScene, clip: &MotionClip) -> Result<(MotionClip, FitRep
     let r = &cs.scene.robot;
     let (t_n, jn) = (clip.num_frames(), clip.num_joints());
     let mut parts = clip.parts().clone();
-    let joints: [[(usize, usize, f64, f64); 4]; 2] = {
+    let joints: [ArmJoints; 2] = {
         let (range, dof_jnt) = (model.jnt_range(), model.dof_jntid());
         ARM.map(|arm| {
             arm.map(|j| {
@@ -64,62 +69,33 @@ pub fn fit_arms(cs: &ClipScene, clip: &MotionClip) -> Result<(MotionClip, FitRep
     for t in 0..t_n {
         cs.pose(&mut data, clip, t);
         let target = clip.body_pos_w(t);
-        for side in 0..2 {
-            let e0 = norm(sub(
-                target[WRIST[side]],
-                data.xpos()[r.tracked_body[WRIST[side]]],
-            ));
-            before += e0;
-            bmax = bmax.max(e0);
-        }
-        for side in 0..2 {
-            for (k, &(adr, _, lo, hi)) in joints[side].iter().enumerate() {
-                let q = data.qpos()[adr] + offset[side][k];
-                data.qpos_mut()[adr] = if lo < hi { q.clamp(lo, hi) } else { q };
-            }
-        }
-        data.forward();
-        for _ in 0..MAX_ITERS {
-            let mut done = true;
-            for side in 0..2 {
-                let body = r.tracked_body[WRIST[side]];
-                let p: Vec3 = data.xpos()[body];
-                let e = sub(target[WRIST[side]], p);
-                if norm(e) < TOL_M {
-                    continue;
-                }
-                done = false;
-                let mut jac = [[0.0f64; 3]; 4];
-                for (k, &(_, jid, _, _)) in joints[side].iter().enumerate() {
-                    jac[k] = cross(data.xaxis()[jid], sub(p, data.xanchor()[jid]));
-                }
-                let mut a = [[0.0f64; 4]; 4];
-                let mut b = [0.0f64; 4];
-                for k in 0..4 {
-                    b[k] = jac[k][0] * e[0] + jac[k][1] * e[1] + jac[k][2] * e[2];
-                    for l in 0..4 {
-                        a[k][l] =
-                            jac[k][0] * jac[l][0] + jac[k][1] * jac[l][1] + jac[k][2] * jac[l][2];
-                    }
-                    a[k][k] += DAMPING;
-                }
-                let dq = solve4(a, b);
-                for (k, &(adr, _, lo, hi)) in joints[side].iter().enumerate() {
-                    let q = data.qpos()[adr] + dq[k].clamp(-MAX_STEP_RAD, MAX_STEP_RAD);
-                    data.qpos_mut()[adr] = if lo < hi { q.clamp(lo, hi) } else { q };
-                }
-            }
-            data.forward();
-            if done {
-                break;
-            }
-        }
         let jp = clip.joint_pos(t);
         for side in 0..2 {
-            let e = norm(sub(
-                target[WRIST[side]],
-                data.xpos()[r.tracked_body[WRIST[side]]],
-            ));
+            let body = r.tracked_body[WRIST[side]];
+            let goal = target[WRIST[side]];
+            let e0 = norm(sub(goal, data.xpos()[body]));
+            before += e0;
+            bmax = bmax.max(e0);
+            // The clip's own joints, the fit's last resort.
+            let clip_q = joints[side].map(|(adr, ..)| data.qpos()[adr]);
+            let warm = std::array::from_fn(|k| clip_q[k] + offset[side][k]);
+            let mut e = solve_side(&mut data, &joints[side], body, goal, warm);
+            if e > RETRY_M {
+                // Not converged from the previous frame's offset (a jump in the clip, a joint
+                // limit): again from the clip's joints, keeping the better of the two.
+                let warm_q = joints[side].map(|(adr, ..)| data.qpos()[adr]);
+                let cold = solve_side(&mut data, &joints[side], body, goal, clip_q);
+                if cold < e {
+                    e = cold;
+                } else {
+                    set_arm(&mut data, &joints[side], warm_q);
+                }
+            }
+            if e > e0 {
+                // Never worse than the clip: keep its joints where no fit beats them.
+                set_arm(&mut data, &joints[side], clip_q);
+                e = e0;
+            }
             after += e;
             amax = amax.max(e);
             for (k, &(adr, _, _, _)) in joints[side].iter().enumerate() {
@@ -155,4 +131,57 @@ pub fn fit_arms(cs: &ClipScene, clip: &MotionClip) -> Result<(MotionClip, FitRep
     };
     let fitted = MotionClip::from_parts(parts)?;
     Ok((fitted, report))
+}
+
+/// One arm's joints `(qpos address, joint id, lower, upper limit)`, canonical arm order.
+type ArmJoints = [(usize, usize, f64, f64); 4];
+
+/// Writes an arm's four joint positions (clamped to their limits, where the joint has them) and
+/// runs the forward kinematics.
+fn set_arm(data: &mut MjData<Arc<MjModel>>, joints: &ArmJoints, q: [f64; 4]) {
+    for (k, &(adr, _, lo, hi)) in joints.iter().enumerate() {
+        data.qpos_mut()[adr] = if lo < hi { q[k].clamp(lo, hi) } else { q[k] };
+    }
+    data.forward();
+}
+
+/// Damped least squares from `start`: moves the arm's four joints until the wrist body `body`
+/// is within [`TOL_M`] of `goal` (world frame, m) or [`MAX_ITERS`] steps have run, each step at
+/// most [`MAX_STEP_RAD`] per joint and clamped to the joint limits. Leaves the solution in `data`
+/// (forward kinematics current) and returns the remaining wrist error, m. The two arms are
+/// independent chains below the torso, so each is solved alone.
+fn solve_side(
+    data: &mut MjData<Arc<MjModel>>,
+    joints: &ArmJoints,
+    body: usize,
+    goal: Vec3,
+    start: [f64; 4],
+) -> f64 {
+    set_arm(data, joints, start);
+    for _ in 0..MAX_ITERS {
+        let p: Vec3 = data.xpos()[body];
+        let e = sub(goal, p);
+        if norm(e) < TOL_M {
+            break;
+        }
+        let mut jac = [[0.0f64; 3]; 4];
+        for (k, &(_, jid, _, _)) in joints.iter().enumerate() {
+            jac[k] = cross(data.xaxis()[jid], sub(p, data.xanchor()[jid]));
+        }
+        let mut a = [[0.0f64; 4]; 4];
+        let mut b = [0.0f64; 4];
+        for k in 0..4 {
+            b[k] = jac[k][0] * e[0] + jac[k][1] * e[1] + jac[k][2] * e[2];
+            for l in 0..4 {
+                a[k][l] = jac[k][0] * jac[l][0] + jac[k][1] * jac[l][1] + jac[k][2] * jac[l][2];
+            }
+            a[k][k] += DAMPING;
+        }
+        let dq = solve4(a, b);
+        let q = std::array::from_fn(|k| {
+            data.qpos()[joints[k].0] + dq[k].clamp(-MAX_STEP_RAD, MAX_STEP_RAD)
+        });
+        set_arm(data, joints, q);
+    }
+    norm(sub(goal, data.xpos()[body]))
 }
