@@ -92,8 +92,12 @@ pub fn fit_arms(cs: &ClipScene, clip: &MotionClip) -> Result<(MotionClip, FitRep
                 }
             }
             if e > e0 {
-                // Never worse than the clip: keep its joints where no fit beats them.
-                set_arm(&mut data, &joints[side], clip_q);
+                // Never worse than the clip: keep its joints (unclamped, as stored) where no fit
+                // beats them.
+                for (&(adr, ..), q) in joints[side].iter().zip(clip_q) {
+                    data.qpos_mut()[adr] = q;
+                }
+                data.forward();
                 e = e0;
             }
             after += e;
@@ -107,18 +111,10 @@ pub fn fit_arms(cs: &ClipScene, clip: &MotionClip) -> Result<(MotionClip, FitRep
             }
         }
     }
-    let dt = 1.0 / parts.fps;
-    for side in 0..2 {
-        for &j in &ARM[side] {
-            for t in 0..t_n {
-                let (a, b) = (t.saturating_sub(1), (t + 1).min(t_n - 1));
-                if a == b {
-                    continue;
-                }
-                parts.joint_vel[t * jn + j] = (parts.joint_pos[b * jn + j]
-                    - parts.joint_pos[a * jn + j])
-                    / ((b - a) as f64 * dt);
-            }
+    let jvel = crate::default_clip::joint_velocities(&parts.joint_pos, jn, 1.0 / parts.fps);
+    for t in 0..t_n {
+        for j in ARM.into_iter().flatten() {
+            parts.joint_vel[t * jn + j] = jvel[t * jn + j];
         }
     }
     let n = (2 * t_n) as f64;

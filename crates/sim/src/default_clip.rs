@@ -381,7 +381,6 @@ pub(crate) fn central_differences(
     let idx = |t: usize| (t.saturating_sub(1), (t + 1).min(t_n.saturating_sub(1)));
     let mut lin = vec![[0.0; 3]; t_n * b_n];
     let mut ang = vec![[0.0; 3]; t_n * b_n];
-    let mut jvel = vec![0.0; t_n * NUM_JOINTS];
     for t in 0..t_n {
         let (a, b) = idx(t);
         if a == b {
@@ -393,10 +392,25 @@ pub(crate) fn central_differences(
             let w_local = quat_rotvec_between(body_quat[a * b_n + k], body_quat[b * b_n + k]);
             ang[t * b_n + k] = scale(quat_rotate(body_quat[a * b_n + k], w_local), 1.0 / h);
         }
-        for j in 0..NUM_JOINTS {
-            jvel[t * NUM_JOINTS + j] =
-                (joint_pos[b * NUM_JOINTS + j] - joint_pos[a * NUM_JOINTS + j]) / h;
+    }
+    (lin, ang, joint_velocities(joint_pos, NUM_JOINTS, dt_s))
+}
+
+/// Joint velocities by central differences (one-sided at the ends; all zero for a one-frame
+/// clip): `[T, cols]` rad/s from `[T, cols]` joint positions (rad) sampled every `dt_s` seconds.
+/// [`central_differences`]'s joint part, and what `clip_fit` recomputes for the joints it moves.
+pub(crate) fn joint_velocities(joint_pos: &[f64], cols: usize, dt_s: f64) -> Vec<f64> {
+    let t_n = joint_pos.len() / cols;
+    let mut jvel = vec![0.0; t_n * cols];
+    for t in 0..t_n {
+        let (a, b) = (t.saturating_sub(1), (t + 1).min(t_n.saturating_sub(1)));
+        if a == b {
+            continue; // one frame: zero velocities
+        }
+        let h = (b - a) as f64 * dt_s;
+        for j in 0..cols {
+            jvel[t * cols + j] = (joint_pos[b * cols + j] - joint_pos[a * cols + j]) / h;
         }
     }
-    (lin, ang, jvel)
+    jvel
 }
