@@ -48,10 +48,6 @@ fn action_law(c: &PolicyContract) -> &'static str {
 /// The `(key, value)` pairs written as the model's `metadata_props`, in this order: the contract
 /// JSON first, then the flat keys (module docs).
 pub fn metadata_props(c: &PolicyContract) -> Vec<(String, String)> {
-    let mapping = serde_json::to_value(c.action_mapping)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_owned))
-        .unwrap_or_default();
     let names = |idx: &[usize]| csv(idx.iter().map(|&j| c.joint_names[j].as_str()));
     let h = &c.history;
     let pairs: Vec<(&str, String)> = vec![
@@ -69,7 +65,7 @@ pub fn metadata_props(c: &PolicyContract) -> Vec<(String, String)> {
         ("action_joint_names", names(&c.action_joints)),
         ("action_joint_indices", csv(c.action_joints.iter())),
         ("action_scale", csv(c.action_scale.iter())),
-        ("action_mapping", mapping),
+        ("action_mapping", c.action_mapping.as_str().to_owned()),
         ("action_law", action_law(c).to_owned()),
         ("observation_dim", c.observation.dim.to_string()),
         (
