@@ -182,6 +182,23 @@ pub struct ObservationConfig {
     /// paper's tasks (their TOML files); absent = off (`default`, and every run trained before).
     #[serde(default)]
     pub privileged_object_points: bool,
+    /// Whether the episode's randomized dynamics parameters (`dynamics_params`, n_dyn values
+    /// normalized to [−1, 1], unit-less) sit at the end of the `privileged` group, which the
+    /// teacher's actor (and its privileged encoder) reads besides the critic: `true` (ours, every
+    /// run trained before; absent = true). `false` = the paper's ("Dynamics Randomization
+    /// Parameters, implicitly observed by the critic") and the authors' (their privileged group
+    /// has none): `privileged` has no `dynamics_params`, a critic-only group `dynamics` holds
+    /// them and the critic reads `policy ++ privileged ++ dynamics`.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub dynamics_to_actor: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 /// An exp-kernel or penalty term: weight and its parameters.

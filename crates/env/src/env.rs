@@ -775,6 +775,12 @@ impl Env {
         );
     }
 
+    /// Writes the critic-only `dynamics` group of the current episode into `row` (width
+    /// `spec.layout.dynamics`: empty unless `[observation] dynamics_to_actor = false`).
+    pub fn write_dynamics(&self, row: &mut [f32]) {
+        observations::write_dynamics(&self.spec, &self.dynp.privileged, row);
+    }
+
     /// Whether an end effector that the clip labels in contact at the current frame is farther
     /// than `max_dist_m` from its contact target (the reference end effector's position on the
     /// object, carried by the object's current pose: the contact reward's target, Eq. 7) or

@@ -282,6 +282,8 @@ impl VecEnv {
         self.privileged.copy_from_slice(&s.privileged);
         self.world_model.copy_from_slice(&s.world_model);
         self.ref_actions.copy_from_slice(&s.ref_actions);
+        // Not saved: the episodes' dynamics parameters come back with their models.
+        self.refresh_dynamics();
         Ok(())
     }
 }

@@ -1,4 +1,5 @@
-//! The observation layout: three flat `f32` groups, each a list of named terms.
+//! The observation layout: three flat `f32` groups (four with `dynamics_to_actor = false`),
+//! each a list of named terms.
 //!
 //! * `policy` — what the deployed student may see (paper table, "Proprioception"): noisy
 //!   proprioception (IMU angular velocity and gravity, joint encoders), previous actions,
@@ -11,8 +12,15 @@
 //!   root linear velocity, key body velocities and heights, future reference root state, current
 //!   vs reference differences, each object's state relative to the robot root (with linear and
 //!   angular acceleration), with `privileged_object_points` each object's points posed by its true
-//!   pose in the root frame, applied actions and torques, randomized dynamics parameters.
-//!   The teacher's actor and the critic read `policy ++ privileged`. `[num_envs, privileged_dim]`.
+//!   pose in the root frame, applied actions and torques, randomized dynamics parameters (with
+//!   `[observation] dynamics_to_actor`, the default). The teacher's actor reads
+//!   `policy ++ privileged`, the critic `policy ++ privileged ++ dynamics`.
+//!   `[num_envs, privileged_dim]`.
+//! * `dynamics` — the critic's only (`dynamics_to_actor = false`: the paper's "implicitly
+//!   observed by the critic", the authors' privileged group has none): the episode's randomized
+//!   dynamics parameters, `dynamics_params` `[num_envs, n_dyn]`, noise-free, in
+//!   `haic_env::randomize::DrTargets::privileged_names` order. Without terms (width 0) by
+//!   default, where `privileged` ends with them instead.
 //! * `world_model` — the regression target of the dynamics-aware world model: per object, its
 //!   state in the robot root frame, clean. `[num_envs, 21 · num_objects]`.
 //!
@@ -42,14 +50,22 @@ impl ObsGroup {
     pub fn dim(&self) -> usize {
         self.terms.iter().map(|t| t.size).sum()
     }
+
+    /// Whether the group has no terms (the default `dynamics` group).
+    pub fn is_empty(&self) -> bool {
+        self.terms.is_empty()
+    }
 }
 
-/// The three groups of a task.
+/// The groups of a task.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct ObsLayout {
     pub policy: ObsGroup,
     pub privileged: ObsGroup,
     pub world_model: ObsGroup,
+    /// The critic-only dynamics parameters; no terms unless `dynamics_to_actor = false`.
+    #[serde(skip_serializing_if = "ObsGroup::is_empty")]
+    pub dynamics: ObsGroup,
 }
 
 fn t(name: impl Into<String>, size: usize) -> ObsTerm {
@@ -90,7 +106,12 @@ impl ObsLayout {
         }
         privileged.push(t("applied_torque", NUM_JOINTS));
         privileged.push(t("applied_action", NUM_ACTIONS));
-        privileged.push(t("dynamics_params", n_dyn));
+        let mut dynamics = Vec::new();
+        if o.dynamics_to_actor {
+            privileged.push(t("dynamics_params", n_dyn));
+        } else {
+            dynamics.push(t("dynamics_params", n_dyn));
+        }
         let world_model = (0..n_obj)
             .map(|i| t(format!("object_state_{i}"), OBJECT_STATE_DIM))
             .collect();
@@ -106,6 +127,10 @@ impl ObsLayout {
             world_model: ObsGroup {
                 name: "world_model",
                 terms: world_model,
+            },
+            dynamics: ObsGroup {
+                name: "dynamics",
+                terms: dynamics,
             },
         }
     }

@@ -1,6 +1,7 @@
 //! The three observation groups of one step (layout and frames in [`crate::obs`]) as functions of
 //! the step's state snapshot and the task spec: `policy` (its reference terms through the
-//! contract's `write_reference_frame`), `privileged` and `world_model`, each term a small named
+//! contract's `write_reference_frame`), `privileged` and `world_model` (and the critic-only
+//! `dynamics`, [`write_dynamics`]), each term a small named
 //! function below, written in the layout's order. What the terms read besides the snapshot
 //! (the proprioceptive rings, the action ring, torques and applied targets, the randomized
 //! dynamics parameters) comes in through [`ObsInputs`]; observation noise is drawn from the RNG
@@ -40,7 +41,8 @@ pub(crate) struct ObsInputs<'a> {
     pub tau: &'a [f64; NUM_JOINTS],
     /// Joint targets the PD loop applied, rad `[29]`.
     pub applied: &'a [f64; NUM_JOINTS],
-    /// The episode's randomized dynamics parameters as the privileged group reads them.
+    /// The episode's randomized dynamics parameters as the privileged group reads them (with
+    /// `dynamics_to_actor`; else the `dynamics` group, [`write_dynamics`]).
     pub dynamics: &'a [f32],
 }
 
@@ -137,8 +139,22 @@ fn write_privileged<R: Rng + ?Sized>(
     }
     applied_torque(&mut w, x);
     applied_action(&mut w, x);
-    dynamics_params(&mut w, x);
+    if spec.cfg.observation.dynamics_to_actor {
+        dynamics_params(&mut w, x.dynamics);
+    }
     w.finish("privileged");
+}
+
+/// The `dynamics` group (the critic's only; no terms unless `dynamics_to_actor = false`): the
+/// episode's randomized dynamics parameters `dynamics` `[n_dyn]`, noise-free, the values and
+/// order `dynamics_params` of `privileged` has by default. The episode's values change only at
+/// a reset, so [`crate::VecEnv`] writes this row after each step and reset.
+pub(crate) fn write_dynamics(spec: &TaskSpec, dynamics: &[f32], row: &mut [f32]) {
+    let mut w = Writer::new(row);
+    if !spec.cfg.observation.dynamics_to_actor {
+        dynamics_params(&mut w, dynamics);
+    }
+    w.finish("dynamics");
 }
 
 /// The `world_model` group: each object's state in the robot root frame, clean.
@@ -429,8 +445,8 @@ fn applied_action(w: &mut Writer<'_>, x: &ObsInputs<'_>) {
 }
 
 /// `dynamics_params`: the episode's randomized dynamics parameters `[n_dyn]`.
-fn dynamics_params(w: &mut Writer<'_>, x: &ObsInputs<'_>) {
-    for &v in x.dynamics {
+fn dynamics_params(w: &mut Writer<'_>, dynamics: &[f32]) {
+    for &v in dynamics {
         w.push(v as f64);
     }
 }

@@ -2,7 +2,8 @@
 //!
 //! Buffers (row `i` belongs to env `i`):
 //! * `policy` `[num_envs, policy_dim]`, `privileged` `[num_envs, privileged_dim]`,
-//!   `world_model` `[num_envs, wm_dim]` — layouts in [`crate::obs`];
+//!   `world_model` `[num_envs, wm_dim]`, the critic-only `dynamics` `[num_envs, dynamics_dim]`
+//!   (empty unless `[observation] dynamics_to_actor = false`) — layouts in [`crate::obs`];
 //! * `rewards` `[num_envs]`, `terminated` / `time_outs` `[num_envs]` (0 or 1).
 //!
 //! After a step, rows of envs whose episode ended hold the first observation of the next
@@ -24,6 +25,8 @@ pub struct VecEnv {
     pub policy: Vec<f32>,
     pub privileged: Vec<f32>,
     pub world_model: Vec<f32>,
+    /// The critic-only dynamics parameters `[num_envs, dynamics_dim]` (empty by default).
+    pub dynamics: Vec<f32>,
     pub rewards: Vec<f32>,
     pub terminated: Vec<u8>,
     pub time_outs: Vec<u8>,
@@ -101,6 +104,7 @@ impl VecEnv {
             spec.layout.privileged.dim(),
             spec.layout.world_model.dim(),
         );
+        let k = spec.layout.dynamics.dim();
         let mut v = Self {
             envs: (0..num_envs)
                 .map(|i| {
@@ -114,6 +118,7 @@ impl VecEnv {
             policy: vec![0.0; num_envs * p],
             privileged: vec![0.0; num_envs * q],
             world_model: vec![0.0; num_envs * w],
+            dynamics: vec![0.0; num_envs * k],
             rewards: vec![0.0; num_envs],
             terminated: vec![0; num_envs],
             time_outs: vec![0; num_envs],
@@ -162,6 +167,7 @@ impl VecEnv {
             );
         }
         self.refresh_ref_actions();
+        self.refresh_dynamics();
     }
 
     /// Every env's [`Env::gravity_action`] into `out` `[N, 23]`.
@@ -190,6 +196,17 @@ impl VecEnv {
             .zip(self.ref_actions.chunks_mut(NUM_ACTIONS))
         {
             e.reference_action(r);
+        }
+    }
+
+    /// Every env's `dynamics` row ([`Env::write_dynamics`]; nothing when the group is empty).
+    pub(crate) fn refresh_dynamics(&mut self) {
+        let k = self.spec.layout.dynamics.dim();
+        if k == 0 {
+            return;
+        }
+        for (e, r) in self.envs.iter().zip(self.dynamics.chunks_mut(k)) {
+            e.write_dynamics(r);
         }
     }
 
@@ -328,6 +345,7 @@ impl VecEnv {
             }
         }
         self.refresh_ref_actions();
+        self.refresh_dynamics();
         Ok(())
     }
 

@@ -705,3 +705,83 @@ fn the_privileged_object_points_are_the_clip_points_at_the_true_pose() {
         }
     }
 }
+
+/// `dynamics_to_actor = false` (the paper's: dynamics parameters for the critic only):
+/// `privileged` loses `dynamics_params`, the `dynamics` group holds it with the randomizer's
+/// parameter count, and, for the same seed and actions, its row is what the default layout writes
+/// at the end of `privileged` (every other column the same), across resets and a state restore.
+/// The default layout has an empty `dynamics` group that its JSON does not list.
+#[test]
+fn dynamics_to_the_critic_only_moves_the_dynamics_params_to_their_own_group() {
+    let root = default_data_root();
+    let on = Arc::new(TaskSpec::builtin("default", &root).unwrap());
+    let n_dyn = on.dr.num_privileged();
+    assert!(n_dyn > 0);
+    assert!(on.cfg.observation.dynamics_to_actor);
+    assert!(on.layout.dynamics.terms.is_empty());
+    let last = on.layout.privileged.terms.last().unwrap();
+    assert_eq!((last.name.as_str(), last.size), ("dynamics_params", n_dyn));
+    let json = serde_json::to_value(&on.layout).unwrap();
+    assert!(json.get("dynamics").is_none(), "{json}");
+    let mut cfg = on.cfg.clone();
+    cfg.observation.dynamics_to_actor = false;
+    let off = Arc::new(TaskSpec::new(&on.name, cfg.clone(), (*on.clip).clone()).unwrap());
+    assert!(off
+        .layout
+        .privileged
+        .terms
+        .iter()
+        .all(|t| t.name != "dynamics_params"));
+    assert_eq!(
+        off.layout.privileged.terms[..],
+        on.layout.privileged.terms[..on.layout.privileged.terms.len() - 1]
+    );
+    assert_eq!(off.layout.dynamics.name, "dynamics");
+    assert_eq!(off.layout.dynamics.terms.len(), 1);
+    assert_eq!(off.layout.dynamics.terms[0].name, "dynamics_params");
+    assert_eq!(off.layout.dynamics.dim(), n_dyn);
+    assert_eq!(off.layout.policy, on.layout.policy);
+    // The switch survives the resolved config's round trip; the default is not written.
+    let text = toml::to_string(&cfg).unwrap();
+    assert!(text.contains("dynamics_to_actor = false"), "{text}");
+    assert!(!toml::to_string(&on.cfg)
+        .unwrap()
+        .contains("dynamics_to_actor"));
+    let (n, q) = (3, off.layout.privileged.dim());
+    let mut a = VecEnv::new(on.clone(), n, 9, 1).unwrap();
+    let mut b = VecEnv::new(off.clone(), n, 9, 1).unwrap();
+    assert!(a.dynamics.is_empty());
+    assert_eq!(b.dynamics.len(), n * n_dyn);
+    let check = |a: &VecEnv, b: &VecEnv, t: u64| {
+        assert_eq!(a.policy, b.policy, "policy at step {t}");
+        for i in 0..n {
+            let ra = &a.privileged[i * (q + n_dyn)..(i + 1) * (q + n_dyn)];
+            assert_eq!(&ra[..q], &b.privileged[i * q..(i + 1) * q], "step {t}");
+            assert_eq!(
+                &ra[q..],
+                &b.dynamics[i * n_dyn..(i + 1) * n_dyn],
+                "step {t}"
+            );
+        }
+    };
+    check(&a, &b, 0);
+    assert!(b.dynamics.iter().any(|&x| x != 0.0), "randomized values");
+    let first = b.dynamics.clone();
+    let mut resets = 0;
+    for t in 0..80 {
+        let act = actions(n, t, 3);
+        a.step(&act).unwrap();
+        b.step(&act).unwrap();
+        resets += b.drain_episodes().len();
+        a.drain_episodes();
+        check(&a, &b, t + 1);
+        if t == 40 {
+            let saved = b.save_state();
+            b.dynamics.fill(7.0);
+            b.restore_state(&saved).unwrap();
+            check(&a, &b, t + 1);
+        }
+    }
+    assert!(resets > 0, "random actions end episodes");
+    assert_ne!(b.dynamics, first, "a reset draws new parameters");
+}
