@@ -836,7 +836,7 @@ pub fn run_bench_learn(a: BenchLearnArgs) -> Result<()> {
         let spec = haic_env::TaskSpec::builtin(t, &haic_env::spec::default_data_root())?;
         let d = spec.layout.policy.dim() + spec.layout.privileged.dim();
         c.actor_in = d;
-        c.critic_in = d;
+        c.critic_in = d + spec.layout.dynamics.dim();
     }
     let b = haic_learn::bench::bench_learn(&c);
     if a.json {

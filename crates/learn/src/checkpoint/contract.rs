@@ -27,7 +27,8 @@ pub struct TermContract {
 /// One observation group.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct GroupContract {
-    /// `policy`, `privileged` or `world_model`.
+    /// `policy`, `privileged`, `world_model` or (critic only, listed only when it has terms)
+    /// `dynamics`.
     pub name: String,
     /// Terms in order.
     pub terms: Vec<TermContract>,
@@ -51,7 +52,8 @@ pub struct PolicyContract {
     pub observation: Vec<GroupContract>,
     /// Groups concatenated (per row, in order) into the actor input.
     pub actor_input: Vec<String>,
-    /// Groups concatenated into the critic input.
+    /// Groups concatenated into the critic input: `policy ++ privileged`, or with
+    /// `[observation] dynamics_to_actor = false` `policy ++ privileged ++ dynamics`.
     pub critic_input: Vec<String>,
     /// Canonical joint order `[29]` (`haic_core::robot::JOINT_NAMES`).
     pub joint_names: Vec<String>,
@@ -121,7 +123,8 @@ fn group(g: &haic_env::obs::ObsGroup) -> GroupContract {
 }
 
 impl PolicyContract {
-    /// The contract of a teacher (actor and critic read `policy ++ privileged`) on `spec`.
+    /// The contract of a teacher (actor and critic read `policy ++ privileged`; the critic also
+    /// `dynamics` when the task has it) on `spec`.
     pub fn teacher(spec: &TaskSpec, cfg: &PpoConfig) -> Self {
         Self::new(spec, cfg, false)
     }
@@ -160,6 +163,8 @@ impl PolicyContract {
     fn new(spec: &TaskSpec, cfg: &PpoConfig, actor_policy_only: bool) -> Self {
         let l: &ObsLayout = &spec.layout;
         let d = l.policy.dim() + l.privileged.dim();
+        // The critic-only dynamics group (`dynamics_to_actor = false`); absent by default.
+        let dynamics = !l.dynamics.is_empty();
         let sizes = |i: usize, h: &[usize], o: usize| [&[i][..], h, &[o][..]].concat();
         let encoder = cfg
             .priv_encoder
@@ -174,17 +179,27 @@ impl PolicyContract {
         PolicyContract {
             format_version: CONTRACT_VERSION,
             task: spec.name.clone(),
-            observation: vec![
-                group(&l.policy),
-                group(&l.privileged),
-                group(&l.world_model),
-            ],
+            observation: {
+                let mut o = vec![
+                    group(&l.policy),
+                    group(&l.privileged),
+                    group(&l.world_model),
+                ];
+                if dynamics {
+                    o.push(group(&l.dynamics));
+                }
+                o
+            },
             actor_input: if actor_policy_only {
                 vec!["policy".into()]
             } else {
                 vec!["policy".into(), "privileged".into()]
             },
-            critic_input: vec!["policy".into(), "privileged".into()],
+            critic_input: if dynamics {
+                vec!["policy".into(), "privileged".into(), "dynamics".into()]
+            } else {
+                vec!["policy".into(), "privileged".into()]
+            },
             joint_names: JOINT_NAMES.iter().map(|s| s.to_string()).collect(),
             action_joints: ACTION_JOINTS.to_vec(),
             action_mapping: spec.action_map.mapping.as_str().to_string(),
@@ -195,7 +210,7 @@ impl PolicyContract {
             control_hz: haic_core::contract::CONTROL_HZ,
             actor_sizes: sizes(da, &cfg.actor_hidden, ACTION_JOINTS.len()),
             priv_encoder_sizes: encoder,
-            critic_sizes: sizes(d, &cfg.critic_hidden, 1),
+            critic_sizes: sizes(d + l.dynamics.dim(), &cfg.critic_hidden, 1),
             activation: "elu".into(),
             residual_actions: false,
             reference_gravity: false,
@@ -233,8 +248,18 @@ impl PolicyContract {
             ));
         }
         if self.actor_input != current.actor_input || self.critic_input != current.critic_input {
+            let has = |c: &[String]| c.iter().any(|g| g == "dynamics");
+            let hint = if has(&self.critic_input) != has(&current.critic_input) {
+                format!(
+                    " (the checkpoint's critic {} the `dynamics` group, this task's {}: `[observation] dynamics_to_actor` differs)",
+                    if has(&self.critic_input) { "reads" } else { "does not read" },
+                    if has(&current.critic_input) { "does" } else { "does not" },
+                )
+            } else {
+                String::new()
+            };
             return Err(format!(
-                "inputs differ: checkpoint actor {:?} / critic {:?}, this build {:?} / {:?}",
+                "inputs differ: checkpoint actor {:?} / critic {:?}, this build {:?} / {:?}{hint}",
                 self.actor_input, self.critic_input, current.actor_input, current.critic_input
             ));
         }
@@ -476,5 +501,43 @@ mod tests {
         v.as_object_mut().unwrap().remove("priv_encoder_sizes");
         let old: PolicyContract = serde_json::from_value(v).unwrap();
         assert_eq!(old, plain);
+    }
+
+    /// `dynamics_to_actor = false`: the critic reads a fourth group, `dynamics`, listed in the
+    /// contract (the default contract lists three groups, as before); the actor loses the
+    /// parameters' columns, the critic keeps its width, and a checkpoint of one layout is
+    /// refused by the other naming the switch.
+    #[test]
+    fn dynamics_for_the_critic_only_is_a_critic_group_of_its_own() {
+        let spec = TaskSpec::builtin("default", &haic_env::spec::default_data_root()).unwrap();
+        let n_dyn = spec.dr.num_privileged();
+        let a = contract();
+        assert_eq!(a.observation.len(), 3);
+        assert_eq!(a.critic_input, ["policy", "privileged"]);
+        assert!(serde_json::to_string(&a)
+            .unwrap()
+            .find("\"dynamics\"")
+            .is_none());
+        let mut cfg = spec.cfg.clone();
+        cfg.observation.dynamics_to_actor = false;
+        let off = TaskSpec::new(&spec.name, cfg, (*spec.clip).clone()).unwrap();
+        let b = PolicyContract::teacher(&off, &PpoConfig::default());
+        assert_eq!(b.critic_input, ["policy", "privileged", "dynamics"]);
+        assert_eq!(b.actor_input, ["policy", "privileged"]);
+        assert_eq!(b.group("dynamics").unwrap().dim(), n_dyn);
+        assert_eq!(b.critic_sizes[0], a.critic_sizes[0]);
+        assert_eq!(b.actor_sizes[0], a.actor_sizes[0] - n_dyn);
+        assert_eq!(b.actor_dim(), a.actor_dim() - n_dyn);
+        assert!(b.check_compatible(&b).is_ok());
+        for (x, y) in [(&a, &b), (&b, &a)] {
+            let e = x.check_compatible(y).unwrap_err();
+            assert!(
+                e.contains("dynamics_to_actor") && e.contains("critic"),
+                "{e}"
+            );
+        }
+        let d = PolicyContract::deployable(&off, &PpoConfig::default());
+        assert_eq!(d.critic_input, ["policy", "privileged", "dynamics"]);
+        assert_eq!(d.actor_sizes[0], off.layout.policy.dim());
     }
 }

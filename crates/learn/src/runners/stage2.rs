@@ -9,6 +9,8 @@
 //! p̃ ++ ẑ ─► student actor ─► action mean (no residual)
 //! policy ++ privileged ─► critic normalizer (frozen) ─► privileged critic (continued)
 //! ```
+//! (the critic reads `policy ++ privileged ++ dynamics` when the task has the critic-only
+//! `dynamics` group, `[observation] dynamics_to_actor = false`).
 //!
 //! * **PPO sends no gradient into the world model**: the rollout stores `p̃ ++ ẑ` as the
 //!   actor's input, so the surrogate's gradient stops at the student's first layer.
@@ -260,7 +262,9 @@ impl Stage2 {
             haic_core::contract::OBJECT_STATE_DIM * self.world_model.num_objects(),
             self.world_model.latent_dim(),
         );
-        let (da, dc) = (p + l, p + q);
+        // The critic also reads the `dynamics` group (K columns, 0 by default).
+        let k = venv.spec().layout.dynamics.dim();
+        let (da, dc) = (p + l, p + q + k);
         let hd = self.world_model.history_dim();
         if self.first.len() != steps * n {
             self.history_rows = vec![0.0; steps * n * hd];
@@ -277,15 +281,19 @@ impl Stage2 {
         }
         ro.sigma = ppo.ac.dist.std();
         let mut out = RolloutStats::default();
-        let (mut raw, mut tnorm) = (vec![0f32; n * dc], vec![0f32; n * dc]);
+        let (mut raw, mut tnorm) = (vec![0f32; n * (p + q)], vec![0f32; n * (p + q)]);
+        let mut raw_critic = vec![0f32; if k > 0 { n * dc } else { 0 }];
         let (mut pn, mut s_hat, mut z_hat) =
             (vec![0f32; n * p], vec![0f32; n * w], vec![0f32; n * l]);
         let gamma = ppo.cfg.gamma;
         for t in 0..steps {
             let t0 = std::time::Instant::now();
             concat_rows(&venv.policy, p, &venv.privileged, q, &mut raw);
+            if k > 0 {
+                concat_rows(&raw, p + q, &venv.dynamics, k, &mut raw_critic);
+            }
             ppo.ac.normalize_critic(
-                &raw,
+                if k > 0 { &raw_critic } else { &raw },
                 false,
                 &mut ro.critic_obs[t * n * dc..(t + 1) * n * dc],
             );
@@ -357,12 +365,18 @@ impl Stage2 {
         Ok(out)
     }
 
-    /// The critic's normalized input of the envs' current observations `[N, P + Q]` (for the
-    /// bootstrap value).
+    /// The critic's normalized input of the envs' current observations `[N, P + Q + K]`
+    /// (`policy ++ privileged ++ dynamics`, K = 0 by default; for the bootstrap value).
     pub fn critic_input(&self, ppo: &mut Ppo, venv: &VecEnv, out: &mut [f32]) {
         let (p, q, _) = venv.dims();
+        let k = venv.spec().layout.dynamics.dim();
         let mut raw = vec![0f32; venv.num_envs() * (p + q)];
         concat_rows(&venv.policy, p, &venv.privileged, q, &mut raw);
+        if k > 0 {
+            let mut with = vec![0f32; venv.num_envs() * (p + q + k)];
+            concat_rows(&raw, p + q, &venv.dynamics, k, &mut with);
+            raw = with;
+        }
         ppo.ac.normalize_critic(&raw, false, out);
     }
 

@@ -10,7 +10,9 @@
 //! ```
 //! The teacher's actor and critic both read `policy ++ privileged` (concatenated per row); with
 //! `ppo.priv_encoder` the actor runs its `privileged` slice through the privileged encoder
-//! first ([`crate::modules::TeacherActor`]).
+//! first ([`crate::modules::TeacherActor`]). With `[observation] dynamics_to_actor = false` the
+//! critic reads `policy ++ privileged ++ dynamics` (the paper's: dynamics parameters for the
+//! critic only) and the rollout stores its inputs apart from the actor's.
 
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
@@ -110,6 +112,9 @@ pub struct Trainer {
     pub contract: PolicyContract,
     rollout: Rollout,
     raw: Vec<f32>,
+    /// `policy ++ privileged ++ dynamics` `[num_envs, P + Q + K]` when the task has the
+    /// critic-only `dynamics` group (K > 0); empty otherwise (the critic reads `raw`).
+    raw_critic: Vec<f32>,
     /// Actions sent to the envs `[num_envs, 23]` (the sample, plus the reference if residual).
     env_actions: Vec<f32>,
     skateboard: bool,
@@ -160,6 +165,9 @@ impl Trainer {
         let n = self.venv.num_envs();
         let (p, q, _) = self.venv.dims();
         let d = p + q;
+        // The critic also reads the `dynamics` group (K columns, 0 by default).
+        let k = self.venv.spec().layout.dynamics.dim();
+        let dc = d + k;
         // The actor reads `policy ++ privileged` (teacher) or `policy` alone (deployable).
         let da = self.ppo.ac.actor_in();
         let steps = self.ppo.cfg.steps_per_env;
@@ -182,7 +190,11 @@ impl Trainer {
                 q,
                 &mut self.raw,
             );
-            let (ro_a, ro_c) = (t * n * da..(t + 1) * n * da, t * n * d..(t + 1) * n * d);
+            if k > 0 {
+                concat_rows(&self.raw, d, &self.venv.dynamics, k, &mut self.raw_critic);
+            }
+            let critic_raw: &[f32] = if k > 0 { &self.raw_critic } else { &self.raw };
+            let (ro_a, ro_c) = (t * n * da..(t + 1) * n * da, t * n * dc..(t + 1) * n * dc);
             let (r1, ra) = (
                 t * n..(t + 1) * n,
                 t * n * NUM_ACTIONS..(t + 1) * n * NUM_ACTIONS,
@@ -197,11 +209,11 @@ impl Trainer {
                 .normalize_actor(actor_raw, true, &mut ro.actor_obs[ro_a.clone()]);
             if shared {
                 // Same features and normalizer state: the critic's view is the actor's.
-                self.ppo.ac.observe_critic(&self.raw);
+                self.ppo.ac.observe_critic(critic_raw);
             } else {
                 self.ppo
                     .ac
-                    .normalize_critic(&self.raw, true, &mut ro.critic_obs[ro_c.clone()]);
+                    .normalize_critic(critic_raw, true, &mut ro.critic_obs[ro_c.clone()]);
             }
             let critic_obs = if shared {
                 &ro.actor_obs[ro_c]
@@ -269,8 +281,12 @@ impl Trainer {
             q,
             &mut self.raw,
         );
-        let mut last_c = vec![0f32; n * d];
-        self.ppo.ac.normalize_critic(&self.raw, false, &mut last_c);
+        if k > 0 {
+            concat_rows(&self.raw, d, &self.venv.dynamics, k, &mut self.raw_critic);
+        }
+        let critic_raw: &[f32] = if k > 0 { &self.raw_critic } else { &self.raw };
+        let mut last_c = vec![0f32; n * dc];
+        self.ppo.ac.normalize_critic(critic_raw, false, &mut last_c);
         let mut last_v = vec![0f32; n];
         self.ppo.values(&last_c, n, &mut last_v);
         infer_s += t0.elapsed().as_secs_f64();
@@ -386,10 +402,11 @@ impl Trainer {
         let mut rng = iteration_rng(self.state.seed, it);
         let n = self.venv.num_envs();
         let (p, q, _) = self.venv.dims();
+        let k = self.venv.spec().layout.dynamics.dim();
         let s2 = self.stage2.as_mut().expect("called in stage 2");
         let rs = s2.rollout(&mut self.ppo, &mut self.venv, &mut self.rollout, &mut rng)?;
         let t0 = Instant::now();
-        let mut last_c = vec![0f32; n * (p + q)];
+        let mut last_c = vec![0f32; n * (p + q + k)];
         s2.critic_input(&mut self.ppo, &self.venv, &mut last_c);
         let mut last_v = vec![0f32; n];
         self.ppo.values(&last_c, n, &mut last_v);

@@ -191,6 +191,8 @@ impl Trainer {
                 let set = task_clips(cfg)?;
                 let spec = &set.specs[0];
                 let (p, q) = (spec.layout.policy.dim(), spec.layout.privileged.dim());
+                // The critic-only dynamics group (`dynamics_to_actor = false`; 0 by default).
+                let k = spec.layout.dynamics.dim();
                 let mut ppo_cfg = cfg.ppo.clone();
                 if cfg.residual_actions && ppo_cfg.actor_output_gain == 1.0 {
                     ppo_cfg.actor_output_gain = 0.01;
@@ -202,11 +204,12 @@ impl Trainer {
                     ));
                 }
                 // The actor input is `policy ++ privileged`: the encoder reads it from `p` on.
+                // The critic's is `policy ++ privileged ++ dynamics`.
                 let ppo = Ppo::new_split(
                     ppo_cfg,
                     if cfg.actor_policy_only { p } else { p + q },
                     p,
-                    p + q,
+                    p + q + k,
                     NUM_ACTIONS,
                     cfg.seed,
                     threads,
@@ -276,11 +279,12 @@ impl Trainer {
             threads,
         )?;
         let (p, q, _) = venv.dims();
+        let k = spec.layout.dynamics.dim();
         let mut rollout = Rollout::new(
             ppo.cfg.steps_per_env,
             n_envs,
             ppo.ac.actor_in(),
-            p + q,
+            p + q + k,
             NUM_ACTIONS,
         );
         rollout.set_shared_obs(ppo.ac.actor_norm == ppo.ac.critic_norm);
@@ -440,6 +444,11 @@ impl Trainer {
             contract,
             rollout,
             raw: vec![0.0; n_envs * (p + q)],
+            raw_critic: if k > 0 {
+                vec![0.0; n_envs * (p + q + k)]
+            } else {
+                Vec::new()
+            },
             env_actions: vec![0.0; n_envs * NUM_ACTIONS],
             skateboard,
             sampler,

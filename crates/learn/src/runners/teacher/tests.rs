@@ -779,3 +779,94 @@ fn a_checkpoint_for_another_observation_layout_is_refused_naming_the_term() {
     assert_eq!(lc.meta.state.iteration, 1);
     std::fs::remove_dir_all(d).ok();
 }
+
+/// `[observation] dynamics_to_actor = false` (the paper's: dynamics parameters for the critic
+/// only): an encoded residual teacher's critic reads `policy ++ privileged ++ dynamics` (its
+/// width the actor input's + n_dyn, recorded in the contract), the run resumes bit for bit,
+/// stage 1 from it and stage 2 from that run, and the default task refuses its checkpoint,
+/// naming the switch.
+#[test]
+fn a_teacher_whose_dynamics_reach_only_the_critic_trains_resumes_and_hands_over() {
+    let dir = tmp("dyn_critic_task");
+    std::fs::create_dir_all(&dir).unwrap();
+    let task = dir.join("dyn_critic.toml");
+    std::fs::write(
+        &task,
+        "extends = \"default\"\n[observation]\ndynamics_to_actor = false\n",
+    )
+    .unwrap();
+    let task = task.display().to_string();
+    let make = |d: &Path, n: u64| {
+        let mut c = TrainConfig {
+            residual_actions: true,
+            eval_every: 2,
+            task: task.clone(),
+            ..cfg(d, n)
+        };
+        c.ppo.priv_encoder = Some(crate::modules::EncoderConfig::default());
+        c
+    };
+    let a = tmp("dyn_critic_teacher");
+    let s = train(make(&a, 2), &mut |_| {}).unwrap();
+    let root = haic_env::spec::default_data_root();
+    let spec = TaskSpec::builtin("default", &root).unwrap();
+    let (p, q, n_dyn) = (
+        spec.layout.policy.dim(),
+        spec.layout.privileged.dim(),
+        spec.dr.num_privileged(),
+    );
+    let lc = LoadedCheckpoint::open(&s.checkpoint).unwrap();
+    let k = &lc.meta.contract;
+    assert_eq!(k.actor_input, ["policy", "privileged"]);
+    assert_eq!(k.critic_input, ["policy", "privileged", "dynamics"]);
+    assert_eq!(k.group("dynamics").unwrap().dim(), n_dyn);
+    assert_eq!(k.group("privileged").unwrap().dim(), q - n_dyn);
+    assert_eq!(k.priv_encoder_sizes, Some(vec![q - n_dyn, 256, 256]));
+    assert_eq!(k.critic_sizes[0], p + q);
+    let learner = lc.learner(1).unwrap();
+    assert_eq!(learner.ac.actor_in(), p + q - n_dyn);
+    assert_eq!(learner.ac.critic_in(), learner.ac.actor_in() + n_dyn);
+    assert!(!lc.meta.task_config.observation.dynamics_to_actor);
+    // The default task's layout is another one: refused, naming the groups and the switch.
+    let e = crate::checkpoint::open_for_task(&s.checkpoint, Some("default"), &root)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("dynamics") && e.contains("dynamics_to_actor"),
+        "{e}"
+    );
+    assert_resume_is_exact("dyn_critic", &make, 0, 1, 3, 1);
+    // Stage 1 from the teacher (one iteration), stage 2 from that (one iteration): the critic
+    // carries over with its dynamics columns.
+    let s1 = tmp("dyn_critic_s1");
+    let r1 = train(
+        TrainConfig {
+            teacher: Some(a.clone()),
+            stage1: Some(Stage1Config::default()),
+            ..make(&s1, 3)
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!((r1.iterations, r1.iterations_this_run), (3, 1));
+    let s2 = tmp("dyn_critic_s2");
+    let r2 = train(
+        TrainConfig {
+            finetune_from: Some(s1.clone()),
+            ..make(&s2, 4)
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!((r2.iterations, r2.iterations_this_run), (4, 1));
+    let lc2 = LoadedCheckpoint::open(&r2.checkpoint).unwrap();
+    assert_eq!(
+        lc2.meta.contract.critic_input,
+        ["policy", "privileged", "dynamics"]
+    );
+    assert_eq!(lc2.learner(1).unwrap().ac.critic_in(), p + q);
+    for d in [dir, a, s1, s2, tmp("unused_out")] {
+        std::fs::remove_dir_all(d).ok();
+    }
+}
