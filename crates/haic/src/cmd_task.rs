@@ -333,6 +333,8 @@ pub fn run(what: TaskWhat) -> Result<()> {
                 fp.f32s(&v.policy);
                 fp.f32s(&v.privileged);
                 fp.f32s(&v.world_model);
+                // The critic-only group of `dynamics_to_actor = false` (empty by default).
+                fp.f32s(&v.dynamics);
                 for i in 0..envs {
                     for (k, x) in v.last_terms(i).iter().enumerate() {
                         term_sums[k] += x;
@@ -347,7 +349,17 @@ pub fn run(what: TaskWhat) -> Result<()> {
             }
             let n = (steps * envs) as f64;
             let layout = &spec.layout;
-            let groups: Vec<_> = [&layout.policy, &layout.privileged, &layout.world_model]
+            // The critic-only `dynamics` group only when it has terms.
+            let shown: Vec<_> = [
+                &layout.policy,
+                &layout.privileged,
+                &layout.world_model,
+                &layout.dynamics,
+            ]
+            .into_iter()
+            .filter(|g| g.name != "dynamics" || !g.is_empty())
+            .collect();
+            let groups: Vec<_> = shown
                 .iter()
                 .map(|g| json!({"group": g.name, "dim": g.dim(), "terms": g.terms.iter().map(|t| json!({"name": t.name, "size": t.size})).collect::<Vec<_>>()}))
                 .collect();
@@ -372,7 +384,7 @@ pub fn run(what: TaskWhat) -> Result<()> {
                 println!("{v}");
             } else {
                 println!("task {task}: clip {} frames, {envs} envs × {steps} {actions}-action steps (seed {seed}; observations FNV-1a {:016x})", spec.frames(), fp.finish());
-                for g in [&layout.policy, &layout.privileged, &layout.world_model] {
+                for g in &shown {
                     println!(
                         "  {:<12} {:>5}  {}",
                         g.name,
