@@ -34,7 +34,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use haic_bridge::{SimBridge, SimConfig};
+use haic_bridge::{SimBridge, SimConfig, BRIDGE_PHYSICS_DT_S, BRIDGE_SUBSTEPS};
 use haic_core::metrics::EpisodeRecord;
 use haic_core::robot::NUM_ACTIONS;
 use haic_deploy::{
@@ -67,6 +67,11 @@ pub struct Sim2SimOptions {
     /// `haic eval` row ([`crate::evaluate::evaluate`], same task, episodes, seed and physics; the
     /// task's own episode length) is reported too.
     pub checkpoint: Option<PathBuf>,
+    /// The bridge's physics step, s (default [`BRIDGE_PHYSICS_DT_S`], 0.25 ms): a probe of how
+    /// much of a gap is the integration step's. It must divide the 2 ms bridge step
+    /// ([`BRIDGE_PHYSICS_DT_S`] · [`BRIDGE_SUBSTEPS`]), which the deploy stack's clock is built
+    /// on: 0.25, 0.5, 1 or 2 ms (the training env integrates at 5 ms, which does not).
+    pub bridge_physics_dt_s: f64,
 }
 
 impl Default for Sim2SimOptions {
@@ -79,8 +84,35 @@ impl Default for Sim2SimOptions {
             physics: Physics::Nominal,
             max_steps: None,
             checkpoint: None,
+            bridge_physics_dt_s: BRIDGE_PHYSICS_DT_S,
         }
     }
+}
+
+/// The bridge configuration of an episode: no gantry, and `physics_dt_s` with as many substeps
+/// as fill the 2 ms bridge step.
+///
+/// # Errors
+/// A step that is not positive or does not divide 2 ms into whole substeps.
+fn bridge_config(physics_dt_s: f64) -> Result<SimConfig, EvalError> {
+    let period_s = BRIDGE_PHYSICS_DT_S * f64::from(BRIDGE_SUBSTEPS);
+    let n = (period_s / physics_dt_s).round();
+    if !(physics_dt_s > 0.0 && n >= 1.0 && (n * physics_dt_s - period_s).abs() < 1e-12) {
+        return Err(EvalError::invalid(
+            "--bridge-dt-ms",
+            format!(
+                "{} ms: expected a physics step that divides the {} ms bridge step (0.25, 0.5, 1 or 2)",
+                physics_dt_s * 1e3,
+                period_s * 1e3
+            ),
+        ));
+    }
+    Ok(SimConfig {
+        gantry: None,
+        physics_dt_s,
+        substeps: n as u32,
+        ..SimConfig::default()
+    })
 }
 
 /// Both rows and the deploy side's counters.
@@ -96,10 +128,12 @@ pub struct Sim2SimReport {
     pub fsm_damped: usize,
     /// Bridge physics steps over all episodes.
     pub physics_steps: u64,
+    /// The bridge's physics step these episodes ran at, s ([`Sim2SimOptions::bridge_physics_dt_s`]).
+    pub bridge_physics_dt_s: f64,
 }
 
 impl Sim2SimReport {
-    /// `{sim2sim: <eval JSON>, training_sim: <eval JSON>, gap: {success_rate, E_…: sim2sim − training}, fsm_damped, physics_steps}`.
+    /// `{sim2sim: <eval JSON>, training_sim: <eval JSON>, gap: {success_rate, E_…: sim2sim − training}, fsm_damped, physics_steps, bridge_physics_dt_s}`.
     pub fn to_json(&self) -> serde_json::Value {
         let mut gap = serde_json::Map::new();
         gap.insert(
@@ -126,6 +160,7 @@ impl Sim2SimReport {
             "gap": gap,
             "fsm_damped": self.fsm_damped,
             "physics_steps": self.physics_steps,
+            "bridge_physics_dt_s": self.bridge_physics_dt_s,
         })
     }
 }
@@ -202,14 +237,20 @@ pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, Eval
     let artifact =
         PolicyArtifact::load(path).map_err(|e| EvalError::invalid("policy", e.to_string()))?;
     let spec = resolve(&artifact, opts)?;
+    let cfg = bridge_config(opts.bridge_physics_dt_s)?;
     let mut rt =
         PolicyRuntime::new(&artifact).map_err(|e| EvalError::invalid("policy", e.to_string()))?;
 
     let (mut infos, mut records) = (Vec::new(), Vec::new());
     let (mut fsm_damped, mut physics_steps) = (0, 0);
     for ep in 0..opts.episodes {
-        let (info, rec, damped, steps) =
-            episode(&spec, &mut rt, &artifact, opts.seed.wrapping_add(ep as u64))?;
+        let (info, rec, damped, steps) = episode(
+            &spec,
+            &mut rt,
+            &artifact,
+            &cfg,
+            opts.seed.wrapping_add(ep as u64),
+        )?;
         infos.push(info);
         records.push(rec);
         fsm_damped += damped as usize;
@@ -264,6 +305,7 @@ pub fn sim2sim(path: &Path, opts: &Sim2SimOptions) -> Result<Sim2SimReport, Eval
         checkpoint_eval,
         fsm_damped,
         physics_steps,
+        bridge_physics_dt_s: cfg.physics_dt_s,
     })
 }
 
@@ -271,6 +313,7 @@ fn episode(
     spec: &Arc<TaskSpec>,
     rt: &mut PolicyRuntime,
     artifact: &PolicyArtifact,
+    cfg: &SimConfig,
     seed: u64,
 ) -> Result<(EpisodeInfo, EpisodeRecord, bool, u64), EvalError> {
     let lay = &spec.layout;
@@ -282,15 +325,11 @@ fn episode(
     let mut env = Env::new(spec.clone(), seed);
     env.set_recording(true);
     env.reset(Some(0), &mut pol, &mut prv, &mut wm);
-    let cfg = SimConfig {
-        gantry: None,
-        ..SimConfig::default()
-    };
     let mut bridge = SimBridge::on_model(
         &spec.name,
         env.mj_data().model(),
         &spec.scene.scene.robot,
-        &cfg,
+        cfg,
     )
     .map_err(|e| EvalError::invalid("sim bridge", e.to_string()))?;
     bridge.set_state(env.mj_data().qpos(), env.mj_data().qvel());
@@ -390,4 +429,26 @@ fn episode(
         )
     })?;
     Ok((info, rec, damped, bridge.stats().physics_steps))
+}
+
+#[cfg(test)]
+mod bridge_step_tests {
+    use super::bridge_config;
+
+    #[test]
+    fn the_bridge_step_fills_two_milliseconds_with_whole_substeps() {
+        for (dt, n) in [(0.000_25, 8), (0.000_5, 4), (0.001, 2), (0.002, 1)] {
+            let c = bridge_config(dt).unwrap();
+            assert_eq!((c.physics_dt_s, c.substeps), (dt, n));
+            assert!(c.gantry.is_none());
+            assert!((c.period_s() - 0.002).abs() < 1e-15);
+        }
+        for bad in [0.005, 0.000_3, 0.0, -0.001, f64::NAN] {
+            let e = bridge_config(bad).unwrap_err().to_string();
+            assert!(
+                e.contains("--bridge-dt-ms") && e.contains("divides"),
+                "{bad}: {e}"
+            );
+        }
+    }
 }

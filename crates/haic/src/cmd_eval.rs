@@ -235,6 +235,11 @@ pub struct Sim2SimArgs {
     /// The checkpoint (or run folder) the artifact came from: adds its `haic eval` row.
     #[arg(long)]
     pub checkpoint: Option<PathBuf>,
+    /// The bridge's physics step, ms: 0.25 (the bridge's own), 0.5, 1 or 2 (it must divide the
+    /// 2 ms bridge step the deploy clock runs on). A probe of how much of a gap is the
+    /// integration step's (the training env integrates at 5 ms).
+    #[arg(long, default_value_t = 0.25)]
+    pub bridge_dt_ms: f64,
     /// Print JSON (both rows and their gap) instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -249,6 +254,7 @@ pub fn run_sim2sim(a: Sim2SimArgs) -> Result<()> {
         physics: physics(&a.physics)?,
         max_steps: a.max_steps,
         checkpoint: a.checkpoint,
+        bridge_physics_dt_s: a.bridge_dt_ms * 1e-3,
     };
     let r = haic_eval::sim2sim::sim2sim(&a.policy, &o).context("haic sim2sim")?;
     if a.json {
