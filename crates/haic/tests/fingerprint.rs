@@ -243,6 +243,10 @@ fn pipeline(root: &Path) -> [u64; 6] {
     ]);
     let mut v: serde_json::Value = serde_json::from_slice(&out).unwrap();
     without_paths(&mut v);
+    // The bridge's physics step is a setting echoed into the JSON, not a result: checked at its
+    // default here and left out of the hash (the hash predates the key).
+    let dt = v.as_object_mut().unwrap().remove("bridge_physics_dt_s");
+    assert_eq!(dt, Some(serde_json::json!(0.000_25)));
     h.text(&v.to_string());
     let onnx = fnv_bytes(&std::fs::read(e.join("student.onnx")).unwrap());
     let cart = if haic_env::spec::default_data_root()
