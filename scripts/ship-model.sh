@@ -38,6 +38,16 @@ out="models/$task"
 tmp="$(mktemp -d "${TMPDIR:-/tmp}/ship_${task}_${role}.XXXXXX")"
 trap 'rm -rf "$tmp"' EXIT
 
+# The run's config.toml, log.csv and curves.png ship beside the weights (`haic checkpoint compact`
+# copies them from the run folder around the checkpoint): refuse a checkpoint outside one.
+if [ -d "$ckpt" ]; then run="$ckpt"; else
+  case "$(basename "$(dirname "$ckpt")")" in checkpoints | best) run="$(dirname "$(dirname "$ckpt")")" ;; *) run="" ;; esac
+fi
+if [ -z "$run" ] || [ ! -f "$run/config.toml" ] || [ ! -f "$run/log.csv" ]; then
+  echo "$0: $ckpt: expected a run folder or RUN/checkpoints/ckpt_*.bin or RUN/best/ckpt_*.bin with RUN/config.toml and RUN/log.csv beside it (they ship with the weights); copy the checkpoint (.bin and .json) into such a folder first" >&2
+  exit 2
+fi
+
 echo "== $role of $task from $ckpt: the table protocol (64 episodes)"
 "$haic" eval --checkpoint "$ckpt" --actor "$role" --episodes 64 --json >"$tmp/eval.json"
 better=$(python3 - "$tmp/eval.json" "$out/$role/eval" <<'EOF'

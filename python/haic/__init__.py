@@ -5,7 +5,8 @@ MuJoCo environments (``crates/env``) behind numpy arrays:
 
 * ``reset(start=None) -> obs`` and ``step(actions) -> (obs, rewards, terminated, time_outs, info)``;
   ``actions`` float32 ``[num_envs, 23]`` in ``ACTION_JOINT_NAMES`` order; ``obs`` a dict of the
-  groups ``policy``, ``privileged``, ``world_model``, float32 ``[num_envs, dim]``;
+  groups ``policy``, ``privileged``, ``world_model``, float32 ``[num_envs, dim]``, and the
+  critic-only ``dynamics`` where the task sets ``[observation] dynamics_to_actor = false``;
 * ``layout`` (group -> ``[(term, start, size), ...]``), ``reward_terms``, ``max_episode_length``,
   ``episode_steps``, ``dt``.
 

@@ -41,6 +41,24 @@ def test_shapes_dtypes_and_layout():
     assert env.max_episode_length == 300 and abs(env.dt - 0.02) < 1e-12
 
 
+def test_the_critic_only_dynamics_group_is_listed_and_returned_where_the_task_has_it(tmp_path):
+    on = haic.VecEnv("default", 2, seed=4)
+    task = tmp_path / "dyn_critic.toml"
+    task.write_text('extends = "default"\n[observation]\ndynamics_to_actor = false\n')
+    off = haic.VecEnv(str(task), 2, seed=4)
+    assert "dynamics" not in on.layout and "dynamics" not in on.observations()
+    assert list(off.layout) == ["policy", "privileged", "world_model", "dynamics"]
+    (name, start, k), = off.layout["dynamics"]
+    assert (name, start) == ("dynamics_params", 0) and k > 0
+    a, b = on.observations(), off.observations()
+    assert b["dynamics"].shape == (2, k) and b["dynamics"].dtype == np.float32
+    # The group is the default layout's `privileged` tail, moved: same seed, same numbers.
+    np.testing.assert_array_equal(b["privileged"], a["privileged"][:, :-k])
+    np.testing.assert_array_equal(b["dynamics"], a["privileged"][:, -k:])
+    obs, *_ = off.step(np.zeros((2, 23), np.float32))
+    assert obs["dynamics"].shape == (2, k)
+
+
 def test_fortran_ordered_actions_are_read_like_c_ordered_ones():
     a = np.random.default_rng(0).uniform(-1, 1, (2, 23)).astype(np.float32)
     e1, e2 = haic.VecEnv("default", 2, seed=5), haic.VecEnv("default", 2, seed=5)

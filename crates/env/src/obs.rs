@@ -134,6 +134,17 @@ impl ObsLayout {
             },
         }
     }
+
+    /// The task's groups in layout order, what a listing shows: `policy`, `privileged` and
+    /// `world_model` always (a task without objects has an empty `world_model`), then `dynamics`
+    /// only where `dynamics_to_actor = false` gives it terms (as the layout's JSON does).
+    pub fn groups(&self) -> Vec<&ObsGroup> {
+        let mut g = vec![&self.policy, &self.privileged, &self.world_model];
+        if !self.dynamics.is_empty() {
+            g.push(&self.dynamics);
+        }
+        g
+    }
 }
 
 /// Sequential writer of one group's row that checks term sizes in debug builds.

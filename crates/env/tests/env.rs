@@ -741,6 +741,14 @@ fn dynamics_to_the_critic_only_moves_the_dynamics_params_to_their_own_group() {
     assert_eq!(off.layout.dynamics.terms[0].name, "dynamics_params");
     assert_eq!(off.layout.dynamics.dim(), n_dyn);
     assert_eq!(off.layout.policy, on.layout.policy);
+    // A listing shows the dynamics group only where it has terms.
+    let names =
+        |l: &haic_env::obs::ObsLayout| l.groups().iter().map(|g| g.name).collect::<Vec<_>>();
+    assert_eq!(names(&on.layout), ["policy", "privileged", "world_model"]);
+    assert_eq!(
+        names(&off.layout),
+        ["policy", "privileged", "world_model", "dynamics"]
+    );
     // The switch survives the resolved config's round trip; the default is not written.
     let text = toml::to_string(&cfg).unwrap();
     assert!(text.contains("dynamics_to_actor = false"), "{text}");

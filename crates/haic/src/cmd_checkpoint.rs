@@ -65,8 +65,13 @@ pub fn run(what: CheckpointWhat) -> Result<()> {
             for l in &c.left_out {
                 println!("  left out  {l}");
             }
-            if let Some(run) = run_folder_of(&lc.path) {
-                copy_run_files(&run, &out, lc.meta.state.iteration)?;
+            match run_folder_of(&lc.path) {
+                Some(run) => copy_run_files(&run, &out, lc.meta.state.iteration)?,
+                None => eprintln!(
+                    "note: {} is not in a run folder (RUN/checkpoints/ or RUN/best/): no \
+                     config.toml, log.csv or curves.png copied",
+                    lc.path.display()
+                ),
             }
             Ok(())
         }

@@ -348,17 +348,7 @@ pub fn run(what: TaskWhat) -> Result<()> {
                 }
             }
             let n = (steps * envs) as f64;
-            let layout = &spec.layout;
-            // The critic-only `dynamics` group only when it has terms.
-            let shown: Vec<_> = [
-                &layout.policy,
-                &layout.privileged,
-                &layout.world_model,
-                &layout.dynamics,
-            ]
-            .into_iter()
-            .filter(|g| g.name != "dynamics" || !g.is_empty())
-            .collect();
+            let shown = spec.layout.groups();
             let groups: Vec<_> = shown
                 .iter()
                 .map(|g| json!({"group": g.name, "dim": g.dim(), "terms": g.terms.iter().map(|t| json!({"name": t.name, "size": t.size})).collect::<Vec<_>>()}))

@@ -153,6 +153,50 @@ fn a_compact_checkpoint_evaluates_as_the_original_and_resumes_only_when_asked() 
     assert_eq!(log.lines().nth(1), whole.lines().nth(1));
     assert!(early.join("curves.png").is_file());
 
+    // A checkpoint file outside a run folder compacts with a note that the run's files are
+    // missing, and the ship script refuses it before evaluating, naming what it expects.
+    let loose = dir.join("loose");
+    std::fs::create_dir_all(&loose).unwrap();
+    for ext in ["bin", "json"] {
+        std::fs::copy(
+            run.join(format!("checkpoints/ckpt_000001.{ext}")),
+            loose.join(format!("ckpt_000001.{ext}")),
+        )
+        .unwrap();
+    }
+    let out = run_ok(
+        haic()
+            .args(["checkpoint", "compact", "--checkpoint"])
+            .arg(loose.join("ckpt_000001.bin"))
+            .arg("--out")
+            .arg(dir.join("loose_compact")),
+    );
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("is not in a run folder") && e.contains("config.toml"),
+        "{e}"
+    );
+    assert!(!dir.join("loose_compact/config.toml").exists());
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let ship = Command::new("bash")
+        .arg(root.join("scripts/ship-model.sh"))
+        .args(["teacher", "default"])
+        .arg(loose.join("ckpt_000001.bin"))
+        .env("HAIC", env!("CARGO_BIN_EXE_haic"))
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&ship.stderr);
+    assert_eq!(ship.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("expected a run folder") && e.contains("RUN/config.toml"),
+        "{e}"
+    );
+    assert!(
+        ship.stdout.is_empty(),
+        "refused before evaluating: {}",
+        String::from_utf8_lossy(&ship.stdout)
+    );
+
     // `haic export` into an existing folder writes the default names inside it.
     let exported = dir.join("export");
     std::fs::create_dir_all(&exported).unwrap();

@@ -24,6 +24,8 @@
 //!   line ([`run_values::RunValues`]).
 //! * [`plot`] — a dependency-free PNG line plotter.
 //! * [`teacher_policy`] — a teacher's deterministic policy ([`TeacherPolicy`]).
+//! * [`teacher_rows`] — the teacher's and the critic's raw input rows of a `VecEnv`
+//!   ([`teacher_rows::TeacherRows`]).
 //! * [`eval_json`] — an evaluation's result ([`EvalReport`], [`Physics`]; the evaluation itself is
 //!   `haic-eval`'s) and its versioned JSON
 //!   ([`EVAL_SCHEMA`], [`read_eval_json`]).
@@ -54,6 +56,7 @@ pub mod runners;
 pub mod storage;
 pub mod student_policy;
 pub mod teacher_policy;
+pub mod teacher_rows;
 pub mod threads;
 pub mod world_model;
 

@@ -52,6 +52,11 @@ impl PyVecEnv {
         d.set_item("policy", arr2(py, &self.inner.policy, n, p))?;
         d.set_item("privileged", arr2(py, &self.inner.privileged, n, q))?;
         d.set_item("world_model", arr2(py, &self.inner.world_model, n, w))?;
+        // The critic-only group of `dynamics_to_actor = false` (no terms by default: not listed).
+        let k = self.spec.layout.dynamics.dim();
+        if k > 0 {
+            d.set_item("dynamics", arr2(py, &self.inner.dynamics, n, k))?;
+        }
         Ok(d)
     }
 }
@@ -146,12 +151,12 @@ impl PyVecEnv {
     }
 
     /// The observation layout: `{group: [(term, start, size), …]}` for the groups `policy`,
-    /// `privileged`, `world_model` (each group's columns in this order).
+    /// `privileged`, `world_model`, and `dynamics` where the task's `dynamics_to_actor = false`
+    /// gives the critic that group (each group's columns in this order).
     #[getter]
     fn layout<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new_bound(py);
-        let l = &self.spec.layout;
-        for g in [&l.policy, &l.privileged, &l.world_model] {
+        for g in self.spec.layout.groups() {
             let terms = PyList::empty_bound(py);
             let mut start = 0;
             for t in &g.terms {
@@ -170,7 +175,8 @@ impl PyVecEnv {
     }
 
     /// Resets every env (random start frames as in training; `start` = one frame for all) and
-    /// returns the observation groups `{policy, privileged, world_model}`, float32 `[N, dim]`.
+    /// returns the observation groups `{policy, privileged, world_model}` (and `dynamics`, see
+    /// `layout`), float32 `[N, dim]`.
     #[pyo3(signature = (start = None))]
     fn reset<'py>(
         &mut self,

@@ -36,6 +36,7 @@ use crate::modules::TeacherActor;
 use crate::rows::concat_rows;
 use crate::runners::stage1::{Stage1, Stage1Log, WM_COLUMNS};
 use crate::storage::{randperm, Rollout};
+use crate::teacher_rows::TeacherRows;
 use crate::world_model::{
     history, PrivilegeInput, ProprioHistory, Weights, WorldModel, WorldModelBatch, WorldModelConfig,
 };
@@ -141,6 +142,8 @@ pub struct Stage2 {
     history: Option<ProprioHistory>,
     /// Its rows per rollout row `[T·N, H·87]` (empty for the other variants).
     history_rows: Vec<f32>,
+    /// The frozen teacher's and the critic's raw rows of the envs' current observations.
+    rows: TeacherRows,
 }
 
 /// The `policy` slice `[..P]` of a normalizer over `policy ++ privileged`, with its eps and clip.
@@ -235,6 +238,7 @@ impl Stage2 {
             env_first: Vec::new(),
             history: None,
             history_rows: Vec::new(),
+            rows: TeacherRows::default(),
         }
     }
 
@@ -281,19 +285,15 @@ impl Stage2 {
         }
         ro.sigma = ppo.ac.dist.std();
         let mut out = RolloutStats::default();
-        let (mut raw, mut tnorm) = (vec![0f32; n * (p + q)], vec![0f32; n * (p + q)]);
-        let mut raw_critic = vec![0f32; if k > 0 { n * dc } else { 0 }];
+        let mut tnorm = vec![0f32; n * (p + q)];
         let (mut pn, mut s_hat, mut z_hat) =
             (vec![0f32; n * p], vec![0f32; n * w], vec![0f32; n * l]);
         let gamma = ppo.cfg.gamma;
         for t in 0..steps {
             let t0 = std::time::Instant::now();
-            concat_rows(&venv.policy, p, &venv.privileged, q, &mut raw);
-            if k > 0 {
-                concat_rows(&raw, p + q, &venv.dynamics, k, &mut raw_critic);
-            }
+            self.rows.fill(venv);
             ppo.ac.normalize_critic(
-                if k > 0 { &raw_critic } else { &raw },
+                self.rows.critic(),
                 false,
                 &mut ro.critic_obs[t * n * dc..(t + 1) * n * dc],
             );
@@ -319,7 +319,8 @@ impl Stage2 {
                 &mut ro.actor_obs[t * n * da..(t + 1) * n * da],
             );
             // The world model's training rows: the teacher's latent is the privilege target.
-            self.teacher.normalize_actor(&raw, false, &mut tnorm);
+            self.teacher
+                .normalize_actor(self.rows.teacher(), false, &mut tnorm);
             let z = self
                 .teacher
                 .actor
@@ -367,17 +368,9 @@ impl Stage2 {
 
     /// The critic's normalized input of the envs' current observations `[N, P + Q + K]`
     /// (`policy ++ privileged ++ dynamics`, K = 0 by default; for the bootstrap value).
-    pub fn critic_input(&self, ppo: &mut Ppo, venv: &VecEnv, out: &mut [f32]) {
-        let (p, q, _) = venv.dims();
-        let k = venv.spec().layout.dynamics.dim();
-        let mut raw = vec![0f32; venv.num_envs() * (p + q)];
-        concat_rows(&venv.policy, p, &venv.privileged, q, &mut raw);
-        if k > 0 {
-            let mut with = vec![0f32; venv.num_envs() * (p + q + k)];
-            concat_rows(&raw, p + q, &venv.dynamics, k, &mut with);
-            raw = with;
-        }
-        ppo.ac.normalize_critic(&raw, false, out);
+    pub fn critic_input(&mut self, ppo: &mut Ppo, venv: &VecEnv, out: &mut [f32]) {
+        self.rows.fill(venv);
+        ppo.ac.normalize_critic(self.rows.critic(), false, out);
     }
 
     /// The world model's pass over the last rollout (predicted inputs, see the module docs),

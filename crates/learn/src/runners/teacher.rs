@@ -28,7 +28,6 @@ use serde::Serialize;
 use crate::algorithms::{Ppo, UpdateStats};
 use crate::checkpoint::{prune, PolicyContract, TrainState};
 use crate::plot;
-use crate::rows::concat_rows;
 use crate::run_settings::RunSettings;
 use crate::runners::best::keep_best;
 use crate::runners::best::BestEval;
@@ -39,6 +38,7 @@ use crate::runners::stage1::{Stage1, Stage1Log};
 use crate::runners::stage2::Stage2;
 use crate::storage::Rollout;
 use crate::student_policy::StudentPolicy;
+use crate::teacher_rows::TeacherRows;
 use crate::LearnError;
 
 mod save;
@@ -111,10 +111,8 @@ pub struct Trainer {
     /// The task's contract.
     pub contract: PolicyContract,
     rollout: Rollout,
-    raw: Vec<f32>,
-    /// `policy ++ privileged ++ dynamics` `[num_envs, P + Q + K]` when the task has the
-    /// critic-only `dynamics` group (K > 0); empty otherwise (the critic reads `raw`).
-    raw_critic: Vec<f32>,
+    /// The teacher's and the critic's raw rows of the envs' current observations.
+    rows: TeacherRows,
     /// Actions sent to the envs `[num_envs, 23]` (the sample, plus the reference if residual).
     env_actions: Vec<f32>,
     skateboard: bool,
@@ -183,17 +181,8 @@ impl Trainer {
         let ro = &mut self.rollout;
         for t in 0..steps {
             let t0 = Instant::now();
-            concat_rows(
-                &self.venv.policy,
-                p,
-                &self.venv.privileged,
-                q,
-                &mut self.raw,
-            );
-            if k > 0 {
-                concat_rows(&self.raw, d, &self.venv.dynamics, k, &mut self.raw_critic);
-            }
-            let critic_raw: &[f32] = if k > 0 { &self.raw_critic } else { &self.raw };
+            self.rows.fill(&self.venv);
+            let critic_raw = self.rows.critic();
             let (ro_a, ro_c) = (t * n * da..(t + 1) * n * da, t * n * dc..(t + 1) * n * dc);
             let (r1, ra) = (
                 t * n..(t + 1) * n,
@@ -202,7 +191,7 @@ impl Trainer {
             let actor_raw: &[f32] = if da == p {
                 &self.venv.policy
             } else {
-                &self.raw
+                self.rows.teacher()
             };
             self.ppo
                 .ac
@@ -274,17 +263,8 @@ impl Trainer {
             episodes.extend(self.venv.drain_episodes());
         }
         let t0 = Instant::now();
-        concat_rows(
-            &self.venv.policy,
-            p,
-            &self.venv.privileged,
-            q,
-            &mut self.raw,
-        );
-        if k > 0 {
-            concat_rows(&self.raw, d, &self.venv.dynamics, k, &mut self.raw_critic);
-        }
-        let critic_raw: &[f32] = if k > 0 { &self.raw_critic } else { &self.raw };
+        self.rows.fill(&self.venv);
+        let critic_raw = self.rows.critic();
         let mut last_c = vec![0f32; n * dc];
         self.ppo.ac.normalize_critic(critic_raw, false, &mut last_c);
         let mut last_v = vec![0f32; n];

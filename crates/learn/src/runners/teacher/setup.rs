@@ -17,6 +17,7 @@ use crate::runners::config::TrainConfig;
 use crate::runners::stage1::Stage1;
 use crate::runners::stage2::Stage2;
 use crate::storage::Rollout;
+use crate::teacher_rows::TeacherRows;
 use crate::threads::resolve_threads;
 use crate::LearnError;
 
@@ -443,12 +444,7 @@ impl Trainer {
             run_dir,
             contract,
             rollout,
-            raw: vec![0.0; n_envs * (p + q)],
-            raw_critic: if k > 0 {
-                vec![0.0; n_envs * (p + q + k)]
-            } else {
-                Vec::new()
-            },
+            rows: TeacherRows::default(),
             env_actions: vec![0.0; n_envs * NUM_ACTIONS],
             skateboard,
             sampler,
