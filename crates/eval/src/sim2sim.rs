@@ -69,8 +69,8 @@ pub struct Sim2SimOptions {
     pub checkpoint: Option<PathBuf>,
     /// The bridge's physics step, s (default [`BRIDGE_PHYSICS_DT_S`], 0.25 ms): a probe of how
     /// much of a gap is the integration step's. It must divide the 2 ms bridge step
-    /// ([`BRIDGE_PHYSICS_DT_S`] · [`BRIDGE_SUBSTEPS`]), which the deploy stack's clock is built
-    /// on: 0.25, 0.5, 1 or 2 ms (the training env integrates at 5 ms, which does not).
+    /// ([`BRIDGE_PHYSICS_DT_S`] · [`BRIDGE_SUBSTEPS`]): 0.25, 0.5, 1 or 2 ms; or be the training
+    /// env's 5 ms, run as one physics step per 5 ms bridge step (see `bridge_config`).
     pub bridge_physics_dt_s: f64,
 }
 
@@ -90,20 +90,34 @@ impl Default for Sim2SimOptions {
 }
 
 /// The bridge configuration of an episode: no gantry, and `physics_dt_s` with as many substeps
-/// as fill the 2 ms bridge step.
+/// as fill the 2 ms bridge step; or the training env's own step
+/// ([`haic_sim::mjcf::PHYSICS_DT_S`], 5 ms) as one substep of a 5 ms bridge step (200 Hz
+/// states, the deploy clock's 50 Hz policy every 4 ticks): the deploy stack against the training
+/// simulator's integration, motor law for motor law, to tell the integration step's share of a
+/// gap from the deploy pipeline's.
 ///
 /// # Errors
-/// A step that is not positive or does not divide 2 ms into whole substeps.
+/// A step that is not positive, or neither divides 2 ms into whole substeps nor is 5 ms.
 fn bridge_config(physics_dt_s: f64) -> Result<SimConfig, EvalError> {
     let period_s = BRIDGE_PHYSICS_DT_S * f64::from(BRIDGE_SUBSTEPS);
+    if physics_dt_s == haic_sim::mjcf::PHYSICS_DT_S {
+        return Ok(SimConfig {
+            gantry: None,
+            physics_dt_s,
+            substeps: 1,
+            ..SimConfig::default()
+        });
+    }
     let n = (period_s / physics_dt_s).round();
     if !(physics_dt_s > 0.0 && n >= 1.0 && (n * physics_dt_s - period_s).abs() < 1e-12) {
         return Err(EvalError::invalid(
             "--bridge-dt-ms",
             format!(
-                "{} ms: expected a physics step that divides the {} ms bridge step (0.25, 0.5, 1 or 2)",
+                "{} ms: expected a physics step that divides the {} ms bridge step (0.25, 0.5, 1 or 2), or {} (the training env's, as a {} ms bridge step)",
                 physics_dt_s * 1e3,
-                period_s * 1e3
+                period_s * 1e3,
+                haic_sim::mjcf::PHYSICS_DT_S * 1e3,
+                haic_sim::mjcf::PHYSICS_DT_S * 1e3,
             ),
         ));
     }
@@ -443,7 +457,11 @@ mod bridge_step_tests {
             assert!(c.gantry.is_none());
             assert!((c.period_s() - 0.002).abs() < 1e-15);
         }
-        for bad in [0.005, 0.000_3, 0.0, -0.001, f64::NAN] {
+        // The training env's 5 ms: one substep, a 5 ms bridge step.
+        let c = bridge_config(0.005).unwrap();
+        assert_eq!((c.physics_dt_s, c.substeps), (0.005, 1));
+        assert!((c.period_s() - 0.005).abs() < 1e-15);
+        for bad in [0.003, 0.004, 0.000_3, 0.0, -0.001, f64::NAN] {
             let e = bridge_config(bad).unwrap_err().to_string();
             assert!(
                 e.contains("--bridge-dt-ms") && e.contains("divides"),

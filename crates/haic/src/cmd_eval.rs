@@ -236,8 +236,9 @@ pub struct Sim2SimArgs {
     #[arg(long)]
     pub checkpoint: Option<PathBuf>,
     /// The bridge's physics step, ms: 0.25 (the bridge's own), 0.5, 1 or 2 (it must divide the
-    /// 2 ms bridge step the deploy clock runs on). A probe of how much of a gap is the
-    /// integration step's (the training env integrates at 5 ms).
+    /// 2 ms bridge step the deploy clock runs on), or 5: the training env's step, run as one
+    /// physics step per 5 ms bridge step (200 Hz states), so the deploy stack drives the training
+    /// simulator's integration. A probe of how much of a gap is the integration step's.
     #[arg(long, default_value_t = 0.25)]
     pub bridge_dt_ms: f64,
     /// Print JSON (both rows and their gap) instead of the table.
