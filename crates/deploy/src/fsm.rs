@@ -35,7 +35,10 @@
 //! | RunPolicy | latest policy targets (29, canonical order, rad) | `kp` | `kd` |
 //! | Damping | last measured q | 0 | `damping_kd` (default 8, rl_gym) |
 //!
-//! Every q target is clamped to `joint_limits` (default [`crate::limits::joint_limits_rad`]).
+//! Every q target is clamped: MoveToDefault's and Hold's to `joint_limits` (default
+//! [`crate::limits::joint_limits_rad`]), RunPolicy's to `policy_target_limits` (default
+//! [`crate::limits::policy_target_limits_rad`]: the joint limits widened by `2·effort/kp`, so the
+//! clamp bounds a wild output without changing the torque a trained policy's target applies).
 //!
 //! **Safety rules** (each one puts the FSM into Damping with a [`DampReason`], which stays until
 //! [`Input::Reset`]):
@@ -60,7 +63,7 @@ use std::time::Duration;
 use haic_core::robot::{DEFAULT_JOINT_POS, NUM_JOINTS, PD_GAINS};
 
 use crate::hg::{LowCmd, LowState, MotorCmd, MODE_PR_PR, MOTOR_MODE_ENABLE};
-use crate::limits::joint_limits_rad;
+use crate::limits::{joint_limits_rad, policy_target_limits_rad};
 use crate::remote::{ButtonEdges, Buttons, EdgeDetector, RemoteState};
 use crate::DeployError;
 
@@ -228,8 +231,14 @@ pub struct FsmConfig {
     pub kp: [f32; NUM_JOINTS],
     /// Position-mode damping, N·m·s/rad (default [`PD_GAINS`]).
     pub kd: [f32; NUM_JOINTS],
-    /// `(lo, hi)` target limits, rad (default [`joint_limits_rad`], from `haic_core::robot::model`).
+    /// `(lo, hi)` target limits of MoveToDefault and Hold, rad (default [`joint_limits_rad`], from
+    /// `haic_core::robot::model`).
     pub joint_limits: [(f32, f32); NUM_JOINTS],
+    /// `(lo, hi)` limits of RunPolicy's targets, rad (default
+    /// [`crate::limits::policy_target_limits_rad`] of `kp`: the joint limits widened by
+    /// `2·effort/kp`, which leaves the PD torque of training unchanged; clamping a gripping
+    /// policy's targets to the joint limits loosens its grip).
+    pub policy_target_limits: [(f32, f32); NUM_JOINTS],
     /// Drop states whose CRC is wrong (default true; the Python unitree_mujoco sets no CRC).
     pub require_crc: bool,
     /// `LowCmd_.mode_pr` (default 0 = PR).
@@ -248,6 +257,8 @@ impl Default for FsmConfig {
             kp: PD_GAINS.map(|g| g.kp as f32),
             kd: PD_GAINS.map(|g| g.kd as f32),
             joint_limits: joint_limits_rad().map(|(lo, hi)| (lo as f32, hi as f32)),
+            policy_target_limits: policy_target_limits_rad(&PD_GAINS.map(|g| g.kp))
+                .map(|(lo, hi)| (lo as f32, hi as f32)),
             require_crc: true,
             mode_pr: MODE_PR_PR,
         }
@@ -282,6 +293,13 @@ impl FsmConfig {
                 return bad(
                     "joint_limits",
                     format!("joint {j}: need finite lo < hi, got ({lo}, {hi})"),
+                );
+            }
+            let (plo, phi) = self.policy_target_limits[j];
+            if !(plo.is_finite() && phi.is_finite() && plo <= lo && hi <= phi) {
+                return bad(
+                    "policy_target_limits",
+                    format!("joint {j}: need finite limits around joint_limits ({lo}, {hi}), got ({plo}, {phi})"),
                 );
             }
             if !(lo..=hi).contains(&self.default_pos[j]) {
@@ -568,7 +586,11 @@ impl Fsm {
             match self.mode {
                 Mode::ZeroTorque => {}
                 Mode::MoveToDefault | Mode::Hold | Mode::RunPolicy => {
-                    let (lo, hi) = cfg.joint_limits[i];
+                    let (lo, hi) = if self.mode == Mode::RunPolicy {
+                        cfg.policy_target_limits[i]
+                    } else {
+                        cfg.joint_limits[i]
+                    };
                     m.q = self.target[i].clamp(lo, hi);
                     m.kp = cfg.kp[i];
                     m.kd = cfg.kd[i];

@@ -300,6 +300,9 @@ impl PolicyRuntime {
         FsmConfig {
             default_pos: self.default.map(|v| v as f32),
             kp: self.kp.map(|v| v as f32),
+            // The clamp of the policy's targets follows the artifact's gains.
+            policy_target_limits: crate::limits::policy_target_limits_rad(&self.kp)
+                .map(|(lo, hi)| (lo as f32, hi as f32)),
             kd: self.kd.map(|v| v as f32),
             ..FsmConfig::default()
         }

@@ -6,7 +6,7 @@ mod common;
 use std::time::Duration;
 
 use common::{state, upright};
-use haic_core::robot::{DEFAULT_JOINT_POS, PD_GAINS};
+use haic_core::robot::{DEFAULT_JOINT_POS, JOINT_MOTORS, PD_GAINS};
 use haic_deploy::fsm::projected_gravity;
 use haic_deploy::limits::joint_limits_rad;
 use haic_deploy::{
@@ -404,13 +404,27 @@ fn targets_are_clamped_to_joint_limits() {
     let mut f = fsm();
     let t = to_hold(&mut f, &Q0);
     f.tick(t + MS, Some(&state(&Q0, 0.0, Buttons::A)), None);
-    let wild: [f32; 29] = std::array::from_fn(|j| if j % 2 == 0 { 10.0 } else { -10.0 });
+    // RunPolicy: a wild output is clamped to the joint limits widened by 2·effort/kp (the range
+    // whose clamp leaves training's PD torque unchanged); a target just past a joint limit, as a
+    // gripping policy sets, passes.
+    let wild: [f32; 29] = std::array::from_fn(|j| if j % 2 == 0 { 100.0 } else { -100.0 });
     let c = *f.tick(t + 2 * MS, Some(&upright(&Q0)), Some(&wild));
-    let lim = joint_limits_rad();
+    let (lim, kp) = (joint_limits_rad(), PD_GAINS.map(|g| g.kp));
     for j in 0..29 {
         let (lo, hi) = lim[j];
-        let want = if j % 2 == 0 { hi as f32 } else { lo as f32 };
+        let m = 2.0 * JOINT_MOTORS[j].effort_limit_nm() / kp[j];
+        let want = if j % 2 == 0 {
+            (hi + m) as f32
+        } else {
+            (lo - m) as f32
+        };
         assert_eq!(c.motor_cmd[j].q, want, "joint {j}");
+        assert!(m > 0.1, "joint {j}: margin {m} rad");
+    }
+    let past: [f32; 29] = std::array::from_fn(|j| (lim[j].1 + 0.05) as f32);
+    let c = *f.tick(t + 3 * MS, Some(&upright(&Q0)), Some(&past));
+    for j in 0..29 {
+        assert_eq!(c.motor_cmd[j].q, past[j], "joint {j}");
     }
     // MoveToDefault from a measured pose outside the range starts at the limit.
     let mut f = fsm();
