@@ -100,16 +100,12 @@ impl Default for Sim2SimOptions {
 /// A step that is not positive, or neither divides 2 ms into whole substeps nor is 5 ms.
 fn bridge_config(physics_dt_s: f64) -> Result<SimConfig, EvalError> {
     let period_s = BRIDGE_PHYSICS_DT_S * f64::from(BRIDGE_SUBSTEPS);
-    if physics_dt_s == haic_sim::mjcf::PHYSICS_DT_S {
-        return Ok(SimConfig {
-            gantry: None,
-            physics_dt_s,
-            substeps: 1,
-            ..SimConfig::default()
-        });
-    }
     let n = (period_s / physics_dt_s).round();
-    if !(physics_dt_s > 0.0 && n >= 1.0 && (n * physics_dt_s - period_s).abs() < 1e-12) {
+    let substeps = if physics_dt_s == haic_sim::mjcf::PHYSICS_DT_S {
+        1
+    } else if physics_dt_s > 0.0 && n >= 1.0 && (n * physics_dt_s - period_s).abs() < 1e-12 {
+        n as u32
+    } else {
         return Err(EvalError::invalid(
             "--bridge-dt-ms",
             format!(
@@ -120,11 +116,11 @@ fn bridge_config(physics_dt_s: f64) -> Result<SimConfig, EvalError> {
                 haic_sim::mjcf::PHYSICS_DT_S * 1e3,
             ),
         ));
-    }
+    };
     Ok(SimConfig {
         gantry: None,
         physics_dt_s,
-        substeps: n as u32,
+        substeps,
         ..SimConfig::default()
     })
 }
