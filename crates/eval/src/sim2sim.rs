@@ -50,8 +50,10 @@ use crate::EvalError;
 /// Sim2sim settings.
 #[derive(Clone, Debug)]
 pub struct Sim2SimOptions {
-    /// The task, a shipped task's name or a task `.toml` file; must be the artifact's (a file's
-    /// stem is its name; `None`: the artifact's, which must then be a shipped task).
+    /// The task, a shipped task's name or a task `.toml` file: the artifact's (a file's stem is
+    /// its name), or a file that feeds the artifact the same observation (the same clip, history,
+    /// action mapping and reference table: a probe that changes only the physics,
+    /// randomization or rules); `None`: the artifact's, which must then be a shipped task.
     pub task: Option<String>,
     /// Clip data root.
     pub data_root: PathBuf,
@@ -177,30 +179,41 @@ impl Sim2SimReport {
 
 fn resolve(artifact: &PolicyArtifact, opts: &Sim2SimOptions) -> Result<Arc<TaskSpec>, EvalError> {
     let own = &artifact.contract.task;
-    // A shipped task by name, or a task file (its name is the file's stem, as in training).
-    let source = match &opts.task {
+    // A shipped task by name, or a task file (its name is the file's stem, as in training). A file
+    // named otherwise must feed the artifact the same observation (`contract_mismatch`): a probe
+    // that extends the artifact's task and changes only its physics, randomization or rules.
+    let (source, renamed) = match &opts.task {
         Some(t) => {
-            let name = if haic_env::config::is_task_file(t) {
+            let file = haic_env::config::is_task_file(t);
+            let name = if file {
                 Path::new(t)
                     .file_stem()
                     .map_or_else(|| t.clone(), |s| s.to_string_lossy().into_owned())
             } else {
                 t.clone()
             };
-            if &name != own {
+            if &name != own && !file {
                 return Err(EvalError::invalid(
                     "--task",
                     format!("the artifact was exported for task `{own}`, not `{t}`: its reference table and observation belong to `{own}`"),
                 ));
             }
-            t.clone()
+            (t.clone(), &name != own)
         }
-        None => own.clone(),
+        None => (own.clone(), false),
     };
     if opts.episodes == 0 {
         return Err(EvalError::invalid("--episodes", "must be ≥ 1"));
     }
     let mut spec = TaskSpec::builtin(&source, &opts.data_root)?;
+    if renamed {
+        if let Some(why) = contract_mismatch(&spec, artifact) {
+            return Err(EvalError::invalid(
+                "--task",
+                format!("{source}: the artifact was exported for task `{own}`, and this task file does not feed it `{own}`'s observation: {why}"),
+            ));
+        }
+    }
     if spec.frames() != artifact.contract.reference.frames {
         return Err(EvalError::invalid(
             "policy",
@@ -217,6 +230,41 @@ fn resolve(artifact: &PolicyArtifact, opts: &Sim2SimOptions) -> Result<Arc<TaskS
         spec.cfg.episode.max_steps = m.max(1);
     }
     Ok(Arc::new(spec))
+}
+
+/// Why `spec` (a task file named otherwise than the artifact's task) cannot run `artifact`, or
+/// `None` when it feeds it the same observation: the same clip, proprioceptive history and action
+/// mapping, and the same reference table (every frame's row and the point clouds, bit for bit).
+fn contract_mismatch(spec: &TaskSpec, artifact: &PolicyArtifact) -> Option<String> {
+    let (c, d) = (&artifact.contract, spec.task_description());
+    if d.clip != c.reference.clip {
+        return Some(format!(
+            "its clip is `{}`, expected `{}`",
+            d.clip, c.reference.clip
+        ));
+    }
+    if d.joint_pos_history != c.history.joint_pos_history
+        || d.prev_actions != c.history.prev_actions
+    {
+        return Some(format!(
+            "its proprioceptive history is joint positions {:?} and {} previous actions, expected {:?} and {}",
+            d.joint_pos_history, d.prev_actions, c.history.joint_pos_history, c.history.prev_actions
+        ));
+    }
+    if d.action_mapping != c.action_mapping || d.action_scale[..] != c.action_scale[..] {
+        return Some("its action mapping or action scale differs from the artifact's".into());
+    }
+    match haic_deploy::artifact::build_reference_table(
+        &spec.clip,
+        &d.reference,
+        &d.default_joint_pos,
+    ) {
+        Ok(table) if table == artifact.reference => None,
+        Ok(_) => Some(
+            "its reference table (future steps, keypoints, objects or point clouds) differs from the artifact's".into(),
+        ),
+        Err(e) => Some(format!("its reference table cannot be built: {e}")),
+    }
 }
 
 /// The row of `artifact`'s episodes, naming the policy that acted (an exported student carries

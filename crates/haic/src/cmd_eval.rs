@@ -216,8 +216,9 @@ pub struct Sim2SimArgs {
     /// The runtime artifact written by `haic export` (`policy.haic`).
     #[arg(long)]
     pub policy: PathBuf,
-    /// The task (a shipped task's name or a task `.toml` file, whose stem is its name); must be the
-    /// one the artifact was exported for.
+    /// The task (a shipped task's name or a task `.toml` file, whose stem is its name): the one the
+    /// artifact was exported for, or a task file that feeds it the same observation (same clip,
+    /// history, action mapping and reference table), e.g. one that only pins the randomization.
     #[arg(long)]
     pub task: String,
     #[arg(long, default_value_t = 10)]

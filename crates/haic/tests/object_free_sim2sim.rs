@@ -1,7 +1,8 @@
 //! An object-free tracking task (a clip folder without objects, from `haic motion import`, made a
 //! task by `haic task new --clip`) trains one iteration, exports, and runs in `haic sim2sim`
 //! given as its task file: both rows finite, no object metrics, and the checkpoint's `haic eval`
-//! row reproduced by the artifact in the training simulator.
+//! row reproduced by the artifact in the training simulator; a task file of another name runs it
+//! when it feeds the same observation, and is refused on another clip.
 
 use haic_core::lafan1_csv::{format_row, RobotFrame};
 use std::path::PathBuf;
@@ -162,9 +163,29 @@ fn an_object_free_task_trains_exports_and_runs_in_sim2sim() {
     assert!((x - y).abs() <= 1e-4 * x.abs().max(1.0), "{x} vs {y}");
     assert!(j["physics_steps"].as_u64().unwrap() > 0);
 
-    // Another task file with the same clip but another name: refused.
+    // A task file of another name that feeds the artifact the same observation (here a copy: a
+    // probe that only changes the physics would do the same) runs it, and gives the same row.
+    let copy = dir.join("walk_probe.toml");
+    std::fs::copy(&task, &copy).unwrap();
+    let out = run_ok(
+        haic()
+            .args(["sim2sim", "--policy"])
+            .arg(dir.join("export/policy.haic"))
+            .arg("--task")
+            .arg(&copy)
+            .args(["--episodes", "1", "--max-steps", "50", "--json"]),
+    );
+    let k: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for row in ["sim2sim", "training_sim"] {
+        assert_eq!(
+            k[row]["mean_episode_length"], j[row]["mean_episode_length"],
+            "{row}"
+        );
+    }
+
+    // A task file on another clip: refused, naming the clip.
     let other = dir.join("other.toml");
-    std::fs::copy(&task, &other).unwrap();
+    std::fs::write(&other, "extends = \"default\"\n").unwrap();
     let out = haic()
         .args(["sim2sim", "--policy"])
         .arg(dir.join("export/policy.haic"))
@@ -175,7 +196,9 @@ fn an_object_free_task_trains_exports_and_runs_in_sim2sim() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        !out.status.success() && err.contains("exported for task `walk`"),
+        !out.status.success()
+            && err.contains("exported for task `walk`")
+            && err.contains("its clip is `embedded:default`"),
         "{err}"
     );
     std::fs::remove_dir_all(&dir).ok();

@@ -1,6 +1,7 @@
 //! `haic sim2sim`: an artifact exported from a 1-iteration policy-only run goes through the deploy
 //! stack against the bridge's physics; results are finite, repeatable under nominal physics, and
-//! an artifact is refused for a task it was not exported for.
+//! an artifact is refused for a task it was not exported for and for a task file whose reference
+//! differs.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -153,6 +154,29 @@ fn sim2sim_runs_an_exported_artifact_repeatably_and_refuses_another_task() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("exported for task `default`, not `box_1`"),
+        "{err}"
+    );
+
+    // A task file of another name on the same clip whose reference differs (other future
+    // steps): refused, naming the reference table.
+    let probe = dir.join("default_probe.toml");
+    std::fs::write(
+        &probe,
+        "extends = \"default\"\n[observation]\nfuture_steps = [1, 2, 4, 8, 16]\n",
+    )
+    .unwrap();
+    let out = haic()
+        .args(["sim2sim", "--policy"])
+        .arg(&policy)
+        .arg("--task")
+        .arg(&probe)
+        .args(["--episodes", "1"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("exported for task `default`") && err.contains("its reference table"),
         "{err}"
     );
     std::fs::remove_dir_all(&dir).ok();
