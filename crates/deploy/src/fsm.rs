@@ -237,7 +237,8 @@ pub struct FsmConfig {
     /// `(lo, hi)` limits of RunPolicy's targets, rad (default
     /// [`crate::limits::policy_target_limits_rad`] of `kp`: the joint limits widened by
     /// `2·effort/kp`, which leaves the PD torque of training unchanged; clamping a gripping
-    /// policy's targets to the joint limits loosens its grip).
+    /// policy's targets to the joint limits loosens its grip). Derived from the gains by
+    /// [`FsmConfig::with_pose_and_gains`]: set `kp` through it rather than by hand.
     pub policy_target_limits: [(f32, f32); NUM_JOINTS],
     /// Drop states whose CRC is wrong (default true; the Python unitree_mujoco sets no CRC).
     pub require_crc: bool,
@@ -246,26 +247,43 @@ pub struct FsmConfig {
 }
 
 impl Default for FsmConfig {
+    /// [`FsmConfig::with_pose_and_gains`] of [`DEFAULT_JOINT_POS`] and [`PD_GAINS`].
     fn default() -> Self {
+        Self::with_pose_and_gains(
+            &DEFAULT_JOINT_POS,
+            &PD_GAINS.map(|g| g.kp),
+            &PD_GAINS.map(|g| g.kd),
+        )
+    }
+}
+
+impl FsmConfig {
+    /// The defaults with this default pose (rad), stiffness (N·m/rad) and damping (N·m·s/rad),
+    /// canonical joint order `[29]`; RunPolicy's target clamp (`policy_target_limits`) is derived
+    /// from `kp` here, in f64, so a configuration built this way cannot clamp by other gains than
+    /// the ones it commands.
+    pub fn with_pose_and_gains(
+        default_pos_rad: &[f64; NUM_JOINTS],
+        kp: &[f64; NUM_JOINTS],
+        kd: &[f64; NUM_JOINTS],
+    ) -> Self {
         Self {
             move_duration: Duration::from_secs(2),
             interpolation: Interpolation::Linear,
             state_timeout: Duration::from_millis(100),
             tilt_limit_rad: 60f32.to_radians(),
             damping_kd: 8.0,
-            default_pos: DEFAULT_JOINT_POS.map(|q| q as f32),
-            kp: PD_GAINS.map(|g| g.kp as f32),
-            kd: PD_GAINS.map(|g| g.kd as f32),
+            default_pos: default_pos_rad.map(|q| q as f32),
+            kp: kp.map(|g| g as f32),
+            kd: kd.map(|g| g as f32),
             joint_limits: joint_limits_rad().map(|(lo, hi)| (lo as f32, hi as f32)),
-            policy_target_limits: policy_target_limits_rad(&PD_GAINS.map(|g| g.kp))
+            policy_target_limits: policy_target_limits_rad(kp)
                 .map(|(lo, hi)| (lo as f32, hi as f32)),
             require_crc: true,
             mode_pr: MODE_PR_PR,
         }
     }
-}
 
-impl FsmConfig {
     /// Checks ranges; the error names the field.
     pub fn validate(&self) -> Result<(), DeployError> {
         let bad = |field, reason: String| Err(DeployError::Config { field, reason });

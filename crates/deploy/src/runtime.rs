@@ -297,15 +297,8 @@ impl PolicyRuntime {
     /// The deploy FSM's configuration with the artifact's default pose and PD gains (other
     /// fields at their defaults).
     pub fn fsm_config(&self) -> FsmConfig {
-        FsmConfig {
-            default_pos: self.default.map(|v| v as f32),
-            kp: self.kp.map(|v| v as f32),
-            // The clamp of the policy's targets follows the artifact's gains.
-            policy_target_limits: crate::limits::policy_target_limits_rad(&self.kp)
-                .map(|(lo, hi)| (lo as f32, hi as f32)),
-            kd: self.kd.map(|v| v as f32),
-            ..FsmConfig::default()
-        }
+        // The clamp of the policy's targets follows the artifact's gains.
+        FsmConfig::with_pose_and_gains(&self.default, &self.kp, &self.kd)
     }
 }
 

@@ -630,3 +630,27 @@ fn each_refusal_is_reported_once_with_its_reason() {
     tick_at(&mut f, 205 * MS, &Q0);
     assert_eq!((f.mode(), f.take_refusal()), (Mode::MoveToDefault, None));
 }
+
+/// `FsmConfig::with_pose_and_gains` derives RunPolicy's clamp from the gains it commands: the
+/// defaults from the robot's, and twice the stiffness halves the widening (`2·effort/kp`), by
+/// hand value on joint 0.
+#[test]
+fn the_policy_target_clamp_follows_the_gains_the_fsm_commands() {
+    let kp = PD_GAINS.map(|g| g.kp);
+    let kd = PD_GAINS.map(|g| g.kd);
+    assert_eq!(
+        FsmConfig::with_pose_and_gains(&DEFAULT_JOINT_POS, &kp, &kd),
+        FsmConfig::default()
+    );
+    let stiff = FsmConfig::with_pose_and_gains(&DEFAULT_JOINT_POS, &kp.map(|k| 2.0 * k), &kd);
+    stiff.validate().unwrap();
+    assert_eq!(stiff.kp[0], (2.0 * kp[0]) as f32);
+    let (lo, hi) = joint_limits_rad()[0];
+    let m = 2.0 * JOINT_MOTORS[0].effort_limit_nm() / (2.0 * kp[0]);
+    assert_eq!(
+        stiff.policy_target_limits[0],
+        ((lo - m) as f32, (hi + m) as f32)
+    );
+    let (dlo, dhi) = FsmConfig::default().policy_target_limits[0];
+    assert!(stiff.policy_target_limits[0].0 > dlo && stiff.policy_target_limits[0].1 < dhi);
+}
