@@ -82,10 +82,12 @@ pub fn run(what: MotionWhat) -> Result<bool> {
             .unwrap_or_else(|| "clip".into());
             // A task file's own objects (MJCF files, hulls) are built as the task builds them.
             let mut sources = std::collections::BTreeMap::new();
+            let (mut fit_arms, mut wrist_contacts) = (false, false);
             let m = if clip.as_os_str() == "default" {
                 haic_sim::default_clip::generate()?
             } else if is_task {
                 let cfg = haic_env::config::load_task(&arg)?;
+                (fit_arms, wrist_contacts) = (cfg.episode.fit_arms, cfg.sim.wrist_contacts);
                 let root = data.unwrap_or_else(haic_env::spec::default_data_root);
                 let m = haic_env::spec::load_clip(&name, &cfg.clip, &root)?;
                 let m = match cfg.episode.clip_frames {
@@ -112,7 +114,25 @@ pub fn run(what: MotionWhat) -> Result<bool> {
             for n in &cs.notes {
                 eprintln!("note: task `{name}`: {n}");
             }
-            let c = check_clip(&cs, &m, &CheckConfig::default());
+            // A task that fits the clip's arms to its wrists (`[episode] fit_arms`) is checked with
+            // the fitted clip, the one its episodes track.
+            let m = if fit_arms {
+                let (fitted, rep) = haic_sim::clip_fit::fit_arms(&cs, &m)
+                    .with_context(|| format!("task {arg}: episode.fit_arms"))?;
+                eprintln!(
+                    "note: task `{name}`: checked with its arms fitted to the clip's wrists (error {:.1} mm mean → {:.1})",
+                    rep.before_mean_m * 1e3,
+                    rep.after_mean_m * 1e3
+                );
+                fitted
+            } else {
+                m
+            };
+            let check = CheckConfig {
+                wrist_contacts,
+                ..CheckConfig::default()
+            };
+            let c = check_clip(&cs, &m, &check);
             let mut v = check_json(&name, &c);
             v["fps"] = json!(m.fps());
             v["source_fps"] = json!(source_fps);

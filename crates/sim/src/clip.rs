@@ -318,6 +318,9 @@ pub struct CheckConfig {
     pub min_foot_contact_agreement: f64,
     /// Check fails above this mean end-effector–object distance while contact is labelled, m.
     pub max_contact_distance_m: f64,
+    /// The wrists' object contacts count as the hands' (a task's `[sim] wrist_contacts`): a hand's
+    /// distance to an object is then the nearer of its hand and wrist colliders'. Default false.
+    pub wrist_contacts: bool,
 }
 
 impl Default for CheckConfig {
@@ -330,6 +333,7 @@ impl Default for CheckConfig {
             max_ground_penetration_m: 0.08,
             min_foot_contact_agreement: 0.75,
             max_contact_distance_m: 0.10,
+            wrist_contacts: false,
         }
     }
 }
@@ -543,13 +547,18 @@ pub fn check_clip(cs: &ClipScene, clip: &MotionClip, cfg: &CheckConfig) -> ClipC
         let bc = clip.body_contact(t).map(|b| b.to_vec());
         for (k, o) in dynamic.iter().take(n_cols).enumerate() {
             let (eefs, cols) = if o.asset == Asset::Skateboard {
-                (r.foot_geoms, [0usize, 1])
+                (r.foot_geoms.map(|g| vec![g]), [0usize, 1])
+            } else if cfg.wrist_contacts {
+                (
+                    [0, 1].map(|k| vec![r.hand_geoms[k], r.wrist_geoms[k]]),
+                    [4usize, 7],
+                )
             } else {
-                (r.hand_geoms, [4usize, 7])
+                (r.hand_geoms.map(|g| vec![g]), [4usize, 7])
             };
             let d: Vec<f64> = eefs
                 .iter()
-                .map(|&g| near(&[g], o, &mut data).max(0.0))
+                .map(|g| near(g, o, &mut data).max(0.0))
                 .collect();
             let touching = d.iter().any(|&x| x < cfg.proximity_m);
             let lab = labels[k] > 0.5;

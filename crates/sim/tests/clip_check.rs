@@ -224,3 +224,33 @@ fn the_default_grasp_touches_the_box_with_the_hands_only_just_above_its_centre()
         );
     }
 }
+
+/// `wrist_contacts` measures a hand's distance to the object as the nearer of its hand and wrist
+/// colliders': never farther than the hands alone, and on push_cart, whose reference wrists rest
+/// on the handle bar, nearer by at least a centimetre on average while contact is labelled.
+#[test]
+fn wrist_contacts_count_the_wrists_as_the_hands() {
+    let Some(dir) = shared("data/haic-motions/push_cart") else {
+        return;
+    };
+    let clip = MotionClip::load(&dir).unwrap();
+    let cs = ClipScene::new("check", &clip).unwrap();
+    let hands = check_clip(&cs, &clip, &CheckConfig::default());
+    let wrists = check_clip(
+        &cs,
+        &clip,
+        &CheckConfig {
+            wrist_contacts: true,
+            ..CheckConfig::default()
+        },
+    );
+    let (h, w) = (
+        hands.object_contact_hand_distance_m.unwrap(),
+        wrists.object_contact_hand_distance_m.unwrap(),
+    );
+    eprintln!("push_cart labelled hand distance: hands {h:.4} m, hands or wrists {w:.4} m");
+    assert!(w + 0.01 <= h, "hands {h} m, with wrists {w} m");
+    // Everything else is the same check.
+    assert_eq!(hands.penetration, wrists.penetration);
+    assert_eq!(hands.fk_position_error, wrists.fk_position_error);
+}
