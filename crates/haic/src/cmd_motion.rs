@@ -80,59 +80,46 @@ pub fn run(what: MotionWhat) -> Result<bool> {
             }
             .map(|s| s.to_string_lossy().to_string())
             .unwrap_or_else(|| "clip".into());
-            // A task file's own objects (MJCF files, hulls) are built as the task builds them.
-            let mut sources = std::collections::BTreeMap::new();
-            let (mut fit_arms, mut wrist_contacts) = (false, false);
-            let m = if clip.as_os_str() == "default" {
-                haic_sim::default_clip::generate()?
-            } else if is_task {
-                let cfg = haic_env::config::load_task(&arg)?;
-                (fit_arms, wrist_contacts) = (cfg.episode.fit_arms, cfg.sim.wrist_contacts);
+            // A task is checked as its episodes play it: on the clip and scene its `TaskSpec`
+            // builds (the clip cut to `clip_frames`, at the control rate, its arms fitted under
+            // `[episode] fit_arms`; the task's own objects), the wrists counted as the hands under
+            // `[sim] wrist_contacts`. A clip folder: at the control rate, in its objects' scene.
+            let spec = if is_task {
                 let root = data.unwrap_or_else(haic_env::spec::default_data_root);
-                let m = haic_env::spec::load_clip(&name, &cfg.clip, &root)?;
-                let m = match cfg.episode.clip_frames {
-                    Some([a, b]) => m
-                        .slice(a..b)
-                        .with_context(|| format!("task {arg}: episode.clip_frames [{a}, {b}]"))?,
-                    None => m,
-                };
-                let (s, notes) = haic_env::spec::object_sources(&name, &cfg, &m)?;
-                for n in notes {
-                    eprintln!("note: task `{name}`: {n}");
-                }
-                sources = s;
-                m
+                Some(haic_env::TaskSpec::builtin(&arg, &root)?)
             } else {
-                MotionClip::load(&clip)?
+                None
             };
-            // Checked as a task plays it: at the control rate (a task's clip is resampled already).
+            let own;
+            let (cs, m, wrist_contacts) = match &spec {
+                Some(s) => {
+                    if s.cfg.episode.fit_arms {
+                        eprintln!("note: task `{name}`: checked with its arms fitted to the clip's wrists, as its episodes play it");
+                    }
+                    (&s.scene, &*s.clip, s.cfg.sim.wrist_contacts)
+                }
+                None => {
+                    let m = MotionClip::load(&clip)?.at_control_rate()?;
+                    let cs = ClipScene::with_objects(
+                        &format!("haic_{name}"),
+                        &m,
+                        &std::collections::BTreeMap::new(),
+                    )
+                    .with_context(|| format!("scene for {}", clip.display()))?;
+                    for n in &cs.notes {
+                        eprintln!("note: task `{name}`: {n}");
+                    }
+                    own = (cs, m);
+                    (&own.0, &own.1, false)
+                }
+            };
             let (source_fps, source_frames) =
                 m.resampled_from().unwrap_or((m.fps(), m.num_frames()));
-            let m = m.at_control_rate()?;
-            let cs = ClipScene::with_objects(&format!("haic_{name}"), &m, &sources)
-                .with_context(|| format!("scene for {}", clip.display()))?;
-            for n in &cs.notes {
-                eprintln!("note: task `{name}`: {n}");
-            }
-            // A task that fits the clip's arms to its wrists (`[episode] fit_arms`) is checked with
-            // the fitted clip, the one its episodes track.
-            let m = if fit_arms {
-                let (fitted, rep) = haic_sim::clip_fit::fit_arms(&cs, &m)
-                    .with_context(|| format!("task {arg}: episode.fit_arms"))?;
-                eprintln!(
-                    "note: task `{name}`: checked with its arms fitted to the clip's wrists (error {:.1} mm mean → {:.1})",
-                    rep.before_mean_m * 1e3,
-                    rep.after_mean_m * 1e3
-                );
-                fitted
-            } else {
-                m
-            };
             let check = CheckConfig {
                 wrist_contacts,
                 ..CheckConfig::default()
             };
-            let c = check_clip(&cs, &m, &check);
+            let c = check_clip(cs, m, &check);
             let mut v = check_json(&name, &c);
             v["fps"] = json!(m.fps());
             v["source_fps"] = json!(source_fps);
