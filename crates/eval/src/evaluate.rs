@@ -86,10 +86,26 @@ type Episodes = (
 /// # Errors
 /// Checkpoint or task problems; a checkpoint whose contract does not fit the task.
 pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, EvalError> {
+    evaluate_edited(checkpoint, opts, &|_| {})
+}
+
+/// [`evaluate`] with `edit` applied to the task's config (each clip's, for a multi-clip run)
+/// before `opts.physics` is: `haic robustness --leave-one-out` holds one group of the training
+/// randomization this way ([`crate::leave_one_out`]). The report names the task as `evaluate`'s
+/// does.
+///
+/// # Errors
+/// As [`evaluate`].
+pub fn evaluate_edited(
+    checkpoint: &Path,
+    opts: &EvalOptions,
+    edit: &dyn Fn(&mut haic_env::TaskConfig),
+) -> Result<EvalReport, EvalError> {
     if opts.episodes == 0 {
         return Err(LearnError::Config("episodes must be ≥ 1".into()).into());
     }
-    let (lc, spec) = open_for_task(checkpoint, opts.task.as_deref(), &opts.data_root)?;
+    let (lc, mut spec) = open_for_task(checkpoint, opts.task.as_deref(), &opts.data_root)?;
+    edit(&mut spec.cfg);
     let threads = resolve_threads(opts.threads);
     if spec.cfg.clips.len() <= 1 {
         return Ok(evaluate_spec(&lc, spec, opts, threads)?.0);
@@ -98,9 +114,10 @@ pub fn evaluate(checkpoint: &Path, opts: &EvalOptions) -> Result<EvalReport, Eva
     let names = set.clips.clone();
     let (mut infos, mut records, mut rows) = (Vec::new(), Vec::new(), Vec::new());
     for (k, s) in set.specs.into_iter().enumerate() {
-        let s = Arc::try_unwrap(s).map_err(|_| {
+        let mut s = Arc::try_unwrap(s).map_err(|_| {
             LearnError::Config("a clip's task is shared while it is evaluated".into())
         })?;
+        edit(&mut s.cfg);
         haic_learn::checkpoint::check_task_fit(&lc, &s)?;
         let (r, (i, rec)) = evaluate_spec(&lc, s, opts, threads)?;
         infos.extend(i);

@@ -13,6 +13,8 @@
 //! * [`video`] — MP4 / WebM through `ffmpeg`, GIF through the `gif` crate;
 //! * [`eval_video`] — an evaluation whose first episodes are also written as videos;
 //! * [`robustness`] — one perturbation at a time, everything else nominal: CSV and PNG;
+//! * [`leave_one_out`] — the table protocol with one group of its randomization held at a time
+//!   (the delay, the pushes, the noise, …): which part costs a policy its success; CSV and Markdown;
 //! * [`sim2sim`] — the exported artifact through the deploy stack against the bridge's physics, next
 //!   to the same artifact in the training simulator;
 //! * [`trajectory`] — the paper's analysis figure: reference, simulated and predicted object
@@ -27,6 +29,7 @@ pub mod episode_report;
 pub mod error;
 pub mod eval_video;
 pub mod evaluate;
+pub mod leave_one_out;
 pub mod plot;
 pub mod render;
 pub mod report;

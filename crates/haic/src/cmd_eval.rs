@@ -120,31 +120,53 @@ pub struct RobustnessArgs {
     pub task: Option<String>,
     /// `object_scale`, `object_mass` (kg), `action_delay_ms`, `push_force` (× body weight),
     /// `friction` (foot μ), `terrain_yaw` (degrees).
-    #[arg(long)]
-    pub axis: String,
+    #[arg(
+        long,
+        required_unless_present = "leave_one_out",
+        conflicts_with = "leave_one_out"
+    )]
+    pub axis: Option<String>,
     /// Comma-separated values, e.g. `1,2,3`.
-    #[arg(long, value_delimiter = ',', required = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        required_unless_present = "leave_one_out",
+        conflicts_with = "leave_one_out"
+    )]
     pub values: Vec<f64>,
-    #[arg(long, default_value_t = 10)]
-    pub episodes: usize,
+    /// Instead of an axis: the table protocol (the training randomization, pushes, noise) with
+    /// one group of it held at a time — `action_delay`, `pushes`, `observation_noise`,
+    /// `robot_body`, `actuation`, `object_properties`, `terrain` (ranges at their middle, pushes
+    /// off, noise zero) — then everything held (the nominal diagnostic): which part costs the
+    /// policy its success. Writes `leave_one_out.csv` and `leave_one_out.md`
+    #[arg(long)]
+    pub leave_one_out: bool,
+    /// Episodes per value (default 10), or per row of `--leave-one-out` (default 64, the table
+    /// protocol's).
+    #[arg(long)]
+    pub episodes: Option<usize>,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     #[arg(long)]
     pub data: Option<PathBuf>,
-    /// Output folder (`robustness.csv`, `robustness.png`).
+    /// Output folder (`robustness.csv`, `robustness.png`; with `--leave-one-out`
+    /// `leave_one_out.csv`, `leave_one_out.md`).
     #[arg(long)]
     pub out: PathBuf,
 }
 
 pub fn run_robustness(a: RobustnessArgs) -> Result<()> {
-    let axis = haic_eval::robustness::Axis::parse(&a.axis)?;
+    if a.leave_one_out {
+        return run_leave_one_out(a);
+    }
+    let axis = haic_eval::robustness::Axis::parse(a.axis.as_deref().unwrap_or_default())?;
     let o = haic_eval::robustness::SweepOptions {
         checkpoints: a.checkpoint,
         task: a.task,
         data_root: a.data.unwrap_or_else(haic_env::spec::default_data_root),
         axis,
         values: a.values,
-        episodes: a.episodes,
+        episodes: a.episodes.unwrap_or(10),
         parallel: 16,
         seed: a.seed,
         threads: 0,
@@ -169,6 +191,28 @@ pub fn run_robustness(a: RobustnessArgs) -> Result<()> {
         "wrote {} and {}",
         a.out.join("robustness.csv").display(),
         a.out.join("robustness.png").display()
+    );
+    Ok(())
+}
+
+/// `haic robustness --leave-one-out`: the table protocol with one group held at a time.
+fn run_leave_one_out(a: RobustnessArgs) -> Result<()> {
+    let o = haic_eval::leave_one_out::Options {
+        checkpoints: a.checkpoint,
+        task: a.task,
+        data_root: a.data.unwrap_or_else(haic_env::spec::default_data_root),
+        episodes: a.episodes.unwrap_or(64),
+        parallel: 16,
+        seed: a.seed,
+        threads: 0,
+        out: a.out.clone(),
+    };
+    let rows = haic_eval::leave_one_out::run(&o).context("leave-one-out study")?;
+    print!("{}", haic_eval::leave_one_out::to_markdown(&rows));
+    println!(
+        "wrote {} and {}",
+        a.out.join("leave_one_out.csv").display(),
+        a.out.join("leave_one_out.md").display()
     );
     Ok(())
 }

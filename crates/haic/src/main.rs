@@ -58,7 +58,8 @@ enum Command {
     Eval(cmd_train::EvalArgs),
     /// Render a rollout of a checkpoint as a video, with the reference motion as a ghost.
     Render(cmd_eval::RenderArgs),
-    /// Evaluate under one perturbation at a time (the paper's robustness study): CSV + PNG.
+    /// Evaluate under one perturbation at a time (the paper's robustness study): CSV + PNG; or
+    /// (`--leave-one-out`) the table protocol with one group of its randomization held at a time.
     Robustness(cmd_eval::RobustnessArgs),
     /// Tables (the paper's simulation table, an ablation) and learning curves of training runs;
     /// each run's latest checkpoint is evaluated once and cached in `RUN/eval/`.

@@ -168,5 +168,58 @@ fn render_without_a_gl_stack_names_the_packages_and_the_commands_write_their_fil
         "{}",
         text(&o)
     );
+    // `--leave-one-out` needs no axis: the protocol, each group held, everything held.
+    let loo = d.join("loo");
+    let o = haic(
+        &[
+            "robustness",
+            "--leave-one-out",
+            "--checkpoint",
+            &run,
+            "--episodes",
+            "1",
+            "--out",
+            loo.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let csv = std::fs::read_to_string(loo.join("leave_one_out.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 10, "{csv}");
+    assert!(text(&o).contains("| `action_delay` |"), "{}", text(&o));
+    // Neither an axis nor `--leave-one-out`: refused naming the missing flag; both: refused.
+    let o = haic(
+        &[
+            "robustness",
+            "--checkpoint",
+            &run,
+            "--out",
+            loo.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(
+        !o.status.success() && text(&o).contains("--axis"),
+        "{}",
+        text(&o)
+    );
+    let o = haic(
+        &[
+            "robustness",
+            "--leave-one-out",
+            "--axis",
+            "push_force",
+            "--checkpoint",
+            &run,
+            "--out",
+            loo.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(
+        !o.status.success() && text(&o).contains("cannot be used with"),
+        "{}",
+        text(&o)
+    );
     std::fs::remove_dir_all(d).ok();
 }

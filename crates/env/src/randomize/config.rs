@@ -174,6 +174,30 @@ impl DrConfig {
         serde_json::from_value(v).expect("the same fields, ranges collapsed")
     }
 
+    /// [`DrConfig::middle`] for the named ranges only (field names of this struct): each of them
+    /// collapsed to the middle of its range, every other field kept. What `haic robustness
+    /// --leave-one-out` holds of one group of the training randomization
+    /// (`haic_eval::leave_one_out`).
+    ///
+    /// # Errors
+    /// A name that is not one of this struct's `[lo, hi]` ranges.
+    pub fn middle_of(&self, fields: &[&str]) -> Result<Self, RandomizeError> {
+        let mut v = serde_json::to_value(self).expect("a DrConfig serializes");
+        for &f in fields {
+            let r = v
+                .get_mut(f)
+                .and_then(|x| x.as_array_mut())
+                .filter(|a| a.len() == 2 && a.iter().all(serde_json::Value::is_number))
+                .ok_or_else(|| RandomizeError::Config {
+                    field: "middle_of",
+                    reason: format!("expected the name of a `[lo, hi]` range, found `{f}`"),
+                })?;
+            let m = 0.5 * (r[0].as_f64().unwrap_or(0.0) + r[1].as_f64().unwrap_or(0.0));
+            *r = vec![serde_json::json!(m), serde_json::json!(m)];
+        }
+        Ok(serde_json::from_value(v).expect("the same fields, ranges collapsed"))
+    }
+
     /// No randomization: scales 1, offsets 0, no delay, every switch off (the absolute ranges keep
     /// the paper's values but are unused). [`randomize`] with it leaves the model bit-identical to
     /// the base and returns [`DynParams::nominal`]-equivalent parameters.
@@ -200,7 +224,7 @@ impl DrConfig {
     }
 
     /// Every range with its field name.
-    fn ranges(&self) -> [(&'static str, [f64; 2]); 25] {
+    pub(crate) fn ranges(&self) -> [(&'static str, [f64; 2]); 25] {
         [
             ("robot_mass_scale", self.robot_mass_scale),
             ("robot_com_offset_m", self.robot_com_offset_m),

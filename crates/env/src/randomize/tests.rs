@@ -31,6 +31,25 @@ fn the_middle_of_every_range_is_what_a_draw_from_it_gives() {
     assert_eq!(uniform(&mut rng, m.action_delay_ms), 80.0);
 }
 
+/// `middle_of` collapses the named ranges alone (hand values: the paper's delay 40–120 ms at
+/// 80 ms, box mass 1–2 kg at 1.5 kg), keeps the rest, equals `middle` when it names every range,
+/// and refuses a name that is not a range.
+#[test]
+fn the_middle_of_named_ranges_leaves_the_others_drawn() {
+    let d = DrConfig::default();
+    let m = d.middle_of(&["action_delay_ms", "box_mass_kg"]).unwrap();
+    assert_eq!(m.action_delay_ms, [80.0, 80.0]);
+    assert_eq!(m.box_mass_kg, [1.5, 1.5]);
+    assert_eq!(m.kp_scale, d.kp_scale);
+    assert_eq!(m.terrain_scale, d.terrain_scale);
+    let all: Vec<&str> = d.ranges().iter().map(|(n, _)| *n).collect();
+    assert_eq!(d.middle_of(&all).unwrap(), d.middle());
+    for bad in ["enabled", "action_delay", "box_mass_kg "] {
+        let e = d.middle_of(&[bad]).unwrap_err().to_string();
+        assert!(e.contains(&format!("`{bad}`")), "{e}");
+    }
+}
+
 #[test]
 fn restitution_mapping_is_monotone_and_inverts() {
     assert_eq!(restitution_to_dampratio(0.0), None);
