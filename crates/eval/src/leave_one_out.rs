@@ -58,28 +58,12 @@ impl Group {
     /// # Errors
     /// An unknown name (the message lists the known ones).
     pub fn parse(s: &str) -> Result<Self, EvalError> {
-        GROUPS
-            .iter()
-            .find(|(n, _)| *n == s)
-            .map(|(_, g)| *g)
-            .ok_or_else(|| {
-                EvalError::invalid(
-                    "group",
-                    format!(
-                        "expected one of {}, found `{s}`",
-                        GROUPS.map(|g| g.0).join(", ")
-                    ),
-                )
-            })
+        crate::names::parse(&GROUPS, "group", s)
     }
 
     /// The name.
     pub fn as_str(self) -> &'static str {
-        GROUPS
-            .iter()
-            .find(|(_, g)| *g == self)
-            .map(|(n, _)| *n)
-            .expect("every group is listed")
+        crate::names::name(&GROUPS, self)
     }
 
     /// The [`haic_env::randomize::DrConfig`] ranges this group holds at their middle (field
@@ -206,23 +190,6 @@ fn metric(m: &MetricSummary, name: &str) -> f64 {
     m.get(name).map_or(f64::NAN, |s| s.mean)
 }
 
-fn label(p: &Path) -> String {
-    let name = |q: &Path| q.file_name().map(|s| s.to_string_lossy().into_owned());
-    if p.is_dir() {
-        name(p)
-    } else {
-        let stem = p
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        p.parent()
-            .and_then(Path::parent)
-            .and_then(name)
-            .map(|r| format!("{r}/{stem}"))
-    }
-    .unwrap_or_else(|| p.display().to_string())
-}
-
 /// Evaluates one checkpoint with `held` held ([`evaluate_edited`] under the table protocol, or
 /// the nominal diagnostic for [`Held::Everything`]).
 ///
@@ -270,7 +237,7 @@ pub fn run(o: &Options) -> Result<Vec<Row>, EvalError> {
     for ck in &o.checkpoints {
         for &held in &helds {
             rows.push(Row {
-                checkpoint: label(ck),
+                checkpoint: crate::names::checkpoint_label(ck),
                 held,
                 report: evaluate_held(ck, held, o)?,
             });

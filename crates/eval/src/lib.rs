@@ -30,6 +30,7 @@ pub mod error;
 pub mod eval_video;
 pub mod evaluate;
 pub mod leave_one_out;
+mod names;
 pub mod plot;
 pub mod render;
 pub mod report;

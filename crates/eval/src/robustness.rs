@@ -8,7 +8,7 @@
 //! plots success rate, E_mpbpe and E_mpope against the value, one row of panels per checkpoint.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use haic_core::math::{quat_from_axis_angle, quat_mul, quat_normalize};
@@ -54,25 +54,11 @@ impl Axis {
     /// # Errors
     /// An unknown name (the message lists the known ones).
     pub fn parse(s: &str) -> Result<Self, EvalError> {
-        AXES.iter()
-            .find(|(n, _)| *n == s)
-            .map(|(_, a)| *a)
-            .ok_or_else(|| {
-                EvalError::invalid(
-                    "axis",
-                    format!(
-                        "expected one of {}, found `{s}`",
-                        AXES.map(|a| a.0).join(", ")
-                    ),
-                )
-            })
+        crate::names::parse(&AXES, "axis", s)
     }
     /// The name.
     pub fn as_str(self) -> &'static str {
-        AXES.iter()
-            .find(|(_, a)| *a == self)
-            .map(|(n, _)| *n)
-            .expect("every axis is listed")
+        crate::names::name(&AXES, self)
     }
     /// The unit of its values.
     pub fn unit(self) -> &'static str {
@@ -229,24 +215,6 @@ pub struct SweepRow {
     pub mean_length: f64,
 }
 
-fn label(p: &Path) -> String {
-    let name = |q: &Path| q.file_name().map(|s| s.to_string_lossy().into_owned());
-    if p.is_dir() {
-        name(p)
-    } else {
-        // runs/NAME/checkpoints/ckpt_X.bin → NAME/ckpt_X
-        let stem = p
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        p.parent()
-            .and_then(Path::parent)
-            .and_then(name)
-            .map(|r| format!("{r}/{stem}"))
-    }
-    .unwrap_or_else(|| p.display().to_string())
-}
-
 fn stat(m: &MetricSummary, name: &str) -> (f64, f64) {
     m.get(name)
         .map_or((f64::NAN, f64::NAN), |s| (s.mean, s.std))
@@ -284,7 +252,7 @@ pub fn sweep(o: &SweepOptions) -> Result<Vec<SweepRow>, EvalError> {
             let m = MetricSummary::from_episodes(&records);
             let n = infos.len() as f64;
             rows.push(SweepRow {
-                checkpoint: label(ck),
+                checkpoint: crate::names::checkpoint_label(ck),
                 value: v,
                 episodes: infos.len(),
                 success_rate: infos
