@@ -342,6 +342,19 @@ pub struct EventConfig {
     pub randomize: bool,
 }
 
+impl ObservationConfig {
+    /// Every observation noise σ (`noise_*`) at zero: what [`TaskConfig::make_nominal`] and
+    /// `haic robustness --leave-one-out`'s `observation_noise` group hold.
+    pub fn zero_noise(&mut self) {
+        self.noise_ang_vel = 0.0;
+        self.noise_gravity = 0.0;
+        self.noise_joint_pos = 0.0;
+        self.noise_joint_vel = 0.0;
+        self.noise_contact_pos = 0.0;
+        self.noise_object_state = 0.0;
+    }
+}
+
 impl TaskConfig {
     /// Unperturbed physics: no domain randomization (the model's compiled masses, friction and
     /// gains, no joint offsets, no action delay), no pushes, no observation noise. Everything else
@@ -351,13 +364,7 @@ impl TaskConfig {
     pub fn make_nominal(&mut self) {
         self.events.randomize = false;
         self.events.push = false;
-        let o = &mut self.observation;
-        o.noise_ang_vel = 0.0;
-        o.noise_gravity = 0.0;
-        o.noise_joint_pos = 0.0;
-        o.noise_joint_vel = 0.0;
-        o.noise_contact_pos = 0.0;
-        o.noise_object_state = 0.0;
+        self.observation.zero_noise();
     }
 
     /// The evaluation's `nominal` diagnostic (`haic eval --physics nominal`): no pushes and no

@@ -15,7 +15,6 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use haic_core::metrics::MetricSummary;
 use haic_env::TaskConfig;
 use haic_learn::{EvalActor, EvalReport, Physics};
 
@@ -106,15 +105,7 @@ impl Group {
     pub fn hold(self, cfg: &mut TaskConfig) {
         match self {
             Group::Pushes => cfg.events.push = false,
-            Group::ObservationNoise => {
-                let o = &mut cfg.observation;
-                o.noise_ang_vel = 0.0;
-                o.noise_gravity = 0.0;
-                o.noise_joint_pos = 0.0;
-                o.noise_joint_vel = 0.0;
-                o.noise_contact_pos = 0.0;
-                o.noise_object_state = 0.0;
-            }
+            Group::ObservationNoise => cfg.observation.zero_noise(),
             _ => {
                 cfg.randomization = cfg
                     .randomization
@@ -182,12 +173,8 @@ pub struct Row {
 impl Row {
     /// Mean of a metric of the report, NaN where it has none (E_mpope without objects).
     fn metric(&self, name: &str) -> f64 {
-        metric(&self.report.metrics, name)
+        self.report.metrics.get(name).map_or(f64::NAN, |s| s.mean)
     }
-}
-
-fn metric(m: &MetricSummary, name: &str) -> f64 {
-    m.get(name).map_or(f64::NAN, |s| s.mean)
 }
 
 /// Evaluates one checkpoint with `held` held ([`evaluate_edited`] under the table protocol, or
@@ -211,10 +198,11 @@ pub fn evaluate_held(checkpoint: &Path, held: Held, o: &Options) -> Result<EvalR
         actor: EvalActor::Auto,
         start_frame: 0,
     };
-    match held {
-        Held::One(g) => evaluate_edited(checkpoint, &opts, &|c: &mut TaskConfig| g.hold(c)),
-        Held::Nothing | Held::Everything => evaluate_edited(checkpoint, &opts, &|_| {}),
-    }
+    evaluate_edited(checkpoint, &opts, &|c: &mut TaskConfig| {
+        if let Held::One(g) = held {
+            g.hold(c);
+        }
+    })
 }
 
 /// Runs the study (per checkpoint: nothing held, each group held, everything held) and writes

@@ -159,11 +159,9 @@ impl DrConfig {
         fn walk(v: &mut serde_json::Value) {
             match v {
                 serde_json::Value::Array(a)
-                    if a.len() == 2 && a.iter().all(|x| x.is_f64() || x.is_i64() || x.is_u64()) =>
+                    if a.len() == 2 && a.iter().all(serde_json::Value::is_number) =>
                 {
-                    let (lo, hi) = (a[0].as_f64().unwrap_or(0.0), a[1].as_f64().unwrap_or(0.0));
-                    let m = serde_json::json!(0.5 * (lo + hi));
-                    *a = vec![m.clone(), m];
+                    collapse_to_middle(a)
                 }
                 serde_json::Value::Object(o) => o.values_mut().for_each(walk),
                 _ => {}
@@ -192,8 +190,7 @@ impl DrConfig {
                     field: "middle_of",
                     reason: format!("expected the name of a `[lo, hi]` range, found `{f}`"),
                 })?;
-            let m = 0.5 * (r[0].as_f64().unwrap_or(0.0) + r[1].as_f64().unwrap_or(0.0));
-            *r = vec![serde_json::json!(m), serde_json::json!(m)];
+            collapse_to_middle(r);
         }
         Ok(serde_json::from_value(v).expect("the same fields, ranges collapsed"))
     }
@@ -304,4 +301,12 @@ impl DrConfig {
         }
         Ok(())
     }
+}
+
+/// A serialized range `[lo, hi]` (two numbers) made `[m, m]`, `m = (lo + hi) / 2`: the one
+/// collapse [`DrConfig::middle`] and [`DrConfig::middle_of`] apply.
+fn collapse_to_middle(a: &mut Vec<serde_json::Value>) {
+    let (lo, hi) = (a[0].as_f64().unwrap_or(0.0), a[1].as_f64().unwrap_or(0.0));
+    let m = serde_json::json!(0.5 * (lo + hi));
+    *a = vec![m.clone(), m];
 }
