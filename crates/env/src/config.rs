@@ -120,10 +120,23 @@ pub struct SimConfig {
     /// Absent = false (ours; `configs/push_cart_fit_arms.toml`).
     #[serde(default, skip_serializing_if = "is_false")]
     pub wrist_contacts: bool,
+    /// The hands' collision shape: `capsule` (ours, the default) or `box` (the bounding box of
+    /// Unitree's rubber-hand mesh, `haic_core::robot::model::HAND_BOXES`; the authors train with
+    /// box end effectors, `…-eef_box-…`). Absent = `capsule`.
+    #[serde(default = "capsule", skip_serializing_if = "is_capsule")]
+    pub hand_shape: String,
 }
 
 fn is_false(b: &bool) -> bool {
     !*b
+}
+
+fn capsule() -> String {
+    "capsule".into()
+}
+
+fn is_capsule(s: &String) -> bool {
+    s == "capsule"
 }
 
 /// Episode bounds.

@@ -6,6 +6,7 @@ use crate::randomize::DrTargets;
 use crate::EnvError;
 use haic_core::contract::{ActionMapping, ReferenceLayout, ReferenceObject, TaskDescription};
 use haic_core::motion::MotionClip;
+use haic_core::robot::model::HandShape;
 use haic_core::robot::{tracked_body_index, NUM_ACTIONS, NUM_TRACKED_BODIES};
 use haic_sim::clip::ClipScene;
 use haic_sim::object_asset::{ObjectSource, HULL_DEFAULT_FRICTION, HULL_DEFAULT_MASS_KG};
@@ -246,13 +247,18 @@ impl TaskSpec {
         for n in &notes {
             eprintln!("note: task `{name}`: {n}");
         }
-        let scene =
-            ClipScene::with_objects(&format!("haic_{name}"), &clip, &sources).map_err(|e| {
-                EnvError::Clip {
-                    task: name.into(),
-                    clip: cfg.clip.clone(),
-                    message: e.to_string(),
-                }
+        let hands = HandShape::parse(&cfg.sim.hand_shape).ok_or_else(|| {
+            invalid(
+                "sim.hand_shape",
+                "`capsule` or `box`",
+                cfg.sim.hand_shape.clone(),
+            )
+        })?;
+        let scene = ClipScene::with_hands(&format!("haic_{name}"), &clip, &sources, hands)
+            .map_err(|e| EnvError::Clip {
+                task: name.into(),
+                clip: cfg.clip.clone(),
+                message: e.to_string(),
             })?;
         for n in &scene.notes {
             eprintln!("note: task `{name}`: {n}");

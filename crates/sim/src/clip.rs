@@ -13,6 +13,7 @@ use crate::scene::{build_scene_from, Asset, ObjectBuild};
 use crate::{Scene, SimError};
 use haic_core::math::{distance, quat_rotate_inv, Vec3};
 use haic_core::motion::MotionClip;
+use haic_core::robot::model::HandShape;
 use haic_core::robot::{NUM_JOINTS, NUM_TRACKED_BODIES};
 use mujoco_rs::prelude::*;
 use std::collections::BTreeMap;
@@ -70,6 +71,17 @@ impl ClipScene {
         clip: &MotionClip,
         custom: &BTreeMap<String, ObjectSource>,
     ) -> Result<Self, SimError> {
+        Self::with_hands(name, clip, custom, HandShape::Capsule)
+    }
+
+    /// As [`ClipScene::with_objects`], with the robot's hands of shape `hands` (a task's
+    /// `[sim] hand_shape`).
+    pub fn with_hands(
+        name: &str,
+        clip: &MotionClip,
+        custom: &BTreeMap<String, ObjectSource>,
+        hands: HandShape,
+    ) -> Result<Self, SimError> {
         let names = clip.object_body_names();
         let missing = |kind: &'static str, n: &str| SimError::MissingName {
             model: name.to_string(),
@@ -115,7 +127,7 @@ impl ClipScene {
             };
             builds.push((n.as_str(), how, at));
         }
-        let (scene, notes) = build_scene_from(name, &builds)?;
+        let (scene, notes) = build_scene_from(name, &builds, hands)?;
         let model = &scene.model;
         let mut objects = Vec::new();
         let mut mjcf_joints: Vec<(String, Vec<String>)> = Vec::new();

@@ -19,6 +19,7 @@
 use crate::mjcf::{scene_xml, SceneExtras, WORLD_GEOM_ATTRS};
 use crate::placement::Placement;
 use crate::{Scene, SimError};
+use haic_core::robot::model::HandShape;
 use std::fmt::Write;
 
 /// Our body name → the body name in the HAIC authors' reference scenes.
@@ -355,15 +356,19 @@ pub enum ObjectBuild<'a> {
 }
 
 /// Builds a scene whose objects may be shipped assets, hulls or MJCF files:
-/// `(clip body name, how, placement)` per object. With shipped assets only it compiles the same
+/// `(clip body name, how, placement)` per object, with the robot's hands of shape `hands`. With shipped assets only it compiles the same
 /// text as [`build_scene`]; MJCF objects go through mjSpec ([`crate::object_asset`] says why).
 /// Also returns one note per element of an MJCF file dropped because it cannot apply in the
 /// scene ([`crate::object_file`]).
 pub fn build_scene_from(
     name: &str,
     objects: &[(&str, ObjectBuild, Placement)],
+    hands: HandShape,
 ) -> Result<(Scene, Vec<String>), SimError> {
-    let mut extras = SceneExtras::default();
+    let mut extras = SceneExtras {
+        hands,
+        ..SceneExtras::default()
+    };
     let mut mjcf = Vec::new();
     for (body, how, at) in objects {
         match how {

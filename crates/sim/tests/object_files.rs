@@ -166,7 +166,11 @@ fn at() -> Placement {
 }
 
 fn scene_with(name: &str, file: &Path) -> Result<(Scene, Vec<String>), haic_sim::SimError> {
-    build_scene_from("objects", &[(name, ObjectBuild::Mjcf(file), at())])
+    build_scene_from(
+        "objects",
+        &[(name, ObjectBuild::Mjcf(file), at())],
+        haic_core::robot::model::HandShape::Capsule,
+    )
 }
 
 fn id(m: &MjModel, kind: MjtObjBase, name: &str) -> usize {

@@ -702,6 +702,73 @@ pub const COLLIDERS: [Collider; 19] = [
 
 /// Geom names of the end effectors whose contact with objects the contact reward reads.
 pub const HAND_COLLIDERS: [&str; 2] = ["left_hand_collision", "right_hand_collision"];
+/// The hands' collision shape: a task's `[sim] hand_shape` (`capsule`, the default, or `box`).
+///
+/// Both keep the geom names of [`HAND_COLLIDERS`] on the wrist-yaw links, so the contact reward,
+/// the contact-lost rule and the grip read either one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum HandShape {
+    /// The capsules of [`COLLIDERS`] (ours): a point or line contact on a flat face.
+    #[default]
+    Capsule,
+    /// The boxes of [`HAND_BOXES`]: a flat patch of up to four contacts on a flat face, as the
+    /// authors' `…-eef_box-…` robot (HDMI's and HAIC's `robot_type`) trains with.
+    Box,
+}
+
+impl HandShape {
+    /// The spelling in a task file: `capsule` or `box`.
+    pub fn name(self) -> &'static str {
+        match self {
+            HandShape::Capsule => "capsule",
+            HandShape::Box => "box",
+        }
+    }
+
+    /// Parses a task file's spelling; `None` for anything but `capsule` or `box`.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "capsule" => Some(HandShape::Capsule),
+            "box" => Some(HandShape::Box),
+            _ => None,
+        }
+    }
+}
+
+/// Box hands, left then right (wrist-yaw link frame): the bounding box of Unitree's rubber-hand
+/// mesh (`left_rubber_hand.STL` / `right_rubber_hand.STL` of mjlab's `g1.xml`, placed at
+/// `0.0415 ±0.003 0` as there), measured by us: x ∈ [0.0415, 0.1733] m, y ∈ [−0.0449, 0.0217] m
+/// (left; mirrored for the right), z ∈ [−0.043, 0.0634] m. The authors' `eef_box` sizes live in a
+/// USD file we cannot read; this is the box that holds the hand they mesh.
+pub const HAND_BOXES: [Collider; 2] = [
+    cuboid(
+        "left_hand_collision",
+        "left_wrist_yaw_link",
+        [0.1074, -0.0116, 0.0102],
+        [0.0659, 0.0333, 0.0532],
+    ),
+    cuboid(
+        "right_hand_collision",
+        "right_wrist_yaw_link",
+        [0.1074, 0.0116, 0.0102],
+        [0.0659, 0.0333, 0.0532],
+    ),
+];
+
+/// The robot's colliders with the hands of the given shape: [`COLLIDERS`] with its two hand
+/// capsules replaced by [`HAND_BOXES`] for [`HandShape::Box`]. Same order and names either way.
+pub fn colliders(hands: HandShape) -> [Collider; 19] {
+    let mut out = COLLIDERS;
+    if hands == HandShape::Box {
+        for c in out.iter_mut() {
+            if let Some(b) = HAND_BOXES.iter().find(|b| b.name == c.name) {
+                *c = *b;
+            }
+        }
+    }
+    out
+}
+
 /// Geom names of the wrists, whose object contacts count as the hands' (the authors' contact
 /// sensor is on the wrist-yaw link, whose wrist mesh collides with the cart's handle bar in the
 /// push_cart clip's reference pose).
@@ -754,6 +821,41 @@ mod tests {
         for n in TRACKED_BODY_NAMES {
             assert!(body(n).is_some(), "{n}");
         }
+    }
+
+    #[test]
+    fn box_hands_replace_the_two_hand_capsules_and_nothing_else() {
+        assert_eq!(colliders(HandShape::Capsule), COLLIDERS);
+        let boxed = colliders(HandShape::Box);
+        let mut changed = Vec::new();
+        for (a, b) in COLLIDERS.iter().zip(boxed.iter()) {
+            assert_eq!((a.name, a.body), (b.name, b.body));
+            if a != b {
+                changed.push(b.name);
+                assert!(matches!(b.shape, Shape::Box { .. }), "{}", b.name);
+            }
+        }
+        assert_eq!(changed, HAND_COLLIDERS.to_vec());
+        // Mirror images in y; the box spans the mesh's measured x range 0.0415..0.1733 m.
+        let (
+            Shape::Box {
+                center_m: l,
+                half_m: hl,
+            },
+            Shape::Box {
+                center_m: r,
+                half_m: hr,
+            },
+        ) = (HAND_BOXES[0].shape, HAND_BOXES[1].shape)
+        else {
+            panic!("boxes")
+        };
+        assert_eq!((l[0], l[1], l[2], hl), (r[0], -r[1], r[2], hr));
+        assert!((l[0] - hl[0] - 0.0415).abs() < 1e-4 && (l[0] + hl[0] - 0.1733).abs() < 1e-4);
+        for s in ["capsule", "box"] {
+            assert_eq!(HandShape::parse(s).map(HandShape::name), Some(s));
+        }
+        assert_eq!(HandShape::parse("sphere"), None);
     }
 
     #[test]
