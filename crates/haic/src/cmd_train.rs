@@ -74,9 +74,10 @@ pub struct TrainArgs {
     pub resume: Option<PathBuf>,
     /// With `--resume`: change one of the run's settings from the resumed iteration on,
     /// `KEY=VALUE` (repeatable). Keys: `envs` (starts fresh episodes), `mini_batches`,
-    /// `checkpoint_every`, `keep_checkpoints`, `eval_every`, `eval_episodes`, and `env_state=fresh` (fresh
-    /// episodes; what a checkpoint written before env states were saved needs). Recorded with
-    /// its iteration in every later checkpoint and in `config.toml`.
+    /// `checkpoint_every`, `keep_checkpoints`, `eval_every`, `eval_episodes`, `env_state=fresh` (fresh
+    /// episodes; what a checkpoint written before env states were saved needs), and `hand_shape`
+    /// (`capsule` or `box`: the task's hand colliders, with fresh episodes). Recorded with its
+    /// iteration in every later checkpoint and in `config.toml`.
     #[arg(long = "override", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
     /// Checkpoint every this many iterations (and at the end).

@@ -11,8 +11,10 @@
 //!
 //! Overridable on resume ([`OVERRIDABLE`]): `envs` (a new number of envs starts fresh episodes:
 //! the saved ones cannot be split or extended), `mini_batches`, `checkpoint_every`,
-//! `keep_checkpoints`, `eval_every`, and `env_state=fresh` (continue a checkpoint that holds no
-//! env state, or drop the one it holds, with fresh episodes). Each override is recorded with the
+//! `keep_checkpoints`, `eval_every`, `env_state=fresh` (continue a checkpoint that holds no
+//! env state, or drop the one it holds, with fresh episodes), and `hand_shape` (the task's
+//! `[sim] hand_shape`, `capsule` or `box`: continue a teacher with the other hand colliders, with
+//! fresh episodes; every later checkpoint carries the changed task configuration). Each override is recorded with the
 //! iteration it took effect ([`ResumeRecord`]), in every later checkpoint and in `config.toml`.
 
 use serde::{Deserialize, Serialize};
@@ -72,7 +74,7 @@ pub struct Override {
 }
 
 /// Keys `--override` accepts.
-pub const OVERRIDABLE: [&str; 7] = [
+pub const OVERRIDABLE: [&str; 8] = [
     "envs",
     "mini_batches",
     "checkpoint_every",
@@ -80,6 +82,7 @@ pub const OVERRIDABLE: [&str; 7] = [
     "eval_every",
     "eval_episodes",
     "env_state",
+    "hand_shape",
 ];
 
 /// Splits `key=value` (hyphens in the key read as underscores) and checks the key.
@@ -137,7 +140,8 @@ impl RunSettings {
     }
 
     /// Applies `key = value` ([`parse_override`]) to these settings and to the run's
-    /// `mini_batches`; returns the record (`from` → `to`). `env_state` is handled by the trainer.
+    /// `mini_batches`; returns the record (`from` → `to`). `env_state` and `hand_shape` are
+    /// handled by the trainer.
     ///
     /// # Errors
     /// [`LearnError::Config`] on a value out of its domain or an unknown key.
@@ -226,6 +230,10 @@ mod tests {
         assert!(
             e.contains("seed") && e.contains("cannot be changed") && e.contains("envs"),
             "{e}"
+        );
+        assert_eq!(
+            parse_override("hand-shape=box").unwrap(),
+            ("hand_shape".into(), "box".into())
         );
         assert!(parse_override("envs")
             .unwrap_err()

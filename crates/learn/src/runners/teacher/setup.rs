@@ -58,7 +58,7 @@ impl Trainer {
             ));
         }
         // A resume: the newest checkpoint that reads back whole, and the run's own settings.
-        let resumed = match &cfg.resume {
+        let mut resumed = match &cfg.resume {
             Some(dir) => {
                 let lc = LoadedCheckpoint::open(dir)?;
                 for s in &lc.skipped {
@@ -68,8 +68,16 @@ impl Trainer {
             }
             None => None,
         };
-        let (settings, exact, mini_batches) = match &resumed {
-            Some(lc) => resume_settings(lc, cfg, threads)?,
+        let (settings, exact, mini_batches) = match &mut resumed {
+            Some(lc) => {
+                let (settings, exact, mini_batches, hands) = resume_settings(lc, cfg, threads)?;
+                if let Some(h) = hands {
+                    // The run continues on the task with these hands; its later checkpoints
+                    // record the changed configuration.
+                    lc.meta.task_config.sim.hand_shape = h;
+                }
+                (settings, exact, mini_batches)
+            }
             None => (RunSettings::of(cfg), false, None),
         };
         let mut loaded_stage1: Option<Stage1> = None;
@@ -467,14 +475,18 @@ impl Trainer {
 /// # Errors
 /// A bad override; a checkpoint that lacks what an exact continuation needs, naming each missing
 /// piece, unless `env_state=fresh` asks for fresh episodes.
+/// The resumed run's settings, whether its envs continue exactly, its new number of mini-batches
+/// and its new hand shape (`--override hand_shape=…`), where they change.
+#[allow(clippy::type_complexity)]
 fn resume_settings(
     lc: &LoadedCheckpoint,
     cfg: &TrainConfig,
     threads: usize,
-) -> Result<(RunSettings, bool, Option<usize>), LearnError> {
+) -> Result<(RunSettings, bool, Option<usize>, Option<String>), LearnError> {
     let mut s = lc.meta.run.clone().unwrap_or_else(|| RunSettings::of(cfg));
     let has_state = lc.ckpt.get(crate::resume_state::TENSOR).is_some();
     let (mut fresh, mut overrides) = (false, Vec::new());
+    let mut hands = None;
     let mut mb = lc.meta.ppo.num_mini_batches;
     for (k, v) in &cfg.overrides {
         if k == "env_state" {
@@ -487,6 +499,22 @@ fn resume_settings(
                 from: if has_state { "saved" } else { "not saved" }.into(),
                 to: "fresh".into(),
             });
+            continue;
+        }
+        if k == "hand_shape" {
+            if haic_core::robot::model::HandShape::parse(v).is_none() {
+                return Err(LearnError::Config(format!(
+                    "--override hand_shape={v}: expected `capsule` or `box`"
+                )));
+            }
+            // The saved episodes ran in the other model: the envs start fresh ones.
+            fresh = true;
+            overrides.push(Override {
+                key: k.clone(),
+                from: lc.meta.task_config.sim.hand_shape.clone(),
+                to: v.clone(),
+            });
+            hands = Some(v.clone());
             continue;
         }
         let o = s.apply(&mut mb, k, v)?;
@@ -527,6 +555,7 @@ fn resume_settings(
         s,
         !fresh,
         (mb != lc.meta.ppo.num_mini_batches).then_some(mb),
+        hands,
     ))
 }
 
