@@ -645,3 +645,5 @@ pub fn train(
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_hand_shape;

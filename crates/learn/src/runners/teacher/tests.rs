@@ -9,13 +9,13 @@ use crate::runners::stage1::Stage1Config;
 use crate::runners::TIMING_COLUMNS;
 use std::path::Path;
 
-fn tmp(name: &str) -> PathBuf {
+pub(super) fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("haic_learn_{name}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
 }
 
-fn cfg(out: &Path, iterations: u64) -> TrainConfig {
+pub(super) fn cfg(out: &Path, iterations: u64) -> TrainConfig {
     TrainConfig {
         num_envs: 4,
         iterations: Some(iterations),
@@ -237,44 +237,6 @@ fn an_older_checkpoint_is_refused_naming_what_it_lacks_or_continued_fresh_on_req
         .unwrap()
         .to_string()
         .contains("goes with --resume"));
-    std::fs::remove_dir_all(d).ok();
-}
-
-/// `--override hand_shape=box` continues a run with box hands: fresh episodes, the override
-/// recorded with the value it replaced, the changed task configuration in the later checkpoints
-/// (a further resume keeps the boxes). An unknown shape is refused naming the choices.
-#[test]
-fn a_resume_can_switch_the_hands_to_boxes_and_records_it() {
-    let d = tmp("hands");
-    train(cfg(&d, 2), &mut |_| {}).unwrap();
-    let mut again = cfg(&tmp("unused_hands"), 3);
-    again.resume = Some(d.clone());
-    again.overrides = vec![("hand_shape".into(), "sphere".into())];
-    let e = Trainer::new(&again).err().unwrap().to_string();
-    assert!(
-        e.contains("hand_shape=sphere") && e.contains("`box`"),
-        "{e}"
-    );
-    again.overrides = vec![("hand_shape".into(), "box".into())];
-    let t = Trainer::new(&again).unwrap();
-    assert_eq!(t.spec().cfg.sim.hand_shape, "box");
-    drop(t);
-    train(again.clone(), &mut |_| {}).unwrap();
-    let meta = LoadedCheckpoint::open(&d).unwrap().meta;
-    assert_eq!(meta.state.iteration, 3);
-    assert_eq!(meta.task_config.sim.hand_shape, "box");
-    let r = meta.run.unwrap().resumes;
-    assert_eq!((r.len(), r[0].at_iteration, r[0].exact), (1, 2, false));
-    let o = &r[0].overrides[0];
-    assert_eq!(
-        (o.key.as_str(), o.from.as_str(), o.to.as_str()),
-        ("hand_shape", "capsule", "box")
-    );
-    // A plain resume afterwards continues with the boxes, exactly.
-    again.overrides.clear();
-    again.iterations = Some(4);
-    let t = Trainer::new(&again).unwrap();
-    assert_eq!(t.spec().cfg.sim.hand_shape, "box");
     std::fs::remove_dir_all(d).ok();
 }
 
