@@ -132,11 +132,11 @@ fn is_false(b: &bool) -> bool {
 }
 
 fn capsule() -> String {
-    "capsule".into()
+    haic_core::robot::model::HandShape::default().name().into()
 }
 
 fn is_capsule(s: &String) -> bool {
-    s == "capsule"
+    s == haic_core::robot::model::HandShape::default().name()
 }
 
 /// Episode bounds.

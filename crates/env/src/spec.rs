@@ -250,7 +250,7 @@ impl TaskSpec {
         let hands = HandShape::parse(&cfg.sim.hand_shape).ok_or_else(|| {
             invalid(
                 "sim.hand_shape",
-                "`capsule` or `box`",
+                HandShape::CHOICES,
                 cfg.sim.hand_shape.clone(),
             )
         })?;

@@ -75,8 +75,9 @@ pub struct TrainArgs {
     /// With `--resume`: change one of the run's settings from the resumed iteration on,
     /// `KEY=VALUE` (repeatable). Keys: `envs` (starts fresh episodes), `mini_batches`,
     /// `checkpoint_every`, `keep_checkpoints`, `eval_every`, `eval_episodes`, `env_state=fresh` (fresh
-    /// episodes; what a checkpoint written before env states were saved needs), and `hand_shape`
-    /// (`capsule` or `box`: the task's hand colliders, with fresh episodes). Recorded with its
+    /// episodes; what a checkpoint written before env states were saved needs), `hand_shape`
+    /// (`capsule` or `box`: the task's hand colliders, with fresh episodes) and `grip_ff` (a
+    /// residual teacher's `--grip-ff`, N or `off`; the episodes continue). Recorded with its
     /// iteration in every later checkpoint and in `config.toml`.
     #[arg(long = "override", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,

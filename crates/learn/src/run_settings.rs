@@ -14,7 +14,9 @@
 //! `keep_checkpoints`, `eval_every`, `env_state=fresh` (continue a checkpoint that holds no
 //! env state, or drop the one it holds, with fresh episodes), and `hand_shape` (the task's
 //! `[sim] hand_shape`, `capsule` or `box`: continue a teacher with the other hand colliders, with
-//! fresh episodes; every later checkpoint carries the changed task configuration). Each override is recorded with the
+//! fresh episodes; every later checkpoint carries the changed task configuration), and `grip_ff`
+//! (a residual teacher's grip feedforward, N per hand or `off`: the episodes continue, every later
+//! checkpoint and its exported policy carry the new force). Each override is recorded with the
 //! iteration it took effect ([`ResumeRecord`]), in every later checkpoint and in `config.toml`.
 
 use serde::{Deserialize, Serialize};
@@ -74,7 +76,7 @@ pub struct Override {
 }
 
 /// Keys `--override` accepts.
-pub const OVERRIDABLE: [&str; 8] = [
+pub const OVERRIDABLE: [&str; 9] = [
     "envs",
     "mini_batches",
     "checkpoint_every",
@@ -83,6 +85,7 @@ pub const OVERRIDABLE: [&str; 8] = [
     "eval_episodes",
     "env_state",
     "hand_shape",
+    "grip_ff",
 ];
 
 /// Splits `key=value` (hyphens in the key read as underscores) and checks the key.

@@ -717,6 +717,9 @@ pub enum HandShape {
 }
 
 impl HandShape {
+    /// The spellings a task file accepts, for error messages: [`HandShape::name`] of each shape.
+    pub const CHOICES: &'static str = "`capsule` or `box`";
+
     /// The spelling in a task file: `capsule` or `box`.
     pub fn name(self) -> &'static str {
         match self {

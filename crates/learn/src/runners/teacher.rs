@@ -646,4 +646,4 @@ pub fn train(
 #[cfg(test)]
 mod tests;
 #[cfg(test)]
-mod tests_hand_shape;
+mod tests_overrides;

@@ -68,17 +68,17 @@ impl Trainer {
             }
             None => None,
         };
-        let (settings, exact, mini_batches) = match &mut resumed {
+        let (settings, exact, mini_batches, grip_n) = match &mut resumed {
             Some(lc) => {
-                let (settings, exact, mini_batches, hands) = resume_settings(lc, cfg, threads)?;
-                if let Some(h) = hands {
+                let r = resume_settings(lc, cfg, threads)?;
+                if let Some(h) = r.hands {
                     // The run continues on the task with these hands; its later checkpoints
                     // record the changed configuration.
                     lc.meta.task_config.sim.hand_shape = h;
                 }
-                (settings, exact, mini_batches)
+                (r.settings, r.exact, r.mini_batches, r.grip_n)
             }
-            None => (RunSettings::of(cfg), false, None),
+            None => (RunSettings::of(cfg), false, None, None),
         };
         let mut loaded_stage1: Option<Stage1> = None;
         let mut stage2: Option<Stage2> = None;
@@ -180,8 +180,14 @@ impl Trainer {
                     }
                     _ => {}
                 }
-                let contract = PolicyContract::like(&meta.contract, &spec.specs[0], &wanted);
+                let mut contract = PolicyContract::like(&meta.contract, &spec.specs[0], &wanted);
                 lc.check(&contract)?;
+                if let Some(g) = grip_n {
+                    // `--override grip_ff`: the reference action's squeeze from now on.
+                    let mut ff = contract.feedforward();
+                    ff.grip_n = g;
+                    contract.set_feedforward(ff);
+                }
                 let ppo = lc.learner(threads)?;
                 let mut state = meta.state.clone();
                 state.num_envs = settings.num_envs;
@@ -478,15 +484,50 @@ impl Trainer {
 /// The resumed run's settings, whether its envs continue exactly, its new number of mini-batches
 /// and its new hand shape (`--override hand_shape=…`), where they change.
 #[allow(clippy::type_complexity)]
+/// What a resume continues with ([`resume_settings`]).
+struct Resumed {
+    /// The run's settings with this resume recorded.
+    settings: RunSettings,
+    /// The saved episodes continue (no override asked for fresh ones).
+    exact: bool,
+    /// `--override mini_batches`, where it changes the run's.
+    mini_batches: Option<usize>,
+    /// `--override hand_shape`: the task's new `[sim] hand_shape`.
+    hands: Option<String>,
+    /// `--override grip_ff`: the residual teacher's new grip feedforward, N per hand.
+    grip_n: Option<f64>,
+}
+
+/// `off` or `0` → 0 N, else a finite force ≥ 0 (`--override grip_ff=VALUE`).
+fn grip_value(v: &str) -> Result<f64, LearnError> {
+    if v == "off" {
+        return Ok(0.0);
+    }
+    match v.parse::<f64>() {
+        Ok(x) if x >= 0.0 && x.is_finite() => Ok(x),
+        _ => Err(LearnError::Config(format!(
+            "--override grip_ff={v}: expected a force in N ≥ 0 (e.g. 30) or `off`"
+        ))),
+    }
+}
+
+fn off_or_n(n: f64) -> String {
+    if n == 0.0 {
+        "off".into()
+    } else {
+        format!("{n}")
+    }
+}
+
 fn resume_settings(
     lc: &LoadedCheckpoint,
     cfg: &TrainConfig,
     threads: usize,
-) -> Result<(RunSettings, bool, Option<usize>, Option<String>), LearnError> {
+) -> Result<Resumed, LearnError> {
     let mut s = lc.meta.run.clone().unwrap_or_else(|| RunSettings::of(cfg));
     let has_state = lc.ckpt.get(crate::resume_state::TENSOR).is_some();
     let (mut fresh, mut overrides) = (false, Vec::new());
-    let mut hands = None;
+    let (mut hands, mut grip_n) = (None, None);
     let mut mb = lc.meta.ppo.num_mini_batches;
     for (k, v) in &cfg.overrides {
         if k == "env_state" {
@@ -502,9 +543,11 @@ fn resume_settings(
             continue;
         }
         if k == "hand_shape" {
-            if haic_core::robot::model::HandShape::parse(v).is_none() {
+            use haic_core::robot::model::HandShape;
+            if HandShape::parse(v).is_none() {
                 return Err(LearnError::Config(format!(
-                    "--override hand_shape={v}: expected `capsule` or `box`"
+                    "--override hand_shape={v}: expected {}",
+                    HandShape::CHOICES
                 )));
             }
             // The saved episodes ran in the other model: the envs start fresh ones.
@@ -515,6 +558,36 @@ fn resume_settings(
                 to: v.clone(),
             });
             hands = Some(v.clone());
+            continue;
+        }
+        if k == "grip_ff" {
+            let g = grip_value(v)?;
+            let c = &lc.meta.contract;
+            if lc.meta.stage1.is_some() || lc.meta.stage2.is_some() {
+                return Err(LearnError::Config(format!(
+                    "--override grip_ff={v}: {} is a stage-1 or stage-2 run; the grip feedforward belongs to a residual teacher's run",
+                    lc.path.display()
+                )));
+            }
+            if g != 0.0 && !c.residual_actions {
+                return Err(LearnError::Config(format!(
+                    "--override grip_ff={v}: the grip adds to the residual teacher's reference action, and {} is not a residual teacher",
+                    lc.path.display()
+                )));
+            }
+            if g == 0.0 && c.reference_pregrasp_s > 0.0 {
+                return Err(LearnError::Config(format!(
+                    "--override grip_ff={v}: the run's pre-grasp window ({} s) opens the hands with the grip's force: it needs grip_ff > 0",
+                    c.reference_pregrasp_s
+                )));
+            }
+            // The policy's input is unchanged: the episodes continue.
+            overrides.push(Override {
+                key: k.clone(),
+                from: off_or_n(c.reference_grip_n),
+                to: off_or_n(g),
+            });
+            grip_n = Some(g);
             continue;
         }
         let o = s.apply(&mut mb, k, v)?;
@@ -551,12 +624,13 @@ fn resume_settings(
         exact: !fresh,
         overrides,
     });
-    Ok((
-        s,
-        !fresh,
-        (mb != lc.meta.ppo.num_mini_batches).then_some(mb),
+    Ok(Resumed {
+        settings: s,
+        exact: !fresh,
+        mini_batches: (mb != lc.meta.ppo.num_mini_batches).then_some(mb),
         hands,
-    ))
+        grip_n,
+    })
 }
 
 /// The clips of a fresh run: the task's own, or `cfg.clips` (recorded as the task config's

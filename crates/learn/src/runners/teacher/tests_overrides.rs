@@ -1,0 +1,90 @@
+//! Unit tests of [`super`]'s overrides that change the task or the action base on a resume:
+//! `--override hand_shape` (the other hand colliders) and `--override grip_ff` (another squeeze).
+
+use super::tests::{cfg, tmp};
+use super::*;
+use crate::checkpoint::LoadedCheckpoint;
+
+/// `--override hand_shape=box`: fresh episodes, recorded with the value it replaced, carried by
+/// later checkpoints (a plain resume keeps the boxes); an unknown shape is refused.
+#[test]
+fn a_resume_can_switch_the_hands_to_boxes_and_records_it() {
+    let d = tmp("hands");
+    train(cfg(&d, 2), &mut |_| {}).unwrap();
+    let mut again = cfg(&tmp("unused_hands"), 3);
+    again.resume = Some(d.clone());
+    again.overrides = vec![("hand_shape".into(), "sphere".into())];
+    let e = Trainer::new(&again).err().unwrap().to_string();
+    assert!(
+        e.contains("hand_shape=sphere") && e.contains("`box`"),
+        "{e}"
+    );
+    again.overrides = vec![("hand_shape".into(), "box".into())];
+    train(again.clone(), &mut |_| {}).unwrap();
+    let meta = LoadedCheckpoint::open(&d).unwrap().meta;
+    assert_eq!(
+        (
+            meta.state.iteration,
+            meta.task_config.sim.hand_shape.as_str()
+        ),
+        (3, "box")
+    );
+    let r = meta.run.unwrap().resumes;
+    assert_eq!((r.len(), r[0].at_iteration, r[0].exact), (1, 2, false));
+    let o = &r[0].overrides[0];
+    let o = (o.key.as_str(), o.from.as_str(), o.to.as_str());
+    assert_eq!(o, ("hand_shape", "capsule", "box"));
+    (again.overrides, again.iterations) = (Vec::new(), Some(4));
+    assert_eq!(
+        Trainer::new(&again).unwrap().spec().cfg.sim.hand_shape,
+        "box"
+    );
+    std::fs::remove_dir_all(d).ok();
+}
+
+/// `--override grip_ff=30` on a residual teacher with a 10 N grip: the saved episodes continue
+/// (exact), the change is recorded as `10 → 30`, and the later checkpoints' contract (which the
+/// exported policy and every evaluation read) carries 30 N; a bad force and a non-residual run are
+/// refused.
+#[test]
+fn a_resume_can_change_the_grip_force_and_records_it() {
+    let d = tmp("grip");
+    let mut first = cfg(&d, 2);
+    (first.residual_actions, first.grip_ff_n) = (true, 10.0);
+    train(first, &mut |_| {}).unwrap();
+    let mut again = cfg(&tmp("unused_grip"), 3);
+    again.resume = Some(d.clone());
+    again.overrides = vec![("grip_ff".into(), "-3".into())];
+    let e = Trainer::new(&again).err().unwrap().to_string();
+    assert!(e.contains("grip_ff=-3") && e.contains("N ≥ 0"), "{e}");
+    again.overrides = vec![("grip_ff".into(), "30".into())];
+    train(again.clone(), &mut |_| {}).unwrap();
+    let meta = LoadedCheckpoint::open(&d).unwrap().meta;
+    assert_eq!(
+        (meta.state.iteration, meta.contract.reference_grip_n),
+        (3, 30.0)
+    );
+    let r = meta.run.unwrap().resumes;
+    assert_eq!((r.len(), r[0].at_iteration, r[0].exact), (1, 2, true));
+    let o = &r[0].overrides[0];
+    let o = (o.key.as_str(), o.from.as_str(), o.to.as_str());
+    assert_eq!(o, ("grip_ff", "10", "30"));
+    // A plain resume keeps the new force.
+    (again.overrides, again.iterations) = (Vec::new(), Some(4));
+    train(again, &mut |_| {}).unwrap();
+    let meta = LoadedCheckpoint::open(&d).unwrap().meta;
+    assert_eq!(
+        (meta.state.iteration, meta.contract.reference_grip_n),
+        (4, 30.0)
+    );
+    std::fs::remove_dir_all(d).ok();
+    // A teacher whose actions are not residual has no reference action to squeeze with.
+    let plain = tmp("grip_plain");
+    train(cfg(&plain, 1), &mut |_| {}).unwrap();
+    let mut again = cfg(&tmp("unused_grip_plain"), 2);
+    again.resume = Some(plain.clone());
+    again.overrides = vec![("grip_ff".into(), "30".into())];
+    let e = Trainer::new(&again).err().unwrap().to_string();
+    assert!(e.contains("not a residual teacher"), "{e}");
+    std::fs::remove_dir_all(plain).ok();
+}
