@@ -14,7 +14,8 @@ fn on_off(b: bool) -> String {
     if b { "on" } else { "off" }.to_string()
 }
 
-fn off_or(x: f64) -> String {
+/// `off` for 0, else the number as `haic train` prints it (`--grip-ff 10`).
+pub(crate) fn off_or(x: f64) -> String {
     if x == 0.0 {
         "off".into()
     } else {

@@ -13,6 +13,7 @@ use crate::checkpoint::{
 };
 use crate::resume_state::ResumeState;
 use crate::run_settings::{Override, ResumeRecord, RunSettings};
+use crate::run_values::off_or;
 use crate::runners::config::TrainConfig;
 use crate::runners::stage1::Stage1;
 use crate::runners::stage2::Stage2;
@@ -474,16 +475,6 @@ impl Trainer {
     }
 }
 
-/// A resumed run's settings: the checkpoint's own ([`RunSettings`]; for a checkpoint written
-/// before them, `cfg`'s), `cfg.overrides` applied and this resume recorded. Returns them, whether
-/// the envs continue from their saved state, and the mini-batch count when overridden.
-///
-/// # Errors
-/// A bad override; a checkpoint that lacks what an exact continuation needs, naming each missing
-/// piece, unless `env_state=fresh` asks for fresh episodes.
-/// The resumed run's settings, whether its envs continue exactly, its new number of mini-batches
-/// and its new hand shape (`--override hand_shape=…`), where they change.
-#[allow(clippy::type_complexity)]
 /// What a resume continues with ([`resume_settings`]).
 struct Resumed {
     /// The run's settings with this resume recorded.
@@ -511,14 +502,14 @@ fn grip_value(v: &str) -> Result<f64, LearnError> {
     }
 }
 
-fn off_or_n(n: f64) -> String {
-    if n == 0.0 {
-        "off".into()
-    } else {
-        format!("{n}")
-    }
-}
-
+/// A resumed run's settings: the checkpoint's own ([`RunSettings`]; for a checkpoint written
+/// before them, `cfg`'s), `cfg.overrides` applied and this resume recorded. Returns them with
+/// whether the envs continue from their saved state and each override that changes more than the
+/// settings (mini-batches, hand shape, grip force): a [`Resumed`].
+///
+/// # Errors
+/// A bad override; a checkpoint that lacks what an exact continuation needs, naming each missing
+/// piece, unless `env_state=fresh` asks for fresh episodes.
 fn resume_settings(
     lc: &LoadedCheckpoint,
     cfg: &TrainConfig,
@@ -584,8 +575,8 @@ fn resume_settings(
             // The policy's input is unchanged: the episodes continue.
             overrides.push(Override {
                 key: k.clone(),
-                from: off_or_n(c.reference_grip_n),
-                to: off_or_n(g),
+                from: off_or(c.reference_grip_n),
+                to: off_or(g),
             });
             grip_n = Some(g);
             continue;

@@ -20,6 +20,9 @@ fn a_resume_can_switch_the_hands_to_boxes_and_records_it() {
         "{e}"
     );
     again.overrides = vec![("hand_shape".into(), "box".into())];
+    let t = Trainer::new(&again).unwrap();
+    assert_eq!(t.spec().cfg.sim.hand_shape, "box");
+    drop(t);
     train(again.clone(), &mut |_| {}).unwrap();
     let meta = LoadedCheckpoint::open(&d).unwrap().meta;
     assert_eq!(
