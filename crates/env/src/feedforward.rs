@@ -65,6 +65,106 @@ impl Feedforward {
     pub fn any(&self) -> bool {
         self.gravity || self.grip_n != 0.0
     }
+
+    /// Checks that this action base can be trained: a finite grip ≥ 0 N and pre-grasp window
+    /// ≥ 0 s, gravity and grip only on residual actions (they add to the reference action), and a
+    /// pre-grasp window only with a grip (it opens the hands with the grip's force). The one rule
+    /// set behind `haic train --gravity-ff/--grip-ff/--pregrasp`, a training config's
+    /// `gravity_ff`/`grip_ff_n`/`pregrasp_s` and `--override grip_ff=`; `names` says how the
+    /// caller spells each setting, and the message is complete with it.
+    ///
+    /// # Errors
+    /// The first rule broken, as a sentence naming the setting, its value and what is expected.
+    pub fn check(&self, residual_actions: bool, names: &FeedforwardNames) -> Result<(), String> {
+        let n = names;
+        let grip = || format!("{}{}{}", n.grip, n.sep, off_or_value(self.grip_n));
+        let pregrasp = || format!("{}{}{}", n.pregrasp, n.sep, off_or_value(self.pregrasp_s));
+        if !(self.grip_n >= 0.0 && self.grip_n.is_finite()) {
+            return Err(format!("{}: expected {GRIP_EXPECTED}", grip()));
+        }
+        if !(self.pregrasp_s >= 0.0 && self.pregrasp_s.is_finite()) {
+            return Err(format!("{}: expected {PREGRASP_EXPECTED}", pregrasp()));
+        }
+        if self.gravity && !residual_actions {
+            return Err(format!(
+                "{} adds to the residual teacher's reference action: it needs {}",
+                n.gravity, n.residual
+            ));
+        }
+        if self.grip_n != 0.0 && !residual_actions {
+            return Err(format!(
+                "{} adds to the residual teacher's reference action: it needs {}",
+                grip(),
+                n.residual
+            ));
+        }
+        if self.pregrasp_s > 0.0 && self.grip_n == 0.0 {
+            return Err(format!(
+                "{} opens the hands with the grip's force: it needs {} > 0",
+                pregrasp(),
+                n.grip
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What [`Feedforward::check`] expects of a grip force.
+pub const GRIP_EXPECTED: &str = "a force in N ≥ 0 (e.g. 10) or `off`";
+/// What [`Feedforward::check`] expects of a pre-grasp window.
+pub const PREGRASP_EXPECTED: &str = "a window in s ≥ 0 (e.g. 0.3) or `off`";
+
+/// How a caller of [`Feedforward::check`] spells the settings in its messages: the CLI's flags
+/// ([`FeedforwardNames::CLI`]), a training config's fields ([`FeedforwardNames::CONFIG`]) or a
+/// resume's override.
+#[derive(Clone, Copy, Debug)]
+pub struct FeedforwardNames {
+    /// The gravity term switched on (`--gravity-ff on`).
+    pub gravity: &'static str,
+    /// The grip force's name (`--grip-ff`).
+    pub grip: &'static str,
+    /// The pre-grasp window's name (`--pregrasp`).
+    pub pregrasp: &'static str,
+    /// Between a name and its value (`" "` for a flag, `" = "` for a field, `"="` for an override).
+    pub sep: &'static str,
+    /// What a policy with residual actions is called (`--residual on`).
+    pub residual: &'static str,
+}
+
+impl FeedforwardNames {
+    /// `haic train`'s flags.
+    pub const CLI: FeedforwardNames = FeedforwardNames {
+        gravity: "--gravity-ff on",
+        grip: "--grip-ff",
+        pregrasp: "--pregrasp",
+        sep: " ",
+        residual: "--residual on",
+    };
+    /// A training config's fields.
+    pub const CONFIG: FeedforwardNames = FeedforwardNames {
+        gravity: "gravity_ff = true",
+        grip: "grip_ff_n",
+        pregrasp: "pregrasp_s",
+        sep: " = ",
+        residual: "residual_actions",
+    };
+}
+
+/// A feedforward setting as `haic train --grip-ff`/`--pregrasp` and `--override grip_ff=` spell
+/// it: `off` is 0, else a finite number ≥ 0 (N or s). `None` for anything else.
+pub fn off_or_non_negative(v: &str) -> Option<f64> {
+    match v {
+        "off" => Some(0.0),
+        v => v.parse::<f64>().ok().filter(|x| *x >= 0.0 && x.is_finite()),
+    }
+}
+
+fn off_or_value(x: f64) -> String {
+    if x == 0.0 {
+        "off".into()
+    } else {
+        format!("{x}")
+    }
 }
 
 fn action_index(joint: usize) -> usize {
@@ -221,6 +321,72 @@ impl Env {
                     *o += x;
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ff(gravity: bool, grip_n: f64, pregrasp_s: f64) -> Feedforward {
+        Feedforward {
+            gravity,
+            grip_n,
+            pregrasp_s,
+        }
+    }
+
+    #[test]
+    fn the_rules_and_their_messages_in_each_spelling() {
+        let (cli, cfg) = (&FeedforwardNames::CLI, &FeedforwardNames::CONFIG);
+        assert_eq!(ff(true, 10.0, 0.3).check(true, cli), Ok(()));
+        assert_eq!(Feedforward::NONE.check(false, cli), Ok(()));
+        assert_eq!(
+            ff(false, -3.0, 0.0).check(true, cli),
+            Err(format!("--grip-ff -3: expected {GRIP_EXPECTED}"))
+        );
+        assert_eq!(
+            ff(false, f64::NAN, 0.0).check(true, cfg),
+            Err(format!("grip_ff_n = NaN: expected {GRIP_EXPECTED}"))
+        );
+        assert_eq!(
+            ff(false, 10.0, -0.1).check(true, cfg),
+            Err(format!("pregrasp_s = -0.1: expected {PREGRASP_EXPECTED}"))
+        );
+        assert_eq!(
+            ff(true, 0.0, 0.0).check(false, cli),
+            Err("--gravity-ff on adds to the residual teacher's reference action: it needs --residual on".into())
+        );
+        assert_eq!(
+            ff(false, 10.0, 0.0).check(false, cfg),
+            Err("grip_ff_n = 10 adds to the residual teacher's reference action: it needs residual_actions".into())
+        );
+        assert_eq!(
+            ff(false, 0.0, 0.3).check(true, cli),
+            Err(
+                "--pregrasp 0.3 opens the hands with the grip's force: it needs --grip-ff > 0"
+                    .into()
+            )
+        );
+        let o = FeedforwardNames {
+            grip: "grip_ff",
+            pregrasp: "the run's pre-grasp window",
+            ..FeedforwardNames::CLI
+        };
+        assert_eq!(
+            ff(false, 0.0, 0.3).check(true, &o),
+            Err("the run's pre-grasp window 0.3 opens the hands with the grip's force: it needs grip_ff > 0".into())
+        );
+    }
+
+    #[test]
+    fn off_or_non_negative_reads_the_cli_spelling() {
+        assert_eq!(off_or_non_negative("off"), Some(0.0));
+        assert_eq!(off_or_non_negative("0"), Some(0.0));
+        assert_eq!(off_or_non_negative("12.5"), Some(12.5));
+        for bad in ["-1", "soon", "inf", "NaN", ""] {
+            assert_eq!(off_or_non_negative(bad), None, "{bad}");
         }
     }
 }

@@ -57,7 +57,7 @@ pub use env_state::{EnvState, VecEnvState};
 pub use episode_runner::{run_episodes_with, BatchStep};
 pub use episode_success::{episode_success, is_skateboard};
 pub use error::EnvError;
-pub use feedforward::Feedforward;
+pub use feedforward::{Feedforward, FeedforwardNames};
 pub use spec::TaskSpec;
 pub use start_sampling::{StartSampler, StartSamplingConfig};
 pub use terminations::Termination;

@@ -2,6 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use haic_env::feedforward::{GRIP_EXPECTED, PREGRASP_EXPECTED};
 use haic_learn::IterLog;
 use haic_learn::{train, TrainConfig};
 use std::io::{IsTerminal, Write};
@@ -278,12 +279,9 @@ fn fmt_s(s: f64) -> String {
 /// A flag's value: `off` (0) or a finite number ≥ 0; otherwise an error naming the flag, the
 /// value and `expected`.
 fn off_or_non_negative(flag: &str, value: &str, expected: &str) -> Result<f64> {
-    match value {
-        "off" => Ok(0.0),
-        v => match v.parse::<f64>() {
-            Ok(x) if x >= 0.0 && x.is_finite() => Ok(x),
-            _ => bail!("{flag} {v}: expected `off` or {expected}"),
-        },
+    match haic_env::feedforward::off_or_non_negative(value) {
+        Some(x) => Ok(x),
+        None => bail!("{flag} {value}: expected {expected}"),
     }
 }
 
@@ -441,23 +439,15 @@ pub fn run_train(a: TrainArgs, given: &[String]) -> Result<()> {
         "off" => false,
         other => bail!("--gravity-ff {other}: expected `on` or `off`"),
     };
-    if cfg.gravity_ff && !cfg.residual_actions {
-        bail!("--gravity-ff on adds to the residual teacher's reference action: it needs --residual on");
-    }
-    cfg.grip_ff_n = off_or_non_negative("--grip-ff", &a.grip_ff, "a force in N ≥ 0 (e.g. 10)")?;
-    if cfg.grip_ff_n != 0.0 && !cfg.residual_actions {
-        bail!(
-            "--grip-ff {} adds to the residual teacher's reference action: it needs --residual on",
-            a.grip_ff
-        );
-    }
-    cfg.pregrasp_s =
-        off_or_non_negative("--pregrasp", &a.pregrasp, "a window in s ≥ 0 (e.g. 0.3)")?;
-    if cfg.pregrasp_s > 0.0 && cfg.grip_ff_n == 0.0 {
-        bail!(
-            "--pregrasp {} opens the hands with the grip's force: it needs --grip-ff N",
-            a.pregrasp
-        );
+    cfg.grip_ff_n = off_or_non_negative("--grip-ff", &a.grip_ff, GRIP_EXPECTED)?;
+    cfg.pregrasp_s = off_or_non_negative("--pregrasp", &a.pregrasp, PREGRASP_EXPECTED)?;
+    let ff = haic_env::Feedforward {
+        gravity: cfg.gravity_ff,
+        grip_n: cfg.grip_ff_n,
+        pregrasp_s: cfg.pregrasp_s,
+    };
+    if let Err(e) = ff.check(cfg.residual_actions, &haic_env::FeedforwardNames::CLI) {
+        bail!("{e}");
     }
     cfg.start_sampling = match a.start_sampling.as_str() {
         "adaptive" => Some(haic_env::StartSamplingConfig::default()),

@@ -236,35 +236,14 @@ impl Trainer {
                     PolicyContract::teacher(spec, &cfg.ppo)
                 };
                 contract.residual_actions = cfg.residual_actions;
-                if cfg.gravity_ff && !cfg.residual_actions {
-                    return Err(LearnError::Config("gravity_ff adds to the residual teacher's reference action: it needs residual_actions".into()));
-                }
-                if cfg.grip_ff_n != 0.0 && !cfg.residual_actions {
-                    return Err(LearnError::Config("grip_ff_n adds to the residual teacher's reference action: it needs residual_actions".into()));
-                }
-                if !(cfg.grip_ff_n >= 0.0 && cfg.grip_ff_n.is_finite()) {
-                    return Err(LearnError::Config(format!(
-                        "grip_ff_n = {}: expected a force in N ≥ 0",
-                        cfg.grip_ff_n
-                    )));
-                }
-                if !(cfg.pregrasp_s >= 0.0 && cfg.pregrasp_s.is_finite()) {
-                    return Err(LearnError::Config(format!(
-                        "pregrasp_s = {}: expected a window in s ≥ 0",
-                        cfg.pregrasp_s
-                    )));
-                }
-                if cfg.pregrasp_s > 0.0 && cfg.grip_ff_n == 0.0 {
-                    return Err(LearnError::Config(
-                        "pregrasp_s opens the hands with the grip's force: it needs grip_ff_n > 0"
-                            .into(),
-                    ));
-                }
-                contract.set_feedforward(haic_env::Feedforward {
+                let ff = haic_env::Feedforward {
                     gravity: cfg.gravity_ff,
                     grip_n: cfg.grip_ff_n,
                     pregrasp_s: cfg.pregrasp_s,
-                });
+                };
+                ff.check(cfg.residual_actions, &haic_env::FeedforwardNames::CONFIG)
+                    .map_err(LearnError::Config)?;
+                contract.set_feedforward(ff);
                 let state = TrainState {
                     iteration: 0,
                     env_steps: 0,
@@ -489,18 +468,24 @@ struct Resumed {
     grip_n: Option<f64>,
 }
 
-/// `off` or `0` → 0 N, else a finite force ≥ 0 (`--override grip_ff=VALUE`).
+/// `--override grip_ff=VALUE`'s force: `off` or `0` → 0 N, else a finite force ≥ 0.
 fn grip_value(v: &str) -> Result<f64, LearnError> {
-    if v == "off" {
-        return Ok(0.0);
-    }
-    match v.parse::<f64>() {
-        Ok(x) if x >= 0.0 && x.is_finite() => Ok(x),
-        _ => Err(LearnError::Config(format!(
-            "--override grip_ff={v}: expected a force in N ≥ 0 (e.g. 30) or `off`"
-        ))),
-    }
+    haic_env::feedforward::off_or_non_negative(v).ok_or_else(|| {
+        LearnError::Config(format!(
+            "--override grip_ff={v}: expected {}",
+            haic_env::feedforward::GRIP_EXPECTED
+        ))
+    })
 }
+
+/// How `--override grip_ff` names the settings it checks ([`haic_env::Feedforward::check`]).
+const OVERRIDE_NAMES: haic_env::FeedforwardNames = haic_env::FeedforwardNames {
+    gravity: "the run's gravity feedforward",
+    grip: "grip_ff",
+    pregrasp: "the run's pre-grasp window",
+    sep: " ",
+    residual: "a residual teacher's run",
+};
 
 /// A resumed run's settings: the checkpoint's own ([`RunSettings`]; for a checkpoint written
 /// before them, `cfg`'s), `cfg.overrides` applied and this resume recorded. Returns them with
@@ -560,18 +545,16 @@ fn resume_settings(
                     lc.path.display()
                 )));
             }
-            if g != 0.0 && !c.residual_actions {
-                return Err(LearnError::Config(format!(
-                    "--override grip_ff={v}: the grip adds to the residual teacher's reference action, and {} is not a residual teacher",
+            let ff = haic_env::Feedforward {
+                grip_n: g,
+                ..c.feedforward()
+            };
+            ff.check(c.residual_actions, &OVERRIDE_NAMES).map_err(|e| {
+                LearnError::Config(format!(
+                    "--override grip_ff={v} on {}: {e}",
                     lc.path.display()
-                )));
-            }
-            if g == 0.0 && c.reference_pregrasp_s > 0.0 {
-                return Err(LearnError::Config(format!(
-                    "--override grip_ff={v}: the run's pre-grasp window ({} s) opens the hands with the grip's force: it needs grip_ff > 0",
-                    c.reference_pregrasp_s
-                )));
-            }
+                ))
+            })?;
             // The policy's input is unchanged: the episodes continue.
             overrides.push(Override {
                 key: k.clone(),

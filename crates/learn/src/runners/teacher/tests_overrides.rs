@@ -51,7 +51,7 @@ fn a_resume_can_switch_the_hands_to_boxes_and_records_it() {
 /// refused.
 #[test]
 fn a_resume_can_change_the_grip_force_and_records_it() {
-    let d = tmp("grip");
+    let d = tmp("grip_override");
     let mut first = cfg(&d, 2);
     (first.residual_actions, first.grip_ff_n) = (true, 10.0);
     train(first, &mut |_| {}).unwrap();
@@ -88,6 +88,6 @@ fn a_resume_can_change_the_grip_force_and_records_it() {
     again.resume = Some(plain.clone());
     again.overrides = vec![("grip_ff".into(), "30".into())];
     let e = Trainer::new(&again).err().unwrap().to_string();
-    assert!(e.contains("not a residual teacher"), "{e}");
+    assert!(e.contains("it needs a residual teacher's run"), "{e}");
     std::fs::remove_dir_all(plain).ok();
 }
