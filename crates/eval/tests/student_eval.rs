@@ -286,10 +286,24 @@ fn the_periodic_evaluation_of_both_stages_is_the_student_haic_eval_sees_and_stag
         .iter()
         .position(|r| field(&head, r, "iteration") == it as f64)
         .unwrap();
-    assert_eq!(
-        rec["eval_episode_length"].as_f64().unwrap(),
-        field(&head, &rows[k], "eval_episode_length")
-    );
+    // Its record pools that iteration's 4 periodic episodes with their confirmation: 12 more
+    // episodes of the same checkpoint, which `haic eval --seed <run seed + offset>` reproduces.
+    let confirmation = evaluate(
+        &s2.join("best"),
+        &EvalOptions {
+            episodes: 12,
+            parallel: 12,
+            seed: 7 + haic_learn::BestEval::CONFIRM_SEED_OFFSET,
+            ..one.clone()
+        },
+    )
+    .unwrap();
+    let pooled = (4.0 * field(&head, &rows[k], "eval_episode_length")
+        + 12.0 * confirmation.mean_episode_length)
+        / 16.0;
+    let got = rec["eval_episode_length"].as_f64().unwrap();
+    assert!((got - pooled).abs() < 1e-9, "{got} against {pooled}");
+    assert_eq!(rec["episodes"].as_u64(), Some(16));
     let lc = LoadedCheckpoint::open(&s2.join("best")).unwrap();
     assert_eq!(
         (

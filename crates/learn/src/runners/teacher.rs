@@ -311,12 +311,21 @@ impl Trainer {
     /// the run's seed (a multi-clip run: on every clip, pooled): `[success rate, mean length in
     /// control steps, mean E_mpbpe in mm]`.
     fn eval_frame0(&self, pol: &mut dyn crate::policy::EvalPolicy) -> Result<[f64; 3], LearnError> {
-        let n = self.settings.eval_episodes.max(1);
+        self.eval_frame0_on(pol, self.settings.eval_episodes.max(1), self.state.seed)
+    }
+
+    /// [`Self::eval_frame0`] on `n` episodes (per clip) seeded by `seed`.
+    fn eval_frame0_on(
+        &self,
+        pol: &mut dyn crate::policy::EvalPolicy,
+        n: usize,
+        seed: u64,
+    ) -> Result<[f64; 3], LearnError> {
         let (mut infos, mut records) =
-            crate::policy::run_episodes(pol, &self.eval_spec, n, n, self.state.seed, 1)?;
+            crate::policy::run_episodes(pol, &self.eval_spec, n, n, seed, 1)?;
         // A multi-clip run: the same episodes on each further clip, pooled.
         for spec in &self.eval_more {
-            let (i, r) = crate::policy::run_episodes(pol, spec, n, n, self.state.seed, 1)?;
+            let (i, r) = crate::policy::run_episodes(pol, spec, n, n, seed, 1)?;
             infos.extend(i);
             records.extend(r);
         }
@@ -337,6 +346,32 @@ impl Trainer {
             .find(|s| s.name == "E_mpbpe")
             .map_or(f64::NAN, |s| s.mean);
         Ok([succ, len, mpbpe])
+    }
+
+    /// The teacher as it stands, for the periodic evaluation: the policy `haic eval` builds from
+    /// a checkpoint written now (deterministic, with the run's feedforward).
+    fn teacher_eval_policy(&self) -> crate::teacher_policy::TeacherPolicy {
+        let mut pol = crate::teacher_policy::TeacherPolicy::from_actor_critic(
+            &self.ppo.ac,
+            self.contract.residual_actions,
+            1,
+        );
+        pol.feedforward = self.contract.feedforward();
+        pol
+    }
+
+    /// `periodic`, a periodic result that beats `best/`, pooled with its confirmation
+    /// ([`BestEval::pooled`]): the acting policy (the teacher; stage 2's student) on
+    /// [`BestEval::CONFIRM_FACTOR`] times the periodic episodes more, from frame 0 under the same
+    /// physics, seeded by the run's seed plus [`BestEval::CONFIRM_SEED_OFFSET`].
+    fn confirm_best(&self, periodic: &BestEval) -> Result<BestEval, LearnError> {
+        let more = self.settings.eval_episodes.max(1) * BestEval::CONFIRM_FACTOR;
+        let seed = self.state.seed.wrapping_add(BestEval::CONFIRM_SEED_OFFSET);
+        let figures = match (&self.stage2, self.student_policy()?) {
+            (Some(_), Some(mut student)) => self.eval_frame0_on(&mut student, more, seed)?,
+            _ => self.eval_frame0_on(&mut self.teacher_eval_policy(), more, seed)?,
+        };
+        Ok(periodic.pooled(figures, more))
     }
 
     /// The student as it stands, for the periodic evaluation (`None` in a teacher run): the
@@ -470,13 +505,7 @@ impl Trainer {
                 e_student = self.eval_frame0(&mut pol)?;
             }
             if self.stage2.is_none() {
-                let mut pol = crate::teacher_policy::TeacherPolicy::from_actor_critic(
-                    &self.ppo.ac,
-                    self.contract.residual_actions,
-                    1,
-                );
-                pol.feedforward = self.contract.feedforward();
-                [e_succ, e_len, e_mpbpe] = self.eval_frame0(&mut pol)?;
+                [e_succ, e_len, e_mpbpe] = self.eval_frame0(&mut self.teacher_eval_policy())?;
             } else {
                 // Stage 2's acting policy is the student.
                 [e_succ, e_len, e_mpbpe] = e_student;
@@ -589,14 +618,24 @@ pub fn train(
         hist.push_csv_row(&line);
         progress(&row);
         if keeps_best && row.eval_episode_length.is_finite() {
-            let rec = BestEval {
+            let periodic = BestEval {
                 iteration: row.iteration,
                 env_steps: tr.state.env_steps,
                 eval_success: row.eval_success,
                 eval_episode_length: row.eval_episode_length,
                 eval_mpbpe_mm: row.eval_mpbpe_mm,
+                episodes: tr.settings.eval_episodes.max(1),
             };
-            if best.as_ref().is_none_or(|b| rec.beats(b)) {
+            // A periodic result that beats `best/` is confirmed on more episodes first: the
+            // pool of both must beat it too (`runners/best.rs` says why).
+            let rec = match &best {
+                Some(b) if !periodic.beats(b) => None,
+                _ => Some(tr.confirm_best(&periodic)?),
+            };
+            if let Some(rec) = rec.filter(|r| {
+                best.as_ref()
+                    .is_none_or(|b| BestEval::replaces(r, &periodic, b))
+            }) {
                 let p = tr.save()?;
                 keep_best(&p, &best_dir, &rec)?;
                 best = Some(rec);

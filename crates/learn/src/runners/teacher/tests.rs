@@ -500,6 +500,7 @@ fn a_residual_teacher_starts_on_the_reference_and_logs_its_nominal_evaluation() 
         tr.venv.ref_actions.iter().any(|r| r.abs() > 0.1),
         "the reference is not the default pose"
     );
+    let eval_spec = tr.eval_spec.clone();
     drop(tr);
     let mut rows = Vec::new();
     let s = train(c, &mut |r| rows.push(r.clone())).unwrap();
@@ -523,17 +524,27 @@ fn a_residual_teacher_starts_on_the_reference_and_logs_its_nominal_evaluation() 
         .unwrap();
     assert!(!row[k].is_empty());
     assert!(head.contains(&"term/fall") && head.contains(&"term/object_pos"));
-    // The best periodic evaluation is kept in `best/`, with its record.
+    // The best periodic evaluation is kept in `best/`, with its record: the periodic episodes
+    // (4) pooled with their confirmation, 12 more episodes of the same checkpoint seeded by the
+    // run's seed plus the offset.
     let best = BestEval::load(&d.join("best"))
         .unwrap()
         .expect("a best record");
-    assert_eq!(
-        (best.iteration, best.eval_episode_length),
-        (1, r.eval_episode_length)
-    );
     let kept = list_checkpoints(&d.join("best")).unwrap();
     assert_eq!(kept.len(), 1);
-    assert!(LoadedCheckpoint::open(&kept[0].1).is_ok());
+    let lc = LoadedCheckpoint::open(&kept[0].1).unwrap();
+    let mut pol = crate::teacher_policy::TeacherPolicy::from_checkpoint(&lc, 1).unwrap();
+    let seed = 7 + BestEval::CONFIRM_SEED_OFFSET;
+    let (more, _) = crate::policy::run_episodes(&mut pol, &eval_spec, 12, 12, seed, 1).unwrap();
+    let more_len = more.iter().map(|i| i.length as f64).sum::<f64>() / 12.0;
+    let pooled = (4.0 * r.eval_episode_length + 12.0 * more_len) / 16.0;
+    assert_eq!((best.iteration, best.episodes), (1, 16));
+    assert!(
+        (best.eval_episode_length - pooled).abs() < 1e-9,
+        "{} against {pooled} (periodic {}, confirmation {more_len})",
+        best.eval_episode_length,
+        r.eval_episode_length
+    );
     // The checkpoint records the residual contract; evaluation adds the reference back.
     let lc = LoadedCheckpoint::open(&s.checkpoint).unwrap();
     assert!(lc.meta.contract.residual_actions);
