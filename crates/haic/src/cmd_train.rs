@@ -579,6 +579,20 @@ pub fn run_train(a: TrainArgs, given: &[String]) -> Result<()> {
         );
     }
     println!("checkpoint      {}", s.checkpoint.display());
+    let best = s.run_dir.join("best");
+    if let Some(b) = haic_learn::BestEval::load(&best)? {
+        let episodes = match b.episodes {
+            0 => "periodic".to_string(),
+            n => format!("{n}"),
+        };
+        println!(
+            "best            {} (iteration {}; {episodes} frame-0 episodes: success {:.2}, length {:.1})",
+            best.display(),
+            b.iteration,
+            b.eval_success,
+            b.eval_episode_length
+        );
+    }
     println!("log             {}", s.run_dir.join("log.csv").display());
     println!("curves          {}", s.run_dir.join("curves.png").display());
     Ok(())

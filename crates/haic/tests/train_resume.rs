@@ -103,6 +103,17 @@ fn a_killed_run_resumes_to_the_log_of_the_run_never_killed() {
         "{}",
         String::from_utf8_lossy(&st.stderr)
     );
+    // The summary names `best/` with its confirmed figures (4 periodic + 12 episodes).
+    let said = String::from_utf8_lossy(&st.stdout);
+    let best = said
+        .lines()
+        .find(|l| l.starts_with("best "))
+        .unwrap_or_else(|| panic!("no best line in {said}"));
+    assert!(
+        best.contains(&whole.join("best").display().to_string())
+            && best.contains("16 frame-0 episodes"),
+        "{best}"
+    );
 
     // A flag that disagrees is refused, naming the run's value; nothing is written.
     let log_before = std::fs::read_to_string(out.join("log.csv")).unwrap();
