@@ -254,12 +254,24 @@ impl TaskSpec {
                 cfg.sim.hand_shape.clone(),
             )
         })?;
-        let scene = ClipScene::with_hands(&format!("haic_{name}"), &clip, &sources, hands)
-            .map_err(|e| EnvError::Clip {
-                task: name.into(),
-                clip: cfg.clip.clone(),
-                message: e.to_string(),
-            })?;
+        let mut geometry = haic_sim::scene::AssetGeometry::default();
+        if let Some(x) = cfg.sim.cart_handle_x_m {
+            if !(0.20..=0.45).contains(&x) {
+                return Err(invalid(
+                    "sim.cart_handle_x_m",
+                    "a distance in m within 0.20–0.45 (on the deck's +x half)",
+                    format!("{x}"),
+                ));
+            }
+            geometry.cart_handle_x_m = x;
+        }
+        let scene =
+            ClipScene::with_hands(&format!("haic_{name}"), &clip, &sources, hands, &geometry)
+                .map_err(|e| EnvError::Clip {
+                    task: name.into(),
+                    clip: cfg.clip.clone(),
+                    message: e.to_string(),
+                })?;
         for n in &scene.notes {
             eprintln!("note: task `{name}`: {n}");
         }

@@ -9,7 +9,7 @@
 use crate::object_asset::{match_joints, ObjectSource};
 use crate::placement::Placement;
 use crate::robot::body_subtree;
-use crate::scene::{build_scene_from, Asset, ObjectBuild};
+use crate::scene::{build_scene_from, Asset, AssetGeometry, ObjectBuild};
 use crate::{Scene, SimError};
 use haic_core::math::{distance, quat_rotate_inv, Vec3};
 use haic_core::motion::MotionClip;
@@ -71,16 +71,23 @@ impl ClipScene {
         clip: &MotionClip,
         custom: &BTreeMap<String, ObjectSource>,
     ) -> Result<Self, SimError> {
-        Self::with_hands(name, clip, custom, HandShape::Capsule)
+        Self::with_hands(
+            name,
+            clip,
+            custom,
+            HandShape::Capsule,
+            &AssetGeometry::default(),
+        )
     }
 
     /// As [`ClipScene::with_objects`], with the robot's hands of shape `hands` (a task's
-    /// `[sim] hand_shape`).
+    /// `[sim] hand_shape`) and the shipped assets shaped by `geometry` (`[sim] cart_handle_x_m`).
     pub fn with_hands(
         name: &str,
         clip: &MotionClip,
         custom: &BTreeMap<String, ObjectSource>,
         hands: HandShape,
+        geometry: &AssetGeometry,
     ) -> Result<Self, SimError> {
         let names = clip.object_body_names();
         let missing = |kind: &'static str, n: &str| SimError::MissingName {
@@ -127,7 +134,7 @@ impl ClipScene {
             };
             builds.push((n.as_str(), how, at));
         }
-        let (scene, notes) = build_scene_from(name, &builds, hands)?;
+        let (scene, notes) = build_scene_from(name, &builds, hands, geometry)?;
         let model = &scene.model;
         let mut objects = Vec::new();
         let mut mjcf_joints: Vec<(String, Vec<String>)> = Vec::new();

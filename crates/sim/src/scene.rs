@@ -42,6 +42,9 @@ pub const CART_DECK_HALF_M: [f64; 3] = [0.45, 0.30, 0.01];
 pub const CART_FRAME_HEIGHT_M: f64 = 0.16;
 /// Top of the handle bar above ground, m (paper: 0.85).
 pub const CART_HANDLE_HEIGHT_M: f64 = 0.85;
+/// Where the cart's handle bar stands along the deck's long axis (x, cart frame), m: 0.40, as in
+/// the clips' point cloud (the authors' scene: 0.45). [`AssetGeometry::cart_handle_x_m`] moves it.
+pub const CART_HANDLE_X_M: f64 = 0.40;
 /// Total cart mass, kg (paper: 13): deck 11 kg + 4 casters × (0.25 + 0.25) kg.
 pub const CART_MASS_KG: f64 = 13.0;
 /// Cart wheel radius, m; caster pivot 0.04 m below the deck frame, axle 0.07 m below the pivot,
@@ -150,8 +153,30 @@ fn f3(v: [f64; 3]) -> String {
     format!("{} {} {}", v[0], v[1], v[2])
 }
 
-/// The MJCF `<body>` of one asset at `at`.
+/// Shape settings of the shipped assets that a task may change (`[sim] cart_handle_x_m`); the
+/// default is the shipped shapes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AssetGeometry {
+    /// The cart's handle bar (both posts and the bar) at this x of the cart frame, m. Default
+    /// [`CART_HANDLE_X_M`].
+    pub cart_handle_x_m: f64,
+}
+
+impl Default for AssetGeometry {
+    fn default() -> Self {
+        Self {
+            cart_handle_x_m: CART_HANDLE_X_M,
+        }
+    }
+}
+
+/// The MJCF `<body>` of one asset at `at`, in the shipped shapes.
 pub fn asset_body(asset: Asset, at: Placement) -> String {
+    asset_body_with(asset, at, &AssetGeometry::default())
+}
+
+/// The MJCF `<body>` of one asset at `at`, shaped by `geometry`.
+pub fn asset_body_with(asset: Asset, at: Placement, geometry: &AssetGeometry) -> String {
     let p = f3(at.pos_m);
     let q = format!(
         "{} {} {} {}",
@@ -207,18 +232,19 @@ pub fn asset_body(asset: Asset, at: Placement) -> String {
                 r#"      <geom name="cart_deck" type="box" size="{}" {a} rgba="0.7 0.45 0.45 1"/>"#,
                 f3(CART_DECK_HALF_M)
             );
-            // Handle at the +x end (x = 0.40 m, as in the clips' point cloud): two posts rising to a
-            // bar whose top is CART_HANDLE_HEIGHT_M above ground.
+            // Handle at the +x end (x = CART_HANDLE_X_M unless the geometry moves it): two posts
+            // rising to a bar whose top is CART_HANDLE_HEIGHT_M above ground.
             let bar_z = CART_HANDLE_HEIGHT_M - CART_FRAME_HEIGHT_M - 0.02;
+            let hx = geometry.cart_handle_x_m;
             for (side, y) in [("left", 0.25), ("right", -0.25)] {
                 let _ = writeln!(
                     s,
-                    r#"      <geom name="cart_post_{side}" type="capsule" size="0.018" fromto="0.40 {y} 0.01 0.40 {y} {bar_z}" {a} rgba="0.8 0.4 0.4 1"/>"#
+                    r#"      <geom name="cart_post_{side}" type="capsule" size="0.018" fromto="{hx} {y} 0.01 {hx} {y} {bar_z}" {a} rgba="0.8 0.4 0.4 1"/>"#
                 );
             }
             let _ = writeln!(
                 s,
-                r#"      <geom name="cart_handle" type="capsule" size="0.02" fromto="0.40 0.27 {bar_z} 0.40 -0.27 {bar_z}" {a} rgba="0.8 0.4 0.4 1"/>"#
+                r#"      <geom name="cart_handle" type="capsule" size="0.02" fromto="{hx} 0.27 {bar_z} {hx} -0.27 {bar_z}" {a} rgba="0.8 0.4 0.4 1"/>"#
             );
             for (c, sg) in CORNERS.iter().zip(CORNER_SIGNS) {
                 let _ = write!(
@@ -356,7 +382,8 @@ pub enum ObjectBuild<'a> {
 }
 
 /// Builds a scene whose objects may be shipped assets, hulls or MJCF files:
-/// `(clip body name, how, placement)` per object, with the robot's hands of shape `hands`. With shipped assets only it compiles the same
+/// `(clip body name, how, placement)` per object, with the robot's hands of shape `hands` and the
+/// shipped assets shaped by `geometry`. With shipped assets only it compiles the same
 /// text as [`build_scene`]; MJCF objects go through mjSpec ([`crate::object_asset`] says why).
 /// Also returns one note per element of an MJCF file dropped because it cannot apply in the
 /// scene ([`crate::object_file`]).
@@ -364,6 +391,7 @@ pub fn build_scene_from(
     name: &str,
     objects: &[(&str, ObjectBuild, Placement)],
     hands: HandShape,
+    geometry: &AssetGeometry,
 ) -> Result<(Scene, Vec<String>), SimError> {
     let mut extras = SceneExtras {
         hands,
@@ -372,7 +400,9 @@ pub fn build_scene_from(
     let mut mjcf = Vec::new();
     for (body, how, at) in objects {
         match how {
-            ObjectBuild::Shipped(asset) => extras.worldbody.push_str(&asset_body(*asset, *at)),
+            ObjectBuild::Shipped(asset) => extras
+                .worldbody
+                .push_str(&asset_body_with(*asset, *at, geometry)),
             ObjectBuild::Hull {
                 points,
                 mass_kg,

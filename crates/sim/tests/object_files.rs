@@ -170,6 +170,7 @@ fn scene_with(name: &str, file: &Path) -> Result<(Scene, Vec<String>), haic_sim:
         "objects",
         &[(name, ObjectBuild::Mjcf(file), at())],
         haic_core::robot::model::HandShape::Capsule,
+        &haic_sim::scene::AssetGeometry::default(),
     )
 }
 

@@ -45,6 +45,40 @@ fn box_matches_the_reference() {
     assert_eq!(geom_size(&r, "box"), geom_size(&ours.model, "mybox_geom"));
 }
 
+/// `[sim] cart_handle_x_m` moves the posts and the bar together along the deck; the default is
+/// the shipped 0.40 m; the deck and the mass stay.
+#[test]
+fn the_cart_handle_moves_along_the_deck() {
+    use haic_sim::scene::{build_scene_from, AssetGeometry, ObjectBuild, CART_HANDLE_X_M};
+    let at = default_placement(Asset::Cart);
+    let build = |x: f64| {
+        build_scene_from(
+            "test",
+            &[("cart", ObjectBuild::Shipped(Asset::Cart), at)],
+            haic_core::robot::model::HandShape::Capsule,
+            &AssetGeometry { cart_handle_x_m: x },
+        )
+        .expect("scene compiles")
+        .0
+    };
+    let pos = |s: &haic_sim::Scene, g: &str| {
+        let id = s.model.name_to_id(MjtObjBase::mjOBJ_GEOM, g).unwrap();
+        s.model.geom_pos()[id]
+    };
+    let (shipped, moved) = (build(CART_HANDLE_X_M), build(0.31));
+    for g in ["cart_handle", "cart_post_left", "cart_post_right"] {
+        assert!((pos(&shipped, g)[0] - 0.40).abs() < 1e-9, "{g}");
+        assert!((pos(&moved, g)[0] - 0.31).abs() < 1e-9, "{g}");
+        assert_eq!(pos(&shipped, g)[1..], pos(&moved, g)[1..], "{g}");
+    }
+    assert_eq!(pos(&shipped, "cart_deck"), pos(&moved, "cart_deck"));
+    assert_eq!(
+        scene_with(Asset::Cart).model.body_mass(),
+        moved.model.body_mass()
+    );
+    assert_eq!(AssetGeometry::default().cart_handle_x_m, CART_HANDLE_X_M);
+}
+
 #[test]
 fn cart_matches_the_reference_layout() {
     let ours = scene_with(Asset::Cart);
