@@ -125,10 +125,7 @@ pub struct SimConfig {
     /// box end effectors, `…-eef_box-…`). Absent = `capsule`.
     #[serde(default = "capsule", skip_serializing_if = "is_capsule")]
     pub hand_shape: String,
-    /// Where the cart's handle bar stands along its deck (x of the cart frame, m, 0.20–0.45):
-    /// absent = 0.40 (`haic_sim::scene::CART_HANDLE_X_M`, the clips' point cloud; the authors'
-    /// scene: 0.45). Ours, for the pull_cart probe whose clip holds the hands 7–10 cm inside the
-    /// bar (docs/experiments/table_protocol_teachers.md); a departure from the authors' scene.
+    /// The cart's handle bar at this x of its frame, m (0.20–0.45; absent 0.40): docs/tasks.md.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cart_handle_x_m: Option<f64>,
 }
