@@ -14,6 +14,7 @@
 //! * PD gains: the HAIC paper's appendix table "PD controller gains for the G1 Humanoid"
 //!   (kp = armature·ω², kd = 2ζ·armature·ω with ω = 2π·10 Hz, ζ = 2, as in BeyondMimic).
 
+pub mod geometry;
 pub mod model;
 
 /// Number of actuated joints.

@@ -14,6 +14,9 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
+mod sim;
+pub use sim::SimConfig;
+
 /// The shipped task files: (name, TOML text). Task names are the clip folder names.
 pub const BUILTIN_TASKS: [(&str, &str); 12] = [
     ("base", include_str!("../tasks/base.toml")),
@@ -106,40 +109,8 @@ pub struct ObjectConfig {
     pub friction: Option<f64>,
 }
 
-/// Actuation.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimConfig {
-    /// `default_offset` or `residual` (see `haic_core::contract::ActionMapping`).
-    pub action_mapping: String,
-    /// `beyondmimic` (0.25·effort/kp per joint) or a number (rad per unit action, all joints).
-    pub action_scale: toml::Value,
-    /// Count each wrist collider's object contacts as its hand's (the contact force the contact
-    /// reward, the contact-lost rule and the grip read): the authors' contact sensor is on the
-    /// wrist-yaw link, whose wrist mesh collides too; ours has the hand capsule alone by default.
-    /// Absent = false (ours; `configs/push_cart_fit_arms.toml`).
-    #[serde(default, skip_serializing_if = "is_false")]
-    pub wrist_contacts: bool,
-    /// The hands' collision shape: `capsule` (ours, the default) or `box` (the bounding box of
-    /// Unitree's rubber-hand mesh, `haic_core::robot::model::HAND_BOXES`; the authors train with
-    /// box end effectors, `…-eef_box-…`). Absent = `capsule`.
-    #[serde(default = "capsule", skip_serializing_if = "is_capsule")]
-    pub hand_shape: String,
-    /// The cart's handle bar at this x of its frame, m (0.20–0.45; absent 0.40): docs/tasks.md.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub cart_handle_x_m: Option<f64>,
-}
-
 fn is_false(b: &bool) -> bool {
     !*b
-}
-
-fn capsule() -> String {
-    haic_core::robot::model::HandShape::default().name().into()
-}
-
-fn is_capsule(s: &String) -> bool {
-    s == haic_core::robot::model::HandShape::default().name()
 }
 
 /// Episode bounds.

@@ -64,12 +64,14 @@ pub(crate) fn contact_forces(data: &MjData<Box<MjModel>>, spec: &TaskSpec, s: &m
     for f in s.eef_force.iter_mut() {
         *f = [0.0; 2];
     }
+    let support_only = spec.cfg.sim.board_support_contacts;
     let ncon = data.ffi().ncon as usize;
     for c in 0..ncon {
         let con = &data.contact()[c];
         let (g1, g2) = (con.geom[0] as usize, con.geom[1] as usize);
         let fv = data.contact_force(c);
         let f = norm([fv[0], fv[1], fv[2]]);
+        let normal = [con.frame[0], con.frame[1], con.frame[2]];
         for k in 0..2 {
             let fg = r.foot_geoms[k];
             if g1 == fg || g2 == fg {
@@ -87,14 +89,46 @@ pub(crate) fn contact_forces(data: &MjData<Box<MjModel>>, spec: &TaskSpec, s: &m
                 let ex = o.eef_extra_geoms[e];
                 let is_eef = |g: usize| g == eg || ex == Some(g);
                 if (is_eef(g1) && og.contains(&g2)) || (is_eef(g2) && og.contains(&g1)) {
-                    s.eef_force[i][e] += f;
-                    if o.asset == haic_sim::scene::Asset::Skateboard {
-                        s.on_board = true;
+                    let board = o.asset == haic_sim::scene::Asset::Skateboard;
+                    if board && support_only && !board_supports(normal, is_eef(g1)) {
+                        continue;
                     }
+                    s.eef_force[i][e] += f;
+                    s.on_board |= board;
                 }
             }
         }
     }
     // "Grounded": ground or terrain contact only (not a foot on the skateboard or a box).
     s.foot_contact = [s.foot_ground_force[0] > 1.0, s.foot_ground_force[1] > 1.0];
+}
+
+/// Whether a contact between a foot and the skateboard holds the foot up: the direction from
+/// board to foot within 60° of world up (`[sim] board_support_contacts`). `normal` is the
+/// contact frame's first row, which MuJoCo points from the contact's first geom to its second;
+/// `foot_first` says whether the foot is that first geom.
+pub(crate) fn board_supports(normal: [f64; 3], foot_first: bool) -> bool {
+    let up = if foot_first { -normal[2] } else { normal[2] };
+    up > 0.5
+}
+
+#[cfg(test)]
+mod tests {
+    use super::board_supports;
+
+    #[test]
+    fn a_board_below_the_foot_supports_it_and_one_above_or_beside_does_not() {
+        // Foot first: the normal points from the foot to the board, down when the board is below.
+        assert!(board_supports([0.0, 0.0, -1.0], true));
+        assert!(!board_supports([0.0, 0.0, 1.0], true));
+        // Board first: the normal points from the board to the foot.
+        assert!(board_supports([0.0, 0.0, 1.0], false));
+        assert!(!board_supports([0.0, 0.0, -1.0], false));
+        // 45° from vertical (cos 0.707) is support; 70° (cos 0.342) and the deck's edge are not.
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        assert!(board_supports([s, 0.0, s], false));
+        let a = 70f64.to_radians();
+        assert!(!board_supports([a.sin(), 0.0, a.cos()], false));
+        assert!(!board_supports([0.0, 1.0, 0.0], false));
+    }
 }

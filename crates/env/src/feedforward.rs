@@ -125,7 +125,7 @@ pub struct FeedforwardNames {
     pub grip: &'static str,
     /// The pre-grasp window's name (`--pregrasp`).
     pub pregrasp: &'static str,
-    /// Between a name and its value (`" "` for a flag, `" = "` for a field, `"="` for an override).
+    /// Between a name and its value (`" "` for a flag or an override, `" = "` for a field).
     pub sep: &'static str,
     /// What a policy with residual actions is called (`--residual on`).
     pub residual: &'static str,

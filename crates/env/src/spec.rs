@@ -254,6 +254,10 @@ impl TaskSpec {
                 cfg.sim.hand_shape.clone(),
             )
         })?;
+        let robot = haic_core::robot::geometry::RobotGeometry {
+            hands,
+            ankle_colliders: cfg.sim.ankle_colliders,
+        };
         let mut geometry = haic_sim::scene::AssetGeometry::default();
         if let Some(x) = cfg.sim.cart_handle_x_m {
             if !(0.20..=0.45).contains(&x) {
@@ -266,7 +270,7 @@ impl TaskSpec {
             geometry.cart_handle_x_m = x;
         }
         let scene =
-            ClipScene::with_hands(&format!("haic_{name}"), &clip, &sources, hands, &geometry)
+            ClipScene::with_hands(&format!("haic_{name}"), &clip, &sources, robot, &geometry)
                 .map_err(|e| EnvError::Clip {
                     task: name.into(),
                     clip: cfg.clip.clone(),

@@ -210,10 +210,24 @@ pub fn write_trace_csv(path: &Path, rows: &[TraceRow]) -> Result<(), EvalError> 
     Ok(())
 }
 
-/// What a trace says at a glance, for the printed summary: per object and end effector, the
-/// labelled steps, those with a contact force above 1 N among them, and the mean distance (m)
-/// between the end effector and its reference in the object's frame over the labelled steps.
-pub fn contact_summary(rows: &[TraceRow]) -> Vec<[(usize, usize, f64); 2]> {
+/// One end effector's contacts over a trace, at a glance ([`contact_summary`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactSummary {
+    /// Steps the clip labels it in contact.
+    pub labelled: usize,
+    /// Those of them with a contact force above 1 N.
+    pub touching: usize,
+    /// Mean distance between the end effector and its reference in the object's frame over the
+    /// labelled steps, m (0 without any).
+    pub miss_m: f64,
+    /// Mean offset (end effector − reference) in the object's frame over the labelled steps, m
+    /// `[x, y, z]`: which way it misses (a foot under a skateboard's deck reads as a negative z).
+    pub offset_m: Vec3,
+}
+
+/// What a trace says at a glance, for the printed summary: per object and end effector (left,
+/// right), a [`ContactSummary`].
+pub fn contact_summary(rows: &[TraceRow]) -> Vec<[ContactSummary; 2]> {
     let n_obj = rows.first().map_or(0, |r| r.objects.len());
     (0..n_obj)
         .map(|k| {
@@ -224,16 +238,19 @@ pub fn contact_summary(rows: &[TraceRow]) -> Vec<[(usize, usize, f64); 2]> {
                     .filter(|o| o.label[e] == 1)
                     .collect();
                 let touching = labelled.iter().filter(|o| o.force_n[e] > 1.0).count();
-                let miss = if labelled.is_empty() {
-                    0.0
-                } else {
-                    labelled
-                        .iter()
-                        .map(|o| norm(sub(o.local_m[e], o.ref_local_m[e])))
-                        .sum::<f64>()
-                        / labelled.len() as f64
-                };
-                (labelled.len(), touching, miss)
+                // Without labelled steps the figures are 0 (an empty f64 sum is −0).
+                let n = labelled.len().max(1) as f64;
+                let mean = |x: f64| if labelled.is_empty() { 0.0 } else { x / n };
+                let d: Vec<Vec3> = labelled
+                    .iter()
+                    .map(|o| sub(o.local_m[e], o.ref_local_m[e]))
+                    .collect();
+                ContactSummary {
+                    labelled: labelled.len(),
+                    touching,
+                    miss_m: mean(d.iter().map(|v| norm(*v)).sum()),
+                    offset_m: [0, 1, 2].map(|a| mean(d.iter().map(|v| v[a]).sum())),
+                }
             })
         })
         .collect()
@@ -272,8 +289,35 @@ mod tests {
         );
         // Labelled on both sides, touching on the left only; the miss is 5 cm on both.
         let s = contact_summary(&rows);
-        assert_eq!((s[0][0].0, s[0][0].1, s[0][1].1), (1, 1, 0));
-        assert!((s[0][0].2 - 0.05).abs() < 1e-12 && (s[0][1].2 - 0.05).abs() < 1e-12);
+        assert_eq!(
+            (s[0][0].labelled, s[0][0].touching, s[0][1].touching),
+            (1, 1, 0)
+        );
+        assert!((s[0][0].miss_m - 0.05).abs() < 1e-12 && (s[0][1].miss_m - 0.05).abs() < 1e-12);
+        // The left misses outward (+y), the right outward too (−y).
+        assert!(
+            (s[0][0].offset_m[1] - 0.05).abs() < 1e-12
+                && (s[0][1].offset_m[1] + 0.05).abs() < 1e-12
+        );
+        // A second labelled step 4 cm below its reference: the mean offset is (0, 0.025, −0.02)
+        // and the miss the mean of 5 and 4 cm.
+        let mut below = rows[0].clone();
+        below.objects[0].local_m[0] = [0.0, 0.15, -0.04];
+        let two = [rows[0].clone(), below];
+        let s = contact_summary(&two);
+        assert_eq!(s[0][0].labelled, 2);
+        let o = s[0][0].offset_m;
+        assert!(
+            o[0].abs() < 1e-12 && (o[1] - 0.025).abs() < 1e-12 && (o[2] + 0.02).abs() < 1e-12,
+            "{o:?}"
+        );
+        assert!((s[0][0].miss_m - 0.045).abs() < 1e-12);
+        // Never labelled: zeros, printed as 0 rather than −0.
+        let mut never = two.clone();
+        never.iter_mut().for_each(|r| r.objects[0].label = [0, 0]);
+        let s = contact_summary(&never);
+        assert_eq!(format!("{:.0}", s[0][0].miss_m * 1000.0), "0");
+        assert_eq!(format!("{:.0}", s[0][0].offset_m[2] * 1000.0), "0");
         let p = std::env::temp_dir().join(format!("haic_trace_empty_{}.csv", std::process::id()));
         assert!(write_trace_csv(&p, &[]).is_err() && !p.exists());
     }

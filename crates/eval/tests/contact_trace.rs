@@ -64,9 +64,15 @@ fn a_trace_starts_on_the_reference_and_follows_the_clips_labels() {
     assert!(rows[grasp..].iter().all(|r| r.objects[0].label == [1, 1]));
     // Standing still, the hands never reach the box on its platform: labelled, never touching.
     let s = haic_eval::contact_trace::contact_summary(&rows);
-    assert_eq!(s[0][0].0, rows.len() - grasp);
+    assert_eq!(s[0][0].labelled, rows.len() - grasp);
     assert!(
-        s[0][0].2 > 0.05 && s[0][1].2 > 0.05,
+        s[0][0].miss_m > 0.05 && s[0][1].miss_m > 0.05,
         "far from the clip's grasp: {s:?}"
     );
+    // The offset is the mean of the per-step differences, whose norms average to the miss.
+    for e in 0..2 {
+        let o = s[0][e].offset_m;
+        let n = (o[0] * o[0] + o[1] * o[1] + o[2] * o[2]).sqrt();
+        assert!(n <= s[0][e].miss_m + 1e-12, "{s:?}");
+    }
 }

@@ -77,8 +77,10 @@ pub struct TrainArgs {
     /// `KEY=VALUE` (repeatable). Keys: `envs` (starts fresh episodes), `mini_batches`,
     /// `checkpoint_every`, `keep_checkpoints`, `eval_every`, `eval_episodes`, `env_state=fresh` (fresh
     /// episodes; what a checkpoint written before env states were saved needs), `hand_shape`
-    /// (`capsule` or `box`: the task's hand colliders, with fresh episodes) and `grip_ff` (a
-    /// residual teacher's `--grip-ff`, N or `off`; the episodes continue). Recorded with its
+    /// (`capsule` or `box`: the task's hand colliders, with fresh episodes), `grip_ff` (a
+    /// residual teacher's `--grip-ff`, N or `off`; the episodes continue) and
+    /// `board_support_contacts` (`true` or `false`: the task's `[sim]` rule for a foot on the
+    /// skateboard, with fresh episodes). Recorded with its
     /// iteration in every later checkpoint and in `config.toml`.
     #[arg(long = "override", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
@@ -593,6 +595,14 @@ pub fn run_train(a: TrainArgs, given: &[String]) -> Result<()> {
             b.eval_episode_length
         );
     }
+    if s.confirmations > 0 {
+        println!(
+            "confirmations   {} candidates for best/ rerun on more episodes: {:.1} s, {:.1} % of the wall time",
+            s.confirmations,
+            s.confirm_s,
+            100.0 * s.confirm_s / s.wall_s.max(1e-9)
+        );
+    }
     println!("log             {}", s.run_dir.join("log.csv").display());
     println!("curves          {}", s.run_dir.join("curves.png").display());
     Ok(())
@@ -650,7 +660,7 @@ pub struct EvalArgs {
     /// Also write a per-step CSV of the first episode for contact tasks: each end effector in
     /// its object's frame next to the clip's, contact forces, the clip's contact labels, pelvis
     /// and object heights against the reference (`haic_eval::contact_trace`); prints how many
-    /// labelled steps each hand touched.
+    /// labelled steps each end effector touched and its mean offset from the clip's (object frame).
     #[arg(long)]
     pub trace: Option<PathBuf>,
     /// Start every episode (and the trace and videos) at this clip frame instead of 0: success
@@ -784,10 +794,9 @@ pub fn run_eval(a: EvalArgs) -> Result<()> {
             .iter()
             .enumerate()
         {
-            for (side, (labelled, touching, miss)) in
-                haic_eval::contact_trace::SIDES.iter().zip(sides)
-            {
-                lines.push(format!("  object {k} {side}: labelled in contact {labelled} steps, touching (> 1 N) {touching} of them, {:.0} mm from the clip's contact position (object frame)", miss * 1000.0));
+            for (side, c) in haic_eval::contact_trace::SIDES.iter().zip(sides) {
+                let [x, y, z] = c.offset_m.map(|v| v * 1000.0);
+                lines.push(format!("  object {k} {side}: labelled in contact {} steps, touching (> 1 N) {} of them, {:.0} mm from the clip's contact position (object frame; mean offset x {x:+.0}, y {y:+.0}, z {z:+.0} mm)", c.labelled, c.touching, c.miss_m * 1000.0));
             }
         }
         for l in lines {

@@ -114,6 +114,15 @@ fn a_killed_run_resumes_to_the_log_of_the_run_never_killed() {
             && best.contains("16 frame-0 episodes"),
         "{best}"
     );
+    // and what its confirmations cost: a fresh run confirms at least its first periodic result.
+    let confirm = said
+        .lines()
+        .find(|l| l.starts_with("confirmations "))
+        .unwrap_or_else(|| panic!("no confirmations line in {said}"));
+    assert!(
+        confirm.contains("candidates for best/") && confirm.contains("% of the wall time"),
+        "{confirm}"
+    );
 
     // A flag that disagrees is refused, naming the run's value; nothing is written.
     let log_before = std::fs::read_to_string(out.join("log.csv")).unwrap();

@@ -16,7 +16,8 @@
 //! `[sim] hand_shape`, `capsule` or `box`: continue a teacher with the other hand colliders, with
 //! fresh episodes; every later checkpoint carries the changed task configuration), and `grip_ff`
 //! (a residual teacher's grip feedforward, N per hand or `off`: the episodes continue, every later
-//! checkpoint and its exported policy carry the new force). Each override is recorded with the
+//! checkpoint and its exported policy carry the new force), and `board_support_contacts` (the
+//! task's `[sim] board_support_contacts`, `true` or `false`, with fresh episodes). Each override is recorded with the
 //! iteration it took effect ([`ResumeRecord`]), in every later checkpoint and in `config.toml`.
 
 use serde::{Deserialize, Serialize};
@@ -76,7 +77,7 @@ pub struct Override {
 }
 
 /// Keys `--override` accepts.
-pub const OVERRIDABLE: [&str; 9] = [
+pub const OVERRIDABLE: [&str; 10] = [
     "envs",
     "mini_batches",
     "checkpoint_every",
@@ -86,6 +87,7 @@ pub const OVERRIDABLE: [&str; 9] = [
     "env_state",
     "hand_shape",
     "grip_ff",
+    "board_support_contacts",
 ];
 
 /// Splits `key=value` (hyphens in the key read as underscores) and checks the key.

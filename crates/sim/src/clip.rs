@@ -80,13 +80,14 @@ impl ClipScene {
         )
     }
 
-    /// As [`ClipScene::with_objects`], with the robot's hands of shape `hands` (a task's
-    /// `[sim] hand_shape`) and the shipped assets shaped by `geometry` (`[sim] cart_handle_x_m`).
+    /// As [`ClipScene::with_objects`], with the robot's colliders `robot` (a task's `[sim]
+    /// hand_shape` and `ankle_colliders`; a [`HandShape`] alone has no ankle colliders) and the
+    /// shipped assets shaped by `geometry` (`[sim] cart_handle_x_m`).
     pub fn with_hands(
         name: &str,
         clip: &MotionClip,
         custom: &BTreeMap<String, ObjectSource>,
-        hands: HandShape,
+        robot: impl Into<haic_core::robot::geometry::RobotGeometry>,
         geometry: &AssetGeometry,
     ) -> Result<Self, SimError> {
         let names = clip.object_body_names();
@@ -134,7 +135,7 @@ impl ClipScene {
             };
             builds.push((n.as_str(), how, at));
         }
-        let (scene, notes) = build_scene_from(name, &builds, hands, geometry)?;
+        let (scene, notes) = build_scene_from(name, &builds, robot, geometry)?;
         let model = &scene.model;
         let mut objects = Vec::new();
         let mut mjcf_joints: Vec<(String, Vec<String>)> = Vec::new();

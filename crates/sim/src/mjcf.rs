@@ -9,7 +9,8 @@
 //!   with itself (as in HDMI's G1 configuration — self-collision is off there too);
 //! * physics at 200 Hz (`timestep` 0.005 s) with MuJoCo's Newton solver, 10 iterations.
 
-use haic_core::robot::model::{colliders, BodySpec, Collider, HandShape, Shape, BODIES};
+use haic_core::robot::geometry::{robot_colliders, RobotGeometry};
+use haic_core::robot::model::{BodySpec, Collider, Shape, BODIES};
 use haic_core::robot::{JOINT_MOTORS, JOINT_NAMES};
 use std::fmt::Write;
 
@@ -57,7 +58,7 @@ pub const ROBOT_GEOM_ATTRS: &str = r#"group="1" contype="2" conaffinity="1" cond
 /// Contact bits of world, terrain and object geoms.
 pub const WORLD_GEOM_ATTRS: &str = r#"contype="1" conaffinity="3" condim="3""#;
 
-fn write_body(out: &mut String, b: &BodySpec, depth: usize, hands: HandShape) {
+fn write_body(out: &mut String, b: &BodySpec, depth: usize, robot: RobotGeometry) {
     let pad = "  ".repeat(depth + 2);
     let quat = if b.quat == [1.0, 0.0, 0.0, 0.0] {
         String::new()
@@ -105,7 +106,7 @@ fn write_body(out: &mut String, b: &BodySpec, depth: usize, hands: HandShape) {
             );
         }
     }
-    for c in colliders(hands).iter().filter(|c| c.body == b.name) {
+    for c in robot_colliders(robot).iter().filter(|c| c.body == b.name) {
         let _ = writeln!(out, "{pad}  {}", collider_geom(c, ROBOT_GEOM_ATTRS));
     }
     if b.name == "left_wrist_yaw_link" || b.name == "right_wrist_yaw_link" {
@@ -126,20 +127,20 @@ fn write_body(out: &mut String, b: &BodySpec, depth: usize, hands: HandShape) {
         );
     }
     for child in BODIES.iter().filter(|c| c.parent == Some(b.name)) {
-        write_body(out, child, depth + 1, hands);
+        write_body(out, child, depth + 1, robot);
     }
     let _ = writeln!(out, "{pad}</body>");
 }
 
-/// The robot's `<body>` tree (pelvis and below) with hands of the given shape, indented for a
-/// `<worldbody>`.
-pub fn robot_bodies(hands: HandShape) -> String {
+/// The robot's `<body>` tree (pelvis and below) with the colliders of `robot` (hand shape,
+/// ankles), indented for a `<worldbody>`.
+pub fn robot_bodies(robot: RobotGeometry) -> String {
     let mut out = String::new();
     let root = BODIES
         .iter()
         .find(|b| b.parent.is_none())
         .expect("a root body");
-    write_body(&mut out, root, 0, hands);
+    write_body(&mut out, root, 0, robot);
     out
 }
 
@@ -166,8 +167,8 @@ pub struct SceneExtras {
     pub worldbody: String,
     /// Elements for `<contact>` (excludes, pairs).
     pub contact: String,
-    /// The robot's hand colliders (default: the capsules).
-    pub hands: HandShape,
+    /// The robot's colliders (default: capsule hands, no ankle colliders).
+    pub robot: RobotGeometry,
 }
 
 /// A complete MJCF model: the G1 on a flat floor plus `extras`.
@@ -193,7 +194,7 @@ pub fn scene_xml(model_name: &str, extras: &SceneExtras) -> String {
 </mujoco>
 "#,
         assets = extras.assets,
-        robot = robot_bodies(extras.hands),
+        robot = robot_bodies(extras.robot),
         world = extras.worldbody,
         contact = extras.contact,
         act = robot_actuators(),

@@ -19,7 +19,7 @@
 use crate::mjcf::{scene_xml, SceneExtras, WORLD_GEOM_ATTRS};
 use crate::placement::Placement;
 use crate::{Scene, SimError};
-use haic_core::robot::model::HandShape;
+use haic_core::robot::geometry::RobotGeometry;
 use std::fmt::Write;
 
 /// Our body name → the body name in the HAIC authors' reference scenes.
@@ -382,7 +382,8 @@ pub enum ObjectBuild<'a> {
 }
 
 /// Builds a scene whose objects may be shipped assets, hulls or MJCF files:
-/// `(clip body name, how, placement)` per object, with the robot's hands of shape `hands` and the
+/// `(clip body name, how, placement)` per object, with the robot's colliders `robot` (a
+/// `HandShape` alone: no ankle colliders) and the
 /// shipped assets shaped by `geometry`. With shipped assets only it compiles the same
 /// text as [`build_scene`]; MJCF objects go through mjSpec ([`crate::object_asset`] says why).
 /// Also returns one note per element of an MJCF file dropped because it cannot apply in the
@@ -390,11 +391,11 @@ pub enum ObjectBuild<'a> {
 pub fn build_scene_from(
     name: &str,
     objects: &[(&str, ObjectBuild, Placement)],
-    hands: HandShape,
+    robot: impl Into<RobotGeometry>,
     geometry: &AssetGeometry,
 ) -> Result<(Scene, Vec<String>), SimError> {
     let mut extras = SceneExtras {
-        hands,
+        robot: robot.into(),
         ..SceneExtras::default()
     };
     let mut mjcf = Vec::new();

@@ -83,6 +83,11 @@ pub struct TrainSummary {
     pub learn_s: f64,
     /// Why it stopped.
     pub stopped: StopReason,
+    /// Periodic results this call confirmed on more episodes before `best/` could take them
+    /// ([`BestEval::CONFIRM_FACTOR`]; `runners/best.rs`).
+    pub confirmations: u64,
+    /// Wall seconds of those confirmations, part of [`TrainSummary::wall_s`].
+    pub confirm_s: f64,
 }
 
 /// The learner's random stream of iteration `it` (action noise, mini-batch permutation).
@@ -367,8 +372,12 @@ impl Trainer {
     fn confirm_best(&self, periodic: &BestEval) -> Result<BestEval, LearnError> {
         let more = self.settings.eval_episodes.max(1) * BestEval::CONFIRM_FACTOR;
         let seed = self.state.seed.wrapping_add(BestEval::CONFIRM_SEED_OFFSET);
-        let figures = match (&self.stage2, self.student_policy()?) {
-            (Some(_), Some(mut student)) => self.eval_frame0_on(&mut student, more, seed)?,
+        // The policy whose periodic figures `best/` keeps: the student in stage 2, else the
+        // teacher (stage 1's student figures are logged apart).
+        let figures = match self.student_policy()? {
+            Some(mut student) if self.stage2.is_some() => {
+                self.eval_frame0_on(&mut student, more, seed)?
+            }
             _ => self.eval_frame0_on(&mut self.teacher_eval_policy(), more, seed)?,
         };
         Ok(periodic.pooled(figures, more))
@@ -580,6 +589,7 @@ pub fn train(
     let mut last: Option<IterLog> = None;
     let mut last_ckpt: Option<(u64, PathBuf)> = None;
     let (mut sim, mut inf, mut learn) = (0f64, 0f64, 0f64);
+    let (mut confirmations, mut confirm_s) = (0u64, 0f64);
     // A teacher run keeps its best periodic evaluation in `RUN/best/`, and so does stage 2 (the
     // student's); stage 1 does not: its save also hard-copies the EMA adapters, which an extra
     // save would change.
@@ -628,19 +638,21 @@ pub fn train(
             };
             // A periodic result that beats `best/` is confirmed on more episodes first: the
             // pool of both must beat it too (`runners/best.rs` says why).
-            let rec = match &best {
-                Some(b) if !periodic.beats(b) => None,
-                _ => Some(tr.confirm_best(&periodic)?),
-            };
-            if let Some(rec) = rec.filter(|r| {
-                best.as_ref()
-                    .is_none_or(|b| BestEval::replaces(r, &periodic, b))
-            }) {
-                let p = tr.save()?;
-                keep_best(&p, &best_dir, &rec)?;
-                best = Some(rec);
-                last_ckpt = Some((row.iteration, p));
-                prune(&ckpt_dir, tr.settings.keep_checkpoints)?;
+            if best.as_ref().is_none_or(|b| periodic.beats(b)) {
+                let t_confirm = Instant::now();
+                let rec = tr.confirm_best(&periodic)?;
+                confirmations += 1;
+                confirm_s += t_confirm.elapsed().as_secs_f64();
+                if best
+                    .as_ref()
+                    .is_none_or(|b| BestEval::replaces(&rec, &periodic, b))
+                {
+                    let p = tr.save()?;
+                    keep_best(&p, &best_dir, &rec)?;
+                    best = Some(rec);
+                    last_ckpt = Some((row.iteration, p));
+                    prune(&ckpt_dir, tr.settings.keep_checkpoints)?;
+                }
             }
         }
         let every = tr.settings.checkpoint_every;
@@ -679,6 +691,8 @@ pub fn train(
         infer_s: inf,
         learn_s: learn,
         stopped,
+        confirmations,
+        confirm_s,
     })
 }
 

@@ -72,10 +72,10 @@ impl Trainer {
         let (settings, exact, mini_batches, grip_n) = match &mut resumed {
             Some(lc) => {
                 let r = resume_settings(lc, cfg, threads)?;
-                if let Some(h) = r.hands {
-                    // The run continues on the task with these hands; its later checkpoints
-                    // record the changed configuration.
-                    lc.meta.task_config.sim.hand_shape = h;
+                if let Some(sim) = r.sim {
+                    // The run continues on the task with this `[sim]` table; its later
+                    // checkpoints record the changed configuration.
+                    lc.meta.task_config.sim = sim;
                 }
                 (r.settings, r.exact, r.mini_batches, r.grip_n)
             }
@@ -462,8 +462,9 @@ struct Resumed {
     exact: bool,
     /// `--override mini_batches`, where it changes the run's.
     mini_batches: Option<usize>,
-    /// `--override hand_shape`: the task's new `[sim] hand_shape`.
-    hands: Option<String>,
+    /// The task's `[sim]` table as `--override hand_shape` and `board_support_contacts` change
+    /// it; `None` when neither is given.
+    sim: Option<haic_env::config::SimConfig>,
     /// `--override grip_ff`: the residual teacher's new grip feedforward, N per hand.
     grip_n: Option<f64>,
 }
@@ -490,7 +491,7 @@ const OVERRIDE_NAMES: haic_env::FeedforwardNames = haic_env::FeedforwardNames {
 /// A resumed run's settings: the checkpoint's own ([`RunSettings`]; for a checkpoint written
 /// before them, `cfg`'s), `cfg.overrides` applied and this resume recorded. Returns them with
 /// whether the envs continue from their saved state and each override that changes more than the
-/// settings (mini-batches, hand shape, grip force): a [`Resumed`].
+/// settings (mini-batches, the task's `[sim]` table, grip force): a [`Resumed`].
 ///
 /// # Errors
 /// A bad override; a checkpoint that lacks what an exact continuation needs, naming each missing
@@ -503,7 +504,7 @@ fn resume_settings(
     let mut s = lc.meta.run.clone().unwrap_or_else(|| RunSettings::of(cfg));
     let has_state = lc.ckpt.get(crate::resume_state::TENSOR).is_some();
     let (mut fresh, mut overrides) = (false, Vec::new());
-    let (mut hands, mut grip_n) = (None, None);
+    let (mut sim, mut grip_n) = (None::<haic_env::config::SimConfig>, None);
     let mut mb = lc.meta.ppo.num_mini_batches;
     for (k, v) in &cfg.overrides {
         if k == "env_state" {
@@ -533,7 +534,29 @@ fn resume_settings(
                 from: lc.meta.task_config.sim.hand_shape.clone(),
                 to: v.clone(),
             });
-            hands = Some(v.clone());
+            sim.get_or_insert_with(|| lc.meta.task_config.sim.clone())
+                .hand_shape = v.clone();
+            continue;
+        }
+        if k == "board_support_contacts" {
+            let b = match v.as_str() {
+                "true" | "on" => true,
+                "false" | "off" => false,
+                _ => {
+                    return Err(LearnError::Config(format!(
+                        "--override board_support_contacts={v}: expected true or false"
+                    )))
+                }
+            };
+            // The saved episodes' contact bookkeeping ran under the other rule: fresh ones.
+            fresh = true;
+            overrides.push(Override {
+                key: k.clone(),
+                from: lc.meta.task_config.sim.board_support_contacts.to_string(),
+                to: b.to_string(),
+            });
+            sim.get_or_insert_with(|| lc.meta.task_config.sim.clone())
+                .board_support_contacts = b;
             continue;
         }
         if k == "grip_ff" {
@@ -602,7 +625,7 @@ fn resume_settings(
         settings: s,
         exact: !fresh,
         mini_batches: (mb != lc.meta.ppo.num_mini_batches).then_some(mb),
-        hands,
+        sim,
         grip_n,
     })
 }

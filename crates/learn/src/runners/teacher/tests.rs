@@ -539,6 +539,14 @@ fn a_residual_teacher_starts_on_the_reference_and_logs_its_nominal_evaluation() 
     let more_len = more.iter().map(|i| i.length as f64).sum::<f64>() / 12.0;
     let pooled = (4.0 * r.eval_episode_length + 12.0 * more_len) / 16.0;
     assert_eq!((best.iteration, best.episodes), (1, 16));
+    // A fresh run's first periodic result is always confirmed; the summary counts it.
+    assert!(
+        (1..=rows.len() as u64).contains(&s.confirmations) && s.confirm_s > 0.0,
+        "{} confirmations, {} s",
+        s.confirmations,
+        s.confirm_s
+    );
+    assert!(s.confirm_s < s.wall_s, "{} of {} s", s.confirm_s, s.wall_s);
     assert!(
         (best.eval_episode_length - pooled).abs() < 1e-9,
         "{} against {pooled} (periodic {}, confirmation {more_len})",

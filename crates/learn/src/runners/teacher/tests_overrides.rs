@@ -1,5 +1,6 @@
 //! Unit tests of [`super`]'s overrides that change the task or the action base on a resume:
-//! `--override hand_shape` (the other hand colliders) and `--override grip_ff` (another squeeze).
+//! `--override hand_shape` (the other hand colliders), `--override grip_ff` (another squeeze) and
+//! `--override board_support_contacts` (the skateboard's support rule).
 
 use super::tests::{cfg, tmp};
 use super::*;
@@ -90,4 +91,30 @@ fn a_resume_can_change_the_grip_force_and_records_it() {
     let e = Trainer::new(&again).err().unwrap().to_string();
     assert!(e.contains("it needs a residual teacher's run"), "{e}");
     std::fs::remove_dir_all(plain).ok();
+}
+
+/// `--override board_support_contacts=true`: fresh episodes, recorded as `false → true`, carried
+/// by later checkpoints; a value that is not a boolean is refused.
+#[test]
+fn a_resume_can_switch_on_the_board_support_rule_and_records_it() {
+    let d = tmp("board_support");
+    train(cfg(&d, 2), &mut |_| {}).unwrap();
+    let mut again = cfg(&tmp("unused_board_support"), 3);
+    again.resume = Some(d.clone());
+    again.overrides = vec![("board_support_contacts".into(), "yes".into())];
+    let e = Trainer::new(&again).err().unwrap().to_string();
+    assert!(
+        e.contains("board_support_contacts=yes") && e.contains("true or false"),
+        "{e}"
+    );
+    again.overrides = vec![("board_support_contacts".into(), "true".into())];
+    train(again, &mut |_| {}).unwrap();
+    let meta = LoadedCheckpoint::open(&d).unwrap().meta;
+    assert!(meta.task_config.sim.board_support_contacts);
+    let r = meta.run.unwrap().resumes;
+    assert_eq!((r.len(), r[0].at_iteration, r[0].exact), (1, 2, false));
+    let o = &r[0].overrides[0];
+    let o = (o.key.as_str(), o.from.as_str(), o.to.as_str());
+    assert_eq!(o, ("board_support_contacts", "false", "true"));
+    std::fs::remove_dir_all(d).ok();
 }
