@@ -75,25 +75,9 @@ if [ "$role" = student ] && grep -q '"stage2"' "$(ls "${ckpt%.bin}".json 2>/dev/
   only="--policy-only"
 fi
 "$haic" checkpoint compact --checkpoint "$ckpt" --out "$tmp/$role" $only
-# A long run's log is thinned to at most 2000 rows, so the folder stays small (board6's full log
-# at 16 k iterations is 14 MB): every k-th iteration, k a multiple of 10 so that the periodic
-# evaluation's rows (every 10 iterations by default) stay, and the last row (the budget the README
-# reads). The full log stays in the run folder.
-python3 - "$tmp/$role/log.csv" <<'EOF'
-import csv, math, os, sys
-path = sys.argv[1]
-with open(path, newline="") as f:
-    rows = list(csv.reader(f))
-head, body = rows[0], rows[1:]
-if len(body) > 2000:
-    k = 10 * math.ceil(len(body) / 20000)
-    it = head.index("iteration")
-    kept = [r for r in body[:-1] if int(r[it]) % k == 0] + body[-1:]
-    with open(path + ".tmp", "w", newline="") as f:
-        csv.writer(f, lineterminator="\n").writerows([head] + kept)
-    os.replace(path + ".tmp", path)
-    print(f"log.csv: {len(body)} rows thinned to {len(kept)} (every {k}th iteration and the last)", file=sys.stderr)
-EOF
+# A long run's log is thinned to at most 2000 rows (scripts/thin-log.py); the full log stays in the
+# run folder.
+python3 scripts/thin-log.py "$tmp/$role/log.csv"
 echo "== export"
 "$haic" export --checkpoint "$tmp/$role" --out "$tmp/$role.onnx"
 [ "$role" = teacher ] && rm -f "$tmp/teacher.onnx"

@@ -270,7 +270,7 @@ impl TaskSpec {
             geometry.cart_handle_x_m = x;
         }
         let scene =
-            ClipScene::with_hands(&format!("haic_{name}"), &clip, &sources, robot, &geometry)
+            ClipScene::with_geometry(&format!("haic_{name}"), &clip, &sources, robot, &geometry)
                 .map_err(|e| EnvError::Clip {
                     task: name.into(),
                     clip: cfg.clip.clone(),

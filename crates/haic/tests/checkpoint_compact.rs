@@ -363,3 +363,110 @@ fn a_policy_only_student_evaluates_and_exports_as_the_original_and_refuses_train
     assert!(!shipped.join("checkpoints/ckpt_000004.bin").exists());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_saved_resume_point_keeps_the_best_and_continues_in_another_folder() {
+    let dir = temp_dir("resume_point");
+    let run = dir.join("teacher");
+    run_ok(
+        haic()
+            .args([
+                "train",
+                "--task",
+                "default",
+                "--envs",
+                "4",
+                "--threads",
+                "1",
+            ])
+            .args([
+                "--iterations",
+                "2",
+                "--mini-batches",
+                "1",
+                "--eval-every",
+                "1",
+            ])
+            .args([
+                "--eval-episodes",
+                "1",
+                "--checkpoint-every",
+                "1",
+                "--seed",
+                "5",
+            ])
+            .arg("--out")
+            .arg(&run),
+    );
+    assert!(run.join("best/record.json").is_file());
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let save = |args: &[&Path]| {
+        Command::new("bash")
+            .arg(root.join("scripts/save-resume.sh"))
+            .args(args)
+            .env("HAIC", env!("CARGO_BIN_EXE_haic"))
+            .env("RESUME_ROOT", dir.join("resume"))
+            .output()
+            .unwrap()
+    };
+    let out = save(&[&run]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && text.contains("continue: cp -r"),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let saved = dir.join("resume/teacher");
+    assert!(saved.join("checkpoints/ckpt_000002.bin").is_file());
+    assert!(saved.join("config.toml").is_file() && saved.join("log.csv").is_file());
+    let best: Vec<_> = std::fs::read_dir(saved.join("best"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert!(best.iter().any(|f| f == "record.json"), "{best:?}");
+    assert!(best.iter().any(|f| f.ends_with(".bin")), "{best:?}");
+    // Compact: smaller than the run's newest checkpoint (no Adam moments).
+    let len = |p: PathBuf| std::fs::metadata(p).unwrap().len();
+    assert!(
+        len(saved.join("checkpoints/ckpt_000002.bin"))
+            < len(run.join("checkpoints/ckpt_000002.bin"))
+    );
+
+    // Continued in a copy, with fresh episodes and moments, it keeps the saved best record.
+    let copy = dir.join("continued");
+    let cp = Command::new("cp")
+        .arg("-r")
+        .arg(&saved)
+        .arg(&copy)
+        .status()
+        .unwrap();
+    assert!(cp.success());
+    let record = std::fs::read_to_string(copy.join("best/record.json")).unwrap();
+    run_ok(haic().args(["train", "--resume"]).arg(&copy).args([
+        "--iterations",
+        "3",
+        "--override",
+        "env_state=fresh",
+    ]));
+    assert!(copy.join("checkpoints/ckpt_000003.bin").is_file());
+    let log = std::fs::read_to_string(copy.join("log.csv")).unwrap();
+    assert_eq!(log.lines().count(), 4, "{log}");
+    let iteration = |text: &str| {
+        let v: serde_json::Value = serde_json::from_str(text).unwrap();
+        v["iteration"].as_u64().unwrap()
+    };
+    let after = std::fs::read_to_string(copy.join("best/record.json")).unwrap();
+    let (was, now) = (iteration(&record), iteration(&after));
+    assert!(now == was || now == 3, "best was {was}, now {now}: {after}");
+    assert!(copy.join(format!("best/ckpt_{now:06}.bin")).is_file());
+
+    // Not a run folder: refused, naming what it expects, and nothing written.
+    let out = save(&[&dir.join("resume")]);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.code() == Some(2) && e.contains("expected a run folder"),
+        "{e}"
+    );
+    assert!(!dir.join("resume/resume").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}

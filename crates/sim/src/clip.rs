@@ -71,7 +71,7 @@ impl ClipScene {
         clip: &MotionClip,
         custom: &BTreeMap<String, ObjectSource>,
     ) -> Result<Self, SimError> {
-        Self::with_hands(
+        Self::with_geometry(
             name,
             clip,
             custom,
@@ -83,7 +83,7 @@ impl ClipScene {
     /// As [`ClipScene::with_objects`], with the robot's colliders `robot` (a task's `[sim]
     /// hand_shape` and `ankle_colliders`; a [`HandShape`] alone has no ankle colliders) and the
     /// shipped assets shaped by `geometry` (`[sim] cart_handle_x_m`).
-    pub fn with_hands(
+    pub fn with_geometry(
         name: &str,
         clip: &MotionClip,
         custom: &BTreeMap<String, ObjectSource>,
