@@ -46,28 +46,7 @@ fn eval_json(ckpt: &Path) -> serde_json::Value {
 fn a_compact_checkpoint_evaluates_as_the_original_and_resumes_only_when_asked() {
     let dir = temp_dir("run");
     let run = dir.join("teacher");
-    run_ok(
-        haic()
-            .args([
-                "train",
-                "--task",
-                "default",
-                "--envs",
-                "4",
-                "--threads",
-                "1",
-            ])
-            .args([
-                "--iterations",
-                "2",
-                "--mini-batches",
-                "1",
-                "--eval-every",
-                "0",
-            ])
-            .args(["--checkpoint-every", "1", "--seed", "5", "--out"])
-            .arg(&run),
-    );
+    train_tiny(&["--task", "default", "--iterations", "2"], &run);
     let shipped = dir.join("shipped");
     let out = run_ok(
         haic()
@@ -211,22 +190,20 @@ fn a_compact_checkpoint_evaluates_as_the_original_and_resumes_only_when_asked() 
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// `haic train` with the tiny settings every run of this file uses.
+/// `haic train` with the tiny settings every run of this file uses, no periodic evaluation.
 fn train_tiny(args: &[&str], out: &Path) {
+    train_tiny_eval(args, "0", out);
+}
+
+/// [`train_tiny`] with a periodic evaluation every `eval_every` iterations (`0`: none).
+fn train_tiny_eval(args: &[&str], eval_every: &str, out: &Path) {
     run_ok(
         haic()
             .arg("train")
             .args(args)
             .args(["--envs", "4", "--threads", "1", "--mini-batches", "1"])
-            .args([
-                "--eval-every",
-                "0",
-                "--checkpoint-every",
-                "1",
-                "--seed",
-                "5",
-            ])
-            .arg("--out")
+            .args(["--eval-every", eval_every, "--checkpoint-every", "1"])
+            .args(["--seed", "5", "--out"])
             .arg(out),
     );
 }
@@ -368,35 +345,17 @@ fn a_policy_only_student_evaluates_and_exports_as_the_original_and_refuses_train
 fn a_saved_resume_point_keeps_the_best_and_continues_in_another_folder() {
     let dir = temp_dir("resume_point");
     let run = dir.join("teacher");
-    run_ok(
-        haic()
-            .args([
-                "train",
-                "--task",
-                "default",
-                "--envs",
-                "4",
-                "--threads",
-                "1",
-            ])
-            .args([
-                "--iterations",
-                "2",
-                "--mini-batches",
-                "1",
-                "--eval-every",
-                "1",
-            ])
-            .args([
-                "--eval-episodes",
-                "1",
-                "--checkpoint-every",
-                "1",
-                "--seed",
-                "5",
-            ])
-            .arg("--out")
-            .arg(&run),
+    train_tiny_eval(
+        &[
+            "--task",
+            "default",
+            "--iterations",
+            "2",
+            "--eval-episodes",
+            "1",
+        ],
+        "1",
+        &run,
     );
     assert!(run.join("best/record.json").is_file());
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
