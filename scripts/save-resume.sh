@@ -10,7 +10,7 @@
 # config.toml, curves.png and log.csv (thinned to at most 2000 rows: scripts/thin-log.py), and
 # where the run has one its best/ (the best checkpoint, compact, and record.json, so the resumed run
 # keeps choosing against it). A shipped model (scripts/ship-model.sh) is a resume point too; this
-# is for runs that do not ship. The folder is replaced in one step at the end. Continue with:
+# is for runs that do not ship. The old folder is replaced only at the end, once everything above has succeeded. Continue with:
 #
 #   cp -r resume/NAME DIR && haic train --resume DIR --override env_state=fresh --minutes M
 #
@@ -18,7 +18,8 @@
 set -euo pipefail
 [ $# -ge 1 ] && [ $# -le 2 ] || { echo "usage: $0 RUN [NAME]" >&2; exit 2; }
 [ -d "$1" ] || { echo "$0: $1: not a folder (expected a run folder)" >&2; exit 2; }
-run="$(cd "$1" && pwd)" name=${2:-$(basename "$(cd "$1" && pwd)")}
+run="$(cd "$1" && pwd)"
+name=${2:-$(basename "$run")}
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 root=${RESUME_ROOT:-resume}
 haic="${HAIC:-./target/release/haic}"
