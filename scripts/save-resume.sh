@@ -10,7 +10,8 @@
 # config.toml, curves.png and log.csv (thinned to at most 2000 rows: scripts/thin-log.py), and
 # where the run has one its best/ (the best checkpoint, compact, and record.json, so the resumed run
 # keeps choosing against it). A shipped model (scripts/ship-model.sh) is a resume point too; this
-# is for runs that do not ship. The old folder is replaced only at the end, once everything above has succeeded. Continue with:
+# is for runs that do not ship. The old folder is replaced only at the end, once everything above
+# has succeeded. Continue with:
 #
 #   cp -r resume/NAME DIR && haic train --resume DIR --override env_state=fresh --minutes M
 #

@@ -488,6 +488,25 @@ const OVERRIDE_NAMES: haic_env::FeedforwardNames = haic_env::FeedforwardNames {
     residual: "a residual teacher's run",
 };
 
+/// An override of one field of the task's `[sim]` table on resume: applies `edit` to the run's copy
+/// of the checkpoint's `[sim]` table (made on the first such override) and returns the change as
+/// recorded in the run's resume history.
+fn sim_override(
+    lc: &LoadedCheckpoint,
+    sim: &mut Option<haic_env::config::SimConfig>,
+    key: &str,
+    from: String,
+    to: String,
+    edit: impl FnOnce(&mut haic_env::config::SimConfig),
+) -> Override {
+    edit(sim.get_or_insert_with(|| lc.meta.task_config.sim.clone()));
+    Override {
+        key: key.into(),
+        from,
+        to,
+    }
+}
+
 /// A resumed run's settings: the checkpoint's own ([`RunSettings`]; for a checkpoint written
 /// before them, `cfg`'s), `cfg.overrides` applied and this resume recorded. Returns them with
 /// whether the envs continue from their saved state and each override that changes more than the
@@ -519,6 +538,8 @@ fn resume_settings(
             });
             continue;
         }
+        // A field of the task's `[sim]` table: the saved episodes ran in the other model or under
+        // the other contact rule, so the envs start fresh ones.
         if k == "hand_shape" {
             use haic_core::robot::model::HandShape;
             if HandShape::parse(v).is_none() {
@@ -527,15 +548,11 @@ fn resume_settings(
                     HandShape::CHOICES
                 )));
             }
-            // The saved episodes ran in the other model: the envs start fresh ones.
+            let from = lc.meta.task_config.sim.hand_shape.clone();
+            overrides.push(sim_override(lc, &mut sim, k, from, v.clone(), |c| {
+                c.hand_shape = v.clone()
+            }));
             fresh = true;
-            overrides.push(Override {
-                key: k.clone(),
-                from: lc.meta.task_config.sim.hand_shape.clone(),
-                to: v.clone(),
-            });
-            sim.get_or_insert_with(|| lc.meta.task_config.sim.clone())
-                .hand_shape = v.clone();
             continue;
         }
         if k == "board_support_contacts" {
@@ -548,15 +565,11 @@ fn resume_settings(
                     )))
                 }
             };
-            // The saved episodes' contact bookkeeping ran under the other rule: fresh ones.
+            let from = lc.meta.task_config.sim.board_support_contacts.to_string();
+            overrides.push(sim_override(lc, &mut sim, k, from, b.to_string(), |c| {
+                c.board_support_contacts = b
+            }));
             fresh = true;
-            overrides.push(Override {
-                key: k.clone(),
-                from: lc.meta.task_config.sim.board_support_contacts.to_string(),
-                to: b.to_string(),
-            });
-            sim.get_or_insert_with(|| lc.meta.task_config.sim.clone())
-                .board_support_contacts = b;
             continue;
         }
         if k == "grip_ff" {
